@@ -1,0 +1,503 @@
+//! `compile()`: validate, cull, assign physical resources, plan barriers. No Vulkan calls.
+
+use std::collections::{HashMap, HashSet};
+
+use ash::vk;
+
+use super::execute::{CompiledGraph, ImportRef};
+use super::plan::{
+    Attachment, BarrierRecord, GraphStats, Plan, PlannedPass, PlannedResource, ResourceOrigin,
+};
+use super::state::{GraphState, ImportEntry, TransientKey};
+use super::{AttachmentDecl, Fresh, Origin, PassKind, RenderGraph, Resource};
+use crate::error::GraphError;
+use crate::vk::{Access, SyncState};
+
+/// Where a logical resource's synchronization state lives.
+#[derive(Debug, Clone)]
+enum Phys {
+    None,
+    Slot(TransientKey, usize),
+    Persistent(String),
+    Import(u64),
+}
+
+fn sync_of<'s>(state: &'s mut GraphState, p: &Phys) -> Option<&'s mut SyncState> {
+    match p {
+        Phys::None => None,
+        Phys::Slot(k, i) => state
+            .slots
+            .get_mut(k)
+            .and_then(|v| v.get_mut(*i))
+            .map(|s| &mut s.sync),
+        Phys::Persistent(k) => state.persistent.get_mut(k).map(|e| &mut e.sync),
+        Phys::Import(k) => state.imports.get_mut(k).map(|e| &mut e.sync),
+    }
+}
+
+fn check_structure(resources: &[Resource<'_>], passes: &[super::Pass<'_>]) -> Result<(), GraphError> {
+    for r in resources {
+        for &(v, access) in &r.exports {
+            if v < r.version {
+                return Err(GraphError::StaleVersion {
+                    pass: "<export>".into(),
+                    resource: r.name.clone(),
+                    used: v,
+                    current: r.version,
+                });
+            }
+            if v == 0 {
+                return Err(GraphError::ReadOfUnwritten {
+                    pass: "<export>".into(),
+                    resource: r.name.clone(),
+                });
+            }
+            let ok = if r.image.is_some() {
+                access.for_image()
+            } else {
+                access.for_buffer()
+            };
+            if !ok || access == Access::None {
+                return Err(GraphError::WrongAccess {
+                    pass: "<export>".into(),
+                    resource: r.name.clone(),
+                    access: format!("{access:?}"),
+                    why: "not a valid final access for this resource".into(),
+                });
+            }
+        }
+    }
+    for p in passes {
+        let mut seen = HashSet::new();
+        for u in &p.uses {
+            if !seen.insert(u.res) {
+                return Err(GraphError::WrongAccess {
+                    pass: p.name.clone(),
+                    resource: resources[u.res as usize].name.clone(),
+                    access: format!("{:?}", u.access),
+                    why: "a resource may be used once per pass (split the pass)".into(),
+                });
+            }
+        }
+        if p.kind != PassKind::Raster {
+            continue;
+        }
+        let atts: Vec<&AttachmentDecl> = p.colors.iter().chain(p.depth.iter()).collect();
+        let Some(first) = atts.first() else {
+            return Err(GraphError::AttachmentMismatch {
+                pass: p.name.clone(),
+                why: "a raster pass needs at least one attachment".into(),
+            });
+        };
+        let extent = resources[first.res as usize].image.map(|d| d.extent);
+        for a in &atts {
+            let d = resources[a.res as usize].image.expect("attachments are images");
+            if Some(d.extent) != extent {
+                return Err(GraphError::AttachmentMismatch {
+                    pass: p.name.clone(),
+                    why: format!(
+                        "attachment `{}` is {}x{}, others differ",
+                        resources[a.res as usize].name, d.extent.width, d.extent.height
+                    ),
+                });
+            }
+            if let Some(l) = a.layer {
+                if l >= d.layers {
+                    return Err(GraphError::AttachmentMismatch {
+                        pass: p.name.clone(),
+                        why: format!(
+                            "layer {l} of `{}`, which has {}",
+                            resources[a.res as usize].name, d.layers
+                        ),
+                    });
+                }
+            } else {
+                let needed = (32 - p.view_mask.leading_zeros()).max(p.layers);
+                if needed > d.layers {
+                    return Err(GraphError::AttachmentMismatch {
+                        pass: p.name.clone(),
+                        why: format!(
+                            "view mask {:#b} / {} layer(s) need {needed} layers; `{}` has {}",
+                            p.view_mask, p.layers, resources[a.res as usize].name, d.layers
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, GraphError> {
+    let RenderGraph {
+        state,
+        resources,
+        mut passes,
+        errors,
+    } = g;
+    if let Some(e) = errors.into_iter().next() {
+        return Err(e);
+    }
+    check_structure(&resources, &passes)?;
+
+    // Roots: exported versions, the final version of written persistent images, side effects.
+    let mut needed: HashSet<(u32, u32)> = HashSet::new();
+    for (i, r) in resources.iter().enumerate() {
+        for &(v, _) in &r.exports {
+            needed.insert((i as u32, v));
+        }
+        if let Origin::Persistent { key, usage } = &r.origin {
+            let fresh = state.persistent_fresh(key, r.image.as_ref().expect("image"), *usage);
+            let initial = if fresh == Fresh::Yes { 0 } else { 1 };
+            if r.version > initial {
+                needed.insert((i as u32, r.version));
+            }
+        }
+    }
+    if needed.is_empty() && !passes.iter().any(|p| p.side_effect) {
+        return Err(GraphError::NoRoots);
+    }
+    let mut keep = vec![false; passes.len()];
+    for (i, p) in passes.iter().enumerate().rev() {
+        let k = p.side_effect
+            || p.uses
+                .iter()
+                .any(|u| u.writes.is_some_and(|v| needed.contains(&(u.res, v))));
+        if k {
+            keep[i] = true;
+            for u in &p.uses {
+                if let Some(v) = u.reads {
+                    needed.insert((u.res, v));
+                }
+            }
+        }
+    }
+    let kept: Vec<usize> = (0..passes.len()).filter(|&i| keep[i]).collect();
+
+    // Usage and lifetimes over kept passes (position in `kept`), exports alive to the end.
+    let n = resources.len();
+    let mut image_usage = vec![vk::ImageUsageFlags::empty(); n];
+    let mut buffer_usage = vec![vk::BufferUsageFlags::empty(); n];
+    let mut first = vec![usize::MAX; n];
+    let mut last = vec![0usize; n];
+    for (pos, &pi) in kept.iter().enumerate() {
+        for u in &passes[pi].uses {
+            let r = u.res as usize;
+            let info = u.access.info();
+            image_usage[r] |= info.image_usage;
+            buffer_usage[r] |= info.buffer_usage;
+            first[r] = first[r].min(pos);
+            last[r] = last[r].max(pos);
+        }
+    }
+    for (r, res) in resources.iter().enumerate() {
+        for &(_, a) in &res.exports {
+            let info = a.info();
+            if a != Access::Present {
+                image_usage[r] |= info.image_usage;
+            }
+            buffer_usage[r] |= info.buffer_usage;
+            first[r] = first[r].min(kept.len());
+            last[r] = kept.len();
+        }
+    }
+    let used: Vec<bool> = first.iter().map(|&f| f != usize::MAX).collect();
+
+    // Physical assignment.
+    let frame = state.frame();
+    let mut phys = vec![Phys::None; n];
+    let mut origins: Vec<ResourceOrigin> = Vec::with_capacity(n);
+    let mut available: HashMap<TransientKey, Vec<usize>> = HashMap::new();
+    for (k, v) in &state.slots {
+        available.insert(*k, (0..v.len()).rev().collect());
+    }
+    let mut new_slots = 0;
+    let mut transient_count = 0;
+    let mut distinct: HashSet<u64> = HashSet::new();
+    // Persistent and imported first (no lifetimes to schedule).
+    for (r, res) in resources.iter().enumerate() {
+        let origin = match &res.origin {
+            Origin::Transient => ResourceOrigin::Transient { slot: 0, new: false },
+            Origin::ImportedImage(img, current) => {
+                let key = ash::vk::Handle::as_raw(img.raw());
+                import_state(state, key, *current, true, frame);
+                if used[r] {
+                    phys[r] = Phys::Import(key);
+                }
+                ResourceOrigin::Imported
+            }
+            Origin::ImportedBuffer(buf, current) => {
+                let key = ash::vk::Handle::as_raw(buf.raw());
+                import_state(state, key, *current, false, frame);
+                if used[r] {
+                    phys[r] = Phys::Import(key);
+                }
+                ResourceOrigin::Imported
+            }
+            Origin::Persistent { key, usage } => {
+                let desc = res.image.expect("persistent images are images");
+                if !usage.contains(image_usage[r]) {
+                    return Err(GraphError::WrongAccess {
+                        pass: "<persistent>".into(),
+                        resource: key.clone(),
+                        access: format!("{:?}", image_usage[r]),
+                        why: format!("declared usage {usage:?} lacks what its accesses need"),
+                    });
+                }
+                let fresh = state.persistent_fresh(key, &desc, *usage) == Fresh::Yes;
+                let entry = state.persistent_entry(key, desc, *usage);
+                if fresh {
+                    entry.sync.discard();
+                }
+                let slot = entry.id;
+                phys[r] = Phys::Persistent(key.clone());
+                ResourceOrigin::Persistent {
+                    key: key.clone(),
+                    slot,
+                    fresh,
+                }
+            }
+        };
+        origins.push(origin);
+    }
+    // Transients: walk kept passes, take a slot at first use, give it back after last use.
+    let positions = kept.len() + 1;
+    for pos in 0..positions {
+        for r in 0..n {
+            if !matches!(resources[r].origin, Origin::Transient) || !used[r] || first[r] != pos {
+                continue;
+            }
+            let key = match resources[r].image {
+                Some(d) => TransientKey::Image(d, image_usage[r]),
+                None => TransientKey::Buffer(resources[r].buffer_size, buffer_usage[r]),
+            };
+            let mut is_new = false;
+            let idx = match available.get_mut(&key).and_then(Vec::pop) {
+                Some(i) => i,
+                None => {
+                    is_new = true;
+                    let id = state.new_id();
+                    let slots = state.slots.entry(key).or_default();
+                    slots.push(super::state::Slot {
+                        id,
+                        sync: SyncState::UNDEFINED,
+                        last_used: frame,
+                    });
+                    new_slots += 1;
+                    slots.len() - 1
+                }
+            };
+            let slot = &mut state.slots.get_mut(&key).expect("slot exists")[idx];
+            slot.last_used = frame;
+            origins[r] = ResourceOrigin::Transient {
+                slot: slot.id,
+                new: is_new,
+            };
+            distinct.insert(slot.id);
+            transient_count += 1;
+            phys[r] = Phys::Slot(key, idx);
+        }
+        for r in 0..n {
+            if let Phys::Slot(key, idx) = &phys[r] {
+                if last[r] == pos && first[r] <= pos {
+                    available.entry(*key).or_default().push(*idx);
+                }
+            }
+        }
+    }
+
+    // Barriers, pass by pass.
+    let mut planned = Vec::with_capacity(kept.len());
+    let mut records = Vec::with_capacity(kept.len());
+    let mut stats = GraphStats {
+        declared_passes: passes.len(),
+        kept_passes: kept.len(),
+        culled_passes: passes.len() - kept.len(),
+        transient_resources: transient_count,
+        physical_slots: distinct.len(),
+        new_slots,
+        unused_resources: used.iter().filter(|u| !**u).count(),
+        ..Default::default()
+    };
+    let mut culled = Vec::new();
+    for (pi, p) in passes.iter_mut().enumerate() {
+        if !keep[pi] {
+            culled.push(p.name.clone());
+            continue;
+        }
+        let mut barriers = Vec::new();
+        for u in &p.uses {
+            let is_image = resources[u.res as usize].image.is_some();
+            let discard = u.reads.is_none();
+            let Some(sync) = sync_of(state, &phys[u.res as usize]) else {
+                continue;
+            };
+            if let Some(b) = sync.transition(u.access, is_image, discard) {
+                barriers.push(BarrierRecord {
+                    resource: u.res,
+                    is_image,
+                    barrier: b,
+                });
+            }
+        }
+        let attachment = |a: &AttachmentDecl| {
+            let res = &resources[a.res as usize];
+            let written = p.uses.iter().find(|u| u.res == a.res).and_then(|u| u.writes);
+            let store = if a.read_only {
+                vk::AttachmentStoreOp::NONE
+            } else if !matches!(res.origin, Origin::Transient)
+                || written.is_some_and(|v| needed.contains(&(a.res, v)))
+            {
+                vk::AttachmentStoreOp::STORE
+            } else {
+                vk::AttachmentStoreOp::DONT_CARE
+            };
+            Attachment {
+                resource: a.res,
+                layer: a.layer,
+                load: if a.load {
+                    vk::AttachmentLoadOp::LOAD
+                } else if a.clear.is_some() {
+                    vk::AttachmentLoadOp::CLEAR
+                } else {
+                    vk::AttachmentLoadOp::DONT_CARE
+                },
+                store,
+                clear: a.clear.unwrap_or([0.0; 4]),
+                read_only: a.read_only,
+            }
+        };
+        let colors: Vec<Attachment> = p.colors.iter().map(attachment).collect();
+        let depth = p.depth.as_ref().map(attachment);
+        let extent = colors
+            .first()
+            .or(depth.as_ref())
+            .and_then(|a| resources[a.resource as usize].image)
+            .map(|d| d.extent)
+            .unwrap_or_default();
+        planned.push(PlannedPass {
+            name: p.name.clone(),
+            kind: p.kind,
+            decl_index: pi,
+            barriers,
+            colors,
+            depth,
+            extent,
+            layers: p.layers,
+            view_mask: p.view_mask,
+            reads: p
+                .uses
+                .iter()
+                .filter(|u| u.reads.is_some())
+                .map(|u| u.res)
+                .collect(),
+            writes: p
+                .uses
+                .iter()
+                .filter(|u| u.writes.is_some())
+                .map(|u| u.res)
+                .collect(),
+        });
+        records.push(p.record.take());
+    }
+
+    // Exports end in their export access.
+    let mut final_barriers = Vec::new();
+    for (r, res) in resources.iter().enumerate() {
+        let Some(&(_, access)) = res.exports.last() else {
+            continue;
+        };
+        let is_image = res.image.is_some();
+        let Some(sync) = sync_of(state, &phys[r]) else {
+            continue;
+        };
+        if let Some(b) = sync.transition(access, is_image, false) {
+            final_barriers.push(BarrierRecord {
+                resource: r as u32,
+                is_image,
+                barrier: b,
+            });
+        }
+    }
+
+    // Persistent images written by a kept pass are not fresh next frame.
+    for &pi in &kept {
+        for u in &passes[pi].uses {
+            if let (Some(_), Origin::Persistent { key, .. }) = (u.writes, &resources[u.res as usize].origin) {
+                if let Some(e) = state.persistent.get_mut(key) {
+                    e.last_written = Some(frame);
+                }
+            }
+        }
+    }
+    state.evict_unused();
+    let evicted = std::mem::take(&mut state.evicted);
+
+    let all_barriers = planned
+        .iter()
+        .flat_map(|p| p.barriers.iter())
+        .chain(final_barriers.iter());
+    for b in all_barriers {
+        stats.barriers += 1;
+        if b.is_image && b.barrier.old_layout != b.barrier.new_layout {
+            stats.layout_transitions += 1;
+        }
+    }
+    stats.barrier_batches =
+        planned.iter().filter(|p| !p.barriers.is_empty()).count() + usize::from(!final_barriers.is_empty());
+
+    let planned_resources = resources
+        .iter()
+        .enumerate()
+        .map(|(r, res)| PlannedResource {
+            name: res.name.clone(),
+            image: res.image,
+            buffer_size: res.buffer_size,
+            image_usage: match &res.origin {
+                Origin::Persistent { usage, .. } => *usage,
+                _ => image_usage[r],
+            },
+            buffer_usage: buffer_usage[r],
+            origin: origins[r].clone(),
+            used: used[r],
+        })
+        .collect();
+    let imports = resources
+        .iter()
+        .map(|r| match r.origin {
+            Origin::ImportedImage(i, _) => Some(ImportRef::Image(i)),
+            Origin::ImportedBuffer(b, _) => Some(ImportRef::Buffer(b)),
+            _ => None,
+        })
+        .collect();
+    Ok(CompiledGraph {
+        plan: Plan {
+            passes: planned,
+            final_barriers,
+            resources: planned_resources,
+            culled,
+            stats,
+            evicted,
+        },
+        records,
+        imports,
+    })
+}
+
+fn import_state(state: &mut GraphState, key: u64, current: Option<Access>, is_image: bool, frame: u64) {
+    let sync = match current {
+        Some(a) => SyncState::after(a, is_image),
+        None => state
+            .imports
+            .get(&key)
+            .map(|e| e.sync)
+            .unwrap_or(SyncState::UNDEFINED),
+    };
+    state.imports.insert(
+        key,
+        ImportEntry {
+            sync,
+            last_seen: frame,
+        },
+    );
+}

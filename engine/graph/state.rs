@@ -1,0 +1,153 @@
+//! What the graph remembers between frames: the transient cache, persistent (history) images and
+//! the synchronization state of every physical resource. Pure data.
+
+use std::collections::HashMap;
+
+use ash::vk;
+
+use super::{Fresh, GraphImageDesc};
+use crate::vk::SyncState;
+
+/// Frames a transient slot may stay unused before the cache lets it go.
+const SLOT_KEEP_FRAMES: u64 = 3;
+/// Frames an imported resource's recorded state is kept without being imported again.
+const IMPORT_KEEP_FRAMES: u64 = 16;
+
+/// Key of the transient cache: the full description, usage included.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum TransientKey {
+    Image(GraphImageDesc, vk::ImageUsageFlags),
+    Buffer(u64, vk::BufferUsageFlags),
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct Slot {
+    pub id: u64,
+    pub sync: SyncState,
+    pub last_used: u64,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct PersistentEntry {
+    pub id: u64,
+    pub desc: GraphImageDesc,
+    pub usage: vk::ImageUsageFlags,
+    pub last_written: Option<u64>,
+    pub sync: SyncState,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ImportEntry {
+    pub sync: SyncState,
+    pub last_seen: u64,
+}
+
+/// Graph memory across frames. Keep one per frame loop and pass it to every [`super::RenderGraph`].
+#[derive(Debug, Default)]
+pub struct GraphState {
+    frame: u64,
+    next_id: u64,
+    pub(crate) slots: HashMap<TransientKey, Vec<Slot>>,
+    pub(crate) persistent: HashMap<String, PersistentEntry>,
+    pub(crate) imports: HashMap<u64, ImportEntry>,
+    /// Physical ids dropped since the last compile (the executor frees their memory).
+    pub(crate) evicted: Vec<u64>,
+}
+
+impl GraphState {
+    /// An empty state.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of frames begun.
+    pub fn frame(&self) -> u64 {
+        self.frame
+    }
+
+    /// Physical transient slots currently cached.
+    pub fn cached_slots(&self) -> usize {
+        self.slots.values().map(Vec::len).sum()
+    }
+
+    /// Drops a persistent image (its memory is freed by the next execute).
+    pub fn forget(&mut self, key: &str) {
+        if let Some(e) = self.persistent.remove(key) {
+            self.evicted.push(e.id);
+        }
+    }
+
+    pub(crate) fn begin_frame(&mut self) {
+        self.frame += 1;
+    }
+
+    pub(crate) fn new_id(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id
+    }
+
+    pub(crate) fn persistent_fresh(
+        &self,
+        key: &str,
+        desc: &GraphImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> Fresh {
+        match self.persistent.get(key) {
+            Some(e) if e.desc == *desc && e.usage == usage && e.last_written == Some(self.frame - 1) => {
+                Fresh::No
+            }
+            _ => Fresh::Yes,
+        }
+    }
+
+    /// Gets (or replaces, when the description changed) the entry for `key`.
+    pub(crate) fn persistent_entry(
+        &mut self,
+        key: &str,
+        desc: GraphImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> &mut PersistentEntry {
+        let stale = self
+            .persistent
+            .get(key)
+            .is_some_and(|e| e.desc != desc || e.usage != usage);
+        if stale {
+            if let Some(e) = self.persistent.remove(key) {
+                self.evicted.push(e.id);
+            }
+        }
+        if !self.persistent.contains_key(key) {
+            let id = self.new_id();
+            self.persistent.insert(
+                key.to_string(),
+                PersistentEntry {
+                    id,
+                    desc,
+                    usage,
+                    last_written: None,
+                    sync: SyncState::UNDEFINED,
+                },
+            );
+        }
+        self.persistent.get_mut(key).expect("inserted above")
+    }
+
+    /// Lets go of transient slots and import records unused for a while.
+    pub(crate) fn evict_unused(&mut self) {
+        let frame = self.frame;
+        let mut evicted = Vec::new();
+        for slots in self.slots.values_mut() {
+            slots.retain(|s| {
+                let keep = s.last_used + SLOT_KEEP_FRAMES >= frame;
+                if !keep {
+                    evicted.push(s.id);
+                }
+                keep
+            });
+        }
+        self.slots.retain(|_, v| !v.is_empty());
+        self.evicted.extend(evicted);
+        self.imports
+            .retain(|_, e| e.last_seen + IMPORT_KEEP_FRAMES >= frame);
+    }
+}

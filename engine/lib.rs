@@ -1,0 +1,22 @@
+//! texmap: a low-level Vulkan engine (on `ash`) for the classic applications of texture mapping,
+//! written as render-graph passes.
+//!
+//! - [`vk`]: the thin Vulkan layer (the only `unsafe` code): context, validation counting, RAII
+//!   resources with deferred destruction, frames in flight, pipelines, push descriptors.
+//! - [`graph`]: the render graph: versioned handles, a pure `compile()` that culls, orders and
+//!   plans synchronization2 barriers, and `execute()`.
+//! - [`passes`]: one module per technique.
+//! - [`scene`]: meshes, materials, camera, lights, procedural scenes, GPU upload.
+//! - [`sample`]: the runner every sample binary shares (command line, headless frames, PNG out).
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod graph;
+pub mod passes;
+pub mod sample;
+pub mod scene;
+pub mod shaders;
+pub mod vk;
+
+pub use error::{Error, GraphError, Result};

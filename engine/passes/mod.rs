@@ -1,0 +1,6 @@
+//! One module per technique, each adding its passes to a [`crate::graph::RenderGraph`].
+#![forbid(unsafe_code)]
+
+pub mod forward;
+pub mod readback;
+pub mod tonemap;

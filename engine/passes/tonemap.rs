@@ -1,0 +1,87 @@
+//! Display transform: HDR (linear) to the 8-bit sRGB display target. Exposure, then clamp; the
+//! sRGB format encodes on store.
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::shaders;
+use crate::vk::{
+    Access, Binding, BindingKind, Context, Descriptor, GraphicsPipelineDesc, Pipeline, Sampler, SamplerDesc,
+};
+
+/// Format of the display target.
+pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+
+/// The display-transform pipeline.
+pub struct TonemapPass {
+    pipeline: Pipeline,
+    sampler: Sampler,
+}
+
+impl TonemapPass {
+    /// Creates the pipeline and its sampler.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let bindings = [Binding {
+            binding: 0,
+            kind: BindingKind::Texture,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        }];
+        let mut d =
+            GraphicsPipelineDesc::new("tonemap", &shaders::FULLSCREEN_VERT, Some(&shaders::TONEMAP_FRAG));
+        d.color_formats = &[DISPLAY_FORMAT];
+        d.depth_test = false;
+        d.depth_write = false;
+        d.cull = vk::CullModeFlags::NONE;
+        d.push_constant_size = 16;
+        d.bindings = &bindings;
+        let sampler = ctx.create_sampler(
+            "tonemap nearest",
+            &SamplerDesc {
+                filter: vk::Filter::NEAREST,
+                mipmap: vk::SamplerMipmapMode::NEAREST,
+                address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                ..Default::default()
+            },
+        )?;
+        Ok(Self {
+            pipeline: ctx.create_graphics_pipeline(&d)?,
+            sampler,
+        })
+    }
+
+    /// Declares the pass: reads `hdr`, writes a new transient display image of the same size.
+    pub fn add<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        hdr: ImageHandle,
+        extent: vk::Extent2D,
+        exposure: f32,
+    ) -> ImageHandle {
+        let out = g.create_image(
+            "display",
+            GraphImageDesc::d2(DISPLAY_FORMAT, extent.width, extent.height),
+        );
+        let mut p = g.add_pass("tonemap", PassKind::Raster);
+        p.read(hdr, Access::FragmentSampled);
+        let out = p.color(out, Load::DontCare);
+        let (pipeline, sampler) = (&self.pipeline, &self.sampler);
+        p.record(move |ctx| {
+            let view = ctx.image(hdr)?.view();
+            let cmd = &mut *ctx.cmd;
+            cmd.bind_pipeline(pipeline);
+            cmd.push_descriptors(
+                pipeline,
+                &[(
+                    0,
+                    Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                )],
+            );
+            let params = [exposure, 0.0, 0.0, 0.0];
+            cmd.push_constants(pipeline, bytemuck::cast_slice(&params));
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        out
+    }
+}

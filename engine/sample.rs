@@ -1,0 +1,269 @@
+//! The runner every sample shares: command line, context, frames in flight, the frame graph
+//! (declare, compile, execute), readback of the last frame to PNG, timings, and the exit status
+//! (non-zero when anything failed or the validation layer reported anything).
+#![forbid(unsafe_code)]
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use ash::vk;
+use clap::Parser;
+
+use crate::error::{Error, Result};
+use crate::graph::{GraphResources, GraphState, ImageHandle, RenderGraph};
+use crate::passes::readback::Readback;
+use crate::passes::tonemap::DISPLAY_FORMAT;
+use crate::vk::{Context, ContextDesc, FrameRing, PassTiming};
+
+/// Options every sample accepts.
+#[derive(Debug, Clone, Parser)]
+pub struct SampleArgs {
+    /// Render offscreen only (the default; windowed output is not built into this version).
+    #[arg(long, default_value_t = true)]
+    pub headless: bool,
+    /// Output size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: vk::Extent2D,
+    /// Frames to render; the last one is written to --out.
+    #[arg(long, default_value_t = 3)]
+    pub frames: u32,
+    /// Frames in flight.
+    #[arg(long, default_value_t = 2)]
+    pub frames_in_flight: usize,
+    /// PNG written from the last frame (default: out/<sample>.png).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Enable the Khronos validation layer with synchronization validation (also ENGINE_VALIDATION=1).
+    #[arg(long)]
+    pub validation: bool,
+    /// Device: index or name fragment (also ENGINE_DEVICE).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Print GPU pass timings and frame wall times (min / median after warm-up).
+    #[arg(long)]
+    pub timings: bool,
+    /// Print the compiled plan of the first frame.
+    #[arg(long)]
+    pub plan: bool,
+    /// Write the first frame's plan as Graphviz to this file.
+    #[arg(long)]
+    pub dot: Option<PathBuf>,
+}
+
+fn parse_size(s: &str) -> std::result::Result<vk::Extent2D, String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("`{s}`: bad width"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("`{s}`: bad height"))?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("`{s}`: width and height must be 1..=16384"));
+    }
+    Ok(vk::Extent2D { width: w, height: h })
+}
+
+/// Per-frame facts handed to a sample.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameInfo {
+    /// Frame number from 0.
+    pub number: u64,
+    /// Frame-in-flight slot: index per-slot resources with it.
+    pub slot: usize,
+    /// Animation time in seconds (frame number / 60).
+    pub time: f32,
+    /// Output size.
+    pub extent: vk::Extent2D,
+}
+
+/// A technique's sample: created once, then asked to declare each frame.
+pub trait Sample: Sized {
+    /// Name used for default output paths and logs.
+    const NAME: &'static str;
+
+    /// Creates pipelines and uploads the scene.
+    fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self>;
+
+    /// Host-side updates for the frame (uniforms of `info.slot`); the slot's previous frame is done.
+    fn update(&mut self, info: &FrameInfo) -> Result<()>;
+
+    /// Declares the frame's passes; returns the display image (`DISPLAY_FORMAT`, `info.extent`).
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle>;
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, Default)]
+pub struct RunReport {
+    /// Where the PNG went.
+    pub output: PathBuf,
+    /// GPU timings per frame that reported them (warm-up frames included).
+    pub gpu: Vec<Vec<PassTiming>>,
+    /// Wall time per frame in milliseconds (submission to submission).
+    pub wall_ms: Vec<f64>,
+    /// Plan text of the first frame.
+    pub plan: String,
+    /// Validation errors and warnings.
+    pub validation: (u32, u32),
+}
+
+/// Renders `args.frames` frames of `S` and writes the last one. Validation messages turn into an
+/// [`Error::Validation`].
+pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
+    if !args.headless {
+        return Err(Error::Unsupported(
+            "windowed output is not built into this version; use --headless".into(),
+        ));
+    }
+    if args.frames == 0 {
+        return Err(Error::Invalid("--frames must be at least 1".into()));
+    }
+    let ctx = Context::new(&ContextDesc {
+        app_name: S::NAME.to_string(),
+        validation: args.validation || crate::vk::validation_requested_by_env(),
+        device: args.device.clone(),
+        ..Default::default()
+    })?;
+    let report = render::<S>(&ctx, args);
+    // Drop everything GPU-side before reading the final counts.
+    ctx.wait_idle()?;
+    let mut report = report?;
+    report.validation = (ctx.messages().errors(), ctx.messages().warnings());
+    ctx.messages().check()?;
+    Ok(report)
+}
+
+fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
+    let extent = args.size;
+    let fif = args.frames_in_flight.clamp(1, 4);
+    let mut sample = S::new(ctx, args, fif)?;
+    let mut ring = FrameRing::new(ctx, fif, 64)?;
+    let readbacks = (0..fif)
+        .map(|i| Readback::new(ctx, &format!("readback slot {i}"), DISPLAY_FORMAT, extent))
+        .collect::<Result<Vec<_>>>()?;
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    let mut report = RunReport {
+        output: args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("out/{}.png", S::NAME))),
+        ..Default::default()
+    };
+    let mut last_slot = 0;
+    let mut last_start: Option<Instant> = None;
+    for n in 0..args.frames {
+        let start = Instant::now();
+        if let Some(prev) = last_start {
+            report
+                .wall_ms
+                .push(start.duration_since(prev).as_secs_f64() * 1e3);
+        }
+        last_start = Some(start);
+        let first = n == 0;
+        let ((), _, timings) = ring.record(|frame| {
+            let info = FrameInfo {
+                number: frame.number,
+                slot: frame.slot,
+                time: frame.number as f32 / 60.0,
+                extent,
+            };
+            sample.update(&info)?;
+            let mut g = RenderGraph::new(&mut state);
+            let display = sample.frame(&mut g, &info)?;
+            readbacks[frame.slot].add(&mut g, display);
+            let compiled = g.compile()?;
+            if first {
+                report.plan = compiled.plan().to_text();
+                if args.plan {
+                    print!("{}", report.plan);
+                }
+                if let Some(path) = &args.dot {
+                    std::fs::write(path, compiled.plan().to_dot()).map_err(|e| Error::io(path, e))?;
+                }
+            }
+            last_slot = frame.slot;
+            compiled.execute(frame, &mut resources)
+        })?;
+        if !timings.is_empty() {
+            report.gpu.push(timings);
+        }
+    }
+    let last = ring.finish()?;
+    if !last.is_empty() {
+        report.gpu.push(last);
+    }
+    readbacks[last_slot].save_png(&report.output)?;
+    if args.timings {
+        print_timings(&report);
+    }
+    Ok(report)
+}
+
+/// Minimum and median of a list (NaN-free input), or None when empty.
+pub fn min_median(v: &[f64]) -> Option<(f64, f64)> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    Some((s[0], s[s.len() / 2]))
+}
+
+fn print_timings(r: &RunReport) {
+    // Skip the first frames: llvmpipe compiles shaders on first use.
+    let warm = r.gpu.len().min(3);
+    let frames = &r.gpu[warm..];
+    let mut names: Vec<String> = Vec::new();
+    for f in frames {
+        for t in f {
+            if !names.contains(&t.name) {
+                names.push(t.name.clone());
+            }
+        }
+    }
+    println!(
+        "gpu timings over {} frame(s) after {warm} warm-up (ms, min / median):",
+        frames.len()
+    );
+    for name in &names {
+        let v: Vec<f64> = frames
+            .iter()
+            .flat_map(|f| f.iter().filter(|t| &t.name == name).map(|t| t.ms))
+            .collect();
+        if let Some((min, med)) = min_median(&v) {
+            println!("  {name:<24} {min:8.3} / {med:8.3}");
+        }
+    }
+    let totals: Vec<f64> = frames.iter().map(|f| f.iter().map(|t| t.ms).sum()).collect();
+    if let Some((min, med)) = min_median(&totals) {
+        println!("  {:<24} {min:8.3} / {med:8.3}", "total");
+    }
+    let wall = &r.wall_ms[r.wall_ms.len().min(3)..];
+    if let Some((min, med)) = min_median(wall) {
+        println!(
+            "wall per frame (ms, min / median over {}): {min:.3} / {med:.3}",
+            wall.len()
+        );
+    }
+}
+
+/// `main` of a sample binary: parses arguments, runs, prints errors, maps them to exit codes
+/// (1: error, 2: validation messages).
+pub fn main<S: Sample>() -> ExitCode {
+    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).try_init();
+    let args = SampleArgs::parse();
+    match run::<S>(&args) {
+        Ok(r) => {
+            println!("{}: wrote {}", S::NAME, r.output.display());
+            ExitCode::SUCCESS
+        }
+        Err(e @ Error::Validation { .. }) => {
+            eprintln!("{}: {e}", S::NAME);
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("{}: error: {e}", S::NAME);
+            ExitCode::from(1)
+        }
+    }
+}

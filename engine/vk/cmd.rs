@@ -1,0 +1,387 @@
+//! A command buffer in the recording state, with the commands the engine records.
+//!
+//! A `Cmd` exists only between `vkBeginCommandBuffer` and `vkEndCommandBuffer` (it is created by
+//! the frame ring or `submit_and_wait` and finished by them), so every method records into a
+//! buffer that is recording. Objects passed by reference are alive for the call and, through the
+//! retire list, until the submission completes.
+
+use std::ffi::CString;
+
+use ash::vk;
+
+use super::pipeline::Pipeline;
+use super::resources::{Buffer, Image, Sampler};
+use super::Shared;
+use crate::error::{Result, VkResultExt};
+
+/// One descriptor for [`Cmd::push_descriptors`], bound at the index given with it.
+#[derive(Debug, Clone, Copy)]
+pub enum Descriptor<'a> {
+    /// A uniform buffer range.
+    Uniform(&'a Buffer, u64, u64),
+    /// A storage buffer range.
+    Storage(&'a Buffer, u64, u64),
+    /// A combined image sampler: view, sampler, layout the image is in when sampled.
+    Texture(vk::ImageView, &'a Sampler, vk::ImageLayout),
+    /// A storage image in GENERAL layout.
+    StorageImage(vk::ImageView),
+}
+
+/// A command buffer being recorded.
+pub struct Cmd<'a> {
+    pub(crate) shared: &'a Shared,
+    raw: vk::CommandBuffer,
+}
+
+impl<'a> Cmd<'a> {
+    pub(crate) fn begin(shared: &'a Shared, raw: vk::CommandBuffer) -> Result<Self> {
+        let info = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: `raw` is allocated from a pool of this device and not recording.
+        unsafe { shared.device.begin_command_buffer(raw, &info) }.vk("vkBeginCommandBuffer")?;
+        Ok(Self { shared, raw })
+    }
+
+    pub(crate) fn finish(self) -> Result<()> {
+        // SAFETY: the buffer is recording (invariant of `Cmd`).
+        unsafe { self.shared.device.end_command_buffer(self.raw) }.vk("vkEndCommandBuffer")
+    }
+
+    /// The raw handle, for commands this wrapper does not cover.
+    pub fn raw(&self) -> vk::CommandBuffer {
+        self.raw
+    }
+
+    fn d(&self) -> &ash::Device {
+        &self.shared.device
+    }
+
+    /// Records one `vkCmdPipelineBarrier2` with the given barriers (nothing if all are empty).
+    pub fn pipeline_barrier(
+        &mut self,
+        memory: &[vk::MemoryBarrier2],
+        buffers: &[vk::BufferMemoryBarrier2],
+        images: &[vk::ImageMemoryBarrier2],
+    ) {
+        if memory.is_empty() && buffers.is_empty() && images.is_empty() {
+            return;
+        }
+        let dep = vk::DependencyInfo::default()
+            .memory_barriers(memory)
+            .buffer_memory_barriers(buffers)
+            .image_memory_barriers(images);
+        // SAFETY: recording; the barriers name live objects of this device.
+        unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
+    }
+
+    /// A global memory barrier.
+    pub fn memory_barrier(
+        &mut self,
+        src_stage: vk::PipelineStageFlags2,
+        src_access: vk::AccessFlags2,
+        dst_stage: vk::PipelineStageFlags2,
+        dst_access: vk::AccessFlags2,
+    ) {
+        let b = [vk::MemoryBarrier2::default()
+            .src_stage_mask(src_stage)
+            .src_access_mask(src_access)
+            .dst_stage_mask(dst_stage)
+            .dst_access_mask(dst_access)];
+        self.pipeline_barrier(&b, &[], &[]);
+    }
+
+    /// Begins dynamic rendering.
+    pub fn begin_rendering(&mut self, info: &vk::RenderingInfo) {
+        // SAFETY: recording, outside rendering; attachments are live views.
+        unsafe { self.d().cmd_begin_rendering(self.raw, info) };
+    }
+
+    /// Ends dynamic rendering.
+    pub fn end_rendering(&mut self) {
+        // SAFETY: recording, inside rendering begun by `begin_rendering`.
+        unsafe { self.d().cmd_end_rendering(self.raw) };
+    }
+
+    /// Sets viewport (Vulkan's y-down convention) and scissor to the whole `extent`.
+    pub fn set_viewport_scissor(&mut self, extent: vk::Extent2D) {
+        let vp = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let sc = [vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        }];
+        // SAFETY: recording; pipelines declare viewport and scissor dynamic.
+        unsafe {
+            self.d().cmd_set_viewport(self.raw, 0, &vp);
+            self.d().cmd_set_scissor(self.raw, 0, &sc);
+        }
+    }
+
+    /// Sets the dynamic depth bias (constant factor, clamp, slope factor).
+    pub fn set_depth_bias(&mut self, constant: f32, clamp: f32, slope: f32) {
+        // SAFETY: recording; pipelines that use it declare DEPTH_BIAS dynamic.
+        unsafe { self.d().cmd_set_depth_bias(self.raw, constant, clamp, slope) };
+    }
+
+    /// Binds a pipeline at its bind point.
+    pub fn bind_pipeline(&mut self, p: &Pipeline) {
+        // SAFETY: recording; the pipeline is alive.
+        unsafe { self.d().cmd_bind_pipeline(self.raw, p.bind_point, p.raw) };
+    }
+
+    /// Pushes constants for all the stages of the pipeline's push range.
+    pub fn push_constants(&mut self, p: &Pipeline, bytes: &[u8]) {
+        if bytes.is_empty() {
+            return;
+        }
+        let len = bytes.len().min(p.push_size as usize);
+        // SAFETY: recording; `len` is within the layout's push range.
+        unsafe {
+            self.d()
+                .cmd_push_constants(self.raw, p.layout, p.push_stages, 0, &bytes[..len])
+        };
+    }
+
+    /// Pushes descriptors for set 0 of the pipeline; `(binding, descriptor)` pairs.
+    pub fn push_descriptors(&mut self, p: &Pipeline, descriptors: &[(u32, Descriptor<'_>)]) {
+        let mut buffer_infos = Vec::with_capacity(descriptors.len());
+        let mut image_infos = Vec::with_capacity(descriptors.len());
+        for (_, d) in descriptors {
+            match *d {
+                Descriptor::Uniform(b, o, r) | Descriptor::Storage(b, o, r) => buffer_infos.push(
+                    vk::DescriptorBufferInfo::default()
+                        .buffer(b.raw())
+                        .offset(o)
+                        .range(r),
+                ),
+                Descriptor::Texture(v, s, l) => image_infos.push(
+                    vk::DescriptorImageInfo::default()
+                        .image_view(v)
+                        .sampler(s.raw())
+                        .image_layout(l),
+                ),
+                Descriptor::StorageImage(v) => image_infos.push(
+                    vk::DescriptorImageInfo::default()
+                        .image_view(v)
+                        .image_layout(vk::ImageLayout::GENERAL),
+                ),
+            }
+        }
+        let (mut bi, mut ii) = (0, 0);
+        let writes: Vec<vk::WriteDescriptorSet> = descriptors
+            .iter()
+            .map(|(binding, d)| {
+                let w = vk::WriteDescriptorSet::default().dst_binding(*binding);
+                match d {
+                    Descriptor::Uniform(..) | Descriptor::Storage(..) => {
+                        let ty = if matches!(d, Descriptor::Uniform(..)) {
+                            vk::DescriptorType::UNIFORM_BUFFER
+                        } else {
+                            vk::DescriptorType::STORAGE_BUFFER
+                        };
+                        bi += 1;
+                        w.descriptor_type(ty)
+                            .buffer_info(std::slice::from_ref(&buffer_infos[bi - 1]))
+                    }
+                    Descriptor::Texture(..) | Descriptor::StorageImage(..) => {
+                        let ty = if matches!(d, Descriptor::Texture(..)) {
+                            vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+                        } else {
+                            vk::DescriptorType::STORAGE_IMAGE
+                        };
+                        ii += 1;
+                        w.descriptor_type(ty)
+                            .image_info(std::slice::from_ref(&image_infos[ii - 1]))
+                    }
+                }
+            })
+            .collect();
+        // SAFETY: recording; the pipeline layout's set 0 is a push-descriptor layout; the info
+        // arrays outlive the call.
+        unsafe {
+            self.shared
+                .push
+                .cmd_push_descriptor_set(self.raw, p.bind_point, p.layout, 0, &writes)
+        };
+    }
+
+    /// Binds one vertex buffer at binding 0.
+    pub fn bind_vertex_buffer(&mut self, b: &Buffer, offset: u64) {
+        // SAFETY: recording; the buffer is alive.
+        unsafe {
+            self.d()
+                .cmd_bind_vertex_buffers(self.raw, 0, &[b.raw()], &[offset])
+        };
+    }
+
+    /// Binds a 32-bit index buffer.
+    pub fn bind_index_buffer_u32(&mut self, b: &Buffer, offset: u64) {
+        // SAFETY: recording; the buffer is alive.
+        unsafe {
+            self.d()
+                .cmd_bind_index_buffer(self.raw, b.raw(), offset, vk::IndexType::UINT32)
+        };
+    }
+
+    /// Non-indexed draw.
+    pub fn draw(&mut self, vertices: u32, instances: u32, first_vertex: u32, first_instance: u32) {
+        // SAFETY: recording inside rendering with a graphics pipeline bound.
+        unsafe {
+            self.d()
+                .cmd_draw(self.raw, vertices, instances, first_vertex, first_instance)
+        };
+    }
+
+    /// Indexed draw.
+    pub fn draw_indexed(
+        &mut self,
+        indices: u32,
+        instances: u32,
+        first_index: u32,
+        vertex_offset: i32,
+        first_instance: u32,
+    ) {
+        // SAFETY: recording inside rendering with a graphics pipeline and index buffer bound.
+        unsafe {
+            self.d().cmd_draw_indexed(
+                self.raw,
+                indices,
+                instances,
+                first_index,
+                vertex_offset,
+                first_instance,
+            )
+        };
+    }
+
+    /// Compute dispatch.
+    pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
+        // SAFETY: recording outside rendering with a compute pipeline bound.
+        unsafe { self.d().cmd_dispatch(self.raw, x, y, z) };
+    }
+
+    /// Copies `size` bytes from the start of `src` to the start of `dst`.
+    pub fn copy_buffer(&mut self, src: &Buffer, dst: &Buffer, size: u64) {
+        let region = [vk::BufferCopy::default().size(size)];
+        // SAFETY: recording; both buffers are alive and at least `size` bytes.
+        unsafe { self.d().cmd_copy_buffer(self.raw, src.raw(), dst.raw(), &region) };
+    }
+
+    /// Copies mip 0, layer `layer` of an image in TRANSFER_SRC_OPTIMAL into a tightly packed buffer.
+    pub fn copy_image_to_buffer(
+        &mut self,
+        image: vk::Image,
+        format: vk::Format,
+        extent: vk::Extent2D,
+        layer: u32,
+        dst: &Buffer,
+    ) {
+        let region = [vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: super::sync::aspect_of(format),
+                mip_level: 0,
+                base_array_layer: layer,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })];
+        // SAFETY: recording; the image is in TRANSFER_SRC_OPTIMAL (the caller's barrier) and the
+        // buffer is large enough (checked by the readback helpers).
+        unsafe {
+            self.d().cmd_copy_image_to_buffer(
+                self.raw,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst.raw(),
+                &region,
+            )
+        };
+    }
+
+    /// Copies a tightly packed buffer into mip 0, layer `layer` of an image in TRANSFER_DST_OPTIMAL.
+    pub fn copy_buffer_to_image(&mut self, src: &Buffer, image: &Image, layer: u32) {
+        let e = image.extent();
+        let region = [vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: super::sync::aspect_of(image.format()),
+                mip_level: 0,
+                base_array_layer: layer,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: e.width,
+                height: e.height,
+                depth: 1,
+            })];
+        // SAFETY: recording; the image is in TRANSFER_DST_OPTIMAL (the caller's barrier).
+        unsafe {
+            self.d().cmd_copy_buffer_to_image(
+                self.raw,
+                src.raw(),
+                image.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+            )
+        };
+    }
+
+    /// Clears all of a colour image in TRANSFER_DST_OPTIMAL.
+    pub fn clear_color_image(&mut self, image: vk::Image, value: [f32; 4]) {
+        let range = [vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            base_mip_level: 0,
+            level_count: vk::REMAINING_MIP_LEVELS,
+            base_array_layer: 0,
+            layer_count: vk::REMAINING_ARRAY_LAYERS,
+        }];
+        let color = vk::ClearColorValue { float32: value };
+        // SAFETY: recording outside rendering; the image is in TRANSFER_DST_OPTIMAL.
+        unsafe {
+            self.d().cmd_clear_color_image(
+                self.raw,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &color,
+                &range,
+            )
+        };
+    }
+
+    /// Opens a debug-utils label (no-op without debug utils).
+    pub fn begin_label(&mut self, name: &str) {
+        let Some(debug) = &self.shared.debug else { return };
+        let Ok(name) = CString::new(name) else { return };
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // SAFETY: recording; labels are balanced by `end_label` (the graph pairs them).
+        unsafe { debug.cmd_begin_debug_utils_label(self.raw, &label) };
+    }
+
+    /// Closes the innermost debug-utils label.
+    pub fn end_label(&mut self) {
+        let Some(debug) = &self.shared.debug else { return };
+        // SAFETY: recording; paired with `begin_label`.
+        unsafe { debug.cmd_end_debug_utils_label(self.raw) };
+    }
+
+    /// Writes a timestamp after all prior commands complete.
+    pub(crate) fn write_timestamp(&mut self, pool: vk::QueryPool, query: u32) {
+        // SAFETY: recording; the query index is within the pool and was reset this frame.
+        unsafe {
+            self.d()
+                .cmd_write_timestamp2(self.raw, vk::PipelineStageFlags2::ALL_COMMANDS, pool, query)
+        };
+    }
+
+    pub(crate) fn reset_queries(&mut self, pool: vk::QueryPool, count: u32) {
+        // SAFETY: recording outside rendering; the range lies within the pool.
+        unsafe { self.d().cmd_reset_query_pool(self.raw, pool, 0, count) };
+    }
+}

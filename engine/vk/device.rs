@@ -1,0 +1,283 @@
+//! Physical-device selection and logical-device creation.
+//!
+//! Selection order: an explicit request (`--device` or `ENGINE_DEVICE`: an index or a
+//! case-insensitive name fragment); else, when `VK_DRIVER_FILES`/`VK_ICD_FILENAMES` name lavapipe,
+//! the CPU device; else discrete, integrated, virtual, CPU. Every candidate is checked for the
+//! baseline (Vulkan 1.3 with dynamic rendering, synchronization2, timeline semaphores, and
+//! `VK_KHR_push_descriptor`); what a device lacks is reported by name in [`Error::Unsupported`].
+
+use std::ffi::CStr;
+
+use ash::vk;
+
+use crate::error::{Error, Result, VkResultExt};
+
+/// Optional features the engine turns on when the device has them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct OptionalFeatures {
+    /// `samplerAnisotropy`.
+    pub sampler_anisotropy: bool,
+    /// `depthClamp`.
+    pub depth_clamp: bool,
+    /// `depthBiasClamp`.
+    pub depth_bias_clamp: bool,
+    /// `imageCubeArray`.
+    pub image_cube_array: bool,
+    /// `geometryShader`.
+    pub geometry_shader: bool,
+    /// `multiview` (Vulkan 1.1).
+    pub multiview: bool,
+    /// `shaderOutputLayer` (`gl_Layer` from the vertex shader, Vulkan 1.2).
+    pub shader_output_layer: bool,
+    /// `fillModeNonSolid` (wireframe debug views).
+    pub fill_mode_non_solid: bool,
+}
+
+/// What was chosen, for logs and reports.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    /// `VkPhysicalDeviceProperties::deviceName`.
+    pub name: String,
+    /// Device type.
+    pub device_type: vk::PhysicalDeviceType,
+    /// Vendor and device IDs.
+    pub vendor_id: u32,
+    /// Device ID.
+    pub device_id: u32,
+    /// Pipeline cache UUID (keys the on-disk pipeline cache).
+    pub pipeline_cache_uuid: [u8; 16],
+    /// `apiVersion`.
+    pub api_version: u32,
+    /// Driver version string (`driverInfo`).
+    pub driver: String,
+    /// Device limits.
+    pub limits: vk::PhysicalDeviceLimits,
+    /// Optional features that are enabled.
+    pub features: OptionalFeatures,
+    /// Queue family used for everything.
+    pub queue_family: u32,
+    /// `timestampValidBits` of that family (0: no timestamps).
+    pub timestamp_valid_bits: u32,
+}
+
+impl DeviceInfo {
+    /// Whether this is Mesa's CPU driver.
+    pub fn is_lavapipe(&self) -> bool {
+        self.device_type == vk::PhysicalDeviceType::CPU || self.name.contains("llvmpipe")
+    }
+}
+
+pub(crate) struct Selected {
+    pub physical: vk::PhysicalDevice,
+    pub info: DeviceInfo,
+}
+
+fn type_rank(t: vk::PhysicalDeviceType, prefer_cpu: bool) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::CPU if prefer_cpu => 0,
+        vk::PhysicalDeviceType::DISCRETE_GPU => 1,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 2,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 3,
+        vk::PhysicalDeviceType::CPU => 4,
+        _ => 5,
+    }
+}
+
+/// Checks the baseline on one device. `Err` lists what is missing.
+fn check(instance: &ash::Instance, pd: vk::PhysicalDevice) -> std::result::Result<Selected, String> {
+    // SAFETY: `pd` was enumerated from this instance; these are plain queries.
+    let props = unsafe { instance.get_physical_device_properties(pd) };
+    let name = props
+        .device_name_as_c_str()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut missing = Vec::new();
+    if props.api_version < vk::API_VERSION_1_3 {
+        missing.push(format!(
+            "Vulkan 1.3 (device is {}.{})",
+            vk::api_version_major(props.api_version),
+            vk::api_version_minor(props.api_version)
+        ));
+    }
+    // SAFETY: as above.
+    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    let has_ext = |n: &CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(n));
+    if !has_ext(ash::khr::push_descriptor::NAME) {
+        missing.push("VK_KHR_push_descriptor".into());
+    }
+    let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut f11)
+        .push_next(&mut f12)
+        .push_next(&mut f13);
+    if props.api_version >= vk::API_VERSION_1_3 {
+        // SAFETY: the chain holds structs the 1.3 device knows; all live across the call.
+        unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    }
+    let base = f2.features;
+    if f13.dynamic_rendering == 0 {
+        missing.push("dynamicRendering".into());
+    }
+    if f13.synchronization2 == 0 {
+        missing.push("synchronization2".into());
+    }
+    if f12.timeline_semaphore == 0 {
+        missing.push("timelineSemaphore".into());
+    }
+    // SAFETY: plain query.
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    let family = families.iter().position(|f| {
+        f.queue_flags
+            .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+    });
+    if family.is_none() {
+        missing.push("a queue family with graphics and compute".into());
+    }
+    if !missing.is_empty() {
+        return Err(format!("{name}: missing {}", missing.join(", ")));
+    }
+    let family = family.unwrap_or(0);
+    let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
+    let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
+    // SAFETY: driver properties are core in 1.2; the chain lives across the call.
+    unsafe { instance.get_physical_device_properties2(pd, &mut p2) };
+    let driver = driver_props
+        .driver_info_as_c_str()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let features = OptionalFeatures {
+        sampler_anisotropy: base.sampler_anisotropy != 0,
+        depth_clamp: base.depth_clamp != 0,
+        depth_bias_clamp: base.depth_bias_clamp != 0,
+        image_cube_array: base.image_cube_array != 0,
+        geometry_shader: base.geometry_shader != 0,
+        multiview: f11.multiview != 0,
+        shader_output_layer: f12.shader_output_layer != 0,
+        fill_mode_non_solid: base.fill_mode_non_solid != 0,
+    };
+    Ok(Selected {
+        physical: pd,
+        info: DeviceInfo {
+            name,
+            device_type: props.device_type,
+            vendor_id: props.vendor_id,
+            device_id: props.device_id,
+            pipeline_cache_uuid: props.pipeline_cache_uuid,
+            api_version: props.api_version,
+            driver,
+            limits: props.limits,
+            features,
+            queue_family: family as u32,
+            timestamp_valid_bits: families[family].timestamp_valid_bits,
+        },
+    })
+}
+
+/// Picks a physical device as described in the module docs.
+pub(crate) fn select(instance: &ash::Instance, request: Option<&str>) -> Result<Selected> {
+    // SAFETY: plain query on a live instance.
+    let devices = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    if devices.is_empty() {
+        return Err(Error::Unsupported(
+            "no Vulkan device found (for a CPU device: apt-get install mesa-vulkan-drivers)".into(),
+        ));
+    }
+    let env_request = std::env::var("ENGINE_DEVICE").ok().filter(|s| !s.is_empty());
+    let request = request.map(str::to_string).or(env_request);
+    let driver_files = std::env::var("VK_DRIVER_FILES")
+        .or_else(|_| std::env::var("VK_ICD_FILENAMES"))
+        .unwrap_or_default();
+    let prefer_cpu = driver_files.contains("lvp");
+
+    let mut candidates = Vec::new();
+    let mut rejected = Vec::new();
+    for (i, &pd) in devices.iter().enumerate() {
+        match check(instance, pd) {
+            Ok(s) => candidates.push((i, s)),
+            Err(why) => rejected.push(why),
+        }
+    }
+    if let Some(req) = request {
+        let lower = req.to_lowercase();
+        let by_index = req.parse::<usize>().ok();
+        // SAFETY: plain query.
+        let names: Vec<String> = devices
+            .iter()
+            .map(|&pd| {
+                let p = unsafe { instance.get_physical_device_properties(pd) };
+                p.device_name_as_c_str()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let hit = devices.iter().enumerate().position(|(i, _)| {
+            by_index == Some(i) || (by_index.is_none() && names[i].to_lowercase().contains(&lower))
+        });
+        let Some(hit) = hit else {
+            return Err(Error::Unsupported(format!(
+                "no device matches `{req}`; devices: {}",
+                names
+                    .iter()
+                    .enumerate()
+                    .map(|(i, n)| format!("{i}: {n}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        };
+        return match candidates.into_iter().find(|(i, _)| *i == hit) {
+            Some((_, s)) => Ok(s),
+            None => Err(Error::Unsupported(
+                check(instance, devices[hit]).err().unwrap_or_default(),
+            )),
+        };
+    }
+    candidates.sort_by_key(|(i, s)| (type_rank(s.info.device_type, prefer_cpu), *i));
+    match candidates.into_iter().next() {
+        Some((_, s)) => Ok(s),
+        None => Err(Error::Unsupported(format!(
+            "no device meets the baseline: {}",
+            rejected.join("; ")
+        ))),
+    }
+}
+
+/// Creates the logical device with the baseline and every available optional feature.
+pub(crate) fn create_device(instance: &ash::Instance, sel: &Selected) -> Result<(ash::Device, vk::Queue)> {
+    let f = sel.info.features;
+    let priorities = [1.0f32];
+    let queue_info = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(sel.info.queue_family)
+        .queue_priorities(&priorities)];
+    let base = vk::PhysicalDeviceFeatures::default()
+        .sampler_anisotropy(f.sampler_anisotropy)
+        .depth_clamp(f.depth_clamp)
+        .depth_bias_clamp(f.depth_bias_clamp)
+        .image_cube_array(f.image_cube_array)
+        .geometry_shader(f.geometry_shader)
+        .fill_mode_non_solid(f.fill_mode_non_solid);
+    let mut f11 = vk::PhysicalDeviceVulkan11Features::default().multiview(f.multiview);
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
+        .timeline_semaphore(true)
+        .shader_output_layer(f.shader_output_layer);
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true)
+        .maintenance4(true);
+    // maintenance4 is required by Vulkan 1.3, so it is always present.
+    let exts = [ash::khr::push_descriptor::NAME.as_ptr()];
+    let info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queue_info)
+        .enabled_extension_names(&exts)
+        .enabled_features(&base)
+        .push_next(&mut f11)
+        .push_next(&mut f12)
+        .push_next(&mut f13);
+    // SAFETY: the selected device supports every enabled feature (checked in `check`); all
+    // pointers refer to locals alive across the call.
+    let device = unsafe { instance.create_device(sel.physical, &info, None) }.vk("vkCreateDevice")?;
+    // SAFETY: one queue was requested from this family.
+    let queue = unsafe { device.get_device_queue(sel.info.queue_family, 0) };
+    Ok((device, queue))
+}

@@ -1,0 +1,444 @@
+//! Graphics pipelines for dynamic rendering and compute pipelines, each with its own layout:
+//! set 0 is a push-descriptor set, plus one push-constant range. Created through the context's
+//! pipeline cache, which is loaded from and saved to disk.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::DeviceInfo;
+use super::{Retired, Shared};
+use crate::error::{Error, Result, VkResultExt};
+use crate::shaders::ShaderModule;
+
+/// Kind of a descriptor binding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BindingKind {
+    /// Uniform buffer.
+    UniformBuffer,
+    /// Storage buffer.
+    StorageBuffer,
+    /// Combined image sampler.
+    Texture,
+    /// Storage image.
+    StorageImage,
+}
+
+/// One binding of set 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Binding {
+    /// Binding index.
+    pub binding: u32,
+    /// Kind.
+    pub kind: BindingKind,
+    /// Stages that see it.
+    pub stages: vk::ShaderStageFlags,
+}
+
+/// One vertex attribute of binding 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VertexAttribute {
+    /// Shader location.
+    pub location: u32,
+    /// Format.
+    pub format: vk::Format,
+    /// Byte offset in the vertex.
+    pub offset: u32,
+}
+
+/// Blend state of one colour attachment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blend {
+    /// Overwrite.
+    Off,
+    /// Premultiplied-style `src * a + dst * (1 - a)`.
+    Alpha,
+    /// `dst + src * constant` (weights via blend constants).
+    AddConstant,
+}
+
+/// Description of a graphics pipeline.
+#[derive(Debug, Clone)]
+pub struct GraphicsPipelineDesc<'a> {
+    /// Debug name.
+    pub name: &'a str,
+    /// Vertex shader.
+    pub vertex: &'a ShaderModule,
+    /// Fragment shader (None: depth only).
+    pub fragment: Option<&'a ShaderModule>,
+    /// Vertex stride of binding 0 (0: no vertex input).
+    pub vertex_stride: u32,
+    /// Attributes of binding 0.
+    pub attributes: &'a [VertexAttribute],
+    /// Colour attachment formats.
+    pub color_formats: &'a [vk::Format],
+    /// Blend per colour attachment (missing entries: off).
+    pub blend: &'a [Blend],
+    /// Depth attachment format, if any.
+    pub depth_format: Option<vk::Format>,
+    /// Depth test.
+    pub depth_test: bool,
+    /// Depth write.
+    pub depth_write: bool,
+    /// Depth compare op.
+    pub depth_compare: vk::CompareOp,
+    /// Depth bias set per draw with `Cmd::set_depth_bias`.
+    pub dynamic_depth_bias: bool,
+    /// Depth clamp (when the device has it).
+    pub depth_clamp: bool,
+    /// Cull mode.
+    pub cull: vk::CullModeFlags,
+    /// Which winding is front-facing.
+    pub front_face: vk::FrontFace,
+    /// Multiview mask (0: off).
+    pub view_mask: u32,
+    /// Push-constant bytes (≤ 128 is portable).
+    pub push_constant_size: u32,
+    /// Set-0 bindings (push descriptors).
+    pub bindings: &'a [Binding],
+}
+
+impl<'a> GraphicsPipelineDesc<'a> {
+    /// Defaults: depth test less, depth write, back-face culling, CCW front faces, no blending.
+    pub fn new(name: &'a str, vertex: &'a ShaderModule, fragment: Option<&'a ShaderModule>) -> Self {
+        Self {
+            name,
+            vertex,
+            fragment,
+            vertex_stride: 0,
+            attributes: &[],
+            color_formats: &[],
+            blend: &[],
+            depth_format: None,
+            depth_test: true,
+            depth_write: true,
+            depth_compare: vk::CompareOp::LESS,
+            dynamic_depth_bias: false,
+            depth_clamp: false,
+            cull: vk::CullModeFlags::BACK,
+            front_face: vk::FrontFace::COUNTER_CLOCKWISE,
+            view_mask: 0,
+            push_constant_size: 0,
+            bindings: &[],
+        }
+    }
+}
+
+/// Description of a compute pipeline.
+#[derive(Debug, Clone)]
+pub struct ComputePipelineDesc<'a> {
+    /// Debug name.
+    pub name: &'a str,
+    /// Compute shader.
+    pub shader: &'a ShaderModule,
+    /// Push-constant bytes.
+    pub push_constant_size: u32,
+    /// Set-0 bindings.
+    pub bindings: &'a [Binding],
+}
+
+/// A pipeline with its layout and push-descriptor set layout.
+pub struct Pipeline {
+    shared: Arc<Shared>,
+    pub(crate) raw: vk::Pipeline,
+    pub(crate) layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    pub(crate) bind_point: vk::PipelineBindPoint,
+    pub(crate) push_size: u32,
+    pub(crate) push_stages: vk::ShaderStageFlags,
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        self.shared
+            .retire(Retired::Pipeline(self.raw, self.layout, self.set_layout));
+    }
+}
+
+/// Header check for on-disk pipeline cache data (the fields of `VkPipelineCacheHeaderVersionOne`).
+pub fn cache_header_matches(data: &[u8], info: &DeviceInfo) -> bool {
+    if data.len() < 32 {
+        return false;
+    }
+    let u32_at = |o: usize| u32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]]);
+    u32_at(0) as usize <= data.len()
+        && u32_at(4) == vk::PipelineCacheHeaderVersion::ONE.as_raw() as u32
+        && u32_at(8) == info.vendor_id
+        && u32_at(12) == info.device_id
+        && data[16..32] == info.pipeline_cache_uuid
+}
+
+impl Shared {
+    fn module(&self, m: &ShaderModule) -> Result<vk::ShaderModule> {
+        let code = ash::util::read_spv(&mut std::io::Cursor::new(m.spirv))
+            .map_err(|e| Error::Invalid(format!("shader {}: bad SPIR-V: {e}", m.name)))?;
+        let info = vk::ShaderModuleCreateInfo::default().code(&code);
+        // SAFETY: the code is SPIR-V produced by the build (read_spv checked size and magic).
+        let raw = unsafe { self.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+        self.name(raw, m.name);
+        Ok(raw)
+    }
+
+    fn layout(
+        &self,
+        name: &str,
+        bindings: &[Binding],
+        push: u32,
+        push_stages: vk::ShaderStageFlags,
+    ) -> Result<(vk::DescriptorSetLayout, vk::PipelineLayout)> {
+        if push > self.info.limits.max_push_constants_size {
+            return Err(Error::Unsupported(format!(
+                "pipeline `{name}`: {push} push-constant bytes, device allows {}",
+                self.info.limits.max_push_constants_size
+            )));
+        }
+        let b: Vec<_> = bindings
+            .iter()
+            .map(|b| {
+                let ty = match b.kind {
+                    BindingKind::UniformBuffer => vk::DescriptorType::UNIFORM_BUFFER,
+                    BindingKind::StorageBuffer => vk::DescriptorType::STORAGE_BUFFER,
+                    BindingKind::Texture => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+                };
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(ty)
+                    .descriptor_count(1)
+                    .stage_flags(b.stages)
+            })
+            .collect();
+        let set_info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(&b);
+        // SAFETY: valid create info; VK_KHR_push_descriptor is enabled.
+        let set = unsafe { self.device.create_descriptor_set_layout(&set_info, None) }
+            .vk("vkCreateDescriptorSetLayout")?;
+        self.name(set, &format!("{name} set 0"));
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(push_stages)
+            .offset(0)
+            .size(push)];
+        let sets = [set];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&sets)
+            .push_constant_ranges(if push > 0 { &ranges } else { &[] });
+        // SAFETY: valid create info.
+        match unsafe { self.device.create_pipeline_layout(&info, None) } {
+            Ok(l) => {
+                self.name(l, &format!("{name} layout"));
+                Ok((set, l))
+            }
+            Err(e) => {
+                // SAFETY: just created, unused.
+                unsafe { self.device.destroy_descriptor_set_layout(set, None) };
+                Err(Error::vk("vkCreatePipelineLayout", e))
+            }
+        }
+    }
+}
+
+impl super::Context {
+    /// Creates a graphics pipeline for dynamic rendering. Viewport and scissor are dynamic.
+    pub fn create_graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> Result<Pipeline> {
+        let s = &self.shared;
+        let push_stages = vk::ShaderStageFlags::VERTEX
+            | if d.fragment.is_some() {
+                vk::ShaderStageFlags::FRAGMENT
+            } else {
+                vk::ShaderStageFlags::empty()
+            };
+        let (set_layout, layout) = s.layout(d.name, d.bindings, d.push_constant_size, push_stages)?;
+        let retire_layout =
+            |s: &Shared| s.retire(Retired::Pipeline(vk::Pipeline::null(), layout, set_layout));
+        let vs = match s.module(d.vertex) {
+            Ok(m) => m,
+            Err(e) => {
+                retire_layout(s);
+                return Err(e);
+            }
+        };
+        let fs = match d.fragment.map(|f| s.module(f)).transpose() {
+            Ok(m) => m,
+            Err(e) => {
+                // SAFETY: unused module.
+                unsafe { s.device.destroy_shader_module(vs, None) };
+                retire_layout(s);
+                return Err(e);
+            }
+        };
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vs)
+            .name(c"main")];
+        if let Some(fs) = fs {
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::FRAGMENT)
+                    .module(fs)
+                    .name(c"main"),
+            );
+        }
+        let vb = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: d.vertex_stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attrs: Vec<_> = d
+            .attributes
+            .iter()
+            .map(|a| vk::VertexInputAttributeDescription {
+                location: a.location,
+                binding: 0,
+                format: a.format,
+                offset: a.offset,
+            })
+            .collect();
+        let vertex_input = if d.vertex_stride > 0 {
+            vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&vb)
+                .vertex_attribute_descriptions(&attrs)
+        } else {
+            vk::PipelineVertexInputStateCreateInfo::default()
+        };
+        let ia = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let vp = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(d.cull)
+            .front_face(d.front_face)
+            .depth_clamp_enable(d.depth_clamp && s.info.features.depth_clamp)
+            .depth_bias_enable(d.dynamic_depth_bias)
+            .line_width(1.0);
+        let ms = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let ds = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(d.depth_test && d.depth_format.is_some())
+            .depth_write_enable(d.depth_write && d.depth_format.is_some())
+            .depth_compare_op(d.depth_compare);
+        let blends: Vec<_> = (0..d.color_formats.len())
+            .map(|i| {
+                let b = vk::PipelineColorBlendAttachmentState::default()
+                    .color_write_mask(vk::ColorComponentFlags::RGBA);
+                match d.blend.get(i).copied().unwrap_or(Blend::Off) {
+                    Blend::Off => b,
+                    Blend::Alpha => b
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                        .alpha_blend_op(vk::BlendOp::ADD),
+                    Blend::AddConstant => b
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::CONSTANT_COLOR)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::CONSTANT_ALPHA)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .alpha_blend_op(vk::BlendOp::ADD),
+                }
+            })
+            .collect();
+        let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
+        let mut dynamic = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        if d.dynamic_depth_bias {
+            dynamic.push(vk::DynamicState::DEPTH_BIAS);
+        }
+        if d.blend.contains(&Blend::AddConstant) {
+            dynamic.push(vk::DynamicState::BLEND_CONSTANTS);
+        }
+        let dyn_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .view_mask(d.view_mask)
+            .color_attachment_formats(d.color_formats)
+            .depth_attachment_format(d.depth_format.unwrap_or(vk::Format::UNDEFINED));
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&ia)
+            .viewport_state(&vp)
+            .rasterization_state(&raster)
+            .multisample_state(&ms)
+            .depth_stencil_state(&ds)
+            .color_blend_state(&cb)
+            .dynamic_state(&dyn_state)
+            .layout(layout)
+            .push_next(&mut rendering);
+        // SAFETY: every pointer refers to locals alive across the call; modules and layout are live.
+        let result = unsafe {
+            s.device
+                .create_graphics_pipelines(s.pipeline_cache, &[info], None)
+        };
+        // SAFETY: modules are no longer needed once the pipeline exists (or failed).
+        unsafe {
+            s.device.destroy_shader_module(vs, None);
+            if let Some(fs) = fs {
+                s.device.destroy_shader_module(fs, None);
+            }
+        }
+        let raw = match result {
+            Ok(p) => p[0],
+            Err((_, e)) => {
+                retire_layout(s);
+                return Err(Error::vk("vkCreateGraphicsPipelines", e));
+            }
+        };
+        s.name(raw, d.name);
+        Ok(Pipeline {
+            shared: s.clone(),
+            raw,
+            layout,
+            set_layout,
+            bind_point: vk::PipelineBindPoint::GRAPHICS,
+            push_size: d.push_constant_size,
+            push_stages,
+        })
+    }
+
+    /// Creates a compute pipeline.
+    pub fn create_compute_pipeline(&self, d: &ComputePipelineDesc) -> Result<Pipeline> {
+        let s = &self.shared;
+        let push_stages = vk::ShaderStageFlags::COMPUTE;
+        let (set_layout, layout) = s.layout(d.name, d.bindings, d.push_constant_size, push_stages)?;
+        let module = match s.module(d.shader) {
+            Ok(m) => m,
+            Err(e) => {
+                s.retire(Retired::Pipeline(vk::Pipeline::null(), layout, set_layout));
+                return Err(e);
+            }
+        };
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout);
+        // SAFETY: valid create info; module and layout are live.
+        let result = unsafe { s.device.create_compute_pipelines(s.pipeline_cache, &[info], None) };
+        // SAFETY: no longer needed.
+        unsafe { s.device.destroy_shader_module(module, None) };
+        let raw = match result {
+            Ok(p) => p[0],
+            Err((_, e)) => {
+                s.retire(Retired::Pipeline(vk::Pipeline::null(), layout, set_layout));
+                return Err(Error::vk("vkCreateComputePipelines", e));
+            }
+        };
+        s.name(raw, d.name);
+        Ok(Pipeline {
+            shared: s.clone(),
+            raw,
+            layout,
+            set_layout,
+            bind_point: vk::PipelineBindPoint::COMPUTE,
+            push_size: d.push_constant_size,
+            push_stages,
+        })
+    }
+}
