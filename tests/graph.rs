@@ -1,1 +1,530 @@
+//! CPU-only render-graph tests: culling, exact barrier plans, errors, history freshness and
+//! transient reuse. `compile()` makes no Vulkan calls, so none of these needs a device.
+#![forbid(unsafe_code)]
 
+use std::rc::Rc;
+
+use ash::vk;
+use engine::graph::{Fresh, GraphImageDesc, GraphState, Load, PassKind, RenderGraph, ResourceOrigin};
+use engine::vk::{Access, Barrier};
+use engine::GraphError;
+
+const COLOR: vk::Format = vk::Format::R8G8B8A8_UNORM;
+const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
+
+fn d2(format: vk::Format) -> GraphImageDesc {
+    GraphImageDesc::d2(format, 64, 32)
+}
+
+#[test]
+fn culled_pass_closure_is_dropped_without_running() {
+    let mut state = GraphState::new();
+    let ran = Rc::new(std::cell::Cell::new(false));
+    let mut g = RenderGraph::new(&mut state);
+    let unused = g.create_image("unused", d2(COLOR));
+    let out = g.create_image("out", d2(COLOR));
+    {
+        let flag = ran.clone();
+        let mut p = g.add_pass("nobody reads me", PassKind::Raster);
+        p.color(unused, Load::Clear([0.0; 4]));
+        p.record(move |_| {
+            flag.set(true);
+            Ok(())
+        });
+    }
+    let out = {
+        let mut p = g.add_pass("kept", PassKind::Raster);
+        let out = p.color(out, Load::Clear([1.0; 4]));
+        p.record(|_| Ok(()));
+        out
+    };
+    g.export(out, Access::TransferSrc);
+    let compiled = g.compile().expect("compiles");
+    let plan = compiled.plan();
+    assert_eq!(plan.culled, vec!["nobody reads me".to_string()]);
+    assert_eq!(plan.passes.len(), 1);
+    assert_eq!(plan.passes[0].name, "kept");
+    assert_eq!(plan.stats.culled_passes, 1);
+    assert_eq!(compiled.recorded_passes(), 1);
+    // The culled closure was dropped by compile (its captured Rc released) and never ran.
+    assert_eq!(Rc::strong_count(&ran), 1);
+    assert!(!ran.get());
+    // The culled pass's image gets no memory.
+    let unused_res = plan.resources.iter().find(|r| r.name == "unused").unwrap();
+    assert!(!unused_res.used);
+    assert_eq!(plan.stats.transient_resources, 1);
+    assert_eq!(plan.stats.unused_resources, 1);
+}
+
+#[test]
+fn culling_follows_reads_transitively() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let a = g.create_image("a", d2(COLOR));
+    let b = g.create_image("b", d2(COLOR));
+    let c = g.create_image("c", d2(COLOR));
+    let a = g
+        .add_pass("make a", PassKind::Raster)
+        .color(a, Load::Clear([0.0; 4]));
+    let b = {
+        let mut p = g.add_pass("a to b", PassKind::Raster);
+        p.read(a, Access::FragmentSampled);
+        p.color(b, Load::Clear([0.0; 4]))
+    };
+    // Overwrites b without reading it: "a to b" and "make a" feed nothing that is kept.
+    let b2 = g
+        .add_pass("clear b", PassKind::Raster)
+        .color(b, Load::Clear([0.5; 4]));
+    let c = {
+        let mut p = g.add_pass("b to c", PassKind::Raster);
+        p.read(b2, Access::FragmentSampled);
+        p.color(c, Load::Clear([0.0; 4]))
+    };
+    g.export(c, Access::TransferSrc);
+    let plan = g.compile().unwrap().plan().clone();
+    let kept: Vec<_> = plan.passes.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(kept, ["clear b", "b to c"]);
+    assert_eq!(plan.culled, ["make a", "a to b"]);
+}
+
+#[test]
+fn depth_write_then_fragment_sampled_read_gives_exactly_one_depth_barrier() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let shadow = g.create_image("shadow map", d2(DEPTH));
+    let lit = g.create_image("lit", d2(COLOR));
+    let shadow = g
+        .add_pass("shadow", PassKind::Raster)
+        .depth(shadow, Load::Clear(1.0));
+    let lit = {
+        let mut p = g.add_pass("lighting", PassKind::Raster);
+        p.read(shadow, Access::FragmentSampled);
+        p.color(lit, Load::Clear([0.0; 4]))
+    };
+    g.export(lit, Access::TransferSrc);
+    let plan = g.compile().unwrap().plan().clone();
+    let shadow_id = plan
+        .resources
+        .iter()
+        .position(|r| r.name == "shadow map")
+        .unwrap() as u32;
+    let b: Vec<_> = plan.passes[1]
+        .barriers
+        .iter()
+        .filter(|b| b.resource == shadow_id)
+        .collect();
+    assert_eq!(b.len(), 1);
+    assert!(b[0].is_image);
+    assert_eq!(
+        b[0].barrier,
+        Barrier {
+            src_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+            src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+            old_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }
+    );
+    // The first use of the shadow map discards: UNDEFINED, nothing to wait for.
+    assert_eq!(
+        plan.passes[0].barriers[0].barrier,
+        Barrier {
+            src_stage: vk::PipelineStageFlags2::NONE,
+            src_access: vk::AccessFlags2::NONE,
+            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            old_layout: vk::ImageLayout::UNDEFINED,
+            new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        }
+    );
+    // The shadow map's usage is derived from its accesses.
+    assert_eq!(
+        plan.resources[shadow_id as usize].image_usage,
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED
+    );
+}
+
+#[test]
+fn color_write_then_transfer_read_barrier() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let img = g.create_image("color", d2(COLOR));
+    let buf = g.create_buffer("copy", 64 * 32 * 4);
+    let img = g
+        .add_pass("draw", PassKind::Raster)
+        .color(img, Load::Clear([0.0; 4]));
+    let buf = {
+        let mut p = g.add_pass("copy", PassKind::Transfer);
+        p.read(img, Access::TransferSrc);
+        p.write_buffer_discard(buf, Access::TransferDst)
+    };
+    g.export_buffer(buf, Access::HostRead);
+    let plan = g.compile().unwrap().plan().clone();
+    let copy = &plan.passes[1];
+    let img_barriers: Vec<_> = copy.barriers.iter().filter(|b| b.is_image).collect();
+    assert_eq!(img_barriers.len(), 1);
+    assert_eq!(
+        img_barriers[0].barrier,
+        Barrier {
+            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            dst_stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+            dst_access: vk::AccessFlags2::TRANSFER_READ,
+            old_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        }
+    );
+    // The transient buffer's first write needs no barrier; the export makes it host-visible.
+    assert!(copy.barriers.iter().all(|b| b.is_image));
+    assert_eq!(plan.final_barriers.len(), 1);
+    assert_eq!(
+        plan.final_barriers[0].barrier,
+        Barrier {
+            src_stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+            src_access: vk::AccessFlags2::TRANSFER_WRITE,
+            dst_stage: vk::PipelineStageFlags2::HOST,
+            dst_access: vk::AccessFlags2::HOST_READ,
+            old_layout: vk::ImageLayout::UNDEFINED,
+            new_layout: vk::ImageLayout::UNDEFINED,
+        }
+    );
+    assert_eq!(plan.stats.barrier_batches, 3);
+}
+
+#[test]
+fn read_after_read_in_the_same_layout_needs_no_second_barrier() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let src = g.create_image("src", d2(COLOR));
+    let (o1, o2) = (g.create_image("o1", d2(COLOR)), g.create_image("o2", d2(COLOR)));
+    let src = g
+        .add_pass("make", PassKind::Raster)
+        .color(src, Load::Clear([0.0; 4]));
+    let mut outs = Vec::new();
+    for (name, o) in [("use 1", o1), ("use 2", o2)] {
+        let mut p = g.add_pass(name, PassKind::Raster);
+        p.read(src, Access::FragmentSampled);
+        outs.push(p.color(o, Load::Clear([0.0; 4])));
+    }
+    for o in outs {
+        g.export(o, Access::TransferSrc);
+    }
+    let plan = g.compile().unwrap().plan().clone();
+    let src_id = 0;
+    let count = |i: usize| {
+        plan.passes[i]
+            .barriers
+            .iter()
+            .filter(|b| b.resource == src_id)
+            .count()
+    };
+    assert_eq!((count(1), count(2)), (1, 0));
+}
+
+#[test]
+fn misuse_is_reported_as_graph_errors() {
+    // Read of a transient nothing wrote.
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let img = g.create_image("never written", d2(COLOR));
+    let out = g.create_image("out", d2(COLOR));
+    let out = {
+        let mut p = g.add_pass("reader", PassKind::Raster);
+        p.read(img, Access::FragmentSampled);
+        p.color(out, Load::Clear([0.0; 4]))
+    };
+    g.export(out, Access::TransferSrc);
+    assert!(
+        matches!(g.compile(), Err(GraphError::ReadOfUnwritten { pass, resource }) if pass == "reader" && resource == "never written")
+    );
+
+    // Stale version: reading v1 after v2 was written.
+    let mut g = RenderGraph::new(&mut state);
+    let img = g.create_image("img", d2(COLOR));
+    let out = g.create_image("out", d2(COLOR));
+    let v1 = g
+        .add_pass("w1", PassKind::Raster)
+        .color(img, Load::Clear([0.0; 4]));
+    let _v2 = g.add_pass("w2", PassKind::Raster).color(v1, Load::Load);
+    let out = {
+        let mut p = g.add_pass("late reader", PassKind::Raster);
+        p.read(v1, Access::FragmentSampled);
+        p.color(out, Load::Clear([0.0; 4]))
+    };
+    g.export(out, Access::TransferSrc);
+    assert!(matches!(
+        g.compile(),
+        Err(GraphError::StaleVersion {
+            used: 1,
+            current: 2,
+            ..
+        })
+    ));
+
+    // Wrong access kind: a write access passed to read().
+    let mut g = RenderGraph::new(&mut state);
+    let img = g.create_image("img", d2(COLOR));
+    let img = g
+        .add_pass("w", PassKind::Raster)
+        .color(img, Load::Clear([0.0; 4]));
+    g.add_pass("bad", PassKind::Compute)
+        .read(img, Access::ComputeStorageWrite);
+    g.export(img, Access::TransferSrc);
+    assert!(matches!(g.compile(), Err(GraphError::WrongAccess { .. })));
+
+    // A colour attachment on a depth image.
+    let mut g = RenderGraph::new(&mut state);
+    let depth = g.create_image("depth", d2(DEPTH));
+    let depth = g
+        .add_pass("bad", PassKind::Raster)
+        .color(depth, Load::Clear([0.0; 4]));
+    g.export(depth, Access::TransferSrc);
+    assert!(matches!(g.compile(), Err(GraphError::WrongAccess { .. })));
+
+    // No roots at all.
+    let mut g = RenderGraph::new(&mut state);
+    let img = g.create_image("img", d2(COLOR));
+    g.add_pass("orphan", PassKind::Raster)
+        .color(img, Load::Clear([0.0; 4]));
+    assert_eq!(g.compile().unwrap_err(), GraphError::NoRoots);
+
+    // Attachments of different sizes.
+    let mut g = RenderGraph::new(&mut state);
+    let a = g.create_image("a", GraphImageDesc::d2(COLOR, 64, 64));
+    let b = g.create_image("b", GraphImageDesc::d2(DEPTH, 32, 32));
+    let a = {
+        let mut p = g.add_pass("mismatch", PassKind::Raster);
+        p.depth(b, Load::Clear(1.0));
+        p.color(a, Load::Clear([0.0; 4]))
+    };
+    g.export(a, Access::TransferSrc);
+    assert!(matches!(g.compile(), Err(GraphError::AttachmentMismatch { .. })));
+}
+
+fn accumulate_frame(state: &mut GraphState, write: bool, width: u32) -> Fresh {
+    let mut g = RenderGraph::new(state);
+    let desc = GraphImageDesc::d2(vk::Format::R32G32B32A32_SFLOAT, width, 16);
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+    let (h, fresh) = g.persistent_image("accum", desc, usage);
+    let out = g.create_image("out", d2(COLOR));
+    if write {
+        let load = if fresh == Fresh::Yes {
+            Load::Clear([0.0; 4])
+        } else {
+            Load::Load
+        };
+        let h = g.add_pass("accumulate", PassKind::Raster).color(h, load);
+        let out = {
+            let mut p = g.add_pass("resolve", PassKind::Raster);
+            p.read(h, Access::FragmentSampled);
+            p.color(out, Load::Clear([0.0; 4]))
+        };
+        g.export(out, Access::TransferSrc);
+    } else {
+        let out = g
+            .add_pass("other", PassKind::Raster)
+            .color(out, Load::Clear([0.0; 4]));
+        g.export(out, Access::TransferSrc);
+    }
+    g.compile().expect("compiles");
+    fresh
+}
+
+#[test]
+fn history_freshness() {
+    let mut state = GraphState::new();
+    assert_eq!(accumulate_frame(&mut state, true, 16), Fresh::Yes, "new");
+    assert_eq!(
+        accumulate_frame(&mut state, true, 16),
+        Fresh::No,
+        "written last frame"
+    );
+    assert_eq!(accumulate_frame(&mut state, true, 16), Fresh::No);
+    assert_eq!(
+        accumulate_frame(&mut state, false, 16),
+        Fresh::No,
+        "declared, still fresh from the frame before"
+    );
+    assert_eq!(
+        accumulate_frame(&mut state, true, 16),
+        Fresh::Yes,
+        "not written last frame"
+    );
+    assert_eq!(accumulate_frame(&mut state, true, 32), Fresh::Yes, "resized");
+    assert_eq!(accumulate_frame(&mut state, true, 32), Fresh::No);
+
+    // A fresh history image is at version 0: loading it is a read of unwritten contents.
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let (h, fresh) = g.persistent_image("hist", d2(COLOR), vk::ImageUsageFlags::COLOR_ATTACHMENT);
+    assert_eq!(fresh, Fresh::Yes);
+    g.add_pass("blend into stale", PassKind::Raster)
+        .color(h, Load::Load);
+    assert!(matches!(g.compile(), Err(GraphError::ReadOfUnwritten { .. })));
+}
+
+#[test]
+fn persistent_write_is_a_root_and_usage_is_checked() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let (h, _) = g.persistent_image("hist", d2(COLOR), vk::ImageUsageFlags::COLOR_ATTACHMENT);
+    g.add_pass("write history", PassKind::Raster)
+        .color(h, Load::Clear([0.0; 4]));
+    let plan = g.compile().expect("a persistent write is a root").plan().clone();
+    assert_eq!(plan.passes.len(), 1);
+    assert!(matches!(
+        plan.resources[0].origin,
+        ResourceOrigin::Persistent { fresh: true, .. }
+    ));
+
+    let mut g = RenderGraph::new(&mut state);
+    let (h, _) = g.persistent_image("hist2", d2(COLOR), vk::ImageUsageFlags::COLOR_ATTACHMENT);
+    let h = g
+        .add_pass("write", PassKind::Raster)
+        .color(h, Load::Clear([0.0; 4]));
+    let out = g.create_image("out", d2(COLOR));
+    let out = {
+        let mut p = g.add_pass("sample it", PassKind::Raster);
+        p.read(h, Access::FragmentSampled);
+        p.color(out, Load::Clear([0.0; 4]))
+    };
+    g.export(out, Access::TransferSrc);
+    assert!(
+        matches!(g.compile(), Err(GraphError::WrongAccess { .. })),
+        "SAMPLED was not declared"
+    );
+}
+
+fn chain_frame(state: &mut GraphState, overlap: bool) -> engine::graph::Plan {
+    let mut g = RenderGraph::new(state);
+    let a = g.create_image("a", d2(COLOR));
+    let b = g.create_image("b", d2(COLOR));
+    let out = g.create_image("out", d2(vk::Format::R16G16B16A16_SFLOAT));
+    let a = g.add_pass("a", PassKind::Raster).color(a, Load::Clear([0.0; 4]));
+    let b = {
+        let mut p = g.add_pass("b", PassKind::Raster);
+        if overlap {
+            p.read(a, Access::FragmentSampled);
+        }
+        p.color(b, Load::Clear([0.0; 4]))
+    };
+    let out = {
+        let mut p = g.add_pass("out", PassKind::Raster);
+        p.read(b, Access::FragmentSampled);
+        if !overlap {
+            p.read(a, Access::TransferSrc);
+        }
+        p.color(out, Load::Clear([0.0; 4]))
+    };
+    g.export(out, Access::TransferSrc);
+    g.compile().unwrap().plan().clone()
+}
+
+#[test]
+fn transients_alias_by_description_and_are_reused_across_frames() {
+    // a: passes 0-1, b: passes 1-2 overlap -> two slots (same description, different usage
+    // would differ; here both are sampled colour attachments).
+    let mut state = GraphState::new();
+    let plan = chain_frame(&mut state, true);
+    assert_eq!(plan.stats.transient_resources, 3);
+    assert_eq!(plan.stats.physical_slots, 3);
+    // Next frame: everything comes from the cache.
+    let plan2 = chain_frame(&mut state, true);
+    assert_eq!(plan2.stats.new_slots, 0);
+    assert_eq!(plan2.stats.physical_slots, 3);
+
+    // Disjoint lifetimes with equal description and usage share one slot.
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let t1 = g.create_image("t1", d2(COLOR));
+    let t2 = g.create_image("t2", d2(COLOR));
+    let o1 = g.create_image("o1", d2(vk::Format::R16G16B16A16_SFLOAT));
+    let o2 = g.create_image("o2", d2(vk::Format::R16G16B16A16_SFLOAT));
+    let t1 = g
+        .add_pass("t1", PassKind::Raster)
+        .color(t1, Load::Clear([0.0; 4]));
+    let o1 = {
+        let mut p = g.add_pass("o1", PassKind::Raster);
+        p.read(t1, Access::FragmentSampled);
+        p.color(o1, Load::Clear([0.0; 4]))
+    };
+    let t2 = g
+        .add_pass("t2", PassKind::Raster)
+        .color(t2, Load::Clear([0.0; 4]));
+    let o2 = {
+        let mut p = g.add_pass("o2", PassKind::Raster);
+        p.read(t2, Access::FragmentSampled);
+        p.color(o2, Load::Clear([0.0; 4]))
+    };
+    g.export(o1, Access::TransferSrc);
+    g.export(o2, Access::TransferSrc);
+    let plan = g.compile().unwrap().plan().clone();
+    let slot = |name: &str| match plan.resources.iter().find(|r| r.name == name).unwrap().origin {
+        ResourceOrigin::Transient { slot, .. } => slot,
+        _ => unreachable!(),
+    };
+    assert_eq!(slot("t1"), slot("t2"), "disjoint lifetimes alias");
+    assert_ne!(slot("o1"), slot("o2"), "exports live to the end");
+    // The second user of the shared slot waits for the first one's reads (write after read).
+    let t2_pass = plan.passes.iter().find(|p| p.name == "t2").unwrap();
+    assert_eq!(
+        t2_pass.barriers[0].barrier.src_stage,
+        vk::PipelineStageFlags2::FRAGMENT_SHADER
+    );
+    assert_eq!(t2_pass.barriers[0].barrier.old_layout, vk::ImageLayout::UNDEFINED);
+}
+
+#[test]
+fn plan_text_is_stable_and_dot_lists_every_pass() {
+    let text = |state: &mut GraphState| {
+        let mut g = RenderGraph::new(state);
+        let s = g.create_image("shadow", d2(DEPTH));
+        let c = g.create_image("color", d2(COLOR));
+        let s = g.add_pass("shadow", PassKind::Raster).depth(s, Load::Clear(1.0));
+        let c = {
+            let mut p = g.add_pass("lit", PassKind::Raster);
+            p.read(s, Access::FragmentSampled);
+            p.color(c, Load::Clear([0.0; 4]))
+        };
+        g.export(c, Access::TransferSrc);
+        let compiled = g.compile().unwrap();
+        (compiled.plan().to_text(), compiled.plan().to_dot())
+    };
+    let mut s1 = GraphState::new();
+    let mut s2 = GraphState::new();
+    let (t1, dot) = text(&mut s1);
+    let (t2, _) = text(&mut s2);
+    assert_eq!(t1, t2);
+    assert!(t1.contains("pass 0 \"shadow\" Raster 64x32"), "{t1}");
+    assert!(
+        t1.contains("layout DEPTH_ATTACHMENT_OPTIMAL -> SHADER_READ_ONLY_OPTIMAL"),
+        "{t1}"
+    );
+    assert!(
+        dot.starts_with("digraph") && dot.contains("\"shadow\\nRaster\"") && dot.contains("\"lit\\nRaster\"")
+    );
+}
+
+#[test]
+fn access_table_is_consistent() {
+    for a in Access::ALL {
+        let i = a.info();
+        if a != Access::None && a != Access::Present {
+            assert!(!i.stage.is_empty(), "{a:?} has no stage");
+            assert!(!(i.read | i.write).is_empty(), "{a:?} accesses nothing");
+        }
+        if a.for_image()
+            && !matches!(
+                a,
+                Access::None | Access::HostRead | Access::HostWrite | Access::Present
+            )
+        {
+            assert!(!i.image_usage.is_empty(), "{a:?} needs an image usage");
+            assert_ne!(i.layout, vk::ImageLayout::UNDEFINED, "{a:?} needs a layout");
+        }
+    }
+}

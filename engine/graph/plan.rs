@@ -146,18 +146,27 @@ pub struct Plan {
     pub evicted: Vec<u64>,
 }
 
+/// Flags as `A | B`, or `NONE` when empty (Debug prints nothing for empty flags).
+fn flags<T: std::fmt::Debug + PartialEq + Default>(f: T) -> String {
+    if f == T::default() {
+        "NONE".into()
+    } else {
+        format!("{f:?}")
+    }
+}
+
 fn fmt_barrier(out: &mut String, plan: &Plan, b: &BarrierRecord) {
     let r = &plan.resources[b.resource as usize];
     let x = &b.barrier;
     let _ = write!(
         out,
-        "    barrier {} \"{}\": {:?}/{:?} -> {:?}/{:?}",
+        "    barrier {} \"{}\": {}/{} -> {}/{}",
         if b.is_image { "image" } else { "buffer" },
         r.name,
-        x.src_stage,
-        x.src_access,
-        x.dst_stage,
-        x.dst_access
+        flags(x.src_stage),
+        flags(x.src_access),
+        flags(x.dst_stage),
+        flags(x.dst_access)
     );
     if b.is_image {
         let _ = write!(out, " layout {:?} -> {:?}", x.old_layout, x.new_layout);
