@@ -1,1 +1,326 @@
+//! GPU tests on whatever Vulkan device is present (lavapipe in CI), always with the validation
+//! layer and synchronization validation on; any error or warning from the layer fails the test.
+//! Without a device they skip with a printed reason, unless `ENGINE_REQUIRE_GPU=1`.
+#![forbid(unsafe_code)]
 
+use std::cell::Cell;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ash::vk;
+use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
+use engine::passes::readback::Readback;
+use engine::vk::{Access, Context, ContextDesc, FrameRing};
+
+fn require_gpu() -> bool {
+    std::env::var("ENGINE_REQUIRE_GPU").as_deref() == Ok("1")
+}
+
+/// A validated context, or None (test skipped) when no Vulkan device is available.
+fn context(test: &str) -> Option<Context> {
+    let desc = ContextDesc {
+        app_name: test.to_string(),
+        validation: true,
+        device: None,
+        pipeline_cache_dir: None,
+    };
+    match Context::new(&desc) {
+        Ok(c) => Some(c),
+        Err(e) if !require_gpu() => {
+            eprintln!("SKIPPED {test}: no usable Vulkan device with validation ({e}); set ENGINE_REQUIRE_GPU=1 to fail instead");
+            None
+        }
+        Err(e) => panic!("{test}: ENGINE_REQUIRE_GPU=1 but no device: {e}"),
+    }
+}
+
+fn assert_clean(ctx: &Context) {
+    let m = ctx.messages();
+    assert_eq!(
+        (m.errors(), m.warnings()),
+        (0, 0),
+        "validation messages: {:#?}",
+        m.texts()
+    );
+}
+
+const SIZE: vk::Extent2D = vk::Extent2D { width: 8, height: 8 };
+
+/// Clears an image through the graph and reads it back: exact bytes, no validation message.
+#[test]
+fn clear_then_readback_is_exact() {
+    let Some(ctx) = context("clear_then_readback_is_exact") else {
+        return;
+    };
+    let readback = Readback::new(&ctx, "readback", vk::Format::R8G8B8A8_UNORM, SIZE).unwrap();
+    let mut ring = FrameRing::new(&ctx, 2, 8).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(&ctx);
+    let culled_ran = Cell::new(false);
+    // Values k/255 are exactly representable in UNORM8.
+    let value = [51.0 / 255.0, 102.0 / 255.0, 1.0, 0.0];
+    for _ in 0..3 {
+        ring.record(|frame| {
+            let mut g = RenderGraph::new(&mut state);
+            let img = g.create_image("cleared", GraphImageDesc::d2(vk::Format::R8G8B8A8_UNORM, 8, 8));
+            let unused = g.create_image("unused", GraphImageDesc::d2(vk::Format::R8G8B8A8_UNORM, 8, 8));
+            {
+                let mut p = g.add_pass("culled", PassKind::Transfer);
+                p.write_discard(unused, Access::TransferDst);
+                p.record(|_| {
+                    culled_ran.set(true);
+                    Ok(())
+                });
+            }
+            let img = {
+                let mut p = g.add_pass("clear", PassKind::Transfer);
+                let out = p.write_discard(img, Access::TransferDst);
+                p.record(move |ctx| {
+                    let raw = ctx.image(img)?.raw();
+                    ctx.cmd.clear_color_image(raw, value);
+                    Ok(())
+                });
+                out
+            };
+            readback.add(&mut g, img);
+            let compiled = g.compile()?;
+            assert_eq!(compiled.plan().culled, ["culled"]);
+            compiled.execute(frame, &mut resources)
+        })
+        .unwrap();
+    }
+    ring.finish().unwrap();
+    assert!(!culled_ran.get(), "a culled pass's closure ran");
+    let bytes = readback.bytes().unwrap();
+    assert_eq!(bytes.len(), 8 * 8 * 4);
+    for px in bytes.chunks_exact(4) {
+        assert_eq!(px, [51, 102, 255, 0]);
+    }
+    // Only the kept pass's image was allocated.
+    assert_eq!(resources.len(), 1);
+    drop(resources);
+    ctx.wait_idle().unwrap();
+    assert_clean(&ctx);
+}
+
+/// The negative control: the same frame as a colour write followed by a copy, once as planned
+/// (clean) and once with the copy's image barrier removed, which synchronization validation must
+/// report as a hazard. Proves the harness catches a missing barrier.
+#[test]
+fn removing_a_barrier_is_caught_by_sync_validation() {
+    for remove in [false, true] {
+        let Some(ctx) = context("removing_a_barrier_is_caught_by_sync_validation") else {
+            return;
+        };
+        let pipeline = engine::passes::tonemap::TonemapPass::new(&ctx).unwrap();
+        let readback =
+            Readback::new(&ctx, "readback", engine::passes::tonemap::DISPLAY_FORMAT, SIZE).unwrap();
+        let mut ring = FrameRing::new(&ctx, 1, 8).unwrap();
+        let mut state = GraphState::new();
+        let mut resources = GraphResources::new(&ctx);
+        ring.record(|frame| {
+            let mut g = RenderGraph::new(&mut state);
+            let hdr = g.create_image("hdr", GraphImageDesc::d2(vk::Format::R16G16B16A16_SFLOAT, 8, 8));
+            let hdr = {
+                let mut p = g.add_pass("clear hdr", PassKind::Raster);
+                let h = p.color(hdr, Load::Clear([0.25, 0.5, 1.0, 1.0]));
+                p.record(|_| Ok(()));
+                h
+            };
+            let display = pipeline.add(&mut g, hdr, SIZE, 1.0);
+            readback.add(&mut g, display);
+            let mut compiled = g.compile()?;
+            if remove {
+                let copy = compiled
+                    .plan_mut()
+                    .passes
+                    .iter_mut()
+                    .find(|p| p.name == "readback")
+                    .unwrap();
+                let before = copy.barriers.len();
+                copy.barriers.retain(|b| !b.is_image);
+                assert_eq!(
+                    before - copy.barriers.len(),
+                    1,
+                    "exactly one image barrier removed"
+                );
+            }
+            compiled.execute(frame, &mut resources)
+        })
+        .unwrap();
+        ring.finish().unwrap();
+        drop(resources);
+        ctx.wait_idle().unwrap();
+        let m = ctx.messages();
+        if remove {
+            assert!(
+                m.errors() > 0,
+                "sync validation did not report the missing barrier"
+            );
+            assert!(
+                m.texts().iter().any(|t| t.contains("SYNC-HAZARD")),
+                "expected a SYNC-HAZARD message, got {:#?}",
+                m.texts()
+            );
+        } else {
+            assert_clean(&ctx);
+        }
+    }
+}
+
+/// Resources dropped while a frame may still use them are destroyed only after the GPU is done,
+/// and nothing is left allocated once everything is dropped.
+#[test]
+fn deferred_destruction_and_no_leaks() {
+    let Some(ctx) = context("deferred_destruction_and_no_leaks") else {
+        return;
+    };
+    let baseline = ctx.live_allocations().len();
+    {
+        let img = ctx
+            .create_image(&engine::vk::ImageDesc::d2(
+                "short-lived",
+                vk::Format::R8G8B8A8_UNORM,
+                SIZE,
+                vk::ImageUsageFlags::TRANSFER_DST,
+            ))
+            .unwrap();
+        assert!(ctx.live_allocations().contains(&"short-lived".to_string()));
+        drop(img);
+        // Retired, not yet destroyed: the next submission might still use it.
+        assert!(ctx.pending_destructions() >= 1);
+    }
+    ctx.submit_and_wait("empty", |_| Ok(())).unwrap();
+    ctx.collect_garbage().unwrap();
+    assert_eq!(ctx.live_allocations().len(), baseline);
+    assert_eq!(ctx.pending_destructions(), 0);
+    assert_clean(&ctx);
+}
+
+/// Bad arguments come back as errors, never panics or validation messages.
+#[test]
+fn invalid_requests_are_errors() {
+    let Some(ctx) = context("invalid_requests_are_errors") else {
+        return;
+    };
+    let too_big = ctx.info().limits.max_image_dimension2_d + 1;
+    let e = ctx
+        .create_image(&engine::vk::ImageDesc::d2(
+            "huge",
+            vk::Format::R8G8B8A8_UNORM,
+            vk::Extent2D {
+                width: too_big,
+                height: 4,
+            },
+            vk::ImageUsageFlags::SAMPLED,
+        ))
+        .unwrap_err();
+    assert!(matches!(e, engine::Error::Unsupported(_)), "{e}");
+    let e = ctx
+        .create_image(&engine::vk::ImageDesc::d2(
+            "srgb storage",
+            vk::Format::R8G8B8A8_SRGB,
+            SIZE,
+            vk::ImageUsageFlags::STORAGE,
+        ))
+        .unwrap_err();
+    assert!(e.to_string().contains("srgb storage"), "{e}");
+    let e = ctx
+        .create_buffer(&engine::vk::BufferDesc {
+            name: "empty".into(),
+            size: 0,
+            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+            location: engine::vk::MemoryLocation::CpuToGpu,
+        })
+        .unwrap_err();
+    assert!(matches!(e, engine::Error::Invalid(_)));
+    let e = Context::new(&ContextDesc {
+        device: Some("no such device".into()),
+        validation: true,
+        pipeline_cache_dir: None,
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("no device matches"), "{e}");
+    assert_clean(&ctx);
+}
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+/// Per-channel comparison: (mean absolute difference, max difference, fraction of pixels with a
+/// channel off by more than 2 codes).
+fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, u8, f64) {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (mut sum, mut max, mut off) = (0u64, 0u8, 0usize);
+    for (pa, pb) in a.pixels().zip(b.pixels()) {
+        let d = (0..4).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
+        sum += (0..3).map(|c| pa[c].abs_diff(pb[c]) as u64).sum::<u64>();
+        max = max.max(d);
+        off += usize::from(d > 2);
+    }
+    let n = (a.width() * a.height()) as f64;
+    (sum as f64 / (3.0 * n), max, off as f64 / n)
+}
+
+/// The forward sample, run as its binary with validation, against the golden image: mean error
+/// ≤ 0.5 codes, at most 0.5% of pixels more than 2 codes off, none more than 48 (an edge pixel
+/// may flip between two surfaces on another rasterizer). The golden was rendered on lavapipe
+/// (Mesa 22.3.6, LLVM 15, 256-bit) and inspected; `ENGINE_UPDATE_GOLDEN=1` rewrites it.
+#[test]
+fn forward_sample_matches_golden() {
+    let Some(ctx) = context("forward_sample_matches_golden") else {
+        return;
+    };
+    drop(ctx);
+    let out = std::env::temp_dir().join(format!("texmap-forward-{}.png", std::process::id()));
+    let status = Command::new(env!("CARGO_BIN_EXE_forward"))
+        .args(["--validation", "--size", "320x180", "--frames", "4", "--out"])
+        .arg(&out)
+        .env("ENGINE_PIPELINE_CACHE_DIR", "")
+        .status()
+        .expect("run forward");
+    assert!(status.success(), "forward exited with {status}");
+    let got = image::open(&out).expect("read output").to_rgba8();
+    let _ = std::fs::remove_file(&out);
+    let golden_path = golden_dir().join("forward_320x180.png");
+    if std::env::var("ENGINE_UPDATE_GOLDEN").as_deref() == Ok("1") {
+        got.save(&golden_path).unwrap();
+        eprintln!("wrote {}", golden_path.display());
+        return;
+    }
+    let golden = image::open(&golden_path).expect("golden image").to_rgba8();
+    let (mean, max, off) = compare(&got, &golden);
+    eprintln!(
+        "forward vs golden: mean {mean:.4}, max {max}, off>2 {:.4}%",
+        off * 100.0
+    );
+    assert!(
+        mean <= 0.5 && off <= 0.005 && max <= 48,
+        "mean {mean}, max {max}, off {off}"
+    );
+
+    // Negative control for the metric: a slightly different light must fail it.
+    let mut shifted = golden.clone();
+    for p in shifted.pixels_mut() {
+        p[0] = p[0].saturating_add(6);
+    }
+    let (mean, _, off) = compare(&shifted, &golden);
+    assert!(
+        mean > 0.5 || off > 0.005,
+        "the tolerance accepts a visibly different image"
+    );
+}
+
+/// The sample fails loudly: a bad size is a usage error, not a panic.
+#[test]
+fn forward_sample_rejects_bad_arguments() {
+    let out = Command::new(env!("CARGO_BIN_EXE_forward"))
+        .args(["--size", "0x10"])
+        .output()
+        .expect("run forward");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("width and height"), "{err}");
+}

@@ -518,15 +518,22 @@ impl Context {
             }
         };
         s.name(raw, name);
+        let mut submitted = None;
         let result = (|| {
             let mut cmd = Cmd::begin(s, raw)?;
-            let out = f(&mut cmd)?;
-            cmd.finish()?;
+            let out = f(&mut cmd);
+            let finished = cmd.finish();
+            let out = out?;
+            finished?;
             let value = s.submit(raw)?;
+            submitted = Some(value);
             s.wait_value(value)?;
             Ok(out)
         })();
-        s.retire(Retired::CommandPool(pool));
+        match submitted {
+            Some(v) => s.retire_at(v, Retired::CommandPool(pool)),
+            None => s.retire(Retired::CommandPool(pool)),
+        }
         s.collect()?;
         result
     }

@@ -281,6 +281,15 @@ impl super::Context {
         } else {
             vk::ImageViewType::TYPE_2D
         };
+        // Views need a usage that views serve; a transfer-only image has none.
+        let view_usage = vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+            | vk::ImageUsageFlags::INPUT_ATTACHMENT;
+        if !desc.usage.intersects(view_usage) {
+            return Ok(image);
+        }
         image.view = image.make_view(view_type, 0, desc.layers, &desc.name)?;
         if desc.layers > 1 {
             for l in 0..desc.layers {
@@ -362,7 +371,7 @@ impl Image {
     pub fn raw(&self) -> vk::Image {
         self.raw
     }
-    /// The view over all layers and mips (2D, 2D array, or cube).
+    /// The view over all layers and mips (2D, 2D array, or cube); null for transfer-only images.
     pub fn view(&self) -> vk::ImageView {
         self.view
     }
