@@ -47,12 +47,13 @@ impl Builder {
     }
 
     /// A grid of `nx` x `ny` quads over `origin + s*du + t*dv`, s, t in [0, 1].
-    fn grid(&mut self, origin: Vec3, du: Vec3, dv: Vec3, n: Vec3, nx: u32, ny: u32, uv_scale: Vec2) {
+    fn grid(&mut self, origin: Vec3, du: Vec3, dv: Vec3, n: Vec3, cells: (u32, u32)) {
+        let (nx, ny) = cells;
         let base = self.mesh.vertices.len() as u32;
         for j in 0..=ny {
             for i in 0..=nx {
                 let (s, t) = (i as f32 / nx as f32, j as f32 / ny as f32);
-                self.vertex(origin + du * s + dv * t, n, Vec2::new(s, t) * uv_scale);
+                self.vertex(origin + du * s + dv * t, n, Vec2::new(s, t));
             }
         }
         let row = nx + 1;
@@ -80,9 +81,7 @@ pub fn plane(size: f32, cells: u32) -> Mesh {
         Vec3::new(size, 0.0, 0.0),
         Vec3::new(0.0, 0.0, size),
         Vec3::Y,
-        cells.max(1),
-        cells.max(1),
-        Vec2::ONE,
+        (cells.max(1), cells.max(1)),
     );
     b.finish()
 }
@@ -101,7 +100,7 @@ pub fn cuboid(size: Vec3) -> Mesh {
             let mut dv = Vec3::ZERO;
             dv[va] = size[va];
             let origin = n * h[axis] - du * 0.5 - dv * 0.5;
-            b.grid(origin, du, dv, n, 1, 1, Vec2::ONE);
+            b.grid(origin, du, dv, n, (1, 1));
         }
     }
     b.finish()

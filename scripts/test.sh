@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Runs the whole test suite on lavapipe with validation: `cargo test --release`.
+# GPU tests fail (instead of skipping) when no device is found.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+texmap_setup
+export ENGINE_REQUIRE_GPU=${ENGINE_REQUIRE_GPU:-1}
+export ENGINE_PIPELINE_CACHE_DIR=${ENGINE_PIPELINE_CACHE_DIR:-}
+exec cargo test --release "$@"
