@@ -3,6 +3,7 @@
 //! (non-zero when anything failed or the validation layer reported anything).
 #![forbid(unsafe_code)]
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -175,7 +176,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
             if first {
                 report.plan = compiled.plan().to_text();
                 if args.plan {
-                    print!("{}", report.plan);
+                    say(format_args!("{}", report.plan));
                 }
                 if let Some(path) = &args.dot {
                     std::fs::write(path, compiled.plan().to_dot()).map_err(|e| Error::io(path, e))?;
@@ -197,6 +198,15 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         print_timings(&report);
     }
     Ok(report)
+}
+
+/// Writes to stdout, ignoring a closed pipe (`sample | head` must not panic).
+fn say(args: std::fmt::Arguments<'_>) {
+    let _ = std::io::stdout().write_fmt(args);
+}
+
+macro_rules! sayln {
+    ($($t:tt)*) => { say(format_args!("{}\n", format_args!($($t)*))) };
 }
 
 /// Minimum and median of a list (NaN-free input), or None when empty.
@@ -221,7 +231,7 @@ fn print_timings(r: &RunReport) {
             }
         }
     }
-    println!(
+    sayln!(
         "gpu timings over {} frame(s) after {warm} warm-up (ms, min / median):",
         frames.len()
     );
@@ -231,16 +241,16 @@ fn print_timings(r: &RunReport) {
             .flat_map(|f| f.iter().filter(|t| &t.name == name).map(|t| t.ms))
             .collect();
         if let Some((min, med)) = min_median(&v) {
-            println!("  {name:<24} {min:8.3} / {med:8.3}");
+            sayln!("  {name:<24} {min:8.3} / {med:8.3}");
         }
     }
     let totals: Vec<f64> = frames.iter().map(|f| f.iter().map(|t| t.ms).sum()).collect();
     if let Some((min, med)) = min_median(&totals) {
-        println!("  {:<24} {min:8.3} / {med:8.3}", "total");
+        sayln!("  {:<24} {min:8.3} / {med:8.3}", "total");
     }
     let wall = &r.wall_ms[r.wall_ms.len().min(3)..];
     if let Some((min, med)) = min_median(wall) {
-        println!(
+        sayln!(
             "wall per frame (ms, min / median over {}): {min:.3} / {med:.3}",
             wall.len()
         );
@@ -254,15 +264,15 @@ pub fn main<S: Sample>() -> ExitCode {
     let args = SampleArgs::parse();
     match run::<S>(&args) {
         Ok(r) => {
-            println!("{}: wrote {}", S::NAME, r.output.display());
+            sayln!("{}: wrote {}", S::NAME, r.output.display());
             ExitCode::SUCCESS
         }
         Err(e @ Error::Validation { .. }) => {
-            eprintln!("{}: {e}", S::NAME);
+            let _ = writeln!(std::io::stderr(), "{}: {e}", S::NAME);
             ExitCode::from(2)
         }
         Err(e) => {
-            eprintln!("{}: error: {e}", S::NAME);
+            let _ = writeln!(std::io::stderr(), "{}: error: {e}", S::NAME);
             ExitCode::from(1)
         }
     }
