@@ -1,5 +1,6 @@
 //! Error values for the whole engine. Panics are bugs; everything a user, a file or a device can
 //! get wrong comes back as an [`Error`].
+#![forbid(unsafe_code)]
 
 use ash::vk;
 

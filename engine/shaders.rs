@@ -1,5 +1,6 @@
 //! The SPIR-V modules compiled from `shaders/` by `build.rs`, one constant per module (and per
 //! declared variant).
+#![forbid(unsafe_code)]
 
 /// One compiled shader module.
 #[derive(Debug, Clone, Copy)]

@@ -324,3 +324,130 @@ fn forward_sample_rejects_bad_arguments() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("width and height"), "{err}");
 }
+
+/// The pipeline cache is written at teardown with a header naming this device, and read back by
+/// the next context (a corrupt file is ignored, not fatal).
+#[test]
+fn pipeline_cache_round_trips_through_disk() {
+    let dir = std::env::temp_dir().join(format!("texmap-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let desc = ContextDesc {
+        app_name: "pipeline cache".into(),
+        validation: true,
+        device: None,
+        pipeline_cache_dir: Some(dir.clone()),
+    };
+    let Some(ctx) = context("pipeline_cache_round_trips_through_disk") else {
+        return;
+    };
+    drop(ctx);
+    let ctx = Context::new(&desc).unwrap();
+    let info = ctx.info().clone();
+    drop(engine::passes::tonemap::TonemapPass::new(&ctx).unwrap());
+    assert_clean(&ctx);
+    drop(ctx);
+    let files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    let data = std::fs::read(&files[0]).unwrap();
+    assert!(
+        engine::vk::cache_header_matches(&data, &info),
+        "cache header does not name this device"
+    );
+    // Corrupt it: the next context must start with an empty cache and stay clean.
+    std::fs::write(&files[0], b"not a pipeline cache").unwrap();
+    let ctx = Context::new(&desc).unwrap();
+    drop(engine::passes::tonemap::TonemapPass::new(&ctx).unwrap());
+    assert_clean(&ctx);
+    drop(ctx);
+    assert!(engine::vk::cache_header_matches(
+        &std::fs::read(&files[0]).unwrap(),
+        &info
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A compute pass (and a shader variant) through the graph: storage writes made visible to the
+/// host by the graph's final barrier.
+#[test]
+fn compute_pass_writes_a_storage_buffer() {
+    let Some(ctx) = context("compute_pass_writes_a_storage_buffer") else {
+        return;
+    };
+    const N: u32 = 1000;
+    let bindings = [engine::vk::Binding {
+        binding: 0,
+        kind: engine::vk::BindingKind::StorageBuffer,
+        stages: vk::ShaderStageFlags::COMPUTE,
+    }];
+    let mut results = Vec::new();
+    for module in [&engine::shaders::FILL_COMP, &engine::shaders::FILL_COMP_SQUARED] {
+        let pipeline = ctx
+            .create_compute_pipeline(&engine::vk::ComputePipelineDesc {
+                name: module.name,
+                shader: module,
+                push_constant_size: 12,
+                bindings: &bindings,
+            })
+            .unwrap();
+        let out = ctx
+            .create_buffer(&engine::vk::BufferDesc {
+                name: "values".into(),
+                size: N as u64 * 4,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: engine::vk::MemoryLocation::GpuToCpu,
+            })
+            .unwrap();
+        let mut ring = FrameRing::new(&ctx, 1, 4).unwrap();
+        let mut state = GraphState::new();
+        let mut resources = GraphResources::new(&ctx);
+        ring.record(|frame| {
+            let mut g = RenderGraph::new(&mut state);
+            let buf = g.import_buffer("values", &out, None);
+            let buf = {
+                let mut p = g.add_pass("fill", PassKind::Compute);
+                let b = p.write_buffer_discard(buf, Access::ComputeStorageWrite);
+                let (pipeline, out) = (&pipeline, &out);
+                p.record(move |c| {
+                    c.cmd.bind_pipeline(pipeline);
+                    c.cmd.push_descriptors(
+                        pipeline,
+                        &[(0, engine::vk::Descriptor::Storage(out, 0, vk::WHOLE_SIZE))],
+                    );
+                    c.cmd
+                        .push_constants(pipeline, bytemuck::cast_slice(&[N, 3u32, 7u32]));
+                    c.cmd.dispatch(N.div_ceil(64), 1, 1);
+                    Ok(())
+                });
+                b
+            };
+            g.export_buffer(buf, Access::HostRead);
+            g.compile()?.execute(frame, &mut resources)
+        })
+        .unwrap();
+        ring.finish().unwrap();
+        let values: Vec<u32> = bytemuck::cast_slice(out.mapped().unwrap()).to_vec();
+        results.push(values);
+    }
+    assert!(results[0].iter().enumerate().all(|(i, &v)| v == i as u32 * 3 + 7));
+    assert!(results[1].iter().enumerate().all(|(i, &v)| v == (i * i) as u32));
+    ctx.wait_idle().unwrap();
+    assert_clean(&ctx);
+}
+
+/// Every module built from shaders/ is SPIR-V and named after its file.
+#[test]
+fn shader_modules_are_spirv() {
+    assert!(engine::shaders::ALL.len() >= 6);
+    for m in engine::shaders::ALL {
+        assert_eq!(&m.spirv[..4], &0x0723_0203u32.to_le_bytes(), "{}", m.name);
+        assert!(m.source.starts_with("shaders/"), "{}", m.source);
+    }
+    assert_ne!(
+        engine::shaders::FILL_COMP.spirv,
+        engine::shaders::FILL_COMP_SQUARED.spirv
+    );
+}

@@ -280,9 +280,10 @@ impl<'a> CompiledGraph<'a> {
         for (i, pass) in plan.passes.iter().enumerate() {
             let cmd = &mut frame.cmd;
             cmd.begin_label(&pass.name);
-            if let Some(t) = frame.timestamps.as_deref_mut() {
-                t.begin(cmd, &pass.name);
-            }
+            let timed = match frame.timestamps.as_deref_mut() {
+                Some(t) => t.begin(cmd, &pass.name),
+                None => false,
+            };
             let (bufs, imgs) = lower(&pass.barriers, &resolved);
             cmd.pipeline_barrier(&[], &bufs, &imgs);
             let raster = pass.kind == PassKind::Raster;
@@ -329,7 +330,7 @@ impl<'a> CompiledGraph<'a> {
             if raster {
                 cmd.end_rendering();
             }
-            if let Some(t) = frame.timestamps.as_deref_mut() {
+            if let (true, Some(t)) = (timed, frame.timestamps.as_deref_mut()) {
                 t.end(cmd);
             }
             cmd.end_label();

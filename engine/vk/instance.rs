@@ -190,8 +190,9 @@ pub(crate) fn create_instance(app_name: &str, validation: bool) -> Result<Instan
     if !ext_names.is_empty() {
         let du = ash::ext::debug_utils::Instance::new(&parts.entry, &parts.instance);
         if validation {
-            // SAFETY: the instance enabled VK_EXT_debug_utils; the user data outlives the messenger.
             let info = messenger_create_info(&parts.messages);
+            // SAFETY: the instance enabled VK_EXT_debug_utils; the user data (the Messages Arc
+            // held by `parts`) outlives the messenger, which `destroy` removes first.
             parts.messenger = unsafe { du.create_debug_utils_messenger(&info, None) }
                 .vk("vkCreateDebugUtilsMessengerEXT")?;
         }
