@@ -120,7 +120,9 @@ fn main() {
                 Err(e) => {
                     for line in e.to_string().lines() {
                         let line = line.trim();
-                        if !line.is_empty() && !line.ends_with("generated.") {
+                        // Drop shaderc's framing lines, keep `shaders/<file>:<line>: <message>`.
+                        let framing = line.ends_with("generated.") || line == "compilation error:";
+                        if !line.is_empty() && !framing {
                             let tag = if variant.name.is_empty() {
                                 String::new()
                             } else {
