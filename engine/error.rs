@@ -65,6 +65,14 @@ pub enum Error {
         /// The underlying error.
         source: image::ImageError,
     },
+    /// A scene file is malformed or uses something the importer does not support.
+    #[error("{file}: {message}")]
+    Scene {
+        /// The file.
+        file: String,
+        /// What is wrong, naming the element (`mesh 3 primitive 0: ...`).
+        message: String,
+    },
     /// A caller passed a value the engine cannot use (bad size, empty mesh, wrong format, ...).
     #[error("invalid argument: {0}")]
     Invalid(String),

@@ -50,6 +50,43 @@ pub struct SampleArgs {
     /// Write the first frame's plan as Graphviz to this file.
     #[arg(long)]
     pub dot: Option<PathBuf>,
+    /// Render this glTF 2.0 file (.gltf or .glb, with its camera and lights) instead of the
+    /// sample's embedded scene.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
+    #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
+    pub tangents: crate::scene::tangent::TangentMethod,
+}
+
+fn parse_tangents(s: &str) -> std::result::Result<crate::scene::tangent::TangentMethod, String> {
+    use crate::scene::tangent::TangentMethod;
+    match s {
+        "mikktspace" | "mikk" => Ok(TangentMethod::MikkTSpace),
+        "seed" => Ok(TangentMethod::Seed),
+        _ => Err(format!("`{s}`: expected mikktspace or seed")),
+    }
+}
+
+impl SampleArgs {
+    /// The scene of `--scene`, or `embedded()` without it.
+    pub fn scene_or(&self, embedded: impl FnOnce() -> crate::scene::Scene) -> Result<crate::scene::Scene> {
+        match &self.scene {
+            Some(path) => {
+                let scene = crate::scene::gltf::load(
+                    path,
+                    crate::scene::gltf::ImportOptions {
+                        tangents: self.tangents,
+                    },
+                )?;
+                for w in &scene.warnings {
+                    let _ = writeln!(std::io::stderr(), "{}: {w}", path.display());
+                }
+                Ok(scene)
+            }
+            None => Ok(embedded()),
+        }
+    }
 }
 
 fn parse_size(s: &str) -> std::result::Result<vk::Extent2D, String> {

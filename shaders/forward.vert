@@ -1,26 +1,47 @@
 #version 460
-#include "common.glsl"
+#include "scene.glsl"
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
+layout(location = 2) in vec2 in_uv0;
+layout(location = 3) in vec2 in_uv1;
+layout(location = 4) in vec4 in_tangent;
+layout(location = 5) in vec4 in_color;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
+layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
 layout(push_constant) uniform Push {
     mat4 model;
-    vec4 color;     // rgb: albedo
-    vec4 material;  // x: shininess, y: specular strength, z: checker frequency (0: none)
+    uint material;
+    float handedness;  // sign of det(model): a mirroring transform flips the bitangent
 } pc;
 
 layout(location = 0) out vec3 v_world;
 layout(location = 1) out vec3 v_normal;
-layout(location = 2) out vec2 v_uv;
+layout(location = 2) out vec4 v_tangent;
+layout(location = 3) out vec4 v_uv;
+layout(location = 4) out vec4 v_color;
+layout(location = 5) out vec4 v_tex01;
+layout(location = 6) out vec4 v_tex23;
+
+// UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
+// affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
+// samples wrong texels in some 2x2 quads on lavapipe 22.3.)
+vec2 tex_uv(int slot) {
+    Material m = materials[pc.material];
+    vec2 uv = m.tex_coords[slot] > 0.5 ? in_uv1 : in_uv0;
+    return vec2(dot(m.uv_xform[slot * 2].xyz, vec3(uv, 1.0)), dot(m.uv_xform[slot * 2 + 1].xyz, vec3(uv, 1.0)));
+}
 
 void main() {
     vec4 world = pc.model * vec4(in_position, 1.0);
     v_world = world.xyz;
     // Inverse transpose keeps normals perpendicular under non-uniform scale.
     v_normal = transpose(inverse(mat3(pc.model))) * in_normal;
-    v_uv = in_uv;
+    v_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w * pc.handedness);
+    v_uv = vec4(in_uv0, in_uv1);
+    v_color = in_color;
+    v_tex01 = vec4(tex_uv(TEX_BASE), tex_uv(TEX_NORMAL));
+    v_tex23 = vec4(tex_uv(TEX_OCCLUSION), tex_uv(TEX_EMISSIVE));
     gl_Position = u.view_proj * world;
 }

@@ -1,16 +1,18 @@
-//! Forward Blinn-Phong shading of a scene under its first directional light, into an HDR target
-//! with a depth buffer. Both images are transient: a frame that does not read the result culls
-//! the pass and allocates neither.
+//! Forward Blinn-Phong shading of a scene under its lights (the first [`MAX_LIGHTS`]), with
+//! base-colour, normal, occlusion and emissive textures, into an HDR target with a depth buffer.
+//! Opaque and alpha-tested objects draw first; blended objects follow, back to front, without
+//! depth writes. Both images are transient: a frame that does not read the result culls the pass
+//! and allocates neither.
 
 use ash::vk;
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::{GpuScene, Light, Scene, Vertex};
+use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex, MAX_LIGHTS};
 use crate::shaders;
 use crate::vk::{
-    Access, Binding, BindingKind, Buffer, Context, Descriptor, GraphicsPipelineDesc, Pipeline,
+    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Pipeline,
     VertexAttribute,
 };
 
@@ -19,7 +21,58 @@ pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// Depth format.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
-/// Per-frame uniforms; mirrors `FrameUniforms` in `shaders/include/common.glsl` (std140).
+/// One light as the shaders read it; mirrors `Light` in `shaders/include/scene.glsl`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct LightGpu {
+    /// Position or direction toward the light (xyz), kind (w).
+    pub position: [f32; 4],
+    /// Colour × intensity (rgb), range (w, 0: infinite).
+    pub color: [f32; 4],
+    /// Spot axis (xyz), cos of the outer cone (w).
+    pub direction: [f32; 4],
+    /// cos of the inner cone (x).
+    pub params: [f32; 4],
+}
+
+impl From<&Light> for LightGpu {
+    fn from(l: &Light) -> Self {
+        match *l {
+            Light::Directional { direction, color } => Self {
+                position: direction.normalize_or(Vec3::Y).extend(0.0).to_array(),
+                color: color.extend(0.0).to_array(),
+                ..Default::default()
+            },
+            Light::Point {
+                position,
+                color,
+                range,
+            } => Self {
+                position: position.extend(1.0).to_array(),
+                color: color.extend(range.unwrap_or(0.0)).to_array(),
+                ..Default::default()
+            },
+            Light::Spot {
+                position,
+                direction,
+                color,
+                range,
+                inner_cone,
+                outer_cone,
+            } => Self {
+                position: position.extend(2.0).to_array(),
+                color: color.extend(range.unwrap_or(0.0)).to_array(),
+                direction: direction
+                    .normalize_or(-Vec3::Y)
+                    .extend(outer_cone.cos())
+                    .to_array(),
+                params: [inner_cone.cos(), 0.0, 0.0, 0.0],
+            },
+        }
+    }
+}
+
+/// Per-frame uniforms; mirrors `FrameUniforms` in `shaders/include/scene.glsl` (std140).
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct FrameUniforms {
@@ -27,34 +80,29 @@ pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     /// Eye position (xyz).
     pub camera_pos: [f32; 4],
-    /// Unit vector toward the light (xyz).
-    pub light_dir: [f32; 4],
-    /// Light colour (rgb).
-    pub light_color: [f32; 4],
     /// Ambient (rgb).
     pub ambient: [f32; 4],
+    /// Number of lights (x).
+    pub counts: [u32; 4],
+    /// The lights.
+    pub lights: [LightGpu; MAX_LIGHTS],
 }
 
 impl FrameUniforms {
-    /// Uniforms for `scene` seen at `aspect` = width / height. Without a directional light the
-    /// surfaces get ambient light only.
+    /// Uniforms for `scene` seen at `aspect` = width / height.
     pub fn new(scene: &Scene, aspect: f32) -> Self {
         let cam = &scene.camera;
         let view_proj = cam.projection(aspect) * cam.view();
-        let (dir, color) = scene
-            .lights
-            .iter()
-            .map(|l| match *l {
-                Light::Directional { direction, color } => (direction.normalize_or(Vec3::Y), color),
-            })
-            .next()
-            .unwrap_or((Vec3::Y, Vec3::ZERO));
+        let mut lights = [LightGpu::default(); MAX_LIGHTS];
+        for (dst, l) in lights.iter_mut().zip(&scene.lights) {
+            *dst = l.into();
+        }
         Self {
             view_proj: view_proj.to_cols_array_2d(),
             camera_pos: cam.eye.extend(1.0).to_array(),
-            light_dir: dir.extend(0.0).to_array(),
-            light_color: color.extend(1.0).to_array(),
             ambient: scene.ambient.extend(1.0).to_array(),
+            counts: [scene.lights.len().min(MAX_LIGHTS) as u32, 0, 0, 0],
+            lights,
         }
     }
 }
@@ -63,50 +111,105 @@ impl FrameUniforms {
 #[repr(C)]
 struct Push {
     model: [[f32; 4]; 4],
-    color: [f32; 4],
-    material: [f32; 4],
+    material: u32,
+    handedness: f32,
 }
 
-/// The forward pass's pipeline.
+/// The forward pass's pipelines (opaque and blended).
 pub struct ForwardPass {
-    pipeline: Pipeline,
+    opaque: Pipeline,
+    blend: Pipeline,
 }
+
+/// The vertex layout of [`Vertex`].
+pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
+    VertexAttribute {
+        location: 0,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: 0,
+    },
+    VertexAttribute {
+        location: 1,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: 12,
+    },
+    VertexAttribute {
+        location: 2,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: 24,
+    },
+    VertexAttribute {
+        location: 3,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: 32,
+    },
+    VertexAttribute {
+        location: 4,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        offset: 40,
+    },
+    VertexAttribute {
+        location: 5,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        offset: 56,
+    },
+];
 
 impl ForwardPass {
-    /// Creates the pipeline.
+    /// Creates the pipelines.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let attributes = [
-            VertexAttribute {
-                location: 0,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: 0,
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let frag = vk::ShaderStageFlags::FRAGMENT;
+        let bindings = [
+            Binding {
+                binding: 0,
+                kind: BindingKind::UniformBuffer,
+                stages: all,
             },
-            VertexAttribute {
-                location: 1,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: 12,
+            Binding {
+                binding: 1,
+                kind: BindingKind::StorageBuffer,
+                stages: all,
             },
-            VertexAttribute {
-                location: 2,
-                format: vk::Format::R32G32_SFLOAT,
-                offset: 24,
+            Binding {
+                binding: 2,
+                kind: BindingKind::Texture,
+                stages: frag,
+            },
+            Binding {
+                binding: 3,
+                kind: BindingKind::Texture,
+                stages: frag,
+            },
+            Binding {
+                binding: 4,
+                kind: BindingKind::Texture,
+                stages: frag,
+            },
+            Binding {
+                binding: 5,
+                kind: BindingKind::Texture,
+                stages: frag,
             },
         ];
-        let bindings = [Binding {
-            binding: 0,
-            kind: BindingKind::UniformBuffer,
-            stages: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-        }];
-        let mut d =
-            GraphicsPipelineDesc::new("forward", &shaders::FORWARD_VERT, Some(&shaders::FORWARD_FRAG));
-        d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
-        d.attributes = &attributes;
-        d.color_formats = &[HDR_FORMAT];
-        d.depth_format = Some(DEPTH_FORMAT);
-        d.push_constant_size = std::mem::size_of::<Push>() as u32;
-        d.bindings = &bindings;
+        let make = |name: &str, blend: Blend| {
+            let mut d = GraphicsPipelineDesc::new(name, &shaders::FORWARD_VERT, Some(&shaders::FORWARD_FRAG));
+            d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
+            d.attributes = &VERTEX_ATTRIBUTES;
+            d.color_formats = &[HDR_FORMAT];
+            let blends = [blend];
+            d.blend = &blends;
+            d.depth_format = Some(DEPTH_FORMAT);
+            d.depth_write = blend == Blend::Off;
+            d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
+            d.dynamic_cull = true;
+            d.push_constant_size = std::mem::size_of::<Push>() as u32;
+            d.bindings = &bindings;
+            ctx.create_graphics_pipeline(&d)
+        };
         Ok(Self {
-            pipeline: ctx.create_graphics_pipeline(&d)?,
+            opaque: make("forward opaque", Blend::Off)?,
+            blend: make("forward blend", Blend::Alpha)?,
         })
     }
 
@@ -131,28 +234,78 @@ impl ForwardPass {
         let sky = [0.45, 0.55, 0.7, 1.0];
         let hdr = p.color(hdr, Load::Clear(sky));
         p.depth(depth, Load::Clear(1.0));
-        let pipeline = &self.pipeline;
         p.record(move |ctx| {
+            let view = scene.camera.view();
+            // Opaque and masked first, then blended back to front.
+            let mut order: Vec<(bool, f32, usize)> = scene
+                .objects
+                .iter()
+                .enumerate()
+                .map(|(i, o)| {
+                    let blend = scene.materials[o.material].alpha_mode == AlphaMode::Blend;
+                    let center = o.transform.transform_point3(Vec3::ZERO);
+                    (blend, view.transform_point3(center).z, i)
+                })
+                .collect();
+            order.sort_by(|a, b| {
+                a.0.cmp(&b.0).then(if a.0 {
+                    a.1.total_cmp(&b.1)
+                } else {
+                    std::cmp::Ordering::Equal
+                })
+            });
             let cmd = &mut *ctx.cmd;
-            cmd.bind_pipeline(pipeline);
-            cmd.push_descriptors(
-                pipeline,
-                &[(
-                    0,
-                    Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
-                )],
-            );
-            cmd.bind_vertex_buffer(&gpu.vertices, 0);
-            cmd.bind_index_buffer_u32(&gpu.indices, 0);
-            for o in &scene.objects {
-                let r = gpu.ranges[o.mesh];
-                let m = &o.material;
+            let mut bound: Option<bool> = None;
+            for (blend, _, i) in order {
+                let o = &scene.objects[i];
+                let pipeline = if blend { &self.blend } else { &self.opaque };
+                if bound != Some(blend) {
+                    cmd.bind_pipeline(pipeline);
+                    cmd.bind_vertex_buffer(&gpu.vertices, 0);
+                    cmd.bind_index_buffer_u32(&gpu.indices, 0);
+                    bound = Some(blend);
+                }
+                let mat = &scene.materials[o.material];
+                let b = &gpu.bindings[o.material];
+                let tex = |k: usize| {
+                    Descriptor::Texture(
+                        gpu.textures[b[k].texture].view(),
+                        &gpu.samplers[b[k].sampler],
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    )
+                };
+                cmd.push_descriptors(
+                    pipeline,
+                    &[
+                        (
+                            0,
+                            Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
+                        ),
+                        (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
+                        (2, tex(0)),
+                        (3, tex(1)),
+                        (4, tex(2)),
+                        (5, tex(3)),
+                    ],
+                );
+                let mirrored = o.transform.determinant() < 0.0;
+                cmd.set_cull_mode(if mat.double_sided {
+                    vk::CullModeFlags::NONE
+                } else {
+                    vk::CullModeFlags::BACK
+                });
+                cmd.set_front_face(if mirrored {
+                    vk::FrontFace::CLOCKWISE
+                } else {
+                    vk::FrontFace::COUNTER_CLOCKWISE
+                });
                 let push = Push {
                     model: o.transform.to_cols_array_2d(),
-                    color: Vec4::from((m.color, 1.0)).to_array(),
-                    material: [m.shininess, m.specular, m.checker, 0.0],
+                    material: o.material as u32,
+                    handedness: if mirrored { -1.0 } else { 1.0 },
                 };
                 cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+                let r = gpu.ranges[o.mesh];
                 cmd.draw_indexed(r.index_count, 1, r.first_index, r.base_vertex, 0);
             }
             Ok(())

@@ -2,5 +2,6 @@
 #![forbid(unsafe_code)]
 
 pub mod forward;
+pub mod lit;
 pub mod readback;
 pub mod tonemap;

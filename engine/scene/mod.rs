@@ -1,17 +1,21 @@
-//! Scenes: meshes, objects, materials, a camera and lights; procedural builders; GPU upload.
+//! Scenes: meshes, materials, textures, a camera and lights; procedural builders, glTF import,
+//! tangent frames and GPU upload.
 //!
 //! Conventions: right-handed, Y up, metres. Triangles wind counter-clockwise seen from their
-//! front side (the side the vertex normals point to).
+//! front side; an object whose transform has a negative determinant is drawn with the opposite
+//! winding. UV (0, 0) is the top-left of an image (the glTF convention).
 #![forbid(unsafe_code)]
 
+pub mod gltf;
 mod gpu;
 pub mod procedural;
+pub mod tangent;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 
-pub use gpu::{DrawRange, GpuScene};
+pub use gpu::{DrawRange, GpuScene, MaterialGpu, MAX_LIGHTS};
 
-/// One vertex: position, normal, texture coordinate.
+/// One vertex.
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct Vertex {
@@ -19,8 +23,27 @@ pub struct Vertex {
     pub position: [f32; 3],
     /// Object-space unit normal.
     pub normal: [f32; 3],
-    /// Texture coordinate.
-    pub uv: [f32; 2],
+    /// First texture coordinate set.
+    pub uv0: [f32; 2],
+    /// Second texture coordinate set (light-map charts).
+    pub uv1: [f32; 2],
+    /// Unit tangent (xyz) and handedness w = ±1: bitangent = w · (normal × tangent).
+    pub tangent: [f32; 4],
+    /// Linear vertex colour (multiplies the base colour).
+    pub color: [f32; 4],
+}
+
+impl Default for Vertex {
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            normal: [0.0, 1.0, 0.0],
+            uv0: [0.0; 2],
+            uv1: [0.0; 2],
+            tangent: [1.0, 0.0, 0.0, 1.0],
+            color: [1.0; 4],
+        }
+    }
 }
 
 /// An indexed triangle mesh.
@@ -41,28 +64,196 @@ impl Mesh {
     }
 }
 
-/// Blinn-Phong material.
+/// How alpha is used (glTF `alphaMode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AlphaMode {
+    /// Alpha ignored.
+    #[default]
+    Opaque,
+    /// Discard below the cutoff.
+    Mask,
+    /// Blended over what is behind, drawn after opaque surfaces, back to front.
+    Blend,
+}
+
+/// Texture coordinate transform (`KHR_texture_transform`): uv' = T · R · S · uv.
 #[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvTransform {
+    /// Offset.
+    pub offset: [f32; 2],
+    /// Rotation, radians (counter-clockwise in UV space).
+    pub rotation: f32,
+    /// Scale.
+    pub scale: [f32; 2],
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self {
+            offset: [0.0; 2],
+            rotation: 0.0,
+            scale: [1.0; 2],
+        }
+    }
+}
+
+impl UvTransform {
+    /// The two rows of the 2x3 affine matrix.
+    pub fn rows(&self) -> [[f32; 4]; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        let [sx, sy] = self.scale;
+        let [tx, ty] = self.offset;
+        // Rotation as the extension defines it: [[c, s], [-s, c]] applied to (u, v).
+        [[c * sx, s * sy, tx, 0.0], [-s * sx, c * sy, ty, 0.0]]
+    }
+}
+
+/// A texture reference of a material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`Scene::images`].
+    pub image: usize,
+    /// Index into [`Scene::samplers`].
+    pub sampler: usize,
+    /// Texture coordinate set (0 or 1).
+    pub tex_coord: u32,
+    /// UV transform.
+    pub transform: UvTransform,
+}
+
+/// A material: the glTF metallic-roughness parameters the engine uses, shaded with Blinn-Phong.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Material {
-    /// Linear albedo.
-    pub color: Vec3,
-    /// Specular exponent.
-    pub shininess: f32,
-    /// Specular strength.
-    pub specular: f32,
-    /// Procedural checker frequency over UV (0: plain colour).
+    /// Name.
+    pub name: String,
+    /// Linear base colour and alpha.
+    pub base_color: Vec4,
+    /// Base colour texture (sRGB).
+    pub base_color_texture: Option<TextureRef>,
+    /// Tangent-space normal map (linear).
+    pub normal_texture: Option<TextureRef>,
+    /// Normal map xy scale.
+    pub normal_scale: f32,
+    /// Ambient occlusion texture (linear, red channel).
+    pub occlusion_texture: Option<TextureRef>,
+    /// Occlusion strength.
+    pub occlusion_strength: f32,
+    /// Emissive colour.
+    pub emissive: Vec3,
+    /// Emissive texture (sRGB).
+    pub emissive_texture: Option<TextureRef>,
+    /// Metalness.
+    pub metallic: f32,
+    /// Perceptual roughness.
+    pub roughness: f32,
+    /// `KHR_materials_specular`: specular strength factor.
+    pub specular_factor: f32,
+    /// `KHR_materials_specular`: specular colour factor.
+    pub specular_color: Vec3,
+    /// Alpha mode.
+    pub alpha_mode: AlphaMode,
+    /// Alpha cutoff for [`AlphaMode::Mask`].
+    pub alpha_cutoff: f32,
+    /// Both faces are drawn and lit.
+    pub double_sided: bool,
+    /// Procedural checker frequency over UV0 (0: none); for embedded scenes.
     pub checker: f32,
 }
 
 impl Default for Material {
     fn default() -> Self {
         Self {
-            color: Vec3::splat(0.8),
-            shininess: 32.0,
-            specular: 0.25,
+            name: String::new(),
+            base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
+            base_color_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+            occlusion_texture: None,
+            occlusion_strength: 1.0,
+            emissive: Vec3::ZERO,
+            emissive_texture: None,
+            metallic: 0.0,
+            roughness: 0.5,
+            specular_factor: 1.0,
+            specular_color: Vec3::ONE,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            double_sided: false,
             checker: 0.0,
         }
     }
+}
+
+impl Material {
+    /// A plain coloured material.
+    pub fn color(name: &str, rgb: Vec3, roughness: f32) -> Self {
+        Self {
+            name: name.to_string(),
+            base_color: rgb.extend(1.0),
+            roughness,
+            ..Default::default()
+        }
+    }
+
+    /// Blinn-Phong exponent for the roughness: n = 2/α² − 2 with α = roughness², the usual
+    /// Beckmann/Phong correspondence (Walter et al. 2007, "Microfacet Models for Refraction").
+    pub fn shininess(&self) -> f32 {
+        let a = (self.roughness * self.roughness).clamp(0.02, 1.0);
+        (2.0 / (a * a) - 2.0).clamp(1.0, 4096.0)
+    }
+
+    /// A perfect mirror in this engine's terms: metallic 1, roughness 0.
+    pub fn is_mirror(&self) -> bool {
+        self.metallic >= 1.0 && self.roughness <= 0.0
+    }
+}
+
+/// Texture filtering and wrapping (glTF sampler).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SamplerInfo {
+    /// Magnification filter linear (else nearest).
+    pub mag_linear: bool,
+    /// Minification filter linear (else nearest).
+    pub min_linear: bool,
+    /// Mip filter linear (else nearest); `None`: no mips used.
+    pub mip_linear: Option<bool>,
+    /// Wrap in u and v.
+    pub wrap: [Wrap; 2],
+}
+
+impl Default for SamplerInfo {
+    fn default() -> Self {
+        Self {
+            mag_linear: true,
+            min_linear: true,
+            mip_linear: Some(true),
+            wrap: [Wrap::Repeat; 2],
+        }
+    }
+}
+
+/// Texture wrap mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    /// Repeat.
+    Repeat,
+    /// Mirrored repeat.
+    MirroredRepeat,
+    /// Clamp to edge.
+    Clamp,
+}
+
+/// A decoded image: RGBA8, row-major from the top row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageData {
+    /// Name (file or element), for errors.
+    pub name: String,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// RGBA8 pixels.
+    pub rgba8: Vec<u8>,
 }
 
 /// A mesh placed in the world.
@@ -72,10 +263,10 @@ pub struct Object {
     pub name: String,
     /// Index into [`Scene::meshes`].
     pub mesh: usize,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
     /// Object-to-world transform.
     pub transform: Mat4,
-    /// Material.
-    pub material: Material,
 }
 
 /// A perspective camera.
@@ -105,9 +296,26 @@ impl Camera {
     pub fn projection(&self, aspect: f32) -> Mat4 {
         glam::camera::rh::proj::vulkan::perspective(self.fov_y, aspect, self.near, self.far)
     }
+
+    /// A camera that frames `bounds` (min, max) from the front-right, above.
+    pub fn framing(bounds: (Vec3, Vec3), fov_y: f32) -> Camera {
+        let (lo, hi) = bounds;
+        let center = (lo + hi) * 0.5;
+        let radius = ((hi - lo).length() * 0.5).max(1e-3);
+        let dist = radius / (fov_y * 0.5).sin() * 1.1;
+        let dir = Vec3::new(0.45, 0.35, 1.0).normalize();
+        Camera {
+            eye: center + dir * dist,
+            target: center,
+            up: Vec3::Y,
+            fov_y,
+            near: (dist - radius).max(dist * 1e-3),
+            far: dist + radius * 2.0,
+        }
+    }
 }
 
-/// A light.
+/// A light (`KHR_lights_punctual` semantics: directional in lux, point and spot in candela).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Light {
     /// Parallel light from `direction` (unit vector from the scene toward the light).
@@ -117,6 +325,30 @@ pub enum Light {
         /// Linear colour times intensity.
         color: Vec3,
     },
+    /// Omnidirectional light.
+    Point {
+        /// Position.
+        position: Vec3,
+        /// Linear colour times intensity.
+        color: Vec3,
+        /// Distance where the light's influence ends (None: infinite).
+        range: Option<f32>,
+    },
+    /// Cone light.
+    Spot {
+        /// Position.
+        position: Vec3,
+        /// Unit direction the light points to.
+        direction: Vec3,
+        /// Linear colour times intensity.
+        color: Vec3,
+        /// Range (None: infinite).
+        range: Option<f32>,
+        /// Angle from the axis where falloff starts, radians.
+        inner_cone: f32,
+        /// Angle from the axis where the light ends, radians.
+        outer_cone: f32,
+    },
 }
 
 /// Everything a frame draws.
@@ -124,6 +356,12 @@ pub enum Light {
 pub struct Scene {
     /// Meshes.
     pub meshes: Vec<Mesh>,
+    /// Materials.
+    pub materials: Vec<Material>,
+    /// Decoded images.
+    pub images: Vec<ImageData>,
+    /// Samplers.
+    pub samplers: Vec<SamplerInfo>,
     /// Placed objects.
     pub objects: Vec<Object>,
     /// Lights, in scene order.
@@ -132,6 +370,24 @@ pub struct Scene {
     pub camera: Camera,
     /// Constant ambient light.
     pub ambient: Vec3,
+    /// What the importer had to work around (documented fallbacks), one line each.
+    pub warnings: Vec<String>,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            meshes: Vec::new(),
+            materials: Vec::new(),
+            images: Vec::new(),
+            samplers: Vec::new(),
+            objects: Vec::new(),
+            lights: Vec::new(),
+            camera: Camera::framing((Vec3::splat(-1.0), Vec3::splat(1.0)), 45f32.to_radians()),
+            ambient: Vec3::splat(0.1),
+            warnings: Vec::new(),
+        }
+    }
 }
 
 impl Scene {
@@ -141,18 +397,42 @@ impl Scene {
         self.meshes.len() - 1
     }
 
+    /// Index of a new material.
+    pub fn add_material(&mut self, material: Material) -> usize {
+        self.materials.push(material);
+        self.materials.len() - 1
+    }
+
     /// Adds an object.
-    pub fn add_object(&mut self, name: &str, mesh: usize, transform: Mat4, material: Material) {
+    pub fn add_object(&mut self, name: &str, mesh: usize, material: usize, transform: Mat4) {
         self.objects.push(Object {
             name: name.to_string(),
             mesh,
-            transform,
             material,
+            transform,
         });
     }
 
     /// Total triangles drawn per frame.
     pub fn triangles(&self) -> usize {
         self.objects.iter().map(|o| self.meshes[o.mesh].triangles()).sum()
+    }
+
+    /// World-space bounds of every object (a unit cube around the origin when empty).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for o in &self.objects {
+            for v in &self.meshes[o.mesh].vertices {
+                let p = o.transform.transform_point3(Vec3::from(v.position));
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        if lo.x > hi.x {
+            (Vec3::splat(-1.0), Vec3::splat(1.0))
+        } else {
+            (lo, hi)
+        }
     }
 }

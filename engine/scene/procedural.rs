@@ -1,10 +1,14 @@
-//! Procedural meshes and the embedded demo scene. Needs no files.
+//! Procedural meshes, textures and the embedded scenes. Needs no files.
+//!
+//! Every mesh has UV0 (the texture mapping), UV1 (non-overlapping charts in [0, 1]², for light
+//! maps) and tangents from the seed's method. UV orientation follows glTF: v = 0 at the top.
 
 use std::f32::consts::{PI, TAU};
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
-use super::{Camera, Light, Material, Mesh, Scene, Vertex};
+use super::tangent::{self, TangentMethod};
+use super::{Camera, ImageData, Light, Material, Mesh, SamplerInfo, Scene, TextureRef, UvTransform, Vertex};
 
 /// Builds meshes with consistent winding: `tri` orders each triangle counter-clockwise around
 /// its vertices' mean normal, so builders need not track orientation by hand.
@@ -22,11 +26,13 @@ impl Builder {
         }
     }
 
-    fn vertex(&mut self, p: Vec3, n: Vec3, uv: Vec2) -> u32 {
+    fn vertex(&mut self, p: Vec3, n: Vec3, uv: Vec2, uv1: Vec2) -> u32 {
         self.mesh.vertices.push(Vertex {
             position: p.to_array(),
-            normal: n.normalize_or_zero().to_array(),
-            uv: uv.to_array(),
+            normal: n.normalize_or(Vec3::Y).to_array(),
+            uv0: uv.to_array(),
+            uv1: uv1.to_array(),
+            ..Default::default()
         });
         (self.mesh.vertices.len() - 1) as u32
     }
@@ -37,7 +43,7 @@ impl Builder {
         let n = |i: u32| Vec3::from(v[i as usize].normal);
         let geometric = (p(b) - p(a)).cross(p(c) - p(a));
         if geometric.length_squared() == 0.0 {
-            return; // degenerate (a sphere pole): nothing to draw
+            return; // degenerate (a pole): nothing to draw
         }
         if geometric.dot(n(a) + n(b) + n(c)) >= 0.0 {
             self.mesh.indices.extend([a, b, c]);
@@ -46,14 +52,22 @@ impl Builder {
         }
     }
 
-    /// A grid of `nx` x `ny` quads over `origin + s*du + t*dv`, s, t in [0, 1].
-    fn grid(&mut self, origin: Vec3, du: Vec3, dv: Vec3, n: Vec3, cells: (u32, u32)) {
-        let (nx, ny) = cells;
+    /// A grid of quads over a parametric patch: `f(s, t)` gives (position, normal), s and t in
+    /// [0, 1]; `uv` and `uv1` map (s, t) to the two coordinate sets.
+    fn patch(
+        &mut self,
+        cells: (u32, u32),
+        f: impl Fn(f32, f32) -> (Vec3, Vec3),
+        uv: impl Fn(f32, f32) -> Vec2,
+        uv1: impl Fn(f32, f32) -> Vec2,
+    ) {
+        let (nx, ny) = (cells.0.max(1), cells.1.max(1));
         let base = self.mesh.vertices.len() as u32;
         for j in 0..=ny {
             for i in 0..=nx {
                 let (s, t) = (i as f32 / nx as f32, j as f32 / ny as f32);
-                self.vertex(origin + du * s + dv * t, n, Vec2::new(s, t));
+                let (p, n) = f(s, t);
+                self.vertex(p, n, uv(s, t), uv1(s, t));
             }
         }
         let row = nx + 1;
@@ -66,30 +80,44 @@ impl Builder {
         }
     }
 
-    fn finish(self) -> Mesh {
+    fn finish(mut self) -> Mesh {
+        tangent::generate(&mut self.mesh, TangentMethod::Seed);
         self.mesh
     }
 }
 
-/// A square in the XZ plane centred at the origin, normal +Y, `size` wide, `cells` quads a side;
-/// UV spans [0, 1].
+/// Maps (s, t) into cell `(col, row)` of a `cols` x `rows` atlas with a small gutter.
+fn chart(col: u32, row: u32, cols: u32, rows: u32) -> impl Fn(f32, f32) -> Vec2 {
+    let pad = 0.02;
+    move |s, t| {
+        let (w, h) = (1.0 / cols as f32, 1.0 / rows as f32);
+        Vec2::new(
+            (col as f32 + pad + s * (1.0 - 2.0 * pad)) * w,
+            (row as f32 + pad + t * (1.0 - 2.0 * pad)) * h,
+        )
+    }
+}
+
+/// A square in the XZ plane centred at the origin, normal +Y, `size` wide, `cells` quads a side.
+/// u runs along +X, v along +Z (so the image's top edge lies at −Z); UV0 = UV1 in [0, 1].
 pub fn plane(size: f32, cells: u32) -> Mesh {
     let mut b = Builder::new("plane");
     let h = size * 0.5;
-    b.grid(
-        Vec3::new(-h, 0.0, -h),
-        Vec3::new(size, 0.0, 0.0),
-        Vec3::new(0.0, 0.0, size),
-        Vec3::Y,
-        (cells.max(1), cells.max(1)),
+    b.patch(
+        (cells, cells),
+        |s, t| (Vec3::new(-h + s * size, 0.0, -h + t * size), Vec3::Y),
+        Vec2::new,
+        Vec2::new,
     );
     b.finish()
 }
 
-/// An axis-aligned box centred at the origin with the given full extents; UV [0, 1] per face.
+/// An axis-aligned box centred at the origin with the given full extents; UV0 spans [0, 1] on
+/// each face, UV1 packs the six faces into a 3 x 2 atlas.
 pub fn cuboid(size: Vec3) -> Mesh {
     let mut b = Builder::new("box");
     let h = size * 0.5;
+    let mut face = 0;
     for axis in 0..3 {
         for sign in [-1.0f32, 1.0] {
             let mut n = Vec3::ZERO;
@@ -100,74 +128,259 @@ pub fn cuboid(size: Vec3) -> Mesh {
             let mut dv = Vec3::ZERO;
             dv[va] = size[va];
             let origin = n * h[axis] - du * 0.5 - dv * 0.5;
-            b.grid(origin, du, dv, n, (1, 1));
+            b.patch(
+                (1, 1),
+                |s, t| (origin + du * s + dv * t, n),
+                Vec2::new,
+                chart(face % 3, face / 3, 3, 2),
+            );
+            face += 1;
         }
     }
     b.finish()
 }
 
-/// A UV sphere of `radius` with `segments` around and `rings` from pole to pole.
-/// u = longitude / 2π, v = colatitude / π.
+/// A UV sphere of `radius`: u = longitude / 2π (increasing eastward, toward −Z from +X), v =
+/// colatitude / π (0 at the north pole). UV1 = UV0.
 pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
-    let (segments, rings) = (segments.max(3), rings.max(2));
     let mut b = Builder::new("sphere");
-    for j in 0..=rings {
-        let theta = PI * j as f32 / rings as f32;
-        for i in 0..=segments {
-            let phi = TAU * i as f32 / segments as f32;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
-            b.vertex(
-                n * radius,
-                n,
-                Vec2::new(i as f32 / segments as f32, j as f32 / rings as f32),
-            );
-        }
-    }
-    let row = segments + 1;
-    for j in 0..rings {
-        for i in 0..segments {
-            let a = j * row + i;
-            b.tri(a, a + 1, a + row + 1);
-            b.tri(a, a + row + 1, a + row);
-        }
+    let f = |s: f32, t: f32| {
+        let (theta, phi) = (PI * t, TAU * s);
+        let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+        (n * radius, n)
+    };
+    b.patch((segments.max(3), rings.max(2)), f, Vec2::new, Vec2::new);
+    b.finish()
+}
+
+/// A capped cylinder around +Y, centred at the origin. Side: u = angle / 2π, v = 0 at the top;
+/// caps: planar. UV1: side in the top half, caps side by side in the bottom half.
+pub fn cylinder(radius: f32, height: f32, segments: u32) -> Mesh {
+    let mut b = Builder::new("cylinder");
+    let seg = segments.max(3);
+    let hh = height * 0.5;
+    b.patch(
+        (seg, 1),
+        |s, t| {
+            let phi = TAU * s;
+            let n = Vec3::new(phi.cos(), 0.0, -phi.sin());
+            (n * radius + Vec3::Y * (hh - t * height), n)
+        },
+        Vec2::new,
+        |s, t| Vec2::new(0.02 + s * 0.96, 0.02 + t * 0.46),
+    );
+    for (cap, y) in [(0u32, hh), (1u32, -hh)] {
+        let n = Vec3::Y * y.signum();
+        b.patch(
+            (seg, 1),
+            |s, t| {
+                let phi = TAU * s;
+                let r = radius * (1.0 - t);
+                (Vec3::new(r * phi.cos(), y, -r * phi.sin()), n)
+            },
+            |s, t| {
+                let phi = TAU * s;
+                let r = 0.5 * (1.0 - t);
+                Vec2::new(0.5 + r * phi.cos(), 0.5 + r * phi.sin() * y.signum())
+            },
+            move |s, t| {
+                let phi = TAU * s;
+                let r = 0.23 * (1.0 - t);
+                Vec2::new(0.25 + 0.5 * cap as f32 + r * phi.cos(), 0.75 + r * phi.sin())
+            },
+        );
     }
     b.finish()
+}
+
+/// A torus around +Y: `major` radius of the ring, `minor` radius of the tube. u = angle around
+/// the ring / 2π, v = angle around the tube / 2π. UV1 = UV0.
+pub fn torus(major: f32, minor: f32, segments: u32, sides: u32) -> Mesh {
+    let mut b = Builder::new("torus");
+    b.patch(
+        (segments.max(3), sides.max(3)),
+        |s, t| {
+            let (phi, theta) = (TAU * s, TAU * t);
+            let ring = Vec3::new(phi.cos(), 0.0, -phi.sin());
+            let n = ring * theta.cos() + Vec3::Y * theta.sin();
+            (ring * major + n * minor, n)
+        },
+        Vec2::new,
+        Vec2::new,
+    );
+    b.finish()
+}
+
+/// A checkerboard: `cells` squares a side alternating `a` and `b` (RGBA8).
+pub fn checker_texture(size: u32, cells: u32, a: [u8; 4], b: [u8; 4]) -> ImageData {
+    let size = size.max(1);
+    let cells = cells.clamp(1, size);
+    let mut rgba8 = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let odd = (x * cells / size + y * cells / size) % 2 == 1;
+            rgba8.extend_from_slice(if odd { &b } else { &a });
+        }
+    }
+    ImageData {
+        name: "checker".into(),
+        width: size,
+        height: size,
+        rgba8,
+    }
+}
+
+/// A brick height field in [0, 1]: 1 on the bricks, 0 in the mortar, with bevelled edges.
+/// `rows` brick courses, offset by half a brick every other course (all channels = height).
+pub fn brick_height_texture(size: u32, rows: u32) -> ImageData {
+    let size = size.max(4);
+    let rows = rows.clamp(1, size / 2);
+    let course = size as f32 / rows as f32;
+    let brick_w = course * 2.0;
+    let mortar = (course * 0.08).max(1.0);
+    let bevel = (course * 0.12).max(1.0);
+    let mut rgba8 = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let (fy, row) = ((y as f32 + 0.5) % course, ((y as f32 + 0.5) / course) as u32);
+            let shift = if row % 2 == 1 { brick_w * 0.5 } else { 0.0 };
+            let fx = (x as f32 + 0.5 + shift) % brick_w;
+            // Distance to the nearest mortar line.
+            let d = fy.min(course - fy).min(fx).min(brick_w - fx) - mortar * 0.5;
+            let h = (d / bevel).clamp(0.0, 1.0);
+            let v = (h * 255.0).round() as u8;
+            rgba8.extend_from_slice(&[v, v, v, 255]);
+        }
+    }
+    ImageData {
+        name: "brick height".into(),
+        width: size,
+        height: size,
+        rgba8,
+    }
+}
+
+/// A tangent-space normal map from a height field (red channel, wrapping), by central
+/// differences: n = normalize(−∂h/∂x · k, ∂h/∂y_up · k, 1) with y_up toward the image top and
+/// k = `strength` (height units per texel). Encoded as (n + 1) / 2.
+pub fn normal_from_height(height: &ImageData, strength: f32) -> ImageData {
+    let (w, h) = (height.width.max(1), height.height.max(1));
+    let at = |x: i64, y: i64| {
+        let (x, y) = (x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32);
+        height.rgba8.get(((y * w + x) * 4) as usize).copied().unwrap_or(0) as f32 / 255.0
+    };
+    let mut rgba8 = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let dx = (at(x + 1, y) - at(x - 1, y)) * 0.5;
+            // Rows grow downward: the upward derivative is the negated row derivative.
+            let dy_up = -(at(x, y + 1) - at(x, y - 1)) * 0.5;
+            let n = Vec3::new(-dx * strength, -dy_up * strength, 1.0).normalize();
+            let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+            rgba8.extend_from_slice(&[e(n.x), e(n.y), e(n.z), 255]);
+        }
+    }
+    ImageData {
+        name: format!("{} normals", height.name),
+        width: w,
+        height: h,
+        rgba8,
+    }
+}
+
+/// A small builder over [`Scene`] shared by samples and tests.
+#[derive(Debug, Default)]
+pub struct SceneBuilder {
+    scene: Scene,
+}
+
+impl SceneBuilder {
+    /// An empty scene with a default camera and ambient light.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a mesh, returns its index.
+    pub fn mesh(&mut self, mesh: Mesh) -> usize {
+        self.scene.add_mesh(mesh)
+    }
+
+    /// Adds a material, returns its index.
+    pub fn material(&mut self, material: Material) -> usize {
+        self.scene.add_material(material)
+    }
+
+    /// Adds an image with a default (linear, repeating) sampler; returns a texture reference.
+    pub fn texture(&mut self, image: ImageData, sampler: SamplerInfo) -> TextureRef {
+        self.scene.images.push(image);
+        self.scene.samplers.push(sampler);
+        TextureRef {
+            image: self.scene.images.len() - 1,
+            sampler: self.scene.samplers.len() - 1,
+            tex_coord: 0,
+            transform: UvTransform::default(),
+        }
+    }
+
+    /// Places a mesh with a material.
+    pub fn object(&mut self, name: &str, mesh: usize, material: usize, transform: Mat4) -> &mut Self {
+        self.scene.add_object(name, mesh, material, transform);
+        self
+    }
+
+    /// Adds a light.
+    pub fn light(&mut self, light: Light) -> &mut Self {
+        self.scene.lights.push(light);
+        self
+    }
+
+    /// Sets the camera.
+    pub fn camera(&mut self, camera: Camera) -> &mut Self {
+        self.scene.camera = camera;
+        self
+    }
+
+    /// Sets the ambient light.
+    pub fn ambient(&mut self, ambient: Vec3) -> &mut Self {
+        self.scene.ambient = ambient;
+        self
+    }
+
+    /// The scene.
+    pub fn build(self) -> Scene {
+        self.scene
+    }
 }
 
 /// The embedded scene of the first lit sample: a checkered ground plane, three boxes and a
 /// sphere under one directional light. `time` (seconds) turns the tall box.
 pub fn forward_demo(time: f32) -> Scene {
-    let mut s = Scene {
-        meshes: Vec::new(),
-        objects: Vec::new(),
-        lights: vec![Light::Directional {
-            direction: Vec3::new(-0.45, 0.8, 0.4).normalize(),
-            color: Vec3::splat(1.0),
-        }],
-        camera: Camera {
-            eye: Vec3::new(5.5, 4.0, 7.0),
-            target: Vec3::new(0.0, 0.6, 0.0),
-            up: Vec3::Y,
-            fov_y: 45f32.to_radians(),
-            near: 0.1,
-            far: 50.0,
-        },
-        ambient: Vec3::splat(0.12),
-    };
-    let ground = s.add_mesh(plane(12.0, 8));
-    let cube = s.add_mesh(cuboid(Vec3::ONE));
-    let sphere = s.add_mesh(uv_sphere(1.0, 48, 24));
-    s.add_object(
-        "ground",
-        ground,
-        Mat4::IDENTITY,
-        Material {
-            color: Vec3::new(0.75, 0.75, 0.72),
-            checker: 12.0,
-            specular: 0.05,
-            ..Default::default()
-        },
-    );
+    let mut b = SceneBuilder::new();
+    b.light(Light::Directional {
+        direction: Vec3::new(-0.45, 0.8, 0.4).normalize(),
+        color: Vec3::splat(1.0),
+    })
+    .camera(Camera {
+        eye: Vec3::new(5.5, 4.0, 7.0),
+        target: Vec3::new(0.0, 0.6, 0.0),
+        up: Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: 0.1,
+        far: 50.0,
+    })
+    .ambient(Vec3::splat(0.12));
+    let ground = b.mesh(plane(12.0, 8));
+    let cube = b.mesh(cuboid(Vec3::ONE));
+    let sphere = b.mesh(uv_sphere(1.0, 48, 24));
+    let ground_mat = b.material(Material {
+        name: "ground".into(),
+        base_color: Vec4::new(0.75, 0.75, 0.72, 1.0),
+        checker: 12.0,
+        roughness: 0.9,
+        specular_factor: 0.2,
+        ..Default::default()
+    });
+    b.object("ground", ground, ground_mat, Mat4::IDENTITY);
     let boxes = [
         (
             Vec3::new(-1.8, 0.5, -0.6),
@@ -189,26 +402,135 @@ pub fn forward_demo(time: f32) -> Scene {
         ),
     ];
     for (i, (pos, size, yaw, color)) in boxes.into_iter().enumerate() {
-        s.add_object(
+        let m = b.material(Material::color(&format!("box {i}"), color, 0.55));
+        b.object(
             &format!("box {i}"),
             cube,
+            m,
             Mat4::from_translation(pos) * Mat4::from_rotation_y(yaw) * Mat4::from_scale(size),
-            Material {
-                color,
-                ..Default::default()
-            },
         );
     }
-    s.add_object(
+    let gold = b.material(Material {
+        specular_factor: 1.0,
+        ..Material::color("sphere", Vec3::new(0.9, 0.8, 0.3), 0.35)
+    });
+    b.object(
         "sphere",
         sphere,
+        gold,
         Mat4::from_translation(Vec3::new(0.0, 0.8, 0.9)) * Mat4::from_scale(Vec3::splat(0.8)),
-        Material {
-            color: Vec3::new(0.9, 0.8, 0.3),
-            shininess: 64.0,
-            specular: 0.6,
+    );
+    b.build()
+}
+
+/// The embedded texture-mapping demo: a checker-textured ground, a brick wall with a normal map
+/// from its height field, a normal-mapped torus and cylinder, and a textured sphere, under a
+/// directional and a point light.
+pub fn material_demo() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::Directional {
+        direction: Vec3::new(-0.4, 0.75, 0.55).normalize(),
+        color: Vec3::splat(0.9),
+    })
+    .light(Light::Point {
+        position: Vec3::new(1.5, 2.0, 2.5),
+        color: Vec3::new(4.0, 3.6, 3.0),
+        range: Some(12.0),
+    })
+    .camera(Camera {
+        eye: Vec3::new(0.0, 2.6, 6.5),
+        target: Vec3::new(0.0, 0.9, 0.0),
+        up: Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: 0.1,
+        far: 40.0,
+    })
+    .ambient(Vec3::splat(0.1));
+    let checker = b.texture(
+        checker_texture(256, 8, [230, 230, 225, 255], [90, 95, 105, 255]),
+        SamplerInfo::default(),
+    );
+    let height = brick_height_texture(256, 8);
+    let normals = b.texture(normal_from_height(&height, 6.0), SamplerInfo::default());
+    let bricks_color = {
+        let mut c = height.clone();
+        for px in c.rgba8.chunks_exact_mut(4) {
+            let h = px[0] as f32 / 255.0;
+            let (r, g, bl) = (150.0 + 60.0 * h, 70.0 + 30.0 * h, 50.0 + 20.0 * h);
+            let mortar = 1.0 - h;
+            px[0] = (r * (1.0 - mortar) + 180.0 * mortar) as u8;
+            px[1] = (g * (1.0 - mortar) + 175.0 * mortar) as u8;
+            px[2] = (bl * (1.0 - mortar) + 165.0 * mortar) as u8;
+        }
+        c.name = "brick colour".into();
+        b.texture(c, SamplerInfo::default())
+    };
+    let ground_tex = TextureRef {
+        transform: UvTransform {
+            scale: [4.0, 4.0],
             ..Default::default()
         },
-    );
-    s
+        ..checker
+    };
+    let ground = b.material(Material {
+        name: "ground".into(),
+        base_color: Vec4::ONE,
+        base_color_texture: Some(ground_tex),
+        roughness: 0.8,
+        ..Default::default()
+    });
+    let brick = b.material(Material {
+        name: "brick".into(),
+        base_color: Vec4::ONE,
+        base_color_texture: Some(bricks_color),
+        normal_texture: Some(normals),
+        roughness: 0.7,
+        ..Default::default()
+    });
+    let bumpy = b.material(Material {
+        name: "bumpy metal".into(),
+        base_color: Vec4::new(0.8, 0.75, 0.7, 1.0),
+        normal_texture: Some(normals),
+        metallic: 0.6,
+        roughness: 0.35,
+        ..Default::default()
+    });
+    let ball = b.material(Material {
+        name: "checker ball".into(),
+        base_color: Vec4::new(0.9, 0.5, 0.3, 1.0),
+        base_color_texture: Some(checker),
+        roughness: 0.3,
+        ..Default::default()
+    });
+    let plane_mesh = b.mesh(plane(10.0, 4));
+    let wall = b.mesh(cuboid(Vec3::new(4.0, 2.0, 0.3)));
+    let torus_mesh = b.mesh(torus(0.6, 0.25, 48, 24));
+    let cyl = b.mesh(cylinder(0.45, 1.2, 32));
+    let sphere = b.mesh(uv_sphere(0.55, 48, 24));
+    b.object("ground", plane_mesh, ground, Mat4::IDENTITY)
+        .object(
+            "wall",
+            wall,
+            brick,
+            Mat4::from_translation(Vec3::new(0.0, 1.0, -1.8)),
+        )
+        .object(
+            "torus",
+            torus_mesh,
+            bumpy,
+            Mat4::from_translation(Vec3::new(-1.7, 0.85, 0.2)) * Mat4::from_rotation_x(1.1),
+        )
+        .object(
+            "cylinder",
+            cyl,
+            bumpy,
+            Mat4::from_translation(Vec3::new(1.7, 0.6, 0.3)),
+        )
+        .object(
+            "sphere",
+            sphere,
+            ball,
+            Mat4::from_translation(Vec3::new(0.0, 0.55, 0.8)),
+        );
+    b.build()
 }

@@ -333,6 +333,69 @@ impl<'a> Cmd<'a> {
         };
     }
 
+    /// Blits colour mip `src` (size `src_size`) to mip `dst` of the same image with linear
+    /// filtering; `src` must be in TRANSFER_SRC_OPTIMAL and `dst` in TRANSFER_DST_OPTIMAL.
+    pub fn blit_level(
+        &mut self,
+        image: vk::Image,
+        src: u32,
+        src_size: [i32; 2],
+        dst: u32,
+        dst_size: [i32; 2],
+    ) {
+        let layers = |mip| vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: mip,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let region = [vk::ImageBlit {
+            src_subresource: layers(src),
+            src_offsets: [
+                vk::Offset3D::default(),
+                vk::Offset3D {
+                    x: src_size[0],
+                    y: src_size[1],
+                    z: 1,
+                },
+            ],
+            dst_subresource: layers(dst),
+            dst_offsets: [
+                vk::Offset3D::default(),
+                vk::Offset3D {
+                    x: dst_size[0],
+                    y: dst_size[1],
+                    z: 1,
+                },
+            ],
+        }];
+        // SAFETY: recording outside rendering; the levels exist and are in the stated layouts
+        // (the texture upload's barriers).
+        unsafe {
+            self.d().cmd_blit_image(
+                self.raw,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+                vk::Filter::LINEAR,
+            )
+        };
+    }
+
+    /// Sets the dynamic cull mode (core in Vulkan 1.3).
+    pub fn set_cull_mode(&mut self, mode: vk::CullModeFlags) {
+        // SAFETY: recording; pipelines that use it declare CULL_MODE dynamic.
+        unsafe { self.d().cmd_set_cull_mode(self.raw, mode) };
+    }
+
+    /// Sets the dynamic front face (core in Vulkan 1.3).
+    pub fn set_front_face(&mut self, face: vk::FrontFace) {
+        // SAFETY: recording; pipelines that use it declare FRONT_FACE dynamic.
+        unsafe { self.d().cmd_set_front_face(self.raw, face) };
+    }
+
     /// Clears all of a colour image in TRANSFER_DST_OPTIMAL.
     pub fn clear_color_image(&mut self, image: vk::Image, value: [f32; 4]) {
         let range = [vk::ImageSubresourceRange {

@@ -21,6 +21,7 @@ mod pipeline;
 mod query;
 mod resources;
 pub mod sync;
+mod texture;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -44,6 +45,7 @@ pub use pipeline::{
 pub use query::{PassTiming, TimestampPool};
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use sync::{Access, AccessInfo, Barrier, SyncState};
+pub use texture::mip_count;
 
 /// How long a CPU wait on the GPU may take before it is reported as an error instead of a hang.
 const GPU_TIMEOUT_NS: u64 = 30_000_000_000;

@@ -88,6 +88,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub depth_clamp: bool,
     /// Cull mode.
     pub cull: vk::CullModeFlags,
+    /// Cull mode and front face set per draw (`Cmd::set_cull_mode`, `Cmd::set_front_face`).
+    pub dynamic_cull: bool,
     /// Which winding is front-facing.
     pub front_face: vk::FrontFace,
     /// Multiview mask (0: off).
@@ -116,6 +118,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             dynamic_depth_bias: false,
             depth_clamp: false,
             cull: vk::CullModeFlags::BACK,
+            dynamic_cull: false,
             front_face: vk::FrontFace::COUNTER_CLOCKWISE,
             view_mask: 0,
             push_constant_size: 0,
@@ -348,6 +351,10 @@ impl super::Context {
         let mut dynamic = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         if d.dynamic_depth_bias {
             dynamic.push(vk::DynamicState::DEPTH_BIAS);
+        }
+        if d.dynamic_cull {
+            dynamic.push(vk::DynamicState::CULL_MODE);
+            dynamic.push(vk::DynamicState::FRONT_FACE);
         }
         if d.blend.contains(&Blend::AddConstant) {
             dynamic.push(vk::DynamicState::BLEND_CONSTANTS);

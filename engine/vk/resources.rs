@@ -411,8 +411,12 @@ pub struct SamplerDesc {
     pub filter: vk::Filter,
     /// Mip filter.
     pub mipmap: vk::SamplerMipmapMode,
-    /// Address mode for u, v and w.
+    /// Address mode for u (and v and w unless `address_v` is set).
     pub address: vk::SamplerAddressMode,
+    /// Address mode for v, when it differs from u.
+    pub address_v: Option<vk::SamplerAddressMode>,
+    /// Highest mip level used (None: all).
+    pub max_lod: Option<f32>,
     /// Depth comparison (shadow samplers).
     pub compare: Option<vk::CompareOp>,
     /// Anisotropy (1 disables; clamped to the device limit, ignored without the feature).
@@ -427,6 +431,8 @@ impl Default for SamplerDesc {
             filter: vk::Filter::LINEAR,
             mipmap: vk::SamplerMipmapMode::LINEAR,
             address: vk::SamplerAddressMode::REPEAT,
+            address_v: None,
+            max_lod: None,
             compare: None,
             anisotropy: 1.0,
             border: vk::BorderColor::FLOAT_OPAQUE_WHITE,
@@ -450,7 +456,7 @@ impl super::Context {
             .min_filter(d.filter)
             .mipmap_mode(d.mipmap)
             .address_mode_u(d.address)
-            .address_mode_v(d.address)
+            .address_mode_v(d.address_v.unwrap_or(d.address))
             .address_mode_w(d.address)
             .anisotropy_enable(aniso)
             .max_anisotropy(if aniso {
@@ -461,7 +467,7 @@ impl super::Context {
             .compare_enable(d.compare.is_some())
             .compare_op(d.compare.unwrap_or(vk::CompareOp::ALWAYS))
             .min_lod(0.0)
-            .max_lod(vk::LOD_CLAMP_NONE)
+            .max_lod(d.max_lod.unwrap_or(vk::LOD_CLAMP_NONE))
             .border_color(d.border);
         // SAFETY: valid create info; anisotropy only with the feature enabled.
         let raw = unsafe { s.device.create_sampler(&info, None) }.vk("vkCreateSampler")?;

@@ -1,0 +1,68 @@
+//! A lit scene renderer built from the passes: forward shading, then the display transform.
+//! Shared by the samples that show a scene as it is (`forward`, `gltf_viewer`).
+
+use ash::vk;
+
+use super::forward::{ForwardPass, FrameUniforms};
+use super::tonemap::TonemapPass;
+use crate::error::Result;
+use crate::graph::{ImageHandle, RenderGraph};
+use crate::scene::{GpuScene, Scene};
+use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
+
+/// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
+pub struct LitRenderer {
+    /// The scene (objects may be moved between frames; geometry is fixed at upload).
+    pub scene: Scene,
+    gpu: GpuScene,
+    forward: ForwardPass,
+    tonemap: TonemapPass,
+    uniforms: Vec<Buffer>,
+    /// Exposure applied before the display transform.
+    pub exposure: f32,
+}
+
+impl LitRenderer {
+    /// Uploads `scene` and creates the pipelines.
+    pub fn new(ctx: &Context, scene: Scene, frames_in_flight: usize) -> Result<Self> {
+        let gpu = GpuScene::upload(ctx, &scene)?;
+        let uniforms = (0..frames_in_flight.max(1))
+            .map(|i| {
+                ctx.create_buffer(&BufferDesc {
+                    name: format!("frame uniforms {i}"),
+                    size: std::mem::size_of::<FrameUniforms>() as u64,
+                    usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    location: MemoryLocation::CpuToGpu,
+                })
+            })
+            .collect::<Result<_>>()?;
+        Ok(Self {
+            scene,
+            gpu,
+            forward: ForwardPass::new(ctx)?,
+            tonemap: TonemapPass::new(ctx)?,
+            uniforms,
+            exposure: 1.0,
+        })
+    }
+
+    /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
+    pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let u = FrameUniforms::new(&self.scene, aspect);
+        let n = self.uniforms.len();
+        self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
+    }
+
+    /// Declares forward shading and the display transform; returns the display image.
+    pub fn frame<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+    ) -> ImageHandle {
+        let ubo = &self.uniforms[slot % self.uniforms.len()];
+        let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent);
+        self.tonemap.add(g, hdr, extent, self.exposure)
+    }
+}

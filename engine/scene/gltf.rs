@@ -1,0 +1,767 @@
+//! glTF 2.0 import (.gltf with external or data-URI buffers, and .glb) into a [`Scene`].
+//!
+//! Bad input never panics: every accessor a primitive uses is range-checked against its buffer
+//! view and buffer before it is read, and every problem is an [`Error::Scene`] naming the file and
+//! the element (`mesh 3 primitive 0: index 812 out of range (vertex count 800)`). Documented
+//! fallbacks, each recorded in [`Scene::warnings`] and logged:
+//! - points and lines primitives are skipped (the engine draws triangles); strips and fans are
+//!   converted to lists;
+//! - zero-area triangles are dropped;
+//! - missing normals become flat normals (as the specification says);
+//! - missing tangents where a normal map is used are generated (MikkTSpace by default);
+//! - texture coordinate sets past TEXCOORD_1 fall back to set 0;
+//! - an orthographic camera is replaced by a perspective camera framing the scene;
+//! - no camera: a camera framing the scene's bounds; no light: one directional light.
+//!
+//! Not supported (clear errors): sparse accessors, images other than PNG and JPEG, URIs other
+//! than relative file paths and base64 data URIs, required extensions not listed in
+//! [`SUPPORTED_EXTENSIONS`].
+
+use std::path::Path;
+
+use glam::{Mat4, Vec3, Vec4};
+
+use super::tangent::{self, TangentMethod};
+use super::{
+    AlphaMode, Camera, ImageData, Light, Material, Mesh, SamplerInfo, Scene, TextureRef, UvTransform, Vertex,
+    Wrap,
+};
+use crate::error::{Error, Result};
+
+/// Extensions the importer understands (and accepts in `extensionsRequired`).
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_specular",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+];
+
+/// Import options.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ImportOptions {
+    /// How missing tangents are generated.
+    pub tangents: TangentMethod,
+}
+
+fn scene_err(file: &str, message: impl Into<String>) -> Error {
+    Error::Scene {
+        file: file.to_string(),
+        message: message.into(),
+    }
+}
+
+/// Loads a .gltf or .glb file.
+pub fn load(path: &Path, options: ImportOptions) -> Result<Scene> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| scene_err(&file, format!("cannot read: {e}")))?;
+    load_slice(&bytes, path.parent(), &file, options)
+}
+
+/// Loads glTF or GLB bytes; relative URIs resolve against `base` (None: only embedded data).
+pub fn load_slice(bytes: &[u8], base: Option<&Path>, file: &str, options: ImportOptions) -> Result<Scene> {
+    // The checks below are meant to make every read safe; a panic in the parser on input they
+    // miss is still turned into an error rather than taking the process down.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Importer::new(file, base, options).import(bytes)
+    }));
+    match result {
+        Ok(r) => r,
+        Err(_) => Err(scene_err(
+            file,
+            "internal error while importing (malformed data the checks missed)",
+        )),
+    }
+}
+
+struct Importer<'a> {
+    file: &'a str,
+    base: Option<&'a Path>,
+    options: ImportOptions,
+    warnings: Vec<String>,
+}
+
+fn base64_decode(s: &str) -> Option<Vec<u8>> {
+    let mut out = Vec::with_capacity(s.len() * 3 / 4);
+    let mut acc = 0u32;
+    let mut bits = 0;
+    for c in s.bytes() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            b'=' => break,
+            b' ' | b'\n' | b'\r' | b'\t' => continue,
+            _ => return None,
+        };
+        acc = (acc << 6) | v as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    Some(out)
+}
+
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok();
+            if let Some(v) = hex.and_then(|h| u8::from_str_radix(h, 16).ok()) {
+                out.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn uv_transform(ext: Option<&gltf::json::Value>) -> (UvTransform, Option<u32>) {
+    let Some(v) = ext else {
+        return (UvTransform::default(), None);
+    };
+    let pair = |key: &str, default: [f32; 2]| {
+        v.get(key)
+            .and_then(|a| a.as_array())
+            .filter(|a| a.len() == 2)
+            .and_then(|a| Some([a[0].as_f64()? as f32, a[1].as_f64()? as f32]))
+            .filter(|p| p.iter().all(|x| x.is_finite()))
+            .unwrap_or(default)
+    };
+    let rotation = v
+        .get("rotation")
+        .and_then(|r| r.as_f64())
+        .map(|r| r as f32)
+        .filter(|r| r.is_finite())
+        .unwrap_or(0.0);
+    let tex_coord = v.get("texCoord").and_then(|t| t.as_u64()).map(|t| t as u32);
+    (
+        UvTransform {
+            offset: pair("offset", [0.0; 2]),
+            rotation,
+            scale: pair("scale", [1.0; 2]),
+        },
+        tex_coord,
+    )
+}
+
+impl<'a> Importer<'a> {
+    fn new(file: &'a str, base: Option<&'a Path>, options: ImportOptions) -> Self {
+        Self {
+            file,
+            base,
+            options,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn err(&self, message: impl Into<String>) -> Error {
+        scene_err(self.file, message)
+    }
+
+    fn warn(&mut self, message: String) {
+        log::warn!("{}: {message}", self.file);
+        self.warnings.push(message);
+    }
+
+    fn read_uri(&self, what: &str, uri: &str) -> Result<Vec<u8>> {
+        if let Some(rest) = uri.strip_prefix("data:") {
+            let (_, data) = rest
+                .split_once(";base64,")
+                .ok_or_else(|| self.err(format!("{what}: only base64 data URIs are supported")))?;
+            return base64_decode(data).ok_or_else(|| self.err(format!("{what}: invalid base64 data")));
+        }
+        if uri.contains("://") {
+            return Err(self.err(format!(
+                "{what}: URI scheme of `{uri}` is not supported (only relative paths)"
+            )));
+        }
+        let base = self
+            .base
+            .ok_or_else(|| self.err(format!("{what}: external file `{uri}` but no base folder")))?;
+        let path = base.join(percent_decode(uri));
+        std::fs::read(&path).map_err(|e| self.err(format!("{what} (`{uri}`): {e}")))
+    }
+
+    fn import(mut self, bytes: &[u8]) -> Result<Scene> {
+        let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| self.err(format!("{e}")))?;
+        let doc = &gltf.document;
+        for ext in doc.extensions_required() {
+            if !SUPPORTED_EXTENSIONS.contains(&ext) {
+                return Err(self.err(format!("requires extension `{ext}`, which is not supported")));
+            }
+        }
+        // Buffers.
+        let mut blob = gltf.blob.clone();
+        let mut buffers: Vec<Vec<u8>> = Vec::new();
+        for b in doc.buffers() {
+            let what = format!("buffer {}", b.index());
+            let data = match b.source() {
+                gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                    self.err(format!(
+                        "{what}: refers to the GLB binary chunk, which is missing"
+                    ))
+                })?,
+                gltf::buffer::Source::Uri(uri) => self.read_uri(&what, uri)?,
+            };
+            if data.len() < b.length() {
+                return Err(self.err(format!("{what}: {} bytes, {} declared", data.len(), b.length())));
+            }
+            buffers.push(data);
+        }
+        for v in doc.views() {
+            let len = buffers.get(v.buffer().index()).map(Vec::len).unwrap_or(0);
+            if v.offset().checked_add(v.length()).is_none_or(|end| end > len) {
+                return Err(self.err(format!(
+                    "buffer view {}: bytes {}..{} outside buffer {} ({len} bytes)",
+                    v.index(),
+                    v.offset(),
+                    v.offset().saturating_add(v.length()),
+                    v.buffer().index()
+                )));
+            }
+        }
+
+        let mut scene = Scene::default();
+        // Images, decoded to RGBA8.
+        for img in doc.images() {
+            let what = format!("image {}", img.index());
+            let (data, label) = match img.source() {
+                gltf::image::Source::View { view, .. } => {
+                    let b = &buffers[view.buffer().index()];
+                    (
+                        b[view.offset()..view.offset() + view.length()].to_vec(),
+                        what.clone(),
+                    )
+                }
+                gltf::image::Source::Uri { uri, .. } => {
+                    let label = if uri.starts_with("data:") {
+                        what.clone()
+                    } else {
+                        format!("{what} (`{uri}`)")
+                    };
+                    (self.read_uri(&what, uri)?, label)
+                }
+            };
+            let decoded = image::load_from_memory(&data).map_err(|e| self.err(format!("{label}: {e}")))?;
+            let rgba = decoded.to_rgba8();
+            scene.images.push(ImageData {
+                name: img.name().map(str::to_string).unwrap_or(label),
+                width: rgba.width(),
+                height: rgba.height(),
+                rgba8: rgba.into_raw(),
+            });
+        }
+        // Samplers: one per glTF texture (they are cheap and deduplicated at upload).
+        let mut texture_sampler = Vec::new();
+        for t in doc.textures() {
+            let s = t.sampler();
+            use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+            let wrap = |w: WrappingMode| match w {
+                WrappingMode::Repeat => Wrap::Repeat,
+                WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+                WrappingMode::ClampToEdge => Wrap::Clamp,
+            };
+            let (min_linear, mip_linear) = match s.min_filter() {
+                None | Some(MinFilter::LinearMipmapLinear) => (true, Some(true)),
+                Some(MinFilter::Nearest) => (false, None),
+                Some(MinFilter::Linear) => (true, None),
+                Some(MinFilter::NearestMipmapNearest) => (false, Some(false)),
+                Some(MinFilter::LinearMipmapNearest) => (true, Some(false)),
+                Some(MinFilter::NearestMipmapLinear) => (false, Some(true)),
+            };
+            scene.samplers.push(SamplerInfo {
+                mag_linear: !matches!(s.mag_filter(), Some(MagFilter::Nearest)),
+                min_linear,
+                mip_linear,
+                wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())],
+            });
+            texture_sampler.push(scene.samplers.len() - 1);
+        }
+        // Materials; the glTF default material goes last.
+        for m in doc.materials() {
+            let mat = self.material(&m, &texture_sampler)?;
+            scene.materials.push(mat);
+        }
+        let default_material = scene.materials.len();
+        scene.materials.push(Material {
+            name: "default".into(),
+            base_color: Vec4::ONE,
+            roughness: 1.0,
+            ..Default::default()
+        });
+        // Meshes: one engine mesh per primitive.
+        let mut prims: Vec<Vec<(usize, usize)>> = Vec::new();
+        for mesh in doc.meshes() {
+            let mut list = Vec::new();
+            for p in mesh.primitives() {
+                let material = p.material().index().unwrap_or(default_material);
+                let normal_mapped = scene.materials[material].normal_texture.is_some();
+                if let Some(m) = self.primitive(&mesh, &p, &buffers, normal_mapped)? {
+                    list.push((scene.add_mesh(m), material));
+                }
+            }
+            prims.push(list);
+        }
+        // Nodes.
+        let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+            Some(s) => s.nodes().collect(),
+            None => {
+                let mut child = vec![false; doc.nodes().len()];
+                for n in doc.nodes() {
+                    for c in n.children() {
+                        child[c.index()] = true;
+                    }
+                }
+                doc.nodes().filter(|n| !child[n.index()]).collect()
+            }
+        };
+        let mut camera: Option<(gltf::Camera, Mat4)> = None;
+        // Depth-first in scene order: push in reverse so the first child pops first.
+        let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        while let Some((node, parent, depth)) = stack.pop() {
+            if depth > 256 {
+                return Err(self.err(format!(
+                    "node {}: hierarchy deeper than 256 (a cycle?)",
+                    node.index()
+                )));
+            }
+            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+            let world = parent * local;
+            if !world.is_finite() {
+                return Err(self.err(format!("node {}: transform is not finite", node.index())));
+            }
+            if let Some(mesh) = node.mesh() {
+                for &(m, material) in &prims[mesh.index()] {
+                    let name = node.name().or(mesh.name()).unwrap_or("node").to_string();
+                    scene.add_object(&name, m, material, world);
+                }
+            }
+            if let (None, Some(c)) = (&camera, node.camera()) {
+                camera = Some((c, world));
+            }
+            if let Some(l) = node.light() {
+                scene.lights.push(light(&l, world));
+            }
+            let children: Vec<_> = node.children().collect();
+            for c in children.into_iter().rev() {
+                stack.push((c, world, depth + 1));
+            }
+        }
+        let bounds = scene.bounds();
+        let fov_default = 45f32.to_radians();
+        scene.camera = match camera {
+            Some((c, world)) => match c.projection() {
+                gltf::camera::Projection::Perspective(p) => {
+                    let eye = world.transform_point3(Vec3::ZERO);
+                    let fwd = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
+                    let up = world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
+                    let radius = (bounds.1 - bounds.0).length();
+                    let far = p
+                        .zfar()
+                        .unwrap_or((eye - (bounds.0 + bounds.1) * 0.5).length() + radius * 2.0);
+                    Camera {
+                        eye,
+                        target: eye + fwd,
+                        up,
+                        fov_y: p.yfov().clamp(1e-3, 3.1),
+                        near: p.znear().max(1e-4),
+                        far: far.max(p.znear() * 2.0),
+                    }
+                }
+                gltf::camera::Projection::Orthographic(_) => {
+                    self.warn(format!(
+                        "camera {}: orthographic cameras are not supported; framing the scene instead",
+                        c.index()
+                    ));
+                    Camera::framing(bounds, fov_default)
+                }
+            },
+            None => Camera::framing(bounds, fov_default),
+        };
+        if scene.lights.is_empty() {
+            scene.lights.push(Light::Directional {
+                direction: Vec3::new(0.3, 0.8, 0.5).normalize(),
+                color: Vec3::splat(1.0),
+            });
+        }
+        if scene.objects.is_empty() {
+            return Err(self.err("the scene has no triangles to draw"));
+        }
+        scene.warnings = self.warnings;
+        Ok(scene)
+    }
+
+    fn texture_ref(
+        &self,
+        what: &str,
+        texture: gltf::Texture,
+        tex_coord: u32,
+        ext: Option<&gltf::json::Value>,
+        samplers: &[usize],
+    ) -> Result<TextureRef> {
+        let (transform, override_set) = uv_transform(ext);
+        let set = override_set.unwrap_or(tex_coord);
+        Ok(TextureRef {
+            image: texture.source().index(),
+            sampler: *samplers
+                .get(texture.index())
+                .ok_or_else(|| self.err(format!("{what}: texture {} out of range", texture.index())))?,
+            tex_coord: set,
+            transform,
+        })
+    }
+
+    fn material(&mut self, m: &gltf::Material, samplers: &[usize]) -> Result<Material> {
+        let what = format!("material {}", m.index().unwrap_or(0));
+        let pbr = m.pbr_metallic_roughness();
+        let base_color_texture = match pbr.base_color_texture() {
+            Some(info) => Some(self.texture_ref(
+                &what,
+                info.texture(),
+                info.tex_coord(),
+                info.extension_value("KHR_texture_transform"),
+                samplers,
+            )?),
+            None => None,
+        };
+        let normal = m.normal_texture();
+        let normal_texture = match &normal {
+            Some(n) => Some(self.texture_ref(
+                &what,
+                n.texture(),
+                n.tex_coord(),
+                n.extension_value("KHR_texture_transform"),
+                samplers,
+            )?),
+            None => None,
+        };
+        let occ = m.occlusion_texture();
+        let occlusion_texture = match &occ {
+            Some(o) => Some(self.texture_ref(
+                &what,
+                o.texture(),
+                o.tex_coord(),
+                o.extension_value("KHR_texture_transform"),
+                samplers,
+            )?),
+            None => None,
+        };
+        let emissive_texture = match m.emissive_texture() {
+            Some(info) => Some(self.texture_ref(
+                &what,
+                info.texture(),
+                info.tex_coord(),
+                info.extension_value("KHR_texture_transform"),
+                samplers,
+            )?),
+            None => None,
+        };
+        let mut mat = Material {
+            name: m.name().map(str::to_string).unwrap_or(what.clone()),
+            base_color: Vec4::from(pbr.base_color_factor()),
+            base_color_texture,
+            normal_texture,
+            normal_scale: normal.as_ref().map(|n| n.scale()).unwrap_or(1.0),
+            occlusion_texture,
+            occlusion_strength: occ.as_ref().map(|o| o.strength()).unwrap_or(1.0),
+            emissive: Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0),
+            emissive_texture,
+            metallic: pbr.metallic_factor(),
+            roughness: pbr.roughness_factor(),
+            specular_factor: 1.0,
+            specular_color: Vec3::ONE,
+            alpha_mode: match m.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+                gltf::material::AlphaMode::Mask => AlphaMode::Mask,
+                gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+            },
+            alpha_cutoff: m.alpha_cutoff().unwrap_or(0.5),
+            double_sided: m.double_sided(),
+            checker: 0.0,
+        };
+        if let Some(s) = m.specular() {
+            mat.specular_factor = s.specular_factor();
+            mat.specular_color = Vec3::from(s.specular_color_factor());
+        }
+        for t in [
+            &mut mat.base_color_texture,
+            &mut mat.normal_texture,
+            &mut mat.occlusion_texture,
+            &mut mat.emissive_texture,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if t.tex_coord > 1 {
+                let set = t.tex_coord;
+                t.tex_coord = 0;
+                self.warnings.push(format!(
+                    "{what}: TEXCOORD_{set} is not supported; using TEXCOORD_0"
+                ));
+            }
+        }
+        if !mat.base_color.is_finite() || !mat.emissive.is_finite() {
+            return Err(self.err(format!("{what}: non-finite colour factor")));
+        }
+        Ok(mat)
+    }
+
+    /// Checks that an accessor can be read without leaving its buffer view.
+    fn check_accessor(&self, what: &str, a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<()> {
+        if a.sparse().is_some() {
+            return Err(self.err(format!(
+                "{what}: accessor {} is sparse, which is not supported",
+                a.index()
+            )));
+        }
+        let view = a
+            .view()
+            .ok_or_else(|| self.err(format!("{what}: accessor {} has no buffer view", a.index())))?;
+        let size = a.size();
+        let stride = view.stride().unwrap_or(size);
+        if a.count() == 0 {
+            return Ok(());
+        }
+        let end = (a.count() - 1)
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(a.offset()))
+            .and_then(|x| x.checked_add(size));
+        if end.is_none_or(|e| e > view.length()) {
+            return Err(self.err(format!(
+                "{what}: accessor {} ({} elements of {size} bytes, stride {stride}, offset {}) overruns buffer view {} ({} bytes)",
+                a.index(),
+                a.count(),
+                a.offset(),
+                view.index(),
+                view.length()
+            )));
+        }
+        let _ = buffers;
+        Ok(())
+    }
+
+    fn primitive(
+        &mut self,
+        mesh: &gltf::Mesh,
+        p: &gltf::Primitive,
+        buffers: &[Vec<u8>],
+        normal_mapped: bool,
+    ) -> Result<Option<Mesh>> {
+        let what = format!("mesh {} primitive {}", mesh.index(), p.index());
+        use gltf::mesh::Mode;
+        let mode = p.mode();
+        if matches!(
+            mode,
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
+        ) {
+            self.warn(format!(
+                "{what}: {mode:?} primitives are not drawn (triangles only); skipped"
+            ));
+            return Ok(None);
+        }
+        for (_, a) in p.attributes() {
+            self.check_accessor(&what, &a, buffers)?;
+        }
+        if let Some(a) = p.indices() {
+            self.check_accessor(&what, &a, buffers)?;
+        }
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
+        let positions: Vec<[f32; 3]> = reader
+            .read_positions()
+            .ok_or_else(|| self.err(format!("{what}: no POSITION attribute")))?
+            .collect();
+        let n = positions.len();
+        if let Some(i) = positions.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+            return Err(self.err(format!("{what}: position {i} is not finite")));
+        }
+        let count_check = |name: &str, len: usize| -> Result<()> {
+            if len != n {
+                return Err(self.err(format!("{what}: {name} has {len} elements, POSITION has {n}")));
+            }
+            Ok(())
+        };
+        let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|i| i.collect());
+        if let Some(v) = &normals {
+            count_check("NORMAL", v.len())?;
+        }
+        let uv0: Option<Vec<[f32; 2]>> = reader.read_tex_coords(0).map(|i| i.into_f32().collect());
+        if let Some(v) = &uv0 {
+            count_check("TEXCOORD_0", v.len())?;
+        }
+        let uv1: Option<Vec<[f32; 2]>> = reader.read_tex_coords(1).map(|i| i.into_f32().collect());
+        if let Some(v) = &uv1 {
+            count_check("TEXCOORD_1", v.len())?;
+        }
+        let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|i| i.collect());
+        if let Some(v) = &tangents {
+            count_check("TANGENT", v.len())?;
+        }
+        let colors: Option<Vec<[f32; 4]>> = reader.read_colors(0).map(|i| i.into_rgba_f32().collect());
+        if let Some(v) = &colors {
+            count_check("COLOR_0", v.len())?;
+        }
+        let raw: Vec<u32> = match reader.read_indices() {
+            Some(i) => i.into_u32().collect(),
+            None => (0..n as u32).collect(),
+        };
+        if let Some(&bad) = raw.iter().find(|&&i| i as usize >= n) {
+            return Err(self.err(format!("{what}: index {bad} out of range (vertex count {n})")));
+        }
+        let mut indices = match mode {
+            Mode::TriangleStrip => {
+                let mut out = Vec::new();
+                for i in 2..raw.len() {
+                    if i % 2 == 0 {
+                        out.extend([raw[i - 2], raw[i - 1], raw[i]]);
+                    } else {
+                        out.extend([raw[i - 1], raw[i - 2], raw[i]]);
+                    }
+                }
+                out
+            }
+            Mode::TriangleFan => {
+                let mut out = Vec::new();
+                for i in 2..raw.len() {
+                    out.extend([raw[i - 1], raw[i], raw[0]]);
+                }
+                out
+            }
+            _ => raw,
+        };
+        if indices.len() % 3 != 0 {
+            self.warn(format!(
+                "{what}: {} indices is not a multiple of 3; the rest is ignored",
+                indices.len()
+            ));
+            indices.truncate(indices.len() / 3 * 3);
+        }
+        let finite2 = |v: [f32; 2]| {
+            if v.iter().all(|x| x.is_finite()) {
+                v
+            } else {
+                [0.0; 2]
+            }
+        };
+        let mut vertices: Vec<Vertex> = (0..n)
+            .map(|i| Vertex {
+                position: positions[i],
+                normal: normals.as_ref().map(|v| v[i]).unwrap_or([0.0, 1.0, 0.0]),
+                uv0: uv0.as_ref().map(|v| finite2(v[i])).unwrap_or([0.0; 2]),
+                uv1: uv1.as_ref().map(|v| finite2(v[i])).unwrap_or([0.0; 2]),
+                tangent: tangents.as_ref().map(|v| v[i]).unwrap_or([1.0, 0.0, 0.0, 1.0]),
+                color: colors.as_ref().map(|v| v[i]).unwrap_or([1.0; 4]),
+            })
+            .collect();
+        // Drop zero-area triangles.
+        let before = indices.len() / 3;
+        let pos = |i: u32| Vec3::from(vertices[i as usize].position);
+        let kept: Vec<u32> = indices
+            .chunks_exact(3)
+            .filter(|t| {
+                (pos(t[1]) - pos(t[0]))
+                    .cross(pos(t[2]) - pos(t[0]))
+                    .length_squared()
+                    > 0.0
+            })
+            .flatten()
+            .copied()
+            .collect();
+        let dropped = before - kept.len() / 3;
+        if dropped > 0 {
+            self.warn(format!("{what}: {dropped} zero-area triangle(s) dropped"));
+        }
+        indices = kept;
+        if indices.is_empty() {
+            self.warn(format!("{what}: no drawable triangles; skipped"));
+            return Ok(None);
+        }
+        if normals.is_none() {
+            // Flat normals: every triangle gets its own three vertices.
+            let mut flat = Vec::with_capacity(indices.len());
+            for t in indices.chunks_exact(3) {
+                let v = [t[0], t[1], t[2]].map(|i| vertices[i as usize]);
+                let p = v.map(|v| Vec3::from(v.position));
+                let nrm = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Y);
+                for mut x in v {
+                    x.normal = nrm.to_array();
+                    flat.push(x);
+                }
+            }
+            indices = (0..flat.len() as u32).collect();
+            vertices = flat;
+        }
+        let mut m = Mesh {
+            name: mesh.name().map(str::to_string).unwrap_or_else(|| what.clone()),
+            vertices,
+            indices,
+        };
+        if tangents.is_none() && normal_mapped {
+            tangent::generate(&mut m, self.options.tangents);
+        } else if tangents.is_some() {
+            for v in &mut m.vertices {
+                let t = Vec3::from_slice(&v.tangent[..3]);
+                let n = Vec3::from(v.normal).normalize_or(Vec3::Y);
+                let t = if t.is_finite() && t.length_squared() > 1e-12 {
+                    t.normalize()
+                } else {
+                    tangent::orthonormal_tangent(n)
+                };
+                v.tangent = [t.x, t.y, t.z, if v.tangent[3] < 0.0 { -1.0 } else { 1.0 }];
+            }
+        }
+        for v in &mut m.vertices {
+            let n = Vec3::from(v.normal);
+            v.normal = if n.is_finite() && n.length_squared() > 1e-20 {
+                n.normalize()
+            } else {
+                Vec3::Y
+            }
+            .to_array();
+            if !v.color.iter().all(|c| c.is_finite()) {
+                v.color = [1.0; 4];
+            }
+        }
+        Ok(Some(m))
+    }
+}
+
+fn light(l: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
+    use gltf::khr_lights_punctual::Kind;
+    let color = Vec3::from(l.color()) * l.intensity();
+    let position = world.transform_point3(Vec3::ZERO);
+    // Lights shine along the node's −Z.
+    let forward = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
+    match l.kind() {
+        Kind::Directional => Light::Directional {
+            direction: -forward,
+            color,
+        },
+        Kind::Point => Light::Point {
+            position,
+            color,
+            range: l.range(),
+        },
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => Light::Spot {
+            position,
+            direction: forward,
+            color,
+            range: l.range(),
+            inner_cone: inner_cone_angle,
+            outer_cone: outer_cone_angle.max(inner_cone_angle + 1e-4),
+        },
+    }
+}

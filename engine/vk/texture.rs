@@ -1,0 +1,150 @@
+//! Texture upload: a staging copy into mip 0, then the mip chain generated on the GPU by a chain
+//! of linear blits, leaving every level in SHADER_READ_ONLY_OPTIMAL. Barriers here are per mip
+//! level, which the graph's whole-image tracking does not express; uploads run outside frames
+//! (`submit_and_wait`), so frames see finished, immutable textures.
+
+use ash::vk;
+
+use super::{BufferDesc, Context, Image, ImageDesc, MemoryLocation};
+use crate::error::{Error, Result};
+
+fn level_barrier<'a>(
+    image: vk::Image,
+    levels: (u32, u32),
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+) -> vk::ImageMemoryBarrier2<'a> {
+    vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(src.0)
+        .src_access_mask(src.1)
+        .old_layout(src.2)
+        .dst_stage_mask(dst.0)
+        .dst_access_mask(dst.1)
+        .new_layout(dst.2)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            base_mip_level: levels.0,
+            level_count: levels.1,
+            base_array_layer: 0,
+            layer_count: 1,
+        })
+}
+
+/// Number of levels of a full mip chain for `w` x `h`.
+pub fn mip_count(w: u32, h: u32) -> u32 {
+    32 - w.max(h).max(1).leading_zeros()
+}
+
+impl Context {
+    /// Uploads RGBA8 pixels as a sampled 2D texture (`srgb` picks R8G8B8A8_SRGB or _UNORM), with a
+    /// full mip chain when `mips` is set and the format can be blitted with linear filtering.
+    pub fn upload_texture(
+        &self,
+        name: &str,
+        width: u32,
+        height: u32,
+        rgba8: &[u8],
+        srgb: bool,
+        mips: bool,
+    ) -> Result<Image> {
+        if rgba8.len() as u64 != width as u64 * height as u64 * 4 {
+            return Err(Error::Invalid(format!(
+                "texture `{name}`: {} bytes for {width}x{height} RGBA8",
+                rgba8.len()
+            )));
+        }
+        let format = if srgb {
+            vk::Format::R8G8B8A8_SRGB
+        } else {
+            vk::Format::R8G8B8A8_UNORM
+        };
+        // SAFETY: plain query.
+        let props = unsafe {
+            self.shared
+                .inst
+                .instance
+                .get_physical_device_format_properties(self.shared.physical, format)
+        };
+        let blit = vk::FormatFeatureFlags::BLIT_SRC
+            | vk::FormatFeatureFlags::BLIT_DST
+            | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
+        let levels = if mips && props.optimal_tiling_features.contains(blit) {
+            mip_count(width, height)
+        } else {
+            1
+        };
+        let image = self.create_image(&ImageDesc {
+            name: name.to_string(),
+            format,
+            extent: vk::Extent2D { width, height },
+            layers: 1,
+            mips: levels,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+            cube: false,
+        })?;
+        let mut staging = self.create_buffer(&BufferDesc {
+            name: format!("{name} (staging)"),
+            size: rgba8.len() as u64,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        })?;
+        staging.write(0, rgba8)?;
+        type S = vk::PipelineStageFlags2;
+        type A = vk::AccessFlags2;
+        type L = vk::ImageLayout;
+        let raw = image.raw();
+        let read_stages = S::VERTEX_SHADER | S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
+        self.submit_and_wait(&format!("upload {name}"), |cmd| {
+            cmd.pipeline_barrier(
+                &[],
+                &[],
+                &[level_barrier(
+                    raw,
+                    (0, levels),
+                    (S::NONE, A::NONE, L::UNDEFINED),
+                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                )],
+            );
+            cmd.copy_buffer_to_image(&staging, &image, 0);
+            let (mut w, mut h) = (width as i32, height as i32);
+            for level in 1..levels {
+                cmd.pipeline_barrier(
+                    &[],
+                    &[],
+                    &[level_barrier(
+                        raw,
+                        (level - 1, 1),
+                        (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                        (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
+                    )],
+                );
+                let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+                cmd.blit_level(raw, level - 1, [w, h], level, [nw, nh]);
+                (w, h) = (nw, nh);
+            }
+            let mut finals = Vec::new();
+            if levels > 1 {
+                finals.push(level_barrier(
+                    raw,
+                    (0, levels - 1),
+                    (S::ALL_TRANSFER, A::NONE, L::TRANSFER_SRC_OPTIMAL),
+                    (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
+                ));
+            }
+            finals.push(level_barrier(
+                raw,
+                (levels - 1, 1),
+                (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
+            ));
+            cmd.pipeline_barrier(&[], &[], &finals);
+            Ok(())
+        })?;
+        Ok(image)
+    }
+}

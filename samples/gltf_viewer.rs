@@ -1,0 +1,42 @@
+//! Renders any glTF 2.0 file (.gltf or .glb) headless with the file's first camera and its
+//! lights, or a camera framing the scene and a default light when the file has none.
+//!
+//! `cargo run --release --bin gltf_viewer -- --scene model.glb --out model.png`
+//!
+//! Without `--scene` it shows the embedded texture-mapping demo (textured, normal-mapped
+//! procedural shapes), so the showcase can run it with no files.
+#![forbid(unsafe_code)]
+
+use engine::graph::{ImageHandle, RenderGraph};
+use engine::passes::lit::LitRenderer;
+use engine::sample::{FrameInfo, Sample, SampleArgs};
+use engine::scene::procedural;
+use engine::vk::Context;
+use engine::Result;
+
+struct Viewer {
+    lit: LitRenderer,
+}
+
+impl Sample for Viewer {
+    const NAME: &'static str = "gltf_viewer";
+
+    fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
+        let scene = args.scene_or(procedural::material_demo)?;
+        Ok(Self {
+            lit: LitRenderer::new(ctx, scene, frames_in_flight)?,
+        })
+    }
+
+    fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        self.lit.update(info.slot, info.extent)
+    }
+
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
+        Ok(self.lit.frame(g, info.slot, info.extent))
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    engine::sample::main::<Viewer>()
+}

@@ -1,0 +1,84 @@
+// Shared declarations of the scene shaders. Layouts mirror engine/passes/forward.rs
+// (FrameUniforms, LightGpu) and engine/scene/gpu.rs (MaterialGpu).
+#ifndef TEXMAP_SCENE_GLSL
+#define TEXMAP_SCENE_GLSL
+
+#define MAX_LIGHTS 8
+#define LIGHT_DIRECTIONAL 0
+#define LIGHT_POINT 1
+#define LIGHT_SPOT 2
+
+struct Light {
+    vec4 position;   // xyz: position (point, spot) or unit vector toward the light (directional); w: kind
+    vec4 color;      // rgb: colour x intensity; w: range (0: infinite)
+    vec4 direction;  // xyz: spot axis (pointing away from the light); w: cos(outer cone)
+    vec4 params;     // x: cos(inner cone)
+};
+
+// std140
+struct FrameUniforms {
+    mat4 view_proj;
+    vec4 camera_pos;
+    vec4 ambient;
+    uvec4 counts;    // x: number of lights
+    Light lights[MAX_LIGHTS];
+};
+
+// std430
+struct Material {
+    vec4 base_color;
+    vec4 emissive;
+    vec4 specular;      // rgb: specular colour x factor; a: metallic
+    vec4 params;        // x: normal scale, y: occlusion strength, z: alpha cutoff, w: alpha mode
+    vec4 params2;       // x: shininess, y: checker frequency, z: texture flags
+    vec4 tex_coords;    // UV set of base, normal, occlusion, emissive
+    vec4 uv_xform[8];   // two rows of a 2x3 affine transform per texture
+};
+
+#define TEX_BASE 0
+#define TEX_NORMAL 1
+#define TEX_OCCLUSION 2
+#define TEX_EMISSIVE 3
+
+// KHR_lights_punctual's recommended range window (Karis 2013): smooth falloff to zero at range.
+float range_window(float d, float range) {
+    if (range <= 0.0) {
+        return 1.0;
+    }
+    float r = d / range;
+    float w = clamp(1.0 - r * r * r * r, 0.0, 1.0);
+    return w * w;
+}
+
+// Radiance scale and direction toward light `l` from world position `p`.
+vec3 light_incident(Light l, vec3 p, out vec3 dir) {
+    int kind = int(l.position.w);
+    if (kind == LIGHT_DIRECTIONAL) {
+        dir = normalize(l.position.xyz);
+        return l.color.rgb;
+    }
+    vec3 d = l.position.xyz - p;
+    float dist = max(length(d), 1e-4);
+    dir = d / dist;
+    float atten = range_window(dist, l.color.w) / (dist * dist);
+    if (kind == LIGHT_SPOT) {
+        float cd = dot(-dir, normalize(l.direction.xyz));
+        float t = clamp((cd - l.direction.w) / max(l.params.x - l.direction.w, 1e-4), 0.0, 1.0);
+        atten *= t * t;
+    }
+    return l.color.rgb * atten;
+}
+
+// Energy-normalised Blinn-Phong (Blinn 1977; the (n + 8) / 8 factor keeps highlights from
+// dimming as they sharpen, Akenine-Moller et al., Real-Time Rendering 3rd ed., 7.6).
+vec3 blinn_phong(vec3 n, vec3 l, vec3 v, vec3 diffuse, vec3 f0, float shininess) {
+    float ndl = max(dot(n, l), 0.0);
+    if (ndl <= 0.0) {
+        return vec3(0.0);
+    }
+    vec3 h = normalize(l + v);
+    float spec = pow(max(dot(n, h), 0.0), shininess) * (shininess + 8.0) / 8.0;
+    return (diffuse + f0 * spec) * ndl;
+}
+
+#endif
