@@ -66,3 +66,32 @@ impl LitRenderer {
         self.tonemap.add(g, hdr, extent, self.exposure)
     }
 }
+
+/// Renders `scene` once (after `warmup` frames) at `extent` and returns the display image as
+/// RGBA8 (sRGB-encoded), for tests and tools. Uses its own frame ring and graph state.
+pub fn render_rgba8(ctx: &Context, scene: Scene, extent: vk::Extent2D, frames: u32) -> Result<Vec<u8>> {
+    use super::readback::Readback;
+    use crate::graph::{GraphResources, GraphState};
+    use crate::vk::FrameRing;
+    let mut lit = LitRenderer::new(ctx, scene, 2)?;
+    let mut ring = FrameRing::new(ctx, 2, 8)?;
+    let readbacks = [
+        Readback::new(ctx, "readback 0", super::tonemap::DISPLAY_FORMAT, extent)?,
+        Readback::new(ctx, "readback 1", super::tonemap::DISPLAY_FORMAT, extent)?,
+    ];
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    let mut last = 0;
+    for _ in 0..frames.max(1) {
+        ring.record(|frame| {
+            lit.update(frame.slot, extent)?;
+            let mut g = RenderGraph::new(&mut state);
+            let display = lit.frame(&mut g, frame.slot, extent);
+            readbacks[frame.slot].add(&mut g, display);
+            last = frame.slot;
+            g.compile()?.execute(frame, &mut resources)
+        })?;
+    }
+    ring.finish()?;
+    readbacks[last].rgba8()
+}

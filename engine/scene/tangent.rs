@@ -132,14 +132,23 @@ fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 
 fn seed(mesh: &mut Mesh) -> TangentReport {
     let mut report = TangentReport::default();
-    let key = |v: &Vertex| {
-        let p = v.position.map(f32::to_bits);
-        let n = v.normal.map(f32::to_bits);
+    // Vertices within 1e-5 (position, relative to the mesh size) and 1e-3 (normal) share a group:
+    // seams where u wraps from 1 to 0 carry copies whose positions differ by rounding only.
+    let extent = mesh
+        .vertices
+        .iter()
+        .map(|v| Vec3::from(v.position).abs().max_element())
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
+    let key = move |v: &Vertex| {
+        let q = |x: f32, s: f32| (x / s).round() as i64;
+        let p = v.position.map(|x| q(x, extent * 1e-5));
+        let n = v.normal.map(|x| q(x, 1e-3));
         (p, n)
     };
     // Accumulate per (position, normal, handedness) group.
-    // Key: (position bits, normal bits, right-handed); value: summed unit Pu and Pv.
-    type Group = (([u32; 3], [u32; 3]), bool);
+    // Key: (quantised position, quantised normal, right-handed); value: summed unit Pu and Pv.
+    type Group = (([i64; 3], [i64; 3]), bool);
     let mut sums: HashMap<Group, (Vec3, Vec3)> = HashMap::new();
     let mut face_hand: Vec<Option<bool>> = Vec::with_capacity(mesh.indices.len() / 3);
     for tri in mesh.indices.chunks_exact(3) {
