@@ -1,1 +1,398 @@
+//! The glTF importer on a corpus of broken (and a few valid edge-case) files built in code.
+//! Every case must come back as a clear error naming the file and the element, or load with a
+//! documented fallback recorded in `Scene::warnings`; none may panic or hit the importer's
+//! internal-error safety net. CPU only.
+#![forbid(unsafe_code)]
 
+use std::path::Path;
+
+use engine::scene::gltf::{load, load_slice, ImportOptions};
+use engine::Error;
+use glam::Vec3;
+
+fn b64(bytes: &[u8]) -> String {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// Positions then u16 indices (padded to 4 bytes).
+fn buffer(positions: &[[f32; 3]], indices: &[u16]) -> Vec<u8> {
+    let mut b: Vec<u8> = positions.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+    b.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    while b.len() % 4 != 0 {
+        b.push(0);
+    }
+    b
+}
+
+const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+/// A valid one-triangle document; tests replace its `@TOKENS@`.
+fn doc(positions: &[[f32; 3]], indices: &[u16]) -> String {
+    let data = buffer(positions, indices);
+    let plen = positions.len() * 12;
+    let ilen = indices.len() * 2;
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for p in positions {
+        for k in 0..3 {
+            if p[k].is_finite() {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},@EXT@"scene":0,"scenes":[{{"nodes":[0]}}],
+"nodes":[{{"mesh":0@CHILDREN@}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0@ATTR@}},"indices":1@MODE@@MATERIAL@}}@PRIM@]}}],
+@MATERIALS@
+"buffers":[{{"byteLength":@BLEN@,"uri":"@URI@"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{plen}}},{{"buffer":0,"byteOffset":{plen},"byteLength":{ilen}}}@VIEWS@],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":@PCOUNT@,"type":"VEC3","min":[{},{},{}],"max":[{},{},{}]@SPARSE@}},
+{{"bufferView":1,"componentType":5123,"count":{},"type":"SCALAR"}}@ACCESSORS@]}}"#,
+        lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], indices.len()
+    )
+    .replace("@BLEN@", &data.len().to_string())
+    .replace("@URI@", &format!("data:application/octet-stream;base64,{}", b64(&data)))
+    .replace("@PCOUNT@", &positions.len().to_string())
+}
+
+fn finish(s: String) -> String {
+    [
+        "@EXT@",
+        "@CHILDREN@",
+        "@ATTR@",
+        "@MODE@",
+        "@MATERIAL@",
+        "@PRIM@",
+        "@MATERIALS@",
+        "@VIEWS@",
+        "@SPARSE@",
+        "@ACCESSORS@",
+    ]
+    .iter()
+    .fold(s, |s, t| s.replace(t, ""))
+}
+
+fn import(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<engine::scene::Scene, String> {
+    match load_slice(bytes, base, name, ImportOptions::default()) {
+        Ok(s) => Ok(s),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(
+                matches!(e, Error::Scene { .. }),
+                "{name}: not a scene error: {msg}"
+            );
+            assert!(
+                msg.starts_with(name),
+                "{name}: error does not name the file: {msg}"
+            );
+            assert!(
+                !msg.contains("internal error"),
+                "{name}: reached the panic safety net: {msg}"
+            );
+            Err(msg)
+        }
+    }
+}
+
+fn expect_err(name: &str, bytes: &[u8], base: Option<&Path>, needles: &[&str]) {
+    match import(name, bytes, base) {
+        Ok(_) => panic!("{name}: loaded, expected an error mentioning {needles:?}"),
+        Err(msg) => {
+            eprintln!("{msg}");
+            for n in needles {
+                assert!(msg.contains(n), "{name}: `{msg}` does not mention `{n}`");
+            }
+        }
+    }
+}
+
+fn expect_warning(name: &str, bytes: &[u8], needle: &str) -> engine::scene::Scene {
+    let scene = import(name, bytes, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(
+        scene.warnings.iter().any(|w| w.contains(needle)),
+        "{name}: no warning with `{needle}`: {:?}",
+        scene.warnings
+    );
+    scene
+}
+
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while b.len() % 4 != 0 {
+        b.push(0);
+    }
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((j.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(j);
+    out.extend((b.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(b);
+    out
+}
+
+#[test]
+fn valid_baseline_loads() {
+    let s = import("baseline.gltf", finish(doc(&TRI, &[0, 1, 2])).as_bytes(), None).unwrap();
+    assert_eq!(s.triangles(), 1);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // No normals in the file: flat normals, as the specification says.
+    for v in &s.meshes[0].vertices {
+        assert_eq!(Vec3::from(v.normal), Vec3::Z);
+    }
+    // No camera, no light: a framing camera and a default light.
+    assert_eq!(s.lights.len(), 1);
+}
+
+#[test]
+fn broken_files_are_clear_errors() {
+    let base = doc(&TRI, &[0, 1, 2]);
+    let ok = finish(base.clone());
+    let tmp = std::env::temp_dir().join(format!("texmap-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+
+    expect_err("empty.gltf", b"", None, &[]);
+    expect_err("truncated.gltf", &ok.as_bytes()[..ok.len() / 2], None, &[]);
+    expect_err("array.gltf", b"[1, 2, 3]", None, &[]);
+    expect_err("not-json.gltf", b"\x00\x01binary junk", None, &[]);
+    let mut bad_glb = glb(&ok, &[]);
+    bad_glb[4] = 1; // version 1
+    expect_err("version1.glb", &bad_glb, None, &[]);
+    let good_glb = glb(&ok, &[]);
+    expect_err("truncated.glb", &good_glb[..good_glb.len() / 2], None, &[]);
+    expect_err(
+        "missing-buffer.gltf",
+        finish(base.replace(
+            &base[base.find("data:").unwrap()..base.find("\"}],\n\"bufferViews").unwrap()],
+            "missing.bin",
+        ))
+        .as_bytes(),
+        Some(&tmp),
+        &["buffer 0", "missing.bin"],
+    );
+    expect_err(
+        "short-buffer.gltf",
+        finish(base.replace(
+            &format!("\"byteLength\":{},\"uri\"", buffer(&TRI, &[0, 1, 2]).len()),
+            "\"byteLength\":4800,\"uri\"",
+        ))
+        .as_bytes(),
+        None,
+        &["buffer 0"],
+    );
+    expect_err(
+        "view-outside.gltf",
+        finish(base.replace(
+            "\"byteOffset\":36,\"byteLength\":6",
+            "\"byteOffset\":36,\"byteLength\":600",
+        ))
+        .as_bytes(),
+        None,
+        &[],
+    );
+    expect_err(
+        "accessor-overrun.gltf",
+        finish(base.replace("\"count\":3,\"type\":\"VEC3\"", "\"count\":30,\"type\":\"VEC3\"")).as_bytes(),
+        None,
+        &["mesh 0 primitive 0", "overruns"],
+    );
+    expect_err(
+        "index-range.gltf",
+        finish(doc(&TRI, &[0, 1, 812])).as_bytes(),
+        None,
+        &["mesh 0 primitive 0: index 812 out of range (vertex count 3)"],
+    );
+    expect_err(
+        "lines-only.gltf",
+        finish(base.replace("@MODE@", ",\"mode\":1")).as_bytes(),
+        None,
+        &["no triangles"],
+    );
+    expect_err(
+        "nan-position.gltf",
+        finish(doc(
+            &[[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            &[0, 1, 2],
+        ))
+        .as_bytes(),
+        None,
+        &["position 1 is not finite"],
+    );
+    expect_err(
+        "required-extension.gltf",
+        finish(base.replace(
+            "@EXT@",
+            "\"extensionsUsed\":[\"EXT_made_up\"],\"extensionsRequired\":[\"EXT_made_up\"],",
+        ))
+        .as_bytes(),
+        None,
+        &["EXT_made_up"],
+    );
+    let textured = |uri: &str| {
+        finish(base.replace("@MATERIAL@", ",\"material\":0").replace(
+            "@MATERIALS@",
+            &format!(
+                "\"materials\":[{{\"pbrMetallicRoughness\":{{\"baseColorTexture\":{{\"index\":0}}}}}}],\
+                     \"textures\":[{{\"source\":0}}],\"images\":[{{\"uri\":\"{uri}\"}}],"
+            ),
+        ))
+    };
+    expect_err(
+        "missing-image.gltf",
+        textured("nope.png").as_bytes(),
+        Some(&tmp),
+        &["image 0", "nope.png"],
+    );
+    expect_err(
+        "corrupt-image.gltf",
+        textured("data:image/png;base64,AAAAAAAAAAAAAAAA").as_bytes(),
+        None,
+        &["image 0"],
+    );
+    expect_err(
+        "no-position.gltf",
+        finish(base.replace("\"POSITION\":0", "\"NORMAL\":0")).as_bytes(),
+        None,
+        &[],
+    );
+    // NORMAL with two elements against three positions (a view over the first 24 bytes).
+    expect_err(
+        "count-mismatch.gltf",
+        finish(
+            base.replace("@ATTR@", ",\"NORMAL\":2")
+                .replace("@VIEWS@", ",{\"buffer\":0,\"byteOffset\":0,\"byteLength\":24}")
+                .replace(
+                    "@ACCESSORS@",
+                    ",{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}",
+                ),
+        )
+        .as_bytes(),
+        None,
+        &["NORMAL has 2 elements, POSITION has 3"],
+    );
+    expect_err(
+        "sparse.gltf",
+        finish(base.replace(
+            "@SPARSE@",
+            ",\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":1,\"componentType\":5123},\"values\":{\"bufferView\":0}}",
+        ))
+        .as_bytes(),
+        None,
+        &["sparse"],
+    );
+    expect_err(
+        "bad-base64.gltf",
+        finish(base.replace(
+            &base[base.find("base64,").unwrap() + 7..base.find("\"}],\n\"bufferViews").unwrap()],
+            "@@@@",
+        ))
+        .as_bytes(),
+        None,
+        &["base64"],
+    );
+    expect_err(
+        "accessor-index.gltf",
+        finish(base.replace("\"POSITION\":0", "\"POSITION\":9")).as_bytes(),
+        None,
+        &[],
+    );
+    expect_err(
+        "node-cycle.gltf",
+        finish(base.replace("@CHILDREN@", ",\"children\":[0]")).as_bytes(),
+        None,
+        &[],
+    );
+    expect_err(
+        "remote-uri.gltf",
+        finish(base.replace(
+            &base[base.find("data:").unwrap()..base.find("\"}],\n\"bufferViews").unwrap()],
+            "http://example.invalid/a.bin",
+        ))
+        .as_bytes(),
+        Some(&tmp),
+        &["buffer 0", "not supported"],
+    );
+    // A file on disk that does not exist.
+    let e = load(&tmp.join("absent.glb"), ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("absent.glb") && e.contains("cannot read"), "{e}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn documented_fallbacks_load_with_warnings() {
+    let base = doc(&TRI, &[0, 1, 2]);
+    // A points primitive beside the triangle: skipped.
+    let points = base.replace("@PRIM@", ",{\"attributes\":{\"POSITION\":0},\"mode\":0}");
+    let s = expect_warning("points.gltf", finish(points).as_bytes(), "skipped");
+    assert_eq!(s.triangles(), 1);
+    // A zero-area triangle beside a good one: dropped.
+    let s = expect_warning(
+        "degenerate.gltf",
+        finish(doc(
+            &[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [2.0, 0.0, 0.0]],
+            &[0, 1, 2, 0, 1, 3],
+        ))
+        .as_bytes(),
+        "zero-area",
+    );
+    assert_eq!(s.triangles(), 1);
+    // An orthographic camera: replaced by a framing perspective one.
+    let ortho = base.replace("@CHILDREN@", ",\"camera\":0").replace(
+        "@MATERIALS@",
+        "\"cameras\":[{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":1,\"ymag\":1,\"znear\":0.1,\"zfar\":10}}],",
+    );
+    expect_warning("ortho.gltf", finish(ortho).as_bytes(), "orthographic");
+}
+
+#[test]
+fn strips_fans_glb_and_non_indexed_primitives() {
+    let quad = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
+    let strip = doc(&quad, &[0, 1, 2, 3]).replace("@MODE@", ",\"mode\":5");
+    let s = import("strip.gltf", finish(strip).as_bytes(), None).unwrap();
+    assert_eq!(s.triangles(), 2);
+    let fan = doc(&quad, &[0, 1, 3, 2]).replace("@MODE@", ",\"mode\":6");
+    assert_eq!(
+        import("fan.gltf", finish(fan).as_bytes(), None)
+            .unwrap()
+            .triangles(),
+        2
+    );
+    // Non-indexed: drop the indices.
+    let plain = finish(doc(&TRI, &[0, 1, 2]).replace(",\"indices\":1", ""));
+    assert_eq!(
+        import("plain.gltf", plain.as_bytes(), None).unwrap().triangles(),
+        1
+    );
+    // The same document as GLB with an embedded binary chunk.
+    let data = buffer(&TRI, &[0, 1, 2]);
+    let j = finish(doc(&TRI, &[0, 1, 2]));
+    let start = j.find(",\"uri\"").unwrap();
+    let end = j.find("\"}],\n\"bufferViews").unwrap() + 1;
+    let j = format!("{}{}", &j[..start], &j[end..]);
+    let s = import("embedded.glb", &glb(&j, &data), None).unwrap();
+    assert_eq!(s.triangles(), 1);
+}

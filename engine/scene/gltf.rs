@@ -193,7 +193,31 @@ impl<'a> Importer<'a> {
     }
 
     fn import(mut self, bytes: &[u8]) -> Result<Scene> {
-        let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| self.err(format!("{e}")))?;
+        // Parse, check what gltf-json's validation indexes without bounds checks (it panics on a
+        // POSITION accessor index out of range), then validate.
+        let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.err(format!("{e}")))?;
+        let json = raw.document.into_json();
+        for (m, mesh) in json.meshes.iter().enumerate() {
+            for (p, prim) in mesh.primitives.iter().enumerate() {
+                let bad = prim
+                    .attributes
+                    .values()
+                    .chain(prim.indices.iter())
+                    .map(|a| a.value())
+                    .find(|&a| a >= json.accessors.len());
+                if let Some(a) = bad {
+                    return Err(self.err(format!(
+                        "mesh {m} primitive {p}: accessor {a} out of range ({} accessors)",
+                        json.accessors.len()
+                    )));
+                }
+            }
+        }
+        let document = gltf::Document::from_json(json).map_err(|e| self.err(format!("{e}")))?;
+        let gltf = gltf::Gltf {
+            document,
+            blob: raw.blob,
+        };
         let doc = &gltf.document;
         for ext in doc.extensions_required() {
             if !SUPPORTED_EXTENSIONS.contains(&ext) {
