@@ -369,6 +369,51 @@ fn documented_fallbacks_load_with_warnings() {
 }
 
 #[test]
+fn materials_textures_and_transforms_are_read() {
+    // A 1x1 PNG, generated: the importer decodes it.
+    let mut png = Vec::new();
+    image::RgbaImage::from_raw(1, 1, vec![10, 20, 30, 40])
+        .unwrap()
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let json = doc(&TRI, &[0, 1, 2])
+        .replace("@EXT@", "\"extensionsUsed\":[\"KHR_texture_transform\",\"KHR_materials_specular\"],")
+        .replace("@MATERIAL@", ",\"material\":0")
+        .replace(
+            "@MATERIALS@",
+            &format!(
+                "\"materials\":[{{\"alphaMode\":\"MASK\",\"alphaCutoff\":0.3,\"doubleSided\":true,\
+                 \"emissiveFactor\":[1,0.5,0],\
+                 \"extensions\":{{\"KHR_materials_specular\":{{\"specularFactor\":0.5,\"specularColorFactor\":[1,0,0]}}}},\
+                 \"normalTexture\":{{\"index\":0,\"scale\":0.7,\"texCoord\":1}},\
+                 \"pbrMetallicRoughness\":{{\"baseColorFactor\":[0.5,0.5,0.5,1],\"metallicFactor\":1,\"roughnessFactor\":0,\
+                 \"baseColorTexture\":{{\"index\":0,\"extensions\":{{\"KHR_texture_transform\":\
+                 {{\"offset\":[0.5,0.25],\"rotation\":1.5,\"scale\":[2,3],\"texCoord\":1}}}}}}}}}}],\
+                 \"samplers\":[{{\"magFilter\":9728,\"wrapS\":33071,\"wrapT\":33648}}],\
+                 \"textures\":[{{\"source\":0,\"sampler\":0}}],\
+                 \"images\":[{{\"uri\":\"data:image/png;base64,{}\"}}],",
+                b64(&png)
+            ),
+        );
+    let s = import("material.gltf", finish(json).as_bytes(), None).unwrap();
+    let m = &s.materials[0];
+    assert_eq!(m.alpha_mode, engine::scene::AlphaMode::Mask);
+    assert_eq!((m.alpha_cutoff, m.double_sided), (0.3, true));
+    assert_eq!(m.emissive, Vec3::new(1.0, 0.5, 0.0));
+    assert_eq!((m.specular_factor, m.specular_color), (0.5, Vec3::X));
+    assert!(m.is_mirror(), "metallic 1, roughness 0");
+    let n = m.normal_texture.unwrap();
+    assert_eq!((m.normal_scale, n.tex_coord), (0.7, 1));
+    let t = m.base_color_texture.unwrap();
+    assert_eq!(t.tex_coord, 1, "texCoord from KHR_texture_transform overrides");
+    assert_eq!((t.transform.offset, t.transform.rotation, t.transform.scale), ([0.5, 0.25], 1.5, [2.0, 3.0]));
+    let sampler = s.samplers[t.sampler];
+    assert!(!sampler.mag_linear);
+    assert_eq!(sampler.wrap, [engine::scene::Wrap::Clamp, engine::scene::Wrap::MirroredRepeat]);
+    assert_eq!((s.images[0].width, &s.images[0].rgba8[..]), (1, &[10u8, 20, 30, 40][..]));
+}
+
+#[test]
 fn strips_fans_glb_and_non_indexed_primitives() {
     let quad = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
     let strip = doc(&quad, &[0, 1, 2, 3]).replace("@MODE@", ",\"mode\":5");

@@ -427,3 +427,48 @@ fn texture_larger_than_the_device_allows_is_an_error() {
     );
     assert_clean(&ctx);
 }
+
+/// A mirroring transform (negative determinant) flips the winding: the mirrored scene must render
+/// as the mirror image of the original, normal map included (its bitangent flips too), rather
+/// than lose its front faces to back-face culling.
+#[test]
+fn mirrored_transforms_render_as_mirror_images() {
+    let Some(ctx) = context("mirrored_transforms") else { return };
+    let build = |mirror: bool| {
+        let mut s = procedural::material_demo();
+        // A camera and light symmetric about x = 0; objects keep their asymmetric layout.
+        s.camera.eye = Vec3::new(0.0, 2.6, 6.5);
+        s.camera.target = Vec3::new(0.0, 0.9, 0.0);
+        s.lights = vec![Light::Directional {
+            direction: Vec3::new(0.0, 0.8, 0.6).normalize(),
+            color: Vec3::ONE,
+        }];
+        if mirror {
+            let m = glam::Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
+            for o in &mut s.objects {
+                o.transform = m * o.transform;
+            }
+        }
+        s
+    };
+    let e = vk::Extent2D { width: SIZE, height: SIZE };
+    let a = render_rgba8(&ctx, build(false), e, 1).unwrap();
+    let b = render_rgba8(&ctx, build(true), e, 1).unwrap();
+    let mirror_diff = |p: &[u8], q: &[u8]| {
+        let mut diff = 0.0f64;
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let (pa, pb) = (px(p, SIZE - 1 - x, y), px(q, x, y));
+                diff += (0..3).map(|k| (pa[k] - pb[k]).abs() as f64).sum::<f64>() / 3.0;
+            }
+        }
+        diff / (SIZE * SIZE) as f64
+    };
+    let mean = mirror_diff(&a, &b);
+    // The metric's control: the scene is not symmetric, so an image is far from its own mirror.
+    let control = mirror_diff(&a, &a);
+    eprintln!("mirrored scene vs mirror image: mean |diff| {mean:.3} codes (image vs its own mirror: {control:.1})");
+    assert!(mean < 0.5, "mean difference {mean}");
+    assert!(control > 10.0, "the scene is too symmetric for the check to mean anything ({control})");
+    assert_clean(&ctx);
+}

@@ -431,17 +431,16 @@ impl<'a> Importer<'a> {
         what: &str,
         texture: gltf::Texture,
         tex_coord: u32,
-        ext: Option<&gltf::json::Value>,
+        transform: (UvTransform, Option<u32>),
         samplers: &[usize],
     ) -> Result<TextureRef> {
-        let (transform, override_set) = uv_transform(ext);
-        let set = override_set.unwrap_or(tex_coord);
+        let (transform, override_set) = transform;
         Ok(TextureRef {
             image: texture.source().index(),
             sampler: *samplers
                 .get(texture.index())
                 .ok_or_else(|| self.err(format!("{what}: texture {} out of range", texture.index())))?,
-            tex_coord: set,
+            tex_coord: override_set.unwrap_or(tex_coord),
             transform,
         })
     }
@@ -454,7 +453,7 @@ impl<'a> Importer<'a> {
                 &what,
                 info.texture(),
                 info.tex_coord(),
-                info.extension_value("KHR_texture_transform"),
+                info_transform(&info),
                 samplers,
             )?),
             None => None,
@@ -465,7 +464,7 @@ impl<'a> Importer<'a> {
                 &what,
                 n.texture(),
                 n.tex_coord(),
-                n.extension_value("KHR_texture_transform"),
+                uv_transform(n.extension_value("KHR_texture_transform")),
                 samplers,
             )?),
             None => None,
@@ -476,7 +475,7 @@ impl<'a> Importer<'a> {
                 &what,
                 o.texture(),
                 o.tex_coord(),
-                o.extension_value("KHR_texture_transform"),
+                uv_transform(o.extension_value("KHR_texture_transform")),
                 samplers,
             )?),
             None => None,
@@ -486,7 +485,7 @@ impl<'a> Importer<'a> {
                 &what,
                 info.texture(),
                 info.tex_coord(),
-                info.extension_value("KHR_texture_transform"),
+                info_transform(&info),
                 samplers,
             )?),
             None => None,
@@ -757,6 +756,25 @@ impl<'a> Importer<'a> {
             }
         }
         Ok(Some(m))
+    }
+}
+
+/// `KHR_texture_transform` of a base-colour or emissive texture (parsed by gltf-json itself).
+fn info_transform(info: &gltf::texture::Info) -> (UvTransform, Option<u32>) {
+    match info.texture_transform() {
+        Some(t) => {
+            let finite2 = |v: [f32; 2], d: [f32; 2]| if v.iter().all(|x| x.is_finite()) { v } else { d };
+            let r = t.rotation();
+            (
+                UvTransform {
+                    offset: finite2(t.offset(), [0.0; 2]),
+                    rotation: if r.is_finite() { r } else { 0.0 },
+                    scale: finite2(t.scale(), [1.0; 2]),
+                },
+                t.tex_coord(),
+            )
+        }
+        None => (UvTransform::default(), None),
     }
 }
 
