@@ -406,11 +406,20 @@ fn materials_textures_and_transforms_are_read() {
     assert_eq!((m.normal_scale, n.tex_coord), (0.7, 1));
     let t = m.base_color_texture.unwrap();
     assert_eq!(t.tex_coord, 1, "texCoord from KHR_texture_transform overrides");
-    assert_eq!((t.transform.offset, t.transform.rotation, t.transform.scale), ([0.5, 0.25], 1.5, [2.0, 3.0]));
+    assert_eq!(
+        (t.transform.offset, t.transform.rotation, t.transform.scale),
+        ([0.5, 0.25], 1.5, [2.0, 3.0])
+    );
     let sampler = s.samplers[t.sampler];
     assert!(!sampler.mag_linear);
-    assert_eq!(sampler.wrap, [engine::scene::Wrap::Clamp, engine::scene::Wrap::MirroredRepeat]);
-    assert_eq!((s.images[0].width, &s.images[0].rgba8[..]), (1, &[10u8, 20, 30, 40][..]));
+    assert_eq!(
+        sampler.wrap,
+        [engine::scene::Wrap::Clamp, engine::scene::Wrap::MirroredRepeat]
+    );
+    assert_eq!(
+        (s.images[0].width, &s.images[0].rgba8[..]),
+        (1, &[10u8, 20, 30, 40][..])
+    );
 }
 
 #[test]

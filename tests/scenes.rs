@@ -433,7 +433,9 @@ fn texture_larger_than_the_device_allows_is_an_error() {
 /// than lose its front faces to back-face culling.
 #[test]
 fn mirrored_transforms_render_as_mirror_images() {
-    let Some(ctx) = context("mirrored_transforms") else { return };
+    let Some(ctx) = context("mirrored_transforms") else {
+        return;
+    };
     let build = |mirror: bool| {
         let mut s = procedural::material_demo();
         // A camera and light symmetric about x = 0; objects keep their asymmetric layout.
@@ -451,7 +453,10 @@ fn mirrored_transforms_render_as_mirror_images() {
         }
         s
     };
-    let e = vk::Extent2D { width: SIZE, height: SIZE };
+    let e = vk::Extent2D {
+        width: SIZE,
+        height: SIZE,
+    };
     let a = render_rgba8(&ctx, build(false), e, 1).unwrap();
     let b = render_rgba8(&ctx, build(true), e, 1).unwrap();
     let mirror_diff = |p: &[u8], q: &[u8]| {
@@ -467,8 +472,13 @@ fn mirrored_transforms_render_as_mirror_images() {
     let mean = mirror_diff(&a, &b);
     // The metric's control: the scene is not symmetric, so an image is far from its own mirror.
     let control = mirror_diff(&a, &a);
-    eprintln!("mirrored scene vs mirror image: mean |diff| {mean:.3} codes (image vs its own mirror: {control:.1})");
+    eprintln!(
+        "mirrored scene vs mirror image: mean |diff| {mean:.3} codes (image vs its own mirror: {control:.1})"
+    );
     assert!(mean < 0.5, "mean difference {mean}");
-    assert!(control > 10.0, "the scene is too symmetric for the check to mean anything ({control})");
+    assert!(
+        control > 10.0,
+        "the scene is too symmetric for the check to mean anything ({control})"
+    );
     assert_clean(&ctx);
 }
