@@ -82,7 +82,7 @@ pub struct FrameUniforms {
     pub camera_pos: [f32; 4],
     /// Ambient (rgb).
     pub ambient: [f32; 4],
-    /// Number of lights (x).
+    /// Lights per kind (directional, point, spot) and in total; `lights` is sorted by kind.
     pub counts: [u32; 4],
     /// The lights.
     pub lights: [LightGpu; MAX_LIGHTS],
@@ -93,15 +93,20 @@ impl FrameUniforms {
     pub fn new(scene: &Scene, aspect: f32) -> Self {
         let cam = &scene.camera;
         let view_proj = cam.projection(aspect) * cam.view();
+        // The first MAX_LIGHTS lights in scene order, sorted by kind for the shader's loops.
+        let used = &scene.lights[..scene.lights.len().min(MAX_LIGHTS)];
+        let mut sorted: Vec<&Light> = used.iter().collect();
+        sorted.sort_by_key(|l| light_kind(l));
         let mut lights = [LightGpu::default(); MAX_LIGHTS];
-        for (dst, l) in lights.iter_mut().zip(&scene.lights) {
-            *dst = l.into();
+        for (dst, l) in lights.iter_mut().zip(&sorted) {
+            *dst = (*l).into();
         }
+        let c = light_counts(used);
         Self {
             view_proj: view_proj.to_cols_array_2d(),
             camera_pos: cam.eye.extend(1.0).to_array(),
             ambient: scene.ambient.extend(1.0).to_array(),
-            counts: [scene.lights.len().min(MAX_LIGHTS) as u32, 0, 0, 0],
+            counts: [c[0], c[1], c[2], used.len() as u32],
             lights,
         }
     }
@@ -115,10 +120,29 @@ struct Push {
     handedness: f32,
 }
 
-/// The forward pass's pipelines (opaque and blended).
+/// The forward pass's pipelines: opaque and blended, each with and without texture lookups,
+/// specialised for a number of lights of each kind.
 pub struct ForwardPass {
-    opaque: Pipeline,
-    blend: Pipeline,
+    /// Indexed by `blend as usize * 2 + textured as usize`.
+    pipelines: [Pipeline; 4],
+    light_counts: [u32; 3],
+}
+
+/// Directional, point and spot lights among the first [`MAX_LIGHTS`] of `lights`.
+pub fn light_counts(lights: &[Light]) -> [u32; 3] {
+    let mut c = [0u32; 3];
+    for l in lights.iter().take(MAX_LIGHTS) {
+        c[light_kind(l)] += 1;
+    }
+    c
+}
+
+fn light_kind(l: &Light) -> usize {
+    match l {
+        Light::Directional { .. } => 0,
+        Light::Point { .. } => 1,
+        Light::Spot { .. } => 2,
+    }
 }
 
 /// The vertex layout of [`Vertex`].
@@ -156,8 +180,8 @@ pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
 ];
 
 impl ForwardPass {
-    /// Creates the pipelines.
-    pub fn new(ctx: &Context) -> Result<Self> {
+    /// Creates the pipelines for `light_counts` (see [`light_counts`]) lights of each kind.
+    pub fn new(ctx: &Context, light_counts: [u32; 3]) -> Result<Self> {
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let frag = vk::ShaderStageFlags::FRAGMENT;
         let bindings = [
@@ -192,8 +216,13 @@ impl ForwardPass {
                 stages: frag,
             },
         ];
-        let make = |name: &str, blend: Blend| {
-            let mut d = GraphicsPipelineDesc::new(name, &shaders::FORWARD_VERT, Some(&shaders::FORWARD_FRAG));
+        let make = |name: &str, blend: Blend, textured: bool| {
+            let fs = if textured {
+                &shaders::FORWARD_FRAG
+            } else {
+                &shaders::FORWARD_FRAG_PLAIN
+            };
+            let mut d = GraphicsPipelineDesc::new(name, &shaders::FORWARD_VERT, Some(fs));
             d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
             d.attributes = &VERTEX_ATTRIBUTES;
             d.color_formats = &[HDR_FORMAT];
@@ -205,12 +234,23 @@ impl ForwardPass {
             d.dynamic_cull = true;
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
             d.bindings = &bindings;
+            d.fragment_constants = &light_counts;
             ctx.create_graphics_pipeline(&d)
         };
         Ok(Self {
-            opaque: make("forward opaque", Blend::Off)?,
-            blend: make("forward blend", Blend::Alpha)?,
+            pipelines: [
+                make("forward opaque", Blend::Off, false)?,
+                make("forward opaque textured", Blend::Off, true)?,
+                make("forward blend", Blend::Alpha, false)?,
+                make("forward blend textured", Blend::Alpha, true)?,
+            ],
+            light_counts,
         })
+    }
+
+    /// The light counts the pipelines were specialised for.
+    pub fn light_counts(&self) -> [u32; 3] {
+        self.light_counts
     }
 
     /// Declares the pass: clears a transient HDR image and depth buffer of `extent`, draws every
@@ -234,36 +274,46 @@ impl ForwardPass {
         let sky = [0.45, 0.55, 0.7, 1.0];
         let hdr = p.color(hdr, Load::Clear(sky));
         p.depth(depth, Load::Clear(1.0));
+        let counts = light_counts(&scene.lights);
+        if counts != self.light_counts {
+            log::warn!(
+                "forward: pipelines specialised for {:?} lights, the scene has {counts:?}; extra lights are ignored",
+                self.light_counts
+            );
+        }
         p.record(move |ctx| {
             let view = scene.camera.view();
-            // Opaque and masked first, then blended back to front.
-            let mut order: Vec<(bool, f32, usize)> = scene
+            // Opaque and masked first (grouped by pipeline), then blended back to front.
+            let mut order: Vec<(bool, usize, f32, usize)> = scene
                 .objects
                 .iter()
                 .enumerate()
                 .map(|(i, o)| {
-                    let blend = scene.materials[o.material].alpha_mode == AlphaMode::Blend;
+                    let m = &scene.materials[o.material];
+                    let blend = m.alpha_mode == AlphaMode::Blend;
+                    let textured = m.base_color_texture.is_some()
+                        || m.normal_texture.is_some()
+                        || m.occlusion_texture.is_some()
+                        || m.emissive_texture.is_some();
                     let center = o.transform.transform_point3(Vec3::ZERO);
-                    (blend, view.transform_point3(center).z, i)
+                    let z = view.transform_point3(center).z;
+                    (blend, usize::from(blend) * 2 + usize::from(textured), z, i)
                 })
                 .collect();
             order.sort_by(|a, b| {
-                a.0.cmp(&b.0).then(if a.0 {
-                    a.1.total_cmp(&b.1)
-                } else {
-                    std::cmp::Ordering::Equal
-                })
+                a.0.cmp(&b.0)
+                    .then(if a.0 { a.2.total_cmp(&b.2) } else { a.1.cmp(&b.1) })
             });
             let cmd = &mut *ctx.cmd;
-            let mut bound: Option<bool> = None;
-            for (blend, _, i) in order {
+            let mut bound: Option<usize> = None;
+            for (_, which, _, i) in order {
                 let o = &scene.objects[i];
-                let pipeline = if blend { &self.blend } else { &self.opaque };
-                if bound != Some(blend) {
+                let pipeline = &self.pipelines[which];
+                if bound != Some(which) {
                     cmd.bind_pipeline(pipeline);
                     cmd.bind_vertex_buffer(&gpu.vertices, 0);
                     cmd.bind_index_buffer_u32(&gpu.indices, 0);
-                    bound = Some(blend);
+                    bound = Some(which);
                 }
                 let mat = &scene.materials[o.material];
                 let b = &gpu.bindings[o.material];

@@ -26,6 +26,7 @@ impl LitRenderer {
     /// Uploads `scene` and creates the pipelines.
     pub fn new(ctx: &Context, scene: Scene, frames_in_flight: usize) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
+        let forward = ForwardPass::new(ctx, super::forward::light_counts(&scene.lights))?;
         let uniforms = (0..frames_in_flight.max(1))
             .map(|i| {
                 ctx.create_buffer(&BufferDesc {
@@ -39,7 +40,7 @@ impl LitRenderer {
         Ok(Self {
             scene,
             gpu,
-            forward: ForwardPass::new(ctx)?,
+            forward,
             tonemap: TonemapPass::new(ctx)?,
             uniforms,
             exposure: 1.0,

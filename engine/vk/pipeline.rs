@@ -98,6 +98,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub push_constant_size: u32,
     /// Set-0 bindings (push descriptors).
     pub bindings: &'a [Binding],
+    /// Fragment-shader specialization constants: `constant_id = i` gets `fragment_constants[i]`.
+    pub fragment_constants: &'a [u32],
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -123,6 +125,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             view_mask: 0,
             push_constant_size: 0,
             bindings: &[],
+            fragment_constants: &[],
         }
     }
 }
@@ -274,13 +277,30 @@ impl super::Context {
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(vs)
             .name(c"main")];
+        let entries: Vec<vk::SpecializationMapEntry> = (0..d.fragment_constants.len() as u32)
+            .map(|i| vk::SpecializationMapEntry {
+                constant_id: i,
+                offset: i * 4,
+                size: 4,
+            })
+            .collect();
+        let data: Vec<u8> = d
+            .fragment_constants
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
         if let Some(fs) = fs {
-            stages.push(
-                vk::PipelineShaderStageCreateInfo::default()
-                    .stage(vk::ShaderStageFlags::FRAGMENT)
-                    .module(fs)
-                    .name(c"main"),
-            );
+            let mut stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs)
+                .name(c"main");
+            if !entries.is_empty() {
+                stage = stage.specialization_info(&spec);
+            }
+            stages.push(stage);
         }
         let vb = [vk::VertexInputBindingDescription {
             binding: 0,

@@ -20,7 +20,7 @@ struct FrameUniforms {
     mat4 view_proj;
     vec4 camera_pos;
     vec4 ambient;
-    uvec4 counts;    // x: number of lights
+    uvec4 counts;    // lights are sorted by kind: x directional, y point, z spot; w total
     Light lights[MAX_LIGHTS];
 };
 
@@ -50,18 +50,14 @@ float range_window(float d, float range) {
     return w * w;
 }
 
-// Radiance scale and direction toward light `l` from world position `p`.
-vec3 light_incident(Light l, vec3 p, out vec3 dir) {
-    int kind = int(l.position.w);
-    if (kind == LIGHT_DIRECTIONAL) {
-        dir = normalize(l.position.xyz);
-        return l.color.rgb;
-    }
+// Radiance scale and direction toward a point or spot light from world position `p`
+// (inverse-square falloff, the range window, and for spots the cone falloff).
+vec3 local_light_incident(Light l, vec3 p, bool spot, out vec3 dir) {
     vec3 d = l.position.xyz - p;
     float dist = max(length(d), 1e-4);
     dir = d / dist;
     float atten = range_window(dist, l.color.w) / (dist * dist);
-    if (kind == LIGHT_SPOT) {
+    if (spot) {
         float cd = dot(-dir, normalize(l.direction.xyz));
         float t = clamp((cd - l.direction.w) / max(l.params.x - l.direction.w, 1e-4), 0.0, 1.0);
         atten *= t * t;
