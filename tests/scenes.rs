@@ -128,10 +128,7 @@ fn alpha_blend_mode_test_loads_all_materials_and_renders_clean() {
 /// image row 0 at v = 0. Also returns each square's majority colour.
 fn texture_coordinate_scores(ctx: &Context, mut scene: Scene, flip_image_rows: bool) -> Vec<(String, f64)> {
     scene.camera = front_camera(&scene);
-    scene.lights = vec![Light::Directional {
-        direction: Vec3::Z,
-        color: Vec3::ONE,
-    }];
+    scene.lights = vec![Light::sun(Vec3::Z, Vec3::ONE)];
     let cam = scene.camera;
     let view_proj = cam.projection(1.0) * cam.view();
     let to_px = |p: Vec3| {
@@ -257,10 +254,7 @@ const RADIUS: f32 = 0.08;
 fn normal_tangent_pair_error(ctx: &Context, mut scene: Scene) -> f64 {
     scene.camera = front_camera(&scene);
     // Light from the upper left and front: both tangent axes show in the shading.
-    scene.lights = vec![Light::Directional {
-        direction: Vec3::new(-0.5, 0.6, 0.62).normalize(),
-        color: Vec3::ONE,
-    }];
+    scene.lights = vec![Light::sun(Vec3::new(-0.5, 0.6, 0.62).normalize(), Vec3::ONE)];
     scene.ambient = Vec3::splat(0.05);
     // Diffuse only: highlights move with the view vector, which differs between the two
     // squares of a pair by their 0.32 offset; N.L alone is what the normal map must reproduce.
@@ -441,10 +435,7 @@ fn mirrored_transforms_render_as_mirror_images() {
         // A camera and light symmetric about x = 0; objects keep their asymmetric layout.
         s.camera.eye = Vec3::new(0.0, 2.6, 6.5);
         s.camera.target = Vec3::new(0.0, 0.9, 0.0);
-        s.lights = vec![Light::Directional {
-            direction: Vec3::new(0.0, 0.8, 0.6).normalize(),
-            color: Vec3::ONE,
-        }];
+        s.lights = vec![Light::sun(Vec3::new(0.0, 0.8, 0.6).normalize(), Vec3::ONE)];
         if mirror {
             let m = glam::Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
             for o in &mut s.objects {

@@ -38,7 +38,7 @@ pub struct LightGpu {
 impl From<&Light> for LightGpu {
     fn from(l: &Light) -> Self {
         match *l {
-            Light::Directional { direction, color } => Self {
+            Light::Directional { direction, color, .. } => Self {
                 position: direction.normalize_or(Vec3::Y).extend(0.0).to_array(),
                 color: color.extend(0.0).to_array(),
                 ..Default::default()
@@ -47,6 +47,7 @@ impl From<&Light> for LightGpu {
                 position,
                 color,
                 range,
+                ..
             } => Self {
                 position: position.extend(1.0).to_array(),
                 color: color.extend(range.unwrap_or(0.0)).to_array(),
@@ -59,6 +60,7 @@ impl From<&Light> for LightGpu {
                 range,
                 inner_cone,
                 outer_cone,
+                ..
             } => Self {
                 position: position.extend(2.0).to_array(),
                 color: color.extend(range.unwrap_or(0.0)).to_array(),

@@ -414,10 +414,9 @@ impl<'a> Importer<'a> {
             None => Camera::framing(bounds, fov_default),
         };
         if scene.lights.is_empty() {
-            scene.lights.push(Light::Directional {
-                direction: Vec3::new(0.3, 0.8, 0.5).normalize(),
-                color: Vec3::splat(1.0),
-            });
+            scene
+                .lights
+                .push(Light::sun(Vec3::new(0.3, 0.8, 0.5), Vec3::splat(1.0)));
         }
         if scene.objects.is_empty() {
             return Err(self.err("the scene has no triangles to draw"));
@@ -785,14 +784,18 @@ fn light(l: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
     // Lights shine along the node's −Z.
     let forward = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
     match l.kind() {
+        // KHR_lights_punctual has no shadow flag: every light casts shadows when a shadow
+        // technique is on.
         Kind::Directional => Light::Directional {
             direction: -forward,
             color,
+            casts_shadows: true,
         },
         Kind::Point => Light::Point {
             position,
             color,
             range: l.range(),
+            casts_shadows: true,
         },
         Kind::Spot {
             inner_cone_angle,
@@ -804,6 +807,7 @@ fn light(l: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
             range: l.range(),
             inner_cone: inner_cone_angle,
             outer_cone: outer_cone_angle.max(inner_cone_angle + 1e-4),
+            casts_shadows: true,
         },
     }
 }

@@ -324,6 +324,8 @@ pub enum Light {
         direction: Vec3,
         /// Linear colour times intensity.
         color: Vec3,
+        /// Whether a shadow technique renders a shadow map for it.
+        casts_shadows: bool,
     },
     /// Omnidirectional light.
     Point {
@@ -333,6 +335,8 @@ pub enum Light {
         color: Vec3,
         /// Distance where the light's influence ends (None: infinite).
         range: Option<f32>,
+        /// Whether a shadow technique renders a shadow map for it.
+        casts_shadows: bool,
     },
     /// Cone light.
     Spot {
@@ -348,7 +352,29 @@ pub enum Light {
         inner_cone: f32,
         /// Angle from the axis where the light ends, radians.
         outer_cone: f32,
+        /// Whether a shadow technique renders a shadow map for it.
+        casts_shadows: bool,
     },
+}
+
+impl Light {
+    /// Whether a shadow technique renders a shadow map for this light.
+    pub fn casts_shadows(&self) -> bool {
+        match *self {
+            Light::Directional { casts_shadows, .. }
+            | Light::Point { casts_shadows, .. }
+            | Light::Spot { casts_shadows, .. } => casts_shadows,
+        }
+    }
+
+    /// A shadow-casting directional light from `direction` (toward the light).
+    pub fn sun(direction: Vec3, color: Vec3) -> Light {
+        Light::Directional {
+            direction: direction.normalize_or(Vec3::Y),
+            color,
+            casts_shadows: true,
+        }
+    }
 }
 
 /// Everything a frame draws.

@@ -356,19 +356,16 @@ impl SceneBuilder {
 /// sphere under one directional light. `time` (seconds) turns the tall box.
 pub fn forward_demo(time: f32) -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::Directional {
-        direction: Vec3::new(-0.45, 0.8, 0.4).normalize(),
-        color: Vec3::splat(1.0),
-    })
-    .camera(Camera {
-        eye: Vec3::new(5.5, 4.0, 7.0),
-        target: Vec3::new(0.0, 0.6, 0.0),
-        up: Vec3::Y,
-        fov_y: 45f32.to_radians(),
-        near: 0.1,
-        far: 50.0,
-    })
-    .ambient(Vec3::splat(0.12));
+    b.light(Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::splat(1.0)))
+        .camera(Camera {
+            eye: Vec3::new(5.5, 4.0, 7.0),
+            target: Vec3::new(0.0, 0.6, 0.0),
+            up: Vec3::Y,
+            fov_y: 45f32.to_radians(),
+            near: 0.1,
+            far: 50.0,
+        })
+        .ambient(Vec3::splat(0.12));
     let ground = b.mesh(plane(12.0, 8));
     let cube = b.mesh(cuboid(Vec3::ONE));
     let sphere = b.mesh(uv_sphere(1.0, 48, 24));
@@ -428,24 +425,22 @@ pub fn forward_demo(time: f32) -> Scene {
 /// directional and a point light.
 pub fn material_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::Directional {
-        direction: Vec3::new(-0.4, 0.75, 0.55).normalize(),
-        color: Vec3::splat(0.9),
-    })
-    .light(Light::Point {
-        position: Vec3::new(1.5, 2.0, 2.5),
-        color: Vec3::new(4.0, 3.6, 3.0),
-        range: Some(12.0),
-    })
-    .camera(Camera {
-        eye: Vec3::new(0.0, 2.6, 6.5),
-        target: Vec3::new(0.0, 0.9, 0.0),
-        up: Vec3::Y,
-        fov_y: 45f32.to_radians(),
-        near: 0.1,
-        far: 40.0,
-    })
-    .ambient(Vec3::splat(0.1));
+    b.light(Light::sun(Vec3::new(-0.4, 0.75, 0.55), Vec3::splat(0.9)))
+        .light(Light::Point {
+            position: Vec3::new(1.5, 2.0, 2.5),
+            color: Vec3::new(4.0, 3.6, 3.0),
+            range: Some(12.0),
+            casts_shadows: false,
+        })
+        .camera(Camera {
+            eye: Vec3::new(0.0, 2.6, 6.5),
+            target: Vec3::new(0.0, 0.9, 0.0),
+            up: Vec3::Y,
+            fov_y: 45f32.to_radians(),
+            near: 0.1,
+            far: 40.0,
+        })
+        .ambient(Vec3::splat(0.1));
     let checker = b.texture(
         checker_texture(256, 8, [230, 230, 225, 255], [90, 95, 105, 255]),
         SamplerInfo::default(),
