@@ -40,7 +40,7 @@ impl Sample for Forward {
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
-        Ok(self.lit.frame(g, info.slot, info.extent))
+        self.lit.frame(g, info.slot, info.extent)
     }
 }
 

@@ -1,5 +1,7 @@
 #version 460
 // @variant plain PLAIN=1
+// @variant shadow SHADOWS=1
+// @variant plain_shadow PLAIN=1 SHADOWS=1
 // The plain variant has no texture lookups: lavapipe runs both sides of a branch, so a texture
 // fetch behind an untaken `if` still costs; materials without textures use this variant.
 #include "scene.glsl"
@@ -33,6 +35,108 @@ layout(location = 0) out vec4 out_color;
 layout(constant_id = 0) const int NUM_DIRECTIONAL = 1;
 layout(constant_id = 1) const int NUM_POINT = 0;
 layout(constant_id = 2) const int NUM_SPOT = 0;
+// Shadow filter, kernel (PCF size or Poisson taps), bias mode (include/shadow.glsl), debug view
+// (0 lit, 1 shadow visibility, 2 normals, 3 depth) and the index, in the sorted light array, of
+// the shadowed light (-1: none).
+layout(constant_id = 3) const int FILTER = 1;
+layout(constant_id = 4) const int KERNEL = 3;
+layout(constant_id = 5) const int BIAS = 3;
+layout(constant_id = 6) const int VIEW = 0;
+layout(constant_id = 7) const int SHADOW_LIGHT = -1;
+
+#ifdef SHADOWS
+layout(set = 0, binding = 6) uniform sampler2DShadow shadow_cmp;
+layout(set = 0, binding = 7) uniform sampler2D shadow_depth;
+
+float linear_depth(float z) {
+    float n = u.shadow.axis.w;
+    float f = u.shadow.params2.w;
+    // Spot (perspective, Vulkan depth 0..1) or directional (orthographic: linear already).
+    return u.shadow.light.w > 0.5 ? n * f / (f - z * (f - n)) : z;
+}
+
+// Visibility of the shadowed light at world position p with geometric normal ng (1 lit, 0 shadowed).
+float shadow_visibility(vec3 p, vec3 ng) {
+    bool spot = u.shadow.light.w > 0.5;
+    vec3 l = spot ? normalize(u.shadow.light.xyz - p) : u.shadow.light.xyz;
+    float texel = u.shadow.params.x;
+    if (spot) {
+        texel *= max(dot(p - u.shadow.light.xyz, u.shadow.axis.xyz), 1e-4);
+    }
+    float offset = 0.0;
+    if (BIAS == BIAS_NORMAL_OFFSET) {
+        offset = u.shadow.params.y * texel;
+    } else if (BIAS == BIAS_AUTO) {
+        float c = clamp(dot(ng, l), -1.0, 1.0);
+        offset = 1.41421356 * texel * (u.shadow.params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
+    }
+    vec4 clip = u.shadow.view_proj * vec4(p + ng * offset, 1.0);
+    if (clip.w <= 0.0) {
+        return 1.0;
+    }
+    vec3 ndc = clip.xyz / clip.w;
+    vec2 uv = ndc.xy * 0.5 + 0.5;
+    float z = ndc.z;
+    // Outside the light's frustum nothing was rendered: lit.
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || z > 1.0 || z < 0.0) {
+        return 1.0;
+    }
+    if (BIAS == BIAS_AUTO) {
+        z -= 2.0 * u.shadow.params.z;
+    }
+    float size = u.shadow.params.w;
+    if (FILTER == FILTER_NEAREST || FILTER == FILTER_HARDWARE) {
+        return texture(shadow_cmp, vec3(uv, z));
+    }
+    if (FILTER == FILTER_PCF) {
+        float sum = 0.0;
+        float h = float(KERNEL - 1) * 0.5;
+        for (int j = 0; j < KERNEL; ++j) {
+            for (int i = 0; i < KERNEL; ++i) {
+                sum += texture(shadow_cmp, vec3(uv + (vec2(i, j) - h) / size, z));
+            }
+        }
+        return sum / float(KERNEL * KERNEL);
+    }
+    float a = 6.2831853 * ign(gl_FragCoord.xy);
+    mat2 rot = mat2(cos(a), sin(a), -sin(a), cos(a));
+    float radius = u.shadow.params2.y / size;
+    if (FILTER == FILTER_PCSS) {
+        // Blocker search over the light's footprint, then the penumbra estimate
+        // w = light_size * (d_receiver - d_blocker) / d_blocker (Fernando 2005).
+        float light_size = u.shadow.params2.z;
+        float zr = linear_depth(z);
+        float sum = 0.0;
+        float count = 0.0;
+        for (int i = 0; i < KERNEL; ++i) {
+            float d = textureLod(shadow_depth, uv + rot * disk_point(u.shadow, i) * light_size, 0.0).r;
+            if (d < z) {
+                sum += linear_depth(d);
+                count += 1.0;
+            }
+        }
+        if (count == 0.0) {
+            return 1.0;
+        }
+        float zb = sum / count;
+        radius = clamp(light_size * (zr - zb) / max(zb, 1e-6), 1.0 / size, 16.0 / size);
+    }
+    float lit = 0.0;
+    for (int i = 0; i < KERNEL; ++i) {
+        lit += texture(shadow_cmp, vec3(uv + rot * disk_point(u.shadow, i) * radius, z));
+    }
+    return lit / float(KERNEL);
+}
+#endif
+
+float visibility_of(int light_index, vec3 p, vec3 ng) {
+#ifdef SHADOWS
+    if (light_index == SHADOW_LIGHT) {
+        return shadow_visibility(p, ng);
+    }
+#endif
+    return 1.0;
+}
 
 #define M materials[pc.material]
 
@@ -58,6 +162,7 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;  // double-sided: light the back face with the reversed normal
     }
+    vec3 ng = n;
 #ifndef PLAIN
     if ((flags & (1u << TEX_NORMAL)) != 0u) {
         vec3 t = v_tangent.xyz - n * dot(n, v_tangent.xyz);
@@ -86,8 +191,20 @@ void main() {
     vec3 v = normalize(u.camera_pos.xyz - v_world);
     vec3 color = u.ambient.rgb * base.rgb * occlusion + emissive;
     float shininess = M.params2.x;
+    if (VIEW == 1) {
+        // Raw visibility of the shadowed light: no shading (the display transform passes it through).
+        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT, v_world, ng)), 1.0);
+        return;
+    } else if (VIEW == 2) {
+        out_color = vec4(n * 0.5 + 0.5, 1.0);
+        return;
+    } else if (VIEW == 3) {
+        out_color = vec4(vec3(clamp(length(u.camera_pos.xyz - v_world) / u.view_params.x, 0.0, 1.0)), 1.0);
+        return;
+    }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
-        color += u.lights[i].color.rgb * blinn_phong(n, normalize(u.lights[i].position.xyz), v, diffuse, f0, shininess);
+        vec3 radiance = u.lights[i].color.rgb * visibility_of(i, v_world, ng);
+        color += radiance * blinn_phong(n, normalize(u.lights[i].position.xyz), v, diffuse, f0, shininess);
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
         vec3 l;
@@ -96,7 +213,7 @@ void main() {
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
         vec3 l;
-        vec3 radiance = local_light_incident(u.lights[i], v_world, true, l);
+        vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i, v_world, ng);
         color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
     }
     out_color = vec4(color, alpha_mode == 2 ? base.a : 1.0);

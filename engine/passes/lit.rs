@@ -3,12 +3,22 @@
 
 use ash::vk;
 
-use super::forward::{ForwardPass, FrameUniforms};
+use super::forward::{shadowed_light, ForwardOptions, ForwardPass, FrameUniforms, ViewMode};
+use super::shadow::{light_view, ShadowPass, ShadowSettings};
 use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
 use crate::scene::{GpuScene, Scene};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
+
+/// How a [`LitRenderer`] draws.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LitOptions {
+    /// Shadow mapping for the shadow-casting lights (None: no shadows).
+    pub shadows: Option<ShadowSettings>,
+    /// Debug view.
+    pub view: ViewMode,
+}
 
 /// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
 pub struct LitRenderer {
@@ -18,15 +28,34 @@ pub struct LitRenderer {
     forward: ForwardPass,
     tonemap: TonemapPass,
     uniforms: Vec<Buffer>,
+    shadow: Option<ShadowPass>,
+    options: LitOptions,
     /// Exposure applied before the display transform.
     pub exposure: f32,
 }
 
 impl LitRenderer {
-    /// Uploads `scene` and creates the pipelines.
+    /// Uploads `scene` and creates the pipelines (no shadows, lit view).
     pub fn new(ctx: &Context, scene: Scene, frames_in_flight: usize) -> Result<Self> {
+        Self::with_options(ctx, scene, frames_in_flight, LitOptions::default())
+    }
+
+    /// Uploads `scene` and creates the pipelines for `options`.
+    pub fn with_options(
+        ctx: &Context,
+        scene: Scene,
+        frames_in_flight: usize,
+        options: LitOptions,
+    ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
-        let forward = ForwardPass::new(ctx, super::forward::light_counts(&scene.lights))?;
+        let forward = ForwardPass::new(
+            ctx,
+            ForwardOptions::for_scene(&scene, options.shadows, options.view),
+        )?;
+        let shadow = match (options.shadows, shadowed_light(&scene)) {
+            (Some(st), Some(_)) => Some(ShadowPass::new(ctx, st.format)?),
+            _ => None,
+        };
         let uniforms = (0..frames_in_flight.max(1))
             .map(|i| {
                 ctx.create_buffer(&BufferDesc {
@@ -43,38 +72,73 @@ impl LitRenderer {
             forward,
             tonemap: TonemapPass::new(ctx)?,
             uniforms,
+            shadow,
+            options,
             exposure: 1.0,
         })
+    }
+
+    /// The shadowed light's projection this frame (it follows the light and the scene bounds).
+    pub fn shadow_view(&self) -> Option<super::shadow::LightView> {
+        let st = self.options.shadows?;
+        self.shadow.as_ref()?;
+        let li = shadowed_light(&self.scene)?;
+        light_view(&self.scene.lights[li], self.scene.bounds(), st.size)
     }
 
     /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let u = FrameUniforms::new(&self.scene, aspect);
+        let view = self.shadow_view();
+        let st = self.options.shadows.unwrap_or_default();
+        let u = FrameUniforms::new(&self.scene, aspect, view.as_ref().map(|v| (v, &st)));
         let n = self.uniforms.len();
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }
 
-    /// Declares forward shading and the display transform; returns the display image.
+    /// Declares the shadow passes (one per shadow-casting light; those the lighting does not read
+    /// are culled), forward shading and the display transform; returns the display image.
     pub fn frame<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         slot: usize,
         extent: vk::Extent2D,
-    ) -> ImageHandle {
+    ) -> Result<ImageHandle> {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
-        let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent);
-        self.tonemap.add(g, hdr, extent, self.exposure)
+        let shadow = match (&self.shadow, self.options.shadows) {
+            (Some(pass), Some(st)) => {
+                let maps = pass.add(g, &self.scene, &self.gpu, st)?;
+                let first = shadowed_light(&self.scene);
+                maps.iter().find(|m| Some(m.light) == first).map(|m| m.image)
+            }
+            _ => None,
+        };
+        let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent, shadow);
+        let raw = self.options.view != ViewMode::Lit;
+        Ok(self
+            .tonemap
+            .add(g, hdr, extent, if raw { -1.0 } else { self.exposure }))
     }
 }
 
 /// Renders `scene` once (after `warmup` frames) at `extent` and returns the display image as
 /// RGBA8 (sRGB-encoded), for tests and tools. Uses its own frame ring and graph state.
 pub fn render_rgba8(ctx: &Context, scene: Scene, extent: vk::Extent2D, frames: u32) -> Result<Vec<u8>> {
+    render_rgba8_with(ctx, scene, extent, frames, LitOptions::default())
+}
+
+/// [`render_rgba8`] with shadows or a debug view.
+pub fn render_rgba8_with(
+    ctx: &Context,
+    scene: Scene,
+    extent: vk::Extent2D,
+    frames: u32,
+    options: LitOptions,
+) -> Result<Vec<u8>> {
     use super::readback::Readback;
     use crate::graph::{GraphResources, GraphState};
     use crate::vk::FrameRing;
-    let mut lit = LitRenderer::new(ctx, scene, 2)?;
+    let mut lit = LitRenderer::with_options(ctx, scene, 2, options)?;
     let mut ring = FrameRing::new(ctx, 2, 8)?;
     let readbacks = [
         Readback::new(ctx, "readback 0", super::tonemap::DISPLAY_FORMAT, extent)?,
@@ -87,7 +151,7 @@ pub fn render_rgba8(ctx: &Context, scene: Scene, extent: vk::Extent2D, frames: u
         ring.record(|frame| {
             lit.update(frame.slot, extent)?;
             let mut g = RenderGraph::new(&mut state);
-            let display = lit.frame(&mut g, frame.slot, extent);
+            let display = lit.frame(&mut g, frame.slot, extent)?;
             readbacks[frame.slot].add(&mut g, display);
             last = frame.slot;
             g.compile()?.execute(frame, &mut resources)

@@ -4,4 +4,5 @@
 pub mod forward;
 pub mod lit;
 pub mod readback;
+pub mod shadow;
 pub mod tonemap;

@@ -15,13 +15,17 @@ struct Light {
     vec4 params;     // x: cos(inner cone)
 };
 
+#include "shadow.glsl"
+
 // std140
 struct FrameUniforms {
     mat4 view_proj;
     vec4 camera_pos;
     vec4 ambient;
-    uvec4 counts;    // lights are sorted by kind: x directional, y point, z spot; w total
+    uvec4 counts;    // lights are sorted by kind: x directional, y point, z spot; w total;
+    vec4 view_params; // x: camera far (depth view), y: index (in sorted order) of the shadowed light
     Light lights[MAX_LIGHTS];
+    ShadowInfo shadow;
 };
 
 // std430

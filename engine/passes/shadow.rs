@@ -1,0 +1,418 @@
+//! Shadow maps (Williams 1978): a depth-only pass from each shadow-casting light, then the
+//! lighting pass compares each receiver's light-space depth w with the stored depth w':
+//! lit when w ≤ w' + ε.
+//!
+//! - Directional lights: orthographic, fitted to the scene's bounds (tight near and far).
+//! - Spot lights: perspective from the outer cone angle, near and far fitted to the bounds.
+//! - Point lights: not in this version (they are lit without shadows).
+//!
+//! The passes are declared in the render graph: a scene without shadow-casting lights declares
+//! none and allocates no shadow map; a map nothing reads is culled with its pass.
+//!
+//! Bias. `Hardware` is the rasteriser's constant + slope-scaled depth bias (`vkCmdSetDepthBias`,
+//! dynamic, with clamp). `NormalOffset` moves the receiver along its normal by a number of shadow
+//! texels (Holbert 2011, "Normal Offset Shadows"). `Auto` derives the offset from the texel's
+//! world-space footprint t, the receiver slope θ (angle between normal and light) and the filter
+//! radius r (texels): a receiver point lifted by d along its normal sits d / cos θ above its own
+//! plane along the light ray, and the plane's depth varies by t·tan θ per texel, so lifting by
+//! d = √2 · t · (r + 1) · sin θ clears the (r + 1)-texel footprint at every slope (√2: the texel
+//! diagonal), plus two depth-format quanta along the light for rounding. This is the slope-scaled
+//! bias of "Common Techniques to Improve Shadow Depth Maps" (Microsoft, 2012) applied as a
+//! receiver offset, bounded as θ → 90° because sin θ ≤ 1.
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+
+use crate::error::{Error, Result};
+use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
+use crate::shaders;
+use crate::vk::{Binding, BindingKind, Context, Descriptor, GraphicsPipelineDesc, Pipeline};
+
+/// Shadow-map depth format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DepthFormat {
+    /// 32-bit float (default).
+    D32,
+    /// 16-bit unorm.
+    D16,
+}
+
+impl DepthFormat {
+    /// The Vulkan format.
+    pub fn vk(self) -> vk::Format {
+        match self {
+            DepthFormat::D32 => vk::Format::D32_SFLOAT,
+            DepthFormat::D16 => vk::Format::D16_UNORM,
+        }
+    }
+    /// One quantum of the stored depth (the resolution of the comparison).
+    pub fn quantum(self) -> f32 {
+        match self {
+            DepthFormat::D32 => 1.0 / (1u32 << 23) as f32,
+            DepthFormat::D16 => 1.0 / 65535.0,
+        }
+    }
+}
+
+/// How acne is fought.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BiasMode {
+    /// No bias (acne, the negative control).
+    None,
+    /// Rasteriser depth bias: constant factor, slope factor, clamp (see `vkCmdSetDepthBias`).
+    Hardware {
+        /// Constant factor (in depth-format quanta).
+        constant: f32,
+        /// Slope factor.
+        slope: f32,
+        /// Clamp (0: none).
+        clamp: f32,
+    },
+    /// Receiver moved along its normal by this many shadow texels.
+    NormalOffset {
+        /// Offset in texels of the receiver's footprint.
+        texels: f32,
+    },
+    /// Derived from texel footprint, slope and filter radius (module docs).
+    Auto,
+}
+
+/// How the comparison is filtered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Filter {
+    /// One comparison at the nearest texel.
+    Nearest,
+    /// The sampler's LINEAR comparison (bilinear weights of four comparisons).
+    Hardware2x2,
+    /// Percentage-closer filtering (Reeves et al. 1987) over an N x N block of texels.
+    Pcf(u32),
+    /// A rotated Poisson disk of N taps (16 or 32) over `radius` texels.
+    Poisson {
+        /// Taps (16 or 32).
+        taps: u32,
+        /// Disk radius in texels.
+        radius: f32,
+    },
+    /// Percentage-closer soft shadows (Fernando 2005): blocker search, penumbra estimate,
+    /// variable-size Poisson PCF. `light_size` is the light's width in shadow-map UV units.
+    Pcss {
+        /// Light width, in UV units of the shadow map.
+        light_size: f32,
+    },
+}
+
+impl Filter {
+    /// Filter radius in texels (what the automatic bias must clear).
+    pub fn radius_texels(&self) -> f32 {
+        match *self {
+            Filter::Nearest => 0.5,
+            Filter::Hardware2x2 => 1.0,
+            Filter::Pcf(n) => n as f32 * 0.5,
+            Filter::Poisson { radius, .. } => radius,
+            Filter::Pcss { .. } => 8.0,
+        }
+    }
+}
+
+/// Shadow-map settings (every knob the sample exposes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowSettings {
+    /// Map width and height in texels.
+    pub size: u32,
+    /// Depth format.
+    pub format: DepthFormat,
+    /// Bias.
+    pub bias: BiasMode,
+    /// Filter.
+    pub filter: Filter,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        Self {
+            size: 2048,
+            format: DepthFormat::D32,
+            bias: BiasMode::Auto,
+            filter: Filter::Hardware2x2,
+        }
+    }
+}
+
+/// A light's shadow projection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightView {
+    /// World to light clip space (Vulkan: y down, depth 0..1).
+    pub view_proj: Mat4,
+    /// World to light view space.
+    pub view: Mat4,
+    /// Perspective (spot) or orthographic (directional).
+    pub perspective: bool,
+    /// Near and far distances.
+    pub near: f32,
+    /// Far distance.
+    pub far: f32,
+    /// Orthographic: texel size in world units. Perspective: texel size per unit of distance.
+    pub texel: f32,
+    /// Position (spot) or direction toward the light (directional).
+    pub light: Vec3,
+}
+
+fn up_for(dir: Vec3) -> Vec3 {
+    if dir.y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    }
+}
+
+/// The shadow projection of `light` over `bounds`, or None for lights without a 2D shadow map.
+pub fn light_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<LightView> {
+    let (lo, hi) = bounds;
+    let center = (lo + hi) * 0.5;
+    let radius = ((hi - lo).length() * 0.5).max(1e-3);
+    let corners: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .collect();
+    match *light {
+        Light::Directional { direction, .. } => {
+            let d = direction.normalize_or(Vec3::Y);
+            let eye = center + d * radius * 2.0;
+            let view = glam::camera::rh::view::look_at_mat4(eye, center, up_for(d));
+            let (mut a, mut b) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            for c in &corners {
+                let p = view.transform_point3(*c);
+                a = a.min(p);
+                b = b.max(p);
+            }
+            // Tight fit; a small margin keeps the bounds' own faces inside the depth range.
+            let margin = (b - a).max_element() * 1e-3 + 1e-4;
+            let (near, far) = (-b.z - margin, -a.z + margin);
+            let (w, h) = (b.x - a.x, b.y - a.y);
+            let side = w.max(h) + 2.0 * margin;
+            let (cx, cy) = ((a.x + b.x) * 0.5, (a.y + b.y) * 0.5);
+            let proj = glam::camera::rh::proj::vulkan::orthographic(
+                cx - side * 0.5,
+                cx + side * 0.5,
+                cy - side * 0.5,
+                cy + side * 0.5,
+                near,
+                far,
+            );
+            Some(LightView {
+                view_proj: proj * view,
+                view,
+                perspective: false,
+                near,
+                far,
+                texel: side / size as f32,
+                light: d,
+            })
+        }
+        Light::Spot {
+            position,
+            direction,
+            outer_cone,
+            ..
+        } => {
+            let d = direction.normalize_or(-Vec3::Y);
+            let view = glam::camera::rh::view::look_at_mat4(position, position + d, up_for(d));
+            let dists: Vec<f32> = corners.iter().map(|c| -view.transform_point3(*c).z).collect();
+            let far = dists.iter().copied().fold(f32::MIN, f32::max).max(1e-2);
+            let nearest = dists.iter().copied().fold(f32::MAX, f32::min);
+            // Inside the bounds the nearest corner is behind the light: fall back to a fraction
+            // of the far distance (the depth precision stays usable).
+            let near = if nearest > far * 1e-3 {
+                nearest * 0.95
+            } else {
+                far * 2e-3
+            };
+            let fov = (outer_cone * 2.0).clamp(1e-3, 3.0);
+            let proj = glam::camera::rh::proj::vulkan::perspective(fov, 1.0, near, far);
+            Some(LightView {
+                view_proj: proj * view,
+                view,
+                perspective: true,
+                near,
+                far,
+                texel: 2.0 * (fov * 0.5).tan() / size as f32,
+                light: position,
+            })
+        }
+        Light::Point { .. } => None,
+    }
+}
+
+/// A shadow map declared in the graph, with its projection.
+#[derive(Debug, Clone, Copy)]
+pub struct ShadowMap {
+    /// The depth image (read it with `Access::FragmentSampled`).
+    pub image: ImageHandle,
+    /// The projection.
+    pub view: LightView,
+    /// Index of the light in the scene.
+    pub light: usize,
+    /// The settings it was rendered with.
+    pub settings: ShadowSettings,
+}
+
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+struct Push {
+    mvp: [[f32; 4]; 4],
+    material: u32,
+}
+
+/// The depth-only pipelines: opaque casters, and alpha-tested casters (masked and blended
+/// materials test their alpha in the shadow pass too).
+pub struct ShadowPass {
+    opaque: Pipeline,
+    masked: Pipeline,
+    format: DepthFormat,
+}
+
+impl ShadowPass {
+    /// Creates the pipelines for `format`.
+    pub fn new(ctx: &Context, format: DepthFormat) -> Result<Self> {
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let bindings = [
+            Binding {
+                binding: 1,
+                kind: BindingKind::StorageBuffer,
+                stages: all,
+            },
+            Binding {
+                binding: 2,
+                kind: BindingKind::Texture,
+                stages: vk::ShaderStageFlags::FRAGMENT,
+            },
+        ];
+        let make = |name: &str, masked: bool| {
+            let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
+            let mut d = GraphicsPipelineDesc::new(name, &shaders::SHADOW_VERT, fs);
+            d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
+            d.attributes = &super::forward::VERTEX_ATTRIBUTES;
+            d.depth_format = Some(format.vk());
+            d.dynamic_depth_bias = true;
+            d.depth_clamp = true;
+            d.dynamic_cull = true;
+            d.push_constant_size = std::mem::size_of::<Push>() as u32;
+            d.bindings = if masked { &bindings } else { &bindings[..1] };
+            ctx.create_graphics_pipeline(&d)
+        };
+        Ok(Self {
+            opaque: make("shadow opaque", false)?,
+            masked: make("shadow masked", true)?,
+            format,
+        })
+    }
+
+    /// Declares one depth pass for each shadow-casting light with a 2D projection, in scene
+    /// order; returns their maps. A scene without such lights declares nothing.
+    pub fn add<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        settings: ShadowSettings,
+    ) -> Result<Vec<ShadowMap>> {
+        if settings.format != self.format {
+            return Err(Error::Invalid(format!(
+                "shadow pipelines built for {:?}, settings ask for {:?}",
+                self.format, settings.format
+            )));
+        }
+        if settings.size == 0 {
+            return Err(Error::Invalid("shadow map size must be at least 1".into()));
+        }
+        let bounds = scene.bounds();
+        let mut maps = Vec::new();
+        for (li, light) in scene.lights.iter().enumerate() {
+            if !light.casts_shadows() {
+                continue;
+            }
+            let Some(view) = light_view(light, bounds, settings.size) else {
+                continue;
+            };
+            let name = format!("shadow map {li}");
+            let img = g.create_image(
+                &name,
+                GraphImageDesc::d2(self.format.vk(), settings.size, settings.size),
+            );
+            let mut p = g.add_pass(&format!("shadow {li}"), PassKind::Raster);
+            let img = p.depth(img, Load::Clear(1.0));
+            let bias = settings.bias;
+            p.record(move |ctx| {
+                let cmd = &mut *ctx.cmd;
+                let (constant, slope, clamp) = match bias {
+                    BiasMode::Hardware {
+                        constant,
+                        slope,
+                        clamp,
+                    } => (constant, slope, clamp),
+                    _ => (0.0, 0.0, 0.0),
+                };
+                let mut bound: Option<bool> = None;
+                for o in &scene.objects {
+                    let mat = &scene.materials[o.material];
+                    let masked = mat.alpha_mode != AlphaMode::Opaque;
+                    let pipeline = if masked { &self.masked } else { &self.opaque };
+                    if bound != Some(masked) {
+                        cmd.bind_pipeline(pipeline);
+                        cmd.bind_vertex_buffer(&gpu.vertices, 0);
+                        cmd.bind_index_buffer_u32(&gpu.indices, 0);
+                        cmd.set_depth_bias(constant, clamp, slope);
+                        bound = Some(masked);
+                    }
+                    if masked {
+                        let b = gpu.bindings[o.material][0];
+                        cmd.push_descriptors(
+                            pipeline,
+                            &[
+                                (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
+                                (
+                                    2,
+                                    Descriptor::Texture(
+                                        gpu.textures[b.texture].view(),
+                                        &gpu.samplers[b.sampler],
+                                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                                    ),
+                                ),
+                            ],
+                        );
+                    } else {
+                        cmd.push_descriptors(
+                            pipeline,
+                            &[(1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE))],
+                        );
+                    }
+                    // Both faces cast: closed meshes then shadow themselves without depending on
+                    // winding, and open ones (planes) cast at all.
+                    cmd.set_cull_mode(vk::CullModeFlags::NONE);
+                    cmd.set_front_face(vk::FrontFace::COUNTER_CLOCKWISE);
+                    let push = Push {
+                        mvp: (view.view_proj * o.transform).to_cols_array_2d(),
+                        material: o.material as u32,
+                    };
+                    cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+                    let r = gpu.ranges[o.mesh];
+                    cmd.draw_indexed(r.index_count, 1, r.first_index, r.base_vertex, 0);
+                }
+                Ok(())
+            });
+            maps.push(ShadowMap {
+                image: img,
+                view,
+                light: li,
+                settings,
+            });
+        }
+        Ok(maps)
+    }
+}

@@ -1,0 +1,38 @@
+// Shadow-map lookups for the lighting pass. Filter, bias mode and kernel are specialization
+// constants (engine/passes/forward.rs), so each pipeline holds exactly one filter.
+#ifndef TEXMAP_SHADOW_GLSL
+#define TEXMAP_SHADOW_GLSL
+
+#define FILTER_NEAREST 0
+#define FILTER_HARDWARE 1
+#define FILTER_PCF 2
+#define FILTER_POISSON 3
+#define FILTER_PCSS 4
+
+#define BIAS_NONE 0
+#define BIAS_HARDWARE 1
+#define BIAS_NORMAL_OFFSET 2
+#define BIAS_AUTO 3
+
+struct ShadowInfo {
+    mat4 view_proj;
+    vec4 light;    // xyz: direction toward the light (directional) or position (spot); w: 1 for spot
+    vec4 axis;     // xyz: spot axis; w: near distance (spot)
+    vec4 params;   // x: texel (world units, or per unit of distance for spots), y: normal-offset texels,
+                   // z: depth quantum, w: map size
+    vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far (spot)
+    vec4 disk[16]; // 32 Poisson-disk points in the unit disk, two per vec4
+};
+
+// Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
+// Advanced Warfare"): a per-pixel rotation that turns banding into fine noise.
+float ign(vec2 pixel) {
+    return fract(52.9829189 * fract(dot(pixel, vec2(0.06711056, 0.00583715))));
+}
+
+vec2 disk_point(ShadowInfo s, int i) {
+    vec4 d = s.disk[i >> 1];
+    return (i & 1) == 0 ? d.xy : d.zw;
+}
+
+#endif

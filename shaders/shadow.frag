@@ -1,0 +1,22 @@
+#version 460
+// Alpha-tested casters: a texel below the cutoff casts no shadow (blended materials use 0.5).
+#include "scene.glsl"
+
+layout(location = 0) in vec2 v_uv;
+layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 2) uniform sampler2D base_tex;
+layout(push_constant) uniform Push {
+    mat4 mvp;
+    uint material;
+} pc;
+
+void main() {
+    float alpha = materials[pc.material].base_color.a;
+    if ((uint(materials[pc.material].params2.z) & (1u << TEX_BASE)) != 0u) {
+        alpha *= texture(base_tex, v_uv).a;
+    }
+    float cutoff = int(materials[pc.material].params.w) == 1 ? materials[pc.material].params.z : 0.5;
+    if (alpha < cutoff) {
+        discard;
+    }
+}
