@@ -57,6 +57,170 @@ pub struct SampleArgs {
     /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
     pub tangents: crate::scene::tangent::TangentMethod,
+    /// What to write: lit (default), shadow (raw visibility of the first shadow-casting light,
+    /// linear grayscale, background black), normal, depth.
+    #[arg(long, default_value = "lit", value_parser = parse_view)]
+    pub view: crate::passes::forward::ViewMode,
+    /// The light of the embedded shadow scenes: directional (default), spot or point.
+    #[arg(long, value_enum, default_value = "directional")]
+    pub light: crate::scene::procedural::ShadowLight,
+    /// Shadow mapping on or off (each sample has its own default).
+    #[arg(long)]
+    pub shadows: Option<Toggle>,
+    /// Shadow-map size in texels.
+    #[arg(long, default_value_t = 2048)]
+    pub shadow_size: u32,
+    /// Shadow-map depth format: d32 or d16.
+    #[arg(long, default_value = "d32", value_parser = parse_depth_format)]
+    pub shadow_format: crate::passes::shadow::DepthFormat,
+    /// Shadow bias: auto, none, hw:CONSTANT,SLOPE[,CLAMP] (rasteriser depth bias), or
+    /// normal:TEXELS (receiver normal offset).
+    #[arg(long, default_value = "auto", value_parser = parse_bias)]
+    pub bias: crate::passes::shadow::BiasMode,
+    /// Shadow filter: nearest, hw (2x2 comparison), pcf3, pcf5 (any pcfN), poisson16,
+    /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
+    #[arg(long, default_value = "hw", value_parser = parse_filter)]
+    pub filter: crate::passes::shadow::Filter,
+}
+
+/// `on` or `off`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Toggle {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
+}
+
+fn parse_view(s: &str) -> std::result::Result<crate::passes::forward::ViewMode, String> {
+    use crate::passes::forward::ViewMode;
+    Ok(match s {
+        "lit" => ViewMode::Lit,
+        "shadow" => ViewMode::Shadow,
+        "normal" => ViewMode::Normal,
+        "depth" => ViewMode::Depth,
+        _ => return Err(format!("`{s}`: expected lit, shadow, normal or depth")),
+    })
+}
+
+fn parse_depth_format(s: &str) -> std::result::Result<crate::passes::shadow::DepthFormat, String> {
+    use crate::passes::shadow::DepthFormat;
+    match s.to_ascii_lowercase().as_str() {
+        "d32" => Ok(DepthFormat::D32),
+        "d16" => Ok(DepthFormat::D16),
+        _ => Err(format!("`{s}`: expected d32 or d16")),
+    }
+}
+
+fn parse_floats(s: &str) -> std::result::Result<Vec<f32>, String> {
+    s.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("`{x}` is not a number"))
+        })
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .and_then(|v| {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(v)
+            } else {
+                Err("not finite".into())
+            }
+        })
+}
+
+fn parse_bias(s: &str) -> std::result::Result<crate::passes::shadow::BiasMode, String> {
+    use crate::passes::shadow::BiasMode;
+    let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
+    match kind {
+        "auto" => Ok(BiasMode::Auto),
+        "none" => Ok(BiasMode::None),
+        "hw" => {
+            let v = parse_floats(rest)?;
+            match v.as_slice() {
+                [c, sl] => Ok(BiasMode::Hardware {
+                    constant: *c,
+                    slope: *sl,
+                    clamp: 0.0,
+                }),
+                [c, sl, cl] => Ok(BiasMode::Hardware {
+                    constant: *c,
+                    slope: *sl,
+                    clamp: *cl,
+                }),
+                _ => Err(format!("`{s}`: expected hw:CONSTANT,SLOPE[,CLAMP]")),
+            }
+        }
+        "normal" => match parse_floats(rest)?.as_slice() {
+            [t] if *t >= 0.0 => Ok(BiasMode::NormalOffset { texels: *t }),
+            _ => Err(format!("`{s}`: expected normal:TEXELS")),
+        },
+        _ => Err(format!(
+            "`{s}`: expected auto, none, hw:C,S[,CLAMP] or normal:TEXELS"
+        )),
+    }
+}
+
+fn parse_filter(s: &str) -> std::result::Result<crate::passes::shadow::Filter, String> {
+    use crate::passes::shadow::Filter;
+    let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
+    let arg = |default: f32| -> std::result::Result<f32, String> {
+        if rest.is_empty() {
+            Ok(default)
+        } else {
+            match parse_floats(rest)?.as_slice() {
+                [x] if *x > 0.0 => Ok(*x),
+                _ => Err(format!("`{s}`: bad parameter")),
+            }
+        }
+    };
+    match kind {
+        "nearest" | "1tap" => Ok(Filter::Nearest),
+        "hw" | "hardware" | "2x2" => Ok(Filter::Hardware2x2),
+        "poisson16" => Ok(Filter::Poisson {
+            taps: 16,
+            radius: arg(2.5)?,
+        }),
+        "poisson32" => Ok(Filter::Poisson {
+            taps: 32,
+            radius: arg(2.5)?,
+        }),
+        "pcss" => Ok(Filter::Pcss {
+            light_size: arg(0.02)?,
+        }),
+        k if k.starts_with("pcf") => match k[3..].parse::<u32>() {
+            Ok(n) if (1..=15).contains(&n) => Ok(Filter::Pcf(n)),
+            _ => Err(format!("`{s}`: expected pcfN with N in 1..=15")),
+        },
+        _ => Err(format!(
+            "`{s}`: expected nearest, hw, pcfN, poisson16, poisson32 or pcss"
+        )),
+    }
+}
+
+impl SampleArgs {
+    /// Shadow settings from the command line, when shadows are on (`default_on`: the sample's
+    /// default when `--shadows` is not given).
+    pub fn shadow_settings(&self, default_on: bool) -> Option<crate::passes::shadow::ShadowSettings> {
+        let on = match self.shadows {
+            Some(t) => t == Toggle::On,
+            None => default_on || self.view == crate::passes::forward::ViewMode::Shadow,
+        };
+        on.then_some(crate::passes::shadow::ShadowSettings {
+            size: self.shadow_size.clamp(1, 16384),
+            format: self.shadow_format,
+            bias: self.bias,
+            filter: self.filter,
+        })
+    }
+
+    /// Renderer options from the command line.
+    pub fn lit_options(&self, shadows_by_default: bool) -> crate::passes::lit::LitOptions {
+        crate::passes::lit::LitOptions {
+            shadows: self.shadow_settings(shadows_by_default),
+            view: self.view,
+        }
+    }
 }
 
 fn parse_tangents(s: &str) -> std::result::Result<crate::scene::tangent::TangentMethod, String> {

@@ -23,7 +23,7 @@ impl Sample for Forward {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = args.scene_or(|| procedural::forward_demo(0.0))?;
         Ok(Self {
-            lit: LitRenderer::new(ctx, scene, frames_in_flight)?,
+            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
             animate: args.scene.is_none(),
         })
     }

@@ -24,7 +24,7 @@ impl Sample for Viewer {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = args.scene_or(procedural::material_demo)?;
         Ok(Self {
-            lit: LitRenderer::new(ctx, scene, frames_in_flight)?,
+            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
         })
     }
 

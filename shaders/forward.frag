@@ -67,7 +67,10 @@ float shadow_visibility(vec3 p, vec3 ng) {
     if (BIAS == BIAS_NORMAL_OFFSET) {
         offset = u.shadow.params.y * texel;
     } else if (BIAS == BIAS_AUTO) {
-        float c = clamp(dot(ng, l), -1.0, 1.0);
+        // The stored depth is measured along the light's axis (the light direction for a
+        // directional light, the spot axis for a spot), so the slope that matters is the
+        // receiver's tilt against that axis.
+        float c = clamp(dot(ng, spot ? u.shadow.axis.xyz : l), -1.0, 1.0);
         offset = 1.41421356 * texel * (u.shadow.params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
     vec4 clip = u.shadow.view_proj * vec4(p + ng * offset, 1.0);
@@ -82,7 +85,7 @@ float shadow_visibility(vec3 p, vec3 ng) {
         return 1.0;
     }
     if (BIAS == BIAS_AUTO) {
-        z -= 2.0 * u.shadow.params.z;
+        z -= 8.0 * u.shadow.params.z;
     }
     float size = u.shadow.params.w;
     if (FILTER == FILTER_NEAREST || FILTER == FILTER_HARDWARE) {

@@ -14,8 +14,10 @@
 //! texels (Holbert 2011, "Normal Offset Shadows"). `Auto` derives the offset from the texel's
 //! world-space footprint t, the receiver slope θ (angle between normal and light) and the filter
 //! radius r (texels): a receiver point lifted by d along its normal sits d / cos θ above its own
-//! plane along the light ray, and the plane's depth varies by t·tan θ per texel, so lifting by
-//! d = √2 · t · (r + 1) · sin θ clears the (r + 1)-texel footprint at every slope (√2: the texel
+//! plane along the light ray (θ: normal to light), while across a texel's footprint on the plane
+//! (t / cos θ long) the stored depth, measured along the light's axis, varies by up to
+//! t · sin φ / cos θ (φ: normal to axis; φ = θ for a directional light). Lifting by
+//! d = √2 · t · (r + 1) · sin φ clears the (r + 1)-texel footprint at every slope (√2: the texel
 //! diagonal), plus two depth-format quanta along the light for rounding. This is the slope-scaled
 //! bias of "Common Techniques to Improve Shadow Depth Maps" (Microsoft, 2012) applied as a
 //! receiver offset, bounded as θ → 90° because sin θ ≤ 1.
@@ -225,14 +227,11 @@ pub fn light_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<Ligh
             let view = glam::camera::rh::view::look_at_mat4(position, position + d, up_for(d));
             let dists: Vec<f32> = corners.iter().map(|c| -view.transform_point3(*c).z).collect();
             let far = dists.iter().copied().fold(f32::MIN, f32::max).max(1e-2);
-            let nearest = dists.iter().copied().fold(f32::MAX, f32::min);
-            // Inside the bounds the nearest corner is behind the light: fall back to a fraction
-            // of the far distance (the depth precision stays usable).
-            let near = if nearest > far * 1e-3 {
-                nearest * 0.95
-            } else {
-                far * 2e-3
-            };
+            // Near: the distance from the light to the bounds (nothing drawn is closer), which
+            // keeps the perspective depth precise; a light inside the bounds falls back to a
+            // small fraction of the far distance.
+            let gap = (position.clamp(lo, hi) - position).length();
+            let near = if gap > far * 1e-3 { gap * 0.98 } else { far * 2e-3 };
             let fov = (outer_cone * 2.0).clamp(1e-3, 3.0);
             let proj = glam::camera::rh::proj::vulkan::perspective(fov, 1.0, near, far);
             Some(LightView {
@@ -293,11 +292,15 @@ impl ShadowPass {
                 stages: vk::ShaderStageFlags::FRAGMENT,
             },
         ];
+        let a = &super::forward::VERTEX_ATTRIBUTES;
+        let attributes = [a[0], a[2], a[3]];
         let make = |name: &str, masked: bool| {
             let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
             let mut d = GraphicsPipelineDesc::new(name, &shaders::SHADOW_VERT, fs);
             d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
-            d.attributes = &super::forward::VERTEX_ATTRIBUTES;
+            // Only what shadow.vert reads (position and the two UV sets): validation warns about
+            // attributes a shader does not consume.
+            d.attributes = &attributes;
             d.depth_format = Some(format.vk());
             d.dynamic_depth_bias = true;
             d.depth_clamp = true;

@@ -529,3 +529,42 @@ pub fn material_demo() -> Scene {
         );
     b.build()
 }
+
+/// The light of [`shadow_demo`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ShadowLight {
+    /// A sun from the upper left.
+    #[default]
+    Directional,
+    /// A spot light above the scene, 40° half-angle.
+    Spot,
+    /// A point light above the scene.
+    Point,
+}
+
+/// The forward demo's objects under one shadow-casting light of `kind`.
+pub fn shadow_demo(kind: ShadowLight) -> Scene {
+    let mut s = forward_demo(0.0);
+    s.lights = vec![match kind {
+        ShadowLight::Directional => Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::ONE),
+        ShadowLight::Spot => {
+            let position = Vec3::new(-2.5, 6.0, 2.5);
+            Light::Spot {
+                position,
+                direction: (Vec3::new(0.0, 0.5, 0.0) - position).normalize(),
+                color: Vec3::splat(45.0),
+                range: None,
+                inner_cone: 30f32.to_radians(),
+                outer_cone: 40f32.to_radians(),
+                casts_shadows: true,
+            }
+        }
+        ShadowLight::Point => Light::Point {
+            position: Vec3::new(-1.0, 3.5, 1.5),
+            color: Vec3::splat(14.0),
+            range: None,
+            casts_shadows: true,
+        },
+    }];
+    s
+}
