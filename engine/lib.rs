@@ -14,6 +14,7 @@
 pub mod error;
 pub mod graph;
 pub mod passes;
+pub mod reference;
 pub mod sample;
 pub mod scene;
 pub mod shaders;

@@ -242,10 +242,15 @@ impl Plan {
                     if d.cube {
                         out.push_str(" cube");
                     }
-                    let _ = write!(out, " usage {:?}", r.image_usage);
+                    let _ = write!(out, " usage {}", flags(r.image_usage));
                 }
                 None => {
-                    let _ = write!(out, "buffer {} bytes usage {:?}", r.buffer_size, r.buffer_usage);
+                    let _ = write!(
+                        out,
+                        "buffer {} bytes usage {}",
+                        r.buffer_size,
+                        flags(r.buffer_usage)
+                    );
                 }
             }
             match &r.origin {

@@ -1,0 +1,334 @@
+//! CPU ground truth: a ray caster over the scene's triangles, for judging the GPU techniques.
+//!
+//! A bounding-volume hierarchy (median split on the longest centroid axis, four triangles a leaf)
+//! over world-space triangles, ray–triangle tests by Möller and Trumbore (1997, "Fast, Minimum
+//! Storage Ray/Triangle Intersection"). [`shadow_reference`] casts one ray per pixel centre
+//! through the camera, then a shadow ray to the light, and returns the exact visibility, the
+//! background mask and the light-facing mask for the same camera and light the GPU used.
+#![forbid(unsafe_code)]
+
+use glam::{Mat4, Vec3};
+
+use crate::scene::{Camera, Light, Scene};
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    lo: Vec3,
+    hi: Vec3,
+    /// Leaf: first triangle; inner: left child (right child = left + 1).
+    first: u32,
+    /// Triangles in a leaf; 0 for inner nodes.
+    count: u32,
+}
+
+/// A BVH over world-space triangles.
+#[derive(Debug, Clone)]
+pub struct Bvh {
+    nodes: Vec<Node>,
+    tris: Vec<[Vec3; 3]>,
+    /// Object index of each triangle.
+    objects: Vec<u32>,
+}
+
+/// A ray hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Distance along the (unit) ray.
+    pub t: f32,
+    /// Triangle index (in build order).
+    pub triangle: u32,
+    /// Object index in the scene.
+    pub object: u32,
+    /// Unit geometric normal of the triangle (as wound).
+    pub normal: Vec3,
+}
+
+fn slab(lo: Vec3, hi: Vec3, o: Vec3, inv: Vec3, t_max: f32) -> bool {
+    let t0 = (lo - o) * inv;
+    let t1 = (hi - o) * inv;
+    let tmin = t0.min(t1).max_element().max(0.0);
+    let tmax = t0.max(t1).min_element().min(t_max);
+    tmin <= tmax
+}
+
+/// Möller–Trumbore; returns t for a hit in (1e-7, t_max).
+fn intersect(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
+    let e1 = tri[1] - tri[0];
+    let e2 = tri[2] - tri[0];
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - tri[0];
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t > 1e-7 && t < t_max).then_some(t)
+}
+
+impl Bvh {
+    /// Builds over every object of `scene` (world space).
+    pub fn new(scene: &Scene) -> Bvh {
+        let mut tris = Vec::new();
+        let mut objects = Vec::new();
+        for (oi, o) in scene.objects.iter().enumerate() {
+            let m = &scene.meshes[o.mesh];
+            for t in m.indices.chunks_exact(3) {
+                let p = |i: u32| {
+                    o.transform
+                        .transform_point3(Vec3::from(m.vertices[i as usize].position))
+                };
+                tris.push([p(t[0]), p(t[1]), p(t[2])]);
+                objects.push(oi as u32);
+            }
+        }
+        let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        let centroids: Vec<Vec3> = tris.iter().map(|t| (t[0] + t[1] + t[2]) / 3.0).collect();
+        let mut nodes = vec![Node {
+            lo: Vec3::ZERO,
+            hi: Vec3::ZERO,
+            first: 0,
+            count: 0,
+        }];
+        let mut stack = vec![(0usize, 0usize, order.len())];
+        while let Some((ni, start, end)) = stack.pop() {
+            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            let (mut clo, mut chi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            for &t in &order[start..end] {
+                for v in &tris[t as usize] {
+                    lo = lo.min(*v);
+                    hi = hi.max(*v);
+                }
+                clo = clo.min(centroids[t as usize]);
+                chi = chi.max(centroids[t as usize]);
+            }
+            nodes[ni].lo = lo;
+            nodes[ni].hi = hi;
+            let extent = chi - clo;
+            if end - start <= 4 || extent.max_element() <= 0.0 {
+                nodes[ni].first = start as u32;
+                nodes[ni].count = (end - start) as u32;
+                continue;
+            }
+            let axis = if extent.x >= extent.y && extent.x >= extent.z {
+                0
+            } else if extent.y >= extent.z {
+                1
+            } else {
+                2
+            };
+            let mid = (start + end) / 2;
+            order[start..end].select_nth_unstable_by(mid - start, |a, b| {
+                centroids[*a as usize][axis].total_cmp(&centroids[*b as usize][axis])
+            });
+            let left = nodes.len();
+            nodes.push(nodes[ni]);
+            nodes.push(nodes[ni]);
+            nodes[ni].first = left as u32;
+            nodes[ni].count = 0;
+            stack.push((left, start, mid));
+            stack.push((left + 1, mid, end));
+        }
+        let tris_sorted: Vec<[Vec3; 3]> = order.iter().map(|&t| tris[t as usize]).collect();
+        let objects_sorted: Vec<u32> = order.iter().map(|&t| objects[t as usize]).collect();
+        Bvh {
+            nodes,
+            tris: tris_sorted,
+            objects: objects_sorted,
+        }
+    }
+
+    /// Number of triangles.
+    pub fn triangles(&self) -> usize {
+        self.tris.len()
+    }
+
+    fn traverse(&self, o: Vec3, d: Vec3, mut t_max: f32, any: bool) -> Option<Hit> {
+        if self.tris.is_empty() {
+            return None;
+        }
+        let inv = Vec3::ONE / d;
+        let mut best: Option<Hit> = None;
+        let mut stack = vec![0usize];
+        while let Some(ni) = stack.pop() {
+            let n = self.nodes[ni];
+            if !slab(n.lo, n.hi, o, inv, t_max) {
+                continue;
+            }
+            if n.count == 0 {
+                stack.push(n.first as usize);
+                stack.push(n.first as usize + 1);
+                continue;
+            }
+            for ti in n.first..n.first + n.count {
+                let tri = &self.tris[ti as usize];
+                if let Some(t) = intersect(tri, o, d, t_max) {
+                    t_max = t;
+                    best = Some(Hit {
+                        t,
+                        triangle: ti,
+                        object: self.objects[ti as usize],
+                        normal: (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or(Vec3::Y),
+                    });
+                    if any {
+                        return best;
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The closest hit along the unit direction `d` before `t_max`.
+    pub fn closest(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
+        self.traverse(o, d, t_max, false)
+    }
+
+    /// Whether anything lies along `d` before `t_max`.
+    pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.traverse(o, d, t_max, true).is_some()
+    }
+}
+
+/// Per-pixel ground truth for one light.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadowReference {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// 1 where the light reaches the surface seen through the pixel centre, else 0.
+    pub visibility: Vec<f32>,
+    /// True where the pixel centre sees no geometry.
+    pub background: Vec<bool>,
+    /// True where the surface faces the light (and, for a spot, lies inside its outer cone).
+    pub light_facing: Vec<bool>,
+    /// Object seen through the pixel (u32::MAX for background), for silhouette bands.
+    pub object: Vec<u32>,
+}
+
+/// The primary ray through pixel centre (x + ½, y + ½) of a `width` x `height` image.
+pub fn camera_ray(camera: &Camera, width: u32, height: u32, x: u32, y: u32) -> (Vec3, Vec3) {
+    let inv: Mat4 = (camera.projection(width as f32 / height as f32) * camera.view()).inverse();
+    let ndc_x = (x as f32 + 0.5) / width as f32 * 2.0 - 1.0;
+    let ndc_y = (y as f32 + 0.5) / height as f32 * 2.0 - 1.0;
+    let near = inv.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
+    let far = inv.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
+    (near, (far - near).normalize_or(Vec3::NEG_Z))
+}
+
+/// Casts the scene's camera rays and shadow rays toward `light` (which need not cast shadows on
+/// the GPU: the reference ignores the flag).
+pub fn shadow_reference(scene: &Scene, bvh: &Bvh, light: &Light, width: u32, height: u32) -> ShadowReference {
+    let n = (width * height) as usize;
+    let mut out = ShadowReference {
+        width,
+        height,
+        visibility: vec![0.0; n],
+        background: vec![true; n],
+        light_facing: vec![false; n],
+        object: vec![u32::MAX; n],
+    };
+    let (lo, hi) = scene.bounds();
+    let scale = (hi - lo).length().max(1e-3);
+    for y in 0..height {
+        for x in 0..width {
+            let i = (y * width + x) as usize;
+            let (o, d) = camera_ray(&scene.camera, width, height, x, y);
+            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                continue;
+            };
+            out.background[i] = false;
+            out.object[i] = hit.object;
+            let p = o + d * hit.t;
+            // The side of the surface the camera sees.
+            let nrm = if hit.normal.dot(d) > 0.0 {
+                -hit.normal
+            } else {
+                hit.normal
+            };
+            let (to_light, dist, in_cone) = match *light {
+                Light::Directional { direction, .. } => (direction.normalize_or(Vec3::Y), f32::MAX, true),
+                Light::Point { position, .. } => {
+                    let v = position - p;
+                    (v.normalize_or(Vec3::Y), v.length(), true)
+                }
+                Light::Spot {
+                    position,
+                    direction,
+                    outer_cone,
+                    ..
+                } => {
+                    let v = position - p;
+                    let l = v.normalize_or(Vec3::Y);
+                    (
+                        l,
+                        v.length(),
+                        (-l).dot(direction.normalize_or(-Vec3::Y)) >= outer_cone.cos(),
+                    )
+                }
+            };
+            out.light_facing[i] = nrm.dot(to_light) > 0.0 && in_cone;
+            let origin = p + nrm * (scale * 1e-5);
+            let blocked = bvh.occluded(origin, to_light, dist);
+            out.visibility[i] = if blocked || nrm.dot(to_light) <= 0.0 {
+                0.0
+            } else {
+                1.0
+            };
+        }
+    }
+    out
+}
+
+impl ShadowReference {
+    /// Pixels within `radius` pixels of a visibility edge or a silhouette (object or background
+    /// change): the band a shadow map cannot be expected to match exactly.
+    pub fn edge_band(&self, radius: u32) -> Vec<bool> {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let idx = |x: i64, y: i64| (y * w + x) as usize;
+        let mut edge = vec![false; self.visibility.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let i = idx(x, y);
+                for (dx, dy) in [(1i64, 0i64), (0, 1)] {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx >= w || ny >= h {
+                        continue;
+                    }
+                    let j = idx(nx, ny);
+                    if self.object[i] != self.object[j]
+                        || (self.visibility[i] - self.visibility[j]).abs() > 0.5
+                    {
+                        edge[i] = true;
+                        edge[j] = true;
+                    }
+                }
+            }
+        }
+        let r = radius as i64;
+        let mut band = vec![false; edge.len()];
+        for y in 0..h {
+            for x in 0..w {
+                if !edge[idx(x, y)] {
+                    continue;
+                }
+                for yy in (y - r).max(0)..=(y + r).min(h - 1) {
+                    for xx in (x - r).max(0)..=(x + r).min(w - 1) {
+                        band[idx(xx, yy)] = true;
+                    }
+                }
+            }
+        }
+        band
+    }
+}

@@ -1,0 +1,236 @@
+//! Shadow maps on the GPU (validation on) against the CPU ray caster in `engine::reference`.
+#![forbid(unsafe_code)]
+
+use ash::vk;
+use engine::graph::{GraphState, RenderGraph};
+use engine::passes::forward::ViewMode;
+use engine::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
+use engine::passes::shadow::{BiasMode, DepthFormat, Filter, ShadowSettings};
+use engine::reference::{shadow_reference, Bvh};
+use engine::scene::procedural::{self, ShadowLight};
+use engine::scene::{Camera, Light, Material, Scene};
+use engine::vk::{Context, ContextDesc};
+use glam::{Mat4, Vec3};
+
+fn context(test: &str) -> Option<Context> {
+    let desc = ContextDesc {
+        app_name: test.to_string(),
+        validation: true,
+        device: None,
+        pipeline_cache_dir: None,
+    };
+    match Context::new(&desc) {
+        Ok(c) => Some(c),
+        Err(e) if std::env::var("ENGINE_REQUIRE_GPU").as_deref() != Ok("1") => {
+            eprintln!("SKIPPED {test}: no usable Vulkan device with validation ({e})");
+            None
+        }
+        Err(e) => panic!("{test}: ENGINE_REQUIRE_GPU=1 but no device: {e}"),
+    }
+}
+
+fn assert_clean(ctx: &Context) {
+    ctx.wait_idle().unwrap();
+    let m = ctx.messages();
+    assert_eq!((m.errors(), m.warnings()), (0, 0), "validation: {:#?}", m.texts());
+}
+
+fn settings(bias: BiasMode, filter: Filter) -> ShadowSettings {
+    ShadowSettings {
+        size: 2048,
+        format: DepthFormat::D32,
+        bias,
+        filter,
+    }
+}
+
+/// The shadow view's visibility (0..1) per pixel.
+fn visibility(ctx: &Context, scene: Scene, w: u32, h: u32, st: ShadowSettings) -> Vec<f32> {
+    let img = render_rgba8_with(
+        ctx,
+        scene,
+        vk::Extent2D { width: w, height: h },
+        1,
+        LitOptions {
+            shadows: Some(st),
+            view: ViewMode::Shadow,
+        },
+    )
+    .unwrap();
+    img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect()
+}
+
+fn plan_text(ctx: &Context, scene: Scene, shadows: bool) -> String {
+    let options = LitOptions {
+        shadows: shadows.then(ShadowSettings::default),
+        view: ViewMode::Lit,
+    };
+    let lit = LitRenderer::with_options(ctx, scene, 1, options).unwrap();
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let out = lit
+        .frame(
+            &mut g,
+            0,
+            vk::Extent2D {
+                width: 64,
+                height: 64,
+            },
+        )
+        .unwrap();
+    g.export(out, engine::vk::Access::TransferSrc);
+    let text = g.compile().unwrap().plan().to_text();
+    text
+}
+
+#[test]
+fn no_shadow_casting_light_means_no_shadow_pass_and_no_map() {
+    let Some(ctx) = context("no_shadow_pass") else {
+        return;
+    };
+    let mut scene = procedural::shadow_demo(ShadowLight::Directional);
+    if let Light::Directional { casts_shadows, .. } = &mut scene.lights[0] {
+        *casts_shadows = false;
+    }
+    let plan = plan_text(&ctx, scene, true);
+    assert!(
+        !plan.contains("shadow"),
+        "a shadow pass or map without a caster:\n{plan}"
+    );
+    // With a caster: one pass, one map.
+    let plan = plan_text(&ctx, procedural::shadow_demo(ShadowLight::Directional), true);
+    assert!(plan.contains("pass 0 \"shadow 0\" Raster 2048x2048"), "{plan}");
+    assert!(
+        plan.contains("\"shadow map 0\" image D32_SFLOAT 2048x2048"),
+        "{plan}"
+    );
+    // Two casters: both passes are declared; the lighting reads the first, the second is culled.
+    let mut two = procedural::shadow_demo(ShadowLight::Directional);
+    two.lights
+        .push(Light::sun(Vec3::new(0.5, 0.7, -0.2), Vec3::splat(0.3)));
+    let plan = plan_text(&ctx, two, true);
+    assert!(plan.contains("culled \"shadow 1\""), "{plan}");
+    assert!(
+        plan.contains("\"shadow map 1\" image D32_SFLOAT 2048x2048 usage NONE unused"),
+        "{plan}"
+    );
+    assert_clean(&ctx);
+}
+
+/// A lit plane filling the view, no occluders, the sun at `elevation` degrees.
+fn plane_scene(elevation: f32) -> Scene {
+    let mut s = Scene::default();
+    let m = s.add_mesh(procedural::plane(10.0, 4));
+    let mat = s.add_material(Material::color("plane", Vec3::splat(0.8), 0.8));
+    s.add_object("plane", m, mat, Mat4::IDENTITY);
+    let e = elevation.to_radians();
+    s.lights = vec![Light::sun(
+        Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6),
+        Vec3::ONE,
+    )];
+    s.camera = Camera {
+        eye: Vec3::new(0.0, 6.0, 0.01),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: 60f32.to_radians(),
+        near: 0.1,
+        far: 20.0,
+    };
+    s
+}
+
+#[test]
+fn acne_by_elevation_auto_bias_clean_and_no_bias_acne() {
+    let Some(ctx) = context("acne_by_elevation") else {
+        return;
+    };
+    let (w, h) = (160, 160);
+    let mut table = Vec::new();
+    for elevation in [90.0, 60.0, 45.0, 30.0, 15.0, 5.0] {
+        let false_shadow = |bias: BiasMode, filter: Filter| {
+            visibility(&ctx, plane_scene(elevation), w, h, settings(bias, filter))
+                .iter()
+                .filter(|v| **v < 0.99)
+                .count()
+        };
+        let auto = false_shadow(BiasMode::Auto, Filter::Hardware2x2);
+        let auto_pcf = false_shadow(BiasMode::Auto, Filter::Pcf(5));
+        let none = false_shadow(BiasMode::None, Filter::Nearest);
+        table.push((elevation, auto, auto_pcf, none));
+        assert_eq!(
+            auto, 0,
+            "auto bias, 2x2, elevation {elevation}: {auto} false-shadow pixels"
+        );
+        assert_eq!(
+            auto_pcf, 0,
+            "auto bias, PCF 5x5, elevation {elevation}: {auto_pcf} false-shadow pixels"
+        );
+    }
+    eprintln!(
+        "false-shadow pixels of {} (elevation: auto 2x2, auto pcf5, none nearest): {table:?}",
+        w * h
+    );
+    // The negative control: without bias the plane shadows itself at most elevations.
+    let acned = table.iter().filter(|t| t.3 > (w * h / 100) as usize).count();
+    assert!(acned >= 4, "bias 0 should show acne: {table:?}");
+    assert_clean(&ctx);
+}
+
+/// Mismatch of the GPU's shadow view against the reference, as a fraction of the light-facing
+/// pixels outside a 2-pixel band around shadow and silhouette edges.
+fn mismatch(ctx: &Context, scene: &Scene, st: ShadowSettings, w: u32, h: u32) -> (f64, usize) {
+    let gpu = visibility(ctx, scene.clone(), w, h, st);
+    let bvh = Bvh::new(scene);
+    let light = scene.lights.iter().find(|l| l.casts_shadows()).unwrap();
+    let r = shadow_reference(scene, &bvh, light, w, h);
+    let band = r.edge_band(2);
+    let (mut bad, mut n) = (0usize, 0usize);
+    for i in 0..gpu.len() {
+        if r.background[i] || !r.light_facing[i] || band[i] {
+            continue;
+        }
+        n += 1;
+        if (gpu[i] - r.visibility[i]).abs() > 0.5 {
+            bad += 1;
+        }
+    }
+    (bad as f64 / n.max(1) as f64, n)
+}
+
+#[test]
+fn directional_and_spot_match_the_ray_caster() {
+    let Some(ctx) = context("shadow_reference") else {
+        return;
+    };
+    let (w, h) = (320, 180);
+    for kind in [ShadowLight::Directional, ShadowLight::Spot] {
+        let scene = procedural::shadow_demo(kind);
+        let (m, n) = mismatch(&ctx, &scene, settings(BiasMode::Auto, Filter::Hardware2x2), w, h);
+        eprintln!("{kind:?}: mismatch {:.4}% of {n} light-facing pixels", m * 100.0);
+        assert!(n > 10_000, "{kind:?}: too few pixels compared ({n})");
+        assert!(m <= 0.002, "{kind:?}: mismatch {:.3}%", m * 100.0);
+        // Negative control: no bias fails the same check.
+        let (bad, _) = mismatch(&ctx, &scene, settings(BiasMode::None, Filter::Nearest), w, h);
+        assert!(bad > 0.01, "{kind:?}: bias 0 passes the reference check ({bad})");
+    }
+    assert_clean(&ctx);
+}
+
+#[test]
+fn pcf_3x3_gives_ten_levels_across_a_penumbra() {
+    let Some(ctx) = context("pcf_levels") else { return };
+    let scene = procedural::shadow_demo(ShadowLight::Directional);
+    // A coarse map makes the penumbra several pixels wide.
+    let st = ShadowSettings {
+        size: 256,
+        ..settings(BiasMode::Auto, Filter::Pcf(3))
+    };
+    let vis = visibility(&ctx, scene, 320, 180, st);
+    let mut levels: Vec<u8> = vis.iter().map(|v| (v * 255.0).round() as u8).collect();
+    levels.sort_unstable();
+    levels.dedup();
+    // Nine hard taps: k / 9 for k = 0..=9, after 8-bit rounding (background is 0 as well).
+    let expected: Vec<u8> = (0..=9).map(|k| (k as f32 / 9.0 * 255.0).round() as u8).collect();
+    assert_eq!(levels, expected, "PCF 3x3 levels");
+    assert_clean(&ctx);
+}
