@@ -77,10 +77,31 @@ pub struct SampleArgs {
     /// normal:TEXELS (receiver normal offset).
     #[arg(long, default_value = "auto", value_parser = parse_bias)]
     pub bias: crate::passes::shadow::BiasMode,
+    /// How point lights' six cube faces are rendered: layered (one pass, gl_Layer) or six.
+    #[arg(long, value_enum, default_value = "layered")]
+    pub cube: CubeChoice,
     /// Shadow filter: nearest, hw (2x2 comparison), pcf3, pcf5 (any pcfN), poisson16,
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
     pub filter: crate::passes::shadow::Filter,
+}
+
+/// `--cube`: how point-light cube faces are rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CubeChoice {
+    /// One layered pass.
+    Layered,
+    /// Six passes.
+    Six,
+}
+
+impl From<CubeChoice> for crate::passes::shadow::CubeMode {
+    fn from(c: CubeChoice) -> Self {
+        match c {
+            CubeChoice::Layered => crate::passes::shadow::CubeMode::Layered,
+            CubeChoice::Six => crate::passes::shadow::CubeMode::SixPasses,
+        }
+    }
 }
 
 /// `on` or `off`.
@@ -211,6 +232,7 @@ impl SampleArgs {
             format: self.shadow_format,
             bias: self.bias,
             filter: self.filter,
+            cube: self.cube.into(),
         })
     }
 

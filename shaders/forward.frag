@@ -2,6 +2,8 @@
 // @variant plain PLAIN=1
 // @variant shadow SHADOWS=1
 // @variant plain_shadow PLAIN=1 SHADOWS=1
+// @variant cube SHADOWS=1 SHADOW_CUBE=1
+// @variant plain_cube PLAIN=1 SHADOWS=1 SHADOW_CUBE=1
 // The plain variant has no texture lookups: lavapipe runs both sides of a branch, so a texture
 // fetch behind an untaken `if` still costs; materials without textures use this variant.
 #include "scene.glsl"
@@ -44,7 +46,40 @@ layout(constant_id = 5) const int BIAS = 3;
 layout(constant_id = 6) const int VIEW = 0;
 layout(constant_id = 7) const int SHADOW_LIGHT = -1;
 
-#ifdef SHADOWS
+#if defined(SHADOWS) && defined(SHADOW_CUBE)
+layout(set = 0, binding = 6) uniform samplerCubeShadow shadow_cube;
+
+// A point light's cube (engine/scene/cube.rs): the face the direction selects stores
+// far / (far - near) * (1 - near / ma), ma the distance along the face's axis.
+float shadow_visibility(vec3 p, vec3 ng) {
+    vec3 r = p - u.shadow.light.xyz;
+    vec3 a = abs(r);
+    float ma = max(a.x, max(a.y, a.z));
+    vec3 axis = a.x >= a.y && a.x >= a.z ? vec3(sign(r.x), 0.0, 0.0)
+              : (a.y >= a.z ? vec3(0.0, sign(r.y), 0.0) : vec3(0.0, 0.0, sign(r.z)));
+    float texel = u.shadow.params.x * ma;
+    float offset = 0.0;
+    if (BIAS == BIAS_NORMAL_OFFSET) {
+        offset = u.shadow.params.y * texel;
+    } else if (BIAS == BIAS_AUTO) {
+        float c = clamp(dot(ng, axis), -1.0, 1.0);
+        offset = 1.41421356 * texel * (u.shadow.params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
+    }
+    vec3 q = r + ng * offset;
+    vec3 aq = abs(q);
+    float mq = max(aq.x, max(aq.y, aq.z));
+    float n = u.shadow.axis.w;
+    float f = u.shadow.params2.w;
+    if (mq >= f) {
+        return 1.0;
+    }
+    float z = f / (f - n) * (1.0 - n / max(mq, n));
+    if (BIAS == BIAS_AUTO) {
+        z -= 8.0 * u.shadow.params.z;
+    }
+    return texture(shadow_cube, vec4(q, z));
+}
+#elif defined(SHADOWS)
 layout(set = 0, binding = 6) uniform sampler2DShadow shadow_cmp;
 layout(set = 0, binding = 7) uniform sampler2D shadow_depth;
 
@@ -211,7 +246,7 @@ void main() {
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
         vec3 l;
-        vec3 radiance = local_light_incident(u.lights[i], v_world, false, l);
+        vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i, v_world, ng);
         color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {

@@ -528,3 +528,33 @@ fn access_table_is_consistent() {
         }
     }
 }
+
+#[test]
+fn clearing_one_layer_keeps_the_others() {
+    // Six passes each clear and draw one layer of a cube: no barrier may discard the image.
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let desc = GraphImageDesc {
+        layers: 6,
+        cube: true,
+        ..d2(DEPTH)
+    };
+    let mut cube = g.create_image("cube", desc);
+    for face in 0..6 {
+        cube =
+            g.add_pass(&format!("face {face}"), PassKind::Raster)
+                .depth_layer(cube, face, Load::Clear(1.0));
+    }
+    g.export(cube, Access::FragmentSampled);
+    let plan = g.compile().unwrap().plan().clone();
+    assert_eq!(plan.passes.len(), 6, "every face pass is kept");
+    for p in &plan.passes[1..] {
+        let b = &p.barriers[0].barrier;
+        assert_eq!(
+            b.old_layout,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            "{}: contents discarded",
+            p.name
+        );
+    }
+}

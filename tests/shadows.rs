@@ -41,6 +41,7 @@ fn settings(bias: BiasMode, filter: Filter) -> ShadowSettings {
         format: DepthFormat::D32,
         bias,
         filter,
+        cube: Default::default(),
     }
 }
 
@@ -232,5 +233,84 @@ fn pcf_3x3_gives_ten_levels_across_a_penumbra() {
     // Nine hard taps: k / 9 for k = 0..=9, after 8-bit rounding (background is 0 as well).
     let expected: Vec<u8> = (0..=9).map(|k| (k as f32 / 9.0 * 255.0).round() as u8).collect();
     assert_eq!(levels, expected, "PCF 3x3 levels");
+    assert_clean(&ctx);
+}
+
+/// A room (double-sided walls) around a point light, with a small cube in each of the 26
+/// directions (faces, edges, corners of the cube map), seen from six directions near the light.
+fn point_room(view_dir: Vec3) -> Scene {
+    let mut s = Scene::default();
+    let room = s.add_mesh(procedural::cuboid(Vec3::splat(8.0)));
+    let small = s.add_mesh(procedural::cuboid(Vec3::splat(0.3)));
+    let wall = s.add_material(Material {
+        double_sided: true,
+        ..Material::color("wall", Vec3::splat(0.8), 0.9)
+    });
+    let block = s.add_material(Material::color("block", Vec3::new(0.8, 0.3, 0.2), 0.5));
+    s.add_object("room", room, wall, Mat4::IDENTITY);
+    let light = Vec3::new(0.1, 0.2, -0.15);
+    for x in -1..=1 {
+        for y in -1..=1 {
+            for z in -1..=1 {
+                if (x, y, z) == (0, 0, 0) {
+                    continue;
+                }
+                let d = Vec3::new(x as f32, y as f32, z as f32).normalize();
+                s.add_object("block", small, block, Mat4::from_translation(light + d * 1.2));
+            }
+        }
+    }
+    s.lights = vec![Light::Point {
+        position: light,
+        color: Vec3::splat(10.0),
+        range: None,
+        casts_shadows: true,
+    }];
+    let eye = light + Vec3::new(0.35, -0.25, 0.3);
+    s.camera = Camera {
+        eye,
+        target: eye + view_dir,
+        up: if view_dir.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y },
+        fov_y: 95f32.to_radians(),
+        near: 0.05,
+        far: 20.0,
+    };
+    s
+}
+
+#[test]
+fn point_light_cube_matches_the_ray_caster_and_six_passes_equal_layered() {
+    let Some(ctx) = context("point_shadows") else {
+        return;
+    };
+    let (w, h) = (160, 160);
+    let mut worst = 0.0f64;
+    for dir in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z] {
+        let scene = point_room(dir);
+        let st = ShadowSettings {
+            size: 1024,
+            ..settings(BiasMode::Auto, Filter::Hardware2x2)
+        };
+        let (m, n) = mismatch(&ctx, &scene, st, w, h);
+        worst = worst.max(m);
+        assert!(n > 2_000, "{dir}: too few pixels compared ({n})");
+        assert!(m <= 0.002, "view {dir}: mismatch {:.3}% of {n}", m * 100.0);
+        let six = visibility(
+            &ctx,
+            scene.clone(),
+            w,
+            h,
+            ShadowSettings {
+                cube: engine::passes::shadow::CubeMode::SixPasses,
+                ..st
+            },
+        );
+        let layered = visibility(&ctx, scene, w, h, st);
+        assert!(
+            six == layered,
+            "six passes and the layered pass differ (view {dir})"
+        );
+    }
+    eprintln!("point light: worst mismatch over six views {:.4}%", worst * 100.0);
     assert_clean(&ctx);
 }

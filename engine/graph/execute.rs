@@ -203,7 +203,7 @@ fn lower<'x>(
 fn rendering_attachment(a: &Attachment, img: &Image, depth: bool) -> vk::RenderingAttachmentInfo<'static> {
     let view = match a.layer {
         Some(l) => img.layer_view(l),
-        None => img.view(),
+        None => img.attachment_view(),
     };
     let layout = if a.read_only {
         vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL

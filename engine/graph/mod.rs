@@ -556,7 +556,9 @@ impl<'a> PassBuilder<'_, '_, 'a> {
         if keep {
             self.check_read(h.id, h.version);
         }
-        let version = self.write_res(h.id, h.version, access, keep);
+        // Clearing one layer keeps the others: the pass depends on the previous contents, and the
+        // barrier must not discard them (barriers cover the whole image).
+        let version = self.write_res(h.id, h.version, access, keep || layer.is_some());
         let decl = AttachmentDecl {
             res: h.id,
             layer,

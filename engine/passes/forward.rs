@@ -5,7 +5,7 @@
 //! and allocates neither.
 
 use ash::vk;
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
@@ -92,6 +92,17 @@ pub struct FrameUniforms {
     pub lights: [LightGpu; MAX_LIGHTS],
     /// The shadowed light's projection and parameters (zero without shadows).
     pub shadow: ShadowGpu,
+    /// The shadowed point light's cube faces (read by the layered shadow pass).
+    pub point_faces: [[[f32; 4]; 4]; 6],
+}
+
+/// A light's shadow projection, as [`FrameUniforms`] needs it.
+#[derive(Debug, Clone, Copy)]
+pub enum ShadowProjection<'a> {
+    /// Directional or spot.
+    Map(&'a super::shadow::LightView),
+    /// Point.
+    Cube(&'a super::shadow::PointView),
 }
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
@@ -149,6 +160,23 @@ pub fn poisson_disk() -> [[f32; 2]; 32] {
 }
 
 impl ShadowGpu {
+    /// The block for a point light's cube rendered with `st`.
+    pub fn cube(p: &super::shadow::PointView, st: &super::shadow::ShadowSettings) -> Self {
+        use super::shadow::BiasMode;
+        let normal_offset = match st.bias {
+            BiasMode::NormalOffset { texels } => texels,
+            _ => 0.0,
+        };
+        Self {
+            view_proj: Mat4::IDENTITY.to_cols_array_2d(),
+            light: p.position.extend(2.0).to_array(),
+            axis: Vec3::ZERO.extend(p.near).to_array(),
+            params: [p.texel, normal_offset, st.format.quantum(), st.size as f32],
+            params2: [st.filter.radius_texels(), 0.0, 0.0, p.far],
+            disk: [[0.0; 4]; 16],
+        }
+    }
+
     /// The block for a light's projection rendered with `st`.
     pub fn new(v: &super::shadow::LightView, st: &super::shadow::ShadowSettings) -> Self {
         use super::shadow::{BiasMode, Filter};
@@ -189,7 +217,7 @@ impl FrameUniforms {
     pub fn new(
         scene: &Scene,
         aspect: f32,
-        shadow: Option<(&super::shadow::LightView, &super::shadow::ShadowSettings)>,
+        shadow: Option<(ShadowProjection<'_>, &super::shadow::ShadowSettings)>,
     ) -> Self {
         let cam = &scene.camera;
         let view_proj = cam.projection(aspect) * cam.view();
@@ -209,9 +237,15 @@ impl FrameUniforms {
             counts: [c[0], c[1], c[2], used.len() as u32],
             view_params: [cam.far, 0.0, 0.0, 0.0],
             lights,
-            shadow: shadow
-                .map(|(v, st)| ShadowGpu::new(v, st))
-                .unwrap_or_else(bytemuck::Zeroable::zeroed),
+            shadow: match shadow {
+                Some((ShadowProjection::Map(v), st)) => ShadowGpu::new(v, st),
+                Some((ShadowProjection::Cube(p), st)) => ShadowGpu::cube(p, st),
+                None => bytemuck::Zeroable::zeroed(),
+            },
+            point_faces: match shadow {
+                Some((ShadowProjection::Cube(p), _)) => p.faces.map(|m| m.to_cols_array_2d()),
+                _ => [[[0.0; 4]; 4]; 6],
+            },
         }
     }
 }
@@ -243,8 +277,9 @@ pub enum ViewMode {
 pub struct ForwardOptions {
     /// Directional, point and spot lights (see [`light_counts`]).
     pub light_counts: [u32; 3],
-    /// Shadow settings, and the index in the kind-sorted light array of the shadowed light.
-    pub shadow: Option<(super::shadow::ShadowSettings, u32)>,
+    /// Shadow settings, the index in the kind-sorted light array of the shadowed light, and
+    /// whether it is a point light (a cube map).
+    pub shadow: Option<(super::shadow::ShadowSettings, u32, bool)>,
     /// Debug view.
     pub view: ViewMode,
 }
@@ -255,7 +290,8 @@ impl ForwardOptions {
     pub fn for_scene(scene: &Scene, settings: Option<super::shadow::ShadowSettings>, view: ViewMode) -> Self {
         let shadow = settings.and_then(|st| {
             let first = shadowed_light(scene)?;
-            Some((st, sorted_index(&scene.lights, first)? as u32))
+            let cube = matches!(scene.lights[first], Light::Point { .. });
+            Some((st, sorted_index(&scene.lights, first)? as u32, cube))
         });
         Self {
             light_counts: light_counts(&scene.lights),
@@ -265,13 +301,14 @@ impl ForwardOptions {
     }
 }
 
-/// The first shadow-casting light with a 2D shadow map (directional or spot), in scene order.
+/// The first shadow-casting light among the first [`MAX_LIGHTS`], in scene order: the one the
+/// lighting pass shades with its shadow map (the `--view shadow` light).
 pub fn shadowed_light(scene: &Scene) -> Option<usize> {
     scene
         .lights
         .iter()
         .take(MAX_LIGHTS)
-        .position(|l| l.casts_shadows() && !matches!(l, Light::Point { .. }))
+        .position(|l| l.casts_shadows())
 }
 
 fn sorted_index(lights: &[Light], i: usize) -> Option<usize> {
@@ -390,8 +427,9 @@ impl ForwardPass {
             },
         ];
         let shadows = options.shadow.is_some();
+        let cube = matches!(options.shadow, Some((_, _, true)));
         let (filter, kernel, bias, shadow_light) = match options.shadow {
-            Some((st, index)) => {
+            Some((st, index, _)) => {
                 let (f, k) = match st.filter {
                     Filter::Nearest => (0, 1),
                     Filter::Hardware2x2 => (1, 1),
@@ -418,11 +456,13 @@ impl ForwardPass {
         let [nd, np, ns] = options.light_counts;
         let constants = [nd, np, ns, filter, kernel, bias, view, shadow_light as u32];
         let make = |name: &str, blend: Blend, textured: bool| {
-            let fs = match (textured, shadows) {
-                (true, false) => &shaders::FORWARD_FRAG,
-                (false, false) => &shaders::FORWARD_FRAG_PLAIN,
-                (true, true) => &shaders::FORWARD_FRAG_SHADOW,
-                (false, true) => &shaders::FORWARD_FRAG_PLAIN_SHADOW,
+            let fs = match (textured, shadows, cube) {
+                (true, false, _) => &shaders::FORWARD_FRAG,
+                (false, false, _) => &shaders::FORWARD_FRAG_PLAIN,
+                (true, true, false) => &shaders::FORWARD_FRAG_SHADOW,
+                (false, true, false) => &shaders::FORWARD_FRAG_PLAIN_SHADOW,
+                (true, true, true) => &shaders::FORWARD_FRAG_CUBE,
+                (false, true, true) => &shaders::FORWARD_FRAG_PLAIN_CUBE,
             };
             let mut d = GraphicsPipelineDesc::new(name, &shaders::FORWARD_VERT, Some(fs));
             d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
@@ -435,7 +475,11 @@ impl ForwardPass {
             d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
             d.dynamic_cull = true;
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
-            d.bindings = if shadows { &bindings } else { &bindings[..6] };
+            d.bindings = match (shadows, cube) {
+                (false, _) => &bindings[..6],
+                (true, false) => &bindings[..],
+                (true, true) => &bindings[..7],
+            };
             d.fragment_constants = &constants;
             ctx.create_graphics_pipeline(&d)
         };
@@ -448,8 +492,10 @@ impl ForwardPass {
             ],
             options,
             shadow_samplers: match options.shadow {
-                Some((st, _)) => {
-                    let linear = matches!(st.filter, Filter::Hardware2x2);
+                Some((st, _, cube)) => {
+                    // Cubes filter with the sampler alone: nearest, or the 2x2 comparison.
+                    let linear =
+                        matches!(st.filter, Filter::Hardware2x2) || (cube && st.filter != Filter::Nearest);
                     let filter = if linear {
                         vk::Filter::LINEAR
                     } else {
@@ -582,7 +628,9 @@ impl ForwardPass {
                 if let (Some(v), Some((cmp, raw))) = (shadow_view, &self.shadow_samplers) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
                     descriptors.push((6, Descriptor::Texture(v, cmp, layout)));
-                    descriptors.push((7, Descriptor::Texture(v, raw, layout)));
+                    if !matches!(self.options.shadow, Some((_, _, true))) {
+                        descriptors.push((7, Descriptor::Texture(v, raw, layout)));
+                    }
                 }
                 cmd.push_descriptors(pipeline, &descriptors);
                 let mirrored = o.transform.determinant() < 0.0;

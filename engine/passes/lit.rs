@@ -3,8 +3,9 @@
 
 use ash::vk;
 
+use super::forward::ShadowProjection;
 use super::forward::{shadowed_light, ForwardOptions, ForwardPass, FrameUniforms, ViewMode};
-use super::shadow::{light_view, ShadowPass, ShadowSettings};
+use super::shadow::{light_view, point_view, LightView, PointView, ShadowPass, ShadowSettings};
 use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
@@ -79,19 +80,33 @@ impl LitRenderer {
     }
 
     /// The shadowed light's projection this frame (it follows the light and the scene bounds).
-    pub fn shadow_view(&self) -> Option<super::shadow::LightView> {
+    pub fn shadow_view(&self) -> Option<LightView> {
         let st = self.options.shadows?;
         self.shadow.as_ref()?;
         let li = shadowed_light(&self.scene)?;
         light_view(&self.scene.lights[li], self.scene.bounds(), st.size)
     }
 
+    /// The shadowed point light's cube projection this frame.
+    pub fn shadow_cube(&self) -> Option<PointView> {
+        let st = self.options.shadows?;
+        self.shadow.as_ref()?;
+        let li = shadowed_light(&self.scene)?;
+        point_view(&self.scene.lights[li], self.scene.bounds(), st.size)
+    }
+
     /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         let view = self.shadow_view();
+        let cube = self.shadow_cube();
         let st = self.options.shadows.unwrap_or_default();
-        let u = FrameUniforms::new(&self.scene, aspect, view.as_ref().map(|v| (v, &st)));
+        let projection = match (&view, &cube) {
+            (Some(v), _) => Some((ShadowProjection::Map(v), &st)),
+            (None, Some(c)) => Some((ShadowProjection::Cube(c), &st)),
+            _ => None,
+        };
+        let u = FrameUniforms::new(&self.scene, aspect, projection);
         let n = self.uniforms.len();
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }
@@ -107,7 +122,7 @@ impl LitRenderer {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
         let shadow = match (&self.shadow, self.options.shadows) {
             (Some(pass), Some(st)) => {
-                let maps = pass.add(g, &self.scene, &self.gpu, st)?;
+                let maps = pass.add(g, &self.scene, &self.gpu, st, ubo)?;
                 let first = shadowed_light(&self.scene);
                 maps.iter().find(|m| Some(m.light) == first).map(|m| m.image)
             }

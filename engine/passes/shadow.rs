@@ -4,7 +4,9 @@
 //!
 //! - Directional lights: orthographic, fitted to the scene's bounds (tight near and far).
 //! - Spot lights: perspective from the outer cone angle, near and far fitted to the bounds.
-//! - Point lights: not in this version (they are lit without shadows).
+//! - Point lights: a cube of six 90° shadow maps, rendered as six passes or one layered pass
+//!   (`gl_Layer`); the face matrices come from [`crate::scene::cube`], so rendering and the
+//!   lighting's cube lookup agree by construction.
 //!
 //! The passes are declared in the render graph: a scene without shadow-casting lights declares
 //! none and allocates no shadow map; a map nothing reads is culled with its pass.
@@ -126,8 +128,10 @@ pub struct ShadowSettings {
     pub format: DepthFormat,
     /// Bias.
     pub bias: BiasMode,
-    /// Filter.
+    /// Filter (point lights use the nearest or the hardware 2x2 comparison).
     pub filter: Filter,
+    /// How point lights' cube faces are rendered.
+    pub cube: CubeMode,
 }
 
 impl Default for ShadowSettings {
@@ -137,6 +141,7 @@ impl Default for ShadowSettings {
             format: DepthFormat::D32,
             bias: BiasMode::Auto,
             filter: Filter::Hardware2x2,
+            cube: CubeMode::Layered,
         }
     }
 }
@@ -226,7 +231,7 @@ pub fn light_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<Ligh
             let d = direction.normalize_or(-Vec3::Y);
             let view = glam::camera::rh::view::look_at_mat4(position, position + d, up_for(d));
             let dists: Vec<f32> = corners.iter().map(|c| -view.transform_point3(*c).z).collect();
-            let far = dists.iter().copied().fold(f32::MIN, f32::max).max(1e-2);
+            let far = dists.iter().copied().fold(f32::MIN, f32::max).max(1e-2) * 1.01;
             // Near: the distance from the light to the bounds (nothing drawn is closer), which
             // keeps the perspective depth precise; a light inside the bounds falls back to a
             // small fraction of the far distance.
@@ -248,13 +253,70 @@ pub fn light_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<Ligh
     }
 }
 
+/// A point light's cube of six shadow maps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointView {
+    /// Light position.
+    pub position: Vec3,
+    /// Near distance (along each face's axis).
+    pub near: f32,
+    /// Far distance.
+    pub far: f32,
+    /// World to clip of each face (+X, −X, +Y, −Y, +Z, −Z), see [`crate::scene::cube`].
+    pub faces: [Mat4; 6],
+    /// Texel size per unit of distance along a face's axis (90° faces: 2 / size).
+    pub texel: f32,
+}
+
+/// The cube projection of a point light over `bounds`, or None for other lights.
+pub fn point_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<PointView> {
+    let Light::Point { position, range, .. } = *light else {
+        return None;
+    };
+    let (lo, hi) = bounds;
+    let far_corner = (0..8)
+        .map(|i| {
+            let c = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            (c - position).abs().max_element()
+        })
+        .fold(0.0f32, f32::max);
+    // A margin keeps receivers on the bounds themselves (a room's walls) inside the far plane.
+    let far = range.map(|r| r.min(far_corner)).unwrap_or(far_corner).max(1e-2) * 1.01;
+    let gap = (position.clamp(lo, hi) - position).abs().max_element();
+    let near = if gap > far * 1e-3 { gap * 0.98 } else { far * 2e-3 };
+    let faces = std::array::from_fn(|f| crate::scene::cube::face_view_proj(f, position, near, far));
+    Some(PointView {
+        position,
+        near,
+        far,
+        faces,
+        texel: 2.0 / size as f32,
+    })
+}
+
+/// How a point light's six faces are rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CubeMode {
+    /// Six passes, one per face (a 2D view of each layer).
+    SixPasses,
+    /// One layered pass: six instances, `gl_Layer = gl_InstanceIndex`.
+    #[default]
+    Layered,
+}
+
 /// A shadow map declared in the graph, with its projection.
 #[derive(Debug, Clone, Copy)]
 pub struct ShadowMap {
-    /// The depth image (read it with `Access::FragmentSampled`).
+    /// The depth image (read it with `Access::FragmentSampled`); a cube for point lights.
     pub image: ImageHandle,
-    /// The projection.
-    pub view: LightView,
+    /// The projection (directional and spot lights).
+    pub view: Option<LightView>,
+    /// The cube projection (point lights).
+    pub point: Option<PointView>,
     /// Index of the light in the scene.
     pub light: usize,
     /// The settings it was rendered with.
@@ -273,6 +335,8 @@ struct Push {
 pub struct ShadowPass {
     opaque: Pipeline,
     masked: Pipeline,
+    /// Layered cube rendering (needs `shaderOutputLayer`).
+    layered: Option<(Pipeline, Pipeline)>,
     format: DepthFormat,
 }
 
@@ -294,9 +358,31 @@ impl ShadowPass {
         ];
         let a = &super::forward::VERTEX_ATTRIBUTES;
         let attributes = [a[0], a[2], a[3]];
-        let make = |name: &str, masked: bool| {
+        let layered_bindings = [
+            Binding {
+                binding: 0,
+                kind: BindingKind::UniformBuffer,
+                stages: vk::ShaderStageFlags::VERTEX,
+            },
+            Binding {
+                binding: 1,
+                kind: BindingKind::StorageBuffer,
+                stages: all,
+            },
+            Binding {
+                binding: 2,
+                kind: BindingKind::Texture,
+                stages: vk::ShaderStageFlags::FRAGMENT,
+            },
+        ];
+        let make = |name: &str, masked: bool, layered: bool| {
             let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
-            let mut d = GraphicsPipelineDesc::new(name, &shaders::SHADOW_VERT, fs);
+            let vs = if layered {
+                &shaders::SHADOW_LAYERED_VERT
+            } else {
+                &shaders::SHADOW_VERT
+            };
+            let mut d = GraphicsPipelineDesc::new(name, vs, fs);
             d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
             // Only what shadow.vert reads (position and the two UV sets): validation warns about
             // attributes a shader does not consume.
@@ -306,24 +392,42 @@ impl ShadowPass {
             d.depth_clamp = true;
             d.dynamic_cull = true;
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
-            d.bindings = if masked { &bindings } else { &bindings[..1] };
+            d.bindings = match (layered, masked) {
+                (false, true) => &bindings[..],
+                (false, false) => &bindings[..1],
+                (true, true) => &layered_bindings[..],
+                (true, false) => &layered_bindings[..2],
+            };
             ctx.create_graphics_pipeline(&d)
         };
+        let f = ctx.info().features;
+        let layered = if f.shader_output_layer && f.shader_output_viewport_index {
+            Some((
+                make("shadow layered", false, true)?,
+                make("shadow layered masked", true, true)?,
+            ))
+        } else {
+            None
+        };
         Ok(Self {
-            opaque: make("shadow opaque", false)?,
-            masked: make("shadow masked", true)?,
+            opaque: make("shadow opaque", false, false)?,
+            masked: make("shadow masked", true, false)?,
+            layered,
             format,
         })
     }
 
     /// Declares one depth pass for each shadow-casting light with a 2D projection, in scene
     /// order; returns their maps. A scene without such lights declares nothing.
+    /// `uniforms` is the frame's uniform buffer ([`super::forward::FrameUniforms`]), whose
+    /// `point_faces` the layered cube pass reads.
     pub fn add<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         scene: &'a Scene,
         gpu: &'a GpuScene,
         settings: ShadowSettings,
+        uniforms: &'a crate::vk::Buffer,
     ) -> Result<Vec<ShadowMap>> {
         if settings.format != self.format {
             return Err(Error::Invalid(format!(
@@ -340,6 +444,17 @@ impl ShadowPass {
             if !light.casts_shadows() {
                 continue;
             }
+            if let Some(point) = point_view(light, bounds, settings.size) {
+                let image = self.add_cube(g, scene, gpu, settings, li, point, uniforms)?;
+                maps.push(ShadowMap {
+                    image,
+                    view: None,
+                    point: Some(point),
+                    light: li,
+                    settings,
+                });
+                continue;
+            }
             let Some(view) = light_view(light, bounds, settings.size) else {
                 continue;
             };
@@ -352,70 +467,144 @@ impl ShadowPass {
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
             p.record(move |ctx| {
-                let cmd = &mut *ctx.cmd;
-                let (constant, slope, clamp) = match bias {
-                    BiasMode::Hardware {
-                        constant,
-                        slope,
-                        clamp,
-                    } => (constant, slope, clamp),
-                    _ => (0.0, 0.0, 0.0),
-                };
-                let mut bound: Option<bool> = None;
-                for o in &scene.objects {
-                    let mat = &scene.materials[o.material];
-                    let masked = mat.alpha_mode != AlphaMode::Opaque;
-                    let pipeline = if masked { &self.masked } else { &self.opaque };
-                    if bound != Some(masked) {
-                        cmd.bind_pipeline(pipeline);
-                        cmd.bind_vertex_buffer(&gpu.vertices, 0);
-                        cmd.bind_index_buffer_u32(&gpu.indices, 0);
-                        cmd.set_depth_bias(constant, clamp, slope);
-                        bound = Some(masked);
-                    }
-                    if masked {
-                        let b = gpu.bindings[o.material][0];
-                        cmd.push_descriptors(
-                            pipeline,
-                            &[
-                                (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
-                                (
-                                    2,
-                                    Descriptor::Texture(
-                                        gpu.textures[b.texture].view(),
-                                        &gpu.samplers[b.sampler],
-                                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                                    ),
-                                ),
-                            ],
-                        );
-                    } else {
-                        cmd.push_descriptors(
-                            pipeline,
-                            &[(1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE))],
-                        );
-                    }
-                    // Both faces cast: closed meshes then shadow themselves without depending on
-                    // winding, and open ones (planes) cast at all.
-                    cmd.set_cull_mode(vk::CullModeFlags::NONE);
-                    cmd.set_front_face(vk::FrontFace::COUNTER_CLOCKWISE);
-                    let push = Push {
-                        mvp: (view.view_proj * o.transform).to_cols_array_2d(),
-                        material: o.material as u32,
-                    };
-                    cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
-                    let r = gpu.ranges[o.mesh];
-                    cmd.draw_indexed(r.index_count, 1, r.first_index, r.base_vertex, 0);
-                }
+                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None);
                 Ok(())
             });
             maps.push(ShadowMap {
                 image: img,
-                view,
+                view: Some(view),
+                point: None,
                 light: li,
                 settings,
             });
         }
         Ok(maps)
+    }
+
+    /// Records the casters of one depth pass: `mvp` per object, or the layered pipelines with
+    /// six instances when `faces` (the frame uniforms) is given.
+    fn draw_casters(
+        &self,
+        cmd: &mut crate::vk::Cmd<'_>,
+        scene: &Scene,
+        gpu: &GpuScene,
+        bias: BiasMode,
+        view_proj: Mat4,
+        faces: Option<&crate::vk::Buffer>,
+    ) {
+        let (constant, slope, clamp) = match bias {
+            BiasMode::Hardware {
+                constant,
+                slope,
+                clamp,
+            } => (constant, slope, clamp),
+            _ => (0.0, 0.0, 0.0),
+        };
+        let mut bound: Option<bool> = None;
+        for o in &scene.objects {
+            let mat = &scene.materials[o.material];
+            let masked = mat.alpha_mode != AlphaMode::Opaque;
+            let pipeline = match (faces.is_some(), &self.layered, masked) {
+                (true, Some((_, m)), true) => m,
+                (true, Some((op, _)), false) => op,
+                (_, _, true) => &self.masked,
+                _ => &self.opaque,
+            };
+            if bound != Some(masked) {
+                cmd.bind_pipeline(pipeline);
+                cmd.bind_vertex_buffer(&gpu.vertices, 0);
+                cmd.bind_index_buffer_u32(&gpu.indices, 0);
+                cmd.set_depth_bias(constant, clamp, slope);
+                bound = Some(masked);
+            }
+            let b = gpu.bindings[o.material][0];
+            let mut descriptors = vec![(1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE))];
+            if masked {
+                descriptors.push((
+                    2,
+                    Descriptor::Texture(
+                        gpu.textures[b.texture].view(),
+                        &gpu.samplers[b.sampler],
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    ),
+                ));
+            }
+            if let Some(u) = faces {
+                descriptors.push((0, Descriptor::Uniform(u, 0, vk::WHOLE_SIZE)));
+            }
+            cmd.push_descriptors(pipeline, &descriptors);
+            cmd.set_cull_mode(vk::CullModeFlags::NONE);
+            cmd.set_front_face(vk::FrontFace::COUNTER_CLOCKWISE);
+            let m = if faces.is_some() {
+                o.transform
+            } else {
+                view_proj * o.transform
+            };
+            let push = Push {
+                mvp: m.to_cols_array_2d(),
+                material: o.material as u32,
+            };
+            cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+            let r = gpu.ranges[o.mesh];
+            cmd.draw_indexed(
+                r.index_count,
+                if faces.is_some() { 6 } else { 1 },
+                r.first_index,
+                r.base_vertex,
+                0,
+            );
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn add_cube<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        settings: ShadowSettings,
+        li: usize,
+        point: PointView,
+        uniforms: &'a crate::vk::Buffer,
+    ) -> Result<ImageHandle> {
+        let desc = GraphImageDesc {
+            format: self.format.vk(),
+            extent: vk::Extent2D {
+                width: settings.size,
+                height: settings.size,
+            },
+            layers: 6,
+            mips: 1,
+            cube: true,
+        };
+        let mut img = g.create_image(&format!("shadow cube {li}"), desc);
+        let bias = settings.bias;
+        let layered = settings.cube == CubeMode::Layered && self.layered.is_some();
+        if layered {
+            let ubo = g.import_buffer(
+                "frame uniforms (faces)",
+                uniforms,
+                Some(crate::vk::Access::HostWrite),
+            );
+            let mut p = g.add_pass(&format!("shadow {li} cube"), PassKind::Raster);
+            p.read_buffer(ubo, crate::vk::Access::UniformRead);
+            p.layers(6);
+            img = p.depth(img, Load::Clear(1.0));
+            p.record(move |ctx| {
+                self.draw_casters(ctx.cmd, scene, gpu, bias, Mat4::IDENTITY, Some(uniforms));
+                Ok(())
+            });
+        } else {
+            for face in 0..6 {
+                let mut p = g.add_pass(&format!("shadow {li} face {face}"), PassKind::Raster);
+                img = p.depth_layer(img, face as u32, Load::Clear(1.0));
+                let vp = point.faces[face];
+                p.record(move |ctx| {
+                    self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None);
+                    Ok(())
+                });
+            }
+        }
+        Ok(img)
     }
 }

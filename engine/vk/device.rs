@@ -29,6 +29,9 @@ pub struct OptionalFeatures {
     pub multiview: bool,
     /// `shaderOutputLayer` (`gl_Layer` from the vertex shader, Vulkan 1.2).
     pub shader_output_layer: bool,
+    /// `shaderOutputViewportIndex` (Vulkan 1.2; glslang's `gl_Layer` in a vertex shader declares
+    /// the capability that needs both).
+    pub shader_output_viewport_index: bool,
     /// `fillModeNonSolid` (wireframe debug views).
     pub fill_mode_non_solid: bool,
 }
@@ -155,6 +158,7 @@ fn check(instance: &ash::Instance, pd: vk::PhysicalDevice) -> std::result::Resul
         geometry_shader: base.geometry_shader != 0,
         multiview: f11.multiview != 0,
         shader_output_layer: f12.shader_output_layer != 0,
+        shader_output_viewport_index: f12.shader_output_viewport_index != 0,
         fill_mode_non_solid: base.fill_mode_non_solid != 0,
     };
     Ok(Selected {
@@ -260,7 +264,8 @@ pub(crate) fn create_device(instance: &ash::Instance, sel: &Selected) -> Result<
     let mut f11 = vk::PhysicalDeviceVulkan11Features::default().multiview(f.multiview);
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
         .timeline_semaphore(true)
-        .shader_output_layer(f.shader_output_layer);
+        .shader_output_layer(f.shader_output_layer)
+        .shader_output_viewport_index(f.shader_output_viewport_index);
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
         .synchronization2(true)

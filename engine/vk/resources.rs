@@ -170,6 +170,8 @@ pub struct Image {
     shared: Arc<Shared>,
     raw: vk::Image,
     view: vk::ImageView,
+    /// 2D-array view over all layers of a cube (attachments cannot use a cube view).
+    array_view: vk::ImageView,
     layer_views: Vec<vk::ImageView>,
     mem: Option<Mem>,
     desc: ImageDesc,
@@ -270,6 +272,7 @@ impl super::Context {
             shared: s.clone(),
             raw,
             view: vk::ImageView::null(),
+            array_view: vk::ImageView::null(),
             layer_views: Vec::new(),
             mem: Some(mem),
             desc: desc.clone(),
@@ -291,6 +294,14 @@ impl super::Context {
             return Ok(image);
         }
         image.view = image.make_view(view_type, 0, desc.layers, &desc.name)?;
+        if view_type == vk::ImageViewType::CUBE {
+            image.array_view = image.make_view(
+                vk::ImageViewType::TYPE_2D_ARRAY,
+                0,
+                desc.layers,
+                &format!("{} array", desc.name),
+            )?;
+        }
         if desc.layers > 1 {
             for l in 0..desc.layers {
                 let v = image.make_view(
@@ -375,6 +386,15 @@ impl Image {
     pub fn view(&self) -> vk::ImageView {
         self.view
     }
+    /// The view to render all layers into: the 2D-array view of a cube, else [`Image::view`].
+    pub fn attachment_view(&self) -> vk::ImageView {
+        if self.array_view != vk::ImageView::null() {
+            self.array_view
+        } else {
+            self.view
+        }
+    }
+
     /// The 2D view of one layer (the default view for single-layer images).
     pub fn layer_view(&self, layer: u32) -> vk::ImageView {
         self.layer_views.get(layer as usize).copied().unwrap_or(self.view)
@@ -396,8 +416,10 @@ impl Image {
 impl Drop for Image {
     fn drop(&mut self) {
         let mut views = std::mem::take(&mut self.layer_views);
-        if self.view != vk::ImageView::null() {
-            views.push(self.view);
+        for v in [self.view, self.array_view] {
+            if v != vk::ImageView::null() {
+                views.push(v);
+            }
         }
         self.shared
             .retire(Retired::Image(self.raw, views, self.mem.take()));

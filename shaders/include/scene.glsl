@@ -26,6 +26,7 @@ struct FrameUniforms {
     vec4 view_params; // x: camera far (depth view), y: index (in sorted order) of the shadowed light
     Light lights[MAX_LIGHTS];
     ShadowInfo shadow;
+    mat4 point_faces[6]; // the shadowed point light's cube faces (layered shadow pass)
 };
 
 // std430

@@ -1,0 +1,26 @@
+#version 460
+// One pass over the six faces of a point light's cube: instance i draws into layer i with the
+// face's matrix (engine/scene/cube.rs).
+#extension GL_ARB_shader_viewport_layer_array : require
+#include "scene.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 2) in vec2 in_uv0;
+layout(location = 3) in vec2 in_uv1;
+
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
+layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(push_constant) uniform Push {
+    mat4 model;
+    uint material;
+} pc;
+
+layout(location = 0) out vec2 v_uv;
+
+void main() {
+    Material m = materials[pc.material];
+    vec2 uv = m.tex_coords[TEX_BASE] > 0.5 ? in_uv1 : in_uv0;
+    v_uv = vec2(dot(m.uv_xform[0].xyz, vec3(uv, 1.0)), dot(m.uv_xform[1].xyz, vec3(uv, 1.0)));
+    gl_Layer = gl_InstanceIndex;
+    gl_Position = u.point_faces[gl_InstanceIndex] * pc.model * vec4(in_position, 1.0);
+}
