@@ -1,0 +1,43 @@
+//! Omnidirectional shadows from a point light: a cube of six 90° shadow maps, rendered in one
+//! layered pass (`gl_Layer` from the vertex shader) or as six passes (`--cube six`), sampled with
+//! the direction from the light. Every shadow knob of `shadow_mapping` applies.
+//!
+//! ```text
+//! point_shadows --shadow-size 1024 --cube six --view shadow
+//! point_shadows --scene file.glb     # the file's first shadow-casting light and camera
+//! ```
+#![forbid(unsafe_code)]
+
+use engine::graph::{ImageHandle, RenderGraph};
+use engine::passes::lit::LitRenderer;
+use engine::sample::{FrameInfo, Sample, SampleArgs};
+use engine::scene::procedural::{self, ShadowLight};
+use engine::vk::Context;
+use engine::Result;
+
+struct PointShadows {
+    lit: LitRenderer,
+}
+
+impl Sample for PointShadows {
+    const NAME: &'static str = "point_shadows";
+
+    fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
+        let scene = args.scene_or(|| procedural::shadow_demo(ShadowLight::Point))?;
+        Ok(Self {
+            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(true))?,
+        })
+    }
+
+    fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        self.lit.update(info.slot, info.extent)
+    }
+
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
+        self.lit.frame(g, info.slot, info.extent)
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    engine::sample::main::<PointShadows>()
+}
