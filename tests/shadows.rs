@@ -314,3 +314,214 @@ fn point_light_cube_matches_the_ray_caster_and_six_passes_equal_layered() {
     eprintln!("point light: worst mismatch over six views {:.4}%", worst * 100.0);
     assert_clean(&ctx);
 }
+
+#[test]
+fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
+    use engine::graph::GraphResources;
+    use engine::passes::readback::Readback;
+    use engine::vk::FrameRing;
+    let Some(ctx) = context("moving_light") else {
+        return;
+    };
+    let (w, h) = (160, 90);
+    let extent = vk::Extent2D { width: w, height: h };
+    let sun = |k: usize| {
+        let a = 0.5 + k as f32 * 0.35;
+        Light::sun(Vec3::new(a.cos() * 0.6, 0.7, a.sin() * 0.6), Vec3::ONE)
+    };
+    let options = LitOptions {
+        shadows: Some(settings(BiasMode::Auto, Filter::Hardware2x2)),
+        view: ViewMode::Shadow,
+    };
+    let mut lit = LitRenderer::with_options(
+        &ctx,
+        procedural::shadow_demo(ShadowLight::Directional),
+        2,
+        options,
+    )
+    .unwrap();
+    let mut ring = FrameRing::new(&ctx, 2, 8).unwrap();
+    let readbacks = [
+        Readback::new(&ctx, "rb 0", engine::passes::tonemap::DISPLAY_FORMAT, extent).unwrap(),
+        Readback::new(&ctx, "rb 1", engine::passes::tonemap::DISPLAY_FORMAT, extent).unwrap(),
+    ];
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(&ctx);
+    let frames = 6;
+    let mut results: Vec<Option<Vec<u8>>> = vec![None; frames];
+    for k in 0..frames {
+        ring.record(|frame| {
+            // The slot's previous frame (k - 2) has completed; this frame's copy is not yet queued.
+            if k >= 2 {
+                results[k - 2] = Some(readbacks[frame.slot].rgba8()?);
+            }
+            lit.scene.lights = vec![sun(k)];
+            lit.update(frame.slot, extent)?;
+            let mut g = RenderGraph::new(&mut state);
+            let display = lit.frame(&mut g, frame.slot, extent)?;
+            readbacks[frame.slot].add(&mut g, display);
+            g.compile()?.execute(frame, &mut resources)
+        })
+        .unwrap();
+    }
+    ring.finish().unwrap();
+    results[frames - 2] = Some(readbacks[(frames - 2) % 2].rgba8().unwrap());
+    results[frames - 1] = Some(readbacks[(frames - 1) % 2].rgba8().unwrap());
+    let differ = |img: &[u8], light_frame: usize| {
+        let mut scene = procedural::shadow_demo(ShadowLight::Directional);
+        scene.lights = vec![sun(light_frame)];
+        let bvh = Bvh::new(&scene);
+        let r = shadow_reference(&scene, &bvh, &scene.lights[0], w, h);
+        let band = r.edge_band(2);
+        let (mut bad, mut n) = (0, 0);
+        for i in 0..(w * h) as usize {
+            if r.background[i] || !r.light_facing[i] || band[i] {
+                continue;
+            }
+            n += 1;
+            bad += usize::from(((img[i * 4] as f32 / 255.0) - r.visibility[i]).abs() > 0.5);
+        }
+        bad as f64 / n.max(1) as f64
+    };
+    for (k, img) in results.iter().enumerate() {
+        let img = img.as_ref().unwrap();
+        let m = differ(img, k);
+        assert!(
+            m <= 0.002,
+            "frame {k}: {:.3}% differ from its own reference",
+            m * 100.0
+        );
+        // The check's control: the next frame's light gives a visibly different image.
+        let other = differ(img, k + 1);
+        assert!(
+            other > 0.01,
+            "frame {k} also matches frame {}'s light ({other})",
+            k + 1
+        );
+    }
+    drop(resources);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn receivers_outside_the_spot_frustum_are_lit() {
+    let Some(ctx) = context("outside_frustum") else {
+        return;
+    };
+    let mut scene = procedural::shadow_demo(ShadowLight::Spot);
+    if let Light::Spot {
+        inner_cone,
+        outer_cone,
+        ..
+    } = &mut scene.lights[0]
+    {
+        *inner_cone = 8f32.to_radians();
+        *outer_cone = 10f32.to_radians();
+    }
+    let (w, h) = (160, 90);
+    let vis = visibility(
+        &ctx,
+        scene.clone(),
+        w,
+        h,
+        settings(BiasMode::Auto, Filter::Hardware2x2),
+    );
+    let Light::Spot {
+        position, direction, ..
+    } = scene.lights[0]
+    else {
+        unreachable!()
+    };
+    let bvh = Bvh::new(&scene);
+    let mut outside = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                continue;
+            };
+            let p = o + d * hit.t;
+            // Well outside the square frustum around the 10° cone (its corners reach ~14°).
+            let angle = (p - position)
+                .normalize()
+                .dot(direction.normalize())
+                .acos()
+                .to_degrees();
+            if angle > 20.0 {
+                outside += 1;
+                let v = vis[(y * w + x) as usize];
+                assert!(
+                    v > 0.99,
+                    "pixel ({x}, {y}) {angle:.1} deg off the axis is shadowed ({v})"
+                );
+            }
+        }
+    }
+    assert!(
+        outside > 1000,
+        "too few receivers outside the frustum ({outside})"
+    );
+    assert_clean(&ctx);
+}
+
+/// Looking straight down at the shadow edge of a large block under a sun at 90°, magnified so
+/// that one shadow texel spans several pixels.
+fn edge_scene() -> Scene {
+    let mut s = Scene::default();
+    let floor = s.add_mesh(procedural::plane(8.0, 1));
+    let block = s.add_mesh(procedural::cuboid(Vec3::new(4.0, 0.5, 8.0)));
+    let m = s.add_material(Material::color("grey", Vec3::splat(0.8), 0.9));
+    s.add_object("floor", floor, m, Mat4::IDENTITY);
+    // Covers x in [-4, 0]: the shadow edge on the floor lies at x = 0.
+    s.add_object(
+        "block",
+        block,
+        m,
+        Mat4::from_translation(Vec3::new(-2.0, 1.5, 0.0)),
+    );
+    s.lights = vec![Light::sun(Vec3::Y, Vec3::ONE)];
+    s.camera = Camera {
+        eye: Vec3::new(0.0, 1.0, 0.0),
+        target: Vec3::new(0.0, 0.0, 0.0),
+        up: Vec3::NEG_Z,
+        fov_y: 2f32.to_radians(),
+        near: 0.1,
+        far: 5.0,
+    };
+    s
+}
+
+#[test]
+fn hardware_comparison_gives_half_at_the_boundary_and_nearest_does_not() {
+    let Some(ctx) = context("hardware_compare") else {
+        return;
+    };
+    // 256 texels over the ~8 m map: 3 cm texels; the view is 3.5 cm wide.
+    let st = |f| ShadowSettings {
+        size: 256,
+        ..settings(BiasMode::Auto, f)
+    };
+    let (w, h) = (64, 8);
+    let hw = visibility(&ctx, edge_scene(), w, h, st(Filter::Hardware2x2));
+    let near = visibility(&ctx, edge_scene(), w, h, st(Filter::Nearest));
+    let row = |v: &[f32]| v[(h / 2 * w) as usize..((h / 2 + 1) * w) as usize].to_vec();
+    let (hw, near) = (row(&hw), row(&near));
+    eprintln!("hardware row: {hw:.2?}");
+    assert!(
+        hw.iter().any(|v| (v - 0.5).abs() < 0.08),
+        "no value near 0.5 across the edge: {hw:?}"
+    );
+    assert!(
+        hw.first().unwrap() < &0.01 && hw.last().unwrap() > &0.99,
+        "the row must cross the edge"
+    );
+    assert!(
+        hw.windows(2).all(|p| p[1] >= p[0] - 1e-3),
+        "the ramp must be monotonic"
+    );
+    assert!(
+        near.iter().all(|v| *v < 0.01 || *v > 0.99),
+        "nearest gave intermediate values: {near:?}"
+    );
+    assert_clean(&ctx);
+}
