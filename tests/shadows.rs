@@ -325,9 +325,12 @@ fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
     };
     let (w, h) = (160, 90);
     let extent = vk::Extent2D { width: w, height: h };
+    // Large steps (about 60° of azimuth and a changing elevation a frame), so that one frame's
+    // shadows cannot pass for the next frame's.
     let sun = |k: usize| {
-        let a = 0.5 + k as f32 * 0.35;
-        Light::sun(Vec3::new(a.cos() * 0.6, 0.7, a.sin() * 0.6), Vec3::ONE)
+        let a = 0.5 + k as f32 * 1.1;
+        let e = if k % 2 == 0 { 0.3 } else { 0.6 };
+        Light::sun(Vec3::new(a.cos(), e, a.sin()), Vec3::ONE)
     };
     let options = LitOptions {
         shadows: Some(settings(BiasMode::Auto, Filter::Hardware2x2)),
@@ -393,9 +396,14 @@ fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
         );
         // The check's control: the next frame's light gives a visibly different image.
         let other = differ(img, k + 1);
+        eprintln!(
+            "frame {k}: {:.3}% off its reference, {:.2}% off the next frame's",
+            m * 100.0,
+            other * 100.0
+        );
         assert!(
-            other > 0.01,
-            "frame {k} also matches frame {}'s light ({other})",
+            other > m + 0.005,
+            "frame {k} matches frame {}'s light about as well ({other} vs {m})",
             k + 1
         );
     }
