@@ -533,3 +533,94 @@ fn hardware_comparison_gives_half_at_the_boundary_and_nearest_does_not() {
     );
     assert_clean(&ctx);
 }
+
+#[test]
+fn peter_panning_contact_gap_is_at_most_one_texel() {
+    let Some(ctx) = context("peter_panning") else {
+        return;
+    };
+    let mut s = Scene::default();
+    let floor = s.add_mesh(procedural::plane(6.0, 2));
+    let cube = s.add_mesh(procedural::cuboid(Vec3::ONE));
+    let m = s.add_material(Material::color("grey", Vec3::splat(0.8), 0.9));
+    s.add_object("floor", floor, m, Mat4::IDENTITY);
+    s.add_object("box", cube, m, Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)));
+    // Sun at 45° from +X: the shadow runs from the box's −X face along −X.
+    s.lights = vec![Light::sun(Vec3::new(1.0, 1.0, 0.0), Vec3::ONE)];
+    s.camera = Camera {
+        eye: Vec3::new(-1.0, 12.0, 0.001),
+        target: Vec3::new(-1.0, 0.0, 0.0),
+        up: Vec3::NEG_Z,
+        fov_y: 20f32.to_radians(),
+        near: 1.0,
+        far: 30.0,
+    };
+    let (w, h) = (400, 400);
+    let st = settings(BiasMode::Auto, Filter::Hardware2x2);
+    let texel = engine::passes::shadow::light_view(&s.lights[0], s.bounds(), st.size)
+        .unwrap()
+        .texel;
+    let (gap, false_lit, umbra) = contact(&ctx, &s, st, texel, w, h);
+    eprintln!(
+        "peter-panning: contact gap {gap:.4} m = {:.2} texels ({texel:.4} m); false-lit in the eroded umbra {false_lit} of {umbra}",
+        gap / texel
+    );
+    assert!(
+        gap <= texel,
+        "contact gap {gap} m is more than one texel ({texel} m)"
+    );
+    assert!(
+        umbra > 1000 && false_lit * 1000 <= umbra,
+        "false-lit {false_lit} of {umbra}"
+    );
+    // The negative control: too much depth bias ("too much" of the slide) detaches the shadow.
+    let too_much = settings(
+        BiasMode::Hardware {
+            constant: 0.0,
+            slope: 3000.0,
+            clamp: 0.0,
+        },
+        Filter::Hardware2x2,
+    );
+    let (gap, _, _) = contact(&ctx, &s, too_much, texel, w, h);
+    eprintln!(
+        "peter-panning with slope bias 3000: gap {:.2} texels",
+        gap / texel
+    );
+    assert!(gap > 2.0 * texel, "too much bias should show a gap ({gap} m)");
+    assert_clean(&ctx);
+}
+
+/// (contact gap in metres, false-lit pixels in the eroded umbra, umbra pixels).
+fn contact(ctx: &Context, s: &Scene, st: ShadowSettings, texel: f32, w: u32, h: u32) -> (f32, usize, usize) {
+    let _ = texel;
+    let gpu = visibility(ctx, s.clone(), w, h, st);
+    let bvh = Bvh::new(s);
+    let r = shadow_reference(s, &bvh, &s.lights[0], w, h);
+    // Pixel footprint on the floor: the view spans 2·12·tan(10°) metres.
+    let pixel = 2.0 * 12.0 * (10f32.to_radians()).tan() / w as f32;
+    let mut worst_gap = 0.0f32;
+    let mut rows = 0;
+    for y in h / 2 - 20..h / 2 + 20 {
+        let row = (y * w) as usize;
+        // The box's −X silhouette edge on this row: the first floor-to-box step from the left.
+        let Some(edge) = (0..w as usize - 1).find(|&x| r.object[row + x] == 0 && r.object[row + x + 1] == 1)
+        else {
+            continue;
+        };
+        rows += 1;
+        let lit = (0..=edge)
+            .rev()
+            .take_while(|&x| gpu[row + x] > 0.5 && r.visibility[row + x] < 0.5)
+            .count();
+        worst_gap = worst_gap.max(lit as f32 * pixel);
+    }
+    // False-lit inside the eroded umbra (2 pixels in from the reference's shadow edge).
+    let band = r.edge_band(2);
+    let umbra: Vec<usize> = (0..gpu.len())
+        .filter(|&i| !r.background[i] && r.visibility[i] < 0.5 && !band[i])
+        .collect();
+    let false_lit = umbra.iter().filter(|&&i| gpu[i] > 0.5).count();
+    assert!(rows >= 30, "the box edge was found on only {rows} rows");
+    (worst_gap, false_lit, umbra.len())
+}
