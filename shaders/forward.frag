@@ -147,7 +147,7 @@ float shadow_visibility(vec3 p, vec3 ng) {
         float sum = 0.0;
         float count = 0.0;
         for (int i = 0; i < KERNEL; ++i) {
-            float d = textureLod(shadow_depth, uv + rot * disk_point(u.shadow, i) * light_size, 0.0).r;
+            float d = textureLod(shadow_depth, uv + rot * POISSON[i] * light_size, 0.0).r;
             if (d < z) {
                 sum += linear_depth(d);
                 count += 1.0;
@@ -161,7 +161,7 @@ float shadow_visibility(vec3 p, vec3 ng) {
     }
     float lit = 0.0;
     for (int i = 0; i < KERNEL; ++i) {
-        lit += texture(shadow_cmp, vec3(uv + rot * disk_point(u.shadow, i) * radius, z));
+        lit += texture(shadow_cmp, vec3(uv + rot * POISSON[i] * radius, z));
     }
     return lit / float(KERNEL);
 }

@@ -86,3 +86,42 @@ fn face_matrices_render_where_the_lookup_samples() {
         assert!((0.0..=1.0).contains(&ndc.z));
     }
 }
+
+#[test]
+fn poisson_constants_match_the_generator() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/shaders/include/poisson.glsl"
+    ))
+    .unwrap();
+    let consts: Vec<[f32; 2]> = src
+        .lines()
+        .filter_map(|l| {
+            l.trim()
+                .strip_prefix("vec2(")?
+                .split_once(')')
+                .map(|(a, _)| a.to_string())
+        })
+        .map(|a| {
+            let (x, y) = a.split_once(',').unwrap();
+            [x.trim().parse().unwrap(), y.trim().parse().unwrap()]
+        })
+        .collect();
+    let generated = engine::passes::forward::poisson_disk();
+    assert_eq!(consts.len(), 32);
+    for (c, g) in consts.iter().zip(generated) {
+        assert!(
+            (c[0] - g[0]).abs() < 1e-5 && (c[1] - g[1]).abs() < 1e-5,
+            "{c:?} vs {g:?}"
+        );
+    }
+    // A Poisson disk: inside the unit disk, pairwise apart (0.38 among the first 16, 0.24 among all).
+    for (i, a) in generated.iter().enumerate() {
+        assert!(a[0] * a[0] + a[1] * a[1] <= 1.0);
+        for (j, b) in generated.iter().enumerate().skip(i + 1) {
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            let min = if j < 16 { 0.38 } else { 0.24 };
+            assert!(d >= min - 1e-6, "points {i} and {j} are {d} apart");
+        }
+    }
+}

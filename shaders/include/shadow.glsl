@@ -21,7 +21,7 @@ struct ShadowInfo {
     vec4 params;   // x: texel (world units, or per unit of distance for spots), y: normal-offset texels,
                    // z: depth quantum, w: map size
     vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far (spot)
-    vec4 disk[16]; // 32 Poisson-disk points in the unit disk, two per vec4
+    vec4 disk[16]; // the same 32 points as POISSON (poisson.glsl), for tools that read the block
 };
 
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
@@ -30,9 +30,7 @@ float ign(vec2 pixel) {
     return fract(52.9829189 * fract(dot(pixel, vec2(0.06711056, 0.00583715))));
 }
 
-vec2 disk_point(ShadowInfo s, int i) {
-    vec4 d = s.disk[i >> 1];
-    return (i & 1) == 0 ? d.xy : d.zw;
-}
+#include "poisson.glsl"
+
 
 #endif
