@@ -58,7 +58,7 @@ pub struct SampleArgs {
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
     pub tangents: crate::scene::tangent::TangentMethod,
     /// What to write: lit (default), shadow (raw visibility of the first shadow-casting light,
-    /// linear grayscale, background black), normal, depth.
+    /// linear grayscale, background black), shadowmap (its depth map), normal, depth.
     #[arg(long, default_value = "lit", value_parser = parse_view)]
     pub view: crate::passes::forward::ViewMode,
     /// The light of the embedded shadow scenes: directional (default), spot or point.
@@ -120,7 +120,8 @@ fn parse_view(s: &str) -> std::result::Result<crate::passes::forward::ViewMode, 
         "shadow" => ViewMode::Shadow,
         "normal" => ViewMode::Normal,
         "depth" => ViewMode::Depth,
-        _ => return Err(format!("`{s}`: expected lit, shadow, normal or depth")),
+        "shadowmap" => ViewMode::ShadowMap,
+        _ => return Err(format!("`{s}`: expected lit, shadow, shadowmap, normal or depth")),
     })
 }
 
@@ -225,7 +226,14 @@ impl SampleArgs {
     pub fn shadow_settings(&self, default_on: bool) -> Option<crate::passes::shadow::ShadowSettings> {
         let on = match self.shadows {
             Some(t) => t == Toggle::On,
-            None => default_on || self.view == crate::passes::forward::ViewMode::Shadow,
+            None => {
+                default_on
+                    || matches!(
+                        self.view,
+                        crate::passes::forward::ViewMode::Shadow
+                            | crate::passes::forward::ViewMode::ShadowMap
+                    )
+            }
         };
         on.then_some(crate::passes::shadow::ShadowSettings {
             size: self.shadow_size.clamp(1, 16384),

@@ -270,6 +270,8 @@ pub enum ViewMode {
     Normal,
     /// Distance to the camera over the far plane, linear.
     Depth,
+    /// The first shadow-casting light's shadow map (stored depth, linear grayscale).
+    ShadowMap,
 }
 
 /// How the forward pipelines are specialised.
@@ -452,6 +454,7 @@ impl ForwardPass {
             ViewMode::Shadow => 1,
             ViewMode::Normal => 2,
             ViewMode::Depth => 3,
+            ViewMode::ShadowMap => 0,
         };
         let [nd, np, ns] = options.light_counts;
         let constants = [nd, np, ns, filter, kernel, bias, view, shadow_light as u32];

@@ -30,6 +30,7 @@ pub struct LitRenderer {
     tonemap: TonemapPass,
     uniforms: Vec<Buffer>,
     shadow: Option<ShadowPass>,
+    depth_view: Option<super::tonemap::DepthView>,
     options: LitOptions,
     /// Exposure applied before the display transform.
     pub exposure: f32,
@@ -74,6 +75,11 @@ impl LitRenderer {
             tonemap: TonemapPass::new(ctx)?,
             uniforms,
             shadow,
+            depth_view: if options.view == ViewMode::ShadowMap {
+                Some(super::tonemap::DepthView::new(ctx)?)
+            } else {
+                None
+            },
             options,
             exposure: 1.0,
         })
@@ -124,10 +130,21 @@ impl LitRenderer {
             (Some(pass), Some(st)) => {
                 let maps = pass.add(g, &self.scene, &self.gpu, st, ubo)?;
                 let first = shadowed_light(&self.scene);
-                maps.iter().find(|m| Some(m.light) == first).map(|m| m.image)
+                maps.iter()
+                    .find(|m| Some(m.light) == first)
+                    .map(|m| (m.image, m.point.is_some()))
             }
             _ => None,
         };
+        if let Some(dv) = &self.depth_view {
+            let (map, cube) = shadow.ok_or_else(|| {
+                crate::error::Error::Invalid(
+                    "--view shadowmap needs shadows and a shadow-casting light".into(),
+                )
+            })?;
+            return Ok(dv.add(g, map, cube, extent));
+        }
+        let shadow = shadow.map(|(image, _)| image);
         let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent, shadow);
         let raw = self.options.view != ViewMode::Lit;
         Ok(self

@@ -85,3 +85,79 @@ impl TonemapPass {
         out
     }
 }
+
+/// `--view shadowmap`: draws a shadow map's stored depth as linear grayscale into the display
+/// target (a cube as a 3 x 2 grid of its faces).
+pub struct DepthView {
+    flat: Pipeline,
+    cube: Pipeline,
+    sampler: Sampler,
+}
+
+impl DepthView {
+    /// Creates the pipelines.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let bindings = [Binding {
+            binding: 0,
+            kind: BindingKind::Texture,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        }];
+        let make = |name: &str, fs: &'static crate::shaders::ShaderModule| {
+            let mut d = GraphicsPipelineDesc::new(name, &shaders::FULLSCREEN_VERT, Some(fs));
+            d.color_formats = &[DISPLAY_FORMAT];
+            d.depth_test = false;
+            d.depth_write = false;
+            d.cull = vk::CullModeFlags::NONE;
+            d.bindings = &bindings;
+            ctx.create_graphics_pipeline(&d)
+        };
+        Ok(Self {
+            flat: make("depth view", &shaders::DEPTH_VIEW_FRAG)?,
+            cube: make("depth view cube", &shaders::DEPTH_VIEW_FRAG_CUBE)?,
+            sampler: ctx.create_sampler(
+                "depth view",
+                &SamplerDesc {
+                    filter: vk::Filter::NEAREST,
+                    mipmap: vk::SamplerMipmapMode::NEAREST,
+                    address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                    ..Default::default()
+                },
+            )?,
+        })
+    }
+
+    /// Declares the pass: reads `map` (a cube when `cube`), writes a new display image.
+    pub fn add<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        map: ImageHandle,
+        cube: bool,
+        extent: vk::Extent2D,
+    ) -> ImageHandle {
+        let out = g.create_image(
+            "display",
+            GraphImageDesc::d2(DISPLAY_FORMAT, extent.width, extent.height),
+        );
+        let mut p = g.add_pass("shadow map view", PassKind::Raster);
+        p.read(map, Access::FragmentSampled);
+        let out = p.color(out, Load::DontCare);
+        let pipeline = if cube { &self.cube } else { &self.flat };
+        let sampler = &self.sampler;
+        p.record(move |ctx| {
+            let img = ctx.image(map)?;
+            let view = if cube { img.attachment_view() } else { img.view() };
+            let cmd = &mut *ctx.cmd;
+            cmd.bind_pipeline(pipeline);
+            cmd.push_descriptors(
+                pipeline,
+                &[(
+                    0,
+                    Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                )],
+            );
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        out
+    }
+}
