@@ -77,6 +77,10 @@ pub struct SampleArgs {
     /// normal:TEXELS (receiver normal offset).
     #[arg(long, default_value = "auto", value_parser = parse_bias)]
     pub bias: crate::passes::shadow::BiasMode,
+    /// Shadow samples: the slide's three bias panels side by side, too little (none), too much
+    /// (a large slope bias: detached shadows) and just right (auto).
+    #[arg(long)]
+    pub bias_panels: bool,
     /// How point lights' six cube faces are rendered: layered (one pass, gl_Layer) or six.
     #[arg(long, value_enum, default_value = "layered")]
     pub cube: CubeChoice,

@@ -4,19 +4,38 @@
 //! ```text
 //! shadow_mapping --light spot --shadow-size 1024 --filter pcf3 --bias auto
 //! shadow_mapping --bias none --view shadow            # acne: the negative control
+//! shadow_mapping --bias-panels --view shadow          # too little, too much, just right
 //! shadow_mapping --scene file.glb                     # KHR_lights_punctual lights and camera
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::graph::{ImageHandle, RenderGraph};
+use ash::vk;
+use engine::graph::{GraphImageDesc, ImageHandle, PassKind, RenderGraph};
 use engine::passes::lit::LitRenderer;
+use engine::passes::shadow::{BiasMode, ShadowSettings};
+use engine::passes::tonemap::DISPLAY_FORMAT;
 use engine::sample::{FrameInfo, Sample, SampleArgs};
 use engine::scene::procedural;
+use engine::vk::Access;
 use engine::vk::Context;
 use engine::Result;
 
 struct ShadowMapping {
-    lit: LitRenderer,
+    /// One renderer, or three for `--bias-panels` (too little, too much, just right).
+    lit: Vec<LitRenderer>,
+}
+
+/// The slide's three panels.
+fn panel_biases() -> [BiasMode; 3] {
+    [
+        BiasMode::None,
+        BiasMode::Hardware {
+            constant: 0.0,
+            slope: 3000.0,
+            clamp: 0.0,
+        },
+        BiasMode::Auto,
+    ]
 }
 
 impl Sample for ShadowMapping {
@@ -24,17 +43,68 @@ impl Sample for ShadowMapping {
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = args.scene_or(|| procedural::shadow_demo(args.light))?;
-        Ok(Self {
-            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(true))?,
-        })
+        let options = args.lit_options(true);
+        let lit = if args.bias_panels {
+            let base = options.shadows.unwrap_or_default();
+            panel_biases()
+                .into_iter()
+                .map(|bias| {
+                    let mut o = options;
+                    o.shadows = Some(ShadowSettings { bias, ..base });
+                    LitRenderer::with_options(ctx, scene.clone(), frames_in_flight, o)
+                })
+                .collect::<Result<_>>()?
+        } else {
+            vec![LitRenderer::with_options(ctx, scene, frames_in_flight, options)?]
+        };
+        Ok(Self { lit })
     }
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
-        self.lit.update(info.slot, info.extent)
+        let panel = panel_extent(info.extent, self.lit.len());
+        for lit in &mut self.lit {
+            lit.update(info.slot, panel)?;
+        }
+        Ok(())
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
-        self.lit.frame(g, info.slot, info.extent)
+        if self.lit.len() == 1 {
+            return self.lit[0].frame(g, info.slot, info.extent);
+        }
+        // Three panels rendered at a third of the width each, copied side by side.
+        let panel = panel_extent(info.extent, self.lit.len());
+        let panels = self
+            .lit
+            .iter()
+            .map(|lit| lit.frame(g, info.slot, panel))
+            .collect::<Result<Vec<_>>>()?;
+        let out = g.create_image(
+            "panels",
+            GraphImageDesc::d2(DISPLAY_FORMAT, info.extent.width, info.extent.height),
+        );
+        let mut p = g.add_pass("bias panels", PassKind::Transfer);
+        for &h in &panels {
+            p.read(h, Access::TransferSrc);
+        }
+        let out = p.write_discard(out, Access::TransferDst);
+        p.record(move |ctx| {
+            let dst = ctx.image(out)?;
+            for (i, &h) in panels.iter().enumerate() {
+                ctx.cmd
+                    .copy_image(ctx.image(h)?, dst, [(i as u32 * panel.width) as i32, 0]);
+            }
+            Ok(())
+        });
+        Ok(out)
+    }
+}
+
+/// Each of `n` panels gets an equal share of the width (the remainder stays black).
+fn panel_extent(e: vk::Extent2D, n: usize) -> vk::Extent2D {
+    vk::Extent2D {
+        width: (e.width / n as u32).max(1),
+        height: e.height,
     }
 }
 

@@ -46,9 +46,10 @@ pub struct PassContext<'c, 'r> {
     names: &'c Plan,
 }
 
-impl PassContext<'_, '_> {
-    /// The physical image behind a handle.
-    pub fn image(&self, h: ImageHandle) -> Result<&Image> {
+impl<'c> PassContext<'c, '_> {
+    /// The physical image behind a handle (borrowed from the frame, not from the context, so it
+    /// can be used while recording into `cmd`).
+    pub fn image(&self, h: ImageHandle) -> Result<&'c Image> {
         match self.resolved.get(h.id as usize) {
             Some(Resolved::Image(i)) => Ok(i),
             _ => Err(Error::Invalid(format!(
@@ -59,7 +60,7 @@ impl PassContext<'_, '_> {
     }
 
     /// The physical buffer behind a handle.
-    pub fn buffer(&self, h: BufferHandle) -> Result<&Buffer> {
+    pub fn buffer(&self, h: BufferHandle) -> Result<&'c Buffer> {
         match self.resolved.get(h.id as usize) {
             Some(Resolved::Buffer(b)) => Ok(b),
             _ => Err(Error::Invalid(format!(

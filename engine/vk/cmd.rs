@@ -396,6 +396,45 @@ impl<'a> Cmd<'a> {
         unsafe { self.d().cmd_set_front_face(self.raw, face) };
     }
 
+    /// Copies all of `src` (mip 0, layer 0, in TRANSFER_SRC_OPTIMAL) into `dst` (TRANSFER_DST_OPTIMAL)
+    /// at `offset`; the formats must be compatible and the region must fit.
+    pub fn copy_image(&mut self, src: &Image, dst: &Image, offset: [i32; 2]) {
+        let layers = |img: &Image| vk::ImageSubresourceLayers {
+            aspect_mask: super::sync::aspect_of(img.format()),
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let e = src.extent();
+        let region = [vk::ImageCopy {
+            src_subresource: layers(src),
+            src_offset: vk::Offset3D::default(),
+            dst_subresource: layers(dst),
+            dst_offset: vk::Offset3D {
+                x: offset[0],
+                y: offset[1],
+                z: 0,
+            },
+            extent: vk::Extent3D {
+                width: e.width,
+                height: e.height,
+                depth: 1,
+            },
+        }];
+        // SAFETY: recording outside rendering; the images are in the stated layouts (the graph's
+        // barriers) and the region lies inside both (callers size it).
+        unsafe {
+            self.d().cmd_copy_image(
+                self.raw,
+                src.raw(),
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+            )
+        };
+    }
+
     /// Clears all of a colour image in TRANSFER_DST_OPTIMAL.
     pub fn clear_color_image(&mut self, image: vk::Image, value: [f32; 4]) {
         let range = [vk::ImageSubresourceRange {
