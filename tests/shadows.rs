@@ -155,6 +155,23 @@ fn acne_by_elevation_auto_bias_clean_and_no_bias_acne() {
                 .count()
         };
         let auto = false_shadow(BiasMode::Auto, Filter::Hardware2x2);
+        let d16 = visibility(
+            &ctx,
+            plane_scene(elevation),
+            w,
+            h,
+            ShadowSettings {
+                format: DepthFormat::D16,
+                ..settings(BiasMode::Auto, Filter::Hardware2x2)
+            },
+        )
+        .iter()
+        .filter(|v| **v < 0.99)
+        .count();
+        assert_eq!(
+            d16, 0,
+            "auto bias, D16, elevation {elevation}: {d16} false-shadow pixels"
+        );
         let auto_pcf = false_shadow(BiasMode::Auto, Filter::Pcf(5));
         let none = false_shadow(BiasMode::None, Filter::Nearest);
         table.push((elevation, auto, auto_pcf, none));
@@ -623,4 +640,127 @@ fn contact(ctx: &Context, s: &Scene, st: ShadowSettings, texel: f32, w: u32, h: 
     let false_lit = umbra.iter().filter(|&&i| gpu[i] > 0.5).count();
     assert!(rows >= 30, "the box edge was found on only {rows} rows");
     (worst_gap, false_lit, umbra.len())
+}
+
+#[test]
+fn point_light_error_near_cube_seams_is_like_the_interior() {
+    let Some(ctx) = context("cube_seams") else { return };
+    let (w, h) = (160, 160);
+    let (mut seam, mut seam_n, mut inner, mut inner_n) = (0.0f64, 0usize, 0.0f64, 0usize);
+    for dir in [Vec3::X, Vec3::NEG_Y, Vec3::Z] {
+        let scene = point_room(dir);
+        let Light::Point { position, .. } = scene.lights[0] else {
+            unreachable!()
+        };
+        let st = ShadowSettings {
+            size: 512,
+            ..settings(BiasMode::Auto, Filter::Hardware2x2)
+        };
+        let gpu = visibility(&ctx, scene.clone(), w, h, st);
+        let bvh = Bvh::new(&scene);
+        let r = shadow_reference(&scene, &bvh, &scene.lights[0], w, h);
+        let band = r.edge_band(2);
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                if r.background[i] || !r.light_facing[i] || band[i] {
+                    continue;
+                }
+                let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+                let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                    continue;
+                };
+                let a = (o + d * hit.t - position).abs();
+                let mut c = [a.x, a.y, a.z];
+                c.sort_by(f32::total_cmp);
+                // Within 3% of a face boundary: the two largest components nearly equal.
+                let near_seam = c[1] > c[2] * 0.97;
+                let e = (gpu[i] - r.visibility[i]).abs() as f64;
+                if near_seam {
+                    seam += e;
+                    seam_n += 1;
+                } else {
+                    inner += e;
+                    inner_n += 1;
+                }
+            }
+        }
+    }
+    let (seam, inner) = (seam / seam_n.max(1) as f64, inner / inner_n.max(1) as f64);
+    // A floor of one 8-bit code keeps the ratio meaningful when both errors are tiny.
+    let floor = 1.0 / 255.0;
+    let ratio = (seam + floor) / (inner + floor);
+    eprintln!("cube seams: mean error near seams {seam:.5} ({seam_n} px), interior {inner:.5} ({inner_n} px), ratio {ratio:.2}");
+    assert!(
+        seam_n > 500 && inner_n > 5000,
+        "too few pixels ({seam_n}, {inner_n})"
+    );
+    assert!(ratio <= 1.5, "seam error ratio {ratio}");
+    assert_clean(&ctx);
+}
+
+#[test]
+fn alpha_tested_casters_cast_their_cutout() {
+    let Some(ctx) = context("alpha_tested_casters") else {
+        return;
+    };
+    let build = |mode: engine::scene::AlphaMode| {
+        let mut b = procedural::SceneBuilder::new();
+        // Alpha 0 and 1 in 8 x 8 cells.
+        let tex = b.texture(
+            procedural::checker_texture(64, 8, [255, 255, 255, 255], [255, 255, 255, 0]),
+            engine::scene::SamplerInfo {
+                mag_linear: false,
+                min_linear: false,
+                mip_linear: None,
+                ..Default::default()
+            },
+        );
+        let floor = b.mesh(procedural::plane(6.0, 1));
+        let card = b.mesh(procedural::plane(2.0, 1));
+        let grey = b.material(Material::color("floor", Vec3::splat(0.8), 0.9));
+        let cut = b.material(Material {
+            base_color_texture: Some(tex),
+            alpha_mode: mode,
+            double_sided: true,
+            ..Material::color("card", Vec3::ONE, 0.9)
+        });
+        b.object("floor", floor, grey, Mat4::IDENTITY);
+        b.object(
+            "card",
+            card,
+            cut,
+            Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+        );
+        b.light(Light::sun(Vec3::Y, Vec3::ONE));
+        // Between the card and the floor, looking down: only the floor is in view.
+        b.camera(Camera {
+            eye: Vec3::new(0.0, 0.5, 0.0001),
+            target: Vec3::ZERO,
+            up: Vec3::NEG_Z,
+            fov_y: 90f32.to_radians(),
+            near: 0.05,
+            far: 10.0,
+        });
+        b.build()
+    };
+    let (w, h) = (64, 64);
+    let lit_fraction = |mode| {
+        let v = visibility(&ctx, build(mode), w, h, settings(BiasMode::Auto, Filter::Nearest));
+        v.iter().filter(|x| **x > 0.5).count() as f64 / v.len() as f64
+    };
+    let masked = lit_fraction(engine::scene::AlphaMode::Mask);
+    let opaque = lit_fraction(engine::scene::AlphaMode::Opaque);
+    eprintln!(
+        "floor under the card: lit {:.1}% (masked), {:.1}% (opaque)",
+        masked * 100.0,
+        opaque * 100.0
+    );
+    // The camera sits between card and floor: it sees only floor, half of it under open cells.
+    assert!(
+        (0.3..0.7).contains(&masked),
+        "masked card should cast its cutout ({masked})"
+    );
+    assert!(opaque < 0.02, "the opaque card is the control ({opaque})");
+    assert_clean(&ctx);
 }
