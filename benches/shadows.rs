@@ -87,16 +87,8 @@ fn mismatch(ctx: &Context, scene: &Scene, st: ShadowSettings) -> f64 {
     let bvh = Bvh::new(scene);
     let light = scene.lights.iter().find(|l| l.casts_shadows()).expect("caster");
     let r = shadow_reference(scene, &bvh, light, w, h);
-    let band = r.edge_band(2);
-    let (mut bad, mut n) = (0usize, 0usize);
-    for i in 0..(w * h) as usize {
-        if r.background[i] || !r.light_facing[i] || band[i] {
-            continue;
-        }
-        n += 1;
-        bad += usize::from((img[i * 4] as f32 / 255.0 - r.visibility[i]).abs() > 0.5);
-    }
-    bad as f64 / n.max(1) as f64
+    let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+    r.mismatch(&vis, 2).0
 }
 
 fn main() {

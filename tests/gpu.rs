@@ -3,6 +3,9 @@
 //! Without a device they skip with a printed reason, unless `ENGINE_REQUIRE_GPU=1`.
 #![forbid(unsafe_code)]
 
+mod common;
+use common::{assert_clean, context};
+
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -11,38 +14,6 @@ use ash::vk;
 use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
 use engine::passes::readback::Readback;
 use engine::vk::{Access, Context, ContextDesc, FrameRing};
-
-fn require_gpu() -> bool {
-    std::env::var("ENGINE_REQUIRE_GPU").as_deref() == Ok("1")
-}
-
-/// A validated context, or None (test skipped) when no Vulkan device is available.
-fn context(test: &str) -> Option<Context> {
-    let desc = ContextDesc {
-        app_name: test.to_string(),
-        validation: true,
-        device: None,
-        pipeline_cache_dir: None,
-    };
-    match Context::new(&desc) {
-        Ok(c) => Some(c),
-        Err(e) if !require_gpu() => {
-            eprintln!("SKIPPED {test}: no usable Vulkan device with validation ({e}); set ENGINE_REQUIRE_GPU=1 to fail instead");
-            None
-        }
-        Err(e) => panic!("{test}: ENGINE_REQUIRE_GPU=1 but no device: {e}"),
-    }
-}
-
-fn assert_clean(ctx: &Context) {
-    let m = ctx.messages();
-    assert_eq!(
-        (m.errors(), m.warnings()),
-        (0, 0),
-        "validation messages: {:#?}",
-        m.texts()
-    );
-}
 
 const SIZE: vk::Extent2D = vk::Extent2D { width: 8, height: 8 };
 

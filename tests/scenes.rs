@@ -2,37 +2,17 @@
 //! (skipped with a message when that folder is absent), the embedded demo, and upload limits.
 #![forbid(unsafe_code)]
 
+mod common;
+use common::{assert_clean, context};
+
 use std::path::PathBuf;
 
 use ash::vk;
 use engine::passes::lit::render_rgba8;
 use engine::scene::gltf::{load, ImportOptions};
 use engine::scene::{procedural, AlphaMode, Camera, GpuScene, ImageData, Light, Scene};
-use engine::vk::{Context, ContextDesc};
+use engine::vk::Context;
 use glam::{Vec3, Vec4};
-
-fn context(test: &str) -> Option<Context> {
-    let desc = ContextDesc {
-        app_name: test.to_string(),
-        validation: true,
-        device: None,
-        pipeline_cache_dir: None,
-    };
-    match Context::new(&desc) {
-        Ok(c) => Some(c),
-        Err(e) if std::env::var("ENGINE_REQUIRE_GPU").as_deref() != Ok("1") => {
-            eprintln!("SKIPPED {test}: no usable Vulkan device with validation ({e})");
-            None
-        }
-        Err(e) => panic!("{test}: ENGINE_REQUIRE_GPU=1 but no device: {e}"),
-    }
-}
-
-fn assert_clean(ctx: &Context) {
-    ctx.wait_idle().unwrap();
-    let m = ctx.messages();
-    assert_eq!((m.errors(), m.warnings()), (0, 0), "validation: {:#?}", m.texts());
-}
 
 /// The model's path, or None (with a message) when the shared assets are not there.
 fn asset(name: &str) -> Option<PathBuf> {

@@ -1,6 +1,9 @@
 //! Shadow maps on the GPU (validation on) against the CPU ray caster in `engine::reference`.
 #![forbid(unsafe_code)]
 
+mod common;
+use common::{assert_clean, context};
+
 use ash::vk;
 use engine::graph::{GraphState, RenderGraph};
 use engine::passes::forward::ViewMode;
@@ -9,31 +12,8 @@ use engine::passes::shadow::{BiasMode, DepthFormat, Filter, ShadowSettings};
 use engine::reference::{shadow_reference, Bvh};
 use engine::scene::procedural::{self, ShadowLight};
 use engine::scene::{Camera, Light, Material, Scene};
-use engine::vk::{Context, ContextDesc};
+use engine::vk::Context;
 use glam::{Mat4, Vec3};
-
-fn context(test: &str) -> Option<Context> {
-    let desc = ContextDesc {
-        app_name: test.to_string(),
-        validation: true,
-        device: None,
-        pipeline_cache_dir: None,
-    };
-    match Context::new(&desc) {
-        Ok(c) => Some(c),
-        Err(e) if std::env::var("ENGINE_REQUIRE_GPU").as_deref() != Ok("1") => {
-            eprintln!("SKIPPED {test}: no usable Vulkan device with validation ({e})");
-            None
-        }
-        Err(e) => panic!("{test}: ENGINE_REQUIRE_GPU=1 but no device: {e}"),
-    }
-}
-
-fn assert_clean(ctx: &Context) {
-    ctx.wait_idle().unwrap();
-    let m = ctx.messages();
-    assert_eq!((m.errors(), m.warnings()), (0, 0), "validation: {:#?}", m.texts());
-}
 
 fn settings(bias: BiasMode, filter: Filter) -> ShadowSettings {
     ShadowSettings {
@@ -201,18 +181,7 @@ fn mismatch(ctx: &Context, scene: &Scene, st: ShadowSettings, w: u32, h: u32) ->
     let bvh = Bvh::new(scene);
     let light = scene.lights.iter().find(|l| l.casts_shadows()).unwrap();
     let r = shadow_reference(scene, &bvh, light, w, h);
-    let band = r.edge_band(2);
-    let (mut bad, mut n) = (0usize, 0usize);
-    for i in 0..gpu.len() {
-        if r.background[i] || !r.light_facing[i] || band[i] {
-            continue;
-        }
-        n += 1;
-        if (gpu[i] - r.visibility[i]).abs() > 0.5 {
-            bad += 1;
-        }
-    }
-    (bad as f64 / n.max(1) as f64, n)
+    r.mismatch(&gpu, 2)
 }
 
 #[test]
@@ -392,16 +361,8 @@ fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
         scene.lights = vec![sun(light_frame)];
         let bvh = Bvh::new(&scene);
         let r = shadow_reference(&scene, &bvh, &scene.lights[0], w, h);
-        let band = r.edge_band(2);
-        let (mut bad, mut n) = (0, 0);
-        for i in 0..(w * h) as usize {
-            if r.background[i] || !r.light_facing[i] || band[i] {
-                continue;
-            }
-            n += 1;
-            bad += usize::from(((img[i * 4] as f32 / 255.0) - r.visibility[i]).abs() > 0.5);
-        }
-        bad as f64 / n.max(1) as f64
+        let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+        r.mismatch(&vis, 2).0
     };
     for (k, img) in results.iter().enumerate() {
         let img = img.as_ref().unwrap();

@@ -291,6 +291,22 @@ pub fn shadow_reference(scene: &Scene, bvh: &Bvh, light: &Light, width: u32, hei
 }
 
 impl ShadowReference {
+    /// How well a rendered visibility image (0..1 per pixel, same size) matches: the fraction of
+    /// light-facing pixels outside a `band`-pixel band around shadow and silhouette edges where
+    /// the two differ by more than one half, and the number of pixels compared.
+    pub fn mismatch(&self, visibility: &[f32], band: u32) -> (f64, usize) {
+        let band = self.edge_band(band);
+        let (mut bad, mut n) = (0usize, 0usize);
+        for (i, v) in visibility.iter().enumerate().take(self.visibility.len()) {
+            if self.background[i] || !self.light_facing[i] || band[i] {
+                continue;
+            }
+            n += 1;
+            bad += usize::from((v - self.visibility[i]).abs() > 0.5);
+        }
+        (bad as f64 / n.max(1) as f64, n)
+    }
+
     /// Pixels within `radius` pixels of a visibility edge or a silhouette (object or background
     /// change): the band a shadow map cannot be expected to match exactly.
     pub fn edge_band(&self, radius: u32) -> Vec<bool> {

@@ -1,0 +1,36 @@
+//! Helpers shared by the GPU test files: a validated context (or a printed skip) and the check
+//! that the validation layer stayed silent.
+#![allow(dead_code)]
+
+use engine::vk::{Context, ContextDesc};
+
+/// A context with validation and synchronization validation, or None (the test is skipped with
+/// a printed reason) when no Vulkan device is available, unless `ENGINE_REQUIRE_GPU=1`.
+pub fn context(test: &str) -> Option<Context> {
+    let desc = ContextDesc {
+        app_name: test.to_string(),
+        validation: true,
+        device: None,
+        pipeline_cache_dir: None,
+    };
+    match Context::new(&desc) {
+        Ok(c) => Some(c),
+        Err(e) if std::env::var("ENGINE_REQUIRE_GPU").as_deref() != Ok("1") => {
+            eprintln!("SKIPPED {test}: no usable Vulkan device with validation ({e}); set ENGINE_REQUIRE_GPU=1 to fail instead");
+            None
+        }
+        Err(e) => panic!("{test}: ENGINE_REQUIRE_GPU=1 but no device: {e}"),
+    }
+}
+
+/// Waits for the GPU, then fails on any validation error or warning.
+pub fn assert_clean(ctx: &Context) {
+    ctx.wait_idle().unwrap();
+    let m = ctx.messages();
+    assert_eq!(
+        (m.errors(), m.warnings()),
+        (0, 0),
+        "validation messages: {:#?}",
+        m.texts()
+    );
+}
