@@ -2,8 +2,6 @@
 // @variant plain PLAIN=1
 // @variant shadow SHADOWS=1
 // @variant plain_shadow PLAIN=1 SHADOWS=1
-// @variant cube SHADOWS=1 SHADOW_CUBE=1
-// @variant plain_cube PLAIN=1 SHADOWS=1 SHADOW_CUBE=1
 // The plain variant has no texture lookups: lavapipe runs both sides of a branch, so a texture
 // fetch behind an untaken `if` still costs; materials without textures use this variant.
 #include "scene.glsl"
@@ -37,78 +35,95 @@ layout(location = 0) out vec4 out_color;
 layout(constant_id = 0) const int NUM_DIRECTIONAL = 1;
 layout(constant_id = 1) const int NUM_POINT = 0;
 layout(constant_id = 2) const int NUM_SPOT = 0;
-// Shadow filter, kernel (PCF size or Poisson taps), bias mode (include/shadow.glsl), debug view
-// (0 lit, 1 shadow visibility, 2 normals, 3 depth) and the index, in the sorted light array, of
-// the shadowed light (-1: none).
+// Shadow filter, kernel (PCF size or Poisson taps), bias mode (include/shadow.glsl) and debug
+// view (0 lit, 1 shadow visibility, 2 normals, 3 depth); then, per shadow slot k, the index in the
+// kind-sorted light array of the light it shadows (-1: none) and whether that is a point light.
 layout(constant_id = 3) const int FILTER = 1;
 layout(constant_id = 4) const int KERNEL = 3;
 layout(constant_id = 5) const int BIAS = 3;
 layout(constant_id = 6) const int VIEW = 0;
-layout(constant_id = 7) const int SHADOW_LIGHT = -1;
+layout(constant_id = 7) const int SHADOW_LIGHT0 = -1;
+layout(constant_id = 8) const int SHADOW_LIGHT1 = -1;
+layout(constant_id = 9) const int SHADOW_LIGHT2 = -1;
+layout(constant_id = 10) const int SHADOW_LIGHT3 = -1;
+layout(constant_id = 11) const int SHADOW_CUBE0 = 0;
+layout(constant_id = 12) const int SHADOW_CUBE1 = 0;
+layout(constant_id = 13) const int SHADOW_CUBE2 = 0;
+layout(constant_id = 14) const int SHADOW_CUBE3 = 0;
 
-#if defined(SHADOWS) && defined(SHADOW_CUBE)
-layout(set = 0, binding = 6) uniform samplerCubeShadow shadow_cube;
+#ifdef SHADOWS
+// Slot k: comparison sampler, raw depth (PCSS) and cube at bindings 6 + 3k, 7 + 3k, 8 + 3k; the
+// kind a slot does not use holds a 1x1 placeholder.
+layout(set = 0, binding = 6) uniform sampler2DShadow shadow_cmp0;
+layout(set = 0, binding = 7) uniform sampler2D shadow_depth0;
+layout(set = 0, binding = 8) uniform samplerCubeShadow shadow_cube0;
+layout(set = 0, binding = 9) uniform sampler2DShadow shadow_cmp1;
+layout(set = 0, binding = 10) uniform sampler2D shadow_depth1;
+layout(set = 0, binding = 11) uniform samplerCubeShadow shadow_cube1;
+layout(set = 0, binding = 12) uniform sampler2DShadow shadow_cmp2;
+layout(set = 0, binding = 13) uniform sampler2D shadow_depth2;
+layout(set = 0, binding = 14) uniform samplerCubeShadow shadow_cube2;
+layout(set = 0, binding = 15) uniform sampler2DShadow shadow_cmp3;
+layout(set = 0, binding = 16) uniform sampler2D shadow_depth3;
+layout(set = 0, binding = 17) uniform samplerCubeShadow shadow_cube3;
 
 // A point light's cube (engine/scene/cube.rs): the face the direction selects stores
 // far / (far - near) * (1 - near / ma), ma the distance along the face's axis.
-float shadow_visibility(vec3 p, vec3 ng) {
-    vec3 r = p - u.shadow.light.xyz;
+float cube_visibility(int k, samplerCubeShadow cube, vec3 p, vec3 ng) {
+    vec3 r = p - u.shadows[k].light.xyz;
     vec3 a = abs(r);
     float ma = max(a.x, max(a.y, a.z));
     vec3 axis = a.x >= a.y && a.x >= a.z ? vec3(sign(r.x), 0.0, 0.0)
               : (a.y >= a.z ? vec3(0.0, sign(r.y), 0.0) : vec3(0.0, 0.0, sign(r.z)));
-    float texel = u.shadow.params.x * ma;
+    float texel = u.shadows[k].params.x * ma;
     float offset = 0.0;
     if (BIAS == BIAS_NORMAL_OFFSET) {
-        offset = u.shadow.params.y * texel;
+        offset = u.shadows[k].params.y * texel;
     } else if (BIAS == BIAS_AUTO) {
         float c = clamp(dot(ng, axis), -1.0, 1.0);
-        offset = 1.41421356 * texel * (u.shadow.params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
+        offset = 1.41421356 * texel * (u.shadows[k].params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
     vec3 q = r + ng * offset;
     vec3 aq = abs(q);
     float mq = max(aq.x, max(aq.y, aq.z));
-    float n = u.shadow.axis.w;
-    float f = u.shadow.params2.w;
+    float n = u.shadows[k].axis.w;
+    float f = u.shadows[k].params2.w;
     if (mq >= f) {
         return 1.0;
     }
     float z = f / (f - n) * (1.0 - n / max(mq, n));
     if (BIAS == BIAS_AUTO) {
-        z -= 8.0 * u.shadow.params.z;
+        z -= 8.0 * u.shadows[k].params.z;
     }
-    return texture(shadow_cube, vec4(q, z));
+    return texture(cube, vec4(q, z));
 }
-#elif defined(SHADOWS)
-layout(set = 0, binding = 6) uniform sampler2DShadow shadow_cmp;
-layout(set = 0, binding = 7) uniform sampler2D shadow_depth;
 
-float linear_depth(float z) {
-    float n = u.shadow.axis.w;
-    float f = u.shadow.params2.w;
+float linear_depth(int k, float z) {
+    float n = u.shadows[k].axis.w;
+    float f = u.shadows[k].params2.w;
     // Spot (perspective, Vulkan depth 0..1) or directional (orthographic: linear already).
-    return u.shadow.light.w > 0.5 ? n * f / (f - z * (f - n)) : z;
+    return u.shadows[k].light.w > 0.5 ? n * f / (f - z * (f - n)) : z;
 }
 
-// Visibility of the shadowed light at world position p with geometric normal ng (1 lit, 0 shadowed).
-float shadow_visibility(vec3 p, vec3 ng) {
-    bool spot = u.shadow.light.w > 0.5;
-    vec3 l = spot ? normalize(u.shadow.light.xyz - p) : u.shadow.light.xyz;
-    float texel = u.shadow.params.x;
+// Visibility through slot k's 2D map at world position p with geometric normal ng (1 lit).
+float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, vec3 p, vec3 ng) {
+    bool spot = u.shadows[k].light.w > 0.5;
+    vec3 l = spot ? normalize(u.shadows[k].light.xyz - p) : u.shadows[k].light.xyz;
+    float texel = u.shadows[k].params.x;
     if (spot) {
-        texel *= max(dot(p - u.shadow.light.xyz, u.shadow.axis.xyz), 1e-4);
+        texel *= max(dot(p - u.shadows[k].light.xyz, u.shadows[k].axis.xyz), 1e-4);
     }
     float offset = 0.0;
     if (BIAS == BIAS_NORMAL_OFFSET) {
-        offset = u.shadow.params.y * texel;
+        offset = u.shadows[k].params.y * texel;
     } else if (BIAS == BIAS_AUTO) {
         // The stored depth is measured along the light's axis (the light direction for a
         // directional light, the spot axis for a spot), so the slope that matters is the
         // receiver's tilt against that axis.
-        float c = clamp(dot(ng, spot ? u.shadow.axis.xyz : l), -1.0, 1.0);
-        offset = 1.41421356 * texel * (u.shadow.params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
+        float c = clamp(dot(ng, spot ? u.shadows[k].axis.xyz : l), -1.0, 1.0);
+        offset = 1.41421356 * texel * (u.shadows[k].params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
-    vec4 clip = u.shadow.view_proj * vec4(p + ng * offset, 1.0);
+    vec4 clip = u.shadows[k].view_proj * vec4(p + ng * offset, 1.0);
     if (clip.w <= 0.0) {
         return 1.0;
     }
@@ -120,9 +135,9 @@ float shadow_visibility(vec3 p, vec3 ng) {
         return 1.0;
     }
     if (BIAS == BIAS_AUTO) {
-        z -= 8.0 * u.shadow.params.z;
+        z -= 8.0 * u.shadows[k].params.z;
     }
-    float size = u.shadow.params.w;
+    float size = u.shadows[k].params.w;
     if (FILTER == FILTER_NEAREST || FILTER == FILTER_HARDWARE) {
         return texture(shadow_cmp, vec3(uv, z));
     }
@@ -138,18 +153,18 @@ float shadow_visibility(vec3 p, vec3 ng) {
     }
     float a = 6.2831853 * ign(gl_FragCoord.xy);
     mat2 rot = mat2(cos(a), sin(a), -sin(a), cos(a));
-    float radius = u.shadow.params2.y / size;
+    float radius = u.shadows[k].params2.y / size;
     if (FILTER == FILTER_PCSS) {
         // Blocker search over the light's footprint, then the penumbra estimate
         // w = light_size * (d_receiver - d_blocker) / d_blocker (Fernando 2005).
-        float light_size = u.shadow.params2.z;
-        float zr = linear_depth(z);
+        float light_size = u.shadows[k].params2.z;
+        float zr = linear_depth(k, z);
         float sum = 0.0;
         float count = 0.0;
         for (int i = 0; i < KERNEL; ++i) {
             float d = textureLod(shadow_depth, uv + rot * POISSON[i] * light_size, 0.0).r;
             if (d < z) {
-                sum += linear_depth(d);
+                sum += linear_depth(k, d);
                 count += 1.0;
             }
         }
@@ -165,12 +180,26 @@ float shadow_visibility(vec3 p, vec3 ng) {
     }
     return lit / float(KERNEL);
 }
+
+#define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, p, ng) \
+    : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng))
 #endif
 
+// Visibility of sorted light `light_index` (1 where it has no shadow map). The slot tests fold
+// away: the light loops have constant trip counts and the slots are specialization constants.
 float visibility_of(int light_index, vec3 p, vec3 ng) {
 #ifdef SHADOWS
-    if (light_index == SHADOW_LIGHT) {
-        return shadow_visibility(p, ng);
+    if (light_index == SHADOW_LIGHT0) {
+        return SLOT_VISIBILITY(0, p, ng);
+    }
+    if (light_index == SHADOW_LIGHT1) {
+        return SLOT_VISIBILITY(1, p, ng);
+    }
+    if (light_index == SHADOW_LIGHT2) {
+        return SLOT_VISIBILITY(2, p, ng);
+    }
+    if (light_index == SHADOW_LIGHT3) {
+        return SLOT_VISIBILITY(3, p, ng);
     }
 #endif
     return 1.0;
@@ -231,7 +260,7 @@ void main() {
     float shininess = M.params2.x;
     if (VIEW == 1) {
         // Raw visibility of the shadowed light: no shading (the display transform passes it through).
-        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT, v_world, ng)), 1.0);
+        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT0, v_world, ng)), 1.0);
         return;
     } else if (VIEW == 2) {
         out_color = vec4(n * 0.5 + 0.5, 1.0);

@@ -13,6 +13,7 @@ layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; }
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
+    uint face_base;  // 6 x the light's shadow slot
 } pc;
 
 layout(location = 0) out vec2 v_uv;
@@ -22,5 +23,5 @@ void main() {
     vec2 uv = m.tex_coords[TEX_BASE] > 0.5 ? in_uv1 : in_uv0;
     v_uv = vec2(dot(m.uv_xform[0].xyz, vec3(uv, 1.0)), dot(m.uv_xform[1].xyz, vec3(uv, 1.0)));
     gl_Layer = gl_InstanceIndex;
-    gl_Position = u.point_faces[gl_InstanceIndex] * pc.model * vec4(in_position, 1.0);
+    gl_Position = u.point_faces[pc.face_base + gl_InstanceIndex] * pc.model * vec4(in_position, 1.0);
 }

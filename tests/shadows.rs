@@ -85,14 +85,24 @@ fn no_shadow_casting_light_means_no_shadow_pass_and_no_map() {
         plan.contains("\"shadow map 0\" image D32_SFLOAT 2048x2048"),
         "{plan}"
     );
-    // Two casters: both passes are declared; the lighting reads the first, the second is culled.
-    let mut two = procedural::shadow_demo(ShadowLight::Directional);
-    two.lights
-        .push(Light::sun(Vec3::new(0.5, 0.7, -0.2), Vec3::splat(0.3)));
-    let plan = plan_text(&ctx, two, true);
-    assert!(plan.contains("culled \"shadow 1\""), "{plan}");
+    // Five casters: the lighting reads the first four (its shadow slots); the fifth's pass is
+    // declared and culled, and its map gets no memory.
+    let mut five = procedural::shadow_demo(ShadowLight::Directional);
+    for k in 0..4 {
+        let a = k as f32 * 1.3;
+        five.lights
+            .push(Light::sun(Vec3::new(a.cos(), 0.8, a.sin()), Vec3::splat(0.2)));
+    }
+    let plan = plan_text(&ctx, five, true);
+    for k in 0..4 {
+        assert!(
+            plan.contains(&format!("\"shadow {k}\" Raster")),
+            "caster {k} not shadowed:\n{plan}"
+        );
+    }
+    assert!(plan.contains("culled \"shadow 4\""), "{plan}");
     assert!(
-        plan.contains("\"shadow map 1\" image D32_SFLOAT 2048x2048 usage NONE unused"),
+        plan.contains("\"shadow map 4\" image D32_SFLOAT 2048x2048 usage NONE unused"),
         "{plan}"
     );
     assert_clean(&ctx);
@@ -723,5 +733,64 @@ fn alpha_tested_casters_cast_their_cutout() {
         "masked card should cast its cutout ({masked})"
     );
     assert!(opaque < 0.02, "the opaque card is the control ({opaque})");
+    assert_clean(&ctx);
+}
+
+#[test]
+fn every_shadow_slot_shades_its_own_light() {
+    let Some(ctx) = context("shadow_slots") else {
+        return;
+    };
+    // A red sun (a 2D map, slot 0) and a blue point light (a cube, slot 1), no ambient: each
+    // colour channel sees one light, so each channel's shadows must match that light's reference.
+    let mut scene = procedural::shadow_demo(ShadowLight::Directional);
+    scene.ambient = Vec3::ZERO;
+    scene.lights = vec![
+        Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::new(1.0, 0.0, 0.0)),
+        Light::Point {
+            position: Vec3::new(1.5, 3.0, 1.5),
+            color: Vec3::new(0.0, 0.0, 14.0),
+            range: None,
+            casts_shadows: true,
+        },
+    ];
+    let (w, h) = (320, 180);
+    let img = render_rgba8_with(
+        &ctx,
+        scene.clone(),
+        vk::Extent2D { width: w, height: h },
+        1,
+        LitOptions {
+            shadows: Some(settings(BiasMode::Auto, Filter::Hardware2x2)),
+            view: ViewMode::Lit,
+        },
+    )
+    .unwrap();
+    let bvh = Bvh::new(&scene);
+    for (channel, light) in [(0usize, &scene.lights[0]), (2, &scene.lights[1])] {
+        let r = shadow_reference(&scene, &bvh, light, w, h);
+        // Lit where the channel received light at all (grazing pixels round to zero: 1%).
+        let vis: Vec<f32> = img
+            .chunks_exact(4)
+            .map(|p| if p[channel] > 4 { 1.0 } else { 0.0 })
+            .collect();
+        let (m, n) = r.mismatch(&vis, 2);
+        eprintln!(
+            "channel {channel}: {:.3}% of {n} pixels differ from the light's reference",
+            m * 100.0
+        );
+        assert!(n > 5000 && m <= 0.01, "channel {channel}: mismatch {m} of {n}");
+        // The control: against the other light's reference the channel is clearly wrong.
+        let other = if channel == 0 {
+            &scene.lights[1]
+        } else {
+            &scene.lights[0]
+        };
+        let (wrong, _) = shadow_reference(&scene, &bvh, other, w, h).mismatch(&vis, 2);
+        assert!(
+            wrong > 0.01 && wrong > 5.0 * m,
+            "channel {channel} also matches the other light ({wrong})"
+        );
+    }
     assert_clean(&ctx);
 }

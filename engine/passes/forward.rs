@@ -12,7 +12,7 @@ use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex, MAX_LIGHTS};
 use crate::shaders;
 use crate::vk::{
-    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Pipeline,
+    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
     Sampler, SamplerDesc, VertexAttribute,
 };
 
@@ -90,10 +90,10 @@ pub struct FrameUniforms {
     pub view_params: [f32; 4],
     /// The lights.
     pub lights: [LightGpu; MAX_LIGHTS],
-    /// The shadowed light's projection and parameters (zero without shadows).
-    pub shadow: ShadowGpu,
-    /// The shadowed point light's cube faces (read by the layered shadow pass).
-    pub point_faces: [[[f32; 4]; 4]; 6],
+    /// Projection and parameters of each shadow slot (zero where unused).
+    pub shadows: [ShadowGpu; MAX_SHADOWED],
+    /// Cube faces of each slot's point light (read by the layered shadow pass), six a slot.
+    pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
 }
 
 /// A light's shadow projection, as [`FrameUniforms`] needs it.
@@ -119,9 +119,10 @@ pub struct ShadowGpu {
     pub params: [f32; 4],
     /// Filter radius (texels), Poisson radius (texels), PCSS light size (UV), far distance.
     pub params2: [f32; 4],
-    /// 32 Poisson-disk points, two per entry.
-    pub disk: [[f32; 4]; 16],
 }
+
+/// Shadowed lights the lighting pass reads: the first shadow-casting lights in scene order.
+pub const MAX_SHADOWED: usize = 4;
 
 /// 32 points of a Poisson disk in the unit disk: dart throwing (Cook 1986, "Stochastic Sampling
 /// in Computer Graphics") with a fixed seed and the largest minimum distance that still places 32
@@ -173,7 +174,6 @@ impl ShadowGpu {
             axis: Vec3::ZERO.extend(p.near).to_array(),
             params: [p.texel, normal_offset, st.format.quantum(), st.size as f32],
             params2: [st.filter.radius_texels(), 0.0, 0.0, p.far],
-            disk: [[0.0; 4]; 16],
         }
     }
 
@@ -196,28 +196,22 @@ impl ShadowGpu {
             Filter::Pcss { light_size } => (0.0, light_size),
             _ => (0.0, 0.0),
         };
-        let d = poisson_disk();
-        let mut disk = [[0.0f32; 4]; 16];
-        for (i, e) in disk.iter_mut().enumerate() {
-            *e = [d[2 * i][0], d[2 * i][1], d[2 * i + 1][0], d[2 * i + 1][1]];
-        }
         Self {
             view_proj: v.view_proj.to_cols_array_2d(),
             light: v.light.extend(spot).to_array(),
             axis: axis.extend(v.near).to_array(),
             params: [v.texel, normal_offset, st.format.quantum(), st.size as f32],
             params2: [st.filter.radius_texels(), poisson_radius, light_size, v.far],
-            disk,
         }
     }
 }
 
 impl FrameUniforms {
-    /// Uniforms for `scene` seen at `aspect` = width / height, with the shadow block of `shadow`.
+    /// Uniforms for `scene` seen at `aspect` = width / height, with one shadow block per slot.
     pub fn new(
         scene: &Scene,
         aspect: f32,
-        shadow: Option<(ShadowProjection<'_>, &super::shadow::ShadowSettings)>,
+        shadows: &[(ShadowProjection<'_>, super::shadow::ShadowSettings)],
     ) -> Self {
         let cam = &scene.camera;
         let view_proj = cam.projection(aspect) * cam.view();
@@ -237,15 +231,15 @@ impl FrameUniforms {
             counts: [c[0], c[1], c[2], used.len() as u32],
             view_params: [cam.far, 0.0, 0.0, 0.0],
             lights,
-            shadow: match shadow {
+            shadows: std::array::from_fn(|k| match shadows.get(k) {
                 Some((ShadowProjection::Map(v), st)) => ShadowGpu::new(v, st),
                 Some((ShadowProjection::Cube(p), st)) => ShadowGpu::cube(p, st),
                 None => bytemuck::Zeroable::zeroed(),
-            },
-            point_faces: match shadow {
-                Some((ShadowProjection::Cube(p), _)) => p.faces.map(|m| m.to_cols_array_2d()),
-                _ => [[[0.0; 4]; 4]; 6],
-            },
+            }),
+            point_faces: std::array::from_fn(|i| match shadows.get(i / 6) {
+                Some((ShadowProjection::Cube(p), _)) => p.faces[i % 6].to_cols_array_2d(),
+                _ => [[0.0; 4]; 4],
+            }),
         }
     }
 }
@@ -279,9 +273,11 @@ pub enum ViewMode {
 pub struct ForwardOptions {
     /// Directional, point and spot lights (see [`light_counts`]).
     pub light_counts: [u32; 3],
-    /// Shadow settings, the index in the kind-sorted light array of the shadowed light, and
-    /// whether it is a point light (a cube map).
-    pub shadow: Option<(super::shadow::ShadowSettings, u32, bool)>,
+    /// Shadow settings, when shadows are on.
+    pub shadow: Option<super::shadow::ShadowSettings>,
+    /// Per shadow slot: the index in the kind-sorted light array of its light, and whether that
+    /// is a point light (a cube map).
+    pub shadowed: [Option<(u32, bool)>; MAX_SHADOWED],
     /// Debug view.
     pub view: ViewMode,
 }
@@ -290,17 +286,29 @@ impl ForwardOptions {
     /// Options for `scene`: its light counts, and shadows (if `settings` is given and the scene
     /// has a shadow-casting directional or spot light among the first [`MAX_LIGHTS`]).
     pub fn for_scene(scene: &Scene, settings: Option<super::shadow::ShadowSettings>, view: ViewMode) -> Self {
-        let shadow = settings.and_then(|st| {
-            let first = shadowed_light(scene)?;
-            let cube = matches!(scene.lights[first], Light::Point { .. });
-            Some((st, sorted_index(&scene.lights, first)? as u32, cube))
-        });
+        let mut shadowed = [None; MAX_SHADOWED];
+        if settings.is_some() {
+            for (k, li) in shadowed_lights(scene).into_iter().enumerate() {
+                let cube = matches!(scene.lights[li], Light::Point { .. });
+                shadowed[k] = sorted_index(&scene.lights, li).map(|s| (s as u32, cube));
+            }
+        }
         Self {
             light_counts: light_counts(&scene.lights),
-            shadow,
+            shadow: settings.filter(|_| shadowed[0].is_some()),
+            shadowed,
             view,
         }
     }
+}
+
+/// The shadow-casting lights the lighting pass shades with their maps: the first
+/// [`MAX_SHADOWED`] among the first [`MAX_LIGHTS`], in scene order (slot order).
+pub fn shadowed_lights(scene: &Scene) -> Vec<usize> {
+    (0..scene.lights.len().min(MAX_LIGHTS))
+        .filter(|&i| scene.lights[i].casts_shadows())
+        .take(MAX_SHADOWED)
+        .collect()
 }
 
 /// The first shadow-casting light among the first [`MAX_LIGHTS`], in scene order: the one the
@@ -327,6 +335,8 @@ pub struct ForwardPass {
     pipelines: [Pipeline; 4],
     options: ForwardOptions,
     shadow_samplers: Option<(Sampler, Sampler)>,
+    /// 1x1 depth placeholders (2D, cube) for the shadow bindings a slot does not use.
+    placeholders: Option<(Image, Image)>,
 }
 
 /// Directional, point and spot lights among the first [`MAX_LIGHTS`] of `lights`.
@@ -417,21 +427,18 @@ impl ForwardPass {
                 kind: BindingKind::Texture,
                 stages: frag,
             },
-            Binding {
-                binding: 6,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-            Binding {
-                binding: 7,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
         ];
+        let mut bindings = bindings.to_vec();
+        for b in 6..6 + 3 * MAX_SHADOWED as u32 {
+            bindings.push(Binding {
+                binding: b,
+                kind: BindingKind::Texture,
+                stages: frag,
+            });
+        }
         let shadows = options.shadow.is_some();
-        let cube = matches!(options.shadow, Some((_, _, true)));
-        let (filter, kernel, bias, shadow_light) = match options.shadow {
-            Some((st, index, _)) => {
+        let (filter, kernel, bias) = match options.shadow {
+            Some(st) => {
                 let (f, k) = match st.filter {
                     Filter::Nearest => (0, 1),
                     Filter::Hardware2x2 => (1, 1),
@@ -445,10 +452,12 @@ impl ForwardPass {
                     BiasMode::NormalOffset { .. } => 2,
                     BiasMode::Auto => 3,
                 };
-                (f, k, b, index as i32)
+                (f, k, b)
             }
-            None => (1, 1, 0, -1),
+            None => (1, 1, 0),
         };
+        let slot = |k: usize| options.shadowed[k].map(|(i, _)| i as i32).unwrap_or(-1) as u32;
+        let cube = |k: usize| u32::from(matches!(options.shadowed[k], Some((_, true))));
         let view = match options.view {
             ViewMode::Lit => 0u32,
             ViewMode::Shadow => 1,
@@ -457,15 +466,29 @@ impl ForwardPass {
             ViewMode::ShadowMap => 0,
         };
         let [nd, np, ns] = options.light_counts;
-        let constants = [nd, np, ns, filter, kernel, bias, view, shadow_light as u32];
+        let constants = [
+            nd,
+            np,
+            ns,
+            filter,
+            kernel,
+            bias,
+            view,
+            slot(0),
+            slot(1),
+            slot(2),
+            slot(3),
+            cube(0),
+            cube(1),
+            cube(2),
+            cube(3),
+        ];
         let make = |name: &str, blend: Blend, textured: bool| {
-            let fs = match (textured, shadows, cube) {
-                (true, false, _) => &shaders::FORWARD_FRAG,
-                (false, false, _) => &shaders::FORWARD_FRAG_PLAIN,
-                (true, true, false) => &shaders::FORWARD_FRAG_SHADOW,
-                (false, true, false) => &shaders::FORWARD_FRAG_PLAIN_SHADOW,
-                (true, true, true) => &shaders::FORWARD_FRAG_CUBE,
-                (false, true, true) => &shaders::FORWARD_FRAG_PLAIN_CUBE,
+            let fs = match (textured, shadows) {
+                (true, false) => &shaders::FORWARD_FRAG,
+                (false, false) => &shaders::FORWARD_FRAG_PLAIN,
+                (true, true) => &shaders::FORWARD_FRAG_SHADOW,
+                (false, true) => &shaders::FORWARD_FRAG_PLAIN_SHADOW,
             };
             let mut d = GraphicsPipelineDesc::new(name, &shaders::FORWARD_VERT, Some(fs));
             d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
@@ -478,11 +501,7 @@ impl ForwardPass {
             d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
             d.dynamic_cull = true;
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
-            d.bindings = match (shadows, cube) {
-                (false, _) => &bindings[..6],
-                (true, false) => &bindings[..],
-                (true, true) => &bindings[..7],
-            };
+            d.bindings = if shadows { &bindings } else { &bindings[..6] };
             d.fragment_constants = &constants;
             ctx.create_graphics_pipeline(&d)
         };
@@ -495,10 +514,10 @@ impl ForwardPass {
             ],
             options,
             shadow_samplers: match options.shadow {
-                Some((st, _, cube)) => {
-                    // Cubes filter with the sampler alone: nearest, or the 2x2 comparison.
-                    let linear =
-                        matches!(st.filter, Filter::Hardware2x2) || (cube && st.filter != Filter::Nearest);
+                Some(st) => {
+                    // 2x2 comparison for the hardware filter, nearest taps otherwise; cubes filter
+                    // with this sampler alone, so they get 2x2 for every filter but nearest.
+                    let linear = matches!(st.filter, Filter::Hardware2x2);
                     let filter = if linear {
                         vk::Filter::LINEAR
                     } else {
@@ -524,6 +543,13 @@ impl ForwardPass {
                 }
                 None => None,
             },
+            placeholders: match options.shadow {
+                Some(_) => Some((
+                    ctx.depth_placeholder("shadow placeholder", false)?,
+                    ctx.depth_placeholder("shadow cube placeholder", true)?,
+                )),
+                None => None,
+            },
         })
     }
 
@@ -534,7 +560,7 @@ impl ForwardPass {
 
     /// Declares the pass: clears a transient HDR image and depth buffer of `extent`, draws every
     /// object of `scene`. `uniforms` holds this frame's [`FrameUniforms`], written by the host;
-    /// `shadow` is the shadowed light's map (read in the fragment shader) when shadows are on.
+    /// `shadows` are the slots' maps in slot order (read in the fragment shader).
     pub fn add<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -542,7 +568,7 @@ impl ForwardPass {
         gpu: &'a GpuScene,
         uniforms: &'a Buffer,
         extent: vk::Extent2D,
-        shadow: Option<ImageHandle>,
+        shadows: &[ImageHandle],
     ) -> ImageHandle {
         let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
         let depth = g.create_image(
@@ -552,8 +578,12 @@ impl ForwardPass {
         let ubo = g.import_buffer("frame uniforms", uniforms, Some(Access::HostWrite));
         let mut p = g.add_pass("forward", PassKind::Raster);
         p.read_buffer(ubo, Access::UniformRead);
-        let shadow = shadow.filter(|_| self.shadow_samplers.is_some());
-        if let Some(s) = shadow {
+        let shadows: Vec<ImageHandle> = if self.shadow_samplers.is_some() {
+            shadows.iter().copied().take(MAX_SHADOWED).collect()
+        } else {
+            Vec::new()
+        };
+        for &s in &shadows {
             p.read(s, Access::FragmentSampled);
         }
         let sky = if self.options.view == ViewMode::Lit {
@@ -571,10 +601,10 @@ impl ForwardPass {
             );
         }
         p.record(move |ctx| {
-            let shadow_view = match shadow {
-                Some(h) => Some(ctx.image(h)?.view()),
-                None => None,
-            };
+            let shadow_views = shadows
+                .iter()
+                .map(|&h| Ok(ctx.image(h)?.view()))
+                .collect::<Result<Vec<_>>>()?;
             let view = scene.camera.view();
             // Opaque and masked first (grouped by pipeline), then blended back to front.
             let mut order: Vec<(bool, usize, f32, usize)> = scene
@@ -628,11 +658,18 @@ impl ForwardPass {
                     (4, tex(2)),
                     (5, tex(3)),
                 ];
-                if let (Some(v), Some((cmp, raw))) = (shadow_view, &self.shadow_samplers) {
+                if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-                    descriptors.push((6, Descriptor::Texture(v, cmp, layout)));
-                    if !matches!(self.options.shadow, Some((_, _, true))) {
-                        descriptors.push((7, Descriptor::Texture(v, raw, layout)));
+                    for k in 0..MAX_SHADOWED {
+                        let b = 6 + 3 * k as u32;
+                        let (map, cube_view) = match (shadow_views.get(k), self.options.shadowed[k]) {
+                            (Some(&v), Some((_, true))) => (flat.view(), v),
+                            (Some(&v), _) => (v, cube.view()),
+                            (None, _) => (flat.view(), cube.view()),
+                        };
+                        descriptors.push((b, Descriptor::Texture(map, cmp, layout)));
+                        descriptors.push((b + 1, Descriptor::Texture(map, raw, layout)));
+                        descriptors.push((b + 2, Descriptor::Texture(cube_view, cmp, layout)));
                     }
                 }
                 cmd.push_descriptors(pipeline, &descriptors);

@@ -4,13 +4,22 @@
 use ash::vk;
 
 use super::forward::ShadowProjection;
-use super::forward::{shadowed_light, ForwardOptions, ForwardPass, FrameUniforms, ViewMode};
+use super::forward::{shadowed_light, shadowed_lights, ForwardOptions, ForwardPass, FrameUniforms, ViewMode};
 use super::shadow::{light_view, point_view, LightView, PointView, ShadowPass, ShadowSettings};
 use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
 use crate::scene::{GpuScene, Scene};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
+
+/// A shadow slot's projection.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LightOrCube {
+    /// A directional or spot light's map.
+    Map(LightView),
+    /// A point light's cube (boxed: six matrices).
+    Cube(Box<PointView>),
+}
 
 /// How a [`LitRenderer`] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -85,34 +94,38 @@ impl LitRenderer {
         })
     }
 
-    /// The shadowed light's projection this frame (it follows the light and the scene bounds).
-    pub fn shadow_view(&self) -> Option<LightView> {
-        let st = self.options.shadows?;
-        self.shadow.as_ref()?;
-        let li = shadowed_light(&self.scene)?;
-        light_view(&self.scene.lights[li], self.scene.bounds(), st.size)
-    }
-
-    /// The shadowed point light's cube projection this frame.
-    pub fn shadow_cube(&self) -> Option<PointView> {
-        let st = self.options.shadows?;
-        self.shadow.as_ref()?;
-        let li = shadowed_light(&self.scene)?;
-        point_view(&self.scene.lights[li], self.scene.bounds(), st.size)
+    /// The shadow slots' projections this frame, in slot order (they follow the lights and the
+    /// scene bounds).
+    pub fn shadow_projections(&self) -> Vec<(LightOrCube, ShadowSettings)> {
+        let (Some(st), Some(_)) = (self.options.shadows, &self.shadow) else {
+            return Vec::new();
+        };
+        let bounds = self.scene.bounds();
+        shadowed_lights(&self.scene)
+            .into_iter()
+            .filter_map(|li| {
+                let l = &self.scene.lights[li];
+                match (light_view(l, bounds, st.size), point_view(l, bounds, st.size)) {
+                    (Some(v), _) => Some((LightOrCube::Map(v), st)),
+                    (None, Some(c)) => Some((LightOrCube::Cube(Box::new(c)), st)),
+                    _ => None,
+                }
+            })
+            .collect()
     }
 
     /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let view = self.shadow_view();
-        let cube = self.shadow_cube();
-        let st = self.options.shadows.unwrap_or_default();
-        let projection = match (&view, &cube) {
-            (Some(v), _) => Some((ShadowProjection::Map(v), &st)),
-            (None, Some(c)) => Some((ShadowProjection::Cube(c), &st)),
-            _ => None,
-        };
-        let u = FrameUniforms::new(&self.scene, aspect, projection);
+        let projections = self.shadow_projections();
+        let slots: Vec<(ShadowProjection<'_>, ShadowSettings)> = projections
+            .iter()
+            .map(|(p, st)| match p {
+                LightOrCube::Map(v) => (ShadowProjection::Map(v), *st),
+                LightOrCube::Cube(c) => (ShadowProjection::Cube(c), *st),
+            })
+            .collect();
+        let u = FrameUniforms::new(&self.scene, aspect, &slots);
         let n = self.uniforms.len();
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }
@@ -126,26 +139,28 @@ impl LitRenderer {
         extent: vk::Extent2D,
     ) -> Result<ImageHandle> {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
-        let shadow = match (&self.shadow, self.options.shadows) {
+        // Maps in slot order: the slots' lights, each found among the passes' maps.
+        let slots: Vec<(ImageHandle, bool)> = match (&self.shadow, self.options.shadows) {
             (Some(pass), Some(st)) => {
                 let maps = pass.add(g, &self.scene, &self.gpu, st, ubo)?;
-                let first = shadowed_light(&self.scene);
-                maps.iter()
-                    .find(|m| Some(m.light) == first)
+                shadowed_lights(&self.scene)
+                    .into_iter()
+                    .filter_map(|li| maps.iter().find(|m| m.light == li))
                     .map(|m| (m.image, m.point.is_some()))
+                    .collect()
             }
-            _ => None,
+            _ => Vec::new(),
         };
         if let Some(dv) = &self.depth_view {
-            let (map, cube) = shadow.ok_or_else(|| {
+            let &(map, cube) = slots.first().ok_or_else(|| {
                 crate::error::Error::Invalid(
                     "--view shadowmap needs shadows and a shadow-casting light".into(),
                 )
             })?;
             return Ok(dv.add(g, map, cube, extent));
         }
-        let shadow = shadow.map(|(image, _)| image);
-        let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent, shadow);
+        let maps: Vec<ImageHandle> = slots.iter().map(|(m, _)| *m).collect();
+        let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent, &maps);
         let raw = self.options.view != ViewMode::Lit;
         Ok(self
             .tonemap

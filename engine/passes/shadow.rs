@@ -328,6 +328,8 @@ pub struct ShadowMap {
 struct Push {
     mvp: [[f32; 4]; 4],
     material: u32,
+    /// Layered cube pass: the first of the light's six faces in `FrameUniforms::point_faces`.
+    face_base: u32,
 }
 
 /// The depth-only pipelines: opaque casters, and alpha-tested casters (masked and blended
@@ -467,7 +469,7 @@ impl ShadowPass {
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
             p.record(move |ctx| {
-                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None);
+                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0);
                 Ok(())
             });
             maps.push(ShadowMap {
@@ -483,6 +485,7 @@ impl ShadowPass {
 
     /// Records the casters of one depth pass: `mvp` per object, or the layered pipelines with
     /// six instances when `faces` (the frame uniforms) is given.
+    #[allow(clippy::too_many_arguments)] // one call site per pass kind; a struct would only rename them
     fn draw_casters(
         &self,
         cmd: &mut crate::vk::Cmd<'_>,
@@ -491,6 +494,7 @@ impl ShadowPass {
         bias: BiasMode,
         view_proj: Mat4,
         faces: Option<&crate::vk::Buffer>,
+        face_base: u32,
     ) {
         let (constant, slope, clamp) = match bias {
             BiasMode::Hardware {
@@ -543,6 +547,7 @@ impl ShadowPass {
             let push = Push {
                 mvp: m.to_cols_array_2d(),
                 material: o.material as u32,
+                face_base,
             };
             cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
             let r = gpu.ranges[o.mesh];
@@ -579,6 +584,12 @@ impl ShadowPass {
         };
         let mut img = g.create_image(&format!("shadow cube {li}"), desc);
         let bias = settings.bias;
+        // The light's shadow slot gives its faces' place in the frame uniforms; lights past the
+        // slots are culled (the lighting does not read them), so their faces are never needed.
+        let face_base = 6 * super::forward::shadowed_lights(scene)
+            .iter()
+            .position(|&l| l == li)
+            .unwrap_or(0) as u32;
         let layered = settings.cube == CubeMode::Layered && self.layered.is_some();
         if layered {
             let ubo = g.import_buffer(
@@ -591,7 +602,15 @@ impl ShadowPass {
             p.layers(6);
             img = p.depth(img, Load::Clear(1.0));
             p.record(move |ctx| {
-                self.draw_casters(ctx.cmd, scene, gpu, bias, Mat4::IDENTITY, Some(uniforms));
+                self.draw_casters(
+                    ctx.cmd,
+                    scene,
+                    gpu,
+                    bias,
+                    Mat4::IDENTITY,
+                    Some(uniforms),
+                    face_base,
+                );
                 Ok(())
             });
         } else {
@@ -600,7 +619,7 @@ impl ShadowPass {
                 img = p.depth_layer(img, face as u32, Load::Clear(1.0));
                 let vp = point.faces[face];
                 p.record(move |ctx| {
-                    self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None);
+                    self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0);
                     Ok(())
                 });
             }

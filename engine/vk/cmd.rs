@@ -435,6 +435,28 @@ impl<'a> Cmd<'a> {
         };
     }
 
+    /// Clears all of a depth image in TRANSFER_DST_OPTIMAL.
+    pub fn clear_depth_image(&mut self, image: vk::Image, depth: f32) {
+        let range = [vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            base_mip_level: 0,
+            level_count: vk::REMAINING_MIP_LEVELS,
+            base_array_layer: 0,
+            layer_count: vk::REMAINING_ARRAY_LAYERS,
+        }];
+        let value = vk::ClearDepthStencilValue { depth, stencil: 0 };
+        // SAFETY: recording outside rendering; the image is in TRANSFER_DST_OPTIMAL.
+        unsafe {
+            self.d().cmd_clear_depth_stencil_image(
+                self.raw,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &value,
+                &range,
+            )
+        };
+    }
+
     /// Clears all of a colour image in TRANSFER_DST_OPTIMAL.
     pub fn clear_color_image(&mut self, image: vk::Image, value: [f32; 4]) {
         let range = [vk::ImageSubresourceRange {

@@ -39,6 +39,72 @@ pub fn mip_count(w: u32, h: u32) -> u32 {
 }
 
 impl Context {
+    /// A 1x1 D32 depth image (a 6-layer cube when `cube`) cleared to 1 and left in
+    /// SHADER_READ_ONLY_OPTIMAL: what a shadow binding holds when no map is bound (lavapipe
+    /// dereferences every binding of a pipeline, so none may stay unwritten).
+    pub fn depth_placeholder(&self, name: &str, cube: bool) -> Result<Image> {
+        let image = self.create_image(&ImageDesc {
+            name: name.to_string(),
+            format: vk::Format::D32_SFLOAT,
+            extent: vk::Extent2D { width: 1, height: 1 },
+            layers: if cube { 6 } else { 1 },
+            mips: 1,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            cube,
+        })?;
+        let raw = image.raw();
+        let range = vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: vk::REMAINING_ARRAY_LAYERS,
+        };
+        let barrier =
+            |src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+             dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout)| {
+                vk::ImageMemoryBarrier2::default()
+                    .src_stage_mask(src.0)
+                    .src_access_mask(src.1)
+                    .old_layout(src.2)
+                    .dst_stage_mask(dst.0)
+                    .dst_access_mask(dst.1)
+                    .new_layout(dst.2)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(raw)
+                    .subresource_range(range)
+            };
+        type S = vk::PipelineStageFlags2;
+        type A = vk::AccessFlags2;
+        type L = vk::ImageLayout;
+        self.submit_and_wait(&format!("clear {name}"), |cmd| {
+            cmd.pipeline_barrier(
+                &[],
+                &[],
+                &[barrier(
+                    (S::NONE, A::NONE, L::UNDEFINED),
+                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                )],
+            );
+            cmd.clear_depth_image(raw, 1.0);
+            cmd.pipeline_barrier(
+                &[],
+                &[],
+                &[barrier(
+                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                    (
+                        S::FRAGMENT_SHADER,
+                        A::SHADER_SAMPLED_READ,
+                        L::SHADER_READ_ONLY_OPTIMAL,
+                    ),
+                )],
+            );
+            Ok(())
+        })?;
+        Ok(image)
+    }
+
     /// Uploads RGBA8 pixels as a sampled 2D texture (`srgb` picks R8G8B8A8_SRGB or _UNORM), with a
     /// full mip chain when `mips` is set and the format can be blitted with linear filtering.
     pub fn upload_texture(

@@ -25,8 +25,8 @@ struct FrameUniforms {
     uvec4 counts;    // lights are sorted by kind: x directional, y point, z spot; w total;
     vec4 view_params; // x: camera far (depth view), y: index (in sorted order) of the shadowed light
     Light lights[MAX_LIGHTS];
-    ShadowInfo shadow;
-    mat4 point_faces[6]; // the shadowed point light's cube faces (layered shadow pass)
+    ShadowInfo shadows[MAX_SHADOWED];
+    mat4 point_faces[6 * MAX_SHADOWED]; // each shadowed point light's cube faces (layered pass)
 };
 
 // std430

@@ -16,13 +16,15 @@
 
 struct ShadowInfo {
     mat4 view_proj;
-    vec4 light;    // xyz: direction toward the light (directional) or position (spot); w: 1 for spot
+    vec4 light;    // xyz: direction toward the light (directional) or position; w: 0 directional, 1 spot, 2 point
     vec4 axis;     // xyz: spot axis; w: near distance (spot)
     vec4 params;   // x: texel (world units, or per unit of distance for spots), y: normal-offset texels,
                    // z: depth quantum, w: map size
-    vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far (spot)
-    vec4 disk[16]; // the same 32 points as POISSON (poisson.glsl), for tools that read the block
+    vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far
 };
+
+// Shadowed lights the lighting pass reads (the first shadow-casting lights in scene order).
+#define MAX_SHADOWED 4
 
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
 // Advanced Warfare"): a per-pixel rotation that turns banding into fine noise.
