@@ -185,24 +185,35 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
     : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng))
 #endif
 
-// Visibility of sorted light `light_index` (1 where it has no shadow map). The slot tests fold
-// away: the light loops have constant trip counts and the slots are specialization constants.
-float visibility_of(int light_index, vec3 p, vec3 ng) {
+// Each slot's visibility, computed once per fragment before the light loops: the guards are
+// specialization constants, so unused slots fold away. (Selecting the slot inside the loops, by
+// comparing the loop index, ran every slot's filter on lavapipe: four times the taps.)
+float slot_vis[4] = float[4](1.0, 1.0, 1.0, 1.0);
+
+void compute_shadow_slots(vec3 p, vec3 ng) {
 #ifdef SHADOWS
-    if (light_index == SHADOW_LIGHT0) {
-        return SLOT_VISIBILITY(0, p, ng);
+    if (SHADOW_LIGHT0 >= 0) {
+        slot_vis[0] = SLOT_VISIBILITY(0, p, ng);
     }
-    if (light_index == SHADOW_LIGHT1) {
-        return SLOT_VISIBILITY(1, p, ng);
+    if (SHADOW_LIGHT1 >= 0) {
+        slot_vis[1] = SLOT_VISIBILITY(1, p, ng);
     }
-    if (light_index == SHADOW_LIGHT2) {
-        return SLOT_VISIBILITY(2, p, ng);
+    if (SHADOW_LIGHT2 >= 0) {
+        slot_vis[2] = SLOT_VISIBILITY(2, p, ng);
     }
-    if (light_index == SHADOW_LIGHT3) {
-        return SLOT_VISIBILITY(3, p, ng);
+    if (SHADOW_LIGHT3 >= 0) {
+        slot_vis[3] = SLOT_VISIBILITY(3, p, ng);
     }
 #endif
-    return 1.0;
+}
+
+// Visibility of sorted light `light_index` (1 where it has no shadow map).
+float visibility_of(int light_index) {
+    return light_index == SHADOW_LIGHT0 ? slot_vis[0]
+         : light_index == SHADOW_LIGHT1 ? slot_vis[1]
+         : light_index == SHADOW_LIGHT2 ? slot_vis[2]
+         : light_index == SHADOW_LIGHT3 ? slot_vis[3]
+         : 1.0;
 }
 
 #define M materials[pc.material]
@@ -230,6 +241,7 @@ void main() {
         n = -n;  // double-sided: light the back face with the reversed normal
     }
     vec3 ng = n;
+    compute_shadow_slots(v_world, ng);
 #ifndef PLAIN
     if ((flags & (1u << TEX_NORMAL)) != 0u) {
         vec3 t = v_tangent.xyz - n * dot(n, v_tangent.xyz);
@@ -260,7 +272,7 @@ void main() {
     float shininess = M.params2.x;
     if (VIEW == 1) {
         // Raw visibility of the shadowed light: no shading (the display transform passes it through).
-        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT0, v_world, ng)), 1.0);
+        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT0)), 1.0);
         return;
     } else if (VIEW == 2) {
         out_color = vec4(n * 0.5 + 0.5, 1.0);
@@ -270,17 +282,17 @@ void main() {
         return;
     }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
-        vec3 radiance = u.lights[i].color.rgb * visibility_of(i, v_world, ng);
+        vec3 radiance = u.lights[i].color.rgb * visibility_of(i);
         color += radiance * blinn_phong(n, normalize(u.lights[i].position.xyz), v, diffuse, f0, shininess);
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
         vec3 l;
-        vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i, v_world, ng);
+        vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i);
         color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
         vec3 l;
-        vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i, v_world, ng);
+        vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i);
         color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
     }
     out_color = vec4(color, alpha_mode == 2 ? base.a : 1.0);
