@@ -1,6 +1,8 @@
 #version 460
 // Display transform: exposure, then clamp to [0, 1]. The sRGB target encodes on store.
-// A negative exposure selects the raw pass-through of the debug views.
+// The raw variant is the pass-through of the debug views (a variant, not a branch: lavapipe
+// pays for both sides of a branch).
+// @variant raw RAW=1
 layout(location = 0) in vec2 v_uv;
 layout(set = 0, binding = 0) uniform sampler2D hdr;
 layout(push_constant) uniform Push { vec4 params; } pc;  // x: exposure
@@ -13,11 +15,11 @@ vec3 srgb_to_linear(vec3 c) {
 
 void main() {
     vec3 c = texelFetch(hdr, ivec2(gl_FragCoord.xy), 0).rgb;
-    if (pc.params.x < 0.0) {
-        // Debug views: the stored 8-bit value is the value itself (linear 0..1), so undo the
-        // encoding the sRGB target is about to apply.
-        out_color = vec4(srgb_to_linear(clamp(c, 0.0, 1.0)), 1.0);
-        return;
-    }
+#ifdef RAW
+    // Debug views: the stored 8-bit value is the value itself (linear 0..1), so undo the
+    // encoding the sRGB target is about to apply.
+    out_color = vec4(srgb_to_linear(clamp(c, 0.0, 1.0)), 1.0);
+#else
     out_color = vec4(clamp(c * pc.params.x, 0.0, 1.0), 1.0);
+#endif
 }

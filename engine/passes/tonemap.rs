@@ -16,6 +16,8 @@ pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 /// The display-transform pipeline.
 pub struct TonemapPass {
     pipeline: Pipeline,
+    /// Pass-through for the debug views (selected by a negative exposure).
+    raw: Pipeline,
     sampler: Sampler,
 }
 
@@ -27,14 +29,16 @@ impl TonemapPass {
             kind: BindingKind::Texture,
             stages: vk::ShaderStageFlags::FRAGMENT,
         }];
-        let mut d =
-            GraphicsPipelineDesc::new("tonemap", &shaders::FULLSCREEN_VERT, Some(&shaders::TONEMAP_FRAG));
-        d.color_formats = &[DISPLAY_FORMAT];
-        d.depth_test = false;
-        d.depth_write = false;
-        d.cull = vk::CullModeFlags::NONE;
-        d.push_constant_size = 16;
-        d.bindings = &bindings;
+        let make = |name: &str, fs: &'static crate::shaders::ShaderModule| {
+            let mut d = GraphicsPipelineDesc::new(name, &shaders::FULLSCREEN_VERT, Some(fs));
+            d.color_formats = &[DISPLAY_FORMAT];
+            d.depth_test = false;
+            d.depth_write = false;
+            d.cull = vk::CullModeFlags::NONE;
+            d.push_constant_size = 16;
+            d.bindings = &bindings;
+            ctx.create_graphics_pipeline(&d)
+        };
         let sampler = ctx.create_sampler(
             "tonemap nearest",
             &SamplerDesc {
@@ -45,7 +49,8 @@ impl TonemapPass {
             },
         )?;
         Ok(Self {
-            pipeline: ctx.create_graphics_pipeline(&d)?,
+            pipeline: make("tonemap", &shaders::TONEMAP_FRAG)?,
+            raw: make("tonemap raw", &shaders::TONEMAP_FRAG_RAW)?,
             sampler,
         })
     }
@@ -65,7 +70,8 @@ impl TonemapPass {
         let mut p = g.add_pass("tonemap", PassKind::Raster);
         p.read(hdr, Access::FragmentSampled);
         let out = p.color(out, Load::DontCare);
-        let (pipeline, sampler) = (&self.pipeline, &self.sampler);
+        let pipeline = if exposure < 0.0 { &self.raw } else { &self.pipeline };
+        let sampler = &self.sampler;
         p.record(move |ctx| {
             let view = ctx.image(hdr)?.view();
             let cmd = &mut *ctx.cmd;
