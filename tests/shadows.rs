@@ -548,7 +548,7 @@ fn peter_panning_contact_gap_is_at_most_one_texel() {
     let texel = engine::passes::shadow::light_view(&s.lights[0], s.bounds(), st.size)
         .unwrap()
         .texel;
-    let (gap, false_lit, umbra) = contact(&ctx, &s, st, texel, w, h);
+    let (gap, false_lit, umbra) = contact(&ctx, &s, st, w, h);
     eprintln!(
         "peter-panning: contact gap {gap:.4} m = {:.2} texels ({texel:.4} m); false-lit in the eroded umbra {false_lit} of {umbra}",
         gap / texel
@@ -570,7 +570,7 @@ fn peter_panning_contact_gap_is_at_most_one_texel() {
         },
         Filter::Hardware2x2,
     );
-    let (gap, _, _) = contact(&ctx, &s, too_much, texel, w, h);
+    let (gap, _, _) = contact(&ctx, &s, too_much, w, h);
     eprintln!(
         "peter-panning with slope bias 3000: gap {:.2} texels",
         gap / texel
@@ -580,8 +580,7 @@ fn peter_panning_contact_gap_is_at_most_one_texel() {
 }
 
 /// (contact gap in metres, false-lit pixels in the eroded umbra, umbra pixels).
-fn contact(ctx: &Context, s: &Scene, st: ShadowSettings, texel: f32, w: u32, h: u32) -> (f32, usize, usize) {
-    let _ = texel;
+fn contact(ctx: &Context, s: &Scene, st: ShadowSettings, w: u32, h: u32) -> (f32, usize, usize) {
     let gpu = visibility(ctx, s.clone(), w, h, st);
     let bvh = Bvh::new(s);
     let r = shadow_reference(s, &bvh, &s.lights[0], w, h);

@@ -96,14 +96,7 @@ pub struct FrameUniforms {
     pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
 }
 
-/// A light's shadow projection, as [`FrameUniforms`] needs it.
-#[derive(Debug, Clone, Copy)]
-pub enum ShadowProjection<'a> {
-    /// Directional or spot.
-    Map(&'a super::shadow::LightView),
-    /// Point.
-    Cube(&'a super::shadow::PointView),
-}
+use super::shadow::ShadowProjection;
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -211,7 +204,7 @@ impl FrameUniforms {
     pub fn new(
         scene: &Scene,
         aspect: f32,
-        shadows: &[(ShadowProjection<'_>, super::shadow::ShadowSettings)],
+        shadows: &[(ShadowProjection, super::shadow::ShadowSettings)],
     ) -> Self {
         let cam = &scene.camera;
         let view_proj = cam.projection(aspect) * cam.view();

@@ -3,23 +3,13 @@
 
 use ash::vk;
 
-use super::forward::ShadowProjection;
 use super::forward::{shadowed_light, shadowed_lights, ForwardOptions, ForwardPass, FrameUniforms, ViewMode};
-use super::shadow::{light_view, point_view, LightView, PointView, ShadowPass, ShadowSettings};
+use super::shadow::{ShadowPass, ShadowProjection, ShadowSettings};
 use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
 use crate::scene::{GpuScene, Scene};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
-
-/// A shadow slot's projection.
-#[derive(Debug, Clone, PartialEq)]
-pub enum LightOrCube {
-    /// A directional or spot light's map.
-    Map(LightView),
-    /// A point light's cube (boxed: six matrices).
-    Cube(Box<PointView>),
-}
 
 /// How a [`LitRenderer`] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -96,36 +86,21 @@ impl LitRenderer {
 
     /// The shadow slots' projections this frame, in slot order (they follow the lights and the
     /// scene bounds).
-    pub fn shadow_projections(&self) -> Vec<(LightOrCube, ShadowSettings)> {
+    pub fn shadow_projections(&self) -> Vec<(ShadowProjection, ShadowSettings)> {
         let (Some(st), Some(_)) = (self.options.shadows, &self.shadow) else {
             return Vec::new();
         };
         let bounds = self.scene.bounds();
         shadowed_lights(&self.scene)
             .into_iter()
-            .filter_map(|li| {
-                let l = &self.scene.lights[li];
-                match (light_view(l, bounds, st.size), point_view(l, bounds, st.size)) {
-                    (Some(v), _) => Some((LightOrCube::Map(v), st)),
-                    (None, Some(c)) => Some((LightOrCube::Cube(Box::new(c)), st)),
-                    _ => None,
-                }
-            })
+            .filter_map(|li| ShadowProjection::of(&self.scene.lights[li], bounds, st.size).map(|p| (p, st)))
             .collect()
     }
 
     /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let projections = self.shadow_projections();
-        let slots: Vec<(ShadowProjection<'_>, ShadowSettings)> = projections
-            .iter()
-            .map(|(p, st)| match p {
-                LightOrCube::Map(v) => (ShadowProjection::Map(v), *st),
-                LightOrCube::Cube(c) => (ShadowProjection::Cube(c), *st),
-            })
-            .collect();
-        let u = FrameUniforms::new(&self.scene, aspect, &slots);
+        let u = FrameUniforms::new(&self.scene, aspect, &self.shadow_projections());
         let n = self.uniforms.len();
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }

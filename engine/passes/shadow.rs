@@ -298,6 +298,26 @@ pub fn point_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<Poin
     })
 }
 
+/// A shadow slot's projection: a 2D map's or a cube's.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShadowProjection {
+    /// A directional or spot light's map.
+    Map(LightView),
+    /// A point light's cube (boxed: six matrices).
+    Cube(Box<PointView>),
+}
+
+impl ShadowProjection {
+    /// The projection of `light` over `bounds`, or None when it has none.
+    pub fn of(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<Self> {
+        match (light_view(light, bounds, size), point_view(light, bounds, size)) {
+            (Some(v), _) => Some(Self::Map(v)),
+            (None, Some(c)) => Some(Self::Cube(Box::new(c))),
+            _ => None,
+        }
+    }
+}
+
 /// How a point light's six faces are rendered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum CubeMode {

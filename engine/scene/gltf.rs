@@ -540,7 +540,7 @@ impl<'a> Importer<'a> {
     }
 
     /// Checks that an accessor can be read without leaving its buffer view.
-    fn check_accessor(&self, what: &str, a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<()> {
+    fn check_accessor(&self, what: &str, a: &gltf::Accessor) -> Result<()> {
         if a.sparse().is_some() {
             return Err(self.err(format!(
                 "{what}: accessor {} is sparse, which is not supported",
@@ -569,7 +569,6 @@ impl<'a> Importer<'a> {
                 view.length()
             )));
         }
-        let _ = buffers;
         Ok(())
     }
 
@@ -593,10 +592,10 @@ impl<'a> Importer<'a> {
             return Ok(None);
         }
         for (_, a) in p.attributes() {
-            self.check_accessor(&what, &a, buffers)?;
+            self.check_accessor(&what, &a)?;
         }
         if let Some(a) = p.indices() {
-            self.check_accessor(&what, &a, buffers)?;
+            self.check_accessor(&what, &a)?;
         }
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
         let positions: Vec<[f32; 3]> = reader
