@@ -93,6 +93,29 @@ impl Readback {
         self.format
     }
 
+    /// The image as f32 RGBA (RGBA32F, RGBA16F and RGBA16_UNORM; 8-bit formats as unorm).
+    pub fn rgba_f32(&self) -> Result<Vec<f32>> {
+        let b = self.bytes()?;
+        Ok(match self.format {
+            vk::Format::R32G32B32A32_SFLOAT => b
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+            vk::Format::R16G16B16A16_SFLOAT => b
+                .chunks_exact(2)
+                .map(|c| half_to_f32(u16::from_le_bytes([c[0], c[1]])))
+                .collect(),
+            vk::Format::R16G16B16A16_UNORM => b
+                .chunks_exact(2)
+                .map(|c| u16::from_le_bytes([c[0], c[1]]) as f32 / 65535.0)
+                .collect(),
+            vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => {
+                b.iter().map(|&x| x as f32 / 255.0).collect()
+            }
+            f => return Err(Error::Unsupported(format!("float readback of {f:?}"))),
+        })
+    }
+
     /// Writes the image as an 8-bit RGBA PNG (8-bit formats only; BGRA is swizzled).
     pub fn save_png(&self, path: &Path) -> Result<()> {
         let rgba = self.rgba8()?;
@@ -125,4 +148,22 @@ pub fn save_png(path: &Path, width: u32, height: u32, rgba: Vec<u8>) -> Result<(
             path: path.display().to_string(),
             source,
         })
+}
+
+/// IEEE 754 binary16 to f32.
+pub fn half_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = ((h >> 10) & 0x1f) as i32;
+    let frac = (h & 0x3ff) as f32;
+    match exp {
+        0 => sign * frac * 2f32.powi(-24),
+        31 => {
+            if frac == 0.0 {
+                sign * f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
+    }
 }

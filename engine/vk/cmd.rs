@@ -384,6 +384,12 @@ impl<'a> Cmd<'a> {
         };
     }
 
+    /// Sets the dynamic blend constants.
+    pub fn set_blend_constants(&mut self, c: [f32; 4]) {
+        // SAFETY: recording; pipelines blending with constants declare them dynamic.
+        unsafe { self.d().cmd_set_blend_constants(self.raw, &c) };
+    }
+
     /// Sets the dynamic cull mode (core in Vulkan 1.3).
     pub fn set_cull_mode(&mut self, mode: vk::CullModeFlags) {
         // SAFETY: recording; pipelines that use it declare CULL_MODE dynamic.

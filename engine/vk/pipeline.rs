@@ -55,6 +55,8 @@ pub enum Blend {
     Alpha,
     /// `dst + src * constant` (weights via blend constants).
     AddConstant,
+    /// `dst * constant` (the source is ignored).
+    MultiplyConstant,
 }
 
 /// Description of a graphics pipeline.
@@ -364,6 +366,14 @@ impl super::Context {
                         .src_alpha_blend_factor(vk::BlendFactor::CONSTANT_ALPHA)
                         .dst_alpha_blend_factor(vk::BlendFactor::ONE)
                         .alpha_blend_op(vk::BlendOp::ADD),
+                    Blend::MultiplyConstant => b
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::ZERO)
+                        .dst_color_blend_factor(vk::BlendFactor::CONSTANT_COLOR)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+                        .dst_alpha_blend_factor(vk::BlendFactor::CONSTANT_ALPHA)
+                        .alpha_blend_op(vk::BlendOp::ADD),
                 }
             })
             .collect();
@@ -376,7 +386,7 @@ impl super::Context {
             dynamic.push(vk::DynamicState::CULL_MODE);
             dynamic.push(vk::DynamicState::FRONT_FACE);
         }
-        if d.blend.contains(&Blend::AddConstant) {
+        if d.blend.contains(&Blend::AddConstant) || d.blend.contains(&Blend::MultiplyConstant) {
             dynamic.push(vk::DynamicState::BLEND_CONSTANTS);
         }
         let dyn_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);

@@ -1,0 +1,253 @@
+//! The accumulation buffer (Haeberli and Akeley, SIGGRAPH 1990, "The Accumulation Buffer:
+//! Hardware Support for High-Quality Rendering"): a persistent high-precision image with the
+//! operations clear, add with weight, multiply, and return with scale.
+//!
+//! Blend-based: "add with weight" draws the source image over the buffer with the blend
+//! `dst + w · src` (the weight as blend constant), "multiply" blends `dst · k`; "return" draws
+//! `scale · accum` into a target. Blending keeps the buffer in COLOR_ATTACHMENT_OPTIMAL between
+//! adds and needs no storage-image support of the format (RGBA16_UNORM has none on some
+//! devices). The buffer is a persistent graph image: it restarts (is cleared) when it is new,
+//! resized, or was not written last frame (`Fresh::Yes`), so stale sums never blend in.
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::shaders;
+use crate::vk::{
+    Access, Binding, BindingKind, Blend, Context, Descriptor, GraphicsPipelineDesc, Pipeline, Sampler,
+    SamplerDesc,
+};
+
+/// Precision of the buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AccumFormat {
+    /// 32-bit float per channel (the default).
+    #[default]
+    Rgba32F,
+    /// 16-bit float per channel.
+    Rgba16F,
+    /// 16-bit unsigned normalised: the 1990 precision, for comparison.
+    Rgba16Unorm,
+}
+
+impl AccumFormat {
+    /// The Vulkan format.
+    pub fn vk(self) -> vk::Format {
+        match self {
+            AccumFormat::Rgba32F => vk::Format::R32G32B32A32_SFLOAT,
+            AccumFormat::Rgba16F => vk::Format::R16G16B16A16_SFLOAT,
+            AccumFormat::Rgba16Unorm => vk::Format::R16G16B16A16_UNORM,
+        }
+    }
+}
+
+/// One operation on the buffer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AccumOp {
+    /// accum = value.
+    Clear([f32; 4]),
+    /// accum += weight · source (weights may be negative on float formats).
+    Add {
+        /// The image added (sampled).
+        source: ImageHandle,
+        /// Its weight.
+        weight: f32,
+    },
+    /// accum *= factor.
+    Multiply(f32),
+}
+
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+struct Push {
+    params: [f32; 4],
+}
+
+/// Pipelines of the buffer's operations for one format and one return-target format.
+pub struct Accumulator {
+    add: Pipeline,
+    multiply: Pipeline,
+    ret: Pipeline,
+    sampler: Sampler,
+    format: AccumFormat,
+}
+
+impl Accumulator {
+    /// Pipelines for a buffer of `format` returning into images of `target`.
+    pub fn new(ctx: &Context, format: AccumFormat, target: vk::Format) -> Result<Self> {
+        let bindings = [Binding {
+            binding: 0,
+            kind: BindingKind::Texture,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        }];
+        let make = |name: &str, fs: &'static shaders::ShaderModule, color: vk::Format, blend: Blend| {
+            let mut d = GraphicsPipelineDesc::new(name, &shaders::FULLSCREEN_VERT, Some(fs));
+            let formats = [color];
+            d.color_formats = &formats;
+            let blends = [blend];
+            d.blend = &blends;
+            d.depth_test = false;
+            d.depth_write = false;
+            d.cull = vk::CullModeFlags::NONE;
+            d.push_constant_size = std::mem::size_of::<Push>() as u32;
+            // The multiply pass samples nothing (and every declared binding must be written).
+            d.bindings = if blend == Blend::MultiplyConstant {
+                &[]
+            } else {
+                &bindings
+            };
+            ctx.create_graphics_pipeline(&d)
+        };
+        Ok(Self {
+            add: make(
+                "accumulate add",
+                &shaders::ACCUMULATE_FRAG,
+                format.vk(),
+                Blend::AddConstant,
+            )?,
+            multiply: make(
+                "accumulate multiply",
+                &shaders::ACCUMULATE_FRAG_MULTIPLY,
+                format.vk(),
+                Blend::MultiplyConstant,
+            )?,
+            ret: make("accumulate return", &shaders::ACCUMULATE_FRAG, target, Blend::Off)?,
+            sampler: ctx.create_sampler(
+                "accumulate nearest",
+                &SamplerDesc {
+                    filter: vk::Filter::NEAREST,
+                    mipmap: vk::SamplerMipmapMode::NEAREST,
+                    address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                    ..Default::default()
+                },
+            )?,
+            format,
+        })
+    }
+
+    /// The buffer's format.
+    pub fn format(&self) -> AccumFormat {
+        self.format
+    }
+
+    /// Declares the persistent buffer `key` of `extent` and `ops` on it, in order; a fresh buffer
+    /// is cleared to zero first. Returns the buffer's final version and whether it was fresh.
+    pub fn apply<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        key: &str,
+        extent: vk::Extent2D,
+        ops: &[AccumOp],
+    ) -> (ImageHandle, Fresh) {
+        let desc = GraphImageDesc::d2(self.format.vk(), extent.width, extent.height);
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let (mut acc, fresh) = g.persistent_image(key, desc, usage);
+        if fresh == Fresh::Yes {
+            acc = self.clear(g, acc, [0.0; 4]);
+        }
+        for op in ops {
+            acc = match *op {
+                AccumOp::Clear(v) => self.clear(g, acc, v),
+                AccumOp::Add { source, weight } => self.blend(g, acc, Some(source), weight),
+                AccumOp::Multiply(k) => self.blend(g, acc, None, k),
+            };
+        }
+        (acc, fresh)
+    }
+
+    fn clear<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, acc: ImageHandle, value: [f32; 4]) -> ImageHandle {
+        let mut p = g.add_pass("accumulate clear", PassKind::Raster);
+        let out = p.color(acc, Load::Clear(value));
+        p.record(|_| Ok(()));
+        out
+    }
+
+    fn blend<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        acc: ImageHandle,
+        source: Option<ImageHandle>,
+        k: f32,
+    ) -> ImageHandle {
+        let name = if source.is_some() {
+            "accumulate add"
+        } else {
+            "accumulate multiply"
+        };
+        let mut p = g.add_pass(name, PassKind::Raster);
+        if let Some(s) = source {
+            p.read(s, Access::FragmentSampled);
+        }
+        let out = p.color(acc, Load::Load);
+        let pipeline = if source.is_some() {
+            &self.add
+        } else {
+            &self.multiply
+        };
+        let sampler = &self.sampler;
+        p.record(move |ctx| {
+            let view = match source {
+                Some(s) => Some(ctx.image(s)?.view()),
+                None => None,
+            };
+            let cmd = &mut *ctx.cmd;
+            cmd.bind_pipeline(pipeline);
+            if let Some(view) = view {
+                cmd.push_descriptors(
+                    pipeline,
+                    &[(
+                        0,
+                        Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                    )],
+                );
+            }
+            cmd.set_blend_constants([k; 4]);
+            cmd.push_constants(
+                pipeline,
+                bytemuck::bytes_of(&Push {
+                    params: [1.0, 0.0, 0.0, 0.0],
+                }),
+            );
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        out
+    }
+
+    /// Declares "return with scale": `target = scale · accum` (a new transient of `target_desc`).
+    pub fn return_scaled<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        acc: ImageHandle,
+        target: GraphImageDesc,
+        scale: f32,
+    ) -> ImageHandle {
+        let out = g.create_image("accumulate return", target);
+        let mut p = g.add_pass("accumulate return", PassKind::Raster);
+        p.read(acc, Access::FragmentSampled);
+        let out = p.color(out, Load::DontCare);
+        let (pipeline, sampler) = (&self.ret, &self.sampler);
+        p.record(move |ctx| {
+            let view = ctx.image(acc)?.view();
+            let cmd = &mut *ctx.cmd;
+            cmd.bind_pipeline(pipeline);
+            cmd.push_descriptors(
+                pipeline,
+                &[(
+                    0,
+                    Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                )],
+            );
+            cmd.push_constants(
+                pipeline,
+                bytemuck::bytes_of(&Push {
+                    params: [scale, 0.0, 0.0, 0.0],
+                }),
+            );
+            cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        out
+    }
+}
