@@ -14,10 +14,7 @@ use ash::vk;
 use crate::error::Result;
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::shaders;
-use crate::vk::{
-    Access, Binding, BindingKind, Blend, Context, Descriptor, GraphicsPipelineDesc, Pipeline, Sampler,
-    SamplerDesc,
-};
+use crate::vk::{Access, Blend, Context, Descriptor, Pipeline, Sampler};
 
 /// Precision of the buffer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -76,28 +73,9 @@ pub struct Accumulator {
 impl Accumulator {
     /// Pipelines for a buffer of `format` returning into images of `target`.
     pub fn new(ctx: &Context, format: AccumFormat, target: vk::Format) -> Result<Self> {
-        let bindings = [Binding {
-            binding: 0,
-            kind: BindingKind::Texture,
-            stages: vk::ShaderStageFlags::FRAGMENT,
-        }];
-        let make = |name: &str, fs: &'static shaders::ShaderModule, color: vk::Format, blend: Blend| {
-            let mut d = GraphicsPipelineDesc::new(name, &shaders::FULLSCREEN_VERT, Some(fs));
-            let formats = [color];
-            d.color_formats = &formats;
-            let blends = [blend];
-            d.blend = &blends;
-            d.depth_test = false;
-            d.depth_write = false;
-            d.cull = vk::CullModeFlags::NONE;
-            d.push_constant_size = std::mem::size_of::<Push>() as u32;
-            // The multiply pass samples nothing (and every declared binding must be written).
-            d.bindings = if blend == Blend::MultiplyConstant {
-                &[]
-            } else {
-                &bindings
-            };
-            ctx.create_graphics_pipeline(&d)
+        let push = std::mem::size_of::<Push>() as u32;
+        let make = |name: &str, fs, color, blend, textured| {
+            super::fullscreen_pipeline(ctx, name, fs, color, blend, push, textured)
         };
         Ok(Self {
             add: make(
@@ -105,23 +83,24 @@ impl Accumulator {
                 &shaders::ACCUMULATE_FRAG,
                 format.vk(),
                 Blend::AddConstant,
+                true,
             )?,
+            // The multiply pass samples nothing (and every declared binding must be written).
             multiply: make(
                 "accumulate multiply",
                 &shaders::ACCUMULATE_FRAG_MULTIPLY,
                 format.vk(),
                 Blend::MultiplyConstant,
+                false,
             )?,
-            ret: make("accumulate return", &shaders::ACCUMULATE_FRAG, target, Blend::Off)?,
-            sampler: ctx.create_sampler(
-                "accumulate nearest",
-                &SamplerDesc {
-                    filter: vk::Filter::NEAREST,
-                    mipmap: vk::SamplerMipmapMode::NEAREST,
-                    address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                    ..Default::default()
-                },
+            ret: make(
+                "accumulate return",
+                &shaders::ACCUMULATE_FRAG,
+                target,
+                Blend::Off,
+                true,
             )?,
+            sampler: super::nearest_sampler(ctx, "accumulate nearest")?,
             format,
         })
     }

@@ -7,3 +7,51 @@ pub mod lit;
 pub mod readback;
 pub mod shadow;
 pub mod tonemap;
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::shaders::ShaderModule;
+use crate::vk::{Binding, BindingKind, Blend, Context, GraphicsPipelineDesc, Pipeline, Sampler, SamplerDesc};
+
+/// A full-screen pass's pipeline: `fullscreen.vert`, fragment shader `fs` writing `format` with
+/// `blend`, `push` bytes of push constants, and (when `textured`) one texture at binding 0.
+pub(crate) fn fullscreen_pipeline(
+    ctx: &Context,
+    name: &str,
+    fs: &'static ShaderModule,
+    format: vk::Format,
+    blend: Blend,
+    push: u32,
+    textured: bool,
+) -> Result<Pipeline> {
+    let bindings = [Binding {
+        binding: 0,
+        kind: BindingKind::Texture,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    }];
+    let mut d = GraphicsPipelineDesc::new(name, &crate::shaders::FULLSCREEN_VERT, Some(fs));
+    let formats = [format];
+    d.color_formats = &formats;
+    let blends = [blend];
+    d.blend = &blends;
+    d.depth_test = false;
+    d.depth_write = false;
+    d.cull = vk::CullModeFlags::NONE;
+    d.push_constant_size = push;
+    d.bindings = if textured { &bindings } else { &[] };
+    ctx.create_graphics_pipeline(&d)
+}
+
+/// A nearest, clamp-to-edge sampler for texel-exact full-screen reads.
+pub(crate) fn nearest_sampler(ctx: &Context, name: &str) -> Result<Sampler> {
+    ctx.create_sampler(
+        name,
+        &SamplerDesc {
+            filter: vk::Filter::NEAREST,
+            mipmap: vk::SamplerMipmapMode::NEAREST,
+            address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            ..Default::default()
+        },
+    )
+}

@@ -6,9 +6,7 @@ use ash::vk;
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::shaders;
-use crate::vk::{
-    Access, Binding, BindingKind, Context, Descriptor, GraphicsPipelineDesc, Pipeline, Sampler, SamplerDesc,
-};
+use crate::vk::{Access, Blend, Context, Descriptor, Pipeline, Sampler};
 
 /// Format of the display target.
 pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -22,36 +20,14 @@ pub struct TonemapPass {
 }
 
 impl TonemapPass {
-    /// Creates the pipeline and its sampler.
+    /// Creates the pipelines and their sampler.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let bindings = [Binding {
-            binding: 0,
-            kind: BindingKind::Texture,
-            stages: vk::ShaderStageFlags::FRAGMENT,
-        }];
-        let make = |name: &str, fs: &'static crate::shaders::ShaderModule| {
-            let mut d = GraphicsPipelineDesc::new(name, &shaders::FULLSCREEN_VERT, Some(fs));
-            d.color_formats = &[DISPLAY_FORMAT];
-            d.depth_test = false;
-            d.depth_write = false;
-            d.cull = vk::CullModeFlags::NONE;
-            d.push_constant_size = 16;
-            d.bindings = &bindings;
-            ctx.create_graphics_pipeline(&d)
-        };
-        let sampler = ctx.create_sampler(
-            "tonemap nearest",
-            &SamplerDesc {
-                filter: vk::Filter::NEAREST,
-                mipmap: vk::SamplerMipmapMode::NEAREST,
-                address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                ..Default::default()
-            },
-        )?;
+        let make =
+            |name: &str, fs| super::fullscreen_pipeline(ctx, name, fs, DISPLAY_FORMAT, Blend::Off, 16, true);
         Ok(Self {
             pipeline: make("tonemap", &shaders::TONEMAP_FRAG)?,
             raw: make("tonemap raw", &shaders::TONEMAP_FRAG_RAW)?,
-            sampler,
+            sampler: super::nearest_sampler(ctx, "tonemap nearest")?,
         })
     }
 
@@ -103,32 +79,12 @@ pub struct DepthView {
 impl DepthView {
     /// Creates the pipelines.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let bindings = [Binding {
-            binding: 0,
-            kind: BindingKind::Texture,
-            stages: vk::ShaderStageFlags::FRAGMENT,
-        }];
-        let make = |name: &str, fs: &'static crate::shaders::ShaderModule| {
-            let mut d = GraphicsPipelineDesc::new(name, &shaders::FULLSCREEN_VERT, Some(fs));
-            d.color_formats = &[DISPLAY_FORMAT];
-            d.depth_test = false;
-            d.depth_write = false;
-            d.cull = vk::CullModeFlags::NONE;
-            d.bindings = &bindings;
-            ctx.create_graphics_pipeline(&d)
-        };
+        let make =
+            |name: &str, fs| super::fullscreen_pipeline(ctx, name, fs, DISPLAY_FORMAT, Blend::Off, 0, true);
         Ok(Self {
             flat: make("depth view", &shaders::DEPTH_VIEW_FRAG)?,
             cube: make("depth view cube", &shaders::DEPTH_VIEW_FRAG_CUBE)?,
-            sampler: ctx.create_sampler(
-                "depth view",
-                &SamplerDesc {
-                    filter: vk::Filter::NEAREST,
-                    mipmap: vk::SamplerMipmapMode::NEAREST,
-                    address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                    ..Default::default()
-                },
-            )?,
+            sampler: super::nearest_sampler(ctx, "depth view")?,
         })
     }
 
