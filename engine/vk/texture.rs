@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 
 fn level_barrier<'a>(
     image: vk::Image,
+    aspect: vk::ImageAspectFlags,
     levels: (u32, u32),
     src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
     dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
@@ -25,11 +26,11 @@ fn level_barrier<'a>(
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
         .subresource_range(vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
+            aspect_mask: aspect,
             base_mip_level: levels.0,
             level_count: levels.1,
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count: vk::REMAINING_ARRAY_LAYERS,
         })
 }
 
@@ -53,28 +54,7 @@ impl Context {
             cube,
         })?;
         let raw = image.raw();
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::DEPTH,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: vk::REMAINING_ARRAY_LAYERS,
-        };
-        let barrier =
-            |src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
-             dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout)| {
-                vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(src.0)
-                    .src_access_mask(src.1)
-                    .old_layout(src.2)
-                    .dst_stage_mask(dst.0)
-                    .dst_access_mask(dst.1)
-                    .new_layout(dst.2)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .image(raw)
-                    .subresource_range(range)
-            };
+        let barrier = |src, dst| level_barrier(raw, vk::ImageAspectFlags::DEPTH, (0, 1), src, dst);
         type S = vk::PipelineStageFlags2;
         type A = vk::AccessFlags2;
         type L = vk::ImageLayout;
@@ -171,6 +151,7 @@ impl Context {
                 &[],
                 &[level_barrier(
                     raw,
+                    vk::ImageAspectFlags::COLOR,
                     (0, levels),
                     (S::NONE, A::NONE, L::UNDEFINED),
                     (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
@@ -184,6 +165,7 @@ impl Context {
                     &[],
                     &[level_barrier(
                         raw,
+                        vk::ImageAspectFlags::COLOR,
                         (level - 1, 1),
                         (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
                         (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
@@ -197,6 +179,7 @@ impl Context {
             if levels > 1 {
                 finals.push(level_barrier(
                     raw,
+                    vk::ImageAspectFlags::COLOR,
                     (0, levels - 1),
                     (S::ALL_TRANSFER, A::NONE, L::TRANSFER_SRC_OPTIMAL),
                     (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
@@ -204,6 +187,7 @@ impl Context {
             }
             finals.push(level_barrier(
                 raw,
+                vk::ImageAspectFlags::COLOR,
                 (levels - 1, 1),
                 (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
                 (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
