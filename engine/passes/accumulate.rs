@@ -14,7 +14,7 @@ use ash::vk;
 use crate::error::Result;
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::shaders;
-use crate::vk::{Access, Blend, Context, Descriptor, Pipeline, Sampler};
+use crate::vk::{Access, Blend, Context, Pipeline, Sampler};
 
 /// Precision of the buffer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -170,25 +170,9 @@ impl Accumulator {
                 Some(s) => Some(ctx.image(s)?.view()),
                 None => None,
             };
-            let cmd = &mut *ctx.cmd;
-            cmd.bind_pipeline(pipeline);
-            if let Some(view) = view {
-                cmd.push_descriptors(
-                    pipeline,
-                    &[(
-                        0,
-                        Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                    )],
-                );
-            }
-            cmd.set_blend_constants([k; 4]);
-            cmd.push_constants(
-                pipeline,
-                bytemuck::bytes_of(&Push {
-                    params: [1.0, 0.0, 0.0, 0.0],
-                }),
-            );
-            cmd.draw(3, 1, 0, 0);
+            // The weight (or factor) is the blend constant; the shader passes the source through.
+            ctx.cmd.set_blend_constants([k; 4]);
+            super::draw_fullscreen(ctx.cmd, pipeline, view, sampler, Some([1.0, 0.0, 0.0, 0.0]));
             Ok(())
         });
         out
@@ -209,22 +193,13 @@ impl Accumulator {
         let (pipeline, sampler) = (&self.ret, &self.sampler);
         p.record(move |ctx| {
             let view = ctx.image(acc)?.view();
-            let cmd = &mut *ctx.cmd;
-            cmd.bind_pipeline(pipeline);
-            cmd.push_descriptors(
+            super::draw_fullscreen(
+                ctx.cmd,
                 pipeline,
-                &[(
-                    0,
-                    Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                )],
+                Some(view),
+                sampler,
+                Some([scale, 0.0, 0.0, 0.0]),
             );
-            cmd.push_constants(
-                pipeline,
-                bytemuck::bytes_of(&Push {
-                    params: [scale, 0.0, 0.0, 0.0],
-                }),
-            );
-            cmd.draw(3, 1, 0, 0);
             Ok(())
         });
         out

@@ -12,7 +12,10 @@ use ash::vk;
 
 use crate::error::Result;
 use crate::shaders::ShaderModule;
-use crate::vk::{Binding, BindingKind, Blend, Context, GraphicsPipelineDesc, Pipeline, Sampler, SamplerDesc};
+use crate::vk::{
+    Binding, BindingKind, Blend, Cmd, Context, Descriptor, GraphicsPipelineDesc, Pipeline, Sampler,
+    SamplerDesc,
+};
 
 /// A full-screen pass's pipeline: `fullscreen.vert`, fragment shader `fs` writing `format` with
 /// `blend`, `push` bytes of push constants, and (when `textured`) one texture at binding 0.
@@ -54,4 +57,29 @@ pub(crate) fn nearest_sampler(ctx: &Context, name: &str) -> Result<Sampler> {
             ..Default::default()
         },
     )
+}
+
+/// Records a full-screen triangle with `pipeline`: binding 0 samples `view` (when given), and
+/// `params` are the four push-constant floats (when the pipeline has them).
+pub(crate) fn draw_fullscreen(
+    cmd: &mut Cmd<'_>,
+    pipeline: &Pipeline,
+    view: Option<vk::ImageView>,
+    sampler: &Sampler,
+    params: Option<[f32; 4]>,
+) {
+    cmd.bind_pipeline(pipeline);
+    if let Some(view) = view {
+        cmd.push_descriptors(
+            pipeline,
+            &[(
+                0,
+                Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            )],
+        );
+    }
+    if let Some(p) = params {
+        cmd.push_constants(pipeline, bytemuck::cast_slice(&p));
+    }
+    cmd.draw(3, 1, 0, 0);
 }

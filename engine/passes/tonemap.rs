@@ -6,7 +6,7 @@ use ash::vk;
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::shaders;
-use crate::vk::{Access, Blend, Context, Descriptor, Pipeline, Sampler};
+use crate::vk::{Access, Blend, Context, Pipeline, Sampler};
 
 /// Format of the display target.
 pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -50,18 +50,13 @@ impl TonemapPass {
         let sampler = &self.sampler;
         p.record(move |ctx| {
             let view = ctx.image(hdr)?.view();
-            let cmd = &mut *ctx.cmd;
-            cmd.bind_pipeline(pipeline);
-            cmd.push_descriptors(
+            super::draw_fullscreen(
+                ctx.cmd,
                 pipeline,
-                &[(
-                    0,
-                    Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                )],
+                Some(view),
+                sampler,
+                Some([exposure, 0.0, 0.0, 0.0]),
             );
-            let params = [exposure, 0.0, 0.0, 0.0];
-            cmd.push_constants(pipeline, bytemuck::cast_slice(&params));
-            cmd.draw(3, 1, 0, 0);
             Ok(())
         });
         out
@@ -108,16 +103,7 @@ impl DepthView {
         p.record(move |ctx| {
             let img = ctx.image(map)?;
             let view = if cube { img.attachment_view() } else { img.view() };
-            let cmd = &mut *ctx.cmd;
-            cmd.bind_pipeline(pipeline);
-            cmd.push_descriptors(
-                pipeline,
-                &[(
-                    0,
-                    Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                )],
-            );
-            cmd.draw(3, 1, 0, 0);
+            super::draw_fullscreen(ctx.cmd, pipeline, Some(view), sampler, None);
             Ok(())
         });
         out

@@ -447,48 +447,37 @@ impl<'a> Importer<'a> {
     fn material(&mut self, m: &gltf::Material, samplers: &[usize]) -> Result<Material> {
         let what = format!("material {}", m.index().unwrap_or(0));
         let pbr = m.pbr_metallic_roughness();
-        let base_color_texture = match pbr.base_color_texture() {
-            Some(info) => Some(self.texture_ref(
-                &what,
-                info.texture(),
-                info.tex_coord(),
-                info_transform(&info),
-                samplers,
-            )?),
-            None => None,
-        };
+        let tex = |t: gltf::Texture, set: u32, xf| self.texture_ref(&what, t, set, xf, samplers);
+        let base_color_texture = pbr
+            .base_color_texture()
+            .map(|i| tex(i.texture(), i.tex_coord(), info_transform(&i)))
+            .transpose()?;
         let normal = m.normal_texture();
-        let normal_texture = match &normal {
-            Some(n) => Some(self.texture_ref(
-                &what,
-                n.texture(),
-                n.tex_coord(),
-                uv_transform(n.extension_value("KHR_texture_transform")),
-                samplers,
-            )?),
-            None => None,
-        };
+        let normal_texture = normal
+            .as_ref()
+            .map(|n| {
+                tex(
+                    n.texture(),
+                    n.tex_coord(),
+                    uv_transform(n.extension_value("KHR_texture_transform")),
+                )
+            })
+            .transpose()?;
         let occ = m.occlusion_texture();
-        let occlusion_texture = match &occ {
-            Some(o) => Some(self.texture_ref(
-                &what,
-                o.texture(),
-                o.tex_coord(),
-                uv_transform(o.extension_value("KHR_texture_transform")),
-                samplers,
-            )?),
-            None => None,
-        };
-        let emissive_texture = match m.emissive_texture() {
-            Some(info) => Some(self.texture_ref(
-                &what,
-                info.texture(),
-                info.tex_coord(),
-                info_transform(&info),
-                samplers,
-            )?),
-            None => None,
-        };
+        let occlusion_texture = occ
+            .as_ref()
+            .map(|o| {
+                tex(
+                    o.texture(),
+                    o.tex_coord(),
+                    uv_transform(o.extension_value("KHR_texture_transform")),
+                )
+            })
+            .transpose()?;
+        let emissive_texture = m
+            .emissive_texture()
+            .map(|i| tex(i.texture(), i.tex_coord(), info_transform(&i)))
+            .transpose()?;
         let mut mat = Material {
             name: m.name().map(str::to_string).unwrap_or(what.clone()),
             base_color: Vec4::from(pbr.base_color_factor()),
