@@ -7,10 +7,13 @@
 //!   plans synchronization2 barriers, and `execute()`.
 //! - [`passes`]: one module per technique.
 //! - [`scene`]: meshes, materials, camera, lights, procedural scenes, GPU upload.
+//! - [`effects`]: the accumulation-buffer effects (anti-aliasing, motion blur, depth of field,
+//!   soft shadows) and their shared sample.
 //! - [`sample`]: the runner every sample binary shares (command line, headless frames, PNG out).
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+pub mod effects;
 pub mod error;
 pub mod graph;
 pub mod passes;

@@ -26,9 +26,10 @@ pub struct SampleArgs {
     /// Output size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub size: vk::Extent2D,
-    /// Frames to render; the last one is written to --out.
-    #[arg(long, default_value_t = 3)]
-    pub frames: u32,
+    /// Frames to render (default 3); the last one is written to --out. The accumulation
+    /// samples render this many accumulated images (default 1) of --samples sub-frames each.
+    #[arg(long)]
+    pub frames: Option<u32>,
     /// Frames in flight.
     #[arg(long, default_value_t = 2)]
     pub frames_in_flight: usize,
@@ -57,8 +58,9 @@ pub struct SampleArgs {
     /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
     pub tangents: crate::scene::tangent::TangentMethod,
-    /// What to write: lit (default), shadow (raw visibility of the first shadow-casting light,
-    /// linear grayscale, background black), shadowmap (its depth map), normal, depth.
+    /// What to write: lit (default), unlit (base colours without lighting, background black),
+    /// shadow (raw visibility of the first shadow-casting light, linear grayscale, background
+    /// black), shadowmap (its depth map), normal, depth.
     #[arg(long, default_value = "lit", value_parser = parse_view)]
     pub view: crate::passes::forward::ViewMode,
     /// The light of the embedded shadow scenes: directional (default), spot or point.
@@ -88,6 +90,77 @@ pub struct SampleArgs {
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
     pub filter: crate::passes::shadow::Filter,
+    /// Show a progress bar with ETA on stderr (on by default when stderr is a terminal).
+    #[arg(long)]
+    pub progress: bool,
+    /// The accumulation samples' options.
+    #[command(flatten)]
+    pub accum: AccumArgs,
+}
+
+/// The command line shared by the accumulation samples (accumulation_aa, motion_blur,
+/// depth_of_field, soft_shadows); every effect works in each of them.
+#[derive(Debug, Clone, clap::Args)]
+pub struct AccumArgs {
+    /// Sub-frames per accumulated image (each sample has its own default).
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// Sample pattern of the jitter, lens, shutter and area-light positions: halton (default),
+    /// grid, jitter (the classic tables: 1, 2, 3, 4, 8, 15, 24 or 66 samples) or random.
+    #[arg(long, default_value = "halton")]
+    pub pattern: crate::effects::Pattern,
+    /// Seed of the random pattern and the per-dimension shuffles.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Anti-aliasing jitter (a one-pixel box filter): on (default) or off (pixel centres).
+    #[arg(long, value_enum, default_value = "on")]
+    pub aa: Toggle,
+    /// Thin-lens radius in world units (a disk around the eye in the camera's right/up plane).
+    #[arg(long)]
+    pub aperture: Option<f32>,
+    /// Distance of the plane of focus along the view direction (default: the camera's target).
+    #[arg(long)]
+    pub focus: Option<f32>,
+    /// Shutter interval in seconds; 0 turns motion blur off. --motion and --camera-motion are
+    /// the displacements over the whole interval, the embedded scenes' motions are velocities.
+    #[arg(long)]
+    pub shutter: Option<f32>,
+    /// Translation "dx,dy,dz" of the scene's first mesh node over the shutter.
+    #[arg(long, value_parser = parse_vec3)]
+    pub motion: Option<glam::Vec3>,
+    /// Translation "dx,dy,dz" of the camera (eye and target) over the shutter.
+    #[arg(long, value_parser = parse_vec3)]
+    pub camera_motion: Option<glam::Vec3>,
+    /// Area light "x,y,z x,y,z x,y,z x,y,z": a parallelogram by its corners in order. It replaces
+    /// the scene's first light and is sampled uniformly over its area, one shadow-casting point
+    /// light per sub-frame (a spot, with the replaced spot's direction and cone, if that was a
+    /// spot).
+    #[arg(long, value_parser = parse_area_light)]
+    pub area_light: Option<crate::effects::AreaLight>,
+    /// Accumulation buffer precision: rgba32f (default), rgba16f or rgba16unorm.
+    #[arg(long, default_value = "rgba32f", value_parser = parse_accum_format)]
+    pub accum_format: crate::passes::accumulate::AccumFormat,
+    /// Also write the accumulated linear image as float32 RGBA .npy (height × width × 4).
+    #[arg(long)]
+    pub float_out: Option<PathBuf>,
+}
+
+fn parse_vec3(s: &str) -> std::result::Result<glam::Vec3, String> {
+    crate::effects::parse_vec3(s).map_err(|e| e.to_string())
+}
+
+fn parse_area_light(s: &str) -> std::result::Result<crate::effects::AreaLight, String> {
+    crate::effects::AreaLight::parse(s).map_err(|e| e.to_string())
+}
+
+fn parse_accum_format(s: &str) -> std::result::Result<crate::passes::accumulate::AccumFormat, String> {
+    use crate::passes::accumulate::AccumFormat;
+    match s.to_ascii_lowercase().as_str() {
+        "rgba32f" | "f32" => Ok(AccumFormat::Rgba32F),
+        "rgba16f" | "f16" => Ok(AccumFormat::Rgba16F),
+        "rgba16unorm" | "rgba16" | "unorm16" => Ok(AccumFormat::Rgba16Unorm),
+        _ => Err(format!("`{s}`: expected rgba32f, rgba16f or rgba16unorm")),
+    }
 }
 
 /// `--cube`: how point-light cube faces are rendered.
@@ -125,7 +198,12 @@ fn parse_view(s: &str) -> std::result::Result<crate::passes::forward::ViewMode, 
         "normal" => ViewMode::Normal,
         "depth" => ViewMode::Depth,
         "shadowmap" => ViewMode::ShadowMap,
-        _ => return Err(format!("`{s}`: expected lit, shadow, shadowmap, normal or depth")),
+        "unlit" => ViewMode::Unlit,
+        _ => {
+            return Err(format!(
+                "`{s}`: expected lit, unlit, shadow, shadowmap, normal or depth"
+            ))
+        }
     })
 }
 
@@ -323,8 +401,19 @@ pub trait Sample: Sized {
     /// Host-side updates for the frame (uniforms of `info.slot`); the slot's previous frame is done.
     fn update(&mut self, info: &FrameInfo) -> Result<()>;
 
-    /// Declares the frame's passes; returns the display image (`DISPLAY_FORMAT`, `info.extent`).
-    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle>;
+    /// Declares the frame's passes; returns the display image (`DISPLAY_FORMAT`, `info.extent`),
+    /// or None when the frame shows nothing (an accumulation's inner sub-frames).
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>>;
+
+    /// Frames to render (`--frames`, default 3).
+    fn frame_count(&self, args: &SampleArgs) -> u32 {
+        args.frames.unwrap_or(3)
+    }
+
+    /// Called once after the last frame has completed (extra outputs).
+    fn finish(&mut self, _args: &SampleArgs) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// What a run produced.
@@ -350,7 +439,7 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
             "windowed output is not built into this version; use --headless".into(),
         ));
     }
-    if args.frames == 0 {
+    if args.frames == Some(0) {
         return Err(Error::Invalid("--frames must be at least 1".into()));
     }
     let ctx = Context::new(&ContextDesc {
@@ -385,9 +474,11 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
             .unwrap_or_else(|| PathBuf::from(format!("out/{}.png", S::NAME))),
         ..Default::default()
     };
-    let mut last_slot = 0;
+    let mut last_slot = None;
     let mut last_start: Option<Instant> = None;
-    for n in 0..args.frames {
+    let total = sample.frame_count(args);
+    let mut progress = Progress::new(total, args.progress);
+    for n in 0..total {
         let start = Instant::now();
         if let Some(prev) = last_start {
             report
@@ -406,7 +497,10 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
             sample.update(&info)?;
             let mut g = RenderGraph::new(&mut state);
             let display = sample.frame(&mut g, &info)?;
-            readbacks[frame.slot].add(&mut g, display);
+            if let Some(display) = display {
+                readbacks[frame.slot].add(&mut g, display);
+                last_slot = Some(frame.slot);
+            }
             let compiled = g.compile()?;
             if first {
                 report.plan = compiled.plan().to_text();
@@ -417,22 +511,77 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
                     std::fs::write(path, compiled.plan().to_dot()).map_err(|e| Error::io(path, e))?;
                 }
             }
-            last_slot = frame.slot;
             compiled.execute(frame, &mut resources)
         })?;
         if !timings.is_empty() {
             report.gpu.push(timings);
         }
+        progress.tick(n + 1);
     }
     let last = ring.finish()?;
+    progress.done();
     if !last.is_empty() {
         report.gpu.push(last);
     }
+    let last_slot = last_slot.ok_or_else(|| Error::Invalid("no frame produced an image".into()))?;
     readbacks[last_slot].save_png(&report.output)?;
+    sample.finish(args)?;
     if args.timings {
         print_timings(&report);
     }
     Ok(report)
+}
+
+/// A progress bar with ETA on stderr, for runs of many frames.
+struct Progress {
+    total: u32,
+    start: Instant,
+    last: Option<Instant>,
+    on: bool,
+}
+
+impl Progress {
+    fn new(total: u32, forced: bool) -> Self {
+        use std::io::IsTerminal as _;
+        Self {
+            total,
+            start: Instant::now(),
+            last: None,
+            on: total >= 16 && (forced || std::io::stderr().is_terminal()),
+        }
+    }
+
+    fn tick(&mut self, done: u32) {
+        if !self.on {
+            return;
+        }
+        let now = Instant::now();
+        if self
+            .last
+            .is_some_and(|t| now.duration_since(t).as_secs_f64() < 0.2)
+            && done < self.total
+        {
+            return;
+        }
+        self.last = Some(now);
+        let elapsed = now.duration_since(self.start).as_secs_f64();
+        let eta = elapsed / done.max(1) as f64 * (self.total - done) as f64;
+        let width = 30;
+        let filled = (done as usize * width) / self.total.max(1) as usize;
+        let _ = write!(
+            std::io::stderr(),
+            "\r[{}{}] {done}/{} frames, {elapsed:.1} s, ETA {eta:.1} s ",
+            "#".repeat(filled),
+            " ".repeat(width - filled),
+            self.total
+        );
+    }
+
+    fn done(&self) {
+        if self.on {
+            let _ = writeln!(std::io::stderr());
+        }
+    }
 }
 
 /// Writes to stdout, ignoring a closed pipe (`sample | head` must not panic).

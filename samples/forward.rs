@@ -39,8 +39,8 @@ impl Sample for Forward {
         self.lit.update(info.slot, info.extent)
     }
 
-    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
-        self.lit.frame(g, info.slot, info.extent)
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
+        self.lit.frame(g, info.slot, info.extent).map(Some)
     }
 }
 

@@ -33,8 +33,8 @@ impl Sample for PointShadows {
         self.lit.update(info.slot, info.extent)
     }
 
-    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
-        self.lit.frame(g, info.slot, info.extent)
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
+        self.lit.frame(g, info.slot, info.extent).map(Some)
     }
 }
 

@@ -68,9 +68,9 @@ impl Sample for ShadowMapping {
         Ok(())
     }
 
-    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<ImageHandle> {
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         if self.lit.len() == 1 {
-            return self.lit[0].frame(g, info.slot, info.extent);
+            return self.lit[0].frame(g, info.slot, info.extent).map(Some);
         }
         // Three panels rendered at a third of the width each, copied side by side.
         let panel = panel_extent(info.extent, self.lit.len());
@@ -96,7 +96,7 @@ impl Sample for ShadowMapping {
             }
             Ok(())
         });
-        Ok(out)
+        Ok(Some(out))
     }
 }
 

@@ -36,7 +36,7 @@ layout(constant_id = 0) const int NUM_DIRECTIONAL = 1;
 layout(constant_id = 1) const int NUM_POINT = 0;
 layout(constant_id = 2) const int NUM_SPOT = 0;
 // Shadow filter, kernel (PCF size or Poisson taps), bias mode (include/shadow.glsl) and debug
-// view (0 lit, 1 shadow visibility, 2 normals, 3 depth); then, per shadow slot k, the index in the
+// view (0 lit, 1 shadow visibility, 2 normals, 3 depth, 4 unlit); then, per shadow slot k, the index in the
 // kind-sorted light array of the light it shadows (-1: none) and whether that is a point light.
 layout(constant_id = 3) const int FILTER = 1;
 layout(constant_id = 4) const int KERNEL = 3;
@@ -234,6 +234,11 @@ void main() {
     int alpha_mode = int(M.params.w);
     if (alpha_mode == 1 && base.a < M.params.z) {
         discard;
+    }
+    if (VIEW == 4) {
+        // Unlit: the base colour alone (blended materials keep their alpha).
+        out_color = vec4(base.rgb, alpha_mode == 2 ? base.a : 1.0);
+        return;
     }
 
     vec3 n = normalize(v_normal);

@@ -207,7 +207,18 @@ impl FrameUniforms {
         shadows: &[(ShadowProjection, super::shadow::ShadowSettings)],
     ) -> Self {
         let cam = &scene.camera;
-        let view_proj = cam.projection(aspect) * cam.view();
+        Self::with_camera(scene, cam.projection(aspect) * cam.view(), cam.eye, shadows)
+    }
+
+    /// [`FrameUniforms::new`] seen through `view_proj` from `eye` instead of the scene's camera
+    /// (a jittered or lens-shifted sub-frame).
+    pub fn with_camera(
+        scene: &Scene,
+        view_proj: glam::Mat4,
+        eye: Vec3,
+        shadows: &[(ShadowProjection, super::shadow::ShadowSettings)],
+    ) -> Self {
+        let cam = &scene.camera;
         // The first MAX_LIGHTS lights in scene order, sorted by kind for the shader's loops.
         let used = &scene.lights[..scene.lights.len().min(MAX_LIGHTS)];
         let mut sorted: Vec<&Light> = used.iter().collect();
@@ -219,7 +230,7 @@ impl FrameUniforms {
         let c = light_counts(used);
         Self {
             view_proj: view_proj.to_cols_array_2d(),
-            camera_pos: cam.eye.extend(1.0).to_array(),
+            camera_pos: eye.extend(1.0).to_array(),
             ambient: scene.ambient.extend(1.0).to_array(),
             counts: [c[0], c[1], c[2], used.len() as u32],
             view_params: [cam.far, 0.0, 0.0, 0.0],
@@ -259,6 +270,9 @@ pub enum ViewMode {
     Depth,
     /// The first shadow-casting light's shadow map (stored depth, linear grayscale).
     ShadowMap,
+    /// Base colour (factor × texture × vertex colour), no lighting, background black: what is
+    /// left is purely the geometry of an effect, the view a ground truth can match exactly.
+    Unlit,
 }
 
 /// How the forward pipelines are specialised.
@@ -457,6 +471,7 @@ impl ForwardPass {
             ViewMode::Normal => 2,
             ViewMode::Depth => 3,
             ViewMode::ShadowMap => 0,
+            ViewMode::Unlit => 4,
         };
         let [nd, np, ns] = options.light_counts;
         let constants = [

@@ -8,8 +8,17 @@ use super::shadow::{ShadowPass, ShadowProjection, ShadowSettings};
 use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
-use crate::scene::{GpuScene, Scene};
+use crate::scene::{CameraShift, GpuScene, Scene};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
+
+/// What [`LitRenderer::shaded`] produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shaded {
+    /// The linear image of the forward pass ([`super::forward::HDR_FORMAT`]).
+    Hdr(ImageHandle),
+    /// A finished display image (the shadow-map debug view).
+    Display(ImageHandle),
+}
 
 /// How a [`LitRenderer`] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -99,8 +108,16 @@ impl LitRenderer {
 
     /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
-        let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let u = FrameUniforms::new(&self.scene, aspect, &self.shadow_projections());
+        self.update_shifted(slot, extent, &CameraShift::default())
+    }
+
+    /// [`LitRenderer::update`] through a jittered or lens-shifted camera.
+    pub fn update_shifted(&mut self, slot: usize, extent: vk::Extent2D, shift: &CameraShift) -> Result<()> {
+        let (view_proj, eye) = self
+            .scene
+            .camera
+            .shifted_view_proj((extent.width, extent.height), shift);
+        let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &self.shadow_projections());
         let n = self.uniforms.len();
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }
@@ -113,6 +130,38 @@ impl LitRenderer {
         slot: usize,
         extent: vk::Extent2D,
     ) -> Result<ImageHandle> {
+        match self.shaded(g, slot, extent)? {
+            Shaded::Display(d) => Ok(d),
+            Shaded::Hdr(hdr) => Ok(self.display(g, hdr, extent)),
+        }
+    }
+
+    /// The display transform of a linear image (`hdr`) for this renderer's view: exposure and
+    /// clamp for the lit view, the stored value itself for the debug views.
+    pub fn display<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        hdr: ImageHandle,
+        extent: vk::Extent2D,
+    ) -> ImageHandle {
+        let raw = self.options.view != ViewMode::Lit;
+        self.tonemap
+            .add(g, hdr, extent, if raw { -1.0 } else { self.exposure })
+    }
+
+    /// The options the renderer was built with.
+    pub fn options(&self) -> LitOptions {
+        self.options
+    }
+
+    /// Declares the shadow passes and forward shading; returns the linear (HDR) image, or the
+    /// finished display image for `--view shadowmap`.
+    pub fn shaded<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+    ) -> Result<Shaded> {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
         // Maps in slot order: the slots' lights, each found among the passes' maps.
         let slots: Vec<(ImageHandle, bool)> = match (&self.shadow, self.options.shadows) {
@@ -132,14 +181,17 @@ impl LitRenderer {
                     "--view shadowmap needs shadows and a shadow-casting light".into(),
                 )
             })?;
-            return Ok(dv.add(g, map, cube, extent));
+            return Ok(Shaded::Display(dv.add(g, map, cube, extent)));
         }
         let maps: Vec<ImageHandle> = slots.iter().map(|(m, _)| *m).collect();
-        let hdr = self.forward.add(g, &self.scene, &self.gpu, ubo, extent, &maps);
-        let raw = self.options.view != ViewMode::Lit;
-        Ok(self
-            .tonemap
-            .add(g, hdr, extent, if raw { -1.0 } else { self.exposure }))
+        Ok(Shaded::Hdr(self.forward.add(
+            g,
+            &self.scene,
+            &self.gpu,
+            ubo,
+            extent,
+            &maps,
+        )))
     }
 }
 

@@ -369,6 +369,9 @@ impl<'a> Importer<'a> {
                 for &(m, material) in &prims[mesh.index()] {
                     let name = node.name().or(mesh.name()).unwrap_or("node").to_string();
                     scene.add_object(&name, m, material, world);
+                    if let Some(o) = scene.objects.last_mut() {
+                        o.node = Some(node.index());
+                    }
                 }
             }
             if let (None, Some(c)) = (&camera, node.camera()) {

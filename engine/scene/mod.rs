@@ -12,7 +12,7 @@ mod gpu;
 pub mod procedural;
 pub mod tangent;
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
 pub use gpu::{DrawRange, GpuScene, MaterialGpu, MAX_LIGHTS};
 
@@ -268,6 +268,8 @@ pub struct Object {
     pub material: usize,
     /// Object-to-world transform.
     pub transform: Mat4,
+    /// The glTF node it came from (the primitives of one mesh node share it).
+    pub node: Option<usize>,
 }
 
 /// A perspective camera.
@@ -298,6 +300,39 @@ impl Camera {
         glam::camera::rh::proj::vulkan::perspective(self.fov_y, aspect, self.near, self.far)
     }
 
+    /// View-projection of a perturbed sub-frame at `extent` (width, height), and the eye it
+    /// sees from (for shading).
+    ///
+    /// `shift.pixel` moves the image by a sub-pixel offset (pixels, +x right, +y down: the
+    /// accumulation buffer's anti-aliasing jitter). `shift.lens` moves the eye by (right, up)
+    /// world units in the camera's right/up plane while the window stays fixed on the plane of
+    /// focus at distance `shift.focus` along the view direction (the classic off-axis frustum
+    /// shift of a thin lens): a point on that plane lands on the same pixel for every lens
+    /// offset, a point at distance d moves by `lens · P00 · (1/focus − 1/d)` in NDC.
+    pub fn shifted_view_proj(&self, extent: (u32, u32), shift: &CameraShift) -> (Mat4, Vec3) {
+        let view = self.view();
+        let aspect = extent.0 as f32 / extent.1.max(1) as f32;
+        let proj = self.projection(aspect);
+        let inv = view.inverse();
+        let right = inv.x_axis.truncate();
+        let up = inv.y_axis.truncate();
+        let eye = self.eye + right * shift.lens.x + up * shift.lens.y;
+        let view = Mat4::from_translation(-shift.lens.extend(0.0)) * view;
+        let focus = shift.focus.max(1e-6);
+        let ndc = Vec2::new(
+            2.0 * shift.pixel.x / extent.0.max(1) as f32 + proj.x_axis.x * shift.lens.x / focus,
+            2.0 * shift.pixel.y / extent.1.max(1) as f32 + proj.y_axis.y * shift.lens.y / focus,
+        );
+        // clip' = clip + (ndc.x, ndc.y, 0, 0) · clip.w: a translation of the image after division.
+        let s = Mat4::from_cols(Vec4::X, Vec4::Y, Vec4::Z, Vec4::new(ndc.x, ndc.y, 0.0, 1.0));
+        (s * proj * view, eye)
+    }
+
+    /// Distance from the eye to the target (the default plane of focus).
+    pub fn target_distance(&self) -> f32 {
+        (self.target - self.eye).length()
+    }
+
     /// A camera that frames `bounds` (min, max) from the front-right, above.
     pub fn framing(bounds: (Vec3, Vec3), fov_y: f32) -> Camera {
         let (lo, hi) = bounds;
@@ -314,6 +349,17 @@ impl Camera {
             far: dist + radius * 2.0,
         }
     }
+}
+
+/// A sub-frame's perturbation of the camera (see [`Camera::shifted_view_proj`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CameraShift {
+    /// Sub-pixel image offset in pixels (+x right, +y down).
+    pub pixel: Vec2,
+    /// Eye offset in world units along the camera's right and up axes (a point on the lens).
+    pub lens: Vec2,
+    /// Distance of the plane of focus (used when `lens` is not zero).
+    pub focus: f32,
 }
 
 /// A light (`KHR_lights_punctual` semantics: directional in lux, point and spot in candela).
@@ -437,6 +483,7 @@ impl Scene {
             mesh,
             material,
             transform,
+            node: None,
         });
     }
 

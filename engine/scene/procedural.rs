@@ -568,3 +568,57 @@ pub fn shadow_demo(kind: ShadowLight) -> Scene {
     }];
     s
 }
+
+/// The embedded depth-of-field scene: a checkered ground and a row of spheres and boxes
+/// receding from the camera, focused on the middle sphere (the camera's target).
+pub fn depth_of_field_demo() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.4, 0.8, 0.45), Vec3::ONE))
+        .camera(Camera {
+            eye: Vec3::new(1.6, 1.1, 7.5),
+            target: Vec3::new(0.0, 0.5, -4.0),
+            up: Vec3::Y,
+            fov_y: 35f32.to_radians(),
+            near: 0.1,
+            far: 60.0,
+        })
+        .ambient(Vec3::splat(0.12));
+    let ground = b.mesh(plane(30.0, 8));
+    let ground_mat = b.material(Material {
+        name: "ground".into(),
+        base_color: Vec4::new(0.75, 0.75, 0.72, 1.0),
+        checker: 30.0,
+        roughness: 0.9,
+        specular_factor: 0.2,
+        ..Default::default()
+    });
+    b.object("ground", ground, ground_mat, Mat4::IDENTITY);
+    let sphere = b.mesh(uv_sphere(0.5, 40, 20));
+    let cube = b.mesh(cuboid(Vec3::splat(0.8)));
+    let colors = [
+        Vec3::new(0.85, 0.25, 0.2),
+        Vec3::new(0.9, 0.75, 0.2),
+        Vec3::new(0.25, 0.7, 0.3),
+        Vec3::new(0.2, 0.45, 0.85),
+        Vec3::new(0.6, 0.3, 0.8),
+    ];
+    for (i, c) in colors.into_iter().enumerate() {
+        let z = 4.0 - 4.0 * i as f32;
+        let x = -0.9 + 0.45 * i as f32;
+        let m = b.material(Material::color(&format!("sphere {i}"), c, 0.35));
+        b.object(
+            &format!("sphere {i}"),
+            sphere,
+            m,
+            Mat4::from_translation(Vec3::new(x, 0.5, z)),
+        );
+        let m = b.material(Material::color(&format!("box {i}"), c * 0.6, 0.6));
+        b.object(
+            &format!("box {i}"),
+            cube,
+            m,
+            Mat4::from_translation(Vec3::new(x + 1.3, 0.4, z - 0.5)) * Mat4::from_rotation_y(0.5 * i as f32),
+        );
+    }
+    b.build()
+}

@@ -1,0 +1,172 @@
+//! The sample every accumulation effect shares: one command line (`--samples`, `--pattern`,
+//! `--aa`, `--aperture`, `--focus`, `--shutter`, `--motion`, `--camera-motion`, `--area-light`,
+//! `--accum-format`, `--float-out`, `--view lit|unlit|shadow`), each effect's binary choosing
+//! its defaults and embedded scene. Every effect works in every binary.
+
+use std::marker::PhantomData;
+
+use glam::Vec3;
+
+use super::renderer::{write_npy, AccumRenderer};
+use super::{first_mesh_node, AccumSettings, AreaLight, ObjectMotion};
+use crate::error::Result;
+use crate::graph::{ImageHandle, RenderGraph};
+use crate::sample::{FrameInfo, Sample, SampleArgs, Toggle};
+use crate::scene::{Light, Scene};
+use crate::vk::Context;
+
+/// An embedded scene and its motion (velocities: world units and radians per second).
+pub struct Embedded {
+    /// The scene.
+    pub scene: Scene,
+    /// Per object: (index, velocity, angular velocity as axis × rad/s in object space).
+    pub velocities: Vec<(usize, Vec3, Vec3)>,
+    /// Camera velocity.
+    pub camera_velocity: Vec3,
+}
+
+impl Embedded {
+    /// A still scene.
+    pub fn still(scene: Scene) -> Self {
+        Self {
+            scene,
+            velocities: Vec::new(),
+            camera_velocity: Vec3::ZERO,
+        }
+    }
+}
+
+/// One accumulation effect's binary: its name, defaults and embedded scene.
+pub trait Effect {
+    /// Sample name (output file names).
+    const NAME: &'static str;
+    /// `--samples` default.
+    const SAMPLES: u32;
+    /// `--shutter` default in seconds (0: no motion blur unless asked for).
+    const SHUTTER: f32 = 0.0;
+    /// The embedded scene.
+    fn embedded(args: &SampleArgs) -> Embedded;
+    /// `--aperture` default for `scene`.
+    fn aperture(_scene: &Scene) -> f32 {
+        0.0
+    }
+    /// The area light used without `--area-light`.
+    fn area_light(_scene: &Scene, _embedded: bool) -> Option<AreaLight> {
+        None
+    }
+}
+
+/// The default area light for a scene: a square of side `side` (a fraction of the scene's
+/// radius) centred on the first light and facing the scene's centre; a directional light's
+/// square sits two radii from the centre toward the light; without lights, above the scene.
+pub fn area_light_around_first_light(scene: &Scene, side: f32) -> Option<AreaLight> {
+    let (lo, hi) = scene.bounds();
+    let center = (lo + hi) * 0.5;
+    let radius = ((hi - lo).length() * 0.5).max(1e-3);
+    let pos = match scene.lights.first() {
+        Some(Light::Point { position, .. }) | Some(Light::Spot { position, .. }) => *position,
+        Some(Light::Directional { direction, .. }) => center + *direction * 2.0 * radius,
+        None => center + Vec3::Y * 1.5 * radius,
+    };
+    let n = (center - pos).normalize_or(Vec3::NEG_Y);
+    let u = n.any_orthonormal_vector() * (side * radius * 0.5);
+    let v = n.cross(u);
+    AreaLight::new([pos - u - v, pos + u - v, pos + u + v, pos - u + v]).ok()
+}
+
+/// The accumulation sample of effect `E`.
+pub struct AccumSample<E> {
+    renderer: AccumRenderer,
+    _effect: PhantomData<E>,
+}
+
+impl<E: Effect> Sample for AccumSample<E> {
+    const NAME: &'static str = E::NAME;
+
+    fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
+        let a = &args.accum;
+        let embedded = match &args.scene {
+            Some(_) => Embedded::still(args.scene_or(Scene::default)?),
+            None => E::embedded(args),
+        };
+        let scene = embedded.scene;
+        let asked_motion = a.motion.is_some() || a.camera_motion.is_some();
+        let shutter = a.shutter.unwrap_or(if asked_motion { 1.0 } else { E::SHUTTER });
+        if !(shutter.is_finite() && shutter >= 0.0) {
+            return Err(crate::Error::Invalid(format!(
+                "--shutter must be >= 0 seconds, not {shutter}"
+            )));
+        }
+        let mut motions: Vec<ObjectMotion> = match a.motion {
+            Some(d) => first_mesh_node(&scene)
+                .into_iter()
+                .map(|object| ObjectMotion {
+                    object,
+                    translation: d,
+                    rotation: Vec3::ZERO,
+                })
+                .collect(),
+            None => embedded
+                .velocities
+                .iter()
+                .map(|&(object, v, w)| ObjectMotion {
+                    object,
+                    translation: v * shutter,
+                    rotation: w * shutter,
+                })
+                .collect(),
+        };
+        motions.retain(|m| m.translation != Vec3::ZERO || m.rotation != Vec3::ZERO);
+        let camera_motion = a.camera_motion.unwrap_or(embedded.camera_velocity * shutter);
+        let area_light = match a.area_light {
+            Some(l) => Some(l),
+            None => E::area_light(&scene, args.scene.is_none()),
+        };
+        let settings = AccumSettings {
+            samples: a.samples.unwrap_or(E::SAMPLES),
+            pattern: a.pattern,
+            seed: a.seed,
+            antialias: a.aa == Toggle::On,
+            aperture: a.aperture.unwrap_or_else(|| E::aperture(&scene)),
+            focus: a.focus,
+            motion_blur: shutter > 0.0 && (!motions.is_empty() || camera_motion != Vec3::ZERO),
+            motions,
+            camera_motion,
+            area_light,
+            format: a.accum_format,
+        };
+        let options = args.lit_options(true);
+        let renderer = AccumRenderer::new(
+            ctx,
+            scene,
+            frames_in_flight,
+            options,
+            settings,
+            args.size,
+            a.float_out.is_some(),
+        )?;
+        Ok(Self {
+            renderer,
+            _effect: PhantomData,
+        })
+    }
+
+    fn frame_count(&self, args: &SampleArgs) -> u32 {
+        args.frames.unwrap_or(1).saturating_mul(self.renderer.samples())
+    }
+
+    fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        self.renderer.update(info.slot, info.extent, info.number)
+    }
+
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
+        self.renderer.frame(g, info.slot, info.extent, info.number)
+    }
+
+    fn finish(&mut self, args: &SampleArgs) -> Result<()> {
+        if let (Some(path), Some(px)) = (&args.accum.float_out, self.renderer.float_image()?) {
+            write_npy(path, args.size.width, args.size.height, &px)?;
+        }
+        Ok(())
+    }
+}

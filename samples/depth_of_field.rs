@@ -1,0 +1,33 @@
+//! Depth of field with the accumulation buffer: a thin lens. Each sub-frame moves the eye to a
+//! point of a disk of radius --aperture in the camera's right/up plane and shifts the frustum so
+//! that the window stays fixed on the plane of focus at --focus; averaged, points off that plane
+//! spread over their circle of confusion.
+//!
+//! ```text
+//! depth_of_field --samples 32 --aperture 0.12          # focused on the camera's target
+//! depth_of_field --aperture 0.3 --focus 6 --pattern grid
+//! depth_of_field --scene file.glb --aperture 0.05 --focus 3 --view unlit
+//! ```
+#![forbid(unsafe_code)]
+
+use engine::effects::sample::{AccumSample, Effect, Embedded};
+use engine::sample::SampleArgs;
+use engine::scene::{procedural, Scene};
+
+struct DepthOfField;
+
+impl Effect for DepthOfField {
+    const NAME: &'static str = "depth_of_field";
+    const SAMPLES: u32 = 32;
+    fn embedded(_args: &SampleArgs) -> Embedded {
+        Embedded::still(procedural::depth_of_field_demo())
+    }
+    /// 2% of the distance to the camera's target: a visible blur for any scene scale.
+    fn aperture(scene: &Scene) -> f32 {
+        0.02 * scene.camera.target_distance()
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    engine::sample::main::<AccumSample<DepthOfField>>()
+}
