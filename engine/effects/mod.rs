@@ -284,11 +284,12 @@ pub fn subframes(settings: &AccumSettings) -> Result<Vec<SubFrame>> {
             } else {
                 Vec2::ZERO
             },
-            time: if settings.motion_blur {
-                let jitter = if random { rng.next_f32() } else { 0.5 };
-                (time_order[i] as f32 + jitter) / n as f32
-            } else {
+            time: if !settings.motion_blur {
                 0.0
+            } else if random {
+                rng.next_f32()
+            } else {
+                (time_order[i] as f32 + 0.5) / n as f32
             },
             light: if settings.area_light.is_some() {
                 base[light_order[i]]

@@ -272,3 +272,32 @@ pub fn read_npy(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
     }
     Ok((w, h, data))
 }
+
+/// Renders one accumulated image of `scene` at `extent` and returns it as linear RGBA f32
+/// (rows top first), for tests and tools. Uses its own frame ring and graph state.
+pub fn render_accumulated(
+    ctx: &Context,
+    scene: Scene,
+    extent: vk::Extent2D,
+    options: LitOptions,
+    settings: AccumSettings,
+) -> Result<Vec<f32>> {
+    use crate::graph::{GraphResources, GraphState};
+    use crate::vk::FrameRing;
+    let fif = 2;
+    let mut r = AccumRenderer::new(ctx, scene, fif, options, settings, extent, true)?;
+    let mut ring = FrameRing::new(ctx, fif, 8)?;
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    for _ in 0..r.samples() {
+        ring.record(|frame| {
+            r.update(frame.slot, extent, frame.number)?;
+            let mut g = RenderGraph::new(&mut state);
+            r.frame(&mut g, frame.slot, extent, frame.number)?;
+            g.compile()?.execute(frame, &mut resources)
+        })?;
+    }
+    ring.finish()?;
+    r.float_image()?
+        .ok_or_else(|| Error::Invalid("no accumulated image".into()))
+}

@@ -122,15 +122,24 @@ impl Accumulator {
         let desc = GraphImageDesc::d2(self.format.vk(), extent.width, extent.height);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
         let (mut acc, fresh) = g.persistent_image(key, desc, usage);
-        if fresh == Fresh::Yes {
-            acc = self.clear(g, acc, [0.0; 4]);
-        }
+        // A clear followed by an add or multiply folds into that pass's load operation.
+        let mut pending = (fresh == Fresh::Yes).then_some([0.0; 4]);
         for op in ops {
-            acc = match *op {
-                AccumOp::Clear(v) => self.clear(g, acc, v),
-                AccumOp::Add { source, weight } => self.blend(g, acc, Some(source), weight),
-                AccumOp::Multiply(k) => self.blend(g, acc, None, k),
-            };
+            match *op {
+                AccumOp::Clear(v) => {
+                    if pending.is_some() {
+                        acc = self.clear(g, acc, pending.take().unwrap_or_default());
+                    }
+                    pending = Some(v);
+                }
+                AccumOp::Add { source, weight } => {
+                    acc = self.blend(g, acc, pending.take(), Some(source), weight);
+                }
+                AccumOp::Multiply(k) => acc = self.blend(g, acc, pending.take(), None, k),
+            }
+        }
+        if let Some(v) = pending {
+            acc = self.clear(g, acc, v);
         }
         (acc, fresh)
     }
@@ -146,6 +155,7 @@ impl Accumulator {
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         acc: ImageHandle,
+        clear: Option<[f32; 4]>,
         source: Option<ImageHandle>,
         k: f32,
     ) -> ImageHandle {
@@ -158,7 +168,7 @@ impl Accumulator {
         if let Some(s) = source {
             p.read(s, Access::FragmentSampled);
         }
-        let out = p.color(acc, Load::Load);
+        let out = p.color(acc, clear.map_or(Load::Load, Load::Clear));
         let pipeline = if source.is_some() {
             &self.add
         } else {

@@ -348,3 +348,52 @@ impl ShadowReference {
         band
     }
 }
+
+/// The visible fraction of an area light from the surface seen through each pixel centre:
+/// `m` × `m` stratified points on the parallelogram (cell centres), a point counting when the
+/// segment to it is unoccluded and the surface faces it. None where the pixel sees background.
+pub fn area_light_visibility(
+    scene: &Scene,
+    bvh: &Bvh,
+    light: &crate::effects::AreaLight,
+    width: u32,
+    height: u32,
+    m: u32,
+) -> Vec<Option<f32>> {
+    let (lo, hi) = scene.bounds();
+    let scale = (hi - lo).length().max(1e-3);
+    let m = m.max(1);
+    let points: Vec<Vec3> = (0..m * m)
+        .map(|k| {
+            light.point(glam::Vec2::new(
+                ((k % m) as f32 + 0.5) / m as f32,
+                ((k / m) as f32 + 0.5) / m as f32,
+            ))
+        })
+        .collect();
+    let mut out = vec![None; (width * height) as usize];
+    for y in 0..height {
+        for x in 0..width {
+            let (o, d) = camera_ray(&scene.camera, width, height, x, y);
+            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                continue;
+            };
+            let p = o + d * hit.t;
+            let nrm = if hit.normal.dot(d) > 0.0 {
+                -hit.normal
+            } else {
+                hit.normal
+            };
+            let origin = p + nrm * (scale * 1e-5);
+            let visible = points
+                .iter()
+                .filter(|&&q| {
+                    let v = q - origin;
+                    nrm.dot(v) > 0.0 && !bvh.occluded(origin, v.normalize(), v.length())
+                })
+                .count();
+            out[(y * width + x) as usize] = Some(visible as f32 / points.len() as f32);
+        }
+    }
+    out
+}
