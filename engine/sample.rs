@@ -116,26 +116,26 @@ pub struct AccumArgs {
     #[arg(long, value_enum, default_value = "on")]
     pub aa: Toggle,
     /// Thin-lens radius in world units (a disk around the eye in the camera's right/up plane).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub aperture: Option<f32>,
     /// Distance of the plane of focus along the view direction (default: the camera's target).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub focus: Option<f32>,
     /// Shutter interval in seconds; 0 turns motion blur off. --motion and --camera-motion are
     /// the displacements over the whole interval, the embedded scenes' motions are velocities.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub shutter: Option<f32>,
     /// Translation "dx,dy,dz" of the scene's first mesh node over the shutter.
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub motion: Option<glam::Vec3>,
     /// Translation "dx,dy,dz" of the camera (eye and target) over the shutter.
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub camera_motion: Option<glam::Vec3>,
     /// Area light "x,y,z x,y,z x,y,z x,y,z": a parallelogram by its corners in order. It replaces
     /// the scene's first light and is sampled uniformly over its area, one shadow-casting point
     /// light per sub-frame (a spot, with the replaced spot's direction and cone, if that was a
     /// spot).
-    #[arg(long, value_parser = parse_area_light)]
+    #[arg(long, value_parser = parse_area_light, allow_hyphen_values = true)]
     pub area_light: Option<crate::effects::AreaLight>,
     /// Accumulation buffer precision: rgba32f (default), rgba16f or rgba16unorm.
     #[arg(long, default_value = "rgba32f", value_parser = parse_accum_format)]

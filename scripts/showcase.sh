@@ -7,14 +7,14 @@ source scripts/env.sh
 texmap_setup
 OUT=${OUT:-out/showcase}
 SIZE=${SIZE:-1280x720}
-FRAMES=${FRAMES:-3}
+FRAMES=${FRAMES:-}
 mkdir -p "$OUT"
 cargo build --release --bins
 # Every [[bin]] in Cargo.toml is a sample.
 samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' Cargo.toml)
 status=0
 for s in $samples; do
-    if ./target/release/"$s" --headless --validation --size "$SIZE" --frames "$FRAMES" --out "$OUT/$s.png"; then
+    if ./target/release/"$s" --headless --validation --size "$SIZE" ${FRAMES:+--frames "$FRAMES"} --out "$OUT/$s.png"; then
         :
     else
         echo "showcase: $s failed" >&2

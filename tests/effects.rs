@@ -510,3 +510,133 @@ fn motion_blur_matches_the_box_filtered_profile() {
     );
     assert_clean(&ctx);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The command-line contract of the four samples
+
+fn run_sample(exe: &str, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(exe)
+        .args(args)
+        .env("ENGINE_PIPELINE_CACHE_DIR", "")
+        .output()
+        .expect("run sample")
+}
+
+#[test]
+fn samples_write_png_and_float_output() {
+    let Some(ctx) = context("effects_samples") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-effects-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("soft.png");
+    let npy = dir.join("soft.npy");
+    let out = run_sample(
+        env!("CARGO_BIN_EXE_soft_shadows"),
+        &[
+            "--validation",
+            "--size",
+            "64x48",
+            "--samples",
+            "8",
+            "--view",
+            "shadow",
+            "--area-light",
+            "-3,6,2 -2,6,2 -2,6,3 -3,6,3",
+            "--out",
+            png.to_str().unwrap(),
+            "--float-out",
+            npy.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (w, h, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+    assert_eq!((w, h), (64, 48));
+    assert!(px.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
+    // Some of the floor is in shadow, some lit, some partly: a visible fraction, not a mask.
+    let vis = red(&px);
+    assert!(vis.iter().any(|&v| v > 0.99) && vis.iter().any(|&v| v > 0.05 && v < 0.95));
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (64, 48));
+    // Past 256 images, in the 1990 precision: runs and stays finite.
+    for (exe, extra) in [
+        (
+            env!("CARGO_BIN_EXE_accumulation_aa"),
+            vec!["--samples", "300", "--accum-format", "rgba16unorm"],
+        ),
+        (
+            env!("CARGO_BIN_EXE_motion_blur"),
+            vec!["--samples", "4", "--view", "unlit"],
+        ),
+        (
+            env!("CARGO_BIN_EXE_depth_of_field"),
+            vec!["--samples", "4", "--aperture", "0.3", "--focus", "5"],
+        ),
+    ] {
+        let npy = dir.join("x.npy");
+        let mut args = vec!["--validation", "--size", "32x24", "--out"];
+        let png = dir.join("x.png");
+        args.push(png.to_str().unwrap());
+        args.extend(["--float-out", npy.to_str().unwrap()]);
+        args.extend(extra);
+        let out = run_sample(exe, &args);
+        assert!(
+            out.status.success(),
+            "{exe}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (_, _, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+        assert!(px.iter().all(|v| v.is_finite()), "{exe}: NaN in the output");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn samples_reject_bad_effect_arguments() {
+    for (exe, args, needle) in [
+        (
+            env!("CARGO_BIN_EXE_soft_shadows"),
+            vec!["--area-light", "0,0,0 1,0,0"],
+            "four corners",
+        ),
+        (
+            env!("CARGO_BIN_EXE_soft_shadows"),
+            vec!["--area-light", "0,2,0 1,2,0 0,2,1 1,2,1"],
+            "parallelogram",
+        ),
+        (
+            env!("CARGO_BIN_EXE_accumulation_aa"),
+            vec!["--pattern", "jitter", "--samples", "16"],
+            "jitter tables",
+        ),
+        (
+            env!("CARGO_BIN_EXE_accumulation_aa"),
+            vec!["--pattern", "sobol"],
+            "expected grid",
+        ),
+        (
+            env!("CARGO_BIN_EXE_depth_of_field"),
+            vec!["--aperture", "-1"],
+            "aperture",
+        ),
+        (
+            env!("CARGO_BIN_EXE_motion_blur"),
+            vec!["--motion", "1,0"],
+            "x,y,z",
+        ),
+        (
+            env!("CARGO_BIN_EXE_motion_blur"),
+            vec!["--samples", "0"],
+            "at least 1",
+        ),
+    ] {
+        let mut a = vec!["--size", "16x16"];
+        a.extend(args.iter());
+        let out = run_sample(exe, &a);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{exe} {args:?} succeeded");
+        assert!(err.contains(needle), "{exe} {args:?}: {err}");
+        assert!(!err.contains("panicked"), "{exe} {args:?} panicked: {err}");
+    }
+}
