@@ -24,6 +24,7 @@ layout(push_constant) uniform Push {
     mat4 model;
     uint material;
     float handedness;
+    uint face;
 } pc;
 
 layout(location = 0) out vec4 out_color;

@@ -1,4 +1,11 @@
 #version 460
+// Reflection-probe capture variants: through face `pc.face` of the probe's cube (six passes),
+// or all six faces in one layered pass, instance i drawing face i into layer i (gl_Layer).
+// @variant capture CAPTURE=1
+// @variant capture_layered CAPTURE=1 LAYERED=1
+#ifdef LAYERED
+#extension GL_ARB_shader_viewport_layer_array : require
+#endif
 #include "scene.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -14,6 +21,7 @@ layout(push_constant) uniform Push {
     mat4 model;
     uint material;
     float handedness;  // sign of det(model): a mirroring transform flips the bitangent
+    uint face;         // capture face (six-pass capture variant)
 } pc;
 
 layout(location = 0) out vec3 v_world;
@@ -43,5 +51,12 @@ void main() {
     v_color = in_color;
     v_tex01 = vec4(tex_uv(TEX_BASE), tex_uv(TEX_NORMAL));
     v_tex23 = vec4(tex_uv(TEX_OCCLUSION), tex_uv(TEX_EMISSIVE));
+#if defined(LAYERED)
+    gl_Layer = gl_InstanceIndex;
+    gl_Position = u.capture_faces[gl_InstanceIndex] * world;
+#elif defined(CAPTURE)
+    gl_Position = u.capture_faces[pc.face] * world;
+#else
     gl_Position = u.view_proj * world;
+#endif
 }

@@ -146,8 +146,8 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
         for &(v, _) in &r.exports {
             needed.insert((i as u32, v));
         }
-        if let Origin::Persistent { key, usage } = &r.origin {
-            let fresh = state.persistent_fresh(key, r.image.as_ref().expect("image"), *usage);
+        if let Origin::Persistent { key, usage, retain } = &r.origin {
+            let fresh = state.persistent_fresh(key, r.image.as_ref().expect("image"), *usage, *retain);
             let initial = if fresh == Fresh::Yes { 0 } else { 1 };
             if r.version > initial {
                 needed.insert((i as u32, r.version));
@@ -234,7 +234,7 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
                 }
                 ResourceOrigin::Imported
             }
-            Origin::Persistent { key, usage } => {
+            Origin::Persistent { key, usage, retain } => {
                 let desc = res.image.expect("persistent images are images");
                 if !usage.contains(image_usage[r]) {
                     return Err(GraphError::WrongAccess {
@@ -244,7 +244,7 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
                         why: format!("declared usage {usage:?} lacks what its accesses need"),
                     });
                 }
-                let fresh = state.persistent_fresh(key, &desc, *usage) == Fresh::Yes;
+                let fresh = state.persistent_fresh(key, &desc, *usage, *retain) == Fresh::Yes;
                 let entry = state.persistent_entry(key, desc, *usage);
                 if fresh {
                     entry.sync.discard();

@@ -123,7 +123,12 @@ pub(crate) enum Origin<'a> {
     Transient,
     ImportedImage(&'a Image, Option<Access>),
     ImportedBuffer(&'a Buffer, Option<Access>),
-    Persistent { key: String, usage: vk::ImageUsageFlags },
+    Persistent {
+        key: String,
+        usage: vk::ImageUsageFlags,
+        /// Contents stay valid across frames that do not write it ([`RenderGraph::cached_image`]).
+        retain: bool,
+    },
 }
 
 pub(crate) struct Resource<'a> {
@@ -264,6 +269,16 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
         desc: GraphImageDesc,
         usage: vk::ImageUsageFlags,
     ) -> (ImageHandle, Fresh) {
+        self.persistent(key, desc, usage, false)
+    }
+
+    fn persistent(
+        &mut self,
+        key: &str,
+        desc: GraphImageDesc,
+        usage: vk::ImageUsageFlags,
+        retain: bool,
+    ) -> (ImageHandle, Fresh) {
         if self
             .resources
             .iter()
@@ -271,7 +286,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
         {
             self.errors.push(GraphError::DuplicatePersistent(key.to_string()));
         }
-        let fresh = self.state.persistent_fresh(key, &desc, usage);
+        let fresh = self.state.persistent_fresh(key, &desc, usage, retain);
         let version = if fresh == Fresh::Yes { 0 } else { 1 };
         let id = self.add_resource(Resource {
             name: key.to_string(),
@@ -280,11 +295,25 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::Persistent {
                 key: key.to_string(),
                 usage,
+                retain,
             },
             version,
             exports: Vec::new(),
         });
         (ImageHandle { id, version }, fresh)
+    }
+
+    /// A persistent image whose contents stay valid while nothing writes it (a cache, such as a
+    /// reflection probe updated only when its surroundings change): [`Fresh::Yes`] only when it
+    /// is new, its description changed, or it was never written. Otherwise as
+    /// [`RenderGraph::persistent_image`].
+    pub fn cached_image(
+        &mut self,
+        key: &str,
+        desc: GraphImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> (ImageHandle, Fresh) {
+        self.persistent(key, desc, usage, true)
     }
 
     /// Marks `h` as a result of the frame, left in `access` after the last pass (a root).

@@ -91,9 +91,14 @@ impl GraphState {
         key: &str,
         desc: &GraphImageDesc,
         usage: vk::ImageUsageFlags,
+        retain: bool,
     ) -> Fresh {
         match self.persistent.get(key) {
-            Some(e) if e.desc == *desc && e.usage == usage && e.last_written == Some(self.frame - 1) => {
+            Some(e)
+                if e.desc == *desc
+                    && e.usage == usage
+                    && (e.last_written == Some(self.frame - 1) || (retain && e.last_written.is_some())) =>
+            {
                 Fresh::No
             }
             _ => Fresh::Yes,

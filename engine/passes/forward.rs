@@ -94,6 +94,10 @@ pub struct FrameUniforms {
     pub shadows: [ShadowGpu; MAX_SHADOWED],
     /// Cube faces of each slot's point light (read by the layered shadow pass), six a slot.
     pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
+    /// World to eye (sphere mapping).
+    pub view: [[f32; 4]; 4],
+    /// A reflection probe's six face view-projections (read by the capture passes).
+    pub capture_faces: [[[f32; 4]; 4]; 6],
 }
 
 use super::shadow::ShadowProjection;
@@ -244,6 +248,8 @@ impl FrameUniforms {
                 Some((ShadowProjection::Cube(p), _)) => p.faces[i % 6].to_cols_array_2d(),
                 _ => [[0.0; 4]; 4],
             }),
+            view: cam.view().to_cols_array_2d(),
+            capture_faces: [[[0.0; 4]; 4]; 6],
         }
     }
 }
@@ -254,6 +260,9 @@ struct Push {
     model: [[f32; 4]; 4],
     material: u32,
     handedness: f32,
+    /// Capture face (six-pass capture variant).
+    face: u32,
+    _pad: u32,
 }
 
 /// What the lighting pass writes.
@@ -287,6 +296,33 @@ pub struct ForwardOptions {
     pub shadowed: [Option<(u32, bool)>; MAX_SHADOWED],
     /// Debug view.
     pub view: ViewMode,
+    /// Pipelines for a reflection probe's capture (faces from `capture_faces`): six passes
+    /// (face from the push constant) or one layered pass. None: the camera's view.
+    pub capture: Option<super::shadow::CubeMode>,
+}
+
+/// Where the forward pass draws, and what it leaves out.
+#[derive(Debug, Clone, Default)]
+pub struct ForwardTarget {
+    /// Colour and depth images to draw into (None: new transients of the pass's extent).
+    pub images: Option<(ImageHandle, ImageHandle)>,
+    /// The layer of both images to draw into (a six-pass capture's face), None for all layers.
+    pub layer: Option<u32>,
+    /// Capture face index pushed to the six-pass capture variant.
+    pub face: u32,
+    /// Colour load (None: clear to the view's background).
+    pub color_load: Option<Load<[f32; 4]>>,
+    /// Objects not drawn, by index (mirrors, a probe's own reflector).
+    pub skip: Vec<bool>,
+}
+
+/// The forward pass's results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ForwardOutput {
+    /// Linear colour.
+    pub hdr: ImageHandle,
+    /// Depth.
+    pub depth: ImageHandle,
 }
 
 impl ForwardOptions {
@@ -305,6 +341,7 @@ impl ForwardOptions {
             shadow: settings.filter(|_| shadowed[0].is_some()),
             shadowed,
             view,
+            capture: None,
         }
     }
 }
@@ -498,7 +535,12 @@ impl ForwardPass {
                 (true, true) => &shaders::FORWARD_FRAG_SHADOW,
                 (false, true) => &shaders::FORWARD_FRAG_PLAIN_SHADOW,
             };
-            let mut d = GraphicsPipelineDesc::new(name, &shaders::FORWARD_VERT, Some(fs));
+            let vs = match options.capture {
+                None => &shaders::FORWARD_VERT,
+                Some(super::shadow::CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
+                Some(super::shadow::CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
+            };
+            let mut d = GraphicsPipelineDesc::new(name, vs, Some(fs));
             d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
             d.attributes = &VERTEX_ATTRIBUTES;
             d.color_formats = &[HDR_FORMAT];
@@ -578,13 +620,38 @@ impl ForwardPass {
         extent: vk::Extent2D,
         shadows: &[ImageHandle],
     ) -> ImageHandle {
-        let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
-        let depth = g.create_image(
-            "depth",
-            GraphImageDesc::d2(DEPTH_FORMAT, extent.width, extent.height),
-        );
+        self.add_with(g, scene, gpu, uniforms, extent, shadows, ForwardTarget::default())
+            .hdr
+    }
+
+    /// [`ForwardPass::add`] into `target`'s images (or new ones), leaving out `target.skip`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_with<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        uniforms: &'a Buffer,
+        extent: vk::Extent2D,
+        shadows: &[ImageHandle],
+        target: ForwardTarget,
+    ) -> ForwardOutput {
+        let (hdr, depth) = target.images.unwrap_or_else(|| {
+            (
+                g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height)),
+                g.create_image(
+                    "depth",
+                    GraphImageDesc::d2(DEPTH_FORMAT, extent.width, extent.height),
+                ),
+            )
+        });
         let ubo = g.import_buffer("frame uniforms", uniforms, Some(Access::HostWrite));
-        let mut p = g.add_pass("forward", PassKind::Raster);
+        let name = match (self.options.capture, target.layer) {
+            (None, _) => "forward",
+            (Some(_), Some(_)) => "capture face",
+            (Some(_), None) => "capture layered",
+        };
+        let mut p = g.add_pass(name, PassKind::Raster);
         p.read_buffer(ubo, Access::UniformRead);
         let shadows: Vec<ImageHandle> = if self.shadow_samplers.is_some() {
             shadows.iter().copied().take(MAX_SHADOWED).collect()
@@ -599,8 +666,21 @@ impl ForwardPass {
         } else {
             [0.0, 0.0, 0.0, 1.0]
         };
-        let hdr = p.color(hdr, Load::Clear(sky));
-        p.depth(depth, Load::Clear(1.0));
+        let load = target.color_load.unwrap_or(Load::Clear(sky));
+        let (hdr, depth) = match target.layer {
+            Some(l) => (
+                p.color_layer(hdr, l, load),
+                p.depth_layer(depth, l, Load::Clear(1.0)),
+            ),
+            None => (p.color(hdr, load), p.depth(depth, Load::Clear(1.0))),
+        };
+        let instances = if self.options.capture == Some(super::shadow::CubeMode::Layered) {
+            p.layers(6);
+            6
+        } else {
+            1
+        };
+        let skip = target.skip.clone();
         let counts = light_counts(&scene.lights);
         if counts != self.options.light_counts {
             log::warn!(
@@ -619,6 +699,7 @@ impl ForwardPass {
                 .objects
                 .iter()
                 .enumerate()
+                .filter(|(i, _)| !skip.get(*i).copied().unwrap_or(false))
                 .map(|(i, o)| {
                     let m = &scene.materials[o.material];
                     let blend = m.alpha_mode == AlphaMode::Blend;
@@ -696,13 +777,15 @@ impl ForwardPass {
                     model: o.transform.to_cols_array_2d(),
                     material: o.material as u32,
                     handedness: if mirrored { -1.0 } else { 1.0 },
+                    face: target.face,
+                    _pad: 0,
                 };
                 cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
                 let r = gpu.ranges[o.mesh];
-                cmd.draw_indexed(r.index_count, 1, r.first_index, r.base_vertex, 0);
+                cmd.draw_indexed(r.index_count, instances, r.first_index, r.base_vertex, 0);
             }
             Ok(())
         });
-        hdr
+        ForwardOutput { hdr, depth }
     }
 }

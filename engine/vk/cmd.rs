@@ -334,20 +334,23 @@ impl<'a> Cmd<'a> {
     }
 
     /// Blits colour mip `src` (size `src_size`) to mip `dst` of the same image with linear
-    /// filtering; `src` must be in TRANSFER_SRC_OPTIMAL and `dst` in TRANSFER_DST_OPTIMAL.
+    /// filtering, for the first `layers` layers; `src` must be in TRANSFER_SRC_OPTIMAL and `dst`
+    /// in TRANSFER_DST_OPTIMAL.
     pub fn blit_level(
         &mut self,
         image: vk::Image,
+        layers: u32,
         src: u32,
         src_size: [i32; 2],
         dst: u32,
         dst_size: [i32; 2],
     ) {
+        let layer_count = layers.max(1);
         let layers = |mip| vk::ImageSubresourceLayers {
             aspect_mask: vk::ImageAspectFlags::COLOR,
             mip_level: mip,
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count,
         };
         let region = [vk::ImageBlit {
             src_subresource: layers(src),

@@ -293,12 +293,13 @@ impl super::Context {
         if !desc.usage.intersects(view_usage) {
             return Ok(image);
         }
-        image.view = image.make_view(view_type, 0, desc.layers, &desc.name)?;
+        image.view = image.make_view(view_type, 0, desc.layers, desc.mips, &desc.name)?;
         if view_type == vk::ImageViewType::CUBE {
             image.array_view = image.make_view(
                 vk::ImageViewType::TYPE_2D_ARRAY,
                 0,
                 desc.layers,
+                1,
                 &format!("{} array", desc.name),
             )?;
         }
@@ -307,6 +308,7 @@ impl super::Context {
                 let v = image.make_view(
                     vk::ImageViewType::TYPE_2D,
                     l,
+                    1,
                     1,
                     &format!("{} layer {l}", desc.name),
                 )?;
@@ -360,6 +362,7 @@ impl Image {
         ty: vk::ImageViewType,
         base_layer: u32,
         layers: u32,
+        levels: u32,
         name: &str,
     ) -> Result<vk::ImageView> {
         let info = vk::ImageViewCreateInfo::default()
@@ -369,7 +372,7 @@ impl Image {
             .subresource_range(vk::ImageSubresourceRange {
                 aspect_mask: aspect_of(self.desc.format),
                 base_mip_level: 0,
-                level_count: self.desc.mips,
+                level_count: levels,
                 base_array_layer: base_layer,
                 layer_count: layers,
             });
@@ -386,7 +389,8 @@ impl Image {
     pub fn view(&self) -> vk::ImageView {
         self.view
     }
-    /// The view to render all layers into: the 2D-array view of a cube, else [`Image::view`].
+    /// The view to render all layers into: the 2D-array view of a cube (mip 0), else
+    /// [`Image::view`].
     pub fn attachment_view(&self) -> vk::ImageView {
         if self.array_view != vk::ImageView::null() {
             self.array_view
@@ -395,7 +399,7 @@ impl Image {
         }
     }
 
-    /// The 2D view of one layer (the default view for single-layer images).
+    /// The 2D view of mip 0 of one layer (the default view for single-layer images).
     pub fn layer_view(&self, layer: u32) -> vk::ImageView {
         self.layer_views.get(layer as usize).copied().unwrap_or(self.view)
     }

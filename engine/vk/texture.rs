@@ -172,7 +172,7 @@ impl Context {
                     )],
                 );
                 let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-                cmd.blit_level(raw, level - 1, [w, h], level, [nw, nh]);
+                cmd.blit_level(raw, 1, level - 1, [w, h], level, [nw, nh]);
                 (w, h) = (nw, nh);
             }
             let mut finals = Vec::new();
@@ -197,4 +197,33 @@ impl Context {
         })?;
         Ok(image)
     }
+}
+
+/// Records the mip chain of a colour image whose every level and layer is in
+/// TRANSFER_DST_OPTIMAL after transfer writes (mip 0 holding the picture): linear blits level by
+/// level over all layers, leaving every level in TRANSFER_DST_OPTIMAL again, so that a graph
+/// pass declaring the image as a transfer destination stays truthful about its state.
+pub fn record_mip_chain(cmd: &mut super::Cmd, image: &Image) {
+    type S = vk::PipelineStageFlags2;
+    type A = vk::AccessFlags2;
+    type L = vk::ImageLayout;
+    let levels = image.desc().mips;
+    if levels < 2 {
+        return;
+    }
+    let raw = image.raw();
+    let color = vk::ImageAspectFlags::COLOR;
+    let dst = (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL);
+    let src = (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL);
+    let e = image.extent();
+    let (mut w, mut h) = (e.width as i32, e.height as i32);
+    for level in 1..levels {
+        cmd.pipeline_barrier(&[], &[], &[level_barrier(raw, color, (level - 1, 1), dst, src)]);
+        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+        cmd.blit_level(raw, image.desc().layers, level - 1, [w, h], level, [nw, nh]);
+        (w, h) = (nw, nh);
+    }
+    // Levels 0..n-1 are sources now, the last one a destination: all back to destinations.
+    let back = (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL);
+    cmd.pipeline_barrier(&[], &[], &[level_barrier(raw, color, (0, levels - 1), src, back)]);
 }

@@ -27,6 +27,8 @@ struct FrameUniforms {
     Light lights[MAX_LIGHTS];
     ShadowInfo shadows[MAX_SHADOWED];
     mat4 point_faces[6 * MAX_SHADOWED]; // each shadowed point light's cube faces (layered pass)
+    mat4 view;                          // world to eye (sphere mapping)
+    mat4 capture_faces[6];              // a reflection probe's six face matrices (capture passes)
 };
 
 // std430
