@@ -34,6 +34,7 @@ fn time(ctx: &Context, scene: &Scene, st: ShadowSettings) -> [(f64, f64); 3] {
     let options = LitOptions {
         shadows: Some(st),
         view: ViewMode::Lit,
+        ..Default::default()
     };
     let mut lit = LitRenderer::with_options(ctx, scene.clone(), 2, options).expect("renderer");
     let mut ring = FrameRing::new(ctx, 2, 16).expect("ring");
@@ -75,6 +76,7 @@ fn mismatch(ctx: &Context, scene: &Scene, st: ShadowSettings) -> f64 {
     let options = LitOptions {
         shadows: Some(st),
         view: ViewMode::Shadow,
+        ..Default::default()
     };
     let img = render_rgba8_with(
         ctx,

@@ -96,6 +96,128 @@ pub struct SampleArgs {
     /// The accumulation samples' options.
     #[command(flatten)]
     pub accum: AccumArgs,
+    /// The reflection samples' options.
+    #[command(flatten)]
+    pub reflect: ReflectArgs,
+}
+
+/// Reflection mapping options (cube_reflection, sphere_mapping; any sample with `--reflections on`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ReflectArgs {
+    /// Reflection mapping for perfect mirrors (metallic 1, roughness 0): on or off (each sample
+    /// has its own default).
+    #[arg(long)]
+    pub reflections: Option<Toggle>,
+    /// Probe cube face size in texels.
+    #[arg(long, default_value_t = 256)]
+    pub face_size: u32,
+    /// How the probe's six faces are rendered: layered (one pass, gl_Layer) or six.
+    #[arg(long, value_enum, default_value = "layered")]
+    pub capture: CubeChoice,
+    /// When probes are re-rendered: every (frame), change (when what they see changed), rrK
+    /// (K faces per frame, round-robin).
+    #[arg(long, default_value = "every", value_parser = parse_policy)]
+    pub update: crate::passes::reflect::UpdatePolicy,
+    /// Mip chain of the probe cubes: on (default) or off.
+    #[arg(long, value_enum, default_value = "on")]
+    pub mips: Toggle,
+    /// Mip level of the reflection lookup (0: sharp; higher: blurrier).
+    #[arg(long, default_value_t = 0.0)]
+    pub lod: f32,
+    /// Reflection lookup: cube, box (box-projected, parallax-corrected) or sphere (sphere map).
+    #[arg(long, value_parser = parse_lookup)]
+    pub lookup: Option<crate::passes::reflect::Lookup>,
+    /// Sphere-map size in texels.
+    #[arg(long, default_value_t = 512)]
+    pub sphere_size: u32,
+    /// Static environment (sky): an equirectangular PNG or JPEG, twice as wide as high.
+    #[arg(long)]
+    pub env: Option<PathBuf>,
+    /// Static environment from six square faces "px,nx,py,ny,pz,nz" (Vulkan face order).
+    #[arg(long)]
+    pub env_faces: Option<String>,
+}
+
+fn parse_policy(s: &str) -> std::result::Result<crate::passes::reflect::UpdatePolicy, String> {
+    use crate::passes::reflect::UpdatePolicy;
+    match s {
+        "every" | "frame" => Ok(UpdatePolicy::EveryFrame),
+        "change" | "on-change" => Ok(UpdatePolicy::OnChange),
+        _ => match s.strip_prefix("rr").map(str::parse::<u32>) {
+            Some(Ok(k)) if (1..=6).contains(&k) => Ok(UpdatePolicy::RoundRobin(k)),
+            _ => Err(format!("`{s}`: expected every, change or rrK with K in 1..=6")),
+        },
+    }
+}
+
+fn parse_lookup(s: &str) -> std::result::Result<crate::passes::reflect::Lookup, String> {
+    use crate::passes::reflect::Lookup;
+    match s {
+        "cube" => Ok(Lookup::Cube),
+        "box" | "parallax" => Ok(Lookup::BoxProjected),
+        "sphere" | "spheremap" => Ok(Lookup::SphereMap),
+        _ => Err(format!("`{s}`: expected cube, box or sphere")),
+    }
+}
+
+fn load_image_data(path: &std::path::Path) -> Result<crate::scene::ImageData> {
+    let img = image::open(path)
+        .map_err(|e| Error::Invalid(format!("{}: cannot read image: {e}", path.display())))?
+        .to_rgba8();
+    Ok(crate::scene::ImageData {
+        name: path.display().to_string(),
+        width: img.width(),
+        height: img.height(),
+        rgba8: img.into_raw(),
+    })
+}
+
+impl ReflectArgs {
+    /// Reflection settings, when on (`default_on` without `--reflections`; `lookup` the
+    /// sample's default lookup).
+    pub fn settings(
+        &self,
+        default_on: bool,
+        lookup: crate::passes::reflect::Lookup,
+    ) -> Option<crate::passes::reflect::ReflectionSettings> {
+        let on = self.reflections.map_or(default_on, |t| t == Toggle::On);
+        on.then_some(crate::passes::reflect::ReflectionSettings {
+            face_size: self.face_size,
+            mode: self.capture.into(),
+            policy: self.update,
+            mips: self.mips == Toggle::On,
+            lod: self.lod.max(0.0),
+            lookup: self.lookup.unwrap_or(lookup),
+            sphere_size: self.sphere_size,
+        })
+    }
+
+    /// The static environment of `--env` or `--env-faces` (None: the default sky).
+    pub fn environment(&self, ctx: &Context) -> Result<Option<crate::passes::reflect::Environment>> {
+        use crate::passes::reflect::Environment;
+        if let Some(path) = &self.env {
+            let img = load_image_data(path)?;
+            let size = (img.height / 2).clamp(16, 1024).next_power_of_two();
+            return Ok(Some(Environment::from_equirect(ctx, &img, size)?));
+        }
+        if let Some(list) = &self.env_faces {
+            let paths: Vec<&str> = list.split(',').map(str::trim).collect();
+            if paths.len() != 6 {
+                return Err(Error::Invalid(format!(
+                    "--env-faces: expected six files px,nx,py,ny,pz,nz, got {}",
+                    paths.len()
+                )));
+            }
+            let faces = paths
+                .iter()
+                .map(|p| load_image_data(std::path::Path::new(p)))
+                .collect::<Result<Vec<_>>>()?;
+            let faces: [crate::scene::ImageData; 6] =
+                faces.try_into().map_err(|_| Error::Invalid("six faces".into()))?;
+            return Ok(Some(Environment::from_faces(ctx, &faces)?));
+        }
+        Ok(None)
+    }
 }
 
 /// The command line shared by the accumulation samples (accumulation_aa, motion_blur,
@@ -331,6 +453,7 @@ impl SampleArgs {
         crate::passes::lit::LitOptions {
             shadows: self.shadow_settings(shadows_by_default),
             view: self.view,
+            reflections: None,
         }
     }
 }
@@ -659,5 +782,49 @@ pub fn main<S: Sample>() -> ExitCode {
             let _ = writeln!(std::io::stderr(), "{}: error: {e}", S::NAME);
             ExitCode::from(1)
         }
+    }
+}
+
+/// The reflection samples (`cube_reflection`, `sphere_mapping`): the embedded scene (mirror
+/// sphere, and a mirror torus unless `SPHERE`, among circling boxes) or `--scene`, with the
+/// reflection passes on; `SPHERE` makes the sphere map the default lookup.
+pub struct ReflectionSample<const SPHERE: bool> {
+    lit: crate::passes::lit::LitRenderer,
+    animate: bool,
+}
+
+impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
+    const NAME: &'static str = if SPHERE {
+        "sphere_mapping"
+    } else {
+        "cube_reflection"
+    };
+
+    fn new(ctx: &Context, args: &SampleArgs, fif: usize) -> Result<Self> {
+        use crate::passes::reflect::Lookup;
+        let scene = args.scene_or(|| crate::scene::procedural::reflection_demo(0.0, !SPHERE))?;
+        let mut options = args.lit_options(true);
+        let lookup = if SPHERE { Lookup::SphereMap } else { Lookup::Cube };
+        options.reflections = args.reflect.settings(true, lookup);
+        let env = args.reflect.environment(ctx)?;
+        let lit = crate::passes::lit::LitRenderer::with_environment(ctx, scene, fif, options, env)?;
+        Ok(Self {
+            lit,
+            animate: args.scene.is_none(),
+        })
+    }
+
+    fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        if self.animate {
+            let posed = crate::scene::procedural::reflection_demo(info.time, !SPHERE);
+            for (o, p) in self.lit.scene.objects.iter_mut().zip(posed.objects) {
+                o.transform = p.transform;
+            }
+        }
+        self.lit.update(info.slot, info.extent)
+    }
+
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
+        self.lit.frame(g, info.slot, info.extent).map(Some)
     }
 }

@@ -24,6 +24,7 @@ fn unlit() -> LitOptions {
     LitOptions {
         shadows: None,
         view: ViewMode::Unlit,
+        ..Default::default()
     }
 }
 
@@ -363,6 +364,7 @@ fn soft_shadows_match_the_area_light_reference_and_penumbra_width() {
             ..Default::default()
         }),
         view: ViewMode::Shadow,
+        ..Default::default()
     };
     let ext = vk::Extent2D { width: S, height: S };
     let render = |samples: u32| {

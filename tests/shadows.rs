@@ -35,6 +35,7 @@ fn visibility(ctx: &Context, scene: Scene, w: u32, h: u32, st: ShadowSettings) -
         LitOptions {
             shadows: Some(st),
             view: ViewMode::Shadow,
+            ..Default::default()
         },
     )
     .unwrap();
@@ -45,6 +46,7 @@ fn plan_text(ctx: &Context, scene: Scene, shadows: bool) -> String {
     let options = LitOptions {
         shadows: shadows.then(ShadowSettings::default),
         view: ViewMode::Lit,
+        ..Default::default()
     };
     let lit = LitRenderer::with_options(ctx, scene, 1, options).unwrap();
     let mut state = GraphState::new();
@@ -331,6 +333,7 @@ fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
     let options = LitOptions {
         shadows: Some(settings(BiasMode::Auto, Filter::Hardware2x2)),
         view: ViewMode::Shadow,
+        ..Default::default()
     };
     let mut lit = LitRenderer::with_options(
         &ctx,
@@ -762,6 +765,7 @@ fn every_shadow_slot_shades_its_own_light() {
         LitOptions {
             shadows: Some(settings(BiasMode::Auto, Filter::Hardware2x2)),
             view: ViewMode::Lit,
+            ..Default::default()
         },
     )
     .unwrap();

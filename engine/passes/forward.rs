@@ -314,6 +314,8 @@ pub struct ForwardTarget {
     pub color_load: Option<Load<[f32; 4]>>,
     /// Objects not drawn, by index (mirrors, a probe's own reflector).
     pub skip: Vec<bool>,
+    /// Reverse the front face (the cube faces' matrices mirror the image).
+    pub flip_winding: bool,
 }
 
 /// The forward pass's results.
@@ -681,6 +683,7 @@ impl ForwardPass {
             1
         };
         let skip = target.skip.clone();
+        let flip = target.flip_winding;
         let counts = light_counts(&scene.lights);
         if counts != self.options.light_counts {
             log::warn!(
@@ -763,12 +766,13 @@ impl ForwardPass {
                 }
                 cmd.push_descriptors(pipeline, &descriptors);
                 let mirrored = o.transform.determinant() < 0.0;
+                let front_cw = mirrored != flip;
                 cmd.set_cull_mode(if mat.double_sided {
                     vk::CullModeFlags::NONE
                 } else {
                     vk::CullModeFlags::BACK
                 });
-                cmd.set_front_face(if mirrored {
+                cmd.set_front_face(if front_cw {
                     vk::FrontFace::CLOCKWISE
                 } else {
                     vk::FrontFace::COUNTER_CLOCKWISE

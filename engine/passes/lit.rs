@@ -27,6 +27,8 @@ pub struct LitOptions {
     pub shadows: Option<ShadowSettings>,
     /// Debug view.
     pub view: ViewMode,
+    /// Reflection mapping for the scene's perfect mirrors (None: mirrors shade as metal).
+    pub reflections: Option<super::reflect::ReflectionSettings>,
 }
 
 /// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
@@ -40,6 +42,9 @@ pub struct LitRenderer {
     shadow: Option<ShadowPass>,
     depth_view: Option<super::tonemap::DepthView>,
     options: LitOptions,
+    reflect: Option<super::reflect::ReflectionPass>,
+    /// The view-projection each slot's uniforms were written with.
+    view_proj: Vec<glam::Mat4>,
     /// Exposure applied before the display transform.
     pub exposure: f32,
 }
@@ -57,11 +62,32 @@ impl LitRenderer {
         frames_in_flight: usize,
         options: LitOptions,
     ) -> Result<Self> {
+        Self::with_environment(ctx, scene, frames_in_flight, options, None)
+    }
+
+    /// [`LitRenderer::with_options`] with a static environment cube for the sky and the mirrors
+    /// (None: the default sky).
+    pub fn with_environment(
+        ctx: &Context,
+        scene: Scene,
+        frames_in_flight: usize,
+        options: LitOptions,
+        environment: Option<super::reflect::Environment>,
+    ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
-        let forward = ForwardPass::new(
-            ctx,
-            ForwardOptions::for_scene(&scene, options.shadows, options.view),
-        )?;
+        let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view);
+        let forward = ForwardPass::new(ctx, forward_options)?;
+        let reflect = match options.reflections {
+            Some(r) => super::reflect::ReflectionPass::new(
+                ctx,
+                &scene,
+                forward_options,
+                r,
+                frames_in_flight,
+                environment,
+            )?,
+            None => None,
+        };
         let shadow = match (options.shadows, shadowed_light(&scene)) {
             (Some(st), Some(_)) => Some(ShadowPass::new(ctx, st.format)?),
             _ => None,
@@ -89,6 +115,8 @@ impl LitRenderer {
                 None
             },
             options,
+            reflect,
+            view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
         })
     }
@@ -117,8 +145,13 @@ impl LitRenderer {
             .scene
             .camera
             .shifted_view_proj((extent.width, extent.height), shift);
-        let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &self.shadow_projections());
+        let shadows = self.shadow_projections();
+        let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &shadows);
         let n = self.uniforms.len();
+        self.view_proj[slot % n] = view_proj;
+        if let Some(r) = &mut self.reflect {
+            r.update(&self.scene, slot, &shadows)?;
+        }
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }
 
@@ -184,14 +217,62 @@ impl LitRenderer {
             return Ok(Shaded::Display(dv.add(g, map, cube, extent)));
         }
         let maps: Vec<ImageHandle> = slots.iter().map(|(m, _)| *m).collect();
-        Ok(Shaded::Hdr(self.forward.add(
+        let Some(reflect) = &self.reflect else {
+            return Ok(Shaded::Hdr(self.forward.add(
+                g,
+                &self.scene,
+                &self.gpu,
+                ubo,
+                extent,
+                &maps,
+            )));
+        };
+        // Probes first, then the sky, the scene without its mirrors, and the mirrors.
+        let cubes = reflect.add_captures(g, &self.scene, &self.gpu, slot, &maps);
+        let view_proj = self.view_proj[slot % self.view_proj.len()];
+        let sky = reflect.add_sky(g, view_proj, extent);
+        let mut skip = vec![false; self.scene.objects.len()];
+        for p in reflect.probes() {
+            skip[p.object] = true;
+        }
+        let images = sky.map(|hdr| {
+            let depth = g.create_image(
+                "depth",
+                crate::graph::GraphImageDesc::d2(super::forward::DEPTH_FORMAT, extent.width, extent.height),
+            );
+            (hdr, depth)
+        });
+        let out = self.forward.add_with(
             g,
             &self.scene,
             &self.gpu,
             ubo,
             extent,
             &maps,
-        )))
+            super::forward::ForwardTarget {
+                color_load: images.map(|_| crate::graph::Load::Load),
+                images,
+                skip,
+                ..Default::default()
+            },
+        );
+        let spheres = reflect.add_sphere_maps(g, &cubes, self.scene.camera.view());
+        let (hdr, _) = reflect.add_mirrors(
+            g,
+            &self.scene,
+            &self.gpu,
+            ubo,
+            out.hdr,
+            out.depth,
+            &cubes,
+            &spheres,
+        );
+        Ok(Shaded::Hdr(hdr))
+    }
+
+    /// The reflection passes, when the scene has mirrors and reflections are on.
+    pub fn reflections(&self) -> Option<&super::reflect::ReflectionPass> {
+        self.reflect.as_ref()
     }
 }
 

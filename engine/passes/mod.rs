@@ -5,6 +5,7 @@ pub mod accumulate;
 pub mod forward;
 pub mod lit;
 pub mod readback;
+pub mod reflect;
 pub mod shadow;
 pub mod tonemap;
 

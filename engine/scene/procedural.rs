@@ -622,3 +622,77 @@ pub fn depth_of_field_demo() -> Scene {
     }
     b.build()
 }
+
+/// A perfect mirror (metallic 1, roughness 0) tinted `tint`.
+pub fn mirror_material(name: &str, tint: Vec3) -> Material {
+    Material {
+        metallic: 1.0,
+        roughness: 0.0,
+        ..Material::color(name, tint, 0.0)
+    }
+}
+
+/// The embedded reflection scene at `time` seconds: a mirror sphere and a mirror torus on a
+/// checkered ground among coloured boxes circling them (`with_torus` false: the sphere alone).
+pub fn reflection_demo(time: f32, with_torus: bool) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::ONE))
+        .camera(Camera {
+            eye: Vec3::new(4.5, 3.0, 6.5),
+            target: Vec3::new(0.0, 1.0, 0.0),
+            up: Vec3::Y,
+            fov_y: 45f32.to_radians(),
+            near: 0.1,
+            far: 60.0,
+        })
+        .ambient(Vec3::splat(0.15));
+    let ground = b.mesh(plane(16.0, 8));
+    let ground_mat = b.material(Material {
+        name: "ground".into(),
+        base_color: Vec4::new(0.75, 0.75, 0.72, 1.0),
+        checker: 16.0,
+        roughness: 0.9,
+        specular_factor: 0.2,
+        ..Default::default()
+    });
+    b.object("ground", ground, ground_mat, Mat4::IDENTITY);
+    let sphere = b.mesh(uv_sphere(1.0, 64, 32));
+    let chrome = b.material(mirror_material("mirror", Vec3::splat(0.95)));
+    b.object(
+        "mirror sphere",
+        sphere,
+        chrome,
+        Mat4::from_translation(Vec3::new(0.0, 1.1, 0.0)),
+    );
+    if with_torus {
+        let torus = b.mesh(torus(0.8, 0.28, 64, 24));
+        let gold = b.material(mirror_material("gold mirror", Vec3::new(1.0, 0.8, 0.45)));
+        b.object(
+            "mirror torus",
+            torus,
+            gold,
+            Mat4::from_translation(Vec3::new(2.6, 1.1, -1.2)) * Mat4::from_rotation_x(1.2),
+        );
+    }
+    let cube = b.mesh(cuboid(Vec3::splat(0.7)));
+    let colors = [
+        Vec3::new(0.85, 0.2, 0.2),
+        Vec3::new(0.2, 0.75, 0.3),
+        Vec3::new(0.2, 0.4, 0.9),
+        Vec3::new(0.9, 0.8, 0.2),
+        Vec3::new(0.8, 0.3, 0.8),
+    ];
+    for (i, c) in colors.into_iter().enumerate() {
+        let m = b.material(Material::color(&format!("box {i}"), c, 0.5));
+        let a = time * 0.6 + i as f32 * TAU / colors.len() as f32;
+        let r = 3.0 + 0.6 * (i % 2) as f32;
+        b.object(
+            &format!("box {i}"),
+            cube,
+            m,
+            Mat4::from_translation(Vec3::new(r * a.cos(), 0.35 + 0.3 * (i % 3) as f32, r * a.sin()))
+                * Mat4::from_rotation_y(a * 2.0),
+        );
+    }
+    b.build()
+}

@@ -199,6 +199,94 @@ impl Context {
     }
 }
 
+impl Context {
+    /// Uploads six tightly packed faces (+X, −X, +Y, −Y, +Z, −Z) of `size`² texels of `format`
+    /// as a sampled cube, with a full mip chain when `mips` is set (linear blits over all faces).
+    pub fn upload_cube(
+        &self,
+        name: &str,
+        size: u32,
+        format: vk::Format,
+        faces: &[Vec<u8>; 6],
+        mips: bool,
+    ) -> Result<Image> {
+        let texel = crate::passes::readback::texel_size(format)
+            .ok_or_else(|| Error::Unsupported(format!("cube `{name}`: upload of {format:?}")))?;
+        let bytes = size as usize * size as usize * texel as usize;
+        if let Some(f) = faces.iter().position(|f| f.len() != bytes) {
+            return Err(Error::Invalid(format!(
+                "cube `{name}`: face {f} has {} bytes, {size}x{size} {format:?} needs {bytes}",
+                faces[f].len()
+            )));
+        }
+        let levels = if mips { mip_count(size, size) } else { 1 };
+        let image = self.create_image(&ImageDesc {
+            name: name.to_string(),
+            format,
+            extent: vk::Extent2D {
+                width: size,
+                height: size,
+            },
+            layers: 6,
+            mips: levels,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+            cube: true,
+        })?;
+        let staging = faces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut b = self.create_buffer(&BufferDesc {
+                    name: format!("{name} face {i} (staging)"),
+                    size: f.len() as u64,
+                    usage: vk::BufferUsageFlags::TRANSFER_SRC,
+                    location: MemoryLocation::CpuToGpu,
+                })?;
+                b.write(0, f)?;
+                Ok(b)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        type S = vk::PipelineStageFlags2;
+        type A = vk::AccessFlags2;
+        type L = vk::ImageLayout;
+        let raw = image.raw();
+        let color = vk::ImageAspectFlags::COLOR;
+        self.submit_and_wait(&format!("upload {name}"), |cmd| {
+            cmd.pipeline_barrier(
+                &[],
+                &[],
+                &[level_barrier(
+                    raw,
+                    color,
+                    (0, levels),
+                    (S::NONE, A::NONE, L::UNDEFINED),
+                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                )],
+            );
+            for (layer, b) in staging.iter().enumerate() {
+                cmd.copy_buffer_to_image(b, &image, layer as u32);
+            }
+            record_mip_chain(cmd, &image);
+            let read = S::VERTEX_SHADER | S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
+            cmd.pipeline_barrier(
+                &[],
+                &[],
+                &[level_barrier(
+                    raw,
+                    color,
+                    (0, levels),
+                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                    (read, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
+                )],
+            );
+            Ok(())
+        })?;
+        Ok(image)
+    }
+}
+
 /// Records the mip chain of a colour image whose every level and layer is in
 /// TRANSFER_DST_OPTIMAL after transfer writes (mip 0 holding the picture): linear blits level by
 /// level over all layers, leaving every level in TRANSFER_DST_OPTIMAL again, so that a graph

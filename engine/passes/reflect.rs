@@ -1,0 +1,1021 @@
+//! Reflection mapping: dynamic cube capture from a probe, cube-map and sphere-map lookups, and a
+//! static environment cube used as the sky.
+//!
+//! Every perfect mirror of the scene (metallic 1, roughness 0) gets a probe at the centre of its
+//! world bounds. The probe's cube (RGBA16F, `face_size`², a mip chain for blurrier lookups) is
+//! rendered from there without the mirror itself — the seed's limit: no self-reflection — through
+//! the six 90° faces of `engine/scene/cube.rs`, in six passes or one layered pass (`gl_Layer`,
+//! six instances; multiview is not used: lavapipe's multiview was found broken in the shadow
+//! work). Other mirrors appear in a capture reflecting the environment only (one bounce).
+//! The cube is a cached graph image: under [`UpdatePolicy::OnChange`] the capture passes are
+//! simply not declared while nothing the probe sees has changed, and under
+//! [`UpdatePolicy::RoundRobin`] k faces are refreshed per frame.
+//!
+//! The lighting pass leaves the mirrors out; the mirror pass draws them with
+//! r = 2 (v·n) n − v looked up in their probe's cube (optionally box-projected), or in a sphere
+//! map generated from the cube for the current view each frame.
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+
+use super::forward::{ForwardOptions, ForwardPass, ForwardTarget, FrameUniforms, ViewMode, HDR_FORMAT};
+use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
+use crate::error::{Error, Result};
+use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::scene::cube::{face_view_proj, FACES};
+use crate::scene::{GpuScene, ImageData, Scene};
+use crate::shaders;
+use crate::vk::{
+    Access, Binding, BindingKind, Blend, Buffer, BufferDesc, Context, Descriptor, GraphicsPipelineDesc,
+    Image, MemoryLocation, Pipeline, Sampler, SamplerDesc,
+};
+
+/// When a probe's cube is re-rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpdatePolicy {
+    /// All six faces every frame.
+    #[default]
+    EveryFrame,
+    /// All six faces when anything the probe sees changed (objects, lights, the probe's
+    /// position); no capture pass otherwise.
+    OnChange,
+    /// `k` faces per frame in turn (1..=6; six passes regardless of the cube mode).
+    RoundRobin(u32),
+}
+
+/// How mirrors look their reflection up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Lookup {
+    /// The probe's cube along r (correct only at the probe's centre).
+    #[default]
+    Cube,
+    /// The cube along the direction from the probe to where the ray leaves the probe's box
+    /// (parallax-corrected).
+    BoxProjected,
+    /// A sphere map generated from the cube for the current view.
+    SphereMap,
+}
+
+/// Knobs of the reflection passes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReflectionSettings {
+    /// Cube face size in texels.
+    pub face_size: u32,
+    /// Six passes or one layered pass.
+    pub mode: CubeMode,
+    /// When captures run.
+    pub policy: UpdatePolicy,
+    /// Generate the cube's mip chain (blurrier lookups with `lod` > 0).
+    pub mips: bool,
+    /// Mip level of the lookup.
+    pub lod: f32,
+    /// Lookup method.
+    pub lookup: Lookup,
+    /// Sphere-map size in texels (for [`Lookup::SphereMap`]).
+    pub sphere_size: u32,
+}
+
+impl Default for ReflectionSettings {
+    fn default() -> Self {
+        Self {
+            face_size: 256,
+            mode: CubeMode::Layered,
+            policy: UpdatePolicy::EveryFrame,
+            mips: true,
+            lod: 0.0,
+            lookup: Lookup::Cube,
+            sphere_size: 512,
+        }
+    }
+}
+
+/// A reflection probe.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    /// The mirror object it serves (left out of its own capture).
+    pub object: usize,
+    /// Capture point: the centre of the mirror's world bounds.
+    pub center: Vec3,
+    /// Box of the box-projected lookup: the scene's bounds.
+    pub bounds: (Vec3, Vec3),
+}
+
+/// World bounds of object `i`.
+pub fn object_bounds(scene: &Scene, i: usize) -> (Vec3, Vec3) {
+    let o = &scene.objects[i];
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for v in &scene.meshes[o.mesh].vertices {
+        let p = o.transform.transform_point3(Vec3::from(v.position));
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (lo, hi)
+}
+
+/// The mirrors of `scene` (in object order).
+pub fn mirrors(scene: &Scene) -> Vec<usize> {
+    (0..scene.objects.len())
+        .filter(|&i| scene.materials[scene.objects[i].material].is_mirror())
+        .collect()
+}
+
+/// One probe per mirror, at the centre of its bounds.
+pub fn probes(scene: &Scene) -> Vec<Probe> {
+    let bounds = scene.bounds();
+    mirrors(scene)
+        .into_iter()
+        .map(|object| {
+            let (lo, hi) = object_bounds(scene, object);
+            Probe {
+                object,
+                center: (lo + hi) * 0.5,
+                bounds,
+            }
+        })
+        .collect()
+}
+
+/// IEEE 754 half from f32, rounding to nearest (even), with overflow to infinity.
+pub fn f32_to_f16(x: f32) -> u16 {
+    let b = x.to_bits();
+    let sign = ((b >> 16) & 0x8000) as u16;
+    let exp = ((b >> 23) & 0xff) as i32;
+    let man = b & 0x7f_ffff;
+    if exp == 0xff {
+        return sign | 0x7c00 | if man != 0 { 0x200 } else { 0 };
+    }
+    let e = exp - 127 + 15;
+    if e >= 0x1f {
+        return sign | 0x7c00;
+    }
+    if e <= 0 {
+        if e < -10 {
+            return sign;
+        }
+        let m = man | 0x80_0000;
+        let shift = (14 - e) as u32;
+        let half = 1u32 << (shift - 1);
+        let rounded = (m + half - 1 + ((m >> shift) & 1)) >> shift;
+        return sign | rounded as u16;
+    }
+    let rounded = man + 0xfff + ((man >> 13) & 1);
+    if rounded & 0x80_0000 != 0 {
+        let e = e + 1;
+        if e >= 0x1f {
+            return sign | 0x7c00;
+        }
+        return sign | ((e as u16) << 10);
+    }
+    sign | ((e as u16) << 10) | (rounded >> 13) as u16
+}
+
+/// The direction through texel (x, y) of face `face` of an `n`² cube (texel centres).
+pub fn texel_direction(face: usize, x: u32, y: u32, n: u32) -> Vec3 {
+    let (axis, s, t) = FACES[face];
+    let sc = (x as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+    let tc = (y as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+    (axis + s * sc + t * tc).normalize()
+}
+
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A static environment cube (RGBA16F, with mips), sampled by mirrors where nothing was
+/// captured and drawn as the sky.
+pub struct Environment {
+    image: Image,
+}
+
+impl Environment {
+    /// Every texel of six `size`² faces from `f(direction)` (linear radiance).
+    pub fn from_fn(ctx: &Context, name: &str, size: u32, f: impl Fn(Vec3) -> Vec3) -> Result<Self> {
+        if size == 0 || size > 4096 {
+            return Err(Error::Invalid(format!(
+                "environment `{name}`: face size {size} not in 1..=4096"
+            )));
+        }
+        let faces: [Vec<u8>; 6] = std::array::from_fn(|face| {
+            let mut bytes = Vec::with_capacity((size * size * 8) as usize);
+            for y in 0..size {
+                for x in 0..size {
+                    let c = f(texel_direction(face, x, y, size));
+                    for v in [c.x, c.y, c.z, 1.0] {
+                        bytes.extend_from_slice(&f32_to_f16(v).to_le_bytes());
+                    }
+                }
+            }
+            bytes
+        });
+        Ok(Self {
+            image: ctx.upload_cube(name, size, vk::Format::R16G16B16A16_SFLOAT, &faces, true)?,
+        })
+    }
+
+    /// Six square sRGB faces in the order +X, −X, +Y, −Y, +Z, −Z (the Vulkan face order; in each,
+    /// s grows to the right and t downward as in the specification's face table).
+    pub fn from_faces(ctx: &Context, faces: &[ImageData; 6]) -> Result<Self> {
+        let n = faces[0].width;
+        for (i, f) in faces.iter().enumerate() {
+            if f.width != n || f.height != n || f.rgba8.len() != (n * n * 4) as usize {
+                return Err(Error::Invalid(format!(
+                    "environment face {i} (`{}`) is {}x{}; all six faces must be square and equal ({n}x{n})",
+                    f.name, f.width, f.height
+                )));
+            }
+        }
+        Self::from_fn(ctx, "environment faces", n, |d| {
+            let (face, s, t) = crate::scene::cube::face_st(d);
+            sample_rgba8(&faces[face], s, t)
+        })
+    }
+
+    /// An equirectangular (longitude–latitude) sRGB image, width = 2 × height, converted to a
+    /// cube of `size`² faces: longitude φ = atan2(d.x, −d.z) across, latitude from +Y down.
+    pub fn from_equirect(ctx: &Context, image: &ImageData, size: u32) -> Result<Self> {
+        if image.width != 2 * image.height || image.height == 0 {
+            return Err(Error::Invalid(format!(
+                "equirectangular environment `{}` is {}x{}; it must be twice as wide as high",
+                image.name, image.width, image.height
+            )));
+        }
+        Self::from_fn(ctx, &image.name, size, |d| {
+            let u = 0.5 + d.x.atan2(-d.z) / std::f32::consts::TAU;
+            let v = d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
+            sample_rgba8(image, u, v)
+        })
+    }
+
+    /// The default sky: a zenith-to-horizon gradient over a dim ground, matching the forward
+    /// pass's clear colour at the horizon.
+    pub fn sky(ctx: &Context) -> Result<Self> {
+        Self::from_fn(ctx, "sky", 64, sky_color)
+    }
+
+    /// The cube.
+    pub fn image(&self) -> &Image {
+        &self.image
+    }
+}
+
+/// The default sky's radiance along `d`.
+pub fn sky_color(d: Vec3) -> Vec3 {
+    let horizon = Vec3::new(0.45, 0.55, 0.7);
+    let zenith = Vec3::new(0.18, 0.32, 0.62);
+    let ground = Vec3::new(0.22, 0.2, 0.18);
+    let y = d.normalize_or(Vec3::Y).y;
+    if y >= 0.0 {
+        horizon.lerp(zenith, y.sqrt())
+    } else {
+        horizon.lerp(ground, (-y).sqrt().min(1.0))
+    }
+}
+
+/// Bilinear-free nearest sample of an sRGB image at (u, v) ∈ [0, 1]², as linear colour.
+fn sample_rgba8(img: &ImageData, u: f32, v: f32) -> Vec3 {
+    let x = ((u * img.width as f32) as i64).clamp(0, img.width as i64 - 1) as usize;
+    let y = ((v * img.height as f32) as i64).clamp(0, img.height as i64 - 1) as usize;
+    let i = (y * img.width as usize + x) * 4;
+    let c = |k: usize| srgb_to_linear(img.rgba8[i + k] as f32 / 255.0);
+    Vec3::new(c(0), c(1), c(2))
+}
+
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+struct MirrorPush {
+    model: [[f32; 4]; 4],
+    material: u32,
+    handedness: f32,
+    face: u32,
+    _pad: u32,
+    probe: [f32; 4],
+    box_min: [f32; 4],
+    box_max: [f32; 4],
+}
+
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+struct SkyPush {
+    inv_view_proj: [[f32; 4]; 4],
+    params: [f32; 4],
+}
+
+/// Per probe and frame: which faces to capture.
+#[derive(Debug, Clone, Default)]
+struct ProbeState {
+    signature: Option<u64>,
+    pending: Vec<u32>,
+    turn: u32,
+}
+
+/// The reflection passes of one scene.
+pub struct ReflectionPass {
+    settings: ReflectionSettings,
+    probes: Vec<Probe>,
+    view: ViewMode,
+    capture: ForwardPass,
+    capture_uniforms: Vec<Vec<Buffer>>,
+    mirror: Pipeline,
+    mirror_capture: Pipeline,
+    sky: Pipeline,
+    sky_capture: Pipeline,
+    spheremap: Option<Pipeline>,
+    environment: Environment,
+    placeholder: Image,
+    sampler: Sampler,
+    state: Vec<ProbeState>,
+}
+
+fn far_of(scene: &Scene) -> (f32, f32) {
+    let (lo, hi) = scene.bounds();
+    let size = (hi - lo).length().max(1e-3);
+    (size * 1e-3, size * 4.0)
+}
+
+impl ReflectionPass {
+    /// Pipelines, the environment and per-probe uniforms for `scene` (None when it has no
+    /// mirror: no probe, no capture pass, no cube).
+    pub fn new(
+        ctx: &Context,
+        scene: &Scene,
+        forward: ForwardOptions,
+        settings: ReflectionSettings,
+        frames_in_flight: usize,
+        environment: Option<Environment>,
+    ) -> Result<Option<Self>> {
+        let probes = probes(scene);
+        if probes.is_empty() {
+            return Ok(None);
+        }
+        if settings.face_size == 0 || settings.face_size > 4096 {
+            return Err(Error::Invalid(format!(
+                "cube face size {} not in 1..=4096",
+                settings.face_size
+            )));
+        }
+        if let UpdatePolicy::RoundRobin(k) = settings.policy {
+            if !(1..=6).contains(&k) {
+                return Err(Error::Invalid(format!(
+                    "round-robin faces per frame {k} not in 1..=6"
+                )));
+            }
+        }
+        let layered = settings.mode == CubeMode::Layered
+            && matches!(settings.policy, UpdatePolicy::EveryFrame | UpdatePolicy::OnChange);
+        if layered && !ctx.info().features.shader_output_layer {
+            return Err(Error::Unsupported(
+                "layered cube capture needs shaderOutputLayer (use six passes)".into(),
+            ));
+        }
+        let capture_mode = if layered {
+            CubeMode::Layered
+        } else {
+            CubeMode::SixPasses
+        };
+        let capture = ForwardPass::new(
+            ctx,
+            ForwardOptions {
+                capture: Some(capture_mode),
+                ..forward
+            },
+        )?;
+        let capture_uniforms = probes
+            .iter()
+            .enumerate()
+            .map(|(k, _)| {
+                (0..frames_in_flight.max(1))
+                    .map(|i| {
+                        ctx.create_buffer(&BufferDesc {
+                            name: format!("probe {k} uniforms {i}"),
+                            size: std::mem::size_of::<FrameUniforms>() as u64,
+                            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                            location: MemoryLocation::CpuToGpu,
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let frag = vk::ShaderStageFlags::FRAGMENT;
+        let bindings = [
+            Binding {
+                binding: 0,
+                kind: BindingKind::UniformBuffer,
+                stages: all,
+            },
+            Binding {
+                binding: 1,
+                kind: BindingKind::StorageBuffer,
+                stages: all,
+            },
+            Binding {
+                binding: 2,
+                kind: BindingKind::Texture,
+                stages: frag,
+            },
+            Binding {
+                binding: 3,
+                kind: BindingKind::Texture,
+                stages: frag,
+            },
+        ];
+        let mirror = |name: &str, vs, lookup: Lookup| {
+            let constants = [match lookup {
+                Lookup::Cube => 0u32,
+                Lookup::BoxProjected => 1,
+                Lookup::SphereMap => 2,
+            }];
+            let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::MIRROR_FRAG));
+            d.vertex_stride = std::mem::size_of::<crate::scene::Vertex>() as u32;
+            d.attributes = &super::forward::VERTEX_ATTRIBUTES;
+            d.color_formats = &[HDR_FORMAT];
+            d.blend = &[Blend::Off];
+            d.depth_format = Some(super::forward::DEPTH_FORMAT);
+            d.depth_write = true;
+            d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
+            d.dynamic_cull = true;
+            d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
+            d.bindings = &bindings;
+            d.fragment_constants = &constants;
+            ctx.create_graphics_pipeline(&d)
+        };
+        let capture_vs = if layered {
+            &shaders::FORWARD_VERT_CAPTURE_LAYERED
+        } else {
+            &shaders::FORWARD_VERT_CAPTURE
+        };
+        let sky_bindings = [Binding {
+            binding: 0,
+            kind: BindingKind::Texture,
+            stages: frag,
+        }];
+        let sky = |name: &str, vs, mode: u32| {
+            let constants = [mode];
+            let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
+            d.color_formats = &[HDR_FORMAT];
+            d.blend = &[Blend::Off];
+            d.depth_test = false;
+            d.depth_write = false;
+            d.cull = vk::CullModeFlags::NONE;
+            d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
+            d.bindings = &sky_bindings;
+            d.fragment_constants = &constants;
+            ctx.create_graphics_pipeline(&d)
+        };
+        let sky_vs = if layered {
+            &shaders::SKY_VERT_LAYERED
+        } else {
+            &shaders::SKY_VERT
+        };
+        let spheremap = if settings.lookup == Lookup::SphereMap {
+            Some(super::fullscreen_pipeline(
+                ctx,
+                "sphere map",
+                &shaders::SPHEREMAP_FRAG,
+                HDR_FORMAT,
+                Blend::Off,
+                64,
+                true,
+            )?)
+        } else {
+            None
+        };
+        let environment = match environment {
+            Some(e) => e,
+            None => Environment::sky(ctx)?,
+        };
+        Ok(Some(Self {
+            settings,
+            view: forward.view,
+            capture,
+            capture_uniforms,
+            mirror: mirror("mirror", &shaders::FORWARD_VERT, settings.lookup)?,
+            // Inside a capture other mirrors reflect the environment along r (one bounce).
+            mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube)?,
+            sky: sky("sky", &shaders::SKY_VERT, 0)?,
+            sky_capture: sky("sky (capture)", sky_vs, 1)?,
+            spheremap,
+            environment,
+            placeholder: ctx.upload_texture("mirror placeholder", 1, 1, &[0, 0, 0, 255], false, false)?,
+            sampler: ctx.create_sampler(
+                "reflection",
+                &SamplerDesc {
+                    filter: vk::Filter::LINEAR,
+                    mipmap: vk::SamplerMipmapMode::LINEAR,
+                    address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                    ..Default::default()
+                },
+            )?,
+            state: vec![ProbeState::default(); probes.len()],
+            probes,
+        }))
+    }
+
+    /// The probes.
+    pub fn probes(&self) -> &[Probe] {
+        &self.probes
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> ReflectionSettings {
+        self.settings
+    }
+
+    fn mips(&self) -> u32 {
+        if self.settings.mips {
+            crate::vk::mip_count(self.settings.face_size, self.settings.face_size)
+        } else {
+            1
+        }
+    }
+
+    /// Moves the probes with their mirrors, decides this frame's captures and writes the capture
+    /// uniforms of `slot`.
+    pub fn update(
+        &mut self,
+        scene: &Scene,
+        slot: usize,
+        shadows: &[(ShadowProjection, ShadowSettings)],
+    ) -> Result<()> {
+        let (near, far) = far_of(scene);
+        let bounds = scene.bounds();
+        for k in 0..self.probes.len() {
+            let (lo, hi) = object_bounds(scene, self.probes[k].object);
+            self.probes[k].center = (lo + hi) * 0.5;
+            self.probes[k].bounds = bounds;
+            let center = self.probes[k].center;
+            let sig = signature(scene, center);
+            let st = &mut self.state[k];
+            st.pending = match self.settings.policy {
+                UpdatePolicy::EveryFrame => (0..6).collect(),
+                UpdatePolicy::OnChange => {
+                    if st.signature == Some(sig) {
+                        Vec::new()
+                    } else {
+                        (0..6).collect()
+                    }
+                }
+                UpdatePolicy::RoundRobin(n) => {
+                    let faces = (0..n).map(|i| (st.turn * n + i) % 6).collect();
+                    st.turn = st.turn.wrapping_add(1);
+                    faces
+                }
+            };
+            st.signature = Some(sig);
+            let mut u = FrameUniforms::with_camera(scene, Mat4::IDENTITY, center, shadows);
+            for f in 0..6 {
+                u.capture_faces[f] = face_view_proj(f, center, near, far).to_cols_array_2d();
+            }
+            let n = self.capture_uniforms[k].len();
+            self.capture_uniforms[k][slot % n].write(0, bytemuck::bytes_of(&u))?;
+        }
+        Ok(())
+    }
+
+    /// Draws the environment into a new HDR image of `extent` seen through `view_proj` (the
+    /// lit view; the debug views keep their black background). None when the view is not lit.
+    pub fn add_sky<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        view_proj: Mat4,
+        extent: vk::Extent2D,
+    ) -> Option<ImageHandle> {
+        if self.view != ViewMode::Lit {
+            return None;
+        }
+        let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
+        let env = g.import_image(
+            "environment",
+            self.environment.image(),
+            Some(Access::FragmentSampled),
+        );
+        let mut p = g.add_pass("sky", PassKind::Raster);
+        p.read(env, Access::FragmentSampled);
+        let hdr = p.color(hdr, Load::DontCare);
+        let push = SkyPush {
+            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+            params: [0.0; 4],
+        };
+        let (pipeline, sampler, image) = (&self.sky, &self.sampler, self.environment.image());
+        p.record(move |ctx| {
+            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
+            Ok(())
+        });
+        Some(hdr)
+    }
+
+    /// Declares each probe's capture (as the policy says) and returns the probes' cubes, in
+    /// probe order. `shadows` are the lighting pass's shadow maps in slot order.
+    pub fn add_captures<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        slot: usize,
+        shadows: &[ImageHandle],
+    ) -> Vec<ImageHandle> {
+        let n = self.settings.face_size;
+        let mips = self.mips();
+        let desc = GraphImageDesc {
+            format: HDR_FORMAT,
+            extent: vk::Extent2D { width: n, height: n },
+            layers: 6,
+            mips,
+            cube: true,
+        };
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
+        let others = mirrors(scene);
+        let mut cubes = Vec::new();
+        for (k, probe) in self.probes.iter().enumerate() {
+            let (mut cube, fresh) = g.cached_image(&format!("probe {k} cube"), desc, usage);
+            let faces: Vec<u32> = if fresh == Fresh::Yes {
+                (0..6).collect()
+            } else {
+                self.state[k].pending.clone()
+            };
+            if faces.is_empty() {
+                cubes.push(cube);
+                continue;
+            }
+            let ubo = &self.capture_uniforms[k][slot % self.capture_uniforms[k].len()];
+            let depth = g.create_image(
+                "probe depth",
+                GraphImageDesc {
+                    format: super::forward::DEPTH_FORMAT,
+                    extent: vk::Extent2D { width: n, height: n },
+                    layers: 6,
+                    mips: 1,
+                    cube: false,
+                },
+            );
+            let mut skip = vec![false; scene.objects.len()];
+            for &m in &others {
+                skip[m] = true;
+            }
+            let layered = self.capture.options().capture == Some(CubeMode::Layered);
+            let targets: Vec<Option<u32>> = if layered {
+                vec![None]
+            } else {
+                faces.iter().map(|&f| Some(f)).collect()
+            };
+            let mut depth = depth;
+            for layer in targets {
+                // Sky (lit view) or black, then the scene without mirrors, then the other mirrors.
+                let color_load = if self.view == ViewMode::Lit {
+                    cube = self.capture_sky(g, cube, layer);
+                    Some(Load::Load)
+                } else {
+                    None
+                };
+                let out = self.capture.add_with(
+                    g,
+                    scene,
+                    gpu,
+                    ubo,
+                    desc.extent,
+                    shadows,
+                    ForwardTarget {
+                        images: Some((cube, depth)),
+                        layer,
+                        face: layer.unwrap_or(0),
+                        color_load,
+                        skip: skip.clone(),
+                        flip_winding: true,
+                    },
+                );
+                cube = out.hdr;
+                depth = out.depth;
+                let inner: Vec<usize> = others.iter().copied().filter(|&m| m != probe.object).collect();
+                if !inner.is_empty() {
+                    let env = g.import_image(
+                        "environment",
+                        self.environment.image(),
+                        Some(Access::FragmentSampled),
+                    );
+                    let draws: Vec<(usize, ImageHandle, Option<&Probe>)> =
+                        inner.into_iter().map(|m| (m, env, None)).collect();
+                    (cube, depth) = self.mirror_pass(
+                        g,
+                        MirrorDraw {
+                            scene,
+                            gpu,
+                            ubo,
+                            hdr: cube,
+                            depth,
+                            layer,
+                            face: layer.unwrap_or(0),
+                            capture: true,
+                        },
+                        draws,
+                    );
+                }
+            }
+            if mips > 1 {
+                let mut p = g.add_pass("probe mips", PassKind::Transfer);
+                let out = p.write(cube, Access::TransferDst);
+                p.record(move |ctx| {
+                    let img = ctx.image(out)?;
+                    crate::vk::record_mip_chain(ctx.cmd, img);
+                    Ok(())
+                });
+                cube = out;
+            }
+            cubes.push(cube);
+        }
+        cubes
+    }
+
+    fn capture_sky<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        cube: ImageHandle,
+        layer: Option<u32>,
+    ) -> ImageHandle {
+        let env = g.import_image(
+            "environment",
+            self.environment.image(),
+            Some(Access::FragmentSampled),
+        );
+        let mut p = g.add_pass("probe sky", PassKind::Raster);
+        p.read(env, Access::FragmentSampled);
+        let out = match layer {
+            Some(l) => p.color_layer(cube, l, Load::DontCare),
+            None => {
+                p.layers(6);
+                p.color(cube, Load::DontCare)
+            }
+        };
+        let push = SkyPush {
+            inv_view_proj: Mat4::IDENTITY.to_cols_array_2d(),
+            params: [0.0, layer.unwrap_or(0) as f32, 0.0, 0.0],
+        };
+        let instances = if layer.is_none() { 6 } else { 1 };
+        let (pipeline, sampler, image) = (&self.sky_capture, &self.sampler, self.environment.image());
+        p.record(move |ctx| {
+            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, instances);
+            Ok(())
+        });
+        out
+    }
+
+    /// Sphere maps of the probes' cubes for the view `view` (world to eye), in probe order.
+    pub fn add_sphere_maps<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        cubes: &[ImageHandle],
+        view: Mat4,
+    ) -> Vec<ImageHandle> {
+        let Some(pipeline) = &self.spheremap else {
+            return Vec::new();
+        };
+        let n = self.settings.sphere_size.max(1);
+        let eye_to_world = Mat4::from_mat3(glam::Mat3::from_mat4(view).transpose());
+        cubes
+            .iter()
+            .map(|&cube| {
+                let out = g.create_image("sphere map", GraphImageDesc::d2(HDR_FORMAT, n, n));
+                let mut p = g.add_pass("sphere map", PassKind::Raster);
+                p.read(cube, Access::FragmentSampled);
+                let out = p.color(out, Load::DontCare);
+                let sampler = &self.sampler;
+                p.record(move |ctx| {
+                    let view = ctx.image(cube)?.view();
+                    ctx.cmd.bind_pipeline(pipeline);
+                    ctx.cmd.push_descriptors(
+                        pipeline,
+                        &[(
+                            0,
+                            Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                        )],
+                    );
+                    ctx.cmd
+                        .push_constants(pipeline, bytemuck::bytes_of(&eye_to_world.to_cols_array_2d()));
+                    ctx.cmd.draw(3, 1, 0, 0);
+                    Ok(())
+                });
+                out
+            })
+            .collect()
+    }
+
+    /// Draws the mirrors over the lit image: each with its probe's cube, or its sphere map when
+    /// `maps` holds them (probe order). Returns the new colour and depth versions.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_mirrors<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        ubo: &'a Buffer,
+        hdr: ImageHandle,
+        depth: ImageHandle,
+        cubes: &[ImageHandle],
+        maps: &[ImageHandle],
+    ) -> (ImageHandle, ImageHandle) {
+        let draws: Vec<(usize, ImageHandle, Option<&Probe>)> = self
+            .probes
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (p.object, maps.get(k).copied().unwrap_or(cubes[k]), Some(p)))
+            .collect();
+        self.mirror_pass(
+            g,
+            MirrorDraw {
+                scene,
+                gpu,
+                ubo,
+                hdr,
+                depth,
+                layer: None,
+                face: 0,
+                capture: false,
+            },
+            draws,
+        )
+    }
+
+    fn mirror_pass<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        d: MirrorDraw<'a>,
+        draws: Vec<(usize, ImageHandle, Option<&'a Probe>)>,
+    ) -> (ImageHandle, ImageHandle) {
+        let ubo = g.import_buffer("frame uniforms", d.ubo, Some(Access::HostWrite));
+        let sphere = !d.capture && self.settings.lookup == Lookup::SphereMap;
+        // The cube binding the sphere-map lookup does not use holds the environment.
+        let env = sphere.then(|| {
+            g.import_image(
+                "environment",
+                self.environment.image(),
+                Some(Access::FragmentSampled),
+            )
+        });
+        let mut p = g.add_pass(
+            if d.capture { "probe mirrors" } else { "mirrors" },
+            PassKind::Raster,
+        );
+        p.read_buffer(ubo, Access::UniformRead);
+        let mut seen = Vec::new();
+        if let Some(e) = env {
+            p.read(e, Access::FragmentSampled);
+            seen.push(e);
+        }
+        for (_, img, _) in &draws {
+            if !seen.contains(img) {
+                p.read(*img, Access::FragmentSampled);
+                seen.push(*img);
+            }
+        }
+        let (hdr, depth) = match d.layer {
+            Some(l) => (
+                p.color_layer(d.hdr, l, Load::Load),
+                p.depth_layer(d.depth, l, Load::Load),
+            ),
+            None => (p.color(d.hdr, Load::Load), p.depth(d.depth, Load::Load)),
+        };
+        let layered = d.capture && d.layer.is_none();
+        if layered {
+            p.layers(6);
+        }
+        let pipeline = if d.capture {
+            &self.mirror_capture
+        } else {
+            &self.mirror
+        };
+        let (sampler, lod) = (&self.sampler, self.settings.lod);
+        let (scene, gpu, uniforms, face) = (d.scene, d.gpu, d.ubo, d.face);
+        let flip = d.capture;
+        let (env_view, flat_view) = (self.environment.image().view(), self.placeholder.view());
+        p.record(move |ctx| {
+            let views = draws
+                .iter()
+                .map(|(_, img, _)| Ok(ctx.image(*img)?.view()))
+                .collect::<Result<Vec<_>>>()?;
+            let cmd = &mut *ctx.cmd;
+            cmd.bind_pipeline(pipeline);
+            cmd.bind_vertex_buffer(&gpu.vertices, 0);
+            cmd.bind_index_buffer_u32(&gpu.indices, 0);
+            for ((object, _, probe), view) in draws.into_iter().zip(views) {
+                let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+                // Every binding is written: the one the lookup does not use gets a placeholder.
+                let (cube_view, map_view) = if sphere {
+                    (env_view, view)
+                } else {
+                    (view, flat_view)
+                };
+                let o = &scene.objects[object];
+                let descriptors = [
+                    (
+                        0,
+                        Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
+                    ),
+                    (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
+                    (2, Descriptor::Texture(cube_view, sampler, layout)),
+                    (3, Descriptor::Texture(map_view, sampler, layout)),
+                ];
+                cmd.push_descriptors(pipeline, &descriptors);
+                let mat = &scene.materials[o.material];
+                let mirrored = (o.transform.determinant() < 0.0) != flip;
+                cmd.set_cull_mode(if mat.double_sided {
+                    vk::CullModeFlags::NONE
+                } else {
+                    vk::CullModeFlags::BACK
+                });
+                cmd.set_front_face(if mirrored {
+                    vk::FrontFace::CLOCKWISE
+                } else {
+                    vk::FrontFace::COUNTER_CLOCKWISE
+                });
+                let (center, bmin, bmax) = match probe {
+                    Some(p) => (p.center, p.bounds.0, p.bounds.1),
+                    None => (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO),
+                };
+                let push = MirrorPush {
+                    model: o.transform.to_cols_array_2d(),
+                    material: o.material as u32,
+                    handedness: if o.transform.determinant() < 0.0 {
+                        -1.0
+                    } else {
+                        1.0
+                    },
+                    face,
+                    _pad: 0,
+                    probe: center.extend(if probe.is_some() { lod } else { 0.0 }).to_array(),
+                    box_min: bmin.extend(0.0).to_array(),
+                    box_max: bmax.extend(0.0).to_array(),
+                };
+                cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+                let r = gpu.ranges[o.mesh];
+                let instances = if layered { 6 } else { 1 };
+                cmd.draw_indexed(r.index_count, instances, r.first_index, r.base_vertex, 0);
+            }
+            Ok(())
+        });
+        (hdr, depth)
+    }
+}
+
+struct MirrorDraw<'a> {
+    scene: &'a Scene,
+    gpu: &'a GpuScene,
+    ubo: &'a Buffer,
+    hdr: ImageHandle,
+    depth: ImageHandle,
+    layer: Option<u32>,
+    face: u32,
+    capture: bool,
+}
+
+fn draw_sky(
+    cmd: &mut crate::vk::Cmd<'_>,
+    pipeline: &Pipeline,
+    env: vk::ImageView,
+    sampler: &Sampler,
+    push: SkyPush,
+    instances: u32,
+) {
+    cmd.bind_pipeline(pipeline);
+    cmd.push_descriptors(
+        pipeline,
+        &[(
+            0,
+            Descriptor::Texture(env, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+        )],
+    );
+    cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+    cmd.draw(3, instances, 0, 0);
+}
+
+/// A hash of what a probe at `center` sees: every object's transform and material, the lights,
+/// the ambient term and the probe's position.
+fn signature(scene: &Scene, center: Vec3) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    let mut f = |v: f32| v.to_bits().hash(&mut h);
+    for c in center.to_array() {
+        f(c);
+    }
+    for o in &scene.objects {
+        for c in o.transform.to_cols_array() {
+            f(c);
+        }
+        f(o.material as f32);
+    }
+    for l in &scene.lights {
+        for c in format!("{l:?}").bytes() {
+            f(c as f32);
+        }
+    }
+    for c in scene.ambient.to_array() {
+        f(c);
+    }
+    h.finish()
+}

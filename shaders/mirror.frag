@@ -1,0 +1,64 @@
+#version 460
+// A perfect mirror (metallic 1, roughness 0): the base colour times what the reflection vector
+// r = 2 (v·n) n − v (v toward the eye, world space) sees, looked up in the probe's cube (LOOKUP
+// 0), in the cube after intersecting the ray with the probe's box (1: box-projected, Lagarde and
+// Zanuttini 2012, "Local Image-based Lighting With Parallax-corrected Cubemap"), or in a sphere
+// map with the classic m = 2 sqrt(rx² + ry² + (rz + 1)²), (s, t) = (rx/m + ½, ½ − ry/m) on the
+// eye-space r (2; t grows downward in the image).
+#include "scene.glsl"
+
+layout(location = 0) in vec3 v_world;
+layout(location = 1) in vec3 v_normal;
+layout(location = 2) in vec4 v_tangent;
+layout(location = 3) in vec4 v_uv;
+layout(location = 4) in vec4 v_color;
+layout(location = 5) in vec4 v_tex01;
+layout(location = 6) in vec4 v_tex23;
+
+layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
+layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 2) uniform samplerCube probe;
+layout(set = 0, binding = 3) uniform sampler2D sphere_map;
+layout(push_constant) uniform Push {
+    mat4 model;
+    uint material;
+    float handedness;
+    uint face;
+    uint pad;
+    vec4 probe_pos;  // w: mip level of the lookup (blurrier reflections)
+    vec4 box_min;
+    vec4 box_max;
+} pc;
+layout(constant_id = 0) const int LOOKUP = 0;
+
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) {
+        n = -n;
+    }
+    vec3 v = normalize(u.camera_pos.xyz - v_world);
+    vec3 r = 2.0 * dot(v, n) * n - v;
+    vec3 c;
+    if (LOOKUP == 2) {
+        vec3 re = mat3(u.view) * r;
+        float m = 2.0 * sqrt(re.x * re.x + re.y * re.y + (re.z + 1.0) * (re.z + 1.0));
+        vec2 st = vec2(re.x / max(m, 1e-8) + 0.5, 0.5 - re.y / max(m, 1e-8));
+        c = textureLod(sphere_map, st, 0.0).rgb;
+    } else {
+        vec3 d = r;
+        if (LOOKUP == 1) {
+            // The far side of the box along the ray p + t r (p inside the box).
+            vec3 safe = mix(r, vec3(1e-8), lessThan(abs(r), vec3(1e-8)));
+            vec3 t1 = (pc.box_max.xyz - v_world) / safe;
+            vec3 t2 = (pc.box_min.xyz - v_world) / safe;
+            vec3 tf = max(t1, t2);
+            float t = max(min(min(tf.x, tf.y), tf.z), 0.0);
+            d = v_world + r * t - pc.probe_pos.xyz;
+        }
+        c = textureLod(probe, d, pc.probe_pos.w).rgb;
+    }
+    vec4 base = materials[pc.material].base_color * v_color;
+    out_color = vec4(base.rgb * c, 1.0);
+}
