@@ -189,6 +189,7 @@ impl ReflectArgs {
             lod: self.lod.max(0.0),
             lookup: self.lookup.unwrap_or(lookup),
             sphere_size: self.sphere_size,
+            ..Default::default()
         })
     }
 

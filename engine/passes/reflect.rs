@@ -73,6 +73,9 @@ pub struct ReflectionSettings {
     pub lookup: Lookup,
     /// Sphere-map size in texels (for [`Lookup::SphereMap`]).
     pub sphere_size: u32,
+    /// The face whose view each cube layer receives: the identity, except to check that a test
+    /// catches a swapped or rotated face (fault injection).
+    pub face_order: [u8; 6],
 }
 
 impl Default for ReflectionSettings {
@@ -85,6 +88,7 @@ impl Default for ReflectionSettings {
             lod: 0.0,
             lookup: Lookup::Cube,
             sphere_size: 512,
+            face_order: [0, 1, 2, 3, 4, 5],
         }
     }
 }
@@ -569,7 +573,8 @@ impl ReflectionPass {
             st.signature = Some(sig);
             let mut u = FrameUniforms::with_camera(scene, Mat4::IDENTITY, center, shadows);
             for f in 0..6 {
-                u.capture_faces[f] = face_view_proj(f, center, near, far).to_cols_array_2d();
+                let from = self.settings.face_order[f] as usize % 6;
+                u.capture_faces[f] = face_view_proj(from, center, near, far).to_cols_array_2d();
             }
             let n = self.capture_uniforms[k].len();
             self.capture_uniforms[k][slot % n].write(0, bytemuck::bytes_of(&u))?;

@@ -28,6 +28,7 @@ pub struct Bvh {
     tris: Vec<[Vec3; 3]>,
     /// Object index of each triangle.
     objects: Vec<u32>,
+    normals: Vec<[Vec3; 3]>,
 }
 
 /// A ray hit.
@@ -41,6 +42,8 @@ pub struct Hit {
     pub object: u32,
     /// Unit geometric normal of the triangle (as wound).
     pub normal: Vec3,
+    /// Unit interpolated vertex normal (world space) at the hit.
+    pub shading_normal: Vec3,
 }
 
 fn slab(lo: Vec3, hi: Vec3, o: Vec3, inv: Vec3, t_max: f32) -> bool {
@@ -51,8 +54,9 @@ fn slab(lo: Vec3, hi: Vec3, o: Vec3, inv: Vec3, t_max: f32) -> bool {
     tmin <= tmax
 }
 
-/// Möller–Trumbore; returns t for a hit in (1e-7, t_max).
-fn intersect(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
+/// Möller–Trumbore; returns (t, u, v) for a hit in (1e-7, t_max), u and v the barycentric
+/// weights of the second and third vertex.
+fn intersect(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> Option<(f32, f32, f32)> {
     let e1 = tri[1] - tri[0];
     let e2 = tri[2] - tri[0];
     let p = d.cross(e2);
@@ -72,7 +76,7 @@ fn intersect(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
         return None;
     }
     let t = e2.dot(q) * inv;
-    (t > 1e-7 && t < t_max).then_some(t)
+    (t > 1e-7 && t < t_max).then_some((t, u, v))
 }
 
 impl Bvh {
@@ -80,14 +84,18 @@ impl Bvh {
     pub fn new(scene: &Scene) -> Bvh {
         let mut tris = Vec::new();
         let mut objects = Vec::new();
+        let mut normals = Vec::new();
         for (oi, o) in scene.objects.iter().enumerate() {
             let m = &scene.meshes[o.mesh];
+            let nm = glam::Mat3::from_mat4(o.transform).inverse().transpose();
             for t in m.indices.chunks_exact(3) {
                 let p = |i: u32| {
                     o.transform
                         .transform_point3(Vec3::from(m.vertices[i as usize].position))
                 };
+                let n = |i: u32| (nm * Vec3::from(m.vertices[i as usize].normal)).normalize_or(Vec3::Y);
                 tris.push([p(t[0]), p(t[1]), p(t[2])]);
+                normals.push([n(t[0]), n(t[1]), n(t[2])]);
                 objects.push(oi as u32);
             }
         }
@@ -140,10 +148,12 @@ impl Bvh {
         }
         let tris_sorted: Vec<[Vec3; 3]> = order.iter().map(|&t| tris[t as usize]).collect();
         let objects_sorted: Vec<u32> = order.iter().map(|&t| objects[t as usize]).collect();
+        let normals_sorted: Vec<[Vec3; 3]> = order.iter().map(|&t| normals[t as usize]).collect();
         Bvh {
             nodes,
             tris: tris_sorted,
             objects: objects_sorted,
+            normals: normals_sorted,
         }
     }
 
@@ -171,13 +181,15 @@ impl Bvh {
             }
             for ti in n.first..n.first + n.count {
                 let tri = &self.tris[ti as usize];
-                if let Some(t) = intersect(tri, o, d, t_max) {
+                if let Some((t, u, v)) = intersect(tri, o, d, t_max) {
                     t_max = t;
+                    let n = &self.normals[ti as usize];
                     best = Some(Hit {
                         t,
                         triangle: ti,
                         object: self.objects[ti as usize],
                         normal: (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or(Vec3::Y),
+                        shading_normal: (n[0] * (1.0 - u - v) + n[1] * u + n[2] * v).normalize_or(Vec3::Y),
                     });
                     if any {
                         return best;
@@ -393,6 +405,76 @@ pub fn area_light_visibility(
                 })
                 .count();
             out[(y * width + x) as usize] = Some(visible as f32 / points.len() as f32);
+        }
+    }
+    out
+}
+
+/// What a mirror ray tracer sees through one pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MirrorSample {
+    /// Colour: the product of the mirrors' tints along the path times the base colour of the
+    /// first non-mirror surface (unlit), or times `background(direction)` when the path escapes.
+    pub color: Vec3,
+    /// Objects along the path, up to four: the mirrors hit, then the surface seen (if any).
+    pub path: [Option<u32>; 4],
+    /// Mirror bounces taken.
+    pub bounces: u32,
+    /// Where the path ended on a surface (None when it escaped).
+    pub end: Option<Vec3>,
+}
+
+/// The true reflection of an unlit scene: rays from the camera through pixel centres reflect
+/// off perfect mirrors (interpolated normals, self-reflection included) up to `max_bounces`
+/// times and take the base colour (factor × vertex colour, checker ignored) of the surface they
+/// end on, or `background` of their direction. Row-major, rows top first.
+pub fn mirror_reference(
+    scene: &Scene,
+    bvh: &Bvh,
+    width: u32,
+    height: u32,
+    max_bounces: u32,
+    background: &dyn Fn(Vec3) -> Vec3,
+) -> Vec<MirrorSample> {
+    let (lo, hi) = scene.bounds();
+    let eps = (hi - lo).length().max(1e-3) * 1e-5;
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (mut o, mut d) = camera_ray(&scene.camera, width, height, x, y);
+            let mut tint = Vec3::ONE;
+            let mut path = [None; 4];
+            let mut bounces = 0;
+            let mut end = None;
+            let color = loop {
+                let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                    break tint * background(d);
+                };
+                end = Some(o + d * hit.t);
+                if (bounces as usize) < path.len() {
+                    path[bounces as usize] = Some(hit.object);
+                }
+                let obj = &scene.objects[hit.object as usize];
+                let mat = &scene.materials[obj.material];
+                if !mat.is_mirror() || bounces >= max_bounces {
+                    break tint * mat.base_color.truncate();
+                }
+                let mut n = hit.shading_normal;
+                if n.dot(d) > 0.0 {
+                    n = -n;
+                }
+                let p = o + d * hit.t;
+                d = (d - 2.0 * d.dot(n) * n).normalize();
+                o = p + n * eps;
+                tint *= mat.base_color.truncate();
+                bounces += 1;
+            };
+            out.push(MirrorSample {
+                color,
+                path,
+                bounces,
+                end,
+            });
         }
     }
     out
