@@ -14,6 +14,8 @@ cargo build --release --bins
 samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' Cargo.toml)
 status=0
 for s in $samples; do
+    # The benchmark is a [[bin]] but not a sample.
+    [ "$s" = bench ] && continue
     if ./target/release/"$s" --headless --validation --size "$SIZE" ${FRAMES:+--frames "$FRAMES"} --out "$OUT/$s.png"; then
         :
     else
@@ -21,5 +23,5 @@ for s in $samples; do
         status=1
     fi
 done
-[ "$status" = 0 ] && echo "showcase: $(echo $samples | wc -w) sample(s) rendered into $OUT/"
+[ "$status" = 0 ] && echo "showcase: $(echo $samples | wc -w | awk '{print $1 - 1}') sample(s) rendered into $OUT/"
 exit $status

@@ -319,6 +319,20 @@ impl ShadowReference {
         (bad as f64 / n.max(1) as f64, n)
     }
 
+    /// Mean |rendered − true| visibility over the light-facing, non-background pixels, edges
+    /// included: what a benchmark charts (aliasing, blur and acne all count).
+    pub fn mean_error(&self, visibility: &[f32]) -> f64 {
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for (i, v) in visibility.iter().enumerate().take(self.visibility.len()) {
+            if self.background[i] || !self.light_facing[i] {
+                continue;
+            }
+            n += 1;
+            sum += (v - self.visibility[i]).abs() as f64;
+        }
+        sum / n.max(1) as f64
+    }
+
     /// Pixels within `radius` pixels of a visibility edge or a silhouette (object or background
     /// change): the band a shadow map cannot be expected to match exactly.
     pub fn edge_band(&self, radius: u32) -> Vec<bool> {

@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 pub mod cube;
+pub mod export;
 pub mod gltf;
 mod gpu;
 pub mod procedural;

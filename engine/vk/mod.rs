@@ -14,6 +14,7 @@
 //! types; it is what the validation layer, enabled in every test, reports.
 
 mod cmd;
+mod counting_alloc;
 mod device;
 mod frame;
 mod instance;
@@ -34,6 +35,7 @@ use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
 use crate::error::{Error, Result, VkResultExt};
 
 pub use cmd::{Cmd, Descriptor};
+pub use counting_alloc::CountingAlloc;
 pub use device::{DeviceInfo, OptionalFeatures};
 pub use frame::{Frame, FrameRing};
 pub use gpu_allocator::MemoryLocation;

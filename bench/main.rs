@@ -1,0 +1,1342 @@
+//! Speed against accuracy for every technique: for a grid of each technique's quality knobs, GPU
+//! time per pass (timestamps) and frame wall time (warm-up, then several frames; min and median)
+//! against the error from the engine's CPU ground truth; a floor (clear + depth + one constant
+//! full-screen triangle) at each resolution for ratios; peer-equivalent scenes; render-graph
+//! overhead. Writes CSV, JSON and charts (SVG and PNG, time against error with the Pareto front
+//! marked, and stability charts).
+//!
+//! ```text
+//! bench                      # the default grid into docs/bench/ (resumes: finished rows are kept)
+//! bench --quick --out out/bench-quick
+//! bench --fresh --only shadows
+//! ```
+//!
+//! Adding a technique: write a `fn my_cases(quick: bool) -> Vec<Case>` whose cases measure one
+//! configuration each (see `shadow_cases`), and add it to `all_cases`.
+#![forbid(unsafe_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ash::vk;
+use clap::Parser;
+use glam::{Mat4, Vec3, Vec4};
+
+use engine::effects::renderer::{render_accumulated, AccumRenderer};
+use engine::effects::{AccumSettings, Pattern};
+use engine::graph::{GraphImageDesc, GraphResources, GraphState, ImageHandle, Load, PassKind, RenderGraph};
+use engine::passes::accumulate::{AccumFormat, AccumOp, Accumulator};
+use engine::passes::forward::{ViewMode, HDR_FORMAT};
+use engine::passes::lit::{render_rgba8_with, LitOptions, LitRenderer, Shaded};
+use engine::passes::readback::Readback;
+use engine::passes::reflect::{Lookup, ReflectionSettings, UpdatePolicy};
+use engine::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
+use engine::reference::{mirror_reference, shadow_reference, Bvh};
+use engine::scene::procedural::{self, ShadowLight};
+use engine::scene::{Camera, Light, Material, Scene};
+use engine::vk::{Access, Context, ContextDesc, CountingAlloc, FrameRing, PassTiming};
+use engine::{Error, Result};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc::new();
+
+#[derive(Debug, Parser)]
+#[command(about = "Speed against accuracy for every technique")]
+struct Args {
+    /// A small grid for CI (under two minutes on two cores).
+    #[arg(long)]
+    quick: bool,
+    /// Output folder (CSV, JSON, charts).
+    #[arg(long, default_value = "docs/bench")]
+    out: PathBuf,
+    /// Where the peer scenes are written as glTF.
+    #[arg(long, default_value = "out/peers")]
+    peers: PathBuf,
+    /// Start over instead of keeping the rows already in the output's results.csv.
+    #[arg(long)]
+    fresh: bool,
+    /// Only techniques whose name contains this.
+    #[arg(long)]
+    only: Option<String>,
+    /// Device: index or name fragment.
+    #[arg(long)]
+    device: Option<String>,
+}
+
+/// One measured configuration.
+#[derive(Debug, Clone, Default)]
+struct Row {
+    technique: String,
+    config: String,
+    width: u32,
+    height: u32,
+    gpu_min: f64,
+    gpu_med: f64,
+    wall_min: f64,
+    wall_med: f64,
+    cpu_ms: f64,
+    floor_ratio: f64,
+    error: f64,
+    metric: String,
+    passes: String,
+}
+
+impl Row {
+    const HEADER: &'static str =
+        "technique,config,width,height,gpu_ms_min,gpu_ms_median,wall_ms_min,wall_ms_median,cpu_ms,floor_ratio,error,metric,passes";
+
+    fn key(&self) -> String {
+        format!("{}/{}", self.technique, self.config)
+    }
+
+    fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.3},{:.6},{},{}",
+            self.technique,
+            self.config,
+            self.width,
+            self.height,
+            self.gpu_min,
+            self.gpu_med,
+            self.wall_min,
+            self.wall_med,
+            self.cpu_ms,
+            self.floor_ratio,
+            self.error,
+            self.metric,
+            self.passes
+        )
+    }
+
+    fn parse(line: &str) -> Option<Row> {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 13 {
+            return None;
+        }
+        let n = |i: usize| f[i].parse::<f64>().ok();
+        Some(Row {
+            technique: f[0].into(),
+            config: f[1].into(),
+            width: f[2].parse().ok()?,
+            height: f[3].parse().ok()?,
+            gpu_min: n(4)?,
+            gpu_med: n(5)?,
+            wall_min: n(6)?,
+            wall_med: n(7)?,
+            cpu_ms: n(8)?,
+            floor_ratio: n(9)?,
+            error: n(10)?,
+            metric: f[11].into(),
+            passes: f[12].into(),
+        })
+    }
+
+    fn json(&self) -> String {
+        let j = |v: f64| {
+            if v.is_finite() {
+                format!("{v}")
+            } else {
+                "null".into()
+            }
+        };
+        format!(
+            "{{\"technique\":{:?},\"config\":{:?},\"width\":{},\"height\":{},\"gpu_ms_min\":{},\"gpu_ms_median\":{},\"wall_ms_min\":{},\"wall_ms_median\":{},\"cpu_ms\":{},\"floor_ratio\":{},\"error\":{},\"metric\":{:?},\"passes\":{:?}}}",
+            self.technique,
+            self.config,
+            self.width,
+            self.height,
+            j(self.gpu_min),
+            j(self.gpu_med),
+            j(self.wall_min),
+            j(self.wall_med),
+            j(self.cpu_ms),
+            j(self.floor_ratio),
+            j(self.error),
+            self.metric,
+            self.passes
+        )
+    }
+}
+
+fn min_med(v: &[f64]) -> (f64, f64) {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    s.sort_by(f64::total_cmp);
+    (s[0], s[s.len() / 2])
+}
+
+/// Process CPU time (user + system, all threads) in milliseconds, from /proc (Linux).
+fn process_cpu_ms() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let Some(rest) = stat.rsplit(')').next() else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    // utime and stime are fields 14 and 15 of the stat line, 11 and 12 after the name and state.
+    (ticks(11) + ticks(12)) * 10.0
+}
+
+/// Something the timing loop can run frame after frame.
+trait Workload {
+    fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()>;
+    fn declare<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        n: u64,
+    ) -> Result<()>;
+}
+
+struct Lit(LitRenderer);
+
+impl Workload for Lit {
+    fn update(&mut self, slot: usize, extent: vk::Extent2D, _: u64) -> Result<()> {
+        self.0.update(slot, extent)
+    }
+    fn declare<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        _: u64,
+    ) -> Result<()> {
+        let d = self.0.frame(g, slot, extent)?;
+        g.export(d, Access::FragmentSampled);
+        Ok(())
+    }
+}
+
+struct Accum(AccumRenderer);
+
+impl Workload for Accum {
+    fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()> {
+        self.0.update(slot, extent, n)
+    }
+    fn declare<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        n: u64,
+    ) -> Result<()> {
+        if let Some(d) = self.0.frame(g, slot, extent, n)? {
+            g.export(d, Access::FragmentSampled);
+        }
+        Ok(())
+    }
+}
+
+/// The floor: clear colour and depth, one constant full-screen triangle.
+struct Floor(engine::vk::Pipeline);
+
+impl Floor {
+    fn new(ctx: &Context) -> Result<Self> {
+        let mut d = engine::vk::GraphicsPipelineDesc::new(
+            "floor",
+            &engine::shaders::FULLSCREEN_VERT,
+            Some(&engine::shaders::FLOOR_FRAG),
+        );
+        d.color_formats = &[HDR_FORMAT];
+        d.blend = &[engine::vk::Blend::Off];
+        d.depth_format = Some(engine::passes::forward::DEPTH_FORMAT);
+        d.depth_write = true;
+        d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
+        d.cull = vk::CullModeFlags::NONE;
+        Ok(Self(ctx.create_graphics_pipeline(&d)?))
+    }
+}
+
+impl Workload for Floor {
+    fn update(&mut self, _: usize, _: vk::Extent2D, _: u64) -> Result<()> {
+        Ok(())
+    }
+    fn declare<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, _: usize, e: vk::Extent2D, _: u64) -> Result<()> {
+        let c = g.create_image("floor colour", GraphImageDesc::d2(HDR_FORMAT, e.width, e.height));
+        let d = g.create_image(
+            "floor depth",
+            GraphImageDesc::d2(engine::passes::forward::DEPTH_FORMAT, e.width, e.height),
+        );
+        let mut p = g.add_pass("floor", PassKind::Raster);
+        let c = p.color(c, Load::Clear([0.0, 0.0, 0.0, 1.0]));
+        p.depth(d, Load::Clear(1.0));
+        let pipeline = &self.0;
+        p.record(move |ctx| {
+            ctx.cmd.bind_pipeline(pipeline);
+            ctx.cmd.draw(3, 1, 0, 0);
+            Ok(())
+        });
+        g.export(c, Access::FragmentSampled);
+        Ok(())
+    }
+}
+
+/// Timing of one workload: GPU ms per frame (sum of passes) and per pass, wall ms between
+/// submissions, process CPU ms per frame.
+struct Timing {
+    gpu: (f64, f64),
+    wall: (f64, f64),
+    cpu_ms: f64,
+    passes: Vec<(String, f64)>,
+}
+
+fn time(
+    ctx: &Context,
+    w: &mut dyn Workload,
+    extent: vk::Extent2D,
+    warmup: u32,
+    frames: u32,
+) -> Result<Timing> {
+    let mut ring = FrameRing::new(ctx, 2, 64)?;
+    let mut state = GraphState::new();
+    let mut res = GraphResources::new(ctx);
+    let mut gpu = Vec::new();
+    let mut per_pass: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut wall = Vec::new();
+    let mut last = None;
+    let mut cpu0 = 0.0;
+    for n in 0..(warmup + frames) as u64 {
+        if n == warmup as u64 {
+            cpu0 = process_cpu_ms();
+        }
+        let start = Instant::now();
+        if let Some(prev) = last {
+            if n > warmup as u64 {
+                wall.push(start.duration_since(prev).as_secs_f64() * 1e3);
+            }
+        }
+        last = Some(start);
+        let (_, _, t) = ring.record(|frame| {
+            w.update(frame.slot, extent, frame.number)?;
+            let mut g = RenderGraph::new(&mut state);
+            w.declare(&mut g, frame.slot, extent, frame.number)?;
+            g.compile()?.execute(frame, &mut res)
+        })?;
+        if n > warmup as u64 + 1 {
+            collect(&t, &mut gpu, &mut per_pass);
+        }
+    }
+    let t = ring.finish()?;
+    collect(&t, &mut gpu, &mut per_pass);
+    let cpu_ms = (process_cpu_ms() - cpu0) / frames as f64;
+    Ok(Timing {
+        gpu: min_med(&gpu),
+        wall: min_med(&wall),
+        cpu_ms,
+        passes: per_pass.into_iter().map(|(k, v)| (k, min_med(&v).1)).collect(),
+    })
+}
+
+fn collect(t: &[PassTiming], gpu: &mut Vec<f64>, per_pass: &mut BTreeMap<String, Vec<f64>>) {
+    if t.is_empty() {
+        return;
+    }
+    gpu.push(t.iter().map(|p| p.ms).sum());
+    let mut sums: BTreeMap<&str, f64> = BTreeMap::new();
+    for p in t {
+        *sums.entry(&p.name).or_default() += p.ms;
+    }
+    for (k, v) in sums {
+        per_pass.entry(k.to_string()).or_default().push(v);
+    }
+}
+
+/// Measures one configuration.
+type Measure = Box<dyn Fn(&Context, &Sizes) -> Result<Row>>;
+
+/// A measurement of one configuration.
+struct Case {
+    technique: &'static str,
+    config: String,
+    run: Measure,
+}
+
+/// Frames per measurement.
+struct Sizes {
+    warmup: u32,
+    frames: u32,
+}
+
+fn row(technique: &str, config: &str, extent: vk::Extent2D, t: &Timing, error: f64, metric: &str) -> Row {
+    Row {
+        technique: technique.into(),
+        config: config.into(),
+        width: extent.width,
+        height: extent.height,
+        gpu_min: t.gpu.0,
+        gpu_med: t.gpu.1,
+        wall_min: t.wall.0,
+        wall_med: t.wall.1,
+        cpu_ms: t.cpu_ms,
+        floor_ratio: f64::NAN,
+        error,
+        metric: metric.into(),
+        passes: t
+            .passes
+            .iter()
+            .map(|(k, v)| format!("{k}={v:.3}"))
+            .collect::<Vec<_>>()
+            .join(";"),
+    }
+}
+
+const HD: vk::Extent2D = vk::Extent2D {
+    width: 1280,
+    height: 720,
+};
+const XGA: vk::Extent2D = vk::Extent2D {
+    width: 1024,
+    height: 768,
+};
+
+// ---------------------------------------------------------------------------------------------
+// Techniques
+
+fn shadow_error(ctx: &Context, scene: &Scene, st: ShadowSettings) -> Result<f64> {
+    let (w, h) = (640, 360);
+    let options = LitOptions {
+        shadows: Some(st),
+        view: ViewMode::Shadow,
+        ..Default::default()
+    };
+    let img = render_rgba8_with(
+        ctx,
+        scene.clone(),
+        vk::Extent2D { width: w, height: h },
+        1,
+        options,
+    )?;
+    let bvh = Bvh::new(scene);
+    let light = scene
+        .lights
+        .iter()
+        .find(|l| l.casts_shadows())
+        .ok_or_else(|| Error::Invalid("no shadow caster".into()))?;
+    let r = shadow_reference(scene, &bvh, light, w, h);
+    let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+    Ok(r.mean_error(&vis))
+}
+
+fn shadow_cases(quick: bool) -> Vec<Case> {
+    let sizes: &[u32] = if quick {
+        &[512, 2048]
+    } else {
+        &[512, 1024, 2048, 4096]
+    };
+    let filters: Vec<(&str, Filter)> = if quick {
+        vec![("hw", Filter::Hardware2x2), ("pcf3", Filter::Pcf(3))]
+    } else {
+        vec![
+            ("nearest", Filter::Nearest),
+            ("hw", Filter::Hardware2x2),
+            ("pcf3", Filter::Pcf(3)),
+            ("pcf5", Filter::Pcf(5)),
+            (
+                "poisson16",
+                Filter::Poisson {
+                    taps: 16,
+                    radius: 2.5,
+                },
+            ),
+            ("pcss", Filter::Pcss { light_size: 0.02 }),
+        ]
+    };
+    let biases: Vec<(&str, BiasMode)> = if quick {
+        vec![("auto", BiasMode::Auto)]
+    } else {
+        vec![
+            ("auto", BiasMode::Auto),
+            ("normal1", BiasMode::NormalOffset { texels: 1.0 }),
+            (
+                "hw",
+                BiasMode::Hardware {
+                    constant: 2.0,
+                    slope: 2.0,
+                    clamp: 0.0,
+                },
+            ),
+        ]
+    };
+    let mut out = Vec::new();
+    for &size in sizes {
+        for &(fname, filter) in &filters {
+            for &(bname, bias) in &biases {
+                let st = ShadowSettings {
+                    size,
+                    filter,
+                    bias,
+                    ..Default::default()
+                };
+                out.push(Case {
+                    technique: "shadows",
+                    config: format!("{size}-{fname}-{bname}"),
+                    run: Box::new(move |ctx, sz| {
+                        let scene = procedural::shadow_demo(ShadowLight::Directional);
+                        let options = LitOptions {
+                            shadows: Some(st),
+                            ..Default::default()
+                        };
+                        let mut w = Lit(LitRenderer::with_options(ctx, scene.clone(), 2, options)?);
+                        let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
+                        let e = shadow_error(ctx, &scene, st)?;
+                        Ok(row(
+                            "shadows",
+                            &format!("{size}-{fname}-{bname}"),
+                            HD,
+                            &t,
+                            e,
+                            "mean visibility error",
+                        ))
+                    }),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// A lit plane filling the view, no occluders, the sun at `elevation` degrees.
+fn plane_scene(elevation: f32) -> Scene {
+    let mut s = Scene::default();
+    let m = s.add_mesh(procedural::plane(10.0, 4));
+    let mat = s.add_material(Material::color("plane", Vec3::splat(0.8), 0.8));
+    s.add_object("plane", m, mat, Mat4::IDENTITY);
+    let e = elevation.to_radians();
+    s.lights = vec![Light::sun(
+        Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6),
+        Vec3::ONE,
+    )];
+    s.camera = Camera {
+        eye: Vec3::new(0.0, 6.0, 0.01),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: 60f32.to_radians(),
+        near: 0.1,
+        far: 20.0,
+    };
+    s
+}
+
+fn bias_stability_cases(quick: bool) -> Vec<Case> {
+    let elevations: &[f32] = if quick {
+        &[60.0, 15.0]
+    } else {
+        &[90.0, 60.0, 45.0, 30.0, 15.0, 10.0, 5.0]
+    };
+    let biases = [
+        ("none", BiasMode::None),
+        (
+            "hw",
+            BiasMode::Hardware {
+                constant: 2.0,
+                slope: 2.0,
+                clamp: 0.0,
+            },
+        ),
+        ("normal1", BiasMode::NormalOffset { texels: 1.0 }),
+        ("auto", BiasMode::Auto),
+    ];
+    let mut out = Vec::new();
+    for &e in elevations {
+        for (bname, bias) in biases {
+            out.push(Case {
+                technique: "bias-stability",
+                config: format!("{bname}-{e}"),
+                run: Box::new(move |ctx, _| {
+                    let scene = plane_scene(e);
+                    let st = ShadowSettings {
+                        size: 1024,
+                        bias,
+                        ..Default::default()
+                    };
+                    // Every pixel is lit in truth: any shadowed pixel is a false shadow.
+                    let (w, h) = (160, 160);
+                    let options = LitOptions {
+                        shadows: Some(st),
+                        view: ViewMode::Shadow,
+                        ..Default::default()
+                    };
+                    let img =
+                        render_rgba8_with(ctx, scene, vk::Extent2D { width: w, height: h }, 1, options)?;
+                    let false_rate =
+                        img.chunks_exact(4).filter(|p| p[0] < 128).count() as f64 / (w * h) as f64;
+                    let t = Timing {
+                        gpu: (f64::NAN, f64::NAN),
+                        wall: (f64::NAN, f64::NAN),
+                        cpu_ms: f64::NAN,
+                        passes: Vec::new(),
+                    };
+                    Ok(row(
+                        "bias-stability",
+                        &format!("{bname}-{e}"),
+                        vk::Extent2D { width: w, height: h },
+                        &t,
+                        false_rate,
+                        "false-shadow rate",
+                    ))
+                }),
+            });
+        }
+    }
+    out
+}
+
+/// Wrong mirror pixels (unlit, vs the CPU mirror tracer) of a sphere reflecting a box that moved
+/// every frame, after `frames` frames (stale faces show under round-robin).
+fn reflection_error(ctx: &Context, st: ReflectionSettings) -> Result<f64> {
+    let size = 96;
+    let extent = vk::Extent2D {
+        width: size,
+        height: size,
+    };
+    let mut scene = Scene::default();
+    let sm = scene.add_mesh(procedural::uv_sphere(1.0, 64, 32));
+    let mm = scene.add_material(Material {
+        base_color: Vec4::ONE,
+        ..procedural::mirror_material("mirror", Vec3::ONE)
+    });
+    scene.add_object("mirror", sm, mm, Mat4::IDENTITY);
+    let bm = scene.add_mesh(procedural::cuboid(Vec3::splat(0.8)));
+    let bmat = scene.add_material(Material::color("box", Vec3::new(0.8, 0.2, 0.2), 0.5));
+    scene.add_object("box", bm, bmat, Mat4::IDENTITY);
+    scene.camera = Camera {
+        eye: Vec3::new(0.0, 0.0, 5.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 30f32.to_radians(),
+        near: 0.05,
+        far: 50.0,
+    };
+    let pose = |f: u32| Mat4::from_translation(Vec3::new(0.9, 0.2 + 0.15 * f as f32, 0.4).normalize() * 2.5);
+    let options = LitOptions {
+        shadows: None,
+        view: ViewMode::Unlit,
+        reflections: Some(st),
+    };
+    let mut lit = LitRenderer::with_options(ctx, scene.clone(), 2, options)?;
+    let mut ring = FrameRing::new(ctx, 2, 16)?;
+    let rb = [
+        Readback::new(ctx, "r0", HDR_FORMAT, extent)?,
+        Readback::new(ctx, "r1", HDR_FORMAT, extent)?,
+    ];
+    let mut state = GraphState::new();
+    let mut res = GraphResources::new(ctx);
+    let frames = 6;
+    let mut last = 0;
+    for f in 0..frames {
+        lit.scene.objects[1].transform = pose(f);
+        ring.record(|frame| {
+            lit.update(frame.slot, extent)?;
+            let mut g = RenderGraph::new(&mut state);
+            let Shaded::Hdr(h) = lit.shaded(&mut g, frame.slot, extent)? else {
+                return Err(Error::Invalid("unexpected display".into()));
+            };
+            rb[frame.slot].add(&mut g, h);
+            last = frame.slot;
+            g.compile()?.execute(frame, &mut res)
+        })?;
+    }
+    ring.finish()?;
+    let px = rb[last].rgba_f32()?;
+    scene.objects[1].transform = pose(frames - 1);
+    let bvh = Bvh::new(&scene);
+    let reference = mirror_reference(&scene, &bvh, size, size, 1, &|_| Vec3::ZERO);
+    let (mut bad, mut n) = (0usize, 0usize);
+    for (i, r) in reference.iter().enumerate() {
+        if r.path[0] != Some(0) || r.path[1] == Some(0) {
+            continue;
+        }
+        n += 1;
+        let c = Vec3::new(px[i * 4], px[i * 4 + 1], px[i * 4 + 2]);
+        bad += usize::from((c - r.color).abs().max_element() > 0.1);
+    }
+    Ok(bad as f64 / n.max(1) as f64)
+}
+
+fn reflection_cases(quick: bool) -> Vec<Case> {
+    let faces: &[u32] = if quick { &[64, 256] } else { &[64, 128, 256, 512] };
+    let policies: Vec<(&str, UpdatePolicy, CubeMode)> = if quick {
+        vec![
+            ("every-layered", UpdatePolicy::EveryFrame, CubeMode::Layered),
+            ("rr2", UpdatePolicy::RoundRobin(2), CubeMode::SixPasses),
+        ]
+    } else {
+        vec![
+            ("every-layered", UpdatePolicy::EveryFrame, CubeMode::Layered),
+            ("every-six", UpdatePolicy::EveryFrame, CubeMode::SixPasses),
+            ("rr1", UpdatePolicy::RoundRobin(1), CubeMode::SixPasses),
+            ("rr2", UpdatePolicy::RoundRobin(2), CubeMode::SixPasses),
+            ("rr3", UpdatePolicy::RoundRobin(3), CubeMode::SixPasses),
+        ]
+    };
+    let mut out = Vec::new();
+    for &face_size in faces {
+        for &(pname, policy, mode) in &policies {
+            let config = format!("{face_size}-{pname}");
+            out.push(Case {
+                technique: "reflections",
+                config: config.clone(),
+                run: Box::new(move |ctx, sz| {
+                    let st = ReflectionSettings {
+                        face_size,
+                        policy,
+                        mode,
+                        ..Default::default()
+                    };
+                    let options = LitOptions {
+                        shadows: Some(ShadowSettings::default()),
+                        reflections: Some(st),
+                        ..Default::default()
+                    };
+                    let mut w = Animated(LitRenderer::with_options(
+                        ctx,
+                        procedural::reflection_demo(0.0, true),
+                        2,
+                        options,
+                    )?);
+                    let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
+                    let e = reflection_error(ctx, st)?;
+                    Ok(row("reflections", &config, HD, &t, e, "wrong mirror pixels"))
+                }),
+            });
+        }
+    }
+    out
+}
+
+/// The embedded reflection scene with its boxes circling (so every policy has work to do).
+struct Animated(LitRenderer);
+
+impl Workload for Animated {
+    fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()> {
+        let posed = procedural::reflection_demo(n as f32 / 60.0, true);
+        for (o, p) in self.0.scene.objects.iter_mut().zip(posed.objects) {
+            o.transform = p.transform;
+        }
+        self.0.update(slot, extent)
+    }
+    fn declare<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        _: u64,
+    ) -> Result<()> {
+        let d = self.0.frame(g, slot, extent)?;
+        g.export(d, Access::FragmentSampled);
+        Ok(())
+    }
+}
+
+/// Edge RMSE against the exact coverage of a half-plane (the accumulation test's measure).
+fn edge_rmse(ctx: &Context, pattern: Pattern, n: u32) -> Result<f64> {
+    const S: u32 = 64;
+    let rot = Mat4::from_rotation_y(17f32.to_radians());
+    let cam = Camera {
+        eye: Vec3::new(0.0, 4.0, 0.0),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: 45f32.to_radians(),
+        near: 0.05,
+        far: 100.0,
+    };
+    let mut scene = Scene {
+        camera: cam,
+        ..Default::default()
+    };
+    let m = scene.add_material(Material {
+        base_color: Vec4::ONE,
+        ..Material::color("white", Vec3::ONE, 0.5)
+    });
+    let k = scene.add_mesh(procedural::plane(40.0, 1));
+    scene.add_object(
+        "half plane",
+        k,
+        m,
+        rot * Mat4::from_translation(Vec3::new(20.0, 0.0, 0.0)),
+    );
+    let vp = cam.projection(1.0) * cam.view();
+    let px = |p: Vec3| {
+        let q = vp.project_point3(p);
+        glam::Vec2::new((q.x + 1.0) * 0.5 * S as f32, (q.y + 1.0) * 0.5 * S as f32)
+    };
+    let a = px(rot.transform_point3(Vec3::new(0.0, 0.0, -1.0)));
+    let b = px(rot.transform_point3(Vec3::new(0.0, 0.0, 1.0)));
+    let inside = px(rot.transform_point3(Vec3::X));
+    let dir = (b - a).normalize();
+    let mut nrm = glam::Vec2::new(-dir.y, dir.x);
+    if nrm.dot(inside - a) < 0.0 {
+        nrm = -nrm;
+    }
+    let settings = AccumSettings {
+        samples: n,
+        pattern,
+        ..Default::default()
+    };
+    let options = LitOptions {
+        view: ViewMode::Unlit,
+        ..Default::default()
+    };
+    let img = render_accumulated(
+        ctx,
+        scene,
+        vk::Extent2D { width: S, height: S },
+        options,
+        settings,
+    )?;
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for y in 0..S {
+        for x in 0..S {
+            let c = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            if nrm.dot(c - a).abs() > 1.5 {
+                continue;
+            }
+            let cov = coverage(x as f32, y as f32, a, nrm);
+            sum += ((img[((y * S + x) * 4) as usize] - cov) as f64).powi(2);
+            count += 1;
+        }
+    }
+    Ok((sum / count.max(1) as f64).sqrt())
+}
+
+/// Area of the unit pixel square at (x, y) where n · (q − a) ≥ 0.
+fn coverage(x: f32, y: f32, a: glam::Vec2, n: glam::Vec2) -> f32 {
+    use glam::Vec2;
+    let sq = [
+        Vec2::new(x, y),
+        Vec2::new(x + 1.0, y),
+        Vec2::new(x + 1.0, y + 1.0),
+        Vec2::new(x, y + 1.0),
+    ];
+    let side = |q: Vec2| n.dot(q - a);
+    let mut poly = Vec::new();
+    for i in 0..4 {
+        let (p, q) = (sq[i], sq[(i + 1) % 4]);
+        let (sp, sq2) = (side(p), side(q));
+        if sp >= 0.0 {
+            poly.push(p);
+        }
+        if (sp >= 0.0) != (sq2 >= 0.0) {
+            poly.push(p + (q - p) * (sp / (sp - sq2)));
+        }
+    }
+    let mut area = 0.0;
+    for i in 0..poly.len() {
+        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+        area += p.x * q.y - q.x * p.y;
+    }
+    (area * 0.5).abs()
+}
+
+fn accumulation_cases(quick: bool) -> Vec<Case> {
+    let counts: &[u32] = if quick { &[1, 16] } else { &[1, 4, 16, 64, 256] };
+    let patterns = [
+        ("grid", Pattern::Grid),
+        ("halton", Pattern::Halton),
+        ("random", Pattern::Random),
+    ];
+    let mut out = Vec::new();
+    for &n in counts {
+        for (pname, pattern) in patterns {
+            let config = format!("{n}-{pname}");
+            out.push(Case {
+                technique: "accumulation",
+                config: config.clone(),
+                run: Box::new(move |ctx, sz| {
+                    // Time per accumulated image: the measured sub-frame times N, plus one return
+                    // and display (sub-frames cost the same for every pattern).
+                    let settings = AccumSettings {
+                        samples: sz.frames.max(2),
+                        pattern,
+                        ..Default::default()
+                    };
+                    let options = LitOptions {
+                        shadows: Some(ShadowSettings::default()),
+                        ..Default::default()
+                    };
+                    let scene = procedural::shadow_demo(ShadowLight::Directional);
+                    let mut w = Accum(AccumRenderer::new(ctx, scene, 2, options, settings, HD, false)?);
+                    let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
+                    let get = |name: &str| t.passes.iter().find(|p| p.0 == name).map_or(0.0, |p| p.1);
+                    let once = get("accumulate return") + get("tonemap");
+                    let sub = (t.gpu.1 * sz.frames as f64 - once) / sz.frames as f64;
+                    let sub_min = (t.gpu.0 * sz.frames as f64 - once) / sz.frames as f64;
+                    let e = edge_rmse(ctx, pattern, n)?;
+                    let scaled = Timing {
+                        gpu: (sub_min * n as f64 + once, sub * n as f64 + once),
+                        wall: (t.wall.0 * n as f64, t.wall.1 * n as f64),
+                        cpu_ms: t.cpu_ms * n as f64,
+                        passes: t.passes.clone(),
+                    };
+                    Ok(row("accumulation", &config, HD, &scaled, e, "edge RMSE"))
+                }),
+            });
+        }
+    }
+    out
+}
+
+/// Max error in 8-bit codes of N copies of 254/255 added with weight 1/N (the precision test).
+fn precision_error(ctx: &Context, format: AccumFormat, n: u32) -> Result<f64> {
+    let size = vk::Extent2D { width: 4, height: 4 };
+    let target = vk::Format::R32G32B32A32_SFLOAT;
+    let acc = Accumulator::new(ctx, format, target)?;
+    let rb = Readback::new(ctx, "precision", target, size)?;
+    let mut ring = FrameRing::new(ctx, 1, 4)?;
+    let mut state = GraphState::new();
+    let mut res = GraphResources::new(ctx);
+    let v = 254.0f32 / 255.0;
+    ring.record(|frame| {
+        let mut g = RenderGraph::new(&mut state);
+        let src = g.create_image("constant", GraphImageDesc::d2(target, 4, 4));
+        let src: ImageHandle = {
+            let mut p = g.add_pass("constant", PassKind::Raster);
+            let h = p.color(src, Load::Clear([v, v, v, 1.0]));
+            p.record(|_| Ok(()));
+            h
+        };
+        let ops: Vec<AccumOp> = (0..n)
+            .map(|_| AccumOp::Add {
+                source: src,
+                weight: 1.0 / n as f32,
+            })
+            .collect();
+        let (buf, _) = acc.apply(&mut g, "accum", size, &ops);
+        let out = acc.return_scaled(&mut g, buf, GraphImageDesc::d2(target, 4, 4), 1.0);
+        rb.add(&mut g, out);
+        g.compile()?.execute(frame, &mut res)
+    })?;
+    ring.finish()?;
+    let px = rb.rgba_f32()?;
+    Ok(px
+        .chunks_exact(4)
+        .map(|p| ((p[0] - v).abs() * 255.0) as f64)
+        .fold(0.0, f64::max))
+}
+
+fn precision_cases(quick: bool) -> Vec<Case> {
+    let counts: &[u32] = if quick {
+        &[16, 256, 1024]
+    } else {
+        &[1, 16, 64, 256, 257, 1024, 4096]
+    };
+    let mut out = Vec::new();
+    for (fname, format) in [
+        ("rgba32f", AccumFormat::Rgba32F),
+        ("rgba16f", AccumFormat::Rgba16F),
+        ("rgba16unorm", AccumFormat::Rgba16Unorm),
+    ] {
+        for &n in counts {
+            out.push(Case {
+                technique: "accumulation-precision",
+                config: format!("{fname}-{n}"),
+                run: Box::new(move |ctx, _| {
+                    let e = precision_error(ctx, format, n)?;
+                    let t = Timing {
+                        gpu: (f64::NAN, f64::NAN),
+                        wall: (f64::NAN, f64::NAN),
+                        cpu_ms: f64::NAN,
+                        passes: Vec::new(),
+                    };
+                    Ok(row(
+                        "accumulation-precision",
+                        &format!("{fname}-{n}"),
+                        vk::Extent2D { width: 4, height: 4 },
+                        &t,
+                        e,
+                        "max error (8-bit codes)",
+                    ))
+                }),
+            });
+        }
+    }
+    out
+}
+
+fn floor_cases() -> Vec<Case> {
+    [HD, XGA]
+        .into_iter()
+        .map(|e| Case {
+            technique: "floor",
+            config: format!("{}x{}", e.width, e.height),
+            run: Box::new(move |ctx, sz| {
+                let mut w = Floor::new(ctx)?;
+                let t = time(ctx, &mut w, e, sz.warmup, sz.frames)?;
+                Ok(row(
+                    "floor",
+                    &format!("{}x{}", e.width, e.height),
+                    e,
+                    &t,
+                    f64::NAN,
+                    "none",
+                ))
+            }),
+        })
+        .collect()
+}
+
+fn peer_cases(peers: PathBuf) -> Vec<Case> {
+    type Make = fn() -> Scene;
+    let list: Vec<(&'static str, Make, vk::Extent2D, LitOptions)> = vec![
+        (
+            "a-plane-4-cubes-2-spots",
+            procedural::peer_plane_and_cubes,
+            XGA,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 512,
+                    format: DepthFormat::D32,
+                    filter: Filter::Hardware2x2,
+                    ..Default::default()
+                }),
+                ..Default::default()
+            },
+        ),
+        (
+            "b-54k-spot",
+            procedural::peer_54k,
+            HD,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 2048,
+                    format: DepthFormat::D16,
+                    filter: Filter::Pcf(3),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            },
+        ),
+        (
+            "c-point-cube-1024",
+            procedural::peer_point_light,
+            HD,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 1024,
+                    format: DepthFormat::D32,
+                    ..Default::default()
+                }),
+                ..Default::default()
+            },
+        ),
+        (
+            "d-mirror-sphere-256",
+            procedural::peer_mirror_sphere,
+            XGA,
+            LitOptions {
+                reflections: Some(ReflectionSettings {
+                    face_size: 256,
+                    lookup: Lookup::Cube,
+                    ..Default::default()
+                }),
+                ..Default::default()
+            },
+        ),
+    ];
+    list.into_iter()
+        .map(|(name, make, extent, options)| {
+            let peers = peers.clone();
+            Case {
+                technique: "peers",
+                config: name.to_string(),
+                run: Box::new(move |ctx, sz| {
+                    let scene = make();
+                    engine::scene::export::write_gltf(&scene, &peers.join(format!("{name}.gltf")))?;
+                    let tris = scene.triangles();
+                    let mut w = Lit(LitRenderer::with_options(ctx, scene, 2, options)?);
+                    let t = time(ctx, &mut w, extent, sz.warmup, sz.frames)?;
+                    let mut r = row("peers", name, extent, &t, f64::NAN, &format!("{tris} triangles"));
+                    r.metric = format!("{tris} triangles");
+                    Ok(r)
+                }),
+            }
+        })
+        .collect()
+}
+
+fn all_cases(quick: bool, peers: &Path) -> Vec<Case> {
+    let mut v = floor_cases();
+    v.extend(shadow_cases(quick));
+    v.extend(bias_stability_cases(quick));
+    v.extend(reflection_cases(quick));
+    v.extend(accumulation_cases(quick));
+    v.extend(precision_cases(quick));
+    v.extend(peer_cases(peers.to_path_buf()));
+    v
+}
+
+// ---------------------------------------------------------------------------------------------
+// Render-graph overhead
+
+struct Overhead {
+    frame: &'static str,
+    declare_compile_us: (f64, f64),
+    allocations: f64,
+    passes: usize,
+    barriers: usize,
+}
+
+fn barrier_count(plan: &str) -> usize {
+    plan.lines()
+        .next()
+        .and_then(|l| l.split(", ").find(|s| s.contains("barrier(s)")))
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
+fn overhead(ctx: &Context, frame: &'static str, w: &mut dyn Workload, iterations: u32) -> Result<Overhead> {
+    let extent = HD;
+    let mut ring = FrameRing::new(ctx, 2, 64)?;
+    let mut state = GraphState::new();
+    let mut res = GraphResources::new(ctx);
+    let mut plan = String::new();
+    // Warm up, then count allocations over 20 whole frames (declare, compile, execute).
+    let mut allocs = 0u64;
+    for n in 0..30u64 {
+        let before = ALLOC.allocations();
+        ring.record(|f| {
+            w.update(f.slot, extent, f.number)?;
+            let mut g = RenderGraph::new(&mut state);
+            w.declare(&mut g, f.slot, extent, f.number)?;
+            let c = g.compile()?;
+            if n == 0 {
+                plan = c.plan().to_text();
+            }
+            c.execute(f, &mut res)
+        })?;
+        if n >= 10 {
+            allocs += ALLOC.allocations() - before;
+        }
+    }
+    ring.finish()?;
+    // Declare + compile only, against a state that has seen the frame.
+    let mut times = Vec::with_capacity(iterations as usize);
+    for i in 0..iterations {
+        let start = Instant::now();
+        let mut g = RenderGraph::new(&mut state);
+        w.declare(&mut g, 0, extent, i as u64 % 2)?;
+        let c = g.compile()?;
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        drop(c);
+    }
+    Ok(Overhead {
+        frame,
+        declare_compile_us: min_med(&times),
+        allocations: allocs as f64 / 20.0,
+        passes: plan.lines().filter(|l| l.starts_with("pass ")).count(),
+        barriers: barrier_count(&plan),
+    })
+}
+
+fn graph_overhead(ctx: &Context, quick: bool) -> Result<Vec<Overhead>> {
+    let it = if quick { 500 } else { 10_000 };
+    let lit = |scene: Scene, options: LitOptions| -> Result<Lit> {
+        Ok(Lit(LitRenderer::with_options(ctx, scene, 2, options)?))
+    };
+    let shadows = LitOptions {
+        shadows: Some(ShadowSettings::default()),
+        ..Default::default()
+    };
+    let mut out = vec![
+        overhead(
+            ctx,
+            "forward",
+            &mut lit(procedural::forward_demo(0.0), LitOptions::default())?,
+            it,
+        )?,
+        overhead(
+            ctx,
+            "shadow_mapping",
+            &mut lit(procedural::shadow_demo(ShadowLight::Spot), shadows)?,
+            it,
+        )?,
+        overhead(
+            ctx,
+            "point_shadows",
+            &mut lit(procedural::shadow_demo(ShadowLight::Point), shadows)?,
+            it,
+        )?,
+    ];
+    let settings = AccumSettings {
+        samples: 16,
+        ..Default::default()
+    };
+    let mut acc = Accum(AccumRenderer::new(
+        ctx,
+        procedural::shadow_demo(ShadowLight::Directional),
+        2,
+        shadows,
+        settings,
+        HD,
+        false,
+    )?);
+    out.push(overhead(ctx, "accumulation sub-frame", &mut acc, it)?);
+    let refl = LitOptions {
+        shadows: Some(ShadowSettings::default()),
+        reflections: Some(ReflectionSettings::default()),
+        ..Default::default()
+    };
+    out.push(overhead(
+        ctx,
+        "cube_reflection",
+        &mut lit(procedural::reflection_demo(0.0, true), refl)?,
+        it,
+    )?);
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Charts
+
+mod charts;
+
+// ---------------------------------------------------------------------------------------------
+
+fn main() -> std::process::ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("bench: error: {e}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<()> {
+    let ctx = Context::new(&ContextDesc {
+        app_name: "bench".into(),
+        validation: false,
+        device: args.device.clone(),
+        ..Default::default()
+    })?;
+    let machine = format!(
+        "{} ({}), {} CPU core(s)",
+        ctx.info().name,
+        ctx.info().driver,
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    println!(
+        "bench on {machine}{}",
+        if args.quick { ", quick grid" } else { "" }
+    );
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    let csv = args.out.join("results.csv");
+    let mut rows: Vec<Row> = Vec::new();
+    if !args.fresh {
+        if let Ok(text) = std::fs::read_to_string(&csv) {
+            rows = text.lines().skip(1).filter_map(Row::parse).collect();
+        }
+    }
+    let sizes = if args.quick {
+        Sizes { warmup: 2, frames: 4 }
+    } else {
+        Sizes {
+            warmup: 4,
+            frames: 12,
+        }
+    };
+    let cases: Vec<Case> = all_cases(args.quick, &args.peers)
+        .into_iter()
+        .filter(|c| {
+            args.only
+                .as_ref()
+                .is_none_or(|o| c.technique.contains(o.as_str()))
+        })
+        .collect();
+    let total = cases.len();
+    let start = Instant::now();
+    for (i, case) in cases.iter().enumerate() {
+        let key = format!("{}/{}", case.technique, case.config);
+        if rows.iter().any(|r| r.key() == key) {
+            continue;
+        }
+        let r = (case.run)(&ctx, &sizes).map_err(|e| Error::Invalid(format!("{key}: {e}")))?;
+        rows.push(r);
+        write_csv(&csv, &rows)?;
+        let done = i + 1;
+        let elapsed = start.elapsed().as_secs_f64();
+        eprintln!(
+            "[{done}/{total}] {key}  ({elapsed:.0} s, ETA {:.0} s)",
+            elapsed / done as f64 * (total - done) as f64
+        );
+    }
+    // Floor ratios: each timed row against the floor at its resolution.
+    let floors: Vec<(u32, u32, f64)> = rows
+        .iter()
+        .filter(|r| r.technique == "floor")
+        .map(|r| (r.width, r.height, r.gpu_med))
+        .collect();
+    for r in &mut rows {
+        if let Some(f) = floors.iter().find(|f| f.0 == r.width && f.1 == r.height) {
+            r.floor_ratio = r.gpu_med / f.2;
+        }
+    }
+    write_csv(&csv, &rows)?;
+    let overhead = if args.only.as_ref().is_none_or(|o| "graph".contains(o.as_str())) {
+        graph_overhead(&ctx, args.quick)?
+    } else {
+        Vec::new()
+    };
+    let mut json = format!("{{\"machine\":{machine:?},\"quick\":{},\"rows\":[", args.quick);
+    json.push_str(&rows.iter().map(Row::json).collect::<Vec<_>>().join(","));
+    json.push_str("],\"graph_overhead\":[");
+    json.push_str(
+        &overhead
+            .iter()
+            .map(|o| {
+                format!(
+                    "{{\"frame\":{:?},\"declare_compile_us_min\":{:.2},\"declare_compile_us_median\":{:.2},\"allocations_per_frame\":{:.1},\"passes\":{},\"barriers\":{}}}",
+                    o.frame, o.declare_compile_us.0, o.declare_compile_us.1, o.allocations, o.passes, o.barriers
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(","),
+    );
+    json.push_str("]}");
+    let jpath = args.out.join("results.json");
+    std::fs::write(&jpath, json).map_err(|e| Error::io(&jpath, e))?;
+    charts::write_all(&args.out, &rows, &machine)?;
+    print_summary(&rows, &overhead);
+    println!(
+        "bench: wrote {} rows, charts and JSON into {}",
+        rows.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
+    let mut s = String::from(Row::HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&r.csv());
+        s.push('\n');
+    }
+    std::fs::write(path, s).map_err(|e| Error::io(path, e))
+}
+
+fn print_summary(rows: &[Row], overhead: &[Overhead]) {
+    println!("technique,config,gpu ms (min/median),wall ms (median),x floor,error");
+    for r in rows {
+        println!(
+            "{},{},{:.2}/{:.2},{:.2},{:.2},{:.5} {}",
+            r.technique, r.config, r.gpu_min, r.gpu_med, r.wall_med, r.floor_ratio, r.error, r.metric
+        );
+    }
+    println!("graph overhead (declare + compile at 1280x720):");
+    for o in overhead {
+        println!(
+            "  {:<24} {:8.1} / {:8.1} us (min / median), {:6.1} allocations per frame, {} passes, {} barriers",
+            o.frame, o.declare_compile_us.0, o.declare_compile_us.1, o.allocations, o.passes, o.barriers
+        );
+    }
+}

@@ -1,0 +1,94 @@
+//! glTF export round trip: the peer scenes written by the benchmark load back with the same
+//! meshes, materials, camera and lights (CPU only).
+#![forbid(unsafe_code)]
+
+use engine::scene::export::write_gltf;
+use engine::scene::gltf::{load, ImportOptions};
+use engine::scene::procedural;
+use engine::scene::{Light, Scene};
+
+fn round_trip(name: &str, scene: &Scene) -> Scene {
+    let dir = std::env::temp_dir().join(format!("texmap-export-{}-{name}", std::process::id()));
+    let path = dir.join(format!("{name}.gltf"));
+    write_gltf(scene, &path).unwrap();
+    let back = load(&path, ImportOptions::default()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    back
+}
+
+#[test]
+fn peer_scenes_round_trip_through_gltf() {
+    for (name, scene) in [
+        ("a", procedural::peer_plane_and_cubes()),
+        ("b", procedural::peer_54k()),
+        ("c", procedural::peer_point_light()),
+        ("d", procedural::peer_mirror_sphere()),
+    ] {
+        let back = round_trip(name, &scene);
+        assert_eq!(back.triangles(), scene.triangles(), "{name}: triangles");
+        assert_eq!(back.objects.len(), scene.objects.len(), "{name}: objects");
+        assert_eq!(back.lights.len(), scene.lights.len(), "{name}: lights");
+        for (a, b) in scene.lights.iter().zip(&back.lights) {
+            match (a, b) {
+                (
+                    Light::Spot {
+                        position: p,
+                        direction: d,
+                        outer_cone: c,
+                        ..
+                    },
+                    Light::Spot {
+                        position: q,
+                        direction: e,
+                        outer_cone: k,
+                        ..
+                    },
+                ) => {
+                    assert!(
+                        (*p - *q).length() < 1e-4 && (*d - *e).length() < 1e-4 && (c - k).abs() < 1e-5,
+                        "{name}: spot"
+                    );
+                }
+                (
+                    Light::Point {
+                        position: p,
+                        color: c,
+                        ..
+                    },
+                    Light::Point {
+                        position: q,
+                        color: k,
+                        ..
+                    },
+                ) => {
+                    assert!(
+                        (*p - *q).length() < 1e-4 && (*c - *k).length() < 1e-3,
+                        "{name}: point"
+                    );
+                }
+                (Light::Directional { direction: d, .. }, Light::Directional { direction: e, .. }) => {
+                    assert!((*d - *e).length() < 1e-4, "{name}: directional");
+                }
+                _ => panic!("{name}: light kind changed: {a:?} vs {b:?}"),
+            }
+        }
+        let (c, d) = (&scene.camera, &back.camera);
+        assert!(
+            (c.eye - d.eye).length() < 1e-3,
+            "{name}: eye {} vs {}",
+            c.eye,
+            d.eye
+        );
+        let dir = |x: &engine::scene::Camera| (x.target - x.eye).normalize();
+        assert!((dir(c) - dir(d)).length() < 1e-4, "{name}: view direction");
+        assert!((c.fov_y - d.fov_y).abs() < 1e-5, "{name}: fov");
+        // Mirrors stay mirrors (metallic 1, roughness 0).
+        let mirrors = |s: &Scene| {
+            s.objects
+                .iter()
+                .filter(|o| s.materials[o.material].is_mirror())
+                .count()
+        };
+        assert_eq!(mirrors(&back), mirrors(&scene), "{name}: mirrors");
+    }
+}
