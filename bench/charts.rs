@@ -61,49 +61,71 @@ where
     root.fill(&WHITE).map_err(err)?;
     let front = pareto(pts);
     let (x0, x1) = range(pts.iter().map(|p| p.0), false);
-    let (y0, y1) = range(pts.iter().map(|p| p.1.max(1e-5)), true);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
-        .margin(14)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("GPU ms per frame (median)")
-        .y_desc(format!("{metric} (log)"))
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(
-            pts.iter()
-                .map(|p| Circle::new((p.0, p.1.max(1e-5)), 4, BLUE.mix(0.6).filled())),
-        )
-        .map_err(err)?;
-    chart
-        .draw_series(LineSeries::new(
-            front.iter().map(|p| (p.0, p.1.max(1e-5))),
-            RED.stroke_width(2),
-        ))
-        .map_err(err)?
-        .label("Pareto front")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
-    chart
-        .draw_series(front.iter().map(|p| {
-            Text::new(
-                p.2.clone(),
-                (p.0, p.1.max(1e-5)),
-                ("sans-serif", 12).into_font().color(&BLACK),
-            )
-        }))
-        .map_err(err)?;
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(err)?;
+    // A log error axis only when the errors span more than a decade (else it has no labels).
+    let lo = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min).max(1e-5);
+    let hi = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let ylog = hi / lo > 10.0;
+    let (y0, y1) = range(pts.iter().map(|p| if ylog { p.1.max(1e-5) } else { p.1 }), ylog);
+    let y = |v: f64| if ylog { v.max(1e-5) } else { v };
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc("GPU ms per frame (median)")
+                .y_desc(if ylog {
+                    format!("{metric} (log)")
+                } else {
+                    metric.to_string()
+                })
+                .draw()
+                .map_err(err)?;
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|p| Circle::new((p.0, y(p.1)), 4, BLUE.mix(0.6).filled())),
+                )
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(
+                    front.iter().map(|p| (p.0, y(p.1))),
+                    RED.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label("Pareto front")
+                .legend(|(x, yy)| PathElement::new(vec![(x, yy), (x + 20, yy)], RED));
+            chart
+                .draw_series(front.iter().map(|p| {
+                    Text::new(
+                        p.2.clone(),
+                        (p.0, y(p.1)),
+                        ("sans-serif", 12).into_font().color(&BLACK),
+                    )
+                }))
+                .map_err(err)?;
+            chart
+                .configure_series_labels()
+                .border_style(BLACK)
+                .background_style(WHITE.mix(0.8))
+                .draw()
+                .map_err(err)?;
+        }};
+    }
+    let builder = || {
+        let mut b = ChartBuilder::on(&root);
+        b.caption(title, ("sans-serif", 18))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(70);
+        b
+    };
+    if ylog {
+        body!(builder()
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?)
+    } else {
+        body!(builder().build_cartesian_2d(x0..x1, y0..y1).map_err(err)?)
+    }
     root.present().map_err(err)
 }
 

@@ -34,7 +34,7 @@ use engine::passes::reflect::{Lookup, ReflectionSettings, UpdatePolicy};
 use engine::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
 use engine::reference::{mirror_reference, shadow_reference, Bvh};
 use engine::scene::procedural::{self, ShadowLight};
-use engine::scene::{Camera, Light, Material, Scene};
+use engine::scene::{Camera, Material, Scene};
 use engine::vk::{Access, Context, ContextDesc, CountingAlloc, FrameRing, PassTiming};
 use engine::{Error, Result};
 
@@ -502,28 +502,6 @@ fn shadow_cases(quick: bool) -> Vec<Case> {
     out
 }
 
-/// A lit plane filling the view, no occluders, the sun at `elevation` degrees.
-fn plane_scene(elevation: f32) -> Scene {
-    let mut s = Scene::default();
-    let m = s.add_mesh(procedural::plane(10.0, 4));
-    let mat = s.add_material(Material::color("plane", Vec3::splat(0.8), 0.8));
-    s.add_object("plane", m, mat, Mat4::IDENTITY);
-    let e = elevation.to_radians();
-    s.lights = vec![Light::sun(
-        Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6),
-        Vec3::ONE,
-    )];
-    s.camera = Camera {
-        eye: Vec3::new(0.0, 6.0, 0.01),
-        target: Vec3::ZERO,
-        up: Vec3::NEG_Z,
-        fov_y: 60f32.to_radians(),
-        near: 0.1,
-        far: 20.0,
-    };
-    s
-}
-
 fn bias_stability_cases(quick: bool) -> Vec<Case> {
     let elevations: &[f32] = if quick {
         &[60.0, 15.0]
@@ -550,7 +528,7 @@ fn bias_stability_cases(quick: bool) -> Vec<Case> {
                 technique: "bias-stability",
                 config: format!("{bname}-{e}"),
                 run: Box::new(move |ctx, _| {
-                    let scene = plane_scene(e);
+                    let scene = procedural::sunlit_plane(e);
                     let st = ShadowSettings {
                         size: 1024,
                         bias,
@@ -798,41 +776,12 @@ fn edge_rmse(ctx: &Context, pattern: Pattern, n: u32) -> Result<f64> {
             if nrm.dot(c - a).abs() > 1.5 {
                 continue;
             }
-            let cov = coverage(x as f32, y as f32, a, nrm);
+            let cov = engine::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
             sum += ((img[((y * S + x) * 4) as usize] - cov) as f64).powi(2);
             count += 1;
         }
     }
     Ok((sum / count.max(1) as f64).sqrt())
-}
-
-/// Area of the unit pixel square at (x, y) where n · (q − a) ≥ 0.
-fn coverage(x: f32, y: f32, a: glam::Vec2, n: glam::Vec2) -> f32 {
-    use glam::Vec2;
-    let sq = [
-        Vec2::new(x, y),
-        Vec2::new(x + 1.0, y),
-        Vec2::new(x + 1.0, y + 1.0),
-        Vec2::new(x, y + 1.0),
-    ];
-    let side = |q: Vec2| n.dot(q - a);
-    let mut poly = Vec::new();
-    for i in 0..4 {
-        let (p, q) = (sq[i], sq[(i + 1) % 4]);
-        let (sp, sq2) = (side(p), side(q));
-        if sp >= 0.0 {
-            poly.push(p);
-        }
-        if (sp >= 0.0) != (sq2 >= 0.0) {
-            poly.push(p + (q - p) * (sp / (sp - sq2)));
-        }
-    }
-    let mut area = 0.0;
-    for i in 0..poly.len() {
-        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-        area += p.x * q.y - q.x * p.y;
-    }
-    (area * 0.5).abs()
 }
 
 fn accumulation_cases(quick: bool) -> Vec<Case> {

@@ -71,34 +71,6 @@ fn assert_finite(px: &[f32]) {
 // ---------------------------------------------------------------------------------------------
 // Anti-aliasing
 
-/// Area of the unit pixel square [x, x+1] × [y, y+1] where n · (q − a) ≥ 0 (polygon clipping).
-fn coverage(x: f32, y: f32, a: Vec2, n: Vec2) -> f32 {
-    let square = [
-        Vec2::new(x, y),
-        Vec2::new(x + 1.0, y),
-        Vec2::new(x + 1.0, y + 1.0),
-        Vec2::new(x, y + 1.0),
-    ];
-    let side = |q: Vec2| n.dot(q - a);
-    let mut poly = Vec::new();
-    for i in 0..4 {
-        let (p, q) = (square[i], square[(i + 1) % 4]);
-        let (sp, sq) = (side(p), side(q));
-        if sp >= 0.0 {
-            poly.push(p);
-        }
-        if (sp >= 0.0) != (sq >= 0.0) {
-            poly.push(p + (q - p) * (sp / (sp - sq)));
-        }
-    }
-    let mut area = 0.0;
-    for i in 0..poly.len() {
-        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-        area += p.x * q.y - q.x * p.y;
-    }
-    (area * 0.5).abs()
-}
-
 fn to_pixel(vp: Mat4, p: Vec3, size: u32) -> Vec2 {
     let ndc = vp.project_point3(p);
     Vec2::new(
@@ -161,7 +133,8 @@ fn edge_rmse_seed(ctx: &Context, pattern: Pattern, n: u32, seed: u64) -> f64 {
             if nrm.dot(c - a).abs() > 1.5 {
                 continue;
             }
-            let e = img[(y * S + x) as usize] - coverage(x as f32, y as f32, a, nrm);
+            let e = img[(y * S + x) as usize]
+                - engine::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
             sum += (e as f64).powi(2);
             count += 1;
         }

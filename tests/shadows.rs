@@ -110,28 +110,6 @@ fn no_shadow_casting_light_means_no_shadow_pass_and_no_map() {
     assert_clean(&ctx);
 }
 
-/// A lit plane filling the view, no occluders, the sun at `elevation` degrees.
-fn plane_scene(elevation: f32) -> Scene {
-    let mut s = Scene::default();
-    let m = s.add_mesh(procedural::plane(10.0, 4));
-    let mat = s.add_material(Material::color("plane", Vec3::splat(0.8), 0.8));
-    s.add_object("plane", m, mat, Mat4::IDENTITY);
-    let e = elevation.to_radians();
-    s.lights = vec![Light::sun(
-        Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6),
-        Vec3::ONE,
-    )];
-    s.camera = Camera {
-        eye: Vec3::new(0.0, 6.0, 0.01),
-        target: Vec3::ZERO,
-        up: Vec3::NEG_Z,
-        fov_y: 60f32.to_radians(),
-        near: 0.1,
-        far: 20.0,
-    };
-    s
-}
-
 #[test]
 fn acne_by_elevation_auto_bias_clean_and_no_bias_acne() {
     let Some(ctx) = context("acne_by_elevation") else {
@@ -141,15 +119,21 @@ fn acne_by_elevation_auto_bias_clean_and_no_bias_acne() {
     let mut table = Vec::new();
     for elevation in [90.0, 60.0, 45.0, 30.0, 15.0, 5.0] {
         let false_shadow = |bias: BiasMode, filter: Filter| {
-            visibility(&ctx, plane_scene(elevation), w, h, settings(bias, filter))
-                .iter()
-                .filter(|v| **v < 0.99)
-                .count()
+            visibility(
+                &ctx,
+                procedural::sunlit_plane(elevation),
+                w,
+                h,
+                settings(bias, filter),
+            )
+            .iter()
+            .filter(|v| **v < 0.99)
+            .count()
         };
         let auto = false_shadow(BiasMode::Auto, Filter::Hardware2x2);
         let d16 = visibility(
             &ctx,
-            plane_scene(elevation),
+            procedural::sunlit_plane(elevation),
             w,
             h,
             ShadowSettings {

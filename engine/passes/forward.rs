@@ -436,6 +436,27 @@ pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
     },
 ];
 
+/// A pipeline drawing scene meshes ([`Vertex`] layout) into an [`HDR_FORMAT`] target with a
+/// [`DEPTH_FORMAT`] buffer (less-or-equal, written unless blending, dynamic cull mode and front
+/// face): the forward and mirror passes' common state.
+pub(crate) fn scene_pipeline_desc<'a>(
+    name: &'a str,
+    vs: &'a crate::shaders::ShaderModule,
+    fs: &'a crate::shaders::ShaderModule,
+    blend: &'a [Blend],
+) -> GraphicsPipelineDesc<'a> {
+    let mut d = GraphicsPipelineDesc::new(name, vs, Some(fs));
+    d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
+    d.attributes = &VERTEX_ATTRIBUTES;
+    d.color_formats = &[HDR_FORMAT];
+    d.blend = blend;
+    d.depth_format = Some(DEPTH_FORMAT);
+    d.depth_write = blend.first() == Some(&Blend::Off);
+    d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
+    d.dynamic_cull = true;
+    d
+}
+
 impl ForwardPass {
     /// Creates the pipelines for `options`.
     pub fn new(ctx: &Context, options: ForwardOptions) -> Result<Self> {
@@ -542,16 +563,8 @@ impl ForwardPass {
                 Some(super::shadow::CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
                 Some(super::shadow::CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
             };
-            let mut d = GraphicsPipelineDesc::new(name, vs, Some(fs));
-            d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
-            d.attributes = &VERTEX_ATTRIBUTES;
-            d.color_formats = &[HDR_FORMAT];
             let blends = [blend];
-            d.blend = &blends;
-            d.depth_format = Some(DEPTH_FORMAT);
-            d.depth_write = blend == Blend::Off;
-            d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
-            d.dynamic_cull = true;
+            let mut d = scene_pipeline_desc(name, vs, fs, &blends);
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
             d.bindings = if shadows { &bindings } else { &bindings[..6] };
             d.fragment_constants = &constants;

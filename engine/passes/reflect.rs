@@ -434,15 +434,7 @@ impl ReflectionPass {
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
             }];
-            let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::MIRROR_FRAG));
-            d.vertex_stride = std::mem::size_of::<crate::scene::Vertex>() as u32;
-            d.attributes = &super::forward::VERTEX_ATTRIBUTES;
-            d.color_formats = &[HDR_FORMAT];
-            d.blend = &[Blend::Off];
-            d.depth_format = Some(super::forward::DEPTH_FORMAT);
-            d.depth_write = true;
-            d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
-            d.dynamic_cull = true;
+            let mut d = super::forward::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off]);
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
             d.fragment_constants = &constants;

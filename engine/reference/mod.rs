@@ -493,3 +493,33 @@ pub fn mirror_reference(
     }
     out
 }
+
+/// Area of the unit pixel square [x, x+1] × [y, y+1] on the side n · (q − a) ≥ 0 of a line
+/// (polygon clipping): the exact coverage a one-pixel box filter converges to at an edge.
+pub fn half_plane_coverage(x: f32, y: f32, a: glam::Vec2, n: glam::Vec2) -> f32 {
+    use glam::Vec2;
+    let square = [
+        Vec2::new(x, y),
+        Vec2::new(x + 1.0, y),
+        Vec2::new(x + 1.0, y + 1.0),
+        Vec2::new(x, y + 1.0),
+    ];
+    let side = |q: Vec2| n.dot(q - a);
+    let mut poly = Vec::with_capacity(6);
+    for i in 0..4 {
+        let (p, q) = (square[i], square[(i + 1) % 4]);
+        let (sp, sq) = (side(p), side(q));
+        if sp >= 0.0 {
+            poly.push(p);
+        }
+        if (sp >= 0.0) != (sq >= 0.0) {
+            poly.push(p + (q - p) * (sp / (sp - sq)));
+        }
+    }
+    let mut area = 0.0;
+    for i in 0..poly.len() {
+        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+        area += p.x * q.y - q.x * p.y;
+    }
+    (area * 0.5).abs()
+}

@@ -808,3 +808,26 @@ pub fn peer_mirror_sphere() -> Scene {
     }
     s
 }
+
+/// A lit plane filling a top-down view, no occluders, a shadow-casting sun `elevation` degrees
+/// above the horizon: every pixel is lit in truth, so any shadow is acne.
+pub fn sunlit_plane(elevation: f32) -> Scene {
+    let mut s = Scene::default();
+    let m = s.add_mesh(plane(10.0, 4));
+    let mat = s.add_material(Material::color("plane", Vec3::splat(0.8), 0.8));
+    s.add_object("plane", m, mat, Mat4::IDENTITY);
+    let e = elevation.to_radians();
+    s.lights = vec![Light::sun(
+        Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6),
+        Vec3::ONE,
+    )];
+    s.camera = Camera {
+        eye: Vec3::new(0.0, 6.0, 0.01),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: 60f32.to_radians(),
+        near: 0.1,
+        far: 20.0,
+    };
+    s
+}
