@@ -229,7 +229,8 @@ pub struct AccumArgs {
     #[arg(long)]
     pub samples: Option<u32>,
     /// Sample pattern of the jitter, lens, shutter and area-light positions: halton (default),
-    /// grid, jitter (the classic tables: 1, 2, 3, 4, 8, 15, 24 or 66 samples) or random.
+    /// grid, jitter (the classic tables of 1, 2, 3, 4, 8, 15, 24 or 66 points; other counts
+    /// extend the 66-point table, with a warning) or random.
     #[arg(long, default_value = "halton")]
     pub pattern: crate::effects::Pattern,
     /// Seed of the random pattern and the per-dimension shuffles.
@@ -454,7 +455,8 @@ impl SampleArgs {
         crate::passes::lit::LitOptions {
             shadows: self.shadow_settings(shadows_by_default),
             view: self.view,
-            reflections: None,
+            // Off unless `--reflections on`; the reflection samples turn it on by default.
+            reflections: self.reflect.settings(false, crate::passes::reflect::Lookup::Cube),
         }
     }
 }

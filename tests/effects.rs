@@ -582,11 +582,6 @@ fn samples_reject_bad_effect_arguments() {
         ),
         (
             env!("CARGO_BIN_EXE_accumulation_aa"),
-            vec!["--pattern", "jitter", "--samples", "16"],
-            "jitter tables",
-        ),
-        (
-            env!("CARGO_BIN_EXE_accumulation_aa"),
             vec!["--pattern", "sobol"],
             "expected grid",
         ),

@@ -16,7 +16,9 @@ pub enum Pattern {
     #[default]
     Halton,
     /// The jitter tables of the OpenGL accumulation-buffer examples (2, 3, 4, 8, 15, 24 or 66
-    /// points; 1 is the pixel centre).
+    /// points; 1 is the pixel centre). Other counts take the first N points of the 66-point
+    /// table, or beyond 66 repeat it with a seeded random toroidal shift per repetition
+    /// (Cranley–Patterson rotation), with a warning: only the table sizes are the classic ones.
     Jitter,
     /// Independent uniform random points (seeded, reproducible).
     Random,
@@ -222,8 +224,8 @@ const J66: [[f32; 2]; 66] = [
 /// The sizes the jitter tables come in.
 pub const JITTER_TABLE_SIZES: [u32; 8] = [1, 2, 3, 4, 8, 15, 24, 66];
 
-/// `n` points of `pattern` in [0, 1)² (`seed` drives the random pattern). Errors when `n` is 0,
-/// or not one of [`JITTER_TABLE_SIZES`] for the jitter tables.
+/// `n` points of `pattern` in [0, 1)² (`seed` drives the random pattern and the jitter tables'
+/// extension past 66 points). Errors when `n` is 0.
 pub fn points(pattern: Pattern, n: u32, seed: u64) -> Result<Vec<Vec2>> {
     if n == 0 {
         return Err(Error::Invalid("the number of samples must be at least 1".into()));
@@ -252,22 +254,35 @@ pub fn points(pattern: Pattern, n: u32, seed: u64) -> Result<Vec<Vec2>> {
                 .collect()
         }
         Pattern::Jitter => {
-            let table: &[[f32; 2]] = match n {
-                1 => &[[0.0, 0.0]],
-                2 => &J2,
-                3 => &J3,
-                4 => &J4,
-                8 => &J8,
-                15 => &J15,
-                24 => &J24,
-                66 => &J66,
-                _ => {
-                    return Err(Error::Invalid(format!(
-                        "the jitter tables hold {JITTER_TABLE_SIZES:?} points, not {n}; use \
-                         --pattern halton, grid or random for other counts"
-                    )))
-                }
-            };
+            let table: &[[f32; 2]] =
+                match n {
+                    1 => &[[0.0, 0.0]],
+                    2 => &J2,
+                    3 => &J3,
+                    4 => &J4,
+                    8 => &J8,
+                    15 => &J15,
+                    24 => &J24,
+                    66 => &J66,
+                    _ => {
+                        log::warn!(
+                        "the jitter tables hold {JITTER_TABLE_SIZES:?} points; {n} uses the 66-point table{}",
+                        if n > 66 { " repeated with random shifts" } else { "'s first points" }
+                    );
+                        let mut rng = Rng::new(seed ^ 0x6A17);
+                        let mut out = Vec::with_capacity(n as usize);
+                        let mut shift = Vec2::ZERO;
+                        for i in 0..n as usize {
+                            if i > 0 && i % 66 == 0 {
+                                shift = Vec2::new(rng.next_f32(), rng.next_f32());
+                            }
+                            let p = J66[i % 66];
+                            let q = Vec2::new(p[0] + 0.5, p[1] + 0.5) + shift;
+                            out.push(Vec2::new(q.x.fract(), q.y.fract()));
+                        }
+                        return Ok(out);
+                    }
+                };
             table.iter().map(|p| Vec2::new(p[0] + 0.5, p[1] + 0.5)).collect()
         }
     })
@@ -312,7 +327,13 @@ mod tests {
                 .iter()
                 .all(|q| (0.0..1.0).contains(&q.x) && (0.0..1.0).contains(&q.y)));
         }
-        assert!(points(Pattern::Jitter, 16, 0).is_err());
+        for n in [5, 16, 200] {
+            let p = points(Pattern::Jitter, n, 0).unwrap();
+            assert_eq!(p.len(), n as usize);
+            assert!(p
+                .iter()
+                .all(|q| (0.0..1.0).contains(&q.x) && (0.0..1.0).contains(&q.y)));
+        }
         assert!(points(Pattern::Halton, 0, 0).is_err());
     }
 
