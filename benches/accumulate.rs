@@ -12,6 +12,7 @@ use ash::vk;
 use engine::effects::renderer::AccumRenderer;
 use engine::effects::AccumSettings;
 use engine::graph::{GraphResources, GraphState, RenderGraph};
+use engine::passes::accumulate::AccumMethod;
 use engine::passes::lit::{LitOptions, LitRenderer};
 use engine::passes::shadow::ShadowSettings;
 use engine::scene::procedural::{self, ShadowLight};
@@ -109,31 +110,35 @@ fn main() {
         .expect("frame")
         .2
     });
-    let settings = AccumSettings {
-        samples: N,
-        ..Default::default()
-    };
-    let mut acc = AccumRenderer::new(&ctx, scene, 2, options, settings, EXTENT, false).expect("accum");
-    let accumulated = run(&ctx, |ring, state, res, n| {
-        ring.record(|frame| {
-            acc.update(frame.slot, EXTENT, n)?;
-            let mut g = RenderGraph::new(state);
-            if let Some(d) = acc.frame(&mut g, frame.slot, EXTENT, n)? {
-                g.export(d, engine::vk::Access::FragmentSampled);
-            }
-            g.compile()?.execute(frame, res)
-        })
-        .expect("frame")
-        .2
-    });
     let a = report("plain frames (shadow + forward + display)", &plain);
-    let b = report(
-        "accumulated sub-frames (shadow + forward + add; one return + display)",
-        &accumulated,
-    );
-    println!(
-        "accumulation / plain wall (medians): {:.3} ({:+.1}%)",
-        b / a,
-        (b / a - 1.0) * 100.0
-    );
+    for method in [AccumMethod::Blend, AccumMethod::Compute] {
+        let settings = AccumSettings {
+            samples: N,
+            method,
+            ..Default::default()
+        };
+        let mut acc =
+            AccumRenderer::new(&ctx, scene.clone(), 2, options, settings, EXTENT, false).expect("accum");
+        let accumulated = run(&ctx, |ring, state, res, n| {
+            ring.record(|frame| {
+                acc.update(frame.slot, EXTENT, n)?;
+                let mut g = RenderGraph::new(state);
+                if let Some(d) = acc.frame(&mut g, frame.slot, EXTENT, n)? {
+                    g.export(d, engine::vk::Access::FragmentSampled);
+                }
+                g.compile()?.execute(frame, res)
+            })
+            .expect("frame")
+            .2
+        });
+        let b = report(
+            &format!("accumulated sub-frames, {method:?} add (shadow + forward + add; one return + display)"),
+            &accumulated,
+        );
+        println!(
+            "{method:?}: accumulation / plain wall (medians): {:.3} ({:+.1}%)",
+            b / a,
+            (b / a - 1.0) * 100.0
+        );
+    }
 }

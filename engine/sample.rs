@@ -264,6 +264,10 @@ pub struct AccumArgs {
     /// Accumulation buffer precision: rgba32f (default), rgba16f or rgba16unorm.
     #[arg(long, default_value = "rgba32f", value_parser = parse_accum_format)]
     pub accum_format: crate::passes::accumulate::AccumFormat,
+    /// How "add with weight" runs: blend (default; a full-screen blended draw) or compute (a
+    /// storage-image compute pass).
+    #[arg(long, default_value = "blend", value_parser = parse_accum_method)]
+    pub accum_method: crate::passes::accumulate::AccumMethod,
     /// Also write the accumulated linear image as float32 RGBA .npy (height × width × 4).
     #[arg(long)]
     pub float_out: Option<PathBuf>,
@@ -275,6 +279,15 @@ fn parse_vec3(s: &str) -> std::result::Result<glam::Vec3, String> {
 
 fn parse_area_light(s: &str) -> std::result::Result<crate::effects::AreaLight, String> {
     crate::effects::AreaLight::parse(s).map_err(|e| e.to_string())
+}
+
+fn parse_accum_method(s: &str) -> std::result::Result<crate::passes::accumulate::AccumMethod, String> {
+    use crate::passes::accumulate::AccumMethod;
+    match s {
+        "blend" => Ok(AccumMethod::Blend),
+        "compute" => Ok(AccumMethod::Compute),
+        _ => Err(format!("`{s}`: expected blend or compute")),
+    }
 }
 
 fn parse_accum_format(s: &str) -> std::result::Result<crate::passes::accumulate::AccumFormat, String> {

@@ -8,7 +8,7 @@ use common::{assert_clean, context};
 
 use ash::vk;
 use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
-use engine::passes::accumulate::{AccumFormat, AccumOp, Accumulator};
+use engine::passes::accumulate::{AccumFormat, AccumMethod, AccumOp, Accumulator};
 use engine::passes::readback::Readback;
 use engine::vk::FrameRing;
 
@@ -65,12 +65,22 @@ fn precision_by_format_and_count() {
     let counts = [1u32, 16, 64, 256, 257, 1024, 4096];
     let values = [1.0f32 / 255.0, 0.5, 254.0 / 255.0];
     let mut table = String::new();
-    for format in [
-        AccumFormat::Rgba32F,
-        AccumFormat::Rgba16F,
-        AccumFormat::Rgba16Unorm,
+    for (format, method) in [
+        (AccumFormat::Rgba32F, AccumMethod::Blend),
+        (AccumFormat::Rgba16F, AccumMethod::Blend),
+        (AccumFormat::Rgba16Unorm, AccumMethod::Blend),
+        (AccumFormat::Rgba32F, AccumMethod::Compute),
+        (AccumFormat::Rgba16F, AccumMethod::Compute),
+        (AccumFormat::Rgba16Unorm, AccumMethod::Compute),
     ] {
-        let acc = Accumulator::new(&ctx, format, vk::Format::R32G32B32A32_SFLOAT).unwrap();
+        let acc = match Accumulator::with_method(&ctx, format, vk::Format::R32G32B32A32_SFLOAT, method) {
+            Ok(a) => a,
+            Err(engine::Error::Unsupported(why)) => {
+                eprintln!("{format:?} {method:?}: skipped ({why})");
+                continue;
+            }
+            Err(e) => panic!("{e}"),
+        };
         let mut worst = vec![0.0f64; counts.len()];
         for v in values {
             let mut row = Vec::new();
@@ -78,7 +88,7 @@ fn precision_by_format_and_count() {
                 let (max, mean) = accumulate(&ctx, &acc, v, n);
                 row.push((n, max, mean));
             }
-            table.push_str(&format!("{format:?} v = {v:.4}: "));
+            table.push_str(&format!("{format:?} {method:?} v = {v:.4}: "));
             for (n, max, mean) in &row {
                 table.push_str(&format!("N={n}: max {max:.3} mean {mean:.3}; "));
             }

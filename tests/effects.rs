@@ -610,3 +610,44 @@ fn samples_reject_bad_effect_arguments() {
         assert!(!err.contains("panicked"), "{exe} {args:?} panicked: {err}");
     }
 }
+
+/// The compute add (storage image) and the blend add accumulate the same image.
+#[test]
+fn compute_and_blend_adds_agree() {
+    let Some(ctx) = context("effects_compute_vs_blend") else {
+        return;
+    };
+    let cam = top_camera(0.0, 0.0, 4.0, 45.0);
+    let scene = white_scene(
+        vec![(
+            uv_sphere(1.0, 32, 16),
+            Mat4::from_translation(Vec3::new(0.2, 0.0, 0.1)),
+        )],
+        cam,
+    );
+    let ext = vk::Extent2D {
+        width: 48,
+        height: 32,
+    };
+    let run = |method| {
+        let settings = AccumSettings {
+            samples: 8,
+            method,
+            ..Default::default()
+        };
+        render_accumulated(&ctx, scene.clone(), ext, unlit(), settings).unwrap()
+    };
+    use engine::passes::accumulate::AccumMethod;
+    let (blend, compute) = (run(AccumMethod::Blend), run(AccumMethod::Compute));
+    let max = blend
+        .iter()
+        .zip(&compute)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(max <= 1e-5, "blend and compute adds differ by {max}");
+    assert!(
+        blend.iter().any(|&v| v > 0.0 && v < 1.0),
+        "the edge must be anti-aliased"
+    );
+    assert_clean(&ctx);
+}

@@ -217,6 +217,8 @@ pub struct AccumSettings {
     pub area_light: Option<AreaLight>,
     /// Precision of the buffer.
     pub format: AccumFormat,
+    /// How adds run (blend or compute).
+    pub method: crate::passes::accumulate::AccumMethod,
 }
 
 impl Default for AccumSettings {
@@ -233,6 +235,7 @@ impl Default for AccumSettings {
             camera_motion: Vec3::ZERO,
             area_light: None,
             format: AccumFormat::Rgba32F,
+            method: crate::passes::accumulate::AccumMethod::Blend,
         }
     }
 }

@@ -83,7 +83,7 @@ impl AccumRenderer {
         };
         Ok(Self {
             lit,
-            acc: Accumulator::new(ctx, settings.format, RETURN_FORMAT)?,
+            acc: Accumulator::with_method(ctx, settings.format, RETURN_FORMAT, settings.method)?,
             settings,
             frames,
             base_transforms,

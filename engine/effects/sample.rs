@@ -134,6 +134,7 @@ impl<E: Effect> Sample for AccumSample<E> {
             camera_motion,
             area_light,
             format: a.accum_format,
+            method: a.accum_method,
         };
         let options = args.lit_options(true);
         let renderer = AccumRenderer::new(

@@ -39,6 +39,17 @@ impl AccumFormat {
     }
 }
 
+/// How "add with weight" runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AccumMethod {
+    /// A full-screen draw blending `dst + w · src` (the default: no storage-image support of the
+    /// format needed, one layout throughout).
+    #[default]
+    Blend,
+    /// A compute pass reading and writing the buffer as a storage image.
+    Compute,
+}
+
 /// One operation on the buffer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AccumOp {
@@ -64,6 +75,7 @@ struct Push {
 /// Pipelines of the buffer's operations for one format and one return-target format.
 pub struct Accumulator {
     add: Pipeline,
+    add_compute: Option<Pipeline>,
     multiply: Pipeline,
     ret: Pipeline,
     sampler: Sampler,
@@ -71,8 +83,53 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
-    /// Pipelines for a buffer of `format` returning into images of `target`.
+    /// Pipelines for a buffer of `format` returning into images of `target` (blend adds).
     pub fn new(ctx: &Context, format: AccumFormat, target: vk::Format) -> Result<Self> {
+        Self::with_method(ctx, format, target, AccumMethod::Blend)
+    }
+
+    /// [`Accumulator::new`] with the add running as `method`; the compute add needs storage-image
+    /// support of the format (an `Unsupported` error names it otherwise).
+    pub fn with_method(
+        ctx: &Context,
+        format: AccumFormat,
+        target: vk::Format,
+        method: AccumMethod,
+    ) -> Result<Self> {
+        let add_compute = match method {
+            AccumMethod::Blend => None,
+            AccumMethod::Compute => {
+                if !ctx.format_supports(format.vk(), vk::FormatFeatureFlags::STORAGE_IMAGE) {
+                    return Err(crate::error::Error::Unsupported(format!(
+                        "compute accumulation: {:?} has no storage-image support on this device",
+                        format.vk()
+                    )));
+                }
+                let shader = match format {
+                    AccumFormat::Rgba32F => &shaders::ACCUMULATE_COMP,
+                    AccumFormat::Rgba16F => &shaders::ACCUMULATE_COMP_F16,
+                    AccumFormat::Rgba16Unorm => &shaders::ACCUMULATE_COMP_UNORM16,
+                };
+                let bindings = [
+                    crate::vk::Binding {
+                        binding: 0,
+                        kind: crate::vk::BindingKind::StorageImage,
+                        stages: vk::ShaderStageFlags::COMPUTE,
+                    },
+                    crate::vk::Binding {
+                        binding: 1,
+                        kind: crate::vk::BindingKind::Texture,
+                        stages: vk::ShaderStageFlags::COMPUTE,
+                    },
+                ];
+                Some(ctx.create_compute_pipeline(&crate::vk::ComputePipelineDesc {
+                    name: "accumulate add (compute)",
+                    shader,
+                    push_constant_size: std::mem::size_of::<Push>() as u32,
+                    bindings: &bindings,
+                })?)
+            }
+        };
         let push = std::mem::size_of::<Push>() as u32;
         let make = |name: &str, fs, color, blend, textured| {
             super::fullscreen_pipeline(ctx, name, fs, color, blend, push, textured)
@@ -102,7 +159,17 @@ impl Accumulator {
             )?,
             sampler: super::nearest_sampler(ctx, "accumulate nearest")?,
             format,
+            add_compute,
         })
+    }
+
+    /// How adds run.
+    pub fn method(&self) -> AccumMethod {
+        if self.add_compute.is_some() {
+            AccumMethod::Compute
+        } else {
+            AccumMethod::Blend
+        }
     }
 
     /// The buffer's format.
@@ -120,7 +187,10 @@ impl Accumulator {
         ops: &[AccumOp],
     ) -> (ImageHandle, Fresh) {
         let desc = GraphImageDesc::d2(self.format.vk(), extent.width, extent.height);
-        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        if self.add_compute.is_some() {
+            usage |= vk::ImageUsageFlags::STORAGE;
+        }
         let (mut acc, fresh) = g.persistent_image(key, desc, usage);
         // A clear followed by an add or multiply folds into that pass's load operation.
         let mut pending = (fresh == Fresh::Yes).then_some([0.0; 4]);
@@ -133,7 +203,15 @@ impl Accumulator {
                     pending = Some(v);
                 }
                 AccumOp::Add { source, weight } => {
-                    acc = self.blend(g, acc, pending.take(), Some(source), weight);
+                    acc = match &self.add_compute {
+                        Some(pipeline) => {
+                            if let Some(v) = pending.take() {
+                                acc = self.clear(g, acc, v);
+                            }
+                            self.compute_add(g, pipeline, acc, source, weight, extent)
+                        }
+                        None => self.blend(g, acc, pending.take(), Some(source), weight),
+                    };
                 }
                 AccumOp::Multiply(k) => acc = self.blend(g, acc, pending.take(), None, k),
             }
@@ -142,6 +220,48 @@ impl Accumulator {
             acc = self.clear(g, acc, v);
         }
         (acc, fresh)
+    }
+
+    fn compute_add<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        pipeline: &'a Pipeline,
+        acc: ImageHandle,
+        source: ImageHandle,
+        weight: f32,
+        extent: vk::Extent2D,
+    ) -> ImageHandle {
+        let mut p = g.add_pass("accumulate add", PassKind::Compute);
+        p.read(source, Access::ComputeSampled);
+        let out = p.write(acc, Access::ComputeStorageReadWrite);
+        let sampler = &self.sampler;
+        p.record(move |ctx| {
+            let src = ctx.image(source)?.view();
+            let dst = ctx.image(out)?.view();
+            ctx.cmd.bind_pipeline(pipeline);
+            ctx.cmd.push_descriptors(
+                pipeline,
+                &[
+                    (0, crate::vk::Descriptor::StorageImage(dst)),
+                    (
+                        1,
+                        crate::vk::Descriptor::Texture(
+                            src,
+                            sampler,
+                            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                        ),
+                    ),
+                ],
+            );
+            let push = Push {
+                params: [weight, 1.0, extent.width as f32, extent.height as f32],
+            };
+            ctx.cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+            ctx.cmd
+                .dispatch(extent.width.div_ceil(8), extent.height.div_ceil(8), 1);
+            Ok(())
+        });
+        out
     }
 
     fn clear<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, acc: ImageHandle, value: [f32; 4]) -> ImageHandle {

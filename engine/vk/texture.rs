@@ -200,6 +200,18 @@ impl Context {
 }
 
 impl Context {
+    /// Whether optimally tiled images of `format` support all of `features`.
+    pub fn format_supports(&self, format: vk::Format, features: vk::FormatFeatureFlags) -> bool {
+        // SAFETY: plain query on a live physical device.
+        let props = unsafe {
+            self.shared
+                .inst
+                .instance
+                .get_physical_device_format_properties(self.shared.physical, format)
+        };
+        props.optimal_tiling_features.contains(features)
+    }
+
     /// Uploads six tightly packed faces (+X, −X, +Y, −Y, +Z, −Z) of `size`² texels of `format`
     /// as a sampled cube, with a full mip chain when `mips` is set (linear blits over all faces).
     pub fn upload_cube(
