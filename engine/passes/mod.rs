@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 
 pub mod accumulate;
+pub mod cube_capture;
 pub mod forward;
 pub mod lit;
 pub mod readback;

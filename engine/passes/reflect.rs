@@ -1,5 +1,5 @@
-//! Reflection mapping: dynamic cube capture from a probe, cube-map and sphere-map lookups, and a
-//! static environment cube used as the sky.
+//! Reflection mapping: cube-map and sphere-map lookups of the probes' captures
+//! ([`super::cube_capture`]), the mirror pass, and a static environment cube used as the sky.
 //!
 //! Every perfect mirror of the scene (metallic 1, roughness 0) gets a probe at the centre of its
 //! world bounds. The probe's cube (RGBA16F, `face_size`², a mip chain for blurrier lookups) is
@@ -18,30 +18,17 @@
 use ash::vk;
 use glam::{Mat4, Vec3};
 
-use super::forward::{ForwardOptions, ForwardPass, ForwardTarget, FrameUniforms, ViewMode, HDR_FORMAT};
+pub use super::cube_capture::{mirrors, object_bounds, probes, texel_direction, Probe, UpdatePolicy};
+use super::forward::{ForwardOptions, FrameUniforms, ViewMode, HDR_FORMAT};
 use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
 use crate::error::{Error, Result};
-use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::cube::{face_view_proj, FACES};
+use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{GpuScene, ImageData, Scene};
 use crate::shaders;
 use crate::vk::{
-    Access, Binding, BindingKind, Blend, Buffer, BufferDesc, Context, Descriptor, GraphicsPipelineDesc,
-    Image, MemoryLocation, Pipeline, Sampler, SamplerDesc,
+    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
+    Sampler, SamplerDesc,
 };
-
-/// When a probe's cube is re-rendered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum UpdatePolicy {
-    /// All six faces every frame.
-    #[default]
-    EveryFrame,
-    /// All six faces when anything the probe sees changed (objects, lights, the probe's
-    /// position); no capture pass otherwise.
-    OnChange,
-    /// `k` faces per frame in turn (1..=6; six passes regardless of the cube mode).
-    RoundRobin(u32),
-}
 
 /// How mirrors look their reflection up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -93,53 +80,6 @@ impl Default for ReflectionSettings {
     }
 }
 
-/// A reflection probe.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Probe {
-    /// The mirror object it serves (left out of its own capture).
-    pub object: usize,
-    /// Capture point: the centre of the mirror's world bounds.
-    pub center: Vec3,
-    /// Box of the box-projected lookup: the scene's bounds.
-    pub bounds: (Vec3, Vec3),
-}
-
-/// World bounds of object `i`.
-pub fn object_bounds(scene: &Scene, i: usize) -> (Vec3, Vec3) {
-    let o = &scene.objects[i];
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
-    for v in &scene.meshes[o.mesh].vertices {
-        let p = o.transform.transform_point3(Vec3::from(v.position));
-        lo = lo.min(p);
-        hi = hi.max(p);
-    }
-    (lo, hi)
-}
-
-/// The mirrors of `scene` (in object order).
-pub fn mirrors(scene: &Scene) -> Vec<usize> {
-    (0..scene.objects.len())
-        .filter(|&i| scene.materials[scene.objects[i].material].is_mirror())
-        .collect()
-}
-
-/// One probe per mirror, at the centre of its bounds.
-pub fn probes(scene: &Scene) -> Vec<Probe> {
-    let bounds = scene.bounds();
-    mirrors(scene)
-        .into_iter()
-        .map(|object| {
-            let (lo, hi) = object_bounds(scene, object);
-            Probe {
-                object,
-                center: (lo + hi) * 0.5,
-                bounds,
-            }
-        })
-        .collect()
-}
-
 /// IEEE 754 half from f32, rounding to nearest (even), with overflow to infinity.
 pub fn f32_to_f16(x: f32) -> u16 {
     let b = x.to_bits();
@@ -172,14 +112,6 @@ pub fn f32_to_f16(x: f32) -> u16 {
         return sign | ((e as u16) << 10);
     }
     sign | ((e as u16) << 10) | (rounded >> 13) as u16
-}
-
-/// The direction through texel (x, y) of face `face` of an `n`² cube (texel centres).
-pub fn texel_direction(face: usize, x: u32, y: u32, n: u32) -> Vec3 {
-    let (axis, s, t) = FACES[face];
-    let sc = (x as f32 + 0.5) / n as f32 * 2.0 - 1.0;
-    let tc = (y as f32 + 0.5) / n as f32 * 2.0 - 1.0;
-    (axis + s * sc + t * tc).normalize()
 }
 
 fn srgb_to_linear(c: f32) -> f32 {
@@ -309,36 +241,19 @@ struct SkyPush {
     params: [f32; 4],
 }
 
-/// Per probe and frame: which faces to capture.
-#[derive(Debug, Clone, Default)]
-struct ProbeState {
-    signature: Option<u64>,
-    pending: Vec<u32>,
-    turn: u32,
-}
-
 /// The reflection passes of one scene.
 pub struct ReflectionPass {
     settings: ReflectionSettings,
-    probes: Vec<Probe>,
     view: ViewMode,
-    capture: ForwardPass,
-    capture_uniforms: Vec<Vec<Buffer>>,
+    capture: super::cube_capture::CubeCapture,
     mirror: Pipeline,
-    mirror_capture: Pipeline,
+    pub(super) mirror_capture: Pipeline,
     sky: Pipeline,
-    sky_capture: Pipeline,
+    pub(super) sky_capture: Pipeline,
     spheremap: Option<Pipeline>,
-    environment: Environment,
+    pub(super) environment: Environment,
     placeholder: Image,
-    sampler: Sampler,
-    state: Vec<ProbeState>,
-}
-
-fn far_of(scene: &Scene) -> (f32, f32) {
-    let (lo, hi) = scene.bounds();
-    let size = (hi - lo).length().max(1e-3);
-    (size * 1e-3, size * 4.0)
+    pub(super) sampler: Sampler,
 }
 
 impl ReflectionPass {
@@ -352,58 +267,12 @@ impl ReflectionPass {
         frames_in_flight: usize,
         environment: Option<Environment>,
     ) -> Result<Option<Self>> {
-        let probes = probes(scene);
-        if probes.is_empty() {
+        let Some(capture) =
+            super::cube_capture::CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)?
+        else {
             return Ok(None);
-        }
-        if settings.face_size == 0 || settings.face_size > 4096 {
-            return Err(Error::Invalid(format!(
-                "cube face size {} not in 1..=4096",
-                settings.face_size
-            )));
-        }
-        if let UpdatePolicy::RoundRobin(k) = settings.policy {
-            if !(1..=6).contains(&k) {
-                return Err(Error::Invalid(format!(
-                    "round-robin faces per frame {k} not in 1..=6"
-                )));
-            }
-        }
-        let layered = settings.mode == CubeMode::Layered
-            && matches!(settings.policy, UpdatePolicy::EveryFrame | UpdatePolicy::OnChange);
-        if layered && !ctx.info().features.shader_output_layer {
-            return Err(Error::Unsupported(
-                "layered cube capture needs shaderOutputLayer (use six passes)".into(),
-            ));
-        }
-        let capture_mode = if layered {
-            CubeMode::Layered
-        } else {
-            CubeMode::SixPasses
         };
-        let capture = ForwardPass::new(
-            ctx,
-            ForwardOptions {
-                capture: Some(capture_mode),
-                ..forward
-            },
-        )?;
-        let capture_uniforms = probes
-            .iter()
-            .enumerate()
-            .map(|(k, _)| {
-                (0..frames_in_flight.max(1))
-                    .map(|i| {
-                        ctx.create_buffer(&BufferDesc {
-                            name: format!("probe {k} uniforms {i}"),
-                            size: std::mem::size_of::<FrameUniforms>() as u64,
-                            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
-                            location: MemoryLocation::CpuToGpu,
-                        })
-                    })
-                    .collect::<Result<Vec<_>>>()
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let layered = capture.layered();
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let frag = vk::ShaderStageFlags::FRAGMENT;
         let bindings = [
@@ -489,7 +358,6 @@ impl ReflectionPass {
             settings,
             view: forward.view,
             capture,
-            capture_uniforms,
             mirror: mirror("mirror", &shaders::FORWARD_VERT, settings.lookup)?,
             // Inside a capture other mirrors reflect the environment along r (one bounce).
             mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube)?,
@@ -507,27 +375,12 @@ impl ReflectionPass {
                     ..Default::default()
                 },
             )?,
-            state: vec![ProbeState::default(); probes.len()],
-            probes,
         }))
     }
 
     /// The probes.
     pub fn probes(&self) -> &[Probe] {
-        &self.probes
-    }
-
-    /// The settings.
-    pub fn settings(&self) -> ReflectionSettings {
-        self.settings
-    }
-
-    fn mips(&self) -> u32 {
-        if self.settings.mips {
-            crate::vk::mip_count(self.settings.face_size, self.settings.face_size)
-        } else {
-            1
-        }
+        self.capture.probes()
     }
 
     /// Moves the probes with their mirrors, decides this frame's captures and writes the capture
@@ -538,40 +391,25 @@ impl ReflectionPass {
         slot: usize,
         shadows: &[(ShadowProjection, ShadowSettings)],
     ) -> Result<()> {
-        let (near, far) = far_of(scene);
-        let bounds = scene.bounds();
-        for k in 0..self.probes.len() {
-            let (lo, hi) = object_bounds(scene, self.probes[k].object);
-            self.probes[k].center = (lo + hi) * 0.5;
-            self.probes[k].bounds = bounds;
-            let center = self.probes[k].center;
-            let sig = signature(scene, center);
-            let st = &mut self.state[k];
-            st.pending = match self.settings.policy {
-                UpdatePolicy::EveryFrame => (0..6).collect(),
-                UpdatePolicy::OnChange => {
-                    if st.signature == Some(sig) {
-                        Vec::new()
-                    } else {
-                        (0..6).collect()
-                    }
-                }
-                UpdatePolicy::RoundRobin(n) => {
-                    let faces = (0..n).map(|i| (st.turn * n + i) % 6).collect();
-                    st.turn = st.turn.wrapping_add(1);
-                    faces
-                }
-            };
-            st.signature = Some(sig);
-            let mut u = FrameUniforms::with_camera(scene, Mat4::IDENTITY, center, shadows);
-            for f in 0..6 {
-                let from = self.settings.face_order[f] as usize % 6;
-                u.capture_faces[f] = face_view_proj(from, center, near, far).to_cols_array_2d();
-            }
-            let n = self.capture_uniforms[k].len();
-            self.capture_uniforms[k][slot % n].write(0, bytemuck::bytes_of(&u))?;
-        }
-        Ok(())
+        self.capture.update(scene, slot, shadows)
+    }
+
+    /// Declares each probe's capture (as the update policy says) and returns the probes' cubes,
+    /// in probe order. `shadows` are the lighting pass's shadow maps in slot order.
+    pub fn add_captures<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        slot: usize,
+        shadows: &[ImageHandle],
+    ) -> Vec<ImageHandle> {
+        self.capture.add(g, scene, gpu, slot, shadows, self)
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> ReflectionSettings {
+        self.settings
     }
 
     /// Draws the environment into a new HDR image of `extent` seen through `view_proj` (the
@@ -606,131 +444,7 @@ impl ReflectionPass {
         Some(hdr)
     }
 
-    /// Declares each probe's capture (as the policy says) and returns the probes' cubes, in
-    /// probe order. `shadows` are the lighting pass's shadow maps in slot order.
-    pub fn add_captures<'a>(
-        &'a self,
-        g: &mut RenderGraph<'_, 'a>,
-        scene: &'a Scene,
-        gpu: &'a GpuScene,
-        slot: usize,
-        shadows: &[ImageHandle],
-    ) -> Vec<ImageHandle> {
-        let n = self.settings.face_size;
-        let mips = self.mips();
-        let desc = GraphImageDesc {
-            format: HDR_FORMAT,
-            extent: vk::Extent2D { width: n, height: n },
-            layers: 6,
-            mips,
-            cube: true,
-        };
-        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
-            | vk::ImageUsageFlags::SAMPLED
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::TRANSFER_DST;
-        let others = mirrors(scene);
-        let mut cubes = Vec::new();
-        for (k, probe) in self.probes.iter().enumerate() {
-            let (mut cube, fresh) = g.cached_image(&format!("probe {k} cube"), desc, usage);
-            let faces: Vec<u32> = if fresh == Fresh::Yes {
-                (0..6).collect()
-            } else {
-                self.state[k].pending.clone()
-            };
-            if faces.is_empty() {
-                cubes.push(cube);
-                continue;
-            }
-            let ubo = &self.capture_uniforms[k][slot % self.capture_uniforms[k].len()];
-            let depth = g.create_image(
-                "probe depth",
-                GraphImageDesc {
-                    format: super::forward::DEPTH_FORMAT,
-                    extent: vk::Extent2D { width: n, height: n },
-                    layers: 6,
-                    mips: 1,
-                    cube: false,
-                },
-            );
-            let mut skip = vec![false; scene.objects.len()];
-            for &m in &others {
-                skip[m] = true;
-            }
-            let layered = self.capture.options().capture == Some(CubeMode::Layered);
-            let targets: Vec<Option<u32>> = if layered {
-                vec![None]
-            } else {
-                faces.iter().map(|&f| Some(f)).collect()
-            };
-            let mut depth = depth;
-            for layer in targets {
-                // Sky (lit view) or black, then the scene without mirrors, then the other mirrors.
-                let color_load = if self.view == ViewMode::Lit {
-                    cube = self.capture_sky(g, cube, layer);
-                    Some(Load::Load)
-                } else {
-                    None
-                };
-                let out = self.capture.add_with(
-                    g,
-                    scene,
-                    gpu,
-                    ubo,
-                    desc.extent,
-                    shadows,
-                    ForwardTarget {
-                        images: Some((cube, depth)),
-                        layer,
-                        face: layer.unwrap_or(0),
-                        color_load,
-                        skip: skip.clone(),
-                        flip_winding: true,
-                    },
-                );
-                cube = out.hdr;
-                depth = out.depth;
-                let inner: Vec<usize> = others.iter().copied().filter(|&m| m != probe.object).collect();
-                if !inner.is_empty() {
-                    let env = g.import_image(
-                        "environment",
-                        self.environment.image(),
-                        Some(Access::FragmentSampled),
-                    );
-                    let draws: Vec<(usize, ImageHandle, Option<&Probe>)> =
-                        inner.into_iter().map(|m| (m, env, None)).collect();
-                    (cube, depth) = self.mirror_pass(
-                        g,
-                        MirrorDraw {
-                            scene,
-                            gpu,
-                            ubo,
-                            hdr: cube,
-                            depth,
-                            layer,
-                            face: layer.unwrap_or(0),
-                            capture: true,
-                        },
-                        draws,
-                    );
-                }
-            }
-            if mips > 1 {
-                let mut p = g.add_pass("probe mips", PassKind::Transfer);
-                let out = p.write(cube, Access::TransferDst);
-                p.record(move |ctx| {
-                    let img = ctx.image(out)?;
-                    crate::vk::record_mip_chain(ctx.cmd, img);
-                    Ok(())
-                });
-                cube = out;
-            }
-            cubes.push(cube);
-        }
-        cubes
-    }
-
-    fn capture_sky<'a>(
+    pub(super) fn capture_sky<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         cube: ImageHandle,
@@ -818,7 +532,8 @@ impl ReflectionPass {
         maps: &[ImageHandle],
     ) -> (ImageHandle, ImageHandle) {
         let draws: Vec<(usize, ImageHandle, Option<&Probe>)> = self
-            .probes
+            .capture
+            .probes()
             .iter()
             .enumerate()
             .map(|(k, p)| (p.object, maps.get(k).copied().unwrap_or(cubes[k]), Some(p)))
@@ -839,7 +554,7 @@ impl ReflectionPass {
         )
     }
 
-    fn mirror_pass<'a>(
+    pub(super) fn mirror_pass<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         d: MirrorDraw<'a>,
@@ -960,15 +675,15 @@ impl ReflectionPass {
     }
 }
 
-struct MirrorDraw<'a> {
-    scene: &'a Scene,
-    gpu: &'a GpuScene,
-    ubo: &'a Buffer,
-    hdr: ImageHandle,
-    depth: ImageHandle,
-    layer: Option<u32>,
-    face: u32,
-    capture: bool,
+pub(super) struct MirrorDraw<'a> {
+    pub(super) scene: &'a Scene,
+    pub(super) gpu: &'a GpuScene,
+    pub(super) ubo: &'a Buffer,
+    pub(super) hdr: ImageHandle,
+    pub(super) depth: ImageHandle,
+    pub(super) layer: Option<u32>,
+    pub(super) face: u32,
+    pub(super) capture: bool,
 }
 
 fn draw_sky(
@@ -989,30 +704,4 @@ fn draw_sky(
     );
     cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
     cmd.draw(3, instances, 0, 0);
-}
-
-/// A hash of what a probe at `center` sees: every object's transform and material, the lights,
-/// the ambient term and the probe's position.
-fn signature(scene: &Scene, center: Vec3) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    let mut f = |v: f32| v.to_bits().hash(&mut h);
-    for c in center.to_array() {
-        f(c);
-    }
-    for o in &scene.objects {
-        for c in o.transform.to_cols_array() {
-            f(c);
-        }
-        f(o.material as f32);
-    }
-    for l in &scene.lights {
-        for c in format!("{l:?}").bytes() {
-            f(c as f32);
-        }
-    }
-    for c in scene.ambient.to_array() {
-        f(c);
-    }
-    h.finish()
 }

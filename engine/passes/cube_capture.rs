@@ -1,0 +1,393 @@
+//! Dynamic cube capture for reflection probes: one probe per perfect mirror, its surroundings
+//! rendered (without the mirror) from the centre of the mirror's bounds into a cube-compatible
+//! RGBA16F cached graph image through the six 90° faces of `engine/scene/cube.rs` — six passes
+//! over per-face layer views, or one layered pass (`gl_Layer` = instance) — with a mip chain,
+//! under an update policy (every frame, on change, k faces round-robin). The lookups that read
+//! the cube live in [`super::reflect`].
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+
+use super::forward::{ForwardOptions, ForwardPass, ForwardTarget, FrameUniforms, ViewMode, HDR_FORMAT};
+use super::reflect::{MirrorDraw, ReflectionPass, ReflectionSettings};
+use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
+use crate::error::{Error, Result};
+use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::scene::cube::{face_view_proj, FACES};
+use crate::scene::{GpuScene, Scene};
+use crate::vk::{Access, Buffer, BufferDesc, Context, MemoryLocation};
+
+/// When a probe's cube is re-rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpdatePolicy {
+    /// All six faces every frame.
+    #[default]
+    EveryFrame,
+    /// All six faces when anything the probe sees changed (objects, lights, the probe's
+    /// position); no capture pass otherwise.
+    OnChange,
+    /// `k` faces per frame in turn (1..=6; six passes regardless of the cube mode).
+    RoundRobin(u32),
+}
+
+/// A reflection probe.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    /// The mirror object it serves (left out of its own capture).
+    pub object: usize,
+    /// Capture point: the centre of the mirror's world bounds.
+    pub center: Vec3,
+    /// Box of the box-projected lookup: the scene's bounds.
+    pub bounds: (Vec3, Vec3),
+}
+
+/// World bounds of object `i`.
+pub fn object_bounds(scene: &Scene, i: usize) -> (Vec3, Vec3) {
+    let o = &scene.objects[i];
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for v in &scene.meshes[o.mesh].vertices {
+        let p = o.transform.transform_point3(Vec3::from(v.position));
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (lo, hi)
+}
+
+/// The mirrors of `scene` (in object order).
+pub fn mirrors(scene: &Scene) -> Vec<usize> {
+    (0..scene.objects.len())
+        .filter(|&i| scene.materials[scene.objects[i].material].is_mirror())
+        .collect()
+}
+
+/// One probe per mirror, at the centre of its bounds.
+pub fn probes(scene: &Scene) -> Vec<Probe> {
+    let bounds = scene.bounds();
+    mirrors(scene)
+        .into_iter()
+        .map(|object| {
+            let (lo, hi) = object_bounds(scene, object);
+            Probe {
+                object,
+                center: (lo + hi) * 0.5,
+                bounds,
+            }
+        })
+        .collect()
+}
+
+/// The direction through texel (x, y) of face `face` of an `n`² cube (texel centres).
+pub fn texel_direction(face: usize, x: u32, y: u32, n: u32) -> Vec3 {
+    let (axis, s, t) = FACES[face];
+    let sc = (x as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+    let tc = (y as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+    (axis + s * sc + t * tc).normalize()
+}
+
+/// Per probe and frame: which faces to capture.
+#[derive(Debug, Clone, Default)]
+struct ProbeState {
+    signature: Option<u64>,
+    pending: Vec<u32>,
+    turn: u32,
+}
+
+/// The capture passes of a scene's probes.
+pub struct CubeCapture {
+    settings: ReflectionSettings,
+    view: ViewMode,
+    forward: ForwardPass,
+    uniforms: Vec<Vec<Buffer>>,
+    probes: Vec<Probe>,
+    state: Vec<ProbeState>,
+}
+
+fn far_of(scene: &Scene) -> (f32, f32) {
+    let (lo, hi) = scene.bounds();
+    let size = (hi - lo).length().max(1e-3);
+    (size * 1e-3, size * 4.0)
+}
+
+impl CubeCapture {
+    /// Capture pipelines and per-probe uniforms for `scene` (None without mirrors).
+    pub fn new(
+        ctx: &Context,
+        scene: &Scene,
+        forward: ForwardOptions,
+        settings: &ReflectionSettings,
+        frames_in_flight: usize,
+    ) -> Result<Option<Self>> {
+        let probes = probes(scene);
+        if probes.is_empty() {
+            return Ok(None);
+        }
+        if settings.face_size == 0 || settings.face_size > 4096 {
+            return Err(Error::Invalid(format!(
+                "cube face size {} not in 1..=4096",
+                settings.face_size
+            )));
+        }
+        if let UpdatePolicy::RoundRobin(k) = settings.policy {
+            if !(1..=6).contains(&k) {
+                return Err(Error::Invalid(format!(
+                    "round-robin faces per frame {k} not in 1..=6"
+                )));
+            }
+        }
+        let layered = settings.mode == CubeMode::Layered
+            && matches!(settings.policy, UpdatePolicy::EveryFrame | UpdatePolicy::OnChange);
+        if layered && !ctx.info().features.shader_output_layer {
+            return Err(Error::Unsupported(
+                "layered cube capture needs shaderOutputLayer (use six passes)".into(),
+            ));
+        }
+        let mode = if layered {
+            CubeMode::Layered
+        } else {
+            CubeMode::SixPasses
+        };
+        let pass = ForwardPass::new(
+            ctx,
+            ForwardOptions {
+                capture: Some(mode),
+                ..forward
+            },
+        )?;
+        let uniforms = (0..probes.len())
+            .map(|k| {
+                (0..frames_in_flight.max(1))
+                    .map(|i| {
+                        ctx.create_buffer(&BufferDesc {
+                            name: format!("probe {k} uniforms {i}"),
+                            size: std::mem::size_of::<FrameUniforms>() as u64,
+                            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                            location: MemoryLocation::CpuToGpu,
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Some(Self {
+            settings: *settings,
+            view: forward.view,
+            forward: pass,
+            uniforms,
+            state: vec![ProbeState::default(); probes.len()],
+            probes,
+        }))
+    }
+
+    /// Whether the capture is one layered pass (else six passes).
+    pub fn layered(&self) -> bool {
+        self.forward.options().capture == Some(CubeMode::Layered)
+    }
+
+    /// The probes.
+    pub fn probes(&self) -> &[Probe] {
+        &self.probes
+    }
+
+    fn mips(&self) -> u32 {
+        if self.settings.mips {
+            crate::vk::mip_count(self.settings.face_size, self.settings.face_size)
+        } else {
+            1
+        }
+    }
+
+    /// Moves the probes with their mirrors, decides this frame's captures and writes the capture
+    /// uniforms of `slot`.
+    pub fn update(
+        &mut self,
+        scene: &Scene,
+        slot: usize,
+        shadows: &[(ShadowProjection, ShadowSettings)],
+    ) -> Result<()> {
+        let (near, far) = far_of(scene);
+        let bounds = scene.bounds();
+        for k in 0..self.probes.len() {
+            let (lo, hi) = object_bounds(scene, self.probes[k].object);
+            self.probes[k].center = (lo + hi) * 0.5;
+            self.probes[k].bounds = bounds;
+            let center = self.probes[k].center;
+            let sig = signature(scene, center);
+            let st = &mut self.state[k];
+            st.pending = match self.settings.policy {
+                UpdatePolicy::EveryFrame => (0..6).collect(),
+                UpdatePolicy::OnChange => {
+                    if st.signature == Some(sig) {
+                        Vec::new()
+                    } else {
+                        (0..6).collect()
+                    }
+                }
+                UpdatePolicy::RoundRobin(n) => {
+                    let faces = (0..n).map(|i| (st.turn * n + i) % 6).collect();
+                    st.turn = st.turn.wrapping_add(1);
+                    faces
+                }
+            };
+            st.signature = Some(sig);
+            let mut u = FrameUniforms::with_camera(scene, Mat4::IDENTITY, center, shadows);
+            for f in 0..6 {
+                let from = self.settings.face_order[f] as usize % 6;
+                u.capture_faces[f] = face_view_proj(from, center, near, far).to_cols_array_2d();
+            }
+            let n = self.uniforms[k].len();
+            self.uniforms[k][slot % n].write(0, bytemuck::bytes_of(&u))?;
+        }
+        Ok(())
+    }
+
+    /// Declares each probe's capture (as the policy says) and returns the probes' cubes, in
+    /// probe order; `shared` holds the sky and mirror pipelines and the environment.
+    pub(super) fn add<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        slot: usize,
+        shadows: &[ImageHandle],
+        shared: &'a ReflectionPass,
+    ) -> Vec<ImageHandle> {
+        let n = self.settings.face_size;
+        let mips = self.mips();
+        let desc = GraphImageDesc {
+            format: HDR_FORMAT,
+            extent: vk::Extent2D { width: n, height: n },
+            layers: 6,
+            mips,
+            cube: true,
+        };
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
+        let others = mirrors(scene);
+        let mut cubes = Vec::new();
+        for (k, probe) in self.probes.iter().enumerate() {
+            let (mut cube, fresh) = g.cached_image(&format!("probe {k} cube"), desc, usage);
+            let faces: Vec<u32> = if fresh == Fresh::Yes {
+                (0..6).collect()
+            } else {
+                self.state[k].pending.clone()
+            };
+            if faces.is_empty() {
+                cubes.push(cube);
+                continue;
+            }
+            let ubo = &self.uniforms[k][slot % self.uniforms[k].len()];
+            let depth = g.create_image(
+                "probe depth",
+                GraphImageDesc {
+                    format: super::forward::DEPTH_FORMAT,
+                    extent: vk::Extent2D { width: n, height: n },
+                    layers: 6,
+                    mips: 1,
+                    cube: false,
+                },
+            );
+            let mut skip = vec![false; scene.objects.len()];
+            for &m in &others {
+                skip[m] = true;
+            }
+            let layered = self.forward.options().capture == Some(CubeMode::Layered);
+            let targets: Vec<Option<u32>> = if layered {
+                vec![None]
+            } else {
+                faces.iter().map(|&f| Some(f)).collect()
+            };
+            let mut depth = depth;
+            for layer in targets {
+                // Sky (lit view) or black, then the scene without mirrors, then the other mirrors.
+                let color_load = if self.view == ViewMode::Lit {
+                    cube = shared.capture_sky(g, cube, layer);
+                    Some(Load::Load)
+                } else {
+                    None
+                };
+                let out = self.forward.add_with(
+                    g,
+                    scene,
+                    gpu,
+                    ubo,
+                    desc.extent,
+                    shadows,
+                    ForwardTarget {
+                        images: Some((cube, depth)),
+                        layer,
+                        face: layer.unwrap_or(0),
+                        color_load,
+                        skip: skip.clone(),
+                        flip_winding: true,
+                    },
+                );
+                cube = out.hdr;
+                depth = out.depth;
+                let inner: Vec<usize> = others.iter().copied().filter(|&m| m != probe.object).collect();
+                if !inner.is_empty() {
+                    let env = g.import_image(
+                        "environment",
+                        shared.environment.image(),
+                        Some(Access::FragmentSampled),
+                    );
+                    let draws: Vec<(usize, ImageHandle, Option<&Probe>)> =
+                        inner.into_iter().map(|m| (m, env, None)).collect();
+                    (cube, depth) = shared.mirror_pass(
+                        g,
+                        MirrorDraw {
+                            scene,
+                            gpu,
+                            ubo,
+                            hdr: cube,
+                            depth,
+                            layer,
+                            face: layer.unwrap_or(0),
+                            capture: true,
+                        },
+                        draws,
+                    );
+                }
+            }
+            if mips > 1 {
+                let mut p = g.add_pass("probe mips", PassKind::Transfer);
+                let out = p.write(cube, Access::TransferDst);
+                p.record(move |ctx| {
+                    let img = ctx.image(out)?;
+                    crate::vk::record_mip_chain(ctx.cmd, img);
+                    Ok(())
+                });
+                cube = out;
+            }
+            cubes.push(cube);
+        }
+        cubes
+    }
+}
+
+/// A hash of what a probe at `center` sees: every object's transform and material, the lights,
+/// the ambient term and the probe's position.
+fn signature(scene: &Scene, center: Vec3) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    let mut f = |v: f32| v.to_bits().hash(&mut h);
+    for c in center.to_array() {
+        f(c);
+    }
+    for o in &scene.objects {
+        for c in o.transform.to_cols_array() {
+            f(c);
+        }
+        f(o.material as f32);
+    }
+    for l in &scene.lights {
+        for c in format!("{l:?}").bytes() {
+            f(c as f32);
+        }
+    }
+    for c in scene.ambient.to_array() {
+        f(c);
+    }
+    h.finish()
+}
