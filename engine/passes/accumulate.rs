@@ -196,12 +196,8 @@ impl Accumulator {
         let mut pending = (fresh == Fresh::Yes).then_some([0.0; 4]);
         for op in ops {
             match *op {
-                AccumOp::Clear(v) => {
-                    if pending.is_some() {
-                        acc = self.clear(g, acc, pending.take().unwrap_or_default());
-                    }
-                    pending = Some(v);
-                }
+                // A clear replaces whatever was pending (a later load op discards it anyway).
+                AccumOp::Clear(v) => pending = Some(v),
                 AccumOp::Add { source, weight } => {
                     acc = match &self.add_compute {
                         Some(pipeline) => {
