@@ -275,6 +275,25 @@ pub fn subframes(settings: &AccumSettings) -> Result<Vec<SubFrame>> {
     let light_order = rng.permutation(n as usize);
     let time_order = rng.permutation(n as usize);
     let random = settings.pattern == Pattern::Random;
+    let halton = settings.pattern == Pattern::Halton;
+    // Halton: every dimension from its own prime bases (jitter 2, 3; lens 5, 7; light 11, 13;
+    // shutter 17), jointly a 7-D Halton sequence, so the pairs are as uniform as each set.
+    // Other patterns: the same point set in an independent shuffle per dimension.
+    let h = |i: usize, base: u64| pattern::radical_inverse(i as u64, base) as f32;
+    let lens_point = |i: usize| {
+        if halton {
+            Vec2::new(h(i, 5), h(i, 7))
+        } else {
+            base[lens_order[i]]
+        }
+    };
+    let light_point = |i: usize| {
+        if halton {
+            Vec2::new(h(i, 11), h(i, 13))
+        } else {
+            base[light_order[i]]
+        }
+    };
     Ok((0..n as usize)
         .map(|i| SubFrame {
             pixel: if settings.antialias {
@@ -283,7 +302,7 @@ pub fn subframes(settings: &AccumSettings) -> Result<Vec<SubFrame>> {
                 Vec2::ZERO
             },
             lens: if settings.aperture > 0.0 {
-                pattern::concentric_disk(base[lens_order[i]]) * settings.aperture
+                pattern::concentric_disk(lens_point(i)) * settings.aperture
             } else {
                 Vec2::ZERO
             },
@@ -291,11 +310,13 @@ pub fn subframes(settings: &AccumSettings) -> Result<Vec<SubFrame>> {
                 0.0
             } else if random {
                 rng.next_f32()
+            } else if halton {
+                h(i, 17)
             } else {
                 (time_order[i] as f32 + 0.5) / n as f32
             },
             light: if settings.area_light.is_some() {
-                base[light_order[i]]
+                light_point(i)
             } else {
                 Vec2::splat(0.5)
             },
