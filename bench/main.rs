@@ -802,7 +802,9 @@ fn accumulation_cases(quick: bool) -> Vec<Case> {
                     // Time per accumulated image: the measured sub-frame times N, plus one return
                     // and display (sub-frames cost the same for every pattern).
                     let settings = AccumSettings {
-                        samples: sz.frames.max(2),
+                        // Images of `warmup` sub-frames: the warm-up covers the first return and display
+                        // (llvmpipe compiles shaders on first use), the measured frames hold several.
+                        samples: sz.warmup.max(2),
                         pattern,
                         ..Default::default()
                     };
@@ -813,10 +815,21 @@ fn accumulation_cases(quick: bool) -> Vec<Case> {
                     let scene = procedural::shadow_demo(ShadowLight::Directional);
                     let mut w = Accum(AccumRenderer::new(ctx, scene, 2, options, settings, HD, false)?);
                     let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
-                    let get = |name: &str| t.passes.iter().find(|p| p.0 == name).map_or(0.0, |p| p.1);
-                    let once = get("accumulate return") + get("tonemap");
-                    let sub = (t.gpu.1 * sz.frames as f64 - once) / sz.frames as f64;
-                    let sub_min = (t.gpu.0 * sz.frames as f64 - once) / sz.frames as f64;
+                    // Per-pass medians: the sub-frame's passes, and the once-per-image ones.
+                    let image_passes = ["accumulate return", "tonemap"];
+                    let once: f64 = t
+                        .passes
+                        .iter()
+                        .filter(|p| image_passes.contains(&p.0.as_str()))
+                        .map(|p| p.1)
+                        .sum();
+                    let sub: f64 = t
+                        .passes
+                        .iter()
+                        .filter(|p| !image_passes.contains(&p.0.as_str()))
+                        .map(|p| p.1)
+                        .sum();
+                    let sub_min = sub * t.gpu.0 / t.gpu.1.max(1e-9);
                     let e = edge_rmse(ctx, pattern, n)?;
                     let scaled = Timing {
                         gpu: (sub_min * n as f64 + once, sub * n as f64 + once),
