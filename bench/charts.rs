@@ -248,14 +248,14 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
     }
     sort_series(&mut stab);
     if !stab.is_empty() {
-        let title = format!("false-shadow rate vs light elevation — {machine}");
+        let title = format!("false shadowing (PCF 5x5) vs light elevation — {machine}");
         let svg = dir.join("bias-stability.svg");
         lines(
             SVGBackend::new(&svg, SIZE).into_drawing_area(),
             &title,
             &stab,
             "light elevation (degrees)",
-            "false-shadow rate",
+            "mean false shadowing",
             false,
             false,
         )?;
@@ -265,7 +265,7 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
             &title,
             &stab,
             "light elevation (degrees)",
-            "false-shadow rate",
+            "mean false shadowing",
             false,
             false,
         )?;

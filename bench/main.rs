@@ -34,7 +34,7 @@ use engine::passes::reflect::{Lookup, ReflectionSettings, UpdatePolicy};
 use engine::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
 use engine::reference::{mirror_reference, shadow_reference, Bvh};
 use engine::scene::procedural::{self, ShadowLight};
-use engine::scene::{Camera, Material, Scene};
+use engine::scene::{Camera, Light, Material, Scene};
 use engine::vk::{Access, Context, ContextDesc, CountingAlloc, FrameRing, PassTiming};
 use engine::{Error, Result};
 
@@ -528,23 +528,47 @@ fn bias_stability_cases(quick: bool) -> Vec<Case> {
                 technique: "bias-stability",
                 config: format!("{bname}-{e}"),
                 run: Box::new(move |ctx, _| {
-                    let scene = procedural::sunlit_plane(e);
+                    // The shadow scene (boxes, a sphere, the ground) under a sun at elevation `e`.
+                    let mut scene = procedural::shadow_demo(ShadowLight::Directional);
+                    let er = e.to_radians();
+                    scene.lights = vec![Light::sun(
+                        Vec3::new(-er.cos() * 0.6, er.sin(), er.cos() * 0.8),
+                        Vec3::ONE,
+                    )];
+                    // A 5x5 PCF kernel: a fixed bias must cover the kernel's reach at every slope.
                     let st = ShadowSettings {
-                        size: 1024,
+                        size: 2048,
                         bias,
+                        filter: Filter::Pcf(5),
                         ..Default::default()
                     };
-                    // Every pixel is lit in truth: any shadowed pixel is a false shadow.
-                    let (w, h) = (160, 160);
+                    let (w, h) = (320, 180);
                     let options = LitOptions {
                         shadows: Some(st),
                         view: ViewMode::Shadow,
                         ..Default::default()
                     };
-                    let img =
-                        render_rgba8_with(ctx, scene, vk::Extent2D { width: w, height: h }, 1, options)?;
-                    let false_rate =
-                        img.chunks_exact(4).filter(|p| p[0] < 128).count() as f64 / (w * h) as f64;
+                    let img = render_rgba8_with(
+                        ctx,
+                        scene.clone(),
+                        vk::Extent2D { width: w, height: h },
+                        1,
+                        options,
+                    )?;
+                    // False shadowing: the mean darkening (1 − visibility) of pixels lit in truth,
+                    // outside a 2-pixel edge band (partial acne under the kernel counts partly).
+                    let bvh = Bvh::new(&scene);
+                    let r = shadow_reference(&scene, &bvh, &scene.lights[0], w, h);
+                    let band = r.edge_band(2);
+                    let (mut dark, mut n) = (0.0f64, 0usize);
+                    for i in 0..(w * h) as usize {
+                        if r.background[i] || !r.light_facing[i] || band[i] || r.visibility[i] < 0.5 {
+                            continue;
+                        }
+                        n += 1;
+                        dark += 1.0 - img[i * 4] as f64 / 255.0;
+                    }
+                    let false_rate = dark / n.max(1) as f64;
                     let t = Timing {
                         gpu: (f64::NAN, f64::NAN),
                         wall: (f64::NAN, f64::NAN),
@@ -557,7 +581,7 @@ fn bias_stability_cases(quick: bool) -> Vec<Case> {
                         vk::Extent2D { width: w, height: h },
                         &t,
                         false_rate,
-                        "false-shadow rate",
+                        "mean false shadowing",
                     ))
                 }),
             });
