@@ -1065,6 +1065,8 @@ struct Overhead {
     frame: &'static str,
     declare_compile_us: (f64, f64),
     allocations: f64,
+    /// Allocations per frame in declare, compile and execute.
+    phases: [f64; 3],
     passes: usize,
     barriers: usize,
 }
@@ -1084,22 +1086,32 @@ fn overhead(ctx: &Context, frame: &'static str, w: &mut dyn Workload, iterations
     let mut state = GraphState::new();
     let mut res = GraphResources::new(ctx);
     let mut plan = String::new();
-    // Warm up, then count allocations over 20 whole frames (declare, compile, execute).
+    // Warm up, then count allocations over 20 whole frames, split by phase.
     let mut allocs = 0u64;
+    let mut phases = [0u64; 3];
     for n in 0..30u64 {
         let before = ALLOC.allocations();
+        let mut marks = [0u64; 3];
         ring.record(|f| {
             w.update(f.slot, extent, f.number)?;
+            let m0 = ALLOC.allocations();
             let mut g = RenderGraph::new(&mut state);
             w.declare(&mut g, f.slot, extent, f.number)?;
+            let m1 = ALLOC.allocations();
             let c = g.compile()?;
+            let m2 = ALLOC.allocations();
             if n == 0 {
                 plan = c.plan().to_text();
             }
-            c.execute(f, &mut res)
+            let r = c.execute(f, &mut res);
+            marks = [m1 - m0, m2 - m1, ALLOC.allocations() - m2];
+            r
         })?;
         if n >= 10 {
             allocs += ALLOC.allocations() - before;
+            for (p, m) in phases.iter_mut().zip(marks) {
+                *p += m;
+            }
         }
     }
     ring.finish()?;
@@ -1117,6 +1129,7 @@ fn overhead(ctx: &Context, frame: &'static str, w: &mut dyn Workload, iterations
         frame,
         declare_compile_us: min_med(&times),
         allocations: allocs as f64 / 20.0,
+        phases: phases.map(|p| p as f64 / 20.0),
         passes: plan.lines().filter(|l| l.starts_with("pass ")).count(),
         barriers: barrier_count(&plan),
     })
@@ -1280,8 +1293,8 @@ fn run(args: &Args) -> Result<()> {
             .iter()
             .map(|o| {
                 format!(
-                    "{{\"frame\":{:?},\"declare_compile_us_min\":{:.2},\"declare_compile_us_median\":{:.2},\"allocations_per_frame\":{:.1},\"passes\":{},\"barriers\":{}}}",
-                    o.frame, o.declare_compile_us.0, o.declare_compile_us.1, o.allocations, o.passes, o.barriers
+                    "{{\"frame\":{:?},\"declare_compile_us_min\":{:.2},\"declare_compile_us_median\":{:.2},\"allocations_per_frame\":{:.1},\"allocations_declare\":{:.1},\"allocations_compile\":{:.1},\"allocations_execute\":{:.1},\"passes\":{},\"barriers\":{}}}",
+                    o.frame, o.declare_compile_us.0, o.declare_compile_us.1, o.allocations, o.phases[0], o.phases[1], o.phases[2], o.passes, o.barriers
                 )
             })
             .collect::<Vec<_>>()
@@ -1321,8 +1334,8 @@ fn print_summary(rows: &[Row], overhead: &[Overhead]) {
     println!("graph overhead (declare + compile at 1280x720):");
     for o in overhead {
         println!(
-            "  {:<24} {:8.1} / {:8.1} us (min / median), {:6.1} allocations per frame, {} passes, {} barriers",
-            o.frame, o.declare_compile_us.0, o.declare_compile_us.1, o.allocations, o.passes, o.barriers
+            "  {:<24} {:8.1} / {:8.1} us (min / median), {:6.1} allocations per frame (declare {:.0}, compile {:.0}, execute {:.0}), {} passes, {} barriers",
+            o.frame, o.declare_compile_us.0, o.declare_compile_us.1, o.allocations, o.phases[0], o.phases[1], o.phases[2], o.passes, o.barriers
         );
     }
 }

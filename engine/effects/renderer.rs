@@ -167,7 +167,11 @@ impl AccumRenderer {
         let i = (index % self.frames.len() as u64) as usize;
         let hdr = match self.lit.shaded(g, slot, extent)? {
             Shaded::Hdr(h) => h,
-            Shaded::Display(_) => unreachable!("rejected in new()"),
+            Shaded::Display(_) => {
+                return Err(Error::Invalid(
+                    "the accumulation samples do not accumulate --view shadowmap".into(),
+                ))
+            }
         };
         let add = AccumOp::Add {
             source: hdr,
