@@ -734,6 +734,8 @@ impl ForwardPass {
             });
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<usize> = None;
+            // One descriptor list reused for every draw.
+            let mut descriptors = Vec::with_capacity(6 + 3 * MAX_SHADOWED);
             for (_, which, _, i) in order {
                 let o = &scene.objects[i];
                 let pipeline = &self.pipelines[which];
@@ -752,7 +754,8 @@ impl ForwardPass {
                         vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                     )
                 };
-                let mut descriptors = vec![
+                descriptors.clear();
+                descriptors.extend([
                     (
                         0,
                         Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
@@ -762,7 +765,7 @@ impl ForwardPass {
                     (3, tex(1)),
                     (4, tex(2)),
                     (5, tex(3)),
-                ];
+                ]);
                 if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
                     for k in 0..MAX_SHADOWED {

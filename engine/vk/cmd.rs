@@ -147,66 +147,84 @@ impl<'a> Cmd<'a> {
         };
     }
 
-    /// Pushes descriptors for set 0 of the pipeline; `(binding, descriptor)` pairs.
+    /// Pushes descriptors for set 0 of the pipeline; `(binding, descriptor)` pairs. Up to 32
+    /// descriptors are staged on the stack (no heap allocation per draw).
     pub fn push_descriptors(&mut self, p: &Pipeline, descriptors: &[(u32, Descriptor<'_>)]) {
-        let mut buffer_infos = Vec::with_capacity(descriptors.len());
-        let mut image_infos = Vec::with_capacity(descriptors.len());
-        for (_, d) in descriptors {
+        const STACK: usize = 32;
+        let n = descriptors.len();
+        if n <= STACK {
+            let mut buffers = [vk::DescriptorBufferInfo::default(); STACK];
+            let mut images = [vk::DescriptorImageInfo::default(); STACK];
+            let mut writes = [vk::WriteDescriptorSet::default(); STACK];
+            self.push_staged(
+                p,
+                descriptors,
+                &mut buffers[..n],
+                &mut images[..n],
+                &mut writes[..n],
+            );
+        } else {
+            let mut buffers = vec![vk::DescriptorBufferInfo::default(); n];
+            let mut images = vec![vk::DescriptorImageInfo::default(); n];
+            let mut writes = vec![vk::WriteDescriptorSet::default(); n];
+            self.push_staged(p, descriptors, &mut buffers, &mut images, &mut writes);
+        }
+    }
+
+    /// Fills `buffers`/`images` (one slot per descriptor) and `writes`, then pushes them.
+    fn push_staged<'w>(
+        &mut self,
+        p: &Pipeline,
+        descriptors: &[(u32, Descriptor<'_>)],
+        buffers: &'w mut [vk::DescriptorBufferInfo],
+        images: &'w mut [vk::DescriptorImageInfo],
+        writes: &mut [vk::WriteDescriptorSet<'w>],
+    ) {
+        for (i, (_, d)) in descriptors.iter().enumerate() {
             match *d {
-                Descriptor::Uniform(b, o, r) | Descriptor::Storage(b, o, r) => buffer_infos.push(
-                    vk::DescriptorBufferInfo::default()
+                Descriptor::Uniform(b, o, r) | Descriptor::Storage(b, o, r) => {
+                    buffers[i] = vk::DescriptorBufferInfo::default()
                         .buffer(b.raw())
                         .offset(o)
-                        .range(r),
-                ),
-                Descriptor::Texture(v, s, l) => image_infos.push(
-                    vk::DescriptorImageInfo::default()
+                        .range(r);
+                }
+                Descriptor::Texture(v, s, l) => {
+                    images[i] = vk::DescriptorImageInfo::default()
                         .image_view(v)
                         .sampler(s.raw())
-                        .image_layout(l),
-                ),
-                Descriptor::StorageImage(v) => image_infos.push(
-                    vk::DescriptorImageInfo::default()
+                        .image_layout(l);
+                }
+                Descriptor::StorageImage(v) => {
+                    images[i] = vk::DescriptorImageInfo::default()
                         .image_view(v)
-                        .image_layout(vk::ImageLayout::GENERAL),
-                ),
+                        .image_layout(vk::ImageLayout::GENERAL);
+                }
             }
         }
-        let (mut bi, mut ii) = (0, 0);
-        let writes: Vec<vk::WriteDescriptorSet> = descriptors
-            .iter()
-            .map(|(binding, d)| {
-                let w = vk::WriteDescriptorSet::default().dst_binding(*binding);
-                match d {
-                    Descriptor::Uniform(..) | Descriptor::Storage(..) => {
-                        let ty = if matches!(d, Descriptor::Uniform(..)) {
-                            vk::DescriptorType::UNIFORM_BUFFER
-                        } else {
-                            vk::DescriptorType::STORAGE_BUFFER
-                        };
-                        bi += 1;
-                        w.descriptor_type(ty)
-                            .buffer_info(std::slice::from_ref(&buffer_infos[bi - 1]))
-                    }
-                    Descriptor::Texture(..) | Descriptor::StorageImage(..) => {
-                        let ty = if matches!(d, Descriptor::Texture(..)) {
-                            vk::DescriptorType::COMBINED_IMAGE_SAMPLER
-                        } else {
-                            vk::DescriptorType::STORAGE_IMAGE
-                        };
-                        ii += 1;
-                        w.descriptor_type(ty)
-                            .image_info(std::slice::from_ref(&image_infos[ii - 1]))
-                    }
-                }
-            })
-            .collect();
+        let (buffers, images) = (&*buffers, &*images);
+        for (i, (binding, d)) in descriptors.iter().enumerate() {
+            let w = vk::WriteDescriptorSet::default().dst_binding(*binding);
+            writes[i] = match d {
+                Descriptor::Uniform(..) => w
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .buffer_info(std::slice::from_ref(&buffers[i])),
+                Descriptor::Storage(..) => w
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(std::slice::from_ref(&buffers[i])),
+                Descriptor::Texture(..) => w
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(std::slice::from_ref(&images[i])),
+                Descriptor::StorageImage(..) => w
+                    .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                    .image_info(std::slice::from_ref(&images[i])),
+            };
+        }
         // SAFETY: recording; the pipeline layout's set 0 is a push-descriptor layout; the info
-        // arrays outlive the call.
+        // arrays the writes point into outlive the call.
         unsafe {
             self.shared
                 .push
-                .cmd_push_descriptor_set(self.raw, p.bind_point, p.layout, 0, &writes)
+                .cmd_push_descriptor_set(self.raw, p.bind_point, p.layout, 0, writes)
         };
     }
 
