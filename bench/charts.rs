@@ -72,7 +72,7 @@ where
             let mut chart = $chart;
             chart
                 .configure_mesh()
-                .x_desc("GPU ms per frame (median)")
+                .x_desc(xdesc)
                 .y_desc(if ylog {
                     format!("{metric} (log)")
                 } else {
@@ -219,12 +219,18 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
             .collect();
         let metric = rs[0].metric.clone();
         let title = format!("{tech}: time vs error — {machine}");
+        let xdesc = if tech == "accumulation" {
+            "GPU ms per accumulated image (median)"
+        } else {
+            "GPU ms per frame (median)"
+        };
         let svg = dir.join(format!("{tech}.svg"));
         scatter(
             SVGBackend::new(&svg, SIZE).into_drawing_area(),
             &title,
             &pts,
             &metric,
+            xdesc,
         )?;
         let png = dir.join(format!("{tech}.png"));
         scatter(
@@ -232,6 +238,7 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
             &title,
             &pts,
             &metric,
+            xdesc,
         )?;
     }
     // Stability: false shadows against light elevation per bias mode.
