@@ -54,6 +54,7 @@ fn scatter<DB: DrawingBackend>(
     title: &str,
     pts: &[Point],
     metric: &str,
+    xdesc: &str,
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
