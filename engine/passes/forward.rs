@@ -436,6 +436,30 @@ pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
     },
 ];
 
+/// Set 0 of the scene-mesh pipelines: binding 0 the frame uniforms, 1 the material table (both
+/// vertex and fragment), then `textures` combined image samplers (fragment) from binding 2.
+pub(crate) fn scene_bindings(textures: u32) -> Vec<Binding> {
+    let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    let mut b = vec![
+        Binding {
+            binding: 0,
+            kind: BindingKind::UniformBuffer,
+            stages: all,
+        },
+        Binding {
+            binding: 1,
+            kind: BindingKind::StorageBuffer,
+            stages: all,
+        },
+    ];
+    b.extend((0..textures).map(|i| Binding {
+        binding: 2 + i,
+        kind: BindingKind::Texture,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    }));
+    b
+}
+
 /// A pipeline drawing scene meshes ([`Vertex`] layout) into an [`HDR_FORMAT`] target with a
 /// [`DEPTH_FORMAT`] buffer (less-or-equal, written unless blending, dynamic cull mode and front
 /// face): the forward and mirror passes' common state.
@@ -461,48 +485,8 @@ impl ForwardPass {
     /// Creates the pipelines for `options`.
     pub fn new(ctx: &Context, options: ForwardOptions) -> Result<Self> {
         use super::shadow::{BiasMode, Filter};
-        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let frag = vk::ShaderStageFlags::FRAGMENT;
-        let bindings = [
-            Binding {
-                binding: 0,
-                kind: BindingKind::UniformBuffer,
-                stages: all,
-            },
-            Binding {
-                binding: 1,
-                kind: BindingKind::StorageBuffer,
-                stages: all,
-            },
-            Binding {
-                binding: 2,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-            Binding {
-                binding: 3,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-            Binding {
-                binding: 4,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-            Binding {
-                binding: 5,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-        ];
-        let mut bindings = bindings.to_vec();
-        for b in 6..6 + 3 * MAX_SHADOWED as u32 {
-            bindings.push(Binding {
-                binding: b,
-                kind: BindingKind::Texture,
-                stages: frag,
-            });
-        }
+        // Frame uniforms, materials, four material textures, then three per shadow slot.
+        let bindings = scene_bindings(4 + 3 * MAX_SHADOWED as u32);
         let shadows = options.shadow.is_some();
         let (filter, kernel, bias) = match options.shadow {
             Some(st) => {

@@ -273,30 +273,9 @@ impl ReflectionPass {
             return Ok(None);
         };
         let layered = capture.layered();
-        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let frag = vk::ShaderStageFlags::FRAGMENT;
-        let bindings = [
-            Binding {
-                binding: 0,
-                kind: BindingKind::UniformBuffer,
-                stages: all,
-            },
-            Binding {
-                binding: 1,
-                kind: BindingKind::StorageBuffer,
-                stages: all,
-            },
-            Binding {
-                binding: 2,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-            Binding {
-                binding: 3,
-                kind: BindingKind::Texture,
-                stages: frag,
-            },
-        ];
+        // Frame uniforms, materials, the probe cube and the sphere map.
+        let bindings = super::forward::scene_bindings(2);
         let mirror = |name: &str, vs, lookup: Lookup| {
             let constants = [match lookup {
                 Lookup::Cube => 0u32,
