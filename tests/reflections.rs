@@ -713,3 +713,69 @@ fn reflection_samples_reject_bad_arguments() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The GPU's cube addressing against the CPU face table: an environment whose texels encode
+/// the CPU's (face, s, t) of their own direction is sampled by the sky pass along the 26
+/// directions of a 3x3x3 grid (faces, edges, corners), each nudged into the face the CPU tie
+/// rule picks (exact ties are the hardware's choice, not comparable); the decoded face must match
+/// and (s, t) agree within a hundredth.
+#[test]
+fn gpu_cube_face_selection_matches_the_cpu_function() {
+    let Some(ctx) = context("reflections_face_selection") else {
+        return;
+    };
+    use engine::scene::cube::face_st;
+    let mut bad = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for x in -1i32..=1 {
+        for y in -1i32..=1 {
+            for z in -1i32..=1 {
+                if (x, y, z) == (0, 0, 0) {
+                    continue;
+                }
+                let d = Vec3::new(x as f32, y as f32, z as f32);
+                // Ties go to x, then y: lengthen that component by 20% (well inside the face,
+                // beyond bilinear reach of its edges at 16² texels).
+                let a = d.abs();
+                let nudge = if a.x >= a.y && a.x >= a.z {
+                    Vec3::new(0.2 * d.x, 0.0, 0.0)
+                } else if a.y >= a.z {
+                    Vec3::new(0.0, 0.2 * d.y, 0.0)
+                } else {
+                    Vec3::new(0.0, 0.0, 0.2 * d.z)
+                };
+                let dir = (d + nudge).normalize();
+                let (face, s, t) = face_st(dir);
+                let env = Environment::from_fn(&ctx, "face code", 16, |v| {
+                    let (f, s, t) = face_st(v);
+                    Vec3::new(f as f32 / 5.0, s, t)
+                })
+                .unwrap();
+                let mut scene = Scene::default();
+                // A mirror out of sight turns the reflection passes (and the sky pass) on.
+                add_mirror_sphere(&mut scene, -dir * 20.0, 0.1);
+                let up = if dir.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
+                scene.camera = Camera {
+                    up,
+                    ..look(Vec3::ZERO, dir, 10.0)
+                };
+                let st = ReflectionSettings {
+                    face_size: 8,
+                    ..Default::default()
+                };
+                let (px, _) = render(&ctx, scene, 1, ViewMode::Lit, st, Some(env), 1, |_, _| {});
+                let got = rgb(&px, 0);
+                let gface = (got.x * 5.0).round() as usize;
+                seen.insert(gface);
+                if gface != face || (got.y - s).abs() > 0.01 || (got.z - t).abs() > 0.01 {
+                    bad.push(format!(
+                        "{d} -> {dir}: CPU face {face} ({s:.3}, {t:.3}), GPU {got}"
+                    ));
+                }
+            }
+        }
+    }
+    assert!(bad.is_empty(), "GPU cube addressing differs:\n{}", bad.join("\n"));
+    assert_eq!(seen.len(), 6, "every face must be sampled: {seen:?}");
+    assert_clean(&ctx);
+}
