@@ -242,7 +242,8 @@ pub struct AccumArgs {
     /// Thin-lens radius in world units (a disk around the eye in the camera's right/up plane).
     #[arg(long, allow_hyphen_values = true)]
     pub aperture: Option<f32>,
-    /// Distance of the plane of focus along the view direction (default: the camera's target).
+    /// Distance of the plane of focus along the view direction (default: autofocus on the surface
+    /// under the image centre).
     #[arg(long, allow_hyphen_values = true)]
     pub focus: Option<f32>,
     /// Shutter interval in seconds; 0 turns motion blur off. --motion and --camera-motion are

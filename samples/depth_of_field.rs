@@ -4,7 +4,7 @@
 //! spread over their circle of confusion.
 //!
 //! ```text
-//! depth_of_field --samples 32 --aperture 0.12          # focused on the camera's target
+//! depth_of_field --samples 32 --aperture 0.12          # focused on what the centre pixel sees
 //! depth_of_field --aperture 0.3 --focus 6 --pattern grid
 //! depth_of_field --scene file.glb --aperture 0.05 --focus 3 --view unlit
 //! ```
@@ -22,9 +22,9 @@ impl Effect for DepthOfField {
     fn embedded(_args: &SampleArgs) -> Embedded {
         Embedded::still(procedural::depth_of_field_demo())
     }
-    /// 2% of the distance to the camera's target: a visible blur for any scene scale.
+    /// 2% of the distance to the plane of focus: a visible blur for any scene scale.
     fn aperture(scene: &Scene) -> f32 {
-        0.02 * scene.camera.target_distance()
+        0.02 * engine::effects::autofocus(scene)
     }
 }
 

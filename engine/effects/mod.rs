@@ -191,6 +191,23 @@ pub fn first_mesh_node(scene: &Scene) -> Vec<usize> {
     }
 }
 
+/// The default plane of focus: the depth (along the view direction) of the surface under the
+/// image centre, found by a CPU ray cast (a camera's autofocus); without a hit, the depth of the
+/// scene's bounds centre; failing both, the camera's target distance. (glTF cameras have no
+/// target: theirs is one unit ahead, no use as a focus distance.)
+pub fn autofocus(scene: &Scene) -> f32 {
+    let cam = &scene.camera;
+    let fwd = (cam.target - cam.eye).normalize_or(Vec3::NEG_Z);
+    let bvh = crate::reference::Bvh::new(scene);
+    let hit = bvh.closest(cam.eye, fwd, cam.far).map(|h| h.t);
+    let (lo, hi) = scene.bounds();
+    let center = ((lo + hi) * 0.5 - cam.eye).dot(fwd);
+    [hit.unwrap_or(f32::NAN), center, cam.target_distance()]
+        .into_iter()
+        .find(|d| d.is_finite() && *d > cam.near)
+        .unwrap_or(1.0)
+}
+
 /// Everything the accumulation effects need to know.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AccumSettings {
@@ -204,7 +221,7 @@ pub struct AccumSettings {
     pub antialias: bool,
     /// Thin-lens radius in world units (0: a pinhole, no depth of field).
     pub aperture: f32,
-    /// Distance of the plane of focus (None: the camera's target distance).
+    /// Distance of the plane of focus (None: [`autofocus`]).
     pub focus: Option<f32>,
     /// Motion blur on: objects and the camera move as `motions` and `camera_motion` say over
     /// the shutter interval.

@@ -70,7 +70,7 @@ impl AccumRenderer {
             Some(a) => with_area_light(scene, a),
             None => scene,
         };
-        let focus = settings.focus.unwrap_or_else(|| scene.camera.target_distance());
+        let focus = settings.focus.unwrap_or_else(|| super::autofocus(&scene));
         let base_transforms = scene.objects.iter().map(|o| o.transform).collect();
         let base_camera = scene.camera;
         let lit = LitRenderer::with_options(ctx, scene, frames_in_flight, options)?;
