@@ -12,7 +12,7 @@
 
 use engine::effects::sample::{AccumSample, Effect, Embedded};
 use engine::sample::SampleArgs;
-use engine::scene::{procedural, Scene};
+use engine::scene::procedural;
 
 struct DepthOfField;
 
@@ -23,9 +23,7 @@ impl Effect for DepthOfField {
         Embedded::still(procedural::depth_of_field_demo())
     }
     /// 2% of the distance to the plane of focus: a visible blur for any scene scale.
-    fn aperture(scene: &Scene) -> f32 {
-        0.02 * engine::effects::autofocus(scene)
-    }
+    const APERTURE: f32 = 0.02;
 }
 
 fn main() -> std::process::ExitCode {

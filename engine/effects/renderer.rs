@@ -70,7 +70,12 @@ impl AccumRenderer {
             Some(a) => with_area_light(scene, a),
             None => scene,
         };
-        let focus = settings.focus.unwrap_or_else(|| super::autofocus(&scene));
+        let focus = match settings.focus {
+            Some(f) => f,
+            // Only a lens needs a plane of focus (the autofocus ray cast builds a BVH).
+            None if settings.aperture > 0.0 => super::autofocus(&scene),
+            None => scene.camera.target_distance(),
+        };
         let base_transforms = scene.objects.iter().map(|o| o.transform).collect();
         let base_camera = scene.camera;
         let lit = LitRenderer::with_options(ctx, scene, frames_in_flight, options)?;

@@ -46,10 +46,8 @@ pub trait Effect {
     const SHUTTER: f32 = 0.0;
     /// The embedded scene.
     fn embedded(args: &SampleArgs) -> Embedded;
-    /// `--aperture` default for `scene`.
-    fn aperture(_scene: &Scene) -> f32 {
-        0.0
-    }
+    /// `--aperture` default as a fraction of the distance to the plane of focus (0: a pinhole).
+    const APERTURE: f32 = 0.0;
     /// The area light used without `--area-light`.
     fn area_light(_scene: &Scene, _embedded: bool) -> Option<AreaLight> {
         None
@@ -122,13 +120,23 @@ impl<E: Effect> Sample for AccumSample<E> {
             Some(l) => Some(l),
             None => E::area_light(&scene, args.scene.is_none()),
         };
+        // The default aperture scales with the focus distance: autofocus once, here, if needed
+        // (the renderer autofocuses itself only when given an aperture and no focus).
+        let (aperture, focus) = match a.aperture {
+            Some(r) => (r, a.focus),
+            None if E::APERTURE > 0.0 => {
+                let f = a.focus.unwrap_or_else(|| super::autofocus(&scene));
+                (E::APERTURE * f, Some(f))
+            }
+            None => (0.0, a.focus),
+        };
         let settings = AccumSettings {
             samples: a.samples.unwrap_or(E::SAMPLES),
             pattern: a.pattern,
             seed: a.seed,
             antialias: a.aa == Toggle::On,
-            aperture: a.aperture.unwrap_or_else(|| E::aperture(&scene)),
-            focus: a.focus,
+            aperture,
+            focus,
             motion_blur: shutter > 0.0 && (!motions.is_empty() || camera_motion != Vec3::ZERO),
             motions,
             camera_motion,

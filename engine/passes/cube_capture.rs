@@ -14,7 +14,7 @@ use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
 use crate::error::{Error, Result};
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::cube::{face_view_proj, FACES};
-use crate::scene::{GpuScene, Scene};
+use crate::scene::{GpuScene, Light, Scene};
 use crate::vk::{Access, Buffer, BufferDesc, Context, MemoryLocation};
 
 /// When a probe's cube is re-rendered.
@@ -211,15 +211,18 @@ impl CubeCapture {
             self.probes[k].center = (lo + hi) * 0.5;
             self.probes[k].bounds = bounds;
             let center = self.probes[k].center;
-            let sig = signature(scene, center);
             let st = &mut self.state[k];
             st.pending = match self.settings.policy {
                 UpdatePolicy::EveryFrame => (0..6).collect(),
                 UpdatePolicy::OnChange => {
-                    if st.signature == Some(sig) {
-                        Vec::new()
-                    } else {
+                    // Only this policy needs to know what changed.
+                    let sig = signature(scene, center);
+                    let changed = st.signature != Some(sig);
+                    st.signature = Some(sig);
+                    if changed {
                         (0..6).collect()
+                    } else {
+                        Vec::new()
                     }
                 }
                 UpdatePolicy::RoundRobin(n) => {
@@ -228,7 +231,6 @@ impl CubeCapture {
                     faces
                 }
             };
-            st.signature = Some(sig);
             let mut u = FrameUniforms::with_camera(scene, Mat4::IDENTITY, center, shadows);
             for f in 0..6 {
                 let from = self.settings.face_order[f] as usize % 6;
@@ -371,23 +373,47 @@ impl CubeCapture {
 fn signature(scene: &Scene, center: Vec3) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    let mut f = |v: f32| v.to_bits().hash(&mut h);
-    for c in center.to_array() {
-        f(c);
-    }
+    let mut floats = |v: &[f32]| v.iter().for_each(|c| c.to_bits().hash(&mut h));
+    floats(&center.to_array());
+    floats(&scene.ambient.to_array());
     for o in &scene.objects {
-        for c in o.transform.to_cols_array() {
-            f(c);
-        }
-        f(o.material as f32);
+        floats(&o.transform.to_cols_array());
     }
     for l in &scene.lights {
-        for c in format!("{l:?}").bytes() {
-            f(c as f32);
+        match *l {
+            Light::Directional { direction, color, .. } => {
+                floats(&[0.0]);
+                floats(&direction.to_array());
+                floats(&color.to_array());
+            }
+            Light::Point {
+                position,
+                color,
+                range,
+                ..
+            } => {
+                floats(&[1.0, range.unwrap_or(-1.0)]);
+                floats(&position.to_array());
+                floats(&color.to_array());
+            }
+            Light::Spot {
+                position,
+                direction,
+                color,
+                range,
+                inner_cone,
+                outer_cone,
+                ..
+            } => {
+                floats(&[2.0, range.unwrap_or(-1.0), inner_cone, outer_cone]);
+                floats(&position.to_array());
+                floats(&direction.to_array());
+                floats(&color.to_array());
+            }
         }
     }
-    for c in scene.ambient.to_array() {
-        f(c);
+    for o in &scene.objects {
+        o.material.hash(&mut h);
     }
     h.finish()
 }

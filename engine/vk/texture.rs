@@ -158,41 +158,18 @@ impl Context {
                 )],
             );
             cmd.copy_buffer_to_image(&staging, &image, 0);
-            let (mut w, mut h) = (width as i32, height as i32);
-            for level in 1..levels {
-                cmd.pipeline_barrier(
-                    &[],
-                    &[],
-                    &[level_barrier(
-                        raw,
-                        vk::ImageAspectFlags::COLOR,
-                        (level - 1, 1),
-                        (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
-                        (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
-                    )],
-                );
-                let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-                cmd.blit_level(raw, 1, level - 1, [w, h], level, [nw, nh]);
-                (w, h) = (nw, nh);
-            }
-            let mut finals = Vec::new();
-            if levels > 1 {
-                finals.push(level_barrier(
+            record_mip_chain(cmd, &image);
+            cmd.pipeline_barrier(
+                &[],
+                &[],
+                &[level_barrier(
                     raw,
                     vk::ImageAspectFlags::COLOR,
-                    (0, levels - 1),
-                    (S::ALL_TRANSFER, A::NONE, L::TRANSFER_SRC_OPTIMAL),
+                    (0, levels),
+                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
                     (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
-                ));
-            }
-            finals.push(level_barrier(
-                raw,
-                vk::ImageAspectFlags::COLOR,
-                (levels - 1, 1),
-                (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
-                (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
-            ));
-            cmd.pipeline_barrier(&[], &[], &finals);
+                )],
+            );
             Ok(())
         })?;
         Ok(image)
