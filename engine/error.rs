@@ -175,4 +175,16 @@ pub enum GraphError {
     /// A persistent key was declared twice with different descriptions in one frame.
     #[error("persistent image `{0}` declared twice in one frame")]
     DuplicatePersistent(String),
+    /// More than one declaration error, in declaration order.
+    #[error("{} errors in the frame graph: {}", .0.len(), list(.0))]
+    Several(Vec<GraphError>),
+}
+
+fn list(errors: &[GraphError]) -> String {
+    errors
+        .iter()
+        .enumerate()
+        .map(|(i, e)| format!("({}) {e}", i + 1))
+        .collect::<Vec<_>>()
+        .join("; ")
 }

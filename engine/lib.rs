@@ -8,8 +8,10 @@
 //! - [`passes`]: one module per technique.
 //! - [`scene`]: meshes, materials, camera, lights, procedural scenes, GPU upload.
 //! - [`effects`]: the accumulation-buffer effects (anti-aliasing, motion blur, depth of field,
-//!   soft shadows) and their shared sample.
-//! - [`sample`]: the runner every sample binary shares (command line, headless frames, PNG out).
+//!   soft shadows).
+//!
+//! The command line, the frame loop and the charts live with the samples and the bench (workspace
+//! members `samples/` and `bench/`), not here.
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
@@ -18,7 +20,6 @@ pub mod error;
 pub mod graph;
 pub mod passes;
 pub mod reference;
-pub mod sample;
 pub mod scene;
 pub mod shaders;
 pub mod vk;

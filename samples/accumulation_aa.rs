@@ -8,9 +8,9 @@
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::effects::sample::{AccumSample, Effect, Embedded};
-use engine::sample::SampleArgs;
 use engine::scene::procedural;
+use samples::accum::{AccumSample, Effect, Embedded};
+use samples::SampleArgs;
 
 struct Aa;
 
@@ -23,5 +23,5 @@ impl Effect for Aa {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<AccumSample<Aa>>()
+    samples::main::<AccumSample<Aa>>()
 }

@@ -12,5 +12,5 @@
 #![forbid(unsafe_code)]
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<engine::sample::ReflectionSample<false>>()
+    samples::main::<samples::ReflectionSample<false>>()
 }

@@ -10,9 +10,9 @@
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::effects::sample::{AccumSample, Effect, Embedded};
-use engine::sample::SampleArgs;
 use engine::scene::procedural;
+use samples::accum::{AccumSample, Effect, Embedded};
+use samples::SampleArgs;
 
 struct DepthOfField;
 
@@ -27,5 +27,5 @@ impl Effect for DepthOfField {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<AccumSample<DepthOfField>>()
+    samples::main::<AccumSample<DepthOfField>>()
 }

@@ -7,10 +7,10 @@
 
 use engine::graph::{ImageHandle, RenderGraph};
 use engine::passes::lit::LitRenderer;
-use engine::sample::{FrameInfo, Sample, SampleArgs};
 use engine::scene::procedural;
 use engine::vk::Context;
 use engine::Result;
+use samples::{FrameInfo, Sample, SampleArgs};
 
 struct Forward {
     lit: LitRenderer,
@@ -45,5 +45,5 @@ impl Sample for Forward {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<Forward>()
+    samples::main::<Forward>()
 }

@@ -9,10 +9,10 @@
 
 use engine::graph::{ImageHandle, RenderGraph};
 use engine::passes::lit::LitRenderer;
-use engine::sample::{FrameInfo, Sample, SampleArgs};
 use engine::scene::procedural;
 use engine::vk::Context;
 use engine::Result;
+use samples::{FrameInfo, Sample, SampleArgs};
 
 struct Viewer {
     lit: LitRenderer,
@@ -38,5 +38,5 @@ impl Sample for Viewer {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<Viewer>()
+    samples::main::<Viewer>()
 }

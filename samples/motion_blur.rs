@@ -10,9 +10,9 @@
 
 use glam::Vec3;
 
-use engine::effects::sample::{AccumSample, Effect, Embedded};
-use engine::sample::SampleArgs;
 use engine::scene::procedural;
+use samples::accum::{AccumSample, Effect, Embedded};
+use samples::SampleArgs;
 
 struct MotionBlur;
 
@@ -42,5 +42,5 @@ impl Effect for MotionBlur {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<AccumSample<MotionBlur>>()
+    samples::main::<AccumSample<MotionBlur>>()
 }

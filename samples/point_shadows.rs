@@ -10,10 +10,10 @@
 
 use engine::graph::{ImageHandle, RenderGraph};
 use engine::passes::lit::LitRenderer;
-use engine::sample::{FrameInfo, Sample, SampleArgs};
 use engine::scene::procedural::{self, ShadowLight};
 use engine::vk::Context;
 use engine::Result;
+use samples::{FrameInfo, Sample, SampleArgs};
 
 struct PointShadows {
     lit: LitRenderer,
@@ -39,5 +39,5 @@ impl Sample for PointShadows {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<PointShadows>()
+    samples::main::<PointShadows>()
 }

@@ -14,11 +14,11 @@ use engine::graph::{GraphImageDesc, ImageHandle, PassKind, RenderGraph};
 use engine::passes::lit::LitRenderer;
 use engine::passes::shadow::{BiasMode, ShadowSettings};
 use engine::passes::tonemap::DISPLAY_FORMAT;
-use engine::sample::{FrameInfo, Sample, SampleArgs};
 use engine::scene::procedural;
 use engine::vk::Access;
 use engine::vk::Context;
 use engine::Result;
+use samples::{FrameInfo, Sample, SampleArgs};
 
 struct ShadowMapping {
     /// One renderer, or three for `--bias-panels` (too little, too much, just right).
@@ -109,5 +109,5 @@ fn panel_extent(e: vk::Extent2D, n: usize) -> vk::Extent2D {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<ShadowMapping>()
+    samples::main::<ShadowMapping>()
 }

@@ -8,11 +8,11 @@
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::effects::sample::{area_light_around_first_light, AccumSample, Effect, Embedded};
 use engine::effects::AreaLight;
-use engine::sample::SampleArgs;
 use engine::scene::procedural::{self, ShadowLight};
 use engine::scene::Scene;
+use samples::accum::{area_light_around_first_light, AccumSample, Effect, Embedded};
+use samples::SampleArgs;
 
 struct SoftShadows;
 
@@ -29,5 +29,5 @@ impl Effect for SoftShadows {
 }
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<AccumSample<SoftShadows>>()
+    samples::main::<AccumSample<SoftShadows>>()
 }

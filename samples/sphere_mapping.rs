@@ -11,5 +11,5 @@
 #![forbid(unsafe_code)]
 
 fn main() -> std::process::ExitCode {
-    engine::sample::main::<engine::sample::ReflectionSample<true>>()
+    samples::main::<samples::ReflectionSample<true>>()
 }

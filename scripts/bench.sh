@@ -5,5 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
 texmap_setup
-cargo build --release --bin bench
-./target/release/bench "$@"
+cargo build --release -p texmap-bench --bin bench
+"${CARGO_TARGET_DIR:-target}"/release/bench "$@"

@@ -9,19 +9,17 @@ OUT=${OUT:-out/showcase}
 SIZE=${SIZE:-1280x720}
 FRAMES=${FRAMES:-}
 mkdir -p "$OUT"
-cargo build --release --bins
-# Every [[bin]] in Cargo.toml is a sample.
-samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' Cargo.toml)
+cargo build --release -p texmap-samples --bins
+# Every [[bin]] of samples/Cargo.toml is a sample.
+samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml)
 status=0
 for s in $samples; do
-    # The benchmark is a [[bin]] but not a sample.
-    [ "$s" = bench ] && continue
-    if ./target/release/"$s" --headless --validation --size "$SIZE" ${FRAMES:+--frames "$FRAMES"} --out "$OUT/$s.png"; then
+    if "${CARGO_TARGET_DIR:-target}"/release/"$s" --headless --validation --size "$SIZE" ${FRAMES:+--frames "$FRAMES"} --out "$OUT/$s.png"; then
         :
     else
         echo "showcase: $s failed" >&2
         status=1
     fi
 done
-[ "$status" = 0 ] && echo "showcase: $(echo $samples | wc -w | awk '{print $1 - 1}') sample(s) rendered into $OUT/"
+[ "$status" = 0 ] && echo "showcase: $(echo $samples | wc -w | awk '{print $1}') sample(s) rendered into $OUT/"
 exit $status

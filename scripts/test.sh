@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs the whole test suite on lavapipe with validation: `cargo test --release`.
+# Runs the whole test suite on lavapipe with validation: `cargo test --release --workspace`
+# (the engine, the samples' command-line contracts and the bench).
 # GPU tests fail (instead of skipping) when no device is found.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -7,4 +8,4 @@ source scripts/env.sh
 texmap_setup
 export ENGINE_REQUIRE_GPU=${ENGINE_REQUIRE_GPU:-1}
 export ENGINE_PIPELINE_CACHE_DIR=${ENGINE_PIPELINE_CACHE_DIR:-}
-exec cargo test --release "$@"
+exec cargo test --release --workspace "$@"

@@ -7,8 +7,6 @@ mod common;
 use common::{assert_clean, context};
 
 use std::cell::Cell;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use ash::vk;
 use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
@@ -214,86 +212,6 @@ fn invalid_requests_are_errors() {
     .unwrap_err();
     assert!(e.to_string().contains("no device matches"), "{e}");
     assert_clean(&ctx);
-}
-
-fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
-}
-
-/// Per-channel comparison: (mean absolute difference, max difference, fraction of pixels with a
-/// channel off by more than 2 codes).
-fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, u8, f64) {
-    assert_eq!(a.dimensions(), b.dimensions());
-    let (mut sum, mut max, mut off) = (0u64, 0u8, 0usize);
-    for (pa, pb) in a.pixels().zip(b.pixels()) {
-        let d = (0..4).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
-        sum += (0..3).map(|c| pa[c].abs_diff(pb[c]) as u64).sum::<u64>();
-        max = max.max(d);
-        off += usize::from(d > 2);
-    }
-    let n = (a.width() * a.height()) as f64;
-    (sum as f64 / (3.0 * n), max, off as f64 / n)
-}
-
-/// The forward sample, run as its binary with validation, against the golden image: mean error
-/// ≤ 0.5 codes, at most 0.5% of pixels more than 2 codes off, none more than 48 (an edge pixel
-/// may flip between two surfaces on another rasterizer). The golden was rendered on lavapipe
-/// (Mesa 22.3.6, LLVM 15, 256-bit) and inspected; `ENGINE_UPDATE_GOLDEN=1` rewrites it.
-#[test]
-fn forward_sample_matches_golden() {
-    let Some(ctx) = context("forward_sample_matches_golden") else {
-        return;
-    };
-    drop(ctx);
-    let out = std::env::temp_dir().join(format!("texmap-forward-{}.png", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_forward"))
-        .args(["--validation", "--size", "320x180", "--frames", "4", "--out"])
-        .arg(&out)
-        .env("ENGINE_PIPELINE_CACHE_DIR", "")
-        .status()
-        .expect("run forward");
-    assert!(status.success(), "forward exited with {status}");
-    let got = image::open(&out).expect("read output").to_rgba8();
-    let _ = std::fs::remove_file(&out);
-    let golden_path = golden_dir().join("forward_320x180.png");
-    if std::env::var("ENGINE_UPDATE_GOLDEN").as_deref() == Ok("1") {
-        got.save(&golden_path).unwrap();
-        eprintln!("wrote {}", golden_path.display());
-        return;
-    }
-    let golden = image::open(&golden_path).expect("golden image").to_rgba8();
-    let (mean, max, off) = compare(&got, &golden);
-    eprintln!(
-        "forward vs golden: mean {mean:.4}, max {max}, off>2 {:.4}%",
-        off * 100.0
-    );
-    assert!(
-        mean <= 0.5 && off <= 0.005 && max <= 48,
-        "mean {mean}, max {max}, off {off}"
-    );
-
-    // Negative control for the metric: a slightly different light must fail it.
-    let mut shifted = golden.clone();
-    for p in shifted.pixels_mut() {
-        p[0] = p[0].saturating_add(6);
-    }
-    let (mean, _, off) = compare(&shifted, &golden);
-    assert!(
-        mean > 0.5 || off > 0.005,
-        "the tolerance accepts a visibly different image"
-    );
-}
-
-/// The sample fails loudly: a bad size is a usage error, not a panic.
-#[test]
-fn forward_sample_rejects_bad_arguments() {
-    let out = Command::new(env!("CARGO_BIN_EXE_forward"))
-        .args(["--size", "0x10"])
-        .output()
-        .expect("run forward");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("width and height"), "{err}");
 }
 
 /// The pipeline cache is written at teardown with a header naming this device, and read back by

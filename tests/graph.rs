@@ -330,7 +330,7 @@ fn accumulate_frame(state: &mut GraphState, write: bool, width: u32) -> Fresh {
             .color(out, Load::Clear([0.0; 4]));
         g.export(out, Access::TransferSrc);
     }
-    g.compile().expect("compiles");
+    g.compile().expect("compiles").commit();
     fresh
 }
 
@@ -421,7 +421,7 @@ fn chain_frame(state: &mut GraphState, overlap: bool) -> engine::graph::Plan {
         p.color(out, Load::Clear([0.0; 4]))
     };
     g.export(out, Access::TransferSrc);
-    g.compile().unwrap().plan().clone()
+    g.compile().unwrap().commit()
 }
 
 #[test]
@@ -556,5 +556,121 @@ fn clearing_one_layer_keeps_the_others() {
             "{}: contents discarded",
             p.name
         );
+    }
+}
+
+/// `compile()` changes nothing until the plan is executed (or committed): a plan compiled and
+/// dropped, or a compile that fails, leaves the next frame's barriers, transient slots and
+/// history freshness exactly as they were.
+#[test]
+fn compile_is_pure_until_the_plan_is_committed() {
+    let mut state = GraphState::new();
+    assert_eq!(accumulate_frame(&mut state, true, 16), Fresh::Yes);
+    fn frame(state: &mut GraphState) -> (Fresh, engine::graph::CompiledGraph<'_, 'static>) {
+        let mut g = RenderGraph::new(state);
+        let desc = GraphImageDesc::d2(vk::Format::R32G32B32A32_SFLOAT, 16, 16);
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let (h, fresh) = g.persistent_image("accum", desc, usage);
+        let load = if fresh == Fresh::Yes {
+            Load::Clear([0.0; 4])
+        } else {
+            Load::Load
+        };
+        let h = g.add_pass("accumulate", PassKind::Raster).color(h, load);
+        let out = g.create_image("out", d2(COLOR));
+        let out = {
+            let mut p = g.add_pass("resolve", PassKind::Raster);
+            p.read(h, Access::FragmentSampled);
+            p.color(out, Load::Clear([0.0; 4]))
+        };
+        g.export(out, Access::TransferSrc);
+        (fresh, g.compile().expect("compiles"))
+    }
+    let (fresh, first) = frame(&mut state);
+    assert_eq!(fresh, Fresh::No);
+    let first = first.plan().to_text();
+    // Dropped, so compiling the same frame again gives the same plan (same barriers: the
+    // history image is still in the state the committed frame left it in; same slots).
+    let (fresh, again) = frame(&mut state);
+    assert_eq!(fresh, Fresh::No);
+    assert_eq!(again.plan().to_text(), first);
+    drop(again);
+    // A failing compile changes nothing either.
+    {
+        let mut g = RenderGraph::new(&mut state);
+        let ghost = g.create_image("ghost", d2(COLOR));
+        let out = g.create_image("out", d2(COLOR));
+        let out = {
+            let mut p = g.add_pass("reads nothing written", PassKind::Raster);
+            p.read(ghost, Access::FragmentSampled);
+            p.color(out, Load::Clear([0.0; 4]))
+        };
+        g.export(out, Access::TransferSrc);
+        assert!(g.compile().is_err());
+    }
+    let (_, third) = frame(&mut state);
+    assert_eq!(third.plan().to_text(), first);
+    third.commit();
+    // A frame that does not write the history, compiled and dropped: the history is still
+    // fresh from the committed frame...
+    fn idle(state: &mut GraphState) -> engine::graph::CompiledGraph<'_, 'static> {
+        let mut g = RenderGraph::new(state);
+        let out = g.create_image("out", d2(COLOR));
+        let out = g
+            .add_pass("other", PassKind::Raster)
+            .color(out, Load::Clear([0.0; 4]));
+        g.export(out, Access::TransferSrc);
+        g.compile().expect("compiles")
+    }
+    drop(idle(&mut state));
+    assert_eq!(frame(&mut state).0, Fresh::No, "a dropped plan is not a frame");
+    // ...while the same frame committed breaks the chain (the negative control: commit matters).
+    idle(&mut state).commit();
+    assert_eq!(
+        frame(&mut state).0,
+        Fresh::Yes,
+        "a committed frame that skipped the history"
+    );
+}
+
+/// Every declaration error is reported, not only the first.
+#[test]
+fn every_declaration_error_is_reported() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let ghost = g.create_image("ghost", d2(COLOR));
+    let small = g.create_image("small", GraphImageDesc::d2(COLOR, 8, 8));
+    let big = g.create_image("big", GraphImageDesc::d2(DEPTH, 64, 64));
+    let out = g.create_image("out", d2(COLOR));
+    let out = {
+        let mut p = g.add_pass("reads a ghost", PassKind::Raster);
+        p.read(ghost, Access::FragmentSampled);
+        p.color(out, Load::Clear([0.0; 4]))
+    };
+    let small = {
+        let mut p = g.add_pass("mismatched attachments", PassKind::Raster);
+        p.depth(big, Load::Clear(1.0));
+        p.color(small, Load::Clear([0.0; 4]))
+    };
+    g.export(out, Access::TransferSrc);
+    g.export(small, Access::TransferSrc);
+    match g.compile() {
+        Err(GraphError::Several(errors)) => {
+            assert_eq!(errors.len(), 2, "{errors:?}");
+            assert!(
+                matches!(errors[0], GraphError::ReadOfUnwritten { .. }),
+                "{errors:?}"
+            );
+            assert!(
+                matches!(errors[1], GraphError::AttachmentMismatch { .. }),
+                "{errors:?}"
+            );
+            let text = GraphError::Several(errors).to_string();
+            assert!(
+                text.contains("ghost") && text.contains("mismatched attachments"),
+                "{text}"
+            );
+        }
+        other => panic!("expected both errors, got {other:?}"),
     }
 }

@@ -656,64 +656,6 @@ fn capture_passes_exist_only_when_and_where_needed() {
     assert_clean(&ctx);
 }
 
-/// Bad reflection arguments are clear errors, never panics.
-#[test]
-fn reflection_samples_reject_bad_arguments() {
-    let dir = std::env::temp_dir().join(format!("texmap-refl-args-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let square = dir.join("square.png");
-    image::RgbaImage::from_pixel(8, 8, image::Rgba([200, 100, 50, 255]))
-        .save(&square)
-        .unwrap();
-    let sq = square.to_str().unwrap().to_string();
-    let five = [sq.as_str(); 5].join(",");
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["--face-size", "0"], "face size"),
-        (vec!["--update", "rr7"], "rrK"),
-        (vec!["--lookup", "fisheye"], "expected cube"),
-        (vec!["--env", sq.as_str()], "twice as wide"),
-        (vec!["--env", "no-such-file.png"], "cannot read image"),
-        (vec!["--env-faces", five.as_str()], "six files"),
-    ];
-    for (args, needle) in cases {
-        let mut a = vec!["--size", "16x16", "--frames", "1"];
-        a.extend(args.iter());
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_cube_reflection"))
-            .args(&a)
-            .env("ENGINE_PIPELINE_CACHE_DIR", "")
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} succeeded");
-        assert!(err.contains(needle), "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    }
-    // Six faces of one square image are a valid (uniform) environment.
-    let six = [sq.as_str(); 6].join(",");
-    let png = dir.join("ok.png");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cube_reflection"))
-        .args([
-            "--validation",
-            "--size",
-            "32x24",
-            "--frames",
-            "1",
-            "--face-size",
-            "16",
-            "--env-faces",
-            &six,
-            "--out",
-        ])
-        .arg(&png)
-        .env("ENGINE_PIPELINE_CACHE_DIR", "")
-        .output()
-        .unwrap();
-    if common::context("reflections_env_faces").is_some() {
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    }
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
 /// The GPU's cube addressing against the CPU face table: an environment whose texels encode
 /// the CPU's (face, s, t) of their own direction is sampled by the sky pass along the 26
 /// directions of a 3x3x3 grid (faces, edges, corners), each nudged into the face the CPU tie

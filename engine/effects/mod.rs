@@ -18,7 +18,6 @@
 
 pub mod pattern;
 pub mod renderer;
-pub mod sample;
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 

@@ -1,4 +1,6 @@
-//! `compile()`: validate, cull, assign physical resources, plan barriers. No Vulkan calls.
+//! `compile()` in named phases: validate (every declaration error), cull (reachability from the
+//! roots), lifetimes, allocate (transient slots, persistent and imported state), barriers. No
+//! Vulkan calls, and no change to the [`GraphState`] until the plan is executed.
 
 use std::collections::{HashMap, HashSet};
 
@@ -35,19 +37,20 @@ fn sync_of<'s>(state: &'s mut GraphState, p: &Phys) -> Option<&'s mut SyncState>
     }
 }
 
-fn check_structure(resources: &[Resource<'_>], passes: &[super::Pass<'_>]) -> Result<(), GraphError> {
+/// Phase 1, validate: every structural error of the declaration (final accesses of exports,
+/// resources used twice in a pass, attachments that disagree), each reported once.
+fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut Vec<GraphError>) {
     for r in resources {
         for &(v, access) in &r.exports {
             if v < r.version {
-                return Err(GraphError::StaleVersion {
+                errors.push(GraphError::StaleVersion {
                     pass: "<export>".into(),
                     resource: r.name.clone(),
                     used: v,
                     current: r.version,
                 });
-            }
-            if v == 0 {
-                return Err(GraphError::ReadOfUnwritten {
+            } else if v == 0 {
+                errors.push(GraphError::ReadOfUnwritten {
                     pass: "<export>".into(),
                     resource: r.name.clone(),
                 });
@@ -58,7 +61,7 @@ fn check_structure(resources: &[Resource<'_>], passes: &[super::Pass<'_>]) -> Re
                 access.for_buffer()
             };
             if !ok || access == Access::None {
-                return Err(GraphError::WrongAccess {
+                errors.push(GraphError::WrongAccess {
                     pass: "<export>".into(),
                     resource: r.name.clone(),
                     access: format!("{access:?}"),
@@ -71,7 +74,7 @@ fn check_structure(resources: &[Resource<'_>], passes: &[super::Pass<'_>]) -> Re
         let mut seen = HashSet::new();
         for u in &p.uses {
             if !seen.insert(u.res) {
-                return Err(GraphError::WrongAccess {
+                errors.push(GraphError::WrongAccess {
                     pass: p.name.clone(),
                     resource: resources[u.res as usize].name.clone(),
                     access: format!("{:?}", u.access),
@@ -79,75 +82,88 @@ fn check_structure(resources: &[Resource<'_>], passes: &[super::Pass<'_>]) -> Re
                 });
             }
         }
-        if p.kind != PassKind::Raster {
-            continue;
+        if p.kind == PassKind::Raster {
+            if let Err(e) = check_attachments(resources, p) {
+                errors.push(e);
+            }
         }
-        let atts: Vec<&AttachmentDecl> = p.colors.iter().chain(p.depth.iter()).collect();
-        let Some(first) = atts.first() else {
+    }
+}
+
+/// One raster pass's attachments: at least one, one extent, layers that exist.
+fn check_attachments(resources: &[Resource<'_>], p: &super::Pass<'_>) -> Result<(), GraphError> {
+    let atts: Vec<&AttachmentDecl> = p.colors.iter().chain(p.depth.iter()).collect();
+    let Some(first) = atts.first() else {
+        return Err(GraphError::AttachmentMismatch {
+            pass: p.name.clone(),
+            why: "a raster pass needs at least one attachment".into(),
+        });
+    };
+    let extent = resources[first.res as usize].image.map(|d| d.extent);
+    for a in &atts {
+        let d = resources[a.res as usize].image.expect("attachments are images");
+        if Some(d.extent) != extent {
             return Err(GraphError::AttachmentMismatch {
                 pass: p.name.clone(),
-                why: "a raster pass needs at least one attachment".into(),
+                why: format!(
+                    "attachment `{}` is {}x{}, others differ",
+                    resources[a.res as usize].name, d.extent.width, d.extent.height
+                ),
             });
-        };
-        let extent = resources[first.res as usize].image.map(|d| d.extent);
-        for a in &atts {
-            let d = resources[a.res as usize].image.expect("attachments are images");
-            if Some(d.extent) != extent {
+        }
+        if let Some(l) = a.layer {
+            if l >= d.layers {
                 return Err(GraphError::AttachmentMismatch {
                     pass: p.name.clone(),
                     why: format!(
-                        "attachment `{}` is {}x{}, others differ",
-                        resources[a.res as usize].name, d.extent.width, d.extent.height
+                        "layer {l} of `{}`, which has {}",
+                        resources[a.res as usize].name, d.layers
                     ),
                 });
             }
-            if let Some(l) = a.layer {
-                if l >= d.layers {
-                    return Err(GraphError::AttachmentMismatch {
-                        pass: p.name.clone(),
-                        why: format!(
-                            "layer {l} of `{}`, which has {}",
-                            resources[a.res as usize].name, d.layers
-                        ),
-                    });
-                }
-            } else {
-                let needed = (32 - p.view_mask.leading_zeros()).max(p.layers);
-                if needed > d.layers {
-                    return Err(GraphError::AttachmentMismatch {
-                        pass: p.name.clone(),
-                        why: format!(
-                            "view mask {:#b} / {} layer(s) need {needed} layers; `{}` has {}",
-                            p.view_mask, p.layers, resources[a.res as usize].name, d.layers
-                        ),
-                    });
-                }
+        } else {
+            let needed = (32 - p.view_mask.leading_zeros()).max(p.layers);
+            if needed > d.layers {
+                return Err(GraphError::AttachmentMismatch {
+                    pass: p.name.clone(),
+                    why: format!(
+                        "view mask {:#b} / {} layer(s) need {needed} layers; `{}` has {}",
+                        p.view_mask, p.layers, resources[a.res as usize].name, d.layers
+                    ),
+                });
             }
         }
     }
     Ok(())
 }
+/// Which versions the roots need, and which passes survive culling.
+struct Culled {
+    needed: HashSet<(u32, u32)>,
+    keep: Vec<bool>,
+    kept: Vec<usize>,
+}
 
-pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, GraphError> {
-    let RenderGraph {
-        state,
-        resources,
-        mut passes,
-        errors,
-    } = g;
-    if let Some(e) = errors.into_iter().next() {
-        return Err(e);
-    }
-    check_structure(&resources, &passes)?;
-
-    // Roots: exported versions, the final version of written persistent images, side effects.
+/// Phase 2, cull: roots are exported versions, the final version of written persistent images
+/// and side-effect passes; a pass survives when it writes a needed version, and then needs what
+/// it reads.
+fn cull(
+    resources: &[Resource<'_>],
+    passes: &[super::Pass<'_>],
+    state: &GraphState,
+) -> Result<Culled, GraphError> {
     let mut needed: HashSet<(u32, u32)> = HashSet::new();
     for (i, r) in resources.iter().enumerate() {
         for &(v, _) in &r.exports {
             needed.insert((i as u32, v));
         }
         if let Origin::Persistent { key, usage, retain } = &r.origin {
-            let fresh = state.persistent_fresh(key, r.image.as_ref().expect("image"), *usage, *retain);
+            let fresh = state.persistent_fresh(
+                key,
+                r.image.as_ref().expect("image"),
+                *usage,
+                *retain,
+                state.frame(),
+            );
             let initial = if fresh == Fresh::Yes { 0 } else { 1 };
             if r.version > initial {
                 needed.insert((i as u32, r.version));
@@ -172,9 +188,21 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
             }
         }
     }
-    let kept: Vec<usize> = (0..passes.len()).filter(|&i| keep[i]).collect();
+    let kept = (0..passes.len()).filter(|&i| keep[i]).collect();
+    Ok(Culled { needed, keep, kept })
+}
 
-    // Usage and lifetimes over kept passes (position in `kept`), exports alive to the end.
+/// Usage flags and first / last use (positions among the kept passes) of every resource.
+struct Lifetimes {
+    image_usage: Vec<vk::ImageUsageFlags>,
+    buffer_usage: Vec<vk::BufferUsageFlags>,
+    first: Vec<usize>,
+    last: Vec<usize>,
+    used: Vec<bool>,
+}
+
+/// Phase 3, lifetimes: over the kept passes; exports stay alive to the end of the frame.
+fn lifetimes(resources: &[Resource<'_>], passes: &[super::Pass<'_>], kept: &[usize]) -> Lifetimes {
     let n = resources.len();
     let mut image_usage = vec![vk::ImageUsageFlags::empty(); n];
     let mut buffer_usage = vec![vk::BufferUsageFlags::empty(); n];
@@ -201,51 +229,76 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
             last[r] = kept.len();
         }
     }
-    let used: Vec<bool> = first.iter().map(|&f| f != usize::MAX).collect();
+    let used = first.iter().map(|&f| f != usize::MAX).collect();
+    Lifetimes {
+        image_usage,
+        buffer_usage,
+        first,
+        last,
+        used,
+    }
+}
 
-    // Physical assignment.
-    let frame = state.frame();
+/// Where each resource lives and the allocation statistics.
+struct Allocation {
+    phys: Vec<Phys>,
+    origins: Vec<ResourceOrigin>,
+    new_slots: usize,
+    transient_count: usize,
+    distinct: usize,
+}
+
+/// Phase 4, allocate: imports and persistent images first (no lifetimes to schedule), then
+/// transients: a slot is taken at first use and given back after last use, so resources whose
+/// lifetimes do not overlap share memory. Writes only to `next`.
+fn allocate(
+    resources: &[Resource<'_>],
+    life: &Lifetimes,
+    kept: usize,
+    next: &mut GraphState,
+) -> Result<Allocation, GraphError> {
+    let n = resources.len();
+    let frame = next.frame();
     let mut phys = vec![Phys::None; n];
     let mut origins: Vec<ResourceOrigin> = Vec::with_capacity(n);
     let mut available: HashMap<TransientKey, Vec<usize>> = HashMap::new();
-    for (k, v) in &state.slots {
+    for (k, v) in &next.slots {
         available.insert(*k, (0..v.len()).rev().collect());
     }
     let mut new_slots = 0;
     let mut transient_count = 0;
     let mut distinct: HashSet<u64> = HashSet::new();
-    // Persistent and imported first (no lifetimes to schedule).
     for (r, res) in resources.iter().enumerate() {
         let origin = match &res.origin {
             Origin::Transient => ResourceOrigin::Transient { slot: 0, new: false },
             Origin::ImportedImage(img, current) => {
                 let key = ash::vk::Handle::as_raw(img.raw());
-                import_state(state, key, *current, true, frame);
-                if used[r] {
+                import_state(next, key, *current, true, frame);
+                if life.used[r] {
                     phys[r] = Phys::Import(key);
                 }
                 ResourceOrigin::Imported
             }
             Origin::ImportedBuffer(buf, current) => {
                 let key = ash::vk::Handle::as_raw(buf.raw());
-                import_state(state, key, *current, false, frame);
-                if used[r] {
+                import_state(next, key, *current, false, frame);
+                if life.used[r] {
                     phys[r] = Phys::Import(key);
                 }
                 ResourceOrigin::Imported
             }
             Origin::Persistent { key, usage, retain } => {
                 let desc = res.image.expect("persistent images are images");
-                if !usage.contains(image_usage[r]) {
+                if !usage.contains(life.image_usage[r]) {
                     return Err(GraphError::WrongAccess {
                         pass: "<persistent>".into(),
                         resource: key.clone(),
-                        access: format!("{:?}", image_usage[r]),
+                        access: format!("{:?}", life.image_usage[r]),
                         why: format!("declared usage {usage:?} lacks what its accesses need"),
                     });
                 }
-                let fresh = state.persistent_fresh(key, &desc, *usage, *retain) == Fresh::Yes;
-                let entry = state.persistent_entry(key, desc, *usage);
+                let fresh = next.persistent_fresh(key, &desc, *usage, *retain, frame) == Fresh::Yes;
+                let entry = next.persistent_entry(key, desc, *usage);
                 if fresh {
                     entry.sync.discard();
                 }
@@ -260,24 +313,22 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
         };
         origins.push(origin);
     }
-    // Transients: walk kept passes, take a slot at first use, give it back after last use.
-    let positions = kept.len() + 1;
-    for pos in 0..positions {
+    for pos in 0..=kept {
         for r in 0..n {
-            if !matches!(resources[r].origin, Origin::Transient) || !used[r] || first[r] != pos {
+            if !matches!(resources[r].origin, Origin::Transient) || !life.used[r] || life.first[r] != pos {
                 continue;
             }
             let key = match resources[r].image {
-                Some(d) => TransientKey::Image(d, image_usage[r]),
-                None => TransientKey::Buffer(resources[r].buffer_size, buffer_usage[r]),
+                Some(d) => TransientKey::Image(d, life.image_usage[r]),
+                None => TransientKey::Buffer(resources[r].buffer_size, life.buffer_usage[r]),
             };
             let mut is_new = false;
             let idx = match available.get_mut(&key).and_then(Vec::pop) {
                 Some(i) => i,
                 None => {
                     is_new = true;
-                    let id = state.new_id();
-                    let slots = state.slots.entry(key).or_default();
+                    let id = next.new_id();
+                    let slots = next.slots.entry(key).or_default();
                     slots.push(super::state::Slot {
                         id,
                         sync: SyncState::UNDEFINED,
@@ -287,7 +338,7 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
                     slots.len() - 1
                 }
             };
-            let slot = &mut state.slots.get_mut(&key).expect("slot exists")[idx];
+            let slot = &mut next.slots.get_mut(&key).expect("slot exists")[idx];
             slot.last_used = frame;
             origins[r] = ResourceOrigin::Transient {
                 slot: slot.id,
@@ -299,14 +350,53 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
         }
         for r in 0..n {
             if let Phys::Slot(key, idx) = &phys[r] {
-                if last[r] == pos && first[r] <= pos {
+                if life.last[r] == pos && life.first[r] <= pos {
                     available.entry(*key).or_default().push(*idx);
                 }
             }
         }
     }
+    Ok(Allocation {
+        phys,
+        origins,
+        new_slots,
+        transient_count,
+        distinct: distinct.len(),
+    })
+}
 
-    // Barriers, pass by pass.
+/// Compiles a declared frame. Pure with respect to the graph's [`GraphState`]: every change
+/// (new transient slots, synchronization states, persistent freshness, evictions, the frame
+/// counter) is made to a copy that [`CompiledGraph::execute`] commits, so a failed compile, or a
+/// plan that is inspected and dropped, leaves the next frame exactly as if it never happened.
+pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s, 'a>, GraphError> {
+    let RenderGraph {
+        state,
+        resources,
+        mut passes,
+        mut errors,
+    } = g;
+    validate(&resources, &passes, &mut errors);
+    match errors.len() {
+        0 => {}
+        1 => return Err(errors.remove(0)),
+        _ => return Err(GraphError::Several(errors)),
+    }
+    let mut next = state.clone();
+    next.begin_frame();
+    let Culled { needed, keep, kept } = cull(&resources, &passes, &next)?;
+    let life = lifetimes(&resources, &passes, &kept);
+    let Allocation {
+        phys,
+        origins,
+        new_slots,
+        transient_count,
+        distinct,
+    } = allocate(&resources, &life, kept.len(), &mut next)?;
+    let frame = next.frame();
+    let used = &life.used;
+
+    // Phase 5, barriers: pass by pass, each use's transition from the resource's last state.
     let mut planned = Vec::with_capacity(kept.len());
     let mut records = Vec::with_capacity(kept.len());
     let mut stats = GraphStats {
@@ -314,7 +404,7 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
         kept_passes: kept.len(),
         culled_passes: passes.len() - kept.len(),
         transient_resources: transient_count,
-        physical_slots: distinct.len(),
+        physical_slots: distinct,
         new_slots,
         unused_resources: used.iter().filter(|u| !**u).count(),
         ..Default::default()
@@ -329,7 +419,7 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
         for u in &p.uses {
             let is_image = resources[u.res as usize].image.is_some();
             let discard = u.reads.is_none();
-            let Some(sync) = sync_of(state, &phys[u.res as usize]) else {
+            let Some(sync) = sync_of(&mut next, &phys[u.res as usize]) else {
                 continue;
             };
             if let Some(b) = sync.transition(u.access, is_image, discard) {
@@ -408,7 +498,7 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
             continue;
         };
         let is_image = res.image.is_some();
-        let Some(sync) = sync_of(state, &phys[r]) else {
+        let Some(sync) = sync_of(&mut next, &phys[r]) else {
             continue;
         };
         if let Some(b) = sync.transition(access, is_image, false) {
@@ -424,14 +514,14 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
     for &pi in &kept {
         for u in &passes[pi].uses {
             if let (Some(_), Origin::Persistent { key, .. }) = (u.writes, &resources[u.res as usize].origin) {
-                if let Some(e) = state.persistent.get_mut(key) {
+                if let Some(e) = next.persistent.get_mut(key) {
                     e.last_written = Some(frame);
                 }
             }
         }
     }
-    state.evict_unused();
-    let evicted = std::mem::take(&mut state.evicted);
+    next.evict_unused();
+    let evicted = std::mem::take(&mut next.evicted);
 
     let all_barriers = planned
         .iter()
@@ -455,9 +545,9 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
             buffer_size: res.buffer_size,
             image_usage: match &res.origin {
                 Origin::Persistent { usage, .. } => *usage,
-                _ => image_usage[r],
+                _ => life.image_usage[r],
             },
-            buffer_usage: buffer_usage[r],
+            buffer_usage: life.buffer_usage[r],
             origin: origins[r].clone(),
             used: used[r],
         })
@@ -481,6 +571,8 @@ pub(crate) fn compile<'a>(g: RenderGraph<'_, 'a>) -> Result<CompiledGraph<'a>, G
         },
         records,
         imports,
+        state,
+        next,
     })
 }
 

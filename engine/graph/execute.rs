@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use ash::vk;
 
 use super::plan::{Attachment, BarrierRecord, Plan, PlannedPass, ResourceOrigin};
+use super::state::GraphState;
 use super::{BufferHandle, ImageHandle, PassKind, RecordFn};
 use crate::error::{Error, Result};
 use crate::vk::sync::aspect_of;
@@ -24,13 +25,17 @@ enum Resolved<'x> {
 }
 
 /// A compiled frame: the [`Plan`] and the closures of the kept passes.
-pub struct CompiledGraph<'a> {
+/// Executing it commits the graph state the compile computed (`next`); dropping it leaves the
+/// state as it was.
+pub struct CompiledGraph<'s, 'a> {
     pub(crate) plan: Plan,
     pub(crate) records: Vec<Option<RecordFn<'a>>>,
     pub(crate) imports: Vec<Option<ImportRef<'a>>>,
+    pub(crate) state: &'s mut GraphState,
+    pub(crate) next: GraphState,
 }
 
-impl std::fmt::Debug for CompiledGraph<'_> {
+impl std::fmt::Debug for CompiledGraph<'_, '_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CompiledGraph").field("plan", &self.plan).finish()
     }
@@ -233,14 +238,15 @@ fn rendering_attachment(a: &Attachment, img: &Image, depth: bool) -> vk::Renderi
         .clear_value(clear)
 }
 
-impl<'a> CompiledGraph<'a> {
+impl<'a> CompiledGraph<'_, 'a> {
     /// The plan.
     pub fn plan(&self) -> &Plan {
         &self.plan
     }
 
     /// The plan, mutable: for tools and for tests that break a plan on purpose (a removed barrier
-    /// must be caught by synchronization validation).
+    /// must be caught by synchronization validation). A test hook, not public API.
+    #[doc(hidden)]
     pub fn plan_mut(&mut self) -> &mut Plan {
         &mut self.plan
     }
@@ -250,9 +256,19 @@ impl<'a> CompiledGraph<'a> {
         self.records.iter().filter(|r| r.is_some()).count()
     }
 
+    /// Commits the plan's state change without recording anything and returns the plan: the
+    /// next graph sees this frame as executed (its barriers done, its transients cached, its
+    /// persistent writes made). For CPU tests and tools that step the graph without a device.
+    pub fn commit(mut self) -> Plan {
+        std::mem::swap(self.state, &mut self.next);
+        self.plan
+    }
+
     /// Records the frame into `frame`'s command buffer, creating physical resources as needed.
     pub fn execute(mut self, frame: &mut Frame<'_>, resources: &mut GraphResources) -> Result<()> {
         resources.realize(&self.plan)?;
+        // The plan is being recorded: its barriers, slots and freshness are now the truth.
+        std::mem::swap(self.state, &mut self.next);
         let resolved: Vec<Resolved<'_>> = self
             .plan
             .resources

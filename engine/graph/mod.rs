@@ -185,7 +185,6 @@ pub struct RenderGraph<'s, 'a> {
 impl<'s, 'a> RenderGraph<'s, 'a> {
     /// Starts a new frame's graph over `state` (history, transient cache, synchronization state).
     pub fn new(state: &'s mut GraphState) -> Self {
-        state.begin_frame();
         Self {
             state,
             resources: Vec::new(),
@@ -286,7 +285,9 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
         {
             self.errors.push(GraphError::DuplicatePersistent(key.to_string()));
         }
-        let fresh = self.state.persistent_fresh(key, &desc, usage, retain);
+        let fresh = self
+            .state
+            .persistent_fresh(key, &desc, usage, retain, self.frame());
         let version = if fresh == Fresh::Yes { 0 } else { 1 };
         let id = self.add_resource(Resource {
             name: key.to_string(),
@@ -362,11 +363,12 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
 
     /// The state's frame counter for this graph.
     pub fn frame(&self) -> u64 {
-        self.state.frame()
+        // The state counts executed frames; this graph is the next one.
+        self.state.frame() + 1
     }
 
     /// Compiles the frame: validates, culls, orders, plans barriers and assigns resources.
-    pub fn compile(self) -> Result<CompiledGraph<'a>, GraphError> {
+    pub fn compile(self) -> Result<CompiledGraph<'s, 'a>, GraphError> {
         compile::compile(self)
     }
 }

@@ -43,7 +43,7 @@ pub(crate) struct ImportEntry {
 }
 
 /// Graph memory across frames. Keep one per frame loop and pass it to every [`super::RenderGraph`].
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct GraphState {
     frame: u64,
     next_id: u64,
@@ -60,7 +60,7 @@ impl GraphState {
         Self::default()
     }
 
-    /// Number of frames begun.
+    /// Number of frames executed.
     pub fn frame(&self) -> u64 {
         self.frame
     }
@@ -86,18 +86,21 @@ impl GraphState {
         self.next_id
     }
 
+    /// Whether `key` holds no usable history for a graph of frame `frame`: it is new, its
+    /// description changed, or it was not written in the frame before (unless `retain`).
     pub(crate) fn persistent_fresh(
         &self,
         key: &str,
         desc: &GraphImageDesc,
         usage: vk::ImageUsageFlags,
         retain: bool,
+        frame: u64,
     ) -> Fresh {
         match self.persistent.get(key) {
             Some(e)
                 if e.desc == *desc
                     && e.usage == usage
-                    && (e.last_written == Some(self.frame - 1) || (retain && e.last_written.is_some())) =>
+                    && (e.last_written == Some(frame - 1) || (retain && e.last_written.is_some())) =>
             {
                 Fresh::No
             }

@@ -61,7 +61,8 @@ pub struct ReflectionSettings {
     /// Sphere-map size in texels (for [`Lookup::SphereMap`]).
     pub sphere_size: u32,
     /// The face whose view each cube layer receives: the identity, except to check that a test
-    /// catches a swapped or rotated face (fault injection).
+    /// catches a swapped or rotated face (fault injection). A test hook, not public API.
+    #[doc(hidden)]
     pub face_order: [u8; 6],
 }
 

@@ -531,7 +531,7 @@ pub fn material_demo() -> Scene {
 }
 
 /// The light of [`shadow_demo`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ShadowLight {
     /// A sun from the upper left.
     #[default]

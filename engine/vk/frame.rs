@@ -149,7 +149,7 @@ impl FrameRing {
         }
     }
 
-    /// Waits for the GPU to reach `value` (as returned by [`FrameRing::end`]).
+    /// Waits for the GPU to reach `value` (a timeline value returned by [`FrameRing::record`]).
     pub fn wait(&self, value: u64) -> Result<()> {
         self.ctx.shared.wait_value(value)
     }

@@ -35,6 +35,8 @@ use gpu_allocator::vulkan::{Allocation, Allocator, AllocatorCreateDesc};
 use crate::error::{Error, Result, VkResultExt};
 
 pub use cmd::{Cmd, Descriptor};
+/// A benchmark and test hook (heap allocations per frame), not part of the engine's API.
+#[doc(hidden)]
 pub use counting_alloc::CountingAlloc;
 pub use device::{DeviceInfo, OptionalFeatures};
 pub use frame::{Frame, FrameRing};

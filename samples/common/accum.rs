@@ -7,13 +7,13 @@ use std::marker::PhantomData;
 
 use glam::Vec3;
 
-use super::renderer::{write_npy, AccumRenderer};
-use super::{first_mesh_node, AccumSettings, AreaLight, ObjectMotion};
-use crate::error::Result;
-use crate::graph::{ImageHandle, RenderGraph};
-use crate::sample::{FrameInfo, Sample, SampleArgs, Toggle};
-use crate::scene::{Light, Scene};
-use crate::vk::Context;
+use crate::{FrameInfo, Sample, SampleArgs, Toggle};
+use engine::effects::renderer::{write_npy, AccumRenderer};
+use engine::effects::{first_mesh_node, AccumSettings, AreaLight, ObjectMotion};
+use engine::graph::{ImageHandle, RenderGraph};
+use engine::scene::{Light, Scene};
+use engine::vk::Context;
+use engine::Result;
 
 /// An embedded scene and its motion (velocities: world units and radians per second).
 pub struct Embedded {
@@ -91,7 +91,7 @@ impl<E: Effect> Sample for AccumSample<E> {
         let asked_motion = a.motion.is_some() || a.camera_motion.is_some();
         let shutter = a.shutter.unwrap_or(if asked_motion { 1.0 } else { E::SHUTTER });
         if !(shutter.is_finite() && shutter >= 0.0) {
-            return Err(crate::Error::Invalid(format!(
+            return Err(engine::Error::Invalid(format!(
                 "--shutter must be >= 0 seconds, not {shutter}"
             )));
         }
@@ -125,7 +125,7 @@ impl<E: Effect> Sample for AccumSample<E> {
         let (aperture, focus) = match a.aperture {
             Some(r) => (r, a.focus),
             None if E::APERTURE > 0.0 => {
-                let f = a.focus.unwrap_or_else(|| super::autofocus(&scene));
+                let f = a.focus.unwrap_or_else(|| engine::effects::autofocus(&scene));
                 (E::APERTURE * f, Some(f))
             }
             None => (0.0, a.focus),

@@ -4,6 +4,7 @@
 //! and skipped with a message elsewhere. `ENGINE_UPDATE_GOLDEN=1` rewrites them (review the diff).
 #![forbid(unsafe_code)]
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::PathBuf;

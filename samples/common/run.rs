@@ -11,11 +11,11 @@ use std::time::Instant;
 use ash::vk;
 use clap::Parser;
 
-use crate::error::{Error, Result};
-use crate::graph::{GraphResources, GraphState, ImageHandle, RenderGraph};
-use crate::passes::readback::Readback;
-use crate::passes::tonemap::DISPLAY_FORMAT;
-use crate::vk::{Context, ContextDesc, FrameRing, PassTiming};
+use engine::graph::{GraphResources, GraphState, ImageHandle, RenderGraph};
+use engine::passes::readback::Readback;
+use engine::passes::tonemap::DISPLAY_FORMAT;
+use engine::vk::{Context, ContextDesc, FrameRing, PassTiming};
+use engine::{Error, Result};
 
 /// Options every sample accepts.
 #[derive(Debug, Clone, Parser)]
@@ -33,7 +33,7 @@ pub struct SampleArgs {
     /// Frames in flight.
     #[arg(long, default_value_t = 2)]
     pub frames_in_flight: usize,
-    /// PNG written from the last frame (default: out/<sample>.png).
+    /// PNG written from the last frame (default: `out/<sample>.png`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Enable the Khronos validation layer with synchronization validation (also ENGINE_VALIDATION=1).
@@ -57,15 +57,15 @@ pub struct SampleArgs {
     pub scene: Option<PathBuf>,
     /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
-    pub tangents: crate::scene::tangent::TangentMethod,
+    pub tangents: engine::scene::tangent::TangentMethod,
     /// What to write: lit (default), unlit (base colours without lighting, background black),
     /// shadow (raw visibility of the first shadow-casting light, linear grayscale, background
     /// black), shadowmap (its depth map), normal, depth.
     #[arg(long, default_value = "lit", value_parser = parse_view)]
-    pub view: crate::passes::forward::ViewMode,
+    pub view: engine::passes::forward::ViewMode,
     /// The light of the embedded shadow scenes: directional (default), spot or point.
-    #[arg(long, value_enum, default_value = "directional")]
-    pub light: crate::scene::procedural::ShadowLight,
+    #[arg(long, default_value = "directional", value_parser = parse_light)]
+    pub light: engine::scene::procedural::ShadowLight,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,
@@ -74,11 +74,11 @@ pub struct SampleArgs {
     pub shadow_size: u32,
     /// Shadow-map depth format: d32 or d16.
     #[arg(long, default_value = "d32", value_parser = parse_depth_format)]
-    pub shadow_format: crate::passes::shadow::DepthFormat,
-    /// Shadow bias: auto, none, hw:CONSTANT,SLOPE[,CLAMP] (rasteriser depth bias), or
+    pub shadow_format: engine::passes::shadow::DepthFormat,
+    /// Shadow bias: auto, none, `hw:CONSTANT,SLOPE[,CLAMP]` (rasteriser depth bias), or
     /// normal:TEXELS (receiver normal offset).
     #[arg(long, default_value = "auto", value_parser = parse_bias)]
-    pub bias: crate::passes::shadow::BiasMode,
+    pub bias: engine::passes::shadow::BiasMode,
     /// Shadow samples: the slide's three bias panels side by side, too little (none), too much
     /// (a large slope bias: detached shadows) and just right (auto).
     #[arg(long)]
@@ -89,7 +89,7 @@ pub struct SampleArgs {
     /// Shadow filter: nearest, hw (2x2 comparison), pcf3, pcf5 (any pcfN), poisson16,
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
-    pub filter: crate::passes::shadow::Filter,
+    pub filter: engine::passes::shadow::Filter,
     /// Show a progress bar with ETA on stderr (on by default when stderr is a terminal).
     #[arg(long)]
     pub progress: bool,
@@ -117,7 +117,7 @@ pub struct ReflectArgs {
     /// When probes are re-rendered: every (frame), change (when what they see changed), rrK
     /// (K faces per frame, round-robin).
     #[arg(long, default_value = "every", value_parser = parse_policy)]
-    pub update: crate::passes::reflect::UpdatePolicy,
+    pub update: engine::passes::reflect::UpdatePolicy,
     /// Mip chain of the probe cubes: on (default) or off.
     #[arg(long, value_enum, default_value = "on")]
     pub mips: Toggle,
@@ -126,7 +126,7 @@ pub struct ReflectArgs {
     pub lod: f32,
     /// Reflection lookup: cube, box (box-projected, parallax-corrected) or sphere (sphere map).
     #[arg(long, value_parser = parse_lookup)]
-    pub lookup: Option<crate::passes::reflect::Lookup>,
+    pub lookup: Option<engine::passes::reflect::Lookup>,
     /// Sphere-map size in texels.
     #[arg(long, default_value_t = 512)]
     pub sphere_size: u32,
@@ -138,8 +138,8 @@ pub struct ReflectArgs {
     pub env_faces: Option<String>,
 }
 
-fn parse_policy(s: &str) -> std::result::Result<crate::passes::reflect::UpdatePolicy, String> {
-    use crate::passes::reflect::UpdatePolicy;
+fn parse_policy(s: &str) -> std::result::Result<engine::passes::reflect::UpdatePolicy, String> {
+    use engine::passes::reflect::UpdatePolicy;
     match s {
         "every" | "frame" => Ok(UpdatePolicy::EveryFrame),
         "change" | "on-change" => Ok(UpdatePolicy::OnChange),
@@ -150,8 +150,8 @@ fn parse_policy(s: &str) -> std::result::Result<crate::passes::reflect::UpdatePo
     }
 }
 
-fn parse_lookup(s: &str) -> std::result::Result<crate::passes::reflect::Lookup, String> {
-    use crate::passes::reflect::Lookup;
+fn parse_lookup(s: &str) -> std::result::Result<engine::passes::reflect::Lookup, String> {
+    use engine::passes::reflect::Lookup;
     match s {
         "cube" => Ok(Lookup::Cube),
         "box" | "parallax" => Ok(Lookup::BoxProjected),
@@ -160,11 +160,11 @@ fn parse_lookup(s: &str) -> std::result::Result<crate::passes::reflect::Lookup, 
     }
 }
 
-fn load_image_data(path: &std::path::Path) -> Result<crate::scene::ImageData> {
+fn load_image_data(path: &std::path::Path) -> Result<engine::scene::ImageData> {
     let img = image::open(path)
         .map_err(|e| Error::Invalid(format!("{}: cannot read image: {e}", path.display())))?
         .to_rgba8();
-    Ok(crate::scene::ImageData {
+    Ok(engine::scene::ImageData {
         name: path.display().to_string(),
         width: img.width(),
         height: img.height(),
@@ -178,10 +178,10 @@ impl ReflectArgs {
     pub fn settings(
         &self,
         default_on: bool,
-        lookup: crate::passes::reflect::Lookup,
-    ) -> Option<crate::passes::reflect::ReflectionSettings> {
+        lookup: engine::passes::reflect::Lookup,
+    ) -> Option<engine::passes::reflect::ReflectionSettings> {
         let on = self.reflections.map_or(default_on, |t| t == Toggle::On);
-        on.then_some(crate::passes::reflect::ReflectionSettings {
+        on.then_some(engine::passes::reflect::ReflectionSettings {
             face_size: self.face_size,
             mode: self.capture.into(),
             policy: self.update,
@@ -194,8 +194,8 @@ impl ReflectArgs {
     }
 
     /// The static environment of `--env` or `--env-faces` (None: the default sky).
-    pub fn environment(&self, ctx: &Context) -> Result<Option<crate::passes::reflect::Environment>> {
-        use crate::passes::reflect::Environment;
+    pub fn environment(&self, ctx: &Context) -> Result<Option<engine::passes::reflect::Environment>> {
+        use engine::passes::reflect::Environment;
         if let Some(path) = &self.env {
             let img = load_image_data(path)?;
             let size = (img.height / 2).clamp(16, 1024).next_power_of_two();
@@ -213,7 +213,7 @@ impl ReflectArgs {
                 .iter()
                 .map(|p| load_image_data(std::path::Path::new(p)))
                 .collect::<Result<Vec<_>>>()?;
-            let faces: [crate::scene::ImageData; 6] =
+            let faces: [engine::scene::ImageData; 6] =
                 faces.try_into().map_err(|_| Error::Invalid("six faces".into()))?;
             return Ok(Some(Environment::from_faces(ctx, &faces)?));
         }
@@ -232,7 +232,7 @@ pub struct AccumArgs {
     /// grid, jitter (the classic tables of 1, 2, 3, 4, 8, 15, 24 or 66 points; other counts
     /// extend the 66-point table, with a warning) or random.
     #[arg(long, default_value = "halton")]
-    pub pattern: crate::effects::Pattern,
+    pub pattern: engine::effects::Pattern,
     /// Seed of the random pattern and the per-dimension shuffles.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -261,29 +261,29 @@ pub struct AccumArgs {
     /// light per sub-frame (a spot, with the replaced spot's direction and cone, if that was a
     /// spot).
     #[arg(long, value_parser = parse_area_light, allow_hyphen_values = true)]
-    pub area_light: Option<crate::effects::AreaLight>,
+    pub area_light: Option<engine::effects::AreaLight>,
     /// Accumulation buffer precision: rgba32f (default), rgba16f or rgba16unorm.
     #[arg(long, default_value = "rgba32f", value_parser = parse_accum_format)]
-    pub accum_format: crate::passes::accumulate::AccumFormat,
+    pub accum_format: engine::passes::accumulate::AccumFormat,
     /// How "add with weight" runs: blend (default; a full-screen blended draw) or compute (a
     /// storage-image compute pass).
     #[arg(long, default_value = "blend", value_parser = parse_accum_method)]
-    pub accum_method: crate::passes::accumulate::AccumMethod,
+    pub accum_method: engine::passes::accumulate::AccumMethod,
     /// Also write the accumulated linear image as float32 RGBA .npy (height × width × 4).
     #[arg(long)]
     pub float_out: Option<PathBuf>,
 }
 
 fn parse_vec3(s: &str) -> std::result::Result<glam::Vec3, String> {
-    crate::effects::parse_vec3(s).map_err(|e| e.to_string())
+    engine::effects::parse_vec3(s).map_err(|e| e.to_string())
 }
 
-fn parse_area_light(s: &str) -> std::result::Result<crate::effects::AreaLight, String> {
-    crate::effects::AreaLight::parse(s).map_err(|e| e.to_string())
+fn parse_area_light(s: &str) -> std::result::Result<engine::effects::AreaLight, String> {
+    engine::effects::AreaLight::parse(s).map_err(|e| e.to_string())
 }
 
-fn parse_accum_method(s: &str) -> std::result::Result<crate::passes::accumulate::AccumMethod, String> {
-    use crate::passes::accumulate::AccumMethod;
+fn parse_accum_method(s: &str) -> std::result::Result<engine::passes::accumulate::AccumMethod, String> {
+    use engine::passes::accumulate::AccumMethod;
     match s {
         "blend" => Ok(AccumMethod::Blend),
         "compute" => Ok(AccumMethod::Compute),
@@ -291,8 +291,8 @@ fn parse_accum_method(s: &str) -> std::result::Result<crate::passes::accumulate:
     }
 }
 
-fn parse_accum_format(s: &str) -> std::result::Result<crate::passes::accumulate::AccumFormat, String> {
-    use crate::passes::accumulate::AccumFormat;
+fn parse_accum_format(s: &str) -> std::result::Result<engine::passes::accumulate::AccumFormat, String> {
+    use engine::passes::accumulate::AccumFormat;
     match s.to_ascii_lowercase().as_str() {
         "rgba32f" | "f32" => Ok(AccumFormat::Rgba32F),
         "rgba16f" | "f16" => Ok(AccumFormat::Rgba16F),
@@ -310,11 +310,11 @@ pub enum CubeChoice {
     Six,
 }
 
-impl From<CubeChoice> for crate::passes::shadow::CubeMode {
+impl From<CubeChoice> for engine::passes::shadow::CubeMode {
     fn from(c: CubeChoice) -> Self {
         match c {
-            CubeChoice::Layered => crate::passes::shadow::CubeMode::Layered,
-            CubeChoice::Six => crate::passes::shadow::CubeMode::SixPasses,
+            CubeChoice::Layered => engine::passes::shadow::CubeMode::Layered,
+            CubeChoice::Six => engine::passes::shadow::CubeMode::SixPasses,
         }
     }
 }
@@ -328,8 +328,8 @@ pub enum Toggle {
     Off,
 }
 
-fn parse_view(s: &str) -> std::result::Result<crate::passes::forward::ViewMode, String> {
-    use crate::passes::forward::ViewMode;
+fn parse_view(s: &str) -> std::result::Result<engine::passes::forward::ViewMode, String> {
+    use engine::passes::forward::ViewMode;
     Ok(match s {
         "lit" => ViewMode::Lit,
         "shadow" => ViewMode::Shadow,
@@ -345,8 +345,8 @@ fn parse_view(s: &str) -> std::result::Result<crate::passes::forward::ViewMode, 
     })
 }
 
-fn parse_depth_format(s: &str) -> std::result::Result<crate::passes::shadow::DepthFormat, String> {
-    use crate::passes::shadow::DepthFormat;
+fn parse_depth_format(s: &str) -> std::result::Result<engine::passes::shadow::DepthFormat, String> {
+    use engine::passes::shadow::DepthFormat;
     match s.to_ascii_lowercase().as_str() {
         "d32" => Ok(DepthFormat::D32),
         "d16" => Ok(DepthFormat::D16),
@@ -371,8 +371,8 @@ fn parse_floats(s: &str) -> std::result::Result<Vec<f32>, String> {
         })
 }
 
-fn parse_bias(s: &str) -> std::result::Result<crate::passes::shadow::BiasMode, String> {
-    use crate::passes::shadow::BiasMode;
+fn parse_bias(s: &str) -> std::result::Result<engine::passes::shadow::BiasMode, String> {
+    use engine::passes::shadow::BiasMode;
     let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
     match kind {
         "auto" => Ok(BiasMode::Auto),
@@ -403,8 +403,8 @@ fn parse_bias(s: &str) -> std::result::Result<crate::passes::shadow::BiasMode, S
     }
 }
 
-fn parse_filter(s: &str) -> std::result::Result<crate::passes::shadow::Filter, String> {
-    use crate::passes::shadow::Filter;
+fn parse_filter(s: &str) -> std::result::Result<engine::passes::shadow::Filter, String> {
+    use engine::passes::shadow::Filter;
     let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
     let arg = |default: f32| -> std::result::Result<f32, String> {
         if rest.is_empty() {
@@ -443,19 +443,19 @@ fn parse_filter(s: &str) -> std::result::Result<crate::passes::shadow::Filter, S
 impl SampleArgs {
     /// Shadow settings from the command line, when shadows are on (`default_on`: the sample's
     /// default when `--shadows` is not given).
-    pub fn shadow_settings(&self, default_on: bool) -> Option<crate::passes::shadow::ShadowSettings> {
+    pub fn shadow_settings(&self, default_on: bool) -> Option<engine::passes::shadow::ShadowSettings> {
         let on = match self.shadows {
             Some(t) => t == Toggle::On,
             None => {
                 default_on
                     || matches!(
                         self.view,
-                        crate::passes::forward::ViewMode::Shadow
-                            | crate::passes::forward::ViewMode::ShadowMap
+                        engine::passes::forward::ViewMode::Shadow
+                            | engine::passes::forward::ViewMode::ShadowMap
                     )
             }
         };
-        on.then_some(crate::passes::shadow::ShadowSettings {
+        on.then_some(engine::passes::shadow::ShadowSettings {
             size: self.shadow_size.clamp(1, 16384),
             format: self.shadow_format,
             bias: self.bias,
@@ -465,18 +465,30 @@ impl SampleArgs {
     }
 
     /// Renderer options from the command line.
-    pub fn lit_options(&self, shadows_by_default: bool) -> crate::passes::lit::LitOptions {
-        crate::passes::lit::LitOptions {
+    pub fn lit_options(&self, shadows_by_default: bool) -> engine::passes::lit::LitOptions {
+        engine::passes::lit::LitOptions {
             shadows: self.shadow_settings(shadows_by_default),
             view: self.view,
             // Off unless `--reflections on`; the reflection samples turn it on by default.
-            reflections: self.reflect.settings(false, crate::passes::reflect::Lookup::Cube),
+            reflections: self
+                .reflect
+                .settings(false, engine::passes::reflect::Lookup::Cube),
         }
     }
 }
 
-fn parse_tangents(s: &str) -> std::result::Result<crate::scene::tangent::TangentMethod, String> {
-    use crate::scene::tangent::TangentMethod;
+fn parse_light(s: &str) -> std::result::Result<engine::scene::procedural::ShadowLight, String> {
+    use engine::scene::procedural::ShadowLight;
+    match s {
+        "directional" => Ok(ShadowLight::Directional),
+        "spot" => Ok(ShadowLight::Spot),
+        "point" => Ok(ShadowLight::Point),
+        _ => Err(format!("`{s}`: expected directional, spot or point")),
+    }
+}
+
+fn parse_tangents(s: &str) -> std::result::Result<engine::scene::tangent::TangentMethod, String> {
+    use engine::scene::tangent::TangentMethod;
     match s {
         "mikktspace" | "mikk" => Ok(TangentMethod::MikkTSpace),
         "seed" => Ok(TangentMethod::Seed),
@@ -486,12 +498,12 @@ fn parse_tangents(s: &str) -> std::result::Result<crate::scene::tangent::Tangent
 
 impl SampleArgs {
     /// The scene of `--scene`, or `embedded()` without it.
-    pub fn scene_or(&self, embedded: impl FnOnce() -> crate::scene::Scene) -> Result<crate::scene::Scene> {
+    pub fn scene_or(&self, embedded: impl FnOnce() -> engine::scene::Scene) -> Result<engine::scene::Scene> {
         match &self.scene {
             Some(path) => {
-                let scene = crate::scene::gltf::load(
+                let scene = engine::scene::gltf::load(
                     path,
-                    crate::scene::gltf::ImportOptions {
+                    engine::scene::gltf::ImportOptions {
                         tangents: self.tangents,
                     },
                 )?;
@@ -584,7 +596,7 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
     }
     let ctx = Context::new(&ContextDesc {
         app_name: S::NAME.to_string(),
-        validation: args.validation || crate::vk::validation_requested_by_env(),
+        validation: args.validation || engine::vk::validation_requested_by_env(),
         device: args.device.clone(),
         ..Default::default()
     })?;
@@ -806,7 +818,7 @@ pub fn main<S: Sample>() -> ExitCode {
 /// sphere, and a mirror torus unless `SPHERE`, among circling boxes) or `--scene`, with the
 /// reflection passes on; `SPHERE` makes the sphere map the default lookup.
 pub struct ReflectionSample<const SPHERE: bool> {
-    lit: crate::passes::lit::LitRenderer,
+    lit: engine::passes::lit::LitRenderer,
     animate: bool,
 }
 
@@ -818,13 +830,13 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
     };
 
     fn new(ctx: &Context, args: &SampleArgs, fif: usize) -> Result<Self> {
-        use crate::passes::reflect::Lookup;
-        let scene = args.scene_or(|| crate::scene::procedural::reflection_demo(0.0, !SPHERE))?;
+        use engine::passes::reflect::Lookup;
+        let scene = args.scene_or(|| engine::scene::procedural::reflection_demo(0.0, !SPHERE))?;
         let mut options = args.lit_options(true);
         let lookup = if SPHERE { Lookup::SphereMap } else { Lookup::Cube };
         options.reflections = args.reflect.settings(true, lookup);
         let env = args.reflect.environment(ctx)?;
-        let lit = crate::passes::lit::LitRenderer::with_environment(ctx, scene, fif, options, env)?;
+        let lit = engine::passes::lit::LitRenderer::with_environment(ctx, scene, fif, options, env)?;
         Ok(Self {
             lit,
             animate: args.scene.is_none(),
@@ -833,7 +845,7 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
         if self.animate {
-            let posed = crate::scene::procedural::reflection_demo(info.time, !SPHERE);
+            let posed = engine::scene::procedural::reflection_demo(info.time, !SPHERE);
             for (o, p) in self.lit.scene.objects.iter_mut().zip(posed.objects) {
                 o.transform = p.transform;
             }
