@@ -19,6 +19,7 @@ mod device;
 mod frame;
 mod instance;
 mod pipeline;
+mod pipeline_cache;
 mod query;
 mod resources;
 pub mod sync;
@@ -348,6 +349,8 @@ impl Drop for Shared {
 #[derive(Clone)]
 pub struct Context {
     pub(crate) shared: Arc<Shared>,
+    /// Pipelines by description ([`Context::graphics_pipeline`]), shared by the clones.
+    pub(crate) pipelines: pipeline_cache::SharedPipelineMap,
 }
 
 impl std::fmt::Debug for Context {
@@ -457,7 +460,10 @@ impl Context {
         });
         shared.name(timeline, "frame timeline");
         shared.name(pipeline_cache, "pipeline cache");
-        Ok(Context { shared })
+        Ok(Context {
+            shared,
+            pipelines: Default::default(),
+        })
     }
 
     /// The chosen device.

@@ -12,7 +12,7 @@ use crate::error::{Error, Result, VkResultExt};
 use crate::shaders::ShaderModule;
 
 /// Kind of a descriptor binding.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum BindingKind {
     /// Uniform buffer.
     UniformBuffer,
@@ -25,7 +25,7 @@ pub enum BindingKind {
 }
 
 /// One binding of set 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Binding {
     /// Binding index.
     pub binding: u32,
@@ -36,7 +36,7 @@ pub struct Binding {
 }
 
 /// One vertex attribute of binding 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct VertexAttribute {
     /// Shader location.
     pub location: u32,
@@ -47,7 +47,7 @@ pub struct VertexAttribute {
 }
 
 /// Blend state of one colour attachment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Blend {
     /// Overwrite.
     Off,
