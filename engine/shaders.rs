@@ -1,6 +1,152 @@
 //! The SPIR-V modules compiled from `shaders/` by `build.rs`, one constant per module (and per
-//! declared variant).
+//! declared variant), each with its interface reflected from the SPIR-V: descriptor bindings, the
+//! push-constant block, specialisation constants, and the byte layout of every struct reached
+//! from a uniform, storage or push-constant block.
+//!
+//! The lookups are `const fn`, so they can run in constant assertions:
+//!
+//! ```
+//! use engine::shaders;
+//! const FILTER: Option<u32> = shaders::FORWARD_FRAG.spec_id("FILTER");
+//! assert_eq!(FILTER, Some(3));
+//! let lights = shaders::struct_layout("FrameUniforms").unwrap().member("lights").unwrap();
+//! assert_eq!(lights.array.unwrap().count, 8);
+//! ```
 #![forbid(unsafe_code)]
+
+use crate::error::{Error, Result};
+
+/// Kind of a descriptor binding, as the shader declares it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DescriptorKind {
+    /// `uniform Block { ... }`.
+    UniformBuffer,
+    /// `buffer Block { ... }`.
+    StorageBuffer,
+    /// `sampler2D`, `samplerCube`, `sampler2DShadow`, ...
+    CombinedImageSampler,
+    /// `texture2D`, ... (no sampler).
+    SampledImage,
+    /// `image2D`, ...
+    StorageImage,
+    /// `sampler`.
+    Sampler,
+    /// `textureBuffer`.
+    UniformTexelBuffer,
+    /// `imageBuffer`.
+    StorageTexelBuffer,
+    /// `subpassInput`.
+    InputAttachment,
+    /// `accelerationStructureEXT`.
+    AccelerationStructure,
+}
+
+/// One descriptor binding of a module.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReflectedBinding {
+    /// Descriptor set.
+    pub set: u32,
+    /// Binding index.
+    pub binding: u32,
+    /// Kind.
+    pub kind: DescriptorKind,
+    /// Descriptors: 1 for a single one, the array length for an array, 0 for a runtime array.
+    pub count: u32,
+    /// The variable's name (`base_tex`), or the block's name when the instance is anonymous
+    /// (`Frame` for `uniform Frame { FrameUniforms u; };`).
+    pub name: &'static str,
+    /// The block's type name for buffers (`Frame`, `Materials`), empty otherwise.
+    pub type_name: &'static str,
+}
+
+/// Scalar type of a specialisation constant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpecType {
+    /// `bool` (set as a `u32`, 0 or 1).
+    Bool,
+    /// Signed integer of `bits`.
+    Int {
+        /// Width.
+        bits: u32,
+    },
+    /// Unsigned integer of `bits`.
+    Uint {
+        /// Width.
+        bits: u32,
+    },
+    /// Floating point of `bits`.
+    Float {
+        /// Width.
+        bits: u32,
+    },
+}
+
+/// One specialisation constant (`layout(constant_id = ID) const TYPE NAME = DEFAULT;`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReflectedSpecConstant {
+    /// GLSL name.
+    pub name: &'static str,
+    /// The `constant_id`.
+    pub id: u32,
+    /// Type.
+    pub ty: SpecType,
+    /// The default value's first 32-bit word (its bits: an `int` of -1 is `0xffffffff`).
+    pub default: u32,
+}
+
+/// Element count and stride of an array member.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReflectedArray {
+    /// Elements (0: runtime-sized).
+    pub count: u32,
+    /// Bytes from one element to the next (the `ArrayStride` decoration).
+    pub stride: u32,
+}
+
+/// One member of a struct with explicit layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReflectedMember {
+    /// GLSL member name.
+    pub name: &'static str,
+    /// Byte offset in the struct.
+    pub offset: u32,
+    /// Bytes it spans: an array count × stride (runtime arrays 0), a matrix columns × stride.
+    pub size: u32,
+    /// GLSL spelling of its type (`mat4`, `uvec4`, `Light[8]`, `Material[]`).
+    pub ty: &'static str,
+    /// The outermost array dimension, for arrays.
+    pub array: Option<ReflectedArray>,
+    /// Struct type of the member or of its array elements (`Light` for `lights`).
+    pub struct_name: Option<&'static str>,
+}
+
+/// A struct with explicit layout: a block (`Push`, `Frame`) or a struct inside one
+/// (`FrameUniforms`, `Light`), laid out as that block's rules (std140, std430) place it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReflectedStruct {
+    /// GLSL type name.
+    pub name: &'static str,
+    /// Maximum over the members of offset + size: the bytes a block needs, not rounded up to the
+    /// struct's alignment (a runtime array adds nothing).
+    pub size: u32,
+    /// Members in declaration order.
+    pub members: &'static [ReflectedMember],
+}
+
+impl ReflectedStruct {
+    /// The member called `name`.
+    pub const fn member(&self, name: &str) -> Option<&'static ReflectedMember> {
+        let members = self.members;
+        let mut i = 0;
+        while i < members.len() {
+            if str_eq(members[i].name, name) {
+                return Some(&members[i]);
+            }
+            i += 1;
+        }
+        None
+    }
+}
 
 /// One compiled shader module.
 #[derive(Debug, Clone, Copy)]
@@ -11,6 +157,193 @@ pub struct ShaderModule {
     pub source: &'static str,
     /// SPIR-V words as bytes (1-byte aligned; load with `ash::util::read_spv`).
     pub spirv: &'static [u8],
+    /// Descriptor bindings the source declares, by set and binding (the optimiser may drop
+    /// unused ones from `spirv`; a pipeline layout may still declare them).
+    pub bindings: &'static [ReflectedBinding],
+    /// Type name of the push-constant block, if there is one.
+    pub push_constant_block: Option<&'static str>,
+    /// Bytes of the push-constant block (its last member's offset + size; 0 without one).
+    pub push_constant_size: u32,
+    /// Specialisation constants by id.
+    pub spec_constants: &'static [ReflectedSpecConstant],
+    /// Layouts of the structs reached from the module's blocks, blocks included.
+    pub structs: &'static [ReflectedStruct],
+}
+
+impl ShaderModule {
+    /// The `constant_id` of the specialisation constant called `name`.
+    pub const fn spec_id(&self, name: &str) -> Option<u32> {
+        let spec = self.spec_constants;
+        let mut i = 0;
+        while i < spec.len() {
+            if str_eq(spec[i].name, name) {
+                return Some(spec[i].id);
+            }
+            i += 1;
+        }
+        None
+    }
+
+    /// The binding whose variable name, or block type name, is `name`.
+    pub const fn binding(&self, name: &str) -> Option<&'static ReflectedBinding> {
+        let bindings = self.bindings;
+        let mut i = 0;
+        while i < bindings.len() {
+            if str_eq(bindings[i].name, name) || str_eq(bindings[i].type_name, name) {
+                return Some(&bindings[i]);
+            }
+            i += 1;
+        }
+        None
+    }
+
+    /// The layout of the struct called `name` in this module.
+    pub const fn struct_layout(&self, name: &str) -> Option<&'static ReflectedStruct> {
+        find_struct(self.structs, name)
+    }
+
+    /// `(constant_id, value)` pairs for specialisation constants given by name, in the order
+    /// given (for `GraphicsPipelineDesc::fragment_specialization`). A name the module does not
+    /// declare is an error naming the module, rather than a constant silently left at its default.
+    pub fn specialization<'n>(
+        &self,
+        values: impl IntoIterator<Item = (&'n str, u32)>,
+    ) -> Result<Vec<(u32, u32)>> {
+        values
+            .into_iter()
+            .map(|(name, value)| match self.spec_id(name) {
+                Some(id) => Ok((id, value)),
+                None => Err(Error::Invalid(format!(
+                    "shader {} ({}): no specialisation constant `{name}`",
+                    self.name, self.source
+                ))),
+            })
+            .collect()
+    }
+}
+
+/// The struct called `name` in [`STRUCTS`] (the layouts every module agrees on).
+pub const fn struct_layout(name: &str) -> Option<&'static ReflectedStruct> {
+    find_struct(STRUCTS, name)
+}
+
+/// The struct called `name` in `structs` ([`STRUCTS`] or a module's [`ShaderModule::structs`]).
+pub const fn find_struct(
+    structs: &'static [ReflectedStruct],
+    name: &str,
+) -> Option<&'static ReflectedStruct> {
+    let mut i = 0;
+    while i < structs.len() {
+        if str_eq(structs[i].name, name) {
+            return Some(&structs[i]);
+        }
+        i += 1;
+    }
+    None
+}
+
+/// `a == b` in a `const fn` (`PartialEq` is not const yet).
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
 }
 
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forward_frag_interface() {
+        let m = FORWARD_FRAG_SHADOW;
+        assert_eq!(m.spec_id("NUM_DIRECTIONAL"), Some(0));
+        assert_eq!(m.spec_id("VIEW"), Some(6));
+        assert_eq!(m.spec_id("SHADOW_CUBE3"), Some(14));
+        assert_eq!(m.spec_id("NO_SUCH"), None);
+        assert_eq!(m.spec_constants.len(), 15);
+        let s = m
+            .spec_constants
+            .iter()
+            .find(|s| s.name == "SHADOW_LIGHT0")
+            .unwrap();
+        assert_eq!((s.ty, s.default), (SpecType::Int { bits: 32 }, u32::MAX));
+        let frame = m.binding("Frame").unwrap();
+        assert_eq!(
+            (frame.set, frame.binding, frame.kind, frame.count),
+            (0, 0, DescriptorKind::UniformBuffer, 1)
+        );
+        let mats = m.binding("Materials").unwrap();
+        assert_eq!((mats.binding, mats.kind), (1, DescriptorKind::StorageBuffer));
+        let base = m.binding("base_tex").unwrap();
+        assert_eq!(
+            (base.binding, base.kind),
+            (2, DescriptorKind::CombinedImageSampler)
+        );
+        assert_eq!(m.binding("shadow_cube3").unwrap().binding, 17);
+        assert_eq!(m.bindings.len(), 18);
+        // The plain variant declares no shadow maps.
+        assert!(FORWARD_FRAG.binding("shadow_cmp0").is_none());
+        assert_eq!(m.push_constant_block, Some("Push"));
+        assert_eq!(m.push_constant_size, 64 + 3 * 4);
+        assert_eq!(
+            m.specialization([("FILTER", 2), ("BIAS", 1)]).unwrap(),
+            vec![(3, 2), (5, 1)]
+        );
+        assert!(m.specialization([("FILTR", 2)]).is_err());
+    }
+
+    #[test]
+    fn nested_layouts() {
+        let frame = struct_layout("FrameUniforms").unwrap();
+        let lights = frame.member("lights").unwrap();
+        assert_eq!(lights.ty, "Light[8]");
+        assert_eq!(lights.struct_name, Some("Light"));
+        assert_eq!(lights.array, Some(ReflectedArray { count: 8, stride: 64 }));
+        assert_eq!(lights.size, 8 * 64);
+        let light = struct_layout("Light").unwrap();
+        assert_eq!((light.size, light.member("color").unwrap().offset), (64, 16));
+        let view_proj = frame.member("view_proj").unwrap();
+        assert_eq!((view_proj.ty, view_proj.offset, view_proj.size), ("mat4", 0, 64));
+        assert_eq!(frame.member("counts").unwrap().ty, "uvec4");
+        let faces = frame.member("point_faces").unwrap();
+        assert_eq!(faces.array.unwrap().count, 6 * 4);
+        // The storage block's runtime array.
+        let mats = struct_layout("Materials").unwrap();
+        let m = mats.member("materials").unwrap();
+        assert_eq!((m.ty, m.size, m.array.unwrap().count), ("Material[]", 0, 0));
+        assert_eq!(m.array.unwrap().stride, struct_layout("Material").unwrap().size);
+        // `Push` differs between modules, so it is only in each module's own table.
+        assert!(struct_layout("Push").is_none());
+        assert_eq!(SHADOW_VERT.struct_layout("Push").unwrap().size, 68);
+        assert_eq!(SHADOW_LAYERED_VERT.struct_layout("Push").unwrap().size, 72);
+    }
+
+    #[test]
+    fn other_kinds() {
+        let accum = ACCUMULATE_COMP.binding("accum").unwrap();
+        assert_eq!(accum.kind, DescriptorKind::StorageImage);
+        let fill = FILL_COMP.binding("Out").unwrap();
+        assert_eq!(
+            (fill.kind, fill.type_name),
+            (DescriptorKind::StorageBuffer, "Out")
+        );
+        assert_eq!(FILL_COMP.push_constant_size, 12);
+        assert_eq!(FULLSCREEN_VERT.push_constant_block, None);
+        assert_eq!(FULLSCREEN_VERT.push_constant_size, 0);
+        assert!(FULLSCREEN_VERT.bindings.is_empty());
+        assert_eq!(SPHEREMAP_FRAG.push_constant_size, 64);
+        let depth = DEPTH_VIEW_FRAG_CUBE.binding("depth_map").unwrap();
+        assert_eq!(depth.kind, DescriptorKind::CombinedImageSampler);
+    }
+}
