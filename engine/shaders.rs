@@ -3,6 +3,9 @@
 //! push-constant block, specialisation constants, and the byte layout of every struct reached
 //! from a uniform, storage or push-constant block.
 //!
+//! The constants GLSL and Rust share are defined once, in `shaders/include/config.glsl`, and
+//! generated into [`config`].
+//!
 //! The lookups are `const fn`, so they can run in constant assertions:
 //!
 //! ```
@@ -10,7 +13,7 @@
 //! const FILTER: Option<u32> = shaders::FORWARD_FRAG.spec_id("FILTER");
 //! assert_eq!(FILTER, Some(3));
 //! let lights = shaders::struct_layout("FrameUniforms").unwrap().member("lights").unwrap();
-//! assert_eq!(lights.array.unwrap().count, 8);
+//! assert_eq!(lights.array.unwrap().count as usize, shaders::config::MAX_LIGHTS);
 //! ```
 #![forbid(unsafe_code)]
 
@@ -258,6 +261,12 @@ const fn str_eq(a: &str, b: &str) -> bool {
     true
 }
 
+/// The constants of `shaders/include/config.glsl`, shared by GLSL and Rust: `MAX_*` counts as
+/// `usize`, every other define (values the shaders compare against) as `u32`.
+pub mod config {
+    include!(concat!(env!("OUT_DIR"), "/config.rs"));
+}
+
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
 #[cfg(test)]
@@ -317,7 +326,7 @@ mod tests {
         assert_eq!((view_proj.ty, view_proj.offset, view_proj.size), ("mat4", 0, 64));
         assert_eq!(frame.member("counts").unwrap().ty, "uvec4");
         let faces = frame.member("point_faces").unwrap();
-        assert_eq!(faces.array.unwrap().count, 6 * 4);
+        assert_eq!(faces.array.unwrap().count as usize, 6 * config::MAX_SHADOWED);
         // The storage block's runtime array.
         let mats = struct_layout("Materials").unwrap();
         let m = mats.member("materials").unwrap();

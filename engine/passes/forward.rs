@@ -118,8 +118,8 @@ pub struct ShadowGpu {
     pub params2: [f32; 4],
 }
 
-/// Shadowed lights the lighting pass reads: the first shadow-casting lights in scene order.
-pub const MAX_SHADOWED: usize = 4;
+// Defined once, in shaders/include/config.glsl.
+pub use crate::shaders::config::MAX_SHADOWED;
 
 /// 32 points of a Poisson disk in the unit disk: dart throwing (Cook 1986, "Stochastic Sampling
 /// in Computer Graphics") with a fixed seed and the largest minimum distance that still places 32

@@ -10,8 +10,8 @@ use super::{AlphaMode, SamplerInfo, Scene, TextureRef, Vertex, Wrap};
 use crate::error::{Error, Result};
 use crate::vk::{Buffer, Context, Image, Sampler, SamplerDesc};
 
-/// Lights the forward pass shades with (the first ones in scene order).
-pub const MAX_LIGHTS: usize = 8;
+// Defined once, in shaders/include/config.glsl.
+pub use crate::shaders::config::MAX_LIGHTS;
 
 /// Where one mesh lives in the shared buffers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,10 +3,7 @@
 #ifndef TEXMAP_SCENE_GLSL
 #define TEXMAP_SCENE_GLSL
 
-#define MAX_LIGHTS 8
-#define LIGHT_DIRECTIONAL 0
-#define LIGHT_POINT 1
-#define LIGHT_SPOT 2
+#include "config.glsl"
 
 struct Light {
     vec4 position;   // xyz: position (point, spot) or unit vector toward the light (directional); w: kind
@@ -41,11 +38,6 @@ struct Material {
     vec4 tex_coords;    // UV set of base, normal, occlusion, emissive
     vec4 uv_xform[8];   // two rows of a 2x3 affine transform per texture
 };
-
-#define TEX_BASE 0
-#define TEX_NORMAL 1
-#define TEX_OCCLUSION 2
-#define TEX_EMISSIVE 3
 
 // KHR_lights_punctual's recommended range window (Karis 2013): smooth falloff to zero at range.
 float range_window(float d, float range) {

@@ -3,16 +3,7 @@
 #ifndef TEXMAP_SHADOW_GLSL
 #define TEXMAP_SHADOW_GLSL
 
-#define FILTER_NEAREST 0
-#define FILTER_HARDWARE 1
-#define FILTER_PCF 2
-#define FILTER_POISSON 3
-#define FILTER_PCSS 4
-
-#define BIAS_NONE 0
-#define BIAS_HARDWARE 1
-#define BIAS_NORMAL_OFFSET 2
-#define BIAS_AUTO 3
+#include "config.glsl"
 
 struct ShadowInfo {
     mat4 view_proj;
@@ -22,9 +13,6 @@ struct ShadowInfo {
                    // z: depth quantum, w: map size
     vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far
 };
-
-// Shadowed lights the lighting pass reads (the first shadow-casting lights in scene order).
-#define MAX_SHADOWED 4
 
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
 // Advanced Warfare"): a per-pixel rotation that turns banding into fine noise.

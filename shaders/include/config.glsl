@@ -1,0 +1,49 @@
+// Constants the shaders and the engine share, defined once: build.rs turns each
+// `#define NAME VALUE` (an unsigned integer literal) into `engine::shaders::config::NAME`, a
+// `usize` for the MAX_* counts and a `u32` for the others; the comment lines just above a define
+// become its Rust documentation. Only plain defines belong here (no expressions, no functions).
+#ifndef TEXMAP_CONFIG_GLSL
+#define TEXMAP_CONFIG_GLSL
+
+// Lights the forward pass shades with (the first ones in scene order).
+#define MAX_LIGHTS 8
+// Shadowed lights the lighting pass reads (the first shadow-casting lights in scene order).
+#define MAX_SHADOWED 4
+
+// Light kind in `Light.position.w`: directional.
+#define LIGHT_DIRECTIONAL 0
+// Light kind in `Light.position.w`: point.
+#define LIGHT_POINT 1
+// Light kind in `Light.position.w`: spot.
+#define LIGHT_SPOT 2
+
+// Material texture slot (and UV-set index in `Material.tex_coords`): base colour.
+#define TEX_BASE 0
+// Material texture slot: normal map.
+#define TEX_NORMAL 1
+// Material texture slot: occlusion.
+#define TEX_OCCLUSION 2
+// Material texture slot: emissive.
+#define TEX_EMISSIVE 3
+
+// Shadow filter (specialisation constant FILTER): one nearest tap.
+#define FILTER_NEAREST 0
+// Shadow filter: the hardware 2x2 comparison.
+#define FILTER_HARDWARE 1
+// Shadow filter: N x N percentage-closer filtering.
+#define FILTER_PCF 2
+// Shadow filter: a rotated Poisson disk.
+#define FILTER_POISSON 3
+// Shadow filter: percentage-closer soft shadows.
+#define FILTER_PCSS 4
+
+// Shadow bias mode (specialisation constant BIAS): none.
+#define BIAS_NONE 0
+// Shadow bias mode: the rasteriser's depth bias (set per draw).
+#define BIAS_HARDWARE 1
+// Shadow bias mode: the receiver moved along its normal by a number of shadow texels.
+#define BIAS_NORMAL_OFFSET 2
+// Shadow bias mode: derived from texel footprint, slope and filter radius.
+#define BIAS_AUTO 3
+
+#endif
