@@ -20,6 +20,7 @@ pub mod passes;
 pub mod reference;
 pub mod sample;
 pub mod scene;
+mod shader_layout;
 pub mod shaders;
 pub mod vk;
 

@@ -3,8 +3,9 @@
 //! push-constant block, specialisation constants, and the byte layout of every struct reached
 //! from a uniform, storage or push-constant block.
 //!
-//! The constants GLSL and Rust share are defined once, in `shaders/include/config.glsl`, and
-//! generated into [`config`].
+//! The Rust mirrors of those structs are checked against the layouts when the crate compiles (a
+//! mismatch is a build error naming the block and member), and the constants GLSL and Rust share
+//! are defined once, in `shaders/include/config.glsl`, and generated into [`config`].
 //!
 //! The lookups are `const fn`, so they can run in constant assertions:
 //!

@@ -13,6 +13,7 @@ use ash::vk;
 
 use crate::error::Result;
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
 use crate::vk::{Access, Blend, Context, Pipeline, Sampler};
 
@@ -71,6 +72,17 @@ pub enum AccumOp {
 struct Push {
     params: [f32; 4],
 }
+
+assert_glsl_layout!(
+    [
+        shaders::ACCUMULATE_FRAG.structs,
+        shaders::ACCUMULATE_FRAG_MULTIPLY.structs,
+        shaders::ACCUMULATE_COMP.structs,
+        shaders::ACCUMULATE_COMP_F16.structs,
+        shaders::ACCUMULATE_COMP_UNORM16.structs,
+    ],
+    "Push" => Push { params }
+);
 
 /// Pipelines of the buffer's operations for one format and one return-target format.
 pub struct Accumulator {

@@ -10,6 +10,7 @@ use glam::{Mat4, Vec3};
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex, MAX_LIGHTS};
+use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
 use crate::vk::{
     Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
@@ -100,6 +101,20 @@ pub struct FrameUniforms {
     pub capture_faces: [[[f32; 4]; 4]; 6],
 }
 
+assert_glsl_layout!(shaders::STRUCTS, "Light" => LightGpu { position, color, direction, params });
+assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
+    view_proj,
+    camera_pos,
+    ambient,
+    counts,
+    view_params,
+    lights,
+    shadows,
+    point_faces,
+    view,
+    capture_faces,
+});
+
 use super::shadow::ShadowProjection;
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
@@ -117,6 +132,8 @@ pub struct ShadowGpu {
     /// Filter radius (texels), Poisson radius (texels), PCSS light size (UV), far distance.
     pub params2: [f32; 4],
 }
+
+assert_glsl_layout!(shaders::STRUCTS, "ShadowInfo" => ShadowGpu { view_proj, light, axis, params, params2 });
 
 // Defined once, in shaders/include/config.glsl.
 pub use crate::shaders::config::MAX_SHADOWED;
@@ -264,6 +281,20 @@ struct Push {
     face: u32,
     _pad: u32,
 }
+
+// Every vertex and fragment variant of the forward pass reads this block (`_pad` is Rust-only).
+assert_glsl_layout!(
+    [
+        shaders::FORWARD_VERT.structs,
+        shaders::FORWARD_VERT_CAPTURE.structs,
+        shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
+        shaders::FORWARD_FRAG.structs,
+        shaders::FORWARD_FRAG_PLAIN.structs,
+        shaders::FORWARD_FRAG_SHADOW.structs,
+        shaders::FORWARD_FRAG_PLAIN_SHADOW.structs,
+    ],
+    "Push" => Push { model, material, handedness, face } beyond { _pad }
+);
 
 /// What the lighting pass writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -24,6 +24,7 @@ use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
 use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{GpuScene, ImageData, Scene};
+use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
 use crate::vk::{
     Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
@@ -234,12 +235,37 @@ struct MirrorPush {
     box_max: [f32; 4],
 }
 
+assert_glsl_layout!(shaders::MIRROR_FRAG.structs, "Push" => MirrorPush {
+    model,
+    material,
+    handedness,
+    face,
+    _pad: "pad",
+    probe: "probe_pos",
+    box_min,
+    box_max,
+});
+// The mirror pipelines' vertex shaders read the forward pass's block, a prefix of this one.
+assert_glsl_layout!(
+    [
+        shaders::FORWARD_VERT.structs,
+        shaders::FORWARD_VERT_CAPTURE.structs,
+        shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
+    ],
+    "Push" => MirrorPush { model, material, handedness, face } beyond { _pad, probe, box_min, box_max }
+);
+
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 struct SkyPush {
     inv_view_proj: [[f32; 4]; 4],
     params: [f32; 4],
 }
+
+assert_glsl_layout!(
+    [shaders::SKY_VERT.structs, shaders::SKY_VERT_LAYERED.structs, shaders::SKY_FRAG.structs],
+    "Push" => SkyPush { inv_view_proj, params }
+);
 
 /// The reflection passes of one scene.
 pub struct ReflectionPass {

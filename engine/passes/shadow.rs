@@ -30,6 +30,7 @@ use glam::{Mat4, Vec3};
 use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
+use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
 use crate::vk::{Binding, BindingKind, Context, Descriptor, GraphicsPipelineDesc, Pipeline};
 
@@ -351,6 +352,14 @@ struct Push {
     /// Layered cube pass: the first of the light's six faces in `FrameUniforms::point_faces`.
     face_base: u32,
 }
+
+// The single-face pass reads `mvp` and `material` only; the layered one calls the matrix `model`
+// (the light's faces multiply it in the shader).
+assert_glsl_layout!(
+    [shaders::SHADOW_VERT.structs, shaders::SHADOW_FRAG.structs],
+    "Push" => Push { mvp, material } beyond { face_base }
+);
+assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "Push" => Push { mvp: "model", material, face_base });
 
 /// The depth-only pipelines: opaque casters, and alpha-tested casters (masked and blended
 /// materials test their alpha in the shadow pass too).

@@ -8,6 +8,8 @@ use ash::vk;
 
 use super::{AlphaMode, SamplerInfo, Scene, TextureRef, Vertex, Wrap};
 use crate::error::{Error, Result};
+use crate::shader_layout::assert_glsl_layout;
+use crate::shaders;
 use crate::vk::{Buffer, Context, Image, Sampler, SamplerDesc};
 
 // Defined once, in shaders/include/config.glsl.
@@ -43,6 +45,16 @@ pub struct MaterialGpu {
     /// 2x3 UV transforms (two rows each) of the four textures.
     pub uv_transforms: [[f32; 4]; 8],
 }
+
+assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
+    base_color,
+    emissive,
+    specular,
+    params,
+    params2,
+    tex_coords,
+    uv_transforms: "uv_xform",
+});
 
 /// A texture slot of a material: the image and the sampler to bind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
