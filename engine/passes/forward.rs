@@ -549,23 +549,21 @@ impl ForwardPass {
             ViewMode::Unlit => 4,
         };
         let [nd, np, ns] = options.light_counts;
-        let constants = [
-            nd,
-            np,
-            ns,
-            filter,
-            kernel,
-            bias,
-            view,
-            slot(0),
-            slot(1),
-            slot(2),
-            slot(3),
-            cube(0),
-            cube(1),
-            cube(2),
-            cube(3),
-        ];
+        // Set by name: each variant's reflection gives the `constant_id`s (the same in all four).
+        let named: Vec<(String, u32)> = [
+            ("NUM_DIRECTIONAL", nd),
+            ("NUM_POINT", np),
+            ("NUM_SPOT", ns),
+            ("FILTER", filter),
+            ("KERNEL", kernel),
+            ("BIAS", bias),
+            ("VIEW", view),
+        ]
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), v))
+        .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
+        .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
+        .collect();
         let make = |name: &str, blend: Blend, textured: bool| {
             let fs = match (textured, shadows) {
                 (true, false) => &shaders::FORWARD_FRAG,
@@ -582,7 +580,8 @@ impl ForwardPass {
             let mut d = scene_pipeline_desc(name, vs, fs, &blends);
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
             d.bindings = if shadows { &bindings } else { &bindings[..6] };
-            d.fragment_constants = &constants;
+            let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
+            d.fragment_specialization = &spec;
             ctx.create_graphics_pipeline(&d)
         };
         Ok(Self {

@@ -303,15 +303,16 @@ impl ReflectionPass {
         // Frame uniforms, materials, the probe cube and the sphere map.
         let bindings = super::forward::scene_bindings(2);
         let mirror = |name: &str, vs, lookup: Lookup| {
-            let constants = [match lookup {
+            let lookup = match lookup {
                 Lookup::Cube => 0u32,
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
-            }];
+            };
+            let spec = shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup)])?;
             let mut d = super::forward::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off]);
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
-            d.fragment_constants = &constants;
+            d.fragment_specialization = &spec;
             ctx.create_graphics_pipeline(&d)
         };
         let capture_vs = if layered {
@@ -325,7 +326,7 @@ impl ReflectionPass {
             stages: frag,
         }];
         let sky = |name: &str, vs, mode: u32| {
-            let constants = [mode];
+            let spec = shaders::SKY_FRAG.specialization([("MODE", mode)])?;
             let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
             d.color_formats = &[HDR_FORMAT];
             d.blend = &[Blend::Off];
@@ -334,7 +335,7 @@ impl ReflectionPass {
             d.cull = vk::CullModeFlags::NONE;
             d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
             d.bindings = &sky_bindings;
-            d.fragment_constants = &constants;
+            d.fragment_specialization = &spec;
             ctx.create_graphics_pipeline(&d)
         };
         let sky_vs = if layered {

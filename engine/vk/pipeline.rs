@@ -102,6 +102,10 @@ pub struct GraphicsPipelineDesc<'a> {
     pub bindings: &'a [Binding],
     /// Fragment-shader specialization constants: `constant_id = i` gets `fragment_constants[i]`.
     pub fragment_constants: &'a [u32],
+    /// More fragment-shader specialization constants as `(constant_id, value)` pairs, e.g. from
+    /// [`ShaderModule::specialization`] (by name, through the reflected ids). An id must not also
+    /// be set through `fragment_constants`.
+    pub fragment_specialization: &'a [(u32, u32)],
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -128,6 +132,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             push_constant_size: 0,
             bindings: &[],
             fragment_constants: &[],
+            fragment_specialization: &[],
         }
     }
 }
@@ -250,6 +255,21 @@ impl super::Context {
     /// Creates a graphics pipeline for dynamic rendering. Viewport and scissor are dynamic.
     pub fn create_graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> Result<Pipeline> {
         let s = &self.shared;
+        // Positional constants first (ids 0..n), then the pairs; the data holds the values, 4
+        // bytes each, in the same order.
+        let spec_ids: Vec<u32> = (0..d.fragment_constants.len() as u32)
+            .chain(d.fragment_specialization.iter().map(|&(id, _)| id))
+            .collect();
+        if let Some(id) = spec_ids
+            .iter()
+            .enumerate()
+            .find_map(|(i, id)| spec_ids[..i].contains(id).then_some(id))
+        {
+            return Err(Error::Invalid(format!(
+                "pipeline `{}`: specialization constant {id} set twice",
+                d.name
+            )));
+        }
         let push_stages = vk::ShaderStageFlags::VERTEX
             | if d.fragment.is_some() {
                 vk::ShaderStageFlags::FRAGMENT
@@ -279,16 +299,19 @@ impl super::Context {
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(vs)
             .name(c"main")];
-        let entries: Vec<vk::SpecializationMapEntry> = (0..d.fragment_constants.len() as u32)
-            .map(|i| vk::SpecializationMapEntry {
-                constant_id: i,
-                offset: i * 4,
+        let entries: Vec<vk::SpecializationMapEntry> = spec_ids
+            .iter()
+            .enumerate()
+            .map(|(i, &id)| vk::SpecializationMapEntry {
+                constant_id: id,
+                offset: i as u32 * 4,
                 size: 4,
             })
             .collect();
         let data: Vec<u8> = d
             .fragment_constants
             .iter()
+            .chain(d.fragment_specialization.iter().map(|(_, v)| v))
             .flat_map(|v| v.to_le_bytes())
             .collect();
         let spec = vk::SpecializationInfo::default()
