@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex, MAX_LIGHTS};
 use crate::shader_layout::assert_glsl_layout;
-use crate::shaders;
+use crate::shaders::{self, config};
 use crate::vk::{
     Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
     Sampler, SamplerDesc, VertexAttribute,
@@ -40,7 +40,10 @@ impl From<&Light> for LightGpu {
     fn from(l: &Light) -> Self {
         match *l {
             Light::Directional { direction, color, .. } => Self {
-                position: direction.normalize_or(Vec3::Y).extend(0.0).to_array(),
+                position: direction
+                    .normalize_or(Vec3::Y)
+                    .extend(config::LIGHT_DIRECTIONAL as f32)
+                    .to_array(),
                 color: color.extend(0.0).to_array(),
                 ..Default::default()
             },
@@ -50,7 +53,7 @@ impl From<&Light> for LightGpu {
                 range,
                 ..
             } => Self {
-                position: position.extend(1.0).to_array(),
+                position: position.extend(config::LIGHT_POINT as f32).to_array(),
                 color: color.extend(range.unwrap_or(0.0)).to_array(),
                 ..Default::default()
             },
@@ -63,7 +66,7 @@ impl From<&Light> for LightGpu {
                 outer_cone,
                 ..
             } => Self {
-                position: position.extend(2.0).to_array(),
+                position: position.extend(config::LIGHT_SPOT as f32).to_array(),
                 color: color.extend(range.unwrap_or(0.0)).to_array(),
                 direction: direction
                     .normalize_or(-Vec3::Y)
@@ -522,21 +525,21 @@ impl ForwardPass {
         let (filter, kernel, bias) = match options.shadow {
             Some(st) => {
                 let (f, k) = match st.filter {
-                    Filter::Nearest => (0, 1),
-                    Filter::Hardware2x2 => (1, 1),
-                    Filter::Pcf(n) => (2, n.clamp(1, 15)),
-                    Filter::Poisson { taps, .. } => (3, taps.clamp(1, 32)),
-                    Filter::Pcss { .. } => (4, 32),
+                    Filter::Nearest => (config::FILTER_NEAREST, 1),
+                    Filter::Hardware2x2 => (config::FILTER_HARDWARE, 1),
+                    Filter::Pcf(n) => (config::FILTER_PCF, n.clamp(1, 15)),
+                    Filter::Poisson { taps, .. } => (config::FILTER_POISSON, taps.clamp(1, 32)),
+                    Filter::Pcss { .. } => (config::FILTER_PCSS, 32),
                 };
                 let b = match st.bias {
-                    BiasMode::None => 0,
-                    BiasMode::Hardware { .. } => 1,
-                    BiasMode::NormalOffset { .. } => 2,
-                    BiasMode::Auto => 3,
+                    BiasMode::None => config::BIAS_NONE,
+                    BiasMode::Hardware { .. } => config::BIAS_HARDWARE,
+                    BiasMode::NormalOffset { .. } => config::BIAS_NORMAL_OFFSET,
+                    BiasMode::Auto => config::BIAS_AUTO,
                 };
                 (f, k, b)
             }
-            None => (1, 1, 0),
+            None => (config::FILTER_HARDWARE, 1, config::BIAS_NONE),
         };
         let slot = |k: usize| options.shadowed[k].map(|(i, _)| i as i32).unwrap_or(-1) as u32;
         let cube = |k: usize| u32::from(matches!(options.shadowed[k], Some((_, true))));
