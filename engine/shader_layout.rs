@@ -106,8 +106,8 @@ macro_rules! assert_glsl_layout {
                     )
                 );
             )+)?
-            // Every Rust field is listed: the pattern fails to compile ("pattern does not mention
-            // field") when the mirror gains a field the check does not cover.
+            // Every Rust field is listed: the pattern fails to compile when the mirror gains a
+            // field the check does not cover (rustc says "pattern requires `..`", pointing here).
             #[allow(dead_code)]
             fn exhaustive(v: &$rust) {
                 let $rust { $($field: _,)+ $($($extra: _,)+)? } = v;
