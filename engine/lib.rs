@@ -21,6 +21,7 @@ pub mod graph;
 pub mod passes;
 pub mod reference;
 pub mod scene;
+mod shader_layout;
 pub mod shaders;
 pub mod vk;
 

@@ -10,7 +10,8 @@ use glam::{Mat4, Vec3};
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex, MAX_LIGHTS};
-use crate::shaders;
+use crate::shader_layout::assert_glsl_layout;
+use crate::shaders::{self, config};
 use crate::vk::{
     Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
     Sampler, SamplerDesc, VertexAttribute,
@@ -39,7 +40,10 @@ impl From<&Light> for LightGpu {
     fn from(l: &Light) -> Self {
         match *l {
             Light::Directional { direction, color, .. } => Self {
-                position: direction.normalize_or(Vec3::Y).extend(0.0).to_array(),
+                position: direction
+                    .normalize_or(Vec3::Y)
+                    .extend(config::LIGHT_DIRECTIONAL as f32)
+                    .to_array(),
                 color: color.extend(0.0).to_array(),
                 ..Default::default()
             },
@@ -49,7 +53,7 @@ impl From<&Light> for LightGpu {
                 range,
                 ..
             } => Self {
-                position: position.extend(1.0).to_array(),
+                position: position.extend(config::LIGHT_POINT as f32).to_array(),
                 color: color.extend(range.unwrap_or(0.0)).to_array(),
                 ..Default::default()
             },
@@ -62,7 +66,7 @@ impl From<&Light> for LightGpu {
                 outer_cone,
                 ..
             } => Self {
-                position: position.extend(2.0).to_array(),
+                position: position.extend(config::LIGHT_SPOT as f32).to_array(),
                 color: color.extend(range.unwrap_or(0.0)).to_array(),
                 direction: direction
                     .normalize_or(-Vec3::Y)
@@ -100,6 +104,20 @@ pub struct FrameUniforms {
     pub capture_faces: [[[f32; 4]; 4]; 6],
 }
 
+assert_glsl_layout!(shaders::STRUCTS, "Light" => LightGpu { position, color, direction, params });
+assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
+    view_proj,
+    camera_pos,
+    ambient,
+    counts,
+    view_params,
+    lights,
+    shadows,
+    point_faces,
+    view,
+    capture_faces,
+});
+
 use super::shadow::ShadowProjection;
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
@@ -118,8 +136,10 @@ pub struct ShadowGpu {
     pub params2: [f32; 4],
 }
 
-/// Shadowed lights the lighting pass reads: the first shadow-casting lights in scene order.
-pub const MAX_SHADOWED: usize = 4;
+assert_glsl_layout!(shaders::STRUCTS, "ShadowInfo" => ShadowGpu { view_proj, light, axis, params, params2 });
+
+// Defined once, in shaders/include/config.glsl.
+pub use crate::shaders::config::MAX_SHADOWED;
 
 /// 32 points of a Poisson disk in the unit disk: dart throwing (Cook 1986, "Stochastic Sampling
 /// in Computer Graphics") with a fixed seed and the largest minimum distance that still places 32
@@ -264,6 +284,20 @@ struct Push {
     face: u32,
     _pad: u32,
 }
+
+// Every vertex and fragment variant of the forward pass reads this block (`_pad` is Rust-only).
+assert_glsl_layout!(
+    [
+        shaders::FORWARD_VERT.structs,
+        shaders::FORWARD_VERT_CAPTURE.structs,
+        shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
+        shaders::FORWARD_FRAG.structs,
+        shaders::FORWARD_FRAG_PLAIN.structs,
+        shaders::FORWARD_FRAG_SHADOW.structs,
+        shaders::FORWARD_FRAG_PLAIN_SHADOW.structs,
+    ],
+    "Push" => Push { model, material, handedness, face } beyond { _pad }
+);
 
 /// What the lighting pass writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -491,21 +525,21 @@ impl ForwardPass {
         let (filter, kernel, bias) = match options.shadow {
             Some(st) => {
                 let (f, k) = match st.filter {
-                    Filter::Nearest => (0, 1),
-                    Filter::Hardware2x2 => (1, 1),
-                    Filter::Pcf(n) => (2, n.clamp(1, 15)),
-                    Filter::Poisson { taps, .. } => (3, taps.clamp(1, 32)),
-                    Filter::Pcss { .. } => (4, 32),
+                    Filter::Nearest => (config::FILTER_NEAREST, 1),
+                    Filter::Hardware2x2 => (config::FILTER_HARDWARE, 1),
+                    Filter::Pcf(n) => (config::FILTER_PCF, n.clamp(1, 15)),
+                    Filter::Poisson { taps, .. } => (config::FILTER_POISSON, taps.clamp(1, 32)),
+                    Filter::Pcss { .. } => (config::FILTER_PCSS, 32),
                 };
                 let b = match st.bias {
-                    BiasMode::None => 0,
-                    BiasMode::Hardware { .. } => 1,
-                    BiasMode::NormalOffset { .. } => 2,
-                    BiasMode::Auto => 3,
+                    BiasMode::None => config::BIAS_NONE,
+                    BiasMode::Hardware { .. } => config::BIAS_HARDWARE,
+                    BiasMode::NormalOffset { .. } => config::BIAS_NORMAL_OFFSET,
+                    BiasMode::Auto => config::BIAS_AUTO,
                 };
                 (f, k, b)
             }
-            None => (1, 1, 0),
+            None => (config::FILTER_HARDWARE, 1, config::BIAS_NONE),
         };
         let slot = |k: usize| options.shadowed[k].map(|(i, _)| i as i32).unwrap_or(-1) as u32;
         let cube = |k: usize| u32::from(matches!(options.shadowed[k], Some((_, true))));
@@ -518,23 +552,21 @@ impl ForwardPass {
             ViewMode::Unlit => 4,
         };
         let [nd, np, ns] = options.light_counts;
-        let constants = [
-            nd,
-            np,
-            ns,
-            filter,
-            kernel,
-            bias,
-            view,
-            slot(0),
-            slot(1),
-            slot(2),
-            slot(3),
-            cube(0),
-            cube(1),
-            cube(2),
-            cube(3),
-        ];
+        // Set by name: each variant's reflection gives the `constant_id`s (the same in all four).
+        let named: Vec<(String, u32)> = [
+            ("NUM_DIRECTIONAL", nd),
+            ("NUM_POINT", np),
+            ("NUM_SPOT", ns),
+            ("FILTER", filter),
+            ("KERNEL", kernel),
+            ("BIAS", bias),
+            ("VIEW", view),
+        ]
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), v))
+        .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
+        .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
+        .collect();
         let make = |name: &str, blend: Blend, textured: bool| {
             let fs = match (textured, shadows) {
                 (true, false) => &shaders::FORWARD_FRAG,
@@ -551,7 +583,8 @@ impl ForwardPass {
             let mut d = scene_pipeline_desc(name, vs, fs, &blends);
             d.push_constant_size = std::mem::size_of::<Push>() as u32;
             d.bindings = if shadows { &bindings } else { &bindings[..6] };
-            d.fragment_constants = &constants;
+            let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
+            d.fragment_specialization = &spec;
             ctx.create_graphics_pipeline(&d)
         };
         Ok(Self {

@@ -24,6 +24,7 @@ use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
 use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{GpuScene, ImageData, Scene};
+use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
 use crate::vk::{
     Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
@@ -235,12 +236,37 @@ struct MirrorPush {
     box_max: [f32; 4],
 }
 
+assert_glsl_layout!(shaders::MIRROR_FRAG.structs, "Push" => MirrorPush {
+    model,
+    material,
+    handedness,
+    face,
+    _pad: "pad",
+    probe: "probe_pos",
+    box_min,
+    box_max,
+});
+// The mirror pipelines' vertex shaders read the forward pass's block, a prefix of this one.
+assert_glsl_layout!(
+    [
+        shaders::FORWARD_VERT.structs,
+        shaders::FORWARD_VERT_CAPTURE.structs,
+        shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
+    ],
+    "Push" => MirrorPush { model, material, handedness, face } beyond { _pad, probe, box_min, box_max }
+);
+
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 struct SkyPush {
     inv_view_proj: [[f32; 4]; 4],
     params: [f32; 4],
 }
+
+assert_glsl_layout!(
+    [shaders::SKY_VERT.structs, shaders::SKY_VERT_LAYERED.structs, shaders::SKY_FRAG.structs],
+    "Push" => SkyPush { inv_view_proj, params }
+);
 
 /// The reflection passes of one scene.
 pub struct ReflectionPass {
@@ -278,15 +304,16 @@ impl ReflectionPass {
         // Frame uniforms, materials, the probe cube and the sphere map.
         let bindings = super::forward::scene_bindings(2);
         let mirror = |name: &str, vs, lookup: Lookup| {
-            let constants = [match lookup {
+            let lookup = match lookup {
                 Lookup::Cube => 0u32,
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
-            }];
+            };
+            let spec = shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup)])?;
             let mut d = super::forward::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off]);
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
-            d.fragment_constants = &constants;
+            d.fragment_specialization = &spec;
             ctx.create_graphics_pipeline(&d)
         };
         let capture_vs = if layered {
@@ -300,7 +327,7 @@ impl ReflectionPass {
             stages: frag,
         }];
         let sky = |name: &str, vs, mode: u32| {
-            let constants = [mode];
+            let spec = shaders::SKY_FRAG.specialization([("MODE", mode)])?;
             let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
             d.color_formats = &[HDR_FORMAT];
             d.blend = &[Blend::Off];
@@ -309,7 +336,7 @@ impl ReflectionPass {
             d.cull = vk::CullModeFlags::NONE;
             d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
             d.bindings = &sky_bindings;
-            d.fragment_constants = &constants;
+            d.fragment_specialization = &spec;
             ctx.create_graphics_pipeline(&d)
         };
         let sky_vs = if layered {

@@ -8,10 +8,12 @@ use ash::vk;
 
 use super::{AlphaMode, SamplerInfo, Scene, TextureRef, Vertex, Wrap};
 use crate::error::{Error, Result};
+use crate::shader_layout::assert_glsl_layout;
+use crate::shaders;
 use crate::vk::{Buffer, Context, Image, Sampler, SamplerDesc};
 
-/// Lights the forward pass shades with (the first ones in scene order).
-pub const MAX_LIGHTS: usize = 8;
+// Defined once, in shaders/include/config.glsl.
+pub use crate::shaders::config::MAX_LIGHTS;
 
 /// Where one mesh lives in the shared buffers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,6 +45,16 @@ pub struct MaterialGpu {
     /// 2x3 UV transforms (two rows each) of the four textures.
     pub uv_transforms: [[f32; 4]; 8],
 }
+
+assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
+    base_color,
+    emissive,
+    specular,
+    params,
+    params2,
+    tex_coords,
+    uv_transforms: "uv_xform",
+});
 
 /// A texture slot of a material: the image and the sampler to bind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
