@@ -348,8 +348,8 @@ fn allocate(
             transient_count += 1;
             phys[r] = Phys::Slot(key, idx);
         }
-        for r in 0..n {
-            if let Phys::Slot(key, idx) = &phys[r] {
+        for (r, ph) in phys.iter().enumerate() {
+            if let Phys::Slot(key, idx) = ph {
                 if life.last[r] == pos && life.first[r] <= pos {
                     available.entry(*key).or_default().push(*idx);
                 }

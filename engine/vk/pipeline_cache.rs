@@ -143,7 +143,9 @@ struct ComputeKey {
 
 impl ComputeKey {
     fn matches(&self, d: &ComputePipelineDesc) -> bool {
-        self.shader.is(d.shader) && self.push_constant_size == d.push_constant_size && self.bindings == d.bindings
+        self.shader.is(d.shader)
+            && self.push_constant_size == d.push_constant_size
+            && self.bindings == d.bindings
     }
 }
 
