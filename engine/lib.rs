@@ -23,6 +23,7 @@ pub mod reference;
 pub mod scene;
 mod shader_layout;
 pub mod shaders;
+pub mod view;
 pub mod vk;
 
 pub use error::{Error, GraphError, Result};

@@ -46,7 +46,7 @@ impl AccumRenderer {
         extent: vk::Extent2D,
         float_output: bool,
     ) -> Result<Self> {
-        if options.view == crate::passes::forward::ViewMode::ShadowMap {
+        if options.view == crate::view::ViewMode::ShadowMap {
             return Err(Error::Invalid(
                 "the accumulation samples do not accumulate --view shadowmap".into(),
             ));

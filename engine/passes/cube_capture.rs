@@ -3,87 +3,22 @@
 //! RGBA16F cached graph image through the six 90° faces of `engine/scene/cube.rs` — six passes
 //! over per-face layer views, or one layered pass (`gl_Layer` = instance) — with a mip chain,
 //! under an update policy (every frame, on change, k faces round-robin). The lookups that read
-//! the cube live in [`super::reflect`].
+//! the cube live in [`super::mirror`].
 
 use ash::vk;
 use glam::{Mat4, Vec3};
 
-use super::forward::{ForwardOptions, ForwardPass, ForwardTarget, FrameUniforms, ViewMode, HDR_FORMAT};
-use super::reflect::{MirrorDraw, ReflectionPass, ReflectionSettings};
-use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
+use super::forward::{ForwardOptions, ForwardPass, ForwardTarget};
+use super::mirror::{MirrorDraw, MirrorPasses};
 use crate::error::{Error, Result};
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::cube::{face_view_proj, FACES};
+use crate::scene::cube::face_view_proj;
 use crate::scene::{GpuScene, Light, Scene};
+use crate::view::{
+    mirrors, object_bounds, probes, CubeMode, FrameUniforms, Probe, ReflectionSettings, ShadowProjection,
+    ShadowSettings, UpdatePolicy, ViewMode, HDR_FORMAT,
+};
 use crate::vk::{Access, Buffer, BufferDesc, Context, MemoryLocation};
-
-/// When a probe's cube is re-rendered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum UpdatePolicy {
-    /// All six faces every frame.
-    #[default]
-    EveryFrame,
-    /// All six faces when anything the probe sees changed (objects, lights, the probe's
-    /// position); no capture pass otherwise.
-    OnChange,
-    /// `k` faces per frame in turn (1..=6; six passes regardless of the cube mode).
-    RoundRobin(u32),
-}
-
-/// A reflection probe.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Probe {
-    /// The mirror object it serves (left out of its own capture).
-    pub object: usize,
-    /// Capture point: the centre of the mirror's world bounds.
-    pub center: Vec3,
-    /// Box of the box-projected lookup: the scene's bounds.
-    pub bounds: (Vec3, Vec3),
-}
-
-/// World bounds of object `i`.
-pub fn object_bounds(scene: &Scene, i: usize) -> (Vec3, Vec3) {
-    let o = &scene.objects[i];
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
-    for v in &scene.meshes[o.mesh].vertices {
-        let p = o.transform.transform_point3(Vec3::from(v.position));
-        lo = lo.min(p);
-        hi = hi.max(p);
-    }
-    (lo, hi)
-}
-
-/// The mirrors of `scene` (in object order).
-pub fn mirrors(scene: &Scene) -> Vec<usize> {
-    (0..scene.objects.len())
-        .filter(|&i| scene.materials[scene.objects[i].material].is_mirror())
-        .collect()
-}
-
-/// One probe per mirror, at the centre of its bounds.
-pub fn probes(scene: &Scene) -> Vec<Probe> {
-    let bounds = scene.bounds();
-    mirrors(scene)
-        .into_iter()
-        .map(|object| {
-            let (lo, hi) = object_bounds(scene, object);
-            Probe {
-                object,
-                center: (lo + hi) * 0.5,
-                bounds,
-            }
-        })
-        .collect()
-}
-
-/// The direction through texel (x, y) of face `face` of an `n`² cube (texel centres).
-pub fn texel_direction(face: usize, x: u32, y: u32, n: u32) -> Vec3 {
-    let (axis, s, t) = FACES[face];
-    let sc = (x as f32 + 0.5) / n as f32 * 2.0 - 1.0;
-    let tc = (y as f32 + 0.5) / n as f32 * 2.0 - 1.0;
-    (axis + s * sc + t * tc).normalize()
-}
 
 /// Per probe and frame: which faces to capture.
 #[derive(Debug, Clone, Default)]
@@ -251,7 +186,7 @@ impl CubeCapture {
         gpu: &'a GpuScene,
         slot: usize,
         shadows: &[ImageHandle],
-        shared: &'a ReflectionPass,
+        shared: &'a MirrorPasses,
     ) -> Vec<ImageHandle> {
         let n = self.settings.face_size;
         let mips = self.mips();
@@ -283,7 +218,7 @@ impl CubeCapture {
             let depth = g.create_image(
                 "probe depth",
                 GraphImageDesc {
-                    format: super::forward::DEPTH_FORMAT,
+                    format: crate::view::DEPTH_FORMAT,
                     extent: vk::Extent2D { width: n, height: n },
                     layers: 6,
                     mips: 1,

@@ -1,278 +1,24 @@
-//! Forward Blinn-Phong shading of a scene under its lights (the first [`MAX_LIGHTS`]), with
+//! Forward Blinn-Phong shading of a scene under its lights (the first [`crate::scene::MAX_LIGHTS`]), with
 //! base-colour, normal, occlusion and emissive textures, into an HDR target with a depth buffer.
 //! Opaque and alpha-tested objects draw first; blended objects follow, back to front, without
 //! depth writes. Both images are transient: a frame that does not read the result culls the pass
 //! and allocates neither.
 
 use ash::vk;
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex, MAX_LIGHTS};
+use crate::scene::{AlphaMode, GpuScene, Light, Scene};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders::{self, config};
-use crate::vk::{
-    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
-    Sampler, SamplerDesc, VertexAttribute,
+// The shared vocabulary, re-exported where it used to live.
+pub use crate::view::{
+    light_counts, poisson_disk, shadowed_light, shadowed_lights, FrameUniforms, LightGpu, ShadowGpu,
+    ViewMode, DEPTH_FORMAT, HDR_FORMAT, MAX_SHADOWED, VERTEX_ATTRIBUTES,
 };
-
-/// HDR colour format of the lit image.
-pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-/// Depth format.
-pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
-
-/// One light as the shaders read it; mirrors `Light` in `shaders/include/scene.glsl`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-pub struct LightGpu {
-    /// Position or direction toward the light (xyz), kind (w).
-    pub position: [f32; 4],
-    /// Colour × intensity (rgb), range (w, 0: infinite).
-    pub color: [f32; 4],
-    /// Spot axis (xyz), cos of the outer cone (w).
-    pub direction: [f32; 4],
-    /// cos of the inner cone (x).
-    pub params: [f32; 4],
-}
-
-impl From<&Light> for LightGpu {
-    fn from(l: &Light) -> Self {
-        match *l {
-            Light::Directional { direction, color, .. } => Self {
-                position: direction
-                    .normalize_or(Vec3::Y)
-                    .extend(config::LIGHT_DIRECTIONAL as f32)
-                    .to_array(),
-                color: color.extend(0.0).to_array(),
-                ..Default::default()
-            },
-            Light::Point {
-                position,
-                color,
-                range,
-                ..
-            } => Self {
-                position: position.extend(config::LIGHT_POINT as f32).to_array(),
-                color: color.extend(range.unwrap_or(0.0)).to_array(),
-                ..Default::default()
-            },
-            Light::Spot {
-                position,
-                direction,
-                color,
-                range,
-                inner_cone,
-                outer_cone,
-                ..
-            } => Self {
-                position: position.extend(config::LIGHT_SPOT as f32).to_array(),
-                color: color.extend(range.unwrap_or(0.0)).to_array(),
-                direction: direction
-                    .normalize_or(-Vec3::Y)
-                    .extend(outer_cone.cos())
-                    .to_array(),
-                params: [inner_cone.cos(), 0.0, 0.0, 0.0],
-            },
-        }
-    }
-}
-
-/// Per-frame uniforms; mirrors `FrameUniforms` in `shaders/include/scene.glsl` (std140).
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-pub struct FrameUniforms {
-    /// Projection times view.
-    pub view_proj: [[f32; 4]; 4],
-    /// Eye position (xyz).
-    pub camera_pos: [f32; 4],
-    /// Ambient (rgb).
-    pub ambient: [f32; 4],
-    /// Lights per kind (directional, point, spot) and in total; `lights` is sorted by kind.
-    pub counts: [u32; 4],
-    /// Camera far distance (depth view).
-    pub view_params: [f32; 4],
-    /// The lights.
-    pub lights: [LightGpu; MAX_LIGHTS],
-    /// Projection and parameters of each shadow slot (zero where unused).
-    pub shadows: [ShadowGpu; MAX_SHADOWED],
-    /// Cube faces of each slot's point light (read by the layered shadow pass), six a slot.
-    pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
-    /// World to eye (sphere mapping).
-    pub view: [[f32; 4]; 4],
-    /// A reflection probe's six face view-projections (read by the capture passes).
-    pub capture_faces: [[[f32; 4]; 4]; 6],
-}
-
-assert_glsl_layout!(shaders::STRUCTS, "Light" => LightGpu { position, color, direction, params });
-assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
-    view_proj,
-    camera_pos,
-    ambient,
-    counts,
-    view_params,
-    lights,
-    shadows,
-    point_faces,
-    view,
-    capture_faces,
-});
-
-use super::shadow::ShadowProjection;
-
-/// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-pub struct ShadowGpu {
-    /// World to light clip space.
-    pub view_proj: [[f32; 4]; 4],
-    /// Direction toward the light or its position (xyz); 1 for spot (w).
-    pub light: [f32; 4],
-    /// Spot axis (xyz), near distance (w).
-    pub axis: [f32; 4],
-    /// Texel size, normal-offset texels, depth quantum, map size.
-    pub params: [f32; 4],
-    /// Filter radius (texels), Poisson radius (texels), PCSS light size (UV), far distance.
-    pub params2: [f32; 4],
-}
-
-assert_glsl_layout!(shaders::STRUCTS, "ShadowInfo" => ShadowGpu { view_proj, light, axis, params, params2 });
-
-// Defined once, in shaders/include/config.glsl.
-pub use crate::shaders::config::MAX_SHADOWED;
-
-/// 32 points of a Poisson disk in the unit disk: dart throwing (Cook 1986, "Stochastic Sampling
-/// in Computer Graphics") with a fixed seed and the largest minimum distance that still places 32
-/// points, ordered so that the first 16 are a Poisson disk by themselves.
-pub fn poisson_disk() -> [[f32; 2]; 32] {
-    let mut rng = 0x9E37_79B9u32;
-    let mut next = move || {
-        // xorshift32
-        rng ^= rng << 13;
-        rng ^= rng >> 17;
-        rng ^= rng << 5;
-        rng as f32 / u32::MAX as f32
-    };
-    let mut pts: Vec<[f32; 2]> = Vec::new();
-    for (count, min_dist) in [(16usize, 0.38f32), (32, 0.24)] {
-        let mut tries = 0;
-        while pts.len() < count && tries < 200_000 {
-            tries += 1;
-            let (x, y) = (next() * 2.0 - 1.0, next() * 2.0 - 1.0);
-            if x * x + y * y > 1.0 {
-                continue;
-            }
-            if pts
-                .iter()
-                .all(|p| (p[0] - x).powi(2) + (p[1] - y).powi(2) >= min_dist * min_dist)
-            {
-                pts.push([x, y]);
-            }
-        }
-    }
-    let mut out = [[0.0f32; 2]; 32];
-    for (o, p) in out.iter_mut().zip(pts) {
-        *o = p;
-    }
-    out
-}
-
-impl ShadowGpu {
-    /// The block for a point light's cube rendered with `st`.
-    pub fn cube(p: &super::shadow::PointView, st: &super::shadow::ShadowSettings) -> Self {
-        use super::shadow::BiasMode;
-        let normal_offset = match st.bias {
-            BiasMode::NormalOffset { texels } => texels,
-            _ => 0.0,
-        };
-        Self {
-            view_proj: Mat4::IDENTITY.to_cols_array_2d(),
-            light: p.position.extend(2.0).to_array(),
-            axis: Vec3::ZERO.extend(p.near).to_array(),
-            params: [p.texel, normal_offset, st.format.quantum(), st.size as f32],
-            params2: [st.filter.radius_texels(), 0.0, 0.0, p.far],
-        }
-    }
-
-    /// The block for a light's projection rendered with `st`.
-    pub fn new(v: &super::shadow::LightView, st: &super::shadow::ShadowSettings) -> Self {
-        use super::shadow::{BiasMode, Filter};
-        let (spot, axis) = if v.perspective {
-            // The view's −Z row is the spot axis.
-            let inv = v.view.inverse();
-            (1.0, inv.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Y))
-        } else {
-            (0.0, Vec3::ZERO)
-        };
-        let normal_offset = match st.bias {
-            BiasMode::NormalOffset { texels } => texels,
-            _ => 0.0,
-        };
-        let (poisson_radius, light_size) = match st.filter {
-            Filter::Poisson { radius, .. } => (radius, 0.0),
-            Filter::Pcss { light_size } => (0.0, light_size),
-            _ => (0.0, 0.0),
-        };
-        Self {
-            view_proj: v.view_proj.to_cols_array_2d(),
-            light: v.light.extend(spot).to_array(),
-            axis: axis.extend(v.near).to_array(),
-            params: [v.texel, normal_offset, st.format.quantum(), st.size as f32],
-            params2: [st.filter.radius_texels(), poisson_radius, light_size, v.far],
-        }
-    }
-}
-
-impl FrameUniforms {
-    /// Uniforms for `scene` seen at `aspect` = width / height, with one shadow block per slot.
-    pub fn new(
-        scene: &Scene,
-        aspect: f32,
-        shadows: &[(ShadowProjection, super::shadow::ShadowSettings)],
-    ) -> Self {
-        let cam = &scene.camera;
-        Self::with_camera(scene, cam.projection(aspect) * cam.view(), cam.eye, shadows)
-    }
-
-    /// [`FrameUniforms::new`] seen through `view_proj` from `eye` instead of the scene's camera
-    /// (a jittered or lens-shifted sub-frame).
-    pub fn with_camera(
-        scene: &Scene,
-        view_proj: glam::Mat4,
-        eye: Vec3,
-        shadows: &[(ShadowProjection, super::shadow::ShadowSettings)],
-    ) -> Self {
-        let cam = &scene.camera;
-        // The first MAX_LIGHTS lights in scene order, sorted by kind for the shader's loops.
-        let used = &scene.lights[..scene.lights.len().min(MAX_LIGHTS)];
-        let mut sorted: Vec<&Light> = used.iter().collect();
-        sorted.sort_by_key(|l| light_kind(l));
-        let mut lights = [LightGpu::default(); MAX_LIGHTS];
-        for (dst, l) in lights.iter_mut().zip(&sorted) {
-            *dst = (*l).into();
-        }
-        let c = light_counts(used);
-        Self {
-            view_proj: view_proj.to_cols_array_2d(),
-            camera_pos: eye.extend(1.0).to_array(),
-            ambient: scene.ambient.extend(1.0).to_array(),
-            counts: [c[0], c[1], c[2], used.len() as u32],
-            view_params: [cam.far, 0.0, 0.0, 0.0],
-            lights,
-            shadows: std::array::from_fn(|k| match shadows.get(k) {
-                Some((ShadowProjection::Map(v), st)) => ShadowGpu::new(v, st),
-                Some((ShadowProjection::Cube(p), st)) => ShadowGpu::cube(p, st),
-                None => bytemuck::Zeroable::zeroed(),
-            }),
-            point_faces: std::array::from_fn(|i| match shadows.get(i / 6) {
-                Some((ShadowProjection::Cube(p), _)) => p.faces[i % 6].to_cols_array_2d(),
-                _ => [[0.0; 4]; 4],
-            }),
-            view: cam.view().to_cols_array_2d(),
-            capture_faces: [[[0.0; 4]; 4]; 6],
-        }
-    }
-}
+use crate::view::{scene_bindings, scene_pipeline_desc, sorted_index, CubeMode, ShadowSettings};
+use crate::vk::{Access, Blend, Buffer, Context, Descriptor, Image, Pipeline, Sampler, SamplerDesc};
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
@@ -299,32 +45,13 @@ assert_glsl_layout!(
     "Push" => Push { model, material, handedness, face } beyond { _pad }
 );
 
-/// What the lighting pass writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ViewMode {
-    /// Shaded (the default).
-    #[default]
-    Lit,
-    /// Raw visibility of the first shadow-casting light, linear 0..1, background black.
-    Shadow,
-    /// World-space normals, n / 2 + 1/2.
-    Normal,
-    /// Distance to the camera over the far plane, linear.
-    Depth,
-    /// The first shadow-casting light's shadow map (stored depth, linear grayscale).
-    ShadowMap,
-    /// Base colour (factor × texture × vertex colour), no lighting, background black: what is
-    /// left is purely the geometry of an effect, the view a ground truth can match exactly.
-    Unlit,
-}
-
 /// How the forward pipelines are specialised.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ForwardOptions {
     /// Directional, point and spot lights (see [`light_counts`]).
     pub light_counts: [u32; 3],
     /// Shadow settings, when shadows are on.
-    pub shadow: Option<super::shadow::ShadowSettings>,
+    pub shadow: Option<ShadowSettings>,
     /// Per shadow slot: the index in the kind-sorted light array of its light, and whether that
     /// is a point light (a cube map).
     pub shadowed: [Option<(u32, bool)>; MAX_SHADOWED],
@@ -332,7 +59,7 @@ pub struct ForwardOptions {
     pub view: ViewMode,
     /// Pipelines for a reflection probe's capture (faces from `capture_faces`): six passes
     /// (face from the push constant) or one layered pass. None: the camera's view.
-    pub capture: Option<super::shadow::CubeMode>,
+    pub capture: Option<CubeMode>,
 }
 
 /// Where the forward pass draws, and what it leaves out.
@@ -363,8 +90,8 @@ pub struct ForwardOutput {
 
 impl ForwardOptions {
     /// Options for `scene`: its light counts, and shadows (if `settings` is given and the scene
-    /// has a shadow-casting directional or spot light among the first [`MAX_LIGHTS`]).
-    pub fn for_scene(scene: &Scene, settings: Option<super::shadow::ShadowSettings>, view: ViewMode) -> Self {
+    /// has a shadow-casting directional or spot light among the first [`crate::scene::MAX_LIGHTS`]).
+    pub fn for_scene(scene: &Scene, settings: Option<ShadowSettings>, view: ViewMode) -> Self {
         let mut shadowed = [None; MAX_SHADOWED];
         if settings.is_some() {
             for (k, li) in shadowed_lights(scene).into_iter().enumerate() {
@@ -382,32 +109,6 @@ impl ForwardOptions {
     }
 }
 
-/// The shadow-casting lights the lighting pass shades with their maps: the first
-/// [`MAX_SHADOWED`] among the first [`MAX_LIGHTS`], in scene order (slot order).
-pub fn shadowed_lights(scene: &Scene) -> Vec<usize> {
-    (0..scene.lights.len().min(MAX_LIGHTS))
-        .filter(|&i| scene.lights[i].casts_shadows())
-        .take(MAX_SHADOWED)
-        .collect()
-}
-
-/// The first shadow-casting light among the first [`MAX_LIGHTS`], in scene order: the one the
-/// lighting pass shades with its shadow map (the `--view shadow` light).
-pub fn shadowed_light(scene: &Scene) -> Option<usize> {
-    scene
-        .lights
-        .iter()
-        .take(MAX_LIGHTS)
-        .position(|l| l.casts_shadows())
-}
-
-fn sorted_index(lights: &[Light], i: usize) -> Option<usize> {
-    let used = &lights[..lights.len().min(MAX_LIGHTS)];
-    let mut order: Vec<usize> = (0..used.len()).collect();
-    order.sort_by_key(|&k| light_kind(&used[k]));
-    order.iter().position(|&k| k == i)
-}
-
 /// The forward pass's pipelines: opaque and blended, each with and without texture lookups,
 /// specialised for a number of lights of each kind, the shadow filter and the view.
 pub struct ForwardPass {
@@ -419,106 +120,10 @@ pub struct ForwardPass {
     placeholders: Option<(Image, Image)>,
 }
 
-/// Directional, point and spot lights among the first [`MAX_LIGHTS`] of `lights`.
-pub fn light_counts(lights: &[Light]) -> [u32; 3] {
-    let mut c = [0u32; 3];
-    for l in lights.iter().take(MAX_LIGHTS) {
-        c[light_kind(l)] += 1;
-    }
-    c
-}
-
-fn light_kind(l: &Light) -> usize {
-    match l {
-        Light::Directional { .. } => 0,
-        Light::Point { .. } => 1,
-        Light::Spot { .. } => 2,
-    }
-}
-
-/// The vertex layout of [`Vertex`].
-pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
-    VertexAttribute {
-        location: 0,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: 0,
-    },
-    VertexAttribute {
-        location: 1,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: 12,
-    },
-    VertexAttribute {
-        location: 2,
-        format: vk::Format::R32G32_SFLOAT,
-        offset: 24,
-    },
-    VertexAttribute {
-        location: 3,
-        format: vk::Format::R32G32_SFLOAT,
-        offset: 32,
-    },
-    VertexAttribute {
-        location: 4,
-        format: vk::Format::R32G32B32A32_SFLOAT,
-        offset: 40,
-    },
-    VertexAttribute {
-        location: 5,
-        format: vk::Format::R32G32B32A32_SFLOAT,
-        offset: 56,
-    },
-];
-
-/// Set 0 of the scene-mesh pipelines: binding 0 the frame uniforms, 1 the material table (both
-/// vertex and fragment), then `textures` combined image samplers (fragment) from binding 2.
-pub(crate) fn scene_bindings(textures: u32) -> Vec<Binding> {
-    let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-    let mut b = vec![
-        Binding {
-            binding: 0,
-            kind: BindingKind::UniformBuffer,
-            stages: all,
-        },
-        Binding {
-            binding: 1,
-            kind: BindingKind::StorageBuffer,
-            stages: all,
-        },
-    ];
-    b.extend((0..textures).map(|i| Binding {
-        binding: 2 + i,
-        kind: BindingKind::Texture,
-        stages: vk::ShaderStageFlags::FRAGMENT,
-    }));
-    b
-}
-
-/// A pipeline drawing scene meshes ([`Vertex`] layout) into an [`HDR_FORMAT`] target with a
-/// [`DEPTH_FORMAT`] buffer (less-or-equal, written unless blending, dynamic cull mode and front
-/// face): the forward and mirror passes' common state.
-pub(crate) fn scene_pipeline_desc<'a>(
-    name: &'a str,
-    vs: &'a crate::shaders::ShaderModule,
-    fs: &'a crate::shaders::ShaderModule,
-    blend: &'a [Blend],
-) -> GraphicsPipelineDesc<'a> {
-    let mut d = GraphicsPipelineDesc::new(name, vs, Some(fs));
-    d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
-    d.attributes = &VERTEX_ATTRIBUTES;
-    d.color_formats = &[HDR_FORMAT];
-    d.blend = blend;
-    d.depth_format = Some(DEPTH_FORMAT);
-    d.depth_write = blend.first() == Some(&Blend::Off);
-    d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
-    d.dynamic_cull = true;
-    d
-}
-
 impl ForwardPass {
     /// Creates the pipelines for `options`.
     pub fn new(ctx: &Context, options: ForwardOptions) -> Result<Self> {
-        use super::shadow::{BiasMode, Filter};
+        use crate::view::{BiasMode, Filter};
         // Frame uniforms, materials, four material textures, then three per shadow slot.
         let bindings = scene_bindings(4 + 3 * MAX_SHADOWED as u32);
         let shadows = options.shadow.is_some();
@@ -576,8 +181,8 @@ impl ForwardPass {
             };
             let vs = match options.capture {
                 None => &shaders::FORWARD_VERT,
-                Some(super::shadow::CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
-                Some(super::shadow::CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
+                Some(CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
+                Some(CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
             };
             let blends = [blend];
             let mut d = scene_pipeline_desc(name, vs, fs, &blends);
@@ -706,7 +311,7 @@ impl ForwardPass {
             ),
             None => (p.color(hdr, load), p.depth(depth, Load::Clear(1.0))),
         };
-        let instances = if self.options.capture == Some(super::shadow::CubeMode::Layered) {
+        let instances = if self.options.capture == Some(CubeMode::Layered) {
             p.layers(6);
             6
         } else {

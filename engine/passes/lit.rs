@@ -3,18 +3,21 @@
 
 use ash::vk;
 
-use super::forward::{shadowed_light, shadowed_lights, ForwardOptions, ForwardPass, FrameUniforms, ViewMode};
-use super::shadow::{ShadowPass, ShadowProjection, ShadowSettings};
+use super::forward::{ForwardOptions, ForwardPass};
+use super::shadow::ShadowPass;
 use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
 use crate::scene::{CameraShift, GpuScene, Scene};
+use crate::view::{
+    shadowed_light, shadowed_lights, FrameUniforms, ShadowProjection, ShadowSettings, ViewMode,
+};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
 
 /// What [`LitRenderer::shaded`] produced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shaded {
-    /// The linear image of the forward pass ([`super::forward::HDR_FORMAT`]).
+    /// The linear image of the forward pass ([`crate::view::HDR_FORMAT`]).
     Hdr(ImageHandle),
     /// A finished display image (the shadow-map debug view).
     Display(ImageHandle),
@@ -238,7 +241,7 @@ impl LitRenderer {
         let images = sky.map(|hdr| {
             let depth = g.create_image(
                 "depth",
-                crate::graph::GraphImageDesc::d2(super::forward::DEPTH_FORMAT, extent.width, extent.height),
+                crate::graph::GraphImageDesc::d2(crate::view::DEPTH_FORMAT, extent.width, extent.height),
             );
             (hdr, depth)
         });

@@ -10,20 +10,7 @@ use crate::error::{Error, Result};
 use crate::graph::{ImageHandle, PassKind, RenderGraph};
 use crate::vk::{Access, Buffer, BufferDesc, Context, MemoryLocation};
 
-/// Bytes per texel of the formats readback understands.
-pub fn texel_size(format: vk::Format) -> Option<u32> {
-    Some(match format {
-        vk::Format::R8G8B8A8_UNORM
-        | vk::Format::R8G8B8A8_SRGB
-        | vk::Format::B8G8R8A8_UNORM
-        | vk::Format::B8G8R8A8_SRGB => 4,
-        vk::Format::R16G16B16A16_SFLOAT | vk::Format::R16G16B16A16_UNORM => 8,
-        vk::Format::R32G32B32A32_SFLOAT => 16,
-        vk::Format::R32_SFLOAT | vk::Format::D32_SFLOAT => 4,
-        vk::Format::D16_UNORM => 2,
-        _ => return None,
-    })
-}
+pub use crate::vk::texel_size;
 
 /// A host-visible buffer sized for one image.
 pub struct Readback {

@@ -1,286 +1,42 @@
-//! Reflection mapping: cube-map and sphere-map lookups of the probes' captures
-//! ([`super::cube_capture`]), the mirror pass, and a static environment cube used as the sky.
-//!
-//! Every perfect mirror of the scene (metallic 1, roughness 0) gets a probe at the centre of its
-//! world bounds. The probe's cube (RGBA16F, `face_size`², a mip chain for blurrier lookups) is
-//! rendered from there without the mirror itself — the seed's limit: no self-reflection — through
-//! the six 90° faces of `engine/scene/cube.rs`, in six passes or one layered pass (`gl_Layer`,
-//! six instances; multiview is not used: lavapipe's multiview was found broken in the shadow
-//! work). Other mirrors appear in a capture reflecting the environment only (one bounce).
-//! The cube is a cached graph image: under [`UpdatePolicy::OnChange`] the capture passes are
-//! simply not declared while nothing the probe sees has changed, and under
-//! [`UpdatePolicy::RoundRobin`] k faces are refreshed per frame.
+//! Reflection mapping, put together: every perfect mirror of the scene (metallic 1, roughness 0)
+//! gets a probe at the centre of its world bounds; the probe's cube (RGBA16F, `face_size`², a
+//! mip chain for blurrier lookups) is captured from there without the mirror itself — the
+//! seed's limit: no self-reflection — through the six 90° faces of `engine/scene/cube.rs`, in
+//! six passes or one layered pass (`gl_Layer`, six instances; multiview is not used: lavapipe's
+//! multiview was found broken in the shadow work). Other mirrors appear in a capture reflecting
+//! the environment only (one bounce). The cube is a cached graph image: under
+//! [`UpdatePolicy::OnChange`] the capture passes are simply not declared while nothing the probe
+//! sees has changed, and under [`UpdatePolicy::RoundRobin`] k faces are refreshed per frame.
 //!
 //! The lighting pass leaves the mirrors out; the mirror pass draws them with
 //! r = 2 (v·n) n − v looked up in their probe's cube (optionally box-projected), or in a sphere
 //! map generated from the cube for the current view each frame.
+//!
+//! The pieces: [`super::cube_capture`] (captures), [`super::mirror`] (environment, sky, sphere
+//! maps, mirror pass), and the probe vocabulary in [`crate::view`].
 
 use ash::vk;
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 
-pub use super::cube_capture::{mirrors, object_bounds, probes, texel_direction, Probe, UpdatePolicy};
-use super::forward::{ForwardOptions, FrameUniforms, ViewMode, HDR_FORMAT};
-use super::shadow::{CubeMode, ShadowProjection, ShadowSettings};
-use crate::error::{Error, Result};
-use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::{GpuScene, ImageData, Scene};
-use crate::shader_layout::assert_glsl_layout;
-use crate::shaders;
-use crate::vk::{
-    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
-    Sampler, SamplerDesc,
+use super::cube_capture::CubeCapture;
+use super::forward::ForwardOptions;
+use super::mirror::MirrorPasses;
+use crate::error::Result;
+use crate::graph::{ImageHandle, RenderGraph};
+use crate::scene::{GpuScene, Scene};
+use crate::view::{ShadowProjection, ShadowSettings};
+use crate::vk::{Buffer, Context};
+
+// The vocabulary and the pieces, re-exported where they used to live.
+pub use super::mirror::{f32_to_f16, sky_color, Environment};
+pub use crate::view::{
+    mirrors, object_bounds, probes, texel_direction, Lookup, Probe, ReflectionSettings, UpdatePolicy,
 };
 
-/// How mirrors look their reflection up.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Lookup {
-    /// The probe's cube along r (correct only at the probe's centre).
-    #[default]
-    Cube,
-    /// The cube along the direction from the probe to where the ray leaves the probe's box
-    /// (parallax-corrected).
-    BoxProjected,
-    /// A sphere map generated from the cube for the current view.
-    SphereMap,
-}
-
-/// Knobs of the reflection passes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReflectionSettings {
-    /// Cube face size in texels.
-    pub face_size: u32,
-    /// Six passes or one layered pass.
-    pub mode: CubeMode,
-    /// When captures run.
-    pub policy: UpdatePolicy,
-    /// Generate the cube's mip chain (blurrier lookups with `lod` > 0).
-    pub mips: bool,
-    /// Mip level of the lookup.
-    pub lod: f32,
-    /// Lookup method.
-    pub lookup: Lookup,
-    /// Sphere-map size in texels (for [`Lookup::SphereMap`]).
-    pub sphere_size: u32,
-    /// The face whose view each cube layer receives: the identity, except to check that a test
-    /// catches a swapped or rotated face (fault injection). A test hook, not public API.
-    #[doc(hidden)]
-    pub face_order: [u8; 6],
-}
-
-impl Default for ReflectionSettings {
-    fn default() -> Self {
-        Self {
-            face_size: 256,
-            mode: CubeMode::Layered,
-            policy: UpdatePolicy::EveryFrame,
-            mips: true,
-            lod: 0.0,
-            lookup: Lookup::Cube,
-            sphere_size: 512,
-            face_order: [0, 1, 2, 3, 4, 5],
-        }
-    }
-}
-
-/// IEEE 754 half from f32, rounding to nearest (even), with overflow to infinity.
-pub fn f32_to_f16(x: f32) -> u16 {
-    let b = x.to_bits();
-    let sign = ((b >> 16) & 0x8000) as u16;
-    let exp = ((b >> 23) & 0xff) as i32;
-    let man = b & 0x7f_ffff;
-    if exp == 0xff {
-        return sign | 0x7c00 | if man != 0 { 0x200 } else { 0 };
-    }
-    let e = exp - 127 + 15;
-    if e >= 0x1f {
-        return sign | 0x7c00;
-    }
-    if e <= 0 {
-        if e < -10 {
-            return sign;
-        }
-        let m = man | 0x80_0000;
-        let shift = (14 - e) as u32;
-        let half = 1u32 << (shift - 1);
-        let rounded = (m + half - 1 + ((m >> shift) & 1)) >> shift;
-        return sign | rounded as u16;
-    }
-    let rounded = man + 0xfff + ((man >> 13) & 1);
-    if rounded & 0x80_0000 != 0 {
-        let e = e + 1;
-        if e >= 0x1f {
-            return sign | 0x7c00;
-        }
-        return sign | ((e as u16) << 10);
-    }
-    sign | ((e as u16) << 10) | (rounded >> 13) as u16
-}
-
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// A static environment cube (RGBA16F, with mips), sampled by mirrors where nothing was
-/// captured and drawn as the sky.
-pub struct Environment {
-    image: Image,
-}
-
-impl Environment {
-    /// Every texel of six `size`² faces from `f(direction)` (linear radiance).
-    pub fn from_fn(ctx: &Context, name: &str, size: u32, f: impl Fn(Vec3) -> Vec3) -> Result<Self> {
-        if size == 0 || size > 4096 {
-            return Err(Error::Invalid(format!(
-                "environment `{name}`: face size {size} not in 1..=4096"
-            )));
-        }
-        let faces: [Vec<u8>; 6] = std::array::from_fn(|face| {
-            let mut bytes = Vec::with_capacity((size * size * 8) as usize);
-            for y in 0..size {
-                for x in 0..size {
-                    let c = f(texel_direction(face, x, y, size));
-                    for v in [c.x, c.y, c.z, 1.0] {
-                        bytes.extend_from_slice(&f32_to_f16(v).to_le_bytes());
-                    }
-                }
-            }
-            bytes
-        });
-        Ok(Self {
-            image: ctx.upload_cube(name, size, vk::Format::R16G16B16A16_SFLOAT, &faces, true)?,
-        })
-    }
-
-    /// Six square sRGB faces in the order +X, −X, +Y, −Y, +Z, −Z (the Vulkan face order; in each,
-    /// s grows to the right and t downward as in the specification's face table).
-    pub fn from_faces(ctx: &Context, faces: &[ImageData; 6]) -> Result<Self> {
-        let n = faces[0].width;
-        for (i, f) in faces.iter().enumerate() {
-            if f.width != n || f.height != n || f.rgba8.len() != (n * n * 4) as usize {
-                return Err(Error::Invalid(format!(
-                    "environment face {i} (`{}`) is {}x{}; all six faces must be square and equal ({n}x{n})",
-                    f.name, f.width, f.height
-                )));
-            }
-        }
-        Self::from_fn(ctx, "environment faces", n, |d| {
-            let (face, s, t) = crate::scene::cube::face_st(d);
-            sample_rgba8(&faces[face], s, t)
-        })
-    }
-
-    /// An equirectangular (longitude–latitude) sRGB image, width = 2 × height, converted to a
-    /// cube of `size`² faces: longitude φ = atan2(d.x, −d.z) across, latitude from +Y down.
-    pub fn from_equirect(ctx: &Context, image: &ImageData, size: u32) -> Result<Self> {
-        if image.width != 2 * image.height || image.height == 0 {
-            return Err(Error::Invalid(format!(
-                "equirectangular environment `{}` is {}x{}; it must be twice as wide as high",
-                image.name, image.width, image.height
-            )));
-        }
-        Self::from_fn(ctx, &image.name, size, |d| {
-            let u = 0.5 + d.x.atan2(-d.z) / std::f32::consts::TAU;
-            let v = d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
-            sample_rgba8(image, u, v)
-        })
-    }
-
-    /// The default sky: a zenith-to-horizon gradient over a dim ground, matching the forward
-    /// pass's clear colour at the horizon.
-    pub fn sky(ctx: &Context) -> Result<Self> {
-        Self::from_fn(ctx, "sky", 64, sky_color)
-    }
-
-    /// The cube.
-    pub fn image(&self) -> &Image {
-        &self.image
-    }
-}
-
-/// The default sky's radiance along `d`.
-pub fn sky_color(d: Vec3) -> Vec3 {
-    let horizon = Vec3::new(0.45, 0.55, 0.7);
-    let zenith = Vec3::new(0.18, 0.32, 0.62);
-    let ground = Vec3::new(0.22, 0.2, 0.18);
-    let y = d.normalize_or(Vec3::Y).y;
-    if y >= 0.0 {
-        horizon.lerp(zenith, y.sqrt())
-    } else {
-        horizon.lerp(ground, (-y).sqrt().min(1.0))
-    }
-}
-
-/// Bilinear-free nearest sample of an sRGB image at (u, v) ∈ [0, 1]², as linear colour.
-fn sample_rgba8(img: &ImageData, u: f32, v: f32) -> Vec3 {
-    let x = ((u * img.width as f32) as i64).clamp(0, img.width as i64 - 1) as usize;
-    let y = ((v * img.height as f32) as i64).clamp(0, img.height as i64 - 1) as usize;
-    let i = (y * img.width as usize + x) * 4;
-    let c = |k: usize| srgb_to_linear(img.rgba8[i + k] as f32 / 255.0);
-    Vec3::new(c(0), c(1), c(2))
-}
-
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-struct MirrorPush {
-    model: [[f32; 4]; 4],
-    material: u32,
-    handedness: f32,
-    face: u32,
-    _pad: u32,
-    probe: [f32; 4],
-    box_min: [f32; 4],
-    box_max: [f32; 4],
-}
-
-assert_glsl_layout!(shaders::MIRROR_FRAG.structs, "Push" => MirrorPush {
-    model,
-    material,
-    handedness,
-    face,
-    _pad: "pad",
-    probe: "probe_pos",
-    box_min,
-    box_max,
-});
-// The mirror pipelines' vertex shaders read the forward pass's block, a prefix of this one.
-assert_glsl_layout!(
-    [
-        shaders::FORWARD_VERT.structs,
-        shaders::FORWARD_VERT_CAPTURE.structs,
-        shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
-    ],
-    "Push" => MirrorPush { model, material, handedness, face } beyond { _pad, probe, box_min, box_max }
-);
-
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-struct SkyPush {
-    inv_view_proj: [[f32; 4]; 4],
-    params: [f32; 4],
-}
-
-assert_glsl_layout!(
-    [shaders::SKY_VERT.structs, shaders::SKY_VERT_LAYERED.structs, shaders::SKY_FRAG.structs],
-    "Push" => SkyPush { inv_view_proj, params }
-);
-
-/// The reflection passes of one scene.
+/// The reflection passes of one scene: its probes' captures and the mirror passes.
 pub struct ReflectionPass {
-    settings: ReflectionSettings,
-    view: ViewMode,
-    capture: super::cube_capture::CubeCapture,
-    mirror: Pipeline,
-    pub(super) mirror_capture: Pipeline,
-    sky: Pipeline,
-    pub(super) sky_capture: Pipeline,
-    spheremap: Option<Pipeline>,
-    pub(super) environment: Environment,
-    placeholder: Image,
-    pub(super) sampler: Sampler,
+    capture: CubeCapture,
+    passes: MirrorPasses,
 }
 
 impl ReflectionPass {
@@ -294,95 +50,11 @@ impl ReflectionPass {
         frames_in_flight: usize,
         environment: Option<Environment>,
     ) -> Result<Option<Self>> {
-        let Some(capture) =
-            super::cube_capture::CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)?
-        else {
+        let Some(capture) = CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)? else {
             return Ok(None);
         };
-        let layered = capture.layered();
-        let frag = vk::ShaderStageFlags::FRAGMENT;
-        // Frame uniforms, materials, the probe cube and the sphere map.
-        let bindings = super::forward::scene_bindings(2);
-        let mirror = |name: &str, vs, lookup: Lookup| {
-            let lookup = match lookup {
-                Lookup::Cube => 0u32,
-                Lookup::BoxProjected => 1,
-                Lookup::SphereMap => 2,
-            };
-            let spec = shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup)])?;
-            let mut d = super::forward::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off]);
-            d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
-            d.bindings = &bindings;
-            d.fragment_specialization = &spec;
-            ctx.create_graphics_pipeline(&d)
-        };
-        let capture_vs = if layered {
-            &shaders::FORWARD_VERT_CAPTURE_LAYERED
-        } else {
-            &shaders::FORWARD_VERT_CAPTURE
-        };
-        let sky_bindings = [Binding {
-            binding: 0,
-            kind: BindingKind::Texture,
-            stages: frag,
-        }];
-        let sky = |name: &str, vs, mode: u32| {
-            let spec = shaders::SKY_FRAG.specialization([("MODE", mode)])?;
-            let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
-            d.color_formats = &[HDR_FORMAT];
-            d.blend = &[Blend::Off];
-            d.depth_test = false;
-            d.depth_write = false;
-            d.cull = vk::CullModeFlags::NONE;
-            d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
-            d.bindings = &sky_bindings;
-            d.fragment_specialization = &spec;
-            ctx.create_graphics_pipeline(&d)
-        };
-        let sky_vs = if layered {
-            &shaders::SKY_VERT_LAYERED
-        } else {
-            &shaders::SKY_VERT
-        };
-        let spheremap = if settings.lookup == Lookup::SphereMap {
-            Some(super::fullscreen_pipeline(
-                ctx,
-                "sphere map",
-                &shaders::SPHEREMAP_FRAG,
-                HDR_FORMAT,
-                Blend::Off,
-                64,
-                true,
-            )?)
-        } else {
-            None
-        };
-        let environment = match environment {
-            Some(e) => e,
-            None => Environment::sky(ctx)?,
-        };
-        Ok(Some(Self {
-            settings,
-            view: forward.view,
-            capture,
-            mirror: mirror("mirror", &shaders::FORWARD_VERT, settings.lookup)?,
-            // Inside a capture other mirrors reflect the environment along r (one bounce).
-            mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube)?,
-            sky: sky("sky", &shaders::SKY_VERT, 0)?,
-            sky_capture: sky("sky (capture)", sky_vs, 1)?,
-            spheremap,
-            environment,
-            placeholder: ctx.upload_texture("mirror placeholder", 1, 1, &[0, 0, 0, 255], false, false)?,
-            sampler: ctx.create_sampler(
-                "reflection",
-                &SamplerDesc {
-                    filter: vk::Filter::LINEAR,
-                    mipmap: vk::SamplerMipmapMode::LINEAR,
-                    address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                    ..Default::default()
-                },
-            )?,
-        }))
+        let passes = MirrorPasses::new(ctx, forward.view, settings, capture.layered(), environment)?;
+        Ok(Some(Self { capture, passes }))
     }
 
     /// The probes.
@@ -411,77 +83,22 @@ impl ReflectionPass {
         slot: usize,
         shadows: &[ImageHandle],
     ) -> Vec<ImageHandle> {
-        self.capture.add(g, scene, gpu, slot, shadows, self)
+        self.capture.add(g, scene, gpu, slot, shadows, &self.passes)
     }
 
     /// The settings.
     pub fn settings(&self) -> ReflectionSettings {
-        self.settings
+        self.passes.settings()
     }
 
-    /// Draws the environment into a new HDR image of `extent` seen through `view_proj` (the
-    /// lit view; the debug views keep their black background). None when the view is not lit.
+    /// The environment drawn as the sky into a new HDR image (None unless the view is lit).
     pub fn add_sky<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         view_proj: Mat4,
         extent: vk::Extent2D,
     ) -> Option<ImageHandle> {
-        if self.view != ViewMode::Lit {
-            return None;
-        }
-        let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
-        let env = g.import_image(
-            "environment",
-            self.environment.image(),
-            Some(Access::FragmentSampled),
-        );
-        let mut p = g.add_pass("sky", PassKind::Raster);
-        p.read(env, Access::FragmentSampled);
-        let hdr = p.color(hdr, Load::DontCare);
-        let push = SkyPush {
-            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
-            params: [0.0; 4],
-        };
-        let (pipeline, sampler, image) = (&self.sky, &self.sampler, self.environment.image());
-        p.record(move |ctx| {
-            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
-            Ok(())
-        });
-        Some(hdr)
-    }
-
-    pub(super) fn capture_sky<'a>(
-        &'a self,
-        g: &mut RenderGraph<'_, 'a>,
-        cube: ImageHandle,
-        layer: Option<u32>,
-    ) -> ImageHandle {
-        let env = g.import_image(
-            "environment",
-            self.environment.image(),
-            Some(Access::FragmentSampled),
-        );
-        let mut p = g.add_pass("probe sky", PassKind::Raster);
-        p.read(env, Access::FragmentSampled);
-        let out = match layer {
-            Some(l) => p.color_layer(cube, l, Load::DontCare),
-            None => {
-                p.layers(6);
-                p.color(cube, Load::DontCare)
-            }
-        };
-        let push = SkyPush {
-            inv_view_proj: Mat4::IDENTITY.to_cols_array_2d(),
-            params: [0.0, layer.unwrap_or(0) as f32, 0.0, 0.0],
-        };
-        let instances = if layer.is_none() { 6 } else { 1 };
-        let (pipeline, sampler, image) = (&self.sky_capture, &self.sampler, self.environment.image());
-        p.record(move |ctx| {
-            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, instances);
-            Ok(())
-        });
-        out
+        self.passes.add_sky(g, view_proj, extent)
     }
 
     /// Sphere maps of the probes' cubes for the view `view` (world to eye), in probe order.
@@ -491,41 +108,10 @@ impl ReflectionPass {
         cubes: &[ImageHandle],
         view: Mat4,
     ) -> Vec<ImageHandle> {
-        let Some(pipeline) = &self.spheremap else {
-            return Vec::new();
-        };
-        let n = self.settings.sphere_size.max(1);
-        let eye_to_world = Mat4::from_mat3(glam::Mat3::from_mat4(view).transpose());
-        cubes
-            .iter()
-            .map(|&cube| {
-                let out = g.create_image("sphere map", GraphImageDesc::d2(HDR_FORMAT, n, n));
-                let mut p = g.add_pass("sphere map", PassKind::Raster);
-                p.read(cube, Access::FragmentSampled);
-                let out = p.color(out, Load::DontCare);
-                let sampler = &self.sampler;
-                p.record(move |ctx| {
-                    let view = ctx.image(cube)?.view();
-                    ctx.cmd.bind_pipeline(pipeline);
-                    ctx.cmd.push_descriptors(
-                        pipeline,
-                        &[(
-                            0,
-                            Descriptor::Texture(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                        )],
-                    );
-                    ctx.cmd
-                        .push_constants(pipeline, bytemuck::bytes_of(&eye_to_world.to_cols_array_2d()));
-                    ctx.cmd.draw(3, 1, 0, 0);
-                    Ok(())
-                });
-                out
-            })
-            .collect()
+        self.passes.add_sphere_maps(g, cubes, view)
     }
 
-    /// Draws the mirrors over the lit image: each with its probe's cube, or its sphere map when
-    /// `maps` holds them (probe order). Returns the new colour and depth versions.
+    /// Draws the mirrors over the lit image with their probes' cubes (or sphere maps).
     #[allow(clippy::too_many_arguments)]
     pub fn add_mirrors<'a>(
         &'a self,
@@ -538,177 +124,7 @@ impl ReflectionPass {
         cubes: &[ImageHandle],
         maps: &[ImageHandle],
     ) -> (ImageHandle, ImageHandle) {
-        let draws: Vec<(usize, ImageHandle, Option<&Probe>)> = self
-            .capture
-            .probes()
-            .iter()
-            .enumerate()
-            .map(|(k, p)| (p.object, maps.get(k).copied().unwrap_or(cubes[k]), Some(p)))
-            .collect();
-        self.mirror_pass(
-            g,
-            MirrorDraw {
-                scene,
-                gpu,
-                ubo,
-                hdr,
-                depth,
-                layer: None,
-                face: 0,
-                capture: false,
-            },
-            draws,
-        )
+        self.passes
+            .add_mirrors(g, scene, gpu, ubo, hdr, depth, self.capture.probes(), cubes, maps)
     }
-
-    pub(super) fn mirror_pass<'a>(
-        &'a self,
-        g: &mut RenderGraph<'_, 'a>,
-        d: MirrorDraw<'a>,
-        draws: Vec<(usize, ImageHandle, Option<&'a Probe>)>,
-    ) -> (ImageHandle, ImageHandle) {
-        let ubo = g.import_buffer("frame uniforms", d.ubo, Some(Access::HostWrite));
-        let sphere = !d.capture && self.settings.lookup == Lookup::SphereMap;
-        // The cube binding the sphere-map lookup does not use holds the environment.
-        let env = sphere.then(|| {
-            g.import_image(
-                "environment",
-                self.environment.image(),
-                Some(Access::FragmentSampled),
-            )
-        });
-        let mut p = g.add_pass(
-            if d.capture { "probe mirrors" } else { "mirrors" },
-            PassKind::Raster,
-        );
-        p.read_buffer(ubo, Access::UniformRead);
-        let mut seen = Vec::new();
-        if let Some(e) = env {
-            p.read(e, Access::FragmentSampled);
-            seen.push(e);
-        }
-        for (_, img, _) in &draws {
-            if !seen.contains(img) {
-                p.read(*img, Access::FragmentSampled);
-                seen.push(*img);
-            }
-        }
-        let (hdr, depth) = match d.layer {
-            Some(l) => (
-                p.color_layer(d.hdr, l, Load::Load),
-                p.depth_layer(d.depth, l, Load::Load),
-            ),
-            None => (p.color(d.hdr, Load::Load), p.depth(d.depth, Load::Load)),
-        };
-        let layered = d.capture && d.layer.is_none();
-        if layered {
-            p.layers(6);
-        }
-        let pipeline = if d.capture {
-            &self.mirror_capture
-        } else {
-            &self.mirror
-        };
-        let (sampler, lod) = (&self.sampler, self.settings.lod);
-        let (scene, gpu, uniforms, face) = (d.scene, d.gpu, d.ubo, d.face);
-        let flip = d.capture;
-        let (env_view, flat_view) = (self.environment.image().view(), self.placeholder.view());
-        p.record(move |ctx| {
-            let views = draws
-                .iter()
-                .map(|(_, img, _)| Ok(ctx.image(*img)?.view()))
-                .collect::<Result<Vec<_>>>()?;
-            let cmd = &mut *ctx.cmd;
-            cmd.bind_pipeline(pipeline);
-            cmd.bind_vertex_buffer(&gpu.vertices, 0);
-            cmd.bind_index_buffer_u32(&gpu.indices, 0);
-            for ((object, _, probe), view) in draws.into_iter().zip(views) {
-                let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-                // Every binding is written: the one the lookup does not use gets a placeholder.
-                let (cube_view, map_view) = if sphere {
-                    (env_view, view)
-                } else {
-                    (view, flat_view)
-                };
-                let o = &scene.objects[object];
-                let descriptors = [
-                    (
-                        0,
-                        Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
-                    ),
-                    (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
-                    (2, Descriptor::Texture(cube_view, sampler, layout)),
-                    (3, Descriptor::Texture(map_view, sampler, layout)),
-                ];
-                cmd.push_descriptors(pipeline, &descriptors);
-                let mat = &scene.materials[o.material];
-                let mirrored = (o.transform.determinant() < 0.0) != flip;
-                cmd.set_cull_mode(if mat.double_sided {
-                    vk::CullModeFlags::NONE
-                } else {
-                    vk::CullModeFlags::BACK
-                });
-                cmd.set_front_face(if mirrored {
-                    vk::FrontFace::CLOCKWISE
-                } else {
-                    vk::FrontFace::COUNTER_CLOCKWISE
-                });
-                let (center, bmin, bmax) = match probe {
-                    Some(p) => (p.center, p.bounds.0, p.bounds.1),
-                    None => (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO),
-                };
-                let push = MirrorPush {
-                    model: o.transform.to_cols_array_2d(),
-                    material: o.material as u32,
-                    handedness: if o.transform.determinant() < 0.0 {
-                        -1.0
-                    } else {
-                        1.0
-                    },
-                    face,
-                    _pad: 0,
-                    probe: center.extend(if probe.is_some() { lod } else { 0.0 }).to_array(),
-                    box_min: bmin.extend(0.0).to_array(),
-                    box_max: bmax.extend(0.0).to_array(),
-                };
-                cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
-                let r = gpu.ranges[o.mesh];
-                let instances = if layered { 6 } else { 1 };
-                cmd.draw_indexed(r.index_count, instances, r.first_index, r.base_vertex, 0);
-            }
-            Ok(())
-        });
-        (hdr, depth)
-    }
-}
-
-pub(super) struct MirrorDraw<'a> {
-    pub(super) scene: &'a Scene,
-    pub(super) gpu: &'a GpuScene,
-    pub(super) ubo: &'a Buffer,
-    pub(super) hdr: ImageHandle,
-    pub(super) depth: ImageHandle,
-    pub(super) layer: Option<u32>,
-    pub(super) face: u32,
-    pub(super) capture: bool,
-}
-
-fn draw_sky(
-    cmd: &mut crate::vk::Cmd<'_>,
-    pipeline: &Pipeline,
-    env: vk::ImageView,
-    sampler: &Sampler,
-    push: SkyPush,
-    instances: u32,
-) {
-    cmd.bind_pipeline(pipeline);
-    cmd.push_descriptors(
-        pipeline,
-        &[(
-            0,
-            Descriptor::Texture(env, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-        )],
-    );
-    cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
-    cmd.draw(3, instances, 0, 0);
 }

@@ -25,309 +25,19 @@
 //! receiver offset, bounded as θ → 90° because sin θ ≤ 1.
 
 use ash::vk;
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 
 use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
+use crate::scene::{AlphaMode, GpuScene, Scene, Vertex};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
+// The shared vocabulary, re-exported where it used to live.
+pub use crate::view::{
+    light_view, point_view, BiasMode, CubeMode, DepthFormat, Filter, LightView, PointView, ShadowProjection,
+    ShadowSettings,
+};
 use crate::vk::{Binding, BindingKind, Context, Descriptor, GraphicsPipelineDesc, Pipeline};
-
-/// Shadow-map depth format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DepthFormat {
-    /// 32-bit float (default).
-    D32,
-    /// 16-bit unorm.
-    D16,
-}
-
-impl DepthFormat {
-    /// The Vulkan format.
-    pub fn vk(self) -> vk::Format {
-        match self {
-            DepthFormat::D32 => vk::Format::D32_SFLOAT,
-            DepthFormat::D16 => vk::Format::D16_UNORM,
-        }
-    }
-    /// One quantum of the stored depth (the resolution of the comparison).
-    pub fn quantum(self) -> f32 {
-        match self {
-            DepthFormat::D32 => 1.0 / (1u32 << 23) as f32,
-            DepthFormat::D16 => 1.0 / 65535.0,
-        }
-    }
-}
-
-/// How acne is fought.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum BiasMode {
-    /// No bias (acne, the negative control).
-    None,
-    /// Rasteriser depth bias: constant factor, slope factor, clamp (see `vkCmdSetDepthBias`).
-    Hardware {
-        /// Constant factor (in depth-format quanta).
-        constant: f32,
-        /// Slope factor.
-        slope: f32,
-        /// Clamp (0: none).
-        clamp: f32,
-    },
-    /// Receiver moved along its normal by this many shadow texels.
-    NormalOffset {
-        /// Offset in texels of the receiver's footprint.
-        texels: f32,
-    },
-    /// Derived from texel footprint, slope and filter radius (module docs).
-    Auto,
-}
-
-/// How the comparison is filtered.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Filter {
-    /// One comparison at the nearest texel.
-    Nearest,
-    /// The sampler's LINEAR comparison (bilinear weights of four comparisons).
-    Hardware2x2,
-    /// Percentage-closer filtering (Reeves et al. 1987) over an N x N block of texels.
-    Pcf(u32),
-    /// A rotated Poisson disk of N taps (16 or 32) over `radius` texels.
-    Poisson {
-        /// Taps (16 or 32).
-        taps: u32,
-        /// Disk radius in texels.
-        radius: f32,
-    },
-    /// Percentage-closer soft shadows (Fernando 2005): blocker search, penumbra estimate,
-    /// variable-size Poisson PCF. `light_size` is the light's width in shadow-map UV units.
-    Pcss {
-        /// Light width, in UV units of the shadow map.
-        light_size: f32,
-    },
-}
-
-impl Filter {
-    /// Filter radius in texels (what the automatic bias must clear).
-    pub fn radius_texels(&self) -> f32 {
-        match *self {
-            Filter::Nearest => 0.5,
-            Filter::Hardware2x2 => 1.0,
-            Filter::Pcf(n) => n as f32 * 0.5,
-            Filter::Poisson { radius, .. } => radius,
-            Filter::Pcss { .. } => 8.0,
-        }
-    }
-}
-
-/// Shadow-map settings (every knob the sample exposes).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ShadowSettings {
-    /// Map width and height in texels.
-    pub size: u32,
-    /// Depth format.
-    pub format: DepthFormat,
-    /// Bias.
-    pub bias: BiasMode,
-    /// Filter (point lights use the nearest or the hardware 2x2 comparison).
-    pub filter: Filter,
-    /// How point lights' cube faces are rendered.
-    pub cube: CubeMode,
-}
-
-impl Default for ShadowSettings {
-    fn default() -> Self {
-        Self {
-            size: 2048,
-            format: DepthFormat::D32,
-            bias: BiasMode::Auto,
-            filter: Filter::Hardware2x2,
-            cube: CubeMode::Layered,
-        }
-    }
-}
-
-/// A light's shadow projection.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LightView {
-    /// World to light clip space (Vulkan: y down, depth 0..1).
-    pub view_proj: Mat4,
-    /// World to light view space.
-    pub view: Mat4,
-    /// Perspective (spot) or orthographic (directional).
-    pub perspective: bool,
-    /// Near and far distances.
-    pub near: f32,
-    /// Far distance.
-    pub far: f32,
-    /// Orthographic: texel size in world units. Perspective: texel size per unit of distance.
-    pub texel: f32,
-    /// Position (spot) or direction toward the light (directional).
-    pub light: Vec3,
-}
-
-fn up_for(dir: Vec3) -> Vec3 {
-    if dir.y.abs() > 0.99 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    }
-}
-
-/// The shadow projection of `light` over `bounds`, or None for lights without a 2D shadow map.
-pub fn light_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<LightView> {
-    let (lo, hi) = bounds;
-    let center = (lo + hi) * 0.5;
-    let radius = ((hi - lo).length() * 0.5).max(1e-3);
-    let corners: Vec<Vec3> = (0..8)
-        .map(|i| {
-            Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            )
-        })
-        .collect();
-    match *light {
-        Light::Directional { direction, .. } => {
-            let d = direction.normalize_or(Vec3::Y);
-            let eye = center + d * radius * 2.0;
-            let view = glam::camera::rh::view::look_at_mat4(eye, center, up_for(d));
-            let (mut a, mut b) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-            for c in &corners {
-                let p = view.transform_point3(*c);
-                a = a.min(p);
-                b = b.max(p);
-            }
-            // Tight fit; a small margin keeps the bounds' own faces inside the depth range.
-            let margin = (b - a).max_element() * 1e-3 + 1e-4;
-            let (near, far) = (-b.z - margin, -a.z + margin);
-            let (w, h) = (b.x - a.x, b.y - a.y);
-            let side = w.max(h) + 2.0 * margin;
-            let (cx, cy) = ((a.x + b.x) * 0.5, (a.y + b.y) * 0.5);
-            let proj = glam::camera::rh::proj::vulkan::orthographic(
-                cx - side * 0.5,
-                cx + side * 0.5,
-                cy - side * 0.5,
-                cy + side * 0.5,
-                near,
-                far,
-            );
-            Some(LightView {
-                view_proj: proj * view,
-                view,
-                perspective: false,
-                near,
-                far,
-                texel: side / size as f32,
-                light: d,
-            })
-        }
-        Light::Spot {
-            position,
-            direction,
-            outer_cone,
-            ..
-        } => {
-            let d = direction.normalize_or(-Vec3::Y);
-            let view = glam::camera::rh::view::look_at_mat4(position, position + d, up_for(d));
-            let dists: Vec<f32> = corners.iter().map(|c| -view.transform_point3(*c).z).collect();
-            let far = dists.iter().copied().fold(f32::MIN, f32::max).max(1e-2) * 1.01;
-            // Near: the distance from the light to the bounds (nothing drawn is closer), which
-            // keeps the perspective depth precise; a light inside the bounds falls back to a
-            // small fraction of the far distance.
-            let gap = (position.clamp(lo, hi) - position).length();
-            let near = if gap > far * 1e-3 { gap * 0.98 } else { far * 2e-3 };
-            let fov = (outer_cone * 2.0).clamp(1e-3, 3.0);
-            let proj = glam::camera::rh::proj::vulkan::perspective(fov, 1.0, near, far);
-            Some(LightView {
-                view_proj: proj * view,
-                view,
-                perspective: true,
-                near,
-                far,
-                texel: 2.0 * (fov * 0.5).tan() / size as f32,
-                light: position,
-            })
-        }
-        Light::Point { .. } => None,
-    }
-}
-
-/// A point light's cube of six shadow maps.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PointView {
-    /// Light position.
-    pub position: Vec3,
-    /// Near distance (along each face's axis).
-    pub near: f32,
-    /// Far distance.
-    pub far: f32,
-    /// World to clip of each face (+X, −X, +Y, −Y, +Z, −Z), see [`crate::scene::cube`].
-    pub faces: [Mat4; 6],
-    /// Texel size per unit of distance along a face's axis (90° faces: 2 / size).
-    pub texel: f32,
-}
-
-/// The cube projection of a point light over `bounds`, or None for other lights.
-pub fn point_view(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<PointView> {
-    let Light::Point { position, range, .. } = *light else {
-        return None;
-    };
-    let (lo, hi) = bounds;
-    let far_corner = (0..8)
-        .map(|i| {
-            let c = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            (c - position).abs().max_element()
-        })
-        .fold(0.0f32, f32::max);
-    // A margin keeps receivers on the bounds themselves (a room's walls) inside the far plane.
-    let far = range.map(|r| r.min(far_corner)).unwrap_or(far_corner).max(1e-2) * 1.01;
-    let gap = (position.clamp(lo, hi) - position).abs().max_element();
-    let near = if gap > far * 1e-3 { gap * 0.98 } else { far * 2e-3 };
-    let faces = std::array::from_fn(|f| crate::scene::cube::face_view_proj(f, position, near, far));
-    Some(PointView {
-        position,
-        near,
-        far,
-        faces,
-        texel: 2.0 / size as f32,
-    })
-}
-
-/// A shadow slot's projection: a 2D map's or a cube's.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ShadowProjection {
-    /// A directional or spot light's map.
-    Map(LightView),
-    /// A point light's cube (boxed: six matrices).
-    Cube(Box<PointView>),
-}
-
-impl ShadowProjection {
-    /// The projection of `light` over `bounds`, or None when it has none.
-    pub fn of(light: &Light, bounds: (Vec3, Vec3), size: u32) -> Option<Self> {
-        match (light_view(light, bounds, size), point_view(light, bounds, size)) {
-            (Some(v), _) => Some(Self::Map(v)),
-            (None, Some(c)) => Some(Self::Cube(Box::new(c))),
-            _ => None,
-        }
-    }
-}
-
-/// How a point light's six faces are rendered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum CubeMode {
-    /// Six passes, one per face (a 2D view of each layer).
-    SixPasses,
-    /// One layered pass: six instances, `gl_Layer = gl_InstanceIndex`.
-    #[default]
-    Layered,
-}
 
 /// A shadow map declared in the graph, with its projection.
 #[derive(Debug, Clone, Copy)]
@@ -387,7 +97,7 @@ impl ShadowPass {
                 stages: vk::ShaderStageFlags::FRAGMENT,
             },
         ];
-        let a = &super::forward::VERTEX_ATTRIBUTES;
+        let a = &crate::view::VERTEX_ATTRIBUTES;
         let attributes = [a[0], a[2], a[3]];
         let layered_bindings = [
             Binding {
@@ -450,7 +160,7 @@ impl ShadowPass {
 
     /// Declares one depth pass for each shadow-casting light with a 2D projection, in scene
     /// order; returns their maps. A scene without such lights declares nothing.
-    /// `uniforms` is the frame's uniform buffer ([`super::forward::FrameUniforms`]), whose
+    /// `uniforms` is the frame's uniform buffer ([`crate::view::FrameUniforms`]), whose
     /// `point_faces` the layered cube pass reads.
     pub fn add<'a>(
         &'a self,
@@ -615,7 +325,7 @@ impl ShadowPass {
         let bias = settings.bias;
         // The light's shadow slot gives its faces' place in the frame uniforms; lights past the
         // slots are culled (the lighting does not read them), so their faces are never needed.
-        let face_base = 6 * super::forward::shadowed_lights(scene)
+        let face_base = 6 * crate::view::shadowed_lights(scene)
             .iter()
             .position(|&l| l == li)
             .unwrap_or(0) as u32;

@@ -381,7 +381,7 @@ impl ShadowReference {
 pub fn area_light_visibility(
     scene: &Scene,
     bvh: &Bvh,
-    light: &crate::effects::AreaLight,
+    light: &crate::scene::area_light::AreaLight,
     width: u32,
     height: u32,
     m: u32,

@@ -6,6 +6,7 @@
 //! winding. UV (0, 0) is the top-left of an image (the glTF convention).
 #![forbid(unsafe_code)]
 
+pub mod area_light;
 pub mod cube;
 pub mod export;
 pub mod gltf;

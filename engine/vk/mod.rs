@@ -50,7 +50,7 @@ pub use pipeline::{
 pub use query::{PassTiming, TimestampPool};
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use sync::{Access, AccessInfo, Barrier, SyncState};
-pub use texture::{mip_count, record_mip_chain};
+pub use texture::{mip_count, record_mip_chain, texel_size};
 
 /// How long a CPU wait on the GPU may take before it is reported as an error instead of a hang.
 const GPU_TIMEOUT_NS: u64 = 30_000_000_000;

@@ -199,7 +199,7 @@ impl Context {
         faces: &[Vec<u8>; 6],
         mips: bool,
     ) -> Result<Image> {
-        let texel = crate::passes::readback::texel_size(format)
+        let texel = texel_size(format)
             .ok_or_else(|| Error::Unsupported(format!("cube `{name}`: upload of {format:?}")))?;
         let bytes = size as usize * size as usize * texel as usize;
         if let Some(f) = faces.iter().position(|f| f.len() != bytes) {
@@ -303,4 +303,19 @@ pub fn record_mip_chain(cmd: &mut super::Cmd, image: &Image) {
     // Levels 0..n-1 are sources now, the last one a destination: all back to destinations.
     let back = (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL);
     cmd.pipeline_barrier(&[], &[], &[level_barrier(raw, color, (0, levels - 1), src, back)]);
+}
+
+/// Bytes per texel of the formats uploads and readbacks understand (None: not one of them).
+pub fn texel_size(format: vk::Format) -> Option<u32> {
+    Some(match format {
+        vk::Format::R8G8B8A8_UNORM
+        | vk::Format::R8G8B8A8_SRGB
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::B8G8R8A8_SRGB => 4,
+        vk::Format::R16G16B16A16_SFLOAT | vk::Format::R16G16B16A16_UNORM => 8,
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R32_SFLOAT | vk::Format::D32_SFLOAT => 4,
+        vk::Format::D16_UNORM => 2,
+        _ => return None,
+    })
 }

@@ -1,0 +1,167 @@
+//! The vocabulary every technique shares about the frame being drawn, below every technique:
+//! the scene pipelines' vertex layout, formats and set-0 bindings, the light list as the shaders
+//! read it (sorted by kind, the shadow slots), the per-frame uniform block, the debug views, and
+//! the shadow settings and projections a lighting pass and a shadow pass must agree on.
+//!
+//! Techniques (`crate::passes::*`) import from here, never from each other's internals; this
+//! module imports no technique.
+#![forbid(unsafe_code)]
+
+mod probes;
+mod shadow;
+mod uniforms;
+
+pub use probes::*;
+pub use shadow::*;
+pub use uniforms::*;
+
+use ash::vk;
+
+use crate::scene::{Light, Scene, Vertex, MAX_LIGHTS};
+use crate::vk::{Binding, BindingKind, Blend, GraphicsPipelineDesc, VertexAttribute};
+
+/// HDR colour format of the lit image.
+pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+/// Depth format.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// What the lighting pass writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViewMode {
+    /// Shaded (the default).
+    #[default]
+    Lit,
+    /// Raw visibility of the first shadow-casting light, linear 0..1, background black.
+    Shadow,
+    /// World-space normals, n / 2 + 1/2.
+    Normal,
+    /// Distance to the camera over the far plane, linear.
+    Depth,
+    /// The first shadow-casting light's shadow map (stored depth, linear grayscale).
+    ShadowMap,
+    /// Base colour (factor × texture × vertex colour), no lighting, background black: what is
+    /// left is purely the geometry of an effect, the view a ground truth can match exactly.
+    Unlit,
+}
+
+/// The shadow-casting lights the lighting pass shades with their maps: the first
+/// [`MAX_SHADOWED`] among the first [`MAX_LIGHTS`], in scene order (slot order).
+pub fn shadowed_lights(scene: &Scene) -> Vec<usize> {
+    (0..scene.lights.len().min(MAX_LIGHTS))
+        .filter(|&i| scene.lights[i].casts_shadows())
+        .take(MAX_SHADOWED)
+        .collect()
+}
+
+/// The first shadow-casting light among the first [`MAX_LIGHTS`], in scene order: the one the
+/// lighting pass shades with its shadow map (the `--view shadow` light).
+pub fn shadowed_light(scene: &Scene) -> Option<usize> {
+    scene
+        .lights
+        .iter()
+        .take(MAX_LIGHTS)
+        .position(|l| l.casts_shadows())
+}
+
+pub(crate) fn sorted_index(lights: &[Light], i: usize) -> Option<usize> {
+    let used = &lights[..lights.len().min(MAX_LIGHTS)];
+    let mut order: Vec<usize> = (0..used.len()).collect();
+    order.sort_by_key(|&k| light_kind(&used[k]));
+    order.iter().position(|&k| k == i)
+}
+
+/// Directional, point and spot lights among the first [`MAX_LIGHTS`] of `lights`.
+pub fn light_counts(lights: &[Light]) -> [u32; 3] {
+    let mut c = [0u32; 3];
+    for l in lights.iter().take(MAX_LIGHTS) {
+        c[light_kind(l)] += 1;
+    }
+    c
+}
+
+pub(crate) fn light_kind(l: &Light) -> usize {
+    match l {
+        Light::Directional { .. } => 0,
+        Light::Point { .. } => 1,
+        Light::Spot { .. } => 2,
+    }
+}
+
+/// The vertex layout of [`Vertex`].
+pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
+    VertexAttribute {
+        location: 0,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: 0,
+    },
+    VertexAttribute {
+        location: 1,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: 12,
+    },
+    VertexAttribute {
+        location: 2,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: 24,
+    },
+    VertexAttribute {
+        location: 3,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: 32,
+    },
+    VertexAttribute {
+        location: 4,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        offset: 40,
+    },
+    VertexAttribute {
+        location: 5,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        offset: 56,
+    },
+];
+
+/// Set 0 of the scene-mesh pipelines: binding 0 the frame uniforms, 1 the material table (both
+/// vertex and fragment), then `textures` combined image samplers (fragment) from binding 2.
+pub(crate) fn scene_bindings(textures: u32) -> Vec<Binding> {
+    let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    let mut b = vec![
+        Binding {
+            binding: 0,
+            kind: BindingKind::UniformBuffer,
+            stages: all,
+        },
+        Binding {
+            binding: 1,
+            kind: BindingKind::StorageBuffer,
+            stages: all,
+        },
+    ];
+    b.extend((0..textures).map(|i| Binding {
+        binding: 2 + i,
+        kind: BindingKind::Texture,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    }));
+    b
+}
+
+/// A pipeline drawing scene meshes ([`Vertex`] layout) into an [`HDR_FORMAT`] target with a
+/// [`DEPTH_FORMAT`] buffer (less-or-equal, written unless blending, dynamic cull mode and front
+/// face): the forward and mirror passes' common state.
+pub(crate) fn scene_pipeline_desc<'a>(
+    name: &'a str,
+    vs: &'a crate::shaders::ShaderModule,
+    fs: &'a crate::shaders::ShaderModule,
+    blend: &'a [Blend],
+) -> GraphicsPipelineDesc<'a> {
+    let mut d = GraphicsPipelineDesc::new(name, vs, Some(fs));
+    d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
+    d.attributes = &VERTEX_ATTRIBUTES;
+    d.color_formats = &[HDR_FORMAT];
+    d.blend = blend;
+    d.depth_format = Some(DEPTH_FORMAT);
+    d.depth_write = blend.first() == Some(&Blend::Off);
+    d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
+    d.dynamic_cull = true;
+    d
+}

@@ -1,0 +1,128 @@
+//! Reflection-probe vocabulary: the mirrors of a scene, one probe per mirror, when probes are
+//! re-captured, and how mirrors look their reflection up. The capture passes and the mirror
+//! passes both speak it (`crate::passes::cube_capture`, `crate::passes::mirror`).
+
+use glam::Vec3;
+
+use super::CubeMode;
+use crate::scene::cube::FACES;
+use crate::scene::Scene;
+
+/// How mirrors look their reflection up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Lookup {
+    /// The probe's cube along r (correct only at the probe's centre).
+    #[default]
+    Cube,
+    /// The cube along the direction from the probe to where the ray leaves the probe's box
+    /// (parallax-corrected).
+    BoxProjected,
+    /// A sphere map generated from the cube for the current view.
+    SphereMap,
+}
+
+/// Knobs of the reflection passes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReflectionSettings {
+    /// Cube face size in texels.
+    pub face_size: u32,
+    /// Six passes or one layered pass.
+    pub mode: CubeMode,
+    /// When captures run.
+    pub policy: UpdatePolicy,
+    /// Generate the cube's mip chain (blurrier lookups with `lod` > 0).
+    pub mips: bool,
+    /// Mip level of the lookup.
+    pub lod: f32,
+    /// Lookup method.
+    pub lookup: Lookup,
+    /// Sphere-map size in texels (for [`Lookup::SphereMap`]).
+    pub sphere_size: u32,
+    /// The face whose view each cube layer receives: the identity, except to check that a test
+    /// catches a swapped or rotated face (fault injection). A test hook, not public API.
+    #[doc(hidden)]
+    pub face_order: [u8; 6],
+}
+
+impl Default for ReflectionSettings {
+    fn default() -> Self {
+        Self {
+            face_size: 256,
+            mode: CubeMode::Layered,
+            policy: UpdatePolicy::EveryFrame,
+            mips: true,
+            lod: 0.0,
+            lookup: Lookup::Cube,
+            sphere_size: 512,
+            face_order: [0, 1, 2, 3, 4, 5],
+        }
+    }
+}
+
+/// When a probe's cube is re-rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpdatePolicy {
+    /// All six faces every frame.
+    #[default]
+    EveryFrame,
+    /// All six faces when anything the probe sees changed (objects, lights, the probe's
+    /// position); no capture pass otherwise.
+    OnChange,
+    /// `k` faces per frame in turn (1..=6; six passes regardless of the cube mode).
+    RoundRobin(u32),
+}
+
+/// A reflection probe.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    /// The mirror object it serves (left out of its own capture).
+    pub object: usize,
+    /// Capture point: the centre of the mirror's world bounds.
+    pub center: Vec3,
+    /// Box of the box-projected lookup: the scene's bounds.
+    pub bounds: (Vec3, Vec3),
+}
+
+/// World bounds of object `i`.
+pub fn object_bounds(scene: &Scene, i: usize) -> (Vec3, Vec3) {
+    let o = &scene.objects[i];
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for v in &scene.meshes[o.mesh].vertices {
+        let p = o.transform.transform_point3(Vec3::from(v.position));
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (lo, hi)
+}
+
+/// The mirrors of `scene` (in object order).
+pub fn mirrors(scene: &Scene) -> Vec<usize> {
+    (0..scene.objects.len())
+        .filter(|&i| scene.materials[scene.objects[i].material].is_mirror())
+        .collect()
+}
+
+/// One probe per mirror, at the centre of its bounds.
+pub fn probes(scene: &Scene) -> Vec<Probe> {
+    let bounds = scene.bounds();
+    mirrors(scene)
+        .into_iter()
+        .map(|object| {
+            let (lo, hi) = object_bounds(scene, object);
+            Probe {
+                object,
+                center: (lo + hi) * 0.5,
+                bounds,
+            }
+        })
+        .collect()
+}
+
+/// The direction through texel (x, y) of face `face` of an `n`² cube (texel centres).
+pub fn texel_direction(face: usize, x: u32, y: u32, n: u32) -> Vec3 {
+    let (axis, s, t) = FACES[face];
+    let sc = (x as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+    let tc = (y as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+    (axis + s * sc + t * tc).normalize()
+}

@@ -1,0 +1,186 @@
+//! The engine's module structure, checked from its source: no two sibling modules (the top-level
+//! `engine::*` modules, or the techniques under `engine::passes`) depend on each other, directly
+//! or through others. A module and its own children may refer to each other (re-exports,
+//! `super::`); siblings form a layered graph. CPU only.
+#![forbid(unsafe_code)]
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Every module of `engine/` by path (`["passes", "forward"]`) with its source text.
+fn modules() -> BTreeMap<Vec<String>, String> {
+    fn walk(dir: &Path, prefix: &[String], out: &mut BTreeMap<Vec<String>, String>) {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            let stem = p.file_stem().unwrap().to_string_lossy().to_string();
+            if p.is_dir() {
+                let mut next = prefix.to_vec();
+                next.push(stem);
+                walk(&p, &next, out);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                let mut path = prefix.to_vec();
+                if stem != "mod" && stem != "lib" {
+                    path.push(stem);
+                }
+                let text = std::fs::read_to_string(&p).unwrap();
+                out.entry(path).or_default().push_str(&text);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("engine"),
+        &[],
+        &mut out,
+    );
+    out
+}
+
+/// The module paths `text` (the source of `module`) refers to: `crate::a::b...` and
+/// `super::x...`, resolved to the longest known module path. Comments are skipped.
+fn references(
+    module: &[String],
+    text: &str,
+    known: &BTreeSet<Vec<String>>,
+    is_dir: bool,
+) -> BTreeSet<Vec<String>> {
+    let mut refs = BTreeSet::new();
+    for line in text.lines() {
+        let code = line.split("//").next().unwrap_or("");
+        for (prefix, base) in [
+            ("crate::", Vec::new()),
+            ("super::", {
+                // `super` of a file module is its parent; of a directory's mod.rs, the grandparent.
+                let mut b = module.to_vec();
+                b.pop();
+                if is_dir {
+                    b.pop();
+                }
+                b
+            }),
+        ] {
+            let mut rest = code;
+            while let Some(i) = rest.find(prefix) {
+                let before = rest[..i].chars().last();
+                rest = &rest[i + prefix.len()..];
+                if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                    continue;
+                }
+                let mut path = base.clone();
+                let mut best = None;
+                for seg in rest.split("::") {
+                    let seg: String = seg
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect();
+                    if seg.is_empty() {
+                        break;
+                    }
+                    path.push(seg);
+                    if known.contains(&path) {
+                        best = Some(path.clone());
+                    }
+                }
+                if let Some(b) = best {
+                    refs.insert(b);
+                }
+            }
+        }
+    }
+    refs
+}
+
+/// For a reference from `a` to `b`: the two siblings under their deepest common ancestor, if
+/// neither contains the other.
+fn sibling_edge(a: &[String], b: &[String]) -> Option<(Vec<String>, Vec<String>)> {
+    let common = a.iter().zip(b).take_while(|(x, y)| x == y).count();
+    if common == a.len() || common == b.len() {
+        return None;
+    }
+    Some((a[..=common].to_vec(), b[..=common].to_vec()))
+}
+
+/// One cycle of the directed graph `edges`, if it has any.
+fn find_cycle(edges: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>) -> Option<Vec<String>> {
+    fn visit(
+        n: &Vec<String>,
+        edges: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>,
+        stack: &mut Vec<Vec<String>>,
+        done: &mut BTreeSet<Vec<String>>,
+    ) -> Option<Vec<String>> {
+        if let Some(i) = stack.iter().position(|s| s == n) {
+            let mut c: Vec<String> = stack[i..].iter().map(|p| p.join("::")).collect();
+            c.push(n.join("::"));
+            return Some(c);
+        }
+        if done.contains(n) {
+            return None;
+        }
+        stack.push(n.clone());
+        for m in edges.get(n).into_iter().flatten() {
+            if let Some(c) = visit(m, edges, stack, done) {
+                return Some(c);
+            }
+        }
+        stack.pop();
+        done.insert(n.clone());
+        None
+    }
+    let mut done = BTreeSet::new();
+    for n in edges.keys() {
+        if let Some(c) = visit(n, edges, &mut Vec::new(), &mut done) {
+            return Some(c);
+        }
+    }
+    None
+}
+
+fn sibling_graph() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
+    let mods = modules();
+    let known: BTreeSet<Vec<String>> = mods.keys().cloned().collect();
+    let dirs: BTreeSet<Vec<String>> = known
+        .iter()
+        .filter(|m| known.iter().any(|k| k.len() == m.len() + 1 && k.starts_with(m)))
+        .cloned()
+        .collect();
+    let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
+    for (m, text) in &mods {
+        for r in references(m, text, &known, dirs.contains(m)) {
+            if let Some((a, b)) = sibling_edge(m, &r) {
+                edges.entry(a).or_default().insert(b);
+            }
+        }
+    }
+    edges
+}
+
+#[test]
+fn engine_modules_have_no_cycles() {
+    let edges = sibling_graph();
+    // The check sees the edges it must: the lighting pass reads the shared vocabulary.
+    assert!(
+        edges
+            .get(&vec!["passes".to_string()])
+            .is_some_and(|e| e.contains(&vec!["view".to_string()])),
+        "passes -> view not found: {edges:?}"
+    );
+    if let Some(cycle) = find_cycle(&edges) {
+        panic!("module cycle: {}", cycle.join(" -> "));
+    }
+}
+
+/// The negative control: a graph with a mutual import is reported.
+#[test]
+fn a_mutual_import_is_a_cycle() {
+    let mut edges = sibling_graph();
+    let a = vec!["passes".to_string(), "forward".to_string()];
+    let b = vec!["passes".to_string(), "shadow".to_string()];
+    edges.entry(a.clone()).or_default().insert(b.clone());
+    edges.entry(b).or_default().insert(a);
+    assert!(find_cycle(&edges).is_some());
+}
