@@ -281,7 +281,8 @@ mod tests {
         assert_eq!(m.spec_id("VIEW"), Some(6));
         assert_eq!(m.spec_id("SHADOW_CUBE3"), Some(14));
         assert_eq!(m.spec_id("NO_SUCH"), None);
-        assert_eq!(m.spec_constants.len(), 15);
+        assert_eq!(m.spec_id("MATERIAL_FEATURES"), Some(15));
+        assert_eq!(m.spec_constants.len(), 16);
         let s = m
             .spec_constants
             .iter()
@@ -302,7 +303,7 @@ mod tests {
         );
         assert_eq!(m.binding("shadow_cube3").unwrap().binding, 17);
         assert_eq!(m.bindings.len(), 18);
-        // The plain variant declares no shadow maps.
+        // The variant without SHADOWS declares no shadow maps.
         assert!(FORWARD_FRAG.binding("shadow_cmp0").is_none());
         assert_eq!(m.push_constant_block, Some("Push"));
         assert_eq!(m.push_constant_size, 64 + 3 * 4);

@@ -1,9 +1,8 @@
 #version 460
-// @variant plain PLAIN=1
 // @variant shadow SHADOWS=1
-// @variant plain_shadow PLAIN=1 SHADOWS=1
-// The plain variant has no texture lookups: lavapipe runs both sides of a branch, so a texture
-// fetch behind an untaken `if` still costs; materials without textures use this variant.
+// The lighting pass. What the surface is comes from the material stage (include/material.glsl:
+// one specialised pipeline per feature set, so untaken features cost nothing, not even on
+// lavapipe, which runs both sides of a runtime branch); how it is lit is below.
 #include "scene.glsl"
 
 layout(location = 0) in vec3 v_world;
@@ -218,27 +217,14 @@ float visibility_of(int light_index) {
 }
 
 #define M materials[pc.material]
+#include "material.glsl"
 
 void main() {
-    uint flags = uint(M.params2.z);
-    vec4 base = M.base_color * v_color;
-#ifndef PLAIN
-    if ((flags & (1u << TEX_BASE)) != 0u) {
-        base *= texture(base_tex, v_tex01.xy);
-    }
-#endif
-    if (M.params2.y > 0.0) {
-        // A procedural checker keeps the embedded scenes free of texture files.
-        ivec2 cell = ivec2(floor(v_uv.xy * M.params2.y));
-        base.rgb *= ((cell.x + cell.y) & 1) == 0 ? 1.0 : 0.55;
-    }
-    int alpha_mode = int(M.params.w);
-    if (alpha_mode == 1 && base.a < M.params.z) {
-        discard;
-    }
+    Surface s = material_color(M.base_color * v_color);
+    vec4 base = s.base;
     if (VIEW == 4) {
         // Unlit: the base colour alone (blended materials keep their alpha).
-        out_color = vec4(base.rgb, alpha_mode == 2 ? base.a : 1.0);
+        out_color = vec4(base.rgb, material_alpha(s));
         return;
     }
 
@@ -246,29 +232,11 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;  // double-sided: light the back face with the reversed normal
     }
-    vec3 ng = n;
-    compute_shadow_slots(v_world, ng);
-#ifndef PLAIN
-    if ((flags & (1u << TEX_NORMAL)) != 0u) {
-        vec3 t = v_tangent.xyz - n * dot(n, v_tangent.xyz);
-        t = dot(t, t) > 1e-12 ? normalize(t) : vec3(1.0, 0.0, 0.0);
-        vec3 b = cross(n, t) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
-        vec3 ts = texture(normal_tex, v_tex01.zw).xyz * 2.0 - 1.0;
-        ts.xy *= M.params.x;
-        vec3 mapped = t * ts.x + b * ts.y + n * ts.z;
-        n = dot(mapped, mapped) > 1e-12 ? normalize(mapped) : n;
-    }
-#endif
-    float occlusion = 1.0;
-    vec3 emissive = M.emissive.rgb;
-#ifndef PLAIN
-    if ((flags & (1u << TEX_OCCLUSION)) != 0u) {
-        occlusion = mix(1.0, texture(occlusion_tex, v_tex23.xy).r, M.params.y);
-    }
-    if ((flags & (1u << TEX_EMISSIVE)) != 0u) {
-        emissive *= texture(emissive_tex, v_tex23.zw).rgb;
-    }
-#endif
+    compute_shadow_slots(v_world, n);
+    material_shading(s, n, M.emissive.rgb);
+    n = s.n;
+    float occlusion = s.occlusion;
+    vec3 emissive = s.emissive;
 
     float metallic = clamp(M.specular.a, 0.0, 1.0);
     vec3 diffuse = base.rgb * (1.0 - metallic);
@@ -301,5 +269,5 @@ void main() {
         vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i);
         color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
     }
-    out_color = vec4(color, alpha_mode == 2 ? base.a : 1.0);
+    out_color = vec4(color, material_alpha(s));
 }

@@ -340,3 +340,59 @@ fn shader_modules_are_spirv() {
         engine::shaders::FILL_COMP_SQUARED.spirv
     );
 }
+
+/// The context's pipeline cache: one pipeline per description (the name aside), a new one for
+/// any field that differs (a specialisation constant, the blend state), shared by clones of the
+/// context.
+#[test]
+fn pipeline_cache_keys_on_every_field_but_the_name() {
+    let Some(ctx) = context("pipeline_cache_keys") else {
+        return;
+    };
+    use engine::shaders::{SKY_FRAG, SKY_VERT};
+    use engine::vk::{Blend, GraphicsPipelineDesc};
+    let formats = [vk::Format::R16G16B16A16_SFLOAT];
+    let bindings = [engine::vk::Binding {
+        binding: 0,
+        kind: engine::vk::BindingKind::Texture,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    }];
+    let desc = |name, mode: u32, blend: &'static [Blend]| {
+        let spec: &'static [(u32, u32)] = match mode {
+            0 => &[(0, 0)],
+            _ => &[(0, 1)],
+        };
+        let mut d = GraphicsPipelineDesc::new(name, &SKY_VERT, Some(&SKY_FRAG));
+        d.color_formats = &formats;
+        d.blend = blend;
+        d.depth_test = false;
+        d.depth_write = false;
+        d.push_constant_size = 80;
+        d.bindings = &bindings;
+        d.fragment_specialization = spec;
+        d
+    };
+    let before = ctx.cached_pipelines();
+    let a = ctx.graphics_pipeline(&desc("a", 0, &[Blend::Off])).unwrap();
+    let renamed = ctx.graphics_pipeline(&desc("renamed", 0, &[Blend::Off])).unwrap();
+    assert!(
+        std::sync::Arc::ptr_eq(&a, &renamed),
+        "the name is not part of the key"
+    );
+    let other_constant = ctx.graphics_pipeline(&desc("a", 1, &[Blend::Off])).unwrap();
+    assert!(
+        !std::sync::Arc::ptr_eq(&a, &other_constant),
+        "a specialisation constant is"
+    );
+    let other_blend = ctx.graphics_pipeline(&desc("a", 0, &[Blend::Alpha])).unwrap();
+    assert!(!std::sync::Arc::ptr_eq(&a, &other_blend), "the blend state is");
+    let clone = ctx.clone();
+    let again = clone.graphics_pipeline(&desc("a", 1, &[Blend::Off])).unwrap();
+    assert!(
+        std::sync::Arc::ptr_eq(&other_constant, &again),
+        "clones share the cache"
+    );
+    assert_eq!(ctx.cached_pipelines() - before, 3);
+    drop((a, renamed, other_constant, other_blend, again, clone));
+    assert_clean(&ctx);
+}

@@ -89,6 +89,7 @@ impl CubeCapture {
                 ..forward
             },
         )?;
+        pass.prepare(scene)?;
         let uniforms = (0..probes.len())
             .map(|k| {
                 (0..frames_in_flight.max(1))

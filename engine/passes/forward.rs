@@ -5,20 +5,23 @@
 //! and allocates neither.
 
 use ash::vk;
+use std::sync::Arc;
+
 use glam::Vec3;
 
+use super::material::features_of;
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene};
 use crate::shader_layout::assert_glsl_layout;
-use crate::shaders::{self, config};
+use crate::shaders::{self, config, ShaderModule};
 // The shared vocabulary, re-exported where it used to live.
 pub use crate::view::{
     light_counts, poisson_disk, shadowed_light, shadowed_lights, FrameUniforms, LightGpu, ShadowGpu,
     ViewMode, DEPTH_FORMAT, HDR_FORMAT, MAX_SHADOWED, VERTEX_ATTRIBUTES,
 };
 use crate::view::{scene_bindings, scene_pipeline_desc, sorted_index, CubeMode, ShadowSettings};
-use crate::vk::{Access, Blend, Buffer, Context, Descriptor, Image, Pipeline, Sampler, SamplerDesc};
+use crate::vk::{Access, Binding, Blend, Buffer, Context, Descriptor, Image, Pipeline, Sampler, SamplerDesc};
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
@@ -38,9 +41,7 @@ assert_glsl_layout!(
         shaders::FORWARD_VERT_CAPTURE.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
         shaders::FORWARD_FRAG.structs,
-        shaders::FORWARD_FRAG_PLAIN.structs,
         shaders::FORWARD_FRAG_SHADOW.structs,
-        shaders::FORWARD_FRAG_PLAIN_SHADOW.structs,
     ],
     "Push" => Push { model, material, handedness, face } beyond { _pad }
 );
@@ -109,11 +110,17 @@ impl ForwardOptions {
     }
 }
 
-/// The forward pass's pipelines: opaque and blended, each with and without texture lookups,
-/// specialised for a number of lights of each kind, the shadow filter and the view.
+/// The lighting (forward) pass: its specialisation for the lights, the shadow filter and the
+/// view; pipelines per blend mode and material feature set come from the context's cache.
 pub struct ForwardPass {
-    /// Indexed by `blend as usize * 2 + textured as usize`.
-    pipelines: [Pipeline; 4],
+    ctx: Context,
+    vs: &'static ShaderModule,
+    fs: &'static ShaderModule,
+    bindings: Vec<Binding>,
+    /// The pass's specialisation constants (lights, shadows, view); MATERIAL_FEATURES is added
+    /// per draw group.
+    spec: Vec<(u32, u32)>,
+    features_id: u32,
     options: ForwardOptions,
     shadow_samplers: Option<(Sampler, Sampler)>,
     /// 1x1 depth placeholders (2D, cube) for the shadow bindings a slot does not use.
@@ -172,33 +179,25 @@ impl ForwardPass {
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
         .collect();
-        let make = |name: &str, blend: Blend, textured: bool| {
-            let fs = match (textured, shadows) {
-                (true, false) => &shaders::FORWARD_FRAG,
-                (false, false) => &shaders::FORWARD_FRAG_PLAIN,
-                (true, true) => &shaders::FORWARD_FRAG_SHADOW,
-                (false, true) => &shaders::FORWARD_FRAG_PLAIN_SHADOW,
-            };
-            let vs = match options.capture {
-                None => &shaders::FORWARD_VERT,
-                Some(CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
-                Some(CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
-            };
-            let blends = [blend];
-            let mut d = scene_pipeline_desc(name, vs, fs, &blends);
-            d.push_constant_size = std::mem::size_of::<Push>() as u32;
-            d.bindings = if shadows { &bindings } else { &bindings[..6] };
-            let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
-            d.fragment_specialization = &spec;
-            ctx.create_graphics_pipeline(&d)
+        let fs = if shadows {
+            &shaders::FORWARD_FRAG_SHADOW
+        } else {
+            &shaders::FORWARD_FRAG
         };
+        let vs = match options.capture {
+            None => &shaders::FORWARD_VERT,
+            Some(CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
+            Some(CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
+        };
+        let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
+        let features_id = fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0;
         Ok(Self {
-            pipelines: [
-                make("forward opaque", Blend::Off, false)?,
-                make("forward opaque textured", Blend::Off, true)?,
-                make("forward blend", Blend::Alpha, false)?,
-                make("forward blend textured", Blend::Alpha, true)?,
-            ],
+            ctx: ctx.clone(),
+            vs,
+            fs,
+            bindings: if shadows { bindings } else { bindings[..6].to_vec() },
+            spec,
+            features_id,
             options,
             shadow_samplers: match options.shadow {
                 Some(st) => {
@@ -238,6 +237,32 @@ impl ForwardPass {
                 None => None,
             },
         })
+    }
+
+    /// The pipeline for blended or opaque drawing of materials with the feature set `features`
+    /// ([`super::material::features_of`]), from the context's cache.
+    fn pipeline(&self, blend: bool, features: u32) -> Result<Arc<Pipeline>> {
+        // The pass's constants plus MATERIAL_FEATURES, on the stack: a cache hit allocates nothing.
+        let mut spec = [(0u32, 0u32); 32];
+        let n = self.spec.len();
+        spec[..n].copy_from_slice(&self.spec);
+        spec[n] = (self.features_id, features);
+        let blends = [if blend { Blend::Alpha } else { Blend::Off }];
+        let name = if blend { "forward blend" } else { "forward opaque" };
+        let mut d = scene_pipeline_desc(name, self.vs, self.fs, &blends);
+        d.push_constant_size = std::mem::size_of::<Push>() as u32;
+        d.bindings = &self.bindings;
+        d.fragment_specialization = &spec[..=n];
+        self.ctx.graphics_pipeline(&d)
+    }
+
+    /// Creates the pipelines `scene`'s materials need now, so that the first frame does not
+    /// (and so that a pipeline that cannot be created fails here, not while recording).
+    pub fn prepare(&self, scene: &Scene) -> Result<()> {
+        for m in &scene.materials {
+            self.pipeline(m.alpha_mode == AlphaMode::Blend, features_of(m))?;
+        }
+        Ok(())
     }
 
     /// The options the pipelines were specialised for.
@@ -332,8 +357,9 @@ impl ForwardPass {
                 .map(|&h| Ok(ctx.image(h)?.view()))
                 .collect::<Result<Vec<_>>>()?;
             let view = scene.camera.view();
-            // Opaque and masked first (grouped by pipeline), then blended back to front.
-            let mut order: Vec<(bool, usize, f32, usize)> = scene
+            // Opaque and masked first (grouped by feature set: one pipeline each), then blended
+            // back to front.
+            let mut order: Vec<(bool, u32, f32, usize)> = scene
                 .objects
                 .iter()
                 .enumerate()
@@ -341,13 +367,9 @@ impl ForwardPass {
                 .map(|(i, o)| {
                     let m = &scene.materials[o.material];
                     let blend = m.alpha_mode == AlphaMode::Blend;
-                    let textured = m.base_color_texture.is_some()
-                        || m.normal_texture.is_some()
-                        || m.occlusion_texture.is_some()
-                        || m.emissive_texture.is_some();
                     let center = o.transform.transform_point3(Vec3::ZERO);
                     let z = view.transform_point3(center).z;
-                    (blend, usize::from(blend) * 2 + usize::from(textured), z, i)
+                    (blend, features_of(m), z, i)
                 })
                 .collect();
             order.sort_by(|a, b| {
@@ -355,18 +377,19 @@ impl ForwardPass {
                     .then(if a.0 { a.2.total_cmp(&b.2) } else { a.1.cmp(&b.1) })
             });
             let cmd = &mut *ctx.cmd;
-            let mut bound: Option<usize> = None;
+            let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.
             let mut descriptors = Vec::with_capacity(6 + 3 * MAX_SHADOWED);
-            for (_, which, _, i) in order {
+            for (blend, features, _, i) in order {
                 let o = &scene.objects[i];
-                let pipeline = &self.pipelines[which];
-                if bound != Some(which) {
-                    cmd.bind_pipeline(pipeline);
+                if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
+                    let pipeline = self.pipeline(blend, features)?;
+                    cmd.bind_pipeline(&pipeline);
                     cmd.bind_vertex_buffer(&gpu.vertices, 0);
                     cmd.bind_index_buffer_u32(&gpu.indices, 0);
-                    bound = Some(which);
+                    bound = Some(((blend, features), pipeline));
                 }
+                let pipeline = &bound.as_ref().expect("bound above").1;
                 let mat = &scene.materials[o.material];
                 let b = &gpu.bindings[o.material];
                 let tex = |k: usize| {

@@ -80,6 +80,7 @@ impl LitRenderer {
         let gpu = GpuScene::upload(ctx, &scene)?;
         let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view);
         let forward = ForwardPass::new(ctx, forward_options)?;
+        forward.prepare(&scene)?;
         let reflect = match options.reflections {
             Some(r) => super::reflect::ReflectionPass::new(
                 ctx,

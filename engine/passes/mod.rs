@@ -5,6 +5,7 @@ pub mod accumulate;
 pub mod cube_capture;
 pub mod forward;
 pub mod lit;
+pub mod material;
 pub mod mirror;
 pub mod readback;
 pub mod reflect;

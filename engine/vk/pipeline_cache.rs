@@ -61,75 +61,160 @@ struct GraphicsKey {
     push_constant_size: u32,
     bindings: Vec<Binding>,
     fragment_constants: Vec<u32>,
-}
-
-fn depth_state(d: &GraphicsPipelineDesc) -> (bool, bool, vk::CompareOp, bool, bool) {
-    (
-        d.depth_test,
-        d.depth_write,
-        d.depth_compare,
-        d.dynamic_depth_bias,
-        d.depth_clamp,
-    )
+    fragment_specialization: Vec<(u32, u32)>,
 }
 
 impl GraphicsKey {
     fn of(d: &GraphicsPipelineDesc) -> Self {
+        // Exhaustive: a new description field is a compile error here until the key has it.
+        let GraphicsPipelineDesc {
+            name: _,
+            vertex,
+            fragment,
+            vertex_stride,
+            attributes,
+            color_formats,
+            blend,
+            depth_format,
+            depth_test,
+            depth_write,
+            depth_compare,
+            dynamic_depth_bias,
+            depth_clamp,
+            cull,
+            dynamic_cull,
+            front_face,
+            view_mask,
+            push_constant_size,
+            bindings,
+            fragment_constants,
+            fragment_specialization,
+        } = *d;
         Self {
-            vertex: ModuleId::of(d.vertex),
-            fragment: d.fragment.map(ModuleId::of),
-            vertex_stride: d.vertex_stride,
-            attributes: d.attributes.to_vec(),
-            color_formats: d.color_formats.to_vec(),
-            blend: d.blend.to_vec(),
-            depth_format: d.depth_format,
-            depth: depth_state(d),
-            cull: (d.cull, d.dynamic_cull, d.front_face),
-            view_mask: d.view_mask,
-            push_constant_size: d.push_constant_size,
-            bindings: d.bindings.to_vec(),
-            fragment_constants: d.fragment_constants.to_vec(),
+            vertex: ModuleId::of(vertex),
+            fragment: fragment.map(ModuleId::of),
+            vertex_stride,
+            attributes: attributes.to_vec(),
+            color_formats: color_formats.to_vec(),
+            blend: blend.to_vec(),
+            depth_format,
+            depth: (
+                depth_test,
+                depth_write,
+                depth_compare,
+                dynamic_depth_bias,
+                depth_clamp,
+            ),
+            cull: (cull, dynamic_cull, front_face),
+            view_mask,
+            push_constant_size,
+            bindings: bindings.to_vec(),
+            fragment_constants: fragment_constants.to_vec(),
+            fragment_specialization: fragment_specialization.to_vec(),
         }
     }
 
+    /// `Self::of(d) == self`, without building the owned key.
     fn matches(&self, d: &GraphicsPipelineDesc) -> bool {
-        self.vertex.is(d.vertex)
-            && match (&self.fragment, d.fragment) {
+        let GraphicsPipelineDesc {
+            name: _,
+            vertex,
+            fragment,
+            vertex_stride,
+            attributes,
+            color_formats,
+            blend,
+            depth_format,
+            depth_test,
+            depth_write,
+            depth_compare,
+            dynamic_depth_bias,
+            depth_clamp,
+            cull,
+            dynamic_cull,
+            front_face,
+            view_mask,
+            push_constant_size,
+            bindings,
+            fragment_constants,
+            fragment_specialization,
+        } = *d;
+        self.vertex.is(vertex)
+            && match (&self.fragment, fragment) {
                 (Some(a), Some(b)) => a.is(b),
                 (None, None) => true,
                 _ => false,
             }
-            && self.vertex_stride == d.vertex_stride
-            && self.attributes == d.attributes
-            && self.color_formats == d.color_formats
-            && self.blend == d.blend
-            && self.depth_format == d.depth_format
-            && self.depth == depth_state(d)
-            && self.cull == (d.cull, d.dynamic_cull, d.front_face)
-            && self.view_mask == d.view_mask
-            && self.push_constant_size == d.push_constant_size
-            && self.bindings == d.bindings
-            && self.fragment_constants == d.fragment_constants
+            && self.vertex_stride == vertex_stride
+            && self.attributes == attributes
+            && self.color_formats == color_formats
+            && self.blend == blend
+            && self.depth_format == depth_format
+            && self.depth
+                == (
+                    depth_test,
+                    depth_write,
+                    depth_compare,
+                    dynamic_depth_bias,
+                    depth_clamp,
+                )
+            && self.cull == (cull, dynamic_cull, front_face)
+            && self.view_mask == view_mask
+            && self.push_constant_size == push_constant_size
+            && self.bindings == bindings
+            && self.fragment_constants == fragment_constants
+            && self.fragment_specialization == fragment_specialization
     }
 }
 
 fn hash_graphics(d: &GraphicsPipelineDesc) -> u64 {
+    let GraphicsPipelineDesc {
+        name: _,
+        vertex,
+        fragment,
+        vertex_stride,
+        attributes,
+        color_formats,
+        blend,
+        depth_format,
+        depth_test,
+        depth_write,
+        depth_compare,
+        dynamic_depth_bias,
+        depth_clamp,
+        cull,
+        dynamic_cull,
+        front_face,
+        view_mask,
+        push_constant_size,
+        bindings,
+        fragment_constants,
+        fragment_specialization,
+    } = *d;
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    hash_module(d.vertex, &mut h);
-    if let Some(f) = d.fragment {
+    hash_module(vertex, &mut h);
+    if let Some(f) = fragment {
         hash_module(f, &mut h);
     }
-    d.vertex_stride.hash(&mut h);
-    d.attributes.hash(&mut h);
-    d.color_formats.hash(&mut h);
-    d.blend.hash(&mut h);
-    d.depth_format.hash(&mut h);
-    depth_state(d).hash(&mut h);
-    (d.cull, d.dynamic_cull, d.front_face).hash(&mut h);
-    d.view_mask.hash(&mut h);
-    d.push_constant_size.hash(&mut h);
-    d.bindings.hash(&mut h);
-    d.fragment_constants.hash(&mut h);
+    vertex_stride.hash(&mut h);
+    attributes.hash(&mut h);
+    color_formats.hash(&mut h);
+    blend.hash(&mut h);
+    depth_format.hash(&mut h);
+    (
+        depth_test,
+        depth_write,
+        depth_compare,
+        dynamic_depth_bias,
+        depth_clamp,
+    )
+        .hash(&mut h);
+    (cull, dynamic_cull, front_face).hash(&mut h);
+    view_mask.hash(&mut h);
+    push_constant_size.hash(&mut h);
+    bindings.hash(&mut h);
+    fragment_constants.hash(&mut h);
+    fragment_specialization.hash(&mut h);
     h.finish()
 }
 

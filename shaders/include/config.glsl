@@ -46,4 +46,22 @@
 // Shadow bias mode: derived from texel footprint, slope and filter radius.
 #define BIAS_AUTO 3
 
+// Material feature bits (specialisation constant MATERIAL_FEATURES of the lighting pass): one
+// include under shaders/include/material/ each, switched on per material from the scene
+// (engine/passes/material.rs), so a material pays only for the features it uses.
+// Feature bit: the base-colour texture multiplies the base colour.
+#define FEATURE_BASE_COLOR_MAP 0
+// Feature bit: the procedural checker of the embedded scenes darkens every other cell.
+#define FEATURE_CHECKER 1
+// Feature bit: alpha test (glTF MASK): fragments below the cutoff are discarded.
+#define FEATURE_ALPHA_TEST 2
+// Feature bit: blended output (glTF BLEND): the fragment keeps its alpha.
+#define FEATURE_ALPHA_BLEND 3
+// Feature bit: tangent-space normal map.
+#define FEATURE_NORMAL_MAP 4
+// Feature bit: ambient-occlusion texture (R).
+#define FEATURE_OCCLUSION_MAP 5
+// Feature bit: emissive texture.
+#define FEATURE_EMISSIVE_MAP 6
+
 #endif

@@ -1,0 +1,137 @@
+//! The material stage of the lighting pass: surface techniques are *features*, each one GLSL
+//! include under `shaders/include/material/` and one entry in [`FEATURES`]. A material's
+//! feature set ([`features_of`]) becomes the lighting pipeline's `MATERIAL_FEATURES`
+//! specialisation constant, so the shader's feature branches fold when the pipeline is created:
+//! a material without a normal map runs no normal-map code and fetches no normal texture, and
+//! the context's pipeline cache holds one lighting pipeline per feature set the scene uses.
+//!
+//! Adding a feature (a light map, a specular map, bump or parallax mapping):
+//! 1. `shaders/include/config.glsl`: a bit `FEATURE_<NAME>` (generated into
+//!    [`crate::shaders::config`]).
+//! 2. `shaders/include/material/<name>.glsl`: `void feature_<name>(inout Surface s)`, included
+//!    and called under `HAS_FEATURE(FEATURE_<NAME>)` in `shaders/include/material.glsl` (in
+//!    the stage it belongs to: colour and coverage, or shading inputs).
+//! 3. One entry in [`FEATURES`]: its bit and which materials use it.
+//! 4. One test: the feature's output against its ground truth, and a material without it
+//!    unchanged (the forward golden and the plan snapshots pin the rest).
+//!
+//! Invariant: a feature's bit is set exactly when the material needs it; the shader must give
+//! the same result for a feature that is off as for the neutral input it replaces.
+#![forbid(unsafe_code)]
+
+use crate::scene::{AlphaMode, Material};
+use crate::shaders::config;
+
+/// One material feature: a bit of `MATERIAL_FEATURES` and the materials that use it.
+#[derive(Debug, Clone, Copy)]
+pub struct Feature {
+    /// Name (the include's file stem).
+    pub name: &'static str,
+    /// Bit index in `MATERIAL_FEATURES` (from `config.glsl`).
+    pub bit: u32,
+    /// Whether `material` needs the feature.
+    pub used_by: fn(&Material) -> bool,
+}
+
+/// Every material feature, in the order the shader applies them.
+pub const FEATURES: &[Feature] = &[
+    Feature {
+        name: "base_color_map",
+        bit: config::FEATURE_BASE_COLOR_MAP,
+        used_by: |m| m.base_color_texture.is_some(),
+    },
+    Feature {
+        name: "checker",
+        bit: config::FEATURE_CHECKER,
+        used_by: |m| m.checker > 0.0,
+    },
+    Feature {
+        name: "alpha_test",
+        bit: config::FEATURE_ALPHA_TEST,
+        used_by: |m| m.alpha_mode == AlphaMode::Mask,
+    },
+    Feature {
+        name: "alpha_blend",
+        bit: config::FEATURE_ALPHA_BLEND,
+        used_by: |m| m.alpha_mode == AlphaMode::Blend,
+    },
+    Feature {
+        name: "normal_map",
+        bit: config::FEATURE_NORMAL_MAP,
+        used_by: |m| m.normal_texture.is_some(),
+    },
+    Feature {
+        name: "occlusion_map",
+        bit: config::FEATURE_OCCLUSION_MAP,
+        used_by: |m| m.occlusion_texture.is_some(),
+    },
+    Feature {
+        name: "emissive_map",
+        bit: config::FEATURE_EMISSIVE_MAP,
+        used_by: |m| m.emissive_texture.is_some(),
+    },
+];
+
+/// The feature set of `material`: the `MATERIAL_FEATURES` value of its lighting pipeline.
+pub fn features_of(material: &Material) -> u32 {
+    FEATURES
+        .iter()
+        .filter(|f| (f.used_by)(material))
+        .fold(0, |mask, f| mask | 1 << f.bit)
+}
+
+/// The names of the features in `mask`, in shader order (plans, logs, tests).
+pub fn feature_names(mask: u32) -> Vec<&'static str> {
+    FEATURES
+        .iter()
+        .filter(|f| mask & (1 << f.bit) != 0)
+        .map(|f| f.name)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::TextureRef;
+
+    #[test]
+    fn bits_are_distinct_and_fit_the_constant() {
+        let mut seen = 0u32;
+        for f in FEATURES {
+            assert!(
+                f.bit < 31,
+                "{}: bit {} does not fit a positive int",
+                f.name,
+                f.bit
+            );
+            assert_eq!(seen & (1 << f.bit), 0, "{}: bit {} used twice", f.name, f.bit);
+            seen |= 1 << f.bit;
+        }
+    }
+
+    #[test]
+    fn a_material_pays_only_for_what_it_uses() {
+        let plain = Material::default();
+        assert_eq!(features_of(&plain), 0, "{:?}", feature_names(features_of(&plain)));
+        let tex = TextureRef {
+            image: 0,
+            sampler: 0,
+            tex_coord: 0,
+            transform: Default::default(),
+        };
+        let normal_mapped = Material {
+            normal_texture: Some(tex),
+            ..Default::default()
+        };
+        assert_eq!(feature_names(features_of(&normal_mapped)), ["normal_map"]);
+        let masked_textured = Material {
+            base_color_texture: Some(tex),
+            alpha_mode: AlphaMode::Mask,
+            ..Default::default()
+        };
+        assert_eq!(
+            feature_names(features_of(&masked_textured)),
+            ["base_color_map", "alpha_test"]
+        );
+    }
+}

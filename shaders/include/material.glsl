@@ -1,0 +1,72 @@
+// The material stage of the lighting pass: a Surface built from the material's features.
+//
+// Each feature is one include under material/ defining `feature_<name>(inout Surface)`, and one
+// bit in config.glsl. MATERIAL_FEATURES is a specialisation constant, so the branches below fold
+// when the pipeline is created: a material without a normal map runs no normal-map code and
+// fetches no normal texture (engine/passes/material.rs picks the bits per material, and the
+// pipeline cache holds one pipeline per feature set in use).
+//
+// The including stage declares the inputs the features read: the material table (M), the
+// interpolants (v_uv, v_tangent, v_tex01, v_tex23) and the material textures.
+#ifndef TEXMAP_MATERIAL_GLSL
+#define TEXMAP_MATERIAL_GLSL
+
+layout(constant_id = 15) const int MATERIAL_FEATURES = 0;
+#define HAS_FEATURE(bit) ((MATERIAL_FEATURES & (1 << (bit))) != 0)
+
+struct Surface {
+    vec4 base;        // base colour: factor x vertex colour x features (alpha included)
+    vec3 n;           // shading normal (world), facing the viewer's side
+    vec3 ng;          // geometric normal (world), facing the viewer's side
+    float occlusion;  // ambient occlusion (1: none)
+    vec3 emissive;    // emitted radiance
+};
+
+#include "material/base_color_map.glsl"
+#include "material/checker.glsl"
+#include "material/alpha_test.glsl"
+#include "material/normal_map.glsl"
+#include "material/occlusion_map.glsl"
+#include "material/emissive_map.glsl"
+
+// The base colour and coverage: may discard (alpha test).
+Surface material_color(vec4 factor) {
+    Surface s;
+    s.base = factor;
+    if (HAS_FEATURE(FEATURE_BASE_COLOR_MAP)) {
+        feature_base_color_map(s);
+    }
+    if (HAS_FEATURE(FEATURE_CHECKER)) {
+        feature_checker(s);
+    }
+    if (HAS_FEATURE(FEATURE_ALPHA_TEST)) {
+        feature_alpha_test(s);
+    }
+    s.occlusion = 1.0;
+    s.emissive = vec3(0.0);
+    return s;
+}
+
+// The shading inputs: normals (the geometric normal `n`, already facing the viewer), occlusion
+// and emission.
+void material_shading(inout Surface s, vec3 n, vec3 emissive_factor) {
+    s.n = n;
+    s.ng = n;
+    if (HAS_FEATURE(FEATURE_NORMAL_MAP)) {
+        feature_normal_map(s);
+    }
+    s.emissive = emissive_factor;
+    if (HAS_FEATURE(FEATURE_OCCLUSION_MAP)) {
+        feature_occlusion_map(s);
+    }
+    if (HAS_FEATURE(FEATURE_EMISSIVE_MAP)) {
+        feature_emissive_map(s);
+    }
+}
+
+// The fragment's output alpha: the base alpha when blended, else opaque.
+float material_alpha(Surface s) {
+    return HAS_FEATURE(FEATURE_ALPHA_BLEND) ? s.base.a : 1.0;
+}
+
+#endif
