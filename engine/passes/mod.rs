@@ -11,6 +11,7 @@ pub mod readback;
 pub mod reflect;
 pub mod shadow;
 pub mod tonemap;
+pub mod vignette;
 
 use ash::vk;
 

@@ -1,4 +1,4 @@
-//! Pipelines by description: the context's cache, so a technique asks for the pipeline its
+//! Pipelines (and samplers) by description: the context's cache, so a technique asks for the pipeline its
 //! state needs (modules, formats, blend, depth state, vertex layout, bindings, specialisation
 //! constants) instead of owning one struct per variant. A new shadow format or material
 //! feature set is a new key, created on first use and shared from then on.
@@ -17,6 +17,7 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 
 use super::pipeline::{Binding, Blend, ComputePipelineDesc, GraphicsPipelineDesc, Pipeline, VertexAttribute};
+use super::{Sampler, SamplerDesc};
 use crate::error::Result;
 use crate::shaders::ShaderModule;
 
@@ -247,6 +248,8 @@ fn hash_compute(d: &ComputePipelineDesc) -> u64 {
 pub(crate) struct PipelineMap {
     graphics: HashMap<u64, Vec<(GraphicsKey, Arc<Pipeline>)>>,
     compute: HashMap<u64, Vec<(ComputeKey, Arc<Pipeline>)>>,
+    /// Few and small: a list.
+    samplers: Vec<(SamplerDesc, Arc<Sampler>)>,
 }
 
 pub(crate) type SharedPipelineMap = Arc<Mutex<PipelineMap>>;
@@ -304,6 +307,17 @@ impl super::Context {
             p.clone(),
         ));
         Ok(p)
+    }
+
+    /// The sampler for `d` from the context's cache, created on first use (named after its
+    /// first user), so that a technique written as a function needs no struct to own it.
+    pub fn sampler(&self, name: &str, d: &SamplerDesc) -> Result<Arc<Sampler>> {
+        if let Some((_, s)) = lock(&self.pipelines).samplers.iter().find(|(k, _)| k == d) {
+            return Ok(s.clone());
+        }
+        let s = Arc::new(self.create_sampler(name, d)?);
+        lock(&self.pipelines).samplers.push((*d, s.clone()));
+        Ok(s)
     }
 
     /// Pipelines in the context's cache (graphics and compute).
