@@ -23,6 +23,8 @@ use samples::{FrameInfo, Sample, SampleArgs};
 struct ShadowMapping {
     /// One renderer, or three for `--bias-panels` (too little, too much, just right).
     lit: Vec<LitRenderer>,
+    /// `--vignette` strength (0: none).
+    vignette: f32,
 }
 
 /// The slide's three panels.
@@ -57,7 +59,10 @@ impl Sample for ShadowMapping {
         } else {
             vec![LitRenderer::with_options(ctx, scene, frames_in_flight, options)?]
         };
-        Ok(Self { lit })
+        Ok(Self {
+            lit,
+            vignette: args.vignette,
+        })
     }
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
@@ -70,14 +75,14 @@ impl Sample for ShadowMapping {
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         if self.lit.len() == 1 {
-            return self.lit[0].frame(g, info.slot, info.extent).map(Some);
+            return samples::lit_frame(&self.lit[0], g, info.slot, info.extent, self.vignette).map(Some);
         }
         // Three panels rendered at a third of the width each, copied side by side.
         let panel = panel_extent(info.extent, self.lit.len());
         let panels = self
             .lit
             .iter()
-            .map(|lit| lit.frame(g, info.slot, panel))
+            .map(|lit| samples::lit_frame(lit, g, info.slot, panel, self.vignette))
             .collect::<Result<Vec<_>>>()?;
         let out = g.create_image(
             "panels",

@@ -42,7 +42,10 @@ fn run(ctx: &Context, strength: f32, read: bool) -> (Vec<f32>, Vec<String>) {
     let mut culled = Vec::new();
     ring.record(|frame| {
         let mut g = RenderGraph::new(&mut state);
-        let img = g.create_image("gray", GraphImageDesc::d2(HDR_FORMAT, EXTENT.width, EXTENT.height));
+        let img = g.create_image(
+            "gray",
+            GraphImageDesc::d2(HDR_FORMAT, EXTENT.width, EXTENT.height),
+        );
         let img = g
             .add_pass("gray", PassKind::Raster)
             .color(img, Load::Clear([GRAY, GRAY, GRAY, 1.0]));
@@ -102,7 +105,10 @@ fn vignette_follows_the_cosine_fourth_law() {
             let f4 = vignette::factor(ndc, &cam, aspect, 1.0);
             1.0 + (f4.sqrt() - 1.0) * strength
         });
-        assert!(wrong > 10.0 * tolerance, "strength {strength}: cos² passes ({wrong})");
+        assert!(
+            wrong > 10.0 * tolerance,
+            "strength {strength}: cos² passes ({wrong})"
+        );
     }
     // Strength 0 is the identity.
     let (px, _) = run(&ctx, 0.0, true);

@@ -23,6 +23,17 @@ pub enum Shaded {
     Display(ImageHandle),
 }
 
+/// The shadow maps of a frame in slot order, each with whether it is a point light's cube.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ShadowMaps(pub Vec<(ImageHandle, bool)>);
+
+impl ShadowMaps {
+    /// The maps alone, in slot order.
+    pub fn images(&self) -> Vec<ImageHandle> {
+        self.0.iter().map(|(m, _)| *m).collect()
+    }
+}
+
 /// How a [`LitRenderer`] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LitOptions {
@@ -36,6 +47,7 @@ pub struct LitOptions {
 
 /// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
 pub struct LitRenderer {
+    ctx: Context,
     /// The scene (objects may be moved between frames; geometry is fixed at upload).
     pub scene: Scene,
     gpu: GpuScene,
@@ -107,6 +119,7 @@ impl LitRenderer {
             })
             .collect::<Result<_>>()?;
         Ok(Self {
+            ctx: ctx.clone(),
             scene,
             gpu,
             forward,
@@ -192,47 +205,86 @@ impl LitRenderer {
     }
 
     /// Declares the shadow passes and forward shading; returns the linear (HDR) image, or the
-    /// finished display image for `--view shadowmap`.
+    /// finished display image for `--view shadowmap`. The standard frame's steps in order:
+    /// [`LitRenderer::shadow_maps`], [`LitRenderer::captures`], [`LitRenderer::lighting`].
     pub fn shaded<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         slot: usize,
         extent: vk::Extent2D,
     ) -> Result<Shaded> {
-        let ubo = &self.uniforms[slot % self.uniforms.len()];
-        // Maps in slot order: the slots' lights, each found among the passes' maps.
-        let slots: Vec<(ImageHandle, bool)> = match (&self.shadow, self.options.shadows) {
-            (Some(pass), Some(st)) => {
-                let maps = pass.add(g, &self.scene, &self.gpu, st, ubo)?;
-                shadowed_lights(&self.scene)
-                    .into_iter()
-                    .filter_map(|li| maps.iter().find(|m| m.light == li))
-                    .map(|m| (m.image, m.point.is_some()))
-                    .collect()
-            }
-            _ => Vec::new(),
-        };
-        if let Some(dv) = &self.depth_view {
-            let &(map, cube) = slots.first().ok_or_else(|| {
-                crate::error::Error::Invalid(
-                    "--view shadowmap needs shadows and a shadow-casting light".into(),
-                )
-            })?;
-            return Ok(Shaded::Display(dv.add(g, map, cube, extent)));
+        let maps = self.shadow_maps(g, slot)?;
+        if self.depth_view.is_some() {
+            return self.shadow_map_view(g, &maps, extent).map(Shaded::Display);
         }
-        let maps: Vec<ImageHandle> = slots.iter().map(|(m, _)| *m).collect();
-        let Some(reflect) = &self.reflect else {
-            return Ok(Shaded::Hdr(self.forward.add(
-                g,
-                &self.scene,
-                &self.gpu,
-                ubo,
-                extent,
-                &maps,
-            )));
+        let cubes = self.captures(g, slot, &maps);
+        Ok(Shaded::Hdr(self.lighting(g, slot, extent, &maps, &cubes)))
+    }
+
+    /// Step 1, shadow mapping: one depth pass per shadow-casting light (a map nothing reads is
+    /// culled with its pass); the maps in slot order (empty without shadows).
+    pub fn shadow_maps<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, slot: usize) -> Result<ShadowMaps> {
+        let ubo = &self.uniforms[slot % self.uniforms.len()];
+        let (Some(pass), Some(st)) = (&self.shadow, self.options.shadows) else {
+            return Ok(ShadowMaps::default());
         };
-        // Probes first, then the sky, the scene without its mirrors, and the mirrors.
-        let cubes = reflect.add_captures(g, &self.scene, &self.gpu, slot, &maps);
+        let maps = pass.add(g, &self.scene, &self.gpu, st, ubo)?;
+        // Slot order: the slots' lights, each found among the passes' maps.
+        Ok(ShadowMaps(
+            shadowed_lights(&self.scene)
+                .into_iter()
+                .filter_map(|li| maps.iter().find(|m| m.light == li))
+                .map(|m| (m.image, m.point.is_some()))
+                .collect(),
+        ))
+    }
+
+    /// `--view shadowmap`: the first shadow map as a display image.
+    pub fn shadow_map_view<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        maps: &ShadowMaps,
+        extent: vk::Extent2D,
+    ) -> Result<ImageHandle> {
+        let dv = self.depth_view.as_ref().ok_or_else(|| {
+            crate::error::Error::Invalid("the shadow-map view was not requested (--view shadowmap)".into())
+        })?;
+        let &(map, cube) = maps.0.first().ok_or_else(|| {
+            crate::error::Error::Invalid("--view shadowmap needs shadows and a shadow-casting light".into())
+        })?;
+        Ok(dv.add(g, map, cube, extent))
+    }
+
+    /// Step 2, reflection probes: each mirror's cube, captured as the update policy says, in
+    /// probe order (empty without reflections or mirrors).
+    pub fn captures<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        maps: &ShadowMaps,
+    ) -> Vec<ImageHandle> {
+        match &self.reflect {
+            Some(reflect) => reflect.add_captures(g, &self.scene, &self.gpu, slot, &maps.images()),
+            None => Vec::new(),
+        }
+    }
+
+    /// Step 3, lighting: forward shading with the shadow maps into a linear image; with
+    /// reflections, the sky first, the scene without its mirrors, then the mirrors looking up
+    /// `cubes` (or sphere maps made from them).
+    pub fn lighting<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        maps: &ShadowMaps,
+        cubes: &[ImageHandle],
+    ) -> ImageHandle {
+        let ubo = &self.uniforms[slot % self.uniforms.len()];
+        let maps = maps.images();
+        let Some(reflect) = &self.reflect else {
+            return self.forward.add(g, &self.scene, &self.gpu, ubo, extent, &maps);
+        };
         let view_proj = self.view_proj[slot % self.view_proj.len()];
         let sky = reflect.add_sky(g, view_proj, extent);
         let mut skip = vec![false; self.scene.objects.len()];
@@ -260,7 +312,7 @@ impl LitRenderer {
                 ..Default::default()
             },
         );
-        let spheres = reflect.add_sphere_maps(g, &cubes, self.scene.camera.view());
+        let spheres = reflect.add_sphere_maps(g, cubes, self.scene.camera.view());
         let (hdr, _) = reflect.add_mirrors(
             g,
             &self.scene,
@@ -268,10 +320,15 @@ impl LitRenderer {
             ubo,
             out.hdr,
             out.depth,
-            &cubes,
+            cubes,
             &spheres,
         );
-        Ok(Shaded::Hdr(hdr))
+        hdr
+    }
+
+    /// The context the renderer was built on (its pipeline and sampler caches).
+    pub fn context(&self) -> &Context {
+        &self.ctx
     }
 
     /// The reflection passes, when the scene has mirrors and reflections are on.

@@ -11,7 +11,9 @@ use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::Camera;
 use crate::shaders;
 use crate::view::HDR_FORMAT;
-use crate::vk::{Access, Binding, BindingKind, Blend, Context, Descriptor, GraphicsPipelineDesc, SamplerDesc};
+use crate::vk::{
+    Access, Binding, BindingKind, Blend, Context, Descriptor, GraphicsPipelineDesc, SamplerDesc,
+};
 
 /// What the vignette reads.
 #[derive(Debug, Clone, Copy)]
@@ -42,7 +44,11 @@ pub fn add<'a>(g: &mut RenderGraph<'_, 'a>, ctx: &Context, i: Inputs<'_>) -> Res
         kind: BindingKind::Texture,
         stages: vk::ShaderStageFlags::FRAGMENT,
     }];
-    let mut d = GraphicsPipelineDesc::new("vignette", &shaders::FULLSCREEN_VERT, Some(&shaders::VIGNETTE_FRAG));
+    let mut d = GraphicsPipelineDesc::new(
+        "vignette",
+        &shaders::FULLSCREEN_VERT,
+        Some(&shaders::VIGNETTE_FRAG),
+    );
     d.color_formats = &[HDR_FORMAT];
     d.blend = &[Blend::Off];
     d.depth_test = false;
@@ -61,7 +67,10 @@ pub fn add<'a>(g: &mut RenderGraph<'_, 'a>, ctx: &Context, i: Inputs<'_>) -> Res
     let aspect = i.extent.width as f32 / i.extent.height.max(1) as f32;
     let ty = (i.camera.fov_y * 0.5).tan();
     let params = [ty * aspect, ty, i.strength, 0.0];
-    let out = g.create_image("vignetted", GraphImageDesc::d2(HDR_FORMAT, i.extent.width, i.extent.height));
+    let out = g.create_image(
+        "vignetted",
+        GraphImageDesc::d2(HDR_FORMAT, i.extent.width, i.extent.height),
+    );
     let mut p = g.add_pass("vignette", PassKind::Raster);
     p.read(i.hdr, Access::FragmentSampled);
     let out = p.color(out, Load::DontCare);
@@ -71,7 +80,10 @@ pub fn add<'a>(g: &mut RenderGraph<'_, 'a>, ctx: &Context, i: Inputs<'_>) -> Res
         ctx.cmd.bind_pipeline(&pipeline);
         ctx.cmd.push_descriptors(
             &pipeline,
-            &[(0, Descriptor::Texture(view, &sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL))],
+            &[(
+                0,
+                Descriptor::Texture(view, &sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            )],
         );
         ctx.cmd.push_constants(&pipeline, bytemuck::cast_slice(&params));
         ctx.cmd.draw(3, 1, 0, 0);

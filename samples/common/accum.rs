@@ -83,6 +83,11 @@ impl<E: Effect> Sample for AccumSample<E> {
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let a = &args.accum;
+        if args.vignette > 0.0 {
+            return Err(engine::Error::Invalid(
+                "--vignette applies to the lit samples, not to the accumulation samples".into(),
+            ));
+        }
         let embedded = match &args.scene {
             Some(_) => Embedded::still(args.scene_or(Scene::default)?),
             None => E::embedded(args),

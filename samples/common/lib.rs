@@ -8,6 +8,8 @@
 #![warn(missing_docs)]
 
 pub mod accum;
+mod frame;
 mod run;
 
+pub use frame::lit_frame;
 pub use run::*;

@@ -93,6 +93,10 @@ pub struct SampleArgs {
     /// Show a progress bar with ETA on stderr (on by default when stderr is a terminal).
     #[arg(long)]
     pub progress: bool,
+    /// Natural vignetting (the cos⁴ law of the camera's field of view) of the lit samples'
+    /// linear image, blended by this strength in [0, 1] (0: off).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_strength)]
+    pub vignette: f32,
     /// The accumulation samples' options.
     #[command(flatten)]
     pub accum: AccumArgs,
@@ -487,6 +491,13 @@ fn parse_light(s: &str) -> std::result::Result<engine::scene::procedural::Shadow
     }
 }
 
+fn parse_strength(s: &str) -> std::result::Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("`{s}`: expected a strength in [0, 1]")),
+    }
+}
+
 fn parse_tangents(s: &str) -> std::result::Result<engine::scene::tangent::TangentMethod, String> {
     use engine::scene::tangent::TangentMethod;
     match s {
@@ -820,6 +831,7 @@ pub fn main<S: Sample>() -> ExitCode {
 pub struct ReflectionSample<const SPHERE: bool> {
     lit: engine::passes::lit::LitRenderer,
     animate: bool,
+    vignette: f32,
 }
 
 impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
@@ -840,6 +852,7 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
         Ok(Self {
             lit,
             animate: args.scene.is_none(),
+            vignette: args.vignette,
         })
     }
 
@@ -854,6 +867,6 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
-        self.lit.frame(g, info.slot, info.extent).map(Some)
+        crate::lit_frame(&self.lit, g, info.slot, info.extent, self.vignette).map(Some)
     }
 }
