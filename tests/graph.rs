@@ -82,7 +82,7 @@ fn culling_follows_reads_transitively() {
     };
     g.export(c, Access::TransferSrc);
     let plan = g.compile().unwrap().plan().clone();
-    let kept: Vec<_> = plan.passes.iter().map(|p| p.name.as_str()).collect();
+    let kept: Vec<_> = plan.passes.iter().map(|p| p.name.as_ref()).collect();
     assert_eq!(kept, ["clear b", "b to c"]);
     assert_eq!(plan.culled, ["make a", "a to b"]);
 }
@@ -541,9 +541,9 @@ fn clearing_one_layer_keeps_the_others() {
     };
     let mut cube = g.create_image("cube", desc);
     for face in 0..6 {
-        cube =
-            g.add_pass(&format!("face {face}"), PassKind::Raster)
-                .depth_layer(cube, face, Load::Clear(1.0));
+        cube = g
+            .add_pass(format!("face {face}"), PassKind::Raster)
+            .depth_layer(cube, face, Load::Clear(1.0));
     }
     g.export(cube, Access::FragmentSampled);
     let plan = g.compile().unwrap().plan().clone();

@@ -61,7 +61,7 @@ fn run(ctx: &Context, strength: f32, read: bool) -> (Vec<f32>, Vec<String>) {
         )?;
         readback.add(&mut g, if read { out } else { img });
         let compiled = g.compile()?;
-        culled = compiled.plan().culled.clone();
+        culled = compiled.plan().culled.iter().map(|c| c.to_string()).collect();
         compiled.execute(frame, &mut resources)
     })
     .unwrap();

@@ -45,14 +45,14 @@ fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut
             if v < r.version {
                 errors.push(GraphError::StaleVersion {
                     pass: "<export>".into(),
-                    resource: r.name.clone(),
+                    resource: r.name.to_string(),
                     used: v,
                     current: r.version,
                 });
             } else if v == 0 {
                 errors.push(GraphError::ReadOfUnwritten {
                     pass: "<export>".into(),
-                    resource: r.name.clone(),
+                    resource: r.name.to_string(),
                 });
             }
             let ok = if r.image.is_some() {
@@ -63,7 +63,7 @@ fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut
             if !ok || access == Access::None {
                 errors.push(GraphError::WrongAccess {
                     pass: "<export>".into(),
-                    resource: r.name.clone(),
+                    resource: r.name.to_string(),
                     access: format!("{access:?}"),
                     why: "not a valid final access for this resource".into(),
                 });
@@ -71,12 +71,12 @@ fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut
         }
     }
     for p in passes {
-        let mut seen = HashSet::new();
-        for u in &p.uses {
-            if !seen.insert(u.res) {
+        // A pass has a handful of uses: a quadratic scan allocates nothing.
+        for (k, u) in p.uses.iter().enumerate() {
+            if p.uses[..k].iter().any(|e| e.res == u.res) {
                 errors.push(GraphError::WrongAccess {
-                    pass: p.name.clone(),
-                    resource: resources[u.res as usize].name.clone(),
+                    pass: p.name.to_string(),
+                    resource: resources[u.res as usize].name.to_string(),
                     access: format!("{:?}", u.access),
                     why: "a resource may be used once per pass (split the pass)".into(),
                 });
@@ -92,19 +92,19 @@ fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut
 
 /// One raster pass's attachments: at least one, one extent, layers that exist.
 fn check_attachments(resources: &[Resource<'_>], p: &super::Pass<'_>) -> Result<(), GraphError> {
-    let atts: Vec<&AttachmentDecl> = p.colors.iter().chain(p.depth.iter()).collect();
-    let Some(first) = atts.first() else {
+    let atts = || p.colors.iter().chain(p.depth.iter());
+    let Some(first) = atts().next() else {
         return Err(GraphError::AttachmentMismatch {
-            pass: p.name.clone(),
+            pass: p.name.to_string(),
             why: "a raster pass needs at least one attachment".into(),
         });
     };
     let extent = resources[first.res as usize].image.map(|d| d.extent);
-    for a in &atts {
+    for a in atts() {
         let d = resources[a.res as usize].image.expect("attachments are images");
         if Some(d.extent) != extent {
             return Err(GraphError::AttachmentMismatch {
-                pass: p.name.clone(),
+                pass: p.name.to_string(),
                 why: format!(
                     "attachment `{}` is {}x{}, others differ",
                     resources[a.res as usize].name, d.extent.width, d.extent.height
@@ -114,7 +114,7 @@ fn check_attachments(resources: &[Resource<'_>], p: &super::Pass<'_>) -> Result<
         if let Some(l) = a.layer {
             if l >= d.layers {
                 return Err(GraphError::AttachmentMismatch {
-                    pass: p.name.clone(),
+                    pass: p.name.to_string(),
                     why: format!(
                         "layer {l} of `{}`, which has {}",
                         resources[a.res as usize].name, d.layers
@@ -125,7 +125,7 @@ fn check_attachments(resources: &[Resource<'_>], p: &super::Pass<'_>) -> Result<
             let needed = (32 - p.view_mask.leading_zeros()).max(p.layers);
             if needed > d.layers {
                 return Err(GraphError::AttachmentMismatch {
-                    pass: p.name.clone(),
+                    pass: p.name.to_string(),
                     why: format!(
                         "view mask {:#b} / {} layer(s) need {needed} layers; `{}` has {}",
                         p.view_mask, p.layers, resources[a.res as usize].name, d.layers
@@ -151,7 +151,7 @@ fn cull(
     passes: &[super::Pass<'_>],
     state: &GraphState,
 ) -> Result<Culled, GraphError> {
-    let mut needed: HashSet<(u32, u32)> = HashSet::new();
+    let mut needed: HashSet<(u32, u32)> = HashSet::with_capacity(2 * resources.len() + passes.len());
     for (i, r) in resources.iter().enumerate() {
         for &(v, _) in &r.exports {
             needed.insert((i as u32, v));
@@ -292,7 +292,7 @@ fn allocate(
                 if !usage.contains(life.image_usage[r]) {
                     return Err(GraphError::WrongAccess {
                         pass: "<persistent>".into(),
-                        resource: key.clone(),
+                        resource: key.to_string(),
                         access: format!("{:?}", life.image_usage[r]),
                         why: format!("declared usage {usage:?} lacks what its accesses need"),
                     });

@@ -74,7 +74,7 @@ impl<'c> PassContext<'c, '_> {
                 self.names
                     .resources
                     .get(h.id as usize)
-                    .map(|r| r.name.as_str())
+                    .map(|r| r.name.as_ref())
                     .unwrap_or("?")
             ))),
         }
@@ -127,7 +127,7 @@ impl GraphResources {
             match &r.image {
                 Some(d) if !self.images.contains_key(&slot) => {
                     let img = self.ctx.create_image(&ImageDesc {
-                        name: r.name.clone(),
+                        name: r.name.to_string(),
                         format: d.format,
                         extent: d.extent,
                         layers: d.layers,
@@ -139,7 +139,7 @@ impl GraphResources {
                 }
                 None if !self.buffers.contains_key(&slot) => {
                     let buf = self.ctx.create_buffer(&BufferDesc {
-                        name: r.name.clone(),
+                        name: r.name.to_string(),
                         size: r.buffer_size,
                         usage: r.buffer_usage,
                         location: MemoryLocation::GpuOnly,

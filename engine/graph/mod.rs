@@ -21,6 +21,8 @@ mod execute;
 mod plan;
 mod state;
 
+use std::borrow::Cow;
+
 use ash::vk;
 
 use crate::error::GraphError;
@@ -132,7 +134,7 @@ pub(crate) enum Origin<'a> {
 }
 
 pub(crate) struct Resource<'a> {
-    pub name: String,
+    pub name: Cow<'static, str>,
     pub image: Option<GraphImageDesc>,
     pub buffer_size: u64,
     pub origin: Origin<'a>,
@@ -163,7 +165,7 @@ pub(crate) struct AttachmentDecl {
 type RecordFn<'a> = Box<dyn FnOnce(&mut PassContext<'_, '_>) -> crate::Result<()> + 'a>;
 
 pub(crate) struct Pass<'a> {
-    pub name: String,
+    pub name: Cow<'static, str>,
     pub kind: PassKind,
     pub uses: Vec<Use>,
     pub colors: Vec<AttachmentDecl>,
@@ -199,9 +201,9 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
     }
 
     /// A transient image: lives for this frame only, memory shared by description.
-    pub fn create_image(&mut self, name: &str, desc: GraphImageDesc) -> ImageHandle {
+    pub fn create_image(&mut self, name: impl Into<Cow<'static, str>>, desc: GraphImageDesc) -> ImageHandle {
         let id = self.add_resource(Resource {
-            name: name.to_string(),
+            name: name.into(),
             image: Some(desc),
             buffer_size: 0,
             origin: Origin::Transient,
@@ -212,9 +214,9 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
     }
 
     /// A transient buffer.
-    pub fn create_buffer(&mut self, name: &str, size: u64) -> BufferHandle {
+    pub fn create_buffer(&mut self, name: impl Into<Cow<'static, str>>, size: u64) -> BufferHandle {
         let id = self.add_resource(Resource {
-            name: name.to_string(),
+            name: name.into(),
             image: None,
             buffer_size: size,
             origin: Origin::Transient,
@@ -227,10 +229,15 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
     /// An image owned outside the graph. `current`: the access it was last used with; `None` lets
     /// the graph use what it recorded for this image at the end of its previous frame (or
     /// undefined contents the first time).
-    pub fn import_image(&mut self, name: &str, image: &'a Image, current: Option<Access>) -> ImageHandle {
+    pub fn import_image(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        image: &'a Image,
+        current: Option<Access>,
+    ) -> ImageHandle {
         let d = image.desc();
         let id = self.add_resource(Resource {
-            name: name.to_string(),
+            name: name.into(),
             image: Some(GraphImageDesc {
                 format: d.format,
                 extent: d.extent,
@@ -247,9 +254,14 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
     }
 
     /// A buffer owned outside the graph; `current` as for [`RenderGraph::import_image`].
-    pub fn import_buffer(&mut self, name: &str, buffer: &'a Buffer, current: Option<Access>) -> BufferHandle {
+    pub fn import_buffer(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        buffer: &'a Buffer,
+        current: Option<Access>,
+    ) -> BufferHandle {
         let id = self.add_resource(Resource {
-            name: name.to_string(),
+            name: name.into(),
             image: None,
             buffer_size: buffer.size(),
             origin: Origin::ImportedBuffer(buffer, current),
@@ -290,7 +302,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             .persistent_fresh(key, &desc, usage, retain, self.frame());
         let version = if fresh == Fresh::Yes { 0 } else { 1 };
         let id = self.add_resource(Resource {
-            name: key.to_string(),
+            name: key.to_string().into(),
             image: Some(desc),
             buffer_size: 0,
             origin: Origin::Persistent {
@@ -340,9 +352,13 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
     }
 
     /// Starts declaring a pass. Passes run in declaration order.
-    pub fn add_pass(&mut self, name: &str, kind: PassKind) -> PassBuilder<'_, 's, 'a> {
+    pub fn add_pass(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        kind: PassKind,
+    ) -> PassBuilder<'_, 's, 'a> {
         self.passes.push(Pass {
-            name: name.to_string(),
+            name: name.into(),
             kind,
             uses: Vec::new(),
             colors: Vec::new(),
@@ -385,12 +401,12 @@ impl<'a> PassBuilder<'_, '_, 'a> {
     }
 
     fn err_access(&mut self, res: u32, access: Access, why: &str) {
-        let pass = self.g.passes[self.index].name.clone();
+        let pass = self.g.passes[self.index].name.to_string();
         let resource = self
             .g
             .resources
             .get(res as usize)
-            .map(|r| r.name.clone())
+            .map(|r| r.name.to_string())
             .unwrap_or_default();
         self.g.errors.push(GraphError::WrongAccess {
             pass,
@@ -401,54 +417,53 @@ impl<'a> PassBuilder<'_, '_, 'a> {
     }
 
     /// Checks a handle for reading; records errors. Returns whether the handle is usable.
+    /// (Names are copied into an error only when there is one: a clean declaration allocates
+    /// nothing here.)
     fn check_read(&mut self, id: u32, version: u32) -> bool {
-        let pass = self.g.passes[self.index].name.clone();
-        let Some(r) = self.g.resources.get(id as usize) else {
-            self.g
-                .errors
-                .push(GraphError::UnknownHandle(format!("#{id} in pass `{pass}`")));
-            return false;
-        };
-        if version < r.version {
-            self.g.errors.push(GraphError::StaleVersion {
-                pass,
-                resource: r.name.clone(),
+        let error = match self.g.resources.get(id as usize) {
+            None => Some(GraphError::UnknownHandle(format!(
+                "#{id} in pass `{}`",
+                self.g.passes[self.index].name
+            ))),
+            Some(r) if version < r.version => Some(GraphError::StaleVersion {
+                pass: self.g.passes[self.index].name.to_string(),
+                resource: r.name.to_string(),
                 used: version,
                 current: r.version,
-            });
-            return false;
+            }),
+            Some(r) if version == 0 || version > r.version => Some(GraphError::ReadOfUnwritten {
+                pass: self.g.passes[self.index].name.to_string(),
+                resource: r.name.to_string(),
+            }),
+            Some(_) => None,
+        };
+        match error {
+            Some(e) => {
+                self.g.errors.push(e);
+                false
+            }
+            None => true,
         }
-        if version == 0 || version > r.version {
-            self.g.errors.push(GraphError::ReadOfUnwritten {
-                pass,
-                resource: r.name.clone(),
-            });
-            return false;
-        }
-        true
     }
 
     /// Checks a handle for writing; bumps the version. Returns the new version.
     fn bump(&mut self, id: u32, version: u32) -> Option<u32> {
-        let pass = self.g.passes[self.index].name.clone();
-        let Some(r) = self.g.resources.get_mut(id as usize) else {
-            self.g
-                .errors
-                .push(GraphError::UnknownHandle(format!("#{id} in pass `{pass}`")));
-            return None;
-        };
-        if version != r.version {
-            let (resource, current) = (r.name.clone(), r.version);
-            self.g.errors.push(GraphError::StaleVersion {
-                pass,
-                resource,
+        let error = match self.g.resources.get(id as usize) {
+            None => GraphError::UnknownHandle(format!("#{id} in pass `{}`", self.g.passes[self.index].name)),
+            Some(r) if version != r.version => GraphError::StaleVersion {
+                pass: self.g.passes[self.index].name.to_string(),
+                resource: r.name.to_string(),
                 used: version,
-                current,
-            });
-            return None;
-        }
-        r.version += 1;
-        Some(r.version)
+                current: r.version,
+            },
+            Some(_) => {
+                let r = &mut self.g.resources[id as usize];
+                r.version += 1;
+                return Some(r.version);
+            }
+        };
+        self.g.errors.push(error);
+        None
     }
 
     fn is_image(&self, id: u32) -> bool {

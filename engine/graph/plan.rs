@@ -1,5 +1,7 @@
 //! The compiled plan: pure data, printable as stable text and as Graphviz.
 
+use std::borrow::Cow;
+
 use std::fmt::Write as _;
 
 use ash::vk;
@@ -34,7 +36,7 @@ pub enum ResourceOrigin {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PlannedResource {
     /// Name given at declaration.
-    pub name: String,
+    pub name: Cow<'static, str>,
     /// Image description (None for buffers).
     pub image: Option<GraphImageDesc>,
     /// Buffer size (0 for images).
@@ -81,7 +83,7 @@ pub struct Attachment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedPass {
     /// Name.
-    pub name: String,
+    pub name: Cow<'static, str>,
     /// Kind.
     pub kind: PassKind,
     /// Index in declaration order.
@@ -139,7 +141,7 @@ pub struct Plan {
     /// Every declared resource.
     pub resources: Vec<PlannedResource>,
     /// Names of culled passes, in declaration order.
-    pub culled: Vec<String>,
+    pub culled: Vec<Cow<'static, str>>,
     /// Counts.
     pub stats: GraphStats,
     /// Physical ids the cache let go of (freed by execute).

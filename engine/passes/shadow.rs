@@ -201,10 +201,10 @@ impl ShadowPass {
             };
             let name = format!("shadow map {li}");
             let img = g.create_image(
-                &name,
+                name.clone(),
                 GraphImageDesc::d2(self.format.vk(), settings.size, settings.size),
             );
-            let mut p = g.add_pass(&format!("shadow {li}"), PassKind::Raster);
+            let mut p = g.add_pass(format!("shadow {li}"), PassKind::Raster);
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
             p.record(move |ctx| {
@@ -321,7 +321,7 @@ impl ShadowPass {
             mips: 1,
             cube: true,
         };
-        let mut img = g.create_image(&format!("shadow cube {li}"), desc);
+        let mut img = g.create_image(format!("shadow cube {li}"), desc);
         let bias = settings.bias;
         // The light's shadow slot gives its faces' place in the frame uniforms; lights past the
         // slots are culled (the lighting does not read them), so their faces are never needed.
@@ -336,7 +336,7 @@ impl ShadowPass {
                 uniforms,
                 Some(crate::vk::Access::HostWrite),
             );
-            let mut p = g.add_pass(&format!("shadow {li} cube"), PassKind::Raster);
+            let mut p = g.add_pass(format!("shadow {li} cube"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
             p.layers(6);
             img = p.depth(img, Load::Clear(1.0));
@@ -354,7 +354,7 @@ impl ShadowPass {
             });
         } else {
             for face in 0..6 {
-                let mut p = g.add_pass(&format!("shadow {li} face {face}"), PassKind::Raster);
+                let mut p = g.add_pass(format!("shadow {li} face {face}"), PassKind::Raster);
                 img = p.depth_layer(img, face as u32, Load::Clear(1.0));
                 let vp = point.faces[face];
                 p.record(move |ctx| {
