@@ -9,6 +9,8 @@
 //! devices). The buffer is a persistent graph image: it restarts (is cleared) when it is new,
 //! resized, or was not written last frame (`Fresh::Yes`), so stale sums never blend in.
 
+use std::sync::Arc;
+
 use ash::vk;
 
 use crate::error::Result;
@@ -86,10 +88,10 @@ assert_glsl_layout!(
 
 /// Pipelines of the buffer's operations for one format and one return-target format.
 pub struct Accumulator {
-    add: Pipeline,
-    add_compute: Option<Pipeline>,
-    multiply: Pipeline,
-    ret: Pipeline,
+    add: Arc<Pipeline>,
+    add_compute: Option<Arc<Pipeline>>,
+    multiply: Arc<Pipeline>,
+    ret: Arc<Pipeline>,
     sampler: Sampler,
     format: AccumFormat,
 }
@@ -134,7 +136,7 @@ impl Accumulator {
                         stages: vk::ShaderStageFlags::COMPUTE,
                     },
                 ];
-                Some(ctx.create_compute_pipeline(&crate::vk::ComputePipelineDesc {
+                Some(ctx.compute_pipeline(&crate::vk::ComputePipelineDesc {
                     name: "accumulate add (compute)",
                     shader,
                     push_constant_size: std::mem::size_of::<Push>() as u32,

@@ -9,9 +9,7 @@ use super::tonemap::TonemapPass;
 use crate::error::Result;
 use crate::graph::{ImageHandle, RenderGraph};
 use crate::scene::{CameraShift, GpuScene, Scene};
-use crate::view::{
-    shadowed_light, shadowed_lights, FrameUniforms, ShadowProjection, ShadowSettings, ViewMode,
-};
+use crate::view::{shadowed_lights, FrameUniforms, ShadowProjection, ShadowSettings, ViewMode};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
 
 /// What [`LitRenderer::shaded`] produced.
@@ -54,7 +52,7 @@ pub struct LitRenderer {
     forward: ForwardPass,
     tonemap: TonemapPass,
     uniforms: Vec<Buffer>,
-    shadow: Option<ShadowPass>,
+    shadow: ShadowPass,
     depth_view: Option<super::tonemap::DepthView>,
     options: LitOptions,
     reflect: Option<super::reflect::ReflectionPass>,
@@ -104,10 +102,9 @@ impl LitRenderer {
             )?,
             None => None,
         };
-        let shadow = match (options.shadows, shadowed_light(&scene)) {
-            (Some(st), Some(_)) => Some(ShadowPass::new(ctx, st.format)?),
-            _ => None,
-        };
+        // Always there: it owns no pipeline until a shadow pass is recorded, and the graph culls
+        // the passes when the lighting does not read their maps (shadows off).
+        let shadow = ShadowPass::new(ctx, options.shadows.unwrap_or_default().format)?;
         let uniforms = (0..frames_in_flight.max(1))
             .map(|i| {
                 ctx.create_buffer(&BufferDesc {
@@ -141,7 +138,7 @@ impl LitRenderer {
     /// The shadow slots' projections this frame, in slot order (they follow the lights and the
     /// scene bounds).
     pub fn shadow_projections(&self) -> Vec<(ShadowProjection, ShadowSettings)> {
-        let (Some(st), Some(_)) = (self.options.shadows, &self.shadow) else {
+        let Some(st) = self.options.shadows else {
             return Vec::new();
         };
         let bounds = self.scene.bounds();
@@ -221,14 +218,14 @@ impl LitRenderer {
         Ok(Shaded::Hdr(self.lighting(g, slot, extent, &maps, &cubes)))
     }
 
-    /// Step 1, shadow mapping: one depth pass per shadow-casting light (a map nothing reads is
-    /// culled with its pass); the maps in slot order (empty without shadows).
+    /// Step 1, shadow mapping: one depth pass per shadow-casting light, declared whenever the
+    /// scene has one; the maps in slot order. Whether the passes run is the graph's decision:
+    /// with shadows off the lighting reads no map, so the passes are culled and no map is
+    /// allocated.
     pub fn shadow_maps<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, slot: usize) -> Result<ShadowMaps> {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
-        let (Some(pass), Some(st)) = (&self.shadow, self.options.shadows) else {
-            return Ok(ShadowMaps::default());
-        };
-        let maps = pass.add(g, &self.scene, &self.gpu, st, ubo)?;
+        let st = self.options.shadows.unwrap_or_default();
+        let maps = self.shadow.add(g, &self.scene, &self.gpu, st, ubo)?;
         // Slot order: the slots' lights, each found among the passes' maps.
         Ok(ShadowMaps(
             shadowed_lights(&self.scene)

@@ -4,6 +4,8 @@
 //! (optionally box-projected) or its sphere map. Captures (`super::cube_capture`) use the sky
 //! and mirror draws; `super::reflect` puts captures and these passes together.
 
+use std::sync::Arc;
+
 use ash::vk;
 use glam::{Mat4, Vec3};
 
@@ -208,11 +210,11 @@ assert_glsl_layout!(
 pub struct MirrorPasses {
     settings: ReflectionSettings,
     view: ViewMode,
-    mirror: Pipeline,
-    pub(super) mirror_capture: Pipeline,
-    sky: Pipeline,
-    pub(super) sky_capture: Pipeline,
-    spheremap: Option<Pipeline>,
+    mirror: Arc<Pipeline>,
+    pub(super) mirror_capture: Arc<Pipeline>,
+    sky: Arc<Pipeline>,
+    pub(super) sky_capture: Arc<Pipeline>,
+    spheremap: Option<Arc<Pipeline>>,
     pub(super) environment: Environment,
     placeholder: Image,
     pub(super) sampler: Sampler,
@@ -242,7 +244,7 @@ impl MirrorPasses {
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
             d.fragment_specialization = &spec;
-            ctx.create_graphics_pipeline(&d)
+            ctx.graphics_pipeline(&d)
         };
         let capture_vs = if layered {
             &shaders::FORWARD_VERT_CAPTURE_LAYERED
@@ -265,7 +267,7 @@ impl MirrorPasses {
             d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
             d.bindings = &sky_bindings;
             d.fragment_specialization = &spec;
-            ctx.create_graphics_pipeline(&d)
+            ctx.graphics_pipeline(&d)
         };
         let sky_vs = if layered {
             &shaders::SKY_VERT_LAYERED

@@ -13,6 +13,8 @@ pub mod shadow;
 pub mod tonemap;
 pub mod vignette;
 
+use std::sync::Arc;
+
 use ash::vk;
 
 use crate::error::Result;
@@ -32,7 +34,7 @@ pub(crate) fn fullscreen_pipeline(
     blend: Blend,
     push: u32,
     textured: bool,
-) -> Result<Pipeline> {
+) -> Result<Arc<Pipeline>> {
     let bindings = [Binding {
         binding: 0,
         kind: BindingKind::Texture,
@@ -48,7 +50,7 @@ pub(crate) fn fullscreen_pipeline(
     d.cull = vk::CullModeFlags::NONE;
     d.push_constant_size = push;
     d.bindings = if textured { &bindings } else { &[] };
-    ctx.create_graphics_pipeline(&d)
+    ctx.graphics_pipeline(&d)
 }
 
 /// A nearest, clamp-to-edge sampler for texel-exact full-screen reads.

@@ -24,6 +24,8 @@
 //! bias of "Common Techniques to Improve Shadow Depth Maps" (Microsoft, 2012) applied as a
 //! receiver offset, bounded as θ → 90° because sin θ ≤ 1.
 
+use std::sync::Arc;
+
 use ash::vk;
 use glam::Mat4;
 
@@ -71,91 +73,78 @@ assert_glsl_layout!(
 );
 assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "Push" => Push { mvp: "model", material, face_base });
 
-/// The depth-only pipelines: opaque casters, and alpha-tested casters (masked and blended
-/// materials test their alpha in the shadow pass too).
+/// The shadow passes of one depth format. Their pipelines (opaque casters, alpha-tested casters
+/// — masked and blended materials test their alpha in the shadow pass too — each single-face or
+/// layered) come from the context's cache when a pass is first recorded: a frame whose shadow
+/// maps nothing reads culls the passes and creates no pipeline.
 pub struct ShadowPass {
-    opaque: Pipeline,
-    masked: Pipeline,
-    /// Layered cube rendering (needs `shaderOutputLayer`).
-    layered: Option<(Pipeline, Pipeline)>,
+    ctx: Context,
+    /// Layered cube rendering (needs `shaderOutputLayer` and `shaderOutputViewportIndex`).
+    layered: bool,
     format: DepthFormat,
 }
 
 impl ShadowPass {
-    /// Creates the pipelines for `format`.
+    /// The passes for `format`.
     pub fn new(ctx: &Context, format: DepthFormat) -> Result<Self> {
-        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let bindings = [
-            Binding {
-                binding: 1,
-                kind: BindingKind::StorageBuffer,
-                stages: all,
-            },
-            Binding {
-                binding: 2,
-                kind: BindingKind::Texture,
-                stages: vk::ShaderStageFlags::FRAGMENT,
-            },
-        ];
-        let a = &crate::view::VERTEX_ATTRIBUTES;
-        let attributes = [a[0], a[2], a[3]];
-        let layered_bindings = [
-            Binding {
-                binding: 0,
-                kind: BindingKind::UniformBuffer,
-                stages: vk::ShaderStageFlags::VERTEX,
-            },
-            Binding {
-                binding: 1,
-                kind: BindingKind::StorageBuffer,
-                stages: all,
-            },
-            Binding {
-                binding: 2,
-                kind: BindingKind::Texture,
-                stages: vk::ShaderStageFlags::FRAGMENT,
-            },
-        ];
-        let make = |name: &str, masked: bool, layered: bool| {
-            let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
-            let vs = if layered {
-                &shaders::SHADOW_LAYERED_VERT
-            } else {
-                &shaders::SHADOW_VERT
-            };
-            let mut d = GraphicsPipelineDesc::new(name, vs, fs);
-            d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
-            // Only what shadow.vert reads (position and the two UV sets): validation warns about
-            // attributes a shader does not consume.
-            d.attributes = &attributes;
-            d.depth_format = Some(format.vk());
-            d.dynamic_depth_bias = true;
-            d.depth_clamp = true;
-            d.dynamic_cull = true;
-            d.push_constant_size = std::mem::size_of::<Push>() as u32;
-            d.bindings = match (layered, masked) {
-                (false, true) => &bindings[..],
-                (false, false) => &bindings[..1],
-                (true, true) => &layered_bindings[..],
-                (true, false) => &layered_bindings[..2],
-            };
-            ctx.create_graphics_pipeline(&d)
-        };
         let f = ctx.info().features;
-        let layered = if f.shader_output_layer && f.shader_output_viewport_index {
-            Some((
-                make("shadow layered", false, true)?,
-                make("shadow layered masked", true, true)?,
-            ))
-        } else {
-            None
-        };
         Ok(Self {
-            opaque: make("shadow opaque", false, false)?,
-            masked: make("shadow masked", true, false)?,
-            layered,
+            ctx: ctx.clone(),
+            layered: f.shader_output_layer && f.shader_output_viewport_index,
             format,
         })
+    }
+
+    /// The depth pipeline for opaque or alpha-tested casters, one face or six layers.
+    fn pipeline(&self, masked: bool, layered: bool) -> Result<Arc<Pipeline>> {
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let frame = Binding {
+            binding: 0,
+            kind: BindingKind::UniformBuffer,
+            stages: vk::ShaderStageFlags::VERTEX,
+        };
+        let materials = Binding {
+            binding: 1,
+            kind: BindingKind::StorageBuffer,
+            stages: all,
+        };
+        let base = Binding {
+            binding: 2,
+            kind: BindingKind::Texture,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        };
+        let bindings = [frame, materials, base];
+        let a = &crate::view::VERTEX_ATTRIBUTES;
+        // Only what shadow.vert reads (position and the two UV sets): validation warns about
+        // attributes a shader does not consume.
+        let attributes = [a[0], a[2], a[3]];
+        let name = match (layered, masked) {
+            (false, false) => "shadow opaque",
+            (false, true) => "shadow masked",
+            (true, false) => "shadow layered",
+            (true, true) => "shadow layered masked",
+        };
+        let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
+        let vs = if layered {
+            &shaders::SHADOW_LAYERED_VERT
+        } else {
+            &shaders::SHADOW_VERT
+        };
+        let mut d = GraphicsPipelineDesc::new(name, vs, fs);
+        d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
+        d.attributes = &attributes;
+        d.depth_format = Some(self.format.vk());
+        d.dynamic_depth_bias = true;
+        d.depth_clamp = true;
+        d.dynamic_cull = true;
+        d.push_constant_size = std::mem::size_of::<Push>() as u32;
+        d.bindings = match (layered, masked) {
+            (false, true) => &bindings[1..],
+            (false, false) => &bindings[1..2],
+            (true, true) => &bindings[..],
+            (true, false) => &bindings[..2],
+        };
+        self.ctx.graphics_pipeline(&d)
     }
 
     /// Declares one depth pass for each shadow-casting light with a 2D projection, in scene
@@ -207,10 +196,7 @@ impl ShadowPass {
             let mut p = g.add_pass(format!("shadow {li}"), PassKind::Raster);
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
-            p.record(move |ctx| {
-                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0);
-                Ok(())
-            });
+            p.record(move |ctx| self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0));
             maps.push(ShadowMap {
                 image: img,
                 view: Some(view),
@@ -234,7 +220,7 @@ impl ShadowPass {
         view_proj: Mat4,
         faces: Option<&crate::vk::Buffer>,
         face_base: u32,
-    ) {
+    ) -> Result<()> {
         let (constant, slope, clamp) = match bias {
             BiasMode::Hardware {
                 constant,
@@ -243,23 +229,20 @@ impl ShadowPass {
             } => (constant, slope, clamp),
             _ => (0.0, 0.0, 0.0),
         };
-        let mut bound: Option<bool> = None;
+        let mut bound: Option<(bool, Arc<Pipeline>)> = None;
+        let layered = faces.is_some() && self.layered;
         for o in &scene.objects {
             let mat = &scene.materials[o.material];
             let masked = mat.alpha_mode != AlphaMode::Opaque;
-            let pipeline = match (faces.is_some(), &self.layered, masked) {
-                (true, Some((_, m)), true) => m,
-                (true, Some((op, _)), false) => op,
-                (_, _, true) => &self.masked,
-                _ => &self.opaque,
-            };
-            if bound != Some(masked) {
-                cmd.bind_pipeline(pipeline);
+            if bound.as_ref().map(|b| b.0) != Some(masked) {
+                let pipeline = self.pipeline(masked, layered)?;
+                cmd.bind_pipeline(&pipeline);
                 cmd.bind_vertex_buffer(&gpu.vertices, 0);
                 cmd.bind_index_buffer_u32(&gpu.indices, 0);
                 cmd.set_depth_bias(constant, clamp, slope);
-                bound = Some(masked);
+                bound = Some((masked, pipeline));
             }
+            let pipeline = &bound.as_ref().expect("bound above").1;
             let b = gpu.bindings[o.material][0];
             let mut descriptors = vec![(1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE))];
             if masked {
@@ -298,6 +281,7 @@ impl ShadowPass {
                 0,
             );
         }
+        Ok(())
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -329,7 +313,7 @@ impl ShadowPass {
             .iter()
             .position(|&l| l == li)
             .unwrap_or(0) as u32;
-        let layered = settings.cube == CubeMode::Layered && self.layered.is_some();
+        let layered = settings.cube == CubeMode::Layered && self.layered;
         if layered {
             let ubo = g.import_buffer(
                 "frame uniforms (faces)",
@@ -349,18 +333,14 @@ impl ShadowPass {
                     Mat4::IDENTITY,
                     Some(uniforms),
                     face_base,
-                );
-                Ok(())
+                )
             });
         } else {
             for face in 0..6 {
                 let mut p = g.add_pass(format!("shadow {li} face {face}"), PassKind::Raster);
                 img = p.depth_layer(img, face as u32, Load::Clear(1.0));
                 let vp = point.faces[face];
-                p.record(move |ctx| {
-                    self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0);
-                    Ok(())
-                });
+                p.record(move |ctx| self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0));
             }
         }
         Ok(img)

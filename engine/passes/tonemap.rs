@@ -1,6 +1,8 @@
 //! Display transform: HDR (linear) to the 8-bit sRGB display target. Exposure, then clamp; the
 //! sRGB format encodes on store.
 
+use std::sync::Arc;
+
 use ash::vk;
 
 use crate::error::Result;
@@ -13,9 +15,9 @@ pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
 /// The display-transform pipeline.
 pub struct TonemapPass {
-    pipeline: Pipeline,
+    pipeline: Arc<Pipeline>,
     /// Pass-through for the debug views (selected by a negative exposure).
-    raw: Pipeline,
+    raw: Arc<Pipeline>,
     sampler: Sampler,
 }
 
@@ -66,8 +68,8 @@ impl TonemapPass {
 /// `--view shadowmap`: draws a shadow map's stored depth as linear grayscale into the display
 /// target (a cube as a 3 x 2 grid of its faces).
 pub struct DepthView {
-    flat: Pipeline,
-    cube: Pipeline,
+    flat: Arc<Pipeline>,
+    cube: Arc<Pipeline>,
     sampler: Sampler,
 }
 
