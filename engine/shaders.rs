@@ -327,8 +327,13 @@ mod tests {
         let view_proj = frame.member("view_proj").unwrap();
         assert_eq!((view_proj.ty, view_proj.offset, view_proj.size), ("mat4", 0, 64));
         assert_eq!(frame.member("counts").unwrap().ty, "uvec4");
-        let faces = frame.member("point_faces").unwrap();
+        let faces = SHADOW_LAYERED_VERT.struct_layout("ShadowFaces").unwrap();
+        let faces = faces.member("point_faces").unwrap();
         assert_eq!(faces.array.unwrap().count as usize, 6 * config::MAX_SHADOWED);
+        assert!(
+            frame.member("point_faces").is_none(),
+            "the shadow pass owns its faces"
+        );
         // The storage block's runtime array.
         let mats = struct_layout("Materials").unwrap();
         let m = mats.member("materials").unwrap();

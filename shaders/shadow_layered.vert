@@ -8,7 +8,12 @@ layout(location = 0) in vec3 in_position;
 layout(location = 2) in vec2 in_uv0;
 layout(location = 3) in vec2 in_uv1;
 
-layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
+// The shadow pass's own block: each shadowed point light's six face matrices, six per shadow
+// slot (engine/passes/shadow.rs, ShadowFacesGpu).
+struct ShadowFaces {
+    mat4 point_faces[6 * MAX_SHADOWED];
+};
+layout(set = 0, binding = 0) uniform Faces { ShadowFaces f; };
 layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
 layout(push_constant) uniform Push {
     mat4 model;
@@ -23,5 +28,5 @@ void main() {
     vec2 uv = m.tex_coords[TEX_BASE] > 0.5 ? in_uv1 : in_uv0;
     v_uv = vec2(dot(m.uv_xform[0].xyz, vec3(uv, 1.0)), dot(m.uv_xform[1].xyz, vec3(uv, 1.0)));
     gl_Layer = gl_InstanceIndex;
-    gl_Position = u.point_faces[pc.face_base + gl_InstanceIndex] * pc.model * vec4(in_position, 1.0);
+    gl_Position = f.point_faces[pc.face_base + gl_InstanceIndex] * pc.model * vec4(in_position, 1.0);
 }

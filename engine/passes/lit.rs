@@ -104,7 +104,7 @@ impl LitRenderer {
         };
         // Always there: it owns no pipeline until a shadow pass is recorded, and the graph culls
         // the passes when the lighting does not read their maps (shadows off).
-        let shadow = ShadowPass::new(ctx, options.shadows.unwrap_or_default().format)?;
+        let shadow = ShadowPass::new(ctx, options.shadows.unwrap_or_default().format, frames_in_flight)?;
         let uniforms = (0..frames_in_flight.max(1))
             .map(|i| {
                 ctx.create_buffer(&BufferDesc {
@@ -163,6 +163,7 @@ impl LitRenderer {
         let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &shadows);
         let n = self.uniforms.len();
         self.view_proj[slot % n] = view_proj;
+        self.shadow.update(slot, &shadows)?;
         if let Some(r) = &mut self.reflect {
             r.update(&self.scene, slot, &shadows)?;
         }
@@ -223,9 +224,8 @@ impl LitRenderer {
     /// with shadows off the lighting reads no map, so the passes are culled and no map is
     /// allocated.
     pub fn shadow_maps<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, slot: usize) -> Result<ShadowMaps> {
-        let ubo = &self.uniforms[slot % self.uniforms.len()];
         let st = self.options.shadows.unwrap_or_default();
-        let maps = self.shadow.add(g, &self.scene, &self.gpu, st, ubo)?;
+        let maps = self.shadow.add(g, &self.scene, &self.gpu, st, slot)?;
         // Slot order: the slots' lights, each found among the passes' maps.
         Ok(ShadowMaps(
             shadowed_lights(&self.scene)

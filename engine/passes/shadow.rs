@@ -34,12 +34,16 @@ use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Scene, Vertex};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
+use crate::view::MAX_SHADOWED;
 // The shared vocabulary, re-exported where it used to live.
 pub use crate::view::{
     light_view, point_view, BiasMode, CubeMode, DepthFormat, Filter, LightView, PointView, ShadowProjection,
     ShadowSettings,
 };
-use crate::vk::{Binding, BindingKind, Context, Descriptor, GraphicsPipelineDesc, Pipeline};
+use crate::vk::{
+    Binding, BindingKind, Buffer, BufferDesc, Context, Descriptor, GraphicsPipelineDesc, MemoryLocation,
+    Pipeline,
+};
 
 /// A shadow map declared in the graph, with its projection.
 #[derive(Debug, Clone, Copy)]
@@ -61,7 +65,7 @@ pub struct ShadowMap {
 struct Push {
     mvp: [[f32; 4]; 4],
     material: u32,
-    /// Layered cube pass: the first of the light's six faces in `FrameUniforms::point_faces`.
+    /// Layered cube pass: the first of the light's six faces in [`ShadowFacesGpu`].
     face_base: u32,
 }
 
@@ -73,26 +77,69 @@ assert_glsl_layout!(
 );
 assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "Push" => Push { mvp: "model", material, face_base });
 
+/// The layered point-shadow pass's own uniform block: each shadow slot's point-light cube faces
+/// (world to face clip space), six a slot; mirrors `ShadowFaces` in `shaders/shadow_layered.vert`.
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct ShadowFacesGpu {
+    /// Six matrices per shadow slot (zero where the slot is not a point light).
+    pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
+}
+
+assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "ShadowFaces" => ShadowFacesGpu { point_faces });
+
+impl ShadowFacesGpu {
+    /// The faces of the slots' projections (`projections` in slot order).
+    pub fn new(projections: &[(ShadowProjection, ShadowSettings)]) -> Self {
+        Self {
+            point_faces: std::array::from_fn(|i| match projections.get(i / 6) {
+                Some((ShadowProjection::Cube(p), _)) => p.faces[i % 6].to_cols_array_2d(),
+                _ => [[0.0; 4]; 4],
+            }),
+        }
+    }
+}
+
 /// The shadow passes of one depth format. Their pipelines (opaque casters, alpha-tested casters
 /// — masked and blended materials test their alpha in the shadow pass too — each single-face or
 /// layered) come from the context's cache when a pass is first recorded: a frame whose shadow
 /// maps nothing reads culls the passes and creates no pipeline.
 pub struct ShadowPass {
     ctx: Context,
+    /// One [`ShadowFacesGpu`] per frame in flight (the layered point-shadow pass's block).
+    faces: Vec<Buffer>,
     /// Layered cube rendering (needs `shaderOutputLayer` and `shaderOutputViewportIndex`).
     layered: bool,
     format: DepthFormat,
 }
 
 impl ShadowPass {
-    /// The passes for `format`.
-    pub fn new(ctx: &Context, format: DepthFormat) -> Result<Self> {
+    /// The passes for `format`, with their uniform block for each of `frames_in_flight` slots.
+    pub fn new(ctx: &Context, format: DepthFormat, frames_in_flight: usize) -> Result<Self> {
         let f = ctx.info().features;
+        let faces = (0..frames_in_flight.max(1))
+            .map(|i| {
+                ctx.create_buffer(&BufferDesc {
+                    name: format!("shadow faces {i}"),
+                    size: std::mem::size_of::<ShadowFacesGpu>() as u64,
+                    usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    location: MemoryLocation::CpuToGpu,
+                })
+            })
+            .collect::<Result<_>>()?;
         Ok(Self {
             ctx: ctx.clone(),
+            faces,
             layered: f.shader_output_layer && f.shader_output_viewport_index,
             format,
         })
+    }
+
+    /// Writes frame slot `slot`'s block (the slot's previous frame has completed): the cube faces
+    /// of the shadowed point lights among `projections` (slot order).
+    pub fn update(&mut self, slot: usize, projections: &[(ShadowProjection, ShadowSettings)]) -> Result<()> {
+        let n = self.faces.len();
+        self.faces[slot % n].write(0, bytemuck::bytes_of(&ShadowFacesGpu::new(projections)))
     }
 
     /// The depth pipeline for opaque or alpha-tested casters, one face or six layers.
@@ -149,16 +196,17 @@ impl ShadowPass {
 
     /// Declares one depth pass for each shadow-casting light with a 2D projection, in scene
     /// order; returns their maps. A scene without such lights declares nothing.
-    /// `uniforms` is the frame's uniform buffer ([`crate::view::FrameUniforms`]), whose
-    /// `point_faces` the layered cube pass reads.
+    /// `slot` is the frame-in-flight slot whose [`ShadowPass::update`] wrote the faces the
+    /// layered cube pass reads.
     pub fn add<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         scene: &'a Scene,
         gpu: &'a GpuScene,
         settings: ShadowSettings,
-        uniforms: &'a crate::vk::Buffer,
+        slot: usize,
     ) -> Result<Vec<ShadowMap>> {
+        let uniforms = &self.faces[slot % self.faces.len()];
         if settings.format != self.format {
             return Err(Error::Invalid(format!(
                 "shadow pipelines built for {:?}, settings ask for {:?}",
@@ -315,11 +363,7 @@ impl ShadowPass {
             .unwrap_or(0) as u32;
         let layered = settings.cube == CubeMode::Layered && self.layered;
         if layered {
-            let ubo = g.import_buffer(
-                "frame uniforms (faces)",
-                uniforms,
-                Some(crate::vk::Access::HostWrite),
-            );
+            let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
             let mut p = g.add_pass(format!("shadow {li} cube"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
             p.layers(6);

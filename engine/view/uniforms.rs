@@ -82,8 +82,6 @@ pub struct FrameUniforms {
     pub lights: [LightGpu; MAX_LIGHTS],
     /// Projection and parameters of each shadow slot (zero where unused).
     pub shadows: [ShadowGpu; MAX_SHADOWED],
-    /// Cube faces of each slot's point light (read by the layered shadow pass), six a slot.
-    pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
     /// World to eye (sphere mapping).
     pub view: [[f32; 4]; 4],
     /// A reflection probe's six face view-projections (read by the capture passes).
@@ -99,7 +97,6 @@ assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
     view_params,
     lights,
     shadows,
-    point_faces,
     view,
     capture_faces,
 });
@@ -243,10 +240,6 @@ impl FrameUniforms {
                 Some((ShadowProjection::Map(v), st)) => ShadowGpu::new(v, st),
                 Some((ShadowProjection::Cube(p), st)) => ShadowGpu::cube(p, st),
                 None => bytemuck::Zeroable::zeroed(),
-            }),
-            point_faces: std::array::from_fn(|i| match shadows.get(i / 6) {
-                Some((ShadowProjection::Cube(p), _)) => p.faces[i % 6].to_cols_array_2d(),
-                _ => [[0.0; 4]; 4],
             }),
             view: cam.view().to_cols_array_2d(),
             capture_faces: [[[0.0; 4]; 4]; 6],

@@ -23,7 +23,6 @@ struct FrameUniforms {
     vec4 view_params; // x: camera far (depth view), y: index (in sorted order) of the shadowed light
     Light lights[MAX_LIGHTS];
     ShadowInfo shadows[MAX_SHADOWED];
-    mat4 point_faces[6 * MAX_SHADOWED]; // each shadowed point light's cube faces (layered pass)
     mat4 view;                          // world to eye (sphere mapping)
     mat4 capture_faces[6];              // a reflection probe's six face matrices (capture passes)
 };
