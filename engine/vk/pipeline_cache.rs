@@ -22,51 +22,42 @@ use crate::error::Result;
 use crate::shaders::ShaderModule;
 
 /// A module by identity: its name and the address of its SPIR-V (modules are compiled in).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct ModuleId {
     name: &'static str,
-    spirv: &'static [u8],
+    spirv: usize,
 }
 
 impl ModuleId {
     fn of(m: &ShaderModule) -> Self {
         Self {
             name: m.name,
-            spirv: m.spirv,
+            spirv: m.spirv.as_ptr() as usize,
         }
     }
-
-    fn is(&self, m: &ShaderModule) -> bool {
-        self.name == m.name && std::ptr::eq(self.spirv, m.spirv)
-    }
 }
 
-fn hash_module<H: Hasher>(m: &ShaderModule, h: &mut H) {
-    m.name.hash(h);
-    (m.spirv.as_ptr() as usize).hash(h);
-}
-
-/// The owned form of a [`GraphicsPipelineDesc`], minus its name.
-#[derive(Debug)]
-struct GraphicsKey {
+/// Everything of a [`GraphicsPipelineDesc`] that makes a pipeline (all but its name), borrowed.
+#[derive(Debug, PartialEq, Hash)]
+struct GraphicsKeyRef<'d> {
     vertex: ModuleId,
     fragment: Option<ModuleId>,
     vertex_stride: u32,
-    attributes: Vec<VertexAttribute>,
-    color_formats: Vec<vk::Format>,
-    blend: Vec<Blend>,
+    attributes: &'d [VertexAttribute],
+    color_formats: &'d [vk::Format],
+    blend: &'d [Blend],
     depth_format: Option<vk::Format>,
     depth: (bool, bool, vk::CompareOp, bool, bool),
     cull: (vk::CullModeFlags, bool, vk::FrontFace),
     view_mask: u32,
     push_constant_size: u32,
-    bindings: Vec<Binding>,
-    fragment_constants: Vec<u32>,
-    fragment_specialization: Vec<(u32, u32)>,
+    bindings: &'d [Binding],
+    fragment_constants: &'d [u32],
+    fragment_specialization: &'d [(u32, u32)],
 }
 
-impl GraphicsKey {
-    fn of(d: &GraphicsPipelineDesc) -> Self {
+impl<'d> GraphicsKeyRef<'d> {
+    fn of(d: &GraphicsPipelineDesc<'d>) -> Self {
         // Exhaustive: a new description field is a compile error here until the key has it.
         let GraphicsPipelineDesc {
             name: _,
@@ -95,9 +86,9 @@ impl GraphicsKey {
             vertex: ModuleId::of(vertex),
             fragment: fragment.map(ModuleId::of),
             vertex_stride,
-            attributes: attributes.to_vec(),
-            color_formats: color_formats.to_vec(),
-            blend: blend.to_vec(),
+            attributes,
+            color_formats,
+            blend,
             depth_format,
             depth: (
                 depth_test,
@@ -109,114 +100,76 @@ impl GraphicsKey {
             cull: (cull, dynamic_cull, front_face),
             view_mask,
             push_constant_size,
-            bindings: bindings.to_vec(),
-            fragment_constants: fragment_constants.to_vec(),
-            fragment_specialization: fragment_specialization.to_vec(),
-        }
-    }
-
-    /// `Self::of(d) == self`, without building the owned key.
-    fn matches(&self, d: &GraphicsPipelineDesc) -> bool {
-        let GraphicsPipelineDesc {
-            name: _,
-            vertex,
-            fragment,
-            vertex_stride,
-            attributes,
-            color_formats,
-            blend,
-            depth_format,
-            depth_test,
-            depth_write,
-            depth_compare,
-            dynamic_depth_bias,
-            depth_clamp,
-            cull,
-            dynamic_cull,
-            front_face,
-            view_mask,
-            push_constant_size,
             bindings,
             fragment_constants,
             fragment_specialization,
-        } = *d;
-        self.vertex.is(vertex)
-            && match (&self.fragment, fragment) {
-                (Some(a), Some(b)) => a.is(b),
-                (None, None) => true,
-                _ => false,
-            }
-            && self.vertex_stride == vertex_stride
-            && self.attributes == attributes
-            && self.color_formats == color_formats
-            && self.blend == blend
-            && self.depth_format == depth_format
-            && self.depth
-                == (
-                    depth_test,
-                    depth_write,
-                    depth_compare,
-                    dynamic_depth_bias,
-                    depth_clamp,
-                )
-            && self.cull == (cull, dynamic_cull, front_face)
-            && self.view_mask == view_mask
-            && self.push_constant_size == push_constant_size
-            && self.bindings == bindings
-            && self.fragment_constants == fragment_constants
-            && self.fragment_specialization == fragment_specialization
+        }
+    }
+
+    fn hash(&self) -> u64 {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        Hash::hash(self, &mut h);
+        h.finish()
     }
 }
 
-fn hash_graphics(d: &GraphicsPipelineDesc) -> u64 {
-    let GraphicsPipelineDesc {
-        name: _,
-        vertex,
-        fragment,
-        vertex_stride,
-        attributes,
-        color_formats,
-        blend,
-        depth_format,
-        depth_test,
-        depth_write,
-        depth_compare,
-        dynamic_depth_bias,
-        depth_clamp,
-        cull,
-        dynamic_cull,
-        front_face,
-        view_mask,
-        push_constant_size,
-        bindings,
-        fragment_constants,
-        fragment_specialization,
-    } = *d;
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    hash_module(vertex, &mut h);
-    if let Some(f) = fragment {
-        hash_module(f, &mut h);
+/// The owned form of a [`GraphicsKeyRef`], stored in the cache.
+#[derive(Debug)]
+struct GraphicsKey {
+    vertex: ModuleId,
+    fragment: Option<ModuleId>,
+    vertex_stride: u32,
+    attributes: Vec<VertexAttribute>,
+    color_formats: Vec<vk::Format>,
+    blend: Vec<Blend>,
+    depth_format: Option<vk::Format>,
+    depth: (bool, bool, vk::CompareOp, bool, bool),
+    cull: (vk::CullModeFlags, bool, vk::FrontFace),
+    view_mask: u32,
+    push_constant_size: u32,
+    bindings: Vec<Binding>,
+    fragment_constants: Vec<u32>,
+    fragment_specialization: Vec<(u32, u32)>,
+}
+
+impl GraphicsKey {
+    fn of(k: &GraphicsKeyRef<'_>) -> Self {
+        Self {
+            vertex: k.vertex,
+            fragment: k.fragment,
+            vertex_stride: k.vertex_stride,
+            attributes: k.attributes.to_vec(),
+            color_formats: k.color_formats.to_vec(),
+            blend: k.blend.to_vec(),
+            depth_format: k.depth_format,
+            depth: k.depth,
+            cull: k.cull,
+            view_mask: k.view_mask,
+            push_constant_size: k.push_constant_size,
+            bindings: k.bindings.to_vec(),
+            fragment_constants: k.fragment_constants.to_vec(),
+            fragment_specialization: k.fragment_specialization.to_vec(),
+        }
     }
-    vertex_stride.hash(&mut h);
-    attributes.hash(&mut h);
-    color_formats.hash(&mut h);
-    blend.hash(&mut h);
-    depth_format.hash(&mut h);
-    (
-        depth_test,
-        depth_write,
-        depth_compare,
-        dynamic_depth_bias,
-        depth_clamp,
-    )
-        .hash(&mut h);
-    (cull, dynamic_cull, front_face).hash(&mut h);
-    view_mask.hash(&mut h);
-    push_constant_size.hash(&mut h);
-    bindings.hash(&mut h);
-    fragment_constants.hash(&mut h);
-    fragment_specialization.hash(&mut h);
-    h.finish()
+
+    fn as_ref(&self) -> GraphicsKeyRef<'_> {
+        GraphicsKeyRef {
+            vertex: self.vertex,
+            fragment: self.fragment,
+            vertex_stride: self.vertex_stride,
+            attributes: &self.attributes,
+            color_formats: &self.color_formats,
+            blend: &self.blend,
+            depth_format: self.depth_format,
+            depth: self.depth,
+            cull: self.cull,
+            view_mask: self.view_mask,
+            push_constant_size: self.push_constant_size,
+            bindings: &self.bindings,
+            fragment_constants: &self.fragment_constants,
+            fragment_specialization: &self.fragment_specialization,
+        }
+    }
 }
 
 /// The owned form of a [`ComputePipelineDesc`], minus its name.
@@ -229,7 +182,7 @@ struct ComputeKey {
 
 impl ComputeKey {
     fn matches(&self, d: &ComputePipelineDesc) -> bool {
-        self.shader.is(d.shader)
+        self.shader == ModuleId::of(d.shader)
             && self.push_constant_size == d.push_constant_size
             && self.bindings == d.bindings
     }
@@ -237,7 +190,7 @@ impl ComputeKey {
 
 fn hash_compute(d: &ComputePipelineDesc) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    hash_module(d.shader, &mut h);
+    ModuleId::of(d.shader).hash(&mut h);
     d.push_constant_size.hash(&mut h);
     d.bindings.hash(&mut h);
     h.finish()
@@ -262,11 +215,12 @@ impl super::Context {
     /// The graphics pipeline for `d` from the context's cache, created on first use. Two
     /// descriptions that differ only in their name share one pipeline.
     pub fn graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> Result<Arc<Pipeline>> {
-        let key = hash_graphics(d);
+        let want = GraphicsKeyRef::of(d);
+        let key = want.hash();
         if let Some(p) = lock(&self.pipelines)
             .graphics
             .get(&key)
-            .and_then(|v| v.iter().find(|(k, _)| k.matches(d)))
+            .and_then(|v| v.iter().find(|(k, _)| k.as_ref() == want))
         {
             return Ok(p.1.clone());
         }
@@ -275,10 +229,10 @@ impl super::Context {
         let p = Arc::new(self.create_graphics_pipeline(d)?);
         let mut map = lock(&self.pipelines);
         let bucket = map.graphics.entry(key).or_default();
-        if let Some(existing) = bucket.iter().find(|(k, _)| k.matches(d)) {
+        if let Some(existing) = bucket.iter().find(|(k, _)| k.as_ref() == want) {
             return Ok(existing.1.clone());
         }
-        bucket.push((GraphicsKey::of(d), p.clone()));
+        bucket.push((GraphicsKey::of(&want), p.clone()));
         Ok(p)
     }
 
