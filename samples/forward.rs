@@ -14,8 +14,8 @@ use samples::{FrameInfo, Sample, SampleArgs};
 
 struct Forward {
     lit: LitRenderer,
-    /// `--vignette` strength (0: none).
-    vignette: f32,
+    /// The lit frame's optional steps (`--vignette`).
+    frame: samples::FrameOptions,
     animate: bool,
 }
 
@@ -26,7 +26,7 @@ impl Sample for Forward {
         let scene = args.scene_or(|| procedural::forward_demo(0.0))?;
         Ok(Self {
             lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
-            vignette: args.vignette,
+            frame: samples::FrameOptions::new(args),
             animate: args.scene.is_none(),
         })
     }
@@ -43,7 +43,7 @@ impl Sample for Forward {
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
-        samples::lit_frame(&self.lit, g, info.slot, info.extent, self.vignette).map(Some)
+        samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
     }
 }
 

@@ -16,8 +16,8 @@ use samples::{FrameInfo, Sample, SampleArgs};
 
 struct Viewer {
     lit: LitRenderer,
-    /// `--vignette` strength (0: none).
-    vignette: f32,
+    /// The lit frame's optional steps (`--vignette`).
+    frame: samples::FrameOptions,
 }
 
 impl Sample for Viewer {
@@ -27,7 +27,7 @@ impl Sample for Viewer {
         let scene = args.scene_or(procedural::material_demo)?;
         Ok(Self {
             lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
-            vignette: args.vignette,
+            frame: samples::FrameOptions::new(args),
         })
     }
 
@@ -36,7 +36,7 @@ impl Sample for Viewer {
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
-        samples::lit_frame(&self.lit, g, info.slot, info.extent, self.vignette).map(Some)
+        samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
     }
 }
 

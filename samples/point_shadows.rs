@@ -17,8 +17,8 @@ use samples::{FrameInfo, Sample, SampleArgs};
 
 struct PointShadows {
     lit: LitRenderer,
-    /// `--vignette` strength (0: none).
-    vignette: f32,
+    /// The lit frame's optional steps (`--vignette`).
+    frame: samples::FrameOptions,
 }
 
 impl Sample for PointShadows {
@@ -28,7 +28,7 @@ impl Sample for PointShadows {
         let scene = args.scene_or(|| procedural::shadow_demo(ShadowLight::Point))?;
         Ok(Self {
             lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(true))?,
-            vignette: args.vignette,
+            frame: samples::FrameOptions::new(args),
         })
     }
 
@@ -37,7 +37,7 @@ impl Sample for PointShadows {
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
-        samples::lit_frame(&self.lit, g, info.slot, info.extent, self.vignette).map(Some)
+        samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
     }
 }
 

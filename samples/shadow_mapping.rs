@@ -23,8 +23,8 @@ use samples::{FrameInfo, Sample, SampleArgs};
 struct ShadowMapping {
     /// One renderer, or three for `--bias-panels` (too little, too much, just right).
     lit: Vec<LitRenderer>,
-    /// `--vignette` strength (0: none).
-    vignette: f32,
+    /// The lit frame's optional steps (`--vignette`).
+    frame: samples::FrameOptions,
 }
 
 /// The slide's three panels.
@@ -61,7 +61,7 @@ impl Sample for ShadowMapping {
         };
         Ok(Self {
             lit,
-            vignette: args.vignette,
+            frame: samples::FrameOptions::new(args),
         })
     }
 
@@ -75,14 +75,14 @@ impl Sample for ShadowMapping {
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         if self.lit.len() == 1 {
-            return samples::lit_frame(&self.lit[0], g, info.slot, info.extent, self.vignette).map(Some);
+            return samples::lit_frame(&self.lit[0], g, info.slot, info.extent, &self.frame).map(Some);
         }
         // Three panels rendered at a third of the width each, copied side by side.
         let panel = panel_extent(info.extent, self.lit.len());
         let panels = self
             .lit
             .iter()
-            .map(|lit| samples::lit_frame(lit, g, info.slot, panel, self.vignette))
+            .map(|lit| samples::lit_frame(lit, g, info.slot, panel, &self.frame))
             .collect::<Result<Vec<_>>>()?;
         let out = g.create_image(
             "panels",

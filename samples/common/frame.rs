@@ -10,14 +10,32 @@ use engine::passes::vignette;
 use engine::view::ViewMode;
 use engine::Result;
 
-/// The lit frame of `lit` at `extent` for frame slot `slot`; `vignette` is the strength of the
-/// cos⁴ vignette (0: none, no pass).
+use crate::SampleArgs;
+
+/// The command line's choices for the lit frame's optional steps (a new post effect is a field
+/// here and a step in [`lit_frame`], not an edit of every sample).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrameOptions {
+    /// `--vignette`: strength of the cos⁴ vignette (0: none, no pass).
+    pub vignette: f32,
+}
+
+impl FrameOptions {
+    /// The options `args` asks for.
+    pub fn new(args: &SampleArgs) -> Self {
+        Self {
+            vignette: args.vignette,
+        }
+    }
+}
+
+/// The lit frame of `lit` at `extent` for frame slot `slot`, with the optional steps of `options`.
 pub fn lit_frame<'a>(
     lit: &'a LitRenderer,
     g: &mut RenderGraph<'_, 'a>,
     slot: usize,
     extent: vk::Extent2D,
-    vignette: f32,
+    options: &FrameOptions,
 ) -> Result<ImageHandle> {
     let maps = lit.shadow_maps(g, slot)?;
     if lit.options().view == ViewMode::ShadowMap {
@@ -25,12 +43,12 @@ pub fn lit_frame<'a>(
     }
     let cubes = lit.captures(g, slot, &maps);
     let mut hdr = lit.lighting(g, slot, extent, &maps, &cubes);
-    if vignette > 0.0 {
+    if options.vignette > 0.0 {
         let inputs = vignette::Inputs {
             hdr,
             extent,
             camera: &lit.scene.camera,
-            strength: vignette,
+            strength: options.vignette,
         };
         hdr = vignette::add(g, lit.context(), inputs)?;
     }

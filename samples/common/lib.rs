@@ -11,5 +11,5 @@ pub mod accum;
 mod frame;
 mod run;
 
-pub use frame::lit_frame;
+pub use frame::{lit_frame, FrameOptions};
 pub use run::*;

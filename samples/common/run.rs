@@ -831,7 +831,7 @@ pub fn main<S: Sample>() -> ExitCode {
 pub struct ReflectionSample<const SPHERE: bool> {
     lit: engine::passes::lit::LitRenderer,
     animate: bool,
-    vignette: f32,
+    frame: crate::FrameOptions,
 }
 
 impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
@@ -852,7 +852,7 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
         Ok(Self {
             lit,
             animate: args.scene.is_none(),
-            vignette: args.vignette,
+            frame: crate::FrameOptions::new(args),
         })
     }
 
@@ -867,6 +867,6 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
-        crate::lit_frame(&self.lit, g, info.slot, info.extent, self.vignette).map(Some)
+        crate::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
     }
 }
