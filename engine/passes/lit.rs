@@ -231,7 +231,7 @@ impl LitRenderer {
             shadowed_lights(&self.scene)
                 .into_iter()
                 .filter_map(|li| maps.iter().find(|m| m.light == li))
-                .map(|m| (m.image, m.point.is_some()))
+                .map(|m| (m.image, m.cube))
                 .collect(),
         ))
     }

@@ -24,14 +24,16 @@
 //! bias of "Common Techniques to Improve Shadow Depth Maps" (Microsoft, 2012) applied as a
 //! receiver offset, bounded as θ → 90° because sin θ ≤ 1.
 
+use std::cell::OnceCell;
+use std::rc::Rc;
 use std::sync::Arc;
 
 use ash::vk;
-use glam::Mat4;
+use glam::{Mat4, Vec3};
 
 use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
-use crate::scene::{AlphaMode, GpuScene, Scene, Vertex};
+use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
 use crate::view::MAX_SHADOWED;
@@ -50,10 +52,9 @@ use crate::vk::{
 pub struct ShadowMap {
     /// The depth image (read it with `Access::FragmentSampled`); a cube for point lights.
     pub image: ImageHandle,
-    /// The projection (directional and spot lights).
-    pub view: Option<LightView>,
-    /// The cube projection (point lights).
-    pub point: Option<PointView>,
+    /// Whether it is a point light's cube (else a 2D map: directional and spot lights). The
+    /// projections themselves are [`crate::view::ShadowProjection::of`] the light.
+    pub cube: bool,
     /// Index of the light in the scene.
     pub light: usize,
     /// The settings it was rendered with.
@@ -216,26 +217,24 @@ impl ShadowPass {
         if settings.size == 0 {
             return Err(Error::Invalid("shadow map size must be at least 1".into()));
         }
-        let bounds = scene.bounds();
+        // The projections fit the scene's bounds (a walk over every vertex): computed by the first
+        // pass that is recorded, so passes the graph culls cost no more than their declaration.
+        let bounds: Rc<OnceCell<(Vec3, Vec3)>> = Rc::default();
         let mut maps = Vec::new();
         for (li, light) in scene.lights.iter().enumerate() {
             if !light.casts_shadows() {
                 continue;
             }
-            if let Some(point) = point_view(light, bounds, settings.size) {
-                let image = self.add_cube(g, scene, gpu, settings, li, point, uniforms)?;
+            if matches!(light, Light::Point { .. }) {
+                let image = self.add_cube(g, scene, gpu, settings, li, bounds.clone(), uniforms)?;
                 maps.push(ShadowMap {
                     image,
-                    view: None,
-                    point: Some(point),
+                    cube: true,
                     light: li,
                     settings,
                 });
                 continue;
             }
-            let Some(view) = light_view(light, bounds, settings.size) else {
-                continue;
-            };
             let name = format!("shadow map {li}");
             let img = g.create_image(
                 name.clone(),
@@ -244,11 +243,15 @@ impl ShadowPass {
             let mut p = g.add_pass(format!("shadow {li}"), PassKind::Raster);
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
-            p.record(move |ctx| self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0));
+            let bounds = bounds.clone();
+            p.record(move |ctx| {
+                let bounds = *bounds.get_or_init(|| scene.bounds());
+                let view = light_view(light, bounds, settings.size).expect("directional or spot light");
+                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0)
+            });
             maps.push(ShadowMap {
                 image: img,
-                view: Some(view),
-                point: None,
+                cube: false,
                 light: li,
                 settings,
             });
@@ -340,9 +343,10 @@ impl ShadowPass {
         gpu: &'a GpuScene,
         settings: ShadowSettings,
         li: usize,
-        point: PointView,
+        bounds: Rc<OnceCell<(Vec3, Vec3)>>,
         uniforms: &'a crate::vk::Buffer,
     ) -> Result<ImageHandle> {
+        let light = &scene.lights[li];
         let desc = GraphImageDesc {
             format: self.format.vk(),
             extent: vk::Extent2D {
@@ -383,8 +387,12 @@ impl ShadowPass {
             for face in 0..6 {
                 let mut p = g.add_pass(format!("shadow {li} face {face}"), PassKind::Raster);
                 img = p.depth_layer(img, face as u32, Load::Clear(1.0));
-                let vp = point.faces[face];
-                p.record(move |ctx| self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0));
+                let bounds = bounds.clone();
+                p.record(move |ctx| {
+                    let bounds = *bounds.get_or_init(|| scene.bounds());
+                    let point = point_view(light, bounds, settings.size).expect("a point light");
+                    self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0)
+                });
             }
         }
         Ok(img)
