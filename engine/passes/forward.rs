@@ -20,8 +20,11 @@ pub use crate::view::{
     light_counts, poisson_disk, shadowed_light, shadowed_lights, FrameUniforms, LightGpu, ShadowGpu,
     ViewMode, DEPTH_FORMAT, HDR_FORMAT, MAX_SHADOWED, VERTEX_ATTRIBUTES,
 };
-use crate::view::{scene_bindings, scene_pipeline_desc, sorted_index, CubeMode, ShadowSettings};
-use crate::vk::{Access, Binding, Blend, Buffer, Context, Descriptor, Image, Pipeline, Sampler, SamplerDesc};
+use crate::view::{scene_pipeline_desc, sorted_index, CubeMode, ShadowSettings};
+use crate::vk::{
+    reflected_bindings, Access, Binding, Blend, Buffer, Context, Descriptor, Image, Pipeline, Sampler,
+    SamplerDesc,
+};
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
@@ -110,6 +113,53 @@ impl ForwardOptions {
     }
 }
 
+/// A binding of the lighting shader by its name in the GLSL, from the SPIR-V reflection (a name
+/// the shader does not declare fails the build).
+const fn binding(name: &str) -> u32 {
+    match shaders::FORWARD_FRAG_SHADOW.binding(name) {
+        Some(b) => b.binding,
+        None => panic!("forward.frag (shadow variant) declares no such binding"),
+    }
+}
+
+const FRAME: u32 = binding("Frame");
+const MATERIALS: u32 = binding("Materials");
+/// The material textures in slot order (`TEX_BASE` ..).
+const MATERIAL_TEXTURES: [u32; 4] = [
+    binding("base_tex"),
+    binding("normal_tex"),
+    binding("occlusion_tex"),
+    binding("emissive_tex"),
+];
+/// Per shadow slot: the comparison sampler, the raw depth and the cube.
+const SHADOW_SLOTS: [[u32; 3]; MAX_SHADOWED] = [
+    [
+        binding("shadow_cmp0"),
+        binding("shadow_depth0"),
+        binding("shadow_cube0"),
+    ],
+    [
+        binding("shadow_cmp1"),
+        binding("shadow_depth1"),
+        binding("shadow_cube1"),
+    ],
+    [
+        binding("shadow_cmp2"),
+        binding("shadow_depth2"),
+        binding("shadow_cube2"),
+    ],
+    [
+        binding("shadow_cmp3"),
+        binding("shadow_depth3"),
+        binding("shadow_cube3"),
+    ],
+];
+const _: () = assert!(
+    MATERIAL_TEXTURES[config::TEX_BASE as usize] == binding("base_tex")
+        && MATERIAL_TEXTURES[config::TEX_EMISSIVE as usize] == binding("emissive_tex"),
+    "material texture bindings out of slot order"
+);
+
 /// The lighting (forward) pass: its specialisation for the lights, the shadow filter and the
 /// view; pipelines per blend mode and material feature set come from the context's cache.
 pub struct ForwardPass {
@@ -131,8 +181,6 @@ impl ForwardPass {
     /// Creates the pipelines for `options`.
     pub fn new(ctx: &Context, options: ForwardOptions) -> Result<Self> {
         use crate::view::{BiasMode, Filter};
-        // Frame uniforms, materials, four material textures, then three per shadow slot.
-        let bindings = scene_bindings(4 + 3 * MAX_SHADOWED as u32);
         let shadows = options.shadow.is_some();
         let (filter, kernel, bias) = match options.shadow {
             Some(st) => {
@@ -189,13 +237,18 @@ impl ForwardPass {
             Some(CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
             Some(CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
         };
+        // The layout is what the two stages declare (reflected), not a list kept by hand.
+        let bindings = reflected_bindings(&[
+            (vs, vk::ShaderStageFlags::VERTEX),
+            (fs, vk::ShaderStageFlags::FRAGMENT),
+        ])?;
         let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
         let features_id = fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0;
         Ok(Self {
             ctx: ctx.clone(),
             vs,
             fs,
-            bindings: if shadows { bindings } else { bindings[..6].to_vec() },
+            bindings,
             spec,
             features_id,
             options,
@@ -379,7 +432,7 @@ impl ForwardPass {
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.
-            let mut descriptors = Vec::with_capacity(6 + 3 * MAX_SHADOWED);
+            let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 3 * MAX_SHADOWED);
             for (blend, features, _, i) in order {
                 let o = &scene.objects[i];
                 if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
@@ -402,27 +455,23 @@ impl ForwardPass {
                 descriptors.clear();
                 descriptors.extend([
                     (
-                        0,
+                        FRAME,
                         Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
                     ),
-                    (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
-                    (2, tex(0)),
-                    (3, tex(1)),
-                    (4, tex(2)),
-                    (5, tex(3)),
+                    (MATERIALS, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
                 ]);
+                descriptors.extend(MATERIAL_TEXTURES.iter().enumerate().map(|(k, &b)| (b, tex(k))));
                 if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-                    for k in 0..MAX_SHADOWED {
-                        let b = 6 + 3 * k as u32;
+                    for (k, &[cmp_b, depth_b, cube_b]) in SHADOW_SLOTS.iter().enumerate() {
                         let (map, cube_view) = match (shadow_views.get(k), self.options.shadowed[k]) {
                             (Some(&v), Some((_, true))) => (flat.view(), v),
                             (Some(&v), _) => (v, cube.view()),
                             (None, _) => (flat.view(), cube.view()),
                         };
-                        descriptors.push((b, Descriptor::Texture(map, cmp, layout)));
-                        descriptors.push((b + 1, Descriptor::Texture(map, raw, layout)));
-                        descriptors.push((b + 2, Descriptor::Texture(cube_view, cmp, layout)));
+                        descriptors.push((cmp_b, Descriptor::Texture(map, cmp, layout)));
+                        descriptors.push((depth_b, Descriptor::Texture(map, raw, layout)));
+                        descriptors.push((cube_b, Descriptor::Texture(cube_view, cmp, layout)));
                     }
                 }
                 cmd.push_descriptors(pipeline, &descriptors);

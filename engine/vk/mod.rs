@@ -44,8 +44,8 @@ pub use frame::{Frame, FrameRing};
 pub use gpu_allocator::MemoryLocation;
 pub use instance::{Messages, ALLOWED_MESSAGE_IDS};
 pub use pipeline::{
-    cache_header_matches, Binding, BindingKind, Blend, ComputePipelineDesc, GraphicsPipelineDesc, Pipeline,
-    VertexAttribute,
+    cache_header_matches, reflected_bindings, Binding, BindingKind, Blend, ComputePipelineDesc,
+    GraphicsPipelineDesc, Pipeline, VertexAttribute,
 };
 pub use query::{PassTiming, TimestampPool};
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};

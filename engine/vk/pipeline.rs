@@ -35,6 +35,46 @@ pub struct Binding {
     pub stages: vk::ShaderStageFlags,
 }
 
+/// The set-0 bindings `modules` declare (their reflected interfaces), each visible to the stages
+/// of the modules that declare it: a pipeline layout from the shaders themselves, not from a
+/// binding list kept by hand. Errors name a binding kind the engine does not bind.
+pub fn reflected_bindings(modules: &[(&ShaderModule, vk::ShaderStageFlags)]) -> Result<Vec<Binding>> {
+    use crate::shaders::DescriptorKind;
+    let mut out: Vec<Binding> = Vec::new();
+    for (m, stage) in modules {
+        for b in m.bindings.iter().filter(|b| b.set == 0) {
+            let kind = match b.kind {
+                DescriptorKind::UniformBuffer => BindingKind::UniformBuffer,
+                DescriptorKind::StorageBuffer => BindingKind::StorageBuffer,
+                DescriptorKind::CombinedImageSampler => BindingKind::Texture,
+                DescriptorKind::StorageImage => BindingKind::StorageImage,
+                other => {
+                    return Err(Error::Unsupported(format!(
+                        "{}: binding `{}` is a {other:?}, which push descriptors here do not bind",
+                        m.name, b.name
+                    )))
+                }
+            };
+            match out.iter_mut().find(|o| o.binding == b.binding) {
+                Some(o) if o.kind == kind => o.stages |= *stage,
+                Some(_) => {
+                    return Err(Error::Invalid(format!(
+                        "{}: binding {} (`{}`) has another kind in another stage",
+                        m.name, b.binding, b.name
+                    )))
+                }
+                None => out.push(Binding {
+                    binding: b.binding,
+                    kind,
+                    stages: *stage,
+                }),
+            }
+        }
+    }
+    out.sort_by_key(|b| b.binding);
+    Ok(out)
+}
+
 /// One vertex attribute of binding 0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct VertexAttribute {
