@@ -13,11 +13,11 @@ use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{GpuScene, ImageData, Scene};
 use crate::shader_layout::assert_glsl_layout;
-use crate::shaders;
+use crate::shaders::{self, ShaderModule};
 use crate::view::{texel_direction, FrameUniforms, Lookup, Probe, ReflectionSettings, ViewMode, HDR_FORMAT};
 use crate::vk::{
-    Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor, GraphicsPipelineDesc, Image, Pipeline,
-    Sampler, SamplerDesc,
+    reflected_bindings, Access, Binding, BindingKind, Blend, Buffer, Context, Descriptor,
+    GraphicsPipelineDesc, Image, Pipeline, Sampler, SamplerDesc,
 };
 
 /// IEEE 754 half from f32, rounding to nearest (even), with overflow to infinity.
@@ -206,6 +206,20 @@ assert_glsl_layout!(
     "Push" => SkyPush { inv_view_proj, params }
 );
 
+/// A binding of the mirror shader by its GLSL name, from the SPIR-V reflection (checked at
+/// compile time).
+const fn mirror_binding(name: &str) -> u32 {
+    match shaders::MIRROR_FRAG.binding(name) {
+        Some(b) => b.binding,
+        None => panic!("mirror.frag declares no such binding"),
+    }
+}
+
+const MIRROR_FRAME: u32 = mirror_binding("Frame");
+const MIRROR_MATERIALS: u32 = mirror_binding("Materials");
+const MIRROR_PROBE: u32 = mirror_binding("probe");
+const MIRROR_SPHERE_MAP: u32 = mirror_binding("sphere_map");
+
 /// The environment and the sky, sphere-map and mirror pipelines of one scene's reflections.
 pub struct MirrorPasses {
     settings: ReflectionSettings,
@@ -231,15 +245,18 @@ impl MirrorPasses {
         environment: Option<Environment>,
     ) -> Result<Self> {
         let frag = vk::ShaderStageFlags::FRAGMENT;
-        // Frame uniforms, materials, the probe cube and the sphere map.
-        let bindings = crate::view::scene_bindings(2);
-        let mirror = |name: &str, vs, lookup: Lookup| {
+        let mirror = |name: &str, vs: &'static ShaderModule, lookup: Lookup| {
             let lookup = match lookup {
                 Lookup::Cube => 0u32,
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
             };
             let spec = shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup)])?;
+            // Frame uniforms, materials, the probe cube and the sphere map, as the stages declare them.
+            let bindings = reflected_bindings(&[
+                (vs, vk::ShaderStageFlags::VERTEX),
+                (&shaders::MIRROR_FRAG, vk::ShaderStageFlags::FRAGMENT),
+            ])?;
             let mut d = crate::view::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off]);
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
@@ -532,12 +549,15 @@ impl MirrorPasses {
                 let o = &scene.objects[object];
                 let descriptors = [
                     (
-                        0,
+                        MIRROR_FRAME,
                         Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
                     ),
-                    (1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
-                    (2, Descriptor::Texture(cube_view, sampler, layout)),
-                    (3, Descriptor::Texture(map_view, sampler, layout)),
+                    (
+                        MIRROR_MATERIALS,
+                        Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE),
+                    ),
+                    (MIRROR_PROBE, Descriptor::Texture(cube_view, sampler, layout)),
+                    (MIRROR_SPHERE_MAP, Descriptor::Texture(map_view, sampler, layout)),
                 ];
                 cmd.push_descriptors(pipeline, &descriptors);
                 let mat = &scene.materials[o.material];

@@ -1,5 +1,5 @@
 //! The vocabulary every technique shares about the frame being drawn, below every technique:
-//! the scene pipelines' vertex layout, formats and set-0 bindings, the light list as the shaders
+//! the scene pipelines' vertex layout, formats and shared pipeline state, the light list as the shaders
 //! read it (sorted by kind, the shadow slots), the per-frame uniform block, the debug views, and
 //! the shadow settings and projections a lighting pass and a shadow pass must agree on.
 //!
@@ -18,7 +18,7 @@ pub use uniforms::*;
 use ash::vk;
 
 use crate::scene::{Light, Scene, Vertex, MAX_LIGHTS};
-use crate::vk::{Binding, BindingKind, Blend, GraphicsPipelineDesc, VertexAttribute};
+use crate::vk::{Blend, GraphicsPipelineDesc, VertexAttribute};
 
 /// HDR colour format of the lit image.
 pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -120,30 +120,6 @@ pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
         offset: 56,
     },
 ];
-
-/// Set 0 of the scene-mesh pipelines: binding 0 the frame uniforms, 1 the material table (both
-/// vertex and fragment), then `textures` combined image samplers (fragment) from binding 2.
-pub(crate) fn scene_bindings(textures: u32) -> Vec<Binding> {
-    let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-    let mut b = vec![
-        Binding {
-            binding: 0,
-            kind: BindingKind::UniformBuffer,
-            stages: all,
-        },
-        Binding {
-            binding: 1,
-            kind: BindingKind::StorageBuffer,
-            stages: all,
-        },
-    ];
-    b.extend((0..textures).map(|i| Binding {
-        binding: 2 + i,
-        kind: BindingKind::Texture,
-        stages: vk::ShaderStageFlags::FRAGMENT,
-    }));
-    b
-}
 
 /// A pipeline drawing scene meshes ([`Vertex`] layout) into an [`HDR_FORMAT`] target with a
 /// [`DEPTH_FORMAT`] buffer (less-or-equal, written unless blending, dynamic cull mode and front
