@@ -396,3 +396,63 @@ fn pipeline_cache_keys_on_every_field_but_the_name() {
     drop((a, renamed, other_constant, other_blend, again, clone));
     assert_clean(&ctx);
 }
+
+/// A frame whose recording fails (a pass closure's error) commits nothing: the graph state keeps
+/// its frame count, history and layouts, so the frames after it run clean under synchronization
+/// validation (a state that claimed the failed frame's layouts would give wrong barriers).
+#[test]
+fn a_failed_frame_leaves_the_graph_state_as_it_was() {
+    let Some(ctx) = context("a_failed_frame_leaves_the_graph_state_as_it_was") else {
+        return;
+    };
+    let readback = Readback::new(&ctx, "readback", vk::Format::R8G8B8A8_UNORM, SIZE).unwrap();
+    let mut ring = FrameRing::new(&ctx, 1, 8).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(&ctx);
+    let mut frame = |state: &mut GraphState, fail: bool| {
+        ring.record(|f| {
+            let mut g = RenderGraph::new(state);
+            let desc = GraphImageDesc::d2(vk::Format::R8G8B8A8_UNORM, SIZE.width, SIZE.height);
+            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+            let (h, fresh) = g.persistent_image("history", desc, usage);
+            let load = if fresh == engine::graph::Fresh::Yes {
+                Load::Clear([0.2, 0.4, 0.6, 1.0])
+            } else {
+                Load::Load
+            };
+            let h = {
+                let mut p = g.add_pass("history", PassKind::Raster);
+                let h = p.color(h, load);
+                p.record(move |_| {
+                    if fail {
+                        Err(engine::Error::Invalid("injected failure".into()))
+                    } else {
+                        Ok(())
+                    }
+                });
+                h
+            };
+            readback.add(&mut g, h);
+            g.compile()?.execute(f, &mut resources)
+        })
+        .map(|_| ())
+    };
+    frame(&mut state, false).unwrap();
+    frame(&mut state, false).unwrap();
+    assert_eq!(state.frame(), 2);
+    let err = frame(&mut state, true).unwrap_err();
+    assert!(err.to_string().contains("injected failure"), "{err}");
+    assert_eq!(state.frame(), 2, "the failed frame was not counted");
+    frame(&mut state, false).unwrap();
+    frame(&mut state, false).unwrap();
+    assert_eq!(state.frame(), 4);
+    ring.finish().unwrap();
+    // The history kept its first clear through every frame, the failed one included.
+    assert!(readback
+        .bytes()
+        .unwrap()
+        .chunks_exact(4)
+        .all(|p| p == [51, 102, 153, 255]));
+    drop(resources);
+    assert_clean(&ctx);
+}

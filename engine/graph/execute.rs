@@ -265,10 +265,21 @@ impl<'a> CompiledGraph<'_, 'a> {
     }
 
     /// Records the frame into `frame`'s command buffer, creating physical resources as needed.
+    /// Once every pass has recorded, the plan's state change is committed. When recording fails
+    /// (a pass closure's error, a resource that cannot be created), the graph state stays as it
+    /// was, except that the ids the plan handed out are never reused and the resources created
+    /// for them are freed by the next execute.
     pub fn execute(mut self, frame: &mut Frame<'_>, resources: &mut GraphResources) -> Result<()> {
+        let result = self.record(frame, resources);
+        match result {
+            Ok(()) => std::mem::swap(self.state, &mut self.next),
+            Err(_) => self.state.abandon(&self.next, &self.plan),
+        }
+        result
+    }
+
+    fn record(&mut self, frame: &mut Frame<'_>, resources: &mut GraphResources) -> Result<()> {
         resources.realize(&self.plan)?;
-        // The plan is being recorded: its barriers, slots and freshness are now the truth.
-        std::mem::swap(self.state, &mut self.next);
         let resolved: Vec<Resolved<'_>> = self
             .plan
             .resources

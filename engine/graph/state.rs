@@ -140,6 +140,37 @@ impl GraphState {
         self.persistent.get_mut(key).expect("inserted above")
     }
 
+    /// After a plan compiled from `self` into `next` failed to record: keeps `self`, but takes
+    /// `next`'s id counter (ids are never handed out twice), evicts the physical resources the
+    /// plan created that `self` does not know (the next execute frees them), and forgets the
+    /// ones the plan evicted (already freed).
+    pub(crate) fn abandon(&mut self, next: &GraphState, plan: &super::Plan) {
+        self.next_id = self.next_id.max(next.next_id);
+        let known = |id: u64| {
+            self.slots.values().flatten().any(|s| s.id == id) || self.persistent.values().any(|e| e.id == id)
+        };
+        let created: Vec<u64> = plan
+            .resources
+            .iter()
+            .filter_map(|r| match r.origin {
+                super::ResourceOrigin::Transient { slot, .. }
+                | super::ResourceOrigin::Persistent { slot, .. } => Some(slot),
+                super::ResourceOrigin::Imported => None,
+            })
+            .filter(|&id| !known(id))
+            .collect();
+        self.evicted.extend(created);
+        // The plan's evictions were carried out when its resources were realized: forget them
+        // here too, so no slot or history entry outlives its image.
+        for id in &plan.evicted {
+            for slots in self.slots.values_mut() {
+                slots.retain(|s| s.id != *id);
+            }
+            self.persistent.retain(|_, e| e.id != *id);
+        }
+        self.slots.retain(|_, v| !v.is_empty());
+    }
+
     /// Lets go of transient slots and import records unused for a while.
     pub(crate) fn evict_unused(&mut self) {
         let frame = self.frame;

@@ -246,6 +246,13 @@ impl LitRenderer {
         let dv = self.depth_view.as_ref().ok_or_else(|| {
             crate::error::Error::Invalid("the shadow-map view was not requested (--view shadowmap)".into())
         })?;
+        // With shadows off the maps are declared (and culled) with default settings: not the view
+        // the user asked to see.
+        if self.options.shadows.is_none() {
+            return Err(crate::error::Error::Invalid(
+                "--view shadowmap needs shadows and a shadow-casting light".into(),
+            ));
+        }
         let &(map, cube) = maps.0.first().ok_or_else(|| {
             crate::error::Error::Invalid("--view shadowmap needs shadows and a shadow-casting light".into())
         })?;

@@ -195,8 +195,9 @@ impl ShadowPass {
         self.ctx.graphics_pipeline(&d)
     }
 
-    /// Declares one depth pass for each shadow-casting light with a 2D projection, in scene
-    /// order; returns their maps. A scene without such lights declares nothing.
+    /// Declares the depth passes of each shadow-casting light, in scene order (one for a 2D map,
+    /// one layered pass or six for a point light's cube); returns their maps. A scene without
+    /// such lights declares nothing.
     /// `slot` is the frame-in-flight slot whose [`ShadowPass::update`] wrote the faces the
     /// layered cube pass reads.
     pub fn add<'a>(
@@ -260,7 +261,7 @@ impl ShadowPass {
     }
 
     /// Records the casters of one depth pass: `mvp` per object, or the layered pipelines with
-    /// six instances when `faces` (the frame uniforms) is given.
+    /// six instances when `faces` (the pass's [`ShadowFacesGpu`] buffer) is given.
     #[allow(clippy::too_many_arguments)] // one call site per pass kind; a struct would only rename them
     fn draw_casters(
         &self,
@@ -359,7 +360,7 @@ impl ShadowPass {
         };
         let mut img = g.create_image(format!("shadow cube {li}"), desc);
         let bias = settings.bias;
-        // The light's shadow slot gives its faces' place in the frame uniforms; lights past the
+        // The light's shadow slot gives its faces' place in [`ShadowFacesGpu`]; lights past the
         // slots are culled (the lighting does not read them), so their faces are never needed.
         let face_base = 6 * crate::view::shadowed_lights(scene)
             .iter()

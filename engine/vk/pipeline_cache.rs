@@ -181,18 +181,25 @@ struct ComputeKey {
 }
 
 impl ComputeKey {
+    /// The key fields of `d`, destructured exhaustively (a new field is a compile error here).
+    fn parts<'d>(d: &ComputePipelineDesc<'d>) -> (ModuleId, u32, &'d [Binding]) {
+        let ComputePipelineDesc {
+            name: _,
+            shader,
+            push_constant_size,
+            bindings,
+        } = *d;
+        (ModuleId::of(shader), push_constant_size, bindings)
+    }
+
     fn matches(&self, d: &ComputePipelineDesc) -> bool {
-        self.shader == ModuleId::of(d.shader)
-            && self.push_constant_size == d.push_constant_size
-            && self.bindings == d.bindings
+        (self.shader, self.push_constant_size, self.bindings.as_slice()) == Self::parts(d)
     }
 }
 
 fn hash_compute(d: &ComputePipelineDesc) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    ModuleId::of(d.shader).hash(&mut h);
-    d.push_constant_size.hash(&mut h);
-    d.bindings.hash(&mut h);
+    ComputeKey::parts(d).hash(&mut h);
     h.finish()
 }
 
@@ -253,10 +260,13 @@ impl super::Context {
             return Ok(existing.1.clone());
         }
         bucket.push((
-            ComputeKey {
-                shader: ModuleId::of(d.shader),
-                push_constant_size: d.push_constant_size,
-                bindings: d.bindings.to_vec(),
+            {
+                let (shader, push_constant_size, bindings) = ComputeKey::parts(d);
+                ComputeKey {
+                    shader,
+                    push_constant_size,
+                    bindings: bindings.to_vec(),
+                }
             },
             p.clone(),
         ));
@@ -266,7 +276,25 @@ impl super::Context {
     /// The sampler for `d` from the context's cache, created on first use (named after its
     /// first user), so that a technique written as a function needs no struct to own it.
     pub fn sampler(&self, name: &str, d: &SamplerDesc) -> Result<Arc<Sampler>> {
-        if let Some((_, s)) = lock(&self.pipelines).samplers.iter().find(|(k, _)| k == d) {
+        // Floats compared by their bits: a NaN field matches itself instead of making a new
+        // sampler on every call.
+        let same = |k: &SamplerDesc| {
+            let bits = |s: &SamplerDesc| (s.max_lod.map(f32::to_bits), s.anisotropy.to_bits());
+            let SamplerDesc {
+                filter,
+                mipmap,
+                address,
+                address_v,
+                max_lod: _,
+                compare,
+                anisotropy: _,
+                border,
+            } = *k;
+            (filter, mipmap, address, address_v, compare, border)
+                == (d.filter, d.mipmap, d.address, d.address_v, d.compare, d.border)
+                && bits(k) == bits(d)
+        };
+        if let Some((_, s)) = lock(&self.pipelines).samplers.iter().find(|(k, _)| same(k)) {
             return Ok(s.clone());
         }
         let s = Arc::new(self.create_sampler(name, d)?);
