@@ -248,12 +248,7 @@ impl LitRenderer {
         })?;
         // With shadows off the maps are declared (and culled) with default settings: not the view
         // the user asked to see.
-        if self.options.shadows.is_none() {
-            return Err(crate::error::Error::Invalid(
-                "--view shadowmap needs shadows and a shadow-casting light".into(),
-            ));
-        }
-        let &(map, cube) = maps.0.first().ok_or_else(|| {
+        let &(map, cube) = self.options.shadows.and(maps.0.first()).ok_or_else(|| {
             crate::error::Error::Invalid("--view shadowmap needs shadows and a shadow-casting light".into())
         })?;
         Ok(dv.add(g, map, cube, extent))
