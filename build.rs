@@ -13,7 +13,7 @@
 //!   struct layouts of each module. The optimiser strips `OpName`, so release builds reflect an
 //!   unoptimised compile of the same source and defines; only the optimised one is shipped.
 //! - `config.glsl`: each `#define NAME VALUE` (an unsigned integer) becomes a Rust constant, `usize`
-//!   for `MAX_*` (counts, array lengths) and `u32` otherwise (values the GPU compares against); the
+//!   for `MAX_*` and `*_SLOTS` (counts, array lengths) and `u32` otherwise (values the GPU compares against); the
 //!   comment lines above a define become its documentation.
 //!
 //! shaderc is linked from the system through the `links` override in `.cargo/config.toml`.
@@ -398,7 +398,11 @@ fn config(path: &Path) -> Result<String, Vec<String>> {
         for d in doc.drain(..) {
             let _ = writeln!(out, "/// {d}");
         }
-        let ty = if name.starts_with("MAX_") { "usize" } else { "u32" };
+        let ty = if name.starts_with("MAX_") || name.ends_with("_SLOTS") {
+            "usize"
+        } else {
+            "u32"
+        };
         let _ = writeln!(out, "pub const {name}: {ty} = {v};");
     }
     if errors.is_empty() {

@@ -12,6 +12,9 @@ layout(location = 3) in vec4 v_uv;
 layout(location = 4) in vec4 v_color;
 layout(location = 5) in vec4 v_tex01;  // transformed UVs of the base (xy) and normal (zw) textures
 layout(location = 6) in vec4 v_tex23;  // occlusion (xy) and emissive (zw)
+layout(location = 7) in vec4 v_tex45;  // metallic-roughness (xy) and specular (zw)
+layout(location = 8) in vec4 v_tex67;  // specular colour (xy) and height (zw)
+layout(location = 9) in vec2 v_tex8;   // light map
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
 layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
@@ -19,6 +22,11 @@ layout(set = 0, binding = 2) uniform sampler2D base_tex;
 layout(set = 0, binding = 3) uniform sampler2D normal_tex;
 layout(set = 0, binding = 4) uniform sampler2D occlusion_tex;
 layout(set = 0, binding = 5) uniform sampler2D emissive_tex;
+layout(set = 0, binding = 18) uniform sampler2D metal_rough_tex;
+layout(set = 0, binding = 19) uniform sampler2D specular_tex;
+layout(set = 0, binding = 20) uniform sampler2D specular_color_tex;
+layout(set = 0, binding = 21) uniform sampler2D height_tex;
+layout(set = 0, binding = 22) uniform sampler2D light_map_tex;
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
@@ -238,36 +246,43 @@ void main() {
     float occlusion = s.occlusion;
     vec3 emissive = s.emissive;
 
-    float metallic = clamp(M.specular.a, 0.0, 1.0);
-    vec3 diffuse = base.rgb * (1.0 - metallic);
-    vec3 f0 = mix(vec3(0.04) * M.specular.rgb, base.rgb, metallic);
+    Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular);
     vec3 v = normalize(u.camera_pos.xyz - v_world);
     vec3 color = u.ambient.rgb * base.rgb * occlusion + emissive;
-    float shininess = M.params2.x;
     if (VIEW == 1) {
         // Raw visibility of the shadowed light: no shading (the display transform passes it through).
         out_color = vec4(vec3(visibility_of(SHADOW_LIGHT0)), 1.0);
         return;
     } else if (VIEW == 2) {
-        out_color = vec4(n * 0.5 + 0.5, 1.0);
+        // The shaded normal (world space), as the unit vector's xyz (the display encodes it).
+        out_color = vec4(n, 1.0);
         return;
     } else if (VIEW == 3) {
         out_color = vec4(vec3(clamp(length(u.camera_pos.xyz - v_world) / u.view_params.x, 0.0, 1.0)), 1.0);
         return;
     }
+    if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {
+        color += s.irradiance * brdf_diffuse(brdf);
+    }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
-        vec3 radiance = u.lights[i].color.rgb * visibility_of(i);
-        color += radiance * blinn_phong(n, normalize(u.lights[i].position.xyz), v, diffuse, f0, shininess);
+        if (!(HAS_FEATURE(FEATURE_LIGHT_MAP) && u.lights[i].params.y > 0.5)) {
+            vec3 radiance = u.lights[i].color.rgb * visibility_of(i);
+            color += radiance * brdf_gltf(brdf, n, normalize(u.lights[i].position.xyz), v);
+        }
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
-        vec3 l;
-        vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i);
-        color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
+        if (!(HAS_FEATURE(FEATURE_LIGHT_MAP) && u.lights[i].params.y > 0.5)) {
+            vec3 l;
+            vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i);
+            color += radiance * brdf_gltf(brdf, n, l, v);
+        }
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
-        vec3 l;
-        vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i);
-        color += radiance * blinn_phong(n, l, v, diffuse, f0, shininess);
+        if (!(HAS_FEATURE(FEATURE_LIGHT_MAP) && u.lights[i].params.y > 0.5)) {
+            vec3 l;
+            vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i);
+            color += radiance * brdf_gltf(brdf, n, l, v);
+        }
     }
     out_color = vec4(color, material_alpha(s));
 }

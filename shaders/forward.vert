@@ -31,14 +31,15 @@ layout(location = 3) out vec4 v_uv;
 layout(location = 4) out vec4 v_color;
 layout(location = 5) out vec4 v_tex01;
 layout(location = 6) out vec4 v_tex23;
+layout(location = 7) out vec4 v_tex45;
+layout(location = 8) out vec4 v_tex67;
+layout(location = 9) out vec2 v_tex8;
 
 // UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
 // samples wrong texels in some 2x2 quads on lavapipe 22.3.)
 vec2 tex_uv(int slot) {
-    Material m = materials[pc.material];
-    vec2 uv = m.tex_coords[slot] > 0.5 ? in_uv1 : in_uv0;
-    return vec2(dot(m.uv_xform[slot * 2].xyz, vec3(uv, 1.0)), dot(m.uv_xform[slot * 2 + 1].xyz, vec3(uv, 1.0)));
+    return material_uv(materials[pc.material], slot, in_uv0, in_uv1);
 }
 
 void main() {
@@ -51,6 +52,9 @@ void main() {
     v_color = in_color;
     v_tex01 = vec4(tex_uv(TEX_BASE), tex_uv(TEX_NORMAL));
     v_tex23 = vec4(tex_uv(TEX_OCCLUSION), tex_uv(TEX_EMISSIVE));
+    v_tex45 = vec4(tex_uv(TEX_METAL_ROUGH), tex_uv(TEX_SPECULAR));
+    v_tex67 = vec4(tex_uv(TEX_SPECULAR_COLOR), tex_uv(TEX_HEIGHT));
+    v_tex8 = tex_uv(TEX_LIGHT_MAP);
 #if defined(LAYERED)
     gl_Layer = gl_InstanceIndex;
     gl_Position = u.capture_faces[gl_InstanceIndex] * world;

@@ -12,7 +12,7 @@ layout(push_constant) uniform Push {
 
 void main() {
     float alpha = materials[pc.material].base_color.a;
-    if ((uint(materials[pc.material].params2.z) & (1u << TEX_BASE)) != 0u) {
+    if ((uint(materials[pc.material].params3.w) & (1u << TEX_BASE)) != 0u) {
         alpha *= texture(base_tex, v_uv).a;
     }
     float cutoff = int(materials[pc.material].params.w) == 1 ? materials[pc.material].params.z : 0.5;

@@ -15,8 +15,6 @@ layout(push_constant) uniform Push {
 layout(location = 0) out vec2 v_uv;
 
 void main() {
-    Material m = materials[pc.material];
-    vec2 uv = m.tex_coords[TEX_BASE] > 0.5 ? in_uv1 : in_uv0;
-    v_uv = vec2(dot(m.uv_xform[0].xyz, vec3(uv, 1.0)), dot(m.uv_xform[1].xyz, vec3(uv, 1.0)));
+    v_uv = material_uv(materials[pc.material], TEX_BASE, in_uv0, in_uv1);
     gl_Position = pc.mvp * vec4(in_position, 1.0);
 }

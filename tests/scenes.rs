@@ -234,7 +234,10 @@ const RADIUS: f32 = 0.08;
 fn normal_tangent_pair_error(ctx: &Context, mut scene: Scene) -> f64 {
     scene.camera = front_camera(&scene);
     // Light from the upper left and front: both tangent axes show in the shading.
-    scene.lights = vec![Light::sun(Vec3::new(-0.5, 0.6, 0.62).normalize(), Vec3::ONE)];
+    scene.lights = vec![Light::sun(
+        Vec3::new(-0.5, 0.6, 0.62).normalize(),
+        Vec3::splat(std::f32::consts::PI),
+    )];
     scene.ambient = Vec3::splat(0.05);
     // Diffuse only: highlights move with the view vector, which differs between the two
     // squares of a pair by their 0.32 offset; N.L alone is what the normal map must reproduce.
@@ -385,6 +388,7 @@ fn texture_larger_than_the_device_allows_is_an_error() {
         width: max + 1,
         height: 1,
         rgba8: vec![255; (max as usize + 1) * 4],
+        rgba16: None,
     });
     scene.samplers.push(Default::default());
     scene.materials[0].base_color_texture = Some(engine::scene::TextureRef {

@@ -1,5 +1,5 @@
-//! Forward Blinn-Phong shading of a scene under its lights (the first [`crate::scene::MAX_LIGHTS`]), with
-//! base-colour, normal, occlusion and emissive textures, into an HDR target with a depth buffer.
+//! Forward shading of a scene under its lights (the first [`crate::scene::MAX_LIGHTS`]) with the
+//! glTF BRDF and the material's features (`super::material`), into an HDR target with a depth buffer.
 //! Opaque and alpha-tested objects draw first; blended objects follow, back to front, without
 //! depth writes. Both images are transient: a frame that does not read the result culls the pass
 //! and allocates neither.
@@ -125,11 +125,16 @@ const fn binding(name: &str) -> u32 {
 const FRAME: u32 = binding("Frame");
 const MATERIALS: u32 = binding("Materials");
 /// The material textures in slot order (`TEX_BASE` ..).
-const MATERIAL_TEXTURES: [u32; 4] = [
+const MATERIAL_TEXTURES: [u32; crate::scene::TEX_SLOTS] = [
     binding("base_tex"),
     binding("normal_tex"),
     binding("occlusion_tex"),
     binding("emissive_tex"),
+    binding("metal_rough_tex"),
+    binding("specular_tex"),
+    binding("specular_color_tex"),
+    binding("height_tex"),
+    binding("light_map_tex"),
 ];
 /// Per shadow slot: the comparison sampler, the raw depth and the cube.
 const SHADOW_SLOTS: [[u32; 3]; MAX_SHADOWED] = [
@@ -156,7 +161,12 @@ const SHADOW_SLOTS: [[u32; 3]; MAX_SHADOWED] = [
 ];
 const _: () = assert!(
     MATERIAL_TEXTURES[config::TEX_BASE as usize] == binding("base_tex")
-        && MATERIAL_TEXTURES[config::TEX_EMISSIVE as usize] == binding("emissive_tex"),
+        && MATERIAL_TEXTURES[config::TEX_EMISSIVE as usize] == binding("emissive_tex")
+        && MATERIAL_TEXTURES[config::TEX_METAL_ROUGH as usize] == binding("metal_rough_tex")
+        && MATERIAL_TEXTURES[config::TEX_SPECULAR as usize] == binding("specular_tex")
+        && MATERIAL_TEXTURES[config::TEX_SPECULAR_COLOR as usize] == binding("specular_color_tex")
+        && MATERIAL_TEXTURES[config::TEX_HEIGHT as usize] == binding("height_tex")
+        && MATERIAL_TEXTURES[config::TEX_LIGHT_MAP as usize] == binding("light_map_tex"),
     "material texture bindings out of slot order"
 );
 

@@ -192,9 +192,12 @@ impl LitRenderer {
         hdr: ImageHandle,
         extent: vk::Extent2D,
     ) -> ImageHandle {
-        let raw = self.options.view != ViewMode::Lit;
-        self.tonemap
-            .add(g, hdr, extent, if raw { -1.0 } else { self.exposure })
+        let exposure = match self.options.view {
+            ViewMode::Lit => self.exposure,
+            ViewMode::Normal => TonemapPass::RAW_SIGNED,
+            _ => TonemapPass::RAW,
+        };
+        self.tonemap.add(g, hdr, extent, exposure)
     }
 
     /// The options the renderer was built with.

@@ -19,7 +19,7 @@
 //! the same result for a feature that is off as for the neutral input it replaces.
 #![forbid(unsafe_code)]
 
-use crate::scene::{AlphaMode, Material};
+use crate::scene::{AlphaMode, Material, NormalSpace};
 use crate::shaders::config;
 
 /// One material feature: a bit of `MATERIAL_FEATURES` and the materials that use it.
@@ -69,6 +69,36 @@ pub const FEATURES: &[Feature] = &[
         name: "emissive_map",
         bit: config::FEATURE_EMISSIVE_MAP,
         used_by: |m| m.emissive_texture.is_some(),
+    },
+    Feature {
+        name: "metal_rough_map",
+        bit: config::FEATURE_METAL_ROUGH_MAP,
+        used_by: |m| m.metallic_roughness_texture.is_some(),
+    },
+    Feature {
+        name: "specular_map",
+        bit: config::FEATURE_SPECULAR_MAP,
+        used_by: |m| m.specular_texture.is_some(),
+    },
+    Feature {
+        name: "specular_color_map",
+        bit: config::FEATURE_SPECULAR_COLOR_MAP,
+        used_by: |m| m.specular_color_texture.is_some(),
+    },
+    Feature {
+        name: "bump_map",
+        bit: config::FEATURE_BUMP_MAP,
+        used_by: |m| m.height_texture.is_some() && m.bump_scale != 0.0,
+    },
+    Feature {
+        name: "object_normals",
+        bit: config::FEATURE_OBJECT_NORMALS,
+        used_by: |m| m.normal_texture.is_some() && m.normal_space == NormalSpace::Object,
+    },
+    Feature {
+        name: "light_map",
+        bit: config::FEATURE_LIGHT_MAP,
+        used_by: |m| m.light_map.is_some(),
     },
 ];
 

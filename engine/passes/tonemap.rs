@@ -16,7 +16,8 @@ pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 /// The display-transform pipeline.
 pub struct TonemapPass {
     pipeline: Arc<Pipeline>,
-    /// Pass-through for the debug views (selected by a negative exposure).
+    /// Pass-through for the debug views (selected by a negative exposure; −2 also encodes a
+    /// signed unit vector as 0.5 + 0.5·v, the normal view).
     raw: Arc<Pipeline>,
     sampler: Sampler,
 }
@@ -33,7 +34,13 @@ impl TonemapPass {
         })
     }
 
-    /// Declares the pass: reads `hdr`, writes a new transient display image of the same size.
+    /// Exposure value that selects the pass-through of a debug view.
+    pub const RAW: f32 = -1.0;
+    /// Exposure value that selects the pass-through of a signed unit vector, encoded 0.5 + 0.5·v.
+    pub const RAW_SIGNED: f32 = -2.0;
+
+    /// Declares the pass: reads `hdr`, writes a new transient display image of the same size
+    /// (`exposure` ≥ 0, or [`TonemapPass::RAW`] / [`TonemapPass::RAW_SIGNED`]).
     pub fn add<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -57,7 +64,12 @@ impl TonemapPass {
                 pipeline,
                 Some(view),
                 sampler,
-                Some([exposure, 0.0, 0.0, 0.0]),
+                Some([
+                    exposure,
+                    if exposure == Self::RAW_SIGNED { 1.0 } else { 0.0 },
+                    0.0,
+                    0.0,
+                ]),
             );
             Ok(())
         });

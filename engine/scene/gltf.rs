@@ -34,7 +34,23 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_specular",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
+    TEXMAP_SURFACE_MAPS,
 ];
+
+/// The engine's material extension for the maps glTF has no slot for (document it with the
+/// README's "Surface maps" section):
+///
+/// ```json
+/// "extensions": { "TEXMAP_surface_maps": {
+///     "heightTexture": { "index": 3 },           // R: h in [0, 1], 1 on the polygon (8/16-bit)
+///     "bumpScale": 0.02,                         // world height of h = 1 over h = 0 (bump mapping)
+///     "heightScale": 0.05,                       // parallax depth in texture-coordinate units
+///     "lightMapTexture": { "index": 4, "texCoord": 1 },  // RGB irradiance (default TEXCOORD_1)
+///     "lightMapScale": 2.5,                      // irradiance of a texel value of 1.0
+///     "normalSpace": "object"                    // or "tangent" (default): the normal map's space
+/// } }
+/// ```
+pub const TEXMAP_SURFACE_MAPS: &str = "TEXMAP_surface_maps";
 
 /// Import options.
 #[derive(Debug, Clone, Copy, Default)]
@@ -277,17 +293,14 @@ impl<'a> Importer<'a> {
                 }
             };
             let decoded = image::load_from_memory(&data).map_err(|e| self.err(format!("{label}: {e}")))?;
-            let rgba = decoded.to_rgba8();
-            scene.images.push(ImageData {
-                name: img.name().map(str::to_string).unwrap_or(label),
-                width: rgba.width(),
-                height: rgba.height(),
-                rgba8: rgba.into_raw(),
-            });
+            let name = img.name().map(str::to_string).unwrap_or(label);
+            scene.images.push(ImageData::from_dynamic(&name, decoded));
         }
         // Samplers: one per glTF texture (they are cheap and deduplicated at upload).
         let mut texture_sampler = Vec::new();
+        let mut texture_image = Vec::new();
         for t in doc.textures() {
+            texture_image.push(t.source().index());
             let s = t.sampler();
             use gltf::texture::{MagFilter, MinFilter, WrappingMode};
             let wrap = |w: WrappingMode| match w {
@@ -313,7 +326,7 @@ impl<'a> Importer<'a> {
         }
         // Materials; the glTF default material goes last.
         for m in doc.materials() {
-            let mat = self.material(&m, &texture_sampler)?;
+            let mat = self.material(&m, &texture_sampler, &texture_image)?;
             scene.materials.push(mat);
         }
         let default_material = scene.materials.len();
@@ -417,9 +430,10 @@ impl<'a> Importer<'a> {
             None => Camera::framing(bounds, fov_default),
         };
         if scene.lights.is_empty() {
-            scene
-                .lights
-                .push(Light::sun(Vec3::new(0.3, 0.8, 0.5), Vec3::splat(1.0)));
+            scene.lights.push(Light::sun(
+                Vec3::new(0.3, 0.8, 0.5),
+                Vec3::splat(std::f32::consts::PI),
+            ));
         }
         if scene.objects.is_empty() {
             return Err(self.err("the scene has no triangles to draw"));
@@ -447,7 +461,93 @@ impl<'a> Importer<'a> {
         })
     }
 
-    fn material(&mut self, m: &gltf::Material, samplers: &[usize]) -> Result<Material> {
+    /// A texture reference written as a glTF `textureInfo` object inside an extension (the
+    /// engine's own, [`TEXMAP_SURFACE_MAPS`]): `index`, optional `texCoord` (default
+    /// `default_set`) and `KHR_texture_transform`.
+    fn extension_texture(
+        &self,
+        what: &str,
+        info: &gltf::json::Value,
+        default_set: u32,
+        samplers: &[usize],
+        images: &[usize],
+    ) -> Result<TextureRef> {
+        let index = info
+            .get("index")
+            .and_then(|i| i.as_u64())
+            .ok_or_else(|| self.err(format!("{what}: texture info without an `index`")))?
+            as usize;
+        let (&image, &sampler) = images
+            .get(index)
+            .zip(samplers.get(index))
+            .ok_or_else(|| self.err(format!("{what}: texture {index} out of range")))?;
+        let (transform, override_set) = uv_transform(
+            info.get("extensions")
+                .and_then(|e| e.get("KHR_texture_transform")),
+        );
+        let set = info
+            .get("texCoord")
+            .and_then(|t| t.as_u64())
+            .map_or(default_set, |t| t as u32);
+        Ok(TextureRef {
+            image,
+            sampler,
+            tex_coord: override_set.unwrap_or(set),
+            transform,
+        })
+    }
+
+    /// The engine extension's maps and factors on `mat` (see [`TEXMAP_SURFACE_MAPS`]).
+    fn surface_maps(
+        &self,
+        what: &str,
+        ext: &gltf::json::Value,
+        mat: &mut Material,
+        samplers: &[usize],
+        images: &[usize],
+    ) -> Result<()> {
+        let factor = |key: &str| -> Result<Option<f32>> {
+            match ext.get(key) {
+                None => Ok(None),
+                Some(v) => match v.as_f64() {
+                    Some(x) if x.is_finite() => Ok(Some(x as f32)),
+                    _ => Err(self.err(format!(
+                        "{what}: {TEXMAP_SURFACE_MAPS}.{key} must be a finite number"
+                    ))),
+                },
+            }
+        };
+        if let Some(info) = ext.get("heightTexture") {
+            mat.height_texture = Some(self.extension_texture(what, info, 0, samplers, images)?);
+        }
+        if let Some(info) = ext.get("lightMapTexture") {
+            mat.light_map = Some(self.extension_texture(what, info, 1, samplers, images)?);
+        }
+        if let Some(x) = factor("bumpScale")? {
+            mat.bump_scale = x;
+        }
+        if let Some(x) = factor("heightScale")? {
+            mat.height_scale = x;
+        }
+        if let Some(x) = factor("lightMapScale")? {
+            if x < 0.0 {
+                return Err(self.err(format!("{what}: {TEXMAP_SURFACE_MAPS}.lightMapScale is negative")));
+            }
+            mat.light_map_scale = x;
+        }
+        match ext.get("normalSpace").and_then(|v| v.as_str()) {
+            None | Some("tangent") => {}
+            Some("object") => mat.normal_space = super::NormalSpace::Object,
+            Some(other) => {
+                return Err(self.err(format!(
+                    "{what}: {TEXMAP_SURFACE_MAPS}.normalSpace `{other}`: expected tangent or object"
+                )))
+            }
+        }
+        Ok(())
+    }
+
+    fn material(&mut self, m: &gltf::Material, samplers: &[usize], images: &[usize]) -> Result<Material> {
         let what = format!("material {}", m.index().unwrap_or(0));
         let pbr = m.pbr_metallic_roughness();
         let tex = |t: gltf::Texture, set: u32, xf| self.texture_ref(&what, t, set, xf, samplers);
@@ -493,6 +593,10 @@ impl<'a> Importer<'a> {
             emissive_texture,
             metallic: pbr.metallic_factor(),
             roughness: pbr.roughness_factor(),
+            metallic_roughness_texture: pbr
+                .metallic_roughness_texture()
+                .map(|i| tex(i.texture(), i.tex_coord(), info_transform(&i)))
+                .transpose()?,
             specular_factor: 1.0,
             specular_color: Vec3::ONE,
             alpha_mode: match m.alpha_mode() {
@@ -503,20 +607,24 @@ impl<'a> Importer<'a> {
             alpha_cutoff: m.alpha_cutoff().unwrap_or(0.5),
             double_sided: m.double_sided(),
             checker: 0.0,
+            ..Default::default()
         };
         if let Some(s) = m.specular() {
             mat.specular_factor = s.specular_factor();
             mat.specular_color = Vec3::from(s.specular_color_factor());
+            mat.specular_texture = s
+                .specular_texture()
+                .map(|i| tex(i.texture(), i.tex_coord(), info_transform(&i)))
+                .transpose()?;
+            mat.specular_color_texture = s
+                .specular_color_texture()
+                .map(|i| tex(i.texture(), i.tex_coord(), info_transform(&i)))
+                .transpose()?;
         }
-        for t in [
-            &mut mat.base_color_texture,
-            &mut mat.normal_texture,
-            &mut mat.occlusion_texture,
-            &mut mat.emissive_texture,
-        ]
-        .into_iter()
-        .flatten()
-        {
+        if let Some(ext) = m.extension_value(TEXMAP_SURFACE_MAPS) {
+            self.surface_maps(&what, ext, &mut mat, samplers, images)?;
+        }
+        for t in mat.textures_mut().into_iter().flatten() {
             if t.tex_coord > 1 {
                 let set = t.tex_coord;
                 t.tex_coord = 0;

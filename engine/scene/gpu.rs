@@ -6,10 +6,12 @@ use std::collections::HashMap;
 
 use ash::vk;
 
-use super::{AlphaMode, SamplerInfo, Scene, TextureRef, Vertex, Wrap};
+use super::{
+    AlphaMips, AlphaMode, BumpDiff, ImageData, SamplerInfo, Scene, TextureRef, Vertex, Wrap, TEX_SLOTS,
+};
 use crate::error::{Error, Result};
 use crate::shader_layout::assert_glsl_layout;
-use crate::shaders;
+use crate::shaders::{self, config};
 use crate::vk::{Buffer, Context, Image, Sampler, SamplerDesc};
 
 // Defined once, in shaders/include/config.glsl.
@@ -34,16 +36,18 @@ pub struct MaterialGpu {
     pub base_color: [f32; 4],
     /// Emissive colour (rgb).
     pub emissive: [f32; 4],
-    /// Specular colour × factor (rgb), metallic (a).
+    /// `KHR_materials_specular` colour factor (rgb), metallic (a).
     pub specular: [f32; 4],
     /// normal scale, occlusion strength, alpha cutoff, alpha mode (0 opaque, 1 mask, 2 blend).
     pub params: [f32; 4],
-    /// shininess, checker frequency, texture flags (bits: base, normal, occlusion, emissive), 0.
+    /// roughness, checker frequency, specular factor, light-map scale.
     pub params2: [f32; 4],
-    /// Texture coordinate set of the base, normal, occlusion and emissive textures.
-    pub tex_coords: [f32; 4],
-    /// 2x3 UV transforms (two rows each) of the four textures.
-    pub uv_transforms: [[f32; 4]; 8],
+    /// bump scale (world), bump scheme (`BUMP_*`), height scale (uv), texture flags (bit k: slot k).
+    pub params3: [f32; 4],
+    /// Texture coordinate set of slot k at `[k / 4][k % 4]`.
+    pub tex_coords: [[f32; 4]; 3],
+    /// 2x3 UV transforms (two rows each) of the texture slots.
+    pub uv_transforms: [[f32; 4]; 2 * TEX_SLOTS],
 }
 
 assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
@@ -52,9 +56,26 @@ assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
     specular,
     params,
     params2,
+    params3,
     tex_coords,
     uv_transforms: "uv_xform",
 });
+
+/// Per texture slot (`TEX_BASE` ..): whether its texels are sRGB-encoded colours.
+const SLOT_SRGB: [bool; TEX_SLOTS] = [true, false, false, true, false, false, true, false, false];
+
+/// How an image is uploaded for a slot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Upload {
+    /// sRGB colour, mips blitted.
+    Srgb,
+    /// Linear data (16-bit when the source has it), mips blitted.
+    Linear,
+    /// Linear data without mips (light maps: charts must not bleed into each other).
+    LinearNoMips,
+    /// sRGB colour with coverage-preserving alpha mips for this cutoff (bits of the f32).
+    Coverage(u32),
+}
 
 /// A texture slot of a material: the image and the sampler to bind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,8 +101,8 @@ pub struct GpuScene {
     pub samplers: Vec<Sampler>,
     /// Material table (storage buffer of [`MaterialGpu`]).
     pub materials: Buffer,
-    /// Per material: base, normal, occlusion, emissive bindings (defaults where absent).
-    pub bindings: Vec<[Bound; 4]>,
+    /// Per material, per texture slot (`TEX_BASE` ..): the binding (defaults where absent).
+    pub bindings: Vec<[Bound; TEX_SLOTS]>,
 }
 
 fn sampler_desc(s: &SamplerInfo, max_aniso: f32) -> SamplerDesc {
@@ -106,6 +127,40 @@ fn sampler_desc(s: &SamplerInfo, max_aniso: f32) -> SamplerDesc {
         max_lod: if s.mip_linear.is_none() { Some(0.0) } else { None },
         anisotropy: if s.mip_linear.is_some() { max_aniso } else { 1.0 },
         ..Default::default()
+    }
+}
+
+/// Uploads `img` the way `upload` asks.
+fn upload_image(ctx: &Context, img: &ImageData, upload: Upload) -> Result<Image> {
+    let (w, h) = (img.width, img.height);
+    match upload {
+        Upload::Srgb => ctx.upload_texture(&format!("{} (sRGB)", img.name), w, h, &img.rgba8, true, true),
+        Upload::Coverage(bits) => {
+            let levels = super::mips::coverage_mip_chain(img, f32::from_bits(bits));
+            let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
+            ctx.upload_texture_levels(
+                &format!("{} (sRGB, coverage mips)", img.name),
+                w,
+                h,
+                vk::Format::R8G8B8A8_SRGB,
+                &refs,
+                false,
+            )
+        }
+        Upload::Linear | Upload::LinearNoMips => {
+            let mips = upload == Upload::Linear;
+            match &img.rgba16 {
+                Some(wide) => ctx.upload_texture_levels(
+                    &format!("{} (linear, 16-bit)", img.name),
+                    w,
+                    h,
+                    vk::Format::R16G16B16A16_UNORM,
+                    &[bytemuck::cast_slice(wide)],
+                    mips,
+                ),
+                None => ctx.upload_texture(&format!("{} (linear)", img.name), w, h, &img.rgba8, false, mips),
+            }
+        }
     }
 }
 
@@ -143,10 +198,11 @@ impl GpuScene {
             }
         }
 
-        // Textures by (image, sRGB): base colour and emissive are sRGB, normal and occlusion linear.
+        // Textures by (image, upload): colours sRGB, data linear (at 16 bits when the source had
+        // them), light maps without mips, alpha-tested base colours with coverage mips.
         let max_dim = ctx.info().limits.max_image_dimension2_d;
         let mut textures = Vec::new();
-        let mut texture_of: HashMap<(usize, bool), usize> = HashMap::new();
+        let mut texture_of: HashMap<(usize, Upload), usize> = HashMap::new();
         let mut samplers = Vec::new();
         let mut sampler_of: HashMap<SamplerInfo, usize> = HashMap::new();
         let aniso = if ctx.info().features.sampler_anisotropy {
@@ -155,7 +211,7 @@ impl GpuScene {
             1.0
         };
         let mut resolve =
-            |r: &Option<TextureRef>, srgb: bool, textures: &mut Vec<Image>| -> Result<Option<Bound>> {
+            |r: Option<&TextureRef>, upload: Upload, textures: &mut Vec<Image>| -> Result<Option<Bound>> {
                 let Some(r) = r else { return Ok(None) };
                 let img = scene
                     .images
@@ -167,19 +223,11 @@ impl GpuScene {
                         r.image, img.name, img.width, img.height
                     )));
                 }
-                let texture = match texture_of.get(&(r.image, srgb)) {
+                let texture = match texture_of.get(&(r.image, upload)) {
                     Some(&t) => t,
                     None => {
-                        let space = if srgb { "sRGB" } else { "linear" };
-                        textures.push(ctx.upload_texture(
-                            &format!("{} ({space})", img.name),
-                            img.width,
-                            img.height,
-                            &img.rgba8,
-                            srgb,
-                            true,
-                        )?);
-                        texture_of.insert((r.image, srgb), textures.len() - 1);
+                        textures.push(upload_image(ctx, img, upload)?);
+                        texture_of.insert((r.image, upload), textures.len() - 1);
                         textures.len() - 1
                     }
                 };
@@ -201,21 +249,24 @@ impl GpuScene {
         let mut table = Vec::with_capacity(scene.materials.len());
         let mut slots = Vec::with_capacity(scene.materials.len());
         for m in &scene.materials {
-            let b = [
-                resolve(&m.base_color_texture, true, &mut textures)?,
-                resolve(&m.normal_texture, false, &mut textures)?,
-                resolve(&m.occlusion_texture, false, &mut textures)?,
-                resolve(&m.emissive_texture, true, &mut textures)?,
-            ];
-            let refs = [
-                &m.base_color_texture,
-                &m.normal_texture,
-                &m.occlusion_texture,
-                &m.emissive_texture,
-            ];
+            let refs = m.textures();
+            let mut b = [None; TEX_SLOTS];
+            for (k, r) in refs.iter().enumerate() {
+                let upload = match k as u32 {
+                    config::TEX_BASE
+                        if m.alpha_mode == AlphaMode::Mask && m.alpha_mips == AlphaMips::Coverage =>
+                    {
+                        Upload::Coverage(m.alpha_cutoff.to_bits())
+                    }
+                    config::TEX_LIGHT_MAP => Upload::LinearNoMips,
+                    _ if SLOT_SRGB[k] => Upload::Srgb,
+                    _ => Upload::Linear,
+                };
+                b[k] = resolve(*r, upload, &mut textures)?;
+            }
             let mut flags = 0u32;
-            let mut tex_coords = [0.0f32; 4];
-            let mut uv_transforms = [[0.0f32; 4]; 8];
+            let mut tex_coords = [[0.0f32; 4]; 3];
+            let mut uv_transforms = [[0.0f32; 4]; 2 * TEX_SLOTS];
             for (i, r) in refs.iter().enumerate() {
                 let t = r.map(|r| r.transform).unwrap_or_default();
                 let rows = t.rows();
@@ -223,15 +274,13 @@ impl GpuScene {
                 uv_transforms[i * 2 + 1] = rows[1];
                 if let Some(r) = r {
                     flags |= 1 << i;
-                    tex_coords[i] = r.tex_coord.min(1) as f32;
+                    tex_coords[i / 4][i % 4] = r.tex_coord.min(1) as f32;
                 }
             }
             table.push(MaterialGpu {
                 base_color: m.base_color.to_array(),
                 emissive: m.emissive.extend(0.0).to_array(),
-                specular: (m.specular_color * m.specular_factor)
-                    .extend(m.metallic)
-                    .to_array(),
+                specular: m.specular_color.extend(m.metallic).to_array(),
                 params: [
                     m.normal_scale,
                     m.occlusion_strength,
@@ -242,13 +291,25 @@ impl GpuScene {
                         AlphaMode::Blend => 2.0,
                     },
                 ],
-                params2: [m.shininess(), m.checker, flags as f32, 0.0],
+                params2: [m.roughness, m.checker, m.specular_factor, m.light_map_scale],
+                params3: [
+                    m.bump_scale,
+                    match m.bump_diff {
+                        BumpDiff::Forward => config::BUMP_FORWARD,
+                        BumpDiff::Central => config::BUMP_CENTRAL,
+                        BumpDiff::Screen => config::BUMP_SCREEN,
+                    } as f32,
+                    m.height_scale,
+                    flags as f32,
+                ],
                 tex_coords,
                 uv_transforms,
             });
             slots.push(b);
         }
-        // Defaults for absent textures: every binding is written (lavapipe dereferences unwritten ones).
+        // Defaults for absent textures: every binding is written (lavapipe dereferences unwritten
+        // ones). Each is the neutral input of its slot: white multiplies by one, the flat normal
+        // bends nothing, h = 1 lies on the polygon, black emits and lights nothing.
         let defaults = [[255u8, 255, 255, 255], [128, 128, 255, 255], [0, 0, 0, 255]];
         let first_default = textures.len();
         for (i, px) in defaults.iter().enumerate() {
@@ -257,21 +318,17 @@ impl GpuScene {
         }
         samplers.push(ctx.create_sampler("default sampler", &SamplerDesc::default())?);
         let default_sampler = samplers.len() - 1;
-        let fallback = [first_default, first_default + 1, first_default, first_default + 2];
+        let (white, flat, black) = (first_default, first_default + 1, first_default + 2);
+        let fallback: [usize; TEX_SLOTS] = [white, flat, white, black, white, white, white, white, black];
         let bindings = slots
             .into_iter()
             .map(|b| {
-                let mut out = [Bound {
-                    texture: 0,
-                    sampler: 0,
-                }; 4];
-                for i in 0..4 {
-                    out[i] = b[i].unwrap_or(Bound {
+                std::array::from_fn(|i| {
+                    b[i].unwrap_or(Bound {
                         texture: fallback[i],
                         sampler: default_sampler,
-                    });
-                }
-                out
+                    })
+                })
             })
             .collect();
         let materials = if table.is_empty() {

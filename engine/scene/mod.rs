@@ -11,12 +11,16 @@ pub mod cube;
 pub mod export;
 pub mod gltf;
 mod gpu;
+pub mod mips;
 pub mod procedural;
 pub mod tangent;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 pub use gpu::{DrawRange, GpuScene, MaterialGpu, MAX_LIGHTS};
+
+/// Texture slots of a material (`TEX_BASE` .. `TEX_LIGHT_MAP` in `config.glsl`).
+pub const TEX_SLOTS: usize = crate::shaders::config::TEX_SLOTS;
 
 /// One vertex.
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -124,7 +128,42 @@ pub struct TextureRef {
     pub transform: UvTransform,
 }
 
-/// A material: the glTF metallic-roughness parameters the engine uses, shaded with Blinn-Phong.
+/// How a height field perturbs the normal (bump mapping, Blinn 1978).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BumpDiff {
+    /// Forward differences of the height texture, one texel apart: (h(u + 1/W) − h(u)) · W.
+    Forward,
+    /// Central differences, one texel either side (second-order accurate).
+    #[default]
+    Central,
+    /// Screen-space derivatives of the height (`dFdx`/`dFdy`, Mikkelsen 2010), no extra taps.
+    Screen,
+}
+
+/// The space a normal map's vectors are given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NormalSpace {
+    /// Tangent space (glTF): x along the tangent, y along the bitangent, z along the normal.
+    #[default]
+    Tangent,
+    /// Object space: the vector is the object's normal, transformed like vertex normals.
+    Object,
+}
+
+/// How the mip chain of an alpha-tested (MASK) base-colour texture is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AlphaMips {
+    /// Box-filtered alpha like the colour: the cut-out thins and vanishes with distance.
+    Plain,
+    /// Coverage-preserving (Castaño 2010): each level's alpha is scaled so that the fraction of
+    /// texels at or above the cutoff matches level 0.
+    #[default]
+    Coverage,
+}
+
+/// A material: glTF's metallic-roughness model (with `KHR_materials_specular`), shaded with the
+/// glTF BRDF (GGX, Smith, Schlick: the specification's Appendix B), plus the engine's surface
+/// techniques (light, height and object-space normal maps).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
     /// Name.
@@ -149,10 +188,34 @@ pub struct Material {
     pub metallic: f32,
     /// Perceptual roughness.
     pub roughness: f32,
+    /// glTF `metallicRoughnessTexture` (linear): G scales the roughness, B the metalness.
+    pub metallic_roughness_texture: Option<TextureRef>,
     /// `KHR_materials_specular`: specular strength factor.
     pub specular_factor: f32,
     /// `KHR_materials_specular`: specular colour factor.
     pub specular_color: Vec3,
+    /// `KHR_materials_specular` `specularTexture` (linear): A scales the specular strength.
+    pub specular_texture: Option<TextureRef>,
+    /// `KHR_materials_specular` `specularColorTexture` (sRGB): RGB scales the specular colour.
+    pub specular_color_texture: Option<TextureRef>,
+    /// The space of `normal_texture`'s vectors.
+    pub normal_space: NormalSpace,
+    /// Height field (linear, red channel, 8 or 16 bits): h in [0, 1], h = 1 on the polygon, high
+    /// h outward. Read by bump mapping (and the parallax family).
+    pub height_texture: Option<TextureRef>,
+    /// Bump mapping: world height of h = 1 above h = 0 (0: no bump mapping).
+    pub bump_scale: f32,
+    /// Bump mapping: how the height's derivatives are taken.
+    pub bump_diff: BumpDiff,
+    /// Parallax depth S of the height field in texture-coordinate units.
+    pub height_scale: f32,
+    /// Light map (linear RGB irradiance, usually on TEXCOORD_1), times `light_map_scale`:
+    /// multiplies the diffuse term in place of the lights baked into it.
+    pub light_map: Option<TextureRef>,
+    /// The irradiance a light-map code of 1.0 stands for.
+    pub light_map_scale: f32,
+    /// Mip chain of the base-colour texture's alpha when alpha-tested.
+    pub alpha_mips: AlphaMips,
     /// Alpha mode.
     pub alpha_mode: AlphaMode,
     /// Alpha cutoff for [`AlphaMode::Mask`].
@@ -177,8 +240,19 @@ impl Default for Material {
             emissive_texture: None,
             metallic: 0.0,
             roughness: 0.5,
+            metallic_roughness_texture: None,
             specular_factor: 1.0,
             specular_color: Vec3::ONE,
+            specular_texture: None,
+            specular_color_texture: None,
+            normal_space: NormalSpace::Tangent,
+            height_texture: None,
+            bump_scale: 0.0,
+            bump_diff: BumpDiff::Central,
+            height_scale: 0.0,
+            light_map: None,
+            light_map_scale: 1.0,
+            alpha_mips: AlphaMips::Coverage,
             alpha_mode: AlphaMode::Opaque,
             alpha_cutoff: 0.5,
             double_sided: false,
@@ -198,11 +272,34 @@ impl Material {
         }
     }
 
-    /// Blinn-Phong exponent for the roughness: n = 2/α² − 2 with α = roughness², the usual
-    /// Beckmann/Phong correspondence (Walter et al. 2007, "Microfacet Models for Refraction").
-    pub fn shininess(&self) -> f32 {
-        let a = (self.roughness * self.roughness).clamp(0.02, 1.0);
-        (2.0 / (a * a) - 2.0).clamp(1.0, 4096.0)
+    /// The texture slots in shader order (`TEX_BASE` ..): what each one samples.
+    pub fn textures(&self) -> [Option<&TextureRef>; TEX_SLOTS] {
+        [
+            self.base_color_texture.as_ref(),
+            self.normal_texture.as_ref(),
+            self.occlusion_texture.as_ref(),
+            self.emissive_texture.as_ref(),
+            self.metallic_roughness_texture.as_ref(),
+            self.specular_texture.as_ref(),
+            self.specular_color_texture.as_ref(),
+            self.height_texture.as_ref(),
+            self.light_map.as_ref(),
+        ]
+    }
+
+    /// Mutable [`Material::textures`].
+    pub fn textures_mut(&mut self) -> [&mut Option<TextureRef>; TEX_SLOTS] {
+        [
+            &mut self.base_color_texture,
+            &mut self.normal_texture,
+            &mut self.occlusion_texture,
+            &mut self.emissive_texture,
+            &mut self.metallic_roughness_texture,
+            &mut self.specular_texture,
+            &mut self.specular_color_texture,
+            &mut self.height_texture,
+            &mut self.light_map,
+        ]
     }
 
     /// A perfect mirror in this engine's terms: metallic 1, roughness 0.
@@ -246,8 +343,9 @@ pub enum Wrap {
     Clamp,
 }
 
-/// A decoded image: RGBA8, row-major from the top row.
-#[derive(Debug, Clone, PartialEq)]
+/// A decoded image: RGBA8, row-major from the top row, and the 16-bit original when the source
+/// had more than 8 bits per channel (height fields, light maps).
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct ImageData {
     /// Name (file or element), for errors.
     pub name: String,
@@ -257,6 +355,57 @@ pub struct ImageData {
     pub height: u32,
     /// RGBA8 pixels.
     pub rgba8: Vec<u8>,
+    /// RGBA16 pixels of a 16-bit source (linear uses are uploaded from these).
+    pub rgba16: Option<Vec<u16>>,
+}
+
+impl ImageData {
+    /// An 8-bit image.
+    pub fn rgba8(name: &str, width: u32, height: u32, rgba8: Vec<u8>) -> Self {
+        Self {
+            name: name.to_string(),
+            width,
+            height,
+            rgba8,
+            rgba16: None,
+        }
+    }
+
+    /// A 16-bit image (the 8-bit version derived by rounding).
+    pub fn rgba16(name: &str, width: u32, height: u32, rgba16: Vec<u16>) -> Self {
+        let rgba8 = rgba16
+            .iter()
+            .map(|&c| ((c as u32 * 255 + 32767) / 65535) as u8)
+            .collect();
+        Self {
+            name: name.to_string(),
+            width,
+            height,
+            rgba8,
+            rgba16: Some(rgba16),
+        }
+    }
+
+    /// Decodes `image` keeping 16 bits per channel when it has them.
+    pub fn from_dynamic(name: &str, image: image::DynamicImage) -> Self {
+        use image::DynamicImage as D;
+        let (w, h) = (image.width(), image.height());
+        match image {
+            D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_) => {
+                Self::rgba16(name, w, h, image.to_rgba16().into_raw())
+            }
+            other => Self::rgba8(name, w, h, other.to_rgba8().into_raw()),
+        }
+    }
+
+    /// Channel `c` (0 red .. 3 alpha) of texel (x, y) in [0, 1], at 16 bits when available.
+    pub fn channel(&self, x: u32, y: u32, c: usize) -> f32 {
+        let i = (y as usize * self.width as usize + x as usize) * 4 + c;
+        match &self.rgba16 {
+            Some(v) => v.get(i).map_or(0.0, |&c| c as f32 / 65535.0),
+            None => self.rgba8.get(i).map_or(0.0, |&c| c as f32 / 255.0),
+        }
+    }
 }
 
 /// A mesh placed in the world.
@@ -426,6 +575,26 @@ impl Light {
     }
 }
 
+/// Whether a light's direct contribution is baked into the light maps, evaluated live, or both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LightBake {
+    /// Evaluated every frame only (the default).
+    #[default]
+    Live,
+    /// Baked into the light maps: surfaces with a light map do not also evaluate it live
+    /// (surfaces without one still do).
+    Baked,
+    /// Baked and also evaluated live (a debugging aid: light-mapped surfaces get it twice).
+    Both,
+}
+
+impl LightBake {
+    /// Whether the baker includes the light.
+    pub fn is_baked(self) -> bool {
+        self != LightBake::Live
+    }
+}
+
 /// Everything a frame draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -441,6 +610,9 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// Lights, in scene order.
     pub lights: Vec<Light>,
+    /// Per light (scene order), whether it is baked into the light maps; lights past the end
+    /// of the list are [`LightBake::Live`].
+    pub light_bake: Vec<LightBake>,
     /// Camera.
     pub camera: Camera,
     /// Constant ambient light.
@@ -458,6 +630,7 @@ impl Default for Scene {
             samplers: Vec::new(),
             objects: Vec::new(),
             lights: Vec::new(),
+            light_bake: Vec::new(),
             camera: Camera::framing((Vec3::splat(-1.0), Vec3::splat(1.0)), 45f32.to_radians()),
             ambient: Vec3::splat(0.1),
             warnings: Vec::new(),
@@ -487,6 +660,11 @@ impl Scene {
             transform,
             node: None,
         });
+    }
+
+    /// Light `i`'s bake mode.
+    pub fn light_bake(&self, i: usize) -> LightBake {
+        self.light_bake.get(i).copied().unwrap_or_default()
     }
 
     /// Total triangles drawn per frame.

@@ -227,6 +227,7 @@ pub fn checker_texture(size: u32, cells: u32, a: [u8; 4], b: [u8; 4]) -> ImageDa
         width: size,
         height: size,
         rgba8,
+        rgba16: None,
     }
 }
 
@@ -257,6 +258,7 @@ pub fn brick_height_texture(size: u32, rows: u32) -> ImageData {
         width: size,
         height: size,
         rgba8,
+        rgba16: None,
     }
 }
 
@@ -285,6 +287,54 @@ pub fn normal_from_height(height: &ImageData, strength: f32) -> ImageData {
         width: w,
         height: h,
         rgba8,
+        rgba16: None,
+    }
+}
+
+/// The embedded scenes give a light's colour as the radiance a white Lambertian surface facing
+/// it reflects (directional) or reflects at unit distance (point, spot); the scene's lights are
+/// in `KHR_lights_punctual`'s photometric units, π times that (L = albedo / π · E). This scales
+/// the colour by π.
+pub fn lambertian_units(light: Light) -> Light {
+    use std::f32::consts::PI;
+    match light {
+        Light::Directional {
+            direction,
+            color,
+            casts_shadows,
+        } => Light::Directional {
+            direction,
+            color: color * PI,
+            casts_shadows,
+        },
+        Light::Point {
+            position,
+            color,
+            range,
+            casts_shadows,
+        } => Light::Point {
+            position,
+            color: color * PI,
+            range,
+            casts_shadows,
+        },
+        Light::Spot {
+            position,
+            direction,
+            color,
+            range,
+            inner_cone,
+            outer_cone,
+            casts_shadows,
+        } => Light::Spot {
+            position,
+            direction,
+            color: color * PI,
+            range,
+            inner_cone,
+            outer_cone,
+            casts_shadows,
+        },
     }
 }
 
@@ -329,8 +379,9 @@ impl SceneBuilder {
     }
 
     /// Adds a light.
+    /// Adds a light whose colour is given in [`lambertian_units`].
     pub fn light(&mut self, light: Light) -> &mut Self {
-        self.scene.lights.push(light);
+        self.scene.lights.push(lambertian_units(light));
         self
     }
 
@@ -545,7 +596,7 @@ pub enum ShadowLight {
 /// The forward demo's objects under one shadow-casting light of `kind`.
 pub fn shadow_demo(kind: ShadowLight) -> Scene {
     let mut s = forward_demo(0.0);
-    s.lights = vec![match kind {
+    s.lights = vec![lambertian_units(match kind {
         ShadowLight::Directional => Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::ONE),
         ShadowLight::Spot => {
             let position = Vec3::new(-2.5, 6.0, 2.5);
@@ -565,7 +616,7 @@ pub fn shadow_demo(kind: ShadowLight) -> Scene {
             range: None,
             casts_shadows: true,
         },
-    }];
+    })];
     s
 }
 
@@ -817,10 +868,10 @@ pub fn sunlit_plane(elevation: f32) -> Scene {
     let mat = s.add_material(Material::color("plane", Vec3::splat(0.8), 0.8));
     s.add_object("plane", m, mat, Mat4::IDENTITY);
     let e = elevation.to_radians();
-    s.lights = vec![Light::sun(
+    s.lights = vec![lambertian_units(Light::sun(
         Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6),
         Vec3::ONE,
-    )];
+    ))];
     s.camera = Camera {
         eye: Vec3::new(0.0, 6.0, 0.01),
         target: Vec3::ZERO,

@@ -326,20 +326,35 @@ impl<'a> Cmd<'a> {
 
     /// Copies a tightly packed buffer into mip 0, layer `layer` of an image in TRANSFER_DST_OPTIMAL.
     pub fn copy_buffer_to_image(&mut self, src: &Buffer, image: &Image, layer: u32) {
+        self.copy_buffer_to_image_level(src, 0, image, layer, 0);
+    }
+
+    /// Copies tightly packed texels at byte `offset` of `src` into mip `level` of `layer` (the
+    /// level's whole extent); the level must be in TRANSFER_DST_OPTIMAL.
+    pub fn copy_buffer_to_image_level(
+        &mut self,
+        src: &Buffer,
+        offset: u64,
+        image: &Image,
+        layer: u32,
+        level: u32,
+    ) {
         let e = image.extent();
         let region = [vk::BufferImageCopy::default()
+            .buffer_offset(offset)
             .image_subresource(vk::ImageSubresourceLayers {
                 aspect_mask: super::sync::aspect_of(image.format()),
-                mip_level: 0,
+                mip_level: level,
                 base_array_layer: layer,
                 layer_count: 1,
             })
             .image_extent(vk::Extent3D {
-                width: e.width,
-                height: e.height,
+                width: (e.width >> level).max(1),
+                height: (e.height >> level).max(1),
                 depth: 1,
             })];
-        // SAFETY: recording; the image is in TRANSFER_DST_OPTIMAL (the caller's barrier).
+        // SAFETY: recording; the level is in TRANSFER_DST_OPTIMAL (the caller's barrier) and the
+        // caller sized `src` for it.
         unsafe {
             self.d().cmd_copy_buffer_to_image(
                 self.raw,

@@ -96,38 +96,67 @@ impl Context {
         srgb: bool,
         mips: bool,
     ) -> Result<Image> {
-        if rgba8.len() as u64 != width as u64 * height as u64 * 4 {
-            return Err(Error::Invalid(format!(
-                "texture `{name}`: {} bytes for {width}x{height} RGBA8",
-                rgba8.len()
-            )));
-        }
         let format = if srgb {
             vk::Format::R8G8B8A8_SRGB
         } else {
             vk::Format::R8G8B8A8_UNORM
         };
-        // SAFETY: plain query.
-        let props = unsafe {
-            self.shared
-                .inst
-                .instance
-                .get_physical_device_format_properties(self.shared.physical, format)
-        };
+        self.upload_texture_levels(name, width, height, format, &[rgba8], mips)
+    }
+
+    /// Uploads a sampled 2D texture of `format` from tightly packed levels: `levels[0]` is the
+    /// picture, further entries are given mips (each half the size of the last, rounded down, at
+    /// least 1). With `generate` the rest of the full mip chain is blitted from the last given
+    /// level (when the format supports linear blits; otherwise only the given levels exist).
+    pub fn upload_texture_levels(
+        &self,
+        name: &str,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+        levels: &[&[u8]],
+        generate: bool,
+    ) -> Result<Image> {
+        let texel = texel_size(format)
+            .ok_or_else(|| Error::Unsupported(format!("texture `{name}`: upload of {format:?}")))?
+            as u64;
+        let full = mip_count(width, height);
+        if levels.is_empty() || levels.len() as u32 > full {
+            return Err(Error::Invalid(format!(
+                "texture `{name}`: {} levels for {width}x{height} (1..={full})",
+                levels.len()
+            )));
+        }
+        let mut offsets = Vec::with_capacity(levels.len());
+        let mut total = 0u64;
+        for (i, l) in levels.iter().enumerate() {
+            let (w, h) = ((width >> i).max(1) as u64, (height >> i).max(1) as u64);
+            if l.len() as u64 != w * h * texel {
+                return Err(Error::Invalid(format!(
+                    "texture `{name}`: level {i} has {} bytes, {w}x{h} {format:?} needs {}",
+                    l.len(),
+                    w * h * texel
+                )));
+            }
+            // Copy offsets must be multiples of the texel size (and 4).
+            total = total.next_multiple_of(texel.max(4));
+            offsets.push(total);
+            total += l.len() as u64;
+        }
         let blit = vk::FormatFeatureFlags::BLIT_SRC
             | vk::FormatFeatureFlags::BLIT_DST
             | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
-        let levels = if mips && props.optimal_tiling_features.contains(blit) {
-            mip_count(width, height)
+        let count = if generate && self.format_supports(format, blit) {
+            full
         } else {
-            1
+            levels.len() as u32
         };
         let image = self.create_image(&ImageDesc {
             name: name.to_string(),
             format,
             extent: vk::Extent2D { width, height },
             layers: 1,
-            mips: levels,
+            mips: count,
             usage: vk::ImageUsageFlags::SAMPLED
                 | vk::ImageUsageFlags::TRANSFER_DST
                 | vk::ImageUsageFlags::TRANSFER_SRC,
@@ -135,38 +164,57 @@ impl Context {
         })?;
         let mut staging = self.create_buffer(&BufferDesc {
             name: format!("{name} (staging)"),
-            size: rgba8.len() as u64,
+            size: total,
             usage: vk::BufferUsageFlags::TRANSFER_SRC,
             location: MemoryLocation::CpuToGpu,
         })?;
-        staging.write(0, rgba8)?;
+        for (l, &o) in levels.iter().zip(&offsets) {
+            staging.write(o, l)?;
+        }
         type S = vk::PipelineStageFlags2;
         type A = vk::AccessFlags2;
         type L = vk::ImageLayout;
         let raw = image.raw();
+        let color = vk::ImageAspectFlags::COLOR;
+        let given = levels.len() as u32;
         let read_stages = S::VERTEX_SHADER | S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
+        let dst = (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL);
+        let src = (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL);
         self.submit_and_wait(&format!("upload {name}"), |cmd| {
             cmd.pipeline_barrier(
                 &[],
                 &[],
                 &[level_barrier(
                     raw,
-                    vk::ImageAspectFlags::COLOR,
-                    (0, levels),
+                    color,
+                    (0, count),
                     (S::NONE, A::NONE, L::UNDEFINED),
-                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                    dst,
                 )],
             );
-            cmd.copy_buffer_to_image(&staging, &image, 0);
-            record_mip_chain(cmd, &image);
+            for (i, &o) in offsets.iter().enumerate() {
+                cmd.copy_buffer_to_image_level(&staging, o, &image, 0, i as u32);
+            }
+            // The missing levels, blitted level by level from the last given one.
+            let (mut w, mut h) = (
+                (width >> (given - 1)).max(1) as i32,
+                (height >> (given - 1)).max(1) as i32,
+            );
+            for level in given..count {
+                cmd.pipeline_barrier(&[], &[], &[level_barrier(raw, color, (level - 1, 1), dst, src)]);
+                let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+                cmd.blit_level(raw, 1, level - 1, [w, h], level, [nw, nh]);
+                cmd.pipeline_barrier(&[], &[], &[level_barrier(raw, color, (level - 1, 1), src, dst)]);
+                (w, h) = (nw, nh);
+            }
             cmd.pipeline_barrier(
                 &[],
                 &[],
                 &[level_barrier(
                     raw,
-                    vk::ImageAspectFlags::COLOR,
-                    (0, levels),
-                    (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+                    color,
+                    (0, count),
+                    dst,
                     (read_stages, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL),
                 )],
             );

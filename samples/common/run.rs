@@ -173,6 +173,7 @@ fn load_image_data(path: &std::path::Path) -> Result<engine::scene::ImageData> {
         width: img.width(),
         height: img.height(),
         rgba8: img.into_raw(),
+        rgba16: None,
     })
 }
 

@@ -1,6 +1,6 @@
 // Constants the shaders and the engine share, defined once: build.rs turns each
 // `#define NAME VALUE` (an unsigned integer literal) into `engine::shaders::config::NAME`, a
-// `usize` for the MAX_* counts and a `u32` for the others; the comment lines just above a define
+// `usize` for the MAX_* and *_SLOTS counts and a `u32` for the others; the comment lines just above a define
 // become its Rust documentation. Only plain defines belong here (no expressions, no functions).
 #ifndef TEXMAP_CONFIG_GLSL
 #define TEXMAP_CONFIG_GLSL
@@ -25,6 +25,18 @@
 #define TEX_OCCLUSION 2
 // Material texture slot: emissive.
 #define TEX_EMISSIVE 3
+// Material texture slot: glTF metallic-roughness (G roughness, B metalness).
+#define TEX_METAL_ROUGH 4
+// Material texture slot: KHR_materials_specular strength (A).
+#define TEX_SPECULAR 5
+// Material texture slot: KHR_materials_specular colour (RGB, sRGB).
+#define TEX_SPECULAR_COLOR 6
+// Material texture slot: height field (R, linear, 8 or 16 bits).
+#define TEX_HEIGHT 7
+// Material texture slot: light map (RGB irradiance, linear, times the material's scale).
+#define TEX_LIGHT_MAP 8
+// Number of material texture slots.
+#define TEX_SLOTS 9
 
 // Shadow filter (specialisation constant FILTER): one nearest tap.
 #define FILTER_NEAREST 0
@@ -63,5 +75,24 @@
 #define FEATURE_OCCLUSION_MAP 5
 // Feature bit: emissive texture.
 #define FEATURE_EMISSIVE_MAP 6
+// Feature bit: glTF metallic-roughness texture.
+#define FEATURE_METAL_ROUGH_MAP 7
+// Feature bit: KHR_materials_specular strength texture.
+#define FEATURE_SPECULAR_MAP 8
+// Feature bit: KHR_materials_specular colour texture.
+#define FEATURE_SPECULAR_COLOR_MAP 9
+// Feature bit: bump mapping from the height field (Blinn 1978).
+#define FEATURE_BUMP_MAP 10
+// Feature bit: the normal map holds object-space normals (with FEATURE_NORMAL_MAP).
+#define FEATURE_OBJECT_NORMALS 11
+// Feature bit: a light map supplies the baked lights' diffuse irradiance.
+#define FEATURE_LIGHT_MAP 12
+
+// Bump-mapping difference scheme (Material.params3.y): forward texel differences.
+#define BUMP_FORWARD 0
+// Bump-mapping difference scheme: central texel differences.
+#define BUMP_CENTRAL 1
+// Bump-mapping difference scheme: screen-space derivatives.
+#define BUMP_SCREEN 2
 
 #endif

@@ -6,8 +6,9 @@
 // fetches no normal texture (engine/passes/material.rs picks the bits per material, and the
 // pipeline cache holds one pipeline per feature set in use).
 //
-// The including stage declares the inputs the features read: the material table (M), the
-// interpolants (v_uv, v_tangent, v_tex01, v_tex23) and the material textures.
+// The including stage declares the inputs the features read: the material table (M), the push
+// constants (pc.model), the interpolants (v_world, v_uv, v_tangent, v_tex01 .. v_tex8) and the
+// material textures.
 #ifndef TEXMAP_MATERIAL_GLSL
 #define TEXMAP_MATERIAL_GLSL
 
@@ -20,6 +21,11 @@ struct Surface {
     vec3 ng;          // geometric normal (world), facing the viewer's side
     float occlusion;  // ambient occlusion (1: none)
     vec3 emissive;    // emitted radiance
+    float metallic;   // metalness
+    float roughness;  // perceptual roughness
+    vec3 specular_color;  // KHR_materials_specular colour
+    float specular;   // KHR_materials_specular strength
+    vec3 irradiance;  // the baked lights' irradiance from the light map (light-mapped only)
 };
 
 #include "material/base_color_map.glsl"
@@ -28,6 +34,11 @@ struct Surface {
 #include "material/normal_map.glsl"
 #include "material/occlusion_map.glsl"
 #include "material/emissive_map.glsl"
+#include "material/metal_rough_map.glsl"
+#include "material/specular_map.glsl"
+#include "material/specular_color_map.glsl"
+#include "material/bump_map.glsl"
+#include "material/light_map.glsl"
 
 // The base colour and coverage: may discard (alpha test).
 Surface material_color(vec4 factor) {
@@ -47,13 +58,34 @@ Surface material_color(vec4 factor) {
     return s;
 }
 
-// The shading inputs: normals (the geometric normal `n`, already facing the viewer), occlusion
-// and emission.
+// The shading inputs: normals (the geometric normal `n`, already facing the viewer; bump
+// mapping perturbs it, then a normal map replaces it), occlusion, emission, the BRDF's
+// parameters and the light map.
 void material_shading(inout Surface s, vec3 n, vec3 emissive_factor) {
     s.n = n;
     s.ng = n;
+    if (HAS_FEATURE(FEATURE_BUMP_MAP)) {
+        feature_bump_map(s);
+    }
     if (HAS_FEATURE(FEATURE_NORMAL_MAP)) {
         feature_normal_map(s);
+    }
+    s.metallic = M.specular.a;
+    s.roughness = M.params2.x;
+    s.specular_color = M.specular.rgb;
+    s.specular = M.params2.z;
+    if (HAS_FEATURE(FEATURE_METAL_ROUGH_MAP)) {
+        feature_metal_rough_map(s);
+    }
+    if (HAS_FEATURE(FEATURE_SPECULAR_MAP)) {
+        feature_specular_map(s);
+    }
+    if (HAS_FEATURE(FEATURE_SPECULAR_COLOR_MAP)) {
+        feature_specular_color_map(s);
+    }
+    s.irradiance = vec3(0.0);
+    if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {
+        feature_light_map(s);
     }
     s.emissive = emissive_factor;
     if (HAS_FEATURE(FEATURE_OCCLUSION_MAP)) {

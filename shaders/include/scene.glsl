@@ -9,7 +9,7 @@ struct Light {
     vec4 position;   // xyz: position (point, spot) or unit vector toward the light (directional); w: kind
     vec4 color;      // rgb: colour x intensity; w: range (0: infinite)
     vec4 direction;  // xyz: spot axis (pointing away from the light); w: cos(outer cone)
-    vec4 params;     // x: cos(inner cone)
+    vec4 params;     // x: cos(inner cone), y: 1 when baked into the light maps (light-mapped surfaces skip it)
 };
 
 #include "shadow.glsl"
@@ -31,12 +31,19 @@ struct FrameUniforms {
 struct Material {
     vec4 base_color;
     vec4 emissive;
-    vec4 specular;      // rgb: specular colour x factor; a: metallic
+    vec4 specular;      // rgb: KHR_materials_specular colour factor; a: metallic
     vec4 params;        // x: normal scale, y: occlusion strength, z: alpha cutoff, w: alpha mode
-    vec4 params2;       // x: shininess, y: checker frequency, z: texture flags
-    vec4 tex_coords;    // UV set of base, normal, occlusion, emissive
-    vec4 uv_xform[8];   // two rows of a 2x3 affine transform per texture
+    vec4 params2;       // x: roughness, y: checker frequency, z: specular factor, w: light-map scale
+    vec4 params3;       // x: bump scale (world), y: bump scheme, z: height scale (uv), w: texture flags
+    vec4 tex_coords[3]; // UV set of texture slot k at [k / 4][k % 4]
+    vec4 uv_xform[2 * TEX_SLOTS];  // two rows of a 2x3 affine transform per texture slot
 };
+
+// Texture slot `slot`'s coordinates: its UV set, then its KHR_texture_transform.
+vec2 material_uv(Material m, int slot, vec2 uv0, vec2 uv1) {
+    vec2 uv = m.tex_coords[slot / 4][slot % 4] > 0.5 ? uv1 : uv0;
+    return vec2(dot(m.uv_xform[slot * 2].xyz, vec3(uv, 1.0)), dot(m.uv_xform[slot * 2 + 1].xyz, vec3(uv, 1.0)));
+}
 
 // KHR_lights_punctual's recommended range window (Karis 2013): smooth falloff to zero at range.
 float range_window(float d, float range) {
@@ -63,16 +70,58 @@ vec3 local_light_incident(Light l, vec3 p, bool spot, out vec3 dir) {
     return l.color.rgb * atten;
 }
 
-// Energy-normalised Blinn-Phong (Blinn 1977; the (n + 8) / 8 factor keeps highlights from
-// dimming as they sharpen, Akenine-Moller et al., Real-Time Rendering 3rd ed., 7.6).
-vec3 blinn_phong(vec3 n, vec3 l, vec3 v, vec3 diffuse, vec3 f0, float shininess) {
-    float ndl = max(dot(n, l), 0.0);
+// The glTF metallic-roughness BRDF (glTF 2.0 specification, Appendix B) with
+// KHR_materials_specular: GGX distribution (Walter et al. 2007), the separable Smith-GGX
+// visibility, Schlick's Fresnel. Dielectric: F0 = min(0.04 * specular colour, 1) * specular,
+// F90 = specular, diffuse weighted by 1 - max(F); metal: F0 = base colour, F90 = 1; the two mixed by
+// metalness. Returns f * (n.l) for unit n, l, v (0 below the horizon).
+struct Brdf {
+    vec3 base;        // base colour
+    float metallic;
+    float alpha;      // roughness squared
+    vec3 f0_dielectric;
+    float specular;   // dielectric F90 and weight
+};
+
+Brdf brdf_inputs(vec3 base, float metallic, float roughness, vec3 specular_color, float specular) {
+    Brdf b;
+    b.base = base;
+    b.metallic = clamp(metallic, 0.0, 1.0);
+    float r = clamp(roughness, 0.0, 1.0);
+    b.alpha = r * r;
+    b.f0_dielectric = min(vec3(0.04) * specular_color, vec3(1.0)) * specular;
+    b.specular = specular;
+    return b;
+}
+
+vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
+    float ndl = dot(n, l);
     if (ndl <= 0.0) {
         return vec3(0.0);
     }
+    float ndv = abs(dot(n, v));
     vec3 h = normalize(l + v);
-    float spec = pow(max(dot(n, h), 0.0), shininess) * (shininess + 8.0) / 8.0;
-    return (diffuse + f0 * spec) * ndl;
+    float ndh = max(dot(n, h), 0.0);
+    float vdh = abs(dot(v, h));
+    float a2 = max(b.alpha * b.alpha, 1e-7);
+    float dd = ndh * ndh * (a2 - 1.0) + 1.0;
+    float d = a2 / (3.14159265 * dd * dd);
+    float vis = 1.0 / ((ndl + sqrt(a2 + (1.0 - a2) * ndl * ndl)) * (ndv + sqrt(a2 + (1.0 - a2) * ndv * ndv)));
+    float w = pow(1.0 - vdh, 5.0);
+    vec3 f_dielectric = b.f0_dielectric + (vec3(b.specular) - b.f0_dielectric) * w;
+    vec3 f_metal = b.base + (vec3(1.0) - b.base) * w;
+    float dv = d * vis;
+    vec3 dielectric = (1.0 - max(f_dielectric.r, max(f_dielectric.g, f_dielectric.b))) * b.base / 3.14159265
+                    + f_dielectric * dv;
+    vec3 metal = f_metal * dv;
+    return mix(dielectric, metal, b.metallic) * ndl;
+}
+
+// The diffuse reflectance a light map's irradiance is multiplied with: the dielectric lobe's
+// base colour / pi, weighted like the live diffuse term at normal incidence.
+vec3 brdf_diffuse(Brdf b) {
+    float f = max(b.f0_dielectric.r, max(b.f0_dielectric.g, b.f0_dielectric.b));
+    return (1.0 - b.metallic) * (1.0 - f) * b.base / 3.14159265;
 }
 
 #endif
