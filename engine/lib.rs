@@ -7,6 +7,8 @@
 //!   plans synchronization2 barriers, and `execute()`.
 //! - [`passes`]: one module per technique.
 //! - [`scene`]: meshes, materials, camera, lights, procedural scenes, GPU upload.
+//! - [`bake`]: the CPU light-map baker: direct irradiance with shadows into the uv1 charts,
+//!   dilation, 16-bit PNG files.
 //! - [`effects`]: the accumulation-buffer effects (anti-aliasing, motion blur, depth of field,
 //!   soft shadows).
 //!
@@ -15,6 +17,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+pub mod bake;
 pub mod effects;
 pub mod error;
 pub mod graph;
