@@ -207,7 +207,7 @@ fn chart_triangles(scene: &Scene, object: usize) -> Result<Vec<ChartTri>> {
     let nm = Mat3::from_mat4(o.transform).inverse().transpose();
     let mut tris = Vec::new();
     for t in mesh.indices.chunks_exact(3) {
-        let mut v = [mesh.vertices[0]; 3];
+        let mut v = [crate::scene::Vertex::default(); 3];
         for (k, &i) in t.iter().enumerate() {
             v[k] = *mesh.vertices.get(i as usize).ok_or_else(|| {
                 Error::Invalid(format!(
@@ -1066,6 +1066,10 @@ mod tests {
             let e = err(bake_object(&s, &bvh, 0, &[0], &[], &settings));
             assert!(e.contains(what), "{e}");
         }
+        let mut broken = s.clone();
+        broken.meshes[0].vertices.clear();
+        let e = err(bake_object(&broken, &bvh, 0, &[0], &[], &one_sample(8)));
+        assert!(e.contains("index 0 out of range (0 vertices)"), "{e}");
         s.meshes[0].vertices[0].uv1 = [1.5, 0.0];
         let e = err(bake_object(&s, &bvh, 0, &[0], &[], &one_sample(8)));
         assert!(e.contains("outside [0, 1]") && e.contains("`floor`"), "{e}");
