@@ -26,7 +26,7 @@ impl Sample for Forward {
         let scene = args.scene_or(|| procedural::forward_demo(0.0))?;
         Ok(Self {
             lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
-            frame: samples::FrameOptions::new(args),
+            frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
             animate: args.scene.is_none(),
         })
     }
@@ -44,6 +44,10 @@ impl Sample for Forward {
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
+    }
+
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.frame.float_image()
     }
 }
 

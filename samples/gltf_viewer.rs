@@ -27,7 +27,7 @@ impl Sample for Viewer {
         let scene = args.scene_or(procedural::material_demo)?;
         Ok(Self {
             lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
-            frame: samples::FrameOptions::new(args),
+            frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
         })
     }
 
@@ -37,6 +37,10 @@ impl Sample for Viewer {
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
+    }
+
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.frame.float_image()
     }
 }
 

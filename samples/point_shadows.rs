@@ -28,7 +28,7 @@ impl Sample for PointShadows {
         let scene = args.scene_or(|| procedural::shadow_demo(ShadowLight::Point))?;
         Ok(Self {
             lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(true))?,
-            frame: samples::FrameOptions::new(args),
+            frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
         })
     }
 
@@ -38,6 +38,10 @@ impl Sample for PointShadows {
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
+    }
+
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.frame.float_image()
     }
 }
 

@@ -46,6 +46,11 @@ impl Sample for ShadowMapping {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = args.scene_or(|| procedural::shadow_demo(args.light))?;
         let options = args.lit_options(true);
+        if args.bias_panels && args.float_out.is_some() {
+            return Err(engine::Error::Invalid(
+                "--float-out writes one linear image; --bias-panels shows three".into(),
+            ));
+        }
         let lit = if args.bias_panels {
             let base = options.shadows.unwrap_or_default();
             panel_biases()
@@ -61,7 +66,7 @@ impl Sample for ShadowMapping {
         };
         Ok(Self {
             lit,
-            frame: samples::FrameOptions::new(args),
+            frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
         })
     }
 
@@ -102,6 +107,10 @@ impl Sample for ShadowMapping {
             Ok(())
         });
         Ok(Some(out))
+    }
+
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.frame.float_image()
     }
 }
 

@@ -11,7 +11,7 @@ FRAMES=${FRAMES:-}
 mkdir -p "$OUT"
 cargo build --release -p texmap-samples --bins
 # Every [[bin]] of samples/Cargo.toml is a sample.
-samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml)
+samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml | grep -v '^bake_lightmap$')
 status=0
 for s in $samples; do
     if "${CARGO_TARGET_DIR:-target}"/release/"$s" --headless --validation --size "$SIZE" ${FRAMES:+--frames "$FRAMES"} --out "$OUT/$s.png"; then

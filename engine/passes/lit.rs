@@ -378,3 +378,42 @@ pub fn render_rgba8_with(
     ring.finish()?;
     readbacks[last].rgba8()
 }
+
+/// Renders `scene` like [`render_rgba8_with`] and returns the linear image the view shows (the
+/// lighting pass's HDR output, before the display transform) as RGBA f32, rows top first.
+pub fn render_linear(
+    ctx: &Context,
+    scene: Scene,
+    extent: vk::Extent2D,
+    frames: u32,
+    options: LitOptions,
+) -> Result<Vec<f32>> {
+    use super::readback::Readback;
+    use crate::graph::{GraphResources, GraphState};
+    use crate::vk::FrameRing;
+    let mut lit = LitRenderer::with_options(ctx, scene, 2, options)?;
+    let mut ring = FrameRing::new(ctx, 2, 8)?;
+    let readbacks = [
+        Readback::new(ctx, "linear readback 0", crate::view::HDR_FORMAT, extent)?,
+        Readback::new(ctx, "linear readback 1", crate::view::HDR_FORMAT, extent)?,
+    ];
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    let mut last = 0;
+    for _ in 0..frames.max(1) {
+        ring.record(|frame| {
+            lit.update(frame.slot, extent)?;
+            let mut g = RenderGraph::new(&mut state);
+            let Shaded::Hdr(hdr) = lit.shaded(&mut g, frame.slot, extent)? else {
+                return Err(crate::Error::Invalid(
+                    "render_linear: the shadow-map view has no linear image".into(),
+                ));
+            };
+            readbacks[frame.slot].add(&mut g, hdr);
+            last = frame.slot;
+            g.compile()?.execute(frame, &mut resources)
+        })?;
+    }
+    ring.finish()?;
+    readbacks[last].rgba_f32()
+}

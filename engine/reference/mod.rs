@@ -523,3 +523,49 @@ pub fn half_plane_coverage(x: f32, y: f32, a: glam::Vec2, n: glam::Vec2) -> f32 
     }
     (area * 0.5).abs()
 }
+
+/// The glTF 2.0 metallic-roughness BRDF times n·l, evaluated on the CPU from the specification's
+/// Appendix B (and `KHR_materials_specular`), written out term by term to judge the shader:
+///
+/// - D = α² / (π ((n·h)² (α² − 1) + 1)²), α = roughness², with χ⁺(n·h);
+/// - V = G / (4 |n·l| |n·v|), G = G₁(l) G₁(v), G₁(x) = 2 |n·x| / (|n·x| + √(α² + (1 − α²)(n·x)²));
+/// - F = F₀ + (F₉₀ − F₀)(1 − |v·h|)⁵;
+/// - dielectric: F₀ = min(0.04 · specular colour, 1) · specular, F₉₀ = specular, and
+///   f = (1 − max(F)) · base / π + F · D · V; metal: F₀ = base, F₉₀ = 1, f = F · D · V;
+/// - the two mixed by metalness.
+#[allow(clippy::too_many_arguments)]
+pub fn gltf_brdf_cos(
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+    specular_color: Vec3,
+    specular: f32,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+) -> Vec3 {
+    let (n, l, v) = (n.normalize(), l.normalize(), v.normalize());
+    let nl = n.dot(l);
+    if nl <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let nv = n.dot(v).abs();
+    let h = (l + v).normalize();
+    let nh = n.dot(h);
+    let vh = v.dot(h).abs();
+    let alpha = roughness.clamp(0.0, 1.0).powi(2);
+    let a2 = (alpha * alpha).max(1e-7);
+    let d = if nh > 0.0 {
+        a2 / (std::f32::consts::PI * (nh * nh * (a2 - 1.0) + 1.0).powi(2))
+    } else {
+        0.0
+    };
+    let g1 = |x: f32| 2.0 * x / (x + (a2 + (1.0 - a2) * x * x).sqrt());
+    let vis = g1(nl) * g1(nv) / (4.0 * nl * nv).max(1e-12);
+    let schlick = |f0: Vec3, f90: Vec3| f0 + (f90 - f0) * (1.0 - vh).powi(5);
+    let f0_d = (0.04 * specular_color).min(Vec3::ONE) * specular;
+    let f_d = schlick(f0_d, Vec3::splat(specular));
+    let dielectric = (1.0 - f_d.max_element()) * base / std::f32::consts::PI + f_d * d * vis;
+    let metal = schlick(base, Vec3::ONE) * d * vis;
+    (dielectric * (1.0 - metallic) + metal * metallic) * nl
+}

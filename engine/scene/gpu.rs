@@ -125,7 +125,12 @@ fn sampler_desc(s: &SamplerInfo, max_aniso: f32) -> SamplerDesc {
         address: wrap(s.wrap[0]),
         address_v: Some(wrap(s.wrap[1])),
         max_lod: if s.mip_linear.is_none() { Some(0.0) } else { None },
-        anisotropy: if s.mip_linear.is_some() { max_aniso } else { 1.0 },
+        // Anisotropic filtering averages taps: only for linearly filtered, mipmapped textures.
+        anisotropy: if s.mip_linear.is_some() && s.min_linear {
+            max_aniso
+        } else {
+            1.0
+        },
         ..Default::default()
     }
 }

@@ -8,7 +8,9 @@ use std::f32::consts::{PI, TAU};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use super::tangent::{self, TangentMethod};
-use super::{Camera, ImageData, Light, Material, Mesh, SamplerInfo, Scene, TextureRef, UvTransform, Vertex};
+use super::{
+    Camera, ImageData, Light, Material, Mesh, SamplerInfo, Scene, TextureRef, UvTransform, Vertex, Wrap,
+};
 
 /// Builds meshes with consistent winding: `tri` orders each triangle counter-clockwise around
 /// its vertices' mean normal, so builders need not track orientation by hand.
@@ -263,32 +265,91 @@ pub fn brick_height_texture(size: u32, rows: u32) -> ImageData {
 }
 
 /// A tangent-space normal map from a height field (red channel, wrapping), by central
-/// differences: n = normalize(−∂h/∂x · k, ∂h/∂y_up · k, 1) with y_up toward the image top and
+/// differences: n = normalize(−∂h/∂x · k, −∂h/∂y_up · k, 1) with y_up toward the image top and
 /// k = `strength` (height units per texel). Encoded as (n + 1) / 2.
 pub fn normal_from_height(height: &ImageData, strength: f32) -> ImageData {
+    bake_normal_map(height, strength, true)
+}
+
+/// A glTF tangent-space normal map (x along the tangent = +u, y along the bitangent = toward the
+/// image top, 8 bits, encoded (n + 1) / 2) from a height field's red channel (8 or 16 bits), by
+/// central differences one texel apart (one-sided at the border unless `wrap`):
+/// n = normalize(−k ∂h/∂x, −k ∂h/∂y_up, 1) per texel (the normal leans away from the uphill
+/// direction), with `k` the height units per texel.
+///
+/// For a surface mapped uniformly with L world units per unit of u and v and a bump scale S
+/// (world height of h = 1), k = S · W / L for a W-texel-wide map: then the map reproduces bump
+/// mapping's n − S∇h (the engine's `bump_map` feature) up to the 8-bit encoding.
+pub fn bake_normal_map(height: &ImageData, k: f32, wrap: bool) -> ImageData {
     let (w, h) = (height.width.max(1), height.height.max(1));
     let at = |x: i64, y: i64| {
-        let (x, y) = (x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32);
-        height.rgba8.get(((y * w + x) * 4) as usize).copied().unwrap_or(0) as f32 / 255.0
+        let (x, y) = if wrap {
+            (x.rem_euclid(w as i64) as u32, y.rem_euclid(h as i64) as u32)
+        } else {
+            (x.clamp(0, w as i64 - 1) as u32, y.clamp(0, h as i64 - 1) as u32)
+        };
+        height.channel(x, y, 0)
     };
     let mut rgba8 = Vec::with_capacity((w * h * 4) as usize);
     for y in 0..h as i64 {
         for x in 0..w as i64 {
-            let dx = (at(x + 1, y) - at(x - 1, y)) * 0.5;
+            // One-sided at a clamped border: the span is what the two taps really cover.
+            let span = |lo: i64, hi: i64, n: u32| -> f32 {
+                if wrap {
+                    (hi - lo) as f32
+                } else {
+                    (hi.min(n as i64 - 1) - lo.max(0)) as f32
+                }
+            };
+            let dx = (at(x + 1, y) - at(x - 1, y)) / span(x - 1, x + 1, w).max(1.0);
             // Rows grow downward: the upward derivative is the negated row derivative.
-            let dy_up = -(at(x, y + 1) - at(x, y - 1)) * 0.5;
-            let n = Vec3::new(-dx * strength, -dy_up * strength, 1.0).normalize();
+            let dy_up = -(at(x, y + 1) - at(x, y - 1)) / span(y - 1, y + 1, h).max(1.0);
+            let n = Vec3::new(-dx * k, -dy_up * k, 1.0).normalize();
             let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
             rgba8.extend_from_slice(&[e(n.x), e(n.y), e(n.z), 255]);
         }
     }
-    ImageData {
-        name: format!("{} normals", height.name),
-        width: w,
-        height: h,
-        rgba8,
-        rgba16: None,
+    ImageData::rgba8(&format!("{} normals", height.name), w, h, rgba8)
+}
+
+/// The bump test's height field h = 0.5 + A sin(2π f u) sin(2π f v) sampled at texel centres
+/// ((i + 0.5) / size), as 16-bit or 8-bit grayscale (A ≤ 0.5 keeps h in [0, 1]).
+pub fn sine_height_texture(size: u32, frequency: f32, amplitude: f32, sixteen_bits: bool) -> ImageData {
+    let size = size.max(1);
+    let mut wide = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let (u, v) = ((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32);
+            let h = 0.5 + amplitude * (TAU * frequency * u).sin() * (TAU * frequency * v).sin();
+            let c = (h.clamp(0.0, 1.0) * 65535.0).round() as u16;
+            wide.extend_from_slice(&[c, c, c, 65535]);
+        }
     }
+    let img = ImageData::rgba16("sine height", size, size, wide);
+    if sixteen_bits {
+        img
+    } else {
+        ImageData::rgba8("sine height (8-bit)", size, size, img.rgba8)
+    }
+}
+
+/// A foliage cut-out: soft-edged leaves of random sizes on a lattice `cell` texels apart (green,
+/// alpha the coverage), about a third of the texels above a 0.5 cutoff.
+pub fn leaf_texture(size: u32, cell: f32) -> ImageData {
+    let mut px = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let (fx, fy) = ((x as f32 + 0.5) / cell, (y as f32 + 0.5) / cell);
+            let (cx, cy) = (fx.round() as i32, fy.round() as i32);
+            let hash = (cx.wrapping_mul(73_856_093) ^ cy.wrapping_mul(19_349_663)) as u32;
+            let radius = 0.6 + 0.35 * ((hash.wrapping_mul(2_654_435_761) >> 16) as f32 / 65535.0);
+            let d = ((fx - cx as f32).powi(2) + (fy - cy as f32).powi(2)).sqrt() * 2.0;
+            let a = ((radius - d) / 0.3).clamp(0.0, 1.0);
+            let g = (110.0 + 90.0 * (1.0 - d).clamp(0.0, 1.0)) as u8;
+            px.extend_from_slice(&[50, g, 40, (a * 255.0).round() as u8]);
+        }
+    }
+    ImageData::rgba8("leaves", size, size, px)
 }
 
 /// The embedded scenes give a light's colour as the radiance a white Lambertian surface facing
@@ -881,4 +942,340 @@ pub fn sunlit_plane(elevation: f32) -> Scene {
         far: 20.0,
     };
     s
+}
+
+/// A camera looking at `target` from `eye` (45° field of view, near 0.05, far 60).
+fn look(eye: Vec3, target: Vec3) -> Camera {
+    Camera {
+        eye,
+        target,
+        up: Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: 0.05,
+        far: 60.0,
+    }
+}
+
+/// The bump-mapping sample's scene: a 4 x 4 plane (u along +X, v along +Z, one texture over
+/// it) and a sphere, both bump-mapped from `height` (None: no height field, for `--height-map`)
+/// with bump scale `scale`, under a low sun that shows the relief.
+pub fn bump_demo(height: Option<ImageData>, scale: f32) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.8, 0.45, 0.35), Vec3::splat(1.0)))
+        .camera(look(Vec3::new(0.0, 4.2, 4.2), Vec3::new(0.0, 0.0, 0.3)))
+        .ambient(Vec3::splat(0.05));
+    let tex = height.map(|h| {
+        b.texture(
+            h,
+            SamplerInfo {
+                wrap: [Wrap::Clamp; 2],
+                ..Default::default()
+            },
+        )
+    });
+    let mat = b.material(Material {
+        name: "bumpy plaster".into(),
+        base_color: Vec4::new(0.8, 0.78, 0.74, 1.0),
+        roughness: 0.55,
+        height_texture: tex,
+        bump_scale: scale,
+        ..Default::default()
+    });
+    let ground = b.mesh(plane(4.0, 1));
+    let ball = b.mesh(uv_sphere(0.6, 64, 32));
+    b.object("plane", ground, mat, Mat4::IDENTITY).object(
+        "sphere",
+        ball,
+        mat,
+        Mat4::from_translation(Vec3::new(1.2, 0.6, -1.0)),
+    );
+    b.build()
+}
+
+/// The normal-mapping sample's scene: three 1.6 x 1.6 patches side by side, lit by the same low
+/// sun, showing one height field three ways: bump mapping (left), the normal map baked from it
+/// (middle), and real geometry displaced by it (right, a fine grid with per-vertex normals).
+pub fn normal_mapping_demo(height: &ImageData, scale: f32) -> Scene {
+    let size = 1.6;
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.7, 0.5, 0.5), Vec3::splat(1.0)))
+        .camera(look(Vec3::new(0.0, 3.0, 2.6), Vec3::new(0.0, 0.0, 0.1)))
+        .ambient(Vec3::splat(0.05));
+    let clamp = SamplerInfo {
+        wrap: [Wrap::Clamp; 2],
+        ..Default::default()
+    };
+    let h_tex = b.texture(height.clone(), clamp);
+    let k = scale * height.width as f32 / size;
+    let n_tex = b.texture(bake_normal_map(height, k, false), clamp);
+    let base = Material {
+        base_color: Vec4::new(0.75, 0.75, 0.78, 1.0),
+        roughness: 0.5,
+        ..Default::default()
+    };
+    let bump = b.material(Material {
+        name: "bump".into(),
+        height_texture: Some(h_tex),
+        bump_scale: scale,
+        ..base.clone()
+    });
+    let mapped = b.material(Material {
+        name: "normal map".into(),
+        normal_texture: Some(n_tex),
+        ..base.clone()
+    });
+    let geometry = b.material(Material {
+        name: "geometry".into(),
+        ..base
+    });
+    let flat = b.mesh(plane(size, 1));
+    let displaced = b.mesh(displaced_plane(size, height, scale, 192));
+    for (i, (name, mesh, mat)) in [
+        ("bump", flat, bump),
+        ("normal map", flat, mapped),
+        ("geometry", displaced, geometry),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let x = (i as f32 - 1.0) * (size + 0.2);
+        b.object(name, mesh, mat, Mat4::from_translation(Vec3::new(x, 0.0, 0.0)));
+    }
+    b.build()
+}
+
+/// A `size` wide plane (as [`plane`]) displaced along +Y by `scale` · (h − 1) from `height`'s
+/// red channel (bilinear, clamped), `cells` quads a side, with normals from the displaced
+/// surface's analytic gradient (central differences of the bilinear height).
+pub fn displaced_plane(size: f32, height: &ImageData, scale: f32, cells: u32) -> Mesh {
+    let sample = |u: f32, v: f32| -> f32 {
+        let (w, hh) = (height.width.max(1), height.height.max(1));
+        let (x, y) = (u * w as f32 - 0.5, v * hh as f32 - 0.5);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let at = |i: f32, j: f32| {
+            height.channel(
+                (i as i64).clamp(0, w as i64 - 1) as u32,
+                (j as i64).clamp(0, hh as i64 - 1) as u32,
+                0,
+            )
+        };
+        let a = at(x0, y0) * (1.0 - fx) + at(x0 + 1.0, y0) * fx;
+        let c = at(x0, y0 + 1.0) * (1.0 - fx) + at(x0 + 1.0, y0 + 1.0) * fx;
+        a * (1.0 - fy) + c * fy
+    };
+    let mut b = Builder::new("displaced plane");
+    let half = size * 0.5;
+    let e = 0.5 / height.width.max(1) as f32;
+    b.patch(
+        (cells, cells),
+        |s, t| {
+            let y = scale * (sample(s, t) - 1.0);
+            let dhdu = (sample(s + e, t) - sample(s - e, t)) / (2.0 * e);
+            let dhdv = (sample(s, t + e) - sample(s, t - e)) / (2.0 * e);
+            let n = Vec3::new(-scale * dhdu / size, 1.0, -scale * dhdv / size);
+            (Vec3::new(-half + s * size, y, -half + t * size), n)
+        },
+        Vec2::new,
+        Vec2::new,
+    );
+    b.finish()
+}
+
+/// The specular-map sample's scene: a glTF MetalRoughSpheres-like 5 x 5 grid (metalness grows
+/// upward, roughness to the right, base colour a light gold), a floor whose metallicRoughness
+/// texture is a checker of rough and smooth cells, and a tile whose classic specular map (one
+/// texture: R specular intensity, G gloss) is converted to glTF's specular and roughness maps.
+pub fn specular_demo() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.4, 0.6, 0.7), Vec3::splat(1.0)))
+        .camera(look(Vec3::new(0.0, 1.6, 9.5), Vec3::new(0.0, 1.3, 0.0)))
+        .ambient(Vec3::splat(0.08));
+    let ball = b.mesh(uv_sphere(0.4, 48, 24));
+    for row in 0..5 {
+        for col in 0..5 {
+            let m = b.material(metal_rough_sphere(row, col));
+            let p = Vec3::new((col as f32 - 2.0) * 1.0, 0.5 + row as f32 * 1.0, 0.0);
+            b.object(
+                &format!("sphere m{row} r{col}"),
+                ball,
+                m,
+                Mat4::from_translation(p),
+            );
+        }
+    }
+    // metallicRoughness checker: G roughness 1 / 0.15, B metalness 0.
+    let mr = checker_texture(256, 8, [0, 255, 0, 255], [0, 38, 0, 255]);
+    let mr = b.texture(mr, SamplerInfo::default());
+    let floor = b.material(Material {
+        name: "checker roughness floor".into(),
+        base_color: Vec4::new(0.35, 0.35, 0.38, 1.0),
+        roughness: 1.0,
+        metallic_roughness_texture: Some(mr),
+        ..Default::default()
+    });
+    let ground = b.mesh(plane(12.0, 1));
+    b.object(
+        "floor",
+        ground,
+        floor,
+        Mat4::from_translation(Vec3::new(0.0, 0.0, 2.0)),
+    );
+    let (spec, rough) = specular_gloss_maps(&stripes_specular_map(256));
+    let spec = b.texture(spec, SamplerInfo::default());
+    let rough = b.texture(rough, SamplerInfo::default());
+    let tile = b.material(Material {
+        name: "classic specular map".into(),
+        base_color: Vec4::new(0.2, 0.25, 0.5, 1.0),
+        roughness: 1.0,
+        specular_texture: Some(spec),
+        metallic_roughness_texture: Some(rough),
+        ..Default::default()
+    });
+    let slab = b.mesh(cuboid(Vec3::new(1.6, 1.6, 0.1)));
+    b.object(
+        "specular-mapped tile",
+        slab,
+        tile,
+        Mat4::from_translation(Vec3::new(3.6, 1.6, 0.0)) * Mat4::from_rotation_y(-0.5),
+    );
+    b.build()
+}
+
+/// Sphere (row, col) of the metal-rough grid: metalness row / 4, roughness col / 4 (clamped to
+/// 0.05 so the sharpest highlight stays wider than a pixel), base colour (1, 0.8, 0.5).
+pub fn metal_rough_sphere(row: u32, col: u32) -> Material {
+    Material {
+        name: format!("metal {row} rough {col}"),
+        base_color: Vec4::new(1.0, 0.8, 0.5, 1.0),
+        metallic: row as f32 / 4.0,
+        roughness: (col as f32 / 4.0).max(0.05),
+        ..Default::default()
+    }
+}
+
+/// A classic specular map for the sample: stripes of specular intensity (R) crossed with gloss
+/// (G) bands.
+pub fn stripes_specular_map(size: u32) -> ImageData {
+    let mut px = Vec::with_capacity((size * size * 4) as usize);
+    for y in 0..size {
+        for x in 0..size {
+            let intensity = if (x * 4 / size) % 2 == 0 { 255 } else { 40 };
+            let gloss = (255 - y * 255 / size.max(1)) as u8;
+            px.extend_from_slice(&[intensity, gloss, 0, 255]);
+        }
+    }
+    ImageData::rgba8("specular map", size, size, px)
+}
+
+/// Converts a classic specular map (R: specular intensity, G: gloss, linear) to glTF's inputs:
+/// a `KHR_materials_specular` specular texture (A = intensity) and a metallicRoughness texture
+/// (G = roughness = 1 − gloss, B = 0: dielectric).
+pub fn specular_gloss_maps(map: &ImageData) -> (ImageData, ImageData) {
+    let mut spec = Vec::with_capacity(map.rgba8.len());
+    let mut rough = Vec::with_capacity(map.rgba8.len());
+    for p in map.rgba8.chunks_exact(4) {
+        spec.extend_from_slice(&[255, 255, 255, p[0]]);
+        rough.extend_from_slice(&[0, 255 - p[1], 0, 255]);
+    }
+    (
+        ImageData::rgba8(&format!("{} (specular)", map.name), map.width, map.height, spec),
+        ImageData::rgba8(&format!("{} (roughness)", map.name), map.width, map.height, rough),
+    )
+}
+
+/// The light-map sample's scene: a 6 x 6 floor (UV1 one chart over it) with a box on it, lit by
+/// a point light marked [`super::LightBake::Baked`] and a weak live sun; the floor is the
+/// light-mapped object (the baker writes its map, see `engine::bake`).
+pub fn lightmap_demo() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::Point {
+        position: Vec3::new(-0.8, 2.2, 0.6),
+        color: Vec3::new(2.0, 1.8, 1.5),
+        range: None,
+        casts_shadows: true,
+    })
+    .light(Light::sun(Vec3::new(0.3, 0.9, 0.2), Vec3::splat(0.15)))
+    .camera(look(Vec3::new(3.5, 4.5, 6.5), Vec3::new(0.0, 0.2, 0.0)))
+    .ambient(Vec3::splat(0.03));
+    let floor = b.material(Material {
+        name: "floor".into(),
+        base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
+        roughness: 0.9,
+        checker: 6.0,
+        ..Default::default()
+    });
+    let crate_mat = b.material(Material::color("box", Vec3::new(0.7, 0.35, 0.2), 0.6));
+    let ground = b.mesh(plane(6.0, 1));
+    let boxm = b.mesh(cuboid(Vec3::new(1.0, 1.0, 1.0)));
+    b.object("floor", ground, floor, Mat4::IDENTITY).object(
+        "box",
+        boxm,
+        crate_mat,
+        Mat4::from_translation(Vec3::new(0.4, 0.5, -0.3)),
+    );
+    let mut s = b.build();
+    s.light_bake = vec![super::LightBake::Baked, super::LightBake::Live];
+    s
+}
+
+/// The opacity-map sample's scene: rows of alpha-tested foliage cards (double-sided, the leaf
+/// cut-out on MASK) receding from the camera, near to far, over a ground plane, with two
+/// blended glass panes in front (sorted back to front every frame).
+pub fn opacity_demo() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.3, 0.8, 0.5), Vec3::splat(1.0)))
+        .camera(look(Vec3::new(0.0, 1.2, 4.0), Vec3::new(0.0, 1.0, -10.0)))
+        .ambient(Vec3::splat(0.15));
+    let leaves = b.texture(leaf_texture(512, 24.0), SamplerInfo::default());
+    let card = b.material(Material {
+        name: "foliage".into(),
+        base_color: Vec4::ONE,
+        base_color_texture: Some(leaves),
+        alpha_mode: super::AlphaMode::Mask,
+        alpha_cutoff: 0.5,
+        double_sided: true,
+        roughness: 0.8,
+        ..Default::default()
+    });
+    let ground_mat = b.material(Material {
+        name: "ground".into(),
+        base_color: Vec4::new(0.45, 0.4, 0.3, 1.0),
+        roughness: 1.0,
+        ..Default::default()
+    });
+    let glass = [Vec4::new(0.9, 0.3, 0.3, 0.35), Vec4::new(0.3, 0.5, 0.9, 0.35)].map(|c| {
+        b.material(Material {
+            name: "glass".into(),
+            base_color: c,
+            alpha_mode: super::AlphaMode::Blend,
+            double_sided: true,
+            roughness: 0.1,
+            ..Default::default()
+        })
+    });
+    let quad = b.mesh(plane(2.0, 1));
+    let ground = b.mesh(plane(60.0, 1));
+    b.object(
+        "ground",
+        ground,
+        ground_mat,
+        Mat4::from_translation(Vec3::new(0.0, 0.0, -20.0)),
+    );
+    // Cards stand upright (the plane rotated to face +Z), every 3 m from 1 m to 40 m away.
+    let upright = Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    for i in 0..14 {
+        let z = -(i as f32) * 3.0;
+        for x in [-2.2f32, 0.0, 2.2] {
+            let t = Mat4::from_translation(Vec3::new(x + (i % 2) as f32 * 1.1, 1.0, z)) * upright;
+            b.object(&format!("card {i} {x}"), quad, card, t);
+        }
+    }
+    for (i, &m) in glass.iter().enumerate() {
+        let t = Mat4::from_translation(Vec3::new(-0.6 + 1.0 * i as f32, 1.0, 2.0 - 0.6 * i as f32))
+            * Mat4::from_scale(Vec3::splat(0.4))
+            * upright;
+        b.object(&format!("glass {i}"), quad, m, t);
+    }
+    b.build()
 }

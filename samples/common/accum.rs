@@ -8,7 +8,7 @@ use std::marker::PhantomData;
 use glam::Vec3;
 
 use crate::{FrameInfo, Sample, SampleArgs, Toggle};
-use engine::effects::renderer::{write_npy, AccumRenderer};
+use engine::effects::renderer::AccumRenderer;
 use engine::effects::{first_mesh_node, AccumSettings, AreaLight, ObjectMotion};
 use engine::graph::{ImageHandle, RenderGraph};
 use engine::scene::{Light, Scene};
@@ -157,7 +157,7 @@ impl<E: Effect> Sample for AccumSample<E> {
             options,
             settings,
             args.size,
-            a.float_out.is_some(),
+            args.float_out.is_some(),
         )?;
         Ok(Self {
             renderer,
@@ -177,10 +177,7 @@ impl<E: Effect> Sample for AccumSample<E> {
         self.renderer.frame(g, info.slot, info.extent, info.number)
     }
 
-    fn finish(&mut self, args: &SampleArgs) -> Result<()> {
-        if let (Some(path), Some(px)) = (&args.accum.float_out, self.renderer.float_image()?) {
-            write_npy(path, args.size.width, args.size.height, &px)?;
-        }
-        Ok(())
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.renderer.float_image()
     }
 }

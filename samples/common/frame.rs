@@ -3,28 +3,52 @@
 //! declared only when the scene and the command line ask for it, and anything the display does
 //! not read is culled by the graph.
 
+use std::cell::Cell;
+
 use ash::vk;
 use engine::graph::{ImageHandle, RenderGraph};
 use engine::passes::lit::LitRenderer;
+use engine::passes::readback::Readback;
 use engine::passes::vignette;
-use engine::view::ViewMode;
+use engine::view::{ViewMode, HDR_FORMAT};
+use engine::vk::Context;
 use engine::Result;
 
 use crate::SampleArgs;
 
 /// The command line's choices for the lit frame's optional steps (a new post effect is a field
 /// here and a step in [`lit_frame`], not an edit of every sample).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Default)]
 pub struct FrameOptions {
     /// `--vignette`: strength of the cos⁴ vignette (0: none, no pass).
     pub vignette: f32,
+    /// `--float-out`: a readback per frame slot of the linear image the view shows.
+    float: Vec<Readback>,
+    /// The slot of the last frame that read the linear image back.
+    float_slot: Cell<usize>,
 }
 
 impl FrameOptions {
-    /// The options `args` asks for.
-    pub fn new(args: &SampleArgs) -> Self {
-        Self {
+    /// The options `args` asks for (`frames_in_flight` readbacks when `--float-out` is given).
+    pub fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
+        let float = match &args.float_out {
+            Some(_) => (0..frames_in_flight.max(1))
+                .map(|i| Readback::new(ctx, &format!("float readback {i}"), HDR_FORMAT, args.size))
+                .collect::<Result<_>>()?,
+            None => Vec::new(),
+        };
+        Ok(Self {
             vignette: args.vignette,
+            float,
+            float_slot: Cell::new(0),
+        })
+    }
+
+    /// The last frame's linear image (RGBA f32, rows top first) when `--float-out` was given.
+    pub fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        match self.float.get(self.float_slot.get()) {
+            Some(r) => Ok(Some(r.rgba_f32()?)),
+            None => Ok(None),
         }
     }
 }
@@ -35,7 +59,7 @@ pub fn lit_frame<'a>(
     g: &mut RenderGraph<'_, 'a>,
     slot: usize,
     extent: vk::Extent2D,
-    options: &FrameOptions,
+    options: &'a FrameOptions,
 ) -> Result<ImageHandle> {
     let maps = lit.shadow_maps(g, slot)?;
     if lit.options().view == ViewMode::ShadowMap {
@@ -51,6 +75,10 @@ pub fn lit_frame<'a>(
             strength: options.vignette,
         };
         hdr = vignette::add(g, lit.context(), inputs)?;
+    }
+    if let Some(r) = options.float.get(slot) {
+        r.add(g, hdr);
+        options.float_slot.set(slot);
     }
     Ok(lit.display(g, hdr, extent))
 }

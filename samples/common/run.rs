@@ -97,6 +97,14 @@ pub struct SampleArgs {
     /// linear image, blended by this strength in [0, 1] (0: off).
     #[arg(long, default_value_t = 0.0, value_parser = parse_strength)]
     pub vignette: f32,
+    /// Also write the linear image the view shows as float32 RGBA .npy (height × width × 4, rows
+    /// top first): HDR radiance for lit (the accumulated image in the accumulation samples), base
+    /// colour for unlit, the unit normal's xyz for normal.
+    #[arg(long)]
+    pub float_out: Option<PathBuf>,
+    /// The surface maps' options.
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
     /// The accumulation samples' options.
     #[command(flatten)]
     pub accum: AccumArgs,
@@ -226,6 +234,113 @@ impl ReflectArgs {
     }
 }
 
+/// Surface-map options (every sample; the surface-map samples read the rest).
+#[derive(Debug, Clone, clap::Args)]
+pub struct SurfaceArgs {
+    /// Height field applied to every material of the scene that has none: an 8- or 16-bit
+    /// grayscale PNG, linear, h in [0, 1] from the red channel, h = 1 on the polygon, high h
+    /// outward; UV set 0, clamp to edge.
+    #[arg(long)]
+    pub height_map: Option<PathBuf>,
+    /// Depth S of the height field in texture-coordinate units (parallax); with --height-map and
+    /// no --bump-scale also the bump scale.
+    #[arg(long, default_value_t = 0.05, value_parser = parse_non_negative)]
+    pub height_scale: f32,
+    /// Bump mapping: world height of h = 1 over h = 0, for every material with a height field
+    /// (0: off).
+    #[arg(long, value_parser = parse_non_negative)]
+    pub bump_scale: Option<f32>,
+    /// Bump mapping's derivatives: forward or central texel differences, or screen (dFdx/dFdy).
+    #[arg(long, value_parser = parse_bump_diff)]
+    pub bump_diff: Option<engine::scene::BumpDiff>,
+    /// Mip chains of alpha-tested textures: coverage (preserve the cut-out's coverage, default) or
+    /// plain (box filter).
+    #[arg(long, value_parser = parse_alpha_mips)]
+    pub alpha_mips: Option<engine::scene::AlphaMips>,
+    /// Light maps: use this baked light map (a `bake_lightmap` PNG16 with its scale) for the
+    /// embedded scene's light-mapped object instead of baking at start-up.
+    #[arg(long)]
+    pub lightmap: Option<PathBuf>,
+    /// Light-map resolution (texels a side) of start-up bakes.
+    #[arg(long, default_value_t = 256)]
+    pub lightmap_size: u32,
+    /// Sample positions per light-map texel (rounded up to a square).
+    #[arg(long, default_value_t = 4)]
+    pub bake_samples: u32,
+}
+
+fn parse_non_negative(s: &str) -> std::result::Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("`{s}`: expected a finite number >= 0")),
+    }
+}
+
+fn parse_bump_diff(s: &str) -> std::result::Result<engine::scene::BumpDiff, String> {
+    use engine::scene::BumpDiff;
+    match s {
+        "forward" => Ok(BumpDiff::Forward),
+        "central" => Ok(BumpDiff::Central),
+        "screen" => Ok(BumpDiff::Screen),
+        _ => Err(format!("`{s}`: expected forward, central or screen")),
+    }
+}
+
+fn parse_alpha_mips(s: &str) -> std::result::Result<engine::scene::AlphaMips, String> {
+    use engine::scene::AlphaMips;
+    match s {
+        "plain" => Ok(AlphaMips::Plain),
+        "coverage" => Ok(AlphaMips::Coverage),
+        _ => Err(format!("`{s}`: expected plain or coverage")),
+    }
+}
+
+impl SurfaceArgs {
+    /// Applies the options to `scene`: the `--height-map` to every material without a height
+    /// field, `--bump-scale`, `--bump-diff` and `--alpha-mips` to every material.
+    pub fn apply(&self, scene: &mut engine::scene::Scene) -> Result<()> {
+        use engine::scene::{SamplerInfo, TextureRef, Wrap};
+        if let Some(path) = &self.height_map {
+            let img = image::open(path).map_err(|e| {
+                Error::Invalid(format!("--height-map {}: cannot read image: {e}", path.display()))
+            })?;
+            scene.images.push(engine::scene::ImageData::from_dynamic(
+                &path.display().to_string(),
+                img,
+            ));
+            scene.samplers.push(SamplerInfo {
+                wrap: [Wrap::Clamp; 2],
+                ..Default::default()
+            });
+            let tex = TextureRef {
+                image: scene.images.len() - 1,
+                sampler: scene.samplers.len() - 1,
+                tex_coord: 0,
+                transform: Default::default(),
+            };
+            for m in &mut scene.materials {
+                if m.height_texture.is_none() {
+                    m.height_texture = Some(tex);
+                    m.height_scale = self.height_scale;
+                    m.bump_scale = self.bump_scale.unwrap_or(self.height_scale);
+                }
+            }
+        }
+        for m in &mut scene.materials {
+            if let Some(b) = self.bump_scale {
+                m.bump_scale = b;
+            }
+            if let Some(d) = self.bump_diff {
+                m.bump_diff = d;
+            }
+            if let Some(a) = self.alpha_mips {
+                m.alpha_mips = a;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The command line shared by the accumulation samples (accumulation_aa, motion_blur,
 /// depth_of_field, soft_shadows); every effect works in each of them.
 #[derive(Debug, Clone, clap::Args)]
@@ -274,9 +389,6 @@ pub struct AccumArgs {
     /// storage-image compute pass).
     #[arg(long, default_value = "blend", value_parser = parse_accum_method)]
     pub accum_method: engine::passes::accumulate::AccumMethod,
-    /// Also write the accumulated linear image as float32 RGBA .npy (height × width × 4).
-    #[arg(long)]
-    pub float_out: Option<PathBuf>,
 }
 
 fn parse_vec3(s: &str) -> std::result::Result<glam::Vec3, String> {
@@ -509,8 +621,14 @@ fn parse_tangents(s: &str) -> std::result::Result<engine::scene::tangent::Tangen
 }
 
 impl SampleArgs {
-    /// The scene of `--scene`, or `embedded()` without it.
+    /// The scene of `--scene`, or `embedded()` without it, with the surface-map options applied.
     pub fn scene_or(&self, embedded: impl FnOnce() -> engine::scene::Scene) -> Result<engine::scene::Scene> {
+        let mut scene = self.scene_file_or(embedded)?;
+        self.surface.apply(&mut scene)?;
+        Ok(scene)
+    }
+
+    fn scene_file_or(&self, embedded: impl FnOnce() -> engine::scene::Scene) -> Result<engine::scene::Scene> {
         match &self.scene {
             Some(path) => {
                 let scene = engine::scene::gltf::load(
@@ -577,6 +695,12 @@ pub trait Sample: Sized {
     /// Called once after the last frame has completed (extra outputs).
     fn finish(&mut self, _args: &SampleArgs) -> Result<()> {
         Ok(())
+    }
+
+    /// The last frame's linear image for `--float-out` (RGBA f32, rows top first), None when the
+    /// sample has none.
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        Ok(None)
     }
 }
 
@@ -689,6 +813,12 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     }
     let last_slot = last_slot.ok_or_else(|| Error::Invalid("no frame produced an image".into()))?;
     readbacks[last_slot].save_png(&report.output)?;
+    if let Some(path) = &args.float_out {
+        let px = sample.float_image()?.ok_or_else(|| {
+            Error::Unsupported(format!("--float-out: {} has no linear image to write", S::NAME))
+        })?;
+        engine::effects::renderer::write_npy(path, extent.width, extent.height, &px)?;
+    }
     sample.finish(args)?;
     if args.timings {
         print_timings(&report);
@@ -853,7 +983,7 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
         Ok(Self {
             lit,
             animate: args.scene.is_none(),
-            frame: crate::FrameOptions::new(args),
+            frame: crate::FrameOptions::new(ctx, args, fif)?,
         })
     }
 
@@ -869,5 +999,9 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
         crate::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
+    }
+
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.frame.float_image()
     }
 }

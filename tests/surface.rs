@@ -1,0 +1,642 @@
+//! The surface maps against their truths (lavapipe, validation on): the metal-rough BRDF against
+//! the specification's formula on the CPU, bump mapping against the analytic normals of a sine
+//! height field, normal maps under rotated and mirrored UVs (with the classic mistakes as
+//! negative controls), bump mapping against the normal map baked from the same height field,
+//! light maps against live lighting, and alpha-tested cut-outs against their ramp and coverage.
+
+mod common;
+
+use ash::vk;
+use common::{assert_clean, context};
+use engine::passes::lit::{render_linear, LitOptions};
+use engine::reference::{camera_ray, gltf_brdf_cos, Bvh};
+use engine::scene::procedural::{self, plane, uv_sphere, SceneBuilder};
+use engine::scene::tangent::{self, TangentMethod};
+use engine::scene::{
+    AlphaMode, BumpDiff, Camera, ImageData, Light, LightBake, Material, SamplerInfo, Scene, Wrap,
+};
+use engine::view::ViewMode;
+use glam::{Mat4, Vec3, Vec4};
+
+fn extent(w: u32, h: u32) -> vk::Extent2D {
+    vk::Extent2D { width: w, height: h }
+}
+
+fn options(view: ViewMode) -> LitOptions {
+    LitOptions {
+        view,
+        ..Default::default()
+    }
+}
+
+/// A camera straight above the origin at height `h` (up = −Z, so +X is right and +Z is down in
+/// the image).
+fn top_camera(h: f32, fov_deg: f32) -> Camera {
+    Camera {
+        eye: Vec3::new(0.0, h, 0.0),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: fov_deg.to_radians(),
+        near: 0.05,
+        far: h * 4.0,
+    }
+}
+
+fn srgb_code(l: f32) -> f32 {
+    let l = l.clamp(0.0, 1.0);
+    let c = if l <= 0.003_130_8 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    };
+    c * 255.0
+}
+
+fn angle_deg(a: Vec3, b: Vec3) -> f32 {
+    a.normalize()
+        .dot(b.normalize())
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+fn pixel(px: &[f32], w: u32, x: u32, y: u32) -> Vec4 {
+    let i = ((y * w + x) * 4) as usize;
+    Vec4::from_slice(&px[i..i + 4])
+}
+
+#[test]
+fn metal_rough_spheres_match_the_spec_brdf() {
+    let Some(ctx) = context("metal_rough_spheres_match_the_spec_brdf") else {
+        return;
+    };
+    let light_dir = Vec3::new(-0.4, 0.6, 0.7).normalize();
+    let light = Vec3::splat(2.0);
+    let mut b = SceneBuilder::new();
+    let ball = b.mesh(uv_sphere(0.4, 128, 64));
+    let mut centres = Vec::new();
+    for row in 0..5 {
+        for col in 0..5 {
+            let m = b.material(procedural::metal_rough_sphere(row, col));
+            let p = Vec3::new(col as f32 - 2.0, row as f32 - 2.0, 0.0);
+            b.object("sphere", ball, m, Mat4::from_translation(p));
+            centres.push((row, col, p));
+        }
+    }
+    let mut scene = b.build();
+    scene.lights = vec![Light::Directional {
+        direction: light_dir,
+        color: light,
+        casts_shadows: false,
+    }];
+    scene.ambient = Vec3::ZERO;
+    scene.camera = Camera {
+        eye: Vec3::new(0.0, 0.0, 14.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 30f32.to_radians(),
+        near: 1.0,
+        far: 40.0,
+    };
+    let (w, h) = (480, 480);
+    let px = render_linear(&ctx, scene.clone(), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
+    let bvh = Bvh::new(&scene);
+    let vp = scene.camera.projection(1.0) * scene.camera.view();
+    let mut worst = 0.0f32;
+    let mut report = String::new();
+    for (k, &(row, col, c)) in centres.iter().enumerate() {
+        // A 3x3 block of pixels around the sphere's centre, each judged on its own ray.
+        let ndc = vp.project_point3(c);
+        let (cx, cy) = (
+            ((ndc.x * 0.5 + 0.5) * w as f32) as u32,
+            ((ndc.y * 0.5 + 0.5) * h as f32) as u32,
+        );
+        for (dx, dy) in [(0i32, 0i32), (-3, 0), (3, 0), (0, -3), (0, 3)] {
+            let (x, y) = ((cx as i32 + dx) as u32, (cy as i32 + dy) as u32);
+            let (o, d) = camera_ray(&scene.camera, w, h, x, y);
+            let hit = bvh.closest(o, d, 100.0).expect("the ray hits the sphere");
+            assert_eq!(hit.object as usize, k);
+            let m = &scene.materials[scene.objects[k].material];
+            let truth = light
+                * gltf_brdf_cos(
+                    m.base_color.truncate(),
+                    m.metallic,
+                    m.roughness,
+                    m.specular_color,
+                    m.specular_factor,
+                    hit.shading_normal,
+                    light_dir,
+                    -d,
+                );
+            let got = pixel(&px, w, x, y).truncate();
+            for ch in 0..3 {
+                let err = (srgb_code(got[ch]) - srgb_code(truth[ch])).abs();
+                worst = worst.max(err);
+                if err > 2.0 {
+                    report += &format!(
+                        "sphere m{row} r{col} ({x},{y}) ch{ch}: gpu {} truth {} ({err:.2} codes)\n",
+                        got[ch], truth[ch]
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("metal-rough grid: worst error {worst:.2} codes (8-bit sRGB)");
+    assert!(report.is_empty(), "{report}");
+    assert_clean(&ctx);
+}
+
+#[test]
+fn a_metallic_roughness_texture_switches_the_roughness_per_texel() {
+    let Some(ctx) = context("a_metallic_roughness_texture_switches_the_roughness_per_texel") else {
+        return;
+    };
+    let build = |rough: Option<u8>| {
+        let mut b = SceneBuilder::new();
+        let cells = 4;
+        let tex = match rough {
+            None => procedural::checker_texture(64, cells, [0, 255, 0, 255], [0, 40, 0, 255]),
+            Some(g) => procedural::checker_texture(64, cells, [0, g, 0, 255], [0, g, 0, 255]),
+        };
+        let mr = b.texture(
+            tex,
+            SamplerInfo {
+                mag_linear: false,
+                min_linear: false,
+                mip_linear: None,
+                ..Default::default()
+            },
+        );
+        let m = b.material(Material {
+            base_color: Vec4::new(0.3, 0.3, 0.3, 1.0),
+            roughness: 1.0,
+            metallic: 0.0,
+            metallic_roughness_texture: Some(mr),
+            ..Default::default()
+        });
+        let p = b.mesh(plane(2.0, 1));
+        b.object("plane", p, m, Mat4::IDENTITY);
+        let mut s = b.build();
+        // The mirror direction of the light passes near the image centre: a highlight that only
+        // a smooth cell shows.
+        s.lights = vec![Light::Directional {
+            direction: Vec3::new(0.0, 1.0, 0.35).normalize(),
+            color: Vec3::splat(3.0),
+            casts_shadows: false,
+        }];
+        s.ambient = Vec3::ZERO;
+        s.camera = Camera {
+            eye: Vec3::new(0.0, 2.5, -0.9),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 40f32.to_radians(),
+            near: 0.1,
+            far: 10.0,
+        };
+        s
+    };
+    let (w, h) = (160, 160);
+    let checker = render_linear(&ctx, build(None), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
+    let rough = render_linear(&ctx, build(Some(255)), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
+    let smooth = render_linear(&ctx, build(Some(40)), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
+    // Each pixel of the checker render equals one of the uniform renders; both occur, and the two
+    // uniform renders differ clearly where the highlight is.
+    let (mut as_rough, mut as_smooth, mut neither, mut differs) = (0, 0, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let (c, r, s) = (
+                pixel(&checker, w, x, y),
+                pixel(&rough, w, x, y),
+                pixel(&smooth, w, x, y),
+            );
+            let code = |v: Vec4| srgb_code(v.x);
+            if (code(r) - code(s)).abs() < 4.0 {
+                continue;
+            }
+            differs += 1;
+            if (code(c) - code(r)).abs() <= 1.0 {
+                as_rough += 1;
+            } else if (code(c) - code(s)).abs() <= 1.0 {
+                as_smooth += 1;
+            } else {
+                neither += 1;
+            }
+        }
+    }
+    eprintln!("checker: {differs} pixels where rough and smooth differ: {as_rough} rough, {as_smooth} smooth, {neither} neither (cell edges)");
+    assert!(differs > 500, "the highlight is too small to judge: {differs}");
+    assert!(as_rough > differs / 5 && as_smooth > differs / 5);
+    assert!((neither as f32) < 0.1 * differs as f32, "{neither} of {differs}");
+    assert_clean(&ctx);
+}
+
+/// The bump test's plane: 4 x 4 world units, one texture over it, seen from straight above.
+fn bump_scene(height: ImageData, scale: f32, diff: BumpDiff) -> Scene {
+    let mut s = procedural::bump_demo(Some(height), scale);
+    s.objects.truncate(1);
+    for m in &mut s.materials {
+        m.bump_diff = diff;
+    }
+    s.camera = top_camera(4.0, 50.0);
+    s
+}
+
+/// Mean and 99th-percentile angle (degrees) between the GPU's shaded normals and the analytic
+/// normals n − S∇h of h = 0.5 + A sin(2πfu) sin(2πfv) on the 4 x 4 plane, over the pixels at
+/// least `margin` (in u) inside its border.
+fn bump_error(ctx: &engine::vk::Context, height: ImageData, diff: BumpDiff) -> (f32, f32) {
+    let (scale, a, f, size) = (0.08f32, 0.25f32, 4.0f32, 4.0f32);
+    let scene = bump_scene(height, scale, diff);
+    let (w, h) = (256, 256);
+    let px = render_linear(ctx, scene.clone(), extent(w, h), 1, options(ViewMode::Normal)).unwrap();
+    let mut errs = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = camera_ray(&scene.camera, w, h, x, y);
+            let t = -o.y / d.y;
+            let p = o + d * t;
+            let (u, v) = ((p.x + size / 2.0) / size, (p.z + size / 2.0) / size);
+            if !(0.03..=0.97).contains(&u) || !(0.03..=0.97).contains(&v) {
+                continue;
+            }
+            let k = std::f32::consts::TAU * f;
+            let dhdx = a * k * (k * u).cos() * (k * v).sin() / size;
+            let dhdz = a * k * (k * u).sin() * (k * v).cos() / size;
+            let truth = Vec3::new(-scale * dhdx, 1.0, -scale * dhdz);
+            let got = pixel(&px, w, x, y).truncate();
+            assert!(got.is_finite(), "non-finite normal at ({x},{y})");
+            errs.push(angle_deg(got, truth));
+        }
+    }
+    errs.sort_by(f32::total_cmp);
+    let mean = errs.iter().sum::<f32>() / errs.len() as f32;
+    (mean, errs[errs.len() * 99 / 100])
+}
+
+#[test]
+fn bump_mapping_matches_the_analytic_normals() {
+    let Some(ctx) = context("bump_mapping_matches_the_analytic_normals") else {
+        return;
+    };
+    let mut report = String::new();
+    let mut at = std::collections::HashMap::new();
+    for (res, bits16) in [(256, true), (256, false), (64, true)] {
+        for diff in [BumpDiff::Forward, BumpDiff::Central, BumpDiff::Screen] {
+            let img = procedural::sine_height_texture(res, 4.0, 0.25, bits16);
+            let (mean, p99) = bump_error(&ctx, img, diff);
+            report += &format!(
+                "{res}² {}-bit {diff:?}: mean {mean:.3}°, p99 {p99:.3}°\n",
+                if bits16 { 16 } else { 8 }
+            );
+            at.insert((res, bits16, format!("{diff:?}")), mean);
+        }
+    }
+    eprintln!("bump mapping against the analytic normals (slope up to 7.2°):\n{report}");
+    let e = |res, bits, d: &str| at[&(res, bits, d.to_string())];
+    // Central differences of a 16-bit 256² map: within a fraction of a degree.
+    assert!(e(256, true, "Central") < 0.25, "{report}");
+    // Forward differences are first order (the derivative is taken half a texel off).
+    assert!(
+        e(256, true, "Forward") > 1.5 * e(256, true, "Central"),
+        "{report}"
+    );
+    // 8-bit heights quantise the slope: worse than 16-bit.
+    assert!(e(256, false, "Central") > e(256, true, "Central"), "{report}");
+    // A coarser map is worse.
+    assert!(e(64, true, "Central") > e(256, true, "Central"), "{report}");
+    // Every scheme stays within a degree or two of the truth on this smooth field.
+    for ((res, bits, d), m) in &at {
+        assert!(*m < 2.0, "{res} {bits} {d}: {m}\n{report}");
+    }
+    assert_clean(&ctx);
+}
+
+#[test]
+fn degenerate_uvs_keep_the_normal_and_never_produce_nans() {
+    let Some(ctx) = context("degenerate_uvs_keep_the_normal_and_never_produce_nans") else {
+        return;
+    };
+    let mut scene = bump_scene(
+        procedural::sine_height_texture(64, 4.0, 0.25, true),
+        0.08,
+        BumpDiff::Central,
+    );
+    for v in &mut scene.meshes[0].vertices {
+        v.uv0 = [0.3, 0.3];
+    }
+    let (w, h) = (64, 64);
+    let px = render_linear(&ctx, scene, extent(w, h), 1, options(ViewMode::Normal)).unwrap();
+    let n = pixel(&px, w, 32, 32).truncate();
+    assert!(px.iter().all(|c| c.is_finite()));
+    assert!(
+        angle_deg(n, Vec3::Y) < 0.1,
+        "degenerate UVs bent the normal to {n}"
+    );
+    assert_clean(&ctx);
+}
+
+/// A plane whose UVs are transformed by `uv` (then MikkTSpace tangents), with a constant
+/// tangent-space normal map of `ts` encoded in 8 bits (optionally through `encode`).
+fn mapped_plane(ts: Vec3, uv: impl Fn([f32; 2]) -> [f32; 2], encode: impl Fn(f32) -> u8) -> (Scene, Vec3) {
+    let mut mesh = plane(2.0, 1);
+    for v in &mut mesh.vertices {
+        v.uv0 = uv(v.uv0);
+    }
+    tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
+    // The analytic frame from one triangle: P_u and P_v; the bitangent points to decreasing v.
+    let t = &mesh.indices[0..3];
+    let p = |i: u32| Vec3::from(mesh.vertices[i as usize].position);
+    let q = |i: u32| glam::Vec2::from(mesh.vertices[i as usize].uv0);
+    let (d1, d2) = (p(t[1]) - p(t[0]), p(t[2]) - p(t[0]));
+    let (e1, e2) = (q(t[1]) - q(t[0]), q(t[2]) - q(t[0]));
+    let det = e1.x * e2.y - e2.x * e1.y;
+    let pu = (d1 * e2.y - d2 * e1.y) / det;
+    let pv = (d2 * e1.x - d1 * e2.x) / det;
+    let truth = (pu.normalize() * ts.x - pv.normalize() * ts.y + Vec3::Y * ts.z).normalize();
+    let n = ts.normalize();
+    let c = |x: f32| encode(x * 0.5 + 0.5);
+    let px: Vec<u8> = (0..16).flat_map(|_| [c(n.x), c(n.y), c(n.z), 255]).collect();
+    let mut b = SceneBuilder::new();
+    let tex = b.texture(ImageData::rgba8("tilted", 4, 4, px), SamplerInfo::default());
+    let m = b.material(Material {
+        normal_texture: Some(tex),
+        ..Default::default()
+    });
+    let mesh = b.mesh(mesh);
+    b.object("plane", mesh, m, Mat4::IDENTITY);
+    let mut s = b.build();
+    s.camera = top_camera(3.0, 40.0);
+    (s, truth)
+}
+
+#[test]
+fn normal_maps_follow_rotated_and_mirrored_uvs() {
+    let Some(ctx) = context("normal_maps_follow_rotated_and_mirrored_uvs") else {
+        return;
+    };
+    let ts = Vec3::new(0.45, 0.3, 1.0);
+    let l = Vec3::new(-0.3, 0.8, 0.5).normalize();
+    let unorm = |x: f32| (x * 255.0).round() as u8;
+    let (w, h) = (32, 32);
+    let measure = |scene: Scene, truth: Vec3| -> (f32, f32) {
+        let px = render_linear(&ctx, scene, extent(w, h), 1, options(ViewMode::Normal)).unwrap();
+        let n = pixel(&px, w, w / 2, h / 2).truncate();
+        // N·L in 8-bit codes, and the angle.
+        (
+            (n.normalize().dot(l) - truth.dot(l)).abs() * 255.0,
+            angle_deg(n, truth),
+        )
+    };
+    let cases: [(&str, fn([f32; 2]) -> [f32; 2]); 4] = [
+        ("identity", |[u, v]| [u, v]),
+        ("rotated 90°", |[u, v]| [v, 1.0 - u]),
+        ("rotated 270°", |[u, v]| [1.0 - v, u]),
+        ("mirrored u", |[u, v]| [1.0 - u, v]),
+    ];
+    let mut report = String::new();
+    for (name, f) in cases {
+        let (scene, truth) = mapped_plane(ts, f, unorm);
+        let (codes, deg) = measure(scene.clone(), truth);
+        report += &format!("{name}: N·L off by {codes:.2} codes, {deg:.2}°\n");
+        assert!(codes <= 1.0, "{name}: {codes} codes\n{report}");
+        // Negative controls: the green channel flipped; the handedness ignored (w = +1).
+        let (flipped, _) = mapped_plane(Vec3::new(ts.x, -ts.y, ts.z), f, unorm);
+        let (c_flip, _) = measure(flipped, truth);
+        let mut unhanded = scene;
+        for v in &mut unhanded.meshes[0].vertices {
+            v.tangent[3] = 1.0;
+        }
+        let (c_hand, _) = measure(unhanded, truth);
+        report += &format!("  controls: flipped green {c_flip:.1} codes, handedness ignored {c_hand:.1}\n");
+        assert!(c_flip > 10.0, "flipped green passes: {c_flip}\n{report}");
+        if name == "mirrored u" {
+            assert!(c_hand > 10.0, "ignored handedness passes: {c_hand}\n{report}");
+        }
+    }
+    // A normal map sampled as sRGB: its codes decoded as colour, not as vectors.
+    let srgb_decoded = |x: f32| {
+        let c = (x * 255.0).round() / 255.0;
+        let l = if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        };
+        (l * 255.0).round() as u8
+    };
+    let (scene, truth) = mapped_plane(ts, |uv| uv, srgb_decoded);
+    let (c_srgb, _) = measure(scene, truth);
+    report += &format!("sRGB-sampled map: {c_srgb:.1} codes\n");
+    eprintln!("{report}");
+    assert!(c_srgb > 10.0, "sRGB sampling passes: {c_srgb}\n{report}");
+    assert_clean(&ctx);
+}
+
+#[test]
+fn bump_and_the_normal_map_baked_from_it_agree() {
+    let Some(ctx) = context("bump_and_the_normal_map_baked_from_it_agree") else {
+        return;
+    };
+    let height = procedural::sine_height_texture(256, 3.0, 0.25, true);
+    let scale = 0.08;
+    let demo = procedural::normal_mapping_demo(&height, scale);
+    // Each patch alone at the origin, seen from straight above.
+    let patch = |i: usize| {
+        let mut s = demo.clone();
+        s.objects = vec![s.objects[i].clone()];
+        s.objects[0].transform = Mat4::IDENTITY;
+        s.camera = top_camera(1.8, 45.0);
+        s
+    };
+    let (w, h) = (192, 192);
+    let bump = render_linear(&ctx, patch(0), extent(w, h), 1, options(ViewMode::Normal)).unwrap();
+    let mapped = render_linear(&ctx, patch(1), extent(w, h), 1, options(ViewMode::Normal)).unwrap();
+    let geometry = render_linear(&ctx, patch(2), extent(w, h), 1, options(ViewMode::Normal)).unwrap();
+    let mut errs = Vec::new();
+    let mut geo = Vec::new();
+    let mut tilt = 0.0f32;
+    for y in 24..h - 24 {
+        for x in 24..w - 24 {
+            let (a, b, g) = (
+                pixel(&bump, w, x, y),
+                pixel(&mapped, w, x, y),
+                pixel(&geometry, w, x, y),
+            );
+            if a.w == 0.0 || b.w == 0.0 {
+                continue;
+            }
+            errs.push(angle_deg(a.truncate(), b.truncate()));
+            geo.push(angle_deg(a.truncate(), g.truncate()));
+            tilt = tilt.max(angle_deg(a.truncate(), Vec3::Y));
+        }
+    }
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    errs.sort_by(f32::total_cmp);
+    let p95 = errs[errs.len() * 95 / 100];
+    eprintln!(
+        "bump vs baked normal map: mean {:.3}°, p95 {p95:.3}° (max tilt {tilt:.1}°); bump vs displaced geometry: mean {:.3}°",
+        mean(&errs),
+        mean(&geo)
+    );
+    assert!(tilt > 5.0, "the field is too flat to judge");
+    assert!(mean(&errs) < 1.0 && p95 < 1.5, "mean {} p95 {p95}", mean(&errs));
+    assert!(mean(&geo) < 1.5, "geometry {}", mean(&geo));
+    assert_clean(&ctx);
+}
+
+#[test]
+fn baked_light_maps_match_live_lighting() {
+    let Some(ctx) = context("baked_light_maps_match_live_lighting") else {
+        return;
+    };
+    // The light-map scene without its box: the point light over the floor, nothing else.
+    let mut scene = procedural::lightmap_demo();
+    scene.objects.truncate(1);
+    scene.lights.truncate(1);
+    scene.ambient = Vec3::ZERO;
+    for m in &mut scene.materials {
+        m.checker = 0.0;
+        m.specular_factor = 0.0;
+    }
+    scene.camera = top_camera(7.0, 50.0);
+    let (w, h) = (200, 200);
+    let mut live = scene.clone();
+    live.light_bake = vec![LightBake::Live];
+    let live_px = render_linear(&ctx, live, extent(w, h), 1, options(ViewMode::Lit)).unwrap();
+    let settings = engine::bake::BakeSettings {
+        resolution: 256,
+        ..Default::default()
+    };
+    let lights = engine::bake::baked_lights(&scene);
+    let maps = engine::bake::bake_scene(&scene, &lights, &[], &settings, &|_| {}).unwrap();
+    engine::bake::apply_light_maps(&mut scene, &maps).unwrap();
+    let baked_px = render_linear(&ctx, scene.clone(), extent(w, h), 1, options(ViewMode::Lit)).unwrap();
+    // Negative control: a light-mapped floor that also evaluates the light live doubles it.
+    let mut both = scene.clone();
+    both.light_bake = vec![LightBake::Both];
+    let both_px = render_linear(&ctx, both, extent(w, h), 1, options(ViewMode::Lit)).unwrap();
+    let (mut worst, mut sum, mut n, mut doubled) = (0.0f32, 0.0f32, 0, 0.0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = camera_ray(&scene.camera, w, h, x, y);
+            let p = o + d * (-o.y / d.y);
+            if p.x.abs() > 2.8 || p.z.abs() > 2.8 {
+                continue;
+            }
+            let (a, b, c) = (
+                pixel(&live_px, w, x, y).x,
+                pixel(&baked_px, w, x, y).x,
+                pixel(&both_px, w, x, y).x,
+            );
+            let rel = (b - a).abs() / a.max(1e-4);
+            worst = worst.max(rel);
+            sum += rel;
+            n += 1;
+            doubled += c / a.max(1e-4);
+        }
+    }
+    let mean = sum / n as f32;
+    eprintln!(
+        "light map vs live: mean {:.3}%, worst {:.3}% over {n} floor pixels; baked + live: {:.2}x",
+        mean * 100.0,
+        worst * 100.0,
+        doubled / n as f32
+    );
+    assert!(worst <= 0.02, "baked and live differ by {worst}");
+    assert!((doubled / n as f32 - 2.0).abs() < 0.05);
+    assert_clean(&ctx);
+}
+
+/// A 1 x 1 plane seen from above filling `pixels` pixels, textured with `img` on MASK.
+fn cut_out_scene(img: ImageData, mips: engine::scene::AlphaMips, fov: f32, nearest: bool) -> Scene {
+    let mut b = SceneBuilder::new();
+    let tex = b.texture(
+        img,
+        SamplerInfo {
+            wrap: [Wrap::Clamp; 2],
+            mag_linear: !nearest,
+            min_linear: !nearest,
+            mip_linear: Some(!nearest),
+        },
+    );
+    let m = b.material(Material {
+        base_color: Vec4::ONE,
+        base_color_texture: Some(tex),
+        alpha_mode: AlphaMode::Mask,
+        alpha_cutoff: 0.5,
+        alpha_mips: mips,
+        ..Default::default()
+    });
+    let p = b.mesh(plane(1.0, 1));
+    b.object("card", p, m, Mat4::IDENTITY);
+    let mut s = b.build();
+    s.camera = top_camera(0.5 / (fov.to_radians() * 0.5).tan(), fov);
+    s
+}
+
+#[test]
+fn alpha_tested_edges_and_coverage_across_mips() {
+    let Some(ctx) = context("alpha_tested_edges_and_coverage_across_mips") else {
+        return;
+    };
+    // A ramp alpha = u over 64 texels seen at 4 pixels a texel: the cut edge lies at u = 0.5.
+    let n = 64u32;
+    let ramp: Vec<u8> = (0..n * n)
+        .flat_map(|i| {
+            let x = i % n;
+            let a = ((x as f32 + 0.5) / n as f32 * 255.0).round() as u8;
+            [255, 255, 255, a]
+        })
+        .collect();
+    let (w, h) = (256, 256);
+    let scene = cut_out_scene(
+        ImageData::rgba8("ramp", n, n, ramp),
+        engine::scene::AlphaMips::Coverage,
+        40.0,
+        false,
+    );
+    let px = render_linear(&ctx, scene.clone(), extent(w, h), 1, options(ViewMode::Unlit)).unwrap();
+    let y = h / 2;
+    let first_kept = (0..w)
+        .find(|&x| pixel(&px, w, x, y).x > 0.5)
+        .expect("something is kept");
+    let (o, d) = camera_ray(&scene.camera, w, h, first_kept, y);
+    let u = (o + d * (-o.y / d.y)).x + 0.5;
+    let texel_error = (u - 0.5).abs() * n as f32;
+    eprintln!("ramp cut edge at u = {u:.4} ({texel_error:.2} texels from 0.5)");
+    assert!(texel_error <= 1.0);
+
+    // Coverage of a foliage cut-out drawn 16x minified (mip 4): kept pixels over the card. With
+    // nearest texels and mips every pixel is one texel of level 4, so the image is that level's
+    // alpha test; with the default trilinear sampler, blending two levels' alphas loses some
+    // coverage even from a coverage-preserving chain (reported, compared with plain).
+    let leaves = procedural::leaf_texture(512, 24.0);
+    let c0 = engine::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0);
+    let (w, h) = (32, 32);
+    let kept = |mips, nearest| {
+        let s = cut_out_scene(leaves.clone(), mips, 40.0, nearest);
+        let px = render_linear(&ctx, s, extent(w, h), 1, options(ViewMode::Unlit)).unwrap();
+        // Kept fragments show the leaves' green; discarded ones the black background.
+        let inside = (0..w * h).filter(|&i| px[i as usize * 4 + 1] > 0.02).count();
+        inside as f32 / (w * h) as f32
+    };
+    use engine::scene::AlphaMips::{Coverage, Plain};
+    let (coverage, plain) = (kept(Coverage, true), kept(Plain, true));
+    let (coverage_tri, plain_tri) = (kept(Coverage, false), kept(Plain, false));
+    eprintln!(
+        "cut-out at mip 4: level-0 coverage {c0:.3}; nearest texels: coverage mips {coverage:.3}, plain \
+         {plain:.3}; trilinear: coverage mips {coverage_tri:.3}, plain {plain_tri:.3}"
+    );
+    assert!(
+        (coverage - c0).abs() <= 0.05 * c0,
+        "coverage mips {coverage} vs {c0}"
+    );
+    assert!(
+        plain < 0.5 * c0,
+        "plain mips should lose coverage: {plain} vs {c0}"
+    );
+    assert!(
+        plain_tri < 0.5 * coverage_tri,
+        "trilinear: plain {plain_tri} vs coverage {coverage_tri}"
+    );
+    assert_clean(&ctx);
+}
