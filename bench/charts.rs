@@ -208,22 +208,31 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
     let dir = out.join("charts");
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let by = |t: &str| rows.iter().filter(|r| r.technique == t).collect::<Vec<_>>();
-    for tech in ["shadows", "reflections", "accumulation"] {
+    for tech in [
+        "shadows",
+        "reflections",
+        "accumulation",
+        "bump",
+        "lightmap",
+        "alpha-mips",
+    ] {
         let rs = by(tech);
         if rs.is_empty() {
             continue;
         }
+        // Light maps cost at bake time: their x axis is the bake's wall time.
+        let x = |r: &Row| if tech == "lightmap" { r.wall_med } else { r.gpu_med };
         let pts: Vec<Point> = rs
             .iter()
-            .filter(|r| r.gpu_med.is_finite() && r.error.is_finite())
-            .map(|r| (r.gpu_med, r.error, r.config.clone()))
+            .filter(|r| x(r).is_finite() && r.error.is_finite())
+            .map(|r| (x(r), r.error, r.config.clone()))
             .collect();
         let metric = rs[0].metric.clone();
         let title = format!("{tech}: time vs error — {machine}");
-        let xdesc = if tech == "accumulation" {
-            "GPU ms per accumulated image (median)"
-        } else {
-            "GPU ms per frame (median)"
+        let xdesc = match tech {
+            "accumulation" => "GPU ms per accumulated image (median)",
+            "lightmap" => "bake wall ms (CPU, all cores)",
+            _ => "GPU ms per frame (median)",
         };
         let svg = dir.join(format!("{tech}.svg"));
         scatter(

@@ -1047,6 +1047,283 @@ fn peer_cases(peers: PathBuf) -> Vec<Case> {
         .collect()
 }
 
+/// Mean angle (degrees) between the shaded normals of the bump sample's plane, seen from above
+/// at 256², and the analytic n − S∇h of its height field h = 0.5 + 0.25 sin(2π·4u) sin(2π·4v).
+fn bump_error(ctx: &Context, scene: &Scene, scale: f32) -> Result<f64> {
+    let (w, h) = (256, 256);
+    let mut scene = scene.clone();
+    scene.camera = Camera {
+        eye: Vec3::new(0.0, 4.0, 0.0),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: 50f32.to_radians(),
+        near: 0.05,
+        far: 16.0,
+    };
+    let options = LitOptions {
+        view: ViewMode::Normal,
+        ..Default::default()
+    };
+    let px = engine::passes::lit::render_linear(
+        ctx,
+        scene.clone(),
+        vk::Extent2D { width: w, height: h },
+        1,
+        options,
+    )?;
+    let (a, f, size) = (0.25f32, 4.0f32, 4.0f32);
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+            let p = o + d * (-o.y / d.y);
+            let (u, v) = ((p.x + size / 2.0) / size, (p.z + size / 2.0) / size);
+            if !(0.03..=0.97).contains(&u) || !(0.03..=0.97).contains(&v) {
+                continue;
+            }
+            let k = std::f32::consts::TAU * f;
+            let dhdx = a * k * (k * u).cos() * (k * v).sin() / size;
+            let dhdz = a * k * (k * u).sin() * (k * v).cos() / size;
+            let truth = Vec3::new(-scale * dhdx, 1.0, -scale * dhdz).normalize();
+            let i = ((y * w + x) * 4) as usize;
+            let got = Vec3::new(px[i], px[i + 1], px[i + 2]).normalize();
+            sum += got.dot(truth).clamp(-1.0, 1.0).acos().to_degrees() as f64;
+            n += 1;
+        }
+    }
+    Ok(sum / n.max(1) as f64)
+}
+
+fn bump_cases(quick: bool) -> Vec<Case> {
+    use engine::scene::BumpDiff;
+    let grid: Vec<(u32, bool)> = if quick {
+        vec![(256, true)]
+    } else {
+        vec![(64, true), (256, false), (256, true), (1024, true)]
+    };
+    let mut out = Vec::new();
+    for (res, bits16) in grid {
+        for (dname, diff) in [
+            ("none", None),
+            ("forward", Some(BumpDiff::Forward)),
+            ("central", Some(BumpDiff::Central)),
+            ("screen", Some(BumpDiff::Screen)),
+        ] {
+            if dname == "none" && (res, bits16) != (256, true) {
+                continue;
+            }
+            let config = format!("{dname}-{res}-{}bit", if bits16 { 16 } else { 8 });
+            out.push(Case {
+                technique: "bump",
+                config: config.clone(),
+                run: Box::new(move |ctx, sz| {
+                    let scale = 0.08;
+                    let height = procedural::sine_height_texture(res, 4.0, 0.25, bits16);
+                    let mut scene =
+                        procedural::bump_demo(Some(height), if diff.is_some() { scale } else { 0.0 });
+                    scene.objects.truncate(1);
+                    for m in &mut scene.materials {
+                        m.bump_diff = diff.unwrap_or_default();
+                    }
+                    let e = bump_error(ctx, &scene, scale)?;
+                    let mut w = Lit(LitRenderer::new(ctx, scene, 2)?);
+                    let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
+                    Ok(row("bump", &config, HD, &t, e, "mean normal error (degrees)"))
+                }),
+            });
+        }
+    }
+    out
+}
+
+/// A point light over the light-map scene's 6 x 6 floor: the largest relative error of the map
+/// as the renderer reads it (bilinear between texel centres) against E = I cosθ / d², over a
+/// grid three times finer than the texels that avoids their centres, two texels inside the edge;
+/// and the bake's wall time in ms.
+fn lightmap_error(res: u32, samples: u32) -> Result<(f64, f64)> {
+    let mut scene = procedural::lightmap_demo();
+    scene.objects.truncate(1);
+    scene.lights.truncate(1);
+    let settings = engine::bake::BakeSettings {
+        resolution: res,
+        samples,
+        ..Default::default()
+    };
+    let bvh = Bvh::new(&scene);
+    let start = Instant::now();
+    let map = engine::bake::bake_object(&scene, &bvh, 0, &[0], &[], &settings)?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let Light::Point { position, color, .. } = scene.lights[0] else {
+        return Err(Error::Invalid(
+            "the light-map scene's light is a point light".into(),
+        ));
+    };
+    let mut worst = 0.0f64;
+    let n = res * 3;
+    for j in 6..n - 6 {
+        for i in 6..n - 6 {
+            // UV1 = UV0 over the 6 x 6 plane: u along +X, v along +Z.
+            let (u, v) = ((i as f32 + 0.37) / n as f32, (j as f32 + 0.61) / n as f32);
+            let p = Vec3::new(-3.0 + 6.0 * u, 0.0, -3.0 + 6.0 * v);
+            let d = position - p;
+            let e = color.x * d.normalize().y / d.length_squared();
+            let got = map.sample(glam::Vec2::new(u, v))[0];
+            worst = worst.max(((got - e) / e).abs() as f64);
+        }
+    }
+    Ok((worst, ms))
+}
+
+fn lightmap_cases(quick: bool) -> Vec<Case> {
+    let grid: &[(u32, u32)] = if quick {
+        &[(64, 1), (256, 4)]
+    } else {
+        &[
+            (16, 1),
+            (32, 1),
+            (64, 1),
+            (64, 4),
+            (128, 4),
+            (256, 1),
+            (256, 4),
+            (512, 4),
+            (512, 16),
+        ]
+    };
+    let mut out: Vec<Case> = grid
+        .iter()
+        .map(|&(res, samples)| {
+            let config = format!("{res}-s{samples}");
+            Case {
+                technique: "lightmap",
+                config: config.clone(),
+                run: Box::new(move |_, _| {
+                    let (e, ms) = lightmap_error(res, samples)?;
+                    let t = Timing {
+                        gpu: (f64::NAN, f64::NAN),
+                        wall: (ms, ms),
+                        cpu_ms: ms,
+                        passes: Vec::new(),
+                    };
+                    Ok(row(
+                        "lightmap",
+                        &config,
+                        vk::Extent2D {
+                            width: res,
+                            height: res,
+                        },
+                        &t,
+                        e,
+                        "max relative error of the bilinear map vs I cos/d^2",
+                    ))
+                }),
+            }
+        })
+        .collect();
+    // The frame: the floor lit live by the point light, or by its light map.
+    for baked in [false, true] {
+        let config = if baked { "frame-baked" } else { "frame-live" };
+        out.push(Case {
+            technique: "lightmap-frame",
+            config: config.into(),
+            run: Box::new(move |ctx, sz| {
+                let mut scene = procedural::lightmap_demo();
+                if baked {
+                    let settings = engine::bake::BakeSettings::default();
+                    let lights = engine::bake::baked_lights(&scene);
+                    let mut maps = engine::bake::bake_scene(&scene, &lights, &[], &settings, &|_| {})?;
+                    maps.retain(|(o, _)| *o == 0);
+                    engine::bake::apply_light_maps(&mut scene, &maps)?;
+                } else {
+                    scene.light_bake.clear();
+                }
+                let mut w = Lit(LitRenderer::new(ctx, scene, 2)?);
+                let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
+                Ok(row("lightmap-frame", config, HD, &t, f64::NAN, "none"))
+            }),
+        });
+    }
+    out
+}
+
+/// Kept fraction of a foliage cut-out (MASK 0.5) drawn `minify` times smaller than its 512²
+/// texture, against its level-0 coverage: |kept − level 0| / level 0.
+fn alpha_coverage_error(ctx: &Context, mips: engine::scene::AlphaMips, minify: u32) -> Result<f64> {
+    use engine::scene::{AlphaMode, SamplerInfo, Wrap};
+    let leaves = procedural::leaf_texture(512, 24.0);
+    let c0 = engine::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0) as f64;
+    let mut b = procedural::SceneBuilder::new();
+    let tex = b.texture(
+        leaves,
+        SamplerInfo {
+            wrap: [Wrap::Clamp; 2],
+            ..Default::default()
+        },
+    );
+    let m = b.material(Material {
+        base_color: Vec4::ONE,
+        base_color_texture: Some(tex),
+        alpha_mode: AlphaMode::Mask,
+        alpha_mips: mips,
+        ..Default::default()
+    });
+    let p = b.mesh(procedural::plane(1.0, 1));
+    b.object("card", p, m, Mat4::IDENTITY);
+    let mut scene = b.build();
+    let fov = 40f32.to_radians();
+    scene.camera = Camera {
+        eye: Vec3::new(0.0, 0.5 / (fov * 0.5).tan(), 0.0),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: fov,
+        near: 0.05,
+        far: 10.0,
+    };
+    let size = (512 / minify).max(1);
+    let options = LitOptions {
+        view: ViewMode::Unlit,
+        ..Default::default()
+    };
+    let px = engine::passes::lit::render_linear(
+        ctx,
+        scene,
+        vk::Extent2D {
+            width: size,
+            height: size,
+        },
+        1,
+        options,
+    )?;
+    let kept = px.chunks_exact(4).filter(|p| p[1] > 0.02).count() as f64 / (size * size) as f64;
+    Ok((kept - c0).abs() / c0)
+}
+
+fn alpha_mips_cases(quick: bool) -> Vec<Case> {
+    use engine::scene::AlphaMips;
+    let minify: &[u32] = if quick { &[16] } else { &[1, 2, 4, 8, 16, 32] };
+    let mut out = Vec::new();
+    for (name, mips) in [("plain", AlphaMips::Plain), ("coverage", AlphaMips::Coverage)] {
+        for &k in minify {
+            let config = format!("{name}-{k}x");
+            out.push(Case {
+                technique: "alpha-mips",
+                config: config.clone(),
+                run: Box::new(move |ctx, sz| {
+                    let e = alpha_coverage_error(ctx, mips, k)?;
+                    let mut scene = procedural::opacity_demo();
+                    for m in &mut scene.materials {
+                        m.alpha_mips = mips;
+                    }
+                    let mut w = Lit(LitRenderer::new(ctx, scene, 2)?);
+                    let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
+                    Ok(row("alpha-mips", &config, HD, &t, e, "relative coverage error"))
+                }),
+            });
+        }
+    }
+    out
+}
+
 fn all_cases(quick: bool, peers: &Path) -> Vec<Case> {
     let mut v = floor_cases();
     v.extend(shadow_cases(quick));
@@ -1054,6 +1331,9 @@ fn all_cases(quick: bool, peers: &Path) -> Vec<Case> {
     v.extend(reflection_cases(quick));
     v.extend(accumulation_cases(quick));
     v.extend(precision_cases(quick));
+    v.extend(bump_cases(quick));
+    v.extend(lightmap_cases(quick));
+    v.extend(alpha_mips_cases(quick));
     v.extend(peer_cases(peers.to_path_buf()));
     v
 }

@@ -282,7 +282,8 @@ mod tests {
         assert_eq!(m.spec_id("SHADOW_CUBE3"), Some(14));
         assert_eq!(m.spec_id("NO_SUCH"), None);
         assert_eq!(m.spec_id("MATERIAL_FEATURES"), Some(15));
-        assert_eq!(m.spec_constants.len(), 16);
+        assert_eq!(m.spec_id("BAKED_LIGHTS"), Some(16));
+        assert_eq!(m.spec_constants.len(), 17);
         let s = m
             .spec_constants
             .iter()

@@ -58,6 +58,10 @@ layout(constant_id = 11) const int SHADOW_CUBE0 = 0;
 layout(constant_id = 12) const int SHADOW_CUBE1 = 0;
 layout(constant_id = 13) const int SHADOW_CUBE2 = 0;
 layout(constant_id = 14) const int SHADOW_CUBE3 = 0;
+// Bit i: sorted light i is baked into the light maps, so light-mapped materials skip it (folded
+// at pipeline creation like the light counts).
+layout(constant_id = 16) const int BAKED_LIGHTS = 0;
+#define LIVE(i) (!HAS_FEATURE(FEATURE_LIGHT_MAP) || (BAKED_LIGHTS & (1 << (i))) == 0)
 
 #ifdef SHADOWS
 // Slot k: comparison sampler, raw depth (PCSS) and cube at bindings 6 + 3k, 7 + 3k, 8 + 3k; the
@@ -265,20 +269,20 @@ void main() {
         color += s.irradiance * brdf_diffuse(brdf);
     }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
-        if (!(HAS_FEATURE(FEATURE_LIGHT_MAP) && u.lights[i].params.y > 0.5)) {
+        if (LIVE(i)) {
             vec3 radiance = u.lights[i].color.rgb * visibility_of(i);
             color += radiance * brdf_gltf(brdf, n, normalize(u.lights[i].position.xyz), v);
         }
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
-        if (!(HAS_FEATURE(FEATURE_LIGHT_MAP) && u.lights[i].params.y > 0.5)) {
+        if (LIVE(i)) {
             vec3 l;
             vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i);
             color += radiance * brdf_gltf(brdf, n, l, v);
         }
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
-        if (!(HAS_FEATURE(FEATURE_LIGHT_MAP) && u.lights[i].params.y > 0.5)) {
+        if (LIVE(i)) {
             vec3 l;
             vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i);
             color += radiance * brdf_gltf(brdf, n, l, v);

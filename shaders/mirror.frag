@@ -59,6 +59,9 @@ void main() {
         }
         c = textureLod(probe, d, pc.probe_pos.w).rgb;
     }
+    // A perfect metal mirror reflects with Schlick's Fresnel (glTF's conductor Fresnel, F0 = the
+    // base colour, F90 = 1): white at grazing angles.
     vec4 base = materials[pc.material].base_color * v_color;
-    out_color = vec4(base.rgb * c, 1.0);
+    vec3 fresnel = base.rgb + (vec3(1.0) - base.rgb) * pow(1.0 - clamp(dot(n, v), 0.0, 1.0), 5.0);
+    out_color = vec4(fresnel * c, 1.0);
 }

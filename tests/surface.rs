@@ -387,7 +387,8 @@ fn normal_maps_follow_rotated_and_mirrored_uvs() {
             angle_deg(n, truth),
         )
     };
-    let cases: [(&str, fn([f32; 2]) -> [f32; 2]); 4] = [
+    type UvMap = fn([f32; 2]) -> [f32; 2];
+    let cases: [(&str, UvMap); 4] = [
         ("identity", |[u, v]| [u, v]),
         ("rotated 90°", |[u, v]| [v, 1.0 - u]),
         ("rotated 270°", |[u, v]| [1.0 - v, u]),
@@ -607,8 +608,7 @@ fn alpha_tested_edges_and_coverage_across_mips() {
 
     // Coverage of a foliage cut-out drawn 16x minified (mip 4): kept pixels over the card. With
     // nearest texels and mips every pixel is one texel of level 4, so the image is that level's
-    // alpha test; with the default trilinear sampler, blending two levels' alphas loses some
-    // coverage even from a coverage-preserving chain (reported, compared with plain).
+    // alpha test; with the default trilinear sampler too.
     let leaves = procedural::leaf_texture(512, 24.0);
     let c0 = engine::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0);
     let (w, h) = (32, 32);

@@ -834,6 +834,50 @@ pub fn read_png16(path: &Path) -> Result<(LightMap, f32)> {
     Ok((map, scale))
 }
 
+/// The lights of `scene` the baker includes: those marked [`crate::scene::LightBake::Baked`] or
+/// `Both`, in scene order.
+pub fn baked_lights(scene: &Scene) -> Vec<usize> {
+    (0..scene.lights.len())
+        .filter(|&i| scene.light_bake(i).is_baked())
+        .collect()
+}
+
+/// Gives each object of `maps` its light map: the map becomes a 16-bit scene image (RGBA16
+/// codes and their scale, [`to_rgba16`]) sampled on TEXCOORD_1 with clamp to edge, on a copy of
+/// the object's material (materials may be shared, light maps are per object).
+pub fn apply_light_maps(scene: &mut Scene, maps: &[(usize, LightMap)]) -> Result<()> {
+    use crate::scene::{SamplerInfo, TextureRef, Wrap};
+    scene.samplers.push(SamplerInfo {
+        wrap: [Wrap::Clamp; 2],
+        mip_linear: None,
+        ..Default::default()
+    });
+    let sampler = scene.samplers.len() - 1;
+    for (object, map) in maps {
+        let o = scene
+            .objects
+            .get(*object)
+            .ok_or_else(|| Error::Invalid(format!("light map for missing object {object}")))?;
+        let (codes, scale) = to_rgba16(map);
+        let name = format!("light map of `{}`", o.name);
+        scene.images.push(crate::scene::ImageData::rgba16(
+            &name, map.width, map.height, codes,
+        ));
+        let mut material = scene.materials[o.material].clone();
+        material.name = format!("{} (light-mapped `{}`)", material.name, o.name);
+        material.light_map = Some(TextureRef {
+            image: scene.images.len() - 1,
+            sampler,
+            tex_coord: 1,
+            transform: Default::default(),
+        });
+        material.light_map_scale = scale;
+        let index = scene.add_material(material);
+        scene.objects[*object].material = index;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1093,48 +1137,4 @@ mod tests {
         let (zero, s) = to_rgba16(&LightMap::new(1, 1));
         assert_eq!((zero, s), (vec![0, 0, 0, 65535], 1.0));
     }
-}
-
-/// The lights of `scene` the baker includes: those marked [`crate::scene::LightBake::Baked`] or
-/// `Both`, in scene order.
-pub fn baked_lights(scene: &Scene) -> Vec<usize> {
-    (0..scene.lights.len())
-        .filter(|&i| scene.light_bake(i).is_baked())
-        .collect()
-}
-
-/// Gives each object of `maps` its light map: the map becomes a 16-bit scene image (RGBA16
-/// codes and their scale, [`to_rgba16`]) sampled on TEXCOORD_1 with clamp to edge, on a copy of
-/// the object's material (materials may be shared, light maps are per object).
-pub fn apply_light_maps(scene: &mut Scene, maps: &[(usize, LightMap)]) -> Result<()> {
-    use crate::scene::{SamplerInfo, TextureRef, Wrap};
-    scene.samplers.push(SamplerInfo {
-        wrap: [Wrap::Clamp; 2],
-        mip_linear: None,
-        ..Default::default()
-    });
-    let sampler = scene.samplers.len() - 1;
-    for (object, map) in maps {
-        let o = scene
-            .objects
-            .get(*object)
-            .ok_or_else(|| Error::Invalid(format!("light map for missing object {object}")))?;
-        let (codes, scale) = to_rgba16(map);
-        let name = format!("light map of `{}`", o.name);
-        scene.images.push(crate::scene::ImageData::rgba16(
-            &name, map.width, map.height, codes,
-        ));
-        let mut material = scene.materials[o.material].clone();
-        material.name = format!("{} (light-mapped `{}`)", material.name, o.name);
-        material.light_map = Some(TextureRef {
-            image: scene.images.len() - 1,
-            sampler,
-            tex_coord: 1,
-            transform: Default::default(),
-        });
-        material.light_map_scale = scale;
-        let index = scene.add_material(material);
-        scene.objects[*object].material = index;
-    }
-    Ok(())
 }

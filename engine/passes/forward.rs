@@ -64,6 +64,9 @@ pub struct ForwardOptions {
     /// Pipelines for a reflection probe's capture (faces from `capture_faces`): six passes
     /// (face from the push constant) or one layered pass. None: the camera's view.
     pub capture: Option<CubeMode>,
+    /// Bit i: light i of the kind-sorted array is [`crate::scene::LightBake::Baked`], so
+    /// light-mapped materials do not evaluate it.
+    pub baked: u32,
 }
 
 /// Where the forward pass draws, and what it leaves out.
@@ -103,12 +106,17 @@ impl ForwardOptions {
                 shadowed[k] = sorted_index(&scene.lights, li).map(|s| (s as u32, cube));
             }
         }
+        let baked = (0..scene.lights.len())
+            .filter(|&i| scene.light_bake(i) == crate::scene::LightBake::Baked)
+            .filter_map(|i| sorted_index(&scene.lights, i))
+            .fold(0u32, |m, s| m | 1 << s);
         Self {
             light_counts: light_counts(&scene.lights),
             shadow: settings.filter(|_| shadowed[0].is_some()),
             shadowed,
             view,
             capture: None,
+            baked,
         }
     }
 }
@@ -231,6 +239,7 @@ impl ForwardPass {
             ("KERNEL", kernel),
             ("BIAS", bias),
             ("VIEW", view),
+            ("BAKED_LIGHTS", options.baked),
         ]
         .into_iter()
         .map(|(n, v)| (n.to_string(), v))

@@ -427,7 +427,8 @@ pub fn area_light_visibility(
 /// What a mirror ray tracer sees through one pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MirrorSample {
-    /// Colour: the product of the mirrors' tints along the path times the base colour of the
+    /// Colour: the product of the mirrors' Fresnel reflectances along the path (Schlick, F0 = the
+    /// mirror's base colour) times the base colour of the
     /// first non-mirror surface (unlit), or times `background(direction)` when the path escapes.
     pub color: Vec3,
     /// Objects along the path, up to four: the mirrors hit, then the surface seen (if any).
@@ -439,7 +440,8 @@ pub struct MirrorSample {
 }
 
 /// The true reflection of an unlit scene: rays from the camera through pixel centres reflect
-/// off perfect mirrors (interpolated normals, self-reflection included) up to `max_bounces`
+/// off perfect mirrors (interpolated normals, self-reflection included; each bounce weighted by
+/// the metal's Schlick Fresnel, F0 = base colour) up to `max_bounces`
 /// times and take the base colour (factor × vertex colour, checker ignored) of the surface they
 /// end on, or `background` of their direction. Row-major, rows top first.
 pub fn mirror_reference(
@@ -478,9 +480,12 @@ pub fn mirror_reference(
                     n = -n;
                 }
                 let p = o + d * hit.t;
+                // Schlick's Fresnel of a metal (F0 = base colour, F90 = 1), as glTF's BRDF.
+                let base = mat.base_color.truncate();
+                let cos = (-d.dot(n)).clamp(0.0, 1.0);
+                tint *= base + (Vec3::ONE - base) * (1.0 - cos).powi(5);
                 d = (d - 2.0 * d.dot(n) * n).normalize();
                 o = p + n * eps;
-                tint *= mat.base_color.truncate();
                 bounces += 1;
             };
             out.push(MirrorSample {

@@ -11,7 +11,8 @@
 //! - missing tangents where a normal map is used are generated (MikkTSpace by default);
 //! - texture coordinate sets past TEXCOORD_1 fall back to set 0;
 //! - an orthographic camera is replaced by a perspective camera framing the scene;
-//! - no camera: a camera framing the scene's bounds; no light: one directional light.
+//! - no camera: a camera framing the scene's bounds; no light: one directional light of
+//!   illuminance π (a white surface facing it reflects radiance 1).
 //!
 //! Not supported (clear errors): sparse accessors, images other than PNG and JPEG, URIs other
 //! than relative file paths and base64 data URIs, required extensions not listed in

@@ -209,47 +209,53 @@ impl GpuScene {
         let mut textures = Vec::new();
         let mut texture_of: HashMap<(usize, Upload), usize> = HashMap::new();
         let mut samplers = Vec::new();
-        let mut sampler_of: HashMap<SamplerInfo, usize> = HashMap::new();
+        let mut sampler_of: HashMap<(SamplerInfo, bool), usize> = HashMap::new();
         let aniso = if ctx.info().features.sampler_anisotropy {
             8.0
         } else {
             1.0
         };
-        let mut resolve =
-            |r: Option<&TextureRef>, upload: Upload, textures: &mut Vec<Image>| -> Result<Option<Bound>> {
-                let Some(r) = r else { return Ok(None) };
-                let img = scene
-                    .images
-                    .get(r.image)
-                    .ok_or_else(|| Error::Invalid(format!("texture refers to missing image {}", r.image)))?;
-                if img.width > max_dim || img.height > max_dim {
-                    return Err(Error::Unsupported(format!(
-                        "image {} (`{}`): {}x{} exceeds the device limit of {max_dim}",
-                        r.image, img.name, img.width, img.height
-                    )));
+        // `no_aniso`: no anisotropic filtering: for slots the shader samples with textureLod
+        // only (height fields), where it has no footprint to work with (and lavapipe 22.3 never
+        // returns from anisotropic taps at an explicit LOD in some quads), and for cut-outs.
+        let mut resolve = |r: Option<&TextureRef>,
+                           upload: Upload,
+                           no_aniso: bool,
+                           textures: &mut Vec<Image>|
+         -> Result<Option<Bound>> {
+            let Some(r) = r else { return Ok(None) };
+            let img = scene
+                .images
+                .get(r.image)
+                .ok_or_else(|| Error::Invalid(format!("texture refers to missing image {}", r.image)))?;
+            if img.width > max_dim || img.height > max_dim {
+                return Err(Error::Unsupported(format!(
+                    "image {} (`{}`): {}x{} exceeds the device limit of {max_dim}",
+                    r.image, img.name, img.width, img.height
+                )));
+            }
+            let texture = match texture_of.get(&(r.image, upload)) {
+                Some(&t) => t,
+                None => {
+                    textures.push(upload_image(ctx, img, upload)?);
+                    texture_of.insert((r.image, upload), textures.len() - 1);
+                    textures.len() - 1
                 }
-                let texture = match texture_of.get(&(r.image, upload)) {
-                    Some(&t) => t,
-                    None => {
-                        textures.push(upload_image(ctx, img, upload)?);
-                        texture_of.insert((r.image, upload), textures.len() - 1);
-                        textures.len() - 1
-                    }
-                };
-                let info = scene.samplers.get(r.sampler).copied().unwrap_or_default();
-                let sampler = match sampler_of.get(&info) {
-                    Some(&s) => s,
-                    None => {
-                        samplers.push(ctx.create_sampler(
-                            &format!("sampler {}", samplers.len()),
-                            &sampler_desc(&info, aniso),
-                        )?);
-                        sampler_of.insert(info, samplers.len() - 1);
-                        samplers.len() - 1
-                    }
-                };
-                Ok(Some(Bound { texture, sampler }))
             };
+            let info = scene.samplers.get(r.sampler).copied().unwrap_or_default();
+            let sampler = match sampler_of.get(&(info, no_aniso)) {
+                Some(&s) => s,
+                None => {
+                    samplers.push(ctx.create_sampler(
+                        &format!("sampler {}", samplers.len()),
+                        &sampler_desc(&info, if no_aniso { 1.0 } else { aniso }),
+                    )?);
+                    sampler_of.insert((info, no_aniso), samplers.len() - 1);
+                    samplers.len() - 1
+                }
+            };
+            Ok(Some(Bound { texture, sampler }))
+        };
 
         let mut table = Vec::with_capacity(scene.materials.len());
         let mut slots = Vec::with_capacity(scene.materials.len());
@@ -267,7 +273,11 @@ impl GpuScene {
                     _ if SLOT_SRGB[k] => Upload::Srgb,
                     _ => Upload::Linear,
                 };
-                b[k] = resolve(*r, upload, &mut textures)?;
+                // Height fields are read at an explicit LOD; a coverage-preserving cut-out's
+                // alpha must be tested as its level holds it, and anisotropic taps average it
+                // (at 16x minification the kept fraction fell 44% short with them, 0.3% without).
+                let no_aniso = k as u32 == config::TEX_HEIGHT || matches!(upload, Upload::Coverage(_));
+                b[k] = resolve(*r, upload, no_aniso, &mut textures)?;
             }
             let mut flags = 0u32;
             let mut tex_coords = [[0.0f32; 4]; 3];

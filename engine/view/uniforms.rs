@@ -18,7 +18,7 @@ pub struct LightGpu {
     pub color: [f32; 4],
     /// Spot axis (xyz), cos of the outer cone (w).
     pub direction: [f32; 4],
-    /// cos of the inner cone (x); 1 when baked into the light maps (y).
+    /// cos of the inner cone (x).
     pub params: [f32; 4],
 }
 
@@ -222,15 +222,11 @@ impl FrameUniforms {
         let cam = &scene.camera;
         // The first MAX_LIGHTS lights in scene order, sorted by kind for the shader's loops.
         let used = &scene.lights[..scene.lights.len().min(MAX_LIGHTS)];
-        let mut sorted: Vec<(usize, &Light)> = used.iter().enumerate().collect();
-        sorted.sort_by_key(|(_, l)| light_kind(l));
+        let mut sorted: Vec<&Light> = used.iter().collect();
+        sorted.sort_by_key(|l| light_kind(l));
         let mut lights = [LightGpu::default(); MAX_LIGHTS];
-        for (dst, (i, l)) in lights.iter_mut().zip(&sorted) {
+        for (dst, l) in lights.iter_mut().zip(&sorted) {
             *dst = (*l).into();
-            // Light-mapped surfaces skip a light baked into their maps.
-            if scene.light_bake(*i) == crate::scene::LightBake::Baked {
-                dst.params[1] = 1.0;
-            }
         }
         let c = light_counts(used);
         Self {

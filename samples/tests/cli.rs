@@ -276,3 +276,211 @@ fn reflection_samples_reject_bad_arguments() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn srgb_code(l: f32) -> f32 {
+    let l = l.clamp(0.0, 1.0);
+    let c = if l <= 0.003_130_8 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    };
+    c * 255.0
+}
+
+/// `--float-out` on the lit samples: the linear image of what `--view` shows, agreeing with the
+/// PNG (lit: the display transform of the HDR radiance; normal: unit vectors encoded
+/// 0.5 + 0.5·n; unlit: the base colour).
+#[test]
+fn float_out_is_the_linear_image_of_the_view() {
+    let Some(ctx) = context("float_out_is_the_linear_image_of_the_view") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-float-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (exe, view) in [
+        (env!("CARGO_BIN_EXE_bump_mapping"), "lit"),
+        (env!("CARGO_BIN_EXE_bump_mapping"), "normal"),
+        (env!("CARGO_BIN_EXE_specular_maps"), "unlit"),
+        (env!("CARGO_BIN_EXE_forward"), "lit"),
+    ] {
+        let (png, npy) = (dir.join("f.png"), dir.join("f.npy"));
+        let out = run_sample(
+            exe,
+            &[
+                "--validation",
+                "--size",
+                "96x64",
+                "--frames",
+                "1",
+                "--view",
+                view,
+                "--out",
+                png.to_str().unwrap(),
+                "--float-out",
+                npy.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{exe} {view}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (w, h, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+        assert_eq!((w, h), (96, 64));
+        let img = image::open(&png).unwrap().to_rgba8();
+        let mut worst = 0.0f32;
+        let mut unit = 0usize;
+        for (i, p) in img.pixels().enumerate() {
+            let f = &px[i * 4..i * 4 + 3];
+            assert!(f.iter().all(|v| v.is_finite()), "{exe} {view}: NaN");
+            let len = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            for c in 0..3 {
+                let expect = match view {
+                    // The PNG stores 0.5 + 0.5 n as a value (not as a colour).
+                    "normal" => (f[c] * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0,
+                    "unlit" => f[c].clamp(0.0, 1.0) * 255.0,
+                    _ => srgb_code(f[c]),
+                };
+                worst = worst.max((expect - p[c] as f32).abs());
+            }
+            unit += usize::from((len - 1.0).abs() < 2e-3);
+        }
+        eprintln!("{exe} --view {view}: PNG vs float-out within {worst:.2} codes");
+        assert!(worst <= 1.0, "{exe} {view}: {worst}");
+        if view == "normal" {
+            // Geometry covers most of the image; there the vectors are unit length.
+            assert!(unit > (w * h / 3) as usize, "{unit} unit normals");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--height-map` (a 16-bit grayscale PNG) with `--bump-scale` on the bump sample's plane:
+/// the shaded normals of `--view normal --float-out` are n − S∇h of the file's height field.
+#[test]
+fn height_map_flag_bumps_the_plane_by_its_gradient() {
+    let Some(ctx) = context("height_map_flag_bumps_the_plane_by_its_gradient") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-height-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // h = 0.5 + 0.3 sin(2π·2u): a ridge pattern along u only, 16 bits.
+    let n = 256u32;
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(n, n, |x, _| {
+        let u = (x as f32 + 0.5) / n as f32;
+        image::Luma([((0.5 + 0.3 * (std::f32::consts::TAU * 2.0 * u).sin()) * 65535.0).round() as u16])
+    });
+    let height = dir.join("ridges.png");
+    img.save(&height).unwrap();
+    let npy = dir.join("n.npy");
+    let scale = 0.1f32;
+    let out = run_sample(
+        env!("CARGO_BIN_EXE_bump_mapping"),
+        &[
+            "--validation",
+            "--size",
+            "160x120",
+            "--frames",
+            "1",
+            "--view",
+            "normal",
+            "--height-map",
+            height.to_str().unwrap(),
+            "--bump-scale",
+            &scale.to_string(),
+            "--out",
+            dir.join("n.png").to_str().unwrap(),
+            "--float-out",
+            npy.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (w, h, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+    // The sample's plane: 4 x 4 world units centred at the origin, u along +X; its camera.
+    let scene = engine::scene::procedural::bump_demo(None, scale);
+    let (mut sum, mut count, mut tilt) = (0.0f32, 0usize, 0.0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+            let p = o + d * (-o.y / d.y);
+            let u = (p.x + 2.0) / 4.0;
+            if !(0.05..0.95).contains(&u) || !(-1.9..1.9).contains(&p.z) || d.y >= 0.0 {
+                continue;
+            }
+            // The sphere stands on the plane: skip what it covers.
+            if (p - glam::Vec3::new(1.2, 0.0, -1.0)).length() < 1.2 {
+                continue;
+            }
+            let dhdx = 0.3 * std::f32::consts::TAU * 2.0 * (std::f32::consts::TAU * 2.0 * u).cos() / 4.0;
+            let truth = glam::Vec3::new(-scale * dhdx, 1.0, 0.0).normalize();
+            let i = ((y * w + x) * 4) as usize;
+            let got = glam::Vec3::new(px[i], px[i + 1], px[i + 2]);
+            let err = got.normalize().dot(truth).clamp(-1.0, 1.0).acos().to_degrees();
+            sum += err;
+            count += 1;
+            tilt = tilt.max(truth.dot(glam::Vec3::Y).acos().to_degrees());
+        }
+    }
+    let mean = sum / count as f32;
+    eprintln!("--height-map ridges: mean normal error {mean:.3}° over {count} pixels (max tilt {tilt:.1}°)");
+    assert!(count > 2000 && tilt > 4.0, "{count} pixels, tilt {tilt}");
+    assert!(mean < 0.3, "mean error {mean}°");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `bake_lightmap` writes a PNG16 light map the `light_maps` sample reads back with
+/// `--lightmap`: the same image as a start-up bake with the same settings.
+#[test]
+fn baked_light_map_files_round_trip_through_the_sample() {
+    let Some(ctx) = context("baked_light_map_files_round_trip_through_the_sample") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-lightmap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("floor.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_bake_lightmap"))
+        .args(["--size", "128", "--samples", "4", "--out", map.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (baked, scale) = engine::bake::read_png16(&map).unwrap();
+    assert_eq!((baked.width, baked.height), (128, 128));
+    assert!(scale > 0.0);
+    let render = |extra: &[&str]| {
+        let png = dir.join("lm.png");
+        let mut args = vec![
+            "--validation",
+            "--size",
+            "96x64",
+            "--frames",
+            "1",
+            "--out",
+            png.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = run_sample(env!("CARGO_BIN_EXE_light_maps"), &args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        image::open(&png).unwrap().to_rgba8()
+    };
+    let from_file = render(&["--lightmap", map.to_str().unwrap()]);
+    let at_start = render(&["--lightmap-size", "128", "--bake-samples", "4"]);
+    let (mean, max, _) = compare(&from_file, &at_start);
+    eprintln!("light map from file vs start-up bake: mean {mean:.3}, max {max} codes");
+    assert!(max <= 1, "mean {mean}, max {max}");
+    // A missing file is a clear error naming it.
+    let out = run_sample(
+        env!("CARGO_BIN_EXE_light_maps"),
+        &[
+            "--size",
+            "32x32",
+            "--lightmap",
+            dir.join("missing.png").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.png"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -9,7 +9,7 @@ struct Light {
     vec4 position;   // xyz: position (point, spot) or unit vector toward the light (directional); w: kind
     vec4 color;      // rgb: colour x intensity; w: range (0: infinite)
     vec4 direction;  // xyz: spot axis (pointing away from the light); w: cos(outer cone)
-    vec4 params;     // x: cos(inner cone), y: 1 when baked into the light maps (light-mapped surfaces skip it)
+    vec4 params;     // x: cos(inner cone)
 };
 
 #include "shadow.glsl"
