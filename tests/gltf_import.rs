@@ -450,3 +450,90 @@ fn strips_fans_glb_and_non_indexed_primitives() {
     let s = import("embedded.glb", &glb(&j, &data), None).unwrap();
     assert_eq!(s.triangles(), 1);
 }
+
+#[test]
+fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
+    // Texture 0: an 8-bit RGBA PNG; texture 1: a 16-bit grayscale PNG (a height field).
+    let mut png8 = Vec::new();
+    image::RgbaImage::from_raw(1, 1, vec![10, 20, 30, 40])
+        .unwrap()
+        .write_to(&mut std::io::Cursor::new(&mut png8), image::ImageFormat::Png)
+        .unwrap();
+    let mut png16 = Vec::new();
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(2, 1, vec![1000, 65535])
+        .unwrap()
+        .write_to(&mut std::io::Cursor::new(&mut png16), image::ImageFormat::Png)
+        .unwrap();
+    let with = |material: &str| {
+        doc(&TRI, &[0, 1, 2])
+            .replace(
+                "@EXT@",
+                "\"extensionsUsed\":[\"KHR_materials_specular\",\"TEXMAP_surface_maps\"],",
+            )
+            .replace("@MATERIAL@", ",\"material\":0")
+            .replace(
+                "@MATERIALS@",
+                &format!(
+                    "\"materials\":[{material}],\
+                     \"textures\":[{{\"source\":0}},{{\"source\":1}}],\
+                     \"images\":[{{\"uri\":\"data:image/png;base64,{}\"}},{{\"uri\":\"data:image/png;base64,{}\"}}],",
+                    b64(&png8),
+                    b64(&png16)
+                ),
+            )
+    };
+    let json = with(
+        "{\"pbrMetallicRoughness\":{\"metallicRoughnessTexture\":{\"index\":0,\"texCoord\":1}},\
+         \"extensions\":{\"KHR_materials_specular\":{\"specularTexture\":{\"index\":0},\
+         \"specularColorTexture\":{\"index\":0}},\
+         \"TEXMAP_surface_maps\":{\"heightTexture\":{\"index\":1},\"bumpScale\":0.02,\"heightScale\":0.05,\
+         \"lightMapTexture\":{\"index\":0},\"lightMapScale\":2.5,\"normalSpace\":\"object\"}}}",
+    );
+    let s = import("surface.gltf", finish(json).as_bytes(), None).unwrap();
+    let m = &s.materials[0];
+    assert_eq!(
+        m.metallic_roughness_texture.map(|t| (t.image, t.tex_coord)),
+        Some((0, 1))
+    );
+    assert_eq!(m.specular_texture.map(|t| t.image), Some(0));
+    assert_eq!(m.specular_color_texture.map(|t| t.image), Some(0));
+    assert_eq!(m.height_texture.map(|t| t.image), Some(1));
+    // Light maps default to TEXCOORD_1.
+    assert_eq!(m.light_map.map(|t| (t.image, t.tex_coord)), Some((0, 1)));
+    assert_eq!(
+        (m.bump_scale, m.height_scale, m.light_map_scale),
+        (0.02, 0.05, 2.5)
+    );
+    assert_eq!(m.normal_space, engine::scene::NormalSpace::Object);
+    // The 16-bit height keeps its 16 bits.
+    let h = &s.images[1];
+    assert_eq!(h.rgba16.as_deref().map(|v| v[0]), Some(1000));
+    assert!((h.channel(0, 0, 0) - 1000.0 / 65535.0).abs() < 1e-7);
+    assert!(s.images[0].rgba16.is_none());
+    // Bad extension input: a clear error naming the material and the field.
+    for (material, needles) in [
+        (
+            "{\"extensions\":{\"TEXMAP_surface_maps\":{\"heightTexture\":{\"index\":7}}}}",
+            &["material 0", "texture 7"][..],
+        ),
+        (
+            "{\"extensions\":{\"TEXMAP_surface_maps\":{\"normalSpace\":\"world\"}}}",
+            &["normalSpace", "world"][..],
+        ),
+        (
+            "{\"extensions\":{\"TEXMAP_surface_maps\":{\"lightMapScale\":-1}}}",
+            &["lightMapScale"][..],
+        ),
+        (
+            "{\"extensions\":{\"TEXMAP_surface_maps\":{\"heightTexture\":{\"texCoord\":0}}}}",
+            &["index"][..],
+        ),
+    ] {
+        expect_err(
+            "bad-surface.gltf",
+            finish(with(material)).as_bytes(),
+            None,
+            needles,
+        );
+    }
+}

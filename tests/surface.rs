@@ -640,3 +640,151 @@ fn alpha_tested_edges_and_coverage_across_mips() {
     );
     assert_clean(&ctx);
 }
+
+#[test]
+fn alpha_tested_shadows_match_the_ray_caster_with_the_alpha_test() {
+    let Some(ctx) = context("alpha_tested_shadows_match_the_ray_caster_with_the_alpha_test") else {
+        return;
+    };
+    use engine::passes::lit::render_rgba8_with;
+    use engine::reference::shadow_reference;
+    // A fence card of 8 opaque bars (alpha 1 / 0 stripes) standing on a floor, the sun behind
+    // it: the floor shows the bars' shadows.
+    let n = 64u32;
+    let bars: Vec<u8> = (0..n * n)
+        .flat_map(|i| [200, 200, 200, if (i % n) / 4 % 2 == 0 { 255 } else { 0 }])
+        .collect();
+    let mut b = SceneBuilder::new();
+    let tex = b.texture(
+        ImageData::rgba8("bars", n, n, bars),
+        SamplerInfo {
+            wrap: [Wrap::Clamp; 2],
+            ..Default::default()
+        },
+    );
+    let fence = b.material(Material {
+        base_color_texture: Some(tex),
+        alpha_mode: AlphaMode::Mask,
+        double_sided: true,
+        ..Default::default()
+    });
+    let floor = b.material(Material::color("floor", Vec3::splat(0.8), 0.8));
+    let card = b.mesh(plane(2.0, 1));
+    let ground = b.mesh(plane(8.0, 1));
+    b.object("floor", ground, floor, Mat4::IDENTITY);
+    b.object(
+        "fence",
+        card,
+        fence,
+        Mat4::from_translation(Vec3::new(0.0, 1.2, 0.0)) * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2),
+    );
+    let mut scene = b.build();
+    scene.lights = vec![Light::sun(Vec3::new(0.0, 0.75, 0.6), Vec3::splat(3.0))];
+    scene.camera = Camera {
+        eye: Vec3::new(0.0, 7.0, -2.0),
+        target: Vec3::new(0.0, 0.0, -1.6),
+        up: Vec3::NEG_Z,
+        fov_y: 45f32.to_radians(),
+        near: 0.1,
+        far: 30.0,
+    };
+    let (w, h) = (240, 240);
+    let opts = LitOptions {
+        shadows: Some(engine::view::ShadowSettings {
+            size: 2048,
+            ..Default::default()
+        }),
+        view: ViewMode::Shadow,
+        ..Default::default()
+    };
+    let img = render_rgba8_with(&ctx, scene.clone(), extent(w, h), 1, opts).unwrap();
+    let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+    let bvh = Bvh::new(&scene);
+    let truth = shadow_reference(&scene, &bvh, &scene.lights[0], w, h);
+    let (bad, count) = truth.mismatch(&vis, 2);
+    // Negative control: the ray caster without the alpha test (the card a solid slab).
+    let mut solid = scene.clone();
+    solid.materials[fence].alpha_mode = AlphaMode::Opaque;
+    let solid_truth = shadow_reference(&solid, &Bvh::new(&solid), &solid.lights[0], w, h);
+    let (bad_solid, _) = solid_truth.mismatch(&vis, 2);
+    let shadowed = truth
+        .visibility
+        .iter()
+        .zip(&truth.light_facing)
+        .filter(|(v, f)| **f && **v < 0.5)
+        .count();
+    eprintln!(
+        "alpha-tested shadows: {:.3}% of {count} pixels differ from the alpha-tested ray caster, \
+         {:.1}% from a solid card; {shadowed} shadowed pixels",
+        bad * 100.0,
+        bad_solid * 100.0
+    );
+    assert!(shadowed > 1000, "the bars' shadows must be on screen: {shadowed}");
+    assert!(bad < 0.01, "{bad}");
+    assert!(
+        bad_solid > 0.02 && bad_solid > 20.0 * bad,
+        "the solid-card control passes: {bad_solid}"
+    );
+    assert_clean(&ctx);
+}
+
+#[test]
+fn object_space_normal_maps_turn_with_the_object() {
+    let Some(ctx) = context("object_space_normal_maps_turn_with_the_object") else {
+        return;
+    };
+    // A constant object-space normal (0.3, 0.9, 0.3) on a plane turned 30° about Z and scaled
+    // non-uniformly: the shaded normal is the inverse transpose of the model times it.
+    let o = Vec3::new(0.3, 0.9, 0.3).normalize();
+    let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+    let px: Vec<u8> = (0..16).flat_map(|_| [e(o.x), e(o.y), e(o.z), 255]).collect();
+    let mut b = SceneBuilder::new();
+    let tex = b.texture(
+        ImageData::rgba8("object normals", 4, 4, px),
+        SamplerInfo::default(),
+    );
+    let m = b.material(Material {
+        normal_texture: Some(tex),
+        normal_space: engine::scene::NormalSpace::Object,
+        ..Default::default()
+    });
+    let mesh = b.mesh(plane(2.0, 1));
+    let model = Mat4::from_rotation_z(30f32.to_radians()) * Mat4::from_scale(Vec3::new(1.0, 2.0, 0.5));
+    b.object("plane", mesh, m, model);
+    let mut s = b.build();
+    s.camera = Camera {
+        eye: Vec3::new(-1.5, 3.0, 0.2),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 40f32.to_radians(),
+        near: 0.1,
+        far: 10.0,
+    };
+    let decoded = Vec3::new(e(o.x) as f32, e(o.y) as f32, e(o.z) as f32) / 255.0 * 2.0 - Vec3::ONE;
+    let truth = (glam::Mat3::from_mat4(model).inverse().transpose() * decoded).normalize();
+    let (w, h) = (32, 32);
+    let got = pixel(
+        &render_linear(&ctx, s.clone(), extent(w, h), 1, options(ViewMode::Normal)).unwrap(),
+        w,
+        w / 2,
+        h / 2,
+    )
+    .truncate();
+    // Control: the same map read as tangent space.
+    s.materials[m].normal_space = engine::scene::NormalSpace::Tangent;
+    let tangent = pixel(
+        &render_linear(&ctx, s, extent(w, h), 1, options(ViewMode::Normal)).unwrap(),
+        w,
+        w / 2,
+        h / 2,
+    )
+    .truncate();
+    eprintln!(
+        "object-space normal map: {:.3}° from the transformed normal; read as tangent space: {:.1}°",
+        angle_deg(got, truth),
+        angle_deg(tangent, truth)
+    );
+    assert!(angle_deg(got, truth) < 0.2);
+    assert!(angle_deg(tangent, truth) > 5.0);
+    assert_clean(&ctx);
+}

@@ -29,6 +29,9 @@ pub struct Bvh {
     /// Object index of each triangle.
     objects: Vec<u32>,
     normals: Vec<[Vec3; 3]>,
+    /// Per triangle vertex: the base-colour texture's coordinates (its UV set and transform),
+    /// for the alpha test.
+    base_uvs: Vec<[glam::Vec2; 3]>,
 }
 
 /// A ray hit.
@@ -85,8 +88,20 @@ impl Bvh {
         let mut tris = Vec::new();
         let mut objects = Vec::new();
         let mut normals = Vec::new();
+        let mut base_uvs = Vec::new();
         for (oi, o) in scene.objects.iter().enumerate() {
             let m = &scene.meshes[o.mesh];
+            let tex = scene.materials.get(o.material).and_then(|m| m.base_color_texture);
+            let uv = |i: u32| {
+                let v = &m.vertices[i as usize];
+                let Some(t) = tex else { return glam::Vec2::ZERO };
+                let set = glam::Vec2::from(if t.tex_coord == 1 { v.uv1 } else { v.uv0 });
+                let [r0, r1] = t.transform.rows();
+                glam::Vec2::new(
+                    r0[0] * set.x + r0[1] * set.y + r0[2],
+                    r1[0] * set.x + r1[1] * set.y + r1[2],
+                )
+            };
             let nm = glam::Mat3::from_mat4(o.transform).inverse().transpose();
             for t in m.indices.chunks_exact(3) {
                 let p = |i: u32| {
@@ -96,6 +111,7 @@ impl Bvh {
                 let n = |i: u32| (nm * Vec3::from(m.vertices[i as usize].normal)).normalize_or(Vec3::Y);
                 tris.push([p(t[0]), p(t[1]), p(t[2])]);
                 normals.push([n(t[0]), n(t[1]), n(t[2])]);
+                base_uvs.push([uv(t[0]), uv(t[1]), uv(t[2])]);
                 objects.push(oi as u32);
             }
         }
@@ -149,11 +165,13 @@ impl Bvh {
         let tris_sorted: Vec<[Vec3; 3]> = order.iter().map(|&t| tris[t as usize]).collect();
         let objects_sorted: Vec<u32> = order.iter().map(|&t| objects[t as usize]).collect();
         let normals_sorted: Vec<[Vec3; 3]> = order.iter().map(|&t| normals[t as usize]).collect();
+        let uvs_sorted: Vec<[glam::Vec2; 3]> = order.iter().map(|&t| base_uvs[t as usize]).collect();
         Bvh {
             nodes,
             tris: tris_sorted,
             objects: objects_sorted,
             normals: normals_sorted,
+            base_uvs: uvs_sorted,
         }
     }
 
@@ -162,7 +180,20 @@ impl Bvh {
         self.tris.len()
     }
 
-    fn traverse(&self, o: Vec3, d: Vec3, mut t_max: f32, any: bool) -> Option<Hit> {
+    fn traverse(&self, o: Vec3, d: Vec3, t_max: f32, any: bool) -> Option<Hit> {
+        self.traverse_filtered(o, d, t_max, any, &|_, _, _| true)
+    }
+
+    /// Traversal that counts a hit only where `accept(triangle, u, v)` (barycentric weights of
+    /// the second and third vertex) says so.
+    fn traverse_filtered(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        mut t_max: f32,
+        any: bool,
+        accept: &dyn Fn(u32, f32, f32) -> bool,
+    ) -> Option<Hit> {
         if self.tris.is_empty() {
             return None;
         }
@@ -182,6 +213,9 @@ impl Bvh {
             for ti in n.first..n.first + n.count {
                 let tri = &self.tris[ti as usize];
                 if let Some((t, u, v)) = intersect(tri, o, d, t_max) {
+                    if !accept(ti, u, v) {
+                        continue;
+                    }
                     t_max = t;
                     let n = &self.normals[ti as usize];
                     best = Some(Hit {
@@ -208,6 +242,69 @@ impl Bvh {
     /// Whether anything lies along `d` before `t_max`.
     pub fn occluded(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
         self.traverse(o, d, t_max, true).is_some()
+    }
+
+    /// Whether triangle `ti` at barycentrics (u, v) passes its material's alpha test as the
+    /// engine's passes apply it: MASK below the cutoff and BLEND below 0.5 are holes (the shadow
+    /// pass's rule), alpha = base colour factor × the base texture's texel (nearest, level 0,
+    /// with the sampler's wrap) at the interpolated coordinates.
+    pub fn solid_at(&self, scene: &Scene, ti: u32, u: f32, v: f32) -> bool {
+        use crate::scene::{AlphaMode, Wrap};
+        let Some(obj) = scene.objects.get(self.objects[ti as usize] as usize) else {
+            return true;
+        };
+        let Some(m) = scene.materials.get(obj.material) else {
+            return true;
+        };
+        let cutoff = match m.alpha_mode {
+            AlphaMode::Opaque => return true,
+            AlphaMode::Mask => m.alpha_cutoff,
+            AlphaMode::Blend => 0.5,
+        };
+        let mut alpha = m.base_color.w;
+        if let Some(t) = m.base_color_texture {
+            if let Some(img) = scene.images.get(t.image) {
+                let uv = self.base_uvs[ti as usize];
+                let p = uv[0] * (1.0 - u - v) + uv[1] * u + uv[2] * v;
+                let wrap = scene
+                    .samplers
+                    .get(t.sampler)
+                    .map_or([Wrap::Repeat; 2], |s| s.wrap);
+                let texel = |c: f32, n: u32, w: Wrap| -> u32 {
+                    let i = (c * n as f32).floor() as i64;
+                    let n = n as i64;
+                    (match w {
+                        Wrap::Repeat => i.rem_euclid(n),
+                        Wrap::Clamp => i.clamp(0, n - 1),
+                        Wrap::MirroredRepeat => {
+                            let k = i.rem_euclid(2 * n);
+                            if k < n {
+                                k
+                            } else {
+                                2 * n - 1 - k
+                            }
+                        }
+                    }) as u32
+                };
+                let (x, y) = (
+                    texel(p.x, img.width.max(1), wrap[0]),
+                    texel(p.y, img.height.max(1), wrap[1]),
+                );
+                alpha *= img.channel(x, y, 3);
+            }
+        }
+        alpha >= cutoff
+    }
+
+    /// [`Bvh::closest`] through alpha-tested holes ([`Bvh::solid_at`]).
+    pub fn closest_alpha(&self, scene: &Scene, o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
+        self.traverse_filtered(o, d, t_max, false, &|ti, u, v| self.solid_at(scene, ti, u, v))
+    }
+
+    /// [`Bvh::occluded`] through alpha-tested holes ([`Bvh::solid_at`]).
+    pub fn occluded_alpha(&self, scene: &Scene, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        self.traverse_filtered(o, d, t_max, true, &|ti, u, v| self.solid_at(scene, ti, u, v))
+            .is_some()
     }
 }
 
@@ -239,7 +336,8 @@ pub fn camera_ray(camera: &Camera, width: u32, height: u32, x: u32, y: u32) -> (
 }
 
 /// Casts the scene's camera rays and shadow rays toward `light` (which need not cast shadows on
-/// the GPU: the reference ignores the flag).
+/// the GPU: the reference ignores the flag); alpha-tested surfaces are holes where their alpha
+/// test fails ([`Bvh::solid_at`]), for both.
 pub fn shadow_reference(scene: &Scene, bvh: &Bvh, light: &Light, width: u32, height: u32) -> ShadowReference {
     let n = (width * height) as usize;
     let mut out = ShadowReference {
@@ -256,7 +354,9 @@ pub fn shadow_reference(scene: &Scene, bvh: &Bvh, light: &Light, width: u32, hei
         for x in 0..width {
             let i = (y * width + x) as usize;
             let (o, d) = camera_ray(&scene.camera, width, height, x, y);
-            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+            // Alpha-tested surfaces are holes where their alpha fails, for the camera (the
+            // lighting pass discards there) and for the light (the shadow pass does).
+            let Some(hit) = bvh.closest_alpha(scene, o, d, f32::MAX) else {
                 continue;
             };
             out.background[i] = false;
@@ -291,7 +391,7 @@ pub fn shadow_reference(scene: &Scene, bvh: &Bvh, light: &Light, width: u32, hei
             };
             out.light_facing[i] = nrm.dot(to_light) > 0.0 && in_cone;
             let origin = p + nrm * (scale * 1e-5);
-            let blocked = bvh.occluded(origin, to_light, dist);
+            let blocked = bvh.occluded_alpha(scene, origin, to_light, dist);
             out.visibility[i] = if blocked || nrm.dot(to_light) <= 0.0 {
                 0.0
             } else {
