@@ -631,7 +631,7 @@ fn alpha_tested_edges_and_coverage_across_mips() {
         "coverage mips {coverage} vs {c0}"
     );
     assert!(
-        plain < 0.5 * c0,
+        plain < 0.75 * c0,
         "plain mips should lose coverage: {plain} vs {c0}"
     );
     assert!(

@@ -333,17 +333,29 @@ pub fn sine_height_texture(size: u32, frequency: f32, amplitude: f32, sixteen_bi
     }
 }
 
-/// A foliage cut-out: soft-edged leaves of random sizes on a lattice `cell` texels apart (green,
-/// alpha the coverage), about a third of the texels above a 0.5 cutoff.
+/// A foliage cut-out: soft-edged leaves of random sizes, jittered around a lattice `cell` texels
+/// apart (green, alpha the coverage), about a third of the texels above a 0.5 cutoff.
 pub fn leaf_texture(size: u32, cell: f32) -> ImageData {
     let mut px = Vec::with_capacity((size * size * 4) as usize);
     for y in 0..size {
         for x in 0..size {
             let (fx, fy) = ((x as f32 + 0.5) / cell, (y as f32 + 0.5) / cell);
-            let (cx, cy) = (fx.round() as i32, fy.round() as i32);
-            let hash = (cx.wrapping_mul(73_856_093) ^ cy.wrapping_mul(19_349_663)) as u32;
-            let radius = 0.6 + 0.35 * ((hash.wrapping_mul(2_654_435_761) >> 16) as f32 / 65535.0);
-            let d = ((fx - cx as f32).powi(2) + (fy - cy as f32).powi(2)).sqrt() * 2.0;
+            // The nearest of the 3x3 neighbouring leaves, each with its own size and a centre
+            // jittered by up to a quarter cell (a per-leaf integer hash).
+            let mut best = (f32::MAX, 0.0f32);
+            for (dx, dy) in (-1..=1).flat_map(|a| (-1..=1).map(move |b| (a, b))) {
+                let (cx, cy) = (fx.floor() as i32 + dx, fy.floor() as i32 + dy);
+                let hash = (cx.wrapping_mul(73_856_093) ^ cy.wrapping_mul(19_349_663)) as u32;
+                let r =
+                    |k: u32| (hash.wrapping_mul(2_654_435_761).rotate_left(k * 11) >> 16) as f32 / 65535.0;
+                let (ox, oy) = (cx as f32 + 0.25 + 0.5 * r(1), cy as f32 + 0.25 + 0.5 * r(2));
+                let radius = 0.6 + 0.35 * r(0);
+                let d = ((fx - ox).powi(2) + (fy - oy).powi(2)).sqrt() * 2.0;
+                if d - radius < best.0 - best.1 {
+                    best = (d, radius);
+                }
+            }
+            let (d, radius) = best;
             let a = ((radius - d) / 0.3).clamp(0.0, 1.0);
             let g = (110.0 + 90.0 * (1.0 - d).clamp(0.0, 1.0)) as u8;
             px.extend_from_slice(&[50, g, 40, (a * 255.0).round() as u8]);
@@ -1133,11 +1145,16 @@ pub fn specular_demo() -> Scene {
         ..Default::default()
     });
     let slab = b.mesh(cuboid(Vec3::new(1.6, 1.6, 0.1)));
+    // Turned so that its face mirrors the sun toward the camera: the highlight lands on it, and
+    // the map's intensity stripes and gloss bands shape it.
+    let at = Vec3::new(3.6, 1.6, 0.0);
+    let to_eye = (Vec3::new(0.0, 1.6, 9.5) - at).normalize();
+    let half = (to_eye + Vec3::new(-0.4, 0.6, 0.7).normalize()).normalize();
     b.object(
         "specular-mapped tile",
         slab,
         tile,
-        Mat4::from_translation(Vec3::new(3.6, 1.6, 0.0)) * Mat4::from_rotation_y(-0.5),
+        Mat4::from_translation(at) * Mat4::from_quat(glam::Quat::from_rotation_arc(Vec3::Z, half)),
     );
     b.build()
 }
