@@ -1081,10 +1081,7 @@ fn bump_error(ctx: &Context, scene: &Scene, scale: f32) -> Result<f64> {
             if !(0.03..=0.97).contains(&u) || !(0.03..=0.97).contains(&v) {
                 continue;
             }
-            let k = std::f32::consts::TAU * f;
-            let dhdx = a * k * (k * u).cos() * (k * v).sin() / size;
-            let dhdz = a * k * (k * u).sin() * (k * v).cos() / size;
-            let truth = Vec3::new(-scale * dhdx, 1.0, -scale * dhdz).normalize();
+            let truth = engine::reference::sine_bump_normal(u, v, a, f, size, scale);
             let i = ((y * w + x) * 4) as usize;
             let got = Vec3::new(px[i], px[i + 1], px[i + 2]).normalize();
             sum += got.dot(truth).clamp(-1.0, 1.0).acos().to_degrees() as f64;

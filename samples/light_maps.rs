@@ -5,6 +5,10 @@
 //! baking at start-up; with `--scene`, every light is baked into every object with a TEXCOORD_1
 //! chart.
 //!
+//! With `--area-light "x,y,z x,y,z x,y,z x,y,z"` the baked light is that parallelogram instead
+//! (two-sided, radiance I / area for the replaced light's intensity I, so the light it sends
+//! straight down matches): a soft shadow, baked once.
+//!
 //! `cargo run --release --bin light_maps -- --lightmap-size 512 --bake-samples 16`
 #![forbid(unsafe_code)]
 
@@ -42,9 +46,20 @@ impl Demo for LightMaps {
                     samples: args.surface.bake_samples,
                     ..Default::default()
                 };
-                let lights = bake::baked_lights(&scene);
+                let mut lights = bake::baked_lights(&scene);
+                let mut area = Vec::new();
+                if let Some(a) = args.accum.area_light {
+                    let replaced = lights.first().map(|&i| scene.lights[i].color()).ok_or_else(|| {
+                        Error::Invalid("--area-light replaces a baked light; the scene has none".into())
+                    })?;
+                    area.push(bake::BakeAreaLight {
+                        two_sided: true,
+                        ..bake::BakeAreaLight::new(a, replaced / a.area())
+                    });
+                    lights.remove(0);
+                }
                 let progress = progress_bar("baking light maps", args.progress);
-                let mut maps = bake::bake_scene(&scene, &lights, &[], &settings, &progress)?;
+                let mut maps = bake::bake_scene(&scene, &lights, &area, &settings, &progress)?;
                 if args.scene.is_none() {
                     // The embedded scene's floor (object 0) is the light-mapped object; the box
                     // stays lit live.

@@ -259,10 +259,7 @@ fn bump_error(ctx: &engine::vk::Context, height: ImageData, diff: BumpDiff) -> (
             if !(0.03..=0.97).contains(&u) || !(0.03..=0.97).contains(&v) {
                 continue;
             }
-            let k = std::f32::consts::TAU * f;
-            let dhdx = a * k * (k * u).cos() * (k * v).sin() / size;
-            let dhdz = a * k * (k * u).sin() * (k * v).cos() / size;
-            let truth = Vec3::new(-scale * dhdx, 1.0, -scale * dhdz);
+            let truth = engine::reference::sine_bump_normal(u, v, a, f, size, scale);
             let got = pixel(&px, w, x, y).truncate();
             assert!(got.is_finite(), "non-finite normal at ({x},{y})");
             errs.push(angle_deg(got, truth));

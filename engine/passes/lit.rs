@@ -353,30 +353,11 @@ pub fn render_rgba8_with(
     frames: u32,
     options: LitOptions,
 ) -> Result<Vec<u8>> {
-    use super::readback::Readback;
-    use crate::graph::{GraphResources, GraphState};
-    use crate::vk::FrameRing;
-    let mut lit = LitRenderer::with_options(ctx, scene, 2, options)?;
-    let mut ring = FrameRing::new(ctx, 2, 8)?;
-    let readbacks = [
-        Readback::new(ctx, "readback 0", super::tonemap::DISPLAY_FORMAT, extent)?,
-        Readback::new(ctx, "readback 1", super::tonemap::DISPLAY_FORMAT, extent)?,
-    ];
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
-    let mut last = 0;
-    for _ in 0..frames.max(1) {
-        ring.record(|frame| {
-            lit.update(frame.slot, extent)?;
-            let mut g = RenderGraph::new(&mut state);
-            let display = lit.frame(&mut g, frame.slot, extent)?;
-            readbacks[frame.slot].add(&mut g, display);
-            last = frame.slot;
-            g.compile()?.execute(frame, &mut resources)
-        })?;
-    }
-    ring.finish()?;
-    readbacks[last].rgba8()
+    let format = super::tonemap::DISPLAY_FORMAT;
+    render_frames(ctx, scene, extent, frames, options, format, |lit, g, slot| {
+        lit.frame(g, slot, extent)
+    })?
+    .rgba8()
 }
 
 /// Renders `scene` like [`render_rgba8_with`] and returns the linear image the view shows (the
@@ -388,14 +369,42 @@ pub fn render_linear(
     frames: u32,
     options: LitOptions,
 ) -> Result<Vec<f32>> {
+    render_frames(
+        ctx,
+        scene,
+        extent,
+        frames,
+        options,
+        crate::view::HDR_FORMAT,
+        |lit, g, slot| match lit.shaded(g, slot, extent)? {
+            Shaded::Hdr(hdr) => Ok(hdr),
+            Shaded::Display(_) => Err(crate::Error::Invalid(
+                "render_linear: the shadow-map view has no linear image".into(),
+            )),
+        },
+    )?
+    .rgba_f32()
+}
+
+/// Renders `frames` frames of `scene` (own frame ring and graph state) and reads back the image
+/// of `format` that `image` declares in the last one.
+fn render_frames(
+    ctx: &Context,
+    scene: Scene,
+    extent: vk::Extent2D,
+    frames: u32,
+    options: LitOptions,
+    format: vk::Format,
+    image: impl for<'a> Fn(&'a LitRenderer, &mut RenderGraph<'_, 'a>, usize) -> Result<ImageHandle>,
+) -> Result<super::readback::Readback> {
     use super::readback::Readback;
     use crate::graph::{GraphResources, GraphState};
     use crate::vk::FrameRing;
     let mut lit = LitRenderer::with_options(ctx, scene, 2, options)?;
     let mut ring = FrameRing::new(ctx, 2, 8)?;
-    let readbacks = [
-        Readback::new(ctx, "linear readback 0", crate::view::HDR_FORMAT, extent)?,
-        Readback::new(ctx, "linear readback 1", crate::view::HDR_FORMAT, extent)?,
+    let mut readbacks = vec![
+        Readback::new(ctx, "readback 0", format, extent)?,
+        Readback::new(ctx, "readback 1", format, extent)?,
     ];
     let mut state = GraphState::new();
     let mut resources = GraphResources::new(ctx);
@@ -404,16 +413,12 @@ pub fn render_linear(
         ring.record(|frame| {
             lit.update(frame.slot, extent)?;
             let mut g = RenderGraph::new(&mut state);
-            let Shaded::Hdr(hdr) = lit.shaded(&mut g, frame.slot, extent)? else {
-                return Err(crate::Error::Invalid(
-                    "render_linear: the shadow-map view has no linear image".into(),
-                ));
-            };
-            readbacks[frame.slot].add(&mut g, hdr);
+            let out = image(&lit, &mut g, frame.slot)?;
+            readbacks[frame.slot].add(&mut g, out);
             last = frame.slot;
             g.compile()?.execute(frame, &mut resources)
         })?;
     }
     ring.finish()?;
-    readbacks[last].rgba_f32()
+    Ok(readbacks.swap_remove(last))
 }

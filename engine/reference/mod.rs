@@ -629,6 +629,16 @@ pub fn half_plane_coverage(x: f32, y: f32, a: glam::Vec2, n: glam::Vec2) -> f32 
     (area * 0.5).abs()
 }
 
+/// The analytic shaded normal of bump mapping (n − S∇h, normalised) on a `size` x `size` plane
+/// (normal +Y, u along +X, v along +Z) with the height field
+/// h = 0.5 + A sin(2π f u) sin(2π f v) and bump scale `scale`, at texture coordinates (u, v).
+pub fn sine_bump_normal(u: f32, v: f32, amplitude: f32, frequency: f32, size: f32, scale: f32) -> Vec3 {
+    let k = std::f32::consts::TAU * frequency;
+    let dhdx = amplitude * k * (k * u).cos() * (k * v).sin() / size;
+    let dhdz = amplitude * k * (k * u).sin() * (k * v).cos() / size;
+    Vec3::new(-scale * dhdx, 1.0, -scale * dhdz).normalize()
+}
+
 /// The glTF 2.0 metallic-roughness BRDF times n·l, evaluated on the CPU from the specification's
 /// Appendix B (and `KHR_materials_specular`), written out term by term to judge the shader:
 ///

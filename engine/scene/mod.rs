@@ -565,6 +565,25 @@ impl Light {
         }
     }
 
+    /// Linear colour times intensity.
+    pub fn color(&self) -> Vec3 {
+        match *self {
+            Light::Directional { color, .. } | Light::Point { color, .. } | Light::Spot { color, .. } => {
+                color
+            }
+        }
+    }
+
+    /// The same light with colour × intensity `color`.
+    pub fn with_color(mut self, new: Vec3) -> Light {
+        match &mut self {
+            Light::Directional { color, .. } | Light::Point { color, .. } | Light::Spot { color, .. } => {
+                *color = new
+            }
+        }
+        self
+    }
+
     /// A shadow-casting directional light from `direction` (toward the light).
     pub fn sun(direction: Vec3, color: Vec3) -> Light {
         Light::Directional {

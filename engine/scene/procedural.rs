@@ -369,46 +369,7 @@ pub fn leaf_texture(size: u32, cell: f32) -> ImageData {
 /// in `KHR_lights_punctual`'s photometric units, π times that (L = albedo / π · E). This scales
 /// the colour by π.
 pub fn lambertian_units(light: Light) -> Light {
-    use std::f32::consts::PI;
-    match light {
-        Light::Directional {
-            direction,
-            color,
-            casts_shadows,
-        } => Light::Directional {
-            direction,
-            color: color * PI,
-            casts_shadows,
-        },
-        Light::Point {
-            position,
-            color,
-            range,
-            casts_shadows,
-        } => Light::Point {
-            position,
-            color: color * PI,
-            range,
-            casts_shadows,
-        },
-        Light::Spot {
-            position,
-            direction,
-            color,
-            range,
-            inner_cone,
-            outer_cone,
-            casts_shadows,
-        } => Light::Spot {
-            position,
-            direction,
-            color: color * PI,
-            range,
-            inner_cone,
-            outer_cone,
-            casts_shadows,
-        },
-    }
+    light.with_color(light.color() * std::f32::consts::PI)
 }
 
 /// A small builder over [`Scene`] shared by samples and tests.
