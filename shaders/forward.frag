@@ -44,7 +44,7 @@ layout(constant_id = 0) const int NUM_DIRECTIONAL = 1;
 layout(constant_id = 1) const int NUM_POINT = 0;
 layout(constant_id = 2) const int NUM_SPOT = 0;
 // Shadow filter, kernel (PCF size or Poisson taps), bias mode (include/shadow.glsl) and debug
-// view (0 lit, 1 shadow visibility, 2 normals, 3 depth, 4 unlit); then, per shadow slot k, the index in the
+// view (0 lit, 1 shadow visibility, 2 normals, 3 depth, 4 unlit, 5 texture coordinates); then, per shadow slot k, the index in the
 // kind-sorted light array of the light it shadows (-1: none) and whether that is a point light.
 layout(constant_id = 3) const int FILTER = 1;
 layout(constant_id = 4) const int KERNEL = 3;
@@ -232,6 +232,21 @@ float visibility_of(int light_index) {
 #include "material.glsl"
 
 void main() {
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) {
+        n = -n;  // double-sided: light the back face with the reversed normal
+    }
+    // The parallax family moves every texture's coordinates first (or drops the fragment).
+    if (!material_parallax(n, normalize(u.camera_pos.xyz - v_world))) {
+        discard;
+    }
+    if (VIEW == 5) {
+        // The coordinates the material is finally sampled at (the height map's, else UV0):
+        // R = u, G = v, B = 1 (kept; discarded fragments leave the black background).
+        bool height = (uint(M.params3.w) & (1u << TEX_HEIGHT)) != 0u;
+        out_color = vec4((height ? v_tex67.zw : v_uv.xy) + parallax_shift, 1.0, 1.0);
+        return;
+    }
     Surface s = material_color(M.base_color * v_color);
     vec4 base = s.base;
     if (VIEW == 4) {
@@ -240,10 +255,6 @@ void main() {
         return;
     }
 
-    vec3 n = normalize(v_normal);
-    if (!gl_FrontFacing) {
-        n = -n;  // double-sided: light the back face with the reversed normal
-    }
     compute_shadow_slots(v_world, n);
     material_shading(s, n, M.emissive.rgb);
     n = s.n;

@@ -228,6 +228,7 @@ impl ForwardPass {
             ViewMode::Depth => 3,
             ViewMode::ShadowMap => 0,
             ViewMode::Unlit => 4,
+            ViewMode::Uv => 5,
         };
         let [nd, np, ns] = options.light_counts;
         // Set by name: each variant's reflection gives the `constant_id`s (the same in all four).
@@ -321,7 +322,8 @@ impl ForwardPass {
         spec[n] = (self.features_id, features);
         let blends = [if blend { Blend::Alpha } else { Blend::Off }];
         let name = if blend { "forward blend" } else { "forward opaque" };
-        let mut d = scene_pipeline_desc(name, self.vs, self.fs, &blends);
+        let color = [crate::view::linear_format(self.options.view)];
+        let mut d = scene_pipeline_desc(name, self.vs, self.fs, &blends, &color);
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
         d.bindings = &self.bindings;
         d.fragment_specialization = &spec[..=n];
@@ -372,7 +374,14 @@ impl ForwardPass {
     ) -> ForwardOutput {
         let (hdr, depth) = target.images.unwrap_or_else(|| {
             (
-                g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height)),
+                g.create_image(
+                    "hdr",
+                    GraphImageDesc::d2(
+                        crate::view::linear_format(self.options.view),
+                        extent.width,
+                        extent.height,
+                    ),
+                ),
                 g.create_image(
                     "depth",
                     GraphImageDesc::d2(DEPTH_FORMAT, extent.width, extent.height),

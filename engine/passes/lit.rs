@@ -91,7 +91,9 @@ impl LitRenderer {
         let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view);
         let forward = ForwardPass::new(ctx, forward_options)?;
         forward.prepare(&scene)?;
-        let reflect = match options.reflections {
+        // The texture-coordinate view is data about the material, not a picture: no mirror passes.
+        let reflections = options.reflections.filter(|_| options.view != ViewMode::Uv);
+        let reflect = match reflections {
             Some(r) => super::reflect::ReflectionPass::new(
                 ctx,
                 &scene,
@@ -375,7 +377,7 @@ pub fn render_linear(
         extent,
         frames,
         options,
-        crate::view::HDR_FORMAT,
+        crate::view::linear_format(options.view),
         |lit, g, slot| match lit.shaded(g, slot, extent)? {
             Shaded::Hdr(hdr) => Ok(hdr),
             Shaded::Display(_) => Err(crate::Error::Invalid(

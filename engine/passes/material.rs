@@ -19,7 +19,7 @@
 //! the same result for a feature that is off as for the neutral input it replaces.
 #![forbid(unsafe_code)]
 
-use crate::scene::{AlphaMode, Material, NormalSpace};
+use crate::scene::{AlphaMode, Material, NormalSpace, ParallaxMode};
 use crate::shaders::config;
 
 /// One material feature: a bit of `MATERIAL_FEATURES` and the materials that use it.
@@ -100,22 +100,58 @@ pub const FEATURES: &[Feature] = &[
         bit: config::FEATURE_LIGHT_MAP,
         used_by: |m| m.light_map.is_some(),
     },
+    Feature {
+        name: "parallax_clip",
+        bit: config::FEATURE_PARALLAX_CLIP,
+        used_by: |m| parallax_mode(m) != 0 && m.parallax.clip,
+    },
 ];
+
+/// The parallax family's mode field (`PARALLAX_*`, bits `FEATURE_PARALLAX_SHIFT`.. of
+/// `MATERIAL_FEATURES`): 0 unless the material has a height field, a depth and a mode.
+pub fn parallax_mode(m: &Material) -> u32 {
+    if m.height_texture.is_none() || m.height_scale <= 0.0 {
+        return 0;
+    }
+    match m.parallax.mode {
+        ParallaxMode::None => 0,
+        ParallaxMode::Offset => config::PARALLAX_OFFSET,
+        ParallaxMode::Limited => config::PARALLAX_LIMITED,
+        ParallaxMode::Steep => config::PARALLAX_STEEP,
+        ParallaxMode::Occlusion => config::PARALLAX_POM,
+        ParallaxMode::Relief => config::PARALLAX_RELIEF,
+    }
+}
+
+/// The bits of the parallax mode field.
+const PARALLAX_FIELD: u32 = 7 << config::FEATURE_PARALLAX_SHIFT;
 
 /// The feature set of `material`: the `MATERIAL_FEATURES` value of its lighting pipeline.
 pub fn features_of(material: &Material) -> u32 {
-    FEATURES
-        .iter()
-        .filter(|f| (f.used_by)(material))
-        .fold(0, |mask, f| mask | 1 << f.bit)
+    FEATURES.iter().filter(|f| (f.used_by)(material)).fold(
+        parallax_mode(material) << config::FEATURE_PARALLAX_SHIFT,
+        |mask, f| mask | 1 << f.bit,
+    )
 }
 
 /// The names of the features in `mask`, in shader order (plans, logs, tests).
 pub fn feature_names(mask: u32) -> Vec<&'static str> {
-    FEATURES
-        .iter()
-        .filter(|f| mask & (1 << f.bit) != 0)
-        .map(|f| f.name)
+    let parallax = match (mask & PARALLAX_FIELD) >> config::FEATURE_PARALLAX_SHIFT {
+        0 => None,
+        config::PARALLAX_OFFSET => Some("parallax_offset"),
+        config::PARALLAX_LIMITED => Some("parallax_limited"),
+        config::PARALLAX_STEEP => Some("parallax_steep"),
+        config::PARALLAX_POM => Some("parallax_occlusion"),
+        _ => Some("parallax_relief"),
+    };
+    parallax
+        .into_iter()
+        .chain(
+            FEATURES
+                .iter()
+                .filter(|f| mask & (1 << f.bit) != 0)
+                .map(|f| f.name),
+        )
         .collect()
 }
 
@@ -135,6 +171,13 @@ mod tests {
                 f.bit
             );
             assert_eq!(seen & (1 << f.bit), 0, "{}: bit {} used twice", f.name, f.bit);
+            assert_eq!(
+                PARALLAX_FIELD & (1 << f.bit),
+                0,
+                "{}: bit {} inside the parallax field",
+                f.name,
+                f.bit
+            );
             seen |= 1 << f.bit;
         }
     }

@@ -257,7 +257,13 @@ impl MirrorPasses {
                 (vs, vk::ShaderStageFlags::VERTEX),
                 (&shaders::MIRROR_FRAG, vk::ShaderStageFlags::FRAGMENT),
             ])?;
-            let mut d = crate::view::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off]);
+            let mut d = crate::view::scene_pipeline_desc(
+                name,
+                vs,
+                &shaders::MIRROR_FRAG,
+                &[Blend::Off],
+                &[HDR_FORMAT],
+            );
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
             d.fragment_specialization = &spec;

@@ -11,6 +11,8 @@ use glam::{Mat4, Vec3};
 
 use crate::scene::{Camera, Light, Scene};
 
+pub mod parallax;
+
 #[derive(Debug, Clone, Copy)]
 struct Node {
     lo: Vec3,

@@ -44,6 +44,8 @@ pub struct MaterialGpu {
     pub params2: [f32; 4],
     /// bump scale (world), bump scheme (`BUMP_*`), height scale (uv), texture flags (bit k: slot k).
     pub params3: [f32; 4],
+    /// parallax: fixed layers (0: by the view angle), min layers, max layers, binary steps.
+    pub params4: [f32; 4],
     /// Texture coordinate set of slot k at `[k / 4][k % 4]`.
     pub tex_coords: [[f32; 4]; 3],
     /// 2x3 UV transforms (two rows each) of the texture slots.
@@ -57,6 +59,7 @@ assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
     params,
     params2,
     params3,
+    params4,
     tex_coords,
     uv_transforms: "uv_xform",
 });
@@ -316,6 +319,12 @@ impl GpuScene {
                     } as f32,
                     m.height_scale,
                     flags as f32,
+                ],
+                params4: [
+                    m.parallax.steps as f32,
+                    m.parallax.min_steps.max(1) as f32,
+                    m.parallax.max_steps.max(1) as f32,
+                    m.parallax.binary_steps as f32,
                 ],
                 tex_coords,
                 uv_transforms,

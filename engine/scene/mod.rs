@@ -150,6 +150,59 @@ pub enum NormalSpace {
     Object,
 }
 
+/// How the height field displaces the texture coordinates seen through the polygon (the
+/// parallax family; h = 1 on the polygon, h = 0 at depth S·L below, S the material's
+/// `height_scale` in texture-coordinate units, L the world length of one unit of u).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParallaxMode {
+    /// No displacement.
+    #[default]
+    None,
+    /// Offset parallax: uv' = uv − (V_xy / V_z)(1 − h) S (Kaneko et al. 2001).
+    Offset,
+    /// Offset limiting: uv' = uv − V_xy (1 − h) S, no division by V_z (Welsh 2004).
+    Limited,
+    /// Steep parallax: uniform layers, the first layer below the surface (McGuire and McGuire
+    /// 2005), no refinement.
+    Steep,
+    /// Parallax occlusion mapping: the linear search, then the secant between the last two
+    /// layers (Tatarchuk 2006).
+    Occlusion,
+    /// Relief mapping: the linear search, then a binary search (Policarpo et al. 2005).
+    Relief,
+}
+
+/// The parallax family's knobs (see [`ParallaxMode`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Parallax {
+    /// The mode.
+    pub mode: ParallaxMode,
+    /// Linear-search layers from the polygon (h = 1) to depth S (h = 0) along the view ray;
+    /// 0: between `min_steps` (facing) and `max_steps` (grazing) by the view angle.
+    pub steps: u32,
+    /// Layers at normal incidence when `steps` is 0.
+    pub min_steps: u32,
+    /// Layers at grazing incidence when `steps` is 0.
+    pub max_steps: u32,
+    /// Binary-search steps after the linear search (relief mapping).
+    pub binary_steps: u32,
+    /// Non-repeating material: fragments whose final coordinates leave [0, 1]² are discarded.
+    pub clip: bool,
+}
+
+impl Default for Parallax {
+    fn default() -> Self {
+        Self {
+            mode: ParallaxMode::None,
+            steps: 0,
+            min_steps: 8,
+            max_steps: 32,
+            binary_steps: 6,
+            clip: false,
+        }
+    }
+}
+
 /// How the mip chain of an alpha-tested (MASK) base-colour texture is built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AlphaMips {
@@ -209,6 +262,8 @@ pub struct Material {
     pub bump_diff: BumpDiff,
     /// Parallax depth S of the height field in texture-coordinate units.
     pub height_scale: f32,
+    /// The parallax family: how the height field displaces the texture coordinates.
+    pub parallax: Parallax,
     /// Light map (linear RGB irradiance, usually on TEXCOORD_1), times `light_map_scale`:
     /// multiplies the diffuse term in place of the lights baked into it.
     pub light_map: Option<TextureRef>,
@@ -250,6 +305,7 @@ impl Default for Material {
             bump_scale: 0.0,
             bump_diff: BumpDiff::Central,
             height_scale: 0.0,
+            parallax: Parallax::default(),
             light_map: None,
             light_map_scale: 1.0,
             alpha_mips: AlphaMips::Coverage,

@@ -1257,3 +1257,125 @@ pub fn opacity_demo() -> Scene {
     }
     b.build()
 }
+
+/// The parallax tests' height field (16-bit, `size`² texels): smooth bumps
+/// (h = 0.6 + 0.25 sin(2π·3u) sin(2π·3v)), thin walls of 2 texels at h = 1 every quarter of the
+/// map, and round pits down to h = 0.05.
+pub fn relief_test_height(size: u32) -> ImageData {
+    let size = size.max(8);
+    let mut wide = Vec::with_capacity((size * size * 4) as usize);
+    let wall = (size / 4).max(4);
+    let pit_r = size as f32 / 40.0;
+    for y in 0..size {
+        for x in 0..size {
+            let (u, v) = ((x as f32 + 0.5) / size as f32, (y as f32 + 0.5) / size as f32);
+            let mut h = 0.6 + 0.25 * (TAU * 3.0 * u).sin() * (TAU * 3.0 * v).sin();
+            if x % wall < 2 || y % wall < 2 {
+                h = 1.0;
+            }
+            // Pits at the centres of the walled cells, offset by an eighth.
+            let (cx, cy) = (
+                ((x / wall) as f32 + 0.62) * wall as f32,
+                ((y / wall) as f32 + 0.38) * wall as f32,
+            );
+            if ((x as f32 + 0.5 - cx).powi(2) + (y as f32 + 0.5 - cy).powi(2)).sqrt() < pit_r {
+                h = 0.05;
+            }
+            let c = (h.clamp(0.0, 1.0) * 65535.0).round() as u16;
+            wide.extend_from_slice(&[c, c, c, 65535]);
+        }
+    }
+    ImageData::rgba16("relief test height", size, size, wide)
+}
+
+/// A `size` wide plane at the origin (normal +Y, u along +X, v along +Z) with the height field
+/// `height` (clamp to edge, non-repeating: parallax discards what leaves [0, 1]²), depth `depth`
+/// in texture-coordinate units and `parallax`, seen from `angle` (degrees from the normal) at
+/// the plane's centre, the plane filling most of the view; light from above.
+pub fn parallax_plane(height: ImageData, depth: f32, parallax: super::Parallax, angle: f32) -> Scene {
+    let mut b = SceneBuilder::new();
+    let tex = b.texture(
+        height,
+        SamplerInfo {
+            wrap: [Wrap::Clamp; 2],
+            ..Default::default()
+        },
+    );
+    let m = b.material(Material {
+        name: "height field".into(),
+        base_color: Vec4::new(0.8, 0.75, 0.7, 1.0),
+        height_texture: Some(tex),
+        height_scale: depth,
+        parallax: super::Parallax {
+            clip: true,
+            ..parallax
+        },
+        ..Default::default()
+    });
+    let p = b.mesh(plane(2.0, 1));
+    b.object("plane", p, m, Mat4::IDENTITY);
+    let a = angle.to_radians();
+    let dist = 3.2;
+    b.light(Light::sun(Vec3::new(0.3, 1.0, 0.2), Vec3::ONE))
+        .camera(Camera {
+            eye: Vec3::new(0.0, a.cos(), a.sin()) * dist,
+            target: Vec3::ZERO,
+            // Perpendicular to the view at every angle (straight down: the image top is −Z).
+            up: Vec3::new(0.0, a.sin(), -a.cos()),
+            fov_y: 40f32.to_radians(),
+            near: 0.05,
+            far: 20.0,
+        });
+    b.build()
+}
+
+/// A brick colour texture from a brick height field: brick red on the bricks, grey mortar.
+fn brick_color_texture(height: &ImageData) -> ImageData {
+    let mut px = Vec::with_capacity(height.rgba8.len());
+    for p in height.rgba8.chunks_exact(4) {
+        let t = p[0] as f32 / 255.0;
+        let mix = |a: f32, b: f32| (a * (1.0 - t) + b * t).round() as u8;
+        px.extend_from_slice(&[mix(120.0, 170.0), mix(115.0, 80.0), mix(110.0, 60.0), 255]);
+    }
+    ImageData::rgba8("brick colour", height.width, height.height, px)
+}
+
+/// The parallax-mapping sample's scene: a brick wall and a brick floor (the same height field,
+/// colour from it), each one texture repeat, depth 0.06 in texture coordinates, seen obliquely
+/// under a low sun; `parallax` for both.
+pub fn parallax_demo(parallax: super::Parallax) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.5, 0.6, 0.6), Vec3::splat(1.0)))
+        .camera(look(Vec3::new(2.2, 1.4, 3.0), Vec3::new(-0.2, 0.8, -0.6)))
+        .ambient(Vec3::splat(0.1));
+    let height = brick_height_texture(256, 8);
+    let color = b.texture(brick_color_texture(&height), SamplerInfo::default());
+    let h = b.texture(height, SamplerInfo::default());
+    let m = b.material(Material {
+        name: "bricks".into(),
+        base_color: Vec4::ONE,
+        base_color_texture: Some(color),
+        height_texture: Some(h),
+        height_scale: 0.06,
+        roughness: 0.8,
+        parallax,
+        ..Default::default()
+    });
+    let quad = b.mesh(plane(2.4, 1));
+    b.object("floor", quad, m, Mat4::IDENTITY).object(
+        "wall",
+        quad,
+        m,
+        Mat4::from_translation(Vec3::new(0.0, 1.2, -1.2))
+            * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2),
+    );
+    b.build()
+}
+
+/// The relief-mapping sample's scene: the relief test field (thin walls, pits, bumps) on a
+/// floor seen at a grazing angle, where a linear search alone steps through the walls.
+pub fn relief_demo(parallax: super::Parallax) -> Scene {
+    let mut s = parallax_plane(relief_test_height(256), 0.08, parallax, 72.0);
+    s.lights = vec![lambertian_units(Light::sun(Vec3::new(-0.4, 0.7, 0.3), Vec3::ONE))];
+    s
+}

@@ -22,6 +22,19 @@ use crate::vk::{Blend, GraphicsPipelineDesc, VertexAttribute};
 
 /// HDR colour format of the lit image.
 pub const HDR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+/// Format of the texture-coordinate view (`ViewMode::Uv`): coordinates are data that must keep
+/// well under a texel of precision (RGBA16F keeps 1/2048 near 1: an eighth of a 256² texel).
+pub const UV_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+/// The format of the linear image the lighting pass writes for `view`.
+pub fn linear_format(view: ViewMode) -> vk::Format {
+    if view == ViewMode::Uv {
+        UV_FORMAT
+    } else {
+        HDR_FORMAT
+    }
+}
+
 /// Depth format.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
@@ -33,7 +46,7 @@ pub enum ViewMode {
     Lit,
     /// Raw visibility of the first shadow-casting light, linear 0..1, background black.
     Shadow,
-    /// World-space normals, n / 2 + 1/2.
+    /// The shaded normal (world space): the linear image holds n, the display 0.5 + 0.5·n.
     Normal,
     /// Distance to the camera over the far plane, linear.
     Depth,
@@ -42,6 +55,9 @@ pub enum ViewMode {
     /// Base colour (factor × texture × vertex colour), no lighting, background black: what is
     /// left is purely the geometry of an effect, the view a ground truth can match exactly.
     Unlit,
+    /// The texture coordinates the material is finally sampled at (after parallax): R = u,
+    /// G = v, B = 1 where a fragment is kept, 0 where it is discarded or background. Data, linear.
+    Uv,
 }
 
 /// The shadow-casting lights the lighting pass shades with their maps: the first
@@ -121,7 +137,7 @@ pub const VERTEX_ATTRIBUTES: [VertexAttribute; 6] = [
     },
 ];
 
-/// A pipeline drawing scene meshes ([`Vertex`] layout) into an [`HDR_FORMAT`] target with a
+/// A pipeline drawing scene meshes ([`Vertex`] layout) into a `color` target with a
 /// [`DEPTH_FORMAT`] buffer (less-or-equal, written unless blending, dynamic cull mode and front
 /// face): the forward and mirror passes' common state.
 pub(crate) fn scene_pipeline_desc<'a>(
@@ -129,11 +145,12 @@ pub(crate) fn scene_pipeline_desc<'a>(
     vs: &'a crate::shaders::ShaderModule,
     fs: &'a crate::shaders::ShaderModule,
     blend: &'a [Blend],
+    color: &'a [vk::Format],
 ) -> GraphicsPipelineDesc<'a> {
     let mut d = GraphicsPipelineDesc::new(name, vs, Some(fs));
     d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
     d.attributes = &VERTEX_ATTRIBUTES;
-    d.color_formats = &[HDR_FORMAT];
+    d.color_formats = color;
     d.blend = blend;
     d.depth_format = Some(DEPTH_FORMAT);
     d.depth_write = blend.first() == Some(&Blend::Off);

@@ -10,7 +10,7 @@ use engine::graph::{ImageHandle, RenderGraph};
 use engine::passes::lit::LitRenderer;
 use engine::passes::readback::Readback;
 use engine::passes::vignette;
-use engine::view::{ViewMode, HDR_FORMAT};
+use engine::view::{linear_format, ViewMode};
 use engine::vk::Context;
 use engine::Result;
 
@@ -33,7 +33,14 @@ impl FrameOptions {
     pub fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let float = match &args.float_out {
             Some(_) => (0..frames_in_flight.max(1))
-                .map(|i| Readback::new(ctx, &format!("float readback {i}"), HDR_FORMAT, args.size))
+                .map(|i| {
+                    Readback::new(
+                        ctx,
+                        &format!("float readback {i}"),
+                        linear_format(args.view),
+                        args.size,
+                    )
+                })
                 .collect::<Result<_>>()?,
             None => Vec::new(),
         };
@@ -67,7 +74,8 @@ pub fn lit_frame<'a>(
     }
     let cubes = lit.captures(g, slot, &maps);
     let mut hdr = lit.lighting(g, slot, extent, &maps, &cubes);
-    if options.vignette > 0.0 {
+    // Vignetting darkens the lit image; the debug views are data.
+    if options.vignette > 0.0 && lit.options().view == ViewMode::Lit {
         let inputs = vignette::Inputs {
             hdr,
             extent,

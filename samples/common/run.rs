@@ -60,7 +60,8 @@ pub struct SampleArgs {
     pub tangents: engine::scene::tangent::TangentMethod,
     /// What to write: lit (default), unlit (base colours without lighting, background black),
     /// shadow (raw visibility of the first shadow-casting light, linear grayscale, background
-    /// black), shadowmap (its depth map), normal, depth.
+    /// black), shadowmap (its depth map), normal, depth, uv (the final texture coordinates: R = u,
+    /// G = v, B = 1 where kept).
     #[arg(long, default_value = "lit", value_parser = parse_view)]
     pub view: engine::passes::forward::ViewMode,
     /// The light of the embedded shadow scenes: directional (default), spot or point.
@@ -261,6 +262,23 @@ pub struct SurfaceArgs {
     /// embedded scene's light-mapped object instead of baking at start-up.
     #[arg(long)]
     pub lightmap: Option<PathBuf>,
+    /// Parallax mapping of every material with a height field: none, offset, limited, steep, pom
+    /// or relief (each sample has its own default).
+    #[arg(long, value_parser = parse_parallax)]
+    pub parallax: Option<engine::scene::ParallaxMode>,
+    /// Linear-search layers of steep, pom and relief (without it: --min-steps at normal
+    /// incidence to --max-steps at grazing, by |N·V|).
+    #[arg(long)]
+    pub steps: Option<u32>,
+    /// Layers at normal incidence when --steps is not given.
+    #[arg(long, default_value_t = 8)]
+    pub min_steps: u32,
+    /// Layers at grazing incidence when --steps is not given.
+    #[arg(long, default_value_t = 32)]
+    pub max_steps: u32,
+    /// Binary-search steps of relief mapping.
+    #[arg(long, default_value_t = 6)]
+    pub binary_steps: u32,
     /// Light-map resolution (texels a side) of start-up bakes.
     #[arg(long, default_value_t = 256)]
     pub lightmap_size: u32,
@@ -286,6 +304,21 @@ fn parse_bump_diff(s: &str) -> std::result::Result<engine::scene::BumpDiff, Stri
     }
 }
 
+fn parse_parallax(s: &str) -> std::result::Result<engine::scene::ParallaxMode, String> {
+    use engine::scene::ParallaxMode;
+    match s {
+        "none" => Ok(ParallaxMode::None),
+        "offset" => Ok(ParallaxMode::Offset),
+        "limited" => Ok(ParallaxMode::Limited),
+        "steep" => Ok(ParallaxMode::Steep),
+        "pom" => Ok(ParallaxMode::Occlusion),
+        "relief" => Ok(ParallaxMode::Relief),
+        _ => Err(format!(
+            "`{s}`: expected none, offset, limited, steep, pom or relief"
+        )),
+    }
+}
+
 fn parse_alpha_mips(s: &str) -> std::result::Result<engine::scene::AlphaMips, String> {
     use engine::scene::AlphaMips;
     match s {
@@ -297,8 +330,20 @@ fn parse_alpha_mips(s: &str) -> std::result::Result<engine::scene::AlphaMips, St
 
 impl SurfaceArgs {
     /// Applies the options to `scene`: the `--height-map` to every material without a height
-    /// field, `--bump-scale`, `--bump-diff` and `--alpha-mips` to every material.
+    /// field (non-repeating: parallax discards what leaves [0, 1]²), `--bump-scale`,
+    /// `--bump-diff`, `--alpha-mips` and the parallax options to every material.
     pub fn apply(&self, scene: &mut engine::scene::Scene) -> Result<()> {
+        if self.steps == Some(0) || self.min_steps == 0 || self.max_steps == 0 {
+            return Err(Error::Invalid(
+                "--steps, --min-steps and --max-steps must be at least 1".into(),
+            ));
+        }
+        if self.steps.is_some_and(|n| n > 256) || self.max_steps > 256 || self.min_steps > 256 {
+            return Err(Error::Invalid("parallax steps: at most 256 layers".into()));
+        }
+        if self.binary_steps > 16 {
+            return Err(Error::Invalid("--binary-steps: at most 16".into()));
+        }
         use engine::scene::{SamplerInfo, TextureRef, Wrap};
         if let Some(path) = &self.height_map {
             let img = image::open(path).map_err(|e| {
@@ -322,7 +367,12 @@ impl SurfaceArgs {
                 if m.height_texture.is_none() {
                     m.height_texture = Some(tex);
                     m.height_scale = self.height_scale;
-                    m.bump_scale = self.bump_scale.unwrap_or(self.height_scale);
+                    // With a parallax mode the map displaces; otherwise it bumps.
+                    m.bump_scale = match self.parallax {
+                        Some(p) if p != engine::scene::ParallaxMode::None => self.bump_scale.unwrap_or(0.0),
+                        _ => self.bump_scale.unwrap_or(self.height_scale),
+                    };
+                    m.parallax.clip = true;
                 }
             }
         }
@@ -336,6 +386,13 @@ impl SurfaceArgs {
             if let Some(a) = self.alpha_mips {
                 m.alpha_mips = a;
             }
+            if let Some(p) = self.parallax {
+                m.parallax.mode = p;
+            }
+            m.parallax.steps = self.steps.unwrap_or(0);
+            m.parallax.min_steps = self.min_steps;
+            m.parallax.max_steps = self.max_steps;
+            m.parallax.binary_steps = self.binary_steps;
         }
         Ok(())
     }
@@ -454,9 +511,10 @@ fn parse_view(s: &str) -> std::result::Result<engine::passes::forward::ViewMode,
         "depth" => ViewMode::Depth,
         "shadowmap" => ViewMode::ShadowMap,
         "unlit" => ViewMode::Unlit,
+        "uv" => ViewMode::Uv,
         _ => {
             return Err(format!(
-                "`{s}`: expected lit, unlit, shadow, shadowmap, normal or depth"
+                "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth or uv"
             ))
         }
     })

@@ -88,6 +88,21 @@
 // Feature bit: a light map supplies the baked lights' diffuse irradiance.
 #define FEATURE_LIGHT_MAP 12
 
+// Material feature field (bits 13..15 of MATERIAL_FEATURES): the parallax mode, 0 none.
+#define FEATURE_PARALLAX_SHIFT 13
+// Parallax mode: offset parallax (Kaneko et al. 2001).
+#define PARALLAX_OFFSET 1
+// Parallax mode: offset limiting (Welsh 2004).
+#define PARALLAX_LIMITED 2
+// Parallax mode: steep parallax, no refinement.
+#define PARALLAX_STEEP 3
+// Parallax mode: parallax occlusion mapping, secant refinement (Tatarchuk 2006).
+#define PARALLAX_POM 4
+// Parallax mode: relief mapping, binary refinement (Policarpo et al. 2005).
+#define PARALLAX_RELIEF 5
+// Feature bit: fragments whose parallax-shifted coordinates leave [0, 1]^2 are discarded.
+#define FEATURE_PARALLAX_CLIP 16
+
 // Bump-mapping difference scheme (Material.params3.y): forward texel differences.
 #define BUMP_FORWARD 0
 // Bump-mapping difference scheme: central texel differences.

@@ -28,6 +28,13 @@ struct Surface {
     vec3 irradiance;  // the baked lights' irradiance from the light map (light-mapped only)
 };
 
+#include "material/parallax.glsl"
+// A texture's coordinates after the parallax shift (zero without parallax), and a lookup there
+// with the unshifted coordinates' derivatives (the shift is not smooth across the quad); without
+// parallax the plain lookup.
+#define TEXCOORD(c) ((c) + parallax_shift)
+#define SAMPLE(tex, c) (PARALLAX_MODE == 0 ? texture(tex, c) : textureGrad(tex, TEXCOORD(c), dFdx(c), dFdy(c)))
+
 #include "material/base_color_map.glsl"
 #include "material/checker.glsl"
 #include "material/alpha_test.glsl"

@@ -35,6 +35,7 @@ struct Material {
     vec4 params;        // x: normal scale, y: occlusion strength, z: alpha cutoff, w: alpha mode
     vec4 params2;       // x: roughness, y: checker frequency, z: specular factor, w: light-map scale
     vec4 params3;       // x: bump scale (world), y: bump scheme, z: height scale (uv), w: texture flags
+    vec4 params4;       // parallax: x fixed layers (0: by angle), y min layers, z max layers, w binary steps
     vec4 tex_coords[3]; // UV set of texture slot k at [k / 4][k % 4]
     vec4 uv_xform[2 * TEX_SLOTS];  // two rows of a 2x3 affine transform per texture slot
 };

@@ -17,7 +17,9 @@ float bump_height(vec2 uv) {
 }
 
 void feature_bump_map(inout Surface s) {
-    vec2 uv = v_tex67.zw;
+    // Heights at the (parallax-shifted) coordinates; P_u, P_v from the unshifted ones, which
+    // are affine over the triangle.
+    vec2 uv = TEXCOORD(v_tex67.zw);
     vec3 n = s.n;
     float scale = M.params3.x;
     int scheme = int(M.params3.y + 0.5);
@@ -33,8 +35,8 @@ void feature_bump_map(inout Surface s) {
         float det = dot(dpdx, r1);
         bumped = abs(det) * n - (det < 0.0 ? -1.0 : 1.0) * (dbx * r1 + dby * r2);
     } else {
-        vec2 duvdx = dFdx(uv);
-        vec2 duvdy = dFdy(uv);
+        vec2 duvdx = dFdx(v_tex67.zw);
+        vec2 duvdy = dFdy(v_tex67.zw);
         float det = duvdx.x * duvdy.y - duvdx.y * duvdy.x;
         if (!(abs(det) > 1e-20)) {
             return;

@@ -7,7 +7,7 @@
 void feature_normal_map(inout Surface s) {
     vec3 n = s.n;
     if (HAS_FEATURE(FEATURE_OBJECT_NORMALS)) {
-        vec3 o = texture(normal_tex, v_tex01.zw).xyz * 2.0 - 1.0;
+        vec3 o = SAMPLE(normal_tex, v_tex01.zw).xyz * 2.0 - 1.0;
         vec3 w = transpose(inverse(mat3(pc.model))) * o;
         w = gl_FrontFacing ? w : -w;
         s.n = dot(w, w) > 1e-12 ? normalize(w) : n;
@@ -16,7 +16,7 @@ void feature_normal_map(inout Surface s) {
     vec3 t = v_tangent.xyz - n * dot(n, v_tangent.xyz);
     t = dot(t, t) > 1e-12 ? normalize(t) : vec3(1.0, 0.0, 0.0);
     vec3 b = cross(n, t) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
-    vec3 ts = texture(normal_tex, v_tex01.zw).xyz * 2.0 - 1.0;
+    vec3 ts = SAMPLE(normal_tex, v_tex01.zw).xyz * 2.0 - 1.0;
     ts.xy *= M.params.x;
     vec3 mapped = t * ts.x + b * ts.y + n * ts.z;
     s.n = dot(mapped, mapped) > 1e-12 ? normalize(mapped) : n;
