@@ -1342,21 +1342,24 @@ fn brick_color_texture(height: &ImageData) -> ImageData {
 
 /// The parallax-mapping sample's scene: a brick wall and a brick floor (the same height field,
 /// colour from it), each one texture repeat, depth 0.06 in texture coordinates, seen obliquely
-/// under a low sun; `parallax` for both.
-pub fn parallax_demo(parallax: super::Parallax) -> Scene {
+/// under a low sun; `parallax` for both. Without `own_height` the materials have no height
+/// field (for one given on the command line).
+pub fn parallax_demo(parallax: super::Parallax, own_height: bool) -> Scene {
     let mut b = SceneBuilder::new();
     b.light(Light::sun(Vec3::new(-0.5, 0.6, 0.6), Vec3::splat(1.0)))
         .camera(look(Vec3::new(2.2, 1.4, 3.0), Vec3::new(-0.2, 0.8, -0.6)))
         .ambient(Vec3::splat(0.1));
     let height = brick_height_texture(256, 8);
     let color = b.texture(brick_color_texture(&height), SamplerInfo::default());
-    let h = b.texture(height, SamplerInfo::default());
+    let h = own_height.then(|| b.texture(height, SamplerInfo::default()));
     let m = b.material(Material {
         name: "bricks".into(),
         base_color: Vec4::ONE,
         base_color_texture: Some(color),
-        height_texture: Some(h),
+        height_texture: h,
         height_scale: 0.06,
+        // Bump mapping from the same field, at the shifted coordinates: S·L in world units.
+        bump_scale: 0.06 * 2.4,
         roughness: 0.8,
         parallax,
         ..Default::default()
@@ -1373,9 +1376,45 @@ pub fn parallax_demo(parallax: super::Parallax) -> Scene {
 }
 
 /// The relief-mapping sample's scene: the relief test field (thin walls, pits, bumps) on a
-/// floor seen at a grazing angle, where a linear search alone steps through the walls.
-pub fn relief_demo(parallax: super::Parallax) -> Scene {
-    let mut s = parallax_plane(relief_test_height(256), 0.08, parallax, 72.0);
-    s.lights = vec![lambertian_units(Light::sun(Vec3::new(-0.4, 0.7, 0.3), Vec3::ONE))];
+/// floor seen at a grazing angle, where a linear search alone steps through the walls. Without
+/// `own_height` the floor has no height field (for one given on the command line).
+pub fn relief_demo(parallax: super::Parallax, own_height: bool) -> Scene {
+    let height = relief_test_height(256);
+    let color = height_color_texture(&height);
+    let mut s = parallax_plane(height, 0.08, parallax, 65.0);
+    if !own_height {
+        s.materials[0].height_texture = None;
+    }
+    s.images.push(color);
+    s.samplers.push(SamplerInfo {
+        wrap: [Wrap::Clamp; 2],
+        ..Default::default()
+    });
+    let m = &mut s.materials[0];
+    m.base_color = Vec4::ONE;
+    m.base_color_texture = Some(TextureRef {
+        image: s.images.len() - 1,
+        sampler: s.samplers.len() - 1,
+        tex_coord: 0,
+        transform: UvTransform::default(),
+    });
+    // Bump mapping from the same field at the shifted coordinates: S·L = 0.08 · 2 world units.
+    m.bump_scale = 0.16;
+    s.lights = vec![lambertian_units(Light::sun(
+        Vec3::new(-0.6, 0.5, -0.4),
+        Vec3::ONE,
+    ))];
+    s.ambient = Vec3::splat(0.12);
     s
+}
+
+/// A stone-coloured ramp over a height field: dark in the pits, light on the tops.
+fn height_color_texture(height: &ImageData) -> ImageData {
+    let mut px = Vec::with_capacity(height.rgba8.len());
+    for p in height.rgba8.chunks_exact(4) {
+        let t = p[0] as f32 / 255.0;
+        let c = |lo: f32, hi: f32| (lo + (hi - lo) * t).round() as u8;
+        px.extend_from_slice(&[c(60.0, 215.0), c(50.0, 200.0), c(45.0, 170.0), 255]);
+    }
+    ImageData::rgba8("height colour", height.width, height.height, px)
 }

@@ -329,6 +329,26 @@ fn parse_alpha_mips(s: &str) -> std::result::Result<engine::scene::AlphaMips, St
 }
 
 impl SurfaceArgs {
+    /// The options of `--height-map path --height-scale depth` alone (the other flags at their
+    /// defaults), for tools and tests that apply a height map as the samples do.
+    pub fn for_height_map(path: &std::path::Path, depth: f32) -> Self {
+        Self {
+            height_map: Some(path.to_path_buf()),
+            height_scale: depth,
+            bump_scale: None,
+            bump_diff: None,
+            alpha_mips: None,
+            lightmap: None,
+            parallax: None,
+            steps: None,
+            min_steps: 8,
+            max_steps: 32,
+            binary_steps: 6,
+            lightmap_size: 256,
+            bake_samples: 4,
+        }
+    }
+
     /// Applies the options to `scene`: the `--height-map` to every material without a height
     /// field (non-repeating: parallax discards what leaves [0, 1]²), `--bump-scale`,
     /// `--bump-diff`, `--alpha-mips` and the parallax options to every material.

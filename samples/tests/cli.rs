@@ -484,3 +484,95 @@ fn baked_light_map_files_round_trip_through_the_sample() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.png"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The parallax contract as written: a plane from a glTF file, `--height-map` (16-bit PNG) with
+/// `--height-scale`, `--parallax relief --steps 32 --binary-steps 8 --view uv --float-out`,
+/// judged against the exact height-field intersection in texels; `--parallax none` fails it.
+#[test]
+fn parallax_uv_view_of_a_height_mapped_plane_matches_the_exact_intersection() {
+    let Some(ctx) = context("parallax_uv_view_of_a_height_mapped_plane_matches_the_exact_intersection")
+    else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-parallax-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The scene: the tests' plane at 60°, exported without textures (geometry, tangents, camera).
+    let field = engine::scene::procedural::relief_test_height(256);
+    let scene = engine::scene::procedural::parallax_plane(field.clone(), 0.05, Default::default(), 60.0);
+    let gltf = dir.join("plane.gltf");
+    engine::scene::export::write_gltf(&scene, &gltf).unwrap();
+    let png = dir.join("height.png");
+    let wide = field.rgba16.clone().unwrap();
+    let gray: Vec<u16> = wide.chunks_exact(4).map(|p| p[0]).collect();
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(256, 256, gray)
+        .unwrap()
+        .save(&png)
+        .unwrap();
+    let (w, h) = (160u32, 120u32);
+    let run = |mode: &str| {
+        let npy = dir.join(format!("{mode}.npy"));
+        let out = run_sample(
+            env!("CARGO_BIN_EXE_parallax_mapping"),
+            &[
+                "--validation",
+                "--size",
+                &format!("{w}x{h}"),
+                "--frames",
+                "1",
+                "--scene",
+                gltf.to_str().unwrap(),
+                "--height-map",
+                png.to_str().unwrap(),
+                "--height-scale",
+                "0.05",
+                "--parallax",
+                mode,
+                "--steps",
+                "32",
+                "--binary-steps",
+                "8",
+                "--view",
+                "uv",
+                "--out",
+                dir.join(format!("{mode}.png")).to_str().unwrap(),
+                "--float-out",
+                npy.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (fw, fh, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+        assert_eq!((fw, fh), (w, h));
+        px
+    };
+    // The truth on the same file with the same map, as the sample loads them.
+    let mut loaded = engine::scene::gltf::load(&gltf, Default::default()).unwrap();
+    let mut args = samples::SurfaceArgs::for_height_map(&png, 0.05);
+    args.parallax = Some(engine::scene::ParallaxMode::Relief);
+    args.apply(&mut loaded).unwrap();
+    let bvh = engine::reference::Bvh::new(&loaded);
+    let truth = engine::reference::parallax::height_field_uv(&loaded, &bvh, 0, w, h, true).unwrap();
+    let errors = |px: &[f32]| {
+        let mut e: Vec<f32> = px
+            .chunks_exact(4)
+            .zip(&truth)
+            .filter_map(|(p, t)| match (p[2] > 0.5, t) {
+                (true, Some(t)) => Some((glam::Vec2::new(p[0], p[1]) - *t).length() * 256.0),
+                _ => None,
+            })
+            .collect();
+        e.sort_by(f32::total_cmp);
+        (e.len(), e[e.len() * 95 / 100])
+    };
+    let (n, relief) = errors(&run("relief"));
+    let (_, none) = errors(&run("none"));
+    eprintln!("--view uv from the CLI: relief 32+8 p95 {relief:.3} texels over {n} pixels; none {none:.2}");
+    assert!(n > 3000);
+    assert!(relief <= 0.25, "relief p95 {relief}");
+    assert!(none > 2.0, "none passes: {none}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
