@@ -263,10 +263,18 @@ void main() {
 
     Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular);
     vec3 v = normalize(u.camera_pos.xyz - v_world);
+    // The height field's own shadow for the first light (sorted order), 1 without the feature.
+    float first_light_vis = 1.0;
+    if (HAS_FEATURE(FEATURE_PARALLAX_SHADOWS) && NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT > 0) {
+        vec3 l0 = u.lights[0].position.w < 0.5 ? normalize(u.lights[0].position.xyz)
+                                                : normalize(u.lights[0].position.xyz - v_world);
+        first_light_vis = parallax_shadow(l0);
+    }
     vec3 color = u.ambient.rgb * base.rgb * occlusion + emissive;
     if (VIEW == 1) {
-        // Raw visibility of the shadowed light: no shading (the display transform passes it through).
-        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT0)), 1.0);
+        // Raw visibility of the shadowed light (times the height field's own shadow of the first
+        // light): no shading (the display transform passes it through).
+        out_color = vec4(vec3(visibility_of(SHADOW_LIGHT0) * first_light_vis), 1.0);
         return;
     } else if (VIEW == 2) {
         // The shaded normal (world space), as the unit vector's xyz (the display encodes it).
@@ -281,21 +289,21 @@ void main() {
     }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
         if (LIVE(i)) {
-            vec3 radiance = u.lights[i].color.rgb * visibility_of(i);
+            vec3 radiance = u.lights[i].color.rgb * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             color += radiance * brdf_gltf(brdf, n, normalize(u.lights[i].position.xyz), v);
         }
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
         if (LIVE(i)) {
             vec3 l;
-            vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i);
+            vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             color += radiance * brdf_gltf(brdf, n, l, v);
         }
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
         if (LIVE(i)) {
             vec3 l;
-            vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i);
+            vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             color += radiance * brdf_gltf(brdf, n, l, v);
         }
     }

@@ -263,3 +263,103 @@ fn parallax_stays_finite_at_the_edges_of_its_domain() {
     }
     assert_clean(&ctx);
 }
+
+#[test]
+fn parallax_self_shadows_match_the_height_field_shadow() {
+    let Some(ctx) = context("parallax_self_shadows_match_the_height_field_shadow") else {
+        return;
+    };
+    use engine::scene::{Light, ParallaxShadows};
+    let height = procedural::relief_test_height(256);
+    let light = glam::Vec3::new(-0.7, 0.5, 0.35).normalize();
+    let mut scene = procedural::parallax_plane(
+        height,
+        DEPTH,
+        Parallax {
+            shadows: ParallaxShadows::Hard,
+            ..settings(ParallaxMode::Relief, 64, 8)
+        },
+        45.0,
+    );
+    scene.lights = vec![Light::Directional {
+        direction: light,
+        color: glam::Vec3::ONE,
+        casts_shadows: false,
+    }];
+    let truth = engine::reference::parallax::height_field_shadow(
+        &scene,
+        &Bvh::new(&scene),
+        0,
+        SIZE,
+        SIZE,
+        light,
+        true,
+    )
+    .unwrap();
+    let shadow_view = |scene: &Scene| {
+        let opts = LitOptions {
+            view: ViewMode::Shadow,
+            ..Default::default()
+        };
+        render_linear(
+            &ctx,
+            scene.clone(),
+            vk::Extent2D {
+                width: SIZE,
+                height: SIZE,
+            },
+            1,
+            opts,
+        )
+        .unwrap()
+    };
+    // Pixels away from shadow edges (the truth equal over the 3x3 neighbourhood).
+    let stable = |i: usize| {
+        let (x, y) = ((i as u32 % SIZE) as i64, (i as u32 / SIZE) as i64);
+        let me = truth[i];
+        (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let (nx, ny) = (x + dx, y + dy);
+                nx >= 0
+                    && ny >= 0
+                    && nx < SIZE as i64
+                    && ny < SIZE as i64
+                    && truth[(ny * SIZE as i64 + nx) as usize] == me
+            })
+        })
+    };
+    let mismatch = |px: &[f32]| {
+        let (mut bad, mut n) = (0usize, 0usize);
+        for (i, t) in truth.iter().enumerate() {
+            let Some(lit) = t else { continue };
+            if !stable(i) {
+                continue;
+            }
+            n += 1;
+            bad += usize::from((px[i * 4] > 0.5) != *lit);
+        }
+        (bad as f32 / n.max(1) as f32, n)
+    };
+    let (bad, n) = mismatch(&shadow_view(&scene));
+    let shadowed = truth.iter().filter(|t| **t == Some(false)).count();
+    let mut off = scene.clone();
+    off.materials[0].parallax.shadows = ParallaxShadows::Off;
+    let (bad_off, _) = mismatch(&shadow_view(&off));
+    let mut soft = scene.clone();
+    soft.materials[0].parallax.shadows = ParallaxShadows::Soft;
+    let soft_px = shadow_view(&soft);
+    eprintln!(
+        "parallax self-shadows (relief 64+8, hard): {:.2}% of {n} pixels differ from the exact field shadow \
+         ({shadowed} shadowed); without self-shadowing {:.1}%",
+        bad * 100.0,
+        bad_off * 100.0
+    );
+    assert!(shadowed > 1000, "too little shadow to judge: {shadowed}");
+    assert!(bad < 0.03, "{bad}");
+    assert!(
+        bad_off > 0.05 && bad < 0.1 * bad_off,
+        "the control passes: {bad_off}"
+    );
+    assert!(soft_px.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c)));
+    assert_clean(&ctx);
+}

@@ -19,7 +19,7 @@
 //! the same result for a feature that is off as for the neutral input it replaces.
 #![forbid(unsafe_code)]
 
-use crate::scene::{AlphaMode, Material, NormalSpace, ParallaxMode};
+use crate::scene::{AlphaMode, Material, NormalSpace, ParallaxMode, ParallaxShadows};
 use crate::shaders::config;
 
 /// One material feature: a bit of `MATERIAL_FEATURES` and the materials that use it.
@@ -104,6 +104,16 @@ pub const FEATURES: &[Feature] = &[
         name: "parallax_clip",
         bit: config::FEATURE_PARALLAX_CLIP,
         used_by: |m| parallax_mode(m) != 0 && m.parallax.clip,
+    },
+    Feature {
+        name: "parallax_shadows",
+        bit: config::FEATURE_PARALLAX_SHADOWS,
+        used_by: |m| parallax_mode(m) != 0 && m.parallax.shadows != ParallaxShadows::Off,
+    },
+    Feature {
+        name: "parallax_soft",
+        bit: config::FEATURE_PARALLAX_SOFT,
+        used_by: |m| parallax_mode(m) != 0 && m.parallax.shadows == ParallaxShadows::Soft,
     },
 ];
 

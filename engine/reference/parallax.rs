@@ -44,6 +44,9 @@ struct PlaneMap {
     dv: Vec3,
     /// Unit normal (as wound).
     normal: Vec3,
+    /// The plane's derivatives along u and v.
+    pu: Vec3,
+    pv: Vec3,
     /// World length of one unit of u.
     l: f32,
 }
@@ -92,6 +95,8 @@ fn plane_map(scene: &Scene, object: usize) -> Result<PlaneMap> {
             du,
             dv,
             normal,
+            pu,
+            pv,
             l: pu.length(),
         });
     }
@@ -105,6 +110,11 @@ impl PlaneMap {
     fn uv(&self, x: Vec3) -> Vec2 {
         let r = x - self.origin;
         self.uv0 + Vec2::new(self.du.dot(r), self.dv.dot(r))
+    }
+
+    /// The point of the plane with coordinates `uv`.
+    fn point_of(&self, uv: Vec2) -> Vec3 {
+        self.origin + (uv.x - self.uv0.x) * self.pu + (uv.y - self.uv0.y) * self.pv
     }
 }
 
@@ -144,6 +154,74 @@ pub fn height_field_uv(
                     map.normal
                 };
                 march(&map, img, p, d, n, depth, texel, clip)
+            }));
+        }
+    }
+    Ok(out)
+}
+
+/// Per pixel as [`height_field_uv`]: whether the exact hit sees the unit direction `light`
+/// (toward the light, world) over the height field: `Some(true)` lit, `Some(false)` shadowed by
+/// the field, `None` where there is no hit. The shadow ray from the hit rises through the slab
+/// between the field's floor and the polygon in steps of at most 1/20 texel; it is shadowed where
+/// the field (clamped at the borders) lies above it, lit once it reaches the polygon.
+pub fn height_field_shadow(
+    scene: &Scene,
+    bvh: &Bvh,
+    object: usize,
+    width: u32,
+    height: u32,
+    light: Vec3,
+    clip: bool,
+) -> Result<Vec<Option<bool>>> {
+    let map = plane_map(scene, object)?;
+    let m = &scene.materials[scene.objects[object].material];
+    let tex = m.height_texture.expect("checked by plane_map");
+    let img = scene
+        .images
+        .get(tex.image)
+        .ok_or_else(|| Error::Invalid("parallax reference: missing height image".into()))?;
+    let depth = m.height_scale.max(0.0) * map.l;
+    let texel = 1.0 / img.width.max(img.height).max(1) as f32;
+    let light = light.normalize_or(Vec3::Y);
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (o, d) = camera_ray(&scene.camera, width, height, x, y);
+            let hit = bvh
+                .closest(o, d, f32::MAX)
+                .filter(|h| h.object as usize == object);
+            out.push(hit.and_then(|h| {
+                let p = o + d * h.t;
+                let n = if map.normal.dot(d) > 0.0 {
+                    -map.normal
+                } else {
+                    map.normal
+                };
+                let uv = march(&map, img, p, d, n, depth, texel, clip)?;
+                if depth <= 0.0 {
+                    return Some(light.dot(n) > 0.0);
+                }
+                // The hit in world space: on the field below the polygon point of `uv`.
+                let h_hit = bilinear_height(img, uv);
+                let up = light.dot(n);
+                if up <= 0.0 {
+                    return Some(false);
+                }
+                let start = p + (map.point_of(uv) - map.point_of(map.uv(p))) - n * (1.0 - h_hit) * depth;
+                let uv_rate = (map.uv(start + light) - map.uv(start)).length().max(1e-12);
+                let r_end = (1.0 - h_hit) * depth / up;
+                let dr = (texel / 20.0 / uv_rate).min(r_end / 400.0).max(r_end * 1e-6);
+                let mut r = dr;
+                while r < r_end {
+                    let q = start + light * r;
+                    let ray_h = h_hit + r * up / depth;
+                    if bilinear_height(img, map.uv(q)) > ray_h + 1e-4 {
+                        return Some(false);
+                    }
+                    r += dr;
+                }
+                Some(true)
             }));
         }
     }

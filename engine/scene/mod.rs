@@ -172,6 +172,20 @@ pub enum ParallaxMode {
     Relief,
 }
 
+/// Self-shadowing of a parallax-mapped height field for the first light: a second march from
+/// the hit toward the light.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParallaxShadows {
+    /// None.
+    #[default]
+    Off,
+    /// Lit or not: any sample of the field above the ray toward the light shadows.
+    Hard,
+    /// Penumbra-like: the deepest occlusion along the ray, weighted by how close to the hit it is
+    /// (after Tatarchuk 2006).
+    Soft,
+}
+
 /// The parallax family's knobs (see [`ParallaxMode`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Parallax {
@@ -188,6 +202,8 @@ pub struct Parallax {
     pub binary_steps: u32,
     /// Non-repeating material: fragments whose final coordinates leave [0, 1]² are discarded.
     pub clip: bool,
+    /// Self-shadowing for the first light.
+    pub shadows: ParallaxShadows,
 }
 
 impl Default for Parallax {
@@ -199,6 +215,7 @@ impl Default for Parallax {
             max_steps: 32,
             binary_steps: 6,
             clip: false,
+            shadows: ParallaxShadows::Off,
         }
     }
 }

@@ -279,6 +279,9 @@ pub struct SurfaceArgs {
     /// Binary-search steps of relief mapping.
     #[arg(long, default_value_t = 6)]
     pub binary_steps: u32,
+    /// Parallax self-shadowing for the first light: off, on (= hard), hard or soft.
+    #[arg(long, value_parser = parse_parallax_shadows)]
+    pub parallax_shadows: Option<engine::scene::ParallaxShadows>,
     /// Light-map resolution (texels a side) of start-up bakes.
     #[arg(long, default_value_t = 256)]
     pub lightmap_size: u32,
@@ -319,6 +322,16 @@ fn parse_parallax(s: &str) -> std::result::Result<engine::scene::ParallaxMode, S
     }
 }
 
+fn parse_parallax_shadows(s: &str) -> std::result::Result<engine::scene::ParallaxShadows, String> {
+    use engine::scene::ParallaxShadows;
+    match s {
+        "off" => Ok(ParallaxShadows::Off),
+        "on" | "hard" => Ok(ParallaxShadows::Hard),
+        "soft" => Ok(ParallaxShadows::Soft),
+        _ => Err(format!("`{s}`: expected off, on, hard or soft")),
+    }
+}
+
 fn parse_alpha_mips(s: &str) -> std::result::Result<engine::scene::AlphaMips, String> {
     use engine::scene::AlphaMips;
     match s {
@@ -344,6 +357,7 @@ impl SurfaceArgs {
             min_steps: 8,
             max_steps: 32,
             binary_steps: 6,
+            parallax_shadows: None,
             lightmap_size: 256,
             bake_samples: 4,
         }
@@ -408,6 +422,9 @@ impl SurfaceArgs {
             }
             if let Some(p) = self.parallax {
                 m.parallax.mode = p;
+            }
+            if let Some(sh) = self.parallax_shadows {
+                m.parallax.shadows = sh;
             }
             m.parallax.steps = self.steps.unwrap_or(0);
             m.parallax.min_steps = self.min_steps;

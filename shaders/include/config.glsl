@@ -102,6 +102,10 @@
 #define PARALLAX_RELIEF 5
 // Feature bit: fragments whose parallax-shifted coordinates leave [0, 1]^2 are discarded.
 #define FEATURE_PARALLAX_CLIP 16
+// Feature bit: the height field shadows itself for the first light (a march toward it).
+#define FEATURE_PARALLAX_SHADOWS 17
+// Feature bit: with FEATURE_PARALLAX_SHADOWS, soft instead of hard self-shadows.
+#define FEATURE_PARALLAX_SOFT 18
 
 // Bump-mapping difference scheme (Material.params3.y): forward texel differences.
 #define BUMP_FORWARD 0
