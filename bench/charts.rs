@@ -215,6 +215,7 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
         "bump",
         "lightmap",
         "alpha-mips",
+        "parallax",
     ] {
         let rs = by(tech);
         if rs.is_empty() {

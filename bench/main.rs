@@ -1321,12 +1321,15 @@ fn alpha_mips_cases(quick: bool) -> Vec<Case> {
     out
 }
 
+/// Per pixel, the exact height-field coordinates (None: no hit).
+type UvTruth = std::sync::Arc<Vec<Option<glam::Vec2>>>;
+
 /// The exact height-field coordinates of the parallax plane seen from `angle` at 192², cached
 /// per angle (the CPU march is the slow part of a row).
-fn parallax_truth(angle: u32) -> Result<std::sync::Arc<Vec<Option<glam::Vec2>>>> {
+fn parallax_truth(angle: u32) -> Result<UvTruth> {
     use std::collections::HashMap;
     use std::sync::{Arc, Mutex, OnceLock};
-    static CACHE: OnceLock<Mutex<HashMap<u32, Arc<Vec<Option<glam::Vec2>>>>>> = OnceLock::new();
+    static CACHE: OnceLock<Mutex<HashMap<u32, UvTruth>>> = OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
     if let Some(t) = cache
         .lock()
