@@ -487,7 +487,8 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
          \"extensions\":{\"KHR_materials_specular\":{\"specularTexture\":{\"index\":0},\
          \"specularColorTexture\":{\"index\":0}},\
          \"TEXMAP_surface_maps\":{\"heightTexture\":{\"index\":1},\"bumpScale\":0.02,\"heightScale\":0.05,\
-         \"lightMapTexture\":{\"index\":0},\"lightMapScale\":2.5,\"normalSpace\":\"object\"}}}",
+         \"lightMapTexture\":{\"index\":0},\"lightMapScale\":2.5,\"normalSpace\":\"object\",\
+         \"parallax\":\"relief\",\"parallaxSteps\":24,\"binarySteps\":5}}}",
     );
     let s = import("surface.gltf", finish(json).as_bytes(), None).unwrap();
     let m = &s.materials[0];
@@ -505,6 +506,10 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
         (0.02, 0.05, 2.5)
     );
     assert_eq!(m.normal_space, engine::scene::NormalSpace::Object);
+    assert_eq!(
+        (m.parallax.mode, m.parallax.steps, m.parallax.binary_steps),
+        (engine::scene::ParallaxMode::Relief, 24, 5)
+    );
     // The 16-bit height keeps its 16 bits.
     let h = &s.images[1];
     assert_eq!(h.rgba16.as_deref().map(|v| v[0]), Some(1000));
@@ -523,6 +528,14 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
         (
             "{\"extensions\":{\"TEXMAP_surface_maps\":{\"lightMapScale\":-1}}}",
             &["lightMapScale"][..],
+        ),
+        (
+            "{\"extensions\":{\"TEXMAP_surface_maps\":{\"parallax\":\"magic\"}}}",
+            &["parallax", "magic"][..],
+        ),
+        (
+            "{\"extensions\":{\"TEXMAP_surface_maps\":{\"parallaxSteps\":2.5}}}",
+            &["parallaxSteps"][..],
         ),
         (
             "{\"extensions\":{\"TEXMAP_surface_maps\":{\"heightTexture\":{\"texCoord\":0}}}}",

@@ -48,6 +48,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
 ///     "heightScale": 0.05,                       // parallax depth in texture-coordinate units
 ///     "lightMapTexture": { "index": 4, "texCoord": 1 },  // RGB irradiance (default TEXCOORD_1)
 ///     "lightMapScale": 2.5,                      // irradiance of a texel value of 1.0
+///     "parallax": "pom",                         // none (default), offset, limited, steep, pom, relief
+///     "parallaxSteps": 32, "binarySteps": 6,     // layers (0: by the view angle) and relief's steps
 ///     "normalSpace": "object"                    // or "tangent" (default): the normal map's space
 /// } }
 /// ```
@@ -535,6 +537,37 @@ impl<'a> Importer<'a> {
                 return Err(self.err(format!("{what}: {TEXMAP_SURFACE_MAPS}.lightMapScale is negative")));
             }
             mat.light_map_scale = x;
+        }
+        match ext.get("parallax").and_then(|v| v.as_str()) {
+            None => {}
+            Some(mode) => {
+                use super::ParallaxMode as P;
+                mat.parallax.mode = match mode {
+                    "none" => P::None,
+                    "offset" => P::Offset,
+                    "limited" => P::Limited,
+                    "steep" => P::Steep,
+                    "pom" => P::Occlusion,
+                    "relief" => P::Relief,
+                    other => return Err(self.err(format!(
+                        "{what}: {TEXMAP_SURFACE_MAPS}.parallax `{other}`: expected none, offset, limited, \
+                             steep, pom or relief"
+                    ))),
+                };
+            }
+        }
+        for (key, slot, max) in [
+            ("parallaxSteps", &mut mat.parallax.steps, 256.0),
+            ("binarySteps", &mut mat.parallax.binary_steps, 16.0),
+        ] {
+            if let Some(x) = factor(key)? {
+                if !(0.0..=max).contains(&x) || x.fract() != 0.0 {
+                    return Err(self.err(format!(
+                        "{what}: {TEXMAP_SURFACE_MAPS}.{key} must be a whole number in 0..={max}"
+                    )));
+                }
+                *slot = x as u32;
+            }
         }
         match ext.get("normalSpace").and_then(|v| v.as_str()) {
             None | Some("tangent") => {}

@@ -270,15 +270,15 @@ pub struct SurfaceArgs {
     /// incidence to --max-steps at grazing, by |N·V|).
     #[arg(long)]
     pub steps: Option<u32>,
-    /// Layers at normal incidence when --steps is not given.
-    #[arg(long, default_value_t = 8)]
-    pub min_steps: u32,
-    /// Layers at grazing incidence when --steps is not given.
-    #[arg(long, default_value_t = 32)]
-    pub max_steps: u32,
-    /// Binary-search steps of relief mapping.
-    #[arg(long, default_value_t = 6)]
-    pub binary_steps: u32,
+    /// Layers at normal incidence when --steps is not given (default 8, or the material's).
+    #[arg(long)]
+    pub min_steps: Option<u32>,
+    /// Layers at grazing incidence when --steps is not given (default 32, or the material's).
+    #[arg(long)]
+    pub max_steps: Option<u32>,
+    /// Binary-search steps of relief mapping (default 6, or the material's).
+    #[arg(long)]
+    pub binary_steps: Option<u32>,
     /// Parallax self-shadowing for the first light: off, on (= hard), hard or soft.
     #[arg(long, value_parser = parse_parallax_shadows)]
     pub parallax_shadows: Option<engine::scene::ParallaxShadows>,
@@ -354,9 +354,9 @@ impl SurfaceArgs {
             lightmap: None,
             parallax: None,
             steps: None,
-            min_steps: 8,
-            max_steps: 32,
-            binary_steps: 6,
+            min_steps: None,
+            max_steps: None,
+            binary_steps: None,
             parallax_shadows: None,
             lightmap_size: 256,
             bake_samples: 4,
@@ -367,15 +367,18 @@ impl SurfaceArgs {
     /// field (non-repeating: parallax discards what leaves [0, 1]²), `--bump-scale`,
     /// `--bump-diff`, `--alpha-mips` and the parallax options to every material.
     pub fn apply(&self, scene: &mut engine::scene::Scene) -> Result<()> {
-        if self.steps == Some(0) || self.min_steps == 0 || self.max_steps == 0 {
-            return Err(Error::Invalid(
-                "--steps, --min-steps and --max-steps must be at least 1".into(),
-            ));
+        for (flag, v) in [
+            ("--steps", self.steps),
+            ("--min-steps", self.min_steps),
+            ("--max-steps", self.max_steps),
+        ] {
+            if let Some(n) = v {
+                if !(1..=256).contains(&n) {
+                    return Err(Error::Invalid(format!("{flag} {n}: expected 1..=256 layers")));
+                }
+            }
         }
-        if self.steps.is_some_and(|n| n > 256) || self.max_steps > 256 || self.min_steps > 256 {
-            return Err(Error::Invalid("parallax steps: at most 256 layers".into()));
-        }
-        if self.binary_steps > 16 {
+        if self.binary_steps.is_some_and(|k| k > 16) {
             return Err(Error::Invalid("--binary-steps: at most 16".into()));
         }
         use engine::scene::{SamplerInfo, TextureRef, Wrap};
@@ -426,10 +429,22 @@ impl SurfaceArgs {
             if let Some(sh) = self.parallax_shadows {
                 m.parallax.shadows = sh;
             }
-            m.parallax.steps = self.steps.unwrap_or(0);
-            m.parallax.min_steps = self.min_steps;
-            m.parallax.max_steps = self.max_steps;
-            m.parallax.binary_steps = self.binary_steps;
+            // --min-steps/--max-steps choose layers by angle, so they drop a fixed count.
+            if self.min_steps.is_some() || self.max_steps.is_some() {
+                m.parallax.steps = 0;
+            }
+            if let Some(n) = self.steps {
+                m.parallax.steps = n;
+            }
+            if let Some(n) = self.min_steps {
+                m.parallax.min_steps = n;
+            }
+            if let Some(n) = self.max_steps {
+                m.parallax.max_steps = n;
+            }
+            if let Some(k) = self.binary_steps {
+                m.parallax.binary_steps = k;
+            }
         }
         Ok(())
     }
