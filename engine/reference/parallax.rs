@@ -118,6 +118,59 @@ impl PlaneMap {
     }
 }
 
+/// What a per-pixel query sees of the receiver.
+struct Receiver<'a> {
+    map: PlaneMap,
+    img: &'a ImageData,
+    /// World depth of h = 0 below the polygon (S·L).
+    depth: f32,
+    /// One texel in texture coordinates.
+    texel: f32,
+}
+
+/// Runs `f(receiver, polygon point, ray direction, normal facing the camera)` for every pixel
+/// whose camera ray first hits object `object`; `None` elsewhere.
+fn per_pixel<T>(
+    scene: &Scene,
+    bvh: &Bvh,
+    object: usize,
+    width: u32,
+    height: u32,
+    f: impl Fn(&Receiver, Vec3, Vec3, Vec3) -> Option<T>,
+) -> Result<Vec<Option<T>>> {
+    let map = plane_map(scene, object)?;
+    let m = &scene.materials[scene.objects[object].material];
+    let tex = m.height_texture.expect("checked by plane_map");
+    let img = scene
+        .images
+        .get(tex.image)
+        .ok_or_else(|| Error::Invalid("parallax reference: missing height image".into()))?;
+    let r = Receiver {
+        map,
+        img,
+        depth: m.height_scale.max(0.0) * map.l,
+        texel: 1.0 / img.width.max(img.height).max(1) as f32,
+    };
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (o, d) = camera_ray(&scene.camera, width, height, x, y);
+            let hit = bvh
+                .closest(o, d, f32::MAX)
+                .filter(|h| h.object as usize == object);
+            out.push(hit.and_then(|h| {
+                let n = if map.normal.dot(d) > 0.0 {
+                    -map.normal
+                } else {
+                    map.normal
+                };
+                f(&r, o + d * h.t, d, n)
+            }));
+        }
+    }
+    Ok(out)
+}
+
 /// Per pixel of a `width` x `height` image of `scene`'s camera (rows top first): where the ray
 /// through the pixel centre first meets object `object`'s height field, as texture coordinates;
 /// `None` where the ray misses the object (another surface is in front, or nothing), or where
@@ -130,34 +183,9 @@ pub fn height_field_uv(
     height: u32,
     clip: bool,
 ) -> Result<Vec<Option<Vec2>>> {
-    let map = plane_map(scene, object)?;
-    let m = &scene.materials[scene.objects[object].material];
-    let tex = m.height_texture.expect("checked by plane_map");
-    let img = scene
-        .images
-        .get(tex.image)
-        .ok_or_else(|| Error::Invalid("parallax reference: missing height image".into()))?;
-    let depth = m.height_scale.max(0.0) * map.l;
-    let texel = 1.0 / img.width.max(img.height).max(1) as f32;
-    let mut out = Vec::with_capacity((width * height) as usize);
-    for y in 0..height {
-        for x in 0..width {
-            let (o, d) = camera_ray(&scene.camera, width, height, x, y);
-            let hit = bvh
-                .closest(o, d, f32::MAX)
-                .filter(|h| h.object as usize == object);
-            out.push(hit.and_then(|h| {
-                let p = o + d * h.t;
-                let n = if map.normal.dot(d) > 0.0 {
-                    -map.normal
-                } else {
-                    map.normal
-                };
-                march(&map, img, p, d, n, depth, texel, clip)
-            }));
-        }
-    }
-    Ok(out)
+    per_pixel(scene, bvh, object, width, height, |r, p, d, n| {
+        march(&r.map, r.img, p, d, n, r.depth, r.texel, clip)
+    })
 }
 
 /// Per pixel as [`height_field_uv`]: whether the exact hit sees the unit direction `light`
@@ -174,58 +202,30 @@ pub fn height_field_shadow(
     light: Vec3,
     clip: bool,
 ) -> Result<Vec<Option<bool>>> {
-    let map = plane_map(scene, object)?;
-    let m = &scene.materials[scene.objects[object].material];
-    let tex = m.height_texture.expect("checked by plane_map");
-    let img = scene
-        .images
-        .get(tex.image)
-        .ok_or_else(|| Error::Invalid("parallax reference: missing height image".into()))?;
-    let depth = m.height_scale.max(0.0) * map.l;
-    let texel = 1.0 / img.width.max(img.height).max(1) as f32;
     let light = light.normalize_or(Vec3::Y);
-    let mut out = Vec::with_capacity((width * height) as usize);
-    for y in 0..height {
-        for x in 0..width {
-            let (o, d) = camera_ray(&scene.camera, width, height, x, y);
-            let hit = bvh
-                .closest(o, d, f32::MAX)
-                .filter(|h| h.object as usize == object);
-            out.push(hit.and_then(|h| {
-                let p = o + d * h.t;
-                let n = if map.normal.dot(d) > 0.0 {
-                    -map.normal
-                } else {
-                    map.normal
-                };
-                let uv = march(&map, img, p, d, n, depth, texel, clip)?;
-                if depth <= 0.0 {
-                    return Some(light.dot(n) > 0.0);
-                }
-                // The hit in world space: on the field below the polygon point of `uv`.
-                let h_hit = bilinear_height(img, uv);
-                let up = light.dot(n);
-                if up <= 0.0 {
-                    return Some(false);
-                }
-                let start = p + (map.point_of(uv) - map.point_of(map.uv(p))) - n * (1.0 - h_hit) * depth;
-                let uv_rate = (map.uv(start + light) - map.uv(start)).length().max(1e-12);
-                let r_end = (1.0 - h_hit) * depth / up;
-                let dr = (texel / 20.0 / uv_rate).min(r_end / 400.0).max(r_end * 1e-6);
-                let mut r = dr;
-                while r < r_end {
-                    let q = start + light * r;
-                    let ray_h = h_hit + r * up / depth;
-                    if bilinear_height(img, map.uv(q)) > ray_h + 1e-4 {
-                        return Some(false);
-                    }
-                    r += dr;
-                }
-                Some(true)
-            }));
+    per_pixel(scene, bvh, object, width, height, |r, p, d, n| {
+        let (map, img, depth) = (&r.map, r.img, r.depth);
+        let uv = march(map, img, p, d, n, depth, r.texel, clip)?;
+        let up = light.dot(n);
+        if depth <= 0.0 || up <= 0.0 {
+            return Some(up > 0.0);
         }
-    }
-    Ok(out)
+        // The hit in world space: on the field below the polygon point of `uv`.
+        let h_hit = bilinear_height(img, uv);
+        let start = map.point_of(uv) - n * (1.0 - h_hit) * depth;
+        let uv_rate = (map.uv(start + light) - map.uv(start)).length().max(1e-12);
+        let r_end = (1.0 - h_hit) * depth / up;
+        let dr = (r.texel / 20.0 / uv_rate).min(r_end / 400.0).max(r_end * 1e-6);
+        let mut t = dr;
+        while t < r_end {
+            let q = start + light * t;
+            if bilinear_height(img, map.uv(q)) > h_hit + t * up / depth + 1e-4 {
+                return Some(false);
+            }
+            t += dr;
+        }
+        Some(true)
+    })
 }
 
 /// The march from the polygon point `p` along `d` (unit) into the field below `n`.

@@ -549,10 +549,12 @@ impl<'a> Importer<'a> {
                     "steep" => P::Steep,
                     "pom" => P::Occlusion,
                     "relief" => P::Relief,
-                    other => return Err(self.err(format!(
+                    other => {
+                        return Err(self.err(format!(
                         "{what}: {TEXMAP_SURFACE_MAPS}.parallax `{other}`: expected none, offset, limited, \
                              steep, pom or relief"
-                    ))),
+                    )))
+                    }
                 };
             }
         }
