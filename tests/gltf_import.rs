@@ -550,3 +550,102 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
         );
     }
 }
+
+/// External URIs are sandboxed to the glTF file's folder: traversal in every form, absolute
+/// paths, schemes, links out of the folder and special files are refused with a clear error that
+/// never shows the bytes of the file it refused; `allow_outside` lets trusted files out.
+#[test]
+fn external_uris_stay_inside_the_folder() {
+    let root = std::env::temp_dir().join(format!("texmap-sandbox-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let dir = root.join("assets");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A sibling "secret": a valid buffer for the triangle, so that reading it would succeed.
+    let data = buffer(&TRI, &[0, 1, 2]);
+    let mut secret = b"TOPSECRET".to_vec();
+    secret.extend_from_slice(&data);
+    std::fs::write(root.join("secret.bin"), &secret).unwrap();
+    std::fs::write(dir.join("inside.bin"), &data).unwrap();
+    #[cfg(unix)]
+    {
+        let _ = std::os::unix::fs::symlink(root.join("secret.bin"), dir.join("link.bin"));
+        let _ = std::os::unix::fs::symlink("/dev/zero", dir.join("zero.bin"));
+        let _ = std::process::Command::new("mkfifo")
+            .arg(dir.join("fifo.bin"))
+            .status();
+    }
+    let with_uri = |uri: &str| {
+        let j = finish(doc(&TRI, &[0, 1, 2]));
+        let start = j.find("\"uri\":\"").unwrap() + 7;
+        let end = start + j[start..].find('"').unwrap();
+        format!("{}{uri}{}", &j[..start], &j[end..])
+    };
+    let opts = |allow: bool| ImportOptions {
+        allow_outside: allow,
+        ..Default::default()
+    };
+    let load = |name: &str, uri: &str, allow: bool| {
+        load_slice(with_uri(uri).as_bytes(), Some(&dir), name, opts(allow)).map_err(|e| e.to_string())
+    };
+    // Inside the folder: loads.
+    assert_eq!(load("inside.gltf", "inside.bin", false).unwrap().triangles(), 1);
+    assert_eq!(
+        load("dot.gltf", "./sub/../inside.bin", false)
+            .unwrap()
+            .triangles(),
+        1
+    );
+    let secret_path = root.join("secret.bin").display().to_string();
+    let mut cases = vec![
+        ("dotdot.gltf", "../secret.bin".to_string(), "`..`"),
+        ("escaped.gltf", "..%2Fsecret.bin".to_string(), "`..`"),
+        ("deep.gltf", "a/../../secret.bin".to_string(), "`..`"),
+        ("absolute.gltf", secret_path.clone(), "absolute"),
+        (
+            "escaped-absolute.gltf",
+            secret_path.replace('/', "%2F"),
+            "absolute",
+        ),
+        ("file-scheme.gltf", format!("file://{secret_path}"), "scheme"),
+        ("http.gltf", "http://example.invalid/a.bin".to_string(), "scheme"),
+        ("dev-zero.gltf", "/dev/zero".to_string(), "absolute"),
+    ];
+    if cfg!(unix) {
+        cases.push(("link.gltf", "link.bin".to_string(), "link"));
+        cases.push(("zero-link.gltf", "zero.bin".to_string(), "link"));
+    }
+    for (name, uri, needle) in &cases {
+        let msg = load(name, uri, false).expect_err(name);
+        eprintln!("{msg}");
+        assert!(msg.starts_with(name), "{name}: {msg}");
+        assert!(msg.contains(needle), "{name}: `{msg}` should mention {needle}");
+        assert!(
+            !msg.contains("TOPSECRET") && !msg.contains("1414484819"),
+            "{name} leaks: {msg}"
+        );
+    }
+    // Special files are refused even when outside files are allowed; the FIFO must not hang.
+    if cfg!(unix) {
+        for (name, uri) in [("fifo.gltf", "fifo.bin"), ("zero-allowed.gltf", "/dev/zero")] {
+            let msg = load(name, uri, true).expect_err(name);
+            assert!(msg.contains("not a regular file"), "{name}: {msg}");
+        }
+    }
+    // Trusted pipelines may reach outside: a valid sibling buffer loads only with the opt-in.
+    std::fs::write(root.join("shared.bin"), &data).unwrap();
+    assert_eq!(
+        load("trusted.gltf", "../shared.bin", true).unwrap().triangles(),
+        1
+    );
+    assert!(load("untrusted.gltf", "../shared.bin", false).is_err());
+    // A buffer file larger than the limit is refused before it is read.
+    let small = ImportOptions {
+        max_file_bytes: 8,
+        ..Default::default()
+    };
+    let msg = load_slice(with_uri("inside.bin").as_bytes(), Some(&dir), "big.gltf", small)
+        .map_err(|e| e.to_string())
+        .expect_err("over the limit");
+    assert!(msg.contains("limit"), "{msg}");
+    let _ = std::fs::remove_dir_all(&root);
+}

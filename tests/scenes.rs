@@ -304,6 +304,7 @@ fn normal_tangent_test_normal_maps_match_geometry() {
         &path,
         ImportOptions {
             tangents: engine::scene::tangent::TangentMethod::Seed,
+            ..Default::default()
         },
     )
     .unwrap();

@@ -17,6 +17,11 @@
 //! Not supported (clear errors): sparse accessors, images other than PNG and JPEG, URIs other
 //! than relative file paths and base64 data URIs, required extensions not listed in
 //! [`SUPPORTED_EXTENSIONS`].
+//!
+//! External files are sandboxed: a URI resolves only inside the glTF file's folder (after
+//! percent-decoding, `..` and symlinks), only regular files are opened, and reads are bounded by
+//! the buffer's declared length and [`ImportOptions::max_file_bytes`] (see
+//! [`ImportOptions::allow_outside`] for trusted pipelines).
 
 use std::path::Path;
 
@@ -56,10 +61,28 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
 pub const TEXMAP_SURFACE_MAPS: &str = "TEXMAP_surface_maps";
 
 /// Import options.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub struct ImportOptions {
     /// How missing tangents are generated.
     pub tangents: TangentMethod,
+    /// Let external URIs resolve outside the glTF file's folder (absolute paths, `..`, symlinks
+    /// that leave it): for trusted asset pipelines only. Off by default.
+    pub allow_outside: bool,
+    /// The largest external file (buffer or image) the importer reads, in bytes.
+    pub max_file_bytes: u64,
+}
+
+/// Default [`ImportOptions::max_file_bytes`]: 2 GiB.
+pub const MAX_FILE_BYTES: u64 = 2 << 30;
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        Self {
+            tangents: TangentMethod::default(),
+            allow_outside: false,
+            max_file_bytes: MAX_FILE_BYTES,
+        }
+    }
 }
 
 fn scene_err(file: &str, message: impl Into<String>) -> Error {
@@ -192,23 +215,100 @@ impl<'a> Importer<'a> {
         self.warnings.push(message);
     }
 
-    fn read_uri(&self, what: &str, uri: &str) -> Result<Vec<u8>> {
+    /// Reads an external or data URI, at most `limit` bytes (a buffer's declared length).
+    ///
+    /// The sandbox: only `data:` URIs and relative paths; the percent-decoded path is normalised
+    /// (`.` and `..` removed), must stay inside the glTF file's folder, and after symlinks are
+    /// resolved must still lie inside it (unless [`ImportOptions::allow_outside`]); only regular
+    /// files are opened, no larger than [`ImportOptions::max_file_bytes`]. Errors name the URI
+    /// and the rule it broke, never the file's contents.
+    fn read_uri(&self, what: &str, uri: &str, limit: Option<usize>) -> Result<Vec<u8>> {
         if let Some(rest) = uri.strip_prefix("data:") {
             let (_, data) = rest
                 .split_once(";base64,")
                 .ok_or_else(|| self.err(format!("{what}: only base64 data URIs are supported")))?;
+            if data.len() as u64 / 4 * 3 > self.options.max_file_bytes {
+                return Err(self.err(format!("{what}: data URI larger than the import limit")));
+            }
             return base64_decode(data).ok_or_else(|| self.err(format!("{what}: invalid base64 data")));
         }
-        if uri.contains("://") {
-            return Err(self.err(format!(
-                "{what}: URI scheme of `{uri}` is not supported (only relative paths)"
-            )));
+        // A scheme is letters, digits, `+`, `-` or `.` before the first `:` (RFC 3986 §3.1).
+        if let Some((scheme, _)) = uri.split_once(':') {
+            if !scheme.is_empty()
+                && scheme
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+            {
+                return Err(self.err(format!(
+                    "{what}: URI scheme `{scheme}:` is not supported (only relative paths and data: URIs)"
+                )));
+            }
         }
         let base = self
             .base
             .ok_or_else(|| self.err(format!("{what}: external file `{uri}` but no base folder")))?;
-        let path = base.join(percent_decode(uri));
-        std::fs::read(&path).map_err(|e| self.err(format!("{what} (`{uri}`): {e}")))
+        let decoded = percent_decode(uri);
+        let relative = Path::new(&decoded);
+        let outside = |why: &str| {
+            self.err(format!(
+                "{what}: `{uri}` {why}; external files must lie inside the glTF file's folder \
+                 (--allow-outside-assets for trusted files)"
+            ))
+        };
+        let mut normal = std::path::PathBuf::new();
+        for c in relative.components() {
+            use std::path::Component;
+            match c {
+                Component::Normal(p) => normal.push(p),
+                Component::CurDir => {}
+                Component::ParentDir => {
+                    if !normal.pop() && !self.options.allow_outside {
+                        return Err(outside("leaves the folder through `..`"));
+                    }
+                    if self.options.allow_outside && normal.as_os_str().is_empty() {
+                        normal.push("..");
+                    }
+                }
+                Component::RootDir | Component::Prefix(_) => {
+                    if !self.options.allow_outside {
+                        return Err(outside("is an absolute path"));
+                    }
+                    normal = relative.to_path_buf();
+                    break;
+                }
+            }
+        }
+        let path = base.join(&normal);
+        let io = |e: std::io::Error| self.err(format!("{what} (`{uri}`): {e}"));
+        let real = std::fs::canonicalize(&path).map_err(io)?;
+        if !self.options.allow_outside {
+            let root = std::fs::canonicalize(if base.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                base
+            })
+            .map_err(io)?;
+            if !real.starts_with(&root) {
+                return Err(outside("resolves (through a link) outside the folder"));
+            }
+        }
+        let meta = std::fs::metadata(&real).map_err(io)?;
+        if !meta.is_file() {
+            return Err(self.err(format!("{what} (`{uri}`): not a regular file")));
+        }
+        if meta.len() > self.options.max_file_bytes {
+            return Err(self.err(format!(
+                "{what} (`{uri}`): {} bytes, over the import limit of {} bytes",
+                meta.len(),
+                self.options.max_file_bytes
+            )));
+        }
+        use std::io::Read as _;
+        let file = std::fs::File::open(&real).map_err(io)?;
+        let cap = limit.map_or(meta.len(), |l| (l as u64).min(meta.len()));
+        let mut data = Vec::with_capacity(cap as usize);
+        file.take(cap).read_to_end(&mut data).map_err(io)?;
+        Ok(data)
     }
 
     fn import(mut self, bytes: &[u8]) -> Result<Scene> {
@@ -254,7 +354,7 @@ impl<'a> Importer<'a> {
                         "{what}: refers to the GLB binary chunk, which is missing"
                     ))
                 })?,
-                gltf::buffer::Source::Uri(uri) => self.read_uri(&what, uri)?,
+                gltf::buffer::Source::Uri(uri) => self.read_uri(&what, uri, Some(b.length()))?,
             };
             if data.len() < b.length() {
                 return Err(self.err(format!("{what}: {} bytes, {} declared", data.len(), b.length())));
@@ -292,7 +392,7 @@ impl<'a> Importer<'a> {
                     } else {
                         format!("{what} (`{uri}`)")
                     };
-                    (self.read_uri(&what, uri)?, label)
+                    (self.read_uri(&what, uri, None)?, label)
                 }
             };
             let decoded = image::load_from_memory(&data).map_err(|e| self.err(format!("{label}: {e}")))?;

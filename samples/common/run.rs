@@ -55,6 +55,9 @@ pub struct SampleArgs {
     /// sample's embedded scene.
     #[arg(long)]
     pub scene: Option<PathBuf>,
+    /// Let the glTF file's external URIs resolve outside its folder (trusted files only).
+    #[arg(long)]
+    pub allow_outside_assets: bool,
     /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
     pub tangents: engine::scene::tangent::TangentMethod,
@@ -745,6 +748,8 @@ impl SampleArgs {
                     path,
                     engine::scene::gltf::ImportOptions {
                         tangents: self.tangents,
+                        allow_outside: self.allow_outside_assets,
+                        ..Default::default()
                     },
                 )?;
                 for w in &scene.warnings {
