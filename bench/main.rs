@@ -1597,7 +1597,18 @@ mod charts;
 // ---------------------------------------------------------------------------------------------
 
 fn main() -> std::process::ExitCode {
-    let args = Args::parse();
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            // Help and version exit 0, usage errors 64 (sysexits' EX_USAGE), as the samples.
+            use clap::error::ErrorKind;
+            let _ = e.print();
+            return match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => std::process::ExitCode::SUCCESS,
+                _ => std::process::ExitCode::from(64),
+            };
+        }
+    };
     match run(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -1699,7 +1710,7 @@ fn run(args: &Args) -> Result<()> {
     );
     json.push_str("]}");
     let jpath = args.out.join("results.json");
-    std::fs::write(&jpath, json).map_err(|e| Error::io(&jpath, e))?;
+    engine::error::write_atomic(&jpath, json.as_bytes())?;
     charts::write_all(&args.out, &rows, &machine)?;
     print_summary(&rows, &overhead);
     println!(
@@ -1717,7 +1728,8 @@ fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
         s.push_str(&r.csv());
         s.push('\n');
     }
-    std::fs::write(path, s).map_err(|e| Error::io(path, e))
+    // Atomic: an interrupted run leaves the last complete table, never a torn row.
+    engine::error::write_atomic(path, s.as_bytes())
 }
 
 fn print_summary(rows: &[Row], overhead: &[Overhead]) {

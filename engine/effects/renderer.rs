@@ -241,10 +241,7 @@ pub fn write_npy(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(
     for v in rgba {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+    crate::error::write_atomic(path, &bytes)
 }
 
 /// Reads a `.npy` written by [`write_npy`]: (width, height, RGBA f32).

@@ -123,18 +123,18 @@ impl Readback {
     }
 }
 
-/// Writes RGBA8 pixels as a PNG, creating the parent folder.
+/// Writes RGBA8 pixels as a PNG, creating the parent folder; atomically (encoded in memory,
+/// then [`crate::error::write_atomic`]).
 pub fn save_png(path: &Path, width: u32, height: u32, rgba: Vec<u8>) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
     let img = image::RgbaImage::from_raw(width, height, rgba)
         .ok_or_else(|| Error::Invalid(format!("{width}x{height} does not match the pixel data")))?;
-    img.save_with_format(path, image::ImageFormat::Png)
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
         .map_err(|source| Error::Image {
             path: path.display().to_string(),
             source,
-        })
+        })?;
+    crate::error::write_atomic(path, &bytes)
 }
 
 /// IEEE 754 binary16 to f32.

@@ -271,16 +271,16 @@ pub struct SurfaceArgs {
     pub parallax: Option<engine::scene::ParallaxMode>,
     /// Linear-search layers of steep, pom and relief (without it: --min-steps at normal
     /// incidence to --max-steps at grazing, by |N·V|).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub steps: Option<u32>,
     /// Layers at normal incidence when --steps is not given (default 8, or the material's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub min_steps: Option<u32>,
     /// Layers at grazing incidence when --steps is not given (default 32, or the material's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub max_steps: Option<u32>,
     /// Binary-search steps of relief mapping (default 6, or the material's).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=16))]
     pub binary_steps: Option<u32>,
     /// Parallax self-shadowing for the first light: off, on (= hard), hard or soft.
     #[arg(long, value_parser = parse_parallax_shadows)]
@@ -824,9 +824,9 @@ pub trait Sample: Sized {
 pub struct RunReport {
     /// Where the PNG went.
     pub output: PathBuf,
-    /// GPU timings per frame that reported them (warm-up frames included).
+    /// GPU timings per frame that reported them (warm-up frames included), with `--timings`.
     pub gpu: Vec<Vec<PassTiming>>,
-    /// Wall time per frame in milliseconds (submission to submission).
+    /// Wall time per frame in milliseconds (submission to submission), with `--timings`.
     pub wall_ms: Vec<f64>,
     /// Plan text of the first frame.
     pub plan: String,
@@ -860,8 +860,38 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
     Ok(report)
 }
 
+/// Fails early when `path`'s folder cannot be created or written (not after every frame).
+fn check_writable(flag: &str, path: &std::path::Path) -> Result<()> {
+    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) => d.to_path_buf(),
+        None => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| Error::Invalid(format!("{flag} {}: {e}", path.display())))?;
+    let probe = dir.join(format!(".texmap-write-check-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| {
+            Error::Invalid(format!(
+                "{flag} {}: the folder is not writable ({e})",
+                path.display()
+            ))
+        })?;
+    if path.is_dir() {
+        return Err(Error::Invalid(format!("{flag} {}: is a folder", path.display())));
+    }
+    Ok(())
+}
+
 fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     let extent = args.size;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/{}.png", S::NAME)));
+    check_writable("--out", &out)?;
+    if let Some(f) = &args.float_out {
+        check_writable("--float-out", f)?;
+    }
     let fif = args.frames_in_flight.clamp(1, 4);
     let mut sample = S::new(ctx, args, fif)?;
     let mut ring = FrameRing::new(ctx, fif, 64)?;
@@ -883,7 +913,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     let mut progress = Progress::new(total, args.progress);
     for n in 0..total {
         let start = Instant::now();
-        if let Some(prev) = last_start {
+        if let (Some(prev), true) = (last_start, args.timings) {
             report
                 .wall_ms
                 .push(start.duration_since(prev).as_secs_f64() * 1e3);
@@ -911,19 +941,20 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
                     say(format_args!("{}", report.plan));
                 }
                 if let Some(path) = &args.dot {
-                    std::fs::write(path, compiled.plan().to_dot()).map_err(|e| Error::io(path, e))?;
+                    engine::error::write_atomic(path, compiled.plan().to_dot().as_bytes())?;
                 }
             }
             compiled.execute(frame, &mut resources)
         })?;
-        if !timings.is_empty() {
+        // Per-frame timings only when asked for: a long run's memory stays flat.
+        if args.timings && !timings.is_empty() {
             report.gpu.push(timings);
         }
         progress.tick(n + 1);
     }
     let last = ring.finish()?;
     progress.done();
-    if !last.is_empty() {
+    if args.timings && !last.is_empty() {
         report.gpu.push(last);
     }
     let last_slot = last_slot.ok_or_else(|| Error::Invalid("no frame produced an image".into()))?;
@@ -1050,11 +1081,30 @@ fn print_timings(r: &RunReport) {
     }
 }
 
+/// Exit status of a command-line usage error (sysexits' EX_USAGE).
+pub const EXIT_USAGE: u8 = 64;
+
+/// Prints a command-line parse error (or the help / version it asked for) and returns its exit
+/// status: 0 for help and version, [`EXIT_USAGE`] for a usage error.
+pub fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    let _ = e.print();
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => ExitCode::SUCCESS,
+        _ => ExitCode::from(EXIT_USAGE),
+    }
+}
+
 /// `main` of a sample binary: parses arguments, runs, prints errors, maps them to exit codes
-/// (1: error, 2: validation messages).
+/// (0: ok, 1: error, 2: validation messages, 64: usage error).
 pub fn main<S: Sample>() -> ExitCode {
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).try_init();
-    let args = SampleArgs::parse();
+    let args = match SampleArgs::try_parse() {
+        Ok(a) => a,
+        Err(e) => return usage_error(e),
+    };
     match run::<S>(&args) {
         Ok(r) => {
             sayln!("{}: wrote {}", S::NAME, r.output.display());

@@ -90,9 +90,30 @@ fn forward_sample_rejects_bad_arguments() {
         .args(["--size", "0x10"])
         .output()
         .expect("run forward");
-    assert!(!out.status.success());
+    assert_eq!(out.status.code(), Some(64), "usage errors exit 64");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("width and height"), "{err}");
+    // The exit-code table: usage errors 64 (unknown flag, out-of-range value, in a sample and
+    // in the tool), help 0.
+    for (exe, args, code) in [
+        (env!("CARGO_BIN_EXE_forward"), vec!["--no-such-flag"], 64),
+        (env!("CARGO_BIN_EXE_relief_mapping"), vec!["--steps", "0"], 64),
+        (
+            env!("CARGO_BIN_EXE_relief_mapping"),
+            vec!["--binary-steps", "17"],
+            64,
+        ),
+        (env!("CARGO_BIN_EXE_bake_lightmap"), vec!["--size", "big"], 64),
+        (env!("CARGO_BIN_EXE_forward"), vec!["--help"], 0),
+    ] {
+        let out = Command::new(exe).args(&args).output().expect("run");
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{exe} {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 }
 
 // The command-line contract of the four accumulation samples
