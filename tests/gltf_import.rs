@@ -649,3 +649,114 @@ fn external_uris_stay_inside_the_folder() {
     assert!(msg.contains("limit"), "{msg}");
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// What the specification forbids in cameras and lights is an error naming the field, not a
+/// silent clamp; node graphs that expand past the instance limit are refused before anything is
+/// built.
+#[test]
+fn spec_forbidden_cameras_lights_and_fan_out_bombs_are_errors() {
+    let base = doc(&TRI, &[0, 1, 2]);
+    let with_camera = |cam: &str| {
+        finish(base.replace("@CHILDREN@", ",\"camera\":0").replace(
+            "@MATERIALS@",
+            &format!("\"cameras\":[{{\"type\":\"perspective\",\"perspective\":{cam}}}],"),
+        ))
+    };
+    for (name, cam, needle) in [
+        ("fov0.gltf", "{\"yfov\":0,\"znear\":0.1}", "yfov"),
+        ("fovpi.gltf", "{\"yfov\":3.2,\"znear\":0.1}", "yfov"),
+        ("near0.gltf", "{\"yfov\":0.8,\"znear\":0}", "znear"),
+        ("farnear.gltf", "{\"yfov\":0.8,\"znear\":1,\"zfar\":0.5}", "zfar"),
+        (
+            "aspect.gltf",
+            "{\"yfov\":0.8,\"znear\":0.1,\"aspectRatio\":-1}",
+            "aspectRatio",
+        ),
+    ] {
+        expect_err(name, with_camera(cam).as_bytes(), None, &["camera 0", needle]);
+    }
+    assert!(import(
+        "good-camera.gltf",
+        with_camera("{\"yfov\":0.8,\"znear\":0.1,\"zfar\":50}").as_bytes(),
+        None
+    )
+    .is_ok());
+    let with_light = |light: &str| {
+        finish(
+            base.replace("@EXT@", "\"extensionsUsed\":[\"KHR_lights_punctual\"],")
+                .replace(
+                    "@CHILDREN@",
+                    ",\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}",
+                )
+                .replace(
+                    "@MATERIALS@",
+                    &format!("\"extensions\":{{\"KHR_lights_punctual\":{{\"lights\":[{light}]}}}},"),
+                ),
+        )
+    };
+    for (name, light, needle) in [
+        (
+            "neg-intensity.gltf",
+            "{\"type\":\"point\",\"intensity\":-2}",
+            "intensity",
+        ),
+        (
+            "neg-color.gltf",
+            "{\"type\":\"point\",\"color\":[1,-0.5,1]}",
+            "color",
+        ),
+        (
+            "big-color.gltf",
+            "{\"type\":\"directional\",\"color\":[2,1,1]}",
+            "color",
+        ),
+        ("range0.gltf", "{\"type\":\"point\",\"range\":0}", "range"),
+        (
+            "cones.gltf",
+            "{\"type\":\"spot\",\"spot\":{\"innerConeAngle\":0.6,\"outerConeAngle\":0.4}}",
+            "cones",
+        ),
+        (
+            "wide-cone.gltf",
+            "{\"type\":\"spot\",\"spot\":{\"innerConeAngle\":0.1,\"outerConeAngle\":2.0}}",
+            "cones",
+        ),
+    ] {
+        expect_err(name, with_light(light).as_bytes(), None, &["light 0", needle]);
+    }
+    let ok = import(
+        "good-light.gltf",
+        with_light("{\"type\":\"spot\",\"intensity\":5,\"range\":4,\"spot\":{\"innerConeAngle\":0.2,\"outerConeAngle\":0.5}}").as_bytes(),
+        None,
+    )
+    .unwrap();
+    assert_eq!(ok.lights.len(), 1);
+    // A fan-out bomb: 40 levels of two nodes, each listing both nodes of the next level (2^40
+    // instances of the mesh at the bottom). Refused at once, whether by the document's own
+    // validation (a node with two parents) or by the instance limit.
+    let mut nodes = Vec::new();
+    for level in 0..40 {
+        for _ in 0..2 {
+            let kids = if level < 39 {
+                format!(",\"children\":[{},{}]", 2 * (level + 1), 2 * (level + 1) + 1)
+            } else {
+                ",\"mesh\":0".to_string()
+            };
+            nodes.push(format!("{{\"name\":\"n{level}\"{kids}}}"));
+        }
+    }
+    let bomb = finish(base.clone())
+        .replace("\"scenes\":[{\"nodes\":[0]}]", "\"scenes\":[{\"nodes\":[0,1]}]")
+        .replace(
+            "\"nodes\":[{\"mesh\":0}]",
+            &format!("\"nodes\":[{}]", nodes.join(",")),
+        );
+    let start = std::time::Instant::now();
+    let msg = import("bomb.gltf", bomb.as_bytes(), None).expect_err("a 2^40 expansion must be refused");
+    eprintln!("{msg}");
+    assert!(
+        start.elapsed().as_secs_f64() < 5.0,
+        "the bomb took {:?}",
+        start.elapsed()
+    );
+}

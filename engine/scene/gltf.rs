@@ -72,6 +72,12 @@ pub struct ImportOptions {
     pub max_file_bytes: u64,
 }
 
+/// The most node instances a scene may expand to (nodes reached through the hierarchy, counted
+/// with multiplicity).
+pub const MAX_INSTANCES: u64 = 1_000_000;
+/// The most triangles a scene may expand to.
+pub const MAX_TRIANGLES: u64 = 100_000_000;
+
 /// Default [`ImportOptions::max_file_bytes`]: 2 GiB.
 pub const MAX_FILE_BYTES: u64 = 2 << 30;
 
@@ -465,6 +471,7 @@ impl<'a> Importer<'a> {
                 doc.nodes().filter(|n| !child[n.index()]).collect()
             }
         };
+        self.check_expansion(doc, &roots, &prims, &scene)?;
         let mut camera: Option<(gltf::Camera, Mat4)> = None;
         // Depth-first in scene order: push in reverse so the first child pops first.
         let mut stack: Vec<(gltf::Node, Mat4, usize)> =
@@ -494,6 +501,7 @@ impl<'a> Importer<'a> {
                 camera = Some((c, world));
             }
             if let Some(l) = node.light() {
+                check_light(&l).map_err(|m| self.err(m))?;
                 scene.lights.push(light(&l, world));
             }
             let children: Vec<_> = node.children().collect();
@@ -506,6 +514,24 @@ impl<'a> Importer<'a> {
         scene.camera = match camera {
             Some((c, world)) => match c.projection() {
                 gltf::camera::Projection::Perspective(p) => {
+                    // What the specification constrains: 0 < yfov < π, znear > 0, zfar > znear.
+                    let cam = format!("camera {}", c.index());
+                    if !(p.yfov().is_finite() && p.yfov() > 0.0 && p.yfov() < std::f32::consts::PI) {
+                        return Err(self.err(format!("{cam}: yfov {} must lie in (0, pi)", p.yfov())));
+                    }
+                    if !(p.znear().is_finite() && p.znear() > 0.0) {
+                        return Err(self.err(format!("{cam}: znear {} must be > 0", p.znear())));
+                    }
+                    if let Some(f) = p.zfar() {
+                        if !(f.is_finite() && f > p.znear()) {
+                            return Err(self.err(format!("{cam}: zfar {f} must be > znear {}", p.znear())));
+                        }
+                    }
+                    if let Some(a) = p.aspect_ratio() {
+                        if !(a.is_finite() && a > 0.0) {
+                            return Err(self.err(format!("{cam}: aspectRatio {a} must be > 0")));
+                        }
+                    }
                     let eye = world.transform_point3(Vec3::ZERO);
                     let fwd = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
                     let up = world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
@@ -517,8 +543,8 @@ impl<'a> Importer<'a> {
                         eye,
                         target: eye + fwd,
                         up,
-                        fov_y: p.yfov().clamp(1e-3, 3.1),
-                        near: p.znear().max(1e-4),
+                        fov_y: p.yfov(),
+                        near: p.znear(),
                         far: far.max(p.znear() * 2.0),
                     }
                 }
@@ -543,6 +569,77 @@ impl<'a> Importer<'a> {
         }
         scene.warnings = self.warnings;
         Ok(scene)
+    }
+
+    /// Bounds the node graph's expansion before any object is made: every node's instance and
+    /// triangle count (itself plus its children, counted with multiplicity, so a chain of nodes
+    /// that each list the next twice is 2^depth) against [`MAX_INSTANCES`] and
+    /// [`MAX_TRIANGLES`]; a cycle is an error.
+    fn check_expansion(
+        &self,
+        doc: &gltf::Document,
+        roots: &[gltf::Node],
+        prims: &[Vec<(usize, usize)>],
+        scene: &Scene,
+    ) -> Result<()> {
+        let n = doc.nodes().len();
+        // (instances, triangles) per node, saturating; post-order over an explicit stack.
+        let mut count: Vec<Option<(u64, u64)>> = vec![None; n];
+        let mut on_path = vec![false; n];
+        for root in roots {
+            let mut stack = vec![(root.clone(), false)];
+            while let Some((node, done)) = stack.pop() {
+                let i = node.index();
+                if count[i].is_some() {
+                    continue;
+                }
+                if done {
+                    on_path[i] = false;
+                    let own_tris = node.mesh().map_or(0u64, |m| {
+                        prims[m.index()]
+                            .iter()
+                            .map(|&(mesh, _)| scene.meshes[mesh].triangles() as u64)
+                            .sum()
+                    });
+                    let (mut inst, mut tris) = (1u64, own_tris);
+                    for c in node.children() {
+                        let (ci, ct) = count[c.index()].unwrap_or((0, 0));
+                        inst = inst.saturating_add(ci);
+                        tris = tris.saturating_add(ct);
+                    }
+                    count[i] = Some((inst, tris));
+                    continue;
+                }
+                if on_path[i] {
+                    return Err(self.err(format!("node {i}: the node graph has a cycle")));
+                }
+                on_path[i] = true;
+                stack.push((node.clone(), true));
+                for c in node.children() {
+                    if on_path[c.index()] {
+                        return Err(self.err(format!("node {}: the node graph has a cycle", c.index())));
+                    }
+                    if count[c.index()].is_none() {
+                        stack.push((c, false));
+                    }
+                }
+            }
+        }
+        let (inst, tris) = roots.iter().fold((0u64, 0u64), |(a, b), r| {
+            let (i, t) = count[r.index()].unwrap_or((0, 0));
+            (a.saturating_add(i), b.saturating_add(t))
+        });
+        if inst > MAX_INSTANCES {
+            return Err(self.err(format!(
+                "the node graph expands to {inst} node instances, over the limit of {MAX_INSTANCES}"
+            )));
+        }
+        if tris > MAX_TRIANGLES {
+            return Err(self.err(format!(
+                "the scene expands to {tris} triangles, over the limit of {MAX_TRIANGLES}"
+            )));
+        }
+        Ok(())
     }
 
     fn texture_ref(
@@ -1012,6 +1109,46 @@ fn info_transform(info: &gltf::texture::Info) -> (UvTransform, Option<u32>) {
     }
 }
 
+/// What `KHR_lights_punctual` constrains of light `l`: colour components in [0, 1], intensity
+/// ≥ 0, range > 0, 0 ≤ inner cone < outer cone ≤ π/2 (all finite).
+fn check_light(l: &gltf::khr_lights_punctual::Light) -> std::result::Result<(), String> {
+    use gltf::khr_lights_punctual::Kind;
+    let what = format!("light {}", l.index());
+    let c = l.color();
+    if !c.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x)) {
+        return Err(format!("{what}: color {c:?} must lie in [0, 1]"));
+    }
+    if !(l.intensity().is_finite() && l.intensity() >= 0.0) {
+        return Err(format!(
+            "{what}: intensity {} must be finite and >= 0",
+            l.intensity()
+        ));
+    }
+    if let Some(r) = l.range() {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(format!("{what}: range {r} must be > 0"));
+        }
+    }
+    if let Kind::Spot {
+        inner_cone_angle: inner,
+        outer_cone_angle: outer,
+    } = l.kind()
+    {
+        let half_pi = std::f32::consts::FRAC_PI_2;
+        if !(inner.is_finite()
+            && outer.is_finite()
+            && 0.0 <= inner
+            && inner < outer
+            && outer <= half_pi + 1e-6)
+        {
+            return Err(format!(
+                "{what}: spot cones inner {inner} and outer {outer} must satisfy 0 <= inner < outer <= pi/2"
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn light(l: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
     use gltf::khr_lights_punctual::Kind;
     let color = Vec3::from(l.color()) * l.intensity();
@@ -1041,7 +1178,7 @@ fn light(l: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
             color,
             range: l.range(),
             inner_cone: inner_cone_angle,
-            outer_cone: outer_cone_angle.max(inner_cone_angle + 1e-4),
+            outer_cone: outer_cone_angle,
             casts_shadows: true,
         },
     }

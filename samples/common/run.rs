@@ -28,10 +28,10 @@ pub struct SampleArgs {
     pub size: vk::Extent2D,
     /// Frames to render (default 3); the last one is written to --out. The accumulation
     /// samples render this many accumulated images (default 1) of --samples sub-frames each.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub frames: Option<u32>,
     /// Frames in flight.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = parse_frames_in_flight)]
     pub frames_in_flight: usize,
     /// PNG written from the last frame (default: `out/<sample>.png`).
     #[arg(long)]
@@ -74,7 +74,7 @@ pub struct SampleArgs {
     #[arg(long)]
     pub shadows: Option<Toggle>,
     /// Shadow-map size in texels.
-    #[arg(long, default_value_t = 2048)]
+    #[arg(long, default_value_t = 2048, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub shadow_size: u32,
     /// Shadow-map depth format: d32 or d16.
     #[arg(long, default_value = "d32", value_parser = parse_depth_format)]
@@ -125,7 +125,7 @@ pub struct ReflectArgs {
     #[arg(long)]
     pub reflections: Option<Toggle>,
     /// Probe cube face size in texels.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub face_size: u32,
     /// How the probe's six faces are rendered: layered (one pass, gl_Layer) or six.
     #[arg(long, value_enum, default_value = "layered")]
@@ -144,7 +144,7 @@ pub struct ReflectArgs {
     #[arg(long, value_parser = parse_lookup)]
     pub lookup: Option<engine::passes::reflect::Lookup>,
     /// Sphere-map size in texels.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub sphere_size: u32,
     /// Static environment (sky): an equirectangular PNG or JPEG, twice as wide as high.
     #[arg(long)]
@@ -152,6 +152,13 @@ pub struct ReflectArgs {
     /// Static environment from six square faces "px,nx,py,ny,pz,nz" (Vulkan face order).
     #[arg(long)]
     pub env_faces: Option<String>,
+}
+
+fn parse_frames_in_flight(s: &str) -> std::result::Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=4).contains(&n) => Ok(n),
+        _ => Err(format!("`{s}`: expected 1 to 4 frames in flight")),
+    }
 }
 
 fn parse_policy(s: &str) -> std::result::Result<engine::passes::reflect::UpdatePolicy, String> {
@@ -286,10 +293,10 @@ pub struct SurfaceArgs {
     #[arg(long, value_parser = parse_parallax_shadows)]
     pub parallax_shadows: Option<engine::scene::ParallaxShadows>,
     /// Light-map resolution (texels a side) of start-up bakes.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub lightmap_size: u32,
     /// Sample positions per light-map texel (rounded up to a square).
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub bake_samples: u32,
 }
 
@@ -458,7 +465,7 @@ impl SurfaceArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct AccumArgs {
     /// Sub-frames per accumulated image (each sample has its own default).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub samples: Option<u32>,
     /// Sample pattern of the jitter, lens, shutter and area-light positions: halton (default),
     /// grid, jitter (the classic tables of 1, 2, 3, 4, 8, 15, 24 or 66 points; other counts
@@ -686,7 +693,7 @@ impl SampleArgs {
             }
         };
         on.then_some(engine::passes::shadow::ShadowSettings {
-            size: self.shadow_size.clamp(1, 16384),
+            size: self.shadow_size,
             format: self.shadow_format,
             bias: self.bias,
             filter: self.filter,
@@ -892,7 +899,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     if let Some(f) = &args.float_out {
         check_writable("--float-out", f)?;
     }
-    let fif = args.frames_in_flight.clamp(1, 4);
+    let fif = args.frames_in_flight;
     let mut sample = S::new(ctx, args, fif)?;
     let mut ring = FrameRing::new(ctx, fif, 64)?;
     let readbacks = (0..fif)

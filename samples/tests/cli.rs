@@ -227,7 +227,7 @@ fn samples_reject_bad_effect_arguments() {
         (
             env!("CARGO_BIN_EXE_motion_blur"),
             vec!["--samples", "0"],
-            "at least 1",
+            "--samples",
         ),
     ] {
         let mut a = vec!["--size", "16x16"];
@@ -252,7 +252,7 @@ fn reflection_samples_reject_bad_arguments() {
     let sq = square.to_str().unwrap().to_string();
     let five = [sq.as_str(); 5].join(",");
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["--face-size", "0"], "face size"),
+        (vec!["--face-size", "0"], "--face-size"),
         (vec!["--update", "rr7"], "rrK"),
         (vec!["--lookup", "fisheye"], "expected cube"),
         (vec!["--env", sq.as_str()], "twice as wide"),
