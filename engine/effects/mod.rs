@@ -251,6 +251,13 @@ mod tests {
         assert!(AreaLight::parse("0,0,0 1,0,0 2,0,0 1,0,0").is_err(), "collinear");
         assert!(AreaLight::parse("0,2,0 1,2,x 1,2,1 0,2,1").is_err());
         assert!(AreaLight::parse("0,2,0 1,2,nan 1,2,1 0,2,1").is_err());
+        // Valid at any scale: tiny and huge sides are not "collinear".
+        assert!(AreaLight::parse("0,0,0 1e-7,0,0 1e-7,0,1e-7 0,0,1e-7").is_ok());
+        assert!(AreaLight::parse("0,0,0 1e30,0,0 1e30,0,1e30 0,0,1e30").is_ok());
+        assert!(
+            AreaLight::parse("0,0,0 1,0,0 2,0,1e-9 1,0,1e-9").is_err(),
+            "nearly collinear"
+        );
     }
 
     #[test]

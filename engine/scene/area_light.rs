@@ -20,16 +20,22 @@ impl AreaLight {
         if corners.iter().any(|c| !c.is_finite()) {
             return Err(Error::Invalid("--area-light: corners must be finite".into()));
         }
-        let [c0, c1, c2, c3] = corners;
-        let size = (c1 - c0).length().max((c3 - c0).length());
-        if (c0 + c2 - c1 - c3).length() > 1e-3 * size.max(1e-6) {
+        // The checks in f64 and relative to the light's own size, so that a valid light of
+        // 1e-7 or 1e30 units passes (f32 products of such sides underflow or overflow).
+        let d = |v: Vec3| v.as_dvec3();
+        let [c0, c1, c2, c3] = corners.map(d);
+        let (e1, e3) = (c1 - c0, c3 - c0);
+        let size = e1.length().max(e3.length());
+        if size == 0.0 || (c0 + c2 - c1 - c3).length() > 1e-3 * size {
+            let [a, b, c, e] = corners;
             return Err(Error::Invalid(format!(
-                "--area-light: the corners {c0} {c1} {c2} {c3} are not a parallelogram in order \
+                "--area-light: the corners {a} {b} {c} {e} are not a parallelogram in order \
                  (c0 + c2 must equal c1 + c3)"
             )));
         }
         let light = AreaLight { corners };
-        if light.area() <= 1e-12 * size.max(1.0).powi(2) {
+        // Degenerate: the sides (nearly) parallel, sin of their angle below 1e-6.
+        if e1.cross(e3).length() <= 1e-6 * e1.length() * e3.length() {
             return Err(Error::Invalid(
                 "--area-light: the parallelogram has no area (collinear corners)".into(),
             ));

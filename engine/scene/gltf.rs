@@ -3,7 +3,7 @@
 //! Bad input never panics: every accessor a primitive uses is range-checked against its buffer
 //! view and buffer before it is read, and every problem is an [`Error::Scene`] naming the file and
 //! the element (`mesh 3 primitive 0: index 812 out of range (vertex count 800)`). Documented
-//! fallbacks, each recorded in [`Scene::warnings`] and logged:
+//! fallbacks, each recorded in [`Scene::warnings`] (the samples print each one once):
 //! - points and lines primitives are skipped (the engine draws triangles); strips and fans are
 //!   converted to lists;
 //! - zero-area triangles are dropped;
@@ -216,8 +216,9 @@ impl<'a> Importer<'a> {
         scene_err(self.file, message)
     }
 
+    /// Records a documented fallback in [`Scene::warnings`] (the caller prints them, once).
     fn warn(&mut self, message: String) {
-        log::warn!("{}: {message}", self.file);
+        log::debug!("{}: {message}", self.file);
         self.warnings.push(message);
     }
 
