@@ -456,6 +456,28 @@ impl SurfaceArgs {
                 m.parallax.binary_steps = k;
             }
         }
+        // Parallax reads the tangent frame: a glTF mesh that had no TANGENT attribute (and no
+        // normal map, so none was generated at import) gets MikkTSpace tangents once a height
+        // field is applied to it. Such meshes carry the default tangent on every vertex.
+        let needs: Vec<usize> = scene
+            .objects
+            .iter()
+            .filter(|o| {
+                scene
+                    .materials
+                    .get(o.material)
+                    .is_some_and(|m| m.height_texture.is_some())
+            })
+            .map(|o| o.mesh)
+            .collect();
+        let default = engine::scene::Vertex::default().tangent;
+        for mi in needs {
+            if let Some(mesh) = scene.meshes.get_mut(mi) {
+                if mesh.vertices.iter().all(|v| v.tangent == default) {
+                    engine::scene::tangent::generate(mesh, engine::scene::tangent::TangentMethod::MikkTSpace);
+                }
+            }
+        }
         Ok(())
     }
 }

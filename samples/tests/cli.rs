@@ -597,3 +597,38 @@ fn parallax_uv_view_of_a_height_mapped_plane_matches_the_exact_intersection() {
     assert!(none > 2.0, "none passes: {none}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A height map applied to a mesh imported without tangents (no TANGENT, no normal map) gives it
+/// MikkTSpace tangents, so parallax shifts along the mesh's own u, not the default +X.
+#[test]
+fn height_maps_give_tangent_less_meshes_their_frame() {
+    let dir = std::env::temp_dir().join(format!("texmap-tangentless-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("h.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(4, 4, image::Luma([30000]))
+        .save(&png)
+        .unwrap();
+    // A plane whose u runs along +Z (UVs rotated), tangents reset to the default.
+    let mut scene = engine::scene::procedural::parallax_plane(
+        engine::scene::ImageData::rgba8("x", 1, 1, vec![255; 4]),
+        0.05,
+        Default::default(),
+        45.0,
+    );
+    scene.materials[0].height_texture = None;
+    for v in &mut scene.meshes[0].vertices {
+        v.uv0 = [v.uv0[1], 1.0 - v.uv0[0]];
+        v.tangent = engine::scene::Vertex::default().tangent;
+    }
+    samples::SurfaceArgs::for_height_map(&png, 0.05)
+        .apply(&mut scene)
+        .unwrap();
+    for v in &scene.meshes[0].vertices {
+        let t = glam::Vec3::from_slice(&v.tangent[..3]);
+        assert!(
+            t.dot(glam::Vec3::Z) > 0.999,
+            "tangent {t} should follow u along +Z"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
