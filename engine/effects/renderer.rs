@@ -244,6 +244,36 @@ pub fn write_npy(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(
     crate::error::write_atomic(path, &bytes)
 }
 
+/// Writes `rgba` (height × width × 4 f32, rows top first) as an OpenEXR image (RGBA, 32-bit
+/// float), atomically.
+pub fn write_exr(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<()> {
+    let img = image::Rgba32FImage::from_raw(width, height, rgba.to_vec()).ok_or_else(|| {
+        Error::Invalid(format!(
+            "write_exr: {} floats for a {width}x{height} RGBA image",
+            rgba.len()
+        ))
+    })?;
+    let mut bytes = Vec::new();
+    image::DynamicImage::ImageRgba32F(img)
+        .write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::OpenExr)
+        .map_err(|source| Error::Image {
+            path: path.display().to_string(),
+            source,
+        })?;
+    crate::error::write_atomic(path, &bytes)
+}
+
+/// Writes a linear float image by `path`'s extension: `.exr` as OpenEXR ([`write_exr`]),
+/// anything else as `.npy` ([`write_npy`]).
+pub fn write_float_image(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<()> {
+    let exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if exr {
+        write_exr(path, width, height, rgba)
+    } else {
+        write_npy(path, width, height, rgba)
+    }
+}
+
 /// Reads a `.npy` written by [`write_npy`]: (width, height, RGBA f32).
 pub fn read_npy(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;

@@ -73,8 +73,9 @@ pub struct ImportOptions {
 }
 
 /// The most node instances a scene may expand to (nodes reached through the hierarchy, counted
-/// with multiplicity).
-pub const MAX_INSTANCES: u64 = 1_000_000;
+/// with multiplicity). Each mesh instance is a draw: at about 0.24 ms a draw on lavapipe, a
+/// million of them ran into the 30 s device timeout; 65,536 stay well inside it.
+pub const MAX_INSTANCES: u64 = 65_536;
 /// The most triangles a scene may expand to.
 pub const MAX_TRIANGLES: u64 = 100_000_000;
 

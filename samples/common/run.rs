@@ -102,8 +102,9 @@ pub struct SampleArgs {
     #[arg(long, default_value_t = 0.0, value_parser = parse_strength)]
     pub vignette: f32,
     /// Also write the linear image the view shows as float32 RGBA .npy (height × width × 4, rows
-    /// top first): HDR radiance for lit (the accumulated image in the accumulation samples), base
-    /// colour for unlit, the unit normal's xyz for normal.
+    /// top first), or OpenEXR when the file ends in .exr: HDR radiance for lit (the accumulated
+    /// image in the accumulation samples), base colour for unlit, the unit normal's xyz for
+    /// normal, the texture coordinates for uv.
     #[arg(long)]
     pub float_out: Option<PathBuf>,
     /// The surface maps' options.
@@ -992,7 +993,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         let px = sample.float_image()?.ok_or_else(|| {
             Error::Unsupported(format!("--float-out: {} has no linear image to write", S::NAME))
         })?;
-        engine::effects::renderer::write_npy(path, extent.width, extent.height, &px)?;
+        engine::effects::renderer::write_float_image(path, extent.width, extent.height, &px)?;
     }
     sample.finish(args)?;
     if args.timings {

@@ -368,6 +368,36 @@ fn float_out_is_the_linear_image_of_the_view() {
             unit += usize::from((len - 1.0).abs() < 2e-3);
         }
         eprintln!("{exe} --view {view}: PNG vs float-out within {worst:.2} codes");
+        // The same image as OpenEXR: identical floats.
+        let exr = dir.join("f.exr");
+        let out = run_sample(
+            exe,
+            &[
+                "--size",
+                "96x64",
+                "--frames",
+                "1",
+                "--view",
+                view,
+                "--out",
+                png.to_str().unwrap(),
+                "--float-out",
+                exr.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{exe} {view} exr: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let e = image::open(&exr).unwrap().to_rgba32f();
+        assert_eq!(e.dimensions(), (96, 64));
+        let same = e
+            .as_raw()
+            .iter()
+            .zip(&px)
+            .all(|(a, b)| a == b || (a.is_nan() && b.is_nan()));
+        assert!(same, "{exe} {view}: the EXR differs from the .npy");
         assert!(worst <= 1.0, "{exe} {view}: {worst}");
         if view == "normal" {
             // Geometry covers most of the image; there the vectors are unit length.
