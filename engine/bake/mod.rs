@@ -327,13 +327,11 @@ impl Lighting<'_> {
     fn irradiance(&self, p: Vec3, n: Vec3, ng: Vec3) -> Vec3 {
         let mut e = Vec3::ZERO;
         for light in &self.lights {
-            match *light {
+            // Per light: the unit direction toward it, the distance the shadow ray covers and
+            // the falloff (inverse square, range window and spot cone, as the shader).
+            let (l, dist, color, atten) = match *light {
                 Light::Directional { direction, color, .. } => {
-                    let l = direction.normalize_or(Vec3::Y);
-                    let cos = n.dot(l);
-                    if cos > 0.0 && self.visible(p, ng, l, f32::MAX) {
-                        e += color * cos;
-                    }
+                    (direction.normalize_or(Vec3::Y), f32::MAX, color, 1.0)
                 }
                 Light::Point {
                     position,
@@ -343,12 +341,7 @@ impl Lighting<'_> {
                 } => {
                     let v = position - p;
                     let dist = v.length().max(1e-4);
-                    let l = v / dist;
-                    let cos = n.dot(l);
-                    let atten = range_window(dist, range) / (dist * dist);
-                    if cos > 0.0 && atten > 0.0 && self.visible(p, ng, l, dist) {
-                        e += color * (cos * atten);
-                    }
+                    (v / dist, dist, color, range_window(dist, range) / (dist * dist))
                 }
                 Light::Spot {
                     position,
@@ -362,15 +355,15 @@ impl Lighting<'_> {
                     let v = position - p;
                     let dist = v.length().max(1e-4);
                     let l = v / dist;
-                    let cos = n.dot(l);
                     let cd = (-l).dot(direction.normalize_or(-Vec3::Y));
                     let (cos_outer, cos_inner) = (outer_cone.cos(), inner_cone.cos());
                     let t = ((cd - cos_outer) / (cos_inner - cos_outer).max(1e-4)).clamp(0.0, 1.0);
-                    let atten = range_window(dist, range) / (dist * dist) * t * t;
-                    if cos > 0.0 && atten > 0.0 && self.visible(p, ng, l, dist) {
-                        e += color * (cos * atten);
-                    }
+                    (l, dist, color, range_window(dist, range) / (dist * dist) * t * t)
                 }
+            };
+            let cos = n.dot(l);
+            if cos > 0.0 && atten > 0.0 && self.visible(p, ng, l, dist) {
+                e += color * (cos * atten);
             }
         }
         for a in &self.area {

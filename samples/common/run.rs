@@ -356,22 +356,16 @@ impl SurfaceArgs {
     /// The options of `--height-map path --height-scale depth` alone (the other flags at their
     /// defaults), for tools and tests that apply a height map as the samples do.
     pub fn for_height_map(path: &std::path::Path, depth: f32) -> Self {
-        Self {
-            height_map: Some(path.to_path_buf()),
-            height_scale: depth,
-            bump_scale: None,
-            bump_diff: None,
-            alpha_mips: None,
-            lightmap: None,
-            parallax: None,
-            steps: None,
-            min_steps: None,
-            max_steps: None,
-            binary_steps: None,
-            parallax_shadows: None,
-            lightmap_size: 256,
-            bake_samples: 4,
-        }
+        // Through the parser, so that every other flag takes its command-line default.
+        let depth = depth.to_string();
+        let argv = [
+            std::ffi::OsStr::new("sample"),
+            "--height-map".as_ref(),
+            path.as_os_str(),
+            "--height-scale".as_ref(),
+            depth.as_ref(),
+        ];
+        SampleArgs::parse_from(argv).surface
     }
 
     /// Applies the options to `scene`: the `--height-map` to every material without a height
