@@ -16,22 +16,21 @@
 //!   for `MAX_*` and `*_SLOTS` (counts, array lengths) and `u32` otherwise (values the GPU compares against); the
 //!   comment lines above a define become its documentation.
 //!
-//! shaderc is linked from the system through the `links` override in `.cargo/config.toml`.
+//! - The compiler is shaderc's `glslc`, run as a process (found as `$GLSLC`, on `PATH`, or in
+//!   `$VULKAN_SDK/bin`). The build script links no C++ library, so a crate that depends on this one
+//!   by path or git builds with no configuration of its own; a missing `glslc` is a build error
+//!   naming the package. Modules compile in parallel, one process each.
 
+#[path = "build/glslc.rs"]
+mod glslc;
 #[path = "build/reflect.rs"]
 mod reflect;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-const STAGES: &[(&str, shaderc::ShaderKind)] = &[
-    ("vert", shaderc::ShaderKind::Vertex),
-    ("frag", shaderc::ShaderKind::Fragment),
-    ("comp", shaderc::ShaderKind::Compute),
-    ("geom", shaderc::ShaderKind::Geometry),
-    ("tesc", shaderc::ShaderKind::TessControl),
-    ("tese", shaderc::ShaderKind::TessEvaluation),
-];
+/// The stages, by file extension (glslc's own stage names).
+const STAGES: &[&str] = &["vert", "frag", "comp", "geom", "tesc", "tese"];
 
 struct Variant {
     name: String,
@@ -57,9 +56,10 @@ fn main() {
     collect(Path::new("shaders"), &mut files);
     files.sort();
 
-    let compiler = shaderc::Compiler::new().expect("shaderc compiler could not be created");
+    let glslc = glslc::find();
     let mut errors = Vec::new();
     let mut compiled = Vec::new();
+    let mut jobs = Vec::new();
 
     match config(Path::new("shaders/include/config.glsl")) {
         Ok(rust) => std::fs::write(out_dir.join("config.rs"), rust).expect("write config.rs"),
@@ -69,9 +69,9 @@ fn main() {
     for path in &files {
         let rel = path.to_string_lossy().replace('\\', "/");
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        let Some(&(_, kind)) = STAGES.iter().find(|(e, _)| *e == ext) else {
+        if !STAGES.contains(&ext) {
             continue;
-        };
+        }
         let source = match std::fs::read_to_string(path) {
             Ok(s) => s,
             Err(e) => {
@@ -107,77 +107,49 @@ fn main() {
             .and_then(|s| s.to_str())
             .unwrap_or("shader")
             .to_string();
-        for variant in &variants {
-            let tag = if variant.name.is_empty() {
-                String::new()
-            } else {
-                format!(" [variant {}]", variant.name)
-            };
-            let compile = |optimise: bool, debug_info: bool| {
-                let mut options = shaderc::CompileOptions::new().expect("shaderc options");
-                options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
-                options.set_source_language(shaderc::SourceLanguage::GLSL);
-                options.set_warnings_as_errors();
-                options.set_optimization_level(if optimise {
-                    shaderc::OptimizationLevel::Performance
-                } else {
-                    shaderc::OptimizationLevel::Zero
-                });
-                if debug_info {
-                    options.set_generate_debug_info();
-                }
-                for (k, v) in &variant.defines {
-                    options.add_macro_definition(k, v.as_deref());
-                }
-                options.set_include_callback(resolve_include);
-                compiler.compile_into_spirv(&source, kind, &rel, "main", Some(&options))
-            };
-            let artifact = match compile(release, !release) {
-                Ok(a) => a,
-                Err(e) => {
-                    for line in e.to_string().lines() {
-                        let line = line.trim();
-                        // Drop shaderc's framing lines, keep `shaders/<file>:<line>: <message>`.
-                        let framing = line.ends_with("generated.") || line == "compilation error:";
-                        if !line.is_empty() && !framing {
-                            errors.push(format!("{line}{tag}"));
-                        }
-                    }
-                    continue;
-                }
-            };
-            // The optimised module has no names left to reflect: reflect an unoptimised compile
-            // of the same source and defines (same interface), ship the optimised one.
-            let reflected = if release {
-                match compile(false, false) {
-                    Ok(a) => reflect::reflect(a.as_binary_u8()),
-                    Err(e) => Err(format!("unoptimised compile for reflection failed: {e}")),
-                }
-            } else {
-                reflect::reflect(artifact.as_binary_u8())
-            };
-            let reflection = match reflected {
-                Ok(r) => r,
-                Err(e) => {
-                    errors.push(format!("{rel}: reflection: {e}{tag}"));
-                    continue;
-                }
-            };
-            let mut module = format!("{stem}_{ext}");
-            if !variant.name.is_empty() {
-                module.push('_');
-                module.push_str(&variant.name);
-            }
-            let file = format!("{module}.spv");
-            std::fs::write(out_dir.join(&file), artifact.as_binary_u8()).expect("write SPIR-V into OUT_DIR");
-            compiled.push(Compiled {
-                konst: module.to_uppercase().replace(['-', '.'], "_"),
-                module,
+        for variant in variants {
+            jobs.push(ModuleJob {
+                path: path.clone(),
                 rel: rel.clone(),
-                variant: variant.name.clone(),
-                file,
-                reflection,
+                ext: ext.to_string(),
+                stem: stem.clone(),
+                variant,
             });
+        }
+    }
+
+    // One glslc process per compile, as many at once as there are cores; results keep job order.
+    let results: Vec<ModuleResult> = {
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let slots: Vec<std::sync::Mutex<Option<ModuleResult>>> =
+            jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2)
+            .min(jobs.len().max(1));
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(|| loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let result = build_module(&glslc, job, &out_dir, release);
+                    *slots[i].lock().expect("no compile thread panics") = Some(result);
+                });
+            }
+        });
+        slots
+            .into_iter()
+            .map(|s| {
+                s.into_inner()
+                    .expect("no compile thread panics")
+                    .expect("every job ran")
+            })
+            .collect()
+    };
+    for result in results {
+        match result {
+            Ok(c) => compiled.push(c),
+            Err(e) => errors.extend(e),
         }
     }
 
@@ -191,6 +163,81 @@ fn main() {
     }
 
     std::fs::write(out_dir.join("shaders.rs"), generate(&compiled)).expect("write shaders.rs");
+}
+
+/// A compiled module, or its error lines.
+type ModuleResult = Result<Compiled, Vec<String>>;
+
+/// One variant of one stage file, to compile.
+struct ModuleJob {
+    path: PathBuf,
+    rel: String,
+    ext: String,
+    stem: String,
+    variant: Variant,
+}
+
+/// Compiles one module (and, in release builds, its unoptimised twin for reflection), writes its
+/// SPIR-V into `OUT_DIR` and reflects it; errors as `shaders/<file>:<line>: <message>` lines.
+fn build_module(glslc: &glslc::Glslc, job: &ModuleJob, out_dir: &Path, release: bool) -> ModuleResult {
+    let ModuleJob {
+        path,
+        rel,
+        ext,
+        stem,
+        variant,
+    } = job;
+    let tag = if variant.name.is_empty() {
+        String::new()
+    } else {
+        format!(" [variant {}]", variant.name)
+    };
+    let compile = |optimise: bool, debug_info: bool| {
+        let job = glslc::Job {
+            source: path,
+            stage: ext,
+            defines: &variant.defines,
+            optimise,
+            debug_info,
+            include_dir: Path::new("shaders/include"),
+        };
+        glslc.compile(&job)
+    };
+    let artifact = compile(release, !release).map_err(|e| {
+        e.lines()
+            .map(str::trim)
+            // Drop glslc's summary line, keep `shaders/<file>:<line>: <message>`.
+            .filter(|line| !line.is_empty() && !line.ends_with("generated."))
+            .map(|line| format!("{line}{tag}"))
+            .collect::<Vec<_>>()
+    })?;
+    // The optimised module has no names left to reflect: reflect an unoptimised compile of the
+    // same source and defines (same interface), ship the optimised one.
+    let reflected = if release {
+        match compile(false, false) {
+            Ok(a) => reflect::reflect(&a),
+            Err(e) => Err(format!("unoptimised compile for reflection failed: {e}")),
+        }
+    } else {
+        reflect::reflect(&artifact)
+    };
+    let reflection = reflected.map_err(|e| vec![format!("{rel}: reflection: {e}{tag}")])?;
+    let mut module = format!("{stem}_{ext}");
+    if !variant.name.is_empty() {
+        module.push('_');
+        module.push_str(&variant.name);
+    }
+    let file = format!("{module}.spv");
+    std::fs::write(out_dir.join(&file), &artifact)
+        .map_err(|e| vec![format!("{rel}: cannot write {file} into OUT_DIR: {e}")])?;
+    Ok(Compiled {
+        konst: module.to_uppercase().replace(['-', '.'], "_"),
+        module,
+        rel: rel.clone(),
+        variant: variant.name.clone(),
+        file,
+        reflection,
+    })
 }
 
 /// `shaders.rs`: the distinct struct layouts as private constants, one `ShaderModule` per module,
@@ -426,33 +473,4 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
             out.push(path);
         }
     }
-}
-
-fn resolve_include(
-    requested: &str,
-    ty: shaderc::IncludeType,
-    requesting: &str,
-    depth: usize,
-) -> shaderc::IncludeCallbackResult {
-    if depth > 32 {
-        return Err(format!("#include nesting deeper than 32 at {requested}"));
-    }
-    let candidates = match ty {
-        shaderc::IncludeType::Relative => {
-            let base = Path::new(requesting).parent().unwrap_or(Path::new("shaders"));
-            vec![base.join(requested), Path::new("shaders/include").join(requested)]
-        }
-        shaderc::IncludeType::Standard => vec![Path::new("shaders/include").join(requested)],
-    };
-    for c in candidates {
-        if let Ok(content) = std::fs::read_to_string(&c) {
-            return Ok(shaderc::ResolvedInclude {
-                resolved_name: c.to_string_lossy().replace('\\', "/"),
-                content,
-            });
-        }
-    }
-    Err(format!(
-        "cannot find include file `{requested}` (searched next to {requesting} and shaders/include/)"
-    ))
 }

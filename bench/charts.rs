@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::Row;
-use engine::{Error, Result};
+use texmap::{Error, Result};
 
 const SIZE: (u32, u32) = (900, 620);
 

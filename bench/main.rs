@@ -23,20 +23,20 @@ use ash::vk;
 use clap::Parser;
 use glam::{Mat4, Vec3, Vec4};
 
-use engine::effects::renderer::{render_accumulated, AccumRenderer};
-use engine::effects::{AccumSettings, Pattern};
-use engine::graph::{GraphImageDesc, GraphResources, GraphState, ImageHandle, Load, PassKind, RenderGraph};
-use engine::passes::accumulate::{AccumFormat, AccumOp, Accumulator};
-use engine::passes::forward::{ViewMode, HDR_FORMAT};
-use engine::passes::lit::{render_rgba8_with, LitOptions, LitRenderer, Shaded};
-use engine::passes::readback::Readback;
-use engine::passes::reflect::{Lookup, ReflectionSettings, UpdatePolicy};
-use engine::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
-use engine::reference::{mirror_reference, shadow_reference, Bvh};
-use engine::scene::procedural::{self, ShadowLight};
-use engine::scene::{Camera, Light, Material, Scene};
-use engine::vk::{Access, Context, ContextDesc, CountingAlloc, FrameRing, PassTiming};
-use engine::{Error, Result};
+use texmap::effects::renderer::{render_accumulated, AccumRenderer};
+use texmap::effects::{AccumSettings, Pattern};
+use texmap::graph::{GraphImageDesc, GraphResources, GraphState, ImageHandle, Load, PassKind, RenderGraph};
+use texmap::passes::accumulate::{AccumFormat, AccumOp, Accumulator};
+use texmap::passes::forward::{ViewMode, HDR_FORMAT};
+use texmap::passes::lit::{render_rgba8_with, LitOptions, LitRenderer, Shaded};
+use texmap::passes::readback::Readback;
+use texmap::passes::reflect::{Lookup, ReflectionSettings, UpdatePolicy};
+use texmap::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
+use texmap::reference::{mirror_reference, shadow_reference, Bvh};
+use texmap::scene::procedural::{self, ShadowLight};
+use texmap::scene::{Camera, Light, Material, Scene};
+use texmap::vk::{Access, Context, ContextDesc, CountingAlloc, FrameRing, PassTiming};
+use texmap::{Error, Result};
 
 #[global_allocator]
 static ALLOC: CountingAlloc = CountingAlloc::new();
@@ -235,18 +235,18 @@ impl Workload for Accum {
 }
 
 /// The floor: clear colour and depth, one constant full-screen triangle.
-struct Floor(engine::vk::Pipeline);
+struct Floor(texmap::vk::Pipeline);
 
 impl Floor {
     fn new(ctx: &Context) -> Result<Self> {
-        let mut d = engine::vk::GraphicsPipelineDesc::new(
+        let mut d = texmap::vk::GraphicsPipelineDesc::new(
             "floor",
-            &engine::shaders::FULLSCREEN_VERT,
-            Some(&engine::shaders::FLOOR_FRAG),
+            &texmap::shaders::FULLSCREEN_VERT,
+            Some(&texmap::shaders::FLOOR_FRAG),
         );
         d.color_formats = &[HDR_FORMAT];
-        d.blend = &[engine::vk::Blend::Off];
-        d.depth_format = Some(engine::passes::forward::DEPTH_FORMAT);
+        d.blend = &[texmap::vk::Blend::Off];
+        d.depth_format = Some(texmap::passes::forward::DEPTH_FORMAT);
         d.depth_write = true;
         d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
         d.cull = vk::CullModeFlags::NONE;
@@ -262,7 +262,7 @@ impl Workload for Floor {
         let c = g.create_image("floor colour", GraphImageDesc::d2(HDR_FORMAT, e.width, e.height));
         let d = g.create_image(
             "floor depth",
-            GraphImageDesc::d2(engine::passes::forward::DEPTH_FORMAT, e.width, e.height),
+            GraphImageDesc::d2(texmap::passes::forward::DEPTH_FORMAT, e.width, e.height),
         );
         let mut p = g.add_pass("floor", PassKind::Raster);
         let c = p.color(c, Load::Clear([0.0, 0.0, 0.0, 1.0]));
@@ -800,7 +800,7 @@ fn edge_rmse(ctx: &Context, pattern: Pattern, n: u32) -> Result<f64> {
             if nrm.dot(c - a).abs() > 1.5 {
                 continue;
             }
-            let cov = engine::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
+            let cov = texmap::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
             sum += ((img[((y * S + x) * 4) as usize] - cov) as f64).powi(2);
             count += 1;
         }
@@ -1034,7 +1034,7 @@ fn peer_cases(peers: PathBuf) -> Vec<Case> {
                 config: name.to_string(),
                 run: Box::new(move |ctx, sz| {
                     let scene = make();
-                    engine::scene::export::write_gltf(&scene, &peers.join(format!("{name}.gltf")))?;
+                    texmap::scene::export::write_gltf(&scene, &peers.join(format!("{name}.gltf")))?;
                     let tris = scene.triangles();
                     let mut w = Lit(LitRenderer::with_options(ctx, scene, 2, options)?);
                     let t = time(ctx, &mut w, extent, sz.warmup, sz.frames)?;
@@ -1064,7 +1064,7 @@ fn bump_error(ctx: &Context, scene: &Scene, scale: f32) -> Result<f64> {
         view: ViewMode::Normal,
         ..Default::default()
     };
-    let px = engine::passes::lit::render_linear(
+    let px = texmap::passes::lit::render_linear(
         ctx,
         scene.clone(),
         vk::Extent2D { width: w, height: h },
@@ -1075,13 +1075,13 @@ fn bump_error(ctx: &Context, scene: &Scene, scale: f32) -> Result<f64> {
     let (mut sum, mut n) = (0.0f64, 0usize);
     for y in 0..h {
         for x in 0..w {
-            let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+            let (o, d) = texmap::reference::camera_ray(&scene.camera, w, h, x, y);
             let p = o + d * (-o.y / d.y);
             let (u, v) = ((p.x + size / 2.0) / size, (p.z + size / 2.0) / size);
             if !(0.03..=0.97).contains(&u) || !(0.03..=0.97).contains(&v) {
                 continue;
             }
-            let truth = engine::reference::sine_bump_normal(u, v, a, f, size, scale);
+            let truth = texmap::reference::sine_bump_normal(u, v, a, f, size, scale);
             let i = ((y * w + x) * 4) as usize;
             let got = Vec3::new(px[i], px[i + 1], px[i + 2]).normalize();
             sum += got.dot(truth).clamp(-1.0, 1.0).acos().to_degrees() as f64;
@@ -1092,7 +1092,7 @@ fn bump_error(ctx: &Context, scene: &Scene, scale: f32) -> Result<f64> {
 }
 
 fn bump_cases(quick: bool) -> Vec<Case> {
-    use engine::scene::BumpDiff;
+    use texmap::scene::BumpDiff;
     let grid: Vec<(u32, bool)> = if quick {
         vec![(256, true)]
     } else {
@@ -1141,14 +1141,14 @@ fn lightmap_error(res: u32, samples: u32) -> Result<(f64, f64)> {
     let mut scene = procedural::lightmap_demo();
     scene.objects.truncate(1);
     scene.lights.truncate(1);
-    let settings = engine::bake::BakeSettings {
+    let settings = texmap::bake::BakeSettings {
         resolution: res,
         samples,
         ..Default::default()
     };
     let bvh = Bvh::new(&scene);
     let start = Instant::now();
-    let map = engine::bake::bake_object(&scene, &bvh, 0, &[0], &[], &settings)?;
+    let map = texmap::bake::bake_object(&scene, &bvh, 0, &[0], &[], &settings)?;
     let ms = start.elapsed().as_secs_f64() * 1e3;
     let Light::Point { position, color, .. } = scene.lights[0] else {
         return Err(Error::Invalid(
@@ -1226,11 +1226,11 @@ fn lightmap_cases(quick: bool) -> Vec<Case> {
             run: Box::new(move |ctx, sz| {
                 let mut scene = procedural::lightmap_demo();
                 if baked {
-                    let settings = engine::bake::BakeSettings::default();
-                    let lights = engine::bake::baked_lights(&scene);
-                    let mut maps = engine::bake::bake_scene(&scene, &lights, &[], &settings, &|_| {})?;
+                    let settings = texmap::bake::BakeSettings::default();
+                    let lights = texmap::bake::baked_lights(&scene);
+                    let mut maps = texmap::bake::bake_scene(&scene, &lights, &[], &settings, &|_| {})?;
                     maps.retain(|(o, _)| *o == 0);
-                    engine::bake::apply_light_maps(&mut scene, &maps)?;
+                    texmap::bake::apply_light_maps(&mut scene, &maps)?;
                 } else {
                     scene.light_bake.clear();
                 }
@@ -1245,10 +1245,10 @@ fn lightmap_cases(quick: bool) -> Vec<Case> {
 
 /// Kept fraction of a foliage cut-out (MASK 0.5) drawn `minify` times smaller than its 512²
 /// texture, against its level-0 coverage: |kept − level 0| / level 0.
-fn alpha_coverage_error(ctx: &Context, mips: engine::scene::AlphaMips, minify: u32) -> Result<f64> {
-    use engine::scene::{AlphaMode, SamplerInfo, Wrap};
+fn alpha_coverage_error(ctx: &Context, mips: texmap::scene::AlphaMips, minify: u32) -> Result<f64> {
+    use texmap::scene::{AlphaMode, SamplerInfo, Wrap};
     let leaves = procedural::leaf_texture(512, 24.0);
-    let c0 = engine::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0) as f64;
+    let c0 = texmap::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0) as f64;
     let mut b = procedural::SceneBuilder::new();
     let tex = b.texture(
         leaves,
@@ -1281,7 +1281,7 @@ fn alpha_coverage_error(ctx: &Context, mips: engine::scene::AlphaMips, minify: u
         view: ViewMode::Unlit,
         ..Default::default()
     };
-    let px = engine::passes::lit::render_linear(
+    let px = texmap::passes::lit::render_linear(
         ctx,
         scene,
         vk::Extent2D {
@@ -1296,7 +1296,7 @@ fn alpha_coverage_error(ctx: &Context, mips: engine::scene::AlphaMips, minify: u
 }
 
 fn alpha_mips_cases(quick: bool) -> Vec<Case> {
-    use engine::scene::AlphaMips;
+    use texmap::scene::AlphaMips;
     let minify: &[u32] = if quick { &[16] } else { &[1, 2, 4, 8, 16, 32] };
     let mut out = Vec::new();
     for (name, mips) in [("plain", AlphaMips::Plain), ("coverage", AlphaMips::Coverage)] {
@@ -1344,7 +1344,7 @@ fn parallax_truth(angle: u32) -> Result<UvTruth> {
         Default::default(),
         angle as f32,
     );
-    let truth = Arc::new(engine::reference::parallax::height_field_uv(
+    let truth = Arc::new(texmap::reference::parallax::height_field_uv(
         &scene,
         &Bvh::new(&scene),
         0,
@@ -1360,7 +1360,7 @@ fn parallax_truth(angle: u32) -> Result<UvTruth> {
 }
 
 fn parallax_cases(quick: bool) -> Vec<Case> {
-    use engine::scene::{Parallax, ParallaxMode};
+    use texmap::scene::{Parallax, ParallaxMode};
     let p = |mode, steps, binary_steps| Parallax {
         mode,
         steps,
@@ -1403,7 +1403,7 @@ fn parallax_cases(quick: bool) -> Vec<Case> {
                         view: ViewMode::Uv,
                         ..Default::default()
                     };
-                    let px = engine::passes::lit::render_linear(
+                    let px = texmap::passes::lit::render_linear(
                         ctx,
                         scene.clone(),
                         vk::Extent2D {
@@ -1710,7 +1710,7 @@ fn run(args: &Args) -> Result<()> {
     );
     json.push_str("]}");
     let jpath = args.out.join("results.json");
-    engine::error::write_atomic(&jpath, json.as_bytes())?;
+    texmap::error::write_atomic(&jpath, json.as_bytes())?;
     charts::write_all(&args.out, &rows, &machine)?;
     print_summary(&rows, &overhead);
     println!(
@@ -1729,7 +1729,7 @@ fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
         s.push('\n');
     }
     // Atomic: an interrupted run leaves the last complete table, never a torn row.
-    engine::error::write_atomic(path, s.as_bytes())
+    texmap::error::write_atomic(path, s.as_bytes())
 }
 
 fn print_summary(rows: &[Row], overhead: &[Overhead]) {

@@ -9,14 +9,14 @@
 use std::time::Instant;
 
 use ash::vk;
-use engine::effects::renderer::AccumRenderer;
-use engine::effects::AccumSettings;
-use engine::graph::{GraphResources, GraphState, RenderGraph};
-use engine::passes::accumulate::AccumMethod;
-use engine::passes::lit::{LitOptions, LitRenderer};
-use engine::passes::shadow::ShadowSettings;
-use engine::scene::procedural::{self, ShadowLight};
-use engine::vk::{Context, ContextDesc, FrameRing, PassTiming};
+use texmap::effects::renderer::AccumRenderer;
+use texmap::effects::AccumSettings;
+use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::passes::accumulate::AccumMethod;
+use texmap::passes::lit::{LitOptions, LitRenderer};
+use texmap::passes::shadow::ShadowSettings;
+use texmap::scene::procedural::{self, ShadowLight};
+use texmap::vk::{Context, ContextDesc, FrameRing, PassTiming};
 
 const N: u32 = 32;
 const RUNS: usize = 6;
@@ -104,7 +104,7 @@ fn main() {
             lit.update(frame.slot, EXTENT)?;
             let mut g = RenderGraph::new(state);
             let d = lit.frame(&mut g, frame.slot, EXTENT)?;
-            g.export(d, engine::vk::Access::FragmentSampled);
+            g.export(d, texmap::vk::Access::FragmentSampled);
             g.compile()?.execute(frame, res)
         })
         .expect("frame")
@@ -124,7 +124,7 @@ fn main() {
                 acc.update(frame.slot, EXTENT, n)?;
                 let mut g = RenderGraph::new(state);
                 if let Some(d) = acc.frame(&mut g, frame.slot, EXTENT, n)? {
-                    g.export(d, engine::vk::Access::FragmentSampled);
+                    g.export(d, texmap::vk::Access::FragmentSampled);
                 }
                 g.compile()?.execute(frame, res)
             })

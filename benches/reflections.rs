@@ -6,12 +6,12 @@
 #![forbid(unsafe_code)]
 
 use ash::vk;
-use engine::graph::{GraphResources, GraphState, RenderGraph};
-use engine::passes::lit::{LitOptions, LitRenderer};
-use engine::passes::reflect::ReflectionSettings;
-use engine::passes::shadow::{CubeMode, ShadowSettings};
-use engine::scene::procedural;
-use engine::vk::{Context, ContextDesc, FrameRing};
+use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::passes::lit::{LitOptions, LitRenderer};
+use texmap::passes::reflect::ReflectionSettings;
+use texmap::passes::shadow::{CubeMode, ShadowSettings};
+use texmap::scene::procedural;
+use texmap::vk::{Context, ContextDesc, FrameRing};
 
 fn min_med(mut v: Vec<f64>) -> (f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -54,7 +54,7 @@ fn main() {
                         lit.update(frame.slot, extent)?;
                         let mut g = RenderGraph::new(&mut state);
                         let d = lit.frame(&mut g, frame.slot, extent)?;
-                        g.export(d, engine::vk::Access::FragmentSampled);
+                        g.export(d, texmap::vk::Access::FragmentSampled);
                         g.compile()?.execute(frame, &mut res)
                     })
                     .expect("frame");

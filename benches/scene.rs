@@ -5,9 +5,9 @@
 
 use std::time::Instant;
 
-use engine::scene::gltf::{load_slice, ImportOptions};
-use engine::scene::procedural;
-use engine::scene::tangent::{generate, TangentMethod};
+use texmap::scene::gltf::{load_slice, ImportOptions};
+use texmap::scene::procedural;
+use texmap::scene::tangent::{generate, TangentMethod};
 
 fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, f64) {
     let mut v: Vec<f64> = (0..runs)
@@ -23,7 +23,7 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, f64) {
 
 /// A GLB holding `mesh` (positions, normals, UVs, u32 indices) and a normal-mapped material, so
 /// the importer generates tangents.
-fn glb(mesh: &engine::scene::Mesh, with_normal_map: bool) -> Vec<u8> {
+fn glb(mesh: &texmap::scene::Mesh, with_normal_map: bool) -> Vec<u8> {
     let mut bin = Vec::new();
     for v in &mesh.vertices {
         bin.extend(v.position.iter().flat_map(|f| f.to_le_bytes()));

@@ -7,15 +7,15 @@
 #![forbid(unsafe_code)]
 
 use ash::vk;
-use engine::graph::{GraphResources, GraphState, RenderGraph};
-use engine::passes::forward::ViewMode;
-use engine::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
-use engine::passes::readback::Readback;
-use engine::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
-use engine::reference::{shadow_reference, Bvh};
-use engine::scene::procedural::{self, ShadowLight};
-use engine::scene::Scene;
-use engine::vk::{Context, ContextDesc, FrameRing};
+use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::passes::forward::ViewMode;
+use texmap::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
+use texmap::passes::readback::Readback;
+use texmap::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
+use texmap::reference::{shadow_reference, Bvh};
+use texmap::scene::procedural::{self, ShadowLight};
+use texmap::scene::Scene;
+use texmap::vk::{Context, ContextDesc, FrameRing};
 
 fn min_med(mut v: Vec<f64>) -> (f64, f64) {
     if v.is_empty() {
@@ -39,8 +39,8 @@ fn time(ctx: &Context, scene: &Scene, st: ShadowSettings) -> [(f64, f64); 3] {
     let mut lit = LitRenderer::with_options(ctx, scene.clone(), 2, options).expect("renderer");
     let mut ring = FrameRing::new(ctx, 2, 16).expect("ring");
     let rb = [
-        Readback::new(ctx, "rb0", engine::passes::tonemap::DISPLAY_FORMAT, extent).expect("rb"),
-        Readback::new(ctx, "rb1", engine::passes::tonemap::DISPLAY_FORMAT, extent).expect("rb"),
+        Readback::new(ctx, "rb0", texmap::passes::tonemap::DISPLAY_FORMAT, extent).expect("rb"),
+        Readback::new(ctx, "rb1", texmap::passes::tonemap::DISPLAY_FORMAT, extent).expect("rb"),
     ];
     let mut state = GraphState::new();
     let mut res = GraphResources::new(ctx);

@@ -10,7 +10,7 @@
 
 use std::collections::HashMap;
 
-/// Kind of a descriptor binding (the names match `engine::shaders::DescriptorKind`).
+/// Kind of a descriptor binding (the names match `texmap::shaders::DescriptorKind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     UniformBuffer,

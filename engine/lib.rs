@@ -30,3 +30,9 @@ pub mod view;
 pub mod vk;
 
 pub use error::{Error, GraphError, Result};
+
+/// The Vulkan bindings the engine is written in: every `vk::` type in its API is this crate's, so a
+/// dependent uses `texmap::ash` instead of pinning a matching version itself.
+pub use ash;
+/// The math library of the engine's API (`Vec3`, `Mat4`, ...), re-exported for the same reason.
+pub use glam;

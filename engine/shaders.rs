@@ -10,7 +10,7 @@
 //! The lookups are `const fn`, so they can run in constant assertions:
 //!
 //! ```
-//! use engine::shaders;
+//! use texmap::shaders;
 //! const FILTER: Option<u32> = shaders::FORWARD_FRAG.spec_id("FILTER");
 //! assert_eq!(FILTER, Some(3));
 //! let lights = shaders::struct_layout("FrameUniforms").unwrap().member("lights").unwrap();

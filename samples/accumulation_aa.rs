@@ -8,9 +8,9 @@
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::scene::procedural;
 use samples::accum::{AccumSample, Effect, Embedded};
 use samples::SampleArgs;
+use texmap::scene::procedural;
 
 struct Aa;
 

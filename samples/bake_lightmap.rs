@@ -13,9 +13,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use engine::bake::{self, BakeSettings};
-use engine::scene::{procedural, LightBake};
-use engine::{Error, Result};
+use texmap::bake::{self, BakeSettings};
+use texmap::scene::{procedural, LightBake};
+use texmap::{Error, Result};
 
 /// Light-map baker.
 #[derive(Debug, Parser)]
@@ -45,7 +45,7 @@ struct Args {
 
 fn run(args: &Args) -> Result<()> {
     let mut scene = match &args.scene {
-        Some(path) => engine::scene::gltf::load(path, Default::default())?,
+        Some(path) => texmap::scene::gltf::load(path, Default::default())?,
         None => procedural::lightmap_demo(),
     };
     if args.scene.is_some() {
@@ -73,7 +73,7 @@ fn run(args: &Args) -> Result<()> {
         dilate: args.dilate,
         ..Default::default()
     };
-    let bvh = engine::reference::Bvh::new(&scene);
+    let bvh = texmap::reference::Bvh::new(&scene);
     let lights = bake::baked_lights(&scene);
     let start = std::time::Instant::now();
     let progress = samples::demo::progress_bar("baking", args.progress);

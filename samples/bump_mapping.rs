@@ -8,10 +8,10 @@
 //! normals).
 #![forbid(unsafe_code)]
 
-use engine::scene::{procedural, Scene};
-use engine::Result;
 use samples::demo::{Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::scene::{procedural, Scene};
+use texmap::Result;
 
 struct Bump;
 

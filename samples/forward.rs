@@ -5,12 +5,12 @@
 //! `cargo run --release --bin forward -- --size 1280x720 --frames 100 --validation --timings`
 #![forbid(unsafe_code)]
 
-use engine::graph::{ImageHandle, RenderGraph};
-use engine::passes::lit::LitRenderer;
-use engine::scene::procedural;
-use engine::vk::Context;
-use engine::Result;
 use samples::{FrameInfo, Sample, SampleArgs};
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::scene::procedural;
+use texmap::vk::Context;
+use texmap::Result;
 
 struct Forward {
     lit: LitRenderer,

@@ -7,12 +7,12 @@
 //! procedural shapes), so the showcase can run it with no files.
 #![forbid(unsafe_code)]
 
-use engine::graph::{ImageHandle, RenderGraph};
-use engine::passes::lit::LitRenderer;
-use engine::scene::procedural;
-use engine::vk::Context;
-use engine::Result;
 use samples::{FrameInfo, Sample, SampleArgs};
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::scene::procedural;
+use texmap::vk::Context;
+use texmap::Result;
 
 struct Viewer {
     lit: LitRenderer,

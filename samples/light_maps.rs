@@ -12,11 +12,11 @@
 //! `cargo run --release --bin light_maps -- --lightmap-size 512 --bake-samples 16`
 #![forbid(unsafe_code)]
 
-use engine::bake::{self, BakeSettings};
-use engine::scene::{procedural, LightBake, Scene};
-use engine::{Error, Result};
 use samples::demo::{progress_bar, Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::bake::{self, BakeSettings};
+use texmap::scene::{procedural, LightBake, Scene};
+use texmap::{Error, Result};
 
 struct LightMaps;
 

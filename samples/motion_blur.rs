@@ -10,9 +10,9 @@
 
 use glam::Vec3;
 
-use engine::scene::procedural;
 use samples::accum::{AccumSample, Effect, Embedded};
 use samples::SampleArgs;
+use texmap::scene::procedural;
 
 struct MotionBlur;
 

@@ -7,10 +7,10 @@
 //! `cargo run --release --bin normal_mapping -- --view normal`
 #![forbid(unsafe_code)]
 
-use engine::scene::{procedural, Scene};
-use engine::Result;
 use samples::demo::{Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::scene::{procedural, Scene};
+use texmap::Result;
 
 struct NormalMapping;
 
@@ -21,9 +21,9 @@ impl Demo for NormalMapping {
         let height = match &args.surface.height_map {
             Some(path) => {
                 let img = image::open(path).map_err(|e| {
-                    engine::Error::Invalid(format!("--height-map {}: cannot read image: {e}", path.display()))
+                    texmap::Error::Invalid(format!("--height-map {}: cannot read image: {e}", path.display()))
                 })?;
-                engine::scene::ImageData::from_dynamic(&path.display().to_string(), img)
+                texmap::scene::ImageData::from_dynamic(&path.display().to_string(), img)
             }
             None => procedural::brick_height_texture(256, 6),
         };

@@ -5,10 +5,10 @@
 //! `cargo run --release --bin opacity_maps -- --alpha-mips plain`
 #![forbid(unsafe_code)]
 
-use engine::scene::{procedural, Scene};
-use engine::Result;
 use samples::demo::{Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::scene::{procedural, Scene};
+use texmap::Result;
 
 struct Opacity;
 

@@ -9,10 +9,10 @@
 //! `--view uv --float-out uv.npy` writing the final texture coordinates).
 #![forbid(unsafe_code)]
 
-use engine::scene::{procedural, Parallax, ParallaxMode, Scene};
-use engine::Result;
 use samples::demo::{Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::scene::{procedural, Parallax, ParallaxMode, Scene};
+use texmap::Result;
 
 /// The sample's default mode when `--parallax` is not given.
 pub const DEFAULT: ParallaxMode = ParallaxMode::Occlusion;

@@ -8,12 +8,12 @@
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::graph::{ImageHandle, RenderGraph};
-use engine::passes::lit::LitRenderer;
-use engine::scene::procedural::{self, ShadowLight};
-use engine::vk::Context;
-use engine::Result;
 use samples::{FrameInfo, Sample, SampleArgs};
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::scene::procedural::{self, ShadowLight};
+use texmap::vk::Context;
+use texmap::Result;
 
 struct PointShadows {
     lit: LitRenderer,

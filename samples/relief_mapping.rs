@@ -7,10 +7,10 @@
 //! `cargo run --release --bin relief_mapping -- --steps 32 --binary-steps 8`
 #![forbid(unsafe_code)]
 
-use engine::scene::{procedural, Parallax, ParallaxMode, Scene};
-use engine::Result;
 use samples::demo::{Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::scene::{procedural, Parallax, ParallaxMode, Scene};
+use texmap::Result;
 
 struct Relief;
 

@@ -10,15 +10,15 @@
 #![forbid(unsafe_code)]
 
 use ash::vk;
-use engine::graph::{GraphImageDesc, ImageHandle, PassKind, RenderGraph};
-use engine::passes::lit::LitRenderer;
-use engine::passes::shadow::{BiasMode, ShadowSettings};
-use engine::passes::tonemap::DISPLAY_FORMAT;
-use engine::scene::procedural;
-use engine::vk::Access;
-use engine::vk::Context;
-use engine::Result;
 use samples::{FrameInfo, Sample, SampleArgs};
+use texmap::graph::{GraphImageDesc, ImageHandle, PassKind, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::passes::shadow::{BiasMode, ShadowSettings};
+use texmap::passes::tonemap::DISPLAY_FORMAT;
+use texmap::scene::procedural;
+use texmap::vk::Access;
+use texmap::vk::Context;
+use texmap::Result;
 
 struct ShadowMapping {
     /// One renderer, or three for `--bias-panels` (too little, too much, just right).
@@ -47,7 +47,7 @@ impl Sample for ShadowMapping {
         let scene = args.scene_or(|| procedural::shadow_demo(args.light))?;
         let options = args.lit_options(true);
         if args.bias_panels && args.float_out.is_some() {
-            return Err(engine::Error::Invalid(
+            return Err(texmap::Error::Invalid(
                 "--float-out writes one linear image; --bias-panels shows three".into(),
             ));
         }

@@ -8,11 +8,11 @@
 //! ```
 #![forbid(unsafe_code)]
 
-use engine::effects::AreaLight;
-use engine::scene::procedural::{self, ShadowLight};
-use engine::scene::Scene;
 use samples::accum::{area_light_around_first_light, AccumSample, Effect, Embedded};
 use samples::SampleArgs;
+use texmap::effects::AreaLight;
+use texmap::scene::procedural::{self, ShadowLight};
+use texmap::scene::Scene;
 
 struct SoftShadows;
 

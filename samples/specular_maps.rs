@@ -6,10 +6,10 @@
 //! `cargo run --release --bin specular_maps -- --scene MetalRoughSpheres.gltf`
 #![forbid(unsafe_code)]
 
-use engine::scene::{procedural, Scene};
-use engine::Result;
 use samples::demo::{Demo, DemoSample};
 use samples::SampleArgs;
+use texmap::scene::{procedural, Scene};
+use texmap::Result;
 
 struct Specular;
 

@@ -1,7 +1,7 @@
 # Sourced by the other scripts: checks (and, as root, installs) the Debian packages the engine
 # needs, then selects lavapipe unless ENGINE_USE_SYSTEM_DRIVER=1.
 # Usage: source scripts/env.sh
-PACKAGES="build-essential pkg-config libvulkan1 libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools libshaderc-dev glslang-dev spirv-tools libfontconfig1-dev libfreetype-dev fonts-dejavu-core"
+PACKAGES="build-essential pkg-config libvulkan1 libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslc libfontconfig1-dev libfreetype-dev fonts-dejavu-core"
 
 texmap_missing_packages() {
     local missing=""

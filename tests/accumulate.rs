@@ -7,15 +7,15 @@ mod common;
 use common::{assert_clean, context};
 
 use ash::vk;
-use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
-use engine::passes::accumulate::{AccumFormat, AccumMethod, AccumOp, Accumulator};
-use engine::passes::readback::Readback;
-use engine::vk::FrameRing;
+use texmap::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
+use texmap::passes::accumulate::{AccumFormat, AccumMethod, AccumOp, Accumulator};
+use texmap::passes::readback::Readback;
+use texmap::vk::FrameRing;
 
 const SIZE: vk::Extent2D = vk::Extent2D { width: 4, height: 4 };
 
 /// (max, mean) error in 8-bit codes of accumulating `n` copies of `v` with weight 1/n.
-fn accumulate(ctx: &engine::vk::Context, acc: &Accumulator, v: f32, n: u32) -> (f64, f64) {
+fn accumulate(ctx: &texmap::vk::Context, acc: &Accumulator, v: f32, n: u32) -> (f64, f64) {
     let target = vk::Format::R32G32B32A32_SFLOAT;
     let readback = Readback::new(ctx, "readback", target, SIZE).unwrap();
     let mut ring = FrameRing::new(ctx, 1, 4).unwrap();
@@ -75,7 +75,7 @@ fn precision_by_format_and_count() {
     ] {
         let acc = match Accumulator::with_method(&ctx, format, vk::Format::R32G32B32A32_SFLOAT, method) {
             Ok(a) => a,
-            Err(engine::Error::Unsupported(why)) => {
+            Err(texmap::Error::Unsupported(why)) => {
                 eprintln!("{format:?} {method:?}: skipped ({why})");
                 continue;
             }

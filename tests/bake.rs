@@ -10,11 +10,11 @@
 
 use std::time::Instant;
 
-use engine::bake::{self, BakeAreaLight, BakeSettings, LightMap};
-use engine::reference::Bvh;
-use engine::scene::area_light::AreaLight;
-use engine::scene::{procedural, Light, Material, Scene};
 use glam::{Mat4, Vec2, Vec3};
+use texmap::bake::{self, BakeAreaLight, BakeSettings, LightMap};
+use texmap::reference::Bvh;
+use texmap::scene::area_light::AreaLight;
+use texmap::scene::{procedural, Light, Material, Scene};
 
 const PLANE: f32 = 4.0;
 const OFFSET: f32 = 1e-3;

@@ -1,8 +1,8 @@
-//! Cube-map face selection and the face matrices, on the CPU (engine::scene::cube).
+//! Cube-map face selection and the face matrices, on the CPU (texmap::scene::cube).
 #![forbid(unsafe_code)]
 
-use engine::scene::cube::{face_depth, face_st, face_view_proj, FACES};
 use glam::Vec3;
+use texmap::scene::cube::{face_depth, face_st, face_view_proj, FACES};
 
 /// The 26 directions of a 3x3x3 grid: 6 faces, 12 edges, 8 corners.
 fn directions() -> Vec<Vec3> {
@@ -107,7 +107,7 @@ fn poisson_constants_match_the_generator() {
             [x.trim().parse().unwrap(), y.trim().parse().unwrap()]
         })
         .collect();
-    let generated = engine::passes::forward::poisson_disk();
+    let generated = texmap::passes::forward::poisson_disk();
     assert_eq!(consts.len(), 32);
     for (c, g) in consts.iter().zip(generated) {
         assert!(

@@ -10,15 +10,15 @@ use common::{assert_clean, context};
 use ash::vk;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
-use engine::effects::renderer::render_accumulated;
-use engine::effects::{AccumSettings, AreaLight, ObjectMotion, Pattern};
-use engine::passes::forward::ViewMode;
-use engine::passes::lit::LitOptions;
-use engine::passes::shadow::ShadowSettings;
-use engine::reference::{area_light_visibility, camera_ray, Bvh};
-use engine::scene::procedural::{cuboid, plane, uv_sphere};
-use engine::scene::{Camera, Light, Material, Mesh, Scene};
-use engine::vk::Context;
+use texmap::effects::renderer::render_accumulated;
+use texmap::effects::{AccumSettings, AreaLight, ObjectMotion, Pattern};
+use texmap::passes::forward::ViewMode;
+use texmap::passes::lit::LitOptions;
+use texmap::passes::shadow::ShadowSettings;
+use texmap::reference::{area_light_visibility, camera_ray, Bvh};
+use texmap::scene::procedural::{cuboid, plane, uv_sphere};
+use texmap::scene::{Camera, Light, Material, Mesh, Scene};
+use texmap::vk::Context;
 
 fn unlit() -> LitOptions {
     LitOptions {
@@ -134,7 +134,7 @@ fn edge_rmse_seed(ctx: &Context, pattern: Pattern, n: u32, seed: u64) -> f64 {
                 continue;
             }
             let e = img[(y * S + x) as usize]
-                - engine::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
+                - texmap::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
             sum += (e as f64).powi(2);
             count += 1;
         }
@@ -512,7 +512,7 @@ fn compute_and_blend_adds_agree() {
         };
         render_accumulated(&ctx, scene.clone(), ext, unlit(), settings).unwrap()
     };
-    use engine::passes::accumulate::AccumMethod;
+    use texmap::passes::accumulate::AccumMethod;
     let (blend, compute) = (run(AccumMethod::Blend), run(AccumMethod::Compute));
     let max = blend
         .iter()

@@ -2,10 +2,10 @@
 //! meshes, materials, camera and lights (CPU only).
 #![forbid(unsafe_code)]
 
-use engine::scene::export::write_gltf;
-use engine::scene::gltf::{load, ImportOptions};
-use engine::scene::procedural;
-use engine::scene::{Light, Scene};
+use texmap::scene::export::write_gltf;
+use texmap::scene::gltf::{load, ImportOptions};
+use texmap::scene::procedural;
+use texmap::scene::{Light, Scene};
 
 fn round_trip(name: &str, scene: &Scene) -> Scene {
     let dir = std::env::temp_dir().join(format!("texmap-export-{}-{name}", std::process::id()));
@@ -79,7 +79,7 @@ fn peer_scenes_round_trip_through_gltf() {
             c.eye,
             d.eye
         );
-        let dir = |x: &engine::scene::Camera| (x.target - x.eye).normalize();
+        let dir = |x: &texmap::scene::Camera| (x.target - x.eye).normalize();
         assert!((dir(c) - dir(d)).length() < 1e-4, "{name}: view direction");
         assert!((c.fov_y - d.fov_y).abs() < 1e-5, "{name}: fov");
         // Mirrors stay mirrors (metallic 1, roughness 0).

@@ -6,9 +6,9 @@
 
 use std::path::Path;
 
-use engine::scene::gltf::{load, load_slice, ImportOptions};
-use engine::Error;
 use glam::Vec3;
+use texmap::scene::gltf::{load, load_slice, ImportOptions};
+use texmap::Error;
 
 fn b64(bytes: &[u8]) -> String {
     const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -86,7 +86,7 @@ fn finish(s: String) -> String {
     .fold(s, |s, t| s.replace(t, ""))
 }
 
-fn import(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<engine::scene::Scene, String> {
+fn import(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<texmap::scene::Scene, String> {
     match load_slice(bytes, base, name, ImportOptions::default()) {
         Ok(s) => Ok(s),
         Err(e) => {
@@ -120,7 +120,7 @@ fn expect_err(name: &str, bytes: &[u8], base: Option<&Path>, needles: &[&str]) {
     }
 }
 
-fn expect_warning(name: &str, bytes: &[u8], needle: &str) -> engine::scene::Scene {
+fn expect_warning(name: &str, bytes: &[u8], needle: &str) -> texmap::scene::Scene {
     let scene = import(name, bytes, None).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert!(
         scene.warnings.iter().any(|w| w.contains(needle)),
@@ -397,7 +397,7 @@ fn materials_textures_and_transforms_are_read() {
         );
     let s = import("material.gltf", finish(json).as_bytes(), None).unwrap();
     let m = &s.materials[0];
-    assert_eq!(m.alpha_mode, engine::scene::AlphaMode::Mask);
+    assert_eq!(m.alpha_mode, texmap::scene::AlphaMode::Mask);
     assert_eq!((m.alpha_cutoff, m.double_sided), (0.3, true));
     assert_eq!(m.emissive, Vec3::new(1.0, 0.5, 0.0));
     assert_eq!((m.specular_factor, m.specular_color), (0.5, Vec3::X));
@@ -414,7 +414,7 @@ fn materials_textures_and_transforms_are_read() {
     assert!(!sampler.mag_linear);
     assert_eq!(
         sampler.wrap,
-        [engine::scene::Wrap::Clamp, engine::scene::Wrap::MirroredRepeat]
+        [texmap::scene::Wrap::Clamp, texmap::scene::Wrap::MirroredRepeat]
     );
     assert_eq!(
         (s.images[0].width, &s.images[0].rgba8[..]),
@@ -505,10 +505,10 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
         (m.bump_scale, m.height_scale, m.light_map_scale),
         (0.02, 0.05, 2.5)
     );
-    assert_eq!(m.normal_space, engine::scene::NormalSpace::Object);
+    assert_eq!(m.normal_space, texmap::scene::NormalSpace::Object);
     assert_eq!(
         (m.parallax.mode, m.parallax.steps, m.parallax.binary_steps),
-        (engine::scene::ParallaxMode::Relief, 24, 5)
+        (texmap::scene::ParallaxMode::Relief, 24, 5)
     );
     // The 16-bit height keeps its 16 bits.
     let h = &s.images[1];

@@ -9,9 +9,9 @@ use common::{assert_clean, context};
 use std::cell::Cell;
 
 use ash::vk;
-use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
-use engine::passes::readback::Readback;
-use engine::vk::{Access, Context, ContextDesc, FrameRing};
+use texmap::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
+use texmap::passes::readback::Readback;
+use texmap::vk::{Access, Context, ContextDesc, FrameRing};
 
 const SIZE: vk::Extent2D = vk::Extent2D { width: 8, height: 8 };
 
@@ -81,9 +81,9 @@ fn removing_a_barrier_is_caught_by_sync_validation() {
         let Some(ctx) = context("removing_a_barrier_is_caught_by_sync_validation") else {
             return;
         };
-        let pipeline = engine::passes::tonemap::TonemapPass::new(&ctx).unwrap();
+        let pipeline = texmap::passes::tonemap::TonemapPass::new(&ctx).unwrap();
         let readback =
-            Readback::new(&ctx, "readback", engine::passes::tonemap::DISPLAY_FORMAT, SIZE).unwrap();
+            Readback::new(&ctx, "readback", texmap::passes::tonemap::DISPLAY_FORMAT, SIZE).unwrap();
         let mut ring = FrameRing::new(&ctx, 1, 8).unwrap();
         let mut state = GraphState::new();
         let mut resources = GraphResources::new(&ctx);
@@ -147,7 +147,7 @@ fn deferred_destruction_and_no_leaks() {
     let baseline = ctx.live_allocations().len();
     {
         let img = ctx
-            .create_image(&engine::vk::ImageDesc::d2(
+            .create_image(&texmap::vk::ImageDesc::d2(
                 "short-lived",
                 vk::Format::R8G8B8A8_UNORM,
                 SIZE,
@@ -174,7 +174,7 @@ fn invalid_requests_are_errors() {
     };
     let too_big = ctx.info().limits.max_image_dimension2_d + 1;
     let e = ctx
-        .create_image(&engine::vk::ImageDesc::d2(
+        .create_image(&texmap::vk::ImageDesc::d2(
             "huge",
             vk::Format::R8G8B8A8_UNORM,
             vk::Extent2D {
@@ -184,9 +184,9 @@ fn invalid_requests_are_errors() {
             vk::ImageUsageFlags::SAMPLED,
         ))
         .unwrap_err();
-    assert!(matches!(e, engine::Error::Unsupported(_)), "{e}");
+    assert!(matches!(e, texmap::Error::Unsupported(_)), "{e}");
     let e = ctx
-        .create_image(&engine::vk::ImageDesc::d2(
+        .create_image(&texmap::vk::ImageDesc::d2(
             "srgb storage",
             vk::Format::R8G8B8A8_SRGB,
             SIZE,
@@ -195,14 +195,14 @@ fn invalid_requests_are_errors() {
         .unwrap_err();
     assert!(e.to_string().contains("srgb storage"), "{e}");
     let e = ctx
-        .create_buffer(&engine::vk::BufferDesc {
+        .create_buffer(&texmap::vk::BufferDesc {
             name: "empty".into(),
             size: 0,
             usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
-            location: engine::vk::MemoryLocation::CpuToGpu,
+            location: texmap::vk::MemoryLocation::CpuToGpu,
         })
         .unwrap_err();
-    assert!(matches!(e, engine::Error::Invalid(_)));
+    assert!(matches!(e, texmap::Error::Invalid(_)));
     let e = Context::new(&ContextDesc {
         device: Some("no such device".into()),
         validation: true,
@@ -232,7 +232,7 @@ fn pipeline_cache_round_trips_through_disk() {
     drop(ctx);
     let ctx = Context::new(&desc).unwrap();
     let info = ctx.info().clone();
-    drop(engine::passes::tonemap::TonemapPass::new(&ctx).unwrap());
+    drop(texmap::passes::tonemap::TonemapPass::new(&ctx).unwrap());
     assert_clean(&ctx);
     drop(ctx);
     let files: Vec<_> = std::fs::read_dir(&dir)
@@ -243,16 +243,16 @@ fn pipeline_cache_round_trips_through_disk() {
     assert_eq!(files.len(), 1, "{files:?}");
     let data = std::fs::read(&files[0]).unwrap();
     assert!(
-        engine::vk::cache_header_matches(&data, &info),
+        texmap::vk::cache_header_matches(&data, &info),
         "cache header does not name this device"
     );
     // Corrupt it: the next context must start with an empty cache and stay clean.
     std::fs::write(&files[0], b"not a pipeline cache").unwrap();
     let ctx = Context::new(&desc).unwrap();
-    drop(engine::passes::tonemap::TonemapPass::new(&ctx).unwrap());
+    drop(texmap::passes::tonemap::TonemapPass::new(&ctx).unwrap());
     assert_clean(&ctx);
     drop(ctx);
-    assert!(engine::vk::cache_header_matches(
+    assert!(texmap::vk::cache_header_matches(
         &std::fs::read(&files[0]).unwrap(),
         &info
     ));
@@ -267,15 +267,15 @@ fn compute_pass_writes_a_storage_buffer() {
         return;
     };
     const N: u32 = 1000;
-    let bindings = [engine::vk::Binding {
+    let bindings = [texmap::vk::Binding {
         binding: 0,
-        kind: engine::vk::BindingKind::StorageBuffer,
+        kind: texmap::vk::BindingKind::StorageBuffer,
         stages: vk::ShaderStageFlags::COMPUTE,
     }];
     let mut results = Vec::new();
-    for module in [&engine::shaders::FILL_COMP, &engine::shaders::FILL_COMP_SQUARED] {
+    for module in [&texmap::shaders::FILL_COMP, &texmap::shaders::FILL_COMP_SQUARED] {
         let pipeline = ctx
-            .create_compute_pipeline(&engine::vk::ComputePipelineDesc {
+            .create_compute_pipeline(&texmap::vk::ComputePipelineDesc {
                 name: module.name,
                 shader: module,
                 push_constant_size: 12,
@@ -283,11 +283,11 @@ fn compute_pass_writes_a_storage_buffer() {
             })
             .unwrap();
         let out = ctx
-            .create_buffer(&engine::vk::BufferDesc {
+            .create_buffer(&texmap::vk::BufferDesc {
                 name: "values".into(),
                 size: N as u64 * 4,
                 usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                location: engine::vk::MemoryLocation::GpuToCpu,
+                location: texmap::vk::MemoryLocation::GpuToCpu,
             })
             .unwrap();
         let mut ring = FrameRing::new(&ctx, 1, 4).unwrap();
@@ -304,7 +304,7 @@ fn compute_pass_writes_a_storage_buffer() {
                     c.cmd.bind_pipeline(pipeline);
                     c.cmd.push_descriptors(
                         pipeline,
-                        &[(0, engine::vk::Descriptor::Storage(out, 0, vk::WHOLE_SIZE))],
+                        &[(0, texmap::vk::Descriptor::Storage(out, 0, vk::WHOLE_SIZE))],
                     );
                     c.cmd
                         .push_constants(pipeline, bytemuck::cast_slice(&[N, 3u32, 7u32]));
@@ -330,14 +330,14 @@ fn compute_pass_writes_a_storage_buffer() {
 /// Every module built from shaders/ is SPIR-V and named after its file.
 #[test]
 fn shader_modules_are_spirv() {
-    assert!(engine::shaders::ALL.len() >= 6);
-    for m in engine::shaders::ALL {
+    assert!(texmap::shaders::ALL.len() >= 6);
+    for m in texmap::shaders::ALL {
         assert_eq!(&m.spirv[..4], &0x0723_0203u32.to_le_bytes(), "{}", m.name);
         assert!(m.source.starts_with("shaders/"), "{}", m.source);
     }
     assert_ne!(
-        engine::shaders::FILL_COMP.spirv,
-        engine::shaders::FILL_COMP_SQUARED.spirv
+        texmap::shaders::FILL_COMP.spirv,
+        texmap::shaders::FILL_COMP_SQUARED.spirv
     );
 }
 
@@ -349,12 +349,12 @@ fn pipeline_cache_keys_on_every_field_but_the_name() {
     let Some(ctx) = context("pipeline_cache_keys") else {
         return;
     };
-    use engine::shaders::{SKY_FRAG, SKY_VERT};
-    use engine::vk::{Blend, GraphicsPipelineDesc};
+    use texmap::shaders::{SKY_FRAG, SKY_VERT};
+    use texmap::vk::{Blend, GraphicsPipelineDesc};
     let formats = [vk::Format::R16G16B16A16_SFLOAT];
-    let bindings = [engine::vk::Binding {
+    let bindings = [texmap::vk::Binding {
         binding: 0,
-        kind: engine::vk::BindingKind::Texture,
+        kind: texmap::vk::BindingKind::Texture,
         stages: vk::ShaderStageFlags::FRAGMENT,
     }];
     let desc = |name, mode: u32, blend: &'static [Blend]| {
@@ -415,7 +415,7 @@ fn a_failed_frame_leaves_the_graph_state_as_it_was() {
             let desc = GraphImageDesc::d2(vk::Format::R8G8B8A8_UNORM, SIZE.width, SIZE.height);
             let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
             let (h, fresh) = g.persistent_image("history", desc, usage);
-            let load = if fresh == engine::graph::Fresh::Yes {
+            let load = if fresh == texmap::graph::Fresh::Yes {
                 Load::Clear([0.2, 0.4, 0.6, 1.0])
             } else {
                 Load::Load
@@ -425,7 +425,7 @@ fn a_failed_frame_leaves_the_graph_state_as_it_was() {
                 let h = p.color(h, load);
                 p.record(move |_| {
                     if fail {
-                        Err(engine::Error::Invalid("injected failure".into()))
+                        Err(texmap::Error::Invalid("injected failure".into()))
                     } else {
                         Ok(())
                     }

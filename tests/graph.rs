@@ -5,9 +5,9 @@
 use std::rc::Rc;
 
 use ash::vk;
-use engine::graph::{Fresh, GraphImageDesc, GraphState, Load, PassKind, RenderGraph, ResourceOrigin};
-use engine::vk::{Access, Barrier};
-use engine::GraphError;
+use texmap::graph::{Fresh, GraphImageDesc, GraphState, Load, PassKind, RenderGraph, ResourceOrigin};
+use texmap::vk::{Access, Barrier};
+use texmap::GraphError;
 
 const COLOR: vk::Format = vk::Format::R8G8B8A8_UNORM;
 const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
@@ -399,7 +399,7 @@ fn persistent_write_is_a_root_and_usage_is_checked() {
     );
 }
 
-fn chain_frame(state: &mut GraphState, overlap: bool) -> engine::graph::Plan {
+fn chain_frame(state: &mut GraphState, overlap: bool) -> texmap::graph::Plan {
     let mut g = RenderGraph::new(state);
     let a = g.create_image("a", d2(COLOR));
     let b = g.create_image("b", d2(COLOR));
@@ -566,7 +566,7 @@ fn clearing_one_layer_keeps_the_others() {
 fn compile_is_pure_until_the_plan_is_committed() {
     let mut state = GraphState::new();
     assert_eq!(accumulate_frame(&mut state, true, 16), Fresh::Yes);
-    fn frame(state: &mut GraphState) -> (Fresh, engine::graph::CompiledGraph<'_, 'static>) {
+    fn frame(state: &mut GraphState) -> (Fresh, texmap::graph::CompiledGraph<'_, 'static>) {
         let mut g = RenderGraph::new(state);
         let desc = GraphImageDesc::d2(vk::Format::R32G32B32A32_SFLOAT, 16, 16);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
@@ -613,7 +613,7 @@ fn compile_is_pure_until_the_plan_is_committed() {
     third.commit();
     // A frame that does not write the history, compiled and dropped: the history is still
     // fresh from the committed frame...
-    fn idle(state: &mut GraphState) -> engine::graph::CompiledGraph<'_, 'static> {
+    fn idle(state: &mut GraphState) -> texmap::graph::CompiledGraph<'_, 'static> {
         let mut g = RenderGraph::new(state);
         let out = g.create_image("out", d2(COLOR));
         let out = g

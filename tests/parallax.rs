@@ -1,19 +1,19 @@
 //! The parallax family against the exact intersection of each view ray with the height field
-//! (`engine::reference::parallax`), scored on the texture coordinates of `--view uv` in texels
+//! (`texmap::reference::parallax`), scored on the texture coordinates of `--view uv` in texels
 //! of the height map (lavapipe, validation on).
 
 mod common;
 
 use ash::vk;
 use common::{assert_clean, context};
-use engine::passes::lit::{render_linear, LitOptions};
-use engine::reference::parallax::height_field_uv;
-use engine::reference::Bvh;
-use engine::scene::procedural;
-use engine::scene::{ImageData, Parallax, ParallaxMode, Scene};
-use engine::view::ViewMode;
-use engine::vk::Context;
 use glam::Vec2;
+use texmap::passes::lit::{render_linear, LitOptions};
+use texmap::reference::parallax::height_field_uv;
+use texmap::reference::Bvh;
+use texmap::scene::procedural;
+use texmap::scene::{ImageData, Parallax, ParallaxMode, Scene};
+use texmap::view::ViewMode;
+use texmap::vk::Context;
 
 const SIZE: u32 = 192;
 const DEPTH: f32 = 0.05;
@@ -189,7 +189,7 @@ fn relief_with_few_layers_steps_through_thin_walls() {
     // Pixels whose true hit is on a wall top (h = 1 within a texel of the hit).
     let on_wall: Vec<bool> = truth
         .iter()
-        .map(|t| t.is_some_and(|uv| engine::reference::parallax::bilinear_height(&height, uv) > 0.97))
+        .map(|t| t.is_some_and(|uv| texmap::reference::parallax::bilinear_height(&height, uv) > 0.97))
         .collect();
     let missed = |steps: u32| {
         let mut s = base.clone();
@@ -269,7 +269,7 @@ fn parallax_self_shadows_match_the_height_field_shadow() {
     let Some(ctx) = context("parallax_self_shadows_match_the_height_field_shadow") else {
         return;
     };
-    use engine::scene::{Light, ParallaxShadows};
+    use texmap::scene::{Light, ParallaxShadows};
     let height = procedural::relief_test_height(256);
     let light = glam::Vec3::new(-0.7, 0.5, 0.35).normalize();
     let mut scene = procedural::parallax_plane(
@@ -286,7 +286,7 @@ fn parallax_self_shadows_match_the_height_field_shadow() {
         color: glam::Vec3::ONE,
         casts_shadows: false,
     }];
-    let truth = engine::reference::parallax::height_field_shadow(
+    let truth = texmap::reference::parallax::height_field_shadow(
         &scene,
         &Bvh::new(&scene),
         0,

@@ -11,16 +11,16 @@ use common::{assert_clean, context};
 use ash::vk;
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use engine::graph::{GraphResources, GraphState, RenderGraph};
-use engine::passes::forward::{ViewMode, HDR_FORMAT};
-use engine::passes::lit::{LitOptions, LitRenderer, Shaded};
-use engine::passes::readback::Readback;
-use engine::passes::reflect::{Environment, Lookup, ReflectionSettings, UpdatePolicy};
-use engine::passes::shadow::CubeMode;
-use engine::reference::{camera_ray, mirror_reference, Bvh};
-use engine::scene::procedural::{cuboid, mirror_material, plane, torus, uv_sphere};
-use engine::scene::{Camera, Material, Scene};
-use engine::vk::{Context, FrameRing};
+use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::passes::forward::{ViewMode, HDR_FORMAT};
+use texmap::passes::lit::{LitOptions, LitRenderer, Shaded};
+use texmap::passes::readback::Readback;
+use texmap::passes::reflect::{Environment, Lookup, ReflectionSettings, UpdatePolicy};
+use texmap::passes::shadow::CubeMode;
+use texmap::reference::{camera_ray, mirror_reference, Bvh};
+use texmap::scene::procedural::{cuboid, mirror_material, plane, torus, uv_sphere};
+use texmap::scene::{Camera, Material, Scene};
+use texmap::vk::{Context, FrameRing};
 
 const L: f32 = 4.0;
 const WALLS: [(Vec3, Vec3); 6] = [
@@ -262,7 +262,7 @@ fn six_passes_and_layered_capture_are_bit_identical() {
     scene.camera = look(Vec3::new(0.8, 1.0, 3.2), Vec3::ZERO, 45.0);
     scene
         .lights
-        .push(engine::scene::Light::sun(Vec3::new(0.3, 1.0, 0.5), Vec3::ONE));
+        .push(texmap::scene::Light::sun(Vec3::new(0.3, 1.0, 0.5), Vec3::ONE));
     for view in [ViewMode::Unlit, ViewMode::Lit] {
         let (six, _) = render(
             &ctx,
@@ -666,7 +666,7 @@ fn gpu_cube_face_selection_matches_the_cpu_function() {
     let Some(ctx) = context("reflections_face_selection") else {
         return;
     };
-    use engine::scene::cube::face_st;
+    use texmap::scene::cube::face_st;
     let mut bad = Vec::new();
     let mut seen = std::collections::BTreeSet::new();
     for x in -1i32..=1 {

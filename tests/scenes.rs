@@ -8,11 +8,11 @@ use common::{assert_clean, context};
 use std::path::PathBuf;
 
 use ash::vk;
-use engine::passes::lit::render_rgba8;
-use engine::scene::gltf::{load, ImportOptions};
-use engine::scene::{procedural, AlphaMode, Camera, GpuScene, ImageData, Light, Scene};
-use engine::vk::Context;
 use glam::{Vec3, Vec4};
+use texmap::passes::lit::render_rgba8;
+use texmap::scene::gltf::{load, ImportOptions};
+use texmap::scene::{procedural, AlphaMode, Camera, GpuScene, ImageData, Light, Scene};
+use texmap::vk::Context;
 
 /// The model's path, or None (with a message) when the shared assets are not there.
 fn asset(name: &str) -> Option<PathBuf> {
@@ -303,7 +303,7 @@ fn normal_tangent_test_normal_maps_match_geometry() {
     let seed = load(
         &path,
         ImportOptions {
-            tangents: engine::scene::tangent::TangentMethod::Seed,
+            tangents: texmap::scene::tangent::TangentMethod::Seed,
             ..Default::default()
         },
     )
@@ -392,7 +392,7 @@ fn texture_larger_than_the_device_allows_is_an_error() {
         rgba16: None,
     });
     scene.samplers.push(Default::default());
-    scene.materials[0].base_color_texture = Some(engine::scene::TextureRef {
+    scene.materials[0].base_color_texture = Some(texmap::scene::TextureRef {
         image: scene.images.len() - 1,
         sampler: 0,
         tex_coord: 0,

@@ -1,19 +1,19 @@
-//! Shadow maps on the GPU (validation on) against the CPU ray caster in `engine::reference`.
+//! Shadow maps on the GPU (validation on) against the CPU ray caster in `texmap::reference`.
 #![forbid(unsafe_code)]
 
 mod common;
 use common::{assert_clean, context};
 
 use ash::vk;
-use engine::graph::{GraphState, RenderGraph};
-use engine::passes::forward::ViewMode;
-use engine::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
-use engine::passes::shadow::{BiasMode, DepthFormat, Filter, ShadowSettings};
-use engine::reference::{shadow_reference, Bvh};
-use engine::scene::procedural::{self, ShadowLight};
-use engine::scene::{Camera, Light, Material, Scene};
-use engine::vk::Context;
 use glam::{Mat4, Vec3};
+use texmap::graph::{GraphState, RenderGraph};
+use texmap::passes::forward::ViewMode;
+use texmap::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
+use texmap::passes::shadow::{BiasMode, DepthFormat, Filter, ShadowSettings};
+use texmap::reference::{shadow_reference, Bvh};
+use texmap::scene::procedural::{self, ShadowLight};
+use texmap::scene::{Camera, Light, Material, Scene};
+use texmap::vk::Context;
 
 fn settings(bias: BiasMode, filter: Filter) -> ShadowSettings {
     ShadowSettings {
@@ -61,7 +61,7 @@ fn plan_text(ctx: &Context, scene: Scene, shadows: bool) -> String {
             },
         )
         .unwrap();
-    g.export(out, engine::vk::Access::TransferSrc);
+    g.export(out, texmap::vk::Access::TransferSrc);
     let text = g.compile().unwrap().plan().to_text();
     text
 }
@@ -283,7 +283,7 @@ fn point_light_cube_matches_the_ray_caster_and_six_passes_equal_layered() {
             w,
             h,
             ShadowSettings {
-                cube: engine::passes::shadow::CubeMode::SixPasses,
+                cube: texmap::passes::shadow::CubeMode::SixPasses,
                 ..st
             },
         );
@@ -299,9 +299,9 @@ fn point_light_cube_matches_the_ray_caster_and_six_passes_equal_layered() {
 
 #[test]
 fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
-    use engine::graph::GraphResources;
-    use engine::passes::readback::Readback;
-    use engine::vk::FrameRing;
+    use texmap::graph::GraphResources;
+    use texmap::passes::readback::Readback;
+    use texmap::vk::FrameRing;
     let Some(ctx) = context("moving_light") else {
         return;
     };
@@ -328,8 +328,8 @@ fn moving_light_with_two_frames_in_flight_matches_each_frames_reference() {
     .unwrap();
     let mut ring = FrameRing::new(&ctx, 2, 8).unwrap();
     let readbacks = [
-        Readback::new(&ctx, "rb 0", engine::passes::tonemap::DISPLAY_FORMAT, extent).unwrap(),
-        Readback::new(&ctx, "rb 1", engine::passes::tonemap::DISPLAY_FORMAT, extent).unwrap(),
+        Readback::new(&ctx, "rb 0", texmap::passes::tonemap::DISPLAY_FORMAT, extent).unwrap(),
+        Readback::new(&ctx, "rb 1", texmap::passes::tonemap::DISPLAY_FORMAT, extent).unwrap(),
     ];
     let mut state = GraphState::new();
     let mut resources = GraphResources::new(&ctx);
@@ -419,7 +419,7 @@ fn receivers_outside_the_spot_frustum_are_lit() {
     let mut outside = 0;
     for y in 0..h {
         for x in 0..w {
-            let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+            let (o, d) = texmap::reference::camera_ray(&scene.camera, w, h, x, y);
             let Some(hit) = bvh.closest(o, d, f32::MAX) else {
                 continue;
             };
@@ -532,7 +532,7 @@ fn peter_panning_contact_gap_is_at_most_one_texel() {
     };
     let (w, h) = (400, 400);
     let st = settings(BiasMode::Auto, Filter::Hardware2x2);
-    let texel = engine::passes::shadow::light_view(&s.lights[0], s.bounds(), st.size)
+    let texel = texmap::passes::shadow::light_view(&s.lights[0], s.bounds(), st.size)
         .unwrap()
         .texel;
     let (gap, false_lit, umbra) = contact(&ctx, &s, st, w, h);
@@ -623,7 +623,7 @@ fn point_light_error_near_cube_seams_is_like_the_interior() {
                 if r.background[i] || !r.light_facing[i] || band[i] {
                     continue;
                 }
-                let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+                let (o, d) = texmap::reference::camera_ray(&scene.camera, w, h, x, y);
                 let Some(hit) = bvh.closest(o, d, f32::MAX) else {
                     continue;
                 };
@@ -661,12 +661,12 @@ fn alpha_tested_casters_cast_their_cutout() {
     let Some(ctx) = context("alpha_tested_casters") else {
         return;
     };
-    let build = |mode: engine::scene::AlphaMode| {
+    let build = |mode: texmap::scene::AlphaMode| {
         let mut b = procedural::SceneBuilder::new();
         // Alpha 0 and 1 in 8 x 8 cells.
         let tex = b.texture(
             procedural::checker_texture(64, 8, [255, 255, 255, 255], [255, 255, 255, 0]),
-            engine::scene::SamplerInfo {
+            texmap::scene::SamplerInfo {
                 mag_linear: false,
                 min_linear: false,
                 mip_linear: None,
@@ -706,8 +706,8 @@ fn alpha_tested_casters_cast_their_cutout() {
         let v = visibility(&ctx, build(mode), w, h, settings(BiasMode::Auto, Filter::Nearest));
         v.iter().filter(|x| **x > 0.5).count() as f64 / v.len() as f64
     };
-    let masked = lit_fraction(engine::scene::AlphaMode::Mask);
-    let opaque = lit_fraction(engine::scene::AlphaMode::Opaque);
+    let masked = lit_fraction(texmap::scene::AlphaMode::Mask);
+    let opaque = lit_fraction(texmap::scene::AlphaMode::Opaque);
     eprintln!(
         "floor under the card: lit {:.1}% (masked), {:.1}% (opaque)",
         masked * 100.0,

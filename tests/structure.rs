@@ -1,5 +1,5 @@
 //! The engine's module structure, checked from its source: no two sibling modules (the top-level
-//! `engine::*` modules, or the techniques under `engine::passes`) depend on each other, directly
+//! `texmap::*` modules, or the techniques under `texmap::passes`) depend on each other, directly
 //! or through others. A module and its own children may refer to each other (re-exports,
 //! `super::`); siblings form a layered graph. CPU only.
 #![forbid(unsafe_code)]

@@ -8,15 +8,15 @@ mod common;
 
 use ash::vk;
 use common::{assert_clean, context};
-use engine::passes::lit::{render_linear, LitOptions};
-use engine::reference::{camera_ray, gltf_brdf_cos, Bvh};
-use engine::scene::procedural::{self, plane, uv_sphere, SceneBuilder};
-use engine::scene::tangent::{self, TangentMethod};
-use engine::scene::{
+use glam::{Mat4, Vec3, Vec4};
+use texmap::passes::lit::{render_linear, LitOptions};
+use texmap::reference::{camera_ray, gltf_brdf_cos, Bvh};
+use texmap::scene::procedural::{self, plane, uv_sphere, SceneBuilder};
+use texmap::scene::tangent::{self, TangentMethod};
+use texmap::scene::{
     AlphaMode, BumpDiff, Camera, ImageData, Light, LightBake, Material, SamplerInfo, Scene, Wrap,
 };
-use engine::view::ViewMode;
-use glam::{Mat4, Vec3, Vec4};
+use texmap::view::ViewMode;
 
 fn extent(w: u32, h: u32) -> vk::Extent2D {
     vk::Extent2D { width: w, height: h }
@@ -244,7 +244,7 @@ fn bump_scene(height: ImageData, scale: f32, diff: BumpDiff) -> Scene {
 /// Mean and 99th-percentile angle (degrees) between the GPU's shaded normals and the analytic
 /// normals n − S∇h of h = 0.5 + A sin(2πfu) sin(2πfv) on the 4 x 4 plane, over the pixels at
 /// least `margin` (in u) inside its border.
-fn bump_error(ctx: &engine::vk::Context, height: ImageData, diff: BumpDiff) -> (f32, f32) {
+fn bump_error(ctx: &texmap::vk::Context, height: ImageData, diff: BumpDiff) -> (f32, f32) {
     let (scale, a, f, size) = (0.08f32, 0.25f32, 4.0f32, 4.0f32);
     let scene = bump_scene(height, scale, diff);
     let (w, h) = (256, 256);
@@ -259,7 +259,7 @@ fn bump_error(ctx: &engine::vk::Context, height: ImageData, diff: BumpDiff) -> (
             if !(0.03..=0.97).contains(&u) || !(0.03..=0.97).contains(&v) {
                 continue;
             }
-            let truth = engine::reference::sine_bump_normal(u, v, a, f, size, scale);
+            let truth = texmap::reference::sine_bump_normal(u, v, a, f, size, scale);
             let got = pixel(&px, w, x, y).truncate();
             assert!(got.is_finite(), "non-finite normal at ({x},{y})");
             errs.push(angle_deg(got, truth));
@@ -500,13 +500,13 @@ fn baked_light_maps_match_live_lighting() {
     let mut live = scene.clone();
     live.light_bake = vec![LightBake::Live];
     let live_px = render_linear(&ctx, live, extent(w, h), 1, options(ViewMode::Lit)).unwrap();
-    let settings = engine::bake::BakeSettings {
+    let settings = texmap::bake::BakeSettings {
         resolution: 256,
         ..Default::default()
     };
-    let lights = engine::bake::baked_lights(&scene);
-    let maps = engine::bake::bake_scene(&scene, &lights, &[], &settings, &|_| {}).unwrap();
-    engine::bake::apply_light_maps(&mut scene, &maps).unwrap();
+    let lights = texmap::bake::baked_lights(&scene);
+    let maps = texmap::bake::bake_scene(&scene, &lights, &[], &settings, &|_| {}).unwrap();
+    texmap::bake::apply_light_maps(&mut scene, &maps).unwrap();
     let baked_px = render_linear(&ctx, scene.clone(), extent(w, h), 1, options(ViewMode::Lit)).unwrap();
     // Negative control: a light-mapped floor that also evaluates the light live doubles it.
     let mut both = scene.clone();
@@ -545,7 +545,7 @@ fn baked_light_maps_match_live_lighting() {
 }
 
 /// A 1 x 1 plane seen from above filling `pixels` pixels, textured with `img` on MASK.
-fn cut_out_scene(img: ImageData, mips: engine::scene::AlphaMips, fov: f32, nearest: bool) -> Scene {
+fn cut_out_scene(img: ImageData, mips: texmap::scene::AlphaMips, fov: f32, nearest: bool) -> Scene {
     let mut b = SceneBuilder::new();
     let tex = b.texture(
         img,
@@ -588,7 +588,7 @@ fn alpha_tested_edges_and_coverage_across_mips() {
     let (w, h) = (256, 256);
     let scene = cut_out_scene(
         ImageData::rgba8("ramp", n, n, ramp),
-        engine::scene::AlphaMips::Coverage,
+        texmap::scene::AlphaMips::Coverage,
         40.0,
         false,
     );
@@ -607,7 +607,7 @@ fn alpha_tested_edges_and_coverage_across_mips() {
     // nearest texels and mips every pixel is one texel of level 4, so the image is that level's
     // alpha test; with the default trilinear sampler too.
     let leaves = procedural::leaf_texture(512, 24.0);
-    let c0 = engine::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0);
+    let c0 = texmap::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0);
     let (w, h) = (32, 32);
     let kept = |mips, nearest| {
         let s = cut_out_scene(leaves.clone(), mips, 40.0, nearest);
@@ -616,7 +616,7 @@ fn alpha_tested_edges_and_coverage_across_mips() {
         let inside = (0..w * h).filter(|&i| px[i as usize * 4 + 1] > 0.02).count();
         inside as f32 / (w * h) as f32
     };
-    use engine::scene::AlphaMips::{Coverage, Plain};
+    use texmap::scene::AlphaMips::{Coverage, Plain};
     let (coverage, plain) = (kept(Coverage, true), kept(Plain, true));
     let (coverage_tri, plain_tri) = (kept(Coverage, false), kept(Plain, false));
     eprintln!(
@@ -643,8 +643,8 @@ fn alpha_tested_shadows_match_the_ray_caster_with_the_alpha_test() {
     let Some(ctx) = context("alpha_tested_shadows_match_the_ray_caster_with_the_alpha_test") else {
         return;
     };
-    use engine::passes::lit::render_rgba8_with;
-    use engine::reference::shadow_reference;
+    use texmap::passes::lit::render_rgba8_with;
+    use texmap::reference::shadow_reference;
     // A fence card of 8 opaque bars (alpha 1 / 0 stripes) standing on a floor, the sun behind
     // it: the floor shows the bars' shadows.
     let n = 64u32;
@@ -687,7 +687,7 @@ fn alpha_tested_shadows_match_the_ray_caster_with_the_alpha_test() {
     };
     let (w, h) = (240, 240);
     let opts = LitOptions {
-        shadows: Some(engine::view::ShadowSettings {
+        shadows: Some(texmap::view::ShadowSettings {
             size: 2048,
             ..Default::default()
         }),
@@ -742,7 +742,7 @@ fn object_space_normal_maps_turn_with_the_object() {
     );
     let m = b.material(Material {
         normal_texture: Some(tex),
-        normal_space: engine::scene::NormalSpace::Object,
+        normal_space: texmap::scene::NormalSpace::Object,
         ..Default::default()
     });
     let mesh = b.mesh(plane(2.0, 1));
@@ -768,7 +768,7 @@ fn object_space_normal_maps_turn_with_the_object() {
     )
     .truncate();
     // Control: the same map read as tangent space.
-    s.materials[m].normal_space = engine::scene::NormalSpace::Tangent;
+    s.materials[m].normal_space = texmap::scene::NormalSpace::Tangent;
     let tangent = pixel(
         &render_linear(&ctx, s, extent(w, h), 1, options(ViewMode::Normal)).unwrap(),
         w,

@@ -7,10 +7,10 @@
 
 use std::f32::consts::{PI, TAU};
 
-use engine::scene::procedural;
-use engine::scene::tangent::{self, solve_uv_basis, solve_uv_basis_as_printed, TangentMethod};
-use engine::scene::{Mesh, Vertex};
 use glam::{Mat2, Vec2, Vec3};
+use texmap::scene::procedural;
+use texmap::scene::tangent::{self, solve_uv_basis, solve_uv_basis_as_printed, TangentMethod};
+use texmap::scene::{Mesh, Vertex};
 
 /// Analytic (∂P/∂u, ∂P/∂v) at a vertex, or None where they are undefined (poles).
 type Analytic = dyn Fn(&Vertex) -> Option<(Vec3, Vec3)>;

@@ -8,12 +8,12 @@ mod common;
 use common::{assert_clean, context};
 
 use ash::vk;
-use engine::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
-use engine::passes::readback::Readback;
-use engine::passes::vignette::{self, Inputs};
-use engine::scene::Camera;
-use engine::view::HDR_FORMAT;
-use engine::vk::{Context, FrameRing};
+use texmap::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
+use texmap::passes::readback::Readback;
+use texmap::passes::vignette::{self, Inputs};
+use texmap::scene::Camera;
+use texmap::view::HDR_FORMAT;
+use texmap::vk::{Context, FrameRing};
 
 const EXTENT: vk::Extent2D = vk::Extent2D {
     width: 64,

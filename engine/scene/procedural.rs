@@ -1164,7 +1164,7 @@ pub fn specular_gloss_maps(map: &ImageData) -> (ImageData, ImageData) {
 
 /// The light-map sample's scene: a 6 x 6 floor (UV1 one chart over it) with a box on it, lit by
 /// a point light marked [`super::LightBake::Baked`] and a weak live sun; the floor is the
-/// light-mapped object (the baker writes its map, see `engine::bake`).
+/// light-mapped object (the baker writes its map, see `texmap::bake`).
 pub fn lightmap_demo() -> Scene {
     let mut b = SceneBuilder::new();
     b.light(Light::Point {

@@ -6,8 +6,8 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let options = engine::scene::gltf::ImportOptions::default();
-    if let Err(e) = engine::scene::gltf::load_slice(data, None, "fuzz.glb", options) {
+    let options = texmap::scene::gltf::ImportOptions::default();
+    if let Err(e) = texmap::scene::gltf::load_slice(data, None, "fuzz.glb", options) {
         assert!(!e.to_string().contains("internal error"), "{e}");
     }
 });

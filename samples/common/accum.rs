@@ -8,12 +8,12 @@ use std::marker::PhantomData;
 use glam::Vec3;
 
 use crate::{FrameInfo, Sample, SampleArgs, Toggle};
-use engine::effects::renderer::AccumRenderer;
-use engine::effects::{first_mesh_node, AccumSettings, AreaLight, ObjectMotion};
-use engine::graph::{ImageHandle, RenderGraph};
-use engine::scene::{Light, Scene};
-use engine::vk::Context;
-use engine::Result;
+use texmap::effects::renderer::AccumRenderer;
+use texmap::effects::{first_mesh_node, AccumSettings, AreaLight, ObjectMotion};
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::scene::{Light, Scene};
+use texmap::vk::Context;
+use texmap::Result;
 
 /// An embedded scene and its motion (velocities: world units and radians per second).
 pub struct Embedded {
@@ -84,7 +84,7 @@ impl<E: Effect> Sample for AccumSample<E> {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let a = &args.accum;
         if args.vignette > 0.0 {
-            return Err(engine::Error::Invalid(
+            return Err(texmap::Error::Invalid(
                 "--vignette applies to the lit samples, not to the accumulation samples".into(),
             ));
         }
@@ -96,7 +96,7 @@ impl<E: Effect> Sample for AccumSample<E> {
         let asked_motion = a.motion.is_some() || a.camera_motion.is_some();
         let shutter = a.shutter.unwrap_or(if asked_motion { 1.0 } else { E::SHUTTER });
         if !(shutter.is_finite() && shutter >= 0.0) {
-            return Err(engine::Error::Invalid(format!(
+            return Err(texmap::Error::Invalid(format!(
                 "--shutter must be >= 0 seconds, not {shutter}"
             )));
         }
@@ -130,7 +130,7 @@ impl<E: Effect> Sample for AccumSample<E> {
         let (aperture, focus) = match a.aperture {
             Some(r) => (r, a.focus),
             None if E::APERTURE > 0.0 => {
-                let f = a.focus.unwrap_or_else(|| engine::effects::autofocus(&scene));
+                let f = a.focus.unwrap_or_else(|| texmap::effects::autofocus(&scene));
                 (E::APERTURE * f, Some(f))
             }
             None => (0.0, a.focus),

@@ -5,11 +5,11 @@
 
 use std::io::Write as _;
 
-use engine::graph::{ImageHandle, RenderGraph};
-use engine::passes::lit::LitRenderer;
-use engine::scene::Scene;
-use engine::vk::Context;
-use engine::Result;
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::scene::Scene;
+use texmap::vk::Context;
+use texmap::Result;
 
 use crate::{FrameInfo, FrameOptions, Sample, SampleArgs};
 

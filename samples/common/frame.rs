@@ -6,13 +6,13 @@
 use std::cell::Cell;
 
 use ash::vk;
-use engine::graph::{ImageHandle, RenderGraph};
-use engine::passes::lit::LitRenderer;
-use engine::passes::readback::Readback;
-use engine::passes::vignette;
-use engine::view::{linear_format, ViewMode};
-use engine::vk::Context;
-use engine::Result;
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::passes::readback::Readback;
+use texmap::passes::vignette;
+use texmap::view::{linear_format, ViewMode};
+use texmap::vk::Context;
+use texmap::Result;
 
 use crate::SampleArgs;
 

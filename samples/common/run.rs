@@ -11,11 +11,11 @@ use std::time::Instant;
 use ash::vk;
 use clap::Parser;
 
-use engine::graph::{GraphResources, GraphState, ImageHandle, RenderGraph};
-use engine::passes::readback::Readback;
-use engine::passes::tonemap::DISPLAY_FORMAT;
-use engine::vk::{Context, ContextDesc, FrameRing, PassTiming};
-use engine::{Error, Result};
+use texmap::graph::{GraphResources, GraphState, ImageHandle, RenderGraph};
+use texmap::passes::readback::Readback;
+use texmap::passes::tonemap::DISPLAY_FORMAT;
+use texmap::vk::{Context, ContextDesc, FrameRing, PassTiming};
+use texmap::{Error, Result};
 
 /// Options every sample accepts.
 #[derive(Debug, Clone, Parser)]
@@ -60,16 +60,16 @@ pub struct SampleArgs {
     pub allow_outside_assets: bool,
     /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
-    pub tangents: engine::scene::tangent::TangentMethod,
+    pub tangents: texmap::scene::tangent::TangentMethod,
     /// What to write: lit (default), unlit (base colours without lighting, background black),
     /// shadow (raw visibility of the first shadow-casting light, linear grayscale, background
     /// black), shadowmap (its depth map), normal, depth, uv (the final texture coordinates: R = u,
     /// G = v, B = 1 where kept).
     #[arg(long, default_value = "lit", value_parser = parse_view)]
-    pub view: engine::passes::forward::ViewMode,
+    pub view: texmap::passes::forward::ViewMode,
     /// The light of the embedded shadow scenes: directional (default), spot or point.
     #[arg(long, default_value = "directional", value_parser = parse_light)]
-    pub light: engine::scene::procedural::ShadowLight,
+    pub light: texmap::scene::procedural::ShadowLight,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,
@@ -78,11 +78,11 @@ pub struct SampleArgs {
     pub shadow_size: u32,
     /// Shadow-map depth format: d32 or d16.
     #[arg(long, default_value = "d32", value_parser = parse_depth_format)]
-    pub shadow_format: engine::passes::shadow::DepthFormat,
+    pub shadow_format: texmap::passes::shadow::DepthFormat,
     /// Shadow bias: auto, none, `hw:CONSTANT,SLOPE[,CLAMP]` (rasteriser depth bias), or
     /// normal:TEXELS (receiver normal offset).
     #[arg(long, default_value = "auto", value_parser = parse_bias)]
-    pub bias: engine::passes::shadow::BiasMode,
+    pub bias: texmap::passes::shadow::BiasMode,
     /// Shadow samples: the slide's three bias panels side by side, too little (none), too much
     /// (a large slope bias: detached shadows) and just right (auto).
     #[arg(long)]
@@ -93,7 +93,7 @@ pub struct SampleArgs {
     /// Shadow filter: nearest, hw (2x2 comparison), pcf3, pcf5 (any pcfN), poisson16,
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
-    pub filter: engine::passes::shadow::Filter,
+    pub filter: texmap::passes::shadow::Filter,
     /// Show a progress bar with ETA on stderr (on by default when stderr is a terminal).
     #[arg(long)]
     pub progress: bool,
@@ -134,7 +134,7 @@ pub struct ReflectArgs {
     /// When probes are re-rendered: every (frame), change (when what they see changed), rrK
     /// (K faces per frame, round-robin).
     #[arg(long, default_value = "every", value_parser = parse_policy)]
-    pub update: engine::passes::reflect::UpdatePolicy,
+    pub update: texmap::passes::reflect::UpdatePolicy,
     /// Mip chain of the probe cubes: on (default) or off.
     #[arg(long, value_enum, default_value = "on")]
     pub mips: Toggle,
@@ -143,7 +143,7 @@ pub struct ReflectArgs {
     pub lod: f32,
     /// Reflection lookup: cube, box (box-projected, parallax-corrected) or sphere (sphere map).
     #[arg(long, value_parser = parse_lookup)]
-    pub lookup: Option<engine::passes::reflect::Lookup>,
+    pub lookup: Option<texmap::passes::reflect::Lookup>,
     /// Sphere-map size in texels.
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub sphere_size: u32,
@@ -162,8 +162,8 @@ fn parse_frames_in_flight(s: &str) -> std::result::Result<usize, String> {
     }
 }
 
-fn parse_policy(s: &str) -> std::result::Result<engine::passes::reflect::UpdatePolicy, String> {
-    use engine::passes::reflect::UpdatePolicy;
+fn parse_policy(s: &str) -> std::result::Result<texmap::passes::reflect::UpdatePolicy, String> {
+    use texmap::passes::reflect::UpdatePolicy;
     match s {
         "every" | "frame" => Ok(UpdatePolicy::EveryFrame),
         "change" | "on-change" => Ok(UpdatePolicy::OnChange),
@@ -174,8 +174,8 @@ fn parse_policy(s: &str) -> std::result::Result<engine::passes::reflect::UpdateP
     }
 }
 
-fn parse_lookup(s: &str) -> std::result::Result<engine::passes::reflect::Lookup, String> {
-    use engine::passes::reflect::Lookup;
+fn parse_lookup(s: &str) -> std::result::Result<texmap::passes::reflect::Lookup, String> {
+    use texmap::passes::reflect::Lookup;
     match s {
         "cube" => Ok(Lookup::Cube),
         "box" | "parallax" => Ok(Lookup::BoxProjected),
@@ -184,11 +184,11 @@ fn parse_lookup(s: &str) -> std::result::Result<engine::passes::reflect::Lookup,
     }
 }
 
-fn load_image_data(path: &std::path::Path) -> Result<engine::scene::ImageData> {
+fn load_image_data(path: &std::path::Path) -> Result<texmap::scene::ImageData> {
     let img = image::open(path)
         .map_err(|e| Error::Invalid(format!("{}: cannot read image: {e}", path.display())))?
         .to_rgba8();
-    Ok(engine::scene::ImageData {
+    Ok(texmap::scene::ImageData {
         name: path.display().to_string(),
         width: img.width(),
         height: img.height(),
@@ -203,10 +203,10 @@ impl ReflectArgs {
     pub fn settings(
         &self,
         default_on: bool,
-        lookup: engine::passes::reflect::Lookup,
-    ) -> Option<engine::passes::reflect::ReflectionSettings> {
+        lookup: texmap::passes::reflect::Lookup,
+    ) -> Option<texmap::passes::reflect::ReflectionSettings> {
         let on = self.reflections.map_or(default_on, |t| t == Toggle::On);
-        on.then_some(engine::passes::reflect::ReflectionSettings {
+        on.then_some(texmap::passes::reflect::ReflectionSettings {
             face_size: self.face_size,
             mode: self.capture.into(),
             policy: self.update,
@@ -219,8 +219,8 @@ impl ReflectArgs {
     }
 
     /// The static environment of `--env` or `--env-faces` (None: the default sky).
-    pub fn environment(&self, ctx: &Context) -> Result<Option<engine::passes::reflect::Environment>> {
-        use engine::passes::reflect::Environment;
+    pub fn environment(&self, ctx: &Context) -> Result<Option<texmap::passes::reflect::Environment>> {
+        use texmap::passes::reflect::Environment;
         if let Some(path) = &self.env {
             let img = load_image_data(path)?;
             let size = (img.height / 2).clamp(16, 1024).next_power_of_two();
@@ -238,7 +238,7 @@ impl ReflectArgs {
                 .iter()
                 .map(|p| load_image_data(std::path::Path::new(p)))
                 .collect::<Result<Vec<_>>>()?;
-            let faces: [engine::scene::ImageData; 6] =
+            let faces: [texmap::scene::ImageData; 6] =
                 faces.try_into().map_err(|_| Error::Invalid("six faces".into()))?;
             return Ok(Some(Environment::from_faces(ctx, &faces)?));
         }
@@ -264,11 +264,11 @@ pub struct SurfaceArgs {
     pub bump_scale: Option<f32>,
     /// Bump mapping's derivatives: forward or central texel differences, or screen (dFdx/dFdy).
     #[arg(long, value_parser = parse_bump_diff)]
-    pub bump_diff: Option<engine::scene::BumpDiff>,
+    pub bump_diff: Option<texmap::scene::BumpDiff>,
     /// Mip chains of alpha-tested textures: coverage (preserve the cut-out's coverage, default) or
     /// plain (box filter).
     #[arg(long, value_parser = parse_alpha_mips)]
-    pub alpha_mips: Option<engine::scene::AlphaMips>,
+    pub alpha_mips: Option<texmap::scene::AlphaMips>,
     /// Light maps: use this baked light map (a `bake_lightmap` PNG16 with its scale) for the
     /// embedded scene's light-mapped object instead of baking at start-up.
     #[arg(long)]
@@ -276,7 +276,7 @@ pub struct SurfaceArgs {
     /// Parallax mapping of every material with a height field: none, offset, limited, steep, pom
     /// or relief (each sample has its own default).
     #[arg(long, value_parser = parse_parallax)]
-    pub parallax: Option<engine::scene::ParallaxMode>,
+    pub parallax: Option<texmap::scene::ParallaxMode>,
     /// Linear-search layers of steep, pom and relief (without it: --min-steps at normal
     /// incidence to --max-steps at grazing, by |N·V|).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
@@ -292,7 +292,7 @@ pub struct SurfaceArgs {
     pub binary_steps: Option<u32>,
     /// Parallax self-shadowing for the first light: off, on (= hard), hard or soft.
     #[arg(long, value_parser = parse_parallax_shadows)]
-    pub parallax_shadows: Option<engine::scene::ParallaxShadows>,
+    pub parallax_shadows: Option<texmap::scene::ParallaxShadows>,
     /// Light-map resolution (texels a side) of start-up bakes.
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub lightmap_size: u32,
@@ -308,8 +308,8 @@ fn parse_non_negative(s: &str) -> std::result::Result<f32, String> {
     }
 }
 
-fn parse_bump_diff(s: &str) -> std::result::Result<engine::scene::BumpDiff, String> {
-    use engine::scene::BumpDiff;
+fn parse_bump_diff(s: &str) -> std::result::Result<texmap::scene::BumpDiff, String> {
+    use texmap::scene::BumpDiff;
     match s {
         "forward" => Ok(BumpDiff::Forward),
         "central" => Ok(BumpDiff::Central),
@@ -318,8 +318,8 @@ fn parse_bump_diff(s: &str) -> std::result::Result<engine::scene::BumpDiff, Stri
     }
 }
 
-fn parse_parallax(s: &str) -> std::result::Result<engine::scene::ParallaxMode, String> {
-    use engine::scene::ParallaxMode;
+fn parse_parallax(s: &str) -> std::result::Result<texmap::scene::ParallaxMode, String> {
+    use texmap::scene::ParallaxMode;
     match s {
         "none" => Ok(ParallaxMode::None),
         "offset" => Ok(ParallaxMode::Offset),
@@ -333,8 +333,8 @@ fn parse_parallax(s: &str) -> std::result::Result<engine::scene::ParallaxMode, S
     }
 }
 
-fn parse_parallax_shadows(s: &str) -> std::result::Result<engine::scene::ParallaxShadows, String> {
-    use engine::scene::ParallaxShadows;
+fn parse_parallax_shadows(s: &str) -> std::result::Result<texmap::scene::ParallaxShadows, String> {
+    use texmap::scene::ParallaxShadows;
     match s {
         "off" => Ok(ParallaxShadows::Off),
         "on" | "hard" => Ok(ParallaxShadows::Hard),
@@ -343,8 +343,8 @@ fn parse_parallax_shadows(s: &str) -> std::result::Result<engine::scene::Paralla
     }
 }
 
-fn parse_alpha_mips(s: &str) -> std::result::Result<engine::scene::AlphaMips, String> {
-    use engine::scene::AlphaMips;
+fn parse_alpha_mips(s: &str) -> std::result::Result<texmap::scene::AlphaMips, String> {
+    use texmap::scene::AlphaMips;
     match s {
         "plain" => Ok(AlphaMips::Plain),
         "coverage" => Ok(AlphaMips::Coverage),
@@ -371,7 +371,7 @@ impl SurfaceArgs {
     /// Applies the options to `scene`: the `--height-map` to every material without a height
     /// field (non-repeating: parallax discards what leaves [0, 1]²), `--bump-scale`,
     /// `--bump-diff`, `--alpha-mips` and the parallax options to every material.
-    pub fn apply(&self, scene: &mut engine::scene::Scene) -> Result<()> {
+    pub fn apply(&self, scene: &mut texmap::scene::Scene) -> Result<()> {
         for (flag, v) in [
             ("--steps", self.steps),
             ("--min-steps", self.min_steps),
@@ -386,12 +386,12 @@ impl SurfaceArgs {
         if self.binary_steps.is_some_and(|k| k > 16) {
             return Err(Error::Invalid("--binary-steps: at most 16".into()));
         }
-        use engine::scene::{SamplerInfo, TextureRef, Wrap};
+        use texmap::scene::{SamplerInfo, TextureRef, Wrap};
         if let Some(path) = &self.height_map {
             let img = image::open(path).map_err(|e| {
                 Error::Invalid(format!("--height-map {}: cannot read image: {e}", path.display()))
             })?;
-            scene.images.push(engine::scene::ImageData::from_dynamic(
+            scene.images.push(texmap::scene::ImageData::from_dynamic(
                 &path.display().to_string(),
                 img,
             ));
@@ -411,7 +411,7 @@ impl SurfaceArgs {
                     m.height_scale = self.height_scale;
                     // With a parallax mode the map displaces; otherwise it bumps.
                     m.bump_scale = match self.parallax {
-                        Some(p) if p != engine::scene::ParallaxMode::None => self.bump_scale.unwrap_or(0.0),
+                        Some(p) if p != texmap::scene::ParallaxMode::None => self.bump_scale.unwrap_or(0.0),
                         _ => self.bump_scale.unwrap_or(self.height_scale),
                     };
                     m.parallax.clip = true;
@@ -465,11 +465,11 @@ impl SurfaceArgs {
             })
             .map(|o| o.mesh)
             .collect();
-        let default = engine::scene::Vertex::default().tangent;
+        let default = texmap::scene::Vertex::default().tangent;
         for mi in needs {
             if let Some(mesh) = scene.meshes.get_mut(mi) {
                 if mesh.vertices.iter().all(|v| v.tangent == default) {
-                    engine::scene::tangent::generate(mesh, engine::scene::tangent::TangentMethod::MikkTSpace);
+                    texmap::scene::tangent::generate(mesh, texmap::scene::tangent::TangentMethod::MikkTSpace);
                 }
             }
         }
@@ -488,7 +488,7 @@ pub struct AccumArgs {
     /// grid, jitter (the classic tables of 1, 2, 3, 4, 8, 15, 24 or 66 points; other counts
     /// extend the 66-point table, with a warning) or random.
     #[arg(long, default_value = "halton")]
-    pub pattern: engine::effects::Pattern,
+    pub pattern: texmap::effects::Pattern,
     /// Seed of the random pattern and the per-dimension shuffles.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -517,26 +517,26 @@ pub struct AccumArgs {
     /// light per sub-frame (a spot, with the replaced spot's direction and cone, if that was a
     /// spot).
     #[arg(long, value_parser = parse_area_light, allow_hyphen_values = true)]
-    pub area_light: Option<engine::effects::AreaLight>,
+    pub area_light: Option<texmap::effects::AreaLight>,
     /// Accumulation buffer precision: rgba32f (default), rgba16f or rgba16unorm.
     #[arg(long, default_value = "rgba32f", value_parser = parse_accum_format)]
-    pub accum_format: engine::passes::accumulate::AccumFormat,
+    pub accum_format: texmap::passes::accumulate::AccumFormat,
     /// How "add with weight" runs: blend (default; a full-screen blended draw) or compute (a
     /// storage-image compute pass).
     #[arg(long, default_value = "blend", value_parser = parse_accum_method)]
-    pub accum_method: engine::passes::accumulate::AccumMethod,
+    pub accum_method: texmap::passes::accumulate::AccumMethod,
 }
 
 fn parse_vec3(s: &str) -> std::result::Result<glam::Vec3, String> {
-    engine::effects::parse_vec3(s).map_err(|e| e.to_string())
+    texmap::effects::parse_vec3(s).map_err(|e| e.to_string())
 }
 
-fn parse_area_light(s: &str) -> std::result::Result<engine::effects::AreaLight, String> {
-    engine::effects::AreaLight::parse(s).map_err(|e| e.to_string())
+fn parse_area_light(s: &str) -> std::result::Result<texmap::effects::AreaLight, String> {
+    texmap::effects::AreaLight::parse(s).map_err(|e| e.to_string())
 }
 
-fn parse_accum_method(s: &str) -> std::result::Result<engine::passes::accumulate::AccumMethod, String> {
-    use engine::passes::accumulate::AccumMethod;
+fn parse_accum_method(s: &str) -> std::result::Result<texmap::passes::accumulate::AccumMethod, String> {
+    use texmap::passes::accumulate::AccumMethod;
     match s {
         "blend" => Ok(AccumMethod::Blend),
         "compute" => Ok(AccumMethod::Compute),
@@ -544,8 +544,8 @@ fn parse_accum_method(s: &str) -> std::result::Result<engine::passes::accumulate
     }
 }
 
-fn parse_accum_format(s: &str) -> std::result::Result<engine::passes::accumulate::AccumFormat, String> {
-    use engine::passes::accumulate::AccumFormat;
+fn parse_accum_format(s: &str) -> std::result::Result<texmap::passes::accumulate::AccumFormat, String> {
+    use texmap::passes::accumulate::AccumFormat;
     match s.to_ascii_lowercase().as_str() {
         "rgba32f" | "f32" => Ok(AccumFormat::Rgba32F),
         "rgba16f" | "f16" => Ok(AccumFormat::Rgba16F),
@@ -563,11 +563,11 @@ pub enum CubeChoice {
     Six,
 }
 
-impl From<CubeChoice> for engine::passes::shadow::CubeMode {
+impl From<CubeChoice> for texmap::passes::shadow::CubeMode {
     fn from(c: CubeChoice) -> Self {
         match c {
-            CubeChoice::Layered => engine::passes::shadow::CubeMode::Layered,
-            CubeChoice::Six => engine::passes::shadow::CubeMode::SixPasses,
+            CubeChoice::Layered => texmap::passes::shadow::CubeMode::Layered,
+            CubeChoice::Six => texmap::passes::shadow::CubeMode::SixPasses,
         }
     }
 }
@@ -581,8 +581,8 @@ pub enum Toggle {
     Off,
 }
 
-fn parse_view(s: &str) -> std::result::Result<engine::passes::forward::ViewMode, String> {
-    use engine::passes::forward::ViewMode;
+fn parse_view(s: &str) -> std::result::Result<texmap::passes::forward::ViewMode, String> {
+    use texmap::passes::forward::ViewMode;
     Ok(match s {
         "lit" => ViewMode::Lit,
         "shadow" => ViewMode::Shadow,
@@ -599,8 +599,8 @@ fn parse_view(s: &str) -> std::result::Result<engine::passes::forward::ViewMode,
     })
 }
 
-fn parse_depth_format(s: &str) -> std::result::Result<engine::passes::shadow::DepthFormat, String> {
-    use engine::passes::shadow::DepthFormat;
+fn parse_depth_format(s: &str) -> std::result::Result<texmap::passes::shadow::DepthFormat, String> {
+    use texmap::passes::shadow::DepthFormat;
     match s.to_ascii_lowercase().as_str() {
         "d32" => Ok(DepthFormat::D32),
         "d16" => Ok(DepthFormat::D16),
@@ -625,8 +625,8 @@ fn parse_floats(s: &str) -> std::result::Result<Vec<f32>, String> {
         })
 }
 
-fn parse_bias(s: &str) -> std::result::Result<engine::passes::shadow::BiasMode, String> {
-    use engine::passes::shadow::BiasMode;
+fn parse_bias(s: &str) -> std::result::Result<texmap::passes::shadow::BiasMode, String> {
+    use texmap::passes::shadow::BiasMode;
     let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
     match kind {
         "auto" => Ok(BiasMode::Auto),
@@ -657,8 +657,8 @@ fn parse_bias(s: &str) -> std::result::Result<engine::passes::shadow::BiasMode, 
     }
 }
 
-fn parse_filter(s: &str) -> std::result::Result<engine::passes::shadow::Filter, String> {
-    use engine::passes::shadow::Filter;
+fn parse_filter(s: &str) -> std::result::Result<texmap::passes::shadow::Filter, String> {
+    use texmap::passes::shadow::Filter;
     let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
     let arg = |default: f32| -> std::result::Result<f32, String> {
         if rest.is_empty() {
@@ -697,19 +697,19 @@ fn parse_filter(s: &str) -> std::result::Result<engine::passes::shadow::Filter, 
 impl SampleArgs {
     /// Shadow settings from the command line, when shadows are on (`default_on`: the sample's
     /// default when `--shadows` is not given).
-    pub fn shadow_settings(&self, default_on: bool) -> Option<engine::passes::shadow::ShadowSettings> {
+    pub fn shadow_settings(&self, default_on: bool) -> Option<texmap::passes::shadow::ShadowSettings> {
         let on = match self.shadows {
             Some(t) => t == Toggle::On,
             None => {
                 default_on
                     || matches!(
                         self.view,
-                        engine::passes::forward::ViewMode::Shadow
-                            | engine::passes::forward::ViewMode::ShadowMap
+                        texmap::passes::forward::ViewMode::Shadow
+                            | texmap::passes::forward::ViewMode::ShadowMap
                     )
             }
         };
-        on.then_some(engine::passes::shadow::ShadowSettings {
+        on.then_some(texmap::passes::shadow::ShadowSettings {
             size: self.shadow_size,
             format: self.shadow_format,
             bias: self.bias,
@@ -719,20 +719,20 @@ impl SampleArgs {
     }
 
     /// Renderer options from the command line.
-    pub fn lit_options(&self, shadows_by_default: bool) -> engine::passes::lit::LitOptions {
-        engine::passes::lit::LitOptions {
+    pub fn lit_options(&self, shadows_by_default: bool) -> texmap::passes::lit::LitOptions {
+        texmap::passes::lit::LitOptions {
             shadows: self.shadow_settings(shadows_by_default),
             view: self.view,
             // Off unless `--reflections on`; the reflection samples turn it on by default.
             reflections: self
                 .reflect
-                .settings(false, engine::passes::reflect::Lookup::Cube),
+                .settings(false, texmap::passes::reflect::Lookup::Cube),
         }
     }
 }
 
-fn parse_light(s: &str) -> std::result::Result<engine::scene::procedural::ShadowLight, String> {
-    use engine::scene::procedural::ShadowLight;
+fn parse_light(s: &str) -> std::result::Result<texmap::scene::procedural::ShadowLight, String> {
+    use texmap::scene::procedural::ShadowLight;
     match s {
         "directional" => Ok(ShadowLight::Directional),
         "spot" => Ok(ShadowLight::Spot),
@@ -748,8 +748,8 @@ fn parse_strength(s: &str) -> std::result::Result<f32, String> {
     }
 }
 
-fn parse_tangents(s: &str) -> std::result::Result<engine::scene::tangent::TangentMethod, String> {
-    use engine::scene::tangent::TangentMethod;
+fn parse_tangents(s: &str) -> std::result::Result<texmap::scene::tangent::TangentMethod, String> {
+    use texmap::scene::tangent::TangentMethod;
     match s {
         "mikktspace" | "mikk" => Ok(TangentMethod::MikkTSpace),
         "seed" => Ok(TangentMethod::Seed),
@@ -759,18 +759,18 @@ fn parse_tangents(s: &str) -> std::result::Result<engine::scene::tangent::Tangen
 
 impl SampleArgs {
     /// The scene of `--scene`, or `embedded()` without it, with the surface-map options applied.
-    pub fn scene_or(&self, embedded: impl FnOnce() -> engine::scene::Scene) -> Result<engine::scene::Scene> {
+    pub fn scene_or(&self, embedded: impl FnOnce() -> texmap::scene::Scene) -> Result<texmap::scene::Scene> {
         let mut scene = self.scene_file_or(embedded)?;
         self.surface.apply(&mut scene)?;
         Ok(scene)
     }
 
-    fn scene_file_or(&self, embedded: impl FnOnce() -> engine::scene::Scene) -> Result<engine::scene::Scene> {
+    fn scene_file_or(&self, embedded: impl FnOnce() -> texmap::scene::Scene) -> Result<texmap::scene::Scene> {
         match &self.scene {
             Some(path) => {
-                let scene = engine::scene::gltf::load(
+                let scene = texmap::scene::gltf::load(
                     path,
-                    engine::scene::gltf::ImportOptions {
+                    texmap::scene::gltf::ImportOptions {
                         tangents: self.tangents,
                         allow_outside: self.allow_outside_assets,
                         ..Default::default()
@@ -871,7 +871,7 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
     }
     let ctx = Context::new(&ContextDesc {
         app_name: S::NAME.to_string(),
-        validation: args.validation || engine::vk::validation_requested_by_env(),
+        validation: args.validation || texmap::vk::validation_requested_by_env(),
         device: args.device.clone(),
         ..Default::default()
     })?;
@@ -965,7 +965,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
                     say(format_args!("{}", report.plan));
                 }
                 if let Some(path) = &args.dot {
-                    engine::error::write_atomic(path, compiled.plan().to_dot().as_bytes())?;
+                    texmap::error::write_atomic(path, compiled.plan().to_dot().as_bytes())?;
                 }
             }
             compiled.execute(frame, &mut resources)
@@ -987,7 +987,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         let px = sample.float_image()?.ok_or_else(|| {
             Error::Unsupported(format!("--float-out: {} has no linear image to write", S::NAME))
         })?;
-        engine::effects::renderer::write_float_image(path, extent.width, extent.height, &px)?;
+        texmap::effects::renderer::write_float_image(path, extent.width, extent.height, &px)?;
     }
     sample.finish(args)?;
     if args.timings {
@@ -1149,7 +1149,7 @@ pub fn main<S: Sample>() -> ExitCode {
 /// sphere, and a mirror torus unless `SPHERE`, among circling boxes) or `--scene`, with the
 /// reflection passes on; `SPHERE` makes the sphere map the default lookup.
 pub struct ReflectionSample<const SPHERE: bool> {
-    lit: engine::passes::lit::LitRenderer,
+    lit: texmap::passes::lit::LitRenderer,
     animate: bool,
     frame: crate::FrameOptions,
 }
@@ -1162,13 +1162,13 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
     };
 
     fn new(ctx: &Context, args: &SampleArgs, fif: usize) -> Result<Self> {
-        use engine::passes::reflect::Lookup;
-        let scene = args.scene_or(|| engine::scene::procedural::reflection_demo(0.0, !SPHERE))?;
+        use texmap::passes::reflect::Lookup;
+        let scene = args.scene_or(|| texmap::scene::procedural::reflection_demo(0.0, !SPHERE))?;
         let mut options = args.lit_options(true);
         let lookup = if SPHERE { Lookup::SphereMap } else { Lookup::Cube };
         options.reflections = args.reflect.settings(true, lookup);
         let env = args.reflect.environment(ctx)?;
-        let lit = engine::passes::lit::LitRenderer::with_environment(ctx, scene, fif, options, env)?;
+        let lit = texmap::passes::lit::LitRenderer::with_environment(ctx, scene, fif, options, env)?;
         Ok(Self {
             lit,
             animate: args.scene.is_none(),
@@ -1178,7 +1178,7 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
         if self.animate {
-            let posed = engine::scene::procedural::reflection_demo(info.time, !SPHERE);
+            let posed = texmap::scene::procedural::reflection_demo(info.time, !SPHERE);
             for (o, p) in self.lit.scene.objects.iter_mut().zip(posed.objects) {
                 o.transform = p.transform;
             }

@@ -155,7 +155,7 @@ fn samples_write_png_and_float_output() {
         ],
     );
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let (w, h, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+    let (w, h, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
     assert_eq!((w, h), (64, 48));
     assert!(px.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
     // Some of the floor is in shadow, some lit, some partly: a visible fraction, not a mask.
@@ -190,7 +190,7 @@ fn samples_write_png_and_float_output() {
             "{exe}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let (_, _, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+        let (_, _, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
         assert!(px.iter().all(|v| v.is_finite()), "{exe}: NaN in the output");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -347,7 +347,7 @@ fn float_out_is_the_linear_image_of_the_view() {
             "{exe} {view}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let (w, h, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+        let (w, h, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
         assert_eq!((w, h), (96, 64));
         let img = image::open(&png).unwrap().to_rgba8();
         let mut worst = 0.0f32;
@@ -448,13 +448,13 @@ fn height_map_flag_bumps_the_plane_by_its_gradient() {
         ],
     );
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let (w, h, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+    let (w, h, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
     // The sample's plane: 4 x 4 world units centred at the origin, u along +X; its camera.
-    let scene = engine::scene::procedural::bump_demo(None, scale);
+    let scene = texmap::scene::procedural::bump_demo(None, scale);
     let (mut sum, mut count, mut tilt) = (0.0f32, 0usize, 0.0f32);
     for y in 0..h {
         for x in 0..w {
-            let (o, d) = engine::reference::camera_ray(&scene.camera, w, h, x, y);
+            let (o, d) = texmap::reference::camera_ray(&scene.camera, w, h, x, y);
             let p = o + d * (-o.y / d.y);
             let u = (p.x + 2.0) / 4.0;
             if !(0.05..0.95).contains(&u) || !(-1.9..1.9).contains(&p.z) || d.y >= 0.0 {
@@ -497,7 +497,7 @@ fn baked_light_map_files_round_trip_through_the_sample() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let (baked, scale) = engine::bake::read_png16(&map).unwrap();
+    let (baked, scale) = texmap::bake::read_png16(&map).unwrap();
     assert_eq!((baked.width, baked.height), (128, 128));
     assert!(scale > 0.0);
     let render = |extra: &[&str]| {
@@ -549,10 +549,10 @@ fn parallax_uv_view_of_a_height_mapped_plane_matches_the_exact_intersection() {
     let dir = std::env::temp_dir().join(format!("texmap-parallax-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // The scene: the tests' plane at 60°, exported without textures (geometry, tangents, camera).
-    let field = engine::scene::procedural::relief_test_height(256);
-    let scene = engine::scene::procedural::parallax_plane(field.clone(), 0.05, Default::default(), 60.0);
+    let field = texmap::scene::procedural::relief_test_height(256);
+    let scene = texmap::scene::procedural::parallax_plane(field.clone(), 0.05, Default::default(), 60.0);
     let gltf = dir.join("plane.gltf");
-    engine::scene::export::write_gltf(&scene, &gltf).unwrap();
+    texmap::scene::export::write_gltf(&scene, &gltf).unwrap();
     let png = dir.join("height.png");
     let wide = field.rgba16.clone().unwrap();
     let gray: Vec<u16> = wide.chunks_exact(4).map(|p| p[0]).collect();
@@ -596,17 +596,17 @@ fn parallax_uv_view_of_a_height_mapped_plane_matches_the_exact_intersection() {
             "{mode}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let (fw, fh, px) = engine::effects::renderer::read_npy(&npy).unwrap();
+        let (fw, fh, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
         assert_eq!((fw, fh), (w, h));
         px
     };
     // The truth on the same file with the same map, as the sample loads them.
-    let mut loaded = engine::scene::gltf::load(&gltf, Default::default()).unwrap();
+    let mut loaded = texmap::scene::gltf::load(&gltf, Default::default()).unwrap();
     let mut args = samples::SurfaceArgs::for_height_map(&png, 0.05);
-    args.parallax = Some(engine::scene::ParallaxMode::Relief);
+    args.parallax = Some(texmap::scene::ParallaxMode::Relief);
     args.apply(&mut loaded).unwrap();
-    let bvh = engine::reference::Bvh::new(&loaded);
-    let truth = engine::reference::parallax::height_field_uv(&loaded, &bvh, 0, w, h, true).unwrap();
+    let bvh = texmap::reference::Bvh::new(&loaded);
+    let truth = texmap::reference::parallax::height_field_uv(&loaded, &bvh, 0, w, h, true).unwrap();
     let errors = |px: &[f32]| {
         let mut e: Vec<f32> = px
             .chunks_exact(4)
@@ -639,8 +639,8 @@ fn height_maps_give_tangent_less_meshes_their_frame() {
         .save(&png)
         .unwrap();
     // A plane whose u runs along +Z (UVs rotated), tangents reset to the default.
-    let mut scene = engine::scene::procedural::parallax_plane(
-        engine::scene::ImageData::rgba8("x", 1, 1, vec![255; 4]),
+    let mut scene = texmap::scene::procedural::parallax_plane(
+        texmap::scene::ImageData::rgba8("x", 1, 1, vec![255; 4]),
         0.05,
         Default::default(),
         45.0,
@@ -648,7 +648,7 @@ fn height_maps_give_tangent_less_meshes_their_frame() {
     scene.materials[0].height_texture = None;
     for v in &mut scene.meshes[0].vertices {
         v.uv0 = [v.uv0[1], 1.0 - v.uv0[0]];
-        v.tangent = engine::scene::Vertex::default().tangent;
+        v.tangent = texmap::scene::Vertex::default().tangent;
     }
     samples::SurfaceArgs::for_height_map(&png, 0.05)
         .apply(&mut scene)

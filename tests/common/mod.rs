@@ -2,7 +2,7 @@
 //! that the validation layer stayed silent.
 #![allow(dead_code)]
 
-use engine::vk::{Context, ContextDesc};
+use texmap::vk::{Context, ContextDesc};
 
 /// A context with validation and synchronization validation, or None (the test is skipped with
 /// a printed reason) when no Vulkan device is available, unless `ENGINE_REQUIRE_GPU=1`.
