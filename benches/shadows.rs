@@ -99,6 +99,7 @@ fn main() {
         validation: false,
         device: None,
         pipeline_cache_dir: None,
+        ..Default::default()
     })
     .expect("a Vulkan device");
     println!("device: {} ({})", ctx.info().name, ctx.info().driver);

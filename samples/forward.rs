@@ -20,6 +20,10 @@ struct Forward {
 }
 
 impl Sample for Forward {
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.lit.scene.camera)
+    }
+
     const NAME: &'static str = "forward";
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {

@@ -21,6 +21,10 @@ struct Viewer {
 }
 
 impl Sample for Viewer {
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.lit.scene.camera)
+    }
+
     const NAME: &'static str = "gltf_viewer";
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {

@@ -22,6 +22,10 @@ struct PointShadows {
 }
 
 impl Sample for PointShadows {
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.lit.scene.camera)
+    }
+
     const NAME: &'static str = "point_shadows";
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {

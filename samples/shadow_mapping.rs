@@ -41,6 +41,11 @@ fn panel_biases() -> [BiasMode; 3] {
 }
 
 impl Sample for ShadowMapping {
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        // The panels share the first renderer's camera (copied in `update`).
+        self.lit.first_mut().map(|l| &mut l.scene.camera)
+    }
+
     const NAME: &'static str = "shadow_mapping";
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
@@ -72,6 +77,11 @@ impl Sample for ShadowMapping {
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
         let panel = panel_extent(info.extent, self.lit.len());
+        if let Some(camera) = self.lit.first().map(|l| l.scene.camera) {
+            for lit in &mut self.lit[1..] {
+                lit.scene.camera = camera;
+            }
+        }
         for lit in &mut self.lit {
             lit.update(info.slot, panel)?;
         }

@@ -48,3 +48,27 @@ texmap_setup() {
     export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
     return 0
 }
+
+# The windowed checks' packages (scripts/window_ci.sh): an X server without a screen, and a tool
+# to resize and key windows. Installed as root, otherwise the exact line is printed.
+WINDOW_PACKAGES="xvfb xdotool"
+
+texmap_setup_window() {
+    local missing=""
+    for p in $WINDOW_PACKAGES; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+    done
+    [ -z "$missing" ] && return 0
+    if [ "$(id -u)" = 0 ]; then
+        echo "texmap: installing$missing"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -q >/dev/null && apt-get install -y -q --no-install-recommends $missing >/dev/null || {
+            echo "texmap: apt-get install failed for:$missing" >&2
+            return 1
+        }
+    else
+        echo "texmap: missing packages for the windowed checks; run:" >&2
+        echo "  sudo apt-get install -y --no-install-recommends$missing" >&2
+        return 1
+    fi
+}

@@ -8,4 +8,7 @@ source scripts/env.sh
 texmap_setup
 export ENGINE_REQUIRE_GPU=${ENGINE_REQUIRE_GPU:-1}
 export ENGINE_PIPELINE_CACHE_DIR=${ENGINE_PIPELINE_CACHE_DIR:-}
+# The tests render offscreen (samples open a window by default when a display is set); the
+# windowed checks run under Xvfb in scripts/window_ci.sh.
+unset DISPLAY WAYLAND_DISPLAY
 exec cargo test --release --workspace "$@"

@@ -211,6 +211,29 @@ fn invalid_requests_are_errors() {
     })
     .unwrap_err();
     assert!(e.to_string().contains("no device matches"), "{e}");
+    // Extra extensions a caller asks for are checked, and a missing one is named.
+    let e = Context::new(&ContextDesc {
+        validation: true,
+        pipeline_cache_dir: None,
+        instance_extensions: vec![c"VK_TEXMAP_no_such_instance_extension"],
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("VK_TEXMAP_no_such_instance_extension"),
+        "{e}"
+    );
+    let e = Context::new(&ContextDesc {
+        validation: true,
+        pipeline_cache_dir: None,
+        device_extensions: vec![c"VK_TEXMAP_no_such_device_extension"],
+        ..Default::default()
+    })
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("VK_TEXMAP_no_such_device_extension"),
+        "{e}"
+    );
     assert_clean(&ctx);
 }
 
@@ -225,6 +248,7 @@ fn pipeline_cache_round_trips_through_disk() {
         validation: true,
         device: None,
         pipeline_cache_dir: Some(dir.clone()),
+        ..Default::default()
     };
     let Some(ctx) = context("pipeline_cache_round_trips_through_disk") else {
         return;

@@ -273,7 +273,7 @@ fn allocate(
             Origin::Transient => ResourceOrigin::Transient { slot: 0, new: false },
             Origin::ImportedImage(img, current) => {
                 let key = ash::vk::Handle::as_raw(img.raw());
-                import_state(next, key, *current, true, frame);
+                import_state(next, key, *current, frame);
                 if life.used[r] {
                     phys[r] = Phys::Import(key);
                 }
@@ -281,7 +281,7 @@ fn allocate(
             }
             Origin::ImportedBuffer(buf, current) => {
                 let key = ash::vk::Handle::as_raw(buf.raw());
-                import_state(next, key, *current, false, frame);
+                import_state(next, key, *current, frame);
                 if life.used[r] {
                     phys[r] = Phys::Import(key);
                 }
@@ -576,9 +576,9 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
     })
 }
 
-fn import_state(state: &mut GraphState, key: u64, current: Option<Access>, is_image: bool, frame: u64) {
+fn import_state(state: &mut GraphState, key: u64, current: Option<SyncState>, frame: u64) {
     let sync = match current {
-        Some(a) => SyncState::after(a, is_image),
+        Some(s) => s,
         None => state
             .imports
             .get(&key)

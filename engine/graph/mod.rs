@@ -26,7 +26,7 @@ use std::borrow::Cow;
 use ash::vk;
 
 use crate::error::GraphError;
-use crate::vk::{Access, Buffer, Image};
+use crate::vk::{Access, Buffer, Image, SyncState};
 
 pub use execute::{CompiledGraph, GraphResources, PassContext};
 pub use plan::{Attachment, BarrierRecord, GraphStats, Plan, PlannedPass, PlannedResource, ResourceOrigin};
@@ -123,8 +123,8 @@ pub enum PassKind {
 #[derive(Debug, Clone)]
 pub(crate) enum Origin<'a> {
     Transient,
-    ImportedImage(&'a Image, Option<Access>),
-    ImportedBuffer(&'a Buffer, Option<Access>),
+    ImportedImage(&'a Image, Option<SyncState>),
+    ImportedBuffer(&'a Buffer, Option<SyncState>),
     Persistent {
         key: String,
         usage: vk::ImageUsageFlags,
@@ -246,11 +246,27 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
                 cube: d.cube,
             }),
             buffer_size: 0,
-            origin: Origin::ImportedImage(image, current),
+            origin: Origin::ImportedImage(image, current.map(|a| SyncState::after(a, true))),
             version: 1,
             exports: Vec::new(),
         });
         ImageHandle { id, version: 1 }
+    }
+
+    /// An image owned outside the graph whose synchronization state the caller knows exactly,
+    /// e.g. [`SyncState::after_semaphore`] for a swapchain image just acquired (its first barrier
+    /// chains to the acquire semaphore's wait). Otherwise as [`RenderGraph::import_image`].
+    pub fn import_external_image(
+        &mut self,
+        name: impl Into<Cow<'static, str>>,
+        image: &'a Image,
+        state: SyncState,
+    ) -> ImageHandle {
+        let h = self.import_image(name, image, None);
+        if let Some(r) = self.resources.get_mut(h.id as usize) {
+            r.origin = Origin::ImportedImage(image, Some(state));
+        }
+        h
     }
 
     /// A buffer owned outside the graph; `current` as for [`RenderGraph::import_image`].
@@ -264,7 +280,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             name: name.into(),
             image: None,
             buffer_size: buffer.size(),
-            origin: Origin::ImportedBuffer(buffer, current),
+            origin: Origin::ImportedBuffer(buffer, current.map(|a| SyncState::after(a, false))),
             version: 1,
             exports: Vec::new(),
         });

@@ -7,6 +7,7 @@ pub mod forward;
 pub mod lit;
 pub mod material;
 pub mod mirror;
+pub mod present;
 pub mod readback;
 pub mod reflect;
 pub mod shadow;

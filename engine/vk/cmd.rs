@@ -420,6 +420,60 @@ impl<'a> Cmd<'a> {
         };
     }
 
+    /// Blits the rectangle `src_rect` (`[x0, y0, x1, y1]`) of mip 0, layer 0 of colour image `src`
+    /// (TRANSFER_SRC_OPTIMAL) to `dst_rect` of `dst` (TRANSFER_DST_OPTIMAL), scaling with
+    /// `filter` and converting between formats (an sRGB source is decoded, an sRGB destination
+    /// encoded).
+    pub fn blit_image(
+        &mut self,
+        src: vk::Image,
+        src_rect: [i32; 4],
+        dst: vk::Image,
+        dst_rect: [i32; 4],
+        filter: vk::Filter,
+    ) {
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let offsets = |r: [i32; 4]| {
+            [
+                vk::Offset3D {
+                    x: r[0],
+                    y: r[1],
+                    z: 0,
+                },
+                vk::Offset3D {
+                    x: r[2],
+                    y: r[3],
+                    z: 1,
+                },
+            ]
+        };
+        let region = [vk::ImageBlit {
+            src_subresource: layers,
+            src_offsets: offsets(src_rect),
+            dst_subresource: layers,
+            dst_offsets: offsets(dst_rect),
+        }];
+        // SAFETY: recording outside rendering; the images are in the stated layouts (the graph's
+        // barriers) and the rectangles lie inside them (the caller's contract, checked by the
+        // validation layer).
+        unsafe {
+            self.d().cmd_blit_image(
+                self.raw,
+                src,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+                filter,
+            )
+        };
+    }
+
     /// Sets the dynamic blend constants.
     pub fn set_blend_constants(&mut self, c: [f32; 4]) {
         // SAFETY: recording; pipelines blending with constants declare them dynamic.

@@ -87,7 +87,11 @@ fn type_rank(t: vk::PhysicalDeviceType, prefer_cpu: bool) -> u32 {
 }
 
 /// Checks the baseline on one device. `Err` lists what is missing.
-fn check(instance: &ash::Instance, pd: vk::PhysicalDevice) -> std::result::Result<Selected, String> {
+fn check(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    extra: &[&CStr],
+) -> std::result::Result<Selected, String> {
     // SAFETY: `pd` was enumerated from this instance; these are plain queries.
     let props = unsafe { instance.get_physical_device_properties(pd) };
     let name = props
@@ -107,6 +111,11 @@ fn check(instance: &ash::Instance, pd: vk::PhysicalDevice) -> std::result::Resul
     let has_ext = |n: &CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(n));
     if !has_ext(ash::khr::push_descriptor::NAME) {
         missing.push("VK_KHR_push_descriptor".into());
+    }
+    for &name in extra {
+        if !has_ext(name) {
+            missing.push(name.to_string_lossy().into_owned());
+        }
     }
     let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
@@ -180,7 +189,7 @@ fn check(instance: &ash::Instance, pd: vk::PhysicalDevice) -> std::result::Resul
 }
 
 /// Picks a physical device as described in the module docs.
-pub(crate) fn select(instance: &ash::Instance, request: Option<&str>) -> Result<Selected> {
+pub(crate) fn select(instance: &ash::Instance, request: Option<&str>, extra: &[&CStr]) -> Result<Selected> {
     // SAFETY: plain query on a live instance.
     let devices = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     if devices.is_empty() {
@@ -198,7 +207,7 @@ pub(crate) fn select(instance: &ash::Instance, request: Option<&str>) -> Result<
     let mut candidates = Vec::new();
     let mut rejected = Vec::new();
     for (i, &pd) in devices.iter().enumerate() {
-        match check(instance, pd) {
+        match check(instance, pd, extra) {
             Ok(s) => candidates.push((i, s)),
             Err(why) => rejected.push(why),
         }
@@ -233,7 +242,7 @@ pub(crate) fn select(instance: &ash::Instance, request: Option<&str>) -> Result<
         return match candidates.into_iter().find(|(i, _)| *i == hit) {
             Some((_, s)) => Ok(s),
             None => Err(Error::Unsupported(
-                check(instance, devices[hit]).err().unwrap_or_default(),
+                check(instance, devices[hit], extra).err().unwrap_or_default(),
             )),
         };
     }
@@ -248,7 +257,11 @@ pub(crate) fn select(instance: &ash::Instance, request: Option<&str>) -> Result<
 }
 
 /// Creates the logical device with the baseline and every available optional feature.
-pub(crate) fn create_device(instance: &ash::Instance, sel: &Selected) -> Result<(ash::Device, vk::Queue)> {
+pub(crate) fn create_device(
+    instance: &ash::Instance,
+    sel: &Selected,
+    extra: &[&CStr],
+) -> Result<(ash::Device, vk::Queue)> {
     let f = sel.info.features;
     let priorities = [1.0f32];
     let queue_info = [vk::DeviceQueueCreateInfo::default()
@@ -271,7 +284,13 @@ pub(crate) fn create_device(instance: &ash::Instance, sel: &Selected) -> Result<
         .synchronization2(true)
         .maintenance4(true);
     // maintenance4 is required by Vulkan 1.3, so it is always present.
-    let exts = [ash::khr::push_descriptor::NAME.as_ptr()];
+    let mut exts = vec![ash::khr::push_descriptor::NAME.as_ptr()];
+    exts.extend(
+        extra
+            .iter()
+            .map(|n| n.as_ptr())
+            .filter(|p| *p != ash::khr::push_descriptor::NAME.as_ptr()),
+    );
     let info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queue_info)
         .enabled_extension_names(&exts)

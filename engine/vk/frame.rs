@@ -6,7 +6,7 @@
 
 use ash::vk;
 
-use super::{Cmd, Context, PassTiming, Retired, TimestampPool};
+use super::{Cmd, Context, PassTiming, Retired, SubmitSync, TimestampPool};
 use crate::error::{Error, Result, VkResultExt};
 
 struct Slot {
@@ -34,6 +34,9 @@ pub struct Frame<'r> {
     pub number: u64,
     /// Timestamps for this frame (None without timestamp support).
     pub timestamps: Option<&'r mut TimestampPool>,
+    /// Binary semaphores the submission also waits for and signals: empty unless the frame
+    /// fills it (a swapchain image acquired while recording, [`crate::vk::Swapchain::acquire`]).
+    pub sync: SubmitSync,
 }
 
 impl FrameRing {
@@ -122,13 +125,14 @@ impl FrameRing {
             slot: idx,
             number,
             timestamps: slot.timestamps.as_mut(),
+            sync: SubmitSync::default(),
         };
         let out = f(&mut frame);
         let raw = frame.cmd.raw();
         let finished = frame.cmd.finish();
         let out = out?;
         finished?;
-        let value = s.submit(raw)?;
+        let value = s.submit_with(raw, &frame.sync)?;
         slot.value = value;
         Ok((out, value, timings))
     }

@@ -116,7 +116,7 @@ pub(crate) struct InstanceParts {
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
-pub(crate) fn create_instance(app_name: &str, validation: bool) -> Result<InstanceParts> {
+pub(crate) fn create_instance(app_name: &str, validation: bool, extra: &[&CStr]) -> Result<InstanceParts> {
     // SAFETY: loading the system Vulkan loader runs its initialisers; nothing else is loaded.
     let entry = unsafe { ash::Entry::load() }.map_err(|e| {
         Error::Loader(format!(
@@ -165,6 +165,20 @@ pub(crate) fn create_instance(app_name: &str, validation: bool) -> Result<Instan
     // Debug utils give object names and labels even without validation.
     if has_debug_utils || validation {
         ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
+    }
+    for &name in extra {
+        if !extensions
+            .iter()
+            .any(|e| e.extension_name_as_c_str().ok() == Some(name))
+        {
+            return Err(Error::Unsupported(format!(
+                "the Vulkan loader has no instance extension {}",
+                name.to_string_lossy()
+            )));
+        }
+        if !ext_names.contains(&name.as_ptr()) {
+            ext_names.push(name.as_ptr());
+        }
     }
     let messages = Arc::new(Messages::default());
     let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];

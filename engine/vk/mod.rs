@@ -48,6 +48,11 @@ pub use pipeline::{
     GraphicsPipelineDesc, Pipeline, VertexAttribute,
 };
 pub use query::{PassTiming, TimestampPool};
+#[cfg(feature = "window")]
+mod swapchain;
+#[cfg(feature = "window")]
+pub use swapchain::{Acquired, PresentMode, Surface, Swapchain, ACQUIRE_WAIT_STAGE};
+
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 pub use sync::{Access, AccessInfo, Barrier, SyncState};
 pub use texture::{mip_count, record_mip_chain, texel_size};
@@ -66,6 +71,12 @@ pub struct ContextDesc {
     pub device: Option<String>,
     /// Where to keep the pipeline cache; `None` disables the on-disk cache.
     pub pipeline_cache_dir: Option<PathBuf>,
+    /// Instance extensions to enable besides the engine's own (e.g. `VK_KHR_surface` and the
+    /// platform's surface extension); one the loader lacks is an [`Error::Unsupported`] naming it.
+    pub instance_extensions: Vec<&'static std::ffi::CStr>,
+    /// Device extensions to enable besides the engine's own (e.g. `VK_KHR_swapchain`); devices
+    /// without them are not selected, and the error lists what each device lacks.
+    pub device_extensions: Vec<&'static std::ffi::CStr>,
 }
 
 impl Default for ContextDesc {
@@ -75,6 +86,8 @@ impl Default for ContextDesc {
             validation: validation_requested_by_env(),
             device: None,
             pipeline_cache_dir: default_cache_dir(),
+            instance_extensions: Vec::new(),
+            device_extensions: Vec::new(),
         }
     }
 }
@@ -110,6 +123,16 @@ pub(crate) struct Mem {
 }
 
 /// A handle waiting for the GPU to pass `value` on the timeline before it is destroyed.
+/// Binary semaphores a frame's submission waits for and signals besides the timeline (a
+/// swapchain's image-available and render-finished semaphores).
+#[derive(Debug, Clone, Default)]
+pub struct SubmitSync {
+    /// Semaphores to wait for, each before the given stages.
+    pub wait: Vec<(vk::Semaphore, vk::PipelineStageFlags2)>,
+    /// Semaphores to signal when the frame's commands complete.
+    pub signal: Vec<vk::Semaphore>,
+}
+
 pub(crate) enum Retired {
     Buffer(vk::Buffer, Option<Mem>),
     Image(vk::Image, Vec<vk::ImageView>, Option<Mem>),
@@ -187,6 +210,24 @@ impl Shared {
         Ok(())
     }
 
+    /// Waits for every submission, then destroys everything retired, whatever its tag (objects
+    /// retired after the last submission are not referenced by any either).
+    #[cfg(feature = "window")]
+    pub fn collect_idle(&self) -> Result<()> {
+        self.wait_value(self.submitted.load(Ordering::SeqCst))?;
+        let all: Vec<Retired> = lock(&self.retired).drain(..).map(|(_, r)| r).collect();
+        for r in all {
+            self.destroy(r);
+        }
+        Ok(())
+    }
+
+    /// The queue, locked (presentation submits to it too).
+    #[cfg(feature = "window")]
+    pub fn queue_guard(&self) -> MutexGuard<'_, vk::Queue> {
+        lock(&self.queue)
+    }
+
     fn destroy(&self, r: Retired) {
         let d = &self.device;
         // SAFETY: each handle was created from this device, is no longer referenced by any pending
@@ -201,7 +242,10 @@ impl Shared {
                     for v in views {
                         d.destroy_image_view(v, None);
                     }
-                    d.destroy_image(i, None);
+                    // A null image: the views of an image owned elsewhere (a swapchain's).
+                    if i != vk::Image::null() {
+                        d.destroy_image(i, None);
+                    }
                     self.free(a);
                 }
                 Retired::Sampler(s) => d.destroy_sampler(s, None),
@@ -276,15 +320,31 @@ impl Shared {
 
     /// Submits one command buffer, signalling the next timeline value; returns that value.
     pub fn submit(&self, cmd: vk::CommandBuffer) -> Result<u64> {
+        self.submit_with(cmd, &SubmitSync::default())
+    }
+
+    /// [`Shared::submit`], also waiting for and signalling the binary semaphores of `sync`.
+    pub fn submit_with(&self, cmd: vk::CommandBuffer, sync: &SubmitSync) -> Result<u64> {
         let queue = lock(&self.queue);
         let value = self.submitted.load(Ordering::SeqCst) + 1;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        let signals = [vk::SemaphoreSubmitInfo::default()
+        let mut signals = vec![vk::SemaphoreSubmitInfo::default()
             .semaphore(self.timeline)
             .value(value)
             .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
+        signals.extend(sync.signal.iter().map(|&s| {
+            vk::SemaphoreSubmitInfo::default()
+                .semaphore(s)
+                .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+        }));
+        let waits: Vec<_> = sync
+            .wait
+            .iter()
+            .map(|&(s, stage)| vk::SemaphoreSubmitInfo::default().semaphore(s).stage_mask(stage))
+            .collect();
         let submit = [vk::SubmitInfo2::default()
             .command_buffer_infos(&cmds)
+            .wait_semaphore_infos(&waits)
             .signal_semaphore_infos(&signals)];
         // SAFETY: the queue is locked; the command buffer is fully recorded and all objects it uses
         // are alive (retired objects wait for this value).
@@ -364,15 +424,15 @@ impl std::fmt::Debug for Context {
 impl Context {
     /// Creates the instance (validation as asked), picks and creates the device.
     pub fn new(desc: &ContextDesc) -> Result<Context> {
-        let mut inst = instance::create_instance(&desc.app_name, desc.validation)?;
-        let sel = match device::select(&inst.instance, desc.device.as_deref()) {
+        let mut inst = instance::create_instance(&desc.app_name, desc.validation, &desc.instance_extensions)?;
+        let sel = match device::select(&inst.instance, desc.device.as_deref(), &desc.device_extensions) {
             Ok(s) => s,
             Err(e) => {
                 inst.destroy();
                 return Err(e);
             }
         };
-        let (device, queue) = match device::create_device(&inst.instance, &sel) {
+        let (device, queue) = match device::create_device(&inst.instance, &sel, &desc.device_extensions) {
             Ok(d) => d,
             Err(e) => {
                 inst.destroy();

@@ -175,6 +175,8 @@ pub struct Image {
     layer_views: Vec<vk::ImageView>,
     mem: Option<Mem>,
     desc: ImageDesc,
+    /// Owned elsewhere (a swapchain image): dropping destroys only the views.
+    external: bool,
 }
 
 impl std::fmt::Debug for Image {
@@ -276,6 +278,7 @@ impl super::Context {
             layer_views: Vec::new(),
             mem: Some(mem),
             desc: desc.clone(),
+            external: false,
         };
         let view_type = if desc.cube && desc.layers == 6 {
             vk::ImageViewType::CUBE
@@ -314,6 +317,44 @@ impl super::Context {
                 )?;
                 image.layer_views.push(v);
             }
+        }
+        Ok(image)
+    }
+}
+
+impl super::Context {
+    /// Wraps a 2D image this context's device created but the engine does not own (a swapchain
+    /// image, an image shared with another renderer) with a view, so it can enter the render
+    /// graph like any other image. Dropping the wrapper destroys only the view.
+    ///
+    /// # Safety
+    /// `raw` must be a live single-mip, single-layer 2D image of this context's device, created
+    /// with `desc.format`, `desc.extent` and at least `desc.usage`, and it must outlive the
+    /// wrapper and every frame that uses it.
+    pub unsafe fn wrap_external_image(&self, desc: &ImageDesc, raw: vk::Image) -> Result<Image> {
+        let s = &self.shared;
+        s.name(raw, &desc.name);
+        let mut image = Image {
+            shared: s.clone(),
+            raw,
+            view: vk::ImageView::null(),
+            array_view: vk::ImageView::null(),
+            layer_views: Vec::new(),
+            mem: None,
+            desc: ImageDesc {
+                layers: 1,
+                mips: 1,
+                cube: false,
+                ..desc.clone()
+            },
+            external: true,
+        };
+        if desc.usage.intersects(
+            vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        ) {
+            image.view = image.make_view(vk::ImageViewType::TYPE_2D, 0, 1, 1, &desc.name)?;
         }
         Ok(image)
     }
@@ -425,8 +466,12 @@ impl Drop for Image {
                 views.push(v);
             }
         }
-        self.shared
-            .retire(Retired::Image(self.raw, views, self.mem.take()));
+        let raw = if self.external {
+            vk::Image::null()
+        } else {
+            self.raw
+        };
+        self.shared.retire(Retired::Image(raw, views, self.mem.take()));
     }
 }
 

@@ -342,6 +342,21 @@ impl SyncState {
         visible_access: A::NONE,
     };
 
+    /// An image whose contents are not needed and whose previous use is ordered by a semaphore
+    /// the frame's submission waits for at `wait_stage` (a swapchain image just acquired). The
+    /// first barrier then waits at `wait_stage`, which chains it to that semaphore wait (a barrier
+    /// from `NONE` would not), and transitions from `UNDEFINED`.
+    pub const fn after_semaphore(wait_stage: vk::PipelineStageFlags2) -> SyncState {
+        SyncState {
+            layout: vk::ImageLayout::UNDEFINED,
+            write_stage: wait_stage,
+            write_access: A::NONE,
+            read_stage: wait_stage,
+            visible_stage: S::NONE,
+            visible_access: A::NONE,
+        }
+    }
+
     /// The state right after `access` completed (for imports whose history the caller knows).
     pub fn after(access: Access, is_image: bool) -> SyncState {
         let mut s = SyncState::UNDEFINED;

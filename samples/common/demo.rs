@@ -32,6 +32,10 @@ pub struct DemoSample<D: Demo> {
 }
 
 impl<D: Demo> Sample for DemoSample<D> {
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.lit.scene.camera)
+    }
+
     const NAME: &'static str = D::NAME;
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {

@@ -12,6 +12,8 @@ pub mod accum;
 pub mod demo;
 mod frame;
 mod run;
+#[cfg(feature = "window")]
+mod window;
 
 pub use frame::{lit_frame, FrameOptions};
 pub use run::*;

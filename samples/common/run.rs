@@ -19,10 +19,25 @@ use texmap::{Error, Result};
 
 /// Options every sample accepts.
 #[derive(Debug, Clone, Parser)]
+#[command(args_override_self = true)]
 pub struct SampleArgs {
-    /// Render offscreen only (the default; windowed output is not built into this version).
-    #[arg(long, default_value_t = true)]
+    /// Render offscreen only (the default when no display is set: neither DISPLAY nor
+    /// WAYLAND_DISPLAY).
+    #[arg(long, conflicts_with = "window")]
     pub headless: bool,
+    /// Render into a window (the default when a display is set and the samples are built with
+    /// the `window` feature): mouse and WASD move the camera, keys change the knobs live (listed
+    /// at start), F12 saves a screenshot, Esc quits. With --frames it closes after that many
+    /// frames and writes the last presented image to --out.
+    #[arg(long)]
+    pub window: bool,
+    /// Present mode of the window: fifo (default, no tearing), mailbox or immediate.
+    #[arg(long, default_value = "fifo", value_parser = ["fifo", "mailbox", "immediate"])]
+    pub present: String,
+    /// Scripted camera path: orbit the camera's target by this many degrees per frame (the same
+    /// path headless and windowed, for comparisons).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_orbit)]
+    pub orbit: Option<f32>,
     /// Output size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub size: vk::Extent2D,
@@ -153,6 +168,13 @@ pub struct ReflectArgs {
     /// Static environment from six square faces "px,nx,py,ny,pz,nz" (Vulkan face order).
     #[arg(long)]
     pub env_faces: Option<String>,
+}
+
+fn parse_orbit(s: &str) -> std::result::Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(d) if d.is_finite() && d.abs() <= 360.0 => Ok(d),
+        _ => Err(format!("`{s}`: expected degrees per frame in -360..=360")),
+    }
 }
 
 fn parse_frames_in_flight(s: &str) -> std::result::Result<usize, String> {
@@ -841,6 +863,12 @@ pub trait Sample: Sized {
     fn float_image(&self) -> Result<Option<Vec<f32>>> {
         Ok(None)
     }
+
+    /// The camera the runner may move (`--orbit`, the window's mouse and keys), None when the
+    /// sample's camera is fixed. Read again by the next [`Sample::update`].
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        None
+    }
 }
 
 /// What a run produced.
@@ -861,10 +889,8 @@ pub struct RunReport {
 /// Renders `args.frames` frames of `S` and writes the last one. Validation messages turn into an
 /// [`Error::Validation`].
 pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
-    if !args.headless {
-        return Err(Error::Unsupported(
-            "windowed output is not built into this version; use --headless".into(),
-        ));
+    if args.windowed()? {
+        return run_windowed::<S>(args);
     }
     if args.frames == Some(0) {
         return Err(Error::Invalid("--frames must be at least 1".into()));
@@ -884,8 +910,87 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
     Ok(report)
 }
 
+#[cfg(feature = "window")]
+fn run_windowed<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
+    crate::window::run::<S>(args)
+}
+
+#[cfg(not(feature = "window"))]
+fn run_windowed<S: Sample>(_: &SampleArgs) -> Result<RunReport> {
+    Err(Error::Unsupported(
+        "--window: the samples were built without the `window` feature; run with --headless".into(),
+    ))
+}
+
+/// Whether a display server is named in the environment (X11 or Wayland).
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
+}
+
+impl SampleArgs {
+    /// Whether this run renders into a window: `--window`, or no `--headless` with a display set
+    /// and the `window` feature built. `--window` without a display is an error that says so.
+    pub fn windowed(&self) -> Result<bool> {
+        if self.headless {
+            return Ok(false);
+        }
+        if self.window {
+            if !display_available() {
+                return Err(Error::Unsupported(NO_DISPLAY.into()));
+            }
+            return Ok(true);
+        }
+        Ok(cfg!(feature = "window") && display_available())
+    }
+}
+
+/// The error of `--window` without a display.
+pub const NO_DISPLAY: &str =
+    "--window: no display (DISPLAY and WAYLAND_DISPLAY are unset); run with --headless to render offscreen";
+
+/// Moves a sample's camera along the `--orbit` path: frame `n` sees the start camera turned by
+/// `n × degrees` about its target, around the world up axis.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraPath {
+    start: texmap::scene::Camera,
+    degrees: f32,
+}
+
+impl CameraPath {
+    /// The path from `start`.
+    pub fn new(start: texmap::scene::Camera, degrees: f32) -> Self {
+        Self { start, degrees }
+    }
+
+    /// The camera at frame `n`.
+    pub fn at(&self, n: u64) -> texmap::scene::Camera {
+        let angle = (self.degrees as f64 * n as f64).rem_euclid(360.0).to_radians() as f32;
+        let rot = glam::Quat::from_axis_angle(glam::Vec3::Y, angle);
+        let mut c = self.start;
+        c.eye = c.target + rot * (c.eye - c.target);
+        c.up = rot * c.up;
+        c
+    }
+}
+
+/// The `--orbit` path of `sample`'s camera; an error when the sample's camera is fixed.
+pub(crate) fn orbit_path<S: Sample>(args: &SampleArgs, sample: &mut S) -> Result<Option<CameraPath>> {
+    let Some(degrees) = args.orbit else {
+        return Ok(None);
+    };
+    match sample.camera() {
+        Some(c) => Ok(Some(CameraPath::new(*c, degrees))),
+        None => Err(Error::Invalid(format!(
+            "--orbit: {}'s camera is fixed (it cannot follow a path)",
+            S::NAME
+        ))),
+    }
+}
+
 /// Fails early when `path`'s folder cannot be created or written (not after every frame).
-fn check_writable(flag: &str, path: &std::path::Path) -> Result<()> {
+pub(crate) fn check_writable(flag: &str, path: &std::path::Path) -> Result<()> {
     let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
         Some(d) => d.to_path_buf(),
         None => PathBuf::from("."),
@@ -918,6 +1023,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     }
     let fif = args.frames_in_flight;
     let mut sample = S::new(ctx, args, fif)?;
+    let path = orbit_path(args, &mut sample)?;
     let mut ring = FrameRing::new(ctx, fif, 64)?;
     let readbacks = (0..fif)
         .map(|i| Readback::new(ctx, &format!("readback slot {i}"), DISPLAY_FORMAT, extent))
@@ -951,6 +1057,9 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
                 time: frame.number as f32 / 60.0,
                 extent,
             };
+            if let (Some(p), Some(c)) = (&path, sample.camera()) {
+                *c = p.at(info.number);
+            }
             sample.update(&info)?;
             let mut g = RenderGraph::new(&mut state);
             let display = sample.frame(&mut g, &info)?;
@@ -1160,6 +1269,10 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
     } else {
         "cube_reflection"
     };
+
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.lit.scene.camera)
+    }
 
     fn new(ctx: &Context, args: &SampleArgs, fif: usize) -> Result<Self> {
         use texmap::passes::reflect::Lookup;

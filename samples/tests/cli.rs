@@ -37,6 +37,30 @@ fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, u8, f64) {
 /// The forward sample, run as its binary with validation, against the golden image: mean error
 /// ≤ 0.5 codes, at most 0.5% of pixels more than 2 codes off, none more than 48 (an edge pixel
 /// may flip between two surfaces on another rasterizer). The golden was rendered on lavapipe
+/// `--window` without a display fails before any Vulkan work with the exact message that points to
+/// `--headless`, and without a display the default is headless.
+#[test]
+fn window_without_a_display_says_so() {
+    let out = Command::new(env!("CARGO_BIN_EXE_forward"))
+        .args(["--window", "--frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run forward");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(
+        stderr.trim(),
+        format!("forward: error: unsupported: {}", samples::NO_DISPLAY),
+        "{stderr}"
+    );
+    let both = Command::new(env!("CARGO_BIN_EXE_forward"))
+        .args(["--window", "--headless"])
+        .output()
+        .expect("run forward");
+    assert_eq!(both.status.code(), Some(64), "--window and --headless conflict");
+}
+
 /// (Mesa 22.3.6, LLVM 15, 256-bit) and inspected; `ENGINE_UPDATE_GOLDEN=1` rewrites it.
 #[test]
 fn forward_sample_matches_golden() {

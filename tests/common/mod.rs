@@ -12,6 +12,7 @@ pub fn context(test: &str) -> Option<Context> {
         validation: true,
         device: None,
         pipeline_cache_dir: None,
+        ..Default::default()
     };
     match Context::new(&desc) {
         Ok(c) => Some(c),

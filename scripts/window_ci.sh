@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# The windowed path under Xvfb, under validation: every sample renders a fixed number of frames
+# in a window (with a scripted camera path where its camera moves) and its own screenshot of the
+# last presented image must be byte-identical to the headless render of the same frame; then a
+# resize storm (20 resizes in 2 s) and an unmap/map (minimise/restore) with 0 validation messages.
+# As root it installs Xvfb and xdotool when missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+texmap_setup
+texmap_setup_window
+OUT=${OUT:-out/window}
+SIZE=${SIZE:-320x180}
+FRAMES=${FRAMES:-4}
+BIN="${CARGO_TARGET_DIR:-target}/release"
+mkdir -p "$OUT"
+cargo build --release -p texmap-samples --bins
+
+# A free display number.
+n=90
+while [ -e "/tmp/.X11-unix/X$n" ] || [ -e "/tmp/.X$n-lock" ]; do n=$((n + 1)); done
+Xvfb ":$n" -screen 0 1280x1024x24 -nolisten tcp >"$OUT/xvfb.log" 2>&1 &
+xvfb=$!
+trap 'kill $xvfb 2>/dev/null || true' EXIT
+for _ in $(seq 50); do [ -e "/tmp/.X11-unix/X$n" ] && break; sleep 0.1; done
+export DISPLAY=":$n"
+echo "window_ci: Xvfb on $DISPLAY"
+
+start=$(date +%s)
+samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml | grep -v '^bake_lightmap$')
+# The accumulation samples' camera is fixed by the effect (no --orbit).
+fixed="accumulation_aa motion_blur depth_of_field soft_shadows"
+status=0
+count=0
+for s in $samples; do
+    path="--orbit 7"
+    case " $fixed " in *" $s "*) path="" ;; esac
+    # shellcheck disable=SC2086
+    if ! "$BIN/$s" --window --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-window.png" >/dev/null; then
+        echo "window_ci: $s failed in a window" >&2; status=1; continue
+    fi
+    # shellcheck disable=SC2086
+    if ! "$BIN/$s" --headless --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-headless.png" >/dev/null; then
+        echo "window_ci: $s failed headless" >&2; status=1; continue
+    fi
+    if cmp -s "$OUT/$s-window.png" "$OUT/$s-headless.png"; then
+        count=$((count + 1))
+    else
+        echo "window_ci: $s: the presented image differs from the headless render" >&2; status=1
+    fi
+done
+echo "window_ci: $count sample(s) presented exactly their headless image ($(( $(date +%s) - start )) s)"
+
+# Resize storm and minimise/restore on a running window, then Esc.
+RUST_LOG=texmap::vk::swapchain=info "$BIN/forward" --window --validation --size "$SIZE" --out "$OUT/storm.png" >"$OUT/storm.log" 2>&1 &
+app=$!
+win=""
+for _ in $(seq 100); do
+    win=$(xdotool search --name 'texmap.*forward' 2>/dev/null | head -1 || true)
+    [ -n "$win" ] && break
+    sleep 0.1
+done
+if [ -z "$win" ]; then
+    echo "window_ci: the forward window did not appear" >&2; kill $app 2>/dev/null || true; exit 1
+fi
+for i in $(seq 20); do
+    xdotool windowsize "$win" $((160 + i * 23)) $((90 + (i * 37) % 300))
+    sleep 0.1
+done
+xdotool windowunmap --sync "$win"
+sleep 0.5
+xdotool windowmap --sync "$win"
+sleep 0.5
+xdotool windowsize "$win" 320 180
+sleep 0.3
+xdotool windowfocus --sync "$win" 2>/dev/null || true
+xdotool key --window "$win" Escape
+for _ in $(seq 100); do kill -0 $app 2>/dev/null || break; sleep 0.1; done
+if kill -0 $app 2>/dev/null; then
+    echo "window_ci: forward did not quit on Esc" >&2; kill $app; exit 1
+fi
+if wait $app; then
+    echo "window_ci: resize storm (20 resizes in 2 s) and unmap/map survived with 0 validation messages ($(grep -c 'swapchain:' "$OUT/storm.log") swapchain(s) built)"
+else
+    echo "window_ci: forward failed during the resize storm:" >&2; cat "$OUT/storm.log" >&2; status=1
+fi
+exit $status
