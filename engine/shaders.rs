@@ -20,6 +20,8 @@
 
 use crate::error::{Error, Result};
 
+pub mod runtime;
+
 /// Kind of a descriptor binding, as the shader declares it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DescriptorKind {
