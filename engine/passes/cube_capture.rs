@@ -114,6 +114,26 @@ impl CubeCapture {
         }))
     }
 
+    /// Re-specialises the capture pipelines for new lighting options (a light added or removed;
+    /// the pipelines come from the context's cache), keeping the capture mode.
+    pub fn set_forward_options(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        forward: ForwardOptions,
+    ) -> Result<()> {
+        let pass = ForwardPass::new(
+            ctx,
+            ForwardOptions {
+                capture: self.forward.options().capture,
+                ..forward
+            },
+        )?;
+        pass.prepare(scene)?;
+        self.forward = pass;
+        Ok(())
+    }
+
     /// Whether the capture is one layered pass (else six passes).
     pub fn layered(&self) -> bool {
         self.forward.options().capture == Some(CubeMode::Layered)
@@ -259,6 +279,7 @@ impl CubeCapture {
                         color_load,
                         skip: skip.clone(),
                         flip_winding: true,
+                        sort_view: None,
                     },
                 );
                 cube = out.hdr;

@@ -84,6 +84,9 @@ pub struct ForwardTarget {
     pub skip: Vec<bool>,
     /// Reverse the front face (the cube faces' matrices mirror the image).
     pub flip_winding: bool,
+    /// The view blended objects are sorted back to front in (None: the scene camera's); a
+    /// second view of the frame passes its own.
+    pub sort_view: Option<glam::Mat4>,
 }
 
 /// The forward pass's results.
@@ -193,6 +196,8 @@ pub struct ForwardPass {
     shadow_samplers: Option<(Sampler, Sampler)>,
     /// 1x1 depth placeholders (2D, cube) for the shadow bindings a slot does not use.
     placeholders: Option<(Image, Image)>,
+    /// Whether the light-count mismatch was reported (once per pass, not per frame).
+    warned: std::sync::atomic::AtomicBool,
 }
 
 impl ForwardPass {
@@ -265,6 +270,7 @@ impl ForwardPass {
         let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
         let features_id = fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0;
         Ok(Self {
+            warned: std::sync::atomic::AtomicBool::new(false),
             ctx: ctx.clone(),
             vs,
             fs,
@@ -425,10 +431,15 @@ impl ForwardPass {
         };
         let skip = target.skip.clone();
         let flip = target.flip_winding;
+        let sort_view = target.sort_view;
         let counts = light_counts(&scene.lights);
-        if counts != self.options.light_counts {
+        // LitRenderer re-specialises when the lights change; a caller driving the pass directly
+        // is told once.
+        if counts != self.options.light_counts
+            && !self.warned.swap(true, std::sync::atomic::Ordering::Relaxed)
+        {
             log::warn!(
-                "forward: pipelines specialised for {:?} lights, the scene has {counts:?}; extra lights are ignored",
+                "forward: pipelines specialised for {:?} lights, the scene has {counts:?}; extra lights are ignored (make a new ForwardPass for the new light set)",
                 self.options.light_counts
             );
         }
@@ -437,7 +448,7 @@ impl ForwardPass {
                 .iter()
                 .map(|&h| Ok(ctx.image(h)?.view()))
                 .collect::<Result<Vec<_>>>()?;
-            let view = scene.camera.view();
+            let view = sort_view.unwrap_or_else(|| scene.camera.view());
             // Opaque and masked first (grouped by feature set: one pipeline each), then blended
             // back to front.
             let mut order: Vec<(bool, u32, f32, usize)> = scene

@@ -60,6 +60,45 @@ pub struct LitRenderer {
     view_proj: Vec<glam::Mat4>,
     /// Exposure applied before the display transform.
     pub exposure: f32,
+    /// The counts of what `gpu` holds (a change re-uploads).
+    shape: SceneShape,
+    /// The frame's extra views ([`LitRenderer::update_views`]).
+    views: Vec<ExtraView>,
+}
+
+/// One view of a scene in a frame: a camera and the size of the image it renders.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// The camera.
+    pub camera: crate::scene::Camera,
+    /// The image size (its aspect ratio is the projection's).
+    pub extent: vk::Extent2D,
+}
+
+struct ExtraView {
+    view: View,
+    uniforms: Vec<Buffer>,
+    view_proj: Vec<glam::Mat4>,
+}
+
+/// What a GPU upload of a scene depends on, by count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct SceneShape {
+    meshes: usize,
+    materials: usize,
+    images: usize,
+    samplers: usize,
+}
+
+impl SceneShape {
+    fn of(s: &Scene) -> Self {
+        Self {
+            meshes: s.meshes.len(),
+            materials: s.materials.len(),
+            images: s.images.len(),
+            samplers: s.samplers.len(),
+        }
+    }
 }
 
 impl LitRenderer {
@@ -88,6 +127,7 @@ impl LitRenderer {
         environment: Option<super::reflect::Environment>,
     ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
+        let scene_shape_source = SceneShape::of(&scene);
         let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view);
         let forward = ForwardPass::new(ctx, forward_options)?;
         forward.prepare(&scene)?;
@@ -134,6 +174,8 @@ impl LitRenderer {
             reflect,
             view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
+            shape: scene_shape_source,
+            views: Vec::new(),
         })
     }
 
@@ -151,12 +193,27 @@ impl LitRenderer {
     }
 
     /// Writes the uniforms of frame slot `slot` (whose previous frame has completed).
+    ///
+    /// The scene may change between frames: moved objects and lights need nothing; a light added
+    /// or removed re-specialises the lighting pipelines (from the pipeline cache) before this
+    /// frame; meshes, materials, images or samplers added or removed re-upload the scene (the old
+    /// buffers and images are freed once the frames in flight that used them complete). After
+    /// editing a mesh, material or image in place (same counts), call
+    /// [`LitRenderer::upload_scene`]. The reflection probes follow the mirrors the scene had at
+    /// construction.
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
         self.update_shifted(slot, extent, &CameraShift::default())
     }
 
     /// [`LitRenderer::update`] through a jittered or lens-shifted camera.
     pub fn update_shifted(&mut self, slot: usize, extent: vk::Extent2D, shift: &CameraShift) -> Result<()> {
+        if SceneShape::of(&self.scene) != self.shape {
+            self.upload_scene()?;
+        }
+        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view);
+        if wanted != self.forward.options() {
+            self.respecialise(wanted)?;
+        }
         let (view_proj, eye) = self
             .scene
             .camera
@@ -170,6 +227,64 @@ impl LitRenderer {
             r.update(&self.scene, slot, &shadows)?;
         }
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
+    }
+
+    /// Uploads the scene's meshes, materials and images again (after editing them in place;
+    /// [`LitRenderer::update`] does it by itself when their counts change). The previous upload
+    /// is freed once the frames in flight that read it complete.
+    pub fn upload_scene(&mut self) -> Result<()> {
+        self.gpu = GpuScene::upload(&self.ctx, &self.scene)?;
+        self.shape = SceneShape::of(&self.scene);
+        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view);
+        self.respecialise(wanted)
+    }
+
+    fn respecialise(&mut self, wanted: ForwardOptions) -> Result<()> {
+        let forward = ForwardPass::new(&self.ctx, wanted)?;
+        forward.prepare(&self.scene)?;
+        self.forward = forward;
+        if let Some(r) = &mut self.reflect {
+            r.set_forward_options(&self.ctx, &self.scene, wanted)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the uniforms of the frame's extra views for slot `slot` (after
+    /// [`LitRenderer::update`], which writes the main view's): view `i` is then drawn by
+    /// [`LitRenderer::lighting_view`] with index `i`.
+    pub fn update_views(&mut self, slot: usize, views: &[View]) -> Result<()> {
+        let n = self.uniforms.len();
+        while self.views.len() < views.len() {
+            let k = self.views.len();
+            let uniforms = (0..n)
+                .map(|i| {
+                    self.ctx.create_buffer(&BufferDesc {
+                        name: format!("view {k} uniforms {i}"),
+                        size: std::mem::size_of::<FrameUniforms>() as u64,
+                        usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                        location: MemoryLocation::CpuToGpu,
+                    })
+                })
+                .collect::<Result<_>>()?;
+            self.views.push(ExtraView {
+                view: views[k],
+                uniforms,
+                view_proj: vec![glam::Mat4::IDENTITY; n],
+            });
+        }
+        self.views.truncate(views.len());
+        let shadows = self.shadow_projections();
+        for (v, view) in self.views.iter_mut().zip(views) {
+            let e = view.extent;
+            let (view_proj, eye) = view
+                .camera
+                .shifted_view_proj((e.width, e.height), &CameraShift::default());
+            let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &shadows);
+            v.view = *view;
+            v.view_proj[slot % n] = view_proj;
+            v.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))?;
+        }
+        Ok(())
     }
 
     /// Declares the shadow passes (one per shadow-casting light; those the lighting does not read
@@ -285,15 +400,64 @@ impl LitRenderer {
         cubes: &[ImageHandle],
     ) -> ImageHandle {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
+        let view_proj = self.view_proj[slot % self.view_proj.len()];
+        self.lighting_with(g, ubo, view_proj, None, extent, maps, cubes)
+    }
+
+    /// Step 3 for extra view `index` of the frame ([`LitRenderer::update_views`]): its own camera
+    /// and size, the same shadow maps and probe cubes as the main view, so one frame renders
+    /// several views with each shadow map and probe rendered once. None for an index
+    /// `update_views` was not given.
+    pub fn lighting_view<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        index: usize,
+        maps: &ShadowMaps,
+        cubes: &[ImageHandle],
+    ) -> Option<ImageHandle> {
+        let v = self.views.get(index)?;
+        let k = slot % v.uniforms.len();
+        let sort = Some(v.view.camera.view());
+        Some(self.lighting_with(
+            g,
+            &v.uniforms[k],
+            v.view_proj[k],
+            sort,
+            v.view.extent,
+            maps,
+            cubes,
+        ))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn lighting_with<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        ubo: &'a Buffer,
+        view_proj: glam::Mat4,
+        sort_view: Option<glam::Mat4>,
+        extent: vk::Extent2D,
+        maps: &ShadowMaps,
+        cubes: &[ImageHandle],
+    ) -> ImageHandle {
         let maps = maps.images();
         let Some(reflect) = &self.reflect else {
-            return self.forward.add(g, &self.scene, &self.gpu, ubo, extent, &maps);
+            let target = super::forward::ForwardTarget {
+                sort_view,
+                ..Default::default()
+            };
+            return self
+                .forward
+                .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
+                .hdr;
         };
-        let view_proj = self.view_proj[slot % self.view_proj.len()];
         let sky = reflect.add_sky(g, view_proj, extent);
         let mut skip = vec![false; self.scene.objects.len()];
         for p in reflect.probes() {
-            skip[p.object] = true;
+            if let Some(s) = skip.get_mut(p.object) {
+                *s = true;
+            }
         }
         let images = sky.map(|hdr| {
             let depth = g.create_image(
@@ -313,10 +477,12 @@ impl LitRenderer {
                 color_load: images.map(|_| crate::graph::Load::Load),
                 images,
                 skip,
+                sort_view,
                 ..Default::default()
             },
         );
-        let spheres = reflect.add_sphere_maps(g, cubes, self.scene.camera.view());
+        let eye_view = sort_view.unwrap_or_else(|| self.scene.camera.view());
+        let spheres = reflect.add_sphere_maps(g, cubes, eye_view);
         let (hdr, _) = reflect.add_mirrors(
             g,
             &self.scene,

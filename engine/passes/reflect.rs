@@ -57,6 +57,16 @@ impl ReflectionPass {
         Ok(Some(Self { capture, passes }))
     }
 
+    /// Re-specialises the capture pipelines for new lighting options.
+    pub fn set_forward_options(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        forward: ForwardOptions,
+    ) -> Result<()> {
+        self.capture.set_forward_options(ctx, scene, forward)
+    }
+
     /// The probes.
     pub fn probes(&self) -> &[Probe] {
         self.capture.probes()

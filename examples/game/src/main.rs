@@ -167,6 +167,7 @@ fn run(o: &Options) -> texmap::Result<()> {
                 * Mat4::from_scale(Vec3::new(0.7, h, 0.7));
         }
         let last = n + 1 == o.frames;
+        // readme: the game frame (begin)
         ring.record(|frame| {
             lit.update(frame.slot, o.extent)?;
             let mut g = RenderGraph::new(&mut state);
@@ -189,6 +190,7 @@ fn run(o: &Options) -> texmap::Result<()> {
             }
             g.compile()?.execute(frame, &mut resources)
         })?;
+        // readme: the game frame (end)
     }
     ring.finish()?;
     readback.save_png(&o.out)?;

@@ -1,0 +1,258 @@
+//! Scenes that change while frames are in flight, and several views in one frame, under
+//! validation:
+//! - a light added mid-run lights and shadows from the next frame, and the frame equals (to the
+//!   byte) that of a renderer that had the light from the start;
+//! - a mesh removed mid-run is gone from the next frame (equal to a scene that never had it), and
+//!   the GPU memory of the previous upload is freed once the frames in flight that read it
+//!   complete (not before: validation would report it; not never: the allocation list);
+//! - two views of one frame share its shadow maps (each map rendered once, in the plan) and each
+//!   equals its single-view render.
+#![forbid(unsafe_code)]
+
+mod common;
+use common::{assert_clean, context};
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::passes::lit::{LitOptions, LitRenderer, View};
+use texmap::passes::readback::Readback;
+use texmap::passes::shadow::ShadowSettings;
+use texmap::passes::tonemap::DISPLAY_FORMAT;
+use texmap::scene::{procedural, Camera, Light, Scene};
+use texmap::vk::{Context, FrameRing};
+
+const EXTENT: vk::Extent2D = vk::Extent2D {
+    width: 160,
+    height: 90,
+};
+const FIF: usize = 2;
+
+fn options() -> LitOptions {
+    LitOptions {
+        shadows: Some(ShadowSettings {
+            size: 512,
+            ..Default::default()
+        }),
+        ..Default::default()
+    }
+}
+
+/// A spot light over the scene that casts a shadow of its own.
+fn spot() -> Light {
+    procedural::lambertian_units(Light::Spot {
+        position: Vec3::new(2.0, 4.0, 2.0),
+        direction: Vec3::new(-2.0, -4.0, -2.0).normalize(),
+        color: Vec3::new(4.0, 3.0, 2.0),
+        range: None,
+        inner_cone: 0.3,
+        outer_cone: 0.5,
+        casts_shadows: true,
+    })
+}
+
+/// Renders `frames` frames of `lit`, calling `edit(n, lit)` before frame n's update, and returns
+/// the last frame's display image with the plan of every frame.
+fn run(
+    ctx: &Context,
+    lit: &mut LitRenderer,
+    frames: u32,
+    mut edit: impl FnMut(u32, &mut LitRenderer),
+) -> (Vec<u8>, Vec<String>) {
+    let readbacks: Vec<Readback> = (0..FIF)
+        .map(|i| Readback::new(ctx, &format!("readback {i}"), DISPLAY_FORMAT, EXTENT).unwrap())
+        .collect();
+    let mut ring = FrameRing::new(ctx, FIF, 64).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    let mut last = 0;
+    let mut plans = Vec::new();
+    for n in 0..frames {
+        edit(n, lit);
+        ring.record(|frame| {
+            lit.update(frame.slot, EXTENT)?;
+            let mut g = RenderGraph::new(&mut state);
+            let display = lit.frame(&mut g, frame.slot, EXTENT)?;
+            readbacks[frame.slot].add(&mut g, display);
+            last = frame.slot;
+            let compiled = g.compile()?;
+            plans.push(compiled.plan().to_text());
+            compiled.execute(frame, &mut resources)
+        })
+        .unwrap();
+    }
+    ring.finish().unwrap();
+    (readbacks[last].rgba8().unwrap(), plans)
+}
+
+/// Kept passes whose name starts with `prefix`.
+fn count(plan: &str, prefix: &str) -> usize {
+    plan.lines()
+        .filter(|l| l.starts_with("pass ") && l.contains(&format!("\"{prefix}")))
+        .count()
+}
+
+#[test]
+fn a_light_added_mid_run_lights_and_shadows_the_next_frame() {
+    let Some(ctx) = context("a_light_added_mid_run_lights_and_shadows_the_next_frame") else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut with = base.clone();
+    with.lights.push(spot());
+
+    let mut from_start = LitRenderer::with_options(&ctx, with, FIF, options()).unwrap();
+    let (want, want_plans) = run(&ctx, &mut from_start, 4, |_, _| {});
+    let mut added = LitRenderer::with_options(&ctx, base.clone(), FIF, options()).unwrap();
+    let (got, plans) = run(&ctx, &mut added, 4, |n, lit| {
+        if n == 2 {
+            lit.scene.lights.push(spot());
+        }
+    });
+    let mut without = LitRenderer::with_options(&ctx, base, FIF, options()).unwrap();
+    let (before, _) = run(&ctx, &mut without, 4, |_, _| {});
+
+    assert_ne!(before, want, "the spot light changes the image");
+    assert_eq!(
+        got, want,
+        "a light added at frame 2 renders as if it had been there"
+    );
+    // Frame 1 had one shadow pass, frame 3 has two, like the renderer that had both lights.
+    let shadow_passes = |p: &str| count(p, "shadow ");
+    assert!(
+        shadow_passes(&plans[3]) > shadow_passes(&plans[1]),
+        "{}\n---\n{}",
+        plans[1],
+        plans[3]
+    );
+    assert_eq!(shadow_passes(&plans[3]), shadow_passes(&want_plans[3]));
+    drop((from_start, added, without));
+    assert_clean(&ctx);
+}
+
+#[test]
+fn a_mesh_removed_mid_run_is_gone_and_its_memory_freed() {
+    let Some(ctx) = context("a_mesh_removed_mid_run_is_gone_and_its_memory_freed") else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut with = base.clone();
+    let torus = with.meshes.len();
+    with.meshes.push(procedural::torus(0.6, 0.2, 48, 16));
+    let material = with.objects[1].material;
+    with.objects.push(texmap::scene::Object {
+        name: "torus".into(),
+        mesh: torus,
+        material,
+        transform: Mat4::from_translation(Vec3::new(-1.5, 0.8, 1.8)),
+        ..with.objects[1].clone()
+    });
+
+    let mut never = LitRenderer::with_options(&ctx, base, FIF, options()).unwrap();
+    let (want, _) = run(&ctx, &mut never, 4, |_, _| {});
+    drop(never);
+    ctx.wait_idle().unwrap();
+
+    let mut lit = LitRenderer::with_options(&ctx, with, FIF, options()).unwrap();
+    let vertex_buffers = |ctx: &Context| {
+        ctx.live_allocations()
+            .iter()
+            .filter(|a| a.contains("scene vertices"))
+            .count()
+    };
+    let mut during = 0;
+    let (shown, _) = run(&ctx, &mut lit, 4, |n, lit| {
+        if n == 2 {
+            lit.scene.objects.pop();
+            lit.scene.meshes.pop();
+        }
+        if n == 3 {
+            // Frame 2 re-uploaded the scene. The old upload was retired then and destroyed once
+            // the frames that read it completed (here already: the new upload's own submission
+            // waited for them); destroying it while in use would be a validation error.
+            during = vertex_buffers(&ctx);
+        }
+    });
+    ctx.wait_idle().unwrap();
+    assert_eq!(shown, want, "the removed mesh is gone from the next frame");
+    assert_eq!(
+        during, 1,
+        "the old upload is freed, not leaked, once its frames completed"
+    );
+    assert_eq!(vertex_buffers(&ctx), 1);
+    drop(lit);
+    assert_clean(&ctx);
+}
+
+#[test]
+fn two_views_share_the_shadow_maps_and_equal_their_single_view_renders() {
+    let Some(ctx) = context("two_views_share_the_shadow_maps_and_equal_their_single_view_renders") else {
+        return;
+    };
+    let scene: Scene = procedural::shadow_demo(procedural::ShadowLight::Spot);
+    let second = View {
+        camera: Camera {
+            eye: Vec3::new(-6.0, 5.0, 4.0),
+            ..scene.camera
+        },
+        extent: vk::Extent2D {
+            width: 120,
+            height: 120,
+        },
+    };
+    // Single-view renders of each camera.
+    let single = |camera: Camera, extent: vk::Extent2D| {
+        let mut s = scene.clone();
+        s.camera = camera;
+        texmap::passes::lit::render_rgba8_with(&ctx, s, extent, 3, options()).unwrap()
+    };
+    let want_main = single(scene.camera, EXTENT);
+    let want_second = single(second.camera, second.extent);
+    assert_ne!(
+        single(second.camera, EXTENT),
+        want_main,
+        "the second camera sees something else"
+    );
+
+    let mut lit = LitRenderer::with_options(&ctx, scene.clone(), FIF, options()).unwrap();
+    let main_rb: Vec<Readback> = (0..FIF)
+        .map(|i| Readback::new(&ctx, &format!("main {i}"), DISPLAY_FORMAT, EXTENT).unwrap())
+        .collect();
+    let second_rb: Vec<Readback> = (0..FIF)
+        .map(|i| Readback::new(&ctx, &format!("second {i}"), DISPLAY_FORMAT, second.extent).unwrap())
+        .collect();
+    let mut ring = FrameRing::new(&ctx, FIF, 64).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(&ctx);
+    let (mut last, mut plan) = (0, String::new());
+    for _ in 0..3 {
+        ring.record(|frame| {
+            lit.update(frame.slot, EXTENT)?;
+            lit.update_views(frame.slot, &[second])?;
+            let mut g = RenderGraph::new(&mut state);
+            let maps = lit.shadow_maps(&mut g, frame.slot)?;
+            let cubes = lit.captures(&mut g, frame.slot, &maps);
+            let a = lit.lighting(&mut g, frame.slot, EXTENT, &maps, &cubes);
+            let b = lit.lighting_view(&mut g, frame.slot, 0, &maps, &cubes).unwrap();
+            let a = lit.display(&mut g, a, EXTENT);
+            let b = lit.display(&mut g, b, second.extent);
+            main_rb[frame.slot].add(&mut g, a);
+            second_rb[frame.slot].add(&mut g, b);
+            last = frame.slot;
+            let compiled = g.compile()?;
+            plan = compiled.plan().to_text();
+            compiled.execute(frame, &mut resources)
+        })
+        .unwrap();
+    }
+    ring.finish().unwrap();
+    assert_eq!(
+        count(&plan, "shadow "),
+        1,
+        "one shadow pass for both views:\n{plan}"
+    );
+    assert_eq!(main_rb[last].rgba8().unwrap(), want_main, "main view");
+    assert_eq!(second_rb[last].rgba8().unwrap(), want_second, "second view");
+    drop(lit);
+    assert_clean(&ctx);
+}
