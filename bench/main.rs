@@ -214,20 +214,25 @@ impl Workload for Lit {
     }
 }
 
-struct Accum(AccumRenderer);
+struct Accum(AccumRenderer, Option<texmap::effects::renderer::Subframe>);
 
 impl Workload for Accum {
-    fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()> {
-        self.0.update(slot, extent, n)
+    fn update(&mut self, slot: usize, extent: vk::Extent2D, _: u64) -> Result<()> {
+        let sub = self.0.next_subframe();
+        self.1 = Some(sub);
+        self.0.update(slot, extent, sub)
     }
     fn declare<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         slot: usize,
         extent: vk::Extent2D,
-        n: u64,
+        _: u64,
     ) -> Result<()> {
-        if let Some(d) = self.0.frame(g, slot, extent, n)? {
+        let sub = self
+            .1
+            .ok_or_else(|| texmap::Error::Invalid("accumulation frame declared before its update".into()))?;
+        if let Some(d) = self.0.frame(g, slot, extent, sub)? {
             g.export(d, Access::FragmentSampled);
         }
         Ok(())
@@ -837,7 +842,10 @@ fn accumulation_cases(quick: bool) -> Vec<Case> {
                         ..Default::default()
                     };
                     let scene = procedural::shadow_demo(ShadowLight::Directional);
-                    let mut w = Accum(AccumRenderer::new(ctx, scene, 2, options, settings, HD, false)?);
+                    let mut w = Accum(
+                        AccumRenderer::new(ctx, scene, 2, options, settings, HD, false)?,
+                        None,
+                    );
                     let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
                     // Per-pass medians: the sub-frame's passes, and the once-per-image ones.
                     let image_passes = ["accumulate return", "tonemap"];
@@ -1565,15 +1573,18 @@ fn graph_overhead(ctx: &Context, quick: bool) -> Result<Vec<Overhead>> {
         samples: 16,
         ..Default::default()
     };
-    let mut acc = Accum(AccumRenderer::new(
-        ctx,
-        procedural::shadow_demo(ShadowLight::Directional),
-        2,
-        shadows,
-        settings,
-        HD,
-        false,
-    )?);
+    let mut acc = Accum(
+        AccumRenderer::new(
+            ctx,
+            procedural::shadow_demo(ShadowLight::Directional),
+            2,
+            shadows,
+            settings,
+            HD,
+            false,
+        )?,
+        None,
+    );
     out.push(overhead(ctx, "accumulation sub-frame", &mut acc, it)?);
     let refl = LitOptions {
         shadows: Some(ShadowSettings::default()),

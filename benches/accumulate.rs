@@ -119,11 +119,12 @@ fn main() {
         };
         let mut acc =
             AccumRenderer::new(&ctx, scene.clone(), 2, options, settings, EXTENT, false).expect("accum");
-        let accumulated = run(&ctx, |ring, state, res, n| {
+        let accumulated = run(&ctx, |ring, state, res, _| {
+            let sub = acc.next_subframe();
             ring.record(|frame| {
-                acc.update(frame.slot, EXTENT, n)?;
+                acc.update(frame.slot, EXTENT, sub)?;
                 let mut g = RenderGraph::new(state);
-                if let Some(d) = acc.frame(&mut g, frame.slot, EXTENT, n)? {
+                if let Some(d) = acc.frame(&mut g, frame.slot, EXTENT, sub)? {
                     g.export(d, texmap::vk::Access::FragmentSampled);
                 }
                 g.compile()?.execute(frame, res)

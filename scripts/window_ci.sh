@@ -28,13 +28,10 @@ echo "window_ci: Xvfb on $DISPLAY"
 
 start=$(date +%s)
 samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml | grep -v '^bake_lightmap$')
-# The accumulation samples' camera is fixed by the effect (no --orbit).
-fixed="accumulation_aa motion_blur depth_of_field soft_shadows"
 status=0
 count=0
 for s in $samples; do
     path="--orbit 7"
-    case " $fixed " in *" $s "*) path="" ;; esac
     # shellcheck disable=SC2086
     if ! "$BIN/$s" --window --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-window.png" >/dev/null; then
         echo "window_ci: $s failed in a window" >&2; status=1; continue

@@ -256,3 +256,110 @@ fn two_views_share_the_shadow_maps_and_equal_their_single_view_renders() {
     drop(lit);
     assert_clean(&ctx);
 }
+
+/// The accumulation renderer's sub-frame contract and camera: without progressive display a
+/// camera set mid-image takes effect at the next image; with it the image restarts at once, a
+/// completed image is held (shown again without rendering), and the held frame shows exactly
+/// the completed image.
+#[test]
+fn accumulation_camera_is_set_per_image_and_progressive_display_holds_the_converged_image() {
+    use texmap::effects::renderer::AccumRenderer;
+    use texmap::effects::AccumSettings;
+    let Some(ctx) =
+        context("accumulation_camera_is_set_per_image_and_progressive_display_holds_the_converged_image")
+    else {
+        return;
+    };
+    const N: u32 = 4;
+    let settings = AccumSettings {
+        samples: N,
+        ..Default::default()
+    };
+    let scene = procedural::forward_demo(0.0);
+    let moved = Camera {
+        eye: scene.camera.eye + Vec3::new(1.0, 0.5, 0.0),
+        ..scene.camera
+    };
+    let mut r = AccumRenderer::new(
+        &ctx,
+        scene.clone(),
+        FIF,
+        options(),
+        settings.clone(),
+        EXTENT,
+        false,
+    )
+    .unwrap();
+    let subs: Vec<(u64, u32)> = (0..2)
+        .map(|_| r.next_subframe())
+        .map(|s| (s.image(), s.index()))
+        .collect();
+    assert_eq!(subs, [(0, 0), (0, 1)]);
+    r.set_camera(moved);
+    assert_eq!(
+        r.camera(),
+        scene.camera,
+        "mid-image: the camera waits for the next image"
+    );
+    let rest: Vec<(u64, u32)> = (0..3)
+        .map(|_| r.next_subframe())
+        .map(|s| (s.image(), s.index()))
+        .collect();
+    assert_eq!(rest, [(0, 2), (0, 3), (1, 0)]);
+    assert_eq!(r.camera(), moved, "image 1 starts with the new camera");
+
+    // Progressive: running averages, then holds, and a camera move restarts at once.
+    let mut p = AccumRenderer::new(&ctx, scene, FIF, options(), settings, EXTENT, false).unwrap();
+    p.set_progressive(true);
+    let readbacks: Vec<Readback> = (0..FIF)
+        .map(|i| Readback::new(&ctx, &format!("accum readback {i}"), DISPLAY_FORMAT, EXTENT).unwrap())
+        .collect();
+    let mut ring = FrameRing::new(&ctx, FIF, 64).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(&ctx);
+    let mut images = Vec::new();
+    let mut kinds = Vec::new();
+    for n in 0..(N + 3) {
+        if n == N + 2 {
+            p.set_camera(moved);
+        }
+        let sub = p.next_subframe();
+        kinds.push((sub.image(), sub.index(), sub.holds()));
+        let mut shown = None;
+        ring.record(|frame| {
+            p.update(frame.slot, EXTENT, sub)?;
+            let mut g = RenderGraph::new(&mut state);
+            let d = p
+                .frame(&mut g, frame.slot, EXTENT, sub)?
+                .expect("progressive: every frame shows");
+            readbacks[frame.slot].add(&mut g, d);
+            shown = Some(frame.slot);
+            g.compile()?.execute(frame, &mut resources)
+        })
+        .unwrap();
+        ring.finish().unwrap();
+        images.push(readbacks[shown.unwrap()].rgba8().unwrap());
+    }
+    assert_eq!(
+        kinds,
+        [
+            (0, 0, false),
+            (0, 1, false),
+            (0, 2, false),
+            (0, 3, false),
+            (0, 3, true),
+            (0, 3, true),
+            (1, 0, false)
+        ]
+    );
+    let last = N as usize - 1;
+    assert_eq!(
+        images[last + 1],
+        images[last],
+        "the held frame is the completed image"
+    );
+    assert_eq!(images[last + 2], images[last]);
+    assert_ne!(images[last + 3], images[last], "a camera move restarts the image");
+    drop((r, p));
+    assert_clean(&ctx);
+}

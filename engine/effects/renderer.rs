@@ -19,6 +19,34 @@ use crate::vk::Context;
 /// Format the buffer is returned into before the display transform (and the float output).
 pub const RETURN_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
+/// One sub-frame of an accumulated image, handed out by [`AccumRenderer::next_subframe`] and
+/// given to [`AccumRenderer::update`] and [`AccumRenderer::frame`]: sub-frames cannot be skipped,
+/// repeated or reordered by an integer mistake, and a camera change restarts the image where the
+/// renderer says so.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Subframe {
+    image: u64,
+    index: u32,
+    hold: bool,
+}
+
+impl Subframe {
+    /// The accumulated image it belongs to (from 0).
+    pub fn image(&self) -> u64 {
+        self.image
+    }
+
+    /// Its index within the image (0 clears the buffer).
+    pub fn index(&self) -> u32 {
+        self.index
+    }
+
+    /// A progressive renderer's converged image shown again (nothing rendered or added).
+    pub fn holds(&self) -> bool {
+        self.hold
+    }
+}
+
 /// Renders accumulated images: sub-frame `index` of image `index / N`.
 pub struct AccumRenderer {
     lit: LitRenderer,
@@ -27,11 +55,24 @@ pub struct AccumRenderer {
     frames: Vec<SubFrame>,
     base_transforms: Vec<Mat4>,
     base_camera: Camera,
+    /// A camera set for the next image.
+    pending_camera: Option<Camera>,
     replaced: Option<Light>,
     target: glam::Vec3,
     focus: f32,
     float: Vec<Readback>,
     float_slot: usize,
+    /// The next sub-frame to hand out.
+    next_image: u64,
+    next_index: u32,
+    /// Progressive display: every sub-frame shows the running average, a completed image is
+    /// held until the camera changes.
+    progressive: bool,
+    converged: bool,
+    /// The camera changed since the image started.
+    camera_changed: bool,
+    /// The held image was lost (the graph's cache dropped it): restart.
+    lost: std::cell::Cell<bool>,
 }
 
 impl AccumRenderer {
@@ -93,12 +134,82 @@ impl AccumRenderer {
             frames,
             base_transforms,
             base_camera,
+            pending_camera: None,
             replaced,
             target,
             focus,
             float,
             float_slot: 0,
+            next_image: 0,
+            next_index: 0,
+            progressive: false,
+            converged: false,
+            camera_changed: false,
+            lost: std::cell::Cell::new(false),
         })
+    }
+
+    /// Progressive display (interactive use): [`AccumRenderer::frame`] returns the running
+    /// average after every sub-frame, a completed image is then held (shown again, nothing
+    /// rendered) until [`AccumRenderer::set_camera`] changes the camera, which restarts the image
+    /// at once. Off (the default): only completed images are returned, images repeat, and a
+    /// camera change takes effect at the next image.
+    pub fn set_progressive(&mut self, on: bool) {
+        self.progressive = on;
+    }
+
+    /// The camera of the images (before the per-sub-frame jitter, lens and motion).
+    pub fn camera(&self) -> Camera {
+        self.base_camera
+    }
+
+    /// Sets the camera: from the next image, or at once (restarting the image) when progressive.
+    /// The plane of focus stays where it was.
+    pub fn set_camera(&mut self, camera: Camera) {
+        if camera != self.base_camera {
+            self.pending_camera = Some(camera);
+            self.camera_changed = true;
+        }
+    }
+
+    /// The next sub-frame, for this frame's [`AccumRenderer::update`] and
+    /// [`AccumRenderer::frame`].
+    pub fn next_subframe(&mut self) -> Subframe {
+        let n = self.frames.len() as u32;
+        if self.lost.replace(false) {
+            self.converged = false;
+            self.next_index = 0;
+        }
+        if self.camera_changed && (self.progressive || self.next_index == 0) {
+            if let Some(c) = self.pending_camera.take() {
+                self.base_camera = c;
+            }
+            self.camera_changed = false;
+            if self.next_index != 0 {
+                self.next_image += 1;
+            }
+            self.next_index = 0;
+            self.converged = false;
+        }
+        if self.progressive && self.converged {
+            return Subframe {
+                image: self.next_image - 1,
+                index: n - 1,
+                hold: true,
+            };
+        }
+        let sf = Subframe {
+            image: self.next_image,
+            index: self.next_index,
+            hold: false,
+        };
+        self.next_index += 1;
+        if self.next_index == n {
+            self.next_index = 0;
+            self.next_image += 1;
+            self.converged = self.progressive;
+        }
+        sf
     }
 
     /// Sub-frames per accumulated image.
@@ -127,8 +238,12 @@ impl AccumRenderer {
     }
 
     /// Poses the scene for sub-frame `index` and writes the uniforms of `slot`.
-    pub fn update(&mut self, slot: usize, extent: vk::Extent2D, index: u64) -> Result<()> {
-        let sf = self.frames[(index % self.frames.len() as u64) as usize];
+    pub fn update(&mut self, slot: usize, extent: vk::Extent2D, sub: Subframe) -> Result<()> {
+        if sub.hold {
+            return Ok(());
+        }
+        let index = sub.index as usize;
+        let sf = self.frames[index];
         let scene = &mut self.lit.scene;
         for (o, base) in scene.objects.iter_mut().zip(&self.base_transforms) {
             o.transform = *base;
@@ -156,8 +271,8 @@ impl AccumRenderer {
         self.lit.update_shifted(slot, extent, &shift)
     }
 
-    fn is_last(&self, index: u64) -> bool {
-        index % self.frames.len() as u64 == self.frames.len() as u64 - 1
+    fn is_last(&self, index: usize) -> bool {
+        index == self.frames.len() - 1
     }
 
     /// Declares sub-frame `index`: shading, the add into the buffer, and after the image's last
@@ -167,9 +282,20 @@ impl AccumRenderer {
         g: &mut RenderGraph<'_, 'a>,
         slot: usize,
         extent: vk::Extent2D,
-        index: u64,
+        sub: Subframe,
     ) -> Result<Option<ImageHandle>> {
-        let i = (index % self.frames.len() as u64) as usize;
+        let held = GraphImageDesc::d2(RETURN_FORMAT, extent.width, extent.height);
+        let held_usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
+        if sub.hold {
+            let (image, fresh) = g.cached_image("accumulated image", held, held_usage);
+            if fresh == Fresh::Yes {
+                self.lost.set(true);
+                return Ok(None);
+            }
+            return Ok(Some(self.lit.display(g, image, extent)));
+        }
+        let i = sub.index as usize;
+        let index = i;
         let hdr = match self.lit.shaded(g, slot, extent)? {
             Shaded::Hdr(h) => h,
             Shaded::Display(_) => {
@@ -193,15 +319,36 @@ impl AccumRenderer {
                 "the accumulation buffer restarted at sub-frame {i} (resized, or not written last frame)"
             )));
         }
-        if !self.is_last(index) {
+        let last = self.is_last(index);
+        if !last && !self.progressive {
             return Ok(None);
         }
+        // The running average: the weights so far sum to W, so 1/W scales it to an image
+        // (exactly 1 for the completed image, whose weights sum to one).
+        let so_far: f32 = self.frames[..=i].iter().map(|f| f.weight).sum();
+        let scale = if last {
+            1.0
+        } else {
+            1.0 / so_far.max(f32::MIN_POSITIVE)
+        };
         let out = self.acc.return_scaled(
             g,
             buffer,
             GraphImageDesc::d2(RETURN_FORMAT, extent.width, extent.height),
-            1.0,
+            scale,
         );
+        if last && self.progressive {
+            // Keep the completed image for the frames that hold it.
+            let (keep, _) = g.cached_image("accumulated image", held, held_usage);
+            let mut p = g.add_pass("keep accumulated image", crate::graph::PassKind::Transfer);
+            p.read(out, crate::vk::Access::TransferSrc);
+            let keep = p.write_discard(keep, crate::vk::Access::TransferDst);
+            p.record(move |ctx| {
+                let (src, dst) = (ctx.image(out)?, ctx.image(keep)?);
+                ctx.cmd.copy_image(src, dst, [0, 0]);
+                Ok(())
+            });
+        }
         if let Some(r) = self.float.get(slot % self.float.len().max(1)) {
             r.add(g, out);
         }
@@ -326,10 +473,11 @@ pub fn render_accumulated(
     let mut state = GraphState::new();
     let mut resources = GraphResources::new(ctx);
     for _ in 0..r.samples() {
+        let sub = r.next_subframe();
         ring.record(|frame| {
-            r.update(frame.slot, extent, frame.number)?;
+            r.update(frame.slot, extent, sub)?;
             let mut g = RenderGraph::new(&mut state);
-            r.frame(&mut g, frame.slot, extent, frame.number)?;
+            r.frame(&mut g, frame.slot, extent, sub)?;
             g.compile()?.execute(frame, &mut resources)
         })?;
     }

@@ -75,6 +75,10 @@ pub fn area_light_around_first_light(scene: &Scene, side: f32) -> Option<AreaLig
 /// The accumulation sample of effect `E`.
 pub struct AccumSample<E> {
     renderer: AccumRenderer,
+    /// The camera the runner moves (`--orbit`, the window); handed to the renderer each frame.
+    camera: texmap::scene::Camera,
+    /// This frame's sub-frame.
+    sub: Option<texmap::effects::renderer::Subframe>,
     _effect: PhantomData<E>,
 }
 
@@ -159,8 +163,14 @@ impl<E: Effect> Sample for AccumSample<E> {
             args.size,
             args.float_out.is_some(),
         )?;
+        let mut renderer = renderer;
+        // Interactive windows accumulate progressively (restart on a camera move, hold when
+        // converged); scripted runs (--frames, headless) return completed images only.
+        renderer.set_progressive(args.windowed().unwrap_or(false) && args.frames.is_none());
         Ok(Self {
+            camera: renderer.camera(),
             renderer,
+            sub: None,
             _effect: PhantomData,
         })
     }
@@ -170,11 +180,21 @@ impl<E: Effect> Sample for AccumSample<E> {
     }
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
-        self.renderer.update(info.slot, info.extent, info.number)
+        self.renderer.set_camera(self.camera);
+        let sub = self.renderer.next_subframe();
+        self.sub = Some(sub);
+        self.renderer.update(info.slot, info.extent, sub)
     }
 
     fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
-        self.renderer.frame(g, info.slot, info.extent, info.number)
+        let sub = self
+            .sub
+            .ok_or_else(|| texmap::Error::Invalid("accumulation frame declared before its update".into()))?;
+        self.renderer.frame(g, info.slot, info.extent, sub)
+    }
+
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.camera)
     }
 
     fn float_image(&self) -> Result<Option<Vec<f32>>> {

@@ -874,7 +874,7 @@ pub trait Sample: Sized {
 /// What a run produced.
 #[derive(Debug, Clone, Default)]
 pub struct RunReport {
-    /// Where the PNG went.
+    /// Where the PNG went (empty: nothing was written, an interactive window closed).
     pub output: PathBuf,
     /// GPU timings per frame that reported them (warm-up frames included), with `--timings`.
     pub gpu: Vec<Vec<PassTiming>>,
@@ -1240,7 +1240,11 @@ pub fn main<S: Sample>() -> ExitCode {
     };
     match run::<S>(&args) {
         Ok(r) => {
-            sayln!("{}: wrote {}", S::NAME, r.output.display());
+            if r.output.as_os_str().is_empty() {
+                sayln!("{}: window closed", S::NAME);
+            } else {
+                sayln!("{}: wrote {}", S::NAME, r.output.display());
+            }
             ExitCode::SUCCESS
         }
         Err(e @ Error::Validation { .. }) => {

@@ -304,16 +304,14 @@ impl<S: Sample> App<S> {
         } else {
             None
         };
-        if let (Some(p), Some(c)) = (&live.path, live.sample.camera()) {
-            *c = p.at(live.frame);
-        }
-        let start = Instant::now();
+
         let Live {
             sample,
             ring,
             graph,
             resources,
             swapchain,
+            path,
             ..
         } = live;
         let mut acquired = None;
@@ -325,6 +323,10 @@ impl<S: Sample> App<S> {
                 time: frame.number as f32 / 60.0,
                 extent,
             };
+            // The scripted path follows the frame number, as in the headless run.
+            if let (Some(p), Some(c)) = (path.as_ref(), sample.camera()) {
+                *c = p.at(info.number);
+            }
             sample.update(&info)?;
             let mut g = RenderGraph::new(graph);
             let display = sample.frame(&mut g, &info)?;
@@ -369,7 +371,6 @@ impl<S: Sample> App<S> {
             live.cpu_ms = now.duration_since(prev).as_secs_f64() * 1e3;
         }
         live.last_frame = Some(now);
-        let _ = start;
         if let Some(r) = shot.filter(|_| presented) {
             live.ring.finish()?;
             let path = if last {
@@ -383,7 +384,9 @@ impl<S: Sample> App<S> {
                 println!("{}: screenshot {}", S::NAME, path.display());
             }
             live.shot = false;
-            self.report.output = path;
+            if last {
+                self.report.output = path;
+            }
         }
         if presented {
             live.frame += 1;
