@@ -12,6 +12,38 @@ use crate::scene::{CameraShift, GpuScene, Scene};
 use crate::view::{shadowed_lights, FrameUniforms, ShadowProjection, ShadowSettings, ViewMode};
 use crate::vk::{Buffer, BufferDesc, Context, MemoryLocation};
 
+/// Passes a caller adds at the named points of [`LitRenderer::frame_with`]; each default returns
+/// its input unchanged (declares nothing).
+pub trait FrameHooks<'a> {
+    /// After lighting, before tonemapping: gets the linear image ([`crate::view::HDR_FORMAT`]),
+    /// returns the one to tonemap (a post effect's output, or the input after reading it).
+    fn after_lighting(
+        &self,
+        _g: &mut RenderGraph<'_, 'a>,
+        hdr: ImageHandle,
+        _extent: vk::Extent2D,
+    ) -> Result<ImageHandle> {
+        Ok(hdr)
+    }
+
+    /// After tonemapping: gets the display image ([`super::tonemap::DISPLAY_FORMAT`]), returns
+    /// the frame's result (an overlay's output, or the input).
+    fn after_tonemap(
+        &self,
+        _g: &mut RenderGraph<'_, 'a>,
+        display: ImageHandle,
+        _extent: vk::Extent2D,
+    ) -> Result<ImageHandle> {
+        Ok(display)
+    }
+}
+
+/// No hooks: [`LitRenderer::frame_with`] is then [`LitRenderer::frame`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoHooks;
+
+impl FrameHooks<'_> for NoHooks {}
+
 /// What [`LitRenderer::shaded`] produced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shaded {
@@ -285,6 +317,28 @@ impl LitRenderer {
             v.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))?;
         }
         Ok(())
+    }
+
+    /// The standard frame with named hook points: shadow maps → probe captures → lighting →
+    /// [`FrameHooks::after_lighting`] (the linear image, before tonemapping) → the display
+    /// transform → [`FrameHooks::after_tonemap`] (the display image); returns what the last hook
+    /// returns. A game adds its own passes at those points without copying the frame. The
+    /// shadow-map debug view has no lighting step, so it calls neither hook.
+    pub fn frame_with<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        hooks: &dyn FrameHooks<'a>,
+    ) -> Result<ImageHandle> {
+        match self.shaded(g, slot, extent)? {
+            Shaded::Display(d) => Ok(d),
+            Shaded::Hdr(hdr) => {
+                let hdr = hooks.after_lighting(g, hdr, extent)?;
+                let display = self.display(g, hdr, extent);
+                hooks.after_tonemap(g, display, extent)
+            }
+        }
     }
 
     /// Declares the shadow passes (one per shadow-casting light; those the lighting does not read

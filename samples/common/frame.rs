@@ -7,7 +7,7 @@ use std::cell::Cell;
 
 use ash::vk;
 use texmap::graph::{ImageHandle, RenderGraph};
-use texmap::passes::lit::LitRenderer;
+use texmap::passes::lit::{FrameHooks, LitRenderer};
 use texmap::passes::readback::Readback;
 use texmap::passes::vignette;
 use texmap::view::{linear_format, ViewMode};
@@ -60,7 +60,8 @@ impl FrameOptions {
     }
 }
 
-/// The lit frame of `lit` at `extent` for frame slot `slot`, with the optional steps of `options`.
+/// The lit frame of `lit` at `extent` for frame slot `slot`, with the optional steps of `options`
+/// at the standard frame's "after lighting" hook point.
 pub fn lit_frame<'a>(
     lit: &'a LitRenderer,
     g: &mut RenderGraph<'_, 'a>,
@@ -68,25 +69,38 @@ pub fn lit_frame<'a>(
     extent: vk::Extent2D,
     options: &'a FrameOptions,
 ) -> Result<ImageHandle> {
-    let maps = lit.shadow_maps(g, slot)?;
-    if lit.options().view == ViewMode::ShadowMap {
-        return lit.shadow_map_view(g, &maps, extent);
+    lit.frame_with(g, slot, extent, &SampleHooks { lit, options, slot })
+}
+
+/// The samples' steps between lighting and tonemapping.
+struct SampleHooks<'a> {
+    lit: &'a LitRenderer,
+    options: &'a FrameOptions,
+    slot: usize,
+}
+
+impl<'a> FrameHooks<'a> for SampleHooks<'a> {
+    fn after_lighting(
+        &self,
+        g: &mut RenderGraph<'_, 'a>,
+        mut hdr: ImageHandle,
+        extent: vk::Extent2D,
+    ) -> Result<ImageHandle> {
+        let (lit, options) = (self.lit, self.options);
+        // Vignetting darkens the lit image; the debug views are data.
+        if options.vignette > 0.0 && lit.options().view == ViewMode::Lit {
+            let inputs = vignette::Inputs {
+                hdr,
+                extent,
+                camera: &lit.scene.camera,
+                strength: options.vignette,
+            };
+            hdr = vignette::add(g, lit.context(), inputs)?;
+        }
+        if let Some(r) = options.float.get(self.slot) {
+            r.add(g, hdr);
+            options.float_slot.set(self.slot);
+        }
+        Ok(hdr)
     }
-    let cubes = lit.captures(g, slot, &maps);
-    let mut hdr = lit.lighting(g, slot, extent, &maps, &cubes);
-    // Vignetting darkens the lit image; the debug views are data.
-    if options.vignette > 0.0 && lit.options().view == ViewMode::Lit {
-        let inputs = vignette::Inputs {
-            hdr,
-            extent,
-            camera: &lit.scene.camera,
-            strength: options.vignette,
-        };
-        hdr = vignette::add(g, lit.context(), inputs)?;
-    }
-    if let Some(r) = options.float.get(slot) {
-        r.add(g, hdr);
-        options.float_slot.set(slot);
-    }
-    Ok(lit.display(g, hdr, extent))
 }

@@ -1176,7 +1176,7 @@ pub fn min_median(v: &[f64]) -> Option<(f64, f64)> {
     Some((s[0], s[s.len() / 2]))
 }
 
-fn print_timings(r: &RunReport) {
+pub(crate) fn print_timings(r: &RunReport) {
     // Skip the first frames: llvmpipe compiles shaders on first use.
     let warm = r.gpu.len().min(3);
     let frames = &r.gpu[warm..];

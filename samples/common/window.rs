@@ -116,6 +116,9 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
     if let Some(e) = app.error {
         return Err(e);
     }
+    if app.args.timings {
+        crate::run::print_timings(&app.report);
+    }
     Ok(app.report)
 }
 
@@ -369,6 +372,12 @@ impl<S: Sample> App<S> {
         let now = Instant::now();
         if let Some(prev) = live.last_frame {
             live.cpu_ms = now.duration_since(prev).as_secs_f64() * 1e3;
+            if self.args.timings {
+                self.report.wall_ms.push(live.cpu_ms);
+            }
+        }
+        if self.args.timings && !timings.is_empty() {
+            self.report.gpu.push(timings);
         }
         live.last_frame = Some(now);
         if let Some(r) = shot.filter(|_| presented) {
