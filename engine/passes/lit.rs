@@ -355,8 +355,9 @@ impl LitRenderer {
         }
     }
 
-    /// The display transform of a linear image (`hdr`) for this renderer's view: exposure and
-    /// clamp for the lit view, the stored value itself for the debug views.
+    /// The display transform of a linear image (`hdr`) for this renderer's view: exposure, clamp
+    /// and sRGB encoding for the lit view; clamp and sRGB encoding for the unlit view (colours);
+    /// the stored value itself for the data views (shadow, depth, normal as 0.5 + 0.5·n, uv).
     pub fn display<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -365,6 +366,9 @@ impl LitRenderer {
     ) -> ImageHandle {
         let exposure = match self.options.view {
             ViewMode::Lit => self.exposure,
+            // A colour view: base colours are colours, sRGB-encoded like the lit image (no
+            // exposure). The data views below store their values themselves.
+            ViewMode::Unlit => 1.0,
             ViewMode::Normal => TonemapPass::RAW_SIGNED,
             _ => TonemapPass::RAW,
         };

@@ -84,6 +84,7 @@ pub struct AccumSample<E> {
 
 impl<E: Effect> Sample for AccumSample<E> {
     const NAME: &'static str = E::NAME;
+    const ACCUMULATES: bool = true;
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let a = &args.accum;

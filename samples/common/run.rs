@@ -838,6 +838,12 @@ pub trait Sample: Sized {
     /// Name used for default output paths and logs.
     const NAME: &'static str;
 
+    /// Whether the sample accumulates (reads the accumulation flags).
+    const ACCUMULATES: bool = false;
+
+    /// Whether reflections are on by default and `--env`/`--env-faces` are read.
+    const REFLECTS: bool = false;
+
     /// Creates pipelines and uploads the scene.
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self>;
 
@@ -1214,6 +1220,53 @@ pub(crate) fn print_timings(r: &RunReport) {
     }
 }
 
+/// The flags given on the command line that `S` does not read, each with why (one warning line
+/// each; the run goes on): accumulation flags on a sample that does not accumulate, `--env` and
+/// `--env-faces` outside the reflection samples, reflection settings with reflections off.
+pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<String> {
+    use clap::parser::ValueSource;
+    let ids = |cmd: clap::Command| -> Vec<(String, String)> {
+        cmd.get_arguments()
+            .filter_map(|a| Some((a.get_id().to_string(), a.get_long()?.to_string())))
+            .collect()
+    };
+    let given = |id: &str| {
+        m.try_get_raw(id).ok().flatten().is_some() && m.value_source(id) == Some(ValueSource::CommandLine)
+    };
+    let mut out = Vec::new();
+    if !S::ACCUMULATES {
+        for (id, long) in ids(<AccumArgs as clap::Args>::augment_args(clap::Command::new(
+            "accum",
+        ))) {
+            if given(&id) {
+                out.push(format!(
+                    "--{long} ignored: {} accumulates nothing (it applies to accumulation_aa, motion_blur, depth_of_field, soft_shadows)",
+                    S::NAME
+                ));
+            }
+        }
+    }
+    let reflections = args.reflect.reflections.map_or(S::REFLECTS, |t| t == Toggle::On);
+    for (id, long) in ids(<ReflectArgs as clap::Args>::augment_args(clap::Command::new(
+        "reflect",
+    ))) {
+        if id == "reflections" || !given(&id) {
+            continue;
+        }
+        if (id == "env" || id == "env_faces") && !S::REFLECTS {
+            out.push(format!(
+                "--{long} ignored: the static environment applies to cube_reflection and sphere_mapping"
+            ));
+        } else if !reflections {
+            out.push(format!(
+                "--{long} ignored: reflections are off in {} (add --reflections on)",
+                S::NAME
+            ));
+        }
+    }
+    out
+}
+
 /// Exit status of a command-line usage error (sysexits' EX_USAGE).
 pub const EXIT_USAGE: u8 = 64;
 
@@ -1234,10 +1287,18 @@ pub fn usage_error(e: clap::Error) -> ExitCode {
 /// (0: ok, 1: error, 2: validation messages, 64: usage error).
 pub fn main<S: Sample>() -> ExitCode {
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).try_init();
-    let args = match SampleArgs::try_parse() {
+    use clap::{CommandFactory as _, FromArgMatches as _};
+    let matches = match SampleArgs::command().try_get_matches() {
+        Ok(m) => m,
+        Err(e) => return usage_error(e),
+    };
+    let args = match SampleArgs::from_arg_matches(&matches) {
         Ok(a) => a,
         Err(e) => return usage_error(e),
     };
+    for w in ignored_flags::<S>(&matches, &args) {
+        let _ = writeln!(std::io::stderr(), "{}: warning: {w}", S::NAME);
+    }
     match run::<S>(&args) {
         Ok(r) => {
             if r.output.as_os_str().is_empty() {
@@ -1273,6 +1334,8 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
     } else {
         "cube_reflection"
     };
+
+    const REFLECTS: bool = true;
 
     fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
         Some(&mut self.lit.scene.camera)

@@ -37,6 +37,68 @@ fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, u8, f64) {
 /// The forward sample, run as its binary with validation, against the golden image: mean error
 /// ≤ 0.5 codes, at most 0.5% of pixels more than 2 codes off, none more than 48 (an edge pixel
 /// may flip between two surfaces on another rasterizer). The golden was rendered on lavapipe
+/// A flag the sample does not read is a one-line warning naming it and why, and the run goes on;
+/// a flag it reads gives none.
+#[test]
+fn flags_a_sample_does_not_read_are_warned_about() {
+    let Some(ctx) = context("flags_a_sample_does_not_read_are_warned_about") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-ignored-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("f.png");
+    let out = run_sample(
+        env!("CARGO_BIN_EXE_forward"),
+        &[
+            "--headless",
+            "--size",
+            "32x24",
+            "--frames",
+            "1",
+            "--env",
+            "missing.png",
+            "--samples",
+            "8",
+            "--face-size",
+            "64",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("forward: warning: ")).collect();
+    assert_eq!(warnings.len(), 3, "{stderr}");
+    assert!(warnings.iter().any(|w| w.contains("--env ignored")), "{stderr}");
+    assert!(warnings.iter().any(|w| w.contains("--samples ignored")), "{stderr}");
+    assert!(
+        warnings.iter().any(|w| w.contains("--face-size ignored") && w.contains("--reflections on")),
+        "{stderr}"
+    );
+    // Read flags: no warning.
+    let out = run_sample(
+        env!("CARGO_BIN_EXE_forward"),
+        &[
+            "--headless",
+            "--size",
+            "32x24",
+            "--frames",
+            "1",
+            "--reflections",
+            "on",
+            "--face-size",
+            "16",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("warning:"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `--window` without a display fails before any Vulkan work with the exact message that points to
 /// `--headless`, and without a display the default is headless.
 #[test]
@@ -334,7 +396,7 @@ fn srgb_code(l: f32) -> f32 {
 
 /// `--float-out` on the lit samples: the linear image of what `--view` shows, agreeing with the
 /// PNG (lit: the display transform of the HDR radiance; normal: unit vectors encoded
-/// 0.5 + 0.5·n; unlit: the base colour).
+/// 0.5 + 0.5·n as values; unlit: the base colour, sRGB-encoded as a colour).
 #[test]
 fn float_out_is_the_linear_image_of_the_view() {
     let Some(ctx) = context("float_out_is_the_linear_image_of_the_view") else {
@@ -384,7 +446,8 @@ fn float_out_is_the_linear_image_of_the_view() {
                 let expect = match view {
                     // The PNG stores 0.5 + 0.5 n as a value (not as a colour).
                     "normal" => (f[c] * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0,
-                    "unlit" => f[c].clamp(0.0, 1.0) * 255.0,
+                    // Base colours are colours: sRGB-encoded, as the lit view.
+                    "unlit" => srgb_code(f[c]),
                     _ => srgb_code(f[c]),
                 };
                 worst = worst.max((expect - p[c] as f32).abs());
