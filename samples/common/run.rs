@@ -923,9 +923,10 @@ fn run_windowed<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
 
 #[cfg(not(feature = "window"))]
 fn run_windowed<S: Sample>(_: &SampleArgs) -> Result<RunReport> {
-    Err(Error::Unsupported(
-        "--window: the samples were built without the `window` feature; run with --headless".into(),
-    ))
+    Err(Error::Unsupported(format!(
+        "--window: {} was built without the `window` feature; run with --headless",
+        S::NAME
+    )))
 }
 
 /// Whether a display server is named in the environment (X11 or Wayland).
