@@ -4,6 +4,11 @@
 //! modules (the same reflector), so pipelines built from these modules get their descriptor
 //! layout, push-constant size and specialisation ids the same way.
 //!
+//! Hot reload of the engine's own shaders: [`ShaderReloader`] watches `shaders/` in the source
+//! tree the crate was built from, recompiles every built-in module when a file changes, and
+//! registers the results as replacements; pipelines requested afterwards are built from them
+//! (the pipeline cache keys on the replacement), so re-creating a renderer picks them up.
+//!
 //! Modules are interned for the life of the process, like the built-in constants (`&'static`,
 //! which is what pipeline descriptions and the pipeline cache key on): the same SPIR-V under the
 //! same name is stored once, so reloading an unchanged file costs nothing; each distinct version
@@ -13,6 +18,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::SystemTime;
 
@@ -246,5 +252,147 @@ impl GlslWatcher {
         let changed = !std::ptr::eq(module, self.module);
         self.module = module;
         Ok(changed)
+    }
+}
+
+type Replacements = HashMap<&'static str, &'static ShaderModule>;
+
+fn replacements() -> &'static Mutex<Replacements> {
+    static MAP: OnceLock<Mutex<Replacements>> = OnceLock::new();
+    MAP.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+static ANY_REPLACEMENT: AtomicBool = AtomicBool::new(false);
+
+/// Whether any built-in module has a replacement (the pipeline cache's fast path).
+pub fn has_replacements() -> bool {
+    ANY_REPLACEMENT.load(Ordering::Relaxed)
+}
+
+/// Replaces the built-in module called `name` (e.g. `forward_frag_shadow`) by `module` for every
+/// pipeline requested from now on.
+pub fn replace_builtin(name: &'static str, module: &'static ShaderModule) {
+    replacements()
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .insert(name, module);
+    ANY_REPLACEMENT.store(true, Ordering::Relaxed);
+}
+
+/// The module to build with: `m`'s replacement when it is a replaced built-in, else `m`.
+pub fn resolve(m: &ShaderModule) -> &ShaderModule {
+    if !has_replacements() {
+        return m;
+    }
+    let map = replacements().lock().unwrap_or_else(|p| p.into_inner());
+    match map.get(m.name) {
+        // Only the built-in itself is replaced, not a run-time module that shares its name.
+        // (Compared by content: a constant's data need not have one address.)
+        Some(r) if super::ALL.iter().any(|b| b.name == m.name && b.spirv == m.spirv) => r,
+        _ => m,
+    }
+}
+
+/// The folder the crate was built from (its `shaders/` are the built-in modules' sources).
+pub const SOURCE_ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Watches the built-in shaders' sources and recompiles them all when any file under `shaders/`
+/// changes (includes are shared, so one edit can touch every module).
+#[derive(Debug)]
+pub struct ShaderReloader {
+    root: PathBuf,
+    stamp: Option<SystemTime>,
+}
+
+fn newest(dir: &Path) -> Option<SystemTime> {
+    let mut best = None;
+    for e in std::fs::read_dir(dir).ok()?.flatten() {
+        let p = e.path();
+        let t = if p.is_dir() {
+            newest(&p)
+        } else {
+            e.metadata().and_then(|m| m.modified()).ok()
+        };
+        best = best.max(t);
+    }
+    best
+}
+
+/// The macro definitions of variant `variant` of `source` (its `// @variant NAME DEFINE...`
+/// line, as `build.rs` reads it; none for the plain module).
+fn variant_defines(source: &str, variant: &str) -> Vec<(String, Option<String>)> {
+    if variant.is_empty() {
+        return Vec::new();
+    }
+    for line in source.lines() {
+        let Some(rest) = line.trim().strip_prefix("// @variant ") else {
+            continue;
+        };
+        let mut words = rest.split_whitespace();
+        if words.next() != Some(variant) {
+            continue;
+        }
+        return words
+            .map(|w| match w.split_once('=') {
+                Some((k, v)) => (k.to_string(), Some(v.to_string())),
+                None => (w.to_string(), None),
+            })
+            .collect();
+    }
+    Vec::new()
+}
+
+impl ShaderReloader {
+    /// Watches `root/shaders` (`root`: [`SOURCE_ROOT`] for the tree this binary was built from);
+    /// an error when that folder is not there (an installed binary without its sources).
+    pub fn new(root: impl Into<PathBuf>) -> Result<ShaderReloader> {
+        let root = root.into();
+        let dir = root.join("shaders");
+        if !dir.is_dir() {
+            return Err(Error::Invalid(format!(
+                "hot reload: {} is not a folder (the engine's shader sources are needed)",
+                dir.display()
+            )));
+        }
+        Ok(ShaderReloader {
+            stamp: newest(&dir),
+            root,
+        })
+    }
+
+    /// When a file changed since the last call: recompiles every built-in module and replaces
+    /// them (`Ok(true)`: re-create renderers to use them). A compile error leaves every module
+    /// as it was and is returned with glslc's messages.
+    pub fn poll(&mut self) -> Result<bool> {
+        let stamp = newest(&self.root.join("shaders"));
+        if stamp == self.stamp {
+            return Ok(false);
+        }
+        self.stamp = stamp;
+        let include = self.root.join("shaders/include");
+        let mut done = Vec::new();
+        for m in super::ALL {
+            let path = self.root.join(m.source);
+            let source = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+            let stem_ext = Path::new(m.source)
+                .file_name()
+                .and_then(|f| f.to_str())
+                .unwrap_or("")
+                .replace('.', "_");
+            let variant = m
+                .name
+                .strip_prefix(&stem_ext)
+                .unwrap_or("")
+                .trim_start_matches('_');
+            let defines = variant_defines(&source, variant);
+            let defs: Vec<(&str, Option<&str>)> =
+                defines.iter().map(|(k, v)| (k.as_str(), v.as_deref())).collect();
+            let words = compile_glsl(&path, &[include.as_path()], &defs)?;
+            done.push((m.name, ShaderModule::from_spirv(m.name, words)?));
+        }
+        for (name, module) in done {
+            replace_builtin(name, module);
+        }
+        Ok(true)
     }
 }

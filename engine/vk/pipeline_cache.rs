@@ -222,6 +222,19 @@ impl super::Context {
     /// The graphics pipeline for `d` from the context's cache, created on first use. Two
     /// descriptions that differ only in their name share one pipeline.
     pub fn graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> Result<Arc<Pipeline>> {
+        // Built-in modules replaced at run time (hot reload) make new pipelines: the key holds the
+        // replacement.
+        let resolved;
+        let d = if crate::shaders::runtime::has_replacements() {
+            resolved = GraphicsPipelineDesc {
+                vertex: crate::shaders::runtime::resolve(d.vertex),
+                fragment: d.fragment.map(crate::shaders::runtime::resolve),
+                ..d.clone()
+            };
+            &resolved
+        } else {
+            d
+        };
         let want = GraphicsKeyRef::of(d);
         let key = want.hash();
         if let Some(p) = lock(&self.pipelines)
@@ -245,6 +258,16 @@ impl super::Context {
 
     /// The compute pipeline for `d` from the context's cache, created on first use.
     pub fn compute_pipeline(&self, d: &ComputePipelineDesc) -> Result<Arc<Pipeline>> {
+        let resolved;
+        let d = if crate::shaders::runtime::has_replacements() {
+            resolved = ComputePipelineDesc {
+                shader: crate::shaders::runtime::resolve(d.shader),
+                ..d.clone()
+            };
+            &resolved
+        } else {
+            d
+        };
         let key = hash_compute(d);
         if let Some(p) = lock(&self.pipelines)
             .compute

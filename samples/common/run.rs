@@ -31,6 +31,10 @@ pub struct SampleArgs {
     /// frames and writes the last presented image to --out.
     #[arg(long)]
     pub window: bool,
+    /// Windowed: recompile the engine's shaders (the `shaders/` folder of the source tree the
+    /// binary was built from) when a file there changes, and rebuild the sample with them.
+    #[arg(long)]
+    pub hot_reload: bool,
     /// Present mode of the window: fifo (default, no tearing), mailbox or immediate.
     #[arg(long, default_value = "fifo", value_parser = ["fifo", "mailbox", "immediate"])]
     pub present: String,

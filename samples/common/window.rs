@@ -101,7 +101,20 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
     if args.frames.is_none() {
         println!("{}: keys: {}", S::NAME, knob_help());
     }
+    let reloader = if args.hot_reload {
+        let r = texmap::shaders::runtime::ShaderReloader::new(texmap::shaders::runtime::SOURCE_ROOT)?;
+        println!(
+            "{}: hot reload: watching {}/shaders",
+            S::NAME,
+            texmap::shaders::runtime::SOURCE_ROOT
+        );
+        Some(r)
+    } else {
+        None
+    };
     let mut app = App::<S> {
+        reloader,
+        last_poll: Instant::now(),
         args: args.clone(),
         base: std::env::args().collect(),
         overrides: Vec::new(),
@@ -137,6 +150,8 @@ struct App<S: Sample> {
     base: Vec<String>,
     overrides: Vec<(&'static str, &'static str)>,
     out: PathBuf,
+    reloader: Option<texmap::shaders::runtime::ShaderReloader>,
+    last_poll: Instant,
     state: Option<Live<S>>,
     error: Option<Error>,
     report: RunReport,
@@ -276,8 +291,35 @@ impl<S: Sample> App<S> {
         Ok(true)
     }
 
+    /// `--hot-reload`: twice a second, recompile the engine's shaders if a source changed and
+    /// rebuild the sample with them. A compile error is printed; the running shaders stay.
+    fn hot_reload(&mut self) -> Result<()> {
+        if self.last_poll.elapsed().as_secs_f64() < 0.5 {
+            return Ok(());
+        }
+        self.last_poll = Instant::now();
+        let Some(r) = self.reloader.as_mut() else {
+            return Ok(());
+        };
+        match r.poll() {
+            Ok(true) => {
+                println!("{}: shaders reloaded", S::NAME);
+                self.rebuild()
+            }
+            Ok(false) => Ok(()),
+            Err(e) => {
+                eprintln!(
+                    "{}: shader reload failed, keeping the running shaders:\n{e}",
+                    S::NAME
+                );
+                Ok(())
+            }
+        }
+    }
+
     /// Renders and presents one frame; returns false when the run is over (`--frames` reached).
     fn frame(&mut self) -> Result<bool> {
+        self.hot_reload()?;
         let total = self.args.frames;
         let extent = self.args.size;
         let Some(live) = self.state.as_mut() else {

@@ -68,12 +68,20 @@ fn flags_a_sample_does_not_read_are_warned_about() {
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("forward: warning: ")).collect();
+    let warnings: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("forward: warning: "))
+        .collect();
     assert_eq!(warnings.len(), 3, "{stderr}");
     assert!(warnings.iter().any(|w| w.contains("--env ignored")), "{stderr}");
-    assert!(warnings.iter().any(|w| w.contains("--samples ignored")), "{stderr}");
     assert!(
-        warnings.iter().any(|w| w.contains("--face-size ignored") && w.contains("--reflections on")),
+        warnings.iter().any(|w| w.contains("--samples ignored")),
+        "{stderr}"
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("--face-size ignored") && w.contains("--reflections on")),
         "{stderr}"
     );
     // Read flags: no warning.
