@@ -113,6 +113,11 @@ pub struct SampleArgs {
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
     pub filter: texmap::passes::shadow::Filter,
+    /// On SIGINT/SIGTERM, write the last completed frame as `<out>.partial.png` (and the float
+    /// output likewise) instead of nothing. Either way the run stops after the current frame and
+    /// exits 130 (SIGINT) or 143 (SIGTERM), and `--out` keeps its previous contents.
+    #[arg(long)]
+    pub partial_ok: bool,
     /// Show a progress bar with ETA on stderr (on by default when stderr is a terminal).
     #[arg(long)]
     pub progress: bool,
@@ -894,6 +899,55 @@ pub struct RunReport {
     pub plan: String,
     /// Validation errors and warnings.
     pub validation: (u32, u32),
+    /// The signal that stopped the run early (SIGINT 2, SIGTERM 15), if one did.
+    pub interrupted: Option<i32>,
+    /// Frames rendered.
+    pub frames: u32,
+}
+
+/// SIGINT and SIGTERM as flags checked between frames: the run stops cleanly after the current
+/// frame (a second SIGINT ends the process at once).
+pub struct Interrupt {
+    int: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    term: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Interrupt {
+    /// Installs the handlers.
+    pub fn install() -> Result<Interrupt> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        use std::sync::atomic::AtomicBool;
+        use std::sync::Arc;
+        let int = Arc::new(AtomicBool::new(false));
+        let term = Arc::new(AtomicBool::new(false));
+        let fail = |e: std::io::Error| Error::Unsupported(format!("cannot install signal handlers: {e}"));
+        signal_hook::flag::register_conditional_shutdown(SIGINT, 130, int.clone()).map_err(fail)?;
+        signal_hook::flag::register(SIGINT, int.clone()).map_err(fail)?;
+        signal_hook::flag::register(SIGTERM, term.clone()).map_err(fail)?;
+        Ok(Interrupt { int, term })
+    }
+
+    /// The signal received, if any (2: SIGINT, 15: SIGTERM).
+    pub fn signal(&self) -> Option<i32> {
+        use std::sync::atomic::Ordering;
+        if self.int.load(Ordering::Relaxed) {
+            Some(signal_hook::consts::SIGINT)
+        } else if self.term.load(Ordering::Relaxed) {
+            Some(signal_hook::consts::SIGTERM)
+        } else {
+            None
+        }
+    }
+}
+
+/// Where `--partial-ok` writes a stopped run's output: `name.partial.ext` next to `path`.
+pub fn partial_path(path: &std::path::Path) -> PathBuf {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
+    let name = match path.extension().and_then(|e| e.to_str()) {
+        Some(ext) => format!("{stem}.partial.{ext}"),
+        None => format!("{stem}.partial"),
+    };
+    path.with_file_name(name)
 }
 
 /// Renders `args.frames` frames of `S` and writes the last one. Validation messages turn into an
@@ -1052,7 +1106,13 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     let mut last_start: Option<Instant> = None;
     let total = sample.frame_count(args);
     let mut progress = Progress::new(total, args.progress);
+    let interrupt = Interrupt::install()?;
     for n in 0..total {
+        if let Some(sig) = interrupt.signal() {
+            report.interrupted = Some(sig);
+            break;
+        }
+        report.frames = n + 1;
         let start = Instant::now();
         if let (Some(prev), true) = (last_start, args.timings) {
             report
@@ -1100,6 +1160,25 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     progress.done();
     if args.timings && !last.is_empty() {
         report.gpu.push(last);
+    }
+    if report.interrupted.is_some() {
+        // Stopped early: `--out` keeps what it held; with --partial-ok the last completed frame
+        // goes to a file that says so.
+        if let (true, Some(slot)) = (args.partial_ok, last_slot) {
+            report.output = partial_path(&report.output);
+            readbacks[slot].save_png(&report.output)?;
+            if let (Some(path), Ok(Some(px))) = (&args.float_out, sample.float_image()) {
+                texmap::effects::renderer::write_float_image(
+                    &partial_path(path),
+                    extent.width,
+                    extent.height,
+                    &px,
+                )?;
+            }
+        } else {
+            report.output = PathBuf::new();
+        }
+        return Ok(report);
     }
     let last_slot = last_slot.ok_or_else(|| Error::Invalid("no frame produced an image".into()))?;
     readbacks[last_slot].save_png(&report.output)?;
@@ -1305,6 +1384,22 @@ pub fn main<S: Sample>() -> ExitCode {
         let _ = writeln!(std::io::stderr(), "{}: warning: {w}", S::NAME);
     }
     match run::<S>(&args) {
+        Ok(r) if r.interrupted.is_some() => {
+            let sig = r.interrupted.unwrap_or(2);
+            let name = if sig == 15 { "SIGTERM" } else { "SIGINT" };
+            let what = if r.output.as_os_str().is_empty() {
+                "nothing written (--partial-ok writes the last completed frame)".to_string()
+            } else {
+                format!("the last completed frame written to {}", r.output.display())
+            };
+            let _ = writeln!(
+                std::io::stderr(),
+                "{}: interrupted by {name} after {} frame(s); {what}",
+                S::NAME,
+                r.frames
+            );
+            ExitCode::from((128 + sig) as u8)
+        }
         Ok(r) => {
             if r.output.as_os_str().is_empty() {
                 sayln!("{}: window closed", S::NAME);

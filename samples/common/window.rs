@@ -113,6 +113,7 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         None
     };
     let mut app = App::<S> {
+        interrupt: crate::Interrupt::install()?,
         reloader,
         last_poll: Instant::now(),
         args: args.clone(),
@@ -152,6 +153,7 @@ struct App<S: Sample> {
     out: PathBuf,
     reloader: Option<texmap::shaders::runtime::ShaderReloader>,
     last_poll: Instant,
+    interrupt: crate::Interrupt,
     state: Option<Live<S>>,
     error: Option<Error>,
     report: RunReport,
@@ -596,6 +598,13 @@ impl<S: Sample> ApplicationHandler for App<S> {
     }
 
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        if let Some(sig) = self.interrupt.signal() {
+            // SIGINT/SIGTERM: close the window cleanly; nothing more is written.
+            self.report.interrupted = Some(sig);
+            self.report.output = PathBuf::new();
+            el.exit();
+            return;
+        }
         match self.state.as_ref() {
             // Minimised: sleep until the window manager sends an event.
             Some(live) if live.minimised => el.set_control_flow(ControlFlow::Wait),

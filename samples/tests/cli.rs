@@ -107,6 +107,77 @@ fn flags_a_sample_does_not_read_are_warned_about() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// SIGINT or SIGTERM during a long accumulation: the run stops after the current sub-frame,
+/// exits 130 or 143, leaves the previous `--out` as it was and writes no float output; with
+/// `--partial-ok` the last completed image goes to `<out>.partial.png`.
+#[test]
+fn a_signal_stops_a_long_accumulation_cleanly() {
+    let Some(ctx) = context("a_signal_stops_a_long_accumulation_cleanly") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-signal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (signal, code, partial) in [("INT", 130, false), ("TERM", 143, true)] {
+        let png = dir.join("acc.png");
+        let npy = dir.join("acc.npy");
+        std::fs::write(&png, b"previous contents").unwrap();
+        let _ = std::fs::remove_file(&npy);
+        let mut args = vec![
+            "--headless".to_string(),
+            "--validation".into(),
+            "--size".into(),
+            "32x24".into(),
+            "--samples".into(),
+            "4".into(),
+            "--frames".into(),
+            "100000".into(),
+            "--out".into(),
+            png.to_str().unwrap().into(),
+            "--float-out".into(),
+            npy.to_str().unwrap().into(),
+        ];
+        if partial {
+            args.push("--partial-ok".into());
+        }
+        let child = Command::new(env!("CARGO_BIN_EXE_accumulation_aa"))
+            .args(&args)
+            .env("ENGINE_PIPELINE_CACHE_DIR", "")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        std::thread::sleep(std::time::Duration::from_millis(2500));
+        let sent = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(sent.success());
+        let out = child.wait_with_output().expect("wait");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "SIG{signal}: {stderr}");
+        assert!(
+            stderr.contains(&format!("interrupted by SIG{signal}")),
+            "{stderr}"
+        );
+        assert_eq!(
+            std::fs::read(&png).unwrap(),
+            b"previous contents",
+            "--out untouched"
+        );
+        assert!(!npy.exists(), "no float output from a stopped run");
+        let partial_png = dir.join("acc.partial.png");
+        assert_eq!(partial_png.exists(), partial, "{stderr}");
+        if partial {
+            let img = image::open(&partial_png)
+                .expect("the partial image is a PNG")
+                .to_rgba8();
+            assert_eq!(img.dimensions(), (32, 24));
+            assert!(dir.join("acc.partial.npy").exists());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `--window` without a display fails before any Vulkan work with the exact message that points to
 /// `--headless`, and without a display the default is headless.
 #[test]
