@@ -760,3 +760,223 @@ fn spec_forbidden_cameras_lights_and_fan_out_bombs_are_errors() {
         start.elapsed()
     );
 }
+
+/// More of what the specification constrains, each refused with an error naming the element
+/// (or, where viewers conventionally recover, loaded with a logged fallback): asset versions,
+/// sampler enums, texture and image references, accessor types and normalisation, buffer views,
+/// material factors, texture transforms, node transforms, scene references, size bombs.
+#[test]
+fn spec_constraints_on_every_field_read_are_checked() {
+    let base = doc(&TRI, &[0, 1, 2]);
+    let ok = finish(base.clone());
+    let textured = |material: &str, extra: &str| {
+        finish(base.replace("@MATERIAL@", ",\"material\":0").replace(
+            "@MATERIALS@",
+            &format!(
+                "\"materials\":[{material}],\"textures\":[{{\"source\":0@TSAMPLER@}}],\
+                 \"images\":[{{\"uri\":\"data:image/png;base64,{}\"}}],{extra}",
+                b64(&tiny_png())
+            ),
+        ))
+        .replace(
+            "@TSAMPLER@",
+            if extra.contains("samplers") {
+                ",\"sampler\":0"
+            } else {
+                ""
+            },
+        )
+    };
+    let base_tex = |extra_tex: &str| {
+        format!("{{\"pbrMetallicRoughness\":{{\"baseColorTexture\":{{\"index\":0{extra_tex}}}}}}}")
+    };
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "version3.gltf",
+            ok.replace("\"version\":\"2.0\"", "\"version\":\"3.0\""),
+            vec!["version"],
+        ),
+        (
+            "version1.gltf",
+            ok.replace("\"version\":\"2.0\"", "\"version\":\"1.0\""),
+            vec!["version"],
+        ),
+        (
+            "min-version.gltf",
+            ok.replace(
+                "\"version\":\"2.0\"",
+                "\"version\":\"2.0\",\"minVersion\":\"2.1\"",
+            ),
+            vec!["minVersion"],
+        ),
+        (
+            "mag-filter.gltf",
+            textured(&base_tex(""), "\"samplers\":[{\"magFilter\":9999}],"),
+            vec!["magFilter"],
+        ),
+        (
+            "wrap-s.gltf",
+            textured(&base_tex(""), "\"samplers\":[{\"wrapS\":1234}],"),
+            vec!["wrapS"],
+        ),
+        (
+            "texture-index.gltf",
+            textured(&base_tex("").replace("\"index\":0", "\"index\":7"), ""),
+            vec!["texture"],
+        ),
+        (
+            "image-index.gltf",
+            textured(&base_tex(""), "").replace("{\"source\":0}", "{\"source\":5}"),
+            vec!["source"],
+        ),
+        (
+            "metallic-2.gltf",
+            textured("{\"pbrMetallicRoughness\":{\"metallicFactor\":2}}", ""),
+            vec!["material 0", "metallicFactor"],
+        ),
+        (
+            "roughness-neg.gltf",
+            textured("{\"pbrMetallicRoughness\":{\"roughnessFactor\":-0.5}}", ""),
+            vec!["material 0", "roughnessFactor"],
+        ),
+        (
+            "base-color-over.gltf",
+            textured("{\"pbrMetallicRoughness\":{\"baseColorFactor\":[1,2,1,1]}}", ""),
+            vec!["material 0", "baseColorFactor"],
+        ),
+        (
+            "alpha-cutoff.gltf",
+            textured("{\"alphaMode\":\"MASK\",\"alphaCutoff\":-1}", ""),
+            vec!["material 0", "alphaCutoff"],
+        ),
+        (
+            "emissive-over.gltf",
+            textured("{\"emissiveFactor\":[0,3,0]}", ""),
+            vec!["material 0", "emissiveFactor"],
+        ),
+        (
+            "normal-scale-nan.gltf",
+            textured("{\"normalTexture\":{\"index\":0,\"scale\":1e999}}", ""),
+            vec!["number out of range", "line"],
+        ),
+        (
+            "transform-nan.gltf",
+            textured(
+                &base_tex(",\"extensions\":{\"KHR_texture_transform\":{\"scale\":[1e999,1]}}"),
+                "\"extensionsUsed\":[\"KHR_texture_transform\"],",
+            ),
+            vec!["number out of range", "line"],
+        ),
+        (
+            "accessor-type.gltf",
+            ok.replace("\"count\":3,\"type\":\"VEC3\"", "\"count\":3,\"type\":\"VEC7\""),
+            vec![],
+        ),
+        (
+            "component-type.gltf",
+            ok.replace("\"componentType\":5126", "\"componentType\":1"),
+            vec![],
+        ),
+        (
+            "position-int.gltf",
+            ok.replace("\"componentType\":5126", "\"componentType\":5121"),
+            vec!["POSITION"],
+        ),
+        (
+            "index-float.gltf",
+            ok.replace("\"componentType\":5123", "\"componentType\":5126"),
+            vec!["indices"],
+        ),
+        (
+            "stride-odd.gltf",
+            ok.replace(
+                "\"byteOffset\":0,\"byteLength\":36}",
+                "\"byteOffset\":0,\"byteLength\":36,\"byteStride\":3}",
+            ),
+            vec!["byteStride"],
+        ),
+        (
+            "buffer-bomb.gltf",
+            ok.replace(
+                &format!("\"byteLength\":{},", buffer(&TRI, &[0, 1, 2]).len()),
+                "\"byteLength\":1099511627776,",
+            ),
+            vec!["buffer 0"],
+        ),
+        (
+            "scene-index.gltf",
+            ok.replace("\"scene\":0", "\"scene\":4"),
+            vec!["scene"],
+        ),
+        (
+            "node-matrix-nan.gltf",
+            finish(base.replace("@CHILDREN@", ",\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,1e999,1]")),
+            vec!["number out of range", "line"],
+        ),
+        (
+            "node-rotation.gltf",
+            finish(base.replace("@CHILDREN@", ",\"rotation\":[0,0,0,0]")),
+            vec!["node 0", "rotation"],
+        ),
+        (
+            "mesh-index.gltf",
+            finish(base.replace("\"nodes\":[{\"mesh\":0", "\"nodes\":[{\"mesh\":3")),
+            vec![],
+        ),
+    ];
+    let mut refused = 0;
+    let mut failures = Vec::new();
+    for (name, json, needles) in &cases {
+        match import(name, json.as_bytes(), None) {
+            Ok(_) => failures.push(format!("{name}: loaded")),
+            Err(msg) => {
+                let missing: Vec<&&str> = needles.iter().filter(|n| !msg.contains(**n)).collect();
+                if !msg.starts_with(name) || !missing.is_empty() {
+                    failures.push(format!("{name}: `{msg}` lacks {missing:?}"));
+                } else {
+                    refused += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {}:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    assert_eq!(refused, cases.len());
+    // Where viewers conventionally recover: a logged fallback, once.
+    let s = expect_warning(
+        "texcoord-9.gltf",
+        textured(&base_tex(",\"texCoord\":9"), "").as_bytes(),
+        "TEXCOORD_9 is not supported; using TEXCOORD_0",
+    );
+    assert_eq!(s.materials[0].base_color_texture.unwrap().tex_coord, 0);
+    let hidden = finish(base.replace("@CHILDREN@", ",\"scale\":[0,0,0]"))
+        .replace("\"scenes\":[{\"nodes\":[0]}]", "\"scenes\":[{\"nodes\":[0,1]}]")
+        .replace("\"scale\":[0,0,0]}]", "\"scale\":[0,0,0]},{\"mesh\":0}]");
+    let s = expect_warning("node-scale-zero.gltf", hidden.as_bytes(), "singular transform");
+    assert_eq!(
+        s.objects.len(),
+        1,
+        "the zero-scaled node draws nothing (no NaN normals)"
+    );
+    // Only a hidden node: nothing to draw, said so.
+    expect_err(
+        "only-hidden.gltf",
+        finish(base.replace("@CHILDREN@", ",\"scale\":[0,0,0]")).as_bytes(),
+        None,
+        &["no triangles"],
+    );
+}
+
+/// A 1x1 RGBA PNG.
+fn tiny_png() -> Vec<u8> {
+    let mut out = Vec::new();
+    image::RgbaImage::from_pixel(1, 1, image::Rgba([200, 100, 50, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
+        .unwrap();
+    out
+}

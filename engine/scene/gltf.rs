@@ -324,6 +324,22 @@ impl<'a> Importer<'a> {
         // POSITION accessor index out of range), then validate.
         let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.err(format!("{e}")))?;
         let json = raw.document.into_json();
+        // asset.version is "<major>.<minor>"; this importer reads major version 2, and a file
+        // whose minVersion is above 2.0 needs features it does not know.
+        let major = |v: &str| v.split('.').next().and_then(|m| m.parse::<u32>().ok());
+        if major(&json.asset.version) != Some(2) {
+            return Err(self.err(format!(
+                "asset version `{}`: this importer reads glTF 2.x",
+                json.asset.version
+            )));
+        }
+        if let Some(min) = &json.asset.min_version {
+            if min.as_str() != "2.0" {
+                return Err(self.err(format!(
+                    "asset minVersion `{min}`: this importer implements glTF 2.0"
+                )));
+            }
+        }
         for (m, mesh) in json.meshes.iter().enumerate() {
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let bad = prim
@@ -485,12 +501,31 @@ impl<'a> Importer<'a> {
                     node.index()
                 )));
             }
+            if let gltf::scene::Transform::Decomposed { rotation, .. } = node.transform() {
+                // The specification requires a unit quaternion.
+                let len = rotation.iter().map(|x| x * x).sum::<f32>().sqrt();
+                if !len.is_finite() || (len - 1.0).abs() > 1e-2 {
+                    return Err(self.err(format!(
+                        "node {}: rotation {rotation:?} is not a unit quaternion (length {len})",
+                        node.index()
+                    )));
+                }
+            }
             let local = Mat4::from_cols_array_2d(&node.transform().matrix());
             let world = parent * local;
             if !world.is_finite() {
                 return Err(self.err(format!("node {}: transform is not finite", node.index())));
             }
-            if let Some(mesh) = node.mesh() {
+            // A zero scale (a common way to hide a node) has no inverse for its normals: the
+            // mesh is not drawn, with a warning.
+            let singular = world.determinant().abs() < 1e-18;
+            if singular && node.mesh().is_some() {
+                self.warn(format!(
+                    "node {}: singular transform (a zero scale); its mesh is not drawn",
+                    node.index()
+                ));
+            }
+            if let Some(mesh) = node.mesh().filter(|_| !singular) {
                 for &(m, material) in &prims[mesh.index()] {
                     let name = node.name().or(mesh.name()).unwrap_or("node").to_string();
                     scene.add_object(&name, m, material, world);
@@ -871,6 +906,27 @@ impl<'a> Importer<'a> {
         if !mat.base_color.is_finite() || !mat.emissive.is_finite() {
             return Err(self.err(format!("{what}: non-finite colour factor")));
         }
+        // The factors' ranges the specification states (emissive before its strength).
+        let unit = |x: f32| (0.0..=1.0).contains(&x);
+        let checks = [
+            ("metallicFactor", unit(pbr.metallic_factor())),
+            ("roughnessFactor", unit(pbr.roughness_factor())),
+            (
+                "baseColorFactor",
+                pbr.base_color_factor().iter().all(|&c| unit(c)),
+            ),
+            ("emissiveFactor", m.emissive_factor().iter().all(|&c| unit(c))),
+            ("alphaCutoff", m.alpha_cutoff().is_none_or(|c| c >= 0.0)),
+            (
+                "emissiveStrength",
+                m.emissive_strength().is_none_or(|s| s >= 0.0 && s.is_finite()),
+            ),
+        ];
+        if let Some((field, _)) = checks.iter().find(|(_, ok)| !ok) {
+            return Err(self.err(format!(
+                "{what}: {field} is outside the range the specification allows"
+            )));
+        }
         Ok(mat)
     }
 
@@ -930,7 +986,28 @@ impl<'a> Importer<'a> {
             self.check_accessor(&what, &a)?;
         }
         if let Some(a) = p.indices() {
+            use gltf::accessor::{DataType, Dimensions};
+            let unsigned = matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32);
+            if !unsigned || a.dimensions() != Dimensions::Scalar || a.normalized() {
+                return Err(self.err(format!(
+                    "{what}: indices accessor {} is {:?} {:?}; the specification requires unsigned byte, short or int scalars",
+                    a.index(),
+                    a.data_type(),
+                    a.dimensions()
+                )));
+            }
             self.check_accessor(&what, &a)?;
+        }
+        if let Some(a) = p.get(&gltf::Semantic::Positions) {
+            use gltf::accessor::{DataType, Dimensions};
+            if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 {
+                return Err(self.err(format!(
+                    "{what}: POSITION accessor {} is {:?} {:?}; float VEC3 is required (KHR_mesh_quantization is not supported)",
+                    a.index(),
+                    a.data_type(),
+                    a.dimensions()
+                )));
+            }
         }
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
         let positions: Vec<[f32; 3]> = reader
