@@ -27,6 +27,7 @@ export DISPLAY=":$n"
 echo "window_ci: Xvfb on $DISPLAY"
 
 start=$(date +%s)
+t_all=$start
 samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml | grep -v '^bake_lightmap$')
 status=0
 count=0
@@ -81,4 +82,5 @@ if wait $app; then
 else
     echo "window_ci: forward failed during the resize storm:" >&2; cat "$OUT/storm.log" >&2; status=1
 fi
+echo "window_ci: $(( $(date +%s) - t_all )) s in all"
 exit $status
