@@ -211,6 +211,17 @@ fn invalid_requests_are_errors() {
     })
     .unwrap_err();
     assert!(e.to_string().contains("no device matches"), "{e}");
+    // A format the device cannot use for the asked usage is named, not a validation error.
+    let e = ctx
+        .create_image(&texmap::vk::ImageDesc::d2(
+            "wide",
+            vk::Format::R64G64B64A64_SFLOAT,
+            vk::Extent2D { width: 4, height: 4 },
+            vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        ))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("R64G64B64A64_SFLOAT") && e.contains("lacks"), "{e}");
     // Extra extensions a caller asks for are checked, and a missing one is named.
     let e = Context::new(&ContextDesc {
         validation: true,

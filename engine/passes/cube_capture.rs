@@ -72,11 +72,15 @@ impl CubeCapture {
         }
         let layered = settings.mode == CubeMode::Layered
             && matches!(settings.policy, UpdatePolicy::EveryFrame | UpdatePolicy::OnChange);
-        if layered && !ctx.info().features.shader_output_layer {
-            return Err(Error::Unsupported(
-                "layered cube capture needs shaderOutputLayer (use six passes)".into(),
-            ));
-        }
+        // Without gl_Layer from the vertex shader the six-pass capture renders the same cube.
+        let layered = layered && {
+            let f = ctx.info().features;
+            let ok = f.shader_output_layer && f.shader_output_viewport_index;
+            if !ok {
+                log::warn!("layered cube capture needs shaderOutputLayer; capturing in six passes");
+            }
+            ok
+        };
         let mode = if layered {
             CubeMode::Layered
         } else {

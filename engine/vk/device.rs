@@ -159,7 +159,7 @@ fn check(
         .driver_info_as_c_str()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let features = OptionalFeatures {
+    let mut features = OptionalFeatures {
         sampler_anisotropy: base.sampler_anisotropy != 0,
         depth_clamp: base.depth_clamp != 0,
         depth_bias_clamp: base.depth_bias_clamp != 0,
@@ -170,6 +170,7 @@ fn check(
         shader_output_viewport_index: f12.shader_output_viewport_index != 0,
         fill_mode_non_solid: base.fill_mode_non_solid != 0,
     };
+    features.mask(&disabled_features()?)?;
     Ok(Selected {
         physical: pd,
         info: DeviceInfo {
@@ -188,8 +189,65 @@ fn check(
     })
 }
 
+/// `ENGINE_DISABLE_FEATURES`: optional features to treat as absent (comma-separated Vulkan
+/// names, e.g. `shaderOutputLayer,multiview`), to run the fallback paths a device without them
+/// takes on a device that has them.
+fn disabled_features() -> std::result::Result<Vec<String>, String> {
+    Ok(std::env::var("ENGINE_DISABLE_FEATURES")
+        .unwrap_or_default()
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect())
+}
+
+impl OptionalFeatures {
+    /// The optional features by their Vulkan names.
+    pub const NAMES: &'static [&'static str] = &[
+        "samplerAnisotropy",
+        "depthClamp",
+        "depthBiasClamp",
+        "imageCubeArray",
+        "geometryShader",
+        "multiview",
+        "shaderOutputLayer",
+        "shaderOutputViewportIndex",
+        "fillModeNonSolid",
+    ];
+
+    /// Turns off the features named in `names` (Vulkan names); an unknown name is an error.
+    pub fn mask(&mut self, names: &[String]) -> std::result::Result<(), String> {
+        for n in names {
+            let f = match n.as_str() {
+                "samplerAnisotropy" => &mut self.sampler_anisotropy,
+                "depthClamp" => &mut self.depth_clamp,
+                "depthBiasClamp" => &mut self.depth_bias_clamp,
+                "imageCubeArray" => &mut self.image_cube_array,
+                "geometryShader" => &mut self.geometry_shader,
+                "multiview" => &mut self.multiview,
+                "shaderOutputLayer" => &mut self.shader_output_layer,
+                "shaderOutputViewportIndex" => &mut self.shader_output_viewport_index,
+                "fillModeNonSolid" => &mut self.fill_mode_non_solid,
+                _ => {
+                    return Err(format!(
+                        "ENGINE_DISABLE_FEATURES: unknown feature `{n}` (known: {})",
+                        Self::NAMES.join(", ")
+                    ))
+                }
+            };
+            *f = false;
+        }
+        Ok(())
+    }
+}
+
 /// Picks a physical device as described in the module docs.
 pub(crate) fn select(instance: &ash::Instance, request: Option<&str>, extra: &[&CStr]) -> Result<Selected> {
+    // A misspelt feature switch is an error before any device is looked at.
+    let mut probe = OptionalFeatures::default();
+    probe
+        .mask(&disabled_features().map_err(Error::Invalid)?)
+        .map_err(Error::Invalid)?;
     // SAFETY: plain query on a live instance.
     let devices = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     if devices.is_empty() {

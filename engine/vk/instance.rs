@@ -117,10 +117,21 @@ pub(crate) struct InstanceParts {
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
 pub(crate) fn create_instance(app_name: &str, validation: bool, extra: &[&CStr]) -> Result<InstanceParts> {
-    // SAFETY: loading the system Vulkan loader runs its initialisers; nothing else is loaded.
-    let entry = unsafe { ash::Entry::load() }.map_err(|e| {
+    // `ENGINE_VULKAN_LOADER`: a loader library to use instead of the system's libvulkan.
+    let loader = std::env::var_os("ENGINE_VULKAN_LOADER").filter(|s| !s.is_empty());
+    let entry = match &loader {
+        // SAFETY: loading the named Vulkan loader runs its initialisers; nothing else is loaded.
+        Some(path) => unsafe { ash::Entry::load_from(path) },
+        // SAFETY: loading the system Vulkan loader runs its initialisers; nothing else is loaded.
+        None => unsafe { ash::Entry::load() },
+    }
+    .map_err(|e| {
+        let which = loader
+            .as_ref()
+            .map(|p| format!("{} (ENGINE_VULKAN_LOADER)", std::path::Path::new(p).display()))
+            .unwrap_or_else(|| "libvulkan.so.1".into());
         Error::Loader(format!(
-            "{e} (install libvulkan1 and a driver, e.g. mesa-vulkan-drivers for lavapipe)"
+            "{which}: {e} (install libvulkan1 and a driver, e.g. mesa-vulkan-drivers for lavapipe)"
         ))
     })?;
     // SAFETY: plain query through a loaded entry.
@@ -192,7 +203,16 @@ pub(crate) fn create_instance(app_name: &str, validation: bool, extra: &[&CStr])
         info = info.push_next(&mut features).push_next(&mut messenger_info);
     }
     // SAFETY: every pointer in `info` refers to locals that live until the call returns.
-    let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+    let instance = match unsafe { entry.create_instance(&info, None) } {
+        Ok(i) => i,
+        // The loader found no driver at all (or none that speaks 1.3).
+        Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => {
+            return Err(Error::Unsupported(
+                "no Vulkan driver found (vkCreateInstance: ERROR_INCOMPATIBLE_DRIVER); for a CPU driver: apt-get install mesa-vulkan-drivers, and check VK_DRIVER_FILES".into(),
+            ))
+        }
+        Err(e) => return Err(Error::vk("vkCreateInstance", e)),
+    };
     let mut parts = InstanceParts {
         debug_utils: None,
         messenger: vk::DebugUtilsMessengerEXT::null(),

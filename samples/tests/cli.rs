@@ -178,6 +178,132 @@ fn a_signal_stops_a_long_accumulation_cleanly() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Degraded environments give a clear message or a working fallback: no loader, no driver, no
+/// validation layer, a misspelt feature switch, and a masked feature (layered rendering hidden:
+/// point shadows and probe captures fall back to six passes, with the same image).
+#[test]
+fn degraded_environments_are_named_or_fall_back() {
+    let Some(ctx) = context("degraded_environments_are_named_or_fall_back") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-degraded-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |exe: &str, env: &[(&str, &str)], args: &[&str]| {
+        let mut c = Command::new(exe);
+        c.args(args).env("ENGINE_PIPELINE_CACHE_DIR", "");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.output().expect("run")
+    };
+    let forward = env!("CARGO_BIN_EXE_forward");
+    let png = dir.join("f.png");
+    let out_args = [
+        "--headless",
+        "--frames",
+        "1",
+        "--size",
+        "32x24",
+        "--out",
+        png.to_str().unwrap(),
+    ];
+    for (env, args, needle) in [
+        (
+            vec![("ENGINE_VULKAN_LOADER", "/nonexistent/libvulkan.so.1")],
+            vec![],
+            "Vulkan loader not available: /nonexistent/libvulkan.so.1 (ENGINE_VULKAN_LOADER)",
+        ),
+        (
+            vec![
+                ("VK_DRIVER_FILES", "/nonexistent.json"),
+                ("VK_ICD_FILENAMES", "/nonexistent.json"),
+            ],
+            vec![],
+            "no Vulkan driver found",
+        ),
+        (
+            vec![("VK_LAYER_PATH", "/nonexistent")],
+            vec!["--validation"],
+            "VK_LAYER_KHRONOS_validation is not installed",
+        ),
+        (
+            vec![("ENGINE_DISABLE_FEATURES", "shaderOutputLayr")],
+            vec![],
+            "unknown feature `shaderOutputLayr`",
+        ),
+    ] {
+        let mut a: Vec<&str> = out_args.to_vec();
+        a.extend(args);
+        let out = run(forward, &env, &a);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{env:?}: {stderr}");
+        assert!(stderr.contains(needle), "{env:?}: `{stderr}` lacks `{needle}`");
+    }
+    // Layered rendering hidden: six passes instead of one, the same image, no validation message.
+    let shadow_passes = |plan: &str| {
+        plan.lines()
+            .filter(|l| l.starts_with("pass ") && l.contains("\"shadow"))
+            .count()
+    };
+    let mut images = Vec::new();
+    let mut counts = Vec::new();
+    for masked in [false, true] {
+        let png = dir.join(format!("p{masked}.png"));
+        let env: Vec<(&str, &str)> = if masked {
+            vec![("ENGINE_DISABLE_FEATURES", "shaderOutputLayer")]
+        } else {
+            vec![]
+        };
+        let out = run(
+            env!("CARGO_BIN_EXE_point_shadows"),
+            &env,
+            &[
+                "--headless",
+                "--validation",
+                "--frames",
+                "2",
+                "--size",
+                "96x64",
+                "--plan",
+                "--out",
+                png.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        counts.push(shadow_passes(&String::from_utf8_lossy(&out.stdout)));
+        images.push(std::fs::read(&png).unwrap());
+    }
+    assert_eq!(
+        counts,
+        [1, 6],
+        "one layered cube pass, or six faces without gl_Layer"
+    );
+    assert_eq!(images[0], images[1], "the fallback renders the same shadows");
+    let out = run(
+        env!("CARGO_BIN_EXE_cube_reflection"),
+        &[("ENGINE_DISABLE_FEATURES", "shaderOutputLayer")],
+        &[
+            "--headless",
+            "--validation",
+            "--frames",
+            "1",
+            "--size",
+            "64x48",
+            "--capture",
+            "layered",
+            "--plan",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("capturing in six passes"), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("\"capture face\""));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `--window` without a display fails before any Vulkan work with the exact message that points to
 /// `--headless`, and without a display the default is headless.
 #[test]
