@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The windowed path under Xvfb, under validation: every sample renders a fixed number of frames
 # in a window (with a scripted camera path where its camera moves) and its own screenshot of the
-# last presented image must be byte-identical to the headless render of the same frame; then a
+# last presented image must be byte-identical to the headless render of the same frame (and two
+# headless runs byte-identical to each other); then a
 # resize storm (20 resizes in 2 s) and an unmap/map (minimise/restore) with 0 validation messages.
 # As root it installs Xvfb and xdotool when missing.
 set -euo pipefail
@@ -41,13 +42,19 @@ for s in $samples; do
     if ! "$BIN/$s" --headless --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-headless.png" >/dev/null; then
         echo "window_ci: $s failed headless" >&2; status=1; continue
     fi
+    # A second headless run: the output is deterministic, run to run.
+    # shellcheck disable=SC2086
+    "$BIN/$s" --headless --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-again.png" >/dev/null
+    if ! cmp -s "$OUT/$s-headless.png" "$OUT/$s-again.png"; then
+        echo "window_ci: $s: two headless runs differ" >&2; status=1
+    fi
     if cmp -s "$OUT/$s-window.png" "$OUT/$s-headless.png"; then
         count=$((count + 1))
     else
         echo "window_ci: $s: the presented image differs from the headless render" >&2; status=1
     fi
 done
-echo "window_ci: $count sample(s) presented exactly their headless image ($(( $(date +%s) - start )) s)"
+echo "window_ci: $count sample(s) presented exactly their headless image, and rendered it identically twice headless ($(( $(date +%s) - start )) s)"
 
 # Resize storm and minimise/restore on a running window, then Esc.
 RUST_LOG=texmap::vk::swapchain=info "$BIN/forward" --window --validation --size "$SIZE" --out "$OUT/storm.png" >"$OUT/storm.log" 2>&1 &

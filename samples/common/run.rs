@@ -899,6 +899,9 @@ pub struct RunReport {
     pub plan: String,
     /// Validation errors and warnings.
     pub validation: (u32, u32),
+    /// GPU allocations alive after the warm-up frames and after the last frame (with
+    /// `--timings`): equal in a run whose memory is flat.
+    pub allocations: Option<(usize, usize)>,
     /// The signal that stopped the run early (SIGINT 2, SIGTERM 15), if one did.
     pub interrupted: Option<i32>,
     /// Frames rendered.
@@ -1154,10 +1157,17 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         if args.timings && !timings.is_empty() {
             report.gpu.push(timings);
         }
+        if args.timings && n == 3.min(total - 1) {
+            report.allocations = Some((ctx.live_allocations().len(), 0));
+        }
         progress.tick(n + 1);
     }
     let last = ring.finish()?;
     progress.done();
+    if let Some((warm, _)) = report.allocations {
+        ctx.collect_garbage()?;
+        report.allocations = Some((warm, ctx.live_allocations().len()));
+    }
     if args.timings && !last.is_empty() {
         report.gpu.push(last);
     }
@@ -1294,6 +1304,9 @@ pub(crate) fn print_timings(r: &RunReport) {
     let totals: Vec<f64> = frames.iter().map(|f| f.iter().map(|t| t.ms).sum()).collect();
     if let Some((min, med)) = min_median(&totals) {
         sayln!("  {:<24} {min:8.3} / {med:8.3}", "total");
+    }
+    if let Some((warm, end)) = r.allocations {
+        sayln!("gpu allocations: {warm} after warm-up, {end} after the last frame");
     }
     let wall = &r.wall_ms[r.wall_ms.len().min(3)..];
     if let Some((min, med)) = min_median(wall) {

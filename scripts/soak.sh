@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Soak: one sample headless for many frames, twice.
+# 1. Under validation: no message, the engine's live GPU allocations end where they were after
+#    warm-up, nothing leaks at teardown.
+# 2. Without validation, four times as many frames: the process's resident memory stays within
+#    1% plus 1 MiB of allocator slack (median of the last fifth against the median of 40-60%,
+#    after llvmpipe's lazy shader compiles; with the layer on, its own state grows with the work
+#    it checks, see README).
+# Usage: scripts/soak.sh [SAMPLE] [FRAMES]   (default: cube_reflection 500)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+texmap_setup
+SAMPLE=${1:-cube_reflection}
+FRAMES=${2:-500}
+OUT=${OUT:-out/soak}
+BIN="${CARGO_TARGET_DIR:-target}/release"
+mkdir -p "$OUT"
+cargo build --release -p texmap-samples --bin "$SAMPLE"
+
+# Runs the sample with extra flags; samples its resident memory into $OUT/$SAMPLE$tag.rss.
+soak_run() {
+    local tag=$1 frames=$2; shift 2
+    local log="$OUT/$SAMPLE$tag.log" rss="$OUT/$SAMPLE$tag.rss"
+    : >"$rss"
+    "$BIN/$SAMPLE" --headless --size 320x180 --frames "$frames" --timings --out "$OUT/$SAMPLE.png" "$@" >"$log" 2>&1 &
+    local pid=$!
+    while kill -0 "$pid" 2>/dev/null; do
+        awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null >>"$rss" || true
+        sleep 0.25
+    done
+    local status=0
+    wait "$pid" || status=$?
+    if [ "$status" != 0 ]; then
+        echo "soak: $SAMPLE $* exited $status" >&2; cat "$log" >&2; exit 1
+    fi
+    if grep -q "leaked at teardown" "$log"; then
+        echo "soak: $SAMPLE leaked GPU allocations:" >&2; grep "leaked" "$log" >&2; exit 1
+    fi
+}
+
+t0=$(date +%s)
+soak_run "-validation" "$FRAMES" --validation
+allocs=$(grep "gpu allocations" "$OUT/$SAMPLE-validation.log" || true)
+read -r a_warm a_end <<<"$(echo "$allocs" | sed -E 's/[^0-9]+/ /g')"
+if [ -z "${a_warm:-}" ] || [ "$a_warm" != "$a_end" ]; then
+    echo "soak: live GPU allocations went from ${a_warm:-?} to ${a_end:-?}" >&2; exit 1
+fi
+t1=$(date +%s)
+soak_run "" $((FRAMES * 4))
+t2=$(date +%s)
+# Medians of a slice of the samples (fractions of the run).
+median() {
+    awk -v lo="$2" -v hi="$3" '{v[NR]=$1} END {a=int(NR*lo)+1; b=int(NR*hi); k=0; for (i=a; i<=b; i++) w[k++]=v[i];
+        for (i=1; i<k; i++) { x=w[i]; j=i-1; while (j>=0 && w[j]>x) { w[j+1]=w[j]; j-- } w[j+1]=x }
+        print w[int(k/2)]}' "$1"
+}
+warm=$(median "$OUT/$SAMPLE.rss" 0.4 0.6)
+last=$(median "$OUT/$SAMPLE.rss" 0.8 1.0)
+n=$(wc -l <"$OUT/$SAMPLE.rss")
+growth=$(awk -v a="$warm" -v b="$last" 'BEGIN {printf "%.2f", (b-a)*100/a}')
+vwarm=$(median "$OUT/$SAMPLE-validation.rss" 0.4 0.6)
+vlast=$(median "$OUT/$SAMPLE-validation.rss" 0.8 1.0)
+echo "soak: $SAMPLE, $FRAMES frames: under validation ($((t1 - t0)) s) 0 messages, GPU allocations $a_warm after warm-up and $a_end at the end, RSS $vwarm -> $vlast KiB; without, $((FRAMES * 4)) frames ($((t2 - t1)) s), RSS median $warm KiB at 40-60%, $last KiB in the last fifth (${growth}%, $n samples)"
+if [ "$(awk -v a="$warm" -v b="$last" 'BEGIN {print (b > a * 1.01 + 1024) ? 1 : 0}')" = 1 ]; then
+    echo "soak: resident memory grew by more than 1%" >&2; exit 1
+fi
