@@ -222,6 +222,30 @@ fn invalid_requests_are_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("R64G64B64A64_SFLOAT") && e.contains("lacks"), "{e}");
+    // Extra core features: enabled when the device has them, named when it has not, and an
+    // unknown name lists the known ones.
+    let with_features = |f: Vec<&'static str>| {
+        Context::new(&ContextDesc {
+            validation: true,
+            pipeline_cache_dir: None,
+            device_features: f,
+            ..Default::default()
+        })
+    };
+    let e = with_features(vec!["wideLinez"]).unwrap_err().to_string();
+    assert!(
+        e.contains("unknown device feature `wideLinez`") && e.contains("wideLines"),
+        "{e}"
+    );
+    if ctx.info().is_lavapipe() {
+        // What lavapipe 22.3 has and lacks.
+        let c = with_features(vec!["wideLines", "shaderFloat64"]).expect("features lavapipe has");
+        assert_clean(&c);
+        let e = with_features(vec!["textureCompressionASTC_LDR"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("feature textureCompressionASTC_LDR"), "{e}");
+    }
     // Extra extensions a caller asks for are checked, and a missing one is named.
     let e = Context::new(&ContextDesc {
         validation: true,

@@ -91,6 +91,7 @@ fn check(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
     extra: &[&CStr],
+    features: &[&str],
 ) -> std::result::Result<Selected, String> {
     // SAFETY: `pd` was enumerated from this instance; these are plain queries.
     let props = unsafe { instance.get_physical_device_properties(pd) };
@@ -128,7 +129,12 @@ fn check(
         // SAFETY: the chain holds structs the 1.3 device knows; all live across the call.
         unsafe { instance.get_physical_device_features2(pd, &mut f2) };
     }
-    let base = f2.features;
+    let mut base = f2.features;
+    for &name in features {
+        if *core_feature(name)?(&mut base) == 0 {
+            missing.push(format!("feature {name}"));
+        }
+    }
     if f13.dynamic_rendering == 0 {
         missing.push("dynamicRendering".into());
     }
@@ -241,8 +247,112 @@ impl OptionalFeatures {
     }
 }
 
+/// Vulkan 1.0 core features a caller can ask for by name ([`super::ContextDesc::device_features`]).
+type FeatureField = fn(&mut vk::PhysicalDeviceFeatures) -> &mut vk::Bool32;
+const CORE_FEATURES: &[(&str, FeatureField)] = &[
+    ("robustBufferAccess", |f| &mut f.robust_buffer_access),
+    ("fullDrawIndexUint32", |f| &mut f.full_draw_index_uint32),
+    ("imageCubeArray", |f| &mut f.image_cube_array),
+    ("independentBlend", |f| &mut f.independent_blend),
+    ("geometryShader", |f| &mut f.geometry_shader),
+    ("tessellationShader", |f| &mut f.tessellation_shader),
+    ("sampleRateShading", |f| &mut f.sample_rate_shading),
+    ("dualSrcBlend", |f| &mut f.dual_src_blend),
+    ("logicOp", |f| &mut f.logic_op),
+    ("multiDrawIndirect", |f| &mut f.multi_draw_indirect),
+    ("drawIndirectFirstInstance", |f| {
+        &mut f.draw_indirect_first_instance
+    }),
+    ("depthClamp", |f| &mut f.depth_clamp),
+    ("depthBiasClamp", |f| &mut f.depth_bias_clamp),
+    ("fillModeNonSolid", |f| &mut f.fill_mode_non_solid),
+    ("depthBounds", |f| &mut f.depth_bounds),
+    ("wideLines", |f| &mut f.wide_lines),
+    ("largePoints", |f| &mut f.large_points),
+    ("alphaToOne", |f| &mut f.alpha_to_one),
+    ("multiViewport", |f| &mut f.multi_viewport),
+    ("samplerAnisotropy", |f| &mut f.sampler_anisotropy),
+    ("textureCompressionETC2", |f| &mut f.texture_compression_etc2),
+    ("textureCompressionASTC_LDR", |f| {
+        &mut f.texture_compression_astc_ldr
+    }),
+    ("textureCompressionBC", |f| &mut f.texture_compression_bc),
+    ("occlusionQueryPrecise", |f| &mut f.occlusion_query_precise),
+    ("pipelineStatisticsQuery", |f| &mut f.pipeline_statistics_query),
+    ("vertexPipelineStoresAndAtomics", |f| {
+        &mut f.vertex_pipeline_stores_and_atomics
+    }),
+    ("fragmentStoresAndAtomics", |f| &mut f.fragment_stores_and_atomics),
+    ("shaderTessellationAndGeometryPointSize", |f| {
+        &mut f.shader_tessellation_and_geometry_point_size
+    }),
+    ("shaderImageGatherExtended", |f| {
+        &mut f.shader_image_gather_extended
+    }),
+    ("shaderStorageImageExtendedFormats", |f| {
+        &mut f.shader_storage_image_extended_formats
+    }),
+    ("shaderStorageImageMultisample", |f| {
+        &mut f.shader_storage_image_multisample
+    }),
+    ("shaderStorageImageReadWithoutFormat", |f| {
+        &mut f.shader_storage_image_read_without_format
+    }),
+    ("shaderStorageImageWriteWithoutFormat", |f| {
+        &mut f.shader_storage_image_write_without_format
+    }),
+    ("shaderUniformBufferArrayDynamicIndexing", |f| {
+        &mut f.shader_uniform_buffer_array_dynamic_indexing
+    }),
+    ("shaderSampledImageArrayDynamicIndexing", |f| {
+        &mut f.shader_sampled_image_array_dynamic_indexing
+    }),
+    ("shaderStorageBufferArrayDynamicIndexing", |f| {
+        &mut f.shader_storage_buffer_array_dynamic_indexing
+    }),
+    ("shaderStorageImageArrayDynamicIndexing", |f| {
+        &mut f.shader_storage_image_array_dynamic_indexing
+    }),
+    ("shaderClipDistance", |f| &mut f.shader_clip_distance),
+    ("shaderCullDistance", |f| &mut f.shader_cull_distance),
+    ("shaderFloat64", |f| &mut f.shader_float64),
+    ("shaderInt64", |f| &mut f.shader_int64),
+    ("shaderInt16", |f| &mut f.shader_int16),
+    ("shaderResourceResidency", |f| &mut f.shader_resource_residency),
+    ("shaderResourceMinLod", |f| &mut f.shader_resource_min_lod),
+    ("sparseBinding", |f| &mut f.sparse_binding),
+    ("variableMultisampleRate", |f| &mut f.variable_multisample_rate),
+    ("inheritedQueries", |f| &mut f.inherited_queries),
+];
+
+/// The field of core feature `name`, or an error listing the known names.
+fn core_feature(name: &str) -> std::result::Result<FeatureField, String> {
+    CORE_FEATURES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, f)| *f)
+        .ok_or_else(|| {
+            format!(
+                "unknown device feature `{name}` (Vulkan 1.0 core feature names: {})",
+                CORE_FEATURES
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}
+
 /// Picks a physical device as described in the module docs.
-pub(crate) fn select(instance: &ash::Instance, request: Option<&str>, extra: &[&CStr]) -> Result<Selected> {
+pub(crate) fn select(
+    instance: &ash::Instance,
+    request: Option<&str>,
+    extra: &[&CStr],
+    features: &[&str],
+) -> Result<Selected> {
+    for &name in features {
+        core_feature(name).map_err(Error::Invalid)?;
+    }
     // A misspelt feature switch is an error before any device is looked at.
     let mut probe = OptionalFeatures::default();
     probe
@@ -265,7 +375,7 @@ pub(crate) fn select(instance: &ash::Instance, request: Option<&str>, extra: &[&
     let mut candidates = Vec::new();
     let mut rejected = Vec::new();
     for (i, &pd) in devices.iter().enumerate() {
-        match check(instance, pd, extra) {
+        match check(instance, pd, extra, features) {
             Ok(s) => candidates.push((i, s)),
             Err(why) => rejected.push(why),
         }
@@ -300,7 +410,9 @@ pub(crate) fn select(instance: &ash::Instance, request: Option<&str>, extra: &[&
         return match candidates.into_iter().find(|(i, _)| *i == hit) {
             Some((_, s)) => Ok(s),
             None => Err(Error::Unsupported(
-                check(instance, devices[hit], extra).err().unwrap_or_default(),
+                check(instance, devices[hit], extra, features)
+                    .err()
+                    .unwrap_or_default(),
             )),
         };
     }
@@ -319,19 +431,26 @@ pub(crate) fn create_device(
     instance: &ash::Instance,
     sel: &Selected,
     extra: &[&CStr],
+    features: &[&str],
 ) -> Result<(ash::Device, vk::Queue)> {
     let f = sel.info.features;
     let priorities = [1.0f32];
     let queue_info = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(sel.info.queue_family)
         .queue_priorities(&priorities)];
-    let base = vk::PhysicalDeviceFeatures::default()
+    let mut base = vk::PhysicalDeviceFeatures::default()
         .sampler_anisotropy(f.sampler_anisotropy)
         .depth_clamp(f.depth_clamp)
         .depth_bias_clamp(f.depth_bias_clamp)
         .image_cube_array(f.image_cube_array)
         .geometry_shader(f.geometry_shader)
         .fill_mode_non_solid(f.fill_mode_non_solid);
+    // The caller's features (checked against the device in `check`).
+    for &name in features {
+        if let Ok(field) = core_feature(name) {
+            *field(&mut base) = vk::TRUE;
+        }
+    }
     let mut f11 = vk::PhysicalDeviceVulkan11Features::default().multiview(f.multiview);
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
         .timeline_semaphore(true)

@@ -77,6 +77,10 @@ pub struct ContextDesc {
     /// Device extensions to enable besides the engine's own (e.g. `VK_KHR_swapchain`); devices
     /// without them are not selected, and the error lists what each device lacks.
     pub device_extensions: Vec<&'static std::ffi::CStr>,
+    /// Vulkan 1.0 core device features to enable besides the engine's own, by their Vulkan names
+    /// (`"wideLines"`, `"shaderInt64"`, ...); devices without them are not selected, and an
+    /// unknown name is an error listing the known ones.
+    pub device_features: Vec<&'static str>,
 }
 
 impl Default for ContextDesc {
@@ -88,6 +92,7 @@ impl Default for ContextDesc {
             pipeline_cache_dir: default_cache_dir(),
             instance_extensions: Vec::new(),
             device_extensions: Vec::new(),
+            device_features: Vec::new(),
         }
     }
 }
@@ -425,14 +430,24 @@ impl Context {
     /// Creates the instance (validation as asked), picks and creates the device.
     pub fn new(desc: &ContextDesc) -> Result<Context> {
         let mut inst = instance::create_instance(&desc.app_name, desc.validation, &desc.instance_extensions)?;
-        let sel = match device::select(&inst.instance, desc.device.as_deref(), &desc.device_extensions) {
+        let sel = match device::select(
+            &inst.instance,
+            desc.device.as_deref(),
+            &desc.device_extensions,
+            &desc.device_features,
+        ) {
             Ok(s) => s,
             Err(e) => {
                 inst.destroy();
                 return Err(e);
             }
         };
-        let (device, queue) = match device::create_device(&inst.instance, &sel, &desc.device_extensions) {
+        let (device, queue) = match device::create_device(
+            &inst.instance,
+            &sel,
+            &desc.device_extensions,
+            &desc.device_features,
+        ) {
             Ok(d) => d,
             Err(e) => {
                 inst.destroy();
