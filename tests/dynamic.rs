@@ -363,3 +363,54 @@ fn accumulation_camera_is_set_per_image_and_progressive_display_holds_the_conver
     drop((r, p));
     assert_clean(&ctx);
 }
+
+/// A mirror added mid-run gets its probe from the next frame (the frame equals a renderer that
+/// had it from the start); removed again, the reflection passes go and the frame equals the
+/// scene without it.
+#[test]
+fn a_mirror_added_mid_run_gets_its_probe() {
+    use texmap::passes::reflect::{mirrors, ReflectionSettings};
+    let Some(ctx) = context("a_mirror_added_mid_run_gets_its_probe") else {
+        return;
+    };
+    let options = LitOptions {
+        reflections: Some(ReflectionSettings {
+            face_size: 32,
+            ..Default::default()
+        }),
+        ..options()
+    };
+    let full = procedural::reflection_demo(0.0, false);
+    let m = mirrors(&full);
+    assert_eq!(m.len(), 1);
+    let mut base = full.clone();
+    let mirror = base.objects.remove(m[0]);
+    let mut with = base.clone();
+    with.objects.push(mirror.clone());
+
+    let mut from_start = LitRenderer::with_options(&ctx, with, FIF, options).unwrap();
+    let (want, _) = run(&ctx, &mut from_start, 4, |_, _| {});
+    let mut without = LitRenderer::with_options(&ctx, base.clone(), FIF, options).unwrap();
+    let (plain, _) = run(&ctx, &mut without, 4, |_, _| {});
+    assert_ne!(want, plain, "the mirror shows");
+
+    let mut lit = LitRenderer::with_options(&ctx, base, FIF, options).unwrap();
+    assert!(lit.reflections().is_none(), "no mirror, no reflection passes");
+    let (added, plans) = run(&ctx, &mut lit, 4, |n, lit| {
+        if n == 2 {
+            lit.scene.objects.push(mirror.clone());
+        }
+    });
+    assert_eq!(added, want, "the added mirror reflects as if it had been there");
+    assert_eq!(count(&plans[1], "capture"), 0);
+    assert!(count(&plans[3], "capture") > 0, "{}", plans[3]);
+    let (removed, _) = run(&ctx, &mut lit, 3, |n, lit| {
+        if n == 0 {
+            lit.scene.objects.pop();
+        }
+    });
+    assert!(lit.reflections().is_none(), "the last mirror gone, its passes go");
+    assert_eq!(removed, plain);
+    drop((from_start, without, lit));
+    assert_clean(&ctx);
+}

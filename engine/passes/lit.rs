@@ -231,8 +231,8 @@ impl LitRenderer {
     /// frame; meshes, materials, images or samplers added or removed re-upload the scene (the old
     /// buffers and images are freed once the frames in flight that used them complete). After
     /// editing a mesh, material or image in place (same counts), call
-    /// [`LitRenderer::upload_scene`]. The reflection probes follow the mirrors the scene had at
-    /// construction.
+    /// [`LitRenderer::upload_scene`]. Mirrors added or removed get or lose their probes (a first
+    /// mirror in a renderer built without one reflects the default sky).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
         self.update_shifted(slot, extent, &CameraShift::default())
     }
@@ -246,6 +246,7 @@ impl LitRenderer {
         if wanted != self.forward.options() {
             self.respecialise(wanted)?;
         }
+        self.sync_probes()?;
         let (view_proj, eye) = self
             .scene
             .camera
@@ -269,6 +270,44 @@ impl LitRenderer {
         self.shape = SceneShape::of(&self.scene);
         let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view);
         self.respecialise(wanted)
+    }
+
+    /// Follows the scene's mirrors: new probes when mirrors were added or removed, the
+    /// reflection passes dropped when none is left, and made (with the default sky) when the
+    /// first mirror appears in a renderer built with reflections on.
+    fn sync_probes(&mut self) -> Result<()> {
+        let Some(settings) = self
+            .options
+            .reflections
+            .filter(|_| self.options.view != ViewMode::Uv)
+        else {
+            return Ok(());
+        };
+        let fif = self.uniforms.len();
+        let forward = self.forward.options();
+        let kept = match &mut self.reflect {
+            Some(r) => r.sync_probes(&self.ctx, &self.scene, forward, settings, fif)?,
+            None => true,
+        };
+        if !kept {
+            self.reflect = None;
+            return Ok(());
+        }
+        match &mut self.reflect {
+            Some(_) => {}
+            None if !super::reflect::mirrors(&self.scene).is_empty() => {
+                self.reflect = super::reflect::ReflectionPass::new(
+                    &self.ctx,
+                    &self.scene,
+                    forward,
+                    settings,
+                    fif,
+                    None,
+                )?;
+            }
+            None => {}
+        }
+        Ok(())
     }
 
     fn respecialise(&mut self, wanted: ForwardOptions) -> Result<()> {

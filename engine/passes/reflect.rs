@@ -57,6 +57,36 @@ impl ReflectionPass {
         Ok(Some(Self { capture, passes }))
     }
 
+    /// Rebuilds the probes when the scene's mirrors changed (one added or removed, a material made
+    /// a mirror), keeping the mirror pipelines and the environment. `Ok(false)`: no mirror is
+    /// left, and the caller drops the pass.
+    pub fn sync_probes(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        forward: ForwardOptions,
+        settings: ReflectionSettings,
+        frames_in_flight: usize,
+    ) -> Result<bool> {
+        let now = mirrors(scene);
+        let had: Vec<usize> = self.probes().iter().map(|p| p.object).collect();
+        if now == had {
+            return Ok(true);
+        }
+        match CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)? {
+            Some(c) if c.layered() == self.capture.layered() => {
+                self.capture = c;
+                Ok(true)
+            }
+            // The mirror pipelines were made for the capture's layering, which the settings and
+            // the device fix; a different one would be an engine bug, not bad input.
+            Some(_) => Err(crate::error::Error::Invalid(
+                "the new probes' capture mode differs from the mirror passes'".into(),
+            )),
+            None => Ok(false),
+        }
+    }
+
     /// Re-specialises the capture pipelines for new lighting options.
     pub fn set_forward_options(
         &mut self,
