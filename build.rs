@@ -56,7 +56,17 @@ fn main() {
     collect(Path::new("shaders"), &mut files);
     files.sort();
 
-    let glslc = glslc::find();
+    println!("cargo:rerun-if-env-changed=GLSLC");
+    println!("cargo:rerun-if-env-changed=VULKAN_SDK");
+    let Some(glslc) = glslc::locate() else {
+        let message = format!(
+            "texmap's build script compiles shaders/ with glslc: {}",
+            glslc::MISSING
+        );
+        println!("cargo:warning={message}");
+        eprintln!("error: {message}");
+        std::process::exit(1);
+    };
     let mut errors = Vec::new();
     let mut compiled = Vec::new();
     let mut jobs = Vec::new();
@@ -195,11 +205,11 @@ fn build_module(glslc: &glslc::Glslc, job: &ModuleJob, out_dir: &Path, release: 
     let compile = |optimise: bool, debug_info: bool| {
         let job = glslc::Job {
             source: path,
-            stage: ext,
+            stage: Some(ext),
             defines: &variant.defines,
             optimise,
             debug_info,
-            include_dir: Path::new("shaders/include"),
+            include_dirs: &[Path::new("shaders/include")],
         };
         glslc.compile(&job)
     };

@@ -6,6 +6,8 @@
 //! invoking workspace's `.cargo/config.toml`, never for a dependent crate. `glslc` is the same
 //! library behind a stable command line, shipped by Debian/Ubuntu (`glslc`), Fedora (`glslc` in
 //! `shaderc`), Arch (`shaderc`) and the LunarG Vulkan SDK on every platform.
+//!
+//! The engine includes this file too, for its run-time compiles (`shaders::runtime`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,19 +20,17 @@ pub struct Glslc {
 /// One compile: a stage file with its macro definitions.
 pub struct Job<'a> {
     pub source: &'a Path,
-    /// glslc's stage name, which is also the file extension: `vert`, `frag`, `comp`, ...
-    pub stage: &'a str,
+    /// glslc's stage name, which is also the file extension: `vert`, `frag`, `comp`, ...; None
+    /// lets glslc take it from the extension.
+    pub stage: Option<&'a str>,
     pub defines: &'a [(String, Option<String>)],
     pub optimise: bool,
     pub debug_info: bool,
-    pub include_dir: &'a Path,
+    pub include_dirs: &'a [&'a Path],
 }
 
-/// Finds `glslc` as `$GLSLC`, then `$VULKAN_SDK/bin/glslc`, then on `PATH`, and checks that it
-/// runs. Stops the build with a message naming the package when none does.
-pub fn find() -> Glslc {
-    println!("cargo:rerun-if-env-changed=GLSLC");
-    println!("cargo:rerun-if-env-changed=VULKAN_SDK");
+/// The first `glslc` that runs among `$GLSLC`, `$VULKAN_SDK/bin/glslc` and `glslc` on `PATH`.
+pub fn locate() -> Option<Glslc> {
     let exe = if cfg!(windows) { "glslc.exe" } else { "glslc" };
     let mut candidates = Vec::new();
     if let Some(p) = std::env::var_os("GLSLC") {
@@ -40,21 +40,17 @@ pub fn find() -> Glslc {
         candidates.push(PathBuf::from(sdk).join("bin").join(exe));
     }
     candidates.push(PathBuf::from(exe));
-    for program in candidates {
-        if let Ok(out) = Command::new(&program).arg("--version").output() {
-            if out.status.success() {
-                return Glslc { program };
-            }
-        }
-    }
-    let message = "texmap's build script compiles shaders/ with shaderc's `glslc`, which was not found \
-                   (tried $GLSLC, $VULKAN_SDK/bin and PATH). Install it: Debian/Ubuntu \
-                   `apt-get install glslc`, Fedora `dnf install glslc`, Arch `pacman -S shaderc`, \
-                   or the LunarG Vulkan SDK; or set GLSLC to its path.";
-    println!("cargo:warning={message}");
-    eprintln!("error: {message}");
-    std::process::exit(1);
+    candidates.into_iter().find_map(|program| {
+        let out = Command::new(&program).arg("--version").output().ok()?;
+        out.status.success().then_some(Glslc { program })
+    })
 }
+
+/// What to do without glslc: the packages that have it.
+pub const MISSING: &str =
+    "shaderc's `glslc` was not found (tried $GLSLC, $VULKAN_SDK/bin and PATH). Install it: \
+                           Debian/Ubuntu `apt-get install glslc`, Fedora `dnf install glslc`, Arch \
+                           `pacman -S shaderc`, or the LunarG Vulkan SDK; or set GLSLC to its path.";
 
 impl Glslc {
     /// Compiles `job` for Vulkan 1.3 with warnings as errors; returns the SPIR-V bytes, or glslc's
@@ -62,11 +58,14 @@ impl Glslc {
     pub fn compile(&self, job: &Job) -> Result<Vec<u8>, String> {
         let mut cmd = Command::new(&self.program);
         cmd.arg("--target-env=vulkan1.3")
-            .arg(format!("-fshader-stage={}", job.stage))
             .arg("-Werror")
-            .arg(if job.optimise { "-O" } else { "-O0" })
-            .arg("-I")
-            .arg(job.include_dir);
+            .arg(if job.optimise { "-O" } else { "-O0" });
+        if let Some(stage) = job.stage {
+            cmd.arg(format!("-fshader-stage={stage}"));
+        }
+        for dir in job.include_dirs {
+            cmd.arg("-I").arg(dir);
+        }
         if job.debug_info {
             cmd.arg("-g");
         }

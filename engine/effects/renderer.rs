@@ -55,7 +55,7 @@ pub struct AccumRenderer {
     frames: Vec<SubFrame>,
     base_transforms: Vec<Mat4>,
     base_camera: Camera,
-    /// A camera set for the next image.
+    /// A camera set for the next image (None: unchanged).
     pending_camera: Option<Camera>,
     replaced: Option<Light>,
     target: glam::Vec3,
@@ -69,8 +69,6 @@ pub struct AccumRenderer {
     /// held until the camera changes.
     progressive: bool,
     converged: bool,
-    /// The camera changed since the image started.
-    camera_changed: bool,
     /// The held image was lost (the graph's cache dropped it): restart.
     lost: std::cell::Cell<bool>,
 }
@@ -144,7 +142,6 @@ impl AccumRenderer {
             next_index: 0,
             progressive: false,
             converged: false,
-            camera_changed: false,
             lost: std::cell::Cell::new(false),
         })
     }
@@ -166,10 +163,7 @@ impl AccumRenderer {
     /// Sets the camera: from the next image, or at once (restarting the image) when progressive.
     /// The plane of focus stays where it was.
     pub fn set_camera(&mut self, camera: Camera) {
-        if camera != self.base_camera {
-            self.pending_camera = Some(camera);
-            self.camera_changed = true;
-        }
+        self.pending_camera = (camera != self.base_camera).then_some(camera);
     }
 
     /// The next sub-frame, for this frame's [`AccumRenderer::update`] and
@@ -180,11 +174,10 @@ impl AccumRenderer {
             self.converged = false;
             self.next_index = 0;
         }
-        if self.camera_changed && (self.progressive || self.next_index == 0) {
+        if self.pending_camera.is_some() && (self.progressive || self.next_index == 0) {
             if let Some(c) = self.pending_camera.take() {
                 self.base_camera = c;
             }
-            self.camera_changed = false;
             if self.next_index != 0 {
                 self.next_image += 1;
             }

@@ -285,27 +285,13 @@ impl LitRenderer {
         };
         let fif = self.uniforms.len();
         let forward = self.forward.options();
-        let kept = match &mut self.reflect {
-            Some(r) => r.sync_probes(&self.ctx, &self.scene, forward, settings, fif)?,
-            None => true,
-        };
-        if !kept {
-            self.reflect = None;
-            return Ok(());
-        }
-        match &mut self.reflect {
-            Some(_) => {}
-            None if !super::reflect::mirrors(&self.scene).is_empty() => {
-                self.reflect = super::reflect::ReflectionPass::new(
-                    &self.ctx,
-                    &self.scene,
-                    forward,
-                    settings,
-                    fif,
-                    None,
-                )?;
+        if let Some(r) = &mut self.reflect {
+            if !r.sync_probes(&self.ctx, &self.scene, forward, settings, fif)? {
+                self.reflect = None;
             }
-            None => {}
+        } else if !super::reflect::mirrors(&self.scene).is_empty() {
+            self.reflect =
+                super::reflect::ReflectionPass::new(&self.ctx, &self.scene, forward, settings, fif, None)?;
         }
         Ok(())
     }

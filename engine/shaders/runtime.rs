@@ -17,7 +17,6 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::SystemTime;
@@ -140,66 +139,38 @@ impl ShaderModule {
     }
 }
 
-/// The `glslc` to run: `$GLSLC`, `$VULKAN_SDK/bin/glslc`, or `glslc` on `PATH`.
-fn glslc() -> PathBuf {
-    if let Some(p) = std::env::var_os("GLSLC") {
-        return PathBuf::from(p);
-    }
-    if let Some(sdk) = std::env::var_os("VULKAN_SDK") {
-        let p = PathBuf::from(sdk).join("bin").join("glslc");
-        if p.exists() {
-            return p;
-        }
-    }
-    PathBuf::from("glslc")
-}
+#[path = "../../build/glslc.rs"]
+mod glslc;
 
 /// Compiles the GLSL file `path` (stage from its extension: `.vert`, `.frag`, `.comp`, ...) for
-/// Vulkan 1.3 with shaderc's `glslc`, unoptimised so that it keeps the names reflection reads,
-/// with `#include` searched next to the file and in `include_dirs`, and `defines` as `-D`
-/// macros. Returns the SPIR-V words; a compile error carries glslc's `file:line: message`
-/// lines, a missing glslc says how to install it.
+/// Vulkan 1.3 with shaderc's `glslc` (found as the build script finds it), unoptimised so that it
+/// keeps the names reflection reads, with `#include` searched next to the file and in
+/// `include_dirs`, and `defines` as `-D` macros. Returns the SPIR-V words; a compile error carries
+/// glslc's `file:line: message` lines, a missing glslc says how to install it.
 pub fn compile_glsl(
     path: &Path,
     include_dirs: &[&Path],
     defines: &[(&str, Option<&str>)],
 ) -> Result<Vec<u32>> {
-    let program = glslc();
-    let mut cmd = Command::new(&program);
-    cmd.arg("--target-env=vulkan1.3").arg("-Werror").arg("-O0");
-    for dir in include_dirs {
-        cmd.arg("-I").arg(dir);
-    }
-    for (k, v) in defines {
-        match v {
-            Some(v) => cmd.arg(format!("-D{k}={v}")),
-            None => cmd.arg(format!("-D{k}")),
-        };
-    }
-    cmd.arg("-o").arg("-").arg(path);
-    let out = cmd.output().map_err(|e| {
-        Error::Unsupported(format!(
-            "cannot run {} to compile {} ({e}): install shaderc's glslc (Debian/Ubuntu: apt-get install glslc) or set GLSLC",
-            program.display(),
-            path.display()
-        ))
+    let compiler = glslc::locate().ok_or_else(|| {
+        Error::Unsupported(format!("cannot compile {}: {}", path.display(), glslc::MISSING))
     })?;
-    if !out.status.success() {
-        return Err(Error::Invalid(format!(
-            "{}: glslc failed:\n{}",
-            path.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
-    }
-    if out.stdout.len() < 20 || out.stdout.len() % 4 != 0 {
-        return Err(Error::Invalid(format!(
-            "{}: glslc wrote {} bytes, not a SPIR-V module",
-            path.display(),
-            out.stdout.len()
-        )));
-    }
-    Ok(out
-        .stdout
+    let defines: Vec<(String, Option<String>)> = defines
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.map(str::to_string)))
+        .collect();
+    let job = glslc::Job {
+        source: path,
+        stage: None,
+        defines: &defines,
+        optimise: false,
+        debug_info: false,
+        include_dirs,
+    };
+    let bytes = compiler
+        .compile(&job)
+        .map_err(|e| Error::Invalid(format!("{}: glslc failed:\n{}", path.display(), e.trim())))?;
+    Ok(bytes
         .chunks_exact(4)
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect())

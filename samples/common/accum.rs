@@ -155,7 +155,7 @@ impl<E: Effect> Sample for AccumSample<E> {
             method: a.accum_method,
         };
         let options = args.lit_options(true);
-        let renderer = AccumRenderer::new(
+        let mut renderer = AccumRenderer::new(
             ctx,
             scene,
             frames_in_flight,
@@ -164,7 +164,6 @@ impl<E: Effect> Sample for AccumSample<E> {
             args.size,
             args.float_out.is_some(),
         )?;
-        let mut renderer = renderer;
         // Interactive windows accumulate progressively (restart on a camera move, hold when
         // converged); scripted runs (--frames, headless) return completed images only.
         renderer.set_progressive(args.windowed().unwrap_or(false) && args.frames.is_none());

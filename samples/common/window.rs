@@ -176,6 +176,8 @@ struct Live<S: Sample> {
     frame: u64,
     shots: u32,
     shot: bool,
+    /// The screenshot readback (kept between screenshots of the same size).
+    screenshot: Option<Readback>,
     drag: Option<(f64, f64)>,
     cursor: (f64, f64),
     last_title: Instant,
@@ -243,6 +245,7 @@ impl<S: Sample> App<S> {
             frame: 0,
             shots: 0,
             shot: false,
+            screenshot: None,
             drag: None,
             cursor: (0.0, 0.0),
             last_title: Instant::now(),
@@ -341,16 +344,17 @@ impl<S: Sample> App<S> {
         }
         let last = total.is_some_and(|t| live.frame + 1 >= t as u64);
         let want_shot = live.shot || last;
-        let shot = if want_shot {
-            Some(Readback::new(
-                &live.ctx,
-                "screenshot",
-                live.swapchain.format(),
-                live.swapchain.extent(),
-            )?)
-        } else {
-            None
-        };
+        // One readback of the swapchain's size, made when first wanted and kept while it fits.
+        let (format, size) = (live.swapchain.format(), live.swapchain.extent());
+        if want_shot
+            && !live
+                .screenshot
+                .as_ref()
+                .is_some_and(|r| r.format() == format && r.extent() == size)
+        {
+            live.screenshot = Some(Readback::new(&live.ctx, "screenshot", format, size)?);
+        }
+        let shot = live.screenshot.as_ref().filter(|_| want_shot);
 
         let Live {
             sample,
@@ -393,7 +397,7 @@ impl<S: Sample> App<S> {
                             target_extent: sc.extent(),
                         };
                         let shown = present::add(&mut g, inputs);
-                        if let Some(r) = &shot {
+                        if let Some(r) = shot {
                             r.add(&mut g, shown);
                         }
                         g.present(shown);
@@ -424,7 +428,7 @@ impl<S: Sample> App<S> {
             self.report.gpu.push(timings);
         }
         live.last_frame = Some(now);
-        if let Some(r) = shot.filter(|_| presented) {
+        if let Some(r) = live.screenshot.as_ref().filter(|_| want_shot && presented) {
             live.ring.finish()?;
             let path = if last {
                 self.out.clone()
