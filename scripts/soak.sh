@@ -2,10 +2,11 @@
 # Soak: one sample headless for many frames, twice.
 # 1. Under validation: no message, the engine's live GPU allocations end where they were after
 #    warm-up, nothing leaks at teardown.
-# 2. Without validation, four times as many frames: the process's resident memory stays within
-#    1% plus 1 MiB of allocator slack (median of the last fifth against the median of 40-60%,
-#    after llvmpipe's lazy shader compiles; with the layer on, its own state grows with the work
-#    it checks, see README).
+# 2. Without validation, four times as many frames: the floor of the process's resident memory
+#    (its minimum over the last fifth against its minimum over 40-60% of the run, after
+#    llvmpipe's lazy shader compiles) stays within 1% plus 1 MiB. The floor, not the median: the
+#    resident size toggles by about 2 MiB as an allocator chunk comes and goes, which a median
+#    of a slice can land on either side of.
 # Usage: scripts/soak.sh [SAMPLE] [FRAMES]   (default: cube_reflection 500)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -49,19 +50,17 @@ fi
 t1=$(date +%s)
 soak_run "" $((FRAMES * 4))
 t2=$(date +%s)
-# Medians of a slice of the samples (fractions of the run).
-median() {
-    awk -v lo="$2" -v hi="$3" '{v[NR]=$1} END {a=int(NR*lo)+1; b=int(NR*hi); k=0; for (i=a; i<=b; i++) w[k++]=v[i];
-        for (i=1; i<k; i++) { x=w[i]; j=i-1; while (j>=0 && w[j]>x) { w[j+1]=w[j]; j-- } w[j+1]=x }
-        print w[int(k/2)]}' "$1"
+# The minimum of a slice of the samples (fractions of the run).
+floor_of() {
+    awk -v lo="$2" -v hi="$3" '{v[NR]=$1} END {a=int(NR*lo)+1; b=int(NR*hi); m=v[a]; for (i=a; i<=b; i++) if (v[i]<m) m=v[i]; print m}' "$1"
 }
-warm=$(median "$OUT/$SAMPLE.rss" 0.4 0.6)
-last=$(median "$OUT/$SAMPLE.rss" 0.8 1.0)
+warm=$(floor_of "$OUT/$SAMPLE.rss" 0.4 0.6)
+last=$(floor_of "$OUT/$SAMPLE.rss" 0.8 1.0)
 n=$(wc -l <"$OUT/$SAMPLE.rss")
 growth=$(awk -v a="$warm" -v b="$last" 'BEGIN {printf "%.2f", (b-a)*100/a}')
-vwarm=$(median "$OUT/$SAMPLE-validation.rss" 0.4 0.6)
-vlast=$(median "$OUT/$SAMPLE-validation.rss" 0.8 1.0)
-echo "soak: $SAMPLE, $FRAMES frames: under validation ($((t1 - t0)) s) 0 messages, GPU allocations $a_warm after warm-up and $a_end at the end, RSS $vwarm -> $vlast KiB; without, $((FRAMES * 4)) frames ($((t2 - t1)) s), RSS median $warm KiB at 40-60%, $last KiB in the last fifth (${growth}%, $n samples)"
+vwarm=$(floor_of "$OUT/$SAMPLE-validation.rss" 0.4 0.6)
+vlast=$(floor_of "$OUT/$SAMPLE-validation.rss" 0.8 1.0)
+echo "soak: $SAMPLE, $FRAMES frames: under validation ($((t1 - t0)) s) 0 messages, GPU allocations $a_warm after warm-up and $a_end at the end, RSS $vwarm -> $vlast KiB; without, $((FRAMES * 4)) frames ($((t2 - t1)) s), RSS floor $warm KiB at 40-60%, $last KiB in the last fifth (${growth}%, $n samples)"
 if [ "$(awk -v a="$warm" -v b="$last" 'BEGIN {print (b > a * 1.01 + 1024) ? 1 : 0}')" = 1 ]; then
     echo "soak: resident memory grew by more than 1%" >&2; exit 1
 fi
