@@ -309,6 +309,9 @@ fn time(
     let mut cpu0 = 0.0;
     for n in 0..(warmup + frames) as u64 {
         if n == warmup as u64 {
+            // Drain the warm-up frames still in flight first, so that the CPU window holds the
+            // counted frames' work and nothing else (lavapipe executes on the CPU).
+            ring.finish()?;
             cpu0 = process_cpu_ms();
         }
         let start = Instant::now();
@@ -477,6 +480,8 @@ fn shadow_cases(quick: bool) -> Vec<Case> {
                     size,
                     filter,
                     bias,
+                    // The technique's cost is charted: its pass runs every frame.
+                    update: texmap::passes::shadow::ShadowUpdate::EveryFrame,
                     ..Default::default()
                 };
                 out.push(Case {

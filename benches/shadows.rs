@@ -11,7 +11,7 @@ use texmap::graph::{GraphResources, GraphState, RenderGraph};
 use texmap::passes::forward::ViewMode;
 use texmap::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
 use texmap::passes::readback::Readback;
-use texmap::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings};
+use texmap::passes::shadow::{BiasMode, CubeMode, DepthFormat, Filter, ShadowSettings, ShadowUpdate};
 use texmap::reference::{shadow_reference, Bvh};
 use texmap::scene::procedural::{self, ShadowLight};
 use texmap::scene::Scene;
@@ -135,6 +135,8 @@ fn main() {
                     bias: BiasMode::Auto,
                     filter,
                     cube: CubeMode::Layered,
+                    // The pass is what is timed: rendered every frame.
+                    update: ShadowUpdate::EveryFrame,
                 };
                 let [s, f, t] = time(&ctx, &scene, st);
                 let m = mismatch(&ctx, &scene, st);
@@ -162,6 +164,7 @@ fn main() {
                 bias: BiasMode::Auto,
                 filter: Filter::Hardware2x2,
                 cube,
+                update: ShadowUpdate::EveryFrame,
             };
             row.push(time(&ctx, &scene, st)[0]);
         }

@@ -285,7 +285,8 @@ mod tests {
         assert_eq!(m.spec_id("NO_SUCH"), None);
         assert_eq!(m.spec_id("MATERIAL_FEATURES"), Some(15));
         assert_eq!(m.spec_id("BAKED_LIGHTS"), Some(16));
-        assert_eq!(m.spec_constants.len(), 17);
+        assert_eq!(m.spec_id("DISPLAY"), Some(17));
+        assert_eq!(m.spec_constants.len(), 18);
         let s = m
             .spec_constants
             .iter()
@@ -310,7 +311,7 @@ mod tests {
         // The variant without SHADOWS declares no shadow maps.
         assert!(FORWARD_FRAG.binding("shadow_cmp0").is_none());
         assert_eq!(m.push_constant_block, Some("Push"));
-        assert_eq!(m.push_constant_size, 64 + 3 * 4);
+        assert_eq!(m.push_constant_size, 64 + 4 * 4);
         assert_eq!(
             m.specialization([("FILTER", 2), ("BIAS", 1)]).unwrap(),
             vec![(3, 2), (5, 1)]

@@ -9,12 +9,15 @@
 #    resident size toggles by about 2 MiB as an allocator chunk comes and goes, which a median
 #    of a slice can land on either side of.
 # Usage: scripts/soak.sh [SAMPLE] [FRAMES]   (default: cube_reflection 500)
+# SOAK_FLAGS: extra sample flags (default: re-render the probe and the shadow maps every frame,
+# so that the static scene's frame stays the heaviest one instead of being cached).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
 texmap_setup
 SAMPLE=${1:-cube_reflection}
 FRAMES=${2:-500}
+read -r -a FLAGS <<<"${SOAK_FLAGS:---update every --shadow-update every}"
 OUT=${OUT:-out/soak}
 BIN="${CARGO_TARGET_DIR:-target}/release"
 mkdir -p "$OUT"
@@ -42,14 +45,14 @@ soak_run() {
 }
 
 t0=$(date +%s)
-soak_run "-validation" "$FRAMES" --validation
+soak_run "-validation" "$FRAMES" --validation "${FLAGS[@]}"
 allocs=$(grep "gpu allocations" "$OUT/$SAMPLE-validation.log" || true)
 read -r a_warm a_end <<<"$(echo "$allocs" | sed -E 's/[^0-9]+/ /g')"
 if [ -z "${a_warm:-}" ] || [ "$a_warm" != "$a_end" ]; then
     echo "soak: live GPU allocations went from ${a_warm:-?} to ${a_end:-?}" >&2; exit 1
 fi
 t1=$(date +%s)
-soak_run "" $((FRAMES * 4))
+soak_run "" $((FRAMES * 4)) "${FLAGS[@]}"
 t2=$(date +%s)
 # The minimum of a slice of the samples (fractions of the run).
 floor_of() {

@@ -32,6 +32,7 @@ layout(push_constant) uniform Push {
     uint material;
     float handedness;
     uint face;
+    float exposure;  // DISPLAY: the display transform's exposure
 } pc;
 
 layout(location = 0) out vec4 out_color;
@@ -61,6 +62,20 @@ layout(constant_id = 14) const int SHADOW_CUBE3 = 0;
 // Bit i: sorted light i is baked into the light maps, so light-mapped materials skip it (folded
 // at pipeline creation like the light counts).
 layout(constant_id = 16) const int BAKED_LIGHTS = 0;
+// 1: this pass is the frame's last colour pass and writes the display image (an sRGB target that
+// encodes on store) itself: the colour times pc.exposure, clamped to [0, 1], opaque; the display
+// transform is fused into the lighting (engine/passes/lit.rs). 0: the linear (HDR) image.
+layout(constant_id = 17) const int DISPLAY = 0;
+// The colour is first cut to the 10 mantissa bits of a 16-bit float (toward zero, as lavapipe
+// stores the linear image), so that the fused and the separate display transforms give the same
+// 8-bit values there.
+vec4 display(vec4 c) {
+    if (DISPLAY == 0) {
+        return c;
+    }
+    vec3 h = uintBitsToFloat(floatBitsToUint(c.rgb) & uvec3(0xFFFFE000u));
+    return vec4(clamp(h * pc.exposure, 0.0, 1.0), 1.0);
+}
 #define LIVE(i) (!HAS_FEATURE(FEATURE_LIGHT_MAP) || (BAKED_LIGHTS & (1 << (i))) == 0)
 
 #ifdef SHADOWS
@@ -251,7 +266,7 @@ void main() {
     vec4 base = s.base;
     if (VIEW == 4) {
         // Unlit: the base colour alone (blended materials keep their alpha).
-        out_color = vec4(base.rgb, material_alpha(s));
+        out_color = display(vec4(base.rgb, material_alpha(s)));
         return;
     }
 
@@ -307,5 +322,5 @@ void main() {
             color += radiance * brdf_gltf(brdf, n, l, v);
         }
     }
-    out_color = vec4(color, material_alpha(s));
+    out_color = display(vec4(color, material_alpha(s)));
 }

@@ -109,7 +109,7 @@ fn a_light_added_mid_run_lights_and_shadows_the_next_frame() {
             lit.scene.lights.push(spot());
         }
     });
-    let mut without = LitRenderer::with_options(&ctx, base, FIF, options()).unwrap();
+    let mut without = LitRenderer::with_options(&ctx, base.clone(), FIF, options()).unwrap();
     let (before, _) = run(&ctx, &mut without, 4, |_, _| {});
 
     assert_ne!(before, want, "the spot light changes the image");
@@ -117,15 +117,18 @@ fn a_light_added_mid_run_lights_and_shadows_the_next_frame() {
         got, want,
         "a light added at frame 2 renders as if it had been there"
     );
-    // Frame 1 had one shadow pass, frame 3 has two, like the renderer that had both lights.
+    // Shadow maps are cached while nothing they depend on changes: frame 0 renders the first
+    // light's, frame 1 none, frame 2 (the spot added) the spot's alone, frame 3 none, like the
+    // renderer that had both lights from the start in its frame 3.
     let shadow_passes = |p: &str| count(p, "shadow ");
-    assert!(
-        shadow_passes(&plans[3]) > shadow_passes(&plans[1]),
-        "{}\n---\n{}",
-        plans[1],
-        plans[3]
-    );
-    assert_eq!(shadow_passes(&plans[3]), shadow_passes(&want_plans[3]));
+    let spot_pass = format!("\"shadow {}\" Raster", base.lights.len());
+    assert_eq!(shadow_passes(&plans[0]), 1, "{}", plans[0]);
+    assert_eq!(shadow_passes(&plans[1]), 0, "{}", plans[1]);
+    assert_eq!(shadow_passes(&plans[2]), 1, "{}", plans[2]);
+    assert!(plans[2].contains(&spot_pass), "{}", plans[2]);
+    assert_eq!(shadow_passes(&plans[3]), 0, "{}", plans[3]);
+    assert_eq!(shadow_passes(&want_plans[0]), 2, "{}", want_plans[0]);
+    assert_eq!(shadow_passes(&want_plans[3]), 0, "{}", want_plans[3]);
     drop((from_start, added, without));
     assert_clean(&ctx);
 }
@@ -224,7 +227,7 @@ fn two_views_share_the_shadow_maps_and_equal_their_single_view_renders() {
     let mut ring = FrameRing::new(&ctx, FIF, 64).unwrap();
     let mut state = GraphState::new();
     let mut resources = GraphResources::new(&ctx);
-    let (mut last, mut plan) = (0, String::new());
+    let (mut last, mut plans) = (0, Vec::new());
     for _ in 0..3 {
         ring.record(|frame| {
             lit.update(frame.slot, EXTENT)?;
@@ -240,17 +243,20 @@ fn two_views_share_the_shadow_maps_and_equal_their_single_view_renders() {
             second_rb[frame.slot].add(&mut g, b);
             last = frame.slot;
             let compiled = g.compile()?;
-            plan = compiled.plan().to_text();
+            plans.push(compiled.plan().to_text());
             compiled.execute(frame, &mut resources)
         })
         .unwrap();
     }
     ring.finish().unwrap();
+    // One shadow pass for both views in the first frame; the map is cached afterwards.
     assert_eq!(
-        count(&plan, "shadow "),
+        count(&plans[0], "shadow "),
         1,
-        "one shadow pass for both views:\n{plan}"
+        "one shadow pass for both views:\n{}",
+        plans[0]
     );
+    assert_eq!(count(&plans[2], "shadow "), 0, "the map is cached:\n{}", plans[2]);
     assert_eq!(main_rb[last].rgba8().unwrap(), want_main, "main view");
     assert_eq!(second_rb[last].rgba8().unwrap(), want_second, "second view");
     drop(lit);
@@ -402,8 +408,10 @@ fn a_mirror_added_mid_run_gets_its_probe() {
         }
     });
     assert_eq!(added, want, "the added mirror reflects as if it had been there");
+    // Captured in the frame the mirror appears, then cached (the default policy: nothing moves).
     assert_eq!(count(&plans[1], "capture"), 0);
-    assert!(count(&plans[3], "capture") > 0, "{}", plans[3]);
+    assert!(count(&plans[2], "capture") > 0, "{}", plans[2]);
+    assert_eq!(count(&plans[3], "capture"), 0, "{}", plans[3]);
     let (removed, _) = run(&ctx, &mut lit, 3, |n, lit| {
         if n == 0 {
             lit.scene.objects.pop();

@@ -10,7 +10,8 @@ use common::{assert_clean, context};
 use std::path::{Path, PathBuf};
 
 use ash::vk;
-use texmap::passes::lit::{render_rgba8, LitRenderer};
+use texmap::passes::forward::ViewMode;
+use texmap::passes::lit::{render_rgba8_with, LitOptions, LitRenderer};
 use texmap::scene::procedural;
 use texmap::shaders::runtime::ShaderReloader;
 
@@ -52,7 +53,14 @@ fn an_edited_engine_shader_is_used_by_renderers_created_after_the_reload() {
         width: 48,
         height: 32,
     };
-    let before = render_rgba8(&ctx, procedural::forward_demo(0.0), extent, 2).unwrap();
+    // The normal view: its display transform is a pass of its own (the lit view's is fused into
+    // the lighting), the pass-through path of tonemap.frag.
+    let options = LitOptions {
+        view: ViewMode::Normal,
+        ..Default::default()
+    };
+    let render = || render_rgba8_with(&ctx, procedural::forward_demo(0.0), extent, 2, options).unwrap();
+    let before = render();
     assert!(
         before.chunks_exact(4).any(|p| p[0] != 255 || p[1] != 0),
         "not already red"
@@ -60,11 +68,11 @@ fn an_edited_engine_shader_is_used_by_renderers_created_after_the_reload() {
 
     let mut reloader = ShaderReloader::new(&root).unwrap();
     assert!(!reloader.poll().unwrap(), "nothing changed yet");
-    // The display transform's lit path now writes pure red.
+    // The display transform's pass-through path now writes pure red.
     let tonemap = root.join("shaders/tonemap.frag");
     let src = std::fs::read_to_string(&tonemap).unwrap();
-    let line = "out_color = vec4(clamp(c * pc.params.x, 0.0, 1.0), 1.0);";
-    assert!(src.contains(line), "tonemap.frag still has its lit line");
+    let line = "out_color = vec4(srgb_to_linear(clamp(c, 0.0, 1.0)), 1.0);";
+    assert!(src.contains(line), "tonemap.frag still has its pass-through line");
     std::fs::write(
         &tonemap,
         src.replace(line, "out_color = vec4(1.0, 0.0, 0.0, 1.0);"),
@@ -72,7 +80,7 @@ fn an_edited_engine_shader_is_used_by_renderers_created_after_the_reload() {
     .unwrap();
     touch_later(&tonemap, 2);
     assert!(reloader.poll().unwrap(), "the edit is picked up");
-    let after = render_rgba8(&ctx, procedural::forward_demo(0.0), extent, 2).unwrap();
+    let after = render();
     assert!(
         after.chunks_exact(4).all(|p| p[..3] == [255, 0, 0]),
         "a renderer created after the reload uses the edited shader"
@@ -86,7 +94,7 @@ fn an_edited_engine_shader_is_used_by_renderers_created_after_the_reload() {
         e.contains("tonemap.frag") && e.contains("undeclared_thing"),
         "{e}"
     );
-    let still = render_rgba8(&ctx, procedural::forward_demo(0.0), extent, 2).unwrap();
+    let still = render();
     assert_eq!(still, after);
     drop(LitRenderer::new(&ctx, procedural::forward_demo(0.0), 1).unwrap());
     let _ = std::fs::remove_dir_all(&root);

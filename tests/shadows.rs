@@ -22,6 +22,7 @@ fn settings(bias: BiasMode, filter: Filter) -> ShadowSettings {
         bias,
         filter,
         cube: Default::default(),
+        update: Default::default(),
     }
 }
 

@@ -135,6 +135,10 @@ impl CubeCapture {
         )?;
         pass.prepare(scene)?;
         self.forward = pass;
+        // New pipelines (or a scene uploaded again): what the cubes hold is out of date.
+        for st in &mut self.state {
+            st.signature = None;
+        }
         Ok(())
     }
 
@@ -284,6 +288,7 @@ impl CubeCapture {
                         skip: skip.clone(),
                         flip_winding: true,
                         sort_view: None,
+                        display: None,
                     },
                 );
                 cube = out.hdr;
@@ -374,7 +379,7 @@ fn signature(scene: &Scene, center: Vec3) -> u64 {
         }
     }
     for o in &scene.objects {
-        o.material.hash(&mut h);
+        (o.mesh, o.material).hash(&mut h);
     }
     h.finish()
 }

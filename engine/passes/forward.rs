@@ -34,19 +34,23 @@ struct Push {
     handedness: f32,
     /// Capture face (six-pass capture variant).
     face: u32,
-    _pad: u32,
+    /// Exposure of the fused display transform (the `DISPLAY` variant of the lighting shader).
+    exposure: f32,
 }
 
-// Every vertex and fragment variant of the forward pass reads this block (`_pad` is Rust-only).
+// Every vertex and fragment variant of the forward pass reads this block; the exposure is the
+// fragment stage's alone.
 assert_glsl_layout!(
     [
         shaders::FORWARD_VERT.structs,
         shaders::FORWARD_VERT_CAPTURE.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
-        shaders::FORWARD_FRAG.structs,
-        shaders::FORWARD_FRAG_SHADOW.structs,
     ],
-    "Push" => Push { model, material, handedness, face } beyond { _pad }
+    "Push" => Push { model, material, handedness, face } beyond { exposure }
+);
+assert_glsl_layout!(
+    [shaders::FORWARD_FRAG.structs, shaders::FORWARD_FRAG_SHADOW.structs],
+    "Push" => Push { model, material, handedness, face, exposure }
 );
 
 /// How the forward pipelines are specialised.
@@ -87,6 +91,14 @@ pub struct ForwardTarget {
     /// The view blended objects are sorted back to front in (None: the scene camera's); a
     /// second view of the frame passes its own.
     pub sort_view: Option<glam::Mat4>,
+    /// Write the display image ([`super::tonemap::DISPLAY_FORMAT`]) with this exposure instead
+    /// of the linear one: the display transform fused into the lighting, for a frame where
+    /// nothing else reads the linear image (exposure, clamp, sRGB encoding on store, opaque;
+    /// the same transform as [`super::tonemap::TonemapPass`] without the 16-bit float
+    /// intermediate). For the lit and unlit views of opaque and alpha-tested materials: clamping
+    /// before blending would differ from blending in HDR, so callers keep the separate pass when
+    /// the scene blends.
+    pub display: Option<f32>,
 }
 
 /// The forward pass's results.
@@ -192,6 +204,7 @@ pub struct ForwardPass {
     /// per draw group.
     spec: Vec<(u32, u32)>,
     features_id: u32,
+    display_id: u32,
     options: ForwardOptions,
     shadow_samplers: Option<(Sampler, Sampler)>,
     /// 1x1 depth placeholders (2D, cube) for the shadow bindings a slot does not use.
@@ -269,6 +282,7 @@ impl ForwardPass {
         ])?;
         let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
         let features_id = fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0;
+        let display_id = fs.specialization([("DISPLAY", 0)])?[0].0;
         Ok(Self {
             warned: std::sync::atomic::AtomicBool::new(false),
             ctx: ctx.clone(),
@@ -277,6 +291,7 @@ impl ForwardPass {
             bindings,
             spec,
             features_id,
+            display_id,
             options,
             shadow_samplers: match options.shadow {
                 Some(st) => {
@@ -320,27 +335,42 @@ impl ForwardPass {
 
     /// The pipeline for blended or opaque drawing of materials with the feature set `features`
     /// ([`super::material::features_of`]), from the context's cache.
-    fn pipeline(&self, blend: bool, features: u32) -> Result<Arc<Pipeline>> {
-        // The pass's constants plus MATERIAL_FEATURES, on the stack: a cache hit allocates nothing.
+    fn pipeline(&self, blend: bool, features: u32, display: bool) -> Result<Arc<Pipeline>> {
+        // The pass's constants plus MATERIAL_FEATURES and DISPLAY, on the stack: a cache hit
+        // allocates nothing.
         let mut spec = [(0u32, 0u32); 32];
         let n = self.spec.len();
         spec[..n].copy_from_slice(&self.spec);
         spec[n] = (self.features_id, features);
+        spec[n + 1] = (self.display_id, u32::from(display));
         let blends = [if blend { Blend::Alpha } else { Blend::Off }];
-        let name = if blend { "forward blend" } else { "forward opaque" };
-        let color = [crate::view::linear_format(self.options.view)];
+        let name = match (blend, display) {
+            (true, false) => "forward blend",
+            (false, false) => "forward opaque",
+            (true, true) => "forward blend display",
+            (false, true) => "forward opaque display",
+        };
+        let color = [self.color_format(display)];
         let mut d = scene_pipeline_desc(name, self.vs, self.fs, &blends, &color);
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
         d.bindings = &self.bindings;
-        d.fragment_specialization = &spec[..=n];
+        d.fragment_specialization = &spec[..n + 2];
         self.ctx.graphics_pipeline(&d)
+    }
+
+    fn color_format(&self, display: bool) -> vk::Format {
+        if display {
+            super::tonemap::DISPLAY_FORMAT
+        } else {
+            crate::view::linear_format(self.options.view)
+        }
     }
 
     /// Creates the pipelines `scene`'s materials need now, so that the first frame does not
     /// (and so that a pipeline that cannot be created fails here, not while recording).
     pub fn prepare(&self, scene: &Scene) -> Result<()> {
         for m in &scene.materials {
-            self.pipeline(m.alpha_mode == AlphaMode::Blend, features_of(m))?;
+            self.pipeline(m.alpha_mode == AlphaMode::Blend, features_of(m), false)?;
         }
         Ok(())
     }
@@ -378,15 +408,12 @@ impl ForwardPass {
         shadows: &[ImageHandle],
         target: ForwardTarget,
     ) -> ForwardOutput {
+        let display = target.display;
         let (hdr, depth) = target.images.unwrap_or_else(|| {
             (
                 g.create_image(
-                    "hdr",
-                    GraphImageDesc::d2(
-                        crate::view::linear_format(self.options.view),
-                        extent.width,
-                        extent.height,
-                    ),
+                    if display.is_some() { "display" } else { "hdr" },
+                    GraphImageDesc::d2(self.color_format(display.is_some()), extent.width, extent.height),
                 ),
                 g.create_image(
                     "depth",
@@ -410,11 +437,17 @@ impl ForwardPass {
         for &s in &shadows {
             p.read(s, Access::FragmentSampled);
         }
-        let sky = if self.options.view == ViewMode::Lit {
+        let mut sky = if self.options.view == ViewMode::Lit {
             [0.45, 0.55, 0.7, 1.0]
         } else {
             [0.0, 0.0, 0.0, 1.0]
         };
+        if let Some(e) = display {
+            // The background through the same transform as the shaded pixels.
+            for c in &mut sky[..3] {
+                *c = (*c * e).clamp(0.0, 1.0);
+            }
+        }
         let load = target.color_load.unwrap_or(Load::Clear(sky));
         let (hdr, depth) = match target.layer {
             Some(l) => (
@@ -449,8 +482,9 @@ impl ForwardPass {
                 .map(|&h| Ok(ctx.image(h)?.view()))
                 .collect::<Result<Vec<_>>>()?;
             let view = sort_view.unwrap_or_else(|| scene.camera.view());
-            // Opaque and masked first (grouped by feature set: one pipeline each), then blended
-            // back to front.
+            // Opaque and masked first (grouped by feature set: one pipeline each, front to back
+            // within a group so that the depth test rejects hidden fragments before they are
+            // shaded), then blended back to front.
             let mut order: Vec<(bool, u32, f32, usize)> = scene
                 .objects
                 .iter()
@@ -465,8 +499,11 @@ impl ForwardPass {
                 })
                 .collect();
             order.sort_by(|a, b| {
-                a.0.cmp(&b.0)
-                    .then(if a.0 { a.2.total_cmp(&b.2) } else { a.1.cmp(&b.1) })
+                a.0.cmp(&b.0).then(if a.0 {
+                    a.2.total_cmp(&b.2)
+                } else {
+                    a.1.cmp(&b.1).then(b.2.total_cmp(&a.2))
+                })
             });
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
@@ -475,7 +512,7 @@ impl ForwardPass {
             for (blend, features, _, i) in order {
                 let o = &scene.objects[i];
                 if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
-                    let pipeline = self.pipeline(blend, features)?;
+                    let pipeline = self.pipeline(blend, features, display.is_some())?;
                     cmd.bind_pipeline(&pipeline);
                     cmd.bind_vertex_buffer(&gpu.vertices, 0);
                     cmd.bind_index_buffer_u32(&gpu.indices, 0);
@@ -531,7 +568,7 @@ impl ForwardPass {
                     material: o.material as u32,
                     handedness: if mirrored { -1.0 } else { 1.0 },
                     face: target.face,
-                    _pad: 0,
+                    exposure: display.unwrap_or(1.0),
                 };
                 cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
                 let r = gpu.ranges[o.mesh];

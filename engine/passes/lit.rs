@@ -36,13 +36,25 @@ pub trait FrameHooks<'a> {
     ) -> Result<ImageHandle> {
         Ok(display)
     }
+
+    /// Whether [`FrameHooks::after_lighting`] declares anything this frame (true unless a hook
+    /// says otherwise). When it does not, and the scene and view allow it, the lighting writes
+    /// the display image itself (the display transform fused into its last colour pass, no
+    /// linear image and no tonemap pass) and `after_lighting` is not called.
+    fn uses_linear(&self) -> bool {
+        true
+    }
 }
 
 /// No hooks: [`LitRenderer::frame_with`] is then [`LitRenderer::frame`].
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoHooks;
 
-impl FrameHooks<'_> for NoHooks {}
+impl FrameHooks<'_> for NoHooks {
+    fn uses_linear(&self) -> bool {
+        false
+    }
+}
 
 /// What [`LitRenderer::shaded`] produced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -268,6 +280,7 @@ impl LitRenderer {
     pub fn upload_scene(&mut self) -> Result<()> {
         self.gpu = GpuScene::upload(&self.ctx, &self.scene)?;
         self.shape = SceneShape::of(&self.scene);
+        self.shadow.invalidate();
         let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view);
         self.respecialise(wanted)
     }
@@ -356,6 +369,13 @@ impl LitRenderer {
         extent: vk::Extent2D,
         hooks: &dyn FrameHooks<'a>,
     ) -> Result<ImageHandle> {
+        if let Some(exposure) = self.fused_exposure().filter(|_| !hooks.uses_linear()) {
+            let maps = self.shadow_maps(g, slot)?;
+            let ubo = &self.uniforms[slot % self.uniforms.len()];
+            let view_proj = self.view_proj[slot % self.view_proj.len()];
+            let display = self.lighting_with(g, ubo, view_proj, None, extent, &maps, &[], Some(exposure));
+            return hooks.after_tonemap(g, display, extent);
+        }
         match self.shaded(g, slot, extent)? {
             Shaded::Display(d) => Ok(d),
             Shaded::Hdr(hdr) => {
@@ -374,10 +394,20 @@ impl LitRenderer {
         slot: usize,
         extent: vk::Extent2D,
     ) -> Result<ImageHandle> {
-        match self.shaded(g, slot, extent)? {
-            Shaded::Display(d) => Ok(d),
-            Shaded::Hdr(hdr) => Ok(self.display(g, hdr, extent)),
-        }
+        self.frame_with(g, slot, extent, &NoHooks)
+    }
+
+    /// The exposure of the display transform when the lighting can apply it itself (the
+    /// standard frame then has no linear image and no tonemap pass): the lit view (its
+    /// exposure) and the unlit view (1) of a scene without blended materials and without
+    /// mirrors (their pass follows the lighting). None otherwise.
+    pub fn fused_exposure(&self) -> Option<f32> {
+        let exposure = match self.options.view {
+            ViewMode::Lit => self.exposure,
+            ViewMode::Unlit => 1.0,
+            _ => return None,
+        };
+        (self.reflect.is_none() && self.depth_view.is_none() && !self.scene_blends()).then_some(exposure)
     }
 
     /// The display transform of a linear image (`hdr`) for this renderer's view: exposure, clamp
@@ -427,7 +457,12 @@ impl LitRenderer {
     /// with shadows off the lighting reads no map, so the passes are culled and no map is
     /// allocated.
     pub fn shadow_maps<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, slot: usize) -> Result<ShadowMaps> {
-        let st = self.options.shadows.unwrap_or_default();
+        // With shadows off nothing reads the maps: transient ones (not cached), culled with
+        // their passes.
+        let st = self.options.shadows.unwrap_or(ShadowSettings {
+            update: crate::view::ShadowUpdate::EveryFrame,
+            ..Default::default()
+        });
         let maps = self.shadow.add(g, &self.scene, &self.gpu, st, slot)?;
         // Slot order: the slots' lights, each found among the passes' maps.
         Ok(ShadowMaps(
@@ -472,8 +507,9 @@ impl LitRenderer {
     }
 
     /// Step 3, lighting: forward shading with the shadow maps into a linear image; with
-    /// reflections, the sky first, the scene without its mirrors, then the mirrors looking up
-    /// `cubes` (or sphere maps made from them).
+    /// reflections, the scene without its mirrors, the mirrors looking up `cubes` (or sphere
+    /// maps made from them), then the sky behind them at the far plane (before the geometry
+    /// when the scene has blended objects, which need the background under them).
     pub fn lighting<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -484,7 +520,7 @@ impl LitRenderer {
     ) -> ImageHandle {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
         let view_proj = self.view_proj[slot % self.view_proj.len()];
-        self.lighting_with(g, ubo, view_proj, None, extent, maps, cubes)
+        self.lighting_with(g, ubo, view_proj, None, extent, maps, cubes, None)
     }
 
     /// Step 3 for extra view `index` of the frame ([`LitRenderer::update_views`]): its own camera
@@ -510,6 +546,7 @@ impl LitRenderer {
             v.view.extent,
             maps,
             cubes,
+            None,
         ))
     }
 
@@ -523,11 +560,13 @@ impl LitRenderer {
         extent: vk::Extent2D,
         maps: &ShadowMaps,
         cubes: &[ImageHandle],
+        display: Option<f32>,
     ) -> ImageHandle {
         let maps = maps.images();
         let Some(reflect) = &self.reflect else {
             let target = super::forward::ForwardTarget {
                 sort_view,
+                display,
                 ..Default::default()
             };
             return self
@@ -535,7 +574,14 @@ impl LitRenderer {
                 .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
                 .hdr;
         };
-        let sky = reflect.add_sky(g, view_proj, extent);
+        // The sky goes behind the geometry once that is drawn (only background pixels shade
+        // it), unless blended objects are drawn over the background: they need it first.
+        let sky_first = self.scene_blends();
+        let sky = if sky_first {
+            reflect.add_sky(g, view_proj, extent)
+        } else {
+            None
+        };
         let mut skip = vec![false; self.scene.objects.len()];
         for p in reflect.probes() {
             if let Some(s) = skip.get_mut(p.object) {
@@ -566,7 +612,7 @@ impl LitRenderer {
         );
         let eye_view = sort_view.unwrap_or_else(|| self.scene.camera.view());
         let spheres = reflect.add_sphere_maps(g, cubes, eye_view);
-        let (hdr, _) = reflect.add_mirrors(
+        let (hdr, depth) = reflect.add_mirrors(
             g,
             &self.scene,
             &self.gpu,
@@ -576,7 +622,20 @@ impl LitRenderer {
             cubes,
             &spheres,
         );
-        hdr
+        if sky_first {
+            return hdr;
+        }
+        reflect.add_sky_behind(g, view_proj, hdr, depth).unwrap_or(hdr)
+    }
+
+    /// Whether any object of the scene has a blended material.
+    fn scene_blends(&self) -> bool {
+        self.scene.objects.iter().any(|o| {
+            self.scene
+                .materials
+                .get(o.material)
+                .is_some_and(|m| m.alpha_mode == crate::scene::AlphaMode::Blend)
+        })
     }
 
     /// The context the renderer was built on (its pipeline and sampler caches).

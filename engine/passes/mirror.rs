@@ -202,7 +202,12 @@ struct SkyPush {
 }
 
 assert_glsl_layout!(
-    [shaders::SKY_VERT.structs, shaders::SKY_VERT_LAYERED.structs, shaders::SKY_FRAG.structs],
+    [
+        shaders::SKY_VERT.structs,
+        shaders::SKY_VERT_LAYERED.structs,
+        shaders::SKY_VERT_FAR.structs,
+        shaders::SKY_FRAG.structs
+    ],
     "Push" => SkyPush { inv_view_proj, params }
 );
 
@@ -227,6 +232,8 @@ pub struct MirrorPasses {
     mirror: Arc<Pipeline>,
     pub(super) mirror_capture: Arc<Pipeline>,
     sky: Arc<Pipeline>,
+    /// The sky drawn after the geometry, where the depth is still at the far plane.
+    sky_far: Arc<Pipeline>,
     pub(super) sky_capture: Arc<Pipeline>,
     spheremap: Option<Arc<Pipeline>>,
     pub(super) environment: Environment,
@@ -284,7 +291,11 @@ impl MirrorPasses {
             let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
             d.color_formats = &[HDR_FORMAT];
             d.blend = &[Blend::Off];
-            d.depth_test = false;
+            // The far-plane variant tests against the lighting's depth (read-only).
+            let far = std::ptr::eq(vs, &shaders::SKY_VERT_FAR);
+            d.depth_format = far.then_some(crate::view::DEPTH_FORMAT);
+            d.depth_test = far;
+            d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
             d.depth_write = false;
             d.cull = vk::CullModeFlags::NONE;
             d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
@@ -321,6 +332,7 @@ impl MirrorPasses {
             // Inside a capture other mirrors reflect the environment along r (one bounce).
             mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube)?,
             sky: sky("sky", &shaders::SKY_VERT, 0)?,
+            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, 0)?,
             sky_capture: sky("sky (capture)", sky_vs, 1)?,
             spheremap,
             environment,
@@ -367,6 +379,40 @@ impl MirrorPasses {
             params: [0.0; 4],
         };
         let (pipeline, sampler, image) = (&self.sky, &self.sampler, self.environment.image());
+        p.record(move |ctx| {
+            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
+            Ok(())
+        });
+        Some(hdr)
+    }
+
+    /// The sky behind what `hdr` and `depth` hold: drawn at the far plane where the depth test
+    /// finds nothing nearer, so only the background pixels run the sky shader (None outside the
+    /// lit view: the background stays as cleared).
+    pub fn add_sky_behind<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        view_proj: Mat4,
+        hdr: ImageHandle,
+        depth: ImageHandle,
+    ) -> Option<ImageHandle> {
+        if self.view != ViewMode::Lit {
+            return None;
+        }
+        let env = g.import_image(
+            "environment",
+            self.environment.image(),
+            Some(Access::FragmentSampled),
+        );
+        let mut p = g.add_pass("sky", PassKind::Raster);
+        p.read(env, Access::FragmentSampled);
+        p.depth_read(depth);
+        let hdr = p.color(hdr, Load::Load);
+        let push = SkyPush {
+            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+            params: [0.0; 4],
+        };
+        let (pipeline, sampler, image) = (&self.sky_far, &self.sampler, self.environment.image());
         p.record(move |ctx| {
             draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
             Ok(())

@@ -141,6 +141,17 @@ impl ReflectionPass {
         self.passes.add_sky(g, view_proj, extent)
     }
 
+    /// The sky after the geometry, where `depth` is still at the far plane (lit view only).
+    pub fn add_sky_behind<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        view_proj: Mat4,
+        hdr: ImageHandle,
+        depth: ImageHandle,
+    ) -> Option<ImageHandle> {
+        self.passes.add_sky_behind(g, view_proj, hdr, depth)
+    }
+
     /// Sphere maps of the probes' cubes for the view `view` (world to eye), in probe order.
     pub fn add_sphere_maps<'a>(
         &'a self,

@@ -32,7 +32,7 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 
 use crate::error::{Error, Result};
-use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
@@ -40,7 +40,7 @@ use crate::view::MAX_SHADOWED;
 // The shared vocabulary, re-exported where it used to live.
 pub use crate::view::{
     light_view, point_view, BiasMode, CubeMode, DepthFormat, Filter, LightView, PointView, ShadowProjection,
-    ShadowSettings,
+    ShadowSettings, ShadowUpdate,
 };
 use crate::vk::{
     Binding, BindingKind, Buffer, BufferDesc, Context, Descriptor, GraphicsPipelineDesc, MemoryLocation,
@@ -112,6 +112,9 @@ pub struct ShadowPass {
     /// Layered cube rendering (needs `shaderOutputLayer` and `shaderOutputViewportIndex`).
     layered: bool,
     format: DepthFormat,
+    /// Per light index: the signature ([`ShadowPass::signature`]) of what its cached map holds,
+    /// set when the map's pass is recorded (a declared pass the graph culls writes nothing).
+    written: std::cell::RefCell<std::collections::HashMap<usize, u64>>,
 }
 
 impl ShadowPass {
@@ -133,7 +136,66 @@ impl ShadowPass {
             faces,
             layered: f.shader_output_layer && f.shader_output_viewport_index,
             format,
+            written: Default::default(),
         })
+    }
+
+    /// Forgets every cached map (after the scene's meshes or materials were edited in place and
+    /// uploaded again): the next frame renders each map.
+    pub fn invalidate(&self) {
+        self.written.borrow_mut().clear();
+    }
+
+    /// What light `li`'s map depends on: the light's placement, cone and range (not its colour),
+    /// the settings, and every object's transform, mesh and material (the casters, and the
+    /// scene bounds the projection is fitted to).
+    fn signature(scene: &Scene, li: usize, settings: &ShadowSettings) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        format!("{:?} {settings:?}", scene.lights[li].with_color(Vec3::ZERO)).hash(&mut h);
+        for o in &scene.objects {
+            (o.mesh, o.material).hash(&mut h);
+            o.transform
+                .to_cols_array()
+                .iter()
+                .for_each(|c| c.to_bits().hash(&mut h));
+        }
+        h.finish()
+    }
+
+    /// Light `li`'s map as a graph image of `desc`: the cached one, when it holds what `sig`
+    /// describes (then nothing is to be rendered: `None` as the second value), else the image to
+    /// render into.
+    fn map_image(
+        &self,
+        g: &mut RenderGraph<'_, '_>,
+        scene: &Scene,
+        li: usize,
+        desc: GraphImageDesc,
+        settings: &ShadowSettings,
+        sig: u64,
+    ) -> (ImageHandle, bool) {
+        let name = if desc.cube {
+            format!("shadow cube {li}")
+        } else {
+            format!("shadow map {li}")
+        };
+        // Only the maps the lighting's shadow slots read are cached: writing a cached image
+        // keeps its pass (the graph cannot cull what a later frame may read), so a light past
+        // the slots keeps a transient map, which is culled with its pass.
+        let slot = crate::view::shadowed_lights(scene).contains(&li);
+        if settings.update == ShadowUpdate::EveryFrame || !slot {
+            return (g.create_image(name, desc), true);
+        }
+        let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let (img, fresh) = g.cached_image(&name, desc, usage);
+        let current = fresh == Fresh::No && self.written.borrow().get(&li) == Some(&sig);
+        (img, !current)
+    }
+
+    /// Notes that light `li`'s map now holds `sig` (from the recording of its pass).
+    fn mark_written(&self, li: usize, sig: u64) {
+        self.written.borrow_mut().insert(li, sig);
     }
 
     /// Writes frame slot `slot`'s block (the slot's previous frame has completed): the cube faces
@@ -236,11 +298,18 @@ impl ShadowPass {
                 });
                 continue;
             }
-            let name = format!("shadow map {li}");
-            let img = g.create_image(
-                name.clone(),
-                GraphImageDesc::d2(self.format.vk(), settings.size, settings.size),
-            );
+            let sig = Self::signature(scene, li, &settings);
+            let desc = GraphImageDesc::d2(self.format.vk(), settings.size, settings.size);
+            let (img, render) = self.map_image(g, scene, li, desc, &settings, sig);
+            if !render {
+                maps.push(ShadowMap {
+                    image: img,
+                    cube: false,
+                    light: li,
+                    settings,
+                });
+                continue;
+            }
             let mut p = g.add_pass(format!("shadow {li}"), PassKind::Raster);
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
@@ -248,6 +317,7 @@ impl ShadowPass {
             p.record(move |ctx| {
                 let bounds = *bounds.get_or_init(|| scene.bounds());
                 let view = light_view(light, bounds, settings.size).expect("directional or spot light");
+                self.mark_written(li, sig);
                 self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0)
             });
             maps.push(ShadowMap {
@@ -358,7 +428,11 @@ impl ShadowPass {
             mips: 1,
             cube: true,
         };
-        let mut img = g.create_image(format!("shadow cube {li}"), desc);
+        let sig = Self::signature(scene, li, &settings);
+        let (mut img, render) = self.map_image(g, scene, li, desc, &settings, sig);
+        if !render {
+            return Ok(img);
+        }
         let bias = settings.bias;
         // The light's shadow slot gives its faces' place in [`ShadowFacesGpu`]; lights past the
         // slots are culled (the lighting does not read them), so their faces are never needed.
@@ -374,6 +448,7 @@ impl ShadowPass {
             p.layers(6);
             img = p.depth(img, Load::Clear(1.0));
             p.record(move |ctx| {
+                self.mark_written(li, sig);
                 self.draw_casters(
                     ctx.cmd,
                     scene,
@@ -392,6 +467,10 @@ impl ShadowPass {
                 p.record(move |ctx| {
                     let bounds = *bounds.get_or_init(|| scene.bounds());
                     let point = point_view(light, bounds, settings.size).expect("a point light");
+                    // The six faces are one write: the last one recorded marks the map.
+                    if face == 5 {
+                        self.mark_written(li, sig);
+                    }
                     self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0)
                 });
             }

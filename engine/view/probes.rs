@@ -49,7 +49,7 @@ impl Default for ReflectionSettings {
         Self {
             face_size: 256,
             mode: CubeMode::Layered,
-            policy: UpdatePolicy::EveryFrame,
+            policy: UpdatePolicy::OnChange,
             mips: true,
             lod: 0.0,
             lookup: Lookup::Cube,
@@ -63,10 +63,11 @@ impl Default for ReflectionSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum UpdatePolicy {
     /// All six faces every frame.
-    #[default]
     EveryFrame,
-    /// All six faces when anything the probe sees changed (objects, lights, the probe's
-    /// position); no capture pass otherwise.
+    /// All six faces when anything the probe sees changed (objects' transforms, meshes and
+    /// materials, lights, the ambient light, the probe's position, the lighting pipelines); no
+    /// capture pass otherwise (the default: a static scene captures once).
+    #[default]
     OnChange,
     /// `k` faces per frame in turn (1..=6; six passes regardless of the cube mode).
     RoundRobin(u32),

@@ -106,6 +106,21 @@ pub struct ShadowSettings {
     pub filter: Filter,
     /// How point lights' cube faces are rendered.
     pub cube: CubeMode,
+    /// When a map is re-rendered.
+    pub update: ShadowUpdate,
+}
+
+/// When a shadow map is re-rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowUpdate {
+    /// Every frame.
+    EveryFrame,
+    /// When what the map depends on changed: the light's placement, cone and range, the map's
+    /// settings, any object's transform, mesh or material, or the scene's upload (in-place
+    /// edits). Otherwise the map rendered earlier is kept (a cached graph image) and its pass is
+    /// not declared.
+    #[default]
+    OnChange,
 }
 
 impl Default for ShadowSettings {
@@ -116,6 +131,7 @@ impl Default for ShadowSettings {
             bias: BiasMode::Auto,
             filter: Filter::Hardware2x2,
             cube: CubeMode::Layered,
+            update: ShadowUpdate::OnChange,
         }
     }
 }

@@ -80,6 +80,11 @@ struct SampleHooks<'a> {
 }
 
 impl<'a> FrameHooks<'a> for SampleHooks<'a> {
+    fn uses_linear(&self) -> bool {
+        (self.options.vignette > 0.0 && self.lit.options().view == ViewMode::Lit)
+            || self.options.float.get(self.slot).is_some()
+    }
+
     fn after_lighting(
         &self,
         g: &mut RenderGraph<'_, 'a>,

@@ -109,6 +109,10 @@ pub struct SampleArgs {
     /// How point lights' six cube faces are rendered: layered (one pass, gl_Layer) or six.
     #[arg(long, value_enum, default_value = "layered")]
     pub cube: CubeChoice,
+    /// When shadow maps are re-rendered: change (default: when the light, the settings or any
+    /// object moved or changed; the map is kept otherwise) or every (frame).
+    #[arg(long, default_value = "change", value_parser = parse_shadow_update)]
+    pub shadow_update: texmap::passes::shadow::ShadowUpdate,
     /// Shadow filter: nearest, hw (2x2 comparison), pcf3, pcf5 (any pcfN), poisson16,
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
@@ -155,9 +159,9 @@ pub struct ReflectArgs {
     /// How the probe's six faces are rendered: layered (one pass, gl_Layer) or six.
     #[arg(long, value_enum, default_value = "layered")]
     pub capture: CubeChoice,
-    /// When probes are re-rendered: every (frame), change (when what they see changed), rrK
-    /// (K faces per frame, round-robin).
-    #[arg(long, default_value = "every", value_parser = parse_policy)]
+    /// When probes are re-rendered: change (default: when what they see changed), every
+    /// (frame), rrK (K faces per frame, round-robin).
+    #[arg(long, default_value = "change", value_parser = parse_policy)]
     pub update: texmap::passes::reflect::UpdatePolicy,
     /// Mip chain of the probe cubes: on (default) or off.
     #[arg(long, value_enum, default_value = "on")]
@@ -202,6 +206,15 @@ fn parse_policy(s: &str) -> std::result::Result<texmap::passes::reflect::UpdateP
             Some(Ok(k)) if (1..=6).contains(&k) => Ok(UpdatePolicy::RoundRobin(k)),
             _ => Err(format!("`{s}`: expected every, change or rrK with K in 1..=6")),
         },
+    }
+}
+
+fn parse_shadow_update(s: &str) -> std::result::Result<texmap::passes::shadow::ShadowUpdate, String> {
+    use texmap::passes::shadow::ShadowUpdate;
+    match s {
+        "every" | "frame" => Ok(ShadowUpdate::EveryFrame),
+        "change" | "on-change" => Ok(ShadowUpdate::OnChange),
+        _ => Err(format!("`{s}`: expected every or change")),
     }
 }
 
@@ -746,6 +759,7 @@ impl SampleArgs {
             bias: self.bias,
             filter: self.filter,
             cube: self.cube.into(),
+            update: self.shadow_update,
         })
     }
 
@@ -1149,6 +1163,12 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
                 }
                 if let Some(path) = &args.dot {
                     texmap::error::write_atomic(path, compiled.plan().to_dot().as_bytes())?;
+                }
+            } else if args.plan && n + 1 == total {
+                // The steady state: what the caches saved (shadow maps, probes) shows here.
+                let text = compiled.plan().to_text();
+                if text != report.plan {
+                    say(format_args!("plan of the last frame ({}):\n{text}", n + 1));
                 }
             }
             compiled.execute(frame, &mut resources)
