@@ -4,6 +4,7 @@
 // one specialised pipeline per feature set, so untaken features cost nothing, not even on
 // lavapipe, which runs both sides of a runtime branch); how it is lit is below.
 #include "scene.glsl"
+#include "display.glsl"
 
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
@@ -62,19 +63,11 @@ layout(constant_id = 14) const int SHADOW_CUBE3 = 0;
 // Bit i: sorted light i is baked into the light maps, so light-mapped materials skip it (folded
 // at pipeline creation like the light counts).
 layout(constant_id = 16) const int BAKED_LIGHTS = 0;
-// 1: this pass is the frame's last colour pass and writes the display image (an sRGB target that
-// encodes on store) itself: the colour times pc.exposure, clamped to [0, 1], opaque; the display
-// transform is fused into the lighting (engine/passes/lit.rs). 0: the linear (HDR) image.
+// 1: the pass writes the display image with the display transform applied (include/display.glsl,
+// exposure pc.exposure); 0: the linear (HDR) image.
 layout(constant_id = 17) const int DISPLAY = 0;
-// The colour is first cut to the 10 mantissa bits of a 16-bit float (toward zero, as lavapipe
-// stores the linear image), so that the fused and the separate display transforms give the same
-// 8-bit values there.
 vec4 display(vec4 c) {
-    if (DISPLAY == 0) {
-        return c;
-    }
-    vec3 h = uintBitsToFloat(floatBitsToUint(c.rgb) & uvec3(0xFFFFE000u));
-    return vec4(clamp(h * pc.exposure, 0.0, 1.0), 1.0);
+    return DISPLAY != 0 ? display_encode(c, pc.exposure) : c;
 }
 #define LIVE(i) (!HAS_FEATURE(FEATURE_LIGHT_MAP) || (BAKED_LIGHTS & (1 << (i))) == 0)
 
@@ -125,17 +118,17 @@ float cube_visibility(int k, samplerCubeShadow cube, vec3 p, vec3 ng) {
     return texture(cube, vec4(q, z));
 }
 
-float linear_depth(int k, float z) {
+float linear_depth(int k, float z, bool spot) {
     float n = u.shadows[k].axis.w;
     float f = u.shadows[k].params2.w;
     // Spot (perspective, Vulkan depth 0..1) or directional (orthographic: linear already).
-    return u.shadows[k].light.w > 0.5 ? n * f / (f - z * (f - n)) : z;
+    return spot ? n * f / (f - z * (f - n)) : z;
 }
 
 // Visibility through slot k's 2D map at world position p with geometric normal ng (1 lit).
-float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, vec3 p, vec3 ng) {
-    bool spot = u.shadows[k].light.w > 0.5;
-    vec3 l = spot ? normalize(u.shadows[k].light.xyz - p) : u.shadows[k].light.xyz;
+// `spot` (perspective) or not (a directional light's orthographic map) is a constant of the
+// pipeline (the slot's light index against the light counts), so only one kind's code is kept.
+float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, vec3 p, vec3 ng, bool spot) {
     float texel = u.shadows[k].params.x;
     if (spot) {
         texel *= max(dot(p - u.shadows[k].light.xyz, u.shadows[k].axis.xyz), 1e-4);
@@ -147,14 +140,15 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         // The stored depth is measured along the light's axis (the light direction for a
         // directional light, the spot axis for a spot), so the slope that matters is the
         // receiver's tilt against that axis.
-        float c = clamp(dot(ng, spot ? u.shadows[k].axis.xyz : l), -1.0, 1.0);
+        float c = clamp(dot(ng, spot ? u.shadows[k].axis.xyz : u.shadows[k].light.xyz), -1.0, 1.0);
         offset = 1.41421356 * texel * (u.shadows[k].params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
     vec4 clip = u.shadows[k].view_proj * vec4(p + ng * offset, 1.0);
-    if (clip.w <= 0.0) {
+    if (spot && clip.w <= 0.0) {
         return 1.0;
     }
-    vec3 ndc = clip.xyz / clip.w;
+    // An orthographic projection has w = 1 exactly.
+    vec3 ndc = spot ? clip.xyz / clip.w : clip.xyz;
     vec2 uv = ndc.xy * 0.5 + 0.5;
     float z = ndc.z;
     // Outside the light's frustum nothing was rendered: lit.
@@ -169,11 +163,20 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         return texture(shadow_cmp, vec3(uv, z));
     }
     if (FILTER == FILTER_PCF) {
-        float sum = 0.0;
+        // N x N nearest comparisons at uv + (i - h, j - h) / size, h = (N - 1) / 2: the texels
+        // t0 .. t0 + N - 1 per axis, t0 = floor(uv size - h). Gathered two by two: a gather at the
+        // corner between texels t and t + 1 compares the 2x2 block t, t + 1 (components x: (t,
+        // t+1), y: (t+1, t+1), z: (t+1, t), w: (t, t) as (column, row)), so ceil(N/2)^2 gathers
+        // replace N^2 taps, and a last odd column or row keeps only its first texels.
         float h = float(KERNEL - 1) * 0.5;
-        for (int j = 0; j < KERNEL; ++j) {
-            for (int i = 0; i < KERNEL; ++i) {
-                sum += texture(shadow_cmp, vec3(uv + (vec2(i, j) - h) / size, z));
+        vec2 t0 = floor(uv * size - h);
+        float sum = 0.0;
+        for (int bj = 0; bj < (KERNEL + 1) / 2; ++bj) {
+            for (int bi = 0; bi < (KERNEL + 1) / 2; ++bi) {
+                vec4 g = textureGather(shadow_cmp, (t0 + vec2(2 * bi + 1, 2 * bj + 1)) / size, z);
+                bool col = 2 * bi + 1 < KERNEL;
+                bool row = 2 * bj + 1 < KERNEL;
+                sum += g.w + (col ? g.z : 0.0) + (row ? g.x : 0.0) + (col && row ? g.y : 0.0);
             }
         }
         return sum / float(KERNEL * KERNEL);
@@ -185,13 +188,13 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         // Blocker search over the light's footprint, then the penumbra estimate
         // w = light_size * (d_receiver - d_blocker) / d_blocker (Fernando 2005).
         float light_size = u.shadows[k].params2.z;
-        float zr = linear_depth(k, z);
+        float zr = linear_depth(k, z, spot);
         float sum = 0.0;
         float count = 0.0;
         for (int i = 0; i < KERNEL; ++i) {
             float d = textureLod(shadow_depth, uv + rot * POISSON[i] * light_size, 0.0).r;
             if (d < z) {
-                sum += linear_depth(k, d);
+                sum += linear_depth(k, d, spot);
                 count += 1.0;
             }
         }
@@ -209,7 +212,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
 }
 
 #define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, p, ng) \
-    : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng))
+    : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT))
 #endif
 
 // Each slot's visibility, computed once per fragment before the light loops: the guards are
@@ -305,7 +308,8 @@ void main() {
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
         if (LIVE(i)) {
             vec3 radiance = u.lights[i].color.rgb * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
-            color += radiance * brdf_gltf(brdf, n, normalize(u.lights[i].position.xyz), v);
+            // Unit: normalised by the host (view/uniforms.rs).
+            color += radiance * brdf_gltf(brdf, n, u.lights[i].position.xyz, v);
         }
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {

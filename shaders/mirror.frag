@@ -6,6 +6,7 @@
 // map with the classic m = 2 sqrt(rx² + ry² + (rz + 1)²), (s, t) = (rx/m + ½, ½ − ry/m) on the
 // eye-space r (2; t grows downward in the image).
 #include "scene.glsl"
+#include "display.glsl"
 
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
@@ -24,12 +25,14 @@ layout(push_constant) uniform Push {
     uint material;
     float handedness;
     uint face;
-    uint pad;
+    float exposure;  // DISPLAY: the display transform's exposure
     vec4 probe_pos;  // w: mip level of the lookup (blurrier reflections)
     vec4 box_min;
     vec4 box_max;
 } pc;
 layout(constant_id = 0) const int LOOKUP = 0;
+// 1: the pass writes the display image (include/display.glsl); 0: the linear image.
+layout(constant_id = 1) const int DISPLAY = 0;
 
 layout(location = 0) out vec4 out_color;
 
@@ -62,6 +65,11 @@ void main() {
     // A perfect metal mirror reflects with Schlick's Fresnel (glTF's conductor Fresnel, F0 = the
     // base colour, F90 = 1): white at grazing angles.
     vec4 base = materials[pc.material].base_color * v_color;
-    vec3 fresnel = base.rgb + (vec3(1.0) - base.rgb) * pow(1.0 - clamp(dot(n, v), 0.0, 1.0), 5.0);
+    float c1 = 1.0 - clamp(dot(n, v), 0.0, 1.0);
+    float c2 = c1 * c1;
+    vec3 fresnel = base.rgb + (vec3(1.0) - base.rgb) * (c2 * c2 * c1);
     out_color = vec4(fresnel * c, 1.0);
+    if (DISPLAY != 0) {
+        out_color = display_encode(out_color, pc.exposure);
+    }
 }

@@ -313,6 +313,7 @@ impl CubeCapture {
                             layer,
                             face: layer.unwrap_or(0),
                             capture: true,
+                            display: None,
                         },
                         draws,
                     );

@@ -371,9 +371,10 @@ impl LitRenderer {
     ) -> Result<ImageHandle> {
         if let Some(exposure) = self.fused_exposure().filter(|_| !hooks.uses_linear()) {
             let maps = self.shadow_maps(g, slot)?;
+            let cubes = self.captures(g, slot, &maps);
             let ubo = &self.uniforms[slot % self.uniforms.len()];
             let view_proj = self.view_proj[slot % self.view_proj.len()];
-            let display = self.lighting_with(g, ubo, view_proj, None, extent, &maps, &[], Some(exposure));
+            let display = self.lighting_with(g, ubo, view_proj, None, extent, &maps, &cubes, Some(exposure));
             return hooks.after_tonemap(g, display, extent);
         }
         match self.shaded(g, slot, extent)? {
@@ -398,16 +399,17 @@ impl LitRenderer {
     }
 
     /// The exposure of the display transform when the lighting can apply it itself (the
-    /// standard frame then has no linear image and no tonemap pass): the lit view (its
-    /// exposure) and the unlit view (1) of a scene without blended materials and without
-    /// mirrors (their pass follows the lighting). None otherwise.
+    /// standard frame then has no linear image and no tonemap pass; with mirrors, the mirror and
+    /// sky passes that follow the lighting apply it too): the lit view (its exposure) and the
+    /// unlit view without mirrors (1), of a scene without blended materials. None otherwise.
     pub fn fused_exposure(&self) -> Option<f32> {
         let exposure = match self.options.view {
             ViewMode::Lit => self.exposure,
             ViewMode::Unlit => 1.0,
             _ => return None,
         };
-        (self.reflect.is_none() && self.depth_view.is_none() && !self.scene_blends()).then_some(exposure)
+        let mirrors_ok = self.reflect.is_none() || self.options.view == ViewMode::Lit;
+        (mirrors_ok && self.depth_view.is_none() && !self.scene_blends()).then_some(exposure)
     }
 
     /// The display transform of a linear image (`hdr`) for this renderer's view: exposure, clamp
@@ -607,6 +609,8 @@ impl LitRenderer {
                 images,
                 skip,
                 sort_view,
+                // Sky first (blended objects) never fuses: see `fused_exposure`.
+                display: display.filter(|_| !sky_first),
                 ..Default::default()
             },
         );
@@ -621,11 +625,14 @@ impl LitRenderer {
             out.depth,
             cubes,
             &spheres,
+            display.filter(|_| !sky_first),
         );
         if sky_first {
             return hdr;
         }
-        reflect.add_sky_behind(g, view_proj, hdr, depth).unwrap_or(hdr)
+        reflect
+            .add_sky_behind(g, view_proj, hdr, depth, display)
+            .unwrap_or(hdr)
     }
 
     /// Whether any object of the scene has a blended material.

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use ash::vk;
 use glam::{Mat4, Vec3};
 
+use super::tonemap::DISPLAY_FORMAT;
 use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{GpuScene, ImageData, Scene};
@@ -168,7 +169,8 @@ struct MirrorPush {
     material: u32,
     handedness: f32,
     face: u32,
-    _pad: u32,
+    /// Exposure of the fused display transform (the `DISPLAY` variant).
+    exposure: f32,
     probe: [f32; 4],
     box_min: [f32; 4],
     box_max: [f32; 4],
@@ -179,7 +181,7 @@ assert_glsl_layout!(shaders::MIRROR_FRAG.structs, "Push" => MirrorPush {
     material,
     handedness,
     face,
-    _pad: "pad",
+    exposure,
     probe: "probe_pos",
     box_min,
     box_max,
@@ -191,7 +193,7 @@ assert_glsl_layout!(
         shaders::FORWARD_VERT_CAPTURE.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
     ],
-    "Push" => MirrorPush { model, material, handedness, face } beyond { _pad, probe, box_min, box_max }
+    "Push" => MirrorPush { model, material, handedness, face } beyond { exposure, probe, box_min, box_max }
 );
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -234,6 +236,9 @@ pub struct MirrorPasses {
     sky: Arc<Pipeline>,
     /// The sky drawn after the geometry, where the depth is still at the far plane.
     sky_far: Arc<Pipeline>,
+    /// Display variants (lit view): the last passes of a frame with the display transform fused.
+    sky_far_display: Option<Arc<Pipeline>>,
+    mirror_display: Option<Arc<Pipeline>>,
     pub(super) sky_capture: Arc<Pipeline>,
     spheremap: Option<Arc<Pipeline>>,
     pub(super) environment: Environment,
@@ -252,25 +257,22 @@ impl MirrorPasses {
         environment: Option<Environment>,
     ) -> Result<Self> {
         let frag = vk::ShaderStageFlags::FRAGMENT;
-        let mirror = |name: &str, vs: &'static ShaderModule, lookup: Lookup| {
+        let mirror = |name: &str, vs: &'static ShaderModule, lookup: Lookup, display: bool| {
             let lookup = match lookup {
                 Lookup::Cube => 0u32,
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
             };
-            let spec = shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup)])?;
+            let spec =
+                shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup), ("DISPLAY", u32::from(display))])?;
+            let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
             // Frame uniforms, materials, the probe cube and the sphere map, as the stages declare them.
             let bindings = reflected_bindings(&[
                 (vs, vk::ShaderStageFlags::VERTEX),
                 (&shaders::MIRROR_FRAG, vk::ShaderStageFlags::FRAGMENT),
             ])?;
-            let mut d = crate::view::scene_pipeline_desc(
-                name,
-                vs,
-                &shaders::MIRROR_FRAG,
-                &[Blend::Off],
-                &[HDR_FORMAT],
-            );
+            let mut d =
+                crate::view::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off], &formats);
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
             d.fragment_specialization = &spec;
@@ -286,10 +288,11 @@ impl MirrorPasses {
             kind: BindingKind::Texture,
             stages: frag,
         }];
-        let sky = |name: &str, vs, mode: u32| {
-            let spec = shaders::SKY_FRAG.specialization([("MODE", mode)])?;
+        let sky = |name: &str, vs, mode: u32, display: bool| {
+            let spec = shaders::SKY_FRAG.specialization([("MODE", mode), ("DISPLAY", u32::from(display))])?;
             let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
-            d.color_formats = &[HDR_FORMAT];
+            let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
+            d.color_formats = &formats;
             d.blend = &[Blend::Off];
             // The far-plane variant tests against the lighting's depth (read-only).
             let far = std::ptr::eq(vs, &shaders::SKY_VERT_FAR);
@@ -328,12 +331,26 @@ impl MirrorPasses {
         Ok(Self {
             settings,
             view,
-            mirror: mirror("mirror", &shaders::FORWARD_VERT, settings.lookup)?,
+            mirror: mirror("mirror", &shaders::FORWARD_VERT, settings.lookup, false)?,
+            // The display variants of the lit view's last passes (the fused display transform).
+            mirror_display: match view {
+                ViewMode::Lit => Some(mirror(
+                    "mirror display",
+                    &shaders::FORWARD_VERT,
+                    settings.lookup,
+                    true,
+                )?),
+                _ => None,
+            },
             // Inside a capture other mirrors reflect the environment along r (one bounce).
-            mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube)?,
-            sky: sky("sky", &shaders::SKY_VERT, 0)?,
-            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, 0)?,
-            sky_capture: sky("sky (capture)", sky_vs, 1)?,
+            mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube, false)?,
+            sky: sky("sky", &shaders::SKY_VERT, 0, false)?,
+            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, 0, false)?,
+            sky_far_display: match view {
+                ViewMode::Lit => Some(sky("sky (far plane) display", &shaders::SKY_VERT_FAR, 0, true)?),
+                _ => None,
+            },
+            sky_capture: sky("sky (capture)", sky_vs, 1, false)?,
             spheremap,
             environment,
             placeholder: ctx.upload_texture("mirror placeholder", 1, 1, &[0, 0, 0, 255], false, false)?,
@@ -395,10 +412,15 @@ impl MirrorPasses {
         view_proj: Mat4,
         hdr: ImageHandle,
         depth: ImageHandle,
+        display: Option<f32>,
     ) -> Option<ImageHandle> {
         if self.view != ViewMode::Lit {
             return None;
         }
+        let pipeline = match display {
+            Some(_) => self.sky_far_display.as_ref()?,
+            None => &self.sky_far,
+        };
         let env = g.import_image(
             "environment",
             self.environment.image(),
@@ -410,9 +432,9 @@ impl MirrorPasses {
         let hdr = p.color(hdr, Load::Load);
         let push = SkyPush {
             inv_view_proj: view_proj.inverse().to_cols_array_2d(),
-            params: [0.0; 4],
+            params: [0.0, 0.0, display.unwrap_or(1.0), 0.0],
         };
-        let (pipeline, sampler, image) = (&self.sky_far, &self.sampler, self.environment.image());
+        let (sampler, image) = (&self.sampler, self.environment.image());
         p.record(move |ctx| {
             draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
             Ok(())
@@ -507,6 +529,7 @@ impl MirrorPasses {
         probes: &'a [Probe],
         cubes: &[ImageHandle],
         maps: &[ImageHandle],
+        display: Option<f32>,
     ) -> (ImageHandle, ImageHandle) {
         let draws: Vec<(usize, ImageHandle, Option<&Probe>)> = probes
             .iter()
@@ -524,6 +547,7 @@ impl MirrorPasses {
                 layer: None,
                 face: 0,
                 capture: false,
+                display,
             },
             draws,
         )
@@ -572,11 +596,12 @@ impl MirrorPasses {
         if layered {
             p.layers(6);
         }
-        let pipeline = if d.capture {
-            &self.mirror_capture
-        } else {
-            &self.mirror
+        let pipeline = match (d.capture, d.display.and(self.mirror_display.as_ref())) {
+            (true, _) => &self.mirror_capture,
+            (false, Some(p)) => p,
+            (false, None) => &self.mirror,
         };
+        let exposure = d.display.unwrap_or(1.0);
         let (sampler, lod) = (&self.sampler, self.settings.lod);
         let (scene, gpu, uniforms, face) = (d.scene, d.gpu, d.ubo, d.face);
         let flip = d.capture;
@@ -637,7 +662,7 @@ impl MirrorPasses {
                         1.0
                     },
                     face,
-                    _pad: 0,
+                    exposure,
                     probe: center.extend(if probe.is_some() { lod } else { 0.0 }).to_array(),
                     box_min: bmin.extend(0.0).to_array(),
                     box_max: bmax.extend(0.0).to_array(),
@@ -654,6 +679,8 @@ impl MirrorPasses {
 }
 
 pub(super) struct MirrorDraw<'a> {
+    /// Write the display image with this exposure (the lit view's last pass; None: linear).
+    pub(super) display: Option<f32>,
     pub(super) scene: &'a Scene,
     pub(super) gpu: &'a GpuScene,
     pub(super) ubo: &'a Buffer,

@@ -148,8 +148,9 @@ impl ReflectionPass {
         view_proj: Mat4,
         hdr: ImageHandle,
         depth: ImageHandle,
+        display: Option<f32>,
     ) -> Option<ImageHandle> {
-        self.passes.add_sky_behind(g, view_proj, hdr, depth)
+        self.passes.add_sky_behind(g, view_proj, hdr, depth, display)
     }
 
     /// Sphere maps of the probes' cubes for the view `view` (world to eye), in probe order.
@@ -174,8 +175,19 @@ impl ReflectionPass {
         depth: ImageHandle,
         cubes: &[ImageHandle],
         maps: &[ImageHandle],
+        display: Option<f32>,
     ) -> (ImageHandle, ImageHandle) {
-        self.passes
-            .add_mirrors(g, scene, gpu, ubo, hdr, depth, self.capture.probes(), cubes, maps)
+        self.passes.add_mirrors(
+            g,
+            scene,
+            gpu,
+            ubo,
+            hdr,
+            depth,
+            self.capture.probes(),
+            cubes,
+            maps,
+            display,
+        )
     }
 }

@@ -1152,8 +1152,15 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
             let mut g = RenderGraph::new(&mut state);
             let display = sample.frame(&mut g, &info)?;
             if let Some(display) = display {
-                readbacks[frame.slot].add(&mut g, display);
-                last_slot = Some(frame.slot);
+                // Read back only what may be written out: the last frame, or every frame with
+                // --partial-ok (an interrupted run writes the last completed one). Other frames
+                // export the image, which keeps their passes.
+                if n + 1 == total || args.partial_ok {
+                    readbacks[frame.slot].add(&mut g, display);
+                    last_slot = Some(frame.slot);
+                } else {
+                    g.export(display, texmap::vk::Access::TransferSrc);
+                }
             }
             let compiled = g.compile()?;
             if first {
@@ -1226,7 +1233,7 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
 }
 
 /// A progress bar with ETA on stderr, for runs of many frames.
-struct Progress {
+pub(crate) struct Progress {
     total: u32,
     start: Instant,
     last: Option<Instant>,
@@ -1234,7 +1241,7 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: u32, forced: bool) -> Self {
+    pub(crate) fn new(total: u32, forced: bool) -> Self {
         use std::io::IsTerminal as _;
         Self {
             total,
@@ -1244,7 +1251,7 @@ impl Progress {
         }
     }
 
-    fn tick(&mut self, done: u32) {
+    pub(crate) fn tick(&mut self, done: u32) {
         if !self.on {
             return;
         }
@@ -1270,7 +1277,7 @@ impl Progress {
         );
     }
 
-    fn done(&self) {
+    pub(crate) fn done(&self) {
         if self.on {
             let _ = writeln!(std::io::stderr());
         }

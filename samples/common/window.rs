@@ -123,6 +123,7 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         state: None,
         error: None,
         report: RunReport::default(),
+        progress: args.frames.map(|n| crate::run::Progress::new(n, args.progress)),
     };
     event_loop
         .run_app(&mut app)
@@ -157,6 +158,8 @@ struct App<S: Sample> {
     state: Option<Live<S>>,
     error: Option<Error>,
     report: RunReport,
+    /// `--progress` over the presented frames (with `--frames`).
+    progress: Option<crate::run::Progress>,
 }
 
 /// Everything that exists while the window does. Field order is drop order: the swapchain (and
@@ -447,6 +450,12 @@ impl<S: Sample> App<S> {
         }
         if presented {
             live.frame += 1;
+            if let Some(p) = &mut self.progress {
+                p.tick(live.frame as u32);
+                if last {
+                    p.done();
+                }
+            }
         }
         if now.duration_since(live.last_title).as_secs_f64() > 0.5 {
             live.last_title = now;

@@ -64,7 +64,7 @@ vec3 local_light_incident(Light l, vec3 p, bool spot, out vec3 dir) {
     dir = d / dist;
     float atten = range_window(dist, l.color.w) / (dist * dist);
     if (spot) {
-        float cd = dot(-dir, normalize(l.direction.xyz));
+        float cd = dot(-dir, l.direction.xyz);  // unit: normalised by the host (view/uniforms.rs)
         float t = clamp((cd - l.direction.w) / max(l.params.x - l.direction.w, 1e-4), 0.0, 1.0);
         atten *= t * t;
     }
@@ -106,13 +106,17 @@ vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
     float vdh = abs(dot(v, h));
     float a2 = max(b.alpha * b.alpha, 1e-7);
     float dd = ndh * ndh * (a2 - 1.0) + 1.0;
-    float d = a2 / (3.14159265 * dd * dd);
+    float d = a2 * 0.318309886 / (dd * dd);  // a2 / (pi dd^2)
     float vis = 1.0 / ((ndl + sqrt(a2 + (1.0 - a2) * ndl * ndl)) * (ndv + sqrt(a2 + (1.0 - a2) * ndv * ndv)));
-    float w = pow(1.0 - vdh, 5.0);
+    // (1 - v·h)^5 by multiplication: pow is exp2(5 log2 x), two polynomial evaluations per
+    // pixel on a CPU rasteriser.
+    float w1 = 1.0 - vdh;
+    float w2 = w1 * w1;
+    float w = w2 * w2 * w1;
     vec3 f_dielectric = b.f0_dielectric + (vec3(b.specular) - b.f0_dielectric) * w;
     vec3 f_metal = b.base + (vec3(1.0) - b.base) * w;
     float dv = d * vis;
-    vec3 dielectric = (1.0 - max(f_dielectric.r, max(f_dielectric.g, f_dielectric.b))) * b.base / 3.14159265
+    vec3 dielectric = (1.0 - max(f_dielectric.r, max(f_dielectric.g, f_dielectric.b))) * b.base * 0.318309886
                     + f_dielectric * dv;
     vec3 metal = f_metal * dv;
     return mix(dielectric, metal, b.metallic) * ndl;
@@ -122,7 +126,7 @@ vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
 // base colour / pi, weighted like the live diffuse term at normal incidence.
 vec3 brdf_diffuse(Brdf b) {
     float f = max(b.f0_dielectric.r, max(b.f0_dielectric.g, b.f0_dielectric.b));
-    return (1.0 - b.metallic) * (1.0 - f) * b.base / 3.14159265;
+    return (1.0 - b.metallic) * (1.0 - f) * b.base * 0.318309886;
 }
 
 #endif
