@@ -631,6 +631,7 @@ fn reflection_error(ctx: &Context, st: ReflectionSettings) -> Result<f64> {
         shadows: None,
         view: ViewMode::Unlit,
         reflections: Some(st),
+        ..Default::default()
     };
     let mut lit = LitRenderer::with_options(ctx, scene.clone(), 2, options)?;
     let mut ring = FrameRing::new(ctx, 2, 16)?;

@@ -286,7 +286,8 @@ mod tests {
         assert_eq!(m.spec_id("MATERIAL_FEATURES"), Some(15));
         assert_eq!(m.spec_id("BAKED_LIGHTS"), Some(16));
         assert_eq!(m.spec_id("DISPLAY"), Some(17));
-        assert_eq!(m.spec_constants.len(), 18);
+        assert_eq!(m.spec_id("SHADING"), Some(18));
+        assert_eq!(m.spec_constants.len(), 19);
         let s = m
             .spec_constants
             .iter()

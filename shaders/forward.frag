@@ -66,6 +66,11 @@ layout(constant_id = 16) const int BAKED_LIGHTS = 0;
 // 1: the pass writes the display image with the display transform applied (include/display.glsl,
 // exposure pc.exposure); 0: the linear (HDR) image.
 layout(constant_id = 17) const int DISPLAY = 0;
+// 0: the glTF BRDF; 1: Lambert diffuse only (a peer-matched setting, engine/view/mod.rs Shading).
+layout(constant_id = 18) const int SHADING = 0;
+vec3 reflectance(Brdf b, vec3 n, vec3 l, vec3 v) {
+    return SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0)) : brdf_gltf(b, n, l, v);
+}
 vec4 display(vec4 c) {
     return DISPLAY != 0 ? display_encode(c, pc.exposure) : c;
 }
@@ -309,21 +314,21 @@ void main() {
         if (LIVE(i)) {
             vec3 radiance = u.lights[i].color.rgb * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             // Unit: normalised by the host (view/uniforms.rs).
-            color += radiance * brdf_gltf(brdf, n, u.lights[i].position.xyz, v);
+            color += radiance * reflectance(brdf, n, u.lights[i].position.xyz, v);
         }
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
         if (LIVE(i)) {
             vec3 l;
             vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
-            color += radiance * brdf_gltf(brdf, n, l, v);
+            color += radiance * reflectance(brdf, n, l, v);
         }
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
         if (LIVE(i)) {
             vec3 l;
             vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
-            color += radiance * brdf_gltf(brdf, n, l, v);
+            color += radiance * reflectance(brdf, n, l, v);
         }
     }
     out_color = display(vec4(color, material_alpha(s)));

@@ -515,3 +515,64 @@ fn a_failed_frame_leaves_the_graph_state_as_it_was() {
     drop(resources);
     assert_clean(&ctx);
 }
+
+/// `Shading::Lambert` is diffuse only: a grey plane lit straight along a tilted sun gives
+/// base · cos θ · E (the light's colour in Lambertian units, no ambient), where the glTF BRDF adds
+/// its specular lobe on top of a slightly smaller diffuse term.
+#[test]
+fn lambert_shading_is_base_times_cosine() {
+    use glam::{Mat4, Vec3, Vec4};
+    use texmap::passes::lit::{render_linear, LitOptions};
+    use texmap::scene::procedural::{plane, SceneBuilder};
+    use texmap::scene::{Camera, Light, Material};
+    use texmap::view::Shading;
+    let Some(ctx) = context("lambert_shading_is_base_times_cosine") else {
+        return;
+    };
+    let mut b = SceneBuilder::new();
+    let (cos, sin) = (0.8f32, 0.6f32);
+    b.light(Light::sun(Vec3::new(sin, cos, 0.0), Vec3::ONE))
+        .ambient(Vec3::ZERO)
+        .camera(Camera {
+            eye: Vec3::new(0.0, 3.0, 0.01),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 30f32.to_radians(),
+            near: 0.1,
+            far: 10.0,
+        });
+    let mesh = b.mesh(plane(4.0, 1));
+    let mat = b.material(Material {
+        name: "grey".into(),
+        base_color: Vec4::new(0.5, 0.5, 0.5, 1.0),
+        roughness: 0.5,
+        ..Default::default()
+    });
+    b.object("plane", mesh, mat, Mat4::IDENTITY);
+    let scene = b.build();
+    let extent = vk::Extent2D {
+        width: 16,
+        height: 16,
+    };
+    let centre = |shading| {
+        let options = LitOptions {
+            shading,
+            ..Default::default()
+        };
+        let px = render_linear(&ctx, scene.clone(), extent, 1, options).unwrap();
+        let i = ((8 * 16 + 8) * 4) as usize;
+        Vec3::new(px[i], px[i + 1], px[i + 2])
+    };
+    let lambert = centre(Shading::Lambert);
+    let want = 0.5 * cos;
+    assert!(
+        (lambert - Vec3::splat(want)).abs().max_element() < 2e-3,
+        "Lambert {lambert} against base · cos θ = {want}"
+    );
+    let gltf = centre(Shading::Gltf);
+    assert!(
+        (gltf - lambert).abs().max_element() > 1e-2,
+        "the glTF BRDF differs ({gltf} against {lambert})"
+    );
+    assert_clean(&ctx);
+}

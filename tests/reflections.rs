@@ -97,6 +97,7 @@ fn render(
         shadows: None,
         view,
         reflections: Some(reflections),
+        ..Default::default()
     };
     let mut lit = LitRenderer::with_environment(ctx, scene, 2, options, environment).unwrap();
     let mut ring = FrameRing::new(ctx, 2, 16).unwrap();

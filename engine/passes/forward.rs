@@ -71,6 +71,8 @@ pub struct ForwardOptions {
     /// Bit i: light i of the kind-sorted array is [`crate::scene::LightBake::Baked`], so
     /// light-mapped materials do not evaluate it.
     pub baked: u32,
+    /// The reflectance model.
+    pub shading: crate::view::Shading,
 }
 
 /// Where the forward pass draws, and what it leaves out.
@@ -132,7 +134,13 @@ impl ForwardOptions {
             view,
             capture: None,
             baked,
+            shading: crate::view::Shading::Gltf,
         }
+    }
+
+    /// The same options with reflectance model `shading`.
+    pub fn with_shading(self, shading: crate::view::Shading) -> Self {
+        Self { shading, ..self }
     }
 }
 
@@ -259,6 +267,10 @@ impl ForwardPass {
             ("BIAS", bias),
             ("VIEW", view),
             ("BAKED_LIGHTS", options.baked),
+            (
+                "SHADING",
+                u32::from(options.shading == crate::view::Shading::Lambert),
+            ),
         ]
         .into_iter()
         .map(|(n, v)| (n.to_string(), v))

@@ -85,6 +85,8 @@ pub struct LitOptions {
     pub view: ViewMode,
     /// Reflection mapping for the scene's perfect mirrors (None: mirrors shade as metal).
     pub reflections: Option<super::reflect::ReflectionSettings>,
+    /// The reflectance model of the lighting.
+    pub shading: crate::view::Shading,
 }
 
 /// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
@@ -172,7 +174,8 @@ impl LitRenderer {
     ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
         let scene_shape_source = SceneShape::of(&scene);
-        let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view);
+        let forward_options =
+            ForwardOptions::for_scene(&scene, options.shadows, options.view).with_shading(options.shading);
         let forward = ForwardPass::new(ctx, forward_options)?;
         forward.prepare(&scene)?;
         // The texture-coordinate view is data about the material, not a picture: no mirror passes.
@@ -254,7 +257,8 @@ impl LitRenderer {
         if SceneShape::of(&self.scene) != self.shape {
             self.upload_scene()?;
         }
-        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view);
+        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view)
+            .with_shading(self.options.shading);
         if wanted != self.forward.options() {
             self.respecialise(wanted)?;
         }
@@ -281,7 +285,8 @@ impl LitRenderer {
         self.gpu = GpuScene::upload(&self.ctx, &self.scene)?;
         self.shape = SceneShape::of(&self.scene);
         self.shadow.invalidate();
-        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view);
+        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view)
+            .with_shading(self.options.shading);
         self.respecialise(wanted)
     }
 

@@ -38,6 +38,18 @@ pub fn linear_format(view: ViewMode) -> vk::Format {
 /// Depth format.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
+/// The lighting pass's reflectance model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Shading {
+    /// The glTF metallic-roughness BRDF (GGX, Smith, Schlick) with KHR_materials_specular.
+    #[default]
+    Gltf,
+    /// Diffuse only: base colour / π · n·l, no specular lobe. The shading of the simple
+    /// shadow-mapping demos the engine is timed against (a peer-matched setting, not a
+    /// physically complete one); lights, falloff, cones and shadows are unchanged.
+    Lambert,
+}
+
 /// What the lighting pass writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ViewMode {

@@ -89,6 +89,10 @@ pub struct SampleArgs {
     /// The light of the embedded shadow scenes: directional (default), spot or point.
     #[arg(long, default_value = "directional", value_parser = parse_light)]
     pub light: texmap::scene::procedural::ShadowLight,
+    /// Reflectance: gltf (default: the glTF BRDF) or lambert (diffuse only, no specular: the
+    /// shading of the simple shadow demos, for timing against them).
+    #[arg(long, value_enum, default_value = "gltf")]
+    pub shading: ShadingChoice,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,
@@ -616,6 +620,24 @@ impl From<CubeChoice> for texmap::passes::shadow::CubeMode {
     }
 }
 
+/// `--shading`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShadingChoice {
+    /// The glTF metallic-roughness BRDF.
+    Gltf,
+    /// Lambert diffuse only.
+    Lambert,
+}
+
+impl From<ShadingChoice> for texmap::view::Shading {
+    fn from(c: ShadingChoice) -> Self {
+        match c {
+            ShadingChoice::Gltf => texmap::view::Shading::Gltf,
+            ShadingChoice::Lambert => texmap::view::Shading::Lambert,
+        }
+    }
+}
+
 /// `on` or `off`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Toggle {
@@ -772,6 +794,7 @@ impl SampleArgs {
             reflections: self
                 .reflect
                 .settings(false, texmap::passes::reflect::Lookup::Cube),
+            shading: self.shading.into(),
         }
     }
 }
