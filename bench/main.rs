@@ -316,7 +316,10 @@ fn time(
         }
         let start = Instant::now();
         if let Some(prev) = last {
-            if n > warmup as u64 {
+            // After the drain the ring has free slots: frames `warmup` and `warmup + 1` record
+            // without waiting, so the first interval that holds a whole frame ends at
+            // `warmup + 3`.
+            if n > warmup as u64 + 2 {
                 wall.push(start.duration_since(prev).as_secs_f64() * 1e3);
             }
         }
