@@ -887,6 +887,41 @@ fn spec_constraints_on_every_field_read_are_checked() {
             ok.replace("\"componentType\":5123", "\"componentType\":5126"),
             vec!["indices"],
         ),
+        // Found by the coverage-guided fuzz target: a GLB header whose total length is below
+        // the header's own 12 bytes underflowed inside the parser.
+        (
+            "glb-short-length.glb",
+            "glTF\u{2}\0\0\0\u{4}\0\0\0{\"asset\":{\"version\":\"2.0\"}}".to_string(),
+            vec!["GLB header", "12"],
+        ),
+        (
+            "glb-long-length.glb",
+            "glTF\u{2}\0\0\0\u{ff}\u{7f}\0\0{}".to_string(),
+            vec!["GLB header"],
+        ),
+        // Found by the importer fuzz smoke: attributes whose accessor type the specification
+        // forbids reached an unreachable!() inside the glTF reader (here they point at the u16
+        // SCALAR index accessor, or a VEC3 where a VEC2 belongs).
+        (
+            "color-scalar.gltf",
+            finish(base.replace("@ATTR@", ",\"COLOR_0\":1")),
+            vec!["COLOR_0", "VEC3 or VEC4"],
+        ),
+        (
+            "texcoord-vec3.gltf",
+            finish(base.replace("@ATTR@", ",\"TEXCOORD_0\":0")),
+            vec!["TEXCOORD_0", "VEC2"],
+        ),
+        (
+            "normal-scalar.gltf",
+            finish(base.replace("@ATTR@", ",\"NORMAL\":1")),
+            vec!["NORMAL", "float VEC3"],
+        ),
+        (
+            "tangent-vec3.gltf",
+            finish(base.replace("@ATTR@", ",\"TANGENT\":0")),
+            vec!["TANGENT", "float VEC4"],
+        ),
         (
             "stride-odd.gltf",
             ok.replace(

@@ -319,7 +319,35 @@ impl<'a> Importer<'a> {
         Ok(data)
     }
 
+    /// A GLB file's 12-byte header (magic `glTF`, version, total length), checked before the
+    /// parser subtracts the header size from the length: a length below 12 or beyond the data
+    /// is refused here (found by fuzzing: the subtraction underflowed).
+    fn check_glb_header(&self, bytes: &[u8]) -> Result<()> {
+        if !bytes.starts_with(b"glTF") {
+            return Ok(());
+        }
+        let word = |i: usize| {
+            bytes
+                .get(i..i + 4)
+                .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+        };
+        let (Some(version), Some(length)) = (word(4), word(8)) else {
+            return Err(self.err(format!("GLB header: {} bytes, the header needs 12", bytes.len())));
+        };
+        if version != 2 {
+            return Err(self.err(format!("GLB version {version}: this importer reads GLB 2")));
+        }
+        if length < 12 || length as usize > bytes.len() {
+            return Err(self.err(format!(
+                "GLB header: total length {length} is not within the header size (12) and the data ({} bytes)",
+                bytes.len()
+            )));
+        }
+        Ok(())
+    }
+
     fn import(mut self, bytes: &[u8]) -> Result<Scene> {
+        self.check_glb_header(bytes)?;
         // Parse, check what gltf-json's validation indexes without bounds checks (it panics on a
         // POSITION accessor index out of range), then validate.
         let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.err(format!("{e}")))?;
@@ -998,15 +1026,57 @@ impl<'a> Importer<'a> {
             }
             self.check_accessor(&what, &a)?;
         }
-        if let Some(a) = p.get(&gltf::Semantic::Positions) {
+        {
+            // The accessor types glTF 2.0 allows for each attribute the importer reads (the
+            // reader assumes them: any other combination is unreachable inside it).
             use gltf::accessor::{DataType, Dimensions};
-            if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 {
-                return Err(self.err(format!(
-                    "{what}: POSITION accessor {} is {:?} {:?}; float VEC3 is required (KHR_mesh_quantization is not supported)",
-                    a.index(),
-                    a.data_type(),
-                    a.dimensions()
-                )));
+            use gltf::Semantic;
+            let float =
+                |a: &gltf::Accessor, d: Dimensions| a.data_type() == DataType::F32 && a.dimensions() == d;
+            let unorm = |a: &gltf::Accessor, d: Dimensions| {
+                matches!(a.data_type(), DataType::U8 | DataType::U16) && a.normalized() && a.dimensions() == d
+            };
+            let rules: [(Semantic, &str, &str); 6] = [
+                (Semantic::Positions, "POSITION", "float VEC3"),
+                (Semantic::Normals, "NORMAL", "float VEC3"),
+                (Semantic::Tangents, "TANGENT", "float VEC4"),
+                (
+                    Semantic::TexCoords(0),
+                    "TEXCOORD_0",
+                    "float, normalized unsigned byte or normalized unsigned short VEC2",
+                ),
+                (
+                    Semantic::TexCoords(1),
+                    "TEXCOORD_1",
+                    "float, normalized unsigned byte or normalized unsigned short VEC2",
+                ),
+                (
+                    Semantic::Colors(0),
+                    "COLOR_0",
+                    "float, normalized unsigned byte or normalized unsigned short VEC3 or VEC4",
+                ),
+            ];
+            for (semantic, name, allowed) in rules {
+                let Some(a) = p.get(&semantic) else {
+                    continue;
+                };
+                let ok = match semantic {
+                    Semantic::Positions | Semantic::Normals => float(&a, Dimensions::Vec3),
+                    Semantic::Tangents => float(&a, Dimensions::Vec4),
+                    Semantic::TexCoords(_) => float(&a, Dimensions::Vec2) || unorm(&a, Dimensions::Vec2),
+                    _ => [Dimensions::Vec3, Dimensions::Vec4]
+                        .into_iter()
+                        .any(|d| float(&a, d) || unorm(&a, d)),
+                };
+                if !ok {
+                    return Err(self.err(format!(
+                        "{what}: {name} accessor {} is {:?} {:?}{}; the specification requires {allowed} (KHR_mesh_quantization is not supported)",
+                        a.index(),
+                        a.data_type(),
+                        a.dimensions(),
+                        if a.normalized() { " normalized" } else { "" }
+                    )));
+                }
             }
         }
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));

@@ -1,13 +1,10 @@
-//! Fuzzes the glTF importer with arbitrary bytes (JSON and GLB). The importer must return an
-//! error or a scene, never panic: the panic safety net inside `load_slice` is disabled here by
-//! treating an "internal error" result as a crash.
+//! `cargo fuzz run gltf_import [fuzz/corpus/gltf_import]`: the glTF importer on arbitrary bytes
+//! (coverage-guided; nightly). The case and its checks are `fuzz/common.rs`, which the stable
+//! smoke test runs too; seed a corpus with
+//! `FUZZ_WRITE_SEEDS=fuzz/corpus/gltf_import cargo test --release --test fuzz_smoke`.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
+#[path = "../common.rs"]
+mod common;
 
-fuzz_target!(|data: &[u8]| {
-    let options = texmap::scene::gltf::ImportOptions::default();
-    if let Err(e) = texmap::scene::gltf::load_slice(data, None, "fuzz.glb", options) {
-        assert!(!e.to_string().contains("internal error"), "{e}");
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| common::import_case(data));
