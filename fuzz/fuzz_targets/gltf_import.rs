@@ -4,6 +4,8 @@
 //! `FUZZ_WRITE_SEEDS=fuzz/corpus/gltf_import cargo test --release --test fuzz_smoke`.
 #![no_main]
 
+// The seeds and the fault injection serve the smoke test, not this target.
+#[allow(dead_code)]
 #[path = "../common.rs"]
 mod common;
 

@@ -3,6 +3,8 @@
 //! case is `fuzz/graph.rs`, which the stable smoke test runs too.
 #![no_main]
 
+// The seeds and the fault injection serve the smoke test, not this target.
+#[allow(dead_code)]
 #[path = "../graph.rs"]
 mod graph;
 
