@@ -99,13 +99,13 @@ fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[Vec<u8>]) {
     }
 }
 
-#[test]
-fn importer_fuzz_smoke() {
-    let secs: u64 = std::env::var("FUZZ_SECONDS")
+/// `FUZZ_SECONDS` (default 5) and `FUZZ_SEED` (default: from the clock; odd, as xorshift needs).
+fn settings() -> (u64, u64) {
+    let secs = std::env::var("FUZZ_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(5);
-    let seed: u64 = std::env::var("FUZZ_SEED")
+    let seed = std::env::var("FUZZ_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| {
@@ -115,6 +115,29 @@ fn importer_fuzz_smoke() {
                 .unwrap_or(1)
         })
         | 1;
+    (secs, seed)
+}
+
+/// Writes the failing input to `out/fuzz/<name>` and fails with the panic's message and the seed.
+fn fail(name: &str, data: &[u8], seed: u64, case: u64, e: Box<dyn std::any::Any + Send>) -> ! {
+    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("out/fuzz");
+    let _ = std::fs::create_dir_all(&out);
+    let path = out.join(name);
+    let _ = std::fs::write(&path, data);
+    let msg = e
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_default();
+    panic!(
+        "case {case} (FUZZ_SEED={seed}) failed: {msg}; input written to {}",
+        path.display()
+    );
+}
+
+#[test]
+fn importer_fuzz_smoke() {
+    let (secs, seed) = settings();
     let dir = std::env::temp_dir().join(format!("texmap-fuzz-seeds-{}", std::process::id()));
     let seeds = common::seeds(&dir);
     let _ = std::fs::remove_dir_all(&dir);
@@ -139,19 +162,7 @@ fn importer_fuzz_smoke() {
         }
         let r = std::panic::catch_unwind(|| common::import_case(&data));
         if let Err(e) = r {
-            let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("out/fuzz");
-            let _ = std::fs::create_dir_all(&out);
-            let path = out.join(format!("crash-{seed}-{cases}.gltf"));
-            let _ = std::fs::write(&path, &data);
-            let msg = e
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
-            panic!(
-                "case {cases} (FUZZ_SEED={seed}) failed: {msg}; input written to {}",
-                path.display()
-            );
+            fail(&format!("crash-{seed}-{cases}.gltf"), &data, seed, cases, e);
         }
         cases += 1;
     }
@@ -161,20 +172,7 @@ fn importer_fuzz_smoke() {
 
 #[test]
 fn graph_compiler_fuzz_smoke() {
-    let secs: u64 = std::env::var("FUZZ_SECONDS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(5);
-    let seed: u64 = std::env::var("FUZZ_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_nanos() as u64)
-                .unwrap_or(1)
-        })
-        | 1;
+    let (secs, seed) = settings();
     // The model is not vacuous: a plan missing a needed barrier fails it.
     eprintln!(
         "graph compiler fuzz smoke: fault injection (the panic message that follows is caught as intended)"
@@ -191,21 +189,7 @@ fn graph_compiler_fuzz_smoke() {
                 barriers += b as u64;
             }
             Ok(None) => {}
-            Err(e) => {
-                let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("out/fuzz");
-                let _ = std::fs::create_dir_all(&out);
-                let path = out.join(format!("graph-{seed}-{cases}.bin"));
-                let _ = std::fs::write(&path, &data);
-                let msg = e
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_default();
-                panic!(
-                    "case {cases} (FUZZ_SEED={seed}) failed: {msg}; input written to {}",
-                    path.display()
-                );
-            }
+            Err(e) => fail(&format!("graph-{seed}-{cases}.bin"), &data, seed, cases, e),
         }
         cases += 1;
     }

@@ -383,24 +383,7 @@ impl MirrorPasses {
             return None;
         }
         let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
-        let env = g.import_image(
-            "environment",
-            self.environment.image(),
-            Some(Access::FragmentSampled),
-        );
-        let mut p = g.add_pass("sky", PassKind::Raster);
-        p.read(env, Access::FragmentSampled);
-        let hdr = p.color(hdr, Load::DontCare);
-        let push = SkyPush {
-            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
-            params: [0.0; 4],
-        };
-        let (pipeline, sampler, image) = (&self.sky, &self.sampler, self.environment.image());
-        p.record(move |ctx| {
-            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
-            Ok(())
-        });
-        Some(hdr)
+        Some(self.camera_sky(g, &self.sky, view_proj, hdr, None, 1.0))
     }
 
     /// The sky behind what `hdr` and `depth` hold: drawn at the far plane where the depth test
@@ -421,6 +404,20 @@ impl MirrorPasses {
             Some(_) => self.sky_far_display.as_ref()?,
             None => &self.sky_far,
         };
+        Some(self.camera_sky(g, pipeline, view_proj, hdr, Some(depth), display.unwrap_or(1.0)))
+    }
+
+    /// The "sky" pass through the camera: over all of `hdr` (written whole), or, with `depth`,
+    /// behind it (loaded, depth-tested read-only).
+    fn camera_sky<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        pipeline: &'a Pipeline,
+        view_proj: Mat4,
+        hdr: ImageHandle,
+        depth: Option<ImageHandle>,
+        exposure: f32,
+    ) -> ImageHandle {
         let env = g.import_image(
             "environment",
             self.environment.image(),
@@ -428,18 +425,23 @@ impl MirrorPasses {
         );
         let mut p = g.add_pass("sky", PassKind::Raster);
         p.read(env, Access::FragmentSampled);
-        p.depth_read(depth);
-        let hdr = p.color(hdr, Load::Load);
+        let hdr = match depth {
+            Some(d) => {
+                p.depth_read(d);
+                p.color(hdr, Load::Load)
+            }
+            None => p.color(hdr, Load::DontCare),
+        };
         let push = SkyPush {
             inv_view_proj: view_proj.inverse().to_cols_array_2d(),
-            params: [0.0, 0.0, display.unwrap_or(1.0), 0.0],
+            params: [0.0, 0.0, exposure, 0.0],
         };
         let (sampler, image) = (&self.sampler, self.environment.image());
         p.record(move |ctx| {
             draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
             Ok(())
         });
-        Some(hdr)
+        hdr
     }
 
     pub(super) fn capture_sky<'a>(
