@@ -208,6 +208,12 @@ impl Swapchain {
     pub fn recreate(&mut self, extent: vk::Extent2D) -> Result<()> {
         self.ctx.wait_idle()?;
         let s = &self.ctx.shared;
+        // The frames' timeline says their command buffers are done, but not that the
+        // presentation engine is done with the semaphores the presents waited on: a device-wide
+        // wait retires those too before the old semaphores are destroyed (without it the
+        // validation layer intermittently saw `render finished` still in use under load).
+        // SAFETY: a live device; no other thread submits to its queue during the call.
+        unsafe { s.device.device_wait_idle() }.vk("vkDeviceWaitIdle")?;
         let caps = self.surface.capabilities()?;
         let extent = if caps.current_extent.width != u32::MAX {
             caps.current_extent
@@ -415,6 +421,9 @@ impl Drop for Swapchain {
         let _ = self.ctx.wait_idle();
         self.images.clear();
         let s = &self.ctx.shared;
+        // As in `recreate`: the presents' semaphore waits are retired device-wide too.
+        // SAFETY: a live device; no other thread submits to its queue during the call.
+        let _ = unsafe { s.device.device_wait_idle() };
         let _ = s.collect_idle();
         // SAFETY: the GPU is idle and the image views are destroyed; nothing uses these handles.
         unsafe {
