@@ -146,13 +146,11 @@ impl ShadowPass {
         self.written.borrow_mut().clear();
     }
 
-    /// What light `li`'s map depends on: the light's placement, cone and range (not its colour),
-    /// the settings, and every object's transform, mesh and material (the casters, and the
-    /// scene bounds the projection is fitted to).
-    fn signature(scene: &Scene, li: usize, settings: &ShadowSettings) -> u64 {
+    /// What every map depends on alike: each object's transform, mesh and material (the
+    /// casters, and the scene bounds the projections are fitted to). Hashed once per frame.
+    fn casters_signature(scene: &Scene) -> u64 {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
-        format!("{:?} {settings:?}", scene.lights[li].with_color(Vec3::ZERO)).hash(&mut h);
         for o in &scene.objects {
             (o.mesh, o.material).hash(&mut h);
             o.transform
@@ -160,6 +158,16 @@ impl ShadowPass {
                 .iter()
                 .for_each(|c| c.to_bits().hash(&mut h));
         }
+        h.finish()
+    }
+
+    /// What light `li`'s map depends on: the light's placement, cone and range (not its colour),
+    /// the settings, and the casters (`casters`, [`ShadowPass::casters_signature`]).
+    fn signature(scene: &Scene, li: usize, settings: &ShadowSettings, casters: u64) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        format!("{:?} {settings:?}", scene.lights[li].with_color(Vec3::ZERO)).hash(&mut h);
+        casters.hash(&mut h);
         h.finish()
     }
 
@@ -283,13 +291,15 @@ impl ShadowPass {
         // The projections fit the scene's bounds (a walk over every vertex): computed by the first
         // pass that is recorded, so passes the graph culls cost no more than their declaration.
         let bounds: Rc<OnceCell<(Vec3, Vec3)>> = Rc::default();
+        let casters = Self::casters_signature(scene);
         let mut maps = Vec::new();
         for (li, light) in scene.lights.iter().enumerate() {
             if !light.casts_shadows() {
                 continue;
             }
             if matches!(light, Light::Point { .. }) {
-                let image = self.add_cube(g, scene, gpu, settings, li, bounds.clone(), uniforms)?;
+                let sig = Self::signature(scene, li, &settings, casters);
+                let image = self.add_cube(g, scene, gpu, settings, li, bounds.clone(), uniforms, sig)?;
                 maps.push(ShadowMap {
                     image,
                     cube: true,
@@ -298,7 +308,7 @@ impl ShadowPass {
                 });
                 continue;
             }
-            let sig = Self::signature(scene, li, &settings);
+            let sig = Self::signature(scene, li, &settings, casters);
             let desc = GraphImageDesc::d2(self.format.vk(), settings.size, settings.size);
             let (img, render) = self.map_image(g, scene, li, desc, &settings, sig);
             if !render {
@@ -416,6 +426,7 @@ impl ShadowPass {
         li: usize,
         bounds: Rc<OnceCell<(Vec3, Vec3)>>,
         uniforms: &'a crate::vk::Buffer,
+        sig: u64,
     ) -> Result<ImageHandle> {
         let light = &scene.lights[li];
         let desc = GraphImageDesc {
@@ -428,7 +439,6 @@ impl ShadowPass {
             mips: 1,
             cube: true,
         };
-        let sig = Self::signature(scene, li, &settings);
         let (mut img, render) = self.map_image(g, scene, li, desc, &settings, sig);
         if !render {
             return Ok(img);
