@@ -46,9 +46,20 @@ texmap_setup() {
         return 1
     }
     if [ "${ENGINE_USE_SYSTEM_DRIVER:-0}" != 1 ]; then
-        # Lavapipe even where a GPU driver is installed. Not VK_LOADER_DRIVERS_SELECT: the loader
-        # then emits warnings through the debug messenger.
-        export VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
+        case "${ENGINE_DRIVER:-stock}" in
+        stock)
+            # Lavapipe even where a GPU driver is installed. Not VK_LOADER_DRIVERS_SELECT: the
+            # loader then emits warnings through the debug messenger.
+            export VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
+            ;;
+        backports)
+            texmap_backports_lavapipe || return 1
+            ;;
+        *)
+            echo "texmap: ENGINE_DRIVER must be stock or backports, not '${ENGINE_DRIVER}'" >&2
+            return 1
+            ;;
+        esac
         export VK_ICD_FILENAMES=$VK_DRIVER_FILES
     fi
     export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
@@ -61,4 +72,50 @@ WINDOW_PACKAGES="xvfb xdotool"
 
 texmap_setup_window() {
     texmap_install "$WINDOW_PACKAGES" " for the windowed checks"
+}
+
+# The second driver: lavapipe from the distribution's backports suite (Debian bookworm-backports
+# carries Mesa 25), unpacked into a folder of the project's and never installed, so that the
+# stock driver stays the system's. The archive is the one this machine's own apt sources name;
+# the packages are fetched with a private apt state. Sets VK_DRIVER_FILES and LD_LIBRARY_PATH.
+# ENGINE_DRIVER_DIR: where to unpack (default target/drivers/backports; reused when present).
+texmap_backports_lavapipe() {
+    local dir=${ENGINE_DRIVER_DIR:-$PWD/target/drivers/backports}
+    local lib="$dir/root/usr/lib/x86_64-linux-gnu"
+    if [ ! -f "$dir/lvp_icd.json" ]; then
+        local codename uri
+        codename=$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")
+        [ -n "$codename" ] || { echo "texmap: no VERSION_CODENAME in /etc/os-release for the backports driver" >&2; return 1; }
+        # The first archive URI of the machine's sources (deb822 .sources files or one-line lists).
+        uri=$(cat /etc/apt/sources.list.d/*.sources 2>/dev/null | awk '/^URIs:/ {print $2; exit}')
+        [ -n "$uri" ] || uri=$(cat /etc/apt/sources.list /etc/apt/sources.list.d/*.list 2>/dev/null |
+            awk '$1 == "deb" {for (i = 2; i <= NF; i++) if ($i !~ /^\[/) {print $i; exit}}')
+        [ -n "$uri" ] || { echo "texmap: no archive URI in this machine's apt sources for the backports driver" >&2; return 1; }
+        rm -rf "$dir" && mkdir -p "$dir/apt/state/lists/partial" "$dir/apt/cache/archives/partial" "$dir/debs" || return 1
+        cat >"$dir/apt/backports.sources" <<SRC
+Types: deb
+URIs: $uri
+Suites: $codename-backports
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+SRC
+        local apt_opts=(-q -o "Dir::Etc::sourcelist=$dir/apt/backports.sources" -o Dir::Etc::sourceparts=/nonexistent
+            -o "Dir::State=$dir/apt/state" -o "Dir::Cache=$dir/apt/cache" -o Dir::State::status=/var/lib/dpkg/status
+            -o APT::Sandbox::User=root -o Debug::NoLocking=1)
+        echo "texmap: fetching lavapipe from $codename-backports into $dir"
+        apt-get "${apt_opts[@]}" update >"$dir/apt.log" 2>&1 &&
+            (cd "$dir/debs" && apt-get "${apt_opts[@]}" download "mesa-vulkan-drivers/$codename-backports" \
+                "libdrm2/$codename-backports" "libdrm-amdgpu1/$codename-backports" >>"$dir/apt.log" 2>&1) || {
+            echo "texmap: could not fetch mesa-vulkan-drivers from $codename-backports (see $dir/apt.log)" >&2
+            return 1
+        }
+        for deb in "$dir"/debs/*.deb; do dpkg-deb -x "$deb" "$dir/root" || return 1; done
+        [ -f "$lib/libvulkan_lvp.so" ] || { echo "texmap: no libvulkan_lvp.so in the backports package" >&2; return 1; }
+        local api
+        api=$(sed -n 's/.*"api_version": *"\([^"]*\)".*/\1/p' "$dir"/root/usr/share/vulkan/icd.d/lvp_icd*.json | head -n 1)
+        printf '{\n    "ICD": {\n        "api_version": "%s",\n        "library_path": "%s"\n    },\n    "file_format_version": "1.0.0"\n}\n' \
+            "${api:-1.3.0}" "$lib/libvulkan_lvp.so" >"$dir/lvp_icd.json"
+    fi
+    export VK_DRIVER_FILES="$dir/lvp_icd.json"
+    export LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 }

@@ -1,7 +1,15 @@
 #version 460
 // One pass over the six faces of a point light's cube: instance i draws into layer i with the
-// face's matrix (engine/scene/cube.rs).
+// face's matrix (engine/scene/cube.rs). The multiview variant draws once with a six-view mask
+// instead: view i is layer i and picks face i.
+// @variant multiview MULTIVIEW=1
+#ifdef MULTIVIEW
+#extension GL_EXT_multiview : require
+#define FACE gl_ViewIndex
+#else
 #extension GL_ARB_shader_viewport_layer_array : require
+#define FACE gl_InstanceIndex
+#endif
 #include "scene.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -25,6 +33,8 @@ layout(location = 0) out vec2 v_uv;
 
 void main() {
     v_uv = material_uv(materials[pc.material], TEX_BASE, in_uv0, in_uv1);
+#ifndef MULTIVIEW
     gl_Layer = gl_InstanceIndex;
-    gl_Position = f.point_faces[pc.face_base + gl_InstanceIndex] * pc.model * vec4(in_position, 1.0);
+#endif
+    gl_Position = f.point_faces[pc.face_base + FACE] * pc.model * vec4(in_position, 1.0);
 }

@@ -213,9 +213,18 @@ fn pcf_3x3_gives_ten_levels_across_a_penumbra() {
     let mut levels: Vec<u8> = vis.iter().map(|v| (v * 255.0).round() as u8).collect();
     levels.sort_unstable();
     levels.dedup();
-    // Nine hard taps: k / 9 for k = 0..=9, after 8-bit rounding (background is 0 as well).
-    let expected: Vec<u8> = (0..=9).map(|k| (k as f32 / 9.0 * 255.0).round() as u8).collect();
-    assert_eq!(levels, expected, "PCF 3x3 levels");
+    // Nine hard taps: k / 9 for k = 0..=9 (background is 0 as well), stored in 8 bits. Vulkan
+    // lets a float-to-unorm conversion return either of the two nearest codes (Fixed-Point Data
+    // Conversions; round to nearest is only recommended), and the value passes through half
+    // precision first: 5/9 is 141.57 codes, which lavapipe 22.3 stores as 142 and 25.0 as 141.
+    assert_eq!(levels.len(), 10, "PCF 3x3 levels: {levels:?}");
+    for (k, &l) in levels.iter().enumerate() {
+        let exact = k as f32 / 9.0 * 255.0;
+        assert!(
+            (l as f32 - exact).abs() < 1.0,
+            "PCF 3x3 level {k}: code {l}, expected a neighbour of {exact:.2} ({levels:?})"
+        );
+    }
     assert_clean(&ctx);
 }
 
@@ -781,4 +790,130 @@ fn every_shadow_slot_shades_its_own_light() {
         );
     }
     assert_clean(&ctx);
+}
+
+/// The child half of the multiview check below (run by it in a process of its own, where a driver
+/// that crashes on the six-view mask takes down only the child): the point-light cube rendered
+/// as one multiview pass must match the layered pass exactly, for every view of the room.
+#[test]
+#[ignore = "run by multiview_cube_is_exact_where_trusted_and_the_quirk_list_is_current, in a child process"]
+fn multiview_cube_child() {
+    let Some(ctx) = context("multiview_child") else {
+        return;
+    };
+    assert!(
+        ctx.info().multiview_cube_trusted(),
+        "run with ENGINE_TRUST_MULTIVIEW=1"
+    );
+    let st = ShadowSettings {
+        size: 256,
+        ..settings(BiasMode::Auto, Filter::Hardware2x2)
+    };
+    let multiview = ShadowSettings {
+        cube: texmap::passes::shadow::CubeMode::Multiview,
+        ..st
+    };
+    // The frame really records the multiview pass (a six-view mask), not a fallback.
+    let lit = LitRenderer::with_options(
+        &ctx,
+        point_room(Vec3::X),
+        1,
+        LitOptions {
+            shadows: Some(multiview),
+            view: ViewMode::Shadow,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let out = lit
+        .frame(
+            &mut g,
+            0,
+            vk::Extent2D {
+                width: 64,
+                height: 64,
+            },
+        )
+        .unwrap();
+    g.export(out, texmap::vk::Access::TransferSrc);
+    let plan = g.compile().unwrap().plan().to_text();
+    assert!(
+        plan.contains("view_mask 0b111111"),
+        "no multiview pass in the plan:\n{plan}"
+    );
+    drop(lit);
+    let mut differ = Vec::new();
+    for dir in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z] {
+        let layered = visibility(&ctx, point_room(dir), 96, 96, st);
+        let mv = visibility(&ctx, point_room(dir), 96, 96, multiview);
+        let n = layered.iter().zip(&mv).filter(|(a, b)| a != b).count();
+        if n > 0 {
+            differ.push(format!("view {dir}: {n} of {} pixels", mv.len()));
+        }
+    }
+    assert_clean(&ctx);
+    assert!(
+        differ.is_empty(),
+        "multiview and layered cubes differ: {differ:?}"
+    );
+    println!("MULTIVIEW EXACT");
+}
+
+/// A driver the engine trusts with multiview cubes must render them exactly as the layered pass;
+/// a driver on the quirk list ([`texmap::vk::DeviceInfo::multiview_cube_trusted`]) must still
+/// get them wrong (mismatch or crash, in a child process with the list lifted). When a listed
+/// driver gets them right, the list is out of date and this fails, naming the driver.
+#[test]
+fn multiview_cube_is_exact_where_trusted_and_the_quirk_list_is_current() {
+    let Some(ctx) = context("multiview_quirks") else {
+        return;
+    };
+    let info = ctx.info().clone();
+    drop(ctx);
+    if !info.features.multiview {
+        eprintln!("SKIPPED multiview check: {} has no multiview feature", info.name);
+        return;
+    }
+    let child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--ignored",
+            "--exact",
+            "multiview_cube_child",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env("ENGINE_TRUST_MULTIVIEW", "1")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&child.stdout);
+    let exact = child.status.success() && stdout.contains("MULTIVIEW EXACT");
+    let how = match child.status.code() {
+        Some(c) => format!("exit {c}"),
+        None => "killed by a signal (crash)".into(),
+    };
+    let listed = info.multiview_quirk().is_some();
+    eprintln!(
+        "multiview cube on {} ({}): {} ({how}); on the quirk list: {listed}",
+        info.name,
+        info.driver,
+        if exact { "exact" } else { "wrong" }
+    );
+    if listed {
+        assert!(
+            !exact,
+            "{} ({}) renders multiview cubes exactly now: take it off the list in DeviceInfo::multiview_cube_trusted",
+            info.name, info.driver
+        );
+    } else {
+        assert!(
+            exact,
+            "multiview cube wrong on trusted driver {} ({}), {how}:\n{}\n{}",
+            info.name,
+            info.driver,
+            stdout,
+            String::from_utf8_lossy(&child.stderr)
+        );
+    }
 }

@@ -631,8 +631,15 @@ fn alpha_tested_edges_and_coverage_across_mips() {
         plain < 0.75 * c0,
         "plain mips should lose coverage: {plain} vs {c0}"
     );
+    // Pixels land on level-4 texel centres, so trilinear filtering is close to the nearest
+    // texel: Mesa 25's lavapipe keeps 0.158 with plain mips, 22.3 blends more and keeps 0.019.
+    // Either way plain mips lose coverage and coverage mips keep it.
     assert!(
-        plain_tri < 0.5 * coverage_tri,
+        (coverage_tri - c0).abs() <= 0.05 * c0,
+        "trilinear: coverage mips {coverage_tri} vs {c0}"
+    );
+    assert!(
+        plain_tri < 0.75 * coverage_tri,
         "trilinear: plain {plain_tri} vs coverage {coverage_tri}"
     );
     assert_clean(&ctx);

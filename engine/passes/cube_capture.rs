@@ -70,7 +70,8 @@ impl CubeCapture {
                 )));
             }
         }
-        let layered = settings.mode == CubeMode::Layered
+        // Probes have no multiview capture: a multiview request captures layered.
+        let layered = matches!(settings.mode, CubeMode::Layered | CubeMode::Multiview)
             && matches!(settings.policy, UpdatePolicy::EveryFrame | UpdatePolicy::OnChange);
         // Without gl_Layer from the vertex shader the six-pass capture renders the same cube.
         let layered = layered && {

@@ -285,7 +285,7 @@ impl ForwardPass {
         let vs = match options.capture {
             None => &shaders::FORWARD_VERT,
             Some(CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
-            Some(CubeMode::Layered) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
+            Some(CubeMode::Layered | CubeMode::Multiview) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
         };
         // The layout is what the two stages declare (reflected), not a list kept by hand.
         let bindings = reflected_bindings(&[

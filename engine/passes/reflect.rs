@@ -2,8 +2,8 @@
 //! gets a probe at the centre of its world bounds; the probe's cube (RGBA16F, `face_size`², a
 //! mip chain for blurrier lookups) is captured from there without the mirror itself — the
 //! seed's limit: no self-reflection — through the six 90° faces of `engine/scene/cube.rs`, in
-//! six passes or one layered pass (`gl_Layer`, six instances; multiview is not used: lavapipe's
-//! multiview was found broken in the shadow work). Other mirrors appear in a capture reflecting
+//! six passes or one layered pass (`gl_Layer`, six instances; the multiview cube of point
+//! shadows is not offered for captures). Other mirrors appear in a capture reflecting
 //! the environment only (one bounce). The cube is a cached graph image: under
 //! [`UpdatePolicy::OnChange`] the capture passes are simply not declared while nothing the probe
 //! sees has changed, and under [`UpdatePolicy::RoundRobin`] k faces are refreshed per frame.

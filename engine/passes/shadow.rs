@@ -4,8 +4,8 @@
 //!
 //! - Directional lights: orthographic, fitted to the scene's bounds (tight near and far).
 //! - Spot lights: perspective from the outer cone angle, near and far fitted to the bounds.
-//! - Point lights: a cube of six 90° shadow maps, rendered as six passes or one layered pass
-//!   (`gl_Layer`); the face matrices come from [`crate::scene::cube`], so rendering and the
+//! - Point lights: a cube of six 90° shadow maps, rendered as six passes, one layered pass
+//!   (`gl_Layer`) or one multiview pass (a six-view mask, where the driver is trusted with it); the face matrices come from [`crate::scene::cube`], so rendering and the
 //!   lighting's cube lookup agree by construction.
 //!
 //! The passes are declared in the render graph: a scene without shadow-casting lights declares
@@ -111,6 +111,10 @@ pub struct ShadowPass {
     faces: Vec<Buffer>,
     /// Layered cube rendering (needs `shaderOutputLayer` and `shaderOutputViewportIndex`).
     layered: bool,
+    /// Multiview cube rendering (needs `multiview` on a driver that renders it right).
+    multiview: bool,
+    /// Whether the fallback from an untrusted multiview cube was logged.
+    fallback_warned: std::cell::Cell<bool>,
     format: DepthFormat,
     /// Per light index: the signature ([`ShadowPass::signature`]) of what its cached map holds,
     /// set when the map's pass is recorded (a declared pass the graph culls writes nothing).
@@ -135,6 +139,8 @@ impl ShadowPass {
             ctx: ctx.clone(),
             faces,
             layered: f.shader_output_layer && f.shader_output_viewport_index,
+            multiview: ctx.info().multiview_cube_trusted(),
+            fallback_warned: Default::default(),
             format,
             written: Default::default(),
         })
@@ -213,8 +219,18 @@ impl ShadowPass {
         self.faces[slot % n].write(0, bytemuck::bytes_of(&ShadowFacesGpu::new(projections)))
     }
 
-    /// The depth pipeline for opaque or alpha-tested casters, one face or six layers.
-    fn pipeline(&self, masked: bool, layered: bool) -> Result<Arc<Pipeline>> {
+    /// How a point light's cube is rendered under `asked`: what the device can do of it.
+    fn cube_mode(&self, asked: CubeMode) -> CubeMode {
+        match asked {
+            CubeMode::Multiview if self.multiview => CubeMode::Multiview,
+            CubeMode::Multiview | CubeMode::Layered if self.layered => CubeMode::Layered,
+            _ => CubeMode::SixPasses,
+        }
+    }
+
+    /// The depth pipeline for opaque or alpha-tested casters: one face (`SixPasses`, also the
+    /// 2D maps), six layers or six views.
+    fn pipeline(&self, masked: bool, mode: CubeMode) -> Result<Arc<Pipeline>> {
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let frame = Binding {
             binding: 0,
@@ -236,17 +252,20 @@ impl ShadowPass {
         // Only what shadow.vert reads (position and the two UV sets): validation warns about
         // attributes a shader does not consume.
         let attributes = [a[0], a[2], a[3]];
-        let name = match (layered, masked) {
-            (false, false) => "shadow opaque",
-            (false, true) => "shadow masked",
-            (true, false) => "shadow layered",
-            (true, true) => "shadow layered masked",
+        let layered = mode != CubeMode::SixPasses;
+        let name = match (mode, masked) {
+            (CubeMode::SixPasses, false) => "shadow opaque",
+            (CubeMode::SixPasses, true) => "shadow masked",
+            (CubeMode::Layered, false) => "shadow layered",
+            (CubeMode::Layered, true) => "shadow layered masked",
+            (CubeMode::Multiview, false) => "shadow multiview",
+            (CubeMode::Multiview, true) => "shadow multiview masked",
         };
         let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
-        let vs = if layered {
-            &shaders::SHADOW_LAYERED_VERT
-        } else {
-            &shaders::SHADOW_VERT
+        let vs = match mode {
+            CubeMode::SixPasses => &shaders::SHADOW_VERT,
+            CubeMode::Layered => &shaders::SHADOW_LAYERED_VERT,
+            CubeMode::Multiview => &shaders::SHADOW_LAYERED_VERT_MULTIVIEW,
         };
         let mut d = GraphicsPipelineDesc::new(name, vs, fs);
         d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
@@ -256,6 +275,9 @@ impl ShadowPass {
         d.depth_clamp = true;
         d.dynamic_cull = true;
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
+        if mode == CubeMode::Multiview {
+            d.view_mask = 0b11_1111;
+        }
         d.bindings = match (layered, masked) {
             (false, true) => &bindings[1..],
             (false, false) => &bindings[1..2],
@@ -340,8 +362,9 @@ impl ShadowPass {
         Ok(maps)
     }
 
-    /// Records the casters of one depth pass: `mvp` per object, or the layered pipelines with
-    /// six instances when `faces` (the pass's [`ShadowFacesGpu`] buffer) is given.
+    /// Records the casters of one depth pass: `mvp` per object, or, when `faces` (the pass's
+    /// [`ShadowFacesGpu`] buffer) is given, the pipelines of `mode`'s one-pass cube (six
+    /// instances for the layered pass, one for multiview).
     #[allow(clippy::too_many_arguments)] // one call site per pass kind; a struct would only rename them
     fn draw_casters(
         &self,
@@ -350,7 +373,7 @@ impl ShadowPass {
         gpu: &GpuScene,
         bias: BiasMode,
         view_proj: Mat4,
-        faces: Option<&crate::vk::Buffer>,
+        faces: Option<(&crate::vk::Buffer, CubeMode)>,
         face_base: u32,
     ) -> Result<()> {
         let (constant, slope, clamp) = match bias {
@@ -362,12 +385,12 @@ impl ShadowPass {
             _ => (0.0, 0.0, 0.0),
         };
         let mut bound: Option<(bool, Arc<Pipeline>)> = None;
-        let layered = faces.is_some() && self.layered;
+        let mode = faces.map_or(CubeMode::SixPasses, |f| f.1);
         for o in &scene.objects {
             let mat = &scene.materials[o.material];
             let masked = mat.alpha_mode != AlphaMode::Opaque;
             if bound.as_ref().map(|b| b.0) != Some(masked) {
-                let pipeline = self.pipeline(masked, layered)?;
+                let pipeline = self.pipeline(masked, mode)?;
                 cmd.bind_pipeline(&pipeline);
                 cmd.bind_vertex_buffer(&gpu.vertices, 0);
                 cmd.bind_index_buffer_u32(&gpu.indices, 0);
@@ -387,7 +410,7 @@ impl ShadowPass {
                     ),
                 ));
             }
-            if let Some(u) = faces {
+            if let Some((u, _)) = faces {
                 descriptors.push((0, Descriptor::Uniform(u, 0, vk::WHOLE_SIZE)));
             }
             cmd.push_descriptors(pipeline, &descriptors);
@@ -407,7 +430,7 @@ impl ShadowPass {
             let r = gpu.ranges[o.mesh];
             cmd.draw_indexed(
                 r.index_count,
-                if faces.is_some() { 6 } else { 1 },
+                if mode == CubeMode::Layered { 6 } else { 1 },
                 r.first_index,
                 r.base_vertex,
                 0,
@@ -450,12 +473,24 @@ impl ShadowPass {
             .iter()
             .position(|&l| l == li)
             .unwrap_or(0) as u32;
-        let layered = settings.cube == CubeMode::Layered && self.layered;
-        if layered {
+        let mode = self.cube_mode(settings.cube);
+        let fell_back = mode != settings.cube && settings.cube == CubeMode::Multiview;
+        if fell_back && !self.fallback_warned.replace(true) {
+            log::warn!(
+                "multiview cube not trusted on {} ({}); rendering point-light cubes as {mode:?}",
+                self.ctx.info().name,
+                self.ctx.info().driver
+            );
+        }
+        if mode != CubeMode::SixPasses {
             let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
             let mut p = g.add_pass(format!("shadow {li} cube"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
-            p.layers(6);
+            if mode == CubeMode::Multiview {
+                p.view_mask(0b11_1111);
+            } else {
+                p.layers(6);
+            }
             img = p.depth(img, Load::Clear(1.0));
             p.record(move |ctx| {
                 self.mark_written(li, sig);
@@ -465,7 +500,7 @@ impl ShadowPass {
                     gpu,
                     bias,
                     Mat4::IDENTITY,
-                    Some(uniforms),
+                    Some((uniforms, mode)),
                     face_base,
                 )
             });

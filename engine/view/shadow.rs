@@ -316,4 +316,9 @@ pub enum CubeMode {
     /// One layered pass: six instances, `gl_Layer = gl_InstanceIndex`.
     #[default]
     Layered,
+    /// One multiview pass (a six-view mask, `gl_ViewIndex` picks the face), for point-light
+    /// shadow cubes. Taken only where the device has `multiview` and its driver is not known to
+    /// render six-view masks wrong ([`crate::vk::DeviceInfo::multiview_cube_trusted`]); the
+    /// layered pass otherwise (with a warning). Reflection probes capture layered.
+    Multiview,
 }

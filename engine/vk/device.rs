@@ -68,6 +68,39 @@ impl DeviceInfo {
     pub fn is_lavapipe(&self) -> bool {
         self.device_type == vk::PhysicalDeviceType::CPU || self.name.contains("llvmpipe")
     }
+
+    /// The Mesa release of a Mesa driver (`driverInfo` "Mesa 25.0.7-2 ..."): (major, minor).
+    pub fn mesa_version(&self) -> Option<(u32, u32)> {
+        let rest = self.driver.split("Mesa ").nth(1)?;
+        let mut it = rest.split(|c: char| !c.is_ascii_digit());
+        let major = it.next()?.parse().ok()?;
+        let minor = it.next()?.parse().ok()?;
+        Some((major, minor))
+    }
+
+    /// Why this device's driver is on the list of those found to render a six-view multiview
+    /// cube wrong, or None. Lavapipe before Mesa 25 is on it: 22.3 puts primitives in the
+    /// wrong layers (25.0 renders the cube exactly as the layered pass; the releases between
+    /// were not tried). `tests/shadows.rs` checks both sides of the list: a listed driver that
+    /// gets it right, or a trusted one that gets it wrong, fails.
+    pub fn multiview_quirk(&self) -> Option<&'static str> {
+        let old_lavapipe = self.is_lavapipe() && self.mesa_version().is_none_or(|v| v < (25, 0));
+        old_lavapipe.then_some("lavapipe before Mesa 25 renders six-view masks into the wrong layers")
+    }
+
+    /// Whether a six-view multiview pass can be trusted to render a cube: the device has
+    /// `multiview` and its driver has no [`DeviceInfo::multiview_quirk`].
+    /// `ENGINE_TRUST_MULTIVIEW=1` lifts the list (to test a driver), `=0` distrusts every driver.
+    pub fn multiview_cube_trusted(&self) -> bool {
+        if !self.features.multiview {
+            return false;
+        }
+        match std::env::var("ENGINE_TRUST_MULTIVIEW").ok().as_deref() {
+            Some("1") => true,
+            Some("0") => false,
+            _ => self.multiview_quirk().is_none(),
+        }
+    }
 }
 
 pub(crate) struct Selected {

@@ -110,7 +110,8 @@ pub struct SampleArgs {
     /// (a large slope bias: detached shadows) and just right (auto).
     #[arg(long)]
     pub bias_panels: bool,
-    /// How point lights' six cube faces are rendered: layered (one pass, gl_Layer) or six.
+    /// How point lights' six cube faces are rendered: layered (one pass, gl_Layer), six, or
+    /// multiview (one pass, a six-view mask; layered where the driver is not trusted with it).
     #[arg(long, value_enum, default_value = "layered")]
     pub cube: CubeChoice,
     /// When shadow maps are re-rendered: change (default: when the light, the settings or any
@@ -162,7 +163,7 @@ pub struct ReflectArgs {
     pub face_size: u32,
     /// How the probe's six faces are rendered: layered (one pass, gl_Layer) or six.
     #[arg(long, value_enum, default_value = "layered")]
-    pub capture: CubeChoice,
+    pub capture: CaptureChoice,
     /// When probes are re-rendered: change (default: when what they see changed), every
     /// (frame), rrK (K faces per frame, round-robin).
     #[arg(long, default_value = "change", value_parser = parse_policy)]
@@ -609,6 +610,26 @@ pub enum CubeChoice {
     Layered,
     /// Six passes.
     Six,
+    /// One multiview pass (point-light shadows; layered where the driver is not trusted with it).
+    Multiview,
+}
+
+/// `--capture`: how a probe's six faces are rendered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CaptureChoice {
+    /// One layered pass.
+    Layered,
+    /// Six passes.
+    Six,
+}
+
+impl From<CaptureChoice> for texmap::passes::shadow::CubeMode {
+    fn from(c: CaptureChoice) -> Self {
+        match c {
+            CaptureChoice::Layered => texmap::passes::shadow::CubeMode::Layered,
+            CaptureChoice::Six => texmap::passes::shadow::CubeMode::SixPasses,
+        }
+    }
 }
 
 impl From<CubeChoice> for texmap::passes::shadow::CubeMode {
@@ -616,6 +637,7 @@ impl From<CubeChoice> for texmap::passes::shadow::CubeMode {
         match c {
             CubeChoice::Layered => texmap::passes::shadow::CubeMode::Layered,
             CubeChoice::Six => texmap::passes::shadow::CubeMode::SixPasses,
+            CubeChoice::Multiview => texmap::passes::shadow::CubeMode::Multiview,
         }
     }
 }
