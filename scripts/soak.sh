@@ -28,7 +28,8 @@ soak_run() {
     local tag=$1 frames=$2; shift 2
     local log="$OUT/$SAMPLE$tag.log" rss="$OUT/$SAMPLE$tag.rss"
     : >"$rss"
-    "$BIN/$SAMPLE" --headless --size 320x180 --frames "$frames" --timings --out "$OUT/$SAMPLE.png" "$@" >"$log" 2>&1 &
+    # No --timings: it keeps every frame's pass times (by design), which would read as growth.
+    "$BIN/$SAMPLE" --headless --size 320x180 --frames "$frames" --out "$OUT/$SAMPLE.png" "$@" >"$log" 2>&1 &
     local pid=$!
     while kill -0 "$pid" 2>/dev/null; do
         awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null >>"$rss" || true

@@ -57,8 +57,20 @@ fn run(
     ctx: &Context,
     lit: &mut LitRenderer,
     frames: u32,
-    mut edit: impl FnMut(u32, &mut LitRenderer),
+    edit: impl FnMut(u32, &mut LitRenderer),
 ) -> (Vec<u8>, Vec<String>) {
+    let (image, plans, _) = run_counted(ctx, lit, frames, edit);
+    (image, plans)
+}
+
+/// [`run`], also returning after each frame the graph's persistent images and the physical
+/// images and buffers its resources hold.
+fn run_counted(
+    ctx: &Context,
+    lit: &mut LitRenderer,
+    frames: u32,
+    mut edit: impl FnMut(u32, &mut LitRenderer),
+) -> (Vec<u8>, Vec<String>, Vec<(usize, usize)>) {
     let readbacks: Vec<Readback> = (0..FIF)
         .map(|i| Readback::new(ctx, &format!("readback {i}"), DISPLAY_FORMAT, EXTENT).unwrap())
         .collect();
@@ -67,6 +79,7 @@ fn run(
     let mut resources = GraphResources::new(ctx);
     let mut last = 0;
     let mut plans = Vec::new();
+    let mut counts = Vec::new();
     for n in 0..frames {
         edit(n, lit);
         ring.record(|frame| {
@@ -80,9 +93,10 @@ fn run(
             compiled.execute(frame, &mut resources)
         })
         .unwrap();
+        counts.push((state.persistent_images(), resources.len()));
     }
     ring.finish().unwrap();
-    (readbacks[last].rgba8().unwrap(), plans)
+    (readbacks[last].rgba8().unwrap(), plans, counts)
 }
 
 /// Kept passes whose name starts with `prefix`.
@@ -130,6 +144,45 @@ fn a_light_added_mid_run_lights_and_shadows_the_next_frame() {
     assert_eq!(shadow_passes(&want_plans[0]), 2, "{}", want_plans[0]);
     assert_eq!(shadow_passes(&want_plans[3]), 0, "{}", want_plans[3]);
     drop((from_start, added, without));
+    assert_clean(&ctx);
+}
+
+/// A shadow-casting light removed mid-run: its cached shadow map outlives it by
+/// `PERSISTENT_KEEP_FRAMES` frames, then the graph frees it (nothing keeps a map for a light
+/// that is gone), and the frame equals that of the scene without the light.
+#[test]
+fn a_light_removed_mid_run_frees_its_shadow_map() {
+    use texmap::graph::PERSISTENT_KEEP_FRAMES;
+    let Some(ctx) = context("a_light_removed_mid_run_frees_its_shadow_map") else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut with = base.clone();
+    with.lights.push(spot());
+    let mut without = LitRenderer::with_options(&ctx, base.clone(), FIF, options()).unwrap();
+    let (want, _) = run(&ctx, &mut without, 3, |_, _| {});
+    let mut lit = LitRenderer::with_options(&ctx, with, FIF, options()).unwrap();
+    let frames = PERSISTENT_KEEP_FRAMES as u32 + 6;
+    let (got, _, counts) = run_counted(&ctx, &mut lit, frames, |n, lit| {
+        if n == 2 {
+            lit.scene.lights.pop();
+        }
+    });
+    assert_eq!(got, want, "the removed light is gone");
+    let (maps_before, held_before) = counts[1];
+    let (maps_after, held_after) = *counts.last().unwrap();
+    assert_eq!(
+        maps_after + 1,
+        maps_before,
+        "the spot's map is let go: {counts:?}"
+    );
+    assert_eq!(held_after + 1, held_before, "and its image freed: {counts:?}");
+    // Kept through the PERSISTENT_KEEP_FRAMES frames (2..) that do not declare it, freed in the
+    // next one.
+    let k = 1 + PERSISTENT_KEEP_FRAMES as usize;
+    assert_eq!(counts[k].0, maps_before, "{counts:?}");
+    assert_eq!(counts[k + 1].0, maps_after, "{counts:?}");
+    drop((without, lit));
     assert_clean(&ctx);
 }
 

@@ -674,3 +674,60 @@ fn every_declaration_error_is_reported() {
         other => panic!("expected both errors, got {other:?}"),
     }
 }
+
+/// One frame: optionally declares the cached image "probe" (rendered when fresh, else only read),
+/// and always some other work. Returns the freshness (None when not declared) and the plan.
+fn cache_frame(state: &mut GraphState, declare: bool) -> (Option<Fresh>, texmap::graph::Plan) {
+    let mut g = RenderGraph::new(state);
+    let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+    let out = g.create_image("out", d2(COLOR));
+    let mut fresh = None;
+    let out = if declare {
+        let (mut cube, f) = g.cached_image("probe", d2(COLOR), usage);
+        fresh = Some(f);
+        if f == Fresh::Yes {
+            cube = g
+                .add_pass("capture", PassKind::Raster)
+                .color(cube, Load::Clear([0.0; 4]));
+        }
+        let mut p = g.add_pass("mirror", PassKind::Raster);
+        p.read(cube, Access::FragmentSampled);
+        p.color(out, Load::Clear([0.0; 4]))
+    } else {
+        g.add_pass("other", PassKind::Raster)
+            .color(out, Load::Clear([0.0; 4]))
+    };
+    g.export(out, Access::TransferSrc);
+    let compiled = g.compile().expect("compiles");
+    let plan = compiled.plan().clone();
+    compiled.commit();
+    (fresh, plan)
+}
+
+#[test]
+fn cached_images_nothing_declares_are_evicted_and_come_back_fresh() {
+    use texmap::graph::PERSISTENT_KEEP_FRAMES;
+    let mut state = GraphState::new();
+    assert_eq!(cache_frame(&mut state, true).0, Some(Fresh::Yes));
+    // Declared every frame and written once: kept however long it is only read.
+    for _ in 0..3 * PERSISTENT_KEEP_FRAMES {
+        let (fresh, plan) = cache_frame(&mut state, true);
+        assert_eq!(fresh, Some(Fresh::No));
+        assert!(plan.evicted.is_empty());
+    }
+    assert_eq!(state.persistent_images(), 1);
+    // Its mirror removed: kept for PERSISTENT_KEEP_FRAMES frames, then freed.
+    let mut evicted_at = None;
+    for k in 1..=2 * PERSISTENT_KEEP_FRAMES {
+        let (_, plan) = cache_frame(&mut state, false);
+        if !plan.evicted.is_empty() {
+            assert_eq!(plan.evicted.len(), 1, "only the cube goes");
+            evicted_at.get_or_insert(k);
+        }
+    }
+    assert_eq!(evicted_at, Some(PERSISTENT_KEEP_FRAMES + 1));
+    assert_eq!(state.persistent_images(), 0);
+    // Declared again: a new image, rendered again.
+    assert_eq!(cache_frame(&mut state, true).0, Some(Fresh::Yes));
+    assert_eq!(state.persistent_images(), 1);
+}

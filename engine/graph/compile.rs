@@ -299,6 +299,7 @@ fn allocate(
                 }
                 let fresh = next.persistent_fresh(key, &desc, *usage, *retain, frame) == Fresh::Yes;
                 let entry = next.persistent_entry(key, desc, *usage);
+                entry.last_declared = frame;
                 if fresh {
                     entry.sync.discard();
                 }

@@ -30,7 +30,7 @@ use crate::vk::{Access, Buffer, Image, SyncState};
 
 pub use execute::{CompiledGraph, GraphResources, PassContext};
 pub use plan::{Attachment, BarrierRecord, GraphStats, Plan, PlannedPass, PlannedResource, ResourceOrigin};
-pub use state::GraphState;
+pub use state::{GraphState, PERSISTENT_KEEP_FRAMES};
 
 /// Description of a graph-managed image. Transient images derive their usage from their accesses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

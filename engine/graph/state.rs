@@ -12,6 +12,10 @@ use crate::vk::SyncState;
 const SLOT_KEEP_FRAMES: u64 = 3;
 /// Frames an imported resource's recorded state is kept without being imported again.
 const IMPORT_KEEP_FRAMES: u64 = 16;
+/// Frames a persistent (history or cached) image is kept without being declared: a probe's cube
+/// or a light's shadow map outlives its mirror or light by this long, then its memory is freed.
+/// One declared again later is [`Fresh::Yes`] (re-rendered), which costs time, never correctness.
+pub const PERSISTENT_KEEP_FRAMES: u64 = 16;
 
 /// Key of the transient cache: the full description, usage included.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -33,6 +37,8 @@ pub(crate) struct PersistentEntry {
     pub desc: GraphImageDesc,
     pub usage: vk::ImageUsageFlags,
     pub last_written: Option<u64>,
+    /// The last frame whose graph declared it.
+    pub last_declared: u64,
     pub sync: SyncState,
 }
 
@@ -68,6 +74,11 @@ impl GraphState {
     /// Physical transient slots currently cached.
     pub fn cached_slots(&self) -> usize {
         self.slots.values().map(Vec::len).sum()
+    }
+
+    /// Persistent (history and cached) images currently held.
+    pub fn persistent_images(&self) -> usize {
+        self.persistent.len()
     }
 
     /// Drops a persistent image (its memory is freed by the next execute).
@@ -133,6 +144,7 @@ impl GraphState {
                     desc,
                     usage,
                     last_written: None,
+                    last_declared: self.frame,
                     sync: SyncState::UNDEFINED,
                 },
             );
@@ -171,7 +183,7 @@ impl GraphState {
         self.slots.retain(|_, v| !v.is_empty());
     }
 
-    /// Lets go of transient slots and import records unused for a while.
+    /// Lets go of transient slots, import records and persistent images unused for a while.
     pub(crate) fn evict_unused(&mut self) {
         let frame = self.frame;
         let mut evicted = Vec::new();
@@ -185,6 +197,13 @@ impl GraphState {
             });
         }
         self.slots.retain(|_, v| !v.is_empty());
+        self.persistent.retain(|_, e| {
+            let keep = e.last_declared + PERSISTENT_KEEP_FRAMES >= frame;
+            if !keep {
+                evicted.push(e.id);
+            }
+            keep
+        });
         self.evicted.extend(evicted);
         self.imports
             .retain(|_, e| e.last_seen + IMPORT_KEEP_FRAMES >= frame);

@@ -1229,7 +1229,9 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         if args.timings && !timings.is_empty() {
             report.gpu.push(timings);
         }
-        if args.timings && n == 3.min(total - 1) {
+        // The live allocations after warm-up, for the end-of-run check (`--timings` or
+        // `--validation` print it; a soak reads it).
+        if (args.timings || args.validation) && n == 3.min(total - 1) {
             report.allocations = Some((ctx.live_allocations().len(), 0));
         }
         progress.tick(n + 1);
@@ -1273,6 +1275,10 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     sample.finish(args)?;
     if args.timings {
         print_timings(&report);
+    } else if let (true, Some((warm, end))) = (args.validation, report.allocations) {
+        say(format_args!(
+            "gpu allocations: {warm} after warm-up, {end} after the last frame\n"
+        ));
     }
     Ok(report)
 }
