@@ -43,9 +43,10 @@ struct Use {
     access: Access,
 }
 
-/// Decodes, compiles and checks one frame; returns how many barriers the compiled plan had (None
-/// when the frame did not compile, which is allowed: only a panic or a missed hazard is a finding).
-pub fn graph_case(data: &[u8]) -> Option<usize> {
+/// Decodes, compiles and checks one frame; returns how many barriers the compiled plan had and
+/// how many of its passes were merged into the rendering before them (None when the frame did
+/// not compile, which is allowed: only a panic or a missed hazard is a finding).
+pub fn graph_case(data: &[u8]) -> Option<(usize, usize)> {
     let mut b = Bytes(data, 0);
     let kinds: Vec<Kind> = (0..1 + b.below(6))
         .map(|_| [Kind::Color, Kind::Depth, Kind::Storage, Kind::Buffer][b.below(4)])
@@ -119,14 +120,17 @@ pub fn graph_case(data: &[u8]) -> Option<usize> {
             touched[r] = true;
             match (images[r], buffers[r]) {
                 (Some(h), _) => {
+                    // An attachment written before is sometimes loaded: consecutive passes on
+                    // the same attachments are then merged into one rendering.
+                    let load = written[r] && b.below(2) == 0;
                     let h = match access {
                         Access::ColorAttachmentWrite => {
                             has_attachment = true;
-                            p.color(h, Load::Clear([0.0; 4]))
+                            p.color(h, if load { Load::Load } else { Load::Clear([0.0; 4]) })
                         }
                         Access::DepthAttachmentWrite => {
                             has_attachment = true;
-                            p.depth(h, Load::Clear(1.0))
+                            p.depth(h, if load { Load::Load } else { Load::Clear(1.0) })
                         }
                         Access::ComputeStorageWrite | Access::TransferDst => p.write(h, access),
                         _ => {
@@ -181,7 +185,8 @@ pub fn graph_case(data: &[u8]) -> Option<usize> {
     };
     let plan = compiled.plan();
     check_or_explain(plan, &passes, &exports);
-    Some(plan.passes.iter().map(|p| p.barriers.len()).sum::<usize>() + plan.final_barriers.len())
+    let barriers = plan.passes.iter().map(|p| p.barriers.len()).sum::<usize>() + plan.final_barriers.len();
+    Some((barriers, plan.stats.merged_passes))
 }
 
 /// [`check`], with the frame and its plan added to a failure's message.
@@ -371,14 +376,62 @@ fn check(plan: &Plan, passes: &[Vec<Use>], exports: &[(usize, Access)]) {
             .map(|i| i as u32)
     };
     let mut st = vec![St::default(); 16];
-    for pp in &plan.passes {
+    let attaches = |pp: &texmap::graph::PlannedPass, ri: u32| {
+        pp.colors.iter().chain(&pp.depth).any(|a| a.resource == ri)
+    };
+    let mut head = 0;
+    for (pi, pp) in plan.passes.iter().enumerate() {
+        if !pp.merged {
+            head = pi;
+        }
         let Some(uses) = passes.get(pp.decl_index) else {
             continue;
         };
         for u in uses {
             let Some(ri) = index(u.res) else { continue };
             let is_image = plan.resources[ri as usize].image.is_some();
-            let barrier = pp.barriers.iter().find(|b| b.resource == ri).map(|b| b.barrier);
+            let mut barrier = pp.barriers.iter().find(|b| b.resource == ri).map(|b| b.barrier);
+            if pp.merged && !attaches(pp, ri) && barrier.is_none() {
+                // A merged pass's barriers of other resources go before its chain's first pass
+                // when no pass of the chain before it uses the resource.
+                let touched = plan.passes[head..pi].iter().any(|q| {
+                    passes
+                        .get(q.decl_index)
+                        .is_some_and(|us| us.iter().any(|x| x.res == u.res))
+                });
+                if !touched {
+                    barrier = plan.passes[head]
+                        .barriers
+                        .iter()
+                        .find(|b| b.resource == ri)
+                        .map(|b| b.barrier);
+                }
+            }
+            if pp.merged && attaches(pp, ri) {
+                // Inside the previous pass's rendering: rasterization order orders the accesses
+                // of an attachment both passes have, in the layout it already is in.
+                let at = format!("pass {} (merged)", pp.name);
+                assert!(
+                    pi > 0 && attaches(&plan.passes[pi - 1], ri),
+                    "{at}: r{} is not the previous pass's attachment",
+                    u.res
+                );
+                let layout = u.access.info().layout;
+                assert_eq!(
+                    layout, st[u.res].layout,
+                    "{at}: r{} changes layout inside a rendering",
+                    u.res
+                );
+                assert!(barrier.is_none(), "{at}: a barrier inside a rendering");
+                barrier = Some(texmap::vk::Barrier {
+                    src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+                    src_access: vk::AccessFlags2::MEMORY_WRITE,
+                    dst_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+                    dst_access: vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE,
+                    old_layout: layout,
+                    new_layout: layout,
+                });
+            }
             step(
                 &format!("pass {}", pp.name),
                 u.res,

@@ -28,8 +28,7 @@ soak_run() {
     local tag=$1 frames=$2; shift 2
     local log="$OUT/$SAMPLE$tag.log" rss="$OUT/$SAMPLE$tag.rss"
     : >"$rss"
-    # No --timings: it keeps every frame's pass times (by design), which would read as growth.
-    "$BIN/$SAMPLE" --headless --size 320x180 --frames "$frames" --out "$OUT/$SAMPLE.png" "$@" >"$log" 2>&1 &
+    "$BIN/$SAMPLE" --headless --size 320x180 --frames "$frames" --timings --out "$OUT/$SAMPLE.png" "$@" >"$log" 2>&1 &
     local pid=$!
     while kill -0 "$pid" 2>/dev/null; do
         awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null >>"$rss" || true

@@ -180,13 +180,14 @@ fn graph_compiler_fuzz_smoke() {
     graph::fault_injection_is_caught();
     let mut rng = Rng(seed);
     let end = Instant::now() + Duration::from_secs(secs);
-    let (mut cases, mut compiled, mut barriers) = (0u64, 0u64, 0u64);
+    let (mut cases, mut compiled, mut barriers, mut merged) = (0u64, 0u64, 0u64, 0u64);
     while Instant::now() < end {
         let data: Vec<u8> = (0..8 + rng.below(120)).map(|_| rng.next() as u8).collect();
         match std::panic::catch_unwind(|| graph::graph_case(&data)) {
-            Ok(Some(b)) => {
+            Ok(Some((b, m))) => {
                 compiled += 1;
                 barriers += b as u64;
+                merged += m as u64;
             }
             Ok(None) => {}
             Err(e) => fail(&format!("graph-{seed}-{cases}.bin"), &data, seed, cases, e),
@@ -194,8 +195,9 @@ fn graph_compiler_fuzz_smoke() {
         cases += 1;
     }
     eprintln!(
-        "graph compiler fuzz smoke: {cases} frames in {secs} s ({compiled} compiled, {barriers} barriers checked; FUZZ_SEED={seed}), none failed"
+        "graph compiler fuzz smoke: {cases} frames in {secs} s ({compiled} compiled, {barriers} barriers checked, {merged} passes merged into a rendering; FUZZ_SEED={seed}), none failed"
     );
+    assert!(secs < 2 || merged > 0, "no frame exercised pass merging");
     // Most random frames are valid ones: the check is not run on errors alone.
     assert!(compiled * 2 > cases, "{compiled} of {cases} frames compiled");
 }

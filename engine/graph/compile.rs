@@ -37,6 +37,68 @@ fn sync_of<'s>(state: &'s mut GraphState, p: &Phys) -> Option<&'s mut SyncState>
     }
 }
 
+/// Stages of attachment accesses: their hazards inside one rendering are ordered by
+/// rasterization order.
+const ATTACHMENT_STAGES: vk::PipelineStageFlags2 = vk::PipelineStageFlags2::from_raw(
+    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT.as_raw()
+        | vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+        | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+);
+
+/// Whether a raster pass with these attachments and barriers can be recorded inside the
+/// rendering of `chain` (a pass and the passes merged into it): the same attachments as its last
+/// pass (resource and layer), every one loaded, the same area, layers and no multiview; barriers
+/// of those attachments only between attachment accesses that keep their layout, and barriers
+/// of other resources only where no pass of the chain uses them (they can go before it).
+#[allow(clippy::too_many_arguments)] // the parts of the pass being planned, not yet a PlannedPass
+fn continues_rendering(
+    chain: &[PlannedPass],
+    kind: PassKind,
+    colors: &[Attachment],
+    depth: Option<&Attachment>,
+    extent: vk::Extent2D,
+    layers: u32,
+    view_mask: u32,
+    barriers: &[BarrierRecord],
+) -> bool {
+    let Some(prev) = chain.last() else {
+        return false;
+    };
+    let same = |a: &Attachment, b: &Attachment| {
+        a.resource == b.resource
+            && a.layer == b.layer
+            && a.read_only == b.read_only
+            && b.load == vk::AttachmentLoadOp::LOAD
+    };
+    let attachments_match = prev.colors.len() == colors.len()
+        && prev.colors.iter().zip(colors).all(|(a, b)| same(a, b))
+        && match (prev.depth.as_ref(), depth) {
+            (None, None) => true,
+            (Some(a), Some(b)) => same(a, b),
+            _ => false,
+        };
+    let is_attachment = |r: u32| colors.iter().chain(depth).any(|a| a.resource == r);
+    kind == PassKind::Raster
+        && prev.kind == PassKind::Raster
+        && (!colors.is_empty() || depth.is_some())
+        && prev.extent == extent
+        && prev.layers == layers
+        && view_mask == 0
+        && prev.view_mask == 0
+        && attachments_match
+        && barriers.iter().all(|b| {
+            if is_attachment(b.resource) {
+                b.barrier.old_layout == b.barrier.new_layout
+                    && ATTACHMENT_STAGES.contains(b.barrier.src_stage)
+                    && ATTACHMENT_STAGES.contains(b.barrier.dst_stage)
+            } else {
+                !chain
+                    .iter()
+                    .any(|q| q.reads.contains(&b.resource) || q.writes.contains(&b.resource))
+            }
+        })
+}
+
 /// Phase 1, validate: every structural error of the declaration (final accesses of exports,
 /// resources used twice in a pass, attachments that disagree), each reported once.
 fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut Vec<GraphError>) {
@@ -385,6 +447,7 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
     }
     let mut next = state.clone();
     next.begin_frame();
+    let no_merge = next.no_merge;
     let Culled { needed, keep, kept } = cull(&resources, &passes, &next)?;
     let life = lifetimes(&resources, &passes, &kept);
     let Allocation {
@@ -466,7 +529,44 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
             .and_then(|a| resources[a.resource as usize].image)
             .map(|d| d.extent)
             .unwrap_or_default();
+        // A raster pass that loads exactly the attachments of the rendering before it, and needs
+        // no barrier but those attachments' own, continues that rendering: rasterization order
+        // orders its attachment accesses after the earlier draws, one store instead of a store
+        // and a load. The chain's first pass takes the last one's store ops.
+        let head = planned.iter().rposition(|q: &PlannedPass| !q.merged);
+        let merged = !no_merge
+            && head.is_some_and(|h| {
+                continues_rendering(
+                    &planned[h..],
+                    p.kind,
+                    &colors,
+                    depth.as_ref(),
+                    extent,
+                    p.layers,
+                    p.view_mask,
+                    &barriers,
+                )
+            });
+        if merged {
+            let head = &mut planned[head.expect("merged into a chain")];
+            // The barriers of other resources go before the chain (nothing in it touches them);
+            // the attachments' own are covered by rasterization order.
+            let is_attachment = |r: u32| colors.iter().chain(&depth).any(|a| a.resource == r);
+            head.barriers
+                .extend(barriers.iter().filter(|b| !is_attachment(b.resource)).copied());
+            barriers.retain(|b| !is_attachment(b.resource));
+            for (h, c) in head.colors.iter_mut().zip(&colors) {
+                h.store = c.store;
+            }
+            if let (Some(h), Some(d)) = (head.depth.as_mut(), depth.as_ref()) {
+                h.store = d.store;
+            }
+            stats.merged_passes += 1;
+            stats.merged_barriers += barriers.len();
+            barriers.clear();
+        }
         planned.push(PlannedPass {
+            merged,
             name: p.name.clone(),
             kind: p.kind,
             decl_index: pi,

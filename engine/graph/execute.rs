@@ -305,17 +305,29 @@ impl<'a> CompiledGraph<'_, 'a> {
             .collect();
 
         let plan = &self.plan;
+        // Passes merged into one rendering are timed as one span, named after all of them: a
+        // driver may do their work when the rendering ends (lavapipe does), so timestamps between
+        // them would not say which pass it belonged to.
+        let mut timed = false;
         for (i, pass) in plan.passes.iter().enumerate() {
             let cmd = &mut frame.cmd;
             cmd.begin_label(&pass.name);
-            let timed = match frame.timestamps.as_deref_mut() {
-                Some(t) => t.begin(cmd, &pass.name),
-                None => false,
-            };
+            if !pass.merged {
+                timed = match frame.timestamps.as_deref_mut() {
+                    Some(t) => {
+                        let chain = plan.passes[i + 1..].iter().take_while(|n| n.merged);
+                        let name = chain.fold(pass.name.to_string(), |n, q| format!("{n} + {}", q.name));
+                        t.begin(cmd, &name)
+                    }
+                    None => false,
+                };
+            }
             let (bufs, imgs) = lower(&pass.barriers, &resolved);
             cmd.pipeline_barrier(&[], &bufs, &imgs);
             let raster = pass.kind == PassKind::Raster;
-            if raster {
+            // A merged pass records inside the rendering its chain's first pass began.
+            let continued = plan.passes.get(i + 1).is_some_and(|n| n.merged);
+            if raster && !pass.merged {
                 let att = |a: &Attachment, depth: bool| -> Result<vk::RenderingAttachmentInfo<'static>> {
                     match resolved.get(a.resource as usize) {
                         Some(Resolved::Image(img)) => Ok(rendering_attachment(a, img, depth)),
@@ -343,6 +355,8 @@ impl<'a> CompiledGraph<'_, 'a> {
                     info = info.depth_attachment(d);
                 }
                 cmd.begin_rendering(&info);
+            }
+            if raster {
                 cmd.set_viewport_scissor(pass.extent);
             }
             let result = match self.records.get_mut(i).and_then(Option::take) {
@@ -355,10 +369,11 @@ impl<'a> CompiledGraph<'_, 'a> {
                 None => Ok(()),
             };
             let cmd = &mut frame.cmd;
-            if raster {
+            // A failed pass ends the rendering it is in, so the command buffer can be ended.
+            if raster && (!continued || result.is_err()) {
                 cmd.end_rendering();
             }
-            if let (true, Some(t)) = (timed, frame.timestamps.as_deref_mut()) {
+            if let (true, false, Some(t)) = (timed, continued, frame.timestamps.as_deref_mut()) {
                 t.end(cmd);
             }
             cmd.end_label();

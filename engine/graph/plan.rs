@@ -88,6 +88,10 @@ pub struct PlannedPass {
     pub kind: PassKind,
     /// Index in declaration order.
     pub decl_index: usize,
+    /// Recorded inside the previous pass's rendering (the same attachments, loaded): no
+    /// barriers, no end and begin of rendering between them. The first pass of such a chain
+    /// carries the chain's store ops.
+    pub merged: bool,
     /// The barriers recorded before it, as one `vkCmdPipelineBarrier2`.
     pub barriers: Vec<BarrierRecord>,
     /// Colour attachments in location order.
@@ -129,6 +133,10 @@ pub struct GraphStats {
     pub new_slots: usize,
     /// Declared resources no kept pass uses (no memory assigned).
     pub unused_resources: usize,
+    /// Passes recorded inside the rendering of the pass before them.
+    pub merged_passes: usize,
+    /// Attachment barriers those merges made unnecessary.
+    pub merged_barriers: usize,
 }
 
 /// The result of `compile()`: everything `execute()` needs, as data.
@@ -210,6 +218,9 @@ impl Plan {
                 }
                 if p.view_mask != 0 {
                     let _ = write!(out, " view_mask {:#b}", p.view_mask);
+                }
+                if p.merged {
+                    let _ = write!(out, " continues the rendering of pass {}", i - 1);
                 }
             }
             out.push('\n');

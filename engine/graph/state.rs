@@ -58,12 +58,23 @@ pub struct GraphState {
     pub(crate) imports: HashMap<u64, ImportEntry>,
     /// Physical ids dropped since the last compile (the executor frees their memory).
     pub(crate) evicted: Vec<u64>,
+    /// Raster passes are not merged into the rendering before them.
+    pub(crate) no_merge: bool,
 }
 
 impl GraphState {
-    /// An empty state.
+    /// An empty state. Pass merging is on unless `ENGINE_NO_PASS_MERGE=1`.
     pub fn new() -> Self {
-        Self::default()
+        Self {
+            no_merge: std::env::var("ENGINE_NO_PASS_MERGE").as_deref() == Ok("1"),
+            ..Self::default()
+        }
+    }
+
+    /// Whether a raster pass that loads the attachments of the one before it is recorded inside
+    /// that pass's rendering ([`super::PlannedPass::merged`]); on by default.
+    pub fn set_pass_merging(&mut self, on: bool) {
+        self.no_merge = !on;
     }
 
     /// Number of frames executed.

@@ -408,7 +408,7 @@ impl MirrorPasses {
     }
 
     /// The "sky" pass through the camera: over all of `hdr` (written whole), or, with `depth`,
-    /// behind it (loaded, depth-tested read-only).
+    /// behind it (loaded, depth-tested, not written).
     fn camera_sky<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -427,7 +427,10 @@ impl MirrorPasses {
         p.read(env, Access::FragmentSampled);
         let hdr = match depth {
             Some(d) => {
-                p.depth_read(d);
+                // Declared writable although the pipeline only tests it: the attachment keeps
+                // the layout the geometry left it in, so the graph can record the sky inside
+                // the geometry's rendering; nothing reads the depth after the sky.
+                p.depth(d, Load::Load);
                 p.color(hdr, Load::Load)
             }
             None => p.color(hdr, Load::DontCare),

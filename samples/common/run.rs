@@ -950,10 +950,15 @@ pub trait Sample: Sized {
 pub struct RunReport {
     /// Where the PNG went (empty: nothing was written, an interactive window closed).
     pub output: PathBuf,
-    /// GPU timings per frame that reported them (warm-up frames included), with `--timings`.
+    /// GPU timings per frame that reported them, with `--timings`: the first
+    /// [`TIMING_WARMUP`] frames and then the last ones, [`TIMING_WINDOW`] in all, so that a long
+    /// run's memory stays flat.
     pub gpu: Vec<Vec<PassTiming>>,
-    /// Wall time per frame in milliseconds (submission to submission), with `--timings`.
+    /// Wall time per frame in milliseconds (submission to submission), with `--timings`, kept
+    /// as `gpu` is.
     pub wall_ms: Vec<f64>,
+    /// Frames whose timings were let go (the middle of a run longer than the window).
+    pub timings_dropped: usize,
     /// Plan text of the first frame.
     pub plan: String,
     /// Validation errors and warnings.
@@ -1177,9 +1182,10 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         report.frames = n + 1;
         let start = Instant::now();
         if let (Some(prev), true) = (last_start, args.timings) {
-            report
-                .wall_ms
-                .push(start.duration_since(prev).as_secs_f64() * 1e3);
+            push_bounded(
+                &mut report.wall_ms,
+                start.duration_since(prev).as_secs_f64() * 1e3,
+            );
         }
         last_start = Some(start);
         let first = n == 0;
@@ -1226,12 +1232,10 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
             compiled.execute(frame, &mut resources)
         })?;
         // Per-frame timings only when asked for: a long run's memory stays flat.
-        if args.timings && !timings.is_empty() {
-            report.gpu.push(timings);
+        if args.timings && !timings.is_empty() && push_bounded(&mut report.gpu, timings) {
+            report.timings_dropped += 1;
         }
-        // The live allocations after warm-up, for the end-of-run check (`--timings` or
-        // `--validation` print it; a soak reads it).
-        if (args.timings || args.validation) && n == 3.min(total - 1) {
+        if args.timings && n == 3.min(total - 1) {
             report.allocations = Some((ctx.live_allocations().len(), 0));
         }
         progress.tick(n + 1);
@@ -1242,8 +1246,8 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
         ctx.collect_garbage()?;
         report.allocations = Some((warm, ctx.live_allocations().len()));
     }
-    if args.timings && !last.is_empty() {
-        report.gpu.push(last);
+    if args.timings && !last.is_empty() && push_bounded(&mut report.gpu, last) {
+        report.timings_dropped += 1;
     }
     if report.interrupted.is_some() {
         // Stopped early: `--out` keeps what it held; with --partial-ok the last completed frame
@@ -1275,10 +1279,6 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     sample.finish(args)?;
     if args.timings {
         print_timings(&report);
-    } else if let (true, Some((warm, end))) = (args.validation, report.allocations) {
-        say(format_args!(
-            "gpu allocations: {warm} after warm-up, {end} after the last frame\n"
-        ));
     }
     Ok(report)
 }
@@ -1354,9 +1354,26 @@ pub fn min_median(v: &[f64]) -> Option<(f64, f64)> {
     Some((s[0], s[s.len() / 2]))
 }
 
+/// Frames at the start of a run whose timings are kept apart (llvmpipe compiles shaders on
+/// first use) and left out of the statistics.
+pub const TIMING_WARMUP: usize = 3;
+/// Frames of timings a run keeps: the warm-up ones and the most recent.
+pub const TIMING_WINDOW: usize = 1024;
+
+/// Appends `x` to a run's per-frame record, keeping its first [`TIMING_WARMUP`] entries and the
+/// most recent ones, at most [`TIMING_WINDOW`]; returns whether one was let go.
+pub(crate) fn push_bounded<T>(v: &mut Vec<T>, x: T) -> bool {
+    let full = v.len() >= TIMING_WINDOW;
+    if full {
+        v.remove(TIMING_WARMUP);
+    }
+    v.push(x);
+    full
+}
+
 pub(crate) fn print_timings(r: &RunReport) {
     // Skip the first frames: llvmpipe compiles shaders on first use.
-    let warm = r.gpu.len().min(3);
+    let warm = r.gpu.len().min(TIMING_WARMUP);
     let frames = &r.gpu[warm..];
     let mut names: Vec<String> = Vec::new();
     for f in frames {
@@ -1366,8 +1383,13 @@ pub(crate) fn print_timings(r: &RunReport) {
             }
         }
     }
+    let window = if r.timings_dropped > 0 {
+        " (the last ones)"
+    } else {
+        ""
+    };
     sayln!(
-        "gpu timings over {} frame(s) after {warm} warm-up (ms, min / median):",
+        "gpu timings over {} frame(s){window} after {warm} warm-up (ms, min / median):",
         frames.len()
     );
     for name in &names {
@@ -1386,7 +1408,7 @@ pub(crate) fn print_timings(r: &RunReport) {
     if let Some((warm, end)) = r.allocations {
         sayln!("gpu allocations: {warm} after warm-up, {end} after the last frame");
     }
-    let wall = &r.wall_ms[r.wall_ms.len().min(3)..];
+    let wall = &r.wall_ms[r.wall_ms.len().min(TIMING_WARMUP)..];
     if let Some((min, med)) = min_median(wall) {
         sayln!(
             "wall per frame (ms, min / median over {}): {min:.3} / {med:.3}",

@@ -424,11 +424,12 @@ impl<S: Sample> App<S> {
         if let Some(prev) = live.last_frame {
             live.cpu_ms = now.duration_since(prev).as_secs_f64() * 1e3;
             if self.args.timings {
-                self.report.wall_ms.push(live.cpu_ms);
+                crate::run::push_bounded(&mut self.report.wall_ms, live.cpu_ms);
             }
         }
-        if self.args.timings && !timings.is_empty() {
-            self.report.gpu.push(timings);
+        if self.args.timings && !timings.is_empty() && crate::run::push_bounded(&mut self.report.gpu, timings)
+        {
+            self.report.timings_dropped += 1;
         }
         live.last_frame = Some(now);
         if let Some(r) = live.screenshot.as_ref().filter(|_| want_shot && presented) {
