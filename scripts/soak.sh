@@ -2,12 +2,11 @@
 # Soak: one sample headless for many frames, twice.
 # 1. Under validation: no message, the engine's live GPU allocations end where they were after
 #    warm-up, nothing leaks at teardown.
-# 2. Without validation, four times as many frames: the floor of the process's resident memory
-#    (its minimum over the last fifth against its minimum over 40-60% of the run, after
-#    llvmpipe's lazy shader compiles) stays within 5% plus 1 MiB: a bound for gross leaks, not a
-#    flatness proof (the floor creeps slowly in cube_reflection; see README). The floor, not the median: the
-#    resident size toggles by about 2 MiB as an allocator chunk comes and goes, which a median
-#    of a slice can land on either side of.
+# 2. Without validation, four times as many frames.
+# In both runs the floor of the process's resident memory (its minimum over the last fifth
+# against its minimum over 40-60% of the run, after llvmpipe's lazy shader compiles) stays
+# within 1%. The floor, not the median: the resident size toggles by about 2 MiB as an allocator
+# chunk comes and goes, which a median of a slice can land on either side of.
 # Usage: scripts/soak.sh [SAMPLE] [FRAMES]   (default: cube_reflection 500)
 # SOAK_FLAGS: extra sample flags (default: re-render the probe and the shadow maps every frame,
 # so that the static scene's frame stays the heaviest one instead of being cached).
@@ -65,8 +64,9 @@ growth=$(awk -v a="$warm" -v b="$last" 'BEGIN {printf "%.2f", (b-a)*100/a}')
 vwarm=$(floor_of "$OUT/$SAMPLE-validation.rss" 0.4 0.6)
 vlast=$(floor_of "$OUT/$SAMPLE-validation.rss" 0.8 1.0)
 echo "soak: $SAMPLE, $FRAMES frames: under validation ($((t1 - t0)) s) 0 messages, GPU allocations $a_warm after warm-up and $a_end at the end, RSS $vwarm -> $vlast KiB; without, $((FRAMES * 4)) frames ($((t2 - t1)) s), RSS floor $warm KiB at 40-60%, $last KiB in the last fifth (${growth}%, $n samples)"
-# A bound for gross leaks only: the floor creeps by 0.5-2.3% per 1,600 frames in this sample
-# (not yet explained, see README), so a 1% rule would fail on it.
-if [ "$(awk -v a="$warm" -v b="$last" 'BEGIN {print (b > a * 1.05 + 1024) ? 1 : 0}')" = 1 ]; then
-    echo "soak: resident memory grew by more than 5%" >&2; exit 1
-fi
+for run in "validation $vwarm $vlast" "no-validation $warm $last"; do
+    read -r name a b <<<"$run"
+    if [ "$(awk -v a="$a" -v b="$b" 'BEGIN {print (b > a * 1.01) ? 1 : 0}')" = 1 ]; then
+        echo "soak: resident memory floor grew by more than 1% ($name run: $a -> $b KiB)" >&2; exit 1
+    fi
+done
