@@ -49,6 +49,11 @@ fn plan_text(ctx: &Context, scene: Scene, shadows: bool) -> String {
         view: ViewMode::Lit,
         ..Default::default()
     };
+    plan_text_with(ctx, scene, options)
+}
+
+/// The plan of a 64x64 frame of `scene` under `options`.
+fn plan_text_with(ctx: &Context, scene: Scene, options: LitOptions) -> String {
     let lit = LitRenderer::with_options(ctx, scene, 1, options).unwrap();
     let mut state = GraphState::new();
     let mut g = RenderGraph::new(&mut state);
@@ -814,36 +819,16 @@ fn multiview_cube_child() {
         ..st
     };
     // The frame really records the multiview pass (a six-view mask), not a fallback.
-    let lit = LitRenderer::with_options(
-        &ctx,
-        point_room(Vec3::X),
-        1,
-        LitOptions {
-            shadows: Some(multiview),
-            view: ViewMode::Shadow,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let mut state = GraphState::new();
-    let mut g = RenderGraph::new(&mut state);
-    let out = lit
-        .frame(
-            &mut g,
-            0,
-            vk::Extent2D {
-                width: 64,
-                height: 64,
-            },
-        )
-        .unwrap();
-    g.export(out, texmap::vk::Access::TransferSrc);
-    let plan = g.compile().unwrap().plan().to_text();
+    let options = LitOptions {
+        shadows: Some(multiview),
+        view: ViewMode::Shadow,
+        ..Default::default()
+    };
+    let plan = plan_text_with(&ctx, point_room(Vec3::X), options);
     assert!(
         plan.contains("view_mask 0b111111"),
         "no multiview pass in the plan:\n{plan}"
     );
-    drop(lit);
     let mut differ = Vec::new();
     for dir in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z] {
         let layered = visibility(&ctx, point_room(dir), 96, 96, st);
