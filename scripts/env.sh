@@ -81,7 +81,7 @@ texmap_setup_window() {
 # ENGINE_DRIVER_DIR: where to unpack (default target/drivers/backports; reused when present).
 texmap_backports_lavapipe() {
     local dir=${ENGINE_DRIVER_DIR:-$PWD/target/drivers/backports}
-    local lib="$dir/root/usr/lib/x86_64-linux-gnu"
+    local lib
     if [ ! -f "$dir/lvp_icd.json" ]; then
         local codename uri
         codename=$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")
@@ -110,12 +110,17 @@ SRC
             return 1
         }
         for deb in "$dir"/debs/*.deb; do dpkg-deb -x "$deb" "$dir/root" || return 1; done
-        [ -f "$lib/libvulkan_lvp.so" ] || { echo "texmap: no libvulkan_lvp.so in the backports package" >&2; return 1; }
-        local api
-        api=$(sed -n 's/.*"api_version": *"\([^"]*\)".*/\1/p' "$dir"/root/usr/share/vulkan/icd.d/lvp_icd*.json | head -n 1)
+        # Wherever the package puts them (the library folder depends on the architecture).
+        local so icd api
+        so=$(find "$dir/root" -name libvulkan_lvp.so | head -n 1)
+        [ -n "$so" ] || { echo "texmap: no libvulkan_lvp.so in the backports package" >&2; return 1; }
+        icd=$(find "$dir/root" -name 'lvp_icd*.json' | head -n 1)
+        api=$(sed -n 's/.*"api_version": *"\([^"]*\)".*/\1/p' "$icd" 2>/dev/null | head -n 1)
         printf '{\n    "ICD": {\n        "api_version": "%s",\n        "library_path": "%s"\n    },\n    "file_format_version": "1.0.0"\n}\n' \
-            "${api:-1.3.0}" "$lib/libvulkan_lvp.so" >"$dir/lvp_icd.json"
+            "${api:-1.3.0}" "$so" >"$dir/lvp_icd.json"
     fi
+    lib=$(sed -n 's/.*"library_path": *"\([^"]*\)".*/\1/p' "$dir/lvp_icd.json")
+    lib=$(dirname "$lib")
     export VK_DRIVER_FILES="$dir/lvp_icd.json"
     export LD_LIBRARY_PATH="$lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 }
