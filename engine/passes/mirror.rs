@@ -634,10 +634,7 @@ impl MirrorPasses {
                         MIRROR_FRAME,
                         Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
                     ),
-                    (
-                        MIRROR_MATERIALS,
-                        Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE),
-                    ),
+                    (MIRROR_MATERIALS, gpu.material(o.material)),
                     (MIRROR_PROBE, Descriptor::Texture(cube_view, sampler, layout)),
                     (MIRROR_SPHERE_MAP, Descriptor::Texture(map_view, sampler, layout)),
                 ];
