@@ -4,12 +4,15 @@
 # last presented image must be byte-identical to the headless render of the same frame (and two
 # headless runs byte-identical to each other); then a
 # resize storm (20 resizes in 2 s) and an unmap/map (minimise/restore) with 0 validation messages.
-# As root it installs Xvfb and xdotool when missing.
+# As root it installs Xvfb and xdotool when missing, and gdb: a sample that dies of a signal has
+# its core's backtrace printed (where the kernel writes core files to a folder), so that a rare
+# crash leaves more than its exit status in the log.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
 texmap_setup
 texmap_setup_window
+if [ "$(id -u)" = 0 ]; then texmap_install gdb " for crash backtraces" || true; fi
 OUT=${OUT:-out/window}
 SIZE=${SIZE:-320x180}
 FRAMES=${FRAMES:-4}
@@ -27,6 +30,37 @@ for _ in $(seq 50); do [ -e "/tmp/.X11-unix/X$n" ] && break; sleep 0.1; done
 export DISPLAY=":$n"
 echo "window_ci: Xvfb on $DISPLAY"
 
+# Crash reports: cores in the working folder or in the folder of an absolute core_pattern (a piped
+# pattern hands them to a handler instead, and then only the signal is reported).
+ulimit -c unlimited 2>/dev/null || true
+core_dir=.
+case "$(cat /proc/sys/kernel/core_pattern 2>/dev/null || true)" in
+/*) core_dir=$(dirname "$(cat /proc/sys/kernel/core_pattern)") ;;
+'|'*) core_dir="" ;;
+esac
+mark="$OUT/.run-start"
+# Runs a sample with its output discarded; when it dies of a signal, says which and prints the
+# backtrace of every thread from its core.
+run_sample() {
+    local bin=$1
+    shift
+    touch "$mark"
+    "$bin" "$@" >/dev/null && return 0
+    local rc=$?
+    if [ "$rc" -ge 128 ]; then
+        echo "window_ci: $(basename "$bin") died of signal $((rc - 128)) ($(kill -l $((rc - 128)) 2>/dev/null || echo unknown)): $*" >&2
+        local core=""
+        [ -n "$core_dir" ] && core=$(find "$core_dir" -maxdepth 1 -type f -name 'core*' -newer "$mark" 2>/dev/null | head -1)
+        if [ -n "$core" ] && command -v gdb >/dev/null 2>&1; then
+            gdb -q -batch -ex "thread apply all bt 40" "$bin" "$core" 2>&1 | grep -E '^(Thread|#)' | head -400 >&2 || true
+        else
+            echo "window_ci: no core file or no gdb for a backtrace (core_pattern: $(cat /proc/sys/kernel/core_pattern 2>/dev/null))" >&2
+        fi
+        [ -n "$core" ] && rm -f "$core"
+    fi
+    return "$rc"
+}
+
 start=$(date +%s)
 t_all=$start
 samples=$(awk '/^\[\[bin\]\]/{f=1; next} f && /^name/{gsub(/"/, "", $3); print $3; f=0}' samples/Cargo.toml | grep -v '^bake_lightmap$')
@@ -35,16 +69,18 @@ count=0
 for s in $samples; do
     path="--orbit 7"
     # shellcheck disable=SC2086
-    if ! "$BIN/$s" --window --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-window.png" >/dev/null; then
+    if ! run_sample "$BIN/$s" --window --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-window.png"; then
         echo "window_ci: $s failed in a window" >&2; status=1; continue
     fi
     # shellcheck disable=SC2086
-    if ! "$BIN/$s" --headless --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-headless.png" >/dev/null; then
+    if ! run_sample "$BIN/$s" --headless --validation --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-headless.png"; then
         echo "window_ci: $s failed headless" >&2; status=1; continue
     fi
     # A second headless run: the output is deterministic, run to run.
     # shellcheck disable=SC2086
-    "$BIN/$s" --headless --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-again.png" >/dev/null
+    if ! run_sample "$BIN/$s" --headless --size "$SIZE" --frames "$FRAMES" $path --out "$OUT/$s-again.png"; then
+        echo "window_ci: $s failed in its second headless run" >&2; status=1; continue
+    fi
     if ! cmp -s "$OUT/$s-headless.png" "$OUT/$s-again.png"; then
         echo "window_ci: $s: two headless runs differ" >&2; status=1
     fi
