@@ -300,7 +300,7 @@ mod tests {
             (0, 0, DescriptorKind::UniformBuffer, 1)
         );
         let mats = m.binding("Materials").unwrap();
-        assert_eq!((mats.binding, mats.kind), (1, DescriptorKind::StorageBuffer));
+        assert_eq!((mats.binding, mats.kind), (1, DescriptorKind::UniformBuffer));
         let base = m.binding("base_tex").unwrap();
         assert_eq!(
             (base.binding, base.kind),
@@ -340,11 +340,14 @@ mod tests {
             frame.member("point_faces").is_none(),
             "the shadow pass owns its faces"
         );
-        // The storage block's runtime array.
+        // The draw's material: one struct, no array.
         let mats = struct_layout("Materials").unwrap();
-        let m = mats.member("materials").unwrap();
-        assert_eq!((m.ty, m.size, m.array.unwrap().count), ("Material[]", 0, 0));
-        assert_eq!(m.array.unwrap().stride, struct_layout("Material").unwrap().size);
+        let m = mats.member("draw_material").unwrap();
+        assert_eq!(
+            (m.ty, m.size),
+            ("Material", struct_layout("Material").unwrap().size)
+        );
+        assert!(m.array.is_none());
         // `Push` differs between modules, so it is only in each module's own table.
         assert!(struct_layout("Push").is_none());
         assert_eq!(SHADOW_VERT.struct_layout("Push").unwrap().size, 68);

@@ -18,7 +18,7 @@ layout(location = 8) in vec4 v_tex67;  // specular colour (xy) and height (zw)
 layout(location = 9) in vec2 v_tex8;   // light map
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
-layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
 layout(set = 0, binding = 2) uniform sampler2D base_tex;
 layout(set = 0, binding = 3) uniform sampler2D normal_tex;
 layout(set = 0, binding = 4) uniform sampler2D occlusion_tex;
@@ -251,7 +251,7 @@ float visibility_of(int light_index) {
          : 1.0;
 }
 
-#define M materials[pc.material]
+#define M draw_material
 #include "material.glsl"
 
 void main() {

@@ -16,7 +16,7 @@ layout(location = 4) in vec4 in_tangent;
 layout(location = 5) in vec4 in_color;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
-layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
@@ -39,7 +39,7 @@ layout(location = 9) out vec2 v_tex8;
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
 // samples wrong texels in some 2x2 quads on lavapipe 22.3.)
 vec2 tex_uv(int slot) {
-    return material_uv(materials[pc.material], slot, in_uv0, in_uv1);
+    return material_uv(draw_material, slot, in_uv0, in_uv1);
 }
 
 void main() {

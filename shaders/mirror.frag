@@ -17,7 +17,7 @@ layout(location = 5) in vec4 v_tex01;
 layout(location = 6) in vec4 v_tex23;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
-layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
 layout(set = 0, binding = 2) uniform samplerCube probe;
 layout(set = 0, binding = 3) uniform sampler2D sphere_map;
 layout(push_constant) uniform Push {
@@ -64,7 +64,7 @@ void main() {
     }
     // A perfect metal mirror reflects with Schlick's Fresnel (glTF's conductor Fresnel, F0 = the
     // base colour, F90 = 1): white at grazing angles.
-    vec4 base = materials[pc.material].base_color * v_color;
+    vec4 base = draw_material.base_color * v_color;
     float c1 = 1.0 - clamp(dot(n, v), 0.0, 1.0);
     float c2 = c1 * c1;
     vec3 fresnel = base.rgb + (vec3(1.0) - base.rgb) * (c2 * c2 * c1);

@@ -3,7 +3,7 @@
 #include "scene.glsl"
 
 layout(location = 0) in vec2 v_uv;
-layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
 layout(set = 0, binding = 2) uniform sampler2D base_tex;
 layout(push_constant) uniform Push {
     mat4 mvp;
@@ -11,11 +11,11 @@ layout(push_constant) uniform Push {
 } pc;
 
 void main() {
-    float alpha = materials[pc.material].base_color.a;
-    if ((uint(materials[pc.material].params3.w) & (1u << TEX_BASE)) != 0u) {
+    float alpha = draw_material.base_color.a;
+    if ((uint(draw_material.params3.w) & (1u << TEX_BASE)) != 0u) {
         alpha *= texture(base_tex, v_uv).a;
     }
-    float cutoff = int(materials[pc.material].params.w) == 1 ? materials[pc.material].params.z : 0.5;
+    float cutoff = int(draw_material.params.w) == 1 ? draw_material.params.z : 0.5;
     if (alpha < cutoff) {
         discard;
     }

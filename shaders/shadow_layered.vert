@@ -22,7 +22,7 @@ struct ShadowFaces {
     mat4 point_faces[6 * MAX_SHADOWED];
 };
 layout(set = 0, binding = 0) uniform Faces { ShadowFaces f; };
-layout(set = 0, binding = 1) readonly buffer Materials { Material materials[]; };
+layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
@@ -32,7 +32,7 @@ layout(push_constant) uniform Push {
 layout(location = 0) out vec2 v_uv;
 
 void main() {
-    v_uv = material_uv(materials[pc.material], TEX_BASE, in_uv0, in_uv1);
+    v_uv = material_uv(draw_material, TEX_BASE, in_uv0, in_uv1);
 #ifndef MULTIVIEW
     gl_Layer = gl_InstanceIndex;
 #endif

@@ -416,10 +416,11 @@ fn pipeline_cache_keys_on_every_field_but_the_name() {
         kind: texmap::vk::BindingKind::Texture,
         stages: vk::ShaderStageFlags::FRAGMENT,
     }];
-    let desc = |name, mode: u32, blend: &'static [Blend]| {
-        let spec: &'static [(u32, u32)] = match mode {
-            0 => &[(0, 0)],
-            _ => &[(0, 1)],
+    // sky.frag's DISPLAY constant (id 1), 0 or 1.
+    let desc = |name, display: u32, blend: &'static [Blend]| {
+        let spec: &'static [(u32, u32)] = match display {
+            0 => &[(1, 0)],
+            _ => &[(1, 1)],
         };
         let mut d = GraphicsPipelineDesc::new(name, &SKY_VERT, Some(&SKY_FRAG));
         d.color_formats = &formats;

@@ -546,7 +546,7 @@ impl ForwardPass {
                         FRAME,
                         Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
                     ),
-                    (MATERIALS, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE)),
+                    (MATERIALS, gpu.material(o.material)),
                 ]);
                 descriptors.extend(MATERIAL_TEXTURES.iter().enumerate().map(|(k, &b)| (b, tex(k))));
                 if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {

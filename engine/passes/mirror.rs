@@ -288,8 +288,8 @@ impl MirrorPasses {
             kind: BindingKind::Texture,
             stages: frag,
         }];
-        let sky = |name: &str, vs, mode: u32, display: bool| {
-            let spec = shaders::SKY_FRAG.specialization([("MODE", mode), ("DISPLAY", u32::from(display))])?;
+        let sky = |name: &str, vs, display: bool| {
+            let spec = shaders::SKY_FRAG.specialization([("DISPLAY", u32::from(display))])?;
             let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
             let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
             d.color_formats = &formats;
@@ -344,13 +344,13 @@ impl MirrorPasses {
             },
             // Inside a capture other mirrors reflect the environment along r (one bounce).
             mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube, false)?,
-            sky: sky("sky", &shaders::SKY_VERT, 0, false)?,
-            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, 0, false)?,
+            sky: sky("sky", &shaders::SKY_VERT, false)?,
+            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, false)?,
             sky_far_display: match view {
-                ViewMode::Lit => Some(sky("sky (far plane) display", &shaders::SKY_VERT_FAR, 0, true)?),
+                ViewMode::Lit => Some(sky("sky (far plane) display", &shaders::SKY_VERT_FAR, true)?),
                 _ => None,
             },
-            sky_capture: sky("sky (capture)", sky_vs, 1, false)?,
+            sky_capture: sky("sky (capture)", sky_vs, false)?,
             spheremap,
             environment,
             placeholder: ctx.upload_texture("mirror placeholder", 1, 1, &[0, 0, 0, 255], false, false)?,
@@ -469,7 +469,7 @@ impl MirrorPasses {
         };
         let push = SkyPush {
             inv_view_proj: Mat4::IDENTITY.to_cols_array_2d(),
-            params: [0.0, layer.unwrap_or(0) as f32, 0.0, 0.0],
+            params: [1.0, layer.unwrap_or(0) as f32, 0.0, 0.0],
         };
         let instances = if layer.is_none() { 6 } else { 1 };
         let (pipeline, sampler, image) = (&self.sky_capture, &self.sampler, self.environment.image());
@@ -634,10 +634,7 @@ impl MirrorPasses {
                         MIRROR_FRAME,
                         Descriptor::Uniform(uniforms, 0, std::mem::size_of::<FrameUniforms>() as u64),
                     ),
-                    (
-                        MIRROR_MATERIALS,
-                        Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE),
-                    ),
+                    (MIRROR_MATERIALS, gpu.material(o.material)),
                     (MIRROR_PROBE, Descriptor::Texture(cube_view, sampler, layout)),
                     (MIRROR_SPHERE_MAP, Descriptor::Texture(map_view, sampler, layout)),
                 ];

@@ -239,7 +239,7 @@ impl ShadowPass {
         };
         let materials = Binding {
             binding: 1,
-            kind: BindingKind::StorageBuffer,
+            kind: BindingKind::UniformBuffer,
             stages: all,
         };
         let base = Binding {
@@ -399,7 +399,7 @@ impl ShadowPass {
             }
             let pipeline = &bound.as_ref().expect("bound above").1;
             let b = gpu.bindings[o.material][0];
-            let mut descriptors = vec![(1, Descriptor::Storage(&gpu.materials, 0, vk::WHOLE_SIZE))];
+            let mut descriptors = vec![(1, gpu.material(o.material))];
             if masked {
                 descriptors.push((
                     2,

@@ -12,7 +12,7 @@ use super::{
 use crate::error::{Error, Result};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders::{self, config};
-use crate::vk::{Buffer, Context, Image, Sampler, SamplerDesc};
+use crate::vk::{Buffer, Context, Descriptor, Image, Sampler, SamplerDesc};
 
 // Defined once, in shaders/include/config.glsl.
 pub use crate::shaders::config::MAX_LIGHTS;
@@ -28,7 +28,8 @@ pub struct DrawRange {
     pub base_vertex: i32,
 }
 
-/// One material as the shaders read it (std430); mirrors `Material` in `shaders/include/scene.glsl`.
+/// One material as the shaders read it (a uniform block, std140: every member is a vec4 or an
+/// array of vec4); mirrors `Material` in `shaders/include/scene.glsl`.
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct MaterialGpu {
@@ -102,10 +103,25 @@ pub struct GpuScene {
     pub textures: Vec<Image>,
     /// Samplers (deduplicated).
     pub samplers: Vec<Sampler>,
-    /// Material table (storage buffer of [`MaterialGpu`]).
+    /// Material table: one [`MaterialGpu`] every [`GpuScene::material_stride`] bytes, each bound
+    /// on its own as a draw's uniform block ([`GpuScene::material`]).
     pub materials: Buffer,
+    /// Bytes between consecutive materials in [`GpuScene::materials`]: the size of
+    /// [`MaterialGpu`] rounded up to the device's uniform-buffer offset alignment.
+    pub material_stride: u64,
     /// Per material, per texture slot (`TEX_BASE` ..): the binding (defaults where absent).
     pub bindings: Vec<[Bound; TEX_SLOTS]>,
+}
+
+impl GpuScene {
+    /// Material `index` as a draw's uniform block (`Materials` in the scene shaders).
+    pub fn material(&self, index: usize) -> Descriptor<'_> {
+        Descriptor::Uniform(
+            &self.materials,
+            index as u64 * self.material_stride,
+            std::mem::size_of::<MaterialGpu>() as u64,
+        )
+    }
 }
 
 fn sampler_desc(s: &SamplerInfo, max_aniso: f32) -> SamplerDesc {
@@ -355,12 +371,21 @@ impl GpuScene {
                 })
             })
             .collect();
-        let materials = if table.is_empty() {
+        if table.is_empty() {
             table.push(bytemuck::Zeroable::zeroed());
-            &table
-        } else {
-            &table
-        };
+        }
+        // Each draw binds its material as a uniform block at the material's offset. The shaders
+        // then read it at constant offsets, which every driver serves from its constant path
+        // (llvmpipe before Mesa 23 loads a storage buffer lane by lane even at a uniform index:
+        // about half the lighting pass's time went there).
+        let align = ctx.info().limits.min_uniform_buffer_offset_alignment.max(1);
+        let material_stride = (std::mem::size_of::<MaterialGpu>() as u64).div_ceil(align) * align;
+        let mut material_bytes = vec![0u8; table.len() * material_stride as usize];
+        for (i, m) in table.iter().enumerate() {
+            let at = i * material_stride as usize;
+            material_bytes[at..at + std::mem::size_of::<MaterialGpu>()]
+                .copy_from_slice(bytemuck::bytes_of(m));
+        }
         Ok(GpuScene {
             vertices: ctx.upload_buffer(
                 "scene vertices",
@@ -374,9 +399,10 @@ impl GpuScene {
             )?,
             materials: ctx.upload_buffer(
                 "materials",
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                bytemuck::cast_slice(materials),
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                &material_bytes,
             )?,
+            material_stride,
             ranges,
             textures,
             samplers,
