@@ -47,7 +47,7 @@ chmod 700 "$WORK/xdg"
 (cd "$OUT" && "$BIN/bench" --only peers --fresh --out bench-peers --peers "$WORK/peers") >"$OUT/bench-peers.log" 2>&1
 
 DISPLAY_NUM=:97
-Xvfb "$DISPLAY_NUM" -screen 0 1920x1080x24 -nolisten tcp >"$OUT/xvfb.log" 2>&1 &
+Xvfb "$DISPLAY_NUM" -screen 0 1920x1080x24 -nolisten tcp -noreset >"$OUT/xvfb.log" 2>&1 &
 XVFB=$!
 trap 'kill $XVFB 2>/dev/null || true' EXIT
 sleep 1

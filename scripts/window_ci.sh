@@ -20,10 +20,13 @@ BIN="${CARGO_TARGET_DIR:-target}/release"
 mkdir -p "$OUT"
 cargo build --release -p texmap-samples --bins
 
-# A free display number.
+# A free display number. -noreset: by default the server resets whenever its last client leaves,
+# and a client that connects during the reset is refused (each polling xdotool below is such a
+# last client): with one client polling, 26 of 300 connections of another were refused, none
+# with -noreset.
 n=90
 while [ -e "/tmp/.X11-unix/X$n" ] || [ -e "/tmp/.X$n-lock" ]; do n=$((n + 1)); done
-Xvfb ":$n" -screen 0 1280x1024x24 -nolisten tcp >"$OUT/xvfb.log" 2>&1 &
+Xvfb ":$n" -screen 0 1280x1024x24 -nolisten tcp -noreset >"$OUT/xvfb.log" 2>&1 &
 xvfb=$!
 trap 'kill $xvfb 2>/dev/null || true' EXIT
 for _ in $(seq 50); do [ -e "/tmp/.X11-unix/X$n" ] && break; sleep 0.1; done
