@@ -36,9 +36,10 @@ echo "window_ci: Xvfb on $DISPLAY"
 # Crash reports: cores in the working folder or in the folder of an absolute core_pattern (a piped
 # pattern hands them to a handler instead, and then only the signal is reported).
 ulimit -c unlimited 2>/dev/null || true
+core_pattern=$(cat /proc/sys/kernel/core_pattern 2>/dev/null || true)
 core_dir=.
-case "$(cat /proc/sys/kernel/core_pattern 2>/dev/null || true)" in
-/*) core_dir=$(dirname "$(cat /proc/sys/kernel/core_pattern)") ;;
+case "$core_pattern" in
+/*) core_dir=$(dirname "$core_pattern") ;;
 '|'*) core_dir="" ;;
 esac
 mark="$OUT/.run-start"
@@ -57,7 +58,7 @@ run_sample() {
         if [ -n "$core" ] && command -v gdb >/dev/null 2>&1; then
             gdb -q -batch -ex "thread apply all bt 40" "$bin" "$core" 2>&1 | grep -E '^(Thread|#)' | head -400 >&2 || true
         else
-            echo "window_ci: no core file or no gdb for a backtrace (core_pattern: $(cat /proc/sys/kernel/core_pattern 2>/dev/null))" >&2
+            echo "window_ci: no core file or no gdb for a backtrace (core_pattern: $core_pattern)" >&2
         fi
         [ -n "$core" ] && rm -f "$core"
     fi
