@@ -287,7 +287,8 @@ mod tests {
         assert_eq!(m.spec_id("BAKED_LIGHTS"), Some(16));
         assert_eq!(m.spec_id("DISPLAY"), Some(17));
         assert_eq!(m.spec_id("SHADING"), Some(18));
-        assert_eq!(m.spec_constants.len(), 19);
+        assert_eq!(m.spec_id("DRAW_VALUES_IN_VARYINGS"), Some(19));
+        assert_eq!(m.spec_constants.len(), 20);
         let s = m
             .spec_constants
             .iter()

@@ -35,6 +35,10 @@ layout(push_constant) uniform Push {
     uint face;
     float exposure;  // DISPLAY: the display transform's exposure
 } pc;
+#define DRAW_MATERIAL draw_material
+#define DRAW_FRAME u
+#define DRAW_EXPOSURE pc.exposure
+#include "draw_values.glsl"
 
 layout(location = 0) out vec4 out_color;
 
@@ -64,7 +68,7 @@ layout(constant_id = 14) const int SHADOW_CUBE3 = 0;
 // at pipeline creation like the light counts).
 layout(constant_id = 16) const int BAKED_LIGHTS = 0;
 // 1: the pass writes the display image with the display transform applied (include/display.glsl,
-// exposure pc.exposure); 0: the linear (HDR) image.
+// exposure pc.exposure, include/draw_values.glsl); 0: the linear (HDR) image.
 layout(constant_id = 17) const int DISPLAY = 0;
 // 0: the glTF BRDF; 1: Lambert diffuse only (a peer-matched setting, engine/view/mod.rs Shading).
 layout(constant_id = 18) const int SHADING = 0;
@@ -72,7 +76,7 @@ vec3 reflectance(Brdf b, vec3 n, vec3 l, vec3 v) {
     return SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0)) : brdf_gltf(b, n, l, v);
 }
 vec4 display(vec4 c) {
-    return DISPLAY != 0 ? display_encode(c, pc.exposure) : c;
+    return DISPLAY != 0 ? display_encode(c, draw_exposure()) : c;
 }
 #define LIVE(i) (!HAS_FEATURE(FEATURE_LIGHT_MAP) || (BAKED_LIGHTS & (1 << (i))) == 0)
 
@@ -251,16 +255,19 @@ float visibility_of(int light_index) {
          : 1.0;
 }
 
-#define M draw_material
+// The draw's material factors (include/draw_values.glsl), read once at the top of main.
+MaterialValues draw_values;
+#define M draw_values
 #include "material.glsl"
 
 void main() {
+    draw_values = draw_material_values();
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) {
         n = -n;  // double-sided: light the back face with the reversed normal
     }
     // The parallax family moves every texture's coordinates first (or drops the fragment).
-    if (!material_parallax(n, normalize(u.camera_pos.xyz - v_world))) {
+    if (!material_parallax(n, normalize(draw_camera_pos() - v_world))) {
         discard;
     }
     if (VIEW == 5) {
@@ -285,15 +292,15 @@ void main() {
     vec3 emissive = s.emissive;
 
     Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular);
-    vec3 v = normalize(u.camera_pos.xyz - v_world);
+    vec3 v = normalize(draw_camera_pos() - v_world);
     // The height field's own shadow for the first light (sorted order), 1 without the feature.
     float first_light_vis = 1.0;
     if (HAS_FEATURE(FEATURE_PARALLAX_SHADOWS) && NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT > 0) {
-        vec3 l0 = u.lights[0].position.w < 0.5 ? normalize(u.lights[0].position.xyz)
-                                                : normalize(u.lights[0].position.xyz - v_world);
+        vec3 l0 = draw_light(0).position.w < 0.5 ? normalize(draw_light(0).position.xyz)
+                                                : normalize(draw_light(0).position.xyz - v_world);
         first_light_vis = parallax_shadow(l0);
     }
-    vec3 color = u.ambient.rgb * base.rgb * occlusion + emissive;
+    vec3 color = draw_ambient() * base.rgb * occlusion + emissive;
     if (VIEW == 1) {
         // Raw visibility of the shadowed light (times the height field's own shadow of the first
         // light): no shading (the display transform passes it through).
@@ -304,7 +311,7 @@ void main() {
         out_color = vec4(n, 1.0);
         return;
     } else if (VIEW == 3) {
-        out_color = vec4(vec3(clamp(length(u.camera_pos.xyz - v_world) / u.view_params.x, 0.0, 1.0)), 1.0);
+        out_color = vec4(vec3(clamp(length(draw_camera_pos() - v_world) / u.view_params.x, 0.0, 1.0)), 1.0);
         return;
     }
     if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {
@@ -312,22 +319,22 @@ void main() {
     }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
         if (LIVE(i)) {
-            vec3 radiance = u.lights[i].color.rgb * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
+            vec3 radiance = draw_light(i).color.rgb * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             // Unit: normalised by the host (view/uniforms.rs).
-            color += radiance * reflectance(brdf, n, u.lights[i].position.xyz, v);
+            color += radiance * reflectance(brdf, n, draw_light(i).position.xyz, v);
         }
     }
     for (int i = NUM_DIRECTIONAL; i < NUM_DIRECTIONAL + NUM_POINT; ++i) {
         if (LIVE(i)) {
             vec3 l;
-            vec3 radiance = local_light_incident(u.lights[i], v_world, false, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
+            vec3 radiance = local_light_incident(draw_light(i), v_world, false, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             color += radiance * reflectance(brdf, n, l, v);
         }
     }
     for (int i = NUM_DIRECTIONAL + NUM_POINT; i < NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT; ++i) {
         if (LIVE(i)) {
             vec3 l;
-            vec3 radiance = local_light_incident(u.lights[i], v_world, true, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
+            vec3 radiance = local_light_incident(draw_light(i), v_world, true, l) * visibility_of(i) * (i == 0 ? first_light_vis : 1.0);
             color += radiance * reflectance(brdf, n, l, v);
         }
     }

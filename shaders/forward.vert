@@ -22,6 +22,7 @@ layout(push_constant) uniform Push {
     uint material;
     float handedness;  // sign of det(model): a mirroring transform flips the bitangent
     uint face;         // capture face (six-pass capture variant)
+    float exposure;    // the fragment stage's display exposure (include/draw_values.glsl)
 } pc;
 
 layout(location = 0) out vec3 v_world;
@@ -34,6 +35,12 @@ layout(location = 6) out vec4 v_tex23;
 layout(location = 7) out vec4 v_tex45;
 layout(location = 8) out vec4 v_tex67;
 layout(location = 9) out vec2 v_tex8;
+// Locations 10-30: the draw's values for the fragment stage, flat.
+#define DRAW_VALUES_VERTEX
+#define DRAW_MATERIAL draw_material
+#define DRAW_FRAME u
+#define DRAW_EXPOSURE pc.exposure
+#include "draw_values.glsl"
 
 // UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
@@ -55,6 +62,7 @@ void main() {
     v_tex45 = vec4(tex_uv(TEX_METAL_ROUGH), tex_uv(TEX_SPECULAR));
     v_tex67 = vec4(tex_uv(TEX_SPECULAR_COLOR), tex_uv(TEX_HEIGHT));
     v_tex8 = tex_uv(TEX_LIGHT_MAP);
+    write_draw_values();
 #if defined(LAYERED)
     gl_Layer = gl_InstanceIndex;
     gl_Position = u.capture_faces[gl_InstanceIndex] * world;

@@ -30,6 +30,10 @@ layout(push_constant) uniform Push {
     vec4 box_min;
     vec4 box_max;
 } pc;
+#define DRAW_MATERIAL draw_material
+#define DRAW_FRAME u
+#define DRAW_EXPOSURE pc.exposure
+#include "draw_values.glsl"
 layout(constant_id = 0) const int LOOKUP = 0;
 // 1: the pass writes the display image (include/display.glsl); 0: the linear image.
 layout(constant_id = 1) const int DISPLAY = 0;
@@ -41,7 +45,7 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;
     }
-    vec3 v = normalize(u.camera_pos.xyz - v_world);
+    vec3 v = normalize(draw_camera_pos() - v_world);
     vec3 r = 2.0 * dot(v, n) * n - v;
     vec3 c;
     if (LOOKUP == 2) {
@@ -64,12 +68,12 @@ void main() {
     }
     // A perfect metal mirror reflects with Schlick's Fresnel (glTF's conductor Fresnel, F0 = the
     // base colour, F90 = 1): white at grazing angles.
-    vec4 base = draw_material.base_color * v_color;
+    vec4 base = draw_material_values().base_color * v_color;
     float c1 = 1.0 - clamp(dot(n, v), 0.0, 1.0);
     float c2 = c1 * c1;
     vec3 fresnel = base.rgb + (vec3(1.0) - base.rgb) * (c2 * c2 * c1);
     out_color = vec4(fresnel * c, 1.0);
     if (DISPLAY != 0) {
-        out_color = display_encode(out_color, pc.exposure);
+        out_color = display_encode(out_color, draw_exposure());
     }
 }

@@ -792,3 +792,86 @@ fn object_space_normal_maps_turn_with_the_object() {
     assert!(angle_deg(tangent, truth) > 5.0);
     assert_clean(&ctx);
 }
+
+/// The draw's values (material factors, camera, ambient, exposure, the first lights) read from
+/// the uniform blocks or passed as flat varyings from the vertex stage give the same image bit
+/// for bit: in the lighting pass with every light kind and more lights than the varyings carry
+/// (the rest read from the block), shadows, a textured and a checkered material, and in the
+/// mirror pass (cube and sphere-map lookups).
+#[test]
+fn draw_values_in_varyings_match_the_uniform_blocks() {
+    use texmap::passes::forward::DrawValues;
+    use texmap::passes::reflect::{Lookup, ReflectionSettings};
+    use texmap::passes::shadow::ShadowSettings;
+    let Some(ctx) = context("draw_values_in_varyings_match_the_uniform_blocks") else {
+        return;
+    };
+    let mut lit = procedural::reflection_demo(0.3, true);
+    lit.lights.extend([
+        Light::Point {
+            position: Vec3::new(1.5, 2.0, 1.0),
+            color: Vec3::new(4.0, 2.0, 1.0),
+            range: Some(8.0),
+            casts_shadows: true,
+        },
+        Light::Spot {
+            position: Vec3::new(-2.0, 3.0, 2.0),
+            direction: Vec3::new(0.5, -1.0, -0.4).normalize(),
+            color: Vec3::new(1.0, 3.0, 6.0),
+            range: None,
+            inner_cone: 0.3,
+            outer_cone: 0.6,
+            casts_shadows: true,
+        },
+        Light::Point {
+            position: Vec3::new(-1.0, 0.8, -2.0),
+            color: Vec3::new(0.5, 3.0, 0.5),
+            range: None,
+            casts_shadows: false,
+        },
+        Light::Directional {
+            direction: Vec3::new(0.3, 0.4, -0.9).normalize(),
+            color: Vec3::splat(0.3),
+            casts_shadows: false,
+        },
+    ]);
+    let cases = [
+        ("material demo", procedural::material_demo(), None),
+        ("reflections, 5 lights, cube", lit.clone(), Some(Lookup::Cube)),
+        ("reflections, 5 lights, sphere map", lit, Some(Lookup::SphereMap)),
+    ];
+    for (name, scene, lookup) in cases {
+        let render = |draw_values| {
+            let options = LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 256,
+                    ..Default::default()
+                }),
+                reflections: lookup.map(|lookup| ReflectionSettings {
+                    face_size: 64,
+                    lookup,
+                    ..Default::default()
+                }),
+                draw_values,
+                ..Default::default()
+            };
+            render_linear(&ctx, scene.clone(), extent(160, 120), 2, options).unwrap()
+        };
+        let uniforms = render(DrawValues::Uniforms);
+        let varyings = render(DrawValues::Varyings);
+        assert!(uniforms.iter().all(|v| v.is_finite()), "{name}: NaN");
+        let differ = uniforms
+            .iter()
+            .zip(&varyings)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            differ, 0,
+            "{name}: {differ} channels differ between uniform blocks and varyings"
+        );
+        // Not a blank image on both sides: the scene is lit.
+        let lit_px = uniforms.chunks(4).filter(|p| p[0] + p[1] + p[2] > 0.05).count();
+        assert!(lit_px > 160 * 120 / 4, "{name}: only {lit_px} lit pixels");
+    }
+    assert_clean(&ctx);
+}

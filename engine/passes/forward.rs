@@ -38,15 +38,15 @@ struct Push {
     exposure: f32,
 }
 
-// Every vertex and fragment variant of the forward pass reads this block; the exposure is the
-// fragment stage's alone.
+// Every vertex and fragment variant of the forward pass reads this block (the vertex stage reads
+// the exposure for the fragment stage: include/draw_values.glsl).
 assert_glsl_layout!(
     [
         shaders::FORWARD_VERT.structs,
         shaders::FORWARD_VERT_CAPTURE.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
     ],
-    "Push" => Push { model, material, handedness, face } beyond { exposure }
+    "Push" => Push { model, material, handedness, face, exposure }
 );
 assert_glsl_layout!(
     [shaders::FORWARD_FRAG.structs, shaders::FORWARD_FRAG_SHADOW.structs],
@@ -73,6 +73,35 @@ pub struct ForwardOptions {
     pub baked: u32,
     /// The reflectance model.
     pub shading: crate::view::Shading,
+    /// Where the fragment stage reads the draw's material, camera, exposure and first lights.
+    pub draw_values: DrawValues,
+}
+
+/// Where the scene fragment shaders read the values that are the same for a whole draw (the
+/// material's factors, the camera position, the ambient light, the exposure, the first
+/// `DRAW_VALUE_LIGHTS` lights; `shaders/include/draw_values.glsl`). Both give the same image
+/// bit for bit; they differ in cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DrawValues {
+    /// Flat varyings where the driver loads fragment uniforms lane by lane
+    /// ([`crate::vk::DeviceInfo::fragment_uniforms_per_lane`]), the uniform blocks elsewhere.
+    #[default]
+    Auto,
+    /// The uniform blocks and push constants where the values live.
+    Uniforms,
+    /// Flat varyings written by the vertex stage, which reads the blocks once per vertex.
+    Varyings,
+}
+
+impl DrawValues {
+    /// Whether the values travel as flat varyings on the device `info` describes.
+    pub fn in_varyings(self, info: &crate::vk::DeviceInfo) -> bool {
+        match self {
+            DrawValues::Auto => info.fragment_uniforms_per_lane(),
+            DrawValues::Uniforms => false,
+            DrawValues::Varyings => true,
+        }
+    }
 }
 
 /// Where the forward pass draws, and what it leaves out.
@@ -135,7 +164,13 @@ impl ForwardOptions {
             capture: None,
             baked,
             shading: crate::view::Shading::Gltf,
+            draw_values: DrawValues::Auto,
         }
+    }
+
+    /// The same options with the draw's values read from `draw_values`.
+    pub fn with_draw_values(self, draw_values: DrawValues) -> Self {
+        Self { draw_values, ..self }
     }
 
     /// The same options with reflectance model `shading`.
@@ -270,6 +305,10 @@ impl ForwardPass {
             (
                 "SHADING",
                 u32::from(options.shading == crate::view::Shading::Lambert),
+            ),
+            (
+                "DRAW_VALUES_IN_VARYINGS",
+                u32::from(options.draw_values.in_varyings(ctx.info())),
             ),
         ]
         .into_iter()

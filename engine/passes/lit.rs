@@ -87,6 +87,8 @@ pub struct LitOptions {
     pub reflections: Option<super::reflect::ReflectionSettings>,
     /// The reflectance model of the lighting.
     pub shading: crate::view::Shading,
+    /// Where the scene's fragment shaders read each draw's values (same image either way).
+    pub draw_values: super::forward::DrawValues,
 }
 
 /// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
@@ -174,8 +176,9 @@ impl LitRenderer {
     ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
         let scene_shape_source = SceneShape::of(&scene);
-        let forward_options =
-            ForwardOptions::for_scene(&scene, options.shadows, options.view).with_shading(options.shading);
+        let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view)
+            .with_shading(options.shading)
+            .with_draw_values(options.draw_values);
         let forward = ForwardPass::new(ctx, forward_options)?;
         forward.prepare(&scene)?;
         // The texture-coordinate view is data about the material, not a picture: no mirror passes.
@@ -258,7 +261,8 @@ impl LitRenderer {
             self.upload_scene()?;
         }
         let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view)
-            .with_shading(self.options.shading);
+            .with_shading(self.options.shading)
+            .with_draw_values(self.options.draw_values);
         if wanted != self.forward.options() {
             self.respecialise(wanted)?;
         }
@@ -286,7 +290,8 @@ impl LitRenderer {
         self.shape = SceneShape::of(&self.scene);
         self.shadow.invalidate();
         let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view)
-            .with_shading(self.options.shading);
+            .with_shading(self.options.shading)
+            .with_draw_values(self.options.draw_values);
         self.respecialise(wanted)
     }
 

@@ -193,7 +193,7 @@ assert_glsl_layout!(
         shaders::FORWARD_VERT_CAPTURE.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
     ],
-    "Push" => MirrorPush { model, material, handedness, face } beyond { exposure, probe, box_min, box_max }
+    "Push" => MirrorPush { model, material, handedness, face, exposure } beyond { probe, box_min, box_max }
 );
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -247,11 +247,12 @@ pub struct MirrorPasses {
 }
 
 impl MirrorPasses {
-    /// Pipelines for the lighting's `view` and `settings`, the capture variants layered or not,
-    /// and `environment` (None: the default sky).
+    /// Pipelines for the lighting's `view`, `draw_values` and `settings`, the capture variants
+    /// layered or not, and `environment` (None: the default sky).
     pub fn new(
         ctx: &Context,
         view: ViewMode,
+        draw_values: super::forward::DrawValues,
         settings: ReflectionSettings,
         layered: bool,
         environment: Option<Environment>,
@@ -263,8 +264,14 @@ impl MirrorPasses {
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
             };
-            let spec =
-                shaders::MIRROR_FRAG.specialization([("LOOKUP", lookup), ("DISPLAY", u32::from(display))])?;
+            let spec = shaders::MIRROR_FRAG.specialization([
+                ("LOOKUP", lookup),
+                ("DISPLAY", u32::from(display)),
+                (
+                    "DRAW_VALUES_IN_VARYINGS",
+                    u32::from(draw_values.in_varyings(ctx.info())),
+                ),
+            ])?;
             let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
             // Frame uniforms, materials, the probe cube and the sphere map, as the stages declare them.
             let bindings = reflected_bindings(&[

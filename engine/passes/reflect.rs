@@ -53,7 +53,14 @@ impl ReflectionPass {
         let Some(capture) = CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)? else {
             return Ok(None);
         };
-        let passes = MirrorPasses::new(ctx, forward.view, settings, capture.layered(), environment)?;
+        let passes = MirrorPasses::new(
+            ctx,
+            forward.view,
+            forward.draw_values,
+            settings,
+            capture.layered(),
+            environment,
+        )?;
         Ok(Some(Self { capture, passes }))
     }
 

@@ -78,6 +78,16 @@ impl DeviceInfo {
         Some((major, minor))
     }
 
+    /// Whether the driver's fragment shaders load each uniform-block and push-constant scalar
+    /// lane by lane: lavapipe before Mesa 24.1. Mesa 22.3's llvmpipe takes its one-load path
+    /// only where invocation 0 must be active, never in a fragment shader (eight loads per
+    /// eight-pixel step); 24.1 loads once from the first active invocation (the releases between
+    /// were not read). The scene passes then pass per-draw values as flat varyings
+    /// ([`crate::passes::forward::DrawValues`]).
+    pub fn fragment_uniforms_per_lane(&self) -> bool {
+        self.is_lavapipe() && self.mesa_version().is_none_or(|v| v < (24, 1))
+    }
+
     /// Why this device's driver is on the list of those found to render a six-view multiview
     /// cube wrong, or None. Lavapipe before Mesa 25 is on it: 22.3 puts primitives in the
     /// wrong layers (25.0 renders the cube exactly as the layered pass; the releases between

@@ -93,6 +93,11 @@ pub struct SampleArgs {
     /// shading of the simple shadow demos, for timing against them).
     #[arg(long, value_enum, default_value = "gltf")]
     pub shading: ShadingChoice,
+    /// Where the scene's fragment shaders read each draw's material, camera, exposure and first
+    /// lights: auto (default: flat varyings on drivers that load fragment uniforms lane by lane,
+    /// lavapipe before Mesa 24.1), uniforms or varyings. The image is the same; the cost is not.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub draw_values: DrawValuesChoice,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,
@@ -660,6 +665,28 @@ impl From<ShadingChoice> for texmap::view::Shading {
     }
 }
 
+/// `--draw-values`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DrawValuesChoice {
+    /// Chosen for the driver.
+    Auto,
+    /// The uniform blocks and push constants.
+    Uniforms,
+    /// Flat varyings from the vertex stage.
+    Varyings,
+}
+
+impl From<DrawValuesChoice> for texmap::passes::forward::DrawValues {
+    fn from(c: DrawValuesChoice) -> Self {
+        use texmap::passes::forward::DrawValues;
+        match c {
+            DrawValuesChoice::Auto => DrawValues::Auto,
+            DrawValuesChoice::Uniforms => DrawValues::Uniforms,
+            DrawValuesChoice::Varyings => DrawValues::Varyings,
+        }
+    }
+}
+
 /// `on` or `off`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Toggle {
@@ -817,6 +844,7 @@ impl SampleArgs {
                 .reflect
                 .settings(false, texmap::passes::reflect::Lookup::Cube),
             shading: self.shading.into(),
+            draw_values: self.draw_values.into(),
         }
     }
 }

@@ -1,0 +1,90 @@
+// The values a scene fragment shader reads in every pixel that are the same for the whole draw:
+// the draw's material, the camera position, the ambient light, the exposure and the first
+// lights. Either read from the uniform blocks and push constants where they live, or, with the
+// fragment stage's DRAW_VALUES_IN_VARYINGS = 1, read once per vertex by forward.vert and passed
+// as flat varyings (engine/passes/forward.rs `draw_values_in_varyings`).
+//
+// Why: lavapipe 22.3 loads a fragment shader's uniform-block and push-constant scalars lane by
+// lane (eight loads per eight-pixel step; its one-load path requires invocation 0 to be active,
+// which a fragment shader does not guarantee), while its vertex shaders load them once, and a
+// flat input costs one load per block of pixels. The values are bit-identical either way: flat
+// interpolation passes the provoking vertex's value through.
+//
+// Locations: 0-9 are forward.vert's interpolated outputs; 10-16 the material, 17-18 the frame,
+// 19-30 the first DRAW_VALUE_LIGHTS lights (4 vec4 each). Lights beyond those are read from the
+// uniform block.
+#ifndef TEXMAP_DRAW_VALUES_GLSL
+#define TEXMAP_DRAW_VALUES_GLSL
+
+#define DRAW_VALUE_LIGHTS 3
+
+// The material's per-draw factors a fragment reads (the texture-coordinate fields of Material
+// are applied per vertex and are not here).
+struct MaterialValues {
+    vec4 base_color;
+    vec4 emissive;
+    vec4 specular;
+    vec4 params;
+    vec4 params2;
+    vec4 params3;
+    vec4 params4;
+};
+
+// Both stages define, before including this file: DRAW_MATERIAL (the Material uniform block
+// member), DRAW_FRAME (the FrameUniforms member) and DRAW_EXPOSURE (the exposure push constant);
+// the vertex stage also DRAW_VALUES_VERTEX.
+#ifdef DRAW_VALUES_VERTEX
+layout(location = 10) flat out vec4 h_material[7];
+layout(location = 17) flat out vec4 h_frame[2];  // camera position; ambient (rgb), exposure (w)
+layout(location = 19) flat out vec4 h_lights[4 * DRAW_VALUE_LIGHTS];
+
+void write_draw_values() {
+    h_material = vec4[7](DRAW_MATERIAL.base_color, DRAW_MATERIAL.emissive, DRAW_MATERIAL.specular,
+                         DRAW_MATERIAL.params, DRAW_MATERIAL.params2, DRAW_MATERIAL.params3,
+                         DRAW_MATERIAL.params4);
+    h_frame = vec4[2](DRAW_FRAME.camera_pos, vec4(DRAW_FRAME.ambient.rgb, DRAW_EXPOSURE));
+    for (int i = 0; i < DRAW_VALUE_LIGHTS; ++i) {
+        h_lights[4 * i] = DRAW_FRAME.lights[i].position;
+        h_lights[4 * i + 1] = DRAW_FRAME.lights[i].color;
+        h_lights[4 * i + 2] = DRAW_FRAME.lights[i].direction;
+        h_lights[4 * i + 3] = DRAW_FRAME.lights[i].params;
+    }
+}
+#else
+layout(constant_id = 19) const int DRAW_VALUES_IN_VARYINGS = 0;
+layout(location = 10) flat in vec4 h_material[7];
+layout(location = 17) flat in vec4 h_frame[2];
+layout(location = 19) flat in vec4 h_lights[4 * DRAW_VALUE_LIGHTS];
+
+MaterialValues draw_material_values() {
+    if (DRAW_VALUES_IN_VARYINGS != 0) {
+        return MaterialValues(h_material[0], h_material[1], h_material[2], h_material[3], h_material[4],
+                              h_material[5], h_material[6]);
+    }
+    return MaterialValues(DRAW_MATERIAL.base_color, DRAW_MATERIAL.emissive, DRAW_MATERIAL.specular,
+                          DRAW_MATERIAL.params, DRAW_MATERIAL.params2, DRAW_MATERIAL.params3,
+                          DRAW_MATERIAL.params4);
+}
+
+vec3 draw_camera_pos() {
+    return DRAW_VALUES_IN_VARYINGS != 0 ? h_frame[0].xyz : DRAW_FRAME.camera_pos.xyz;
+}
+
+vec3 draw_ambient() {
+    return DRAW_VALUES_IN_VARYINGS != 0 ? h_frame[1].rgb : DRAW_FRAME.ambient.rgb;
+}
+
+float draw_exposure() {
+    return DRAW_VALUES_IN_VARYINGS != 0 ? h_frame[1].w : DRAW_EXPOSURE;
+}
+
+// Sorted light i (a constant after the light loops unroll, so the choice folds).
+Light draw_light(int i) {
+    if (DRAW_VALUES_IN_VARYINGS != 0 && i < DRAW_VALUE_LIGHTS) {
+        return Light(h_lights[4 * i], h_lights[4 * i + 1], h_lights[4 * i + 2], h_lights[4 * i + 3]);
+    }
+    return DRAW_FRAME.lights[i];
+}
+#endif
+
+#endif
