@@ -16,6 +16,9 @@ layout(location = 6) in vec4 v_tex23;  // occlusion (xy) and emissive (zw)
 layout(location = 7) in vec4 v_tex45;  // metallic-roughness (xy) and specular (zw)
 layout(location = 8) in vec4 v_tex67;  // specular colour (xy) and height (zw)
 layout(location = 9) in vec2 v_tex8;   // light map
+// The first shadow slots' coordinates (forward.vert, include/shadow.glsl).
+layout(location = 26) in vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOTS];
+layout(location = 30) in vec4 v_shadow_axis;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
 layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
@@ -137,10 +140,16 @@ float linear_depth(int k, float z, bool spot) {
 // Visibility through slot k's 2D map at world position p with geometric normal ng (1 lit).
 // `spot` (perspective) or not (a directional light's orthographic map) is a constant of the
 // pipeline (the slot's light index against the light counts), so only one kind's code is kept.
+// The first VERTEX_SHADOW_SLOTS slots take their coordinates from the vertex stage (`k` is a
+// constant, so the choice folds); ng is then normalize(v_normal), flipped on back faces.
 float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, vec3 p, vec3 ng, bool spot) {
+    bool vertex = k < VERTEX_SHADOW_SLOTS;
+    int kv = min(k, VERTEX_SHADOW_SLOTS - 1);  // in range on the side not taken
+    float ng_scale = (gl_FrontFacing ? 1.0 : -1.0) / length(v_normal);
     float texel = u.shadows[k].params.x;
     if (spot) {
-        texel *= max(dot(p - u.shadows[k].light.xyz, u.shadows[k].axis.xyz), 1e-4);
+        float along = vertex ? v_shadow_axis[2 * kv] : dot(p - u.shadows[k].light.xyz, u.shadows[k].axis.xyz);
+        texel *= max(along, 1e-4);
     }
     float offset = 0.0;
     if (BIAS == BIAS_NORMAL_OFFSET) {
@@ -149,10 +158,13 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         // The stored depth is measured along the light's axis (the light direction for a
         // directional light, the spot axis for a spot), so the slope that matters is the
         // receiver's tilt against that axis.
-        float c = clamp(dot(ng, spot ? u.shadows[k].axis.xyz : u.shadows[k].light.xyz), -1.0, 1.0);
+        float slope = vertex ? v_shadow_axis[2 * kv + 1] * ng_scale
+                             : dot(ng, spot ? u.shadows[k].axis.xyz : u.shadows[k].light.xyz);
+        float c = clamp(slope, -1.0, 1.0);
         offset = 1.41421356 * texel * (u.shadows[k].params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
-    vec4 clip = u.shadows[k].view_proj * vec4(p + ng * offset, 1.0);
+    vec4 clip = vertex ? v_shadow_clip[2 * kv] + (offset * ng_scale) * v_shadow_clip[2 * kv + 1]
+                       : u.shadows[k].view_proj * vec4(p + ng * offset, 1.0);
     if (spot && clip.w <= 0.0) {
         return 1.0;
     }

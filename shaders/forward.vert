@@ -35,12 +35,17 @@ layout(location = 6) out vec4 v_tex23;
 layout(location = 7) out vec4 v_tex45;
 layout(location = 8) out vec4 v_tex67;
 layout(location = 9) out vec2 v_tex8;
-// Locations 10-30: the draw's values for the fragment stage, flat.
+// Locations 10-25: the draw's values for the fragment stage, flat.
 #define DRAW_VALUES_VERTEX
 #define DRAW_MATERIAL draw_material
 #define DRAW_FRAME u
 #define DRAW_EXPOSURE pc.exposure
 #include "draw_values.glsl"
+// Per shadow slot k < VERTEX_SHADOW_SLOTS (include/shadow.glsl): the light's clip position of
+// the vertex (2k) and of its normal as a direction (2k + 1); (p - light) . axis (component 2k)
+// and n . slope axis (2k + 1), the slope axis the spot's axis or the direction to the sun.
+layout(location = 26) out vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOTS];
+layout(location = 30) out vec4 v_shadow_axis;
 
 // UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
@@ -63,6 +68,13 @@ void main() {
     v_tex67 = vec4(tex_uv(TEX_SPECULAR_COLOR), tex_uv(TEX_HEIGHT));
     v_tex8 = tex_uv(TEX_LIGHT_MAP);
     write_draw_values();
+    for (int k = 0; k < VERTEX_SHADOW_SLOTS; ++k) {
+        v_shadow_clip[2 * k] = u.shadows[k].view_proj * world;
+        v_shadow_clip[2 * k + 1] = u.shadows[k].view_proj * vec4(v_normal, 0.0);
+        bool spot = u.shadows[k].light.w > 0.5;
+        v_shadow_axis[2 * k] = dot(world.xyz - u.shadows[k].light.xyz, u.shadows[k].axis.xyz);
+        v_shadow_axis[2 * k + 1] = dot(v_normal, spot ? u.shadows[k].axis.xyz : u.shadows[k].light.xyz);
+    }
 #if defined(LAYERED)
     gl_Layer = gl_InstanceIndex;
     gl_Position = u.capture_faces[gl_InstanceIndex] * world;

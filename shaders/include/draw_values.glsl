@@ -11,12 +11,14 @@
 // interpolation passes the provoking vertex's value through.
 //
 // Locations: 0-9 are forward.vert's interpolated outputs; 10-16 the material, 17-18 the frame,
-// 19-30 the first DRAW_VALUE_LIGHTS lights (4 vec4 each). Lights beyond those are read from the
-// uniform block.
+// 19-24 the first DRAW_VALUE_LIGHTS lights (position, colour, direction; lights beyond those are
+// read from the uniform block), 25 their inner cones (params.x); 26-30 the shadow slots' map
+// coordinates (include/shadow.glsl). The validation layer counts gl_Position (and gl_Layer)
+// against maxVertexOutputComponents (128 on lavapipe) as well: 123 of them are used.
 #ifndef TEXMAP_DRAW_VALUES_GLSL
 #define TEXMAP_DRAW_VALUES_GLSL
 
-#define DRAW_VALUE_LIGHTS 3
+#define DRAW_VALUE_LIGHTS 2
 
 // The material's per-draw factors a fragment reads (the texture-coordinate fields of Material
 // are applied per vertex and are not here).
@@ -36,7 +38,8 @@ struct MaterialValues {
 #ifdef DRAW_VALUES_VERTEX
 layout(location = 10) flat out vec4 h_material[7];
 layout(location = 17) flat out vec4 h_frame[2];  // camera position; ambient (rgb), exposure (w)
-layout(location = 19) flat out vec4 h_lights[4 * DRAW_VALUE_LIGHTS];
+layout(location = 19) flat out vec4 h_lights[3 * DRAW_VALUE_LIGHTS];
+layout(location = 25) flat out vec2 h_light_cones;
 
 void write_draw_values() {
     h_material = vec4[7](DRAW_MATERIAL.base_color, DRAW_MATERIAL.emissive, DRAW_MATERIAL.specular,
@@ -44,17 +47,18 @@ void write_draw_values() {
                          DRAW_MATERIAL.params4);
     h_frame = vec4[2](DRAW_FRAME.camera_pos, vec4(DRAW_FRAME.ambient.rgb, DRAW_EXPOSURE));
     for (int i = 0; i < DRAW_VALUE_LIGHTS; ++i) {
-        h_lights[4 * i] = DRAW_FRAME.lights[i].position;
-        h_lights[4 * i + 1] = DRAW_FRAME.lights[i].color;
-        h_lights[4 * i + 2] = DRAW_FRAME.lights[i].direction;
-        h_lights[4 * i + 3] = DRAW_FRAME.lights[i].params;
+        h_lights[3 * i] = DRAW_FRAME.lights[i].position;
+        h_lights[3 * i + 1] = DRAW_FRAME.lights[i].color;
+        h_lights[3 * i + 2] = DRAW_FRAME.lights[i].direction;
+        h_light_cones[i] = DRAW_FRAME.lights[i].params.x;
     }
 }
 #else
 layout(constant_id = 19) const int DRAW_VALUES_IN_VARYINGS = 0;
 layout(location = 10) flat in vec4 h_material[7];
 layout(location = 17) flat in vec4 h_frame[2];
-layout(location = 19) flat in vec4 h_lights[4 * DRAW_VALUE_LIGHTS];
+layout(location = 19) flat in vec4 h_lights[3 * DRAW_VALUE_LIGHTS];
+layout(location = 25) flat in vec2 h_light_cones;
 
 MaterialValues draw_material_values() {
     if (DRAW_VALUES_IN_VARYINGS != 0) {
@@ -81,7 +85,8 @@ float draw_exposure() {
 // Sorted light i (a constant after the light loops unroll, so the choice folds).
 Light draw_light(int i) {
     if (DRAW_VALUES_IN_VARYINGS != 0 && i < DRAW_VALUE_LIGHTS) {
-        return Light(h_lights[4 * i], h_lights[4 * i + 1], h_lights[4 * i + 2], h_lights[4 * i + 3]);
+        // Of `params` only x (the inner cone) is read.
+        return Light(h_lights[3 * i], h_lights[3 * i + 1], h_lights[3 * i + 2], vec4(h_light_cones[i], 0.0, 0.0, 0.0));
     }
     return DRAW_FRAME.lights[i];
 }

@@ -14,6 +14,15 @@ struct ShadowInfo {
     vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far
 };
 
+// The first VERTEX_SHADOW_SLOTS slots' map coordinates come from the vertex stage (forward.vert),
+// where they are exact: the light's clip position VP (p, 1) and the clip offset of the normal
+// VP (n, 0) are linear in the world position p and the unnormalised normal n, so interpolating
+// them gives each pixel's own values, and the pixel adds the normal offset as
+// clip = VP (p, 1) + offset / |n| VP (n, 0). The same holds for a spot's distance along its axis,
+// (p - light) . axis, and for the normal's slope against the light, n . axis. Slots beyond
+// those, and point lights' cubes, are computed per pixel from the uniform block.
+#define VERTEX_SHADOW_SLOTS 2
+
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
 // Advanced Warfare"): a per-pixel rotation that turns banding into fine noise.
 float ign(vec2 pixel) {
