@@ -1,7 +1,7 @@
 //! Output to an image the engine does not own (a swapchain image, another renderer's target):
 //! the display image is blitted into it, scaled to fit with its aspect ratio kept and the
 //! uncovered bars cleared to black. At equal sizes the blit is 1:1 (nearest), so the target holds
-//! exactly the display image's pixels.
+//! exactly the display image's pixels; at equal sizes and formats it is a copy.
 #![forbid(unsafe_code)]
 
 use ash::vk;
@@ -64,8 +64,14 @@ pub fn add<'a>(g: &mut RenderGraph<'_, 'a>, i: Inputs) -> ImageHandle {
     let (display, extent) = (i.display, i.display_extent);
     let same_size = covers && i.display_extent == i.target_extent;
     p.record(move |ctx| {
-        let src = ctx.image(display)?.raw();
-        let dst = ctx.image(out)?.raw();
+        let (src, dst) = (ctx.image(display)?, ctx.image(out)?);
+        if same_size && src.format() == dst.format() {
+            // 1:1 in the same format: a copy (a blit converts through the sampler, several times
+            // the cost on a CPU rasteriser).
+            ctx.cmd.copy_image(src, dst, [0, 0]);
+            return Ok(());
+        }
+        let (src, dst) = (src.raw(), dst.raw());
         let filter = if same_size {
             vk::Filter::NEAREST
         } else {

@@ -99,6 +99,10 @@ impl Readback {
             vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => {
                 b.iter().map(|&x| x as f32 / 255.0).collect()
             }
+            vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB => b
+                .chunks_exact(4)
+                .flat_map(|p| [p[2], p[1], p[0], p[3]].map(|x| x as f32 / 255.0))
+                .collect(),
             f => return Err(Error::Unsupported(format!("float readback of {f:?}"))),
         })
     }

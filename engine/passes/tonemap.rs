@@ -10,8 +10,10 @@ use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::shaders;
 use crate::vk::{Access, Blend, Context, Pipeline, Sampler};
 
-/// Format of the display target.
-pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// Format of the display target: 8-bit sRGB in BGRA order, the order swapchains offer first (on
+/// X11 the only one), so that showing a frame in a window of its size is a copy
+/// ([`crate::passes::present`]), not a format-converting blit.
+pub const DISPLAY_FORMAT: vk::Format = vk::Format::B8G8R8A8_SRGB;
 
 /// The display-transform pipeline.
 pub struct TonemapPass {
