@@ -577,3 +577,98 @@ fn lambert_shading_is_base_times_cosine() {
     );
     assert_clean(&ctx);
 }
+
+/// The present step into an external target: at the display's size and format a copy, at its
+/// size in another format a blit, both the display's exact bytes (RGBA order after readback); in
+/// a wider target the display 1:1 in the middle and black bars either side. Validation clean.
+#[test]
+fn present_copies_or_blits_the_display_image_exactly() {
+    use texmap::passes::lit::{LitOptions, LitRenderer};
+    use texmap::passes::present;
+    use texmap::passes::tonemap::DISPLAY_FORMAT;
+    use texmap::vk::ImageDesc;
+    let Some(ctx) = context("present_copies_or_blits_the_display_image_exactly") else {
+        return;
+    };
+    let extent = vk::Extent2D {
+        width: 96,
+        height: 64,
+    };
+    let wide = vk::Extent2D {
+        width: 128,
+        height: 64,
+    };
+    let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+    let targets = [
+        ("same size and format", DISPLAY_FORMAT, extent),
+        ("same size, RGBA", vk::Format::R8G8B8A8_SRGB, extent),
+        ("wider", DISPLAY_FORMAT, wide),
+    ];
+    let mut lit = LitRenderer::with_options(
+        &ctx,
+        texmap::scene::procedural::forward_demo(0.0),
+        1,
+        LitOptions::default(),
+    )
+    .unwrap();
+    let mut ring = FrameRing::new(&ctx, 1, 8).unwrap();
+    let mut state = GraphState::new();
+    let mut res = GraphResources::new(&ctx);
+    // All made up front: an image made after another was destroyed can reuse its handle.
+    let made: Vec<_> = targets
+        .iter()
+        .map(|&(name, format, size)| {
+            (
+                ctx.create_image(&ImageDesc::d2(name, format, size, usage))
+                    .unwrap(),
+                Readback::new(&ctx, "display", DISPLAY_FORMAT, extent).unwrap(),
+                Readback::new(&ctx, "target", format, size).unwrap(),
+            )
+        })
+        .collect();
+    for ((name, _, size), (target, source, shown)) in targets.into_iter().zip(&made) {
+        ring.record(|frame| {
+            lit.update(frame.slot, extent)?;
+            let mut g = RenderGraph::new(&mut state);
+            let display = lit.frame(&mut g, frame.slot, extent)?;
+            source.add(&mut g, display);
+            let t = g.import_image("target", target, None);
+            let out = present::add(
+                &mut g,
+                present::Inputs {
+                    display,
+                    display_extent: extent,
+                    target: t,
+                    target_extent: size,
+                },
+            );
+            shown.add(&mut g, out);
+            g.compile()?.execute(frame, &mut res)
+        })
+        .unwrap();
+        ring.finish().unwrap();
+        let (src, dst) = (source.rgba8().unwrap(), shown.rgba8().unwrap());
+        assert!(
+            src.chunks(4).any(|p| p[0] != p[2]),
+            "{name}: a grey image cannot show the channel order"
+        );
+        let x0 = ((size.width - extent.width) / 2) as usize;
+        let (sw, tw) = (extent.width as usize * 4, size.width as usize * 4);
+        for y in 0..extent.height as usize {
+            let row = &dst[y * tw..(y + 1) * tw];
+            assert_eq!(
+                &row[x0 * 4..x0 * 4 + sw],
+                &src[y * sw..(y + 1) * sw],
+                "{name}: row {y} differs"
+            );
+            let bars = row[..x0 * 4].iter().chain(&row[x0 * 4 + sw..]);
+            assert!(
+                bars.collect::<Vec<_>>()
+                    .chunks(4)
+                    .all(|p| *p[0] == 0 && *p[1] == 0 && *p[2] == 0),
+                "{name}: bars not black in row {y}"
+            );
+        }
+    }
+    assert_clean(&ctx);
+}
