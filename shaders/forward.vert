@@ -46,6 +46,8 @@ layout(location = 9) out vec2 v_tex8;
 // and n . slope axis (2k + 1), the slope axis the spot's axis or the direction to the sun.
 layout(location = 26) out vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOTS];
 layout(location = 30) out vec4 v_shadow_axis;
+// How many of those slots the pipeline's fragment stage reads (the leading ones).
+layout(constant_id = 2) const int VERTEX_SHADOW_SLOTS_WRITTEN = VERTEX_SHADOW_SLOTS;
 
 // UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
@@ -68,7 +70,7 @@ void main() {
     v_tex67 = vec4(tex_uv(TEX_SPECULAR_COLOR), tex_uv(TEX_HEIGHT));
     v_tex8 = tex_uv(TEX_LIGHT_MAP);
     write_draw_values();
-    for (int k = 0; k < VERTEX_SHADOW_SLOTS; ++k) {
+    for (int k = 0; k < min(VERTEX_SHADOW_SLOTS_WRITTEN, VERTEX_SHADOW_SLOTS); ++k) {
         v_shadow_clip[2 * k] = u.shadows[k].view_proj * world;
         v_shadow_clip[2 * k + 1] = u.shadows[k].view_proj * vec4(v_normal, 0.0);
         bool spot = u.shadows[k].light.w > 0.5;

@@ -179,6 +179,22 @@ impl ForwardOptions {
     }
 }
 
+/// The constants of `forward.vert` (any variant) for a fragment stage that reads the draw values
+/// from varyings (`in_varyings`) with `lights` of them lights, and `shadow_slots` leading shadow
+/// slots' coordinates (shaders/include/draw_values.glsl and shadow.glsl).
+pub(crate) fn vertex_specialization(
+    vs: &ShaderModule,
+    in_varyings: bool,
+    lights: usize,
+    shadow_slots: usize,
+) -> Result<Vec<(u32, u32)>> {
+    vs.specialization([
+        ("DRAW_VALUES_WRITTEN", u32::from(in_varyings)),
+        ("DRAW_VALUE_LIGHTS_WRITTEN", lights as u32),
+        ("VERTEX_SHADOW_SLOTS_WRITTEN", shadow_slots as u32),
+    ])
+}
+
 /// A binding of the lighting shader by its name in the GLSL, from the SPIR-V reflection (a name
 /// the shader does not declare fails the build).
 const fn binding(name: &str) -> u32 {
@@ -246,6 +262,8 @@ pub struct ForwardPass {
     /// The pass's specialisation constants (lights, shadows, view); MATERIAL_FEATURES is added
     /// per draw group.
     spec: Vec<(u32, u32)>,
+    /// The vertex stage's ([`vertex_specialization`]).
+    vs_spec: Vec<(u32, u32)>,
     features_id: u32,
     display_id: u32,
     options: ForwardOptions,
@@ -334,7 +352,22 @@ impl ForwardPass {
         let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
         let features_id = fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0;
         let display_id = fs.specialization([("DISPLAY", 0)])?[0].0;
+        // The vertex stage writes only what this fragment stage reads: the draw values (when in
+        // varyings), the lights among them, and the leading shadow slots' coordinates.
+        let lights = (nd + np + ns) as usize;
+        let slots = if shadows {
+            options.shadowed.iter().take_while(|s| s.is_some()).count()
+        } else {
+            0
+        };
+        let vs_spec = vertex_specialization(
+            vs,
+            options.draw_values.in_varyings(ctx.info()),
+            lights.min(config::DRAW_VALUE_LIGHTS as usize),
+            slots.min(config::VERTEX_SHADOW_SLOTS),
+        )?;
         Ok(Self {
+            vs_spec,
             warned: std::sync::atomic::AtomicBool::new(false),
             ctx: ctx.clone(),
             vs,
@@ -406,6 +439,7 @@ impl ForwardPass {
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
         d.bindings = &self.bindings;
         d.fragment_specialization = &spec[..n + 2];
+        d.vertex_specialization = &self.vs_spec;
         self.ctx.graphics_pipeline(&d)
     }
 

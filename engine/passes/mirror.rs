@@ -283,6 +283,10 @@ impl MirrorPasses {
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
             d.fragment_specialization = &spec;
+            // The mirror reads the draw values but no light or shadow coordinates.
+            let vs_spec =
+                super::forward::vertex_specialization(vs, draw_values.in_varyings(ctx.info()), 0, 0)?;
+            d.vertex_specialization = &vs_spec;
             ctx.graphics_pipeline(&d)
         };
         let capture_vs = if layered {

@@ -146,6 +146,8 @@ pub struct GraphicsPipelineDesc<'a> {
     /// [`ShaderModule::specialization`] (by name, through the reflected ids). An id must not also
     /// be set through `fragment_constants`.
     pub fragment_specialization: &'a [(u32, u32)],
+    /// Vertex-shader specialization constants as `(constant_id, value)` pairs.
+    pub vertex_specialization: &'a [(u32, u32)],
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -173,6 +175,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             bindings: &[],
             fragment_constants: &[],
             fragment_specialization: &[],
+            vertex_specialization: &[],
         }
     }
 }
@@ -300,6 +303,17 @@ impl super::Context {
         let spec_ids: Vec<u32> = (0..d.fragment_constants.len() as u32)
             .chain(d.fragment_specialization.iter().map(|&(id, _)| id))
             .collect();
+        let vs_ids: Vec<u32> = d.vertex_specialization.iter().map(|&(id, _)| id).collect();
+        if let Some(id) = vs_ids
+            .iter()
+            .enumerate()
+            .find_map(|(i, id)| vs_ids[..i].contains(id).then_some(id))
+        {
+            return Err(Error::Invalid(format!(
+                "pipeline `{}`: vertex specialization constant {id} set twice",
+                d.name
+            )));
+        }
         if let Some(id) = spec_ids
             .iter()
             .enumerate()
@@ -335,10 +349,32 @@ impl super::Context {
                 return Err(e);
             }
         };
-        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
+        let vs_entries: Vec<vk::SpecializationMapEntry> = d
+            .vertex_specialization
+            .iter()
+            .enumerate()
+            .map(|(i, &(id, _))| vk::SpecializationMapEntry {
+                constant_id: id,
+                offset: i as u32 * 4,
+                size: 4,
+            })
+            .collect();
+        let vs_data: Vec<u8> = d
+            .vertex_specialization
+            .iter()
+            .flat_map(|(_, v)| v.to_le_bytes())
+            .collect();
+        let vs_spec = vk::SpecializationInfo::default()
+            .map_entries(&vs_entries)
+            .data(&vs_data);
+        let mut vs_stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(vs)
-            .name(c"main")];
+            .name(c"main");
+        if !vs_entries.is_empty() {
+            vs_stage = vs_stage.specialization_info(&vs_spec);
+        }
+        let mut stages = vec![vs_stage];
         let entries: Vec<vk::SpecializationMapEntry> = spec_ids
             .iter()
             .enumerate()

@@ -54,6 +54,7 @@ struct GraphicsKeyRef<'d> {
     bindings: &'d [Binding],
     fragment_constants: &'d [u32],
     fragment_specialization: &'d [(u32, u32)],
+    vertex_specialization: &'d [(u32, u32)],
 }
 
 impl<'d> GraphicsKeyRef<'d> {
@@ -81,6 +82,7 @@ impl<'d> GraphicsKeyRef<'d> {
             bindings,
             fragment_constants,
             fragment_specialization,
+            vertex_specialization,
         } = *d;
         Self {
             vertex: ModuleId::of(vertex),
@@ -103,6 +105,7 @@ impl<'d> GraphicsKeyRef<'d> {
             bindings,
             fragment_constants,
             fragment_specialization,
+            vertex_specialization,
         }
     }
 
@@ -130,6 +133,7 @@ struct GraphicsKey {
     bindings: Vec<Binding>,
     fragment_constants: Vec<u32>,
     fragment_specialization: Vec<(u32, u32)>,
+    vertex_specialization: Vec<(u32, u32)>,
 }
 
 impl GraphicsKey {
@@ -149,6 +153,7 @@ impl GraphicsKey {
             bindings: k.bindings.to_vec(),
             fragment_constants: k.fragment_constants.to_vec(),
             fragment_specialization: k.fragment_specialization.to_vec(),
+            vertex_specialization: k.vertex_specialization.to_vec(),
         }
     }
 
@@ -168,6 +173,7 @@ impl GraphicsKey {
             bindings: &self.bindings,
             fragment_constants: &self.fragment_constants,
             fragment_specialization: &self.fragment_specialization,
+            vertex_specialization: &self.vertex_specialization,
         }
     }
 }

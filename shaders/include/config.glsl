@@ -10,6 +10,12 @@
 // Shadowed lights the lighting pass reads (the first shadow-casting lights in scene order).
 #define MAX_SHADOWED 4
 
+// Lights whose values the vertex stage passes to the fragment stage as flat varyings
+// (include/draw_values.glsl); the others are read from the uniform block.
+#define DRAW_VALUE_LIGHTS 2
+// Shadow slots whose map coordinates come from the vertex stage (include/shadow.glsl).
+#define VERTEX_SHADOW_SLOTS 2
+
 // Light kind in `Light.position.w`: directional.
 #define LIGHT_DIRECTIONAL 0
 // Light kind in `Light.position.w`: point.

@@ -18,7 +18,7 @@
 #ifndef TEXMAP_DRAW_VALUES_GLSL
 #define TEXMAP_DRAW_VALUES_GLSL
 
-#define DRAW_VALUE_LIGHTS 2
+#include "config.glsl"
 
 // The material's per-draw factors a fragment reads (the texture-coordinate fields of Material
 // are applied per vertex and are not here).
@@ -36,17 +36,25 @@ struct MaterialValues {
 // member), DRAW_FRAME (the FrameUniforms member) and DRAW_EXPOSURE (the exposure push constant);
 // the vertex stage also DRAW_VALUES_VERTEX.
 #ifdef DRAW_VALUES_VERTEX
+// What the pipeline's fragment stage reads (engine/passes/forward.rs sets them with its own):
+// whether it reads the values here at all, and how many lights (up to DRAW_VALUE_LIGHTS). Unread
+// outputs are not written: lavapipe keeps and copies every vertex output, read or not.
+layout(constant_id = 0) const int DRAW_VALUES_WRITTEN = 1;
+layout(constant_id = 1) const int DRAW_VALUE_LIGHTS_WRITTEN = DRAW_VALUE_LIGHTS;
 layout(location = 10) flat out vec4 h_material[7];
 layout(location = 17) flat out vec4 h_frame[2];  // camera position; ambient (rgb), exposure (w)
 layout(location = 19) flat out vec4 h_lights[3 * DRAW_VALUE_LIGHTS];
 layout(location = 25) flat out vec2 h_light_cones;
 
 void write_draw_values() {
+    if (DRAW_VALUES_WRITTEN == 0) {
+        return;
+    }
     h_material = vec4[7](DRAW_MATERIAL.base_color, DRAW_MATERIAL.emissive, DRAW_MATERIAL.specular,
                          DRAW_MATERIAL.params, DRAW_MATERIAL.params2, DRAW_MATERIAL.params3,
                          DRAW_MATERIAL.params4);
     h_frame = vec4[2](DRAW_FRAME.camera_pos, vec4(DRAW_FRAME.ambient.rgb, DRAW_EXPOSURE));
-    for (int i = 0; i < DRAW_VALUE_LIGHTS; ++i) {
+    for (int i = 0; i < min(DRAW_VALUE_LIGHTS_WRITTEN, DRAW_VALUE_LIGHTS); ++i) {
         h_lights[3 * i] = DRAW_FRAME.lights[i].position;
         h_lights[3 * i + 1] = DRAW_FRAME.lights[i].color;
         h_lights[3 * i + 2] = DRAW_FRAME.lights[i].direction;

@@ -21,7 +21,7 @@ struct ShadowInfo {
 // clip = VP (p, 1) + offset / |n| VP (n, 0). The same holds for a spot's distance along its axis,
 // (p - light) . axis, and for the normal's slope against the light, n . axis. Slots beyond
 // those, and point lights' cubes, are computed per pixel from the uniform block.
-#define VERTEX_SHADOW_SLOTS 2
+// (VERTEX_SHADOW_SLOTS is in config.glsl.)
 
 // Interleaved gradient noise (Jimenez 2014, "Next Generation Post Processing in Call of Duty:
 // Advanced Warfare"): a per-pixel rotation that turns banding into fine noise.
