@@ -304,25 +304,17 @@ impl super::Context {
             .chain(d.fragment_specialization.iter().map(|&(id, _)| id))
             .collect();
         let vs_ids: Vec<u32> = d.vertex_specialization.iter().map(|&(id, _)| id).collect();
-        if let Some(id) = vs_ids
-            .iter()
-            .enumerate()
-            .find_map(|(i, id)| vs_ids[..i].contains(id).then_some(id))
-        {
-            return Err(Error::Invalid(format!(
-                "pipeline `{}`: vertex specialization constant {id} set twice",
-                d.name
-            )));
-        }
-        if let Some(id) = spec_ids
-            .iter()
-            .enumerate()
-            .find_map(|(i, id)| spec_ids[..i].contains(id).then_some(id))
-        {
-            return Err(Error::Invalid(format!(
-                "pipeline `{}`: specialization constant {id} set twice",
-                d.name
-            )));
+        for (stage, ids) in [("vertex", &vs_ids), ("fragment", &spec_ids)] {
+            if let Some(id) = ids
+                .iter()
+                .enumerate()
+                .find_map(|(i, id)| ids[..i].contains(id).then_some(id))
+            {
+                return Err(Error::Invalid(format!(
+                    "pipeline `{}`: {stage} specialization constant {id} set twice",
+                    d.name
+                )));
+            }
         }
         let push_stages = vk::ShaderStageFlags::VERTEX
             | if d.fragment.is_some() {
@@ -349,16 +341,7 @@ impl super::Context {
                 return Err(e);
             }
         };
-        let vs_entries: Vec<vk::SpecializationMapEntry> = d
-            .vertex_specialization
-            .iter()
-            .enumerate()
-            .map(|(i, &(id, _))| vk::SpecializationMapEntry {
-                constant_id: id,
-                offset: i as u32 * 4,
-                size: 4,
-            })
-            .collect();
+        let vs_entries = spec_entries(&vs_ids);
         let vs_data: Vec<u8> = d
             .vertex_specialization
             .iter()
@@ -375,15 +358,7 @@ impl super::Context {
             vs_stage = vs_stage.specialization_info(&vs_spec);
         }
         let mut stages = vec![vs_stage];
-        let entries: Vec<vk::SpecializationMapEntry> = spec_ids
-            .iter()
-            .enumerate()
-            .map(|(i, &id)| vk::SpecializationMapEntry {
-                constant_id: id,
-                offset: i as u32 * 4,
-                size: 4,
-            })
-            .collect();
+        let entries = spec_entries(&spec_ids);
         let data: Vec<u8> = d
             .fragment_constants
             .iter()
@@ -577,4 +552,16 @@ impl super::Context {
             push_stages,
         })
     }
+}
+
+/// Map entries for 4-byte specialization constants `ids`, their values packed in that order.
+fn spec_entries(ids: &[u32]) -> Vec<vk::SpecializationMapEntry> {
+    ids.iter()
+        .enumerate()
+        .map(|(i, &id)| vk::SpecializationMapEntry {
+            constant_id: id,
+            offset: i as u32 * 4,
+            size: 4,
+        })
+        .collect()
 }
