@@ -2,7 +2,7 @@
 // the draw's material, the camera position, the ambient light, the exposure and the first
 // lights. Either read from the uniform blocks and push constants where they live, or, with the
 // fragment stage's DRAW_VALUES_IN_VARYINGS = 1, read once per vertex by forward.vert and passed
-// as flat varyings (engine/passes/forward.rs `draw_values_in_varyings`).
+// as flat varyings (engine/passes/forward.rs `DrawValues`).
 //
 // Why: lavapipe 22.3 loads a fragment shader's uniform-block and push-constant scalars lane by
 // lane (eight loads per eight-pixel step; its one-load path requires invocation 0 to be active,
