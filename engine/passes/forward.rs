@@ -310,6 +310,7 @@ impl ForwardPass {
             ViewMode::Uv => 5,
         };
         let [nd, np, ns] = options.light_counts;
+        let in_varyings = options.draw_values.in_varyings(ctx.info());
         // Set by name: each variant's reflection gives the `constant_id`s (the same in all four).
         let named: Vec<(String, u32)> = [
             ("NUM_DIRECTIONAL", nd),
@@ -324,10 +325,7 @@ impl ForwardPass {
                 "SHADING",
                 u32::from(options.shading == crate::view::Shading::Lambert),
             ),
-            (
-                "DRAW_VALUES_IN_VARYINGS",
-                u32::from(options.draw_values.in_varyings(ctx.info())),
-            ),
+            ("DRAW_VALUES_IN_VARYINGS", u32::from(in_varyings)),
         ]
         .into_iter()
         .map(|(n, v)| (n.to_string(), v))
@@ -362,7 +360,7 @@ impl ForwardPass {
         };
         let vs_spec = vertex_specialization(
             vs,
-            options.draw_values.in_varyings(ctx.info()),
+            in_varyings,
             lights.min(config::DRAW_VALUE_LIGHTS as usize),
             slots.min(config::VERTEX_SHADOW_SLOTS),
         )?;

@@ -258,6 +258,7 @@ impl MirrorPasses {
         environment: Option<Environment>,
     ) -> Result<Self> {
         let frag = vk::ShaderStageFlags::FRAGMENT;
+        let in_varyings = draw_values.in_varyings(ctx.info());
         let mirror = |name: &str, vs: &'static ShaderModule, lookup: Lookup, display: bool| {
             let lookup = match lookup {
                 Lookup::Cube => 0u32,
@@ -267,10 +268,7 @@ impl MirrorPasses {
             let spec = shaders::MIRROR_FRAG.specialization([
                 ("LOOKUP", lookup),
                 ("DISPLAY", u32::from(display)),
-                (
-                    "DRAW_VALUES_IN_VARYINGS",
-                    u32::from(draw_values.in_varyings(ctx.info())),
-                ),
+                ("DRAW_VALUES_IN_VARYINGS", u32::from(in_varyings)),
             ])?;
             let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
             // Frame uniforms, materials, the probe cube and the sphere map, as the stages declare them.
@@ -284,8 +282,7 @@ impl MirrorPasses {
             d.bindings = &bindings;
             d.fragment_specialization = &spec;
             // The mirror reads the draw values but no light or shadow coordinates.
-            let vs_spec =
-                super::forward::vertex_specialization(vs, draw_values.in_varyings(ctx.info()), 0, 0)?;
+            let vs_spec = super::forward::vertex_specialization(vs, in_varyings, 0, 0)?;
             d.vertex_specialization = &vs_spec;
             ctx.graphics_pipeline(&d)
         };

@@ -341,12 +341,7 @@ impl super::Context {
                 return Err(e);
             }
         };
-        let vs_entries = spec_entries(&vs_ids);
-        let vs_data: Vec<u8> = d
-            .vertex_specialization
-            .iter()
-            .flat_map(|(_, v)| v.to_le_bytes())
-            .collect();
+        let (vs_entries, vs_data) = spec_block(&vs_ids, d.vertex_specialization.iter().map(|&(_, v)| v));
         let vs_spec = vk::SpecializationInfo::default()
             .map_entries(&vs_entries)
             .data(&vs_data);
@@ -358,13 +353,13 @@ impl super::Context {
             vs_stage = vs_stage.specialization_info(&vs_spec);
         }
         let mut stages = vec![vs_stage];
-        let entries = spec_entries(&spec_ids);
-        let data: Vec<u8> = d
-            .fragment_constants
-            .iter()
-            .chain(d.fragment_specialization.iter().map(|(_, v)| v))
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
+        let (entries, data) = spec_block(
+            &spec_ids,
+            d.fragment_constants
+                .iter()
+                .chain(d.fragment_specialization.iter().map(|(_, v)| v))
+                .copied(),
+        );
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&data);
@@ -554,14 +549,16 @@ impl super::Context {
     }
 }
 
-/// Map entries for 4-byte specialization constants `ids`, their values packed in that order.
-fn spec_entries(ids: &[u32]) -> Vec<vk::SpecializationMapEntry> {
-    ids.iter()
+/// Map entries for 4-byte specialization constants `ids` and their `values`, packed in that order.
+fn spec_block(ids: &[u32], values: impl Iterator<Item = u32>) -> (Vec<vk::SpecializationMapEntry>, Vec<u8>) {
+    let entries = ids
+        .iter()
         .enumerate()
         .map(|(i, &id)| vk::SpecializationMapEntry {
             constant_id: id,
             offset: i as u32 * 4,
             size: 4,
         })
-        .collect()
+        .collect();
+    (entries, values.flat_map(u32::to_le_bytes).collect())
 }
