@@ -17,6 +17,7 @@ mod cmd;
 mod counting_alloc;
 mod device;
 mod frame;
+mod host_heap;
 mod instance;
 mod pipeline;
 mod pipeline_cache;
@@ -42,6 +43,7 @@ pub use counting_alloc::CountingAlloc;
 pub use device::{DeviceInfo, OptionalFeatures};
 pub use frame::{Frame, FrameRing};
 pub use gpu_allocator::MemoryLocation;
+pub use host_heap::HostHeap;
 pub use instance::{Messages, ALLOWED_MESSAGE_IDS};
 pub use pipeline::{
     cache_header_matches, reflected_bindings, Binding, BindingKind, Blend, ComputePipelineDesc,
@@ -81,6 +83,9 @@ pub struct ContextDesc {
     /// (`"wideLines"`, `"shaderInt64"`, ...); devices without them are not selected, and an
     /// unknown name is an error listing the known ones.
     pub device_features: Vec<&'static str>,
+    /// Whether to tune the process's `malloc` for a CPU driver (see [`HostHeap`]); the default
+    /// is `ENGINE_HOST_HEAP`, else [`HostHeap::Auto`].
+    pub host_heap: HostHeap,
 }
 
 impl Default for ContextDesc {
@@ -93,6 +98,7 @@ impl Default for ContextDesc {
             instance_extensions: Vec::new(),
             device_extensions: Vec::new(),
             device_features: Vec::new(),
+            host_heap: HostHeap::Auto,
         }
     }
 }
@@ -429,6 +435,11 @@ impl std::fmt::Debug for Context {
 impl Context {
     /// Creates the instance (validation as asked), picks and creates the device.
     pub fn new(desc: &ContextDesc) -> Result<Context> {
+        // A misspelt switch is an error before anything is created.
+        let host_heap = match (desc.host_heap, HostHeap::from_env().map_err(Error::Invalid)?) {
+            (HostHeap::Auto, from_env) => from_env,
+            (asked, _) => asked,
+        };
         let mut inst = instance::create_instance(&desc.app_name, desc.validation, &desc.instance_extensions)?;
         let sel = match device::select(
             &inst.instance,
@@ -460,6 +471,14 @@ impl Context {
             sel.info.device_type,
             sel.info.driver
         );
+        let retain = match host_heap {
+            HostHeap::Auto => sel.info.device_type == vk::PhysicalDeviceType::CPU,
+            HostHeap::Retain => true,
+            HostHeap::System => false,
+        };
+        if retain {
+            host_heap::retain_freed_memory();
+        }
         let push = ash::khr::push_descriptor::Device::new(&inst.instance, &device);
         let debug = inst
             .debug_utils

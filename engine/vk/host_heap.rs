@@ -1,0 +1,77 @@
+//! The host heap under a CPU driver.
+//!
+//! A CPU Vulkan driver (lavapipe) does a frame's work in memory it takes from `malloc`: the vertex
+//! outputs of each draw and the binned triangles with their interpolation setup (per triangle,
+//! three `vec4` per varying slot). It frees that memory when the frame has been rasterised. glibc
+//! hands the free top of a thread's heap back to the kernel once it exceeds the trim threshold
+//! (128 KiB until freed mmapped chunks raise it), so every frame the driver faults the same
+//! megabytes back in, zero-filled, page by page, on the thread that records the draws.
+//!
+//! With a CPU device the engine raises glibc's trim threshold to [`TRIM_THRESHOLD`] and its mmap
+//! threshold to [`MMAP_THRESHOLD`] (glibc's own ceiling for the dynamic one), once per process,
+//! so that the freed memory stays mapped for the next frame. The peak resident set does not grow:
+//! what is kept is what the next frame takes again. This is a process-wide setting;
+//! [`HostHeap::System`] (or `ENGINE_HOST_HEAP=system`) leaves the allocator as it is.
+
+/// Whether the engine tunes the process's `malloc` for a CPU driver ([`super::ContextDesc`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HostHeap {
+    /// Retain freed memory when the selected device is a CPU device (`VK_PHYSICAL_DEVICE_TYPE_CPU`).
+    #[default]
+    Auto,
+    /// Retain freed memory whatever the device.
+    Retain,
+    /// Leave `malloc`'s settings as they are.
+    System,
+}
+
+impl HostHeap {
+    /// `ENGINE_HOST_HEAP`: `auto` (or unset), `retain` or `system`.
+    pub fn from_env() -> Result<HostHeap, String> {
+        match std::env::var("ENGINE_HOST_HEAP").ok().as_deref() {
+            None | Some("") | Some("auto") => Ok(HostHeap::Auto),
+            Some("retain") => Ok(HostHeap::Retain),
+            Some("system") => Ok(HostHeap::System),
+            Some(other) => Err(format!(
+                "ENGINE_HOST_HEAP must be auto, retain or system, not `{other}`"
+            )),
+        }
+    }
+}
+
+/// Free memory glibc keeps at the top of a heap before returning it to the kernel.
+pub const TRIM_THRESHOLD: usize = 128 << 20;
+/// Allocations at least this large get their own mapping (glibc's `DEFAULT_MMAP_THRESHOLD_MAX`
+/// on 64-bit targets, the most its dynamic threshold reaches).
+pub const MMAP_THRESHOLD: usize = 32 << 20;
+
+/// Applies the thresholds once per process; returns whether they are in effect.
+pub(crate) fn retain_freed_memory() -> bool {
+    static APPLIED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *APPLIED.get_or_init(apply)
+}
+
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn apply() -> bool {
+    // SAFETY: `mallopt` only changes the allocator's thresholds; glibc takes its arena lock, so
+    // the call is safe while other threads allocate. Both values fit in a C int.
+    let ok = unsafe {
+        libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD as libc::c_int) == 1
+            && libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD as libc::c_int) == 1
+    };
+    if ok {
+        log::info!(
+            "host heap: CPU device, malloc keeps up to {} MiB of freed memory mapped (ENGINE_HOST_HEAP=system to leave it)",
+            TRIM_THRESHOLD >> 20
+        );
+    } else {
+        log::warn!("host heap: mallopt refused the thresholds; the allocator is unchanged");
+    }
+    ok
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn apply() -> bool {
+    log::info!("host heap: no glibc on this target; the allocator is unchanged");
+    false
+}
