@@ -578,9 +578,12 @@ fn lambert_shading_is_base_times_cosine() {
     assert_clean(&ctx);
 }
 
-/// The present step into an external target: at the display's size and format a copy, at its
-/// size in another format a blit, both the display's exact bytes (RGBA order after readback); in
-/// a wider target the display 1:1 in the middle and black bars either side. Validation clean.
+/// The present step into an external target: at the display's size and format, into a target
+/// that can be rendered to, no copy at all (the display forwarded onto the target: the plan has no
+/// present pass, and the target holds the same bytes as the copy path's); at the display's size
+/// and format a copy, at its size in another format a blit, both the display's exact bytes (RGBA
+/// order after readback); in a wider target the display 1:1 in the middle and black bars either
+/// side. Validation clean.
 #[test]
 fn present_copies_or_blits_the_display_image_exactly() {
     use texmap::passes::lit::{LitOptions, LitRenderer};
@@ -599,10 +602,25 @@ fn present_copies_or_blits_the_display_image_exactly() {
         height: 64,
     };
     let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+    let renderable = usage | vk::ImageUsageFlags::COLOR_ATTACHMENT;
+    // (name, format, size, usage, the step expected in the plan)
     let targets = [
-        ("same size and format", DISPLAY_FORMAT, extent),
-        ("same size, RGBA", vk::Format::R8G8B8A8_SRGB, extent),
-        ("wider", DISPLAY_FORMAT, wide),
+        ("same size and format", DISPLAY_FORMAT, extent, usage, "copy"),
+        (
+            "same size, RGBA",
+            vk::Format::R8G8B8A8_SRGB,
+            extent,
+            usage,
+            "blit",
+        ),
+        ("wider", DISPLAY_FORMAT, wide, usage, "blit"),
+        (
+            "renderable, same size and format",
+            DISPLAY_FORMAT,
+            extent,
+            renderable,
+            "forward",
+        ),
     ];
     let mut lit = LitRenderer::with_options(
         &ctx,
@@ -617,7 +635,7 @@ fn present_copies_or_blits_the_display_image_exactly() {
     // All made up front: an image made after another was destroyed can reuse its handle.
     let made: Vec<_> = targets
         .iter()
-        .map(|&(name, format, size)| {
+        .map(|&(name, format, size, usage, _)| {
             (
                 ctx.create_image(&ImageDesc::d2(name, format, size, usage))
                     .unwrap(),
@@ -626,7 +644,9 @@ fn present_copies_or_blits_the_display_image_exactly() {
             )
         })
         .collect();
-    for ((name, _, size), (target, source, shown)) in targets.into_iter().zip(&made) {
+    let mut copied: Option<Vec<u8>> = None;
+    for ((name, _, size, _, step), (target, source, shown)) in targets.into_iter().zip(&made) {
+        let mut plan = String::new();
         ring.record(|frame| {
             lit.update(frame.slot, extent)?;
             let mut g = RenderGraph::new(&mut state);
@@ -643,11 +663,28 @@ fn present_copies_or_blits_the_display_image_exactly() {
                 },
             );
             shown.add(&mut g, out);
-            g.compile()?.execute(frame, &mut res)
+            let compiled = g.compile()?;
+            plan = compiled.plan().to_text();
+            compiled.execute(frame, &mut res)
         })
         .unwrap();
         ring.finish().unwrap();
+        let forwarded = plan.contains("display (forwarded onto target)");
+        let present_pass = plan.contains("pass ") && plan.contains("\"present blit\"");
+        assert_eq!(
+            (forwarded, present_pass),
+            (step == "forward", step != "forward"),
+            "{name}: expected the {step} step:\n{plan}"
+        );
         let (src, dst) = (source.rgba8().unwrap(), shown.rgba8().unwrap());
+        match (step, &copied) {
+            ("copy", _) => copied = Some(dst.clone()),
+            ("forward", Some(c)) => assert!(
+                *c == dst,
+                "{name}: the forwarded frame differs from the copied one"
+            ),
+            _ => {}
+        }
         assert!(
             src.chunks(4).any(|p| p[0] != p[2]),
             "{name}: a grey image cannot show the channel order"
@@ -670,5 +707,105 @@ fn present_copies_or_blits_the_display_image_exactly() {
             );
         }
     }
+    assert_clean(&ctx);
+}
+
+/// Forwarding a transient image onto an imported one ([`RenderGraph::forward_to`]) is refused,
+/// changing nothing, when the descriptions differ, the target was already used, or the target
+/// lacks a usage the image's passes need; once forwarded, the target's own handle is an error at
+/// compile, as is an imported image used beyond the usage it was created with.
+#[test]
+fn forwarding_is_refused_unless_it_fits_and_misuse_is_an_error() {
+    use texmap::graph::ImageHandle;
+    use texmap::vk::ImageDesc;
+    fn draw(g: &mut RenderGraph<'_, '_>, h: ImageHandle) -> ImageHandle {
+        let mut p = g.add_pass("draw", PassKind::Raster);
+        let out = p.color(h, Load::Clear([0.0; 4]));
+        p.record(|_| Ok(()));
+        out
+    }
+    // Each case in a graph of its own; the body says whether forward_to forwarded.
+    macro_rules! refused {
+        ($why:expr, |$g:ident| $body:block) => {{
+            let mut state = GraphState::new();
+            let mut $g = RenderGraph::new(&mut state);
+            let forwarded: bool = $body;
+            assert!(!forwarded, "forwarded although {}", $why);
+        }};
+    }
+    let Some(ctx) = context("forwarding_is_refused_unless_it_fits_and_misuse_is_an_error") else {
+        return;
+    };
+    let format = vk::Format::B8G8R8A8_SRGB;
+    let extent = vk::Extent2D {
+        width: 64,
+        height: 32,
+    };
+    let copy = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+    let renderable = ctx
+        .create_image(&ImageDesc::d2(
+            "renderable",
+            format,
+            extent,
+            copy | vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        ))
+        .unwrap();
+    let copy_only = ctx
+        .create_image(&ImageDesc::d2("copy only", format, extent, copy))
+        .unwrap();
+    let desc = GraphImageDesc::d2(format, extent.width, extent.height);
+    refused!("the sizes differ", |g| {
+        let d = g.create_image("display", GraphImageDesc::d2(format, 32, 32));
+        let d = draw(&mut g, d);
+        let t = g.import_image("target", &renderable, None);
+        g.forward_to(d, t)
+    });
+    refused!("the target was used before", |g| {
+        let t = g.import_image("target", &renderable, None);
+        let mut p = g.add_pass("clear target", PassKind::Transfer);
+        p.write(t, Access::TransferDst);
+        p.record(|_| Ok(()));
+        let d = g.create_image("display", desc);
+        let d = draw(&mut g, d);
+        g.forward_to(d, t)
+    });
+    refused!("the target cannot be rendered to", |g| {
+        let d = g.create_image("display", desc);
+        let d = draw(&mut g, d);
+        let t = g.import_image("target", &copy_only, None);
+        g.forward_to(d, t)
+    });
+    refused!("the image is imported", |g| {
+        let d = g.import_image("display", &copy_only, None);
+        let t = g.import_image("target", &renderable, None);
+        g.forward_to(d, t)
+    });
+
+    // Forwarded: the target's handle is no longer usable.
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let d = g.create_image("display", desc);
+    let d = draw(&mut g, d);
+    let t = g.import_image("target", &renderable, None);
+    assert!(g.forward_to(d, t), "a fitting forward was refused");
+    g.export(t, Access::TransferSrc);
+    let Err(err) = g.compile() else {
+        panic!("using the replaced handle compiled");
+    };
+    let err = err.to_string();
+    assert!(err.contains("forward_to"), "{err}");
+
+    // Rendering into an imported image created without COLOR_ATTACHMENT.
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let t = g.import_image("copy only", &copy_only, None);
+    let out = draw(&mut g, t);
+    g.export(out, Access::TransferSrc);
+    let Err(err) = g.compile() else {
+        panic!("a render into a copy-only image compiled");
+    };
+    let err = err.to_string();
+    assert!(err.contains("created with usage"), "{err}");
+    drop((renderable, copy_only));
     assert_clean(&ctx);
 }

@@ -334,6 +334,30 @@ fn allocate(
         let origin = match &res.origin {
             Origin::Transient => ResourceOrigin::Transient { slot: 0, new: false },
             Origin::ImportedImage(img, current) => {
+                if res.replaced {
+                    // Forwarded away: the forwarded resource stands for the image.
+                    if life.used[r] {
+                        return Err(GraphError::WrongAccess {
+                            pass: "<forwarded>".into(),
+                            resource: res.name.to_string(),
+                            access: format!("{:?}", life.image_usage[r]),
+                            why: "another image was forwarded onto it (RenderGraph::forward_to); use that image's handle".into(),
+                        });
+                    }
+                    origins.push(ResourceOrigin::Imported);
+                    continue;
+                }
+                let usage = img.desc().usage;
+                if !usage.contains(life.image_usage[r]) {
+                    return Err(GraphError::WrongAccess {
+                        pass: "<imported>".into(),
+                        resource: res.name.to_string(),
+                        access: format!("{:?}", life.image_usage[r]),
+                        why: format!(
+                            "the image was created with usage {usage:?}, which lacks what its accesses need"
+                        ),
+                    });
+                }
                 let key = ash::vk::Handle::as_raw(img.raw());
                 import_state(next, key, *current, frame);
                 if life.used[r] {

@@ -141,6 +141,9 @@ pub(crate) struct Resource<'a> {
     /// Newest version declared so far.
     pub version: u32,
     pub exports: Vec<(u32, Access)>,
+    /// Another resource was forwarded onto this one ([`RenderGraph::forward_to`]): using it is
+    /// an error.
+    pub replaced: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -209,6 +212,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::Transient,
             version: 0,
             exports: Vec::new(),
+            replaced: false,
         });
         ImageHandle { id, version: 0 }
     }
@@ -222,6 +226,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::Transient,
             version: 0,
             exports: Vec::new(),
+            replaced: false,
         });
         BufferHandle { id, version: 0 }
     }
@@ -249,6 +254,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::ImportedImage(image, current.map(|a| SyncState::after(a, true))),
             version: 1,
             exports: Vec::new(),
+            replaced: false,
         });
         ImageHandle { id, version: 1 }
     }
@@ -269,6 +275,60 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
         h
     }
 
+    /// Renders `image` straight into `target` instead of copying it there afterwards (resource
+    /// forwarding, as in Filament's frame graph): when `image` is a transient image of
+    /// `target`'s description and `target` is an imported image that this graph has not used
+    /// yet and whose usage covers what `image`'s accesses so far need, `image` becomes
+    /// `target`: the passes that write `image` write the imported image, starting from its
+    /// imported state. `target`'s handle must not be used afterwards (compile reports it);
+    /// `image`'s handles stand for it. Returns whether it forwarded; when not, nothing changed and
+    /// the caller copies. The plan lists `image` as imported, "forwarded onto" `target`.
+    pub fn forward_to(&mut self, image: ImageHandle, target: ImageHandle) -> bool {
+        let (Some(src), Some(dst)) = (
+            self.resources.get(image.id as usize),
+            self.resources.get(target.id as usize),
+        ) else {
+            return false;
+        };
+        let Origin::ImportedImage(img, state) = &dst.origin else {
+            return false;
+        };
+        let unused = |id: u32| {
+            !self.passes.iter().any(|p| {
+                p.uses.iter().any(|u| u.res == id) || p.colors.iter().chain(&p.depth).any(|a| a.res == id)
+            })
+        };
+        let fits = matches!(src.origin, Origin::Transient)
+            && src.image.is_some()
+            && src.image == dst.image
+            && image.id != target.id
+            && !dst.replaced
+            && target.version == dst.version
+            && dst.exports.is_empty()
+            && unused(target.id);
+        if !fits {
+            return false;
+        }
+        let needed = self
+            .passes
+            .iter()
+            .flat_map(|p| &p.uses)
+            .filter(|u| u.res == image.id)
+            .fold(vk::ImageUsageFlags::empty(), |acc, u| {
+                acc | u.access.info().image_usage
+            });
+        if !img.desc().usage.contains(needed) {
+            return false;
+        }
+        let origin = Origin::ImportedImage(img, *state);
+        let name = format!("{} (forwarded onto {})", src.name, dst.name);
+        self.resources[target.id as usize].replaced = true;
+        let src = &mut self.resources[image.id as usize];
+        src.origin = origin;
+        src.name = name.into();
+        true
+    }
+
     /// A buffer owned outside the graph; `current` as for [`RenderGraph::import_image`].
     pub fn import_buffer(
         &mut self,
@@ -283,6 +343,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::ImportedBuffer(buffer, current.map(|a| SyncState::after(a, false))),
             version: 1,
             exports: Vec::new(),
+            replaced: false,
         });
         BufferHandle { id, version: 1 }
     }
@@ -328,6 +389,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             },
             version,
             exports: Vec::new(),
+            replaced: false,
         });
         (ImageHandle { id, version }, fresh)
     }

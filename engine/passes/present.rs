@@ -1,7 +1,10 @@
 //! Output to an image the engine does not own (a swapchain image, another renderer's target):
 //! the display image is blitted into it, scaled to fit with its aspect ratio kept and the
 //! uncovered bars cleared to black. At equal sizes the blit is 1:1 (nearest), so the target holds
-//! exactly the display image's pixels; at equal sizes and formats it is a copy.
+//! exactly the display image's pixels; at equal sizes and formats it is a copy, and where the
+//! graph can forward the display image onto the target (a transient display image, a target not
+//! used before, with the usage the display's passes need) there is no copy at all: the passes
+//! render into the target.
 #![forbid(unsafe_code)]
 
 use ash::vk;
@@ -39,11 +42,17 @@ pub fn fit_rect(source: vk::Extent2D, target: vk::Extent2D) -> [i32; 4] {
     [x0 as i32, y0 as i32, (x0 + w) as i32, (y0 + h) as i32]
 }
 
-/// Declares the blit (and, when the display does not cover the target, a clear of the bars
-/// first); returns the written target, ready for [`RenderGraph::present`] or a readback.
+/// Forwards the display image onto the target where it can ([`RenderGraph::forward_to`]: the
+/// returned handle is then the display's), else declares the copy or blit (and, when the display
+/// does not cover the target, a clear of the bars first); returns the written target, ready for
+/// [`RenderGraph::present`] or a readback.
 pub fn add<'a>(g: &mut RenderGraph<'_, 'a>, i: Inputs) -> ImageHandle {
     let rect = fit_rect(i.display_extent, i.target_extent);
     let covers = rect == [0, 0, i.target_extent.width as i32, i.target_extent.height as i32];
+    // Same size and format, and the target not used yet: the passes render into it directly.
+    if covers && i.display_extent == i.target_extent && g.forward_to(i.display, i.target) {
+        return i.display;
+    }
     let mut target = i.target;
     if !covers {
         let mut p = g.add_pass("letterbox", PassKind::Transfer);
