@@ -9,7 +9,10 @@
 #
 # Usage: PEERS_WORK=<kit work folder> bash scripts/peers.sh [ROUNDS] [PAIRS]
 #   ROUNDS  rounds of the interleaved pairs (default 4)
-#   PAIRS   comma-separated pairs of the kit (default a,b,c,d,e,a-storage)
+#   PAIRS   comma-separated pairs of the kit (default a,b,c,d,e,a-storage), and the engine's
+#           peer-matched settings against the same peers (scripts/peers_matched.py): a-every,
+#           b-every, c-every, d-every, e-every (maps and probes re-rendered every frame, as the
+#           peers do), a-matched, b-matched, c-matched (also --shading lambert)
 # Writes $PEERS_WORK/out-<time>/{results.jsonl,table.md,progress.log} and prints the table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -56,7 +59,7 @@ export ENGINE_BIN=$BIN PEERS=$WORK/peers WGPU_BENCH=$WORK/wgpu-bench/target/rele
 export SASCHA_BIN=$WORK/vulkan-sw/build/bin SHIM=$WORK/present_shim.so
 date -u +"start %FT%TZ" >"$OUT/window.txt"
 cat /proc/loadavg >>"$OUT/window.txt"
-python3 "$WORK/peerbench.py" "$ROUNDS" "$PAIRS" >"$OUT/results.jsonl" 2>"$OUT/progress.log"
+python3 scripts/peers_matched.py "$WORK" "$ROUNDS" "$PAIRS" >"$OUT/results.jsonl" 2>"$OUT/progress.log"
 date -u +"end %FT%TZ" >>"$OUT/window.txt"
 cat /proc/loadavg >>"$OUT/window.txt"
 python3 "$WORK/aggregate.py" "$OUT/results.jsonl" >"$OUT/table.md"
