@@ -38,7 +38,7 @@ for pair, (sample, gltf, size, args, every) in BASE.items():
         continue
     peer = pb.PAIRS[pair][1]
     pb.PAIRS[pair + '-every'] = (engine(f'{pair}-engine-every', sample, gltf, size, args + every), peer)
-    if pair in 'abc':
+    if pair in ('a', 'b', 'c'):
         lambert = args + every + ['--shading', 'lambert']
         pb.PAIRS[pair + '-matched'] = (engine(f'{pair}-engine-matched', sample, gltf, size, lambert), peer)
 

@@ -293,11 +293,8 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
         let Origin::ImportedImage(img, state) = &dst.origin else {
             return false;
         };
-        let unused = |id: u32| {
-            !self.passes.iter().any(|p| {
-                p.uses.iter().any(|u| u.res == id) || p.colors.iter().chain(&p.depth).any(|a| a.res == id)
-            })
-        };
+        // Attachments are uses too (their accesses are declared through them).
+        let unused = |id: u32| !self.passes.iter().any(|p| p.uses.iter().any(|u| u.res == id));
         let fits = matches!(src.origin, Origin::Transient)
             && src.image.is_some()
             && src.image == dst.image

@@ -50,7 +50,7 @@ pub fn add<'a>(g: &mut RenderGraph<'_, 'a>, i: Inputs) -> ImageHandle {
     let rect = fit_rect(i.display_extent, i.target_extent);
     let covers = rect == [0, 0, i.target_extent.width as i32, i.target_extent.height as i32];
     // Same size and format, and the target not used yet: the passes render into it directly.
-    if covers && i.display_extent == i.target_extent && g.forward_to(i.display, i.target) {
+    if i.display_extent == i.target_extent && g.forward_to(i.display, i.target) {
         return i.display;
     }
     let mut target = i.target;

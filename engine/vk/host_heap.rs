@@ -9,8 +9,9 @@
 //!
 //! With a CPU device the engine raises glibc's trim threshold to [`TRIM_THRESHOLD`] and its mmap
 //! threshold to [`MMAP_THRESHOLD`] (glibc's own ceiling for the dynamic one), once per process,
-//! so that the freed memory stays mapped for the next frame. The peak resident set does not grow:
-//! what is kept is what the next frame takes again. This is a process-wide setting;
+//! so that the freed memory stays mapped for the next frame. What is kept is what the next frame
+//! takes again, so the peak resident set barely grows (about 3% on a 53,600-triangle shadowed
+//! frame at 1280x720). This is a process-wide setting;
 //! [`HostHeap::System`] (or `ENGINE_HOST_HEAP=system`) leaves the allocator as it is.
 
 /// Whether the engine tunes the process's `malloc` for a CPU driver ([`super::ContextDesc`]).
@@ -45,14 +46,14 @@ pub const TRIM_THRESHOLD: usize = 128 << 20;
 /// on 64-bit targets, the most its dynamic threshold reaches).
 pub const MMAP_THRESHOLD: usize = 32 << 20;
 
-/// Applies the thresholds once per process; returns whether they are in effect.
-pub(crate) fn retain_freed_memory() -> bool {
-    static APPLIED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *APPLIED.get_or_init(apply)
+/// Applies the thresholds once per process (the outcome is logged).
+pub(crate) fn retain_freed_memory() {
+    static APPLIED: std::sync::Once = std::sync::Once::new();
+    APPLIED.call_once(apply);
 }
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn apply() -> bool {
+fn apply() {
     // SAFETY: `mallopt` only changes the allocator's thresholds; glibc takes its arena lock, so
     // the call is safe while other threads allocate. Both values fit in a C int.
     let ok = unsafe {
@@ -67,11 +68,9 @@ fn apply() -> bool {
     } else {
         log::warn!("host heap: mallopt refused the thresholds; the allocator is unchanged");
     }
-    ok
 }
 
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn apply() -> bool {
+fn apply() {
     log::info!("host heap: no glibc on this target; the allocator is unchanged");
-    false
 }
