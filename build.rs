@@ -331,7 +331,7 @@ fn generate(compiled: &[Compiled]) -> String {
         let _ = writeln!(out, "/// `{}`{variant}", c.rel);
         let _ = writeln!(
             out,
-            "pub const {}: ShaderModule = ShaderModule {{\n    name: {:?},\n    source: {:?},\n    spirv: include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{}\")),\n    bindings: &[{}\n    ],\n    push_constant_block: {push_block},\n    push_constant_size: {push_size},\n    spec_constants: &[{}\n    ],\n    structs: &[{}],\n}};",
+            "pub const {}: ShaderModule = ShaderModule {{\n    name: {:?},\n    source: {:?},\n    spirv: include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{}\")),\n    bindings: &[{}\n    ],\n    push_constant_block: {push_block},\n    push_constant_size: {push_size},\n    spec_constants: &[{}\n    ],\n    structs: &[{}],\n    input_locations: &{:?},\n}};",
             c.konst,
             c.module,
             c.rel,
@@ -339,6 +339,7 @@ fn generate(compiled: &[Compiled]) -> String {
             bindings.concat(),
             spec.concat(),
             structs.join(", "),
+            r.input_locations,
         );
     }
     // A name is global when every module that has it has the same layout.

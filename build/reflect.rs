@@ -97,6 +97,10 @@ pub struct Module {
     pub spec_constants: Vec<SpecConstant>,
     /// Structs reached from the blocks, each once, in the order first reached.
     pub structs: Vec<Struct>,
+    /// Locations of the stage's user-defined inputs (built-ins excluded), ascending; an array or
+    /// a matrix input counts every location it occupies. For a vertex stage: the attributes it
+    /// consumes.
+    pub input_locations: Vec<u32>,
 }
 
 #[derive(Debug, Clone)]
@@ -155,9 +159,12 @@ const DEC_MATRIX_STRIDE: u32 = 7;
 const DEC_BINDING: u32 = 33;
 const DEC_DESCRIPTOR_SET: u32 = 34;
 const DEC_OFFSET: u32 = 35;
+const DEC_BUILT_IN: u32 = 11;
+const DEC_LOCATION: u32 = 30;
 
 // Storage classes.
 const SC_UNIFORM_CONSTANT: u32 = 0;
+const SC_INPUT: u32 = 1;
 const SC_UNIFORM: u32 = 2;
 const SC_PUSH_CONSTANT: u32 = 9;
 const SC_STORAGE_BUFFER: u32 = 12;
@@ -343,6 +350,23 @@ impl Parser {
             _ => {}
         }
         Ok(())
+    }
+
+    /// Interface locations a value of type `id` occupies (one per scalar, vector or 64-bit-free
+    /// matrix column; arrays multiply).
+    fn locations(&self, id: u32) -> Result<u32, String> {
+        Ok(match *self.ty(id)? {
+            Type::Array { element, length } => self.array_length(length)? * self.locations(element)?,
+            Type::Matrix { columns, .. } => columns,
+            Type::Struct { ref members } => {
+                let mut n = 0;
+                for &m in members {
+                    n += self.locations(m)?;
+                }
+                n
+            }
+            _ => 1,
+        })
     }
 
     fn decoration(&self, id: u32, dec: u32) -> Option<u32> {
@@ -591,6 +615,16 @@ impl Parser {
                 }),
                 _ => None,
             };
+            if storage == SC_INPUT {
+                if let (Some(location), None) = (
+                    self.decoration(var, DEC_LOCATION),
+                    self.decoration(var, DEC_BUILT_IN),
+                ) {
+                    let n = self.locations(pointee)?;
+                    module.input_locations.extend(location..location + n);
+                }
+                continue;
+            }
             if storage == SC_PUSH_CONSTANT {
                 self.collect_structs(pointee, &mut seen, &mut module.structs)?;
                 module.push = Some(Push {
@@ -629,6 +663,8 @@ impl Parser {
             });
         }
         module.bindings.sort_by_key(|b| (b.set, b.binding));
+        module.input_locations.sort_unstable();
+        module.input_locations.dedup();
         for &(id, ty, default) in &self.spec {
             let Some(spec_id) = self.decoration(id, DEC_SPEC_ID) else {
                 // A specialisation constant without SpecId (e.g. folded from others) is not settable.

@@ -174,6 +174,9 @@ pub struct ShaderModule {
     pub spec_constants: &'static [ReflectedSpecConstant],
     /// Layouts of the structs reached from the module's blocks, blocks included.
     pub structs: &'static [ReflectedStruct],
+    /// Locations of the stage's user-defined inputs, ascending (a vertex stage: the attributes
+    /// it consumes; pipelines bind only those, `vk::GraphicsPipelineDesc::attributes`).
+    pub input_locations: &'static [u32],
 }
 
 impl ShaderModule {
@@ -319,6 +322,30 @@ mod tests {
             vec![(3, 2), (5, 1)]
         );
         assert!(m.specialization([("FILTR", 2)]).is_err());
+    }
+
+    #[test]
+    fn vertex_inputs_are_reflected() {
+        // Position, normal, colour; the textured interface adds both UV sets and the tangent.
+        assert_eq!(FORWARD_VERT.input_locations, [0, 1, 5]);
+        assert_eq!(FORWARD_VERT_TEXTURED.input_locations, [0, 1, 2, 3, 4, 5]);
+        assert_eq!(FORWARD_VERT_CAPTURE_LAYERED.input_locations, [0, 1, 5]);
+        // Depth only: position and the UV sets (alpha-tested casters).
+        assert_eq!(SHADOW_VERT.input_locations, [0, 2, 3]);
+        // Fragment inputs: the untextured interface has no texture coordinates or tangents, and
+        // no shadow coordinates without shadows.
+        assert_eq!(
+            FORWARD_FRAG.input_locations,
+            (0..2).chain(4..5).chain(10..26).collect::<Vec<_>>()
+        );
+        assert!(FORWARD_FRAG_SHADOW
+            .input_locations
+            .ends_with(&[26, 27, 28, 29, 30]));
+        assert_eq!(
+            FORWARD_FRAG_SHADOW_TEXTURED.input_locations,
+            (0..31).collect::<Vec<_>>()
+        );
+        assert_eq!(FULLSCREEN_VERT.input_locations, [] as [u32; 0]);
     }
 
     #[test]

@@ -1,5 +1,7 @@
 #version 460
 // @variant shadow SHADOWS=1
+// @variant textured TEXTURED=1
+// @variant shadow_textured SHADOWS=1 TEXTURED=1
 // The lighting pass. What the surface is comes from the material stage (include/material.glsl:
 // one specialised pipeline per feature set, so untaken features cost nothing, not even on
 // lavapipe, which runs both sides of a runtime branch); how it is lit is below.
@@ -8,17 +10,33 @@
 
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
+layout(location = 4) in vec4 v_color;
+// TEXTURED (forward.vert): the texture coordinates and tangents. Without it the stage declares
+// none of them (a declared input costs on lavapipe even unread) and the material features that
+// read them are never enabled (engine/passes/material.rs `Feature::textured`); the names stay
+// defined so that every feature compiles in both variants.
+#ifdef TEXTURED
 layout(location = 2) in vec4 v_tangent;
 layout(location = 3) in vec4 v_uv;
-layout(location = 4) in vec4 v_color;
 layout(location = 5) in vec4 v_tex01;  // transformed UVs of the base (xy) and normal (zw) textures
 layout(location = 6) in vec4 v_tex23;  // occlusion (xy) and emissive (zw)
 layout(location = 7) in vec4 v_tex45;  // metallic-roughness (xy) and specular (zw)
 layout(location = 8) in vec4 v_tex67;  // specular colour (xy) and height (zw)
 layout(location = 9) in vec2 v_tex8;   // light map
+#else
+const vec4 v_tangent = vec4(0.0, 0.0, 0.0, 1.0);
+const vec4 v_uv = vec4(0.0);
+const vec4 v_tex01 = vec4(0.0);
+const vec4 v_tex23 = vec4(0.0);
+const vec4 v_tex45 = vec4(0.0);
+const vec4 v_tex67 = vec4(0.0);
+const vec2 v_tex8 = vec2(0.0);
+#endif
+#ifdef SHADOWS
 // The first shadow slots' coordinates (forward.vert, include/shadow.glsl).
 layout(location = 26) in vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOTS];
 layout(location = 30) in vec4 v_shadow_axis;
+#endif
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
 layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)

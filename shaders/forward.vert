@@ -1,8 +1,16 @@
 #version 460
 // Reflection-probe capture variants: through face `pc.face` of the probe's cube (six passes),
 // or all six faces in one layered pass, instance i drawing face i into layer i (gl_Layer).
+// TEXTURED: the interface of materials that read texture coordinates or tangents (v_tangent,
+// v_uv, v_tex01 .. v_tex8); without it the stage writes only what an untextured material reads.
+// Lavapipe 22.3 copies every vertex output and sets up every declared fragment input for each
+// triangle, read or not, so on a dense mesh the unused interpolants cost more than the shading
+// (engine/passes/material.rs `Feature::textured` picks the variant).
+// @variant textured TEXTURED=1
 // @variant capture CAPTURE=1
+// @variant capture_textured CAPTURE=1 TEXTURED=1
 // @variant capture_layered CAPTURE=1 LAYERED=1
+// @variant capture_layered_textured CAPTURE=1 LAYERED=1 TEXTURED=1
 #ifdef LAYERED
 #extension GL_ARB_shader_viewport_layer_array : require
 #endif
@@ -10,9 +18,11 @@
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+#ifdef TEXTURED
 layout(location = 2) in vec2 in_uv0;
 layout(location = 3) in vec2 in_uv1;
 layout(location = 4) in vec4 in_tangent;
+#endif
 layout(location = 5) in vec4 in_color;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
@@ -27,14 +37,16 @@ layout(push_constant) uniform Push {
 
 layout(location = 0) out vec3 v_world;
 layout(location = 1) out vec3 v_normal;
+layout(location = 4) out vec4 v_color;
+#ifdef TEXTURED
 layout(location = 2) out vec4 v_tangent;
 layout(location = 3) out vec4 v_uv;
-layout(location = 4) out vec4 v_color;
 layout(location = 5) out vec4 v_tex01;
 layout(location = 6) out vec4 v_tex23;
 layout(location = 7) out vec4 v_tex45;
 layout(location = 8) out vec4 v_tex67;
 layout(location = 9) out vec2 v_tex8;
+#endif
 // Locations 10-25: the draw's values for the fragment stage, flat.
 #define DRAW_VALUES_VERTEX
 #define DRAW_MATERIAL draw_material
@@ -52,23 +64,27 @@ layout(constant_id = 2) const int VERTEX_SHADOW_SLOTS_WRITTEN = VERTEX_SHADOW_SL
 // UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
 // samples wrong texels in some 2x2 quads on lavapipe 22.3.)
+#ifdef TEXTURED
 vec2 tex_uv(int slot) {
     return material_uv(draw_material, slot, in_uv0, in_uv1);
 }
+#endif
 
 void main() {
     vec4 world = pc.model * vec4(in_position, 1.0);
     v_world = world.xyz;
     // Inverse transpose keeps normals perpendicular under non-uniform scale.
     v_normal = transpose(inverse(mat3(pc.model))) * in_normal;
+    v_color = in_color;
+#ifdef TEXTURED
     v_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w * pc.handedness);
     v_uv = vec4(in_uv0, in_uv1);
-    v_color = in_color;
     v_tex01 = vec4(tex_uv(TEX_BASE), tex_uv(TEX_NORMAL));
     v_tex23 = vec4(tex_uv(TEX_OCCLUSION), tex_uv(TEX_EMISSIVE));
     v_tex45 = vec4(tex_uv(TEX_METAL_ROUGH), tex_uv(TEX_SPECULAR));
     v_tex67 = vec4(tex_uv(TEX_SPECULAR_COLOR), tex_uv(TEX_HEIGHT));
     v_tex8 = tex_uv(TEX_LIGHT_MAP);
+#endif
     write_draw_values();
     for (int k = 0; k < min(VERTEX_SHADOW_SLOTS_WRITTEN, VERTEX_SHADOW_SLOTS); ++k) {
         v_shadow_clip[2 * k] = u.shadows[k].view_proj * world;

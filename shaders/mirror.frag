@@ -10,11 +10,7 @@
 
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
-layout(location = 2) in vec4 v_tangent;
-layout(location = 3) in vec4 v_uv;
 layout(location = 4) in vec4 v_color;
-layout(location = 5) in vec4 v_tex01;
-layout(location = 6) in vec4 v_tex23;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
 layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)

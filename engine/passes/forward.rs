@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use super::material::features_of;
+use super::material::{features_of, textured};
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene};
@@ -43,13 +43,21 @@ struct Push {
 assert_glsl_layout!(
     [
         shaders::FORWARD_VERT.structs,
+        shaders::FORWARD_VERT_TEXTURED.structs,
         shaders::FORWARD_VERT_CAPTURE.structs,
+        shaders::FORWARD_VERT_CAPTURE_TEXTURED.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
+        shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED.structs,
     ],
     "Push" => Push { model, material, handedness, face, exposure }
 );
 assert_glsl_layout!(
-    [shaders::FORWARD_FRAG.structs, shaders::FORWARD_FRAG_SHADOW.structs],
+    [
+        shaders::FORWARD_FRAG.structs,
+        shaders::FORWARD_FRAG_SHADOW.structs,
+        shaders::FORWARD_FRAG_TEXTURED.structs,
+        shaders::FORWARD_FRAG_SHADOW_TEXTURED.structs,
+    ],
     "Push" => Push { model, material, handedness, face, exposure }
 );
 
@@ -252,13 +260,10 @@ const _: () = assert!(
     "material texture bindings out of slot order"
 );
 
-/// The lighting (forward) pass: its specialisation for the lights, the shadow filter and the
-/// view; pipelines per blend mode and material feature set come from the context's cache.
-pub struct ForwardPass {
-    ctx: Context,
+/// One interface of the lighting shaders: the stages and their constants.
+struct Stages {
     vs: &'static ShaderModule,
     fs: &'static ShaderModule,
-    bindings: Vec<Binding>,
     /// The pass's specialisation constants (lights, shadows, view); MATERIAL_FEATURES is added
     /// per draw group.
     spec: Vec<(u32, u32)>,
@@ -266,6 +271,17 @@ pub struct ForwardPass {
     vs_spec: Vec<(u32, u32)>,
     features_id: u32,
     display_id: u32,
+}
+
+/// The lighting (forward) pass: its specialisation for the lights, the shadow filter and the
+/// view; pipelines per blend mode and material feature set come from the context's cache.
+pub struct ForwardPass {
+    ctx: Context,
+    /// Without and with texture coordinates and tangents (the shaders' `textured` variants):
+    /// a material pays for the interpolants only when one of its features reads them
+    /// ([`super::material::textured`]).
+    stages: [Stages; 2],
+    bindings: Vec<Binding>,
     options: ForwardOptions,
     shadow_samplers: Option<(Sampler, Sampler)>,
     /// 1x1 depth placeholders (2D, cube) for the shadow bindings a slot does not use.
@@ -332,24 +348,6 @@ impl ForwardPass {
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
         .collect();
-        let fs = if shadows {
-            &shaders::FORWARD_FRAG_SHADOW
-        } else {
-            &shaders::FORWARD_FRAG
-        };
-        let vs = match options.capture {
-            None => &shaders::FORWARD_VERT,
-            Some(CubeMode::SixPasses) => &shaders::FORWARD_VERT_CAPTURE,
-            Some(CubeMode::Layered | CubeMode::Multiview) => &shaders::FORWARD_VERT_CAPTURE_LAYERED,
-        };
-        // The layout is what the two stages declare (reflected), not a list kept by hand.
-        let bindings = reflected_bindings(&[
-            (vs, vk::ShaderStageFlags::VERTEX),
-            (fs, vk::ShaderStageFlags::FRAGMENT),
-        ])?;
-        let spec = fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?;
-        let features_id = fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0;
-        let display_id = fs.specialization([("DISPLAY", 0)])?[0].0;
         // The vertex stage writes only what this fragment stage reads: the draw values (when in
         // varyings), the lights among them, and the leading shadow slots' coordinates.
         let lights = (nd + np + ns) as usize;
@@ -358,22 +356,51 @@ impl ForwardPass {
         } else {
             0
         };
-        let vs_spec = vertex_specialization(
-            vs,
-            in_varyings,
-            lights.min(config::DRAW_VALUE_LIGHTS as usize),
-            slots.min(config::VERTEX_SHADOW_SLOTS),
-        )?;
+        let stages = |textured: bool| -> Result<Stages> {
+            let fs = match (shadows, textured) {
+                (false, false) => &shaders::FORWARD_FRAG,
+                (true, false) => &shaders::FORWARD_FRAG_SHADOW,
+                (false, true) => &shaders::FORWARD_FRAG_TEXTURED,
+                (true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED,
+            };
+            let vs = match (options.capture, textured) {
+                (None, false) => &shaders::FORWARD_VERT,
+                (None, true) => &shaders::FORWARD_VERT_TEXTURED,
+                (Some(CubeMode::SixPasses), false) => &shaders::FORWARD_VERT_CAPTURE,
+                (Some(CubeMode::SixPasses), true) => &shaders::FORWARD_VERT_CAPTURE_TEXTURED,
+                (Some(CubeMode::Layered | CubeMode::Multiview), false) => {
+                    &shaders::FORWARD_VERT_CAPTURE_LAYERED
+                }
+                (Some(CubeMode::Layered | CubeMode::Multiview), true) => {
+                    &shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED
+                }
+            };
+            Ok(Stages {
+                vs,
+                fs,
+                spec: fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?,
+                vs_spec: vertex_specialization(
+                    vs,
+                    in_varyings,
+                    lights.min(config::DRAW_VALUE_LIGHTS as usize),
+                    slots.min(config::VERTEX_SHADOW_SLOTS),
+                )?,
+                features_id: fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0,
+                display_id: fs.specialization([("DISPLAY", 0)])?[0].0,
+            })
+        };
+        let stages = [stages(false)?, stages(true)?];
+        // The layout is what the stages declare (reflected), not a list kept by hand; both
+        // interfaces declare the same resources.
+        let bindings = reflected_bindings(&[
+            (stages[1].vs, vk::ShaderStageFlags::VERTEX),
+            (stages[1].fs, vk::ShaderStageFlags::FRAGMENT),
+        ])?;
         Ok(Self {
-            vs_spec,
             warned: std::sync::atomic::AtomicBool::new(false),
             ctx: ctx.clone(),
-            vs,
-            fs,
+            stages,
             bindings,
-            spec,
-            features_id,
-            display_id,
             options,
             shadow_samplers: match options.shadow {
                 Some(st) => {
@@ -418,13 +445,15 @@ impl ForwardPass {
     /// The pipeline for blended or opaque drawing of materials with the feature set `features`
     /// ([`super::material::features_of`]), from the context's cache.
     fn pipeline(&self, blend: bool, features: u32, display: bool) -> Result<Arc<Pipeline>> {
+        // The texture-coordinate view shows the interpolants whatever the material reads.
+        let st = &self.stages[usize::from(textured(features) || self.options.view == ViewMode::Uv)];
         // The pass's constants plus MATERIAL_FEATURES and DISPLAY, on the stack: a cache hit
         // allocates nothing.
         let mut spec = [(0u32, 0u32); 32];
-        let n = self.spec.len();
-        spec[..n].copy_from_slice(&self.spec);
-        spec[n] = (self.features_id, features);
-        spec[n + 1] = (self.display_id, u32::from(display));
+        let n = st.spec.len();
+        spec[..n].copy_from_slice(&st.spec);
+        spec[n] = (st.features_id, features);
+        spec[n + 1] = (st.display_id, u32::from(display));
         let blends = [if blend { Blend::Alpha } else { Blend::Off }];
         let name = match (blend, display) {
             (true, false) => "forward blend",
@@ -433,11 +462,11 @@ impl ForwardPass {
             (false, true) => "forward opaque display",
         };
         let color = [self.color_format(display)];
-        let mut d = scene_pipeline_desc(name, self.vs, self.fs, &blends, &color);
+        let mut d = scene_pipeline_desc(name, st.vs, st.fs, &blends, &color);
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
         d.bindings = &self.bindings;
         d.fragment_specialization = &spec[..n + 2];
-        d.vertex_specialization = &self.vs_spec;
+        d.vertex_specialization = &st.vs_spec;
         self.ctx.graphics_pipeline(&d)
     }
 

@@ -31,6 +31,11 @@ pub struct Feature {
     pub bit: u32,
     /// Whether `material` needs the feature.
     pub used_by: fn(&Material) -> bool,
+    /// Whether the feature reads the texture coordinates or the tangent (`v_uv`, `v_tex01` ..
+    /// `v_tex8`, `v_tangent`): pipelines whose feature set has one draw with the lighting
+    /// shaders' `textured` variants, the others with an interface of world position, normal and
+    /// vertex colour alone ([`textured`]).
+    pub textured: bool,
 }
 
 /// Every material feature, in the order the shader applies them.
@@ -39,81 +44,97 @@ pub const FEATURES: &[Feature] = &[
         name: "base_color_map",
         bit: config::FEATURE_BASE_COLOR_MAP,
         used_by: |m| m.base_color_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "checker",
         bit: config::FEATURE_CHECKER,
         used_by: |m| m.checker > 0.0,
+        textured: true,
     },
     Feature {
         name: "alpha_test",
         bit: config::FEATURE_ALPHA_TEST,
         used_by: |m| m.alpha_mode == AlphaMode::Mask,
+        textured: false,
     },
     Feature {
         name: "alpha_blend",
         bit: config::FEATURE_ALPHA_BLEND,
         used_by: |m| m.alpha_mode == AlphaMode::Blend,
+        textured: false,
     },
     Feature {
         name: "normal_map",
         bit: config::FEATURE_NORMAL_MAP,
         used_by: |m| m.normal_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "occlusion_map",
         bit: config::FEATURE_OCCLUSION_MAP,
         used_by: |m| m.occlusion_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "emissive_map",
         bit: config::FEATURE_EMISSIVE_MAP,
         used_by: |m| m.emissive_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "metal_rough_map",
         bit: config::FEATURE_METAL_ROUGH_MAP,
         used_by: |m| m.metallic_roughness_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "specular_map",
         bit: config::FEATURE_SPECULAR_MAP,
         used_by: |m| m.specular_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "specular_color_map",
         bit: config::FEATURE_SPECULAR_COLOR_MAP,
         used_by: |m| m.specular_color_texture.is_some(),
+        textured: true,
     },
     Feature {
         name: "bump_map",
         bit: config::FEATURE_BUMP_MAP,
         used_by: |m| m.height_texture.is_some() && m.bump_scale != 0.0,
+        textured: true,
     },
     Feature {
         name: "object_normals",
         bit: config::FEATURE_OBJECT_NORMALS,
         used_by: |m| m.normal_texture.is_some() && m.normal_space == NormalSpace::Object,
+        textured: true,
     },
     Feature {
         name: "light_map",
         bit: config::FEATURE_LIGHT_MAP,
         used_by: |m| m.light_map.is_some(),
+        textured: true,
     },
     Feature {
         name: "parallax_clip",
         bit: config::FEATURE_PARALLAX_CLIP,
         used_by: |m| parallax_mode(m) != 0 && m.parallax.clip,
+        textured: true,
     },
     Feature {
         name: "parallax_shadows",
         bit: config::FEATURE_PARALLAX_SHADOWS,
         used_by: |m| parallax_mode(m) != 0 && m.parallax.shadows != ParallaxShadows::Off,
+        textured: true,
     },
     Feature {
         name: "parallax_soft",
         bit: config::FEATURE_PARALLAX_SOFT,
         used_by: |m| parallax_mode(m) != 0 && m.parallax.shadows == ParallaxShadows::Soft,
+        textured: true,
     },
 ];
 
@@ -142,6 +163,13 @@ pub fn features_of(material: &Material) -> u32 {
         parallax_mode(material) << config::FEATURE_PARALLAX_SHIFT,
         |mask, f| mask | 1 << f.bit,
     )
+}
+
+/// Whether a pipeline with feature set `mask` reads texture coordinates or tangents (a parallax
+/// mode or a [`Feature::textured`] feature): the lighting pass then draws with the `textured`
+/// variants of its shaders.
+pub fn textured(mask: u32) -> bool {
+    mask & PARALLAX_FIELD != 0 || FEATURES.iter().any(|f| f.textured && mask & (1 << f.bit) != 0)
 }
 
 /// The names of the features in `mask`, in shader order (plans, logs, tests).
@@ -216,5 +244,15 @@ mod tests {
             feature_names(features_of(&masked_textured)),
             ["base_color_map", "alpha_test"]
         );
+        // Only the texture readers pay for texture coordinates.
+        assert!(!textured(features_of(&plain)));
+        assert!(textured(features_of(&normal_mapped)));
+        assert!(textured(features_of(&masked_textured)));
+        let masked = Material {
+            alpha_mode: AlphaMode::Mask,
+            ..Default::default()
+        };
+        assert!(!textured(features_of(&masked)));
+        assert!(textured(config::PARALLAX_POM << config::FEATURE_PARALLAX_SHIFT));
     }
 }

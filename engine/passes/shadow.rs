@@ -248,10 +248,6 @@ impl ShadowPass {
             stages: vk::ShaderStageFlags::FRAGMENT,
         };
         let bindings = [frame, materials, base];
-        let a = &crate::view::VERTEX_ATTRIBUTES;
-        // Only what shadow.vert reads (position and the two UV sets): validation warns about
-        // attributes a shader does not consume.
-        let attributes = [a[0], a[2], a[3]];
         let layered = mode != CubeMode::SixPasses;
         let name = match (mode, masked) {
             (CubeMode::SixPasses, false) => "shadow opaque",
@@ -269,7 +265,7 @@ impl ShadowPass {
         };
         let mut d = GraphicsPipelineDesc::new(name, vs, fs);
         d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
-        d.attributes = &attributes;
+        d.attributes = &crate::view::VERTEX_ATTRIBUTES;
         d.depth_format = Some(self.format.vk());
         d.dynamic_depth_bias = true;
         d.depth_clamp = true;

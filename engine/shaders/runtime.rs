@@ -133,6 +133,7 @@ impl ShaderModule {
             push_constant_size: r.push.as_ref().map_or(0, |p| p.size),
             spec_constants: leak(spec_constants),
             structs: leak(structs),
+            input_locations: leak(r.input_locations.clone()),
         }));
         map.insert(key, module);
         Ok(module)

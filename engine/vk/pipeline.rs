@@ -110,7 +110,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub fragment: Option<&'a ShaderModule>,
     /// Vertex stride of binding 0 (0: no vertex input).
     pub vertex_stride: u32,
-    /// Attributes of binding 0.
+    /// Attributes of binding 0 (the vertex layout); the pipeline binds those the vertex stage
+    /// consumes (`ShaderModule::input_locations`).
     pub attributes: &'a [VertexAttribute],
     /// Colour attachment formats.
     pub color_formats: &'a [vk::Format],
@@ -378,9 +379,13 @@ impl super::Context {
             stride: d.vertex_stride,
             input_rate: vk::VertexInputRate::VERTEX,
         }];
+        // Only the attributes the vertex stage consumes (reflected): a variant that reads fewer
+        // (an untextured interface, a depth-only pass) shares the vertex layout, and the
+        // validation layer warns about attributes a shader leaves unread.
         let attrs: Vec<_> = d
             .attributes
             .iter()
+            .filter(|a| d.vertex.input_locations.contains(&a.location))
             .map(|a| vk::VertexInputAttributeDescription {
                 location: a.location,
                 binding: 0,
