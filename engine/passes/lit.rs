@@ -615,7 +615,13 @@ impl LitRenderer {
             extent,
             &maps,
             super::forward::ForwardTarget {
-                color_load: images.map(|_| crate::graph::Load::Load),
+                // Over the sky drawn first; or not cleared at all when the sky drawn behind the
+                // geometry writes every pixel the geometry leaves (nothing shows the clear).
+                color_load: match images {
+                    Some(_) => Some(crate::graph::Load::Load),
+                    None if reflect.sky_behind_covers(display) => Some(crate::graph::Load::DontCare),
+                    None => None,
+                },
                 images,
                 skip,
                 sort_view,

@@ -394,6 +394,12 @@ impl MirrorPasses {
         Some(self.camera_sky(g, &self.sky, view_proj, hdr, None, 1.0))
     }
 
+    /// Whether [`Self::add_sky_behind`] draws a sky for `display`: it then writes every pixel the
+    /// geometry left at the far plane, so the geometry need not clear the colour first.
+    pub fn sky_behind_covers(&self, display: Option<f32>) -> bool {
+        self.view == ViewMode::Lit && (display.is_none() || self.sky_far_display.is_some())
+    }
+
     /// The sky behind what `hdr` and `depth` hold: drawn at the far plane where the depth test
     /// finds nothing nearer, so only the background pixels run the sky shader (None outside the
     /// lit view: the background stays as cleared).
@@ -405,7 +411,7 @@ impl MirrorPasses {
         depth: ImageHandle,
         display: Option<f32>,
     ) -> Option<ImageHandle> {
-        if self.view != ViewMode::Lit {
+        if !self.sky_behind_covers(display) {
             return None;
         }
         let pipeline = match display {

@@ -148,6 +148,12 @@ impl ReflectionPass {
         self.passes.add_sky(g, view_proj, extent)
     }
 
+    /// Whether [`Self::add_sky_behind`] draws a sky with `display` (it then covers every pixel
+    /// the geometry leaves at the far plane).
+    pub fn sky_behind_covers(&self, display: Option<f32>) -> bool {
+        self.passes.sky_behind_covers(display)
+    }
+
     /// The sky after the geometry, where `depth` is still at the far plane (lit view only).
     pub fn add_sky_behind<'a>(
         &'a self,
