@@ -390,9 +390,11 @@ impl ForwardPass {
             })
         };
         let stages = [stages(false)?, stages(true)?];
-        // The layout is what the stages declare (reflected), not a list kept by hand; both
-        // interfaces declare the same resources.
+        // The layout is what the stages of both interfaces declare (reflected, merged), not a
+        // list kept by hand.
         let bindings = reflected_bindings(&[
+            (stages[0].vs, vk::ShaderStageFlags::VERTEX),
+            (stages[0].fs, vk::ShaderStageFlags::FRAGMENT),
             (stages[1].vs, vk::ShaderStageFlags::VERTEX),
             (stages[1].fs, vk::ShaderStageFlags::FRAGMENT),
         ])?;
