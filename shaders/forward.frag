@@ -145,8 +145,7 @@ float cube_visibility(int k, samplerCubeShadow cube, vec3 p, vec3 ng) {
     if (BIAS == BIAS_AUTO) {
         z -= 8.0 * u.shadows[k].params.z;
     }
-    // Explicit zero gradients: one level, and the lookup may sit in non-uniform control flow.
-    return textureGrad(cube, vec4(q, z), vec3(0.0), vec3(0.0));
+    return texture(cube, vec4(q, z));
 }
 
 float linear_depth(int k, float z, bool spot) {
@@ -200,7 +199,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
     }
     float size = u.shadows[k].params.w;
     if (FILTER == FILTER_NEAREST || FILTER == FILTER_HARDWARE) {
-        return textureLod(shadow_cmp, vec3(uv, z), 0.0);
+        return texture(shadow_cmp, vec3(uv, z));
     }
     if (FILTER == FILTER_PCF) {
         // N x N nearest comparisons at uv + (i - h, j - h) / size, h = (N - 1) / 2: the texels
@@ -246,7 +245,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
     }
     float lit = 0.0;
     for (int i = 0; i < KERNEL; ++i) {
-        lit += textureLod(shadow_cmp, vec3(uv + rot * POISSON[i] * radius, z), 0.0);
+        lit += texture(shadow_cmp, vec3(uv + rot * POISSON[i] * radius, z));
     }
     return lit / float(KERNEL);
 }
@@ -255,53 +254,23 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
     : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT))
 #endif
 
-// The draw's material factors (include/draw_values.glsl), read once at the top of main.
-MaterialValues draw_values;
-#define M draw_values
-#include "material.glsl"
-
-// Whether sorted light i can add anything at world position p with shaded normal n: false only
-// where its term in the light loops below is exactly zero whatever the visibility (the surface
-// faces away, outside a spot's outer cone, beyond the range, or baked into the light map), so
-// the shadow lookup is skipped there with no change to the image. Mirrors local_light_incident
-// (include/scene.glsl) and both reflectance models (zero for n.l <= 0).
-bool light_reaches(int i, vec3 p, vec3 n) {
-    if (!LIVE(i)) {
-        return false;
-    }
-    Light l = draw_light(i);
-    if (i < NUM_DIRECTIONAL) {
-        return dot(n, l.position.xyz) > 0.0;
-    }
-    vec3 d = l.position.xyz - p;
-    float dist = max(length(d), 1e-4);
-    vec3 dir = d / dist;
-    bool spot = i >= NUM_DIRECTIONAL + NUM_POINT;
-    return dot(n, dir) > 0.0 && range_window(dist, l.color.w) > 0.0
-        && (!spot || dot(-dir, l.direction.xyz) > l.direction.w);
-}
-
 // Each slot's visibility, computed once per fragment before the light loops: the guards are
 // specialization constants, so unused slots fold away. (Selecting the slot inside the loops, by
-// comparing the loop index, ran every slot's filter on lavapipe: four times the taps.) The lit
-// view looks a slot up only where its light reaches (n the shaded normal, ng the geometric one
-// the bias offsets along); the visibility view shows it everywhere.
+// comparing the loop index, ran every slot's filter on lavapipe: four times the taps.)
 float slot_vis[4] = float[4](1.0, 1.0, 1.0, 1.0);
 
-#define SLOT_NEEDED(k, p, n) (SHADOW_LIGHT##k >= 0 && (VIEW != 0 || light_reaches(SHADOW_LIGHT##k, p, n)))
-
-void compute_shadow_slots(vec3 p, vec3 ng, vec3 n) {
+void compute_shadow_slots(vec3 p, vec3 ng) {
 #ifdef SHADOWS
-    if (SLOT_NEEDED(0, p, n)) {
+    if (SHADOW_LIGHT0 >= 0) {
         slot_vis[0] = SLOT_VISIBILITY(0, p, ng);
     }
-    if (SLOT_NEEDED(1, p, n)) {
+    if (SHADOW_LIGHT1 >= 0) {
         slot_vis[1] = SLOT_VISIBILITY(1, p, ng);
     }
-    if (SLOT_NEEDED(2, p, n)) {
+    if (SHADOW_LIGHT2 >= 0) {
         slot_vis[2] = SLOT_VISIBILITY(2, p, ng);
     }
-    if (SLOT_NEEDED(3, p, n)) {
+    if (SHADOW_LIGHT3 >= 0) {
         slot_vis[3] = SLOT_VISIBILITY(3, p, ng);
     }
 #endif
@@ -315,6 +284,11 @@ float visibility_of(int light_index) {
          : light_index == SHADOW_LIGHT3 ? slot_vis[3]
          : 1.0;
 }
+
+// The draw's material factors (include/draw_values.glsl), read once at the top of main.
+MaterialValues draw_values;
+#define M draw_values
+#include "material.glsl"
 
 void main() {
     draw_values = draw_material_values();
@@ -341,10 +315,9 @@ void main() {
         return;
     }
 
-    vec3 ng = n;
+    compute_shadow_slots(v_world, n);
     material_shading(s, n, M.emissive.rgb);
     n = s.n;
-    compute_shadow_slots(v_world, ng, n);
     float occlusion = s.occlusion;
     vec3 emissive = s.emissive;
 
