@@ -143,6 +143,7 @@ const OP_CONSTANT: u32 = 43;
 const OP_SPEC_CONSTANT_TRUE: u32 = 48;
 const OP_SPEC_CONSTANT_FALSE: u32 = 49;
 const OP_SPEC_CONSTANT: u32 = 50;
+const OP_SPEC_CONSTANT_OP: u32 = 52;
 const OP_VARIABLE: u32 = 59;
 const OP_DECORATE: u32 = 71;
 const OP_MEMBER_DECORATE: u32 = 72;
@@ -343,6 +344,30 @@ impl Parser {
                 self.spec.push((w(1)?, w(0)?, default));
                 // An array sized by a specialisation constant takes its default length.
                 self.constants.insert(w(1)?, default);
+            }
+            OP_SPEC_CONSTANT_OP => {
+                // Integer arithmetic on specialisation constants (e.g. an array length such as
+                // `3 * (N > 0 ? N : 1)`), evaluated at the defaults; an operation not listed
+                // leaves the id unknown (an array it sizes then fails the reflection).
+                let arg = |i: usize| ops.get(3 + i).and_then(|id| self.constants.get(id)).copied();
+                let (a, b, c) = (arg(0), arg(1), arg(2));
+                let int = |x: Option<u32>| x.map(|v| v as i32);
+                let value = match w(2)? {
+                    128 => a.zip(b).map(|(a, b)| a.wrapping_add(b)), // OpIAdd
+                    130 => a.zip(b).map(|(a, b)| a.wrapping_sub(b)), // OpISub
+                    132 => a.zip(b).map(|(a, b)| a.wrapping_mul(b)), // OpIMul
+                    169 => a.zip(b).zip(c).map(|((a, b), c)| if a != 0 { b } else { c }), // OpSelect
+                    170 => a.zip(b).map(|(a, b)| u32::from(a == b)), // OpIEqual
+                    171 => a.zip(b).map(|(a, b)| u32::from(a != b)), // OpINotEqual
+                    173 => int(a).zip(int(b)).map(|(a, b)| u32::from(a > b)), // OpSGreaterThan
+                    175 => int(a).zip(int(b)).map(|(a, b)| u32::from(a >= b)), // OpSGreaterThanEqual
+                    177 => int(a).zip(int(b)).map(|(a, b)| u32::from(a < b)), // OpSLessThan
+                    179 => int(a).zip(int(b)).map(|(a, b)| u32::from(a <= b)), // OpSLessThanEqual
+                    _ => None,
+                };
+                if let Some(v) = value {
+                    self.constants.insert(w(1)?, v);
+                }
             }
             OP_VARIABLE => {
                 self.variables.push((w(1)?, w(0)?, w(2)?));

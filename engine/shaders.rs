@@ -291,7 +291,11 @@ mod tests {
         assert_eq!(m.spec_id("DISPLAY"), Some(17));
         assert_eq!(m.spec_id("SHADING"), Some(18));
         assert_eq!(m.spec_id("DRAW_VALUES_IN_VARYINGS"), Some(19));
-        assert_eq!(m.spec_constants.len(), 20);
+        // The interface's array sizes (include/draw_values.glsl, the shadow coordinates).
+        assert_eq!(m.spec_id("DRAW_VALUE_LIGHTS_READ"), Some(20));
+        assert_eq!(m.spec_id("VERTEX_SHADOW_SLOTS_READ"), Some(21));
+        assert_eq!(m.spec_id("DRAW_MATERIAL_VALUES_READ"), Some(22));
+        assert_eq!(m.spec_constants.len(), 23);
         let s = m
             .spec_constants
             .iter()
@@ -346,6 +350,46 @@ mod tests {
             (0..31).collect::<Vec<_>>()
         );
         assert_eq!(FULLSCREEN_VERT.input_locations, [] as [u32; 0]);
+    }
+
+    #[test]
+    fn interface_arrays_are_sized_by_paired_constants() {
+        // The draw values' material vectors, their lights and the shadow coordinates are arrays
+        // sized by specialisation constants (one light's and one slot's at least), reflected at
+        // their defaults (`vertex_inputs_are_reflected`: 10..16 the seven material vectors,
+        // 19..24 two lights, from `3 * (N > 0 ? N : 1)`, an OpSpecConstantOp chain the reflector
+        // evaluates; 26..29 two slots).
+        // Each count the fragment stages read has the vertex stage's writing counterpart, in
+        // every variant, and the fragment stages declare the same names.
+        for vs in [
+            &FORWARD_VERT,
+            &FORWARD_VERT_TEXTURED,
+            &FORWARD_VERT_CAPTURE,
+            &FORWARD_VERT_CAPTURE_TEXTURED,
+            &FORWARD_VERT_CAPTURE_LAYERED,
+            &FORWARD_VERT_CAPTURE_LAYERED_TEXTURED,
+        ] {
+            for name in [
+                "DRAW_MATERIAL_VALUES_WRITTEN",
+                "DRAW_VALUE_LIGHTS_WRITTEN",
+                "VERTEX_SHADOW_SLOTS_WRITTEN",
+            ] {
+                assert!(vs.spec_id(name).is_some(), "{} lacks {name}", vs.name);
+            }
+        }
+        for fs in [
+            &FORWARD_FRAG,
+            &FORWARD_FRAG_TEXTURED,
+            &FORWARD_FRAG_SHADOW,
+            &FORWARD_FRAG_SHADOW_TEXTURED,
+            &MIRROR_FRAG,
+        ] {
+            for name in ["DRAW_MATERIAL_VALUES_READ", "DRAW_VALUE_LIGHTS_READ"] {
+                assert!(fs.spec_id(name).is_some(), "{} lacks {name}", fs.name);
+            }
+        }
+        assert!(FORWARD_FRAG_SHADOW.spec_id("VERTEX_SHADOW_SLOTS_READ").is_some());
+        assert!(FORWARD_FRAG.spec_id("VERTEX_SHADOW_SLOTS_READ").is_none());
     }
 
     #[test]

@@ -12,7 +12,8 @@
 #   PAIRS   comma-separated pairs of the kit (default a,b,c,d,e,a-storage), and the engine's
 #           peer-matched settings against the same peers (scripts/peers_matched.py): a-every,
 #           b-every, c-every, d-every, e-every (maps and probes re-rendered every frame, as the
-#           peers do), a-matched, b-matched, c-matched (also --shading lambert)
+#           peers do), a-matched, b-matched, c-matched (also --shading lambert), and a floor,
+#           a-unlit, b-unlit, c-unlit (--shadows off --view unlit: no lighting at all)
 # Writes $PEERS_WORK/out-<time>/{results.jsonl,table.md,progress.log} and prints the table.
 set -euo pipefail
 cd "$(dirname "$0")/.."

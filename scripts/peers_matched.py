@@ -6,6 +6,9 @@ matched to what the peers do, each against the same peer run as its base pair:
   <pair>-matched  -every plus --shading lambert: the BRDF's specular lobe dropped (the peers
                   shade diffuse only); HDR, inverse-square falloff, spot cones and the automatic
                   bias stay (a, b, c)
+  <pair>-unlit    a floor, not a match: --shadows off --view unlit (the base colour only: no
+                  light, no shadow map, no BRDF), what the engine's frame costs before any shading
+                  (a, b, c)
 
 Usage (scripts/peers.sh runs it): python3 scripts/peers_matched.py WORK ROUNDS PAIRS
 """
@@ -41,6 +44,8 @@ for pair, (sample, gltf, size, args, every) in BASE.items():
     if pair in ('a', 'b', 'c'):
         lambert = args + every + ['--shading', 'lambert']
         pb.PAIRS[pair + '-matched'] = (engine(f'{pair}-engine-matched', sample, gltf, size, lambert), peer)
+        unlit = args + ['--shadows', 'off', '--view', 'unlit']
+        pb.PAIRS[pair + '-unlit'] = (engine(f'{pair}-engine-unlit', sample, gltf, size, unlit), peer)
 
 unknown = [p for p in sys.argv[3].split(',') if p not in pb.PAIRS]
 if unknown:

@@ -33,8 +33,12 @@ const vec4 v_tex67 = vec4(0.0);
 const vec2 v_tex8 = vec2(0.0);
 #endif
 #ifdef SHADOWS
-// The first shadow slots' coordinates (forward.vert, include/shadow.glsl).
-layout(location = 26) in vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOTS];
+// The first shadow slots' coordinates (forward.vert, include/shadow.glsl): as many slots as the
+// vertex stage writes (its VERTEX_SHADOW_SLOTS_WRITTEN, at most VERTEX_SHADOW_SLOTS), the inputs
+// sized by it (one slot's at least).
+layout(constant_id = 21) const int VERTEX_SHADOW_SLOTS_READ = VERTEX_SHADOW_SLOTS;
+const int VERTEX_SHADOW_SLOT_DECL = VERTEX_SHADOW_SLOTS_READ > 0 ? VERTEX_SHADOW_SLOTS_READ : 1;
+layout(location = 26) in vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOT_DECL];
 layout(location = 30) in vec4 v_shadow_axis;
 #endif
 
@@ -158,11 +162,11 @@ float linear_depth(int k, float z, bool spot) {
 // Visibility through slot k's 2D map at world position p with geometric normal ng (1 lit).
 // `spot` (perspective) or not (a directional light's orthographic map) is a constant of the
 // pipeline (the slot's light index against the light counts), so only one kind's code is kept.
-// The first VERTEX_SHADOW_SLOTS slots take their coordinates from the vertex stage (`k` is a
+// The first VERTEX_SHADOW_SLOTS_READ slots take their coordinates from the vertex stage (`k` is a
 // constant, so the choice folds); ng is then normalize(v_normal), flipped on back faces.
 float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, vec3 p, vec3 ng, bool spot) {
-    bool vertex = k < VERTEX_SHADOW_SLOTS;
-    int kv = min(k, VERTEX_SHADOW_SLOTS - 1);  // in range on the side not taken
+    bool vertex = k < VERTEX_SHADOW_SLOTS_READ;
+    int kv = min(k, VERTEX_SHADOW_SLOT_DECL - 1);  // in range on the side not taken
     float ng_scale = (gl_FrontFacing ? 1.0 : -1.0) / length(v_normal);
     float texel = u.shadows[k].params.x;
     if (spot) {

@@ -56,10 +56,12 @@ layout(location = 9) out vec2 v_tex8;
 // Per shadow slot k < VERTEX_SHADOW_SLOTS (include/shadow.glsl): the light's clip position of
 // the vertex (2k) and of its normal as a direction (2k + 1); (p - light) . axis (component 2k)
 // and n . slope axis (2k + 1), the slope axis the spot's axis or the direction to the sun.
-layout(location = 26) out vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOTS];
-layout(location = 30) out vec4 v_shadow_axis;
-// How many of those slots the pipeline's fragment stage reads (the leading ones).
+// How many of those slots the pipeline's fragment stage reads (the leading ones; its
+// VERTEX_SHADOW_SLOTS_READ): the outputs are sized by it, one slot's at least.
 layout(constant_id = 2) const int VERTEX_SHADOW_SLOTS_WRITTEN = VERTEX_SHADOW_SLOTS;
+const int VERTEX_SHADOW_SLOT_DECL = VERTEX_SHADOW_SLOTS_WRITTEN > 0 ? VERTEX_SHADOW_SLOTS_WRITTEN : 1;
+layout(location = 26) out vec4 v_shadow_clip[2 * VERTEX_SHADOW_SLOT_DECL];
+layout(location = 30) out vec4 v_shadow_axis;
 
 // UV set and KHR_texture_transform of texture `slot`, applied per vertex: the transform is
 // affine, so it commutes with interpolation. (Applying it per fragment, from the storage buffer,
@@ -86,7 +88,7 @@ void main() {
     v_tex8 = tex_uv(TEX_LIGHT_MAP);
 #endif
     write_draw_values();
-    for (int k = 0; k < min(VERTEX_SHADOW_SLOTS_WRITTEN, VERTEX_SHADOW_SLOTS); ++k) {
+    for (int k = 0; k < min(VERTEX_SHADOW_SLOTS_WRITTEN, VERTEX_SHADOW_SLOT_DECL); ++k) {
         v_shadow_clip[2 * k] = u.shadows[k].view_proj * world;
         v_shadow_clip[2 * k + 1] = u.shadows[k].view_proj * vec4(v_normal, 0.0);
         bool spot = u.shadows[k].light.w > 0.5;

@@ -187,20 +187,51 @@ impl ForwardOptions {
     }
 }
 
-/// The constants of `forward.vert` (any variant) for a fragment stage that reads the draw values
-/// from varyings (`in_varyings`) with `lights` of them lights, and `shadow_slots` leading shadow
-/// slots' coordinates (shaders/include/draw_values.glsl and shadow.glsl).
-pub(crate) fn vertex_specialization(
-    vs: &ShaderModule,
-    in_varyings: bool,
-    lights: usize,
-    shadow_slots: usize,
-) -> Result<Vec<(u32, u32)>> {
-    vs.specialization([
-        ("DRAW_VALUES_WRITTEN", u32::from(in_varyings)),
-        ("DRAW_VALUE_LIGHTS_WRITTEN", lights as u32),
-        ("VERTEX_SHADOW_SLOTS_WRITTEN", shadow_slots as u32),
-    ])
+/// What `forward.vert` passes to a fragment stage and how many of each (shaders/include/
+/// draw_values.glsl, shadow.glsl): the arrays on both sides are sized by specialisation constants
+/// set from this one value, so they cannot disagree. (The validation layer checks the interface
+/// at the constants' defaults, so it would not see them disagree.) Lavapipe sets up every
+/// declared fragment input for each triangle and copies every vertex output, read or not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct StageInterface {
+    /// Draw values in flat varyings ([`DrawValues`]); false: the fragment stage reads them from
+    /// the uniform blocks and the vertex stage writes none.
+    pub in_varyings: bool,
+    /// The leading material value vectors passed (`config::MATERIAL_VALUES` or
+    /// `config::MATERIAL_VALUES_UNTEXTURED`; the mirror reads four).
+    pub material_values: u32,
+    /// Lights whose values are passed (at most `config::DRAW_VALUE_LIGHTS`).
+    pub lights: usize,
+    /// Leading shadow slots whose map coordinates are passed (at most
+    /// `config::VERTEX_SHADOW_SLOTS`); None: the fragment stage has no shadow variant.
+    pub shadow_slots: Option<usize>,
+}
+
+impl StageInterface {
+    /// The vertex stage's constants (any variant of `forward.vert`).
+    pub fn vertex(&self, vs: &ShaderModule) -> Result<Vec<(u32, u32)>> {
+        vs.specialization([
+            ("DRAW_VALUES_WRITTEN", u32::from(self.in_varyings)),
+            ("DRAW_MATERIAL_VALUES_WRITTEN", self.material_values),
+            ("DRAW_VALUE_LIGHTS_WRITTEN", self.lights as u32),
+            (
+                "VERTEX_SHADOW_SLOTS_WRITTEN",
+                self.shadow_slots.unwrap_or(0) as u32,
+            ),
+        ])
+    }
+
+    /// The fragment stage's constants, by name (to chain with its others).
+    pub fn fragment<'a>(&self) -> impl Iterator<Item = (&'a str, u32)> {
+        [
+            Some(("DRAW_VALUES_IN_VARYINGS", u32::from(self.in_varyings))),
+            Some(("DRAW_MATERIAL_VALUES_READ", self.material_values)),
+            Some(("DRAW_VALUE_LIGHTS_READ", self.lights as u32)),
+            self.shadow_slots.map(|n| ("VERTEX_SHADOW_SLOTS_READ", n as u32)),
+        ]
+        .into_iter()
+        .flatten()
+    }
 }
 
 /// A binding of the lighting shader by its name in the GLSL, from the SPIR-V reflection (a name
@@ -267,7 +298,7 @@ struct Stages {
     /// The pass's specialisation constants (lights, shadows, view); MATERIAL_FEATURES is added
     /// per draw group.
     spec: Vec<(u32, u32)>,
-    /// The vertex stage's ([`vertex_specialization`]).
+    /// The vertex stage's ([`StageInterface::vertex`]).
     vs_spec: Vec<(u32, u32)>,
     features_id: u32,
     display_id: u32,
@@ -341,7 +372,6 @@ impl ForwardPass {
                 "SHADING",
                 u32::from(options.shading == crate::view::Shading::Lambert),
             ),
-            ("DRAW_VALUES_IN_VARYINGS", u32::from(in_varyings)),
         ]
         .into_iter()
         .map(|(n, v)| (n.to_string(), v))
@@ -349,10 +379,12 @@ impl ForwardPass {
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
         .collect();
         // The vertex stage writes only what this fragment stage reads: the draw values (when in
-        // varyings), the lights among them, and the leading shadow slots' coordinates.
-        let lights = (nd + np + ns) as usize;
+        // varyings), the lights among them, and the leading shadow slots' coordinates; both
+        // stages size those arrays by the same numbers.
+        let lights = ((nd + np + ns) as usize).min(config::DRAW_VALUE_LIGHTS as usize);
         let slots = if shadows {
-            options.shadowed.iter().take_while(|s| s.is_some()).count()
+            let leading = options.shadowed.iter().take_while(|s| s.is_some()).count();
+            leading.min(config::VERTEX_SHADOW_SLOTS)
         } else {
             0
         };
@@ -375,16 +407,23 @@ impl ForwardPass {
                     &shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED
                 }
             };
+            let material_values = if textured {
+                config::MATERIAL_VALUES
+            } else {
+                config::MATERIAL_VALUES_UNTEXTURED
+            };
+            let interface = StageInterface {
+                in_varyings,
+                material_values,
+                lights,
+                shadow_slots: shadows.then_some(slots),
+            };
+            let constants = named.iter().map(|(n, v)| (n.as_str(), *v));
             Ok(Stages {
                 vs,
                 fs,
-                spec: fs.specialization(named.iter().map(|(n, v)| (n.as_str(), *v)))?,
-                vs_spec: vertex_specialization(
-                    vs,
-                    in_varyings,
-                    lights.min(config::DRAW_VALUE_LIGHTS as usize),
-                    slots.min(config::VERTEX_SHADOW_SLOTS),
-                )?,
+                spec: fs.specialization(constants.chain(interface.fragment()))?,
+                vs_spec: interface.vertex(vs)?,
                 features_id: fs.specialization([("MATERIAL_FEATURES", 0)])?[0].0,
                 display_id: fs.specialization([("DISPLAY", 0)])?[0].0,
             })

@@ -265,11 +265,19 @@ impl MirrorPasses {
                 Lookup::BoxProjected => 1,
                 Lookup::SphereMap => 2,
             };
-            let spec = shaders::MIRROR_FRAG.specialization([
-                ("LOOKUP", lookup),
-                ("DISPLAY", u32::from(display)),
-                ("DRAW_VALUES_IN_VARYINGS", u32::from(in_varyings)),
-            ])?;
+            // Of the draw values the mirror reads the base colour (the leading four vectors), no
+            // light and no shadow coordinates; the vertex stage writes just those.
+            let interface = super::forward::StageInterface {
+                in_varyings,
+                material_values: 4,
+                lights: 0,
+                shadow_slots: None,
+            };
+            let spec = shaders::MIRROR_FRAG.specialization(
+                [("LOOKUP", lookup), ("DISPLAY", u32::from(display))]
+                    .into_iter()
+                    .chain(interface.fragment()),
+            )?;
             let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
             // Frame uniforms, materials, the probe cube and the sphere map, as the stages declare them.
             let bindings = reflected_bindings(&[
@@ -281,8 +289,7 @@ impl MirrorPasses {
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
             d.bindings = &bindings;
             d.fragment_specialization = &spec;
-            // The mirror reads the draw values but no light or shadow coordinates.
-            let vs_spec = super::forward::vertex_specialization(vs, in_varyings, 0, 0)?;
+            let vs_spec = interface.vertex(vs)?;
             d.vertex_specialization = &vs_spec;
             ctx.graphics_pipeline(&d)
         };

@@ -15,6 +15,12 @@
 #define DRAW_VALUE_LIGHTS 2
 // Shadow slots whose map coordinates come from the vertex stage (include/shadow.glsl).
 #define VERTEX_SHADOW_SLOTS 2
+// The material's value vectors the vertex stage passes to a fragment stage with the textured
+// interface (include/draw_values.glsl).
+#define MATERIAL_VALUES 7
+// The leading ones of them the untextured interface reads: its features (the alpha test and
+// blend) read nothing after `params`.
+#define MATERIAL_VALUES_UNTEXTURED 5
 
 // Light kind in `Light.position.w`: directional.
 #define LIGHT_DIRECTIONAL 0

@@ -41,20 +41,34 @@ struct MaterialValues {
 // outputs are not written: lavapipe keeps and copies every vertex output, read or not.
 layout(constant_id = 0) const int DRAW_VALUES_WRITTEN = 1;
 layout(constant_id = 1) const int DRAW_VALUE_LIGHTS_WRITTEN = DRAW_VALUE_LIGHTS;
-layout(location = 10) flat out vec4 h_material[7];
+// The lights' outputs are sized by it (one light's at least: an array cannot be empty), as the
+// fragment stage's inputs are by DRAW_VALUE_LIGHTS_READ, the same number.
+const int DRAW_VALUE_LIGHT_SLOTS = DRAW_VALUE_LIGHTS_WRITTEN > 0 ? DRAW_VALUE_LIGHTS_WRITTEN : 1;
+// How many of the material's value vectors the fragment stage reads (its
+// DRAW_MATERIAL_VALUES_READ): the outputs are sized by it.
+layout(constant_id = 3) const int DRAW_MATERIAL_VALUES_WRITTEN = MATERIAL_VALUES;
+layout(location = 10) flat out vec4 h_material[DRAW_MATERIAL_VALUES_WRITTEN];
 layout(location = 17) flat out vec4 h_frame[2];  // camera position; ambient (rgb), exposure (w)
-layout(location = 19) flat out vec4 h_lights[3 * DRAW_VALUE_LIGHTS];
+layout(location = 19) flat out vec4 h_lights[3 * DRAW_VALUE_LIGHT_SLOTS];
 layout(location = 25) flat out vec2 h_light_cones;
 
 void write_draw_values() {
     if (DRAW_VALUES_WRITTEN == 0) {
         return;
     }
-    h_material = vec4[7](DRAW_MATERIAL.base_color, DRAW_MATERIAL.emissive, DRAW_MATERIAL.specular,
-                         DRAW_MATERIAL.params, DRAW_MATERIAL.params2, DRAW_MATERIAL.params3,
-                         DRAW_MATERIAL.params4);
+    // In the order of MATERIAL_VALUE_ORDER: what the untextured interface reads first.
+    // (A `const int` alias of the constant would take over its name in glslang's SPIR-V.)
+#define N_VALUES DRAW_MATERIAL_VALUES_WRITTEN
+    h_material[0] = DRAW_MATERIAL.base_color;
+    h_material[1] = DRAW_MATERIAL.emissive;
+    h_material[2] = DRAW_MATERIAL.specular;
+    h_material[3] = DRAW_MATERIAL.params2;
+    h_material[min(4, N_VALUES - 1)] = N_VALUES > 4 ? DRAW_MATERIAL.params : h_material[min(4, N_VALUES - 1)];
+    h_material[min(5, N_VALUES - 1)] = N_VALUES > 5 ? DRAW_MATERIAL.params3 : h_material[min(5, N_VALUES - 1)];
+    h_material[min(6, N_VALUES - 1)] = N_VALUES > 6 ? DRAW_MATERIAL.params4 : h_material[min(6, N_VALUES - 1)];
+#undef N_VALUES
     h_frame = vec4[2](DRAW_FRAME.camera_pos, vec4(DRAW_FRAME.ambient.rgb, DRAW_EXPOSURE));
-    for (int i = 0; i < min(DRAW_VALUE_LIGHTS_WRITTEN, DRAW_VALUE_LIGHTS); ++i) {
+    for (int i = 0; i < min(DRAW_VALUE_LIGHTS_WRITTEN, DRAW_VALUE_LIGHT_SLOTS); ++i) {
         h_lights[3 * i] = DRAW_FRAME.lights[i].position;
         h_lights[3 * i + 1] = DRAW_FRAME.lights[i].color;
         h_lights[3 * i + 2] = DRAW_FRAME.lights[i].direction;
@@ -63,15 +77,28 @@ void write_draw_values() {
 }
 #else
 layout(constant_id = 19) const int DRAW_VALUES_IN_VARYINGS = 0;
-layout(location = 10) flat in vec4 h_material[7];
+// How many lights' values the vertex stage passes (its DRAW_VALUE_LIGHTS_WRITTEN, at most
+// DRAW_VALUE_LIGHTS): the inputs are sized by it, so a one-light pipeline declares one light's.
+layout(constant_id = 20) const int DRAW_VALUE_LIGHTS_READ = DRAW_VALUE_LIGHTS;
+const int DRAW_VALUE_LIGHT_SLOTS = DRAW_VALUE_LIGHTS_READ > 0 ? DRAW_VALUE_LIGHTS_READ : 1;
+// How many of the material's value vectors the vertex stage passes, in this order: base colour,
+// emissive, specular, params2 (the four every material reads), params, params3, params4. Five
+// for the untextured interface (its features read nothing after params: config.glsl
+// MATERIAL_VALUES_UNTEXTURED), seven for the textured one; a vector not passed reads zero.
+layout(constant_id = 22) const int DRAW_MATERIAL_VALUES_READ = MATERIAL_VALUES;
+layout(location = 10) flat in vec4 h_material[DRAW_MATERIAL_VALUES_READ];
 layout(location = 17) flat in vec4 h_frame[2];
-layout(location = 19) flat in vec4 h_lights[3 * DRAW_VALUE_LIGHTS];
+layout(location = 19) flat in vec4 h_lights[3 * DRAW_VALUE_LIGHT_SLOTS];
 layout(location = 25) flat in vec2 h_light_cones;
 
 MaterialValues draw_material_values() {
     if (DRAW_VALUES_IN_VARYINGS != 0) {
-        return MaterialValues(h_material[0], h_material[1], h_material[2], h_material[3], h_material[4],
-                              h_material[5], h_material[6]);
+#define N_VALUES DRAW_MATERIAL_VALUES_READ
+        return MaterialValues(h_material[0], h_material[1], h_material[2],
+                              N_VALUES > 4 ? h_material[min(4, N_VALUES - 1)] : vec4(0.0), h_material[3],
+                              N_VALUES > 5 ? h_material[min(5, N_VALUES - 1)] : vec4(0.0),
+                              N_VALUES > 6 ? h_material[min(6, N_VALUES - 1)] : vec4(0.0));
+#undef N_VALUES
     }
     return MaterialValues(DRAW_MATERIAL.base_color, DRAW_MATERIAL.emissive, DRAW_MATERIAL.specular,
                           DRAW_MATERIAL.params, DRAW_MATERIAL.params2, DRAW_MATERIAL.params3,
@@ -92,9 +119,11 @@ float draw_exposure() {
 
 // Sorted light i (a constant after the light loops unroll, so the choice folds).
 Light draw_light(int i) {
-    if (DRAW_VALUES_IN_VARYINGS != 0 && i < DRAW_VALUE_LIGHTS) {
-        // Of `params` only x (the inner cone) is read.
-        return Light(h_lights[3 * i], h_lights[3 * i + 1], h_lights[3 * i + 2], vec4(h_light_cones[i], 0.0, 0.0, 0.0));
+    if (DRAW_VALUES_IN_VARYINGS != 0 && i < DRAW_VALUE_LIGHTS_READ) {
+        // Of `params` only x (the inner cone) is read. (j = i here; clamped so that the side
+        // not taken indexes in bounds too.)
+        int j = min(i, DRAW_VALUE_LIGHT_SLOTS - 1);
+        return Light(h_lights[3 * j], h_lights[3 * j + 1], h_lights[3 * j + 2], vec4(h_light_cones[j], 0.0, 0.0, 0.0));
     }
     return DRAW_FRAME.lights[i];
 }
