@@ -10,11 +10,13 @@
 // flat input costs one load per block of pixels. The values are bit-identical either way: flat
 // interpolation passes the provoking vertex's value through.
 //
-// Locations: 0-9 are forward.vert's interpolated outputs; 10-16 the material, 17-18 the frame,
-// 19-24 the first DRAW_VALUE_LIGHTS lights (position, colour, direction; lights beyond those are
-// read from the uniform block), 25 their inner cones (params.x); 26-30 the shadow slots' map
-// coordinates (include/shadow.glsl). The validation layer counts gl_Position (and gl_Layer)
-// against maxVertexOutputComponents (128 on lavapipe) as well: 123 of them are used.
+// Locations (at most; the arrays are sized per pipeline by specialisation constants, below, and
+// what a pipeline does not pass is not declared): 0-9 are forward.vert's interpolated outputs;
+// 10-16 the material, 17-18 the frame, 19-24 the first DRAW_VALUE_LIGHTS lights (position,
+// colour, direction; lights beyond those are read from the uniform block), 25 their inner cones
+// (params.x); 26-30 the shadow slots' map coordinates (include/shadow.glsl). The validation
+// layer counts gl_Position (and gl_Layer) against maxVertexOutputComponents (128 on lavapipe) as
+// well: 123 of them are used at the most.
 #ifndef TEXMAP_DRAW_VALUES_GLSL
 #define TEXMAP_DRAW_VALUES_GLSL
 
@@ -45,7 +47,7 @@ layout(constant_id = 1) const int DRAW_VALUE_LIGHTS_WRITTEN = DRAW_VALUE_LIGHTS;
 // fragment stage's inputs are by DRAW_VALUE_LIGHTS_READ, the same number.
 const int DRAW_VALUE_LIGHT_SLOTS = DRAW_VALUE_LIGHTS_WRITTEN > 0 ? DRAW_VALUE_LIGHTS_WRITTEN : 1;
 // How many of the material's value vectors the fragment stage reads (its
-// DRAW_MATERIAL_VALUES_READ): the outputs are sized by it.
+// DRAW_MATERIAL_VALUES_READ, 4 to MATERIAL_VALUES): the outputs are sized by it.
 layout(constant_id = 3) const int DRAW_MATERIAL_VALUES_WRITTEN = MATERIAL_VALUES;
 layout(location = 10) flat out vec4 h_material[DRAW_MATERIAL_VALUES_WRITTEN];
 layout(location = 17) flat out vec4 h_frame[2];  // camera position; ambient (rgb), exposure (w)
@@ -56,8 +58,9 @@ void write_draw_values() {
     if (DRAW_VALUES_WRITTEN == 0) {
         return;
     }
-    // In the order of MATERIAL_VALUE_ORDER: what the untextured interface reads first.
-    // (A `const int` alias of the constant would take over its name in glslang's SPIR-V.)
+    // In the order the fragment stage's draw_material_values() unpacks (the four every material
+    // reads first); at least four are passed. (A `const int` alias of the constant would take
+    // over its name in glslang's SPIR-V, and the reflection would lose it.)
 #define N_VALUES DRAW_MATERIAL_VALUES_WRITTEN
     h_material[0] = DRAW_MATERIAL.base_color;
     h_material[1] = DRAW_MATERIAL.emissive;
