@@ -189,45 +189,65 @@ impl ForwardOptions {
 
 /// What `forward.vert` passes to a fragment stage and how many of each (shaders/include/
 /// draw_values.glsl, shadow.glsl): the arrays on both sides are sized by specialisation constants
-/// set from this one value, so they cannot disagree. (The validation layer checks the interface
-/// at the constants' defaults, so it would not see them disagree.) Lavapipe sets up every
-/// declared fragment input for each triangle and copies every vertex output, read or not.
+/// set from this one value, so they cannot disagree. (The validation layer did not report a
+/// deliberate mismatch, so it does not guard this.) Lavapipe sets up every declared fragment
+/// input for each triangle and copies every declared vertex output, read or not; an array cannot
+/// be empty, so one light's and one slot's stay declared where none is passed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct StageInterface {
     /// Draw values in flat varyings ([`DrawValues`]); false: the fragment stage reads them from
-    /// the uniform blocks and the vertex stage writes none.
+    /// the uniform blocks, the vertex stage writes none, and both declare the fewest.
     pub in_varyings: bool,
     /// The leading material value vectors passed (`config::MATERIAL_VALUES` or
-    /// `config::MATERIAL_VALUES_UNTEXTURED`; the mirror reads four).
+    /// `config::MATERIAL_VALUES_UNTEXTURED`; the mirror reads four), clamped to 4 ..= 7.
     pub material_values: u32,
-    /// Lights whose values are passed (at most `config::DRAW_VALUE_LIGHTS`).
+    /// Lights whose values are passed, clamped to `config::DRAW_VALUE_LIGHTS`.
     pub lights: usize,
-    /// Leading shadow slots whose map coordinates are passed (at most
-    /// `config::VERTEX_SHADOW_SLOTS`); None: the fragment stage has no shadow variant.
+    /// Leading shadow slots whose map coordinates are passed, clamped to
+    /// `config::VERTEX_SHADOW_SLOTS`; None: the fragment stage has no shadow variant.
     pub shadow_slots: Option<usize>,
 }
 
+/// The material value vectors every material reads (the leading ones: base colour, emissive,
+/// specular, params2), and so the fewest an interface declares.
+const MATERIAL_VALUES_MIN: u32 = 4;
+
 impl StageInterface {
+    /// The counts both stages are specialised with: within the shaders' bounds, and the fewest
+    /// when the draw values do not travel as varyings.
+    fn counts(&self) -> (u32, u32, u32) {
+        let (material, lights) = if self.in_varyings {
+            (
+                self.material_values
+                    .clamp(MATERIAL_VALUES_MIN, config::MATERIAL_VALUES),
+                self.lights.min(config::DRAW_VALUE_LIGHTS as usize) as u32,
+            )
+        } else {
+            (MATERIAL_VALUES_MIN, 0)
+        };
+        let slots = self.shadow_slots.unwrap_or(0).min(config::VERTEX_SHADOW_SLOTS) as u32;
+        (material, lights, slots)
+    }
+
     /// The vertex stage's constants (any variant of `forward.vert`).
     pub fn vertex(&self, vs: &ShaderModule) -> Result<Vec<(u32, u32)>> {
+        let (material, lights, slots) = self.counts();
         vs.specialization([
             ("DRAW_VALUES_WRITTEN", u32::from(self.in_varyings)),
-            ("DRAW_MATERIAL_VALUES_WRITTEN", self.material_values),
-            ("DRAW_VALUE_LIGHTS_WRITTEN", self.lights as u32),
-            (
-                "VERTEX_SHADOW_SLOTS_WRITTEN",
-                self.shadow_slots.unwrap_or(0) as u32,
-            ),
+            ("DRAW_MATERIAL_VALUES_WRITTEN", material),
+            ("DRAW_VALUE_LIGHTS_WRITTEN", lights),
+            ("VERTEX_SHADOW_SLOTS_WRITTEN", slots),
         ])
     }
 
     /// The fragment stage's constants, by name (to chain with its others).
     pub fn fragment<'a>(&self) -> impl Iterator<Item = (&'a str, u32)> {
+        let (material, lights, slots) = self.counts();
         [
             Some(("DRAW_VALUES_IN_VARYINGS", u32::from(self.in_varyings))),
-            Some(("DRAW_MATERIAL_VALUES_READ", self.material_values)),
-            Some(("DRAW_VALUE_LIGHTS_READ", self.lights as u32)),
-            self.shadow_slots.map(|n| ("VERTEX_SHADOW_SLOTS_READ", n as u32)),
+            Some(("DRAW_MATERIAL_VALUES_READ", material)),
+            Some(("DRAW_VALUE_LIGHTS_READ", lights)),
+            self.shadow_slots.map(|_| ("VERTEX_SHADOW_SLOTS_READ", slots)),
         ]
         .into_iter()
         .flatten()
@@ -381,10 +401,9 @@ impl ForwardPass {
         // The vertex stage writes only what this fragment stage reads: the draw values (when in
         // varyings), the lights among them, and the leading shadow slots' coordinates; both
         // stages size those arrays by the same numbers.
-        let lights = ((nd + np + ns) as usize).min(config::DRAW_VALUE_LIGHTS as usize);
+        let lights = (nd + np + ns) as usize;
         let slots = if shadows {
-            let leading = options.shadowed.iter().take_while(|s| s.is_some()).count();
-            leading.min(config::VERTEX_SHADOW_SLOTS)
+            options.shadowed.iter().take_while(|s| s.is_some()).count()
         } else {
             0
         };
@@ -730,5 +749,83 @@ impl ForwardPass {
             Ok(())
         });
         ForwardOutput { hdr, depth }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The vertex stage's constants by name, with their values.
+    fn vertex_named(i: &StageInterface, vs: &ShaderModule) -> Vec<(&'static str, u32)> {
+        i.vertex(vs)
+            .unwrap()
+            .into_iter()
+            .map(|(id, v)| {
+                let c = vs.spec_constants.iter().find(|c| c.id == id).unwrap();
+                (c.name, v)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn both_stages_get_the_same_counts() {
+        let cases = [
+            // (in varyings, material vectors, lights, slots) -> (material, lights, slots)
+            ((true, 5, 1, Some(1)), (5, 1, 1)),
+            ((true, 7, 2, Some(2)), (7, 2, 2)),
+            // Clamped to what the shaders declare at most and read at least.
+            ((true, 2, 6, Some(4)), (4, 2, 2)),
+            ((true, 9, 0, None), (7, 0, 0)),
+            // Draw values from the uniform blocks: the fewest declared on both sides.
+            ((false, 7, 2, Some(1)), (4, 0, 1)),
+        ];
+        for ((in_varyings, material_values, lights, shadow_slots), want) in cases {
+            let i = StageInterface {
+                in_varyings,
+                material_values,
+                lights,
+                shadow_slots,
+            };
+            for vs in [
+                &shaders::FORWARD_VERT,
+                &shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED,
+            ] {
+                let v = vertex_named(&i, vs);
+                let f: Vec<(&str, u32)> = i.fragment().collect();
+                let get =
+                    |list: &[(&str, u32)], name: &str| list.iter().find(|(n, _)| *n == name).map(|p| p.1);
+                assert_eq!(get(&v, "DRAW_VALUES_WRITTEN"), get(&f, "DRAW_VALUES_IN_VARYINGS"));
+                for (written, read) in [
+                    ("DRAW_MATERIAL_VALUES_WRITTEN", "DRAW_MATERIAL_VALUES_READ"),
+                    ("DRAW_VALUE_LIGHTS_WRITTEN", "DRAW_VALUE_LIGHTS_READ"),
+                ] {
+                    assert_eq!(get(&v, written), get(&f, read), "{written} / {read} for {i:?}");
+                }
+                let got = (
+                    get(&v, "DRAW_MATERIAL_VALUES_WRITTEN").unwrap(),
+                    get(&v, "DRAW_VALUE_LIGHTS_WRITTEN").unwrap(),
+                    get(&v, "VERTEX_SHADOW_SLOTS_WRITTEN").unwrap(),
+                );
+                assert_eq!(got, want, "{i:?}");
+                // The fragment stage names the slot count only with its shadow variant.
+                let read_slots = get(&f, "VERTEX_SHADOW_SLOTS_READ");
+                assert_eq!(read_slots, shadow_slots.map(|_| want.2), "{i:?}");
+            }
+        }
+        // Every name the fragment side sets exists in the modules it is used with.
+        let i = StageInterface {
+            in_varyings: true,
+            material_values: 5,
+            lights: 1,
+            shadow_slots: Some(1),
+        };
+        assert!(shaders::FORWARD_FRAG_SHADOW.specialization(i.fragment()).is_ok());
+        let mirror = StageInterface {
+            shadow_slots: None,
+            ..i
+        };
+        assert!(shaders::MIRROR_FRAG.specialization(mirror.fragment()).is_ok());
+        assert!(shaders::MIRROR_FRAG.specialization(i.fragment()).is_err());
     }
 }

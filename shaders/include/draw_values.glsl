@@ -10,8 +10,9 @@
 // flat input costs one load per block of pixels. The values are bit-identical either way: flat
 // interpolation passes the provoking vertex's value through.
 //
-// Locations (at most; the arrays are sized per pipeline by specialisation constants, below, and
-// what a pipeline does not pass is not declared): 0-9 are forward.vert's interpolated outputs;
+// Locations (at most; the arrays are sized per pipeline by specialisation constants, below, to
+// what it passes, but never below four material vectors, one light and one shadow slot; engine/
+// passes/forward.rs `StageInterface`): 0-9 are forward.vert's interpolated outputs;
 // 10-16 the material, 17-18 the frame, 19-24 the first DRAW_VALUE_LIGHTS lights (position,
 // colour, direction; lights beyond those are read from the uniform block), 25 their inner cones
 // (params.x); 26-30 the shadow slots' map coordinates (include/shadow.glsl). The validation
