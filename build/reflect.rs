@@ -144,6 +144,17 @@ const OP_SPEC_CONSTANT_TRUE: u32 = 48;
 const OP_SPEC_CONSTANT_FALSE: u32 = 49;
 const OP_SPEC_CONSTANT: u32 = 50;
 const OP_SPEC_CONSTANT_OP: u32 = 52;
+// Operations an OpSpecConstantOp may apply that the reflector evaluates.
+const OP_I_ADD: u32 = 128;
+const OP_I_SUB: u32 = 130;
+const OP_I_MUL: u32 = 132;
+const OP_SELECT: u32 = 169;
+const OP_I_EQUAL: u32 = 170;
+const OP_I_NOT_EQUAL: u32 = 171;
+const OP_S_GREATER_THAN: u32 = 173;
+const OP_S_GREATER_THAN_EQUAL: u32 = 175;
+const OP_S_LESS_THAN: u32 = 177;
+const OP_S_LESS_THAN_EQUAL: u32 = 179;
 const OP_VARIABLE: u32 = 59;
 const OP_DECORATE: u32 = 71;
 const OP_MEMBER_DECORATE: u32 = 72;
@@ -353,16 +364,16 @@ impl Parser {
                 let (a, b, c) = (arg(0), arg(1), arg(2));
                 let int = |x: Option<u32>| x.map(|v| v as i32);
                 let value = match w(2)? {
-                    128 => a.zip(b).map(|(a, b)| a.wrapping_add(b)), // OpIAdd
-                    130 => a.zip(b).map(|(a, b)| a.wrapping_sub(b)), // OpISub
-                    132 => a.zip(b).map(|(a, b)| a.wrapping_mul(b)), // OpIMul
-                    169 => a.zip(b).zip(c).map(|((a, b), c)| if a != 0 { b } else { c }), // OpSelect
-                    170 => a.zip(b).map(|(a, b)| u32::from(a == b)), // OpIEqual
-                    171 => a.zip(b).map(|(a, b)| u32::from(a != b)), // OpINotEqual
-                    173 => int(a).zip(int(b)).map(|(a, b)| u32::from(a > b)), // OpSGreaterThan
-                    175 => int(a).zip(int(b)).map(|(a, b)| u32::from(a >= b)), // OpSGreaterThanEqual
-                    177 => int(a).zip(int(b)).map(|(a, b)| u32::from(a < b)), // OpSLessThan
-                    179 => int(a).zip(int(b)).map(|(a, b)| u32::from(a <= b)), // OpSLessThanEqual
+                    OP_I_ADD => a.zip(b).map(|(a, b)| a.wrapping_add(b)),
+                    OP_I_SUB => a.zip(b).map(|(a, b)| a.wrapping_sub(b)),
+                    OP_I_MUL => a.zip(b).map(|(a, b)| a.wrapping_mul(b)),
+                    OP_SELECT => a.zip(b).zip(c).map(|((a, b), c)| if a != 0 { b } else { c }),
+                    OP_I_EQUAL => a.zip(b).map(|(a, b)| u32::from(a == b)),
+                    OP_I_NOT_EQUAL => a.zip(b).map(|(a, b)| u32::from(a != b)),
+                    OP_S_GREATER_THAN => int(a).zip(int(b)).map(|(a, b)| u32::from(a > b)),
+                    OP_S_GREATER_THAN_EQUAL => int(a).zip(int(b)).map(|(a, b)| u32::from(a >= b)),
+                    OP_S_LESS_THAN => int(a).zip(int(b)).map(|(a, b)| u32::from(a < b)),
+                    OP_S_LESS_THAN_EQUAL => int(a).zip(int(b)).map(|(a, b)| u32::from(a <= b)),
                     _ => None,
                 };
                 if let Some(v) = value {

@@ -210,7 +210,7 @@ pub(crate) struct StageInterface {
 
 /// The material value vectors every material reads (the leading ones: base colour, emissive,
 /// specular, params2), and so the fewest an interface declares.
-const MATERIAL_VALUES_MIN: u32 = 4;
+pub(crate) const MATERIAL_VALUES_MIN: u32 = 4;
 
 impl StageInterface {
     /// The counts both stages are specialised with: within the shaders' bounds, and the fewest

@@ -269,7 +269,7 @@ impl MirrorPasses {
             // light and no shadow coordinates; the vertex stage writes just those.
             let interface = super::forward::StageInterface {
                 in_varyings,
-                material_values: 4,
+                material_values: super::forward::MATERIAL_VALUES_MIN,
                 lights: 0,
                 shadow_slots: None,
             };
