@@ -987,6 +987,15 @@ fn floor_cases() -> Vec<Case> {
 
 fn peer_cases(peers: PathBuf) -> Vec<Case> {
     type Make = fn() -> Scene;
+    let b_options = LitOptions {
+        shadows: Some(ShadowSettings {
+            size: 2048,
+            format: DepthFormat::D16,
+            filter: Filter::Pcf(3),
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
     let list: Vec<(&'static str, Make, vk::Extent2D, LitOptions)> = vec![
         (
             "a-plane-4-cubes-2-spots",
@@ -1002,20 +1011,9 @@ fn peer_cases(peers: PathBuf) -> Vec<Case> {
                 ..Default::default()
             },
         ),
-        (
-            "b-54k-spot",
-            procedural::peer_54k,
-            HD,
-            LitOptions {
-                shadows: Some(ShadowSettings {
-                    size: 2048,
-                    format: DepthFormat::D16,
-                    filter: Filter::Pcf(3),
-                    ..Default::default()
-                }),
-                ..Default::default()
-            },
-        ),
+        ("b-54k-spot", procedural::peer_54k, HD, b_options),
+        // Not a peer scene: (b)'s shading over every pixel once, without the spheres (a bound).
+        ("b-screen", procedural::peer_54k_screen, HD, b_options),
         (
             "c-point-cube-1024",
             procedural::peer_point_light,

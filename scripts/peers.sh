@@ -13,7 +13,8 @@
 #           peer-matched settings against the same peers (scripts/peers_matched.py): a-every,
 #           b-every, c-every, d-every, e-every (maps and probes re-rendered every frame, as the
 #           peers do), a-matched, b-matched, c-matched (also --shading lambert), and a floor,
-#           a-unlit, b-unlit, c-unlit (--shadows off --view unlit: no lighting at all)
+#           a-unlit, b-unlit, c-unlit (--shadows off --view unlit: no lighting at all), and a
+#           bound, b-screen, b-screen-matched ((b)'s shading over every pixel once, no spheres)
 # Writes $PEERS_WORK/out-<time>/{results.jsonl,table.md,progress.log} and prints the table.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -9,6 +9,11 @@ matched to what the peers do, each against the same peer run as its base pair:
   <pair>-unlit    a floor, not a match: --shadows off --view unlit (the base colour only: no
                   light, no shadow map, no BRDF), what the engine's frame costs before any shading
                   (a, b, c)
+  b-screen        a bound, not a match: (b)'s settings on b-screen.gltf, its ground and light
+                  seen straight down (every pixel shaded exactly once, 32 triangles, no spheres):
+                  what (b)'s shading costs with no geometry and no partly covered pixel blocks,
+                  the least any path that shades each pixel once would pay;
+                  b-screen-matched the same with --shading lambert
 
 Usage (scripts/peers.sh runs it): python3 scripts/peers_matched.py WORK ROUNDS PAIRS
 """
@@ -46,6 +51,13 @@ for pair, (sample, gltf, size, args, every) in BASE.items():
         pb.PAIRS[pair + '-matched'] = (engine(f'{pair}-engine-matched', sample, gltf, size, lambert), peer)
         unlit = args + ['--shadows', 'off', '--view', 'unlit']
         pb.PAIRS[pair + '-unlit'] = (engine(f'{pair}-engine-unlit', sample, gltf, size, unlit), peer)
+
+if 'b' in pb.PAIRS:
+    sample, _, size, args, _ = BASE['b']
+    peer = pb.PAIRS['b'][1]
+    pb.PAIRS['b-screen'] = (engine('b-screen-engine', sample, 'b-screen.gltf', size, args), peer)
+    pb.PAIRS['b-screen-matched'] = (
+        engine('b-screen-engine-matched', sample, 'b-screen.gltf', size, args + ['--shading', 'lambert']), peer)
 
 unknown = [p for p in sys.argv[3].split(',') if p not in pb.PAIRS]
 if unknown:

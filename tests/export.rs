@@ -21,6 +21,7 @@ fn peer_scenes_round_trip_through_gltf() {
     for (name, scene) in [
         ("a", procedural::peer_plane_and_cubes()),
         ("b", procedural::peer_54k()),
+        ("b-screen", procedural::peer_54k_screen()),
         ("c", procedural::peer_point_light()),
         ("d", procedural::peer_mirror_sphere()),
     ] {
@@ -90,5 +91,47 @@ fn peer_scenes_round_trip_through_gltf() {
                 .count()
         };
         assert_eq!(mirrors(&back), mirrors(&scene), "{name}: mirrors");
+    }
+}
+
+/// The (b) shading bound is (b) without its spheres, seen straight down so that its ground fills
+/// a 16:9 frame: every pixel ray of a 1280x720 view (the corners and edges decide it) hits the
+/// ground inside its 20 x 20 extent, under the same light.
+#[test]
+fn b_screen_is_the_b_ground_filling_the_frame() {
+    let (b, screen) = (procedural::peer_54k(), procedural::peer_54k_screen());
+    assert_eq!(screen.objects.len(), 1, "the ground only");
+    assert_eq!(screen.triangles(), 32);
+    assert_eq!(
+        format!("{:?}", screen.lights),
+        format!("{:?}", b.lights),
+        "the same light"
+    );
+    let ground = &b
+        .objects
+        .iter()
+        .find(|o| o.name == "ground")
+        .expect("(b) has a ground");
+    assert_eq!(
+        format!("{:?}", screen.materials[screen.objects[0].material]),
+        format!("{:?}", b.materials[ground.material]),
+        "the same ground material"
+    );
+    let (w, h) = (1280, 720);
+    for (x, y) in [
+        (0, 0),
+        (w - 1, 0),
+        (0, h - 1),
+        (w - 1, h - 1),
+        (w / 2, 0),
+        (0, h / 2),
+    ] {
+        let (o, d) = texmap::reference::camera_ray(&screen.camera, w, h, x, y);
+        assert!(d.y < 0.0, "pixel ({x}, {y}) looks up");
+        let p = o + d * (-o.y / d.y);
+        assert!(
+            p.x.abs() < 10.0 && p.z.abs() < 10.0,
+            "pixel ({x}, {y}) sees {p}, off the ground"
+        );
     }
 }

@@ -844,21 +844,8 @@ pub fn peer_54k() -> Scene {
         fov_y: 45f32.to_radians(),
         near: 0.1,
         far: 60.0,
-    })
-    .ambient(Vec3::splat(0.08));
-    let pos = Vec3::new(-3.0, 10.0, 4.0);
-    b.light(Light::Spot {
-        position: pos,
-        direction: (Vec3::ZERO - pos).normalize(),
-        color: Vec3::splat(120.0),
-        range: None,
-        inner_cone: 30f32.to_radians(),
-        outer_cone: 36f32.to_radians(),
-        casts_shadows: true,
     });
-    let ground = b.mesh(plane(20.0, 4));
-    let gm = b.material(Material::color("ground", Vec3::splat(0.7), 0.9));
-    b.object("ground", ground, gm, Mat4::IDENTITY);
+    peer_54k_ground_and_light(&mut b);
     let sphere = b.mesh(uv_sphere(0.8, 64, 47));
     for i in 0..9 {
         let (x, z) = ((i % 3) as f32 * 2.4 - 2.4, (i / 3) as f32 * 2.4 - 2.4);
@@ -875,6 +862,43 @@ pub fn peer_54k() -> Scene {
         );
     }
     b.build()
+}
+
+/// A bound for peer scene (b), not a peer scene: its ground and spot light with the camera
+/// looking straight down, so that the ground fills a 16:9 frame and every pixel is shaded exactly
+/// once (32 triangles, no spheres). What (b)'s shading costs per frame with no geometry and no
+/// partly covered pixel blocks: the least any path that shades each pixel once (deferred, or a
+/// visibility buffer) would pay for it.
+pub fn peer_54k_screen() -> Scene {
+    let mut b = SceneBuilder::new();
+    // Half the view 12 tan(22.5°) = 4.97 deep and 8.84 wide at 16:9, inside the 20 x 20 ground.
+    b.camera(Camera {
+        eye: Vec3::new(0.0, 12.0, 0.0),
+        target: Vec3::ZERO,
+        up: Vec3::NEG_Z,
+        fov_y: 45f32.to_radians(),
+        near: 0.1,
+        far: 60.0,
+    });
+    peer_54k_ground_and_light(&mut b);
+    b.build()
+}
+
+fn peer_54k_ground_and_light(b: &mut SceneBuilder) {
+    b.ambient(Vec3::splat(0.08));
+    let pos = Vec3::new(-3.0, 10.0, 4.0);
+    b.light(Light::Spot {
+        position: pos,
+        direction: (Vec3::ZERO - pos).normalize(),
+        color: Vec3::splat(120.0),
+        range: None,
+        inner_cone: 30f32.to_radians(),
+        outer_cone: 36f32.to_radians(),
+        casts_shadows: true,
+    });
+    let ground = b.mesh(plane(20.0, 4));
+    let gm = b.material(Material::color("ground", Vec3::splat(0.7), 0.9));
+    b.object("ground", ground, gm, Mat4::IDENTITY);
 }
 
 /// Peer scene (c): the shadow scene under one shadow-casting point light (for 1280x720 and six
