@@ -12,7 +12,7 @@ matched to what the peers do, each against the same peer run as its base pair:
   b-screen        a bound, not a match: (b)'s settings on b-screen.gltf, its ground and light
                   seen straight down (every pixel shaded exactly once, 32 triangles, no spheres):
                   what (b)'s shading costs with no geometry and no partly covered pixel blocks,
-                  the least any path that shades each pixel once would pay;
+                  what a path that shades each pixel once pays for a frame its geometry covers;
                   b-screen-matched the same with --shading lambert
 
 Usage (scripts/peers.sh runs it): python3 scripts/peers_matched.py WORK ROUNDS PAIRS

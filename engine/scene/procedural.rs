@@ -866,9 +866,10 @@ pub fn peer_54k() -> Scene {
 
 /// A bound for peer scene (b), not a peer scene: its ground and spot light with the camera
 /// looking straight down, so that the ground fills a 16:9 frame and every pixel is shaded exactly
-/// once (32 triangles, no spheres). What (b)'s shading costs per frame with no geometry and no
-/// partly covered pixel blocks: the least any path that shades each pixel once (deferred, or a
-/// visibility buffer) would pay for it.
+/// once (32 triangles, no spheres). What shading a whole frame with (b)'s shading costs with no
+/// geometry to draw and no partly covered 4x4 pixel blocks (llvmpipe shades whole blocks): what
+/// a path that shades each pixel once (deferred, or a visibility buffer) pays for a frame that
+/// its geometry covers.
 pub fn peer_54k_screen() -> Scene {
     let mut b = SceneBuilder::new();
     // Half the view 12 tan(22.5°) = 4.97 deep and 8.84 wide at 16:9, inside the 20 x 20 ground.
