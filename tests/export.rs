@@ -96,27 +96,33 @@ fn peer_scenes_round_trip_through_gltf() {
 
 /// The (b) shading bound is (b) without its spheres, seen straight down so that its ground fills
 /// a 16:9 frame: every pixel ray of a 1280x720 view (the corners and edges decide it) hits the
-/// ground inside its 20 x 20 extent, under the same light.
+/// ground inside the extent of its vertices, under the same light.
 #[test]
 fn b_screen_is_the_b_ground_filling_the_frame() {
     let (b, screen) = (procedural::peer_54k(), procedural::peer_54k_screen());
     assert_eq!(screen.objects.len(), 1, "the ground only");
     assert_eq!(screen.triangles(), 32);
-    assert_eq!(
-        format!("{:?}", screen.lights),
-        format!("{:?}", b.lights),
-        "the same light"
-    );
-    let ground = &b
+    assert_eq!(screen.lights, b.lights, "the same light");
+    let ground = b
         .objects
         .iter()
         .find(|o| o.name == "ground")
         .expect("(b) has a ground");
+    let object = &screen.objects[0];
     assert_eq!(
-        format!("{:?}", screen.materials[screen.objects[0].material]),
-        format!("{:?}", b.materials[ground.material]),
+        screen.materials[object.material], b.materials[ground.material],
         "the same ground material"
     );
+    // The ground's extent in x and z, from its vertices (its transform is the identity).
+    assert_eq!(object.transform, glam::Mat4::IDENTITY);
+    let reach = |axis: usize| {
+        screen.meshes[object.mesh]
+            .vertices
+            .iter()
+            .map(|v| v.position[axis].abs())
+            .fold(0.0f32, f32::max)
+    };
+    let (reach_x, reach_z) = (reach(0), reach(2));
     let (w, h) = (1280, 720);
     for (x, y) in [
         (0, 0),
@@ -130,8 +136,8 @@ fn b_screen_is_the_b_ground_filling_the_frame() {
         assert!(d.y < 0.0, "pixel ({x}, {y}) looks up");
         let p = o + d * (-o.y / d.y);
         assert!(
-            p.x.abs() < 10.0 && p.z.abs() < 10.0,
-            "pixel ({x}, {y}) sees {p}, off the ground"
+            p.x.abs() < reach_x && p.z.abs() < reach_z,
+            "pixel ({x}, {y}) sees {p}, off the ground (|x| < {reach_x}, |z| < {reach_z})"
         );
     }
 }
