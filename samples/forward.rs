@@ -29,7 +29,7 @@ impl Sample for Forward {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = args.scene_or(|| procedural::forward_demo(0.0))?;
         Ok(Self {
-            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
+            lit: args.lit_renderer(ctx, scene, frames_in_flight, args.lit_options(false))?,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
             animate: args.scene.is_none(),
         })

@@ -1,5 +1,7 @@
 //! Renders any glTF 2.0 file (.gltf or .glb) headless with the file's first camera and its
-//! lights, or a camera framing the scene and a default light when the file has none.
+//! lights, or a camera framing the scene and a default light when the file has none, lit by the
+//! environment too (image-based lighting: the procedural sky, or `--env file.hdr`; a file
+//! given `--env` and no light of its own gets no default light).
 //!
 //! `cargo run --release --bin gltf_viewer -- --scene model.glb --out model.png`
 //!
@@ -27,10 +29,15 @@ impl Sample for Viewer {
 
     const NAME: &'static str = "gltf_viewer";
 
+    const IBL: bool = true;
+
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
-        let scene = args.scene_or(procedural::material_demo)?;
+        let options = args.lit_options_ibl(false, true);
+        // A model given an environment to be lit by is lit by it alone: no default sun.
+        let default_light = !(options.ibl.is_some() && args.env.env.is_some());
+        let scene = args.scene_or_lit(procedural::material_demo, default_light)?;
         Ok(Self {
-            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(false))?,
+            lit: args.lit_renderer(ctx, scene, frames_in_flight, options)?,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
         })
     }

@@ -31,7 +31,7 @@ impl Sample for PointShadows {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = args.scene_or(|| procedural::shadow_demo(ShadowLight::Point))?;
         Ok(Self {
-            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(true))?,
+            lit: args.lit_renderer(ctx, scene, frames_in_flight, args.lit_options(true))?,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
         })
     }

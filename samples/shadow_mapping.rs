@@ -63,11 +63,11 @@ impl Sample for ShadowMapping {
                 .map(|bias| {
                     let mut o = options;
                     o.shadows = Some(ShadowSettings { bias, ..base });
-                    LitRenderer::with_options(ctx, scene.clone(), frames_in_flight, o)
+                    args.lit_renderer(ctx, scene.clone(), frames_in_flight, o)
                 })
                 .collect::<Result<_>>()?
         } else {
-            vec![LitRenderer::with_options(ctx, scene, frames_in_flight, options)?]
+            vec![args.lit_renderer(ctx, scene, frames_in_flight, options)?]
         };
         Ok(Self {
             lit,

@@ -2,11 +2,20 @@
 // @variant shadow SHADOWS=1
 // @variant textured TEXTURED=1
 // @variant shadow_textured SHADOWS=1 TEXTURED=1
+// @variant ibl IBL=1
+// @variant shadow_ibl SHADOWS=1 IBL=1
+// @variant textured_ibl TEXTURED=1 IBL=1
+// @variant shadow_textured_ibl SHADOWS=1 TEXTURED=1 IBL=1
 // The lighting pass. What the surface is comes from the material stage (include/material.glsl:
 // one specialised pipeline per feature set, so untaken features cost nothing, not even on
 // lavapipe, which runs both sides of a runtime branch); how it is lit is below.
 #include "scene.glsl"
 #include "display.glsl"
+// IBL: the environment lights every material (include/environment.glsl) in place of the
+// constant ambient.
+#ifdef IBL
+#include "environment.glsl"
+#endif
 
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec3 v_normal;
@@ -75,7 +84,8 @@ layout(constant_id = 0) const int NUM_DIRECTIONAL = 1;
 layout(constant_id = 1) const int NUM_POINT = 0;
 layout(constant_id = 2) const int NUM_SPOT = 0;
 // Shadow filter, kernel (PCF size or Poisson taps), bias mode (include/shadow.glsl) and debug
-// view (0 lit, 1 shadow visibility, 2 normals, 3 depth, 4 unlit, 5 texture coordinates); then, per shadow slot k, the index in the
+// view (0 lit, 1 shadow visibility, 2 normals, 3 depth, 4 unlit, 5 texture coordinates, 6 and 7
+// the environment's specular and diffuse terms alone, IBL variants only); then, per shadow slot k, the index in the
 // kind-sorted light array of the light it shadows (-1: none) and whether that is a point light.
 layout(constant_id = 3) const int FILTER = 1;
 layout(constant_id = 4) const int KERNEL = 3;
@@ -334,7 +344,21 @@ void main() {
                                                 : normalize(draw_light(0).position.xyz - v_world);
         first_light_vis = parallax_shadow(l0);
     }
+#ifdef IBL
+    // The environment's light, occluded by the occlusion texture (punctual lights are not).
+    EnvironmentLight env = environment_light(brdf, s.roughness, n, v);
+    if (SHADING == 1) {
+        env.specular = vec3(0.0);
+        env.diffuse = environment_irradiance(n) * base.rgb * 0.318309886;
+    }
+    if (VIEW == 6 || VIEW == 7) {
+        out_color = vec4((VIEW == 6 ? env.specular : env.diffuse) * occlusion, 1.0);
+        return;
+    }
+    vec3 color = (env.specular + env.diffuse) * occlusion + emissive;
+#else
     vec3 color = draw_ambient() * base.rgb * occlusion + emissive;
+#endif
     if (VIEW == 1) {
         // Raw visibility of the shadowed light (times the height field's own shadow of the first
         // light): no shading (the display transform passes it through).

@@ -89,10 +89,7 @@ impl CubeCapture {
         };
         let pass = ForwardPass::new(
             ctx,
-            ForwardOptions {
-                capture: Some(mode),
-                ..forward
-            },
+            capture_options(forward, Some(mode)),
         )?;
         pass.prepare(scene)?;
         let uniforms = (0..probes.len())
@@ -129,10 +126,7 @@ impl CubeCapture {
     ) -> Result<()> {
         let pass = ForwardPass::new(
             ctx,
-            ForwardOptions {
-                capture: self.forward.options().capture,
-                ..forward
-            },
+            capture_options(forward, self.forward.options().capture),
         )?;
         pass.prepare(scene)?;
         self.forward = pass;
@@ -290,6 +284,7 @@ impl CubeCapture {
                         flip_winding: true,
                         sort_view: None,
                         display: None,
+                        ibl: None,
                     },
                 );
                 cube = out.hdr;
@@ -384,4 +379,21 @@ fn signature(scene: &Scene, center: Vec3) -> u64 {
         (o.mesh, o.material).hash(&mut h);
     }
     h.finish()
+}
+
+/// The lighting options of a probe's capture: the view's, through a cube face, lit by the
+/// punctual lights and the constant ambient (captures do not read the environment's filtered
+/// light; the environment terms' views capture the lit view).
+fn capture_options(forward: ForwardOptions, capture: Option<CubeMode>) -> ForwardOptions {
+    let view = if forward.view.lit_by_environment() {
+        crate::view::ViewMode::Lit
+    } else {
+        forward.view
+    };
+    ForwardOptions {
+        capture,
+        view,
+        ibl: None,
+        ..forward
+    }
 }

@@ -57,6 +57,10 @@ assert_glsl_layout!(
         shaders::FORWARD_FRAG_SHADOW.structs,
         shaders::FORWARD_FRAG_TEXTURED.structs,
         shaders::FORWARD_FRAG_SHADOW_TEXTURED.structs,
+        shaders::FORWARD_FRAG_IBL.structs,
+        shaders::FORWARD_FRAG_SHADOW_IBL.structs,
+        shaders::FORWARD_FRAG_TEXTURED_IBL.structs,
+        shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL.structs,
     ],
     "Push" => Push { model, material, handedness, face, exposure }
 );
@@ -83,6 +87,16 @@ pub struct ForwardOptions {
     pub shading: crate::view::Shading,
     /// Where the fragment stage reads the draw's material, camera, exposure and first lights.
     pub draw_values: DrawValues,
+    /// Image-based lighting (the environment lights every material in place of the constant
+    /// ambient; the images come in [`ForwardTarget::ibl`]); None: the ambient.
+    pub ibl: Option<IblShading>,
+}
+
+/// How the lighting pass shades with the environment's light.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IblShading {
+    /// Multiple-scattering energy compensation of the environment's specular lobes.
+    pub energy_compensation: bool,
 }
 
 /// Where the scene fragment shaders read the values that are the same for a whole draw (the
@@ -138,6 +152,9 @@ pub struct ForwardTarget {
     /// before blending would differ from blending in HDR, so callers keep the separate pass when
     /// the scene blends.
     pub display: Option<f32>,
+    /// The environment's filtered images, read when the pass was made with
+    /// [`ForwardOptions::ibl`] (required then; ignored otherwise).
+    pub ibl: Option<super::ibl::IblImages>,
 }
 
 /// The forward pass's results.
@@ -173,6 +190,16 @@ impl ForwardOptions {
             baked,
             shading: crate::view::Shading::Gltf,
             draw_values: DrawValues::Auto,
+            ibl: None,
+        }
+    }
+
+    /// The same options with image-based lighting `ibl` (kept only for the views the
+    /// environment lights, [`ViewMode::lit_by_environment`]).
+    pub fn with_ibl(self, ibl: Option<IblShading>) -> Self {
+        Self {
+            ibl: ibl.filter(|_| self.view.lit_by_environment()),
+            ..self
         }
     }
 
@@ -263,6 +290,19 @@ const fn binding(name: &str) -> u32 {
     }
 }
 
+/// A binding of the image-based-lighting variant by its name (as [`binding`]).
+const fn ibl_binding(name: &str) -> u32 {
+    match shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL.binding(name) {
+        Some(b) => b.binding,
+        None => panic!("forward.frag (shadow, textured, ibl variant) declares no such binding"),
+    }
+}
+
+/// The environment's prefiltered cube, DFG table and irradiance coefficients.
+const IBL_SPECULAR: u32 = ibl_binding("ibl_specular");
+const IBL_DFG: u32 = ibl_binding("ibl_dfg");
+const IBL_SH: u32 = ibl_binding("ibl_sh");
+
 const FRAME: u32 = binding("Frame");
 const MATERIALS: u32 = binding("Materials");
 /// The material textures in slot order (`TEX_BASE` ..).
@@ -339,6 +379,8 @@ pub struct ForwardPass {
     placeholders: Option<(Image, Image)>,
     /// Whether the light-count mismatch was reported (once per pass, not per frame).
     warned: std::sync::atomic::AtomicBool,
+    /// The sampler of the environment's images (image-based lighting only).
+    ibl_sampler: Option<Arc<Sampler>>,
 }
 
 impl ForwardPass {
@@ -375,7 +417,17 @@ impl ForwardPass {
             ViewMode::ShadowMap => 0,
             ViewMode::Unlit => 4,
             ViewMode::Uv => 5,
+            ViewMode::IblSpecular => 6,
+            ViewMode::IblDiffuse => 7,
         };
+        // The environment terms' views exist only with image-based lighting.
+        if options.ibl.is_none() && matches!(options.view, ViewMode::IblSpecular | ViewMode::IblDiffuse) {
+            return Err(crate::Error::Invalid(format!(
+                "the {:?} view shows the environment's light: turn image-based lighting on (--ibl on)",
+                options.view
+            )));
+        }
+        let ibl = options.ibl.filter(|_| options.view.lit_by_environment());
         let [nd, np, ns] = options.light_counts;
         let in_varyings = options.draw_values.in_varyings(ctx.info());
         // Set by name: each variant's reflection gives the `constant_id`s (the same in all four).
@@ -397,6 +449,8 @@ impl ForwardPass {
         .map(|(n, v)| (n.to_string(), v))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
+        // Declared by the image-based-lighting variants only.
+        .chain(ibl.map(|i| ("ENERGY_COMPENSATION".to_string(), u32::from(i.energy_compensation))))
         .collect();
         // The vertex stage writes only what this fragment stage reads: the draw values (when in
         // varyings), the lights among them, and the leading shadow slots' coordinates; both
@@ -408,11 +462,15 @@ impl ForwardPass {
             0
         };
         let stages = |textured: bool| -> Result<Stages> {
-            let fs = match (shadows, textured) {
-                (false, false) => &shaders::FORWARD_FRAG,
-                (true, false) => &shaders::FORWARD_FRAG_SHADOW,
-                (false, true) => &shaders::FORWARD_FRAG_TEXTURED,
-                (true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED,
+            let fs = match (shadows, textured, ibl.is_some()) {
+                (false, false, false) => &shaders::FORWARD_FRAG,
+                (true, false, false) => &shaders::FORWARD_FRAG_SHADOW,
+                (false, true, false) => &shaders::FORWARD_FRAG_TEXTURED,
+                (true, true, false) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED,
+                (false, false, true) => &shaders::FORWARD_FRAG_IBL,
+                (true, false, true) => &shaders::FORWARD_FRAG_SHADOW_IBL,
+                (false, true, true) => &shaders::FORWARD_FRAG_TEXTURED_IBL,
+                (true, true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL,
             };
             let vs = match (options.capture, textured) {
                 (None, false) => &shaders::FORWARD_VERT,
@@ -456,7 +514,12 @@ impl ForwardPass {
             (stages[1].vs, vk::ShaderStageFlags::VERTEX),
             (stages[1].fs, vk::ShaderStageFlags::FRAGMENT),
         ])?;
+        let ibl_sampler = match ibl {
+            Some(_) => Some(ctx.sampler("ibl", &super::ibl::EnvironmentLighting::sampler_desc())?),
+            None => None,
+        };
         Ok(Self {
+            ibl_sampler,
             warned: std::sync::atomic::AtomicBool::new(false),
             ctx: ctx.clone(),
             stages,
@@ -609,6 +672,16 @@ impl ForwardPass {
         for &s in &shadows {
             p.read(s, Access::FragmentSampled);
         }
+        let ibl = self.ibl_sampler.as_ref().zip(target.ibl);
+        if self.ibl_sampler.is_some() && target.ibl.is_none() {
+            log::error!("forward: made for image-based lighting but given no environment images; the pass is skipped");
+            return ForwardOutput { hdr, depth };
+        }
+        if let Some((_, images)) = ibl {
+            for h in [images.specular, images.dfg, images.sh] {
+                p.read(h, Access::FragmentSampled);
+            }
+        }
         let mut sky = if self.options.view == ViewMode::Lit {
             [0.45, 0.55, 0.7, 1.0]
         } else {
@@ -653,6 +726,15 @@ impl ForwardPass {
                 .iter()
                 .map(|&h| Ok(ctx.image(h)?.view()))
                 .collect::<Result<Vec<_>>>()?;
+            let ibl_views = match ibl {
+                Some((sampler, i)) => Some((
+                    sampler,
+                    ctx.image(i.specular)?.view(),
+                    ctx.image(i.dfg)?.view(),
+                    ctx.image(i.sh)?.view(),
+                )),
+                None => None,
+            };
             let view = sort_view.unwrap_or_else(|| scene.camera.view());
             // Opaque and masked first (grouped by feature set: one pipeline each, front to back
             // within a group so that the depth test rejects hidden fragments before they are
@@ -680,7 +762,7 @@ impl ForwardPass {
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.
-            let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 3 * MAX_SHADOWED);
+            let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 3 * MAX_SHADOWED + 3);
             for (blend, features, _, i) in order {
                 let o = &scene.objects[i];
                 if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
@@ -721,6 +803,14 @@ impl ForwardPass {
                         descriptors.push((depth_b, Descriptor::Texture(map, raw, layout)));
                         descriptors.push((cube_b, Descriptor::Texture(cube_view, cmp, layout)));
                     }
+                }
+                if let Some((sampler, specular, dfg, sh)) = ibl_views {
+                    let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+                    descriptors.extend([
+                        (IBL_SPECULAR, Descriptor::Texture(specular, sampler, layout)),
+                        (IBL_DFG, Descriptor::Texture(dfg, sampler, layout)),
+                        (IBL_SH, Descriptor::Texture(sh, sampler, layout)),
+                    ]);
                 }
                 cmd.push_descriptors(pipeline, &descriptors);
                 let mirrored = o.transform.determinant() < 0.0;

@@ -89,6 +89,23 @@ pub struct LitOptions {
     pub shading: crate::view::Shading,
     /// Where the scene's fragment shaders read each draw's values (same image either way).
     pub draw_values: super::forward::DrawValues,
+    /// Image-based lighting: the environment (the one given to
+    /// [`LitRenderer::with_environment`], else the default sky) lights every material in place
+    /// of the scene's constant ambient, in the lit view and the environment terms' views. None:
+    /// the constant ambient.
+    pub ibl: Option<super::ibl::IblSettings>,
+}
+
+impl LitOptions {
+    /// The lighting pass's options for `scene` under these options.
+    fn forward(&self, scene: &Scene) -> ForwardOptions {
+        ForwardOptions::for_scene(scene, self.shadows, self.view)
+            .with_shading(self.shading)
+            .with_draw_values(self.draw_values)
+            .with_ibl(self.ibl.map(|i| super::forward::IblShading {
+                energy_compensation: i.energy_compensation,
+            }))
+    }
 }
 
 /// Owns a scene on the GPU, the pipelines and one uniform buffer per frame in flight.
@@ -112,6 +129,8 @@ pub struct LitRenderer {
     shape: SceneShape,
     /// The frame's extra views ([`LitRenderer::update_views`]).
     views: Vec<ExtraView>,
+    /// The environment's light (image-based lighting on, in a view it lights).
+    ibl: Option<super::ibl::EnvironmentLighting>,
 }
 
 /// One view of a scene in a frame: a camera and the size of the image it renders.
@@ -176,10 +195,21 @@ impl LitRenderer {
     ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
         let scene_shape_source = SceneShape::of(&scene);
-        let forward_options = ForwardOptions::for_scene(&scene, options.shadows, options.view)
-            .with_shading(options.shading)
-            .with_draw_values(options.draw_values);
+        let forward_options = options.forward(&scene);
         let forward = ForwardPass::new(ctx, forward_options)?;
+        // The environment lights the scene (and is the mirrors' sky): the one given, else the
+        // default sky.
+        let (environment, ibl) = match options.ibl.filter(|_| options.view.lit_by_environment()) {
+            Some(settings) => {
+                let env = match environment {
+                    Some(e) => e,
+                    None => super::reflect::Environment::sky(ctx)?,
+                };
+                let ibl = super::ibl::EnvironmentLighting::new(ctx, env.clone(), settings)?;
+                (Some(env), Some(ibl))
+            }
+            None => (environment, None),
+        };
         forward.prepare(&scene)?;
         // The texture-coordinate view is data about the material, not a picture: no mirror passes.
         let reflections = options.reflections.filter(|_| options.view != ViewMode::Uv);
@@ -226,6 +256,7 @@ impl LitRenderer {
             exposure: 1.0,
             shape: scene_shape_source,
             views: Vec::new(),
+            ibl,
         })
     }
 
@@ -260,9 +291,7 @@ impl LitRenderer {
         if SceneShape::of(&self.scene) != self.shape {
             self.upload_scene()?;
         }
-        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view)
-            .with_shading(self.options.shading)
-            .with_draw_values(self.options.draw_values);
+        let wanted = self.options.forward(&self.scene);
         if wanted != self.forward.options() {
             self.respecialise(wanted)?;
         }
@@ -289,9 +318,7 @@ impl LitRenderer {
         self.gpu = GpuScene::upload(&self.ctx, &self.scene)?;
         self.shape = SceneShape::of(&self.scene);
         self.shadow.invalidate();
-        let wanted = ForwardOptions::for_scene(&self.scene, self.options.shadows, self.options.view)
-            .with_shading(self.options.shading)
-            .with_draw_values(self.options.draw_values);
+        let wanted = self.options.forward(&self.scene);
         self.respecialise(wanted)
     }
 
@@ -437,6 +464,8 @@ impl LitRenderer {
             // exposure). The data views below store their values themselves.
             ViewMode::Unlit => 1.0,
             ViewMode::Normal => TonemapPass::RAW_SIGNED,
+            // The environment's terms are radiance: shown at exposure 1, like the lit view.
+            ViewMode::IblSpecular | ViewMode::IblDiffuse => 1.0,
             _ => TonemapPass::RAW,
         };
         self.tonemap.add(g, hdr, extent, exposure)
@@ -575,10 +604,12 @@ impl LitRenderer {
         display: Option<f32>,
     ) -> ImageHandle {
         let maps = maps.images();
+        let ibl = self.ibl.as_ref().map(|e| e.add(g));
         let Some(reflect) = &self.reflect else {
             let target = super::forward::ForwardTarget {
                 sort_view,
                 display,
+                ibl,
                 ..Default::default()
             };
             return self
@@ -627,6 +658,7 @@ impl LitRenderer {
                 sort_view,
                 // Sky first (blended objects) never fuses: see `fused_exposure`.
                 display: display.filter(|_| !sky_first),
+                ibl,
                 ..Default::default()
             },
         );
@@ -669,6 +701,11 @@ impl LitRenderer {
     /// The reflection passes, when the scene has mirrors and reflections are on.
     pub fn reflections(&self) -> Option<&super::reflect::ReflectionPass> {
         self.reflect.as_ref()
+    }
+
+    /// The environment's light, when image-based lighting is on (in a view it lights).
+    pub fn environment_lighting(&self) -> Option<&super::ibl::EnvironmentLighting> {
+        self.ibl.as_ref()
     }
 }
 

@@ -64,9 +64,10 @@ fn srgb_to_linear(c: f32) -> f32 {
 }
 
 /// A static environment cube (RGBA16F, with mips), sampled by mirrors where nothing was
-/// captured and drawn as the sky.
+/// captured, drawn as the sky, and filtered into light by [`super::ibl`]. Clones share the cube.
+#[derive(Clone)]
 pub struct Environment {
-    image: Image,
+    image: Arc<Image>,
 }
 
 impl Environment {
@@ -90,7 +91,7 @@ impl Environment {
             bytes
         });
         Ok(Self {
-            image: ctx.upload_cube(name, size, vk::Format::R16G16B16A16_SFLOAT, &faces, true)?,
+            image: Arc::new(ctx.upload_cube(name, size, vk::Format::R16G16B16A16_SFLOAT, &faces, true)?),
         })
     }
 
@@ -128,16 +129,129 @@ impl Environment {
         })
     }
 
+    /// A linear equirectangular (longitude–latitude) image of `rgb` f32 triples, rows top first,
+    /// converted to a cube of `size`² faces with bilinear filtering (see [`equirect_radiance`]
+    /// for the mapping), each radiance times `intensity`.
+    pub fn from_equirect_linear(ctx: &Context, image: &LinearImage, size: u32, intensity: f32) -> Result<Self> {
+        image.check()?;
+        Self::from_fn(ctx, &image.name, size, |d| equirect_radiance(image, d) * intensity)
+    }
+
     /// The default sky: a zenith-to-horizon gradient over a dim ground, matching the forward
     /// pass's clear colour at the horizon.
     pub fn sky(ctx: &Context) -> Result<Self> {
-        Self::from_fn(ctx, "sky", 64, sky_color)
+        Self::sky_scaled(ctx, 1.0)
+    }
+
+    /// The default sky with its radiance times `intensity`.
+    pub fn sky_scaled(ctx: &Context, intensity: f32) -> Result<Self> {
+        Self::from_fn(ctx, "sky", 64, |d| sky_color(d) * intensity)
     }
 
     /// The cube.
     pub fn image(&self) -> &Image {
         &self.image
     }
+}
+
+/// A linear-radiance image (an HDR file's pixels): `rgb` holds width × height triples, rows top
+/// first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearImage {
+    /// Where it came from (for messages).
+    pub name: String,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear RGB, width × height × 3.
+    pub rgb: Vec<f32>,
+}
+
+impl LinearImage {
+    /// Reads a Radiance `.hdr` (RGBE) or OpenEXR `.exr` file (through `image`).
+    pub fn open(path: &std::path::Path) -> Result<Self> {
+        let img = image::open(path)
+            .map_err(|e| Error::Invalid(format!("{}: cannot read image: {e}", path.display())))?
+            .into_rgb32f();
+        Ok(Self {
+            name: path.display().to_string(),
+            width: img.width(),
+            height: img.height(),
+            rgb: img.into_raw(),
+        })
+    }
+
+    /// The linear radiance of an sRGB image (its RGB; alpha is dropped).
+    pub fn from_srgb8(image: &ImageData) -> Self {
+        Self {
+            name: image.name.clone(),
+            width: image.width,
+            height: image.height,
+            rgb: image
+                .rgba8
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .map(|c| srgb_to_linear(c as f32 / 255.0))
+                .collect(),
+        }
+    }
+
+    /// An equirectangular image must be twice as wide as high, hold every pixel, and hold no
+    /// NaN, infinite or negative value.
+    pub fn check(&self) -> Result<()> {
+        if self.height == 0 || self.width != 2 * self.height {
+            return Err(Error::Invalid(format!(
+                "equirectangular environment `{}` is {}x{}; it must be twice as wide as high",
+                self.name, self.width, self.height
+            )));
+        }
+        if self.rgb.len() != (self.width as usize) * (self.height as usize) * 3 {
+            return Err(Error::Invalid(format!(
+                "environment `{}`: {} values for {}x{} RGB pixels",
+                self.name,
+                self.rgb.len(),
+                self.width,
+                self.height
+            )));
+        }
+        if let Some(i) = self.rgb.iter().position(|v| !v.is_finite() || *v < 0.0) {
+            let p = i / 3;
+            return Err(Error::Invalid(format!(
+                "environment `{}`: pixel ({}, {}) holds {} (radiance must be finite and non-negative)",
+                self.name,
+                p % self.width as usize,
+                p / self.width as usize,
+                self.rgb[i]
+            )));
+        }
+        Ok(())
+    }
+
+    fn texel(&self, x: i64, y: i64) -> Vec3 {
+        let w = self.width as i64;
+        let x = x.rem_euclid(w) as usize;
+        let y = y.clamp(0, self.height as i64 - 1) as usize;
+        let i = (y * self.width as usize + x) * 3;
+        Vec3::new(self.rgb[i], self.rgb[i + 1], self.rgb[i + 2])
+    }
+}
+
+/// The radiance of an equirectangular image along world direction `d` (+Y up), bilinear,
+/// wrapping around in longitude and clamped at the poles: u = 0.5 + atan2(d.x, −d.z) / 2π,
+/// v = acos(d.y) / π, pixel row 0 at the top (+Y), the image centre looking toward −Z.
+pub fn equirect_radiance(image: &LinearImage, d: Vec3) -> Vec3 {
+    let d = d.normalize_or(Vec3::Y);
+    let u = 0.5 + d.x.atan2(-d.z) / std::f32::consts::TAU;
+    let v = d.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
+    let x = u * image.width as f32 - 0.5;
+    let y = v * image.height as f32 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let top = image.texel(x0, y0).lerp(image.texel(x0 + 1, y0), fx);
+    let bottom = image.texel(x0, y0 + 1).lerp(image.texel(x0 + 1, y0 + 1), fx);
+    top.lerp(bottom, fy)
 }
 
 /// The default sky's radiance along `d`.

@@ -4,6 +4,7 @@
 pub mod accumulate;
 pub mod cube_capture;
 pub mod forward;
+pub mod ibl;
 pub mod lit;
 pub mod material;
 pub mod mirror;

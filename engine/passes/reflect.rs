@@ -28,7 +28,7 @@ use crate::view::{ShadowProjection, ShadowSettings};
 use crate::vk::{Buffer, Context};
 
 // The vocabulary and the pieces, re-exported where they used to live.
-pub use super::mirror::{f32_to_f16, sky_color, Environment};
+pub use super::mirror::{equirect_radiance, f32_to_f16, sky_color, Environment, LinearImage};
 pub use crate::view::{
     mirrors, object_bounds, probes, texel_direction, Lookup, Probe, ReflectionSettings, UpdatePolicy,
 };

@@ -11,6 +11,7 @@ use glam::{Mat4, Vec3};
 
 use crate::scene::{Camera, Light, Scene};
 
+pub mod ibl;
 pub mod parallax;
 
 #[derive(Debug, Clone, Copy)]

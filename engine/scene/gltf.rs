@@ -70,6 +70,9 @@ pub struct ImportOptions {
     pub allow_outside: bool,
     /// The largest external file (buffer or image) the importer reads, in bytes.
     pub max_file_bytes: u64,
+    /// Add a default sun (direction (0.3, 0.8, 0.5), irradiance π) to a file with no light
+    /// (default on; off for a model lit only by an environment).
+    pub default_light: bool,
 }
 
 /// The most node instances a scene may expand to (nodes reached through the hierarchy, counted
@@ -88,6 +91,7 @@ impl Default for ImportOptions {
             tangents: TangentMethod::default(),
             allow_outside: false,
             max_file_bytes: MAX_FILE_BYTES,
+            default_light: true,
         }
     }
 }
@@ -623,7 +627,7 @@ impl<'a> Importer<'a> {
             },
             None => Camera::framing(bounds, fov_default),
         };
-        if scene.lights.is_empty() {
+        if scene.lights.is_empty() && self.options.default_light {
             scene.lights.push(Light::sun(
                 Vec3::new(0.3, 0.8, 0.5),
                 Vec3::splat(std::f32::consts::PI),

@@ -70,6 +70,20 @@ pub enum ViewMode {
     /// The texture coordinates the material is finally sampled at (after parallax): R = u,
     /// G = v, B = 1 where a fragment is kept, 0 where it is discarded or background. Data, linear.
     Uv,
+    /// The environment's specular term alone (image-based lighting on), linear radiance,
+    /// background black.
+    IblSpecular,
+    /// The environment's diffuse term alone (image-based lighting on), linear radiance,
+    /// background black.
+    IblDiffuse,
+}
+
+impl ViewMode {
+    /// Whether the lighting of this view reads the environment's light when image-based
+    /// lighting is on: the lit view and the environment terms' views.
+    pub fn lit_by_environment(self) -> bool {
+        matches!(self, ViewMode::Lit | ViewMode::IblSpecular | ViewMode::IblDiffuse)
+    }
 }
 
 /// The shadow-casting lights the lighting pass shades with their maps: the first

@@ -173,6 +173,9 @@ pub struct Image {
     /// 2D-array view over all layers of a cube (attachments cannot use a cube view).
     array_view: vk::ImageView,
     layer_views: Vec<vk::ImageView>,
+    /// Storage images with several mips: per mip, a view of that mip over all layers (2D array
+    /// for layered images), for compute passes that write one mip at a time.
+    mip_views: Vec<vk::ImageView>,
     mem: Option<Mem>,
     desc: ImageDesc,
     /// Owned elsewhere (a swapchain image): dropping destroys only the views.
@@ -276,6 +279,7 @@ impl super::Context {
             view: vk::ImageView::null(),
             array_view: vk::ImageView::null(),
             layer_views: Vec::new(),
+            mip_views: Vec::new(),
             mem: Some(mem),
             desc: desc.clone(),
             external: false,
@@ -305,6 +309,17 @@ impl super::Context {
                 1,
                 &format!("{} array", desc.name),
             )?;
+        }
+        if desc.usage.contains(vk::ImageUsageFlags::STORAGE) && desc.mips > 1 {
+            let ty = if desc.layers > 1 {
+                vk::ImageViewType::TYPE_2D_ARRAY
+            } else {
+                vk::ImageViewType::TYPE_2D
+            };
+            for m in 0..desc.mips {
+                let v = image.make_view_at(ty, 0, desc.layers, m, 1, &format!("{} mip {m}", desc.name))?;
+                image.mip_views.push(v);
+            }
         }
         if desc.layers > 1 {
             for l in 0..desc.layers {
@@ -340,6 +355,7 @@ impl super::Context {
             view: vk::ImageView::null(),
             array_view: vk::ImageView::null(),
             layer_views: Vec::new(),
+            mip_views: Vec::new(),
             mem: None,
             desc: ImageDesc {
                 layers: 1,
@@ -406,13 +422,25 @@ impl Image {
         levels: u32,
         name: &str,
     ) -> Result<vk::ImageView> {
+        self.make_view_at(ty, base_layer, layers, 0, levels, name)
+    }
+
+    fn make_view_at(
+        &self,
+        ty: vk::ImageViewType,
+        base_layer: u32,
+        layers: u32,
+        base_mip: u32,
+        levels: u32,
+        name: &str,
+    ) -> Result<vk::ImageView> {
         let info = vk::ImageViewCreateInfo::default()
             .image(self.raw)
             .view_type(ty)
             .format(self.desc.format)
             .subresource_range(vk::ImageSubresourceRange {
                 aspect_mask: aspect_of(self.desc.format),
-                base_mip_level: 0,
+                base_mip_level: base_mip,
                 level_count: levels,
                 base_array_layer: base_layer,
                 layer_count: layers,
@@ -444,6 +472,14 @@ impl Image {
     pub fn layer_view(&self, layer: u32) -> vk::ImageView {
         self.layer_views.get(layer as usize).copied().unwrap_or(self.view)
     }
+    /// The view of mip `mip` over all layers (2D array for a layered image) of a storage image
+    /// with several mips; otherwise (mip 0 of a single-mip image) [`Image::attachment_view`].
+    pub fn mip_view(&self, mip: u32) -> vk::ImageView {
+        self.mip_views
+            .get(mip as usize)
+            .copied()
+            .unwrap_or_else(|| self.attachment_view())
+    }
     /// The description it was created from.
     pub fn desc(&self) -> &ImageDesc {
         &self.desc
@@ -461,6 +497,7 @@ impl Image {
 impl Drop for Image {
     fn drop(&mut self) {
         let mut views = std::mem::take(&mut self.layer_views);
+        views.append(&mut self.mip_views);
         for v in [self.view, self.array_view] {
             if v != vk::ImageView::null() {
                 views.push(v);

@@ -41,7 +41,7 @@ impl<D: Demo> Sample for DemoSample<D> {
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = D::scene(args)?;
         Ok(Self {
-            lit: LitRenderer::with_options(ctx, scene, frames_in_flight, args.lit_options(D::SHADOWS))?,
+            lit: args.lit_renderer(ctx, scene, frames_in_flight, args.lit_options(D::SHADOWS))?,
             frame: FrameOptions::new(ctx, args, frames_in_flight)?,
             _demo: std::marker::PhantomData,
         })

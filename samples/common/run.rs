@@ -154,6 +154,9 @@ pub struct SampleArgs {
     /// The reflection samples' options.
     #[command(flatten)]
     pub reflect: ReflectArgs,
+    /// Image-based lighting's options.
+    #[command(flatten)]
+    pub env: IblArgs,
 }
 
 /// Reflection mapping options (cube_reflection, sphere_mapping; any sample with `--reflections on`).
@@ -185,12 +188,74 @@ pub struct ReflectArgs {
     /// Sphere-map size in texels.
     #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub sphere_size: u32,
-    /// Static environment (sky): an equirectangular PNG or JPEG, twice as wide as high.
-    #[arg(long)]
-    pub env: Option<PathBuf>,
-    /// Static environment from six square faces "px,nx,py,ny,pz,nz" (Vulkan face order).
+    /// Static environment from six square faces "px,nx,py,ny,pz,nz" (Vulkan face order, sRGB
+    /// PNG or JPEG).
     #[arg(long)]
     pub env_faces: Option<String>,
+}
+
+/// Where the environment comes from (`--env`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum EnvSource {
+    /// The procedural sky.
+    Sky,
+    /// The reflection probes' captures.
+    Probe,
+    /// An equirectangular file: .hdr or .exr (linear radiance), .png or .jpg (sRGB).
+    File(PathBuf),
+}
+
+fn parse_env(s: &str) -> std::result::Result<EnvSource, String> {
+    Ok(match s {
+        "sky" => EnvSource::Sky,
+        "probe" => EnvSource::Probe,
+        "" => return Err("expected sky, probe or an equirectangular .hdr, .exr, .png or .jpg file".into()),
+        path => EnvSource::File(PathBuf::from(path)),
+    })
+}
+
+/// Image-based lighting and the environment (every lit sample).
+#[derive(Debug, Clone, clap::Args)]
+pub struct IblArgs {
+    /// Image-based lighting: the environment lights every material (specular and diffuse) in
+    /// place of the constant ambient; on or off (default on in gltf_viewer and
+    /// image_based_lighting; off in the technique samples, whose truths assume the ambient).
+    #[arg(long)]
+    pub ibl: Option<Toggle>,
+    /// The environment (the sky behind the reflection samples' mirrors, and the light of --ibl):
+    /// sky (the procedural sky, the default), an equirectangular file twice as wide as high
+    /// (.hdr or .exr: linear radiance; .png or .jpg: sRGB), or probe (not available yet).
+    /// Direction d (+Y up) reads u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi, row 0 at
+    /// the top; the image's centre looks toward -Z.
+    #[arg(long, value_parser = parse_env)]
+    pub env: Option<EnvSource>,
+    /// Radiance of the environment = pixel value x this.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_non_negative)]
+    pub env_intensity: f32,
+    /// GGX importance samples per texel of the prefiltered specular cube.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub ibl_samples: u32,
+    /// Face size of the prefiltered specular cube (a power of two in 8..=1024, at most the
+    /// environment's).
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(8..=1024))]
+    pub ibl_size: u32,
+    /// Multiple-scattering energy compensation of the environment's specular light: on
+    /// (default) or off (the glTF specification's single-scattering BRDF exactly).
+    #[arg(long, value_enum, default_value = "on")]
+    pub energy_compensation: Toggle,
+}
+
+impl IblArgs {
+    /// The settings when image-based lighting is on (`default_on` without `--ibl`).
+    pub fn settings(&self, default_on: bool) -> Option<texmap::passes::ibl::IblSettings> {
+        self.ibl
+            .map_or(default_on, |t| t == Toggle::On)
+            .then_some(texmap::passes::ibl::IblSettings {
+                samples: self.ibl_samples,
+                face_size: self.ibl_size,
+                energy_compensation: self.energy_compensation == Toggle::On,
+            })
+    }
 }
 
 fn parse_orbit(s: &str) -> std::result::Result<f32, String> {
@@ -272,14 +337,9 @@ impl ReflectArgs {
         })
     }
 
-    /// The static environment of `--env` or `--env-faces` (None: the default sky).
-    pub fn environment(&self, ctx: &Context) -> Result<Option<texmap::passes::reflect::Environment>> {
+    /// The static environment of `--env-faces` (None: not given).
+    pub fn environment_faces(&self, ctx: &Context) -> Result<Option<texmap::passes::reflect::Environment>> {
         use texmap::passes::reflect::Environment;
-        if let Some(path) = &self.env {
-            let img = load_image_data(path)?;
-            let size = (img.height / 2).clamp(16, 1024).next_power_of_two();
-            return Ok(Some(Environment::from_equirect(ctx, &img, size)?));
-        }
         if let Some(list) = &self.env_faces {
             let paths: Vec<&str> = list.split(',').map(str::trim).collect();
             if paths.len() != 6 {
@@ -706,9 +766,11 @@ fn parse_view(s: &str) -> std::result::Result<texmap::passes::forward::ViewMode,
         "shadowmap" => ViewMode::ShadowMap,
         "unlit" => ViewMode::Unlit,
         "uv" => ViewMode::Uv,
+        "ibl-specular" => ViewMode::IblSpecular,
+        "ibl-diffuse" => ViewMode::IblDiffuse,
         _ => {
             return Err(format!(
-                "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth or uv"
+                "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth, uv, ibl-specular or ibl-diffuse"
             ))
         }
     })
@@ -834,9 +896,70 @@ impl SampleArgs {
         })
     }
 
-    /// Renderer options from the command line.
+    /// Renderer options from the command line, image-based lighting off unless `--ibl on`.
     pub fn lit_options(&self, shadows_by_default: bool) -> texmap::passes::lit::LitOptions {
+        self.lit_options_ibl(shadows_by_default, false)
+    }
+
+    /// The environment of `--env` (or `--env-faces`) times `--env-intensity`; None for the
+    /// default sky at intensity 1. `--env probe` is refused: the probes' captures are not an
+    /// environment source yet.
+    pub fn environment(&self, ctx: &Context) -> Result<Option<texmap::passes::reflect::Environment>> {
+        use texmap::passes::reflect::{Environment, LinearImage};
+        let k = self.env.env_intensity;
+        if let Some(e) = self.reflect.environment_faces(ctx)? {
+            if k != 1.0 {
+                return Err(Error::Invalid("--env-intensity applies to --env, not --env-faces".into()));
+            }
+            return Ok(Some(e));
+        }
+        match &self.env.env {
+            None | Some(EnvSource::Sky) if k == 1.0 => Ok(None),
+            None | Some(EnvSource::Sky) => Ok(Some(Environment::sky_scaled(ctx, k)?)),
+            Some(EnvSource::Probe) => Err(Error::Unsupported(
+                "--env probe: the reflection probes' captures are not an image-based-lighting source yet; use sky or an .hdr/.exr file".into(),
+            )),
+            Some(EnvSource::File(path)) => {
+                let ext = path
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .unwrap_or_default();
+                let image = if ext == "hdr" || ext == "exr" {
+                    LinearImage::open(path)?
+                } else {
+                    let img = load_image_data(path)?;
+                    LinearImage::from_srgb8(&img)
+                };
+                image.check()?;
+                let size = (image.height / 2).clamp(16, 1024).next_power_of_two();
+                Ok(Some(Environment::from_equirect_linear(ctx, &image, size, k)?))
+            }
+        }
+    }
+
+    /// A lit renderer of `scene` with `options` and the environment of the command line (read
+    /// only when image-based lighting or reflections use it).
+    pub fn lit_renderer(
+        &self,
+        ctx: &Context,
+        scene: texmap::scene::Scene,
+        frames_in_flight: usize,
+        options: texmap::passes::lit::LitOptions,
+    ) -> Result<texmap::passes::lit::LitRenderer> {
+        let env = if options.ibl.is_some() || options.reflections.is_some() {
+            self.environment(ctx)?
+        } else {
+            None
+        };
+        texmap::passes::lit::LitRenderer::with_environment(ctx, scene, frames_in_flight, options, env)
+    }
+
+    /// Renderer options from the command line, image-based lighting on by default when
+    /// `ibl_by_default`.
+    pub fn lit_options_ibl(&self, shadows_by_default: bool, ibl_by_default: bool) -> texmap::passes::lit::LitOptions {
         texmap::passes::lit::LitOptions {
+            ibl: self.env.settings(ibl_by_default),
             shadows: self.shadow_settings(shadows_by_default),
             view: self.view,
             // Off unless `--reflections on`; the reflection samples turn it on by default.
@@ -878,12 +1001,26 @@ fn parse_tangents(s: &str) -> std::result::Result<texmap::scene::tangent::Tangen
 impl SampleArgs {
     /// The scene of `--scene`, or `embedded()` without it, with the surface-map options applied.
     pub fn scene_or(&self, embedded: impl FnOnce() -> texmap::scene::Scene) -> Result<texmap::scene::Scene> {
-        let mut scene = self.scene_file_or(embedded)?;
+        self.scene_or_lit(embedded, true)
+    }
+
+    /// [`SampleArgs::scene_or`]; a file with no light gets the importer's default sun only when
+    /// `default_light`.
+    pub fn scene_or_lit(
+        &self,
+        embedded: impl FnOnce() -> texmap::scene::Scene,
+        default_light: bool,
+    ) -> Result<texmap::scene::Scene> {
+        let mut scene = self.scene_file_or(embedded, default_light)?;
         self.surface.apply(&mut scene)?;
         Ok(scene)
     }
 
-    fn scene_file_or(&self, embedded: impl FnOnce() -> texmap::scene::Scene) -> Result<texmap::scene::Scene> {
+    fn scene_file_or(
+        &self,
+        embedded: impl FnOnce() -> texmap::scene::Scene,
+        default_light: bool,
+    ) -> Result<texmap::scene::Scene> {
         match &self.scene {
             Some(path) => {
                 let scene = texmap::scene::gltf::load(
@@ -891,6 +1028,7 @@ impl SampleArgs {
                     texmap::scene::gltf::ImportOptions {
                         tangents: self.tangents,
                         allow_outside: self.allow_outside_assets,
+                        default_light,
                         ..Default::default()
                     },
                 )?;
@@ -939,6 +1077,9 @@ pub trait Sample: Sized {
 
     /// Whether reflections are on by default and `--env`/`--env-faces` are read.
     const REFLECTS: bool = false;
+
+    /// Whether image-based lighting is on without `--ibl`.
+    const IBL: bool = false;
 
     /// Creates pipelines and uploads the scene.
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self>;
@@ -1472,13 +1613,38 @@ pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<
         }
     }
     let reflections = args.reflect.reflections.map_or(S::REFLECTS, |t| t == Toggle::On);
+    let ibl = args.env.ibl.map_or(S::IBL, |t| t == Toggle::On);
+    if given("env") || given("env_intensity") {
+        let long = if given("env") { "env" } else { "env-intensity" };
+        if S::ACCUMULATES && !S::REFLECTS {
+            out.push(format!(
+                "--{long} ignored: {} lights with the default sky (the environment applies to the reflection samples and to image-based lighting of the other lit samples)",
+                S::NAME
+            ));
+        } else if !S::REFLECTS && !ibl && !reflections {
+            out.push(format!(
+                "--{long} ignored: the environment applies to the reflection samples and to image-based lighting (add --ibl on)"
+            ));
+        }
+    }
+    if !ibl {
+        for (id, long) in [
+            ("ibl_samples", "ibl-samples"),
+            ("ibl_size", "ibl-size"),
+            ("energy_compensation", "energy-compensation"),
+        ] {
+            if given(id) {
+                out.push(format!("--{long} ignored: image-based lighting is off in {} (add --ibl on)", S::NAME));
+            }
+        }
+    }
     for (id, long) in ids(<ReflectArgs as clap::Args>::augment_args(clap::Command::new(
         "reflect",
     ))) {
         if id == "reflections" || !given(&id) {
             continue;
         }
-        if (id == "env" || id == "env_faces") && !S::REFLECTS {
+        if id == "env_faces" && !S::REFLECTS {
             out.push(format!(
                 "--{long} ignored: the static environment applies to cube_reflection and sphere_mapping"
             ));
@@ -1588,8 +1754,7 @@ impl<const SPHERE: bool> Sample for ReflectionSample<SPHERE> {
         let mut options = args.lit_options(true);
         let lookup = if SPHERE { Lookup::SphereMap } else { Lookup::Cube };
         options.reflections = args.reflect.settings(true, lookup);
-        let env = args.reflect.environment(ctx)?;
-        let lit = texmap::passes::lit::LitRenderer::with_environment(ctx, scene, fif, options, env)?;
+        let lit = args.lit_renderer(ctx, scene, fif, options)?;
         Ok(Self {
             lit,
             animate: args.scene.is_none(),
