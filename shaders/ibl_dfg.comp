@@ -1,6 +1,7 @@
 #version 460
 // The split sum's view-dependent terms (Karis 2013), one texel per (n.v, roughness): column i is
-// n.v = i / (size - 1), row j perceptual roughness j / (size - 1) (texel centres at the ends).
+// n.v = (i / (size - 1))^2 (the terms change fastest at grazing angles, so the columns crowd
+// there), row j perceptual roughness j / (size - 1) (texel centres at the ends).
 // R = A = int D V (1 - Fc) (n.l) dl and G = B = int D V Fc (n.l) dl with Fc = (1 - v.h)^5, so a
 // specular lobe's directional albedo is F0 A + F90 B, and A + B is the single-scattering albedo
 // the energy compensation divides by; B channel C = int Fc (n.l) / pi dl, so the glTF diffuse
@@ -19,7 +20,8 @@ void main() {
     if (id.x >= pc.size || id.y >= pc.size) {
         return;
     }
-    float ndv = max(float(id.x) / float(pc.size - 1u), 1e-4);
+    float u = float(id.x) / float(pc.size - 1u);
+    float ndv = max(u * u, 1e-4);
     float a2 = ibl_alpha2(float(id.y) / float(pc.size - 1u));
     vec3 n = vec3(0.0, 0.0, 1.0);
     vec3 v = vec3(sqrt(max(1.0 - ndv * ndv, 0.0)), 0.0, ndv);

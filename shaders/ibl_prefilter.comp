@@ -5,7 +5,10 @@
 // Colbert 2008, "Real-time Shading with Filtered Importance Sampling"): each sample reads the
 // source mip whose texel solid angle matches the sample's, lod = 0.5 log2(omega_s / omega_p) + 1.
 // A dispatch with no samples copies the source's mip of the same size (mip 0: a perfect mirror
-// sees the capture itself). The CPU truth is engine/reference/ibl.rs `prefiltered`.
+// sees the capture itself). Where the lobe is wide enough that a small source mip resolves it
+// (engine/passes/ibl.rs picks per mip), the convolution is exact instead: every texel of that
+// source mip weighted by D(h) (n.l) domega, so a small very bright region (a sun) is integrated,
+// not hit or missed by a few samples. The CPU truth is engine/reference/ibl.rs `prefiltered`.
 #include "ibl.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform samplerCube source;
@@ -17,6 +20,8 @@ layout(push_constant) uniform Push {
     float source_lod;                // the source mip of this mip's size (copy)
     float source_texel_solid_angle;  // mean solid angle of a texel of the source's mip 0
     float source_max_lod;            // the source's last mip
+    uint convolve_size;              // > 0: convolve exactly over the source mip of this face size
+    float convolve_lod;              // that mip
 } pc;
 
 void main() {
@@ -32,7 +37,21 @@ void main() {
     float a2 = ibl_alpha2(pc.roughness);
     vec3 sum = vec3(0.0);
     float weight = 0.0;
-    for (uint i = 0u; i < pc.samples; ++i) {
+    for (int face = 0; face < 6 && pc.convolve_size > 0u; ++face) {
+        for (uint y = 0u; y < pc.convolve_size; ++y) {
+            for (uint x = 0u; x < pc.convolve_size; ++x) {
+                vec3 l = ibl_texel_direction(face, uvec2(x, y), pc.convolve_size);
+                float ndl = dot(n, l);
+                if (ndl > 0.0) {
+                    float w = ibl_ggx_d(dot(n, normalize(l + n)), a2) * ndl
+                            * ibl_texel_solid_angle(uvec2(x, y), pc.convolve_size);
+                    sum += textureLod(source, l, pc.convolve_lod).rgb * w;
+                    weight += w;
+                }
+            }
+        }
+    }
+    for (uint i = 0u; i < pc.samples && pc.convolve_size == 0u; ++i) {
         vec3 h = ibl_ggx_half_vector(ibl_hammersley(i, pc.samples), n, a2);
         float ndh = dot(n, h);
         vec3 l = 2.0 * ndh * h - n;

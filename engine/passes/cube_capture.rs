@@ -87,10 +87,7 @@ impl CubeCapture {
         } else {
             CubeMode::SixPasses
         };
-        let pass = ForwardPass::new(
-            ctx,
-            capture_options(forward, Some(mode)),
-        )?;
+        let pass = ForwardPass::new(ctx, capture_options(forward, Some(mode)))?;
         pass.prepare(scene)?;
         let uniforms = (0..probes.len())
             .map(|k| {
@@ -124,10 +121,7 @@ impl CubeCapture {
         scene: &Scene,
         forward: ForwardOptions,
     ) -> Result<()> {
-        let pass = ForwardPass::new(
-            ctx,
-            capture_options(forward, self.forward.options().capture),
-        )?;
+        let pass = ForwardPass::new(ctx, capture_options(forward, self.forward.options().capture))?;
         pass.prepare(scene)?;
         self.forward = pass;
         // New pipelines (or a scene uploaded again): what the cubes hold is out of date.

@@ -298,10 +298,10 @@ const fn ibl_binding(name: &str) -> u32 {
     }
 }
 
-/// The environment's prefiltered cube, DFG table and irradiance coefficients.
+/// The environment's prefiltered cube, DFG table and irradiance cube.
 const IBL_SPECULAR: u32 = ibl_binding("ibl_specular");
 const IBL_DFG: u32 = ibl_binding("ibl_dfg");
-const IBL_SH: u32 = ibl_binding("ibl_sh");
+const IBL_IRRADIANCE: u32 = ibl_binding("ibl_irradiance");
 
 const FRAME: u32 = binding("Frame");
 const MATERIALS: u32 = binding("Materials");
@@ -450,7 +450,12 @@ impl ForwardPass {
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
         // Declared by the image-based-lighting variants only.
-        .chain(ibl.map(|i| ("ENERGY_COMPENSATION".to_string(), u32::from(i.energy_compensation))))
+        .chain(ibl.map(|i| {
+            (
+                "ENERGY_COMPENSATION".to_string(),
+                u32::from(i.energy_compensation),
+            )
+        }))
         .collect();
         // The vertex stage writes only what this fragment stage reads: the draw values (when in
         // varyings), the lights among them, and the leading shadow slots' coordinates; both
@@ -674,11 +679,13 @@ impl ForwardPass {
         }
         let ibl = self.ibl_sampler.as_ref().zip(target.ibl);
         if self.ibl_sampler.is_some() && target.ibl.is_none() {
-            log::error!("forward: made for image-based lighting but given no environment images; the pass is skipped");
+            log::error!(
+                "forward: made for image-based lighting but given no environment images; the pass is skipped"
+            );
             return ForwardOutput { hdr, depth };
         }
         if let Some((_, images)) = ibl {
-            for h in [images.specular, images.dfg, images.sh] {
+            for h in [images.specular, images.dfg, images.irradiance] {
                 p.read(h, Access::FragmentSampled);
             }
         }
@@ -731,7 +738,7 @@ impl ForwardPass {
                     sampler,
                     ctx.image(i.specular)?.view(),
                     ctx.image(i.dfg)?.view(),
-                    ctx.image(i.sh)?.view(),
+                    ctx.image(i.irradiance)?.view(),
                 )),
                 None => None,
             };
@@ -804,12 +811,12 @@ impl ForwardPass {
                         descriptors.push((cube_b, Descriptor::Texture(cube_view, cmp, layout)));
                     }
                 }
-                if let Some((sampler, specular, dfg, sh)) = ibl_views {
+                if let Some((sampler, specular, dfg, irradiance)) = ibl_views {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
                     descriptors.extend([
                         (IBL_SPECULAR, Descriptor::Texture(specular, sampler, layout)),
                         (IBL_DFG, Descriptor::Texture(dfg, sampler, layout)),
-                        (IBL_SH, Descriptor::Texture(sh, sampler, layout)),
+                        (IBL_IRRADIANCE, Descriptor::Texture(irradiance, sampler, layout)),
                     ]);
                 }
                 cmd.push_descriptors(pipeline, &descriptors);

@@ -7,16 +7,23 @@
 //! it, never again):
 //! - **prefiltered specular** (`ibl_prefilter.comp`): a cube of `face_size`² faces whose mip m
 //!   holds the environment convolved with the GGX lobe of perceptual roughness
-//!   m / (mips − 1) (mips down to 4² faces), by GGX importance sampling with filtered importance
-//!   sampling (Křivánek and Colbert 2008); mip 0 is the environment itself;
-//! - **diffuse irradiance** (`ibl_sh.comp`): nine spherical-harmonic coefficients, evaluated per
-//!   pixel (an irradiance cube would cost a cube fetch instead of nine texel fetches and has
-//!   no band limit to ring, but nine numbers are exact for the cosine lobe's low frequencies
-//!   that irradiance keeps: Ramamoorthi and Hanrahan 2001 bound its error at about 3% on average
-//!   for natural lighting, and `tests/ibl.rs` measures it here);
+//!   m / (mips − 1) (mips down to 8² faces); mip 0 is the environment itself. A mip whose lobe a
+//!   small source mip resolves is convolved exactly over that mip's texels
+//!   ([`convolution_source`]); the others by GGX importance sampling with filtered importance
+//!   sampling (Křivánek and Colbert 2008), [`IblSettings::samples`] per texel. Importance
+//!   sampling alone misses or double-counts a small very bright region (a sun) with a few
+//!   samples: 20% RMSE at 256 samples under a 4° sun 10⁴ times the sky (`tests/ibl.rs`);
+//! - **diffuse irradiance** (`ibl_irradiance.comp`): a 16² cube of the cosine convolution,
+//!   computed by brute force over the environment's mip of at most 32² faces. Nine
+//!   spherical-harmonic coefficients (Ramamoorthi and Hanrahan 2001) were measured against it:
+//!   within 0.2% on average on the smooth sky, but 37% on average (up to 5× on the side away
+//!   from it) under a 4° sun 10⁴ times brighter than the sky, where the band limit rings
+//!   (`tests/ibl.rs`); the cube costs one filtered fetch per pixel instead of nine fetches and the
+//!   basis;
 //! - **the DFG table** (`ibl_dfg.comp`): the split sum's view-dependent terms (A, B, C) on a
-//!   64 × 64 grid of n·v and roughness, for the lobes' albedo F0 A + F90 B, the
-//!   multiple-scattering energy compensation, and the diffuse weight.
+//!   64 × 64 grid of √(n·v) and roughness (columns crowd at grazing angles, where the terms
+//!   change fastest), for the lobes' albedo F0 A + F90 B, the multiple-scattering energy
+//!   compensation, and the diffuse weight.
 //!
 //! The roughness → mip mapping is linear: lod = roughness × (mips − 1). Radiance is the
 //! environment's texel value (times the intensity it was built with).
@@ -33,12 +40,16 @@ use super::mirror::Environment;
 use crate::error::{Error, Result};
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, PassKind, RenderGraph};
 use crate::shaders;
-use crate::vk::{reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, Pipeline, Sampler, SamplerDesc};
+use crate::vk::{
+    reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, Pipeline, Sampler, SamplerDesc,
+};
 
 /// The quality knobs of image-based lighting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct IblSettings {
-    /// GGX importance samples per prefiltered texel (default 64).
+    /// GGX importance samples per texel of the importance-sampled mips (default 256: the fewest
+    /// that keep every mip of roughness ≥ 0.25 within 2% of the brute-force prefiltered texel on
+    /// a smooth sky, `tests/ibl.rs`; docs/ibl.md charts the rest).
     pub samples: u32,
     /// Face size of the prefiltered specular cube, a power of two in 8..=1024 (default 128;
     /// at most the environment's own face size).
@@ -51,7 +62,7 @@ pub struct IblSettings {
 impl Default for IblSettings {
     fn default() -> Self {
         Self {
-            samples: 64,
+            samples: 256,
             face_size: 128,
             energy_compensation: true,
         }
@@ -85,23 +96,23 @@ pub struct IblImages {
     pub specular: ImageHandle,
     /// The DFG table (RGBA16F, 64 × 64: A, B, C).
     pub dfg: ImageHandle,
-    /// The irradiance's nine spherical-harmonic coefficients (RGBA32F, 9 × 1, cosine-convolved).
-    pub sh: ImageHandle,
+    /// The irradiance cube (RGBA16F, [`IRRADIANCE_FACE`]² faces).
+    pub irradiance: ImageHandle,
 }
 
 /// Side of the DFG table.
 pub const DFG_SIZE: u32 = 64;
 /// Hammersley samples per DFG texel.
-pub const DFG_SAMPLES: u32 = 1024;
-/// The largest face the irradiance projection reads (the environment's mip of at most this size).
-pub const SH_FACE: u32 = 32;
+pub const DFG_SAMPLES: u32 = 16384;
+/// The largest face the irradiance convolution reads (the environment's mip of at most this size).
+pub const IRRADIANCE_SOURCE_FACE: u32 = 32;
+/// Face size of the irradiance cube.
+pub const IRRADIANCE_FACE: u32 = 32;
 /// The smallest face of the prefiltered cube's mip chain.
-pub const MIN_FACE: u32 = 4;
+pub const MIN_FACE: u32 = 8;
 
-/// The filtered images' format (colour).
+/// The filtered images' format.
 pub const IBL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-/// The irradiance coefficients' format.
-pub const SH_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
@@ -112,13 +123,16 @@ struct PrefilterPush {
     source_lod: f32,
     source_texel_solid_angle: f32,
     source_max_lod: f32,
+    convolve_size: u32,
+    convolve_lod: f32,
 }
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
-struct ShPush {
+struct IrradiancePush {
     size: u32,
-    lod: f32,
+    source_size: u32,
+    source_lod: f32,
 }
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -129,9 +143,12 @@ struct DfgPush {
 }
 
 crate::shader_layout::assert_glsl_layout!(shaders::IBL_PREFILTER_COMP.structs, "Push" => PrefilterPush {
-    size, samples, roughness, source_lod, source_texel_solid_angle, source_max_lod
+    size, samples, roughness, source_lod, source_texel_solid_angle, source_max_lod, convolve_size,
+    convolve_lod
 });
-crate::shader_layout::assert_glsl_layout!(shaders::IBL_SH_COMP.structs, "Push" => ShPush { size, lod });
+crate::shader_layout::assert_glsl_layout!(shaders::IBL_IRRADIANCE_COMP.structs, "Push" => IrradiancePush {
+    size, source_size, source_lod
+});
 crate::shader_layout::assert_glsl_layout!(shaders::IBL_DFG_COMP.structs, "Push" => DfgPush { size, samples });
 
 /// The mips of a prefiltered cube of `face`² faces: down to [`MIN_FACE`]² (at least one).
@@ -141,6 +158,37 @@ pub fn prefiltered_mips(face: u32) -> u32 {
         mips += 1;
     }
     mips
+}
+
+/// The most texel pairs (target texels × source texels) a mip is convolved over exactly;
+/// mips that would need more are importance-sampled.
+pub const CONVOLVE_BUDGET: u64 = 1 << 26;
+
+/// The source mip (its level and face size) an exact convolution of mip `mip` of a `face`²
+/// prefiltered cube reads, for a source of `source_face`² faces with `source_mips` mips, when the
+/// convolution fits [`CONVOLVE_BUDGET`]: the smallest source mip whose texels still span at most
+/// an eighth of the lobe (GGX with α = roughness², taken 2 atan α wide in l). None: importance
+/// sampling.
+pub fn convolution_source(
+    mip: u32,
+    mips: u32,
+    face: u32,
+    source_face: u32,
+    source_mips: u32,
+) -> Option<(u32, u32)> {
+    let alpha = mip_roughness(mip, mips).powi(2);
+    let lobe = 2.0 * alpha.atan();
+    let mut level = 0;
+    // Coarser while the next mip's texel (π/2 over its face) stays within an eighth of the lobe.
+    while level + 1 < source_mips
+        && (source_face >> (level + 1)) >= 1
+        && std::f32::consts::FRAC_PI_2 / (source_face >> (level + 1)) as f32 <= lobe / 8.0
+    {
+        level += 1;
+    }
+    let size = (source_face >> level).max(1);
+    let target = 6 * u64::from((face >> mip).max(1)).pow(2);
+    (target * 6 * u64::from(size).pow(2) <= CONVOLVE_BUDGET).then_some((level, size))
 }
 
 /// The perceptual roughness mip `mip` of a chain of `mips` is filtered for.
@@ -160,7 +208,7 @@ pub struct EnvironmentLighting {
     source: Environment,
     settings: IblSettings,
     prefilter: Arc<Pipeline>,
-    sh: Arc<Pipeline>,
+    irradiance: Arc<Pipeline>,
     dfg: Arc<Pipeline>,
     sampler: Arc<Sampler>,
     key: u64,
@@ -173,12 +221,10 @@ impl EnvironmentLighting {
     pub fn new(ctx: &Context, source: Environment, settings: IblSettings) -> Result<Self> {
         settings.validate()?;
         let usage = vk::FormatFeatureFlags::STORAGE_IMAGE | vk::FormatFeatureFlags::SAMPLED_IMAGE;
-        for format in [IBL_FORMAT, SH_FORMAT] {
-            if !ctx.format_supports(format, usage) {
-                return Err(Error::Unsupported(format!(
-                    "image-based lighting: the device cannot store to and sample {format:?} images"
-                )));
-            }
+        if !ctx.format_supports(IBL_FORMAT, usage) {
+            return Err(Error::Unsupported(format!(
+                "image-based lighting: the device cannot store to and sample {IBL_FORMAT:?} images"
+            )));
         }
         let compute = |name: &str, shader: &'static shaders::ShaderModule, push: usize| {
             let bindings = reflected_bindings(&[(shader, vk::ShaderStageFlags::COMPUTE)])?;
@@ -197,7 +243,11 @@ impl EnvironmentLighting {
                 &shaders::IBL_PREFILTER_COMP,
                 std::mem::size_of::<PrefilterPush>(),
             )?,
-            sh: compute("ibl irradiance", &shaders::IBL_SH_COMP, std::mem::size_of::<ShPush>())?,
+            irradiance: compute(
+                "ibl irradiance",
+                &shaders::IBL_IRRADIANCE_COMP,
+                std::mem::size_of::<IrradiancePush>(),
+            )?,
             dfg: compute("ibl dfg", &shaders::IBL_DFG_COMP, std::mem::size_of::<DfgPush>())?,
             sampler: ctx.sampler("ibl", &Self::sampler_desc())?,
             key: NEXT_KEY.fetch_add(1, Ordering::Relaxed),
@@ -252,28 +302,45 @@ impl EnvironmentLighting {
             },
             usage,
         );
-        let (sh, sh_fresh) = g.cached_image(&format!("ibl sh {k}"), GraphImageDesc::d2(SH_FORMAT, 9, 1), usage);
+        let (irradiance, irr_fresh) = g.cached_image(
+            &format!("ibl irradiance {k}"),
+            GraphImageDesc {
+                format: IBL_FORMAT,
+                extent: vk::Extent2D {
+                    width: IRRADIANCE_FACE,
+                    height: IRRADIANCE_FACE,
+                },
+                layers: 6,
+                mips: 1,
+                cube: true,
+            },
+            usage,
+        );
         let (dfg, dfg_fresh) = g.cached_image(
             &format!("ibl dfg {k}"),
             GraphImageDesc::d2(IBL_FORMAT, DFG_SIZE, DFG_SIZE),
             usage,
         );
-        let source = (spec_fresh == Fresh::Yes || sh_fresh == Fresh::Yes)
+        let source = (spec_fresh == Fresh::Yes || irr_fresh == Fresh::Yes)
             .then(|| g.import_image("environment", self.source.image(), Some(Access::FragmentSampled)));
         let specular = match source {
             Some(src) if spec_fresh == Fresh::Yes => self.add_prefilter(g, src, specular),
             _ => specular,
         };
-        let sh = match source {
-            Some(src) if sh_fresh == Fresh::Yes => self.add_irradiance(g, src, sh),
-            _ => sh,
+        let irradiance = match source {
+            Some(src) if irr_fresh == Fresh::Yes => self.add_irradiance(g, src, irradiance),
+            _ => irradiance,
         };
         let dfg = if dfg_fresh == Fresh::Yes {
             self.add_dfg(g, dfg)
         } else {
             dfg
         };
-        IblImages { specular, dfg, sh }
+        IblImages {
+            specular,
+            dfg,
+            irradiance,
+        }
     }
 
     fn source_shape(&self) -> (u32, u32) {
@@ -281,7 +348,12 @@ impl EnvironmentLighting {
         (d.extent.width, d.mips)
     }
 
-    fn add_prefilter<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, src: ImageHandle, dst: ImageHandle) -> ImageHandle {
+    fn add_prefilter<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        src: ImageHandle,
+        dst: ImageHandle,
+    ) -> ImageHandle {
         let mut p = g.add_pass("ibl prefilter", PassKind::Compute);
         p.read(src, Access::ComputeSampled);
         let out = p.write(dst, Access::ComputeStorageWrite);
@@ -297,16 +369,25 @@ impl EnvironmentLighting {
                 ctx.cmd.push_descriptors(
                     pipeline,
                     &[
-                        (0, Descriptor::Texture(src, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)),
+                        (
+                            0,
+                            Descriptor::Texture(src, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                        ),
                         (1, Descriptor::StorageImage(target.mip_view(mip))),
                     ],
                 );
+                let convolve = (mip > 0)
+                    .then(|| convolution_source(mip, mips, face, source_face, source_mips))
+                    .flatten();
                 let push = PrefilterPush {
                     size,
                     samples: if mip == 0 { 0 } else { samples },
+                    convolve_size: convolve.map_or(0, |c| c.1),
+                    convolve_lod: convolve.map_or(0.0, |c| c.0 as f32),
                     roughness: mip_roughness(mip, mips),
                     source_lod: (source_face as f32 / size as f32).log2().max(0.0),
-                    source_texel_solid_angle: 4.0 * std::f32::consts::PI / (6.0 * (source_face * source_face) as f32),
+                    source_texel_solid_angle: 4.0 * std::f32::consts::PI
+                        / (6.0 * (source_face * source_face) as f32),
                     source_max_lod: (source_mips - 1) as f32,
                 };
                 ctx.cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
@@ -317,33 +398,43 @@ impl EnvironmentLighting {
         out
     }
 
-    fn add_irradiance<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, src: ImageHandle, dst: ImageHandle) -> ImageHandle {
+    fn add_irradiance<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        src: ImageHandle,
+        dst: ImageHandle,
+    ) -> ImageHandle {
         let mut p = g.add_pass("ibl irradiance", PassKind::Compute);
         p.read(src, Access::ComputeSampled);
         let out = p.write(dst, Access::ComputeStorageWrite);
         let (source_face, source_mips) = self.source_shape();
         let mut lod = 0;
-        while (source_face >> lod) > SH_FACE && lod + 1 < source_mips {
+        while (source_face >> lod) > IRRADIANCE_SOURCE_FACE && lod + 1 < source_mips {
             lod += 1;
         }
-        let push = ShPush {
-            size: (source_face >> lod).max(1),
-            lod: lod as f32,
+        let push = IrradiancePush {
+            size: IRRADIANCE_FACE,
+            source_size: (source_face >> lod).max(1),
+            source_lod: lod as f32,
         };
-        let (pipeline, sampler) = (&self.sh, &self.sampler);
+        let (pipeline, sampler) = (&self.irradiance, &self.sampler);
         p.record(move |ctx| {
             let src = ctx.image(src)?.view();
-            let target = ctx.image(out)?.view();
+            let target = ctx.image(out)?.mip_view(0);
             ctx.cmd.bind_pipeline(pipeline);
             ctx.cmd.push_descriptors(
                 pipeline,
                 &[
-                    (0, Descriptor::Texture(src, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)),
+                    (
+                        0,
+                        Descriptor::Texture(src, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                    ),
                     (1, Descriptor::StorageImage(target)),
                 ],
             );
             ctx.cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
-            ctx.cmd.dispatch(1, 1, 1);
+            ctx.cmd
+                .dispatch(IRRADIANCE_FACE.div_ceil(8), IRRADIANCE_FACE.div_ceil(8), 6);
             Ok(())
         });
         out
@@ -356,7 +447,8 @@ impl EnvironmentLighting {
         p.record(move |ctx| {
             let target = ctx.image(out)?.view();
             ctx.cmd.bind_pipeline(pipeline);
-            ctx.cmd.push_descriptors(pipeline, &[(0, Descriptor::StorageImage(target))]);
+            ctx.cmd
+                .push_descriptors(pipeline, &[(0, Descriptor::StorageImage(target))]);
             let push = DfgPush {
                 size: DFG_SIZE,
                 samples: DFG_SAMPLES,

@@ -724,9 +724,16 @@ pub fn render_rgba8_with(
     options: LitOptions,
 ) -> Result<Vec<u8>> {
     let format = super::tonemap::DISPLAY_FORMAT;
-    render_frames(ctx, scene, extent, frames, options, format, |lit, g, slot| {
-        lit.frame(g, slot, extent)
-    })?
+    render_frames(
+        ctx,
+        scene,
+        extent,
+        frames,
+        options,
+        None,
+        format,
+        |lit, g, slot| lit.frame(g, slot, extent),
+    )?
     .rgba8()
 }
 
@@ -739,12 +746,26 @@ pub fn render_linear(
     frames: u32,
     options: LitOptions,
 ) -> Result<Vec<f32>> {
+    render_linear_lit_by(ctx, scene, extent, frames, options, None)
+}
+
+/// [`render_linear`] with `environment` as the static environment (the sky, and the light of
+/// image-based lighting; None: the default sky).
+pub fn render_linear_lit_by(
+    ctx: &Context,
+    scene: Scene,
+    extent: vk::Extent2D,
+    frames: u32,
+    options: LitOptions,
+    environment: Option<super::reflect::Environment>,
+) -> Result<Vec<f32>> {
     render_frames(
         ctx,
         scene,
         extent,
         frames,
         options,
+        environment,
         crate::view::linear_format(options.view),
         |lit, g, slot| match lit.shaded(g, slot, extent)? {
             Shaded::Hdr(hdr) => Ok(hdr),
@@ -758,19 +779,21 @@ pub fn render_linear(
 
 /// Renders `frames` frames of `scene` (own frame ring and graph state) and reads back the image
 /// of `format` that `image` declares in the last one.
+#[allow(clippy::too_many_arguments)]
 fn render_frames(
     ctx: &Context,
     scene: Scene,
     extent: vk::Extent2D,
     frames: u32,
     options: LitOptions,
+    environment: Option<super::reflect::Environment>,
     format: vk::Format,
     image: impl for<'a> Fn(&'a LitRenderer, &mut RenderGraph<'_, 'a>, usize) -> Result<ImageHandle>,
 ) -> Result<super::readback::Readback> {
     use super::readback::Readback;
     use crate::graph::{GraphResources, GraphState};
     use crate::vk::FrameRing;
-    let mut lit = LitRenderer::with_options(ctx, scene, 2, options)?;
+    let mut lit = LitRenderer::with_environment(ctx, scene, 2, options, environment)?;
     let mut ring = FrameRing::new(ctx, 2, 8)?;
     let mut readbacks = vec![
         Readback::new(ctx, "readback 0", format, extent)?,

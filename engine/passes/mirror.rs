@@ -132,9 +132,16 @@ impl Environment {
     /// A linear equirectangular (longitude–latitude) image of `rgb` f32 triples, rows top first,
     /// converted to a cube of `size`² faces with bilinear filtering (see [`equirect_radiance`]
     /// for the mapping), each radiance times `intensity`.
-    pub fn from_equirect_linear(ctx: &Context, image: &LinearImage, size: u32, intensity: f32) -> Result<Self> {
+    pub fn from_equirect_linear(
+        ctx: &Context,
+        image: &LinearImage,
+        size: u32,
+        intensity: f32,
+    ) -> Result<Self> {
         image.check()?;
-        Self::from_fn(ctx, &image.name, size, |d| equirect_radiance(image, d) * intensity)
+        Self::from_fn(ctx, &image.name, size, |d| {
+            equirect_radiance(image, d) * intensity
+        })
     }
 
     /// The default sky: a zenith-to-horizon gradient over a dim ground, matching the forward

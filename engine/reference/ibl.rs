@@ -90,7 +90,11 @@ impl CubeEnv {
             (0..n).flat_map(move |y| {
                 (0..n).map(move |x| {
                     let i = (face as u32 * n * n + y * n + x) as usize;
-                    (texel_direction(face, x, y, n), texel_solid_angle(x, y, n), self.texels[i])
+                    (
+                        texel_direction(face, x, y, n),
+                        texel_solid_angle(x, y, n),
+                        self.texels[i],
+                    )
                 })
             })
         })
@@ -427,13 +431,21 @@ mod tests {
         // L = 1 + d.y lies in bands 0 and 1: its irradiance is π + (2π/3) n.y exactly.
         let env = CubeEnv::from_fn(24, |d| DVec3::splat(1.0 + d.y));
         let c = sh9_project(&env);
-        for n in [DVec3::Y, DVec3::NEG_Y, DVec3::X, DVec3::new(1.0, 2.0, -0.5).normalize()] {
+        for n in [
+            DVec3::Y,
+            DVec3::NEG_Y,
+            DVec3::X,
+            DVec3::new(1.0, 2.0, -0.5).normalize(),
+        ] {
             let want = PI + 2.0 * PI / 3.0 * n.y;
             let got = sh9_irradiance(&c, n).x;
             // The cube's texels are piecewise constant: L is exact only to the texel size.
             assert!((got - want).abs() < 2e-3 * want.max(1.0), "{n}: {got} vs {want}");
             let brute = irradiance(&env, n).x;
-            assert!((brute - want).abs() < 2e-3 * want.max(1.0), "{n}: brute {brute} vs {want}");
+            assert!(
+                (brute - want).abs() < 2e-3 * want.max(1.0),
+                "{n}: brute {brute} vs {want}"
+            );
         }
     }
 

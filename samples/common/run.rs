@@ -232,8 +232,9 @@ pub struct IblArgs {
     /// Radiance of the environment = pixel value x this.
     #[arg(long, default_value_t = 1.0, value_parser = parse_non_negative)]
     pub env_intensity: f32,
-    /// GGX importance samples per texel of the prefiltered specular cube.
-    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    /// GGX importance samples per texel of the prefiltered specular cube's importance-sampled
+    /// mips (the rough mips are convolved exactly).
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub ibl_samples: u32,
     /// Face size of the prefiltered specular cube (a power of two in 8..=1024, at most the
     /// environment's).
@@ -768,11 +769,9 @@ fn parse_view(s: &str) -> std::result::Result<texmap::passes::forward::ViewMode,
         "uv" => ViewMode::Uv,
         "ibl-specular" => ViewMode::IblSpecular,
         "ibl-diffuse" => ViewMode::IblDiffuse,
-        _ => {
-            return Err(format!(
-                "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth, uv, ibl-specular or ibl-diffuse"
-            ))
-        }
+        _ => return Err(format!(
+            "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth, uv, ibl-specular or ibl-diffuse"
+        )),
     })
 }
 
@@ -909,7 +908,9 @@ impl SampleArgs {
         let k = self.env.env_intensity;
         if let Some(e) = self.reflect.environment_faces(ctx)? {
             if k != 1.0 {
-                return Err(Error::Invalid("--env-intensity applies to --env, not --env-faces".into()));
+                return Err(Error::Invalid(
+                    "--env-intensity applies to --env, not --env-faces".into(),
+                ));
             }
             return Ok(Some(e));
         }
@@ -957,7 +958,11 @@ impl SampleArgs {
 
     /// Renderer options from the command line, image-based lighting on by default when
     /// `ibl_by_default`.
-    pub fn lit_options_ibl(&self, shadows_by_default: bool, ibl_by_default: bool) -> texmap::passes::lit::LitOptions {
+    pub fn lit_options_ibl(
+        &self,
+        shadows_by_default: bool,
+        ibl_by_default: bool,
+    ) -> texmap::passes::lit::LitOptions {
         texmap::passes::lit::LitOptions {
             ibl: self.env.settings(ibl_by_default),
             shadows: self.shadow_settings(shadows_by_default),
@@ -1634,7 +1639,10 @@ pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<
             ("energy_compensation", "energy-compensation"),
         ] {
             if given(id) {
-                out.push(format!("--{long} ignored: image-based lighting is off in {} (add --ibl on)", S::NAME));
+                out.push(format!(
+                    "--{long} ignored: image-based lighting is off in {} (add --ibl on)",
+                    S::NAME
+                ));
             }
         }
     }

@@ -5,8 +5,7 @@
 //   F0 A + F90 B from the DFG table (ibl_dfg.comp), per lobe (the dielectric's F0 and F90, the
 //   metal's base colour and 1); with ENERGY_COMPENSATION times 1 + F0 (1 / (A + B) - 1) for the
 //   energy that single scattering loses (Fdez-Aguera 2019; Filament's form).
-// - Diffuse: the irradiance of nine spherical-harmonic coefficients (ibl_sh.comp) times
-//   base / pi and the glTF diffuse weight 1 - max F integrated over the view's lobe,
+// - Diffuse: the irradiance cube (ibl_irradiance.comp) along n times base / pi and the glTF diffuse weight 1 - max F integrated over the view's lobe,
 //   (1 - F0) - (F90 - F0) C (the table's third term).
 // The CPU truth of the whole term is engine/reference/ibl.rs `shade_environment`.
 #ifndef TEXMAP_ENVIRONMENT_GLSL
@@ -16,7 +15,7 @@
 
 layout(set = 0, binding = 23) uniform samplerCube ibl_specular;
 layout(set = 0, binding = 24) uniform sampler2D ibl_dfg;
-layout(set = 0, binding = 25) uniform sampler2D ibl_sh;
+layout(set = 0, binding = 25) uniform samplerCube ibl_irradiance;
 // 1: the specular lobes get the multiple-scattering energy compensation; 0: the specification's
 // single-scattering BRDF exactly.
 layout(constant_id = 23) const int ENERGY_COMPENSATION = 1;
@@ -28,20 +27,15 @@ struct EnvironmentLight {
 
 // Irradiance at unit normal n.
 vec3 environment_irradiance(vec3 n) {
-    float y[9];
-    ibl_sh9_basis(n, y);
-    vec3 e = vec3(0.0);
-    for (int k = 0; k < 9; ++k) {
-        e += texelFetch(ibl_sh, ivec2(k, 0), 0).rgb * y[k];
-    }
-    return max(e, vec3(0.0));
+    return textureLod(ibl_irradiance, n, 0.0).rgb;
 }
 
 EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v) {
     float ndv = clamp(dot(n, v), 1e-4, 1.0);
     float r = clamp(roughness, 0.0, 1.0);
     float size = float(textureSize(ibl_dfg, 0).x);
-    vec3 dfg = textureLod(ibl_dfg, (vec2(ndv, r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
+    // Columns at n.v = u^2 (ibl_dfg.comp).
+    vec3 dfg = textureLod(ibl_dfg, (vec2(sqrt(ndv), r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
     float lod = r * float(textureQueryLevels(ibl_specular) - 1);
     vec3 radiance = textureLod(ibl_specular, reflect(-v, n), lod).rgb;
     vec3 spec_d = b.f0_dielectric * dfg.x + b.specular * dfg.y;

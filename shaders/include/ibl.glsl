@@ -1,6 +1,6 @@
-// Image-based lighting's shared math: the cube faces' directions, GGX importance sampling, the
-// nine spherical-harmonic basis functions. The compute passes that filter an environment
-// (ibl_prefilter.comp, ibl_sh.comp, ibl_dfg.comp) and the lighting term (include/environment.glsl)
+// Image-based lighting's shared math: the cube faces' directions and solid angles, GGX
+// importance sampling. The compute passes that filter an environment
+// (ibl_prefilter.comp, ibl_irradiance.comp, ibl_dfg.comp) and the lighting term (include/environment.glsl)
 // use the same definitions; the CPU truth is engine/reference/ibl.rs.
 #ifndef TEXMAP_IBL_GLSL
 #define TEXMAP_IBL_GLSL
@@ -69,23 +69,5 @@ float ibl_alpha2(float r) {
     a *= a;
     return max(a * a, 1e-7);
 }
-
-// The nine real spherical-harmonic basis functions of bands 0-2 (Ramamoorthi and Hanrahan 2001,
-// "An Efficient Representation for Irradiance Environment Maps").
-void ibl_sh9_basis(vec3 d, out float y[9]) {
-    y[0] = 0.28209479;
-    y[1] = 0.48860251 * d.y;
-    y[2] = 0.48860251 * d.z;
-    y[3] = 0.48860251 * d.x;
-    y[4] = 1.09254843 * d.x * d.y;
-    y[5] = 1.09254843 * d.y * d.z;
-    y[6] = 0.31539157 * (3.0 * d.z * d.z - 1.0);
-    y[7] = 1.09254843 * d.x * d.z;
-    y[8] = 0.54627422 * (d.x * d.x - d.y * d.y);
-}
-
-// The cosine lobe's band factors (pi, 2 pi / 3, pi / 4) per coefficient.
-const float IBL_SH9_COSINE[9] = float[9](3.14159265, 2.09439510, 2.09439510, 2.09439510,
-                                         0.78539816, 0.78539816, 0.78539816, 0.78539816, 0.78539816);
 
 #endif

@@ -1,0 +1,435 @@
+//! Image-based lighting against its truths (lavapipe, validation on): the white furnace, the
+//! prefiltered specular cube against the brute-force prefiltered texel, the spherical-harmonic
+//! irradiance against the brute-force cosine convolution, the DFG table against Monte Carlo, and
+//! whole spheres against a Monte Carlo integral of the glTF BRDF under the same environment.
+//!
+//! Each render is a unit sphere seen by a camera; the CPU casts the same pixel rays
+//! ([`camera_ray`]) and takes the interpolated normal the GPU shades with, so every pixel has its
+//! own truth. The environment terms' views (`ibl-specular`, `ibl-diffuse`) isolate one term: a
+//! metal with F0 = 1 and energy compensation shows the prefiltered radiance itself
+//! ((A + B) · 1 / (A + B)), a dielectric with specular 0 shows irradiance / π.
+
+mod common;
+
+use ash::vk;
+use common::{assert_clean, context};
+use glam::{DVec3, Mat4, Vec3, Vec4};
+use texmap::passes::ibl::{convolution_source, mip_roughness, prefiltered_mips, IblSettings};
+use texmap::passes::lit::{render_linear_lit_by, LitOptions};
+use texmap::passes::reflect::{sky_color, Environment};
+use texmap::reference::ibl::{self as truth, CubeEnv, SurfaceBrdf};
+use texmap::reference::{camera_ray, Bvh};
+use texmap::scene::procedural::{uv_sphere, SceneBuilder};
+use texmap::scene::{Camera, Material, Scene};
+use texmap::view::ViewMode;
+use texmap::vk::{mip_count, Context};
+
+const W: u32 = 96;
+const H: u32 = 96;
+
+fn sphere_scene(material: Material) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.camera(Camera {
+        eye: Vec3::new(0.0, 0.4, 3.2),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: 0.1,
+        far: 10.0,
+    });
+    let m = b.material(material);
+    let s = b.mesh(uv_sphere(1.0, 128, 64));
+    b.object("sphere", s, m, Mat4::IDENTITY);
+    b.build()
+}
+
+fn material(base: f32, metallic: f32, roughness: f32, specular: f32) -> Material {
+    Material {
+        name: "probe".into(),
+        base_color: Vec4::new(base, base, base, 1.0),
+        metallic,
+        roughness,
+        specular_factor: specular,
+        ..Default::default()
+    }
+}
+
+fn ibl(compensation: bool) -> Option<IblSettings> {
+    Some(IblSettings {
+        energy_compensation: compensation,
+        ..Default::default()
+    })
+}
+
+/// One pixel the sphere covers: its linear radiance (RGB), normal and direction toward the eye.
+struct Pixel {
+    rgb: DVec3,
+    n: DVec3,
+    v: DVec3,
+}
+
+/// Renders the sphere with `m` under `env` in `view` and returns the pixels it covers with
+/// n·v ≥ `min_ndv`; fails on a NaN or infinity anywhere in the image.
+fn render(
+    ctx: &Context,
+    m: Material,
+    env: &Environment,
+    view: ViewMode,
+    ibl: Option<IblSettings>,
+    min_ndv: f64,
+) -> Vec<Pixel> {
+    let scene = sphere_scene(m);
+    let options = LitOptions {
+        view,
+        ibl,
+        ..Default::default()
+    };
+    let img = render_linear_lit_by(
+        ctx,
+        scene.clone(),
+        vk::Extent2D { width: W, height: H },
+        2,
+        options,
+        Some(env.clone()),
+    )
+    .unwrap();
+    assert!(
+        img.iter().all(|v| v.is_finite()),
+        "a NaN or infinity in the {view:?} image"
+    );
+    let bvh = Bvh::new(&scene);
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let (o, d) = camera_ray(&scene.camera, W, H, x, y);
+            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                continue;
+            };
+            let n = hit.shading_normal.as_dvec3().normalize();
+            let v = -d.as_dvec3().normalize();
+            if n.dot(v) < min_ndv {
+                continue;
+            }
+            let i = ((y * W + x) * 4) as usize;
+            out.push(Pixel {
+                rgb: DVec3::new(img[i] as f64, img[i + 1] as f64, img[i + 2] as f64),
+                n,
+                v,
+            });
+        }
+    }
+    assert!(out.len() > 1000, "{} sphere pixels", out.len());
+    out
+}
+
+/// `k` of the pixels, spread evenly over their range of n·v (grazing to facing).
+fn spread(px: &[Pixel], k: usize) -> Vec<&Pixel> {
+    let mut sorted: Vec<&Pixel> = px.iter().collect();
+    sorted.sort_by(|a, b| a.n.dot(a.v).total_cmp(&b.n.dot(b.v)));
+    (0..k)
+        .map(|i| sorted[i * (sorted.len() - 1) / (k - 1).max(1)])
+        .collect()
+}
+
+fn luminance(c: DVec3) -> f64 {
+    c.dot(DVec3::new(0.2126, 0.7152, 0.0722))
+}
+
+/// A uniform environment of radiance 1.
+fn white(ctx: &Context) -> Environment {
+    Environment::from_fn(ctx, "white", 16, |_| Vec3::ONE).unwrap()
+}
+
+#[test]
+fn white_furnace() {
+    let Some(ctx) = context("white_furnace") else {
+        return;
+    };
+    let env = white(&ctx);
+    // Every prefiltered texel is 1: the specular view of a metal with F0 = 1 and the
+    // compensation shows the prefiltered radiance itself.
+    for r in [0.0, 0.3, 0.7, 1.0] {
+        let px = render(
+            &ctx,
+            material(1.0, 1.0, r, 1.0),
+            &env,
+            ViewMode::IblSpecular,
+            ibl(true),
+            0.0,
+        );
+        let worst = px
+            .iter()
+            .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= 0.005,
+            "roughness {r}: prefiltered furnace off by {worst}"
+        );
+    }
+    // Irradiance is π everywhere: a dielectric with specular 0 shows irradiance / π = 1.
+    let px = render(
+        &ctx,
+        material(1.0, 0.0, 0.5, 0.0),
+        &env,
+        ViewMode::IblDiffuse,
+        ibl(true),
+        0.0,
+    );
+    let worst = px
+        .iter()
+        .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
+        .fold(0.0, f64::max);
+    assert!(worst <= 0.005, "irradiance furnace off by {worst}");
+    // A rough metal with F0 = 1 keeps all the energy with the compensation, and loses what
+    // single scattering loses without it: each pixel then matches the Monte Carlo albedo.
+    let metal = material(1.0, 1.0, 1.0, 1.0);
+    let px = render(&ctx, metal.clone(), &env, ViewMode::Lit, ibl(true), 0.0);
+    let worst = px
+        .iter()
+        .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
+        .fold(0.0, f64::max);
+    assert!(worst <= 0.02, "compensated furnace off by {worst}");
+    let px = render(&ctx, metal, &env, ViewMode::Lit, ibl(false), 0.0);
+    let mut worst: f64 = 0.0;
+    for p in spread(&px, 24) {
+        let [a, b, _] = truth::dfg(p.n.dot(p.v), 1.0, 512);
+        worst = worst.max((p.rgb.x - (a + b)).abs());
+    }
+    let mean = px.iter().map(|p| p.rgb.x).sum::<f64>() / px.len() as f64;
+    assert!(
+        worst <= 0.01,
+        "single-scattering furnace against Monte Carlo: off by {worst}"
+    );
+    assert!(
+        mean < 0.9,
+        "single scattering at roughness 1 keeps {mean} of the energy"
+    );
+    eprintln!("furnace: single-scattering GGX at roughness 1 keeps {mean:.3} on average over the sphere");
+    assert_clean(&ctx);
+}
+
+/// The DFG table's terms against Monte Carlo: under the white furnace a metal's specular view is
+/// F0 A + B (compensation off) and a dielectric's diffuse view (1 − F0) − (1 − F0) C.
+#[test]
+fn dfg_table_matches_monte_carlo() {
+    let Some(ctx) = context("dfg_table_matches_monte_carlo") else {
+        return;
+    };
+    let env = white(&ctx);
+    let mut worst: f64 = 0.0;
+    for r in [0.25f64, 0.5, 1.0] {
+        for f0 in [1.0f64, 0.0] {
+            let px = render(
+                &ctx,
+                material(f0 as f32, 1.0, r as f32, 1.0),
+                &env,
+                ViewMode::IblSpecular,
+                ibl(false),
+                0.02,
+            );
+            for p in spread(&px, 24) {
+                let [a, b, _] = truth::dfg(p.n.dot(p.v), r, 512);
+                let e = (p.rgb.x - (f0 * a + b)).abs();
+                if e > 0.005 {
+                    eprintln!(
+                        "r {r} f0 {f0} n.v {:.4}: got {:.4} want {:.4}",
+                        p.n.dot(p.v),
+                        p.rgb.x,
+                        f0 * a + b
+                    );
+                }
+                worst = worst.max(e);
+            }
+        }
+    }
+    let px = render(
+        &ctx,
+        material(1.0, 0.0, 0.5, 1.0),
+        &env,
+        ViewMode::IblDiffuse,
+        ibl(false),
+        0.02,
+    );
+    for p in spread(&px, 24) {
+        let [_, _, c] = truth::dfg(p.n.dot(p.v), 0.5, 512);
+        worst = worst.max((p.rgb.x - 0.96 * (1.0 - c)).abs());
+    }
+    eprintln!("DFG table against Monte Carlo: largest absolute error {worst:.5}");
+    assert!(worst <= 0.005, "DFG table off by {worst}");
+    assert_clean(&ctx);
+}
+
+/// An environment with a small very bright region: the sky plus a disc of 4° radius around
+/// `sun` at 10⁴ times the sky's zenith radiance.
+fn sun_sky(d: Vec3) -> Vec3 {
+    let sun = Vec3::new(0.3, 0.8, 0.5).normalize();
+    let base = sky_color(d);
+    if d.normalize().dot(sun) > 4f32.to_radians().cos() {
+        base + Vec3::splat(0.5e4)
+    } else {
+        base
+    }
+}
+
+/// Relative RMSE of `got` against `want` (luminance): √(mean (g − w)²) / mean w.
+fn relative_rmse(pairs: &[(f64, f64)]) -> f64 {
+    let n = pairs.len() as f64;
+    let mse = pairs.iter().map(|(g, w)| (g - w).powi(2)).sum::<f64>() / n;
+    let mean = pairs.iter().map(|(_, w)| w).sum::<f64>() / n;
+    mse.sqrt() / mean
+}
+
+/// The prefiltered cube, read through the specular view at each mip's roughness, against the
+/// brute-force prefiltered texel along each pixel's reflected direction. On the smooth sky every
+/// mip of roughness ≥ 0.25 is within 2% (relative RMSE). Under a 4° sun 10⁴ times the sky, the
+/// mips convolved exactly ([`convolution_source`]) are within 5%; the importance-sampled ones
+/// hit or miss the sun with a few samples (the known failure of filtered importance sampling on
+/// a small bright source): their error is bounded here, and reported.
+#[test]
+fn prefiltered_specular_matches_brute_force() {
+    let Some(ctx) = context("prefiltered_specular_matches_brute_force") else {
+        return;
+    };
+    let face = 64;
+    let mips = prefiltered_mips(face);
+    for (name, f) in [("sky", sky_color as fn(Vec3) -> Vec3), ("sun", sun_sky)] {
+        let env = Environment::from_fn(&ctx, name, face, f).unwrap();
+        let cpu = CubeEnv::from_fn(face, |d| f(d.as_vec3()).as_dvec3());
+        for mip in 1..mips {
+            let r = mip_roughness(mip, mips) as f64;
+            if r < 0.25 {
+                continue;
+            }
+            let px = render(
+                &ctx,
+                material(1.0, 1.0, r as f32, 1.0),
+                &env,
+                ViewMode::IblSpecular,
+                ibl(true),
+                0.1,
+            );
+            let pairs: Vec<(f64, f64)> = px
+                .iter()
+                .step_by(9)
+                .map(|p| {
+                    let refl = p.n * (2.0 * p.n.dot(p.v)) - p.v;
+                    (luminance(p.rgb), luminance(truth::prefiltered(&cpu, refl, r)))
+                })
+                .collect();
+            let e = relative_rmse(&pairs);
+            let exact = convolution_source(mip, mips, face, face, mip_count(face, face)).is_some();
+            let how = if exact { "convolved" } else { "importance-sampled" };
+            eprintln!("prefiltered {name} at roughness {r:.2} ({how}): relative RMSE {e:.4}");
+            let bar = match (name, exact) {
+                ("sky", _) => 0.02,
+                (_, true) => 0.05,
+                (_, false) => 0.3,
+            };
+            assert!(
+                e <= bar,
+                "{name} at roughness {r} ({how}): relative RMSE {e} above {bar}"
+            );
+        }
+    }
+    assert_clean(&ctx);
+}
+
+/// The irradiance cube against the brute-force cosine convolution, on a smooth sky and under a
+/// small bright sun; nine spherical-harmonic coefficients of the same environments (CPU) are
+/// measured beside it, as the alternative the engine did not take.
+#[test]
+fn irradiance_matches_brute_force() {
+    let Some(ctx) = context("irradiance_matches_brute_force") else {
+        return;
+    };
+    let face = 64;
+    for (name, f) in [("sky", sky_color as fn(Vec3) -> Vec3), ("sun", sun_sky)] {
+        let env = Environment::from_fn(&ctx, name, face, f).unwrap();
+        let cpu = CubeEnv::from_fn(face, |d| f(d.as_vec3()).as_dvec3());
+        let sh = truth::sh9_project(&cpu);
+        let px = render(
+            &ctx,
+            material(1.0, 0.0, 0.5, 0.0),
+            &env,
+            ViewMode::IblDiffuse,
+            ibl(true),
+            0.0,
+        );
+        let (mut cube, mut harmonics) = (Vec::new(), Vec::new());
+        for p in px.iter().step_by(5) {
+            let want = luminance(truth::irradiance(&cpu, p.n));
+            cube.push((luminance(p.rgb) * std::f64::consts::PI - want).abs() / want);
+            harmonics.push((luminance(truth::sh9_irradiance(&sh, p.n)) - want).abs() / want);
+        }
+        let stats = |e: &[f64]| {
+            (
+                e.iter().sum::<f64>() / e.len() as f64,
+                e.iter().copied().fold(0.0, f64::max),
+            )
+        };
+        let (mean, max) = stats(&cube);
+        let (sh_mean, sh_max) = stats(&harmonics);
+        eprintln!(
+            "irradiance of {name}: cube mean relative error {mean:.4}, max {max:.4}; nine SH coefficients (CPU) mean {sh_mean:.4}, max {sh_max:.4}"
+        );
+        if name == "sky" {
+            assert!(mean <= 0.01 && max <= 0.09, "{name}: mean {mean}, max {max}");
+        } else {
+            // Under the sun the irradiance has a kink at the sun's terminator, which the cube's
+            // bilinear filtering rounds over one texel (5.6 degrees at 32 x 32 faces): the
+            // largest relative error sits there, where the sky alone is dim.
+            assert!(mean <= 0.01 && max <= 0.25, "{name}: mean {mean}, max {max}");
+            assert!(
+                sh_mean > 10.0 * mean,
+                "nine coefficients ring under the sun: {sh_mean} vs {mean}"
+            );
+        }
+    }
+    assert_clean(&ctx);
+}
+
+/// Whole spheres of the metal × roughness grid under the sky against the Monte Carlo integral of
+/// the glTF BRDF (mean relative error per sphere, by roughness and by view angle).
+#[test]
+fn spheres_match_monte_carlo() {
+    let Some(ctx) = context("spheres_match_monte_carlo") else {
+        return;
+    };
+    let env = Environment::from_fn(&ctx, "sky", 64, sky_color).unwrap();
+    let sky = |d: DVec3| sky_color(d.as_vec3()).as_dvec3();
+    for metallic in [0.0f64, 1.0] {
+        for r in [0.1f64, 0.5, 1.0] {
+            let m = material(0.8, metallic as f32, r as f32, 1.0);
+            let px = render(&ctx, m, &env, ViewMode::Lit, ibl(true), 0.0);
+            let brdf = SurfaceBrdf::metal_rough(DVec3::splat(0.8), metallic, r);
+            // Bins of n·v: grazing (< 0.3), middle, facing (> 0.7).
+            let mut bins = [(0.0, 0usize); 3];
+            for p in px.iter().step_by(3) {
+                let want = truth::shade_environment(&sky, &brdf, p.n, p.v, 24, true);
+                let e = (luminance(p.rgb) - luminance(want)).abs() / luminance(want);
+                let ndv = p.n.dot(p.v);
+                let b = if ndv < 0.3 {
+                    0
+                } else if ndv < 0.7 {
+                    1
+                } else {
+                    2
+                };
+                bins[b].0 += e;
+                bins[b].1 += 1;
+            }
+            let mean = |k: usize| bins[k].0 / bins[k].1.max(1) as f64;
+            eprintln!(
+                "sphere metallic {metallic} roughness {r}: mean relative error {:.4} grazing, {:.4} middle, {:.4} facing",
+                mean(0),
+                mean(1),
+                mean(2)
+            );
+            assert!(
+                mean(2) <= 0.05 && mean(1) <= 0.08,
+                "metallic {metallic} roughness {r}"
+            );
+        }
+    }
+    assert_clean(&ctx);
+}
