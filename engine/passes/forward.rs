@@ -154,7 +154,18 @@ pub struct ForwardTarget {
     pub display: Option<f32>,
     /// The environment's filtered images, read when the pass was made with
     /// [`ForwardOptions::ibl`] (required then; ignored otherwise).
-    pub ibl: Option<super::ibl::IblImages>,
+    pub ibl: Option<IblImages>,
+}
+
+/// The images the lighting reads, in this frame's graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IblImages {
+    /// The prefiltered specular cube (RGBA16F, one mip per roughness).
+    pub specular: ImageHandle,
+    /// The DFG table (RGBA16F, 64 × 64: A, B, C; `super::ibl`).
+    pub dfg: ImageHandle,
+    /// The irradiance cube (RGBA16F, [`super::ibl::IRRADIANCE_FACE`]² faces).
+    pub irradiance: ImageHandle,
 }
 
 /// The forward pass's results.
@@ -520,7 +531,7 @@ impl ForwardPass {
             (stages[1].fs, vk::ShaderStageFlags::FRAGMENT),
         ])?;
         let ibl_sampler = match ibl {
-            Some(_) => Some(ctx.sampler("ibl", &super::ibl::EnvironmentLighting::sampler_desc())?),
+            Some(_) => Some(ctx.sampler("ibl", &crate::view::environment_sampler())?),
             None => None,
         };
         Ok(Self {

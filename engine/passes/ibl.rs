@@ -89,16 +89,7 @@ impl IblSettings {
     }
 }
 
-/// The images the lighting reads, in this frame's graph.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct IblImages {
-    /// The prefiltered specular cube (RGBA16F, one mip per roughness).
-    pub specular: ImageHandle,
-    /// The DFG table (RGBA16F, 64 × 64: A, B, C).
-    pub dfg: ImageHandle,
-    /// The irradiance cube (RGBA16F, [`IRRADIANCE_FACE`]² faces).
-    pub irradiance: ImageHandle,
-}
+pub use super::forward::IblImages;
 
 /// Side of the DFG table.
 pub const DFG_SIZE: u32 = 64;
@@ -259,14 +250,9 @@ impl EnvironmentLighting {
     }
 
     /// The sampler the filters read the environment with, and the lighting reads the filtered
-    /// images with (trilinear, clamped).
+    /// images with ([`crate::view::environment_sampler`]).
     pub fn sampler_desc() -> SamplerDesc {
-        SamplerDesc {
-            filter: vk::Filter::LINEAR,
-            mipmap: vk::SamplerMipmapMode::LINEAR,
-            address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            ..Default::default()
-        }
+        crate::view::environment_sampler()
     }
 
     /// The settings.

@@ -131,6 +131,9 @@ pub struct LitRenderer {
     views: Vec<ExtraView>,
     /// The environment's light (image-based lighting on, in a view it lights).
     ibl: Option<super::ibl::EnvironmentLighting>,
+    /// The environment behind the geometry (image-based lighting in the lit view, where no
+    /// mirror passes draw it).
+    sky: Option<super::mirror::SkyBackground>,
 }
 
 /// One view of a scene in a frame: a camera and the size of the image it renders.
@@ -256,6 +259,12 @@ impl LitRenderer {
             exposure: 1.0,
             shape: scene_shape_source,
             views: Vec::new(),
+            sky: match (&ibl, options.view) {
+                (Some(e), ViewMode::Lit) => {
+                    Some(super::mirror::SkyBackground::new(ctx, e.environment().clone())?)
+                }
+                _ => None,
+            },
             ibl,
         })
     }
@@ -606,16 +615,40 @@ impl LitRenderer {
         let maps = maps.images();
         let ibl = self.ibl.as_ref().map(|e| e.add(g));
         let Some(reflect) = &self.reflect else {
-            let target = super::forward::ForwardTarget {
+            let mut target = super::forward::ForwardTarget {
                 sort_view,
                 display,
                 ibl,
                 ..Default::default()
             };
-            return self
+            let Some(sky) = &self.sky else {
+                return self
+                    .forward
+                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
+                    .hdr;
+            };
+            // The environment behind the geometry: drawn first under blended objects, else
+            // after the geometry where the depth is still at the far plane (which then need
+            // not clear the colour).
+            if self.scene_blends() {
+                let hdr = sky.add_first(g, view_proj, extent);
+                let depth = g.create_image(
+                    "depth",
+                    crate::graph::GraphImageDesc::d2(crate::view::DEPTH_FORMAT, extent.width, extent.height),
+                );
+                target.images = Some((hdr, depth));
+                target.color_load = Some(crate::graph::Load::Load);
+                target.display = None;
+                return self
+                    .forward
+                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
+                    .hdr;
+            }
+            target.color_load = Some(crate::graph::Load::DontCare);
+            let out = self
                 .forward
-                .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
-                .hdr;
+                .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
+            return sky.add_behind(g, view_proj, out.hdr, out.depth, display);
         };
         // The sky goes behind the geometry once that is drawn (only background pixels shade
         // it), unless blended objects are drawn over the background: they need it first.

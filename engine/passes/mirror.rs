@@ -378,7 +378,6 @@ impl MirrorPasses {
         layered: bool,
         environment: Option<Environment>,
     ) -> Result<Self> {
-        let frag = vk::ShaderStageFlags::FRAGMENT;
         let in_varyings = draw_values.in_varyings(ctx.info());
         let mirror = |name: &str, vs: &'static ShaderModule, lookup: Lookup, display: bool| {
             let lookup = match lookup {
@@ -419,29 +418,7 @@ impl MirrorPasses {
         } else {
             &shaders::FORWARD_VERT_CAPTURE
         };
-        let sky_bindings = [Binding {
-            binding: 0,
-            kind: BindingKind::Texture,
-            stages: frag,
-        }];
-        let sky = |name: &str, vs, display: bool| {
-            let spec = shaders::SKY_FRAG.specialization([("DISPLAY", u32::from(display))])?;
-            let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
-            let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
-            d.color_formats = &formats;
-            d.blend = &[Blend::Off];
-            // The far-plane variant tests against the lighting's depth (read-only).
-            let far = std::ptr::eq(vs, &shaders::SKY_VERT_FAR);
-            d.depth_format = far.then_some(crate::view::DEPTH_FORMAT);
-            d.depth_test = far;
-            d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
-            d.depth_write = false;
-            d.cull = vk::CullModeFlags::NONE;
-            d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
-            d.bindings = &sky_bindings;
-            d.fragment_specialization = &spec;
-            ctx.graphics_pipeline(&d)
-        };
+        let sky = |name: &str, vs, display: bool| sky_pipeline(ctx, name, vs, display);
         let sky_vs = if layered {
             &shaders::SKY_VERT_LAYERED
         } else {
@@ -560,33 +537,16 @@ impl MirrorPasses {
         depth: Option<ImageHandle>,
         exposure: f32,
     ) -> ImageHandle {
-        let env = g.import_image(
-            "environment",
-            self.environment.image(),
-            Some(Access::FragmentSampled),
-        );
-        let mut p = g.add_pass("sky", PassKind::Raster);
-        p.read(env, Access::FragmentSampled);
-        let hdr = match depth {
-            Some(d) => {
-                // Declared writable although the pipeline only tests it: the attachment keeps
-                // the layout the geometry left it in, so the graph can record the sky inside
-                // the geometry's rendering; nothing reads the depth after the sky.
-                p.depth(d, Load::Load);
-                p.color(hdr, Load::Load)
-            }
-            None => p.color(hdr, Load::DontCare),
-        };
-        let push = SkyPush {
-            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
-            params: [0.0, 0.0, exposure, 0.0],
-        };
-        let (sampler, image) = (&self.sampler, self.environment.image());
-        p.record(move |ctx| {
-            draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
-            Ok(())
-        });
-        hdr
+        camera_sky(
+            g,
+            pipeline,
+            &self.environment,
+            &self.sampler,
+            view_proj,
+            hdr,
+            depth,
+            exposure,
+        )
     }
 
     pub(super) fn capture_sky<'a>(
@@ -833,6 +793,146 @@ pub(super) struct MirrorDraw<'a> {
     pub(super) layer: Option<u32>,
     pub(super) face: u32,
     pub(super) capture: bool,
+}
+
+/// The environment drawn behind a frame's geometry, where no mirror passes draw it (image-based
+/// lighting shows the environment that lights the scene).
+pub struct SkyBackground {
+    environment: Environment,
+    sky: Arc<Pipeline>,
+    far: Arc<Pipeline>,
+    far_display: Arc<Pipeline>,
+    sampler: Arc<Sampler>,
+}
+
+impl SkyBackground {
+    /// The pipelines that draw `environment` through the camera.
+    pub fn new(ctx: &Context, environment: Environment) -> Result<Self> {
+        Ok(Self {
+            sky: sky_pipeline(ctx, "sky", &shaders::SKY_VERT, false)?,
+            far: sky_pipeline(ctx, "sky (far plane)", &shaders::SKY_VERT_FAR, false)?,
+            far_display: sky_pipeline(ctx, "sky (far plane) display", &shaders::SKY_VERT_FAR, true)?,
+            sampler: ctx.sampler("environment", &crate::view::environment_sampler())?,
+            environment,
+        })
+    }
+
+    /// The environment over the whole of a new linear image of `extent` (before geometry that
+    /// blends over it).
+    pub fn add_first<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        view_proj: Mat4,
+        extent: vk::Extent2D,
+    ) -> ImageHandle {
+        let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
+        camera_sky(
+            g,
+            &self.sky,
+            &self.environment,
+            &self.sampler,
+            view_proj,
+            hdr,
+            None,
+            1.0,
+        )
+    }
+
+    /// The environment behind what `hdr` and `depth` hold (where the depth is still at the far
+    /// plane); `display`: `hdr` is the display image, with this exposure.
+    pub fn add_behind<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        view_proj: Mat4,
+        hdr: ImageHandle,
+        depth: ImageHandle,
+        display: Option<f32>,
+    ) -> ImageHandle {
+        let pipeline = if display.is_some() {
+            &self.far_display
+        } else {
+            &self.far
+        };
+        camera_sky(
+            g,
+            pipeline,
+            &self.environment,
+            &self.sampler,
+            view_proj,
+            hdr,
+            Some(depth),
+            display.unwrap_or(1.0),
+        )
+    }
+}
+
+/// A sky pipeline: through the camera (`SKY_VERT`), at the far plane behind a depth test
+/// (`SKY_VERT_FAR`), or into a probe's faces; writing the display image when `display`.
+fn sky_pipeline(
+    ctx: &Context,
+    name: &str,
+    vs: &'static ShaderModule,
+    display: bool,
+) -> Result<Arc<Pipeline>> {
+    let sky_bindings = [Binding {
+        binding: 0,
+        kind: BindingKind::Texture,
+        stages: vk::ShaderStageFlags::FRAGMENT,
+    }];
+    let spec = shaders::SKY_FRAG.specialization([("DISPLAY", u32::from(display))])?;
+    let mut d = GraphicsPipelineDesc::new(name, vs, Some(&shaders::SKY_FRAG));
+    let formats = [if display { DISPLAY_FORMAT } else { HDR_FORMAT }];
+    d.color_formats = &formats;
+    d.blend = &[Blend::Off];
+    // The far-plane variant tests against the lighting's depth (read-only).
+    let far = std::ptr::eq(vs, &shaders::SKY_VERT_FAR);
+    d.depth_format = far.then_some(crate::view::DEPTH_FORMAT);
+    d.depth_test = far;
+    d.depth_compare = vk::CompareOp::LESS_OR_EQUAL;
+    d.depth_write = false;
+    d.cull = vk::CullModeFlags::NONE;
+    d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
+    d.bindings = &sky_bindings;
+    d.fragment_specialization = &spec;
+    ctx.graphics_pipeline(&d)
+}
+
+/// The "sky" pass through the camera, drawing `environment`: over all of `hdr` (written
+/// whole), or, with `depth`, behind it (loaded, depth-tested, not written).
+#[allow(clippy::too_many_arguments)]
+fn camera_sky<'a>(
+    g: &mut RenderGraph<'_, 'a>,
+    pipeline: &'a Pipeline,
+    environment: &'a Environment,
+    sampler: &'a Sampler,
+    view_proj: Mat4,
+    hdr: ImageHandle,
+    depth: Option<ImageHandle>,
+    exposure: f32,
+) -> ImageHandle {
+    let env = g.import_image("environment", environment.image(), Some(Access::FragmentSampled));
+    let mut p = g.add_pass("sky", PassKind::Raster);
+    p.read(env, Access::FragmentSampled);
+    let hdr = match depth {
+        Some(d) => {
+            // Declared writable although the pipeline only tests it: the attachment keeps
+            // the layout the geometry left it in, so the graph can record the sky inside
+            // the geometry's rendering; nothing reads the depth after the sky.
+            p.depth(d, Load::Load);
+            p.color(hdr, Load::Load)
+        }
+        None => p.color(hdr, Load::DontCare),
+    };
+    let push = SkyPush {
+        inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+        params: [0.0, 0.0, exposure, 0.0],
+    };
+    let image = environment.image();
+    p.record(move |ctx| {
+        draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
+        Ok(())
+    });
+    hdr
 }
 
 fn draw_sky(

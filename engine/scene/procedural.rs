@@ -1145,6 +1145,34 @@ pub fn specular_demo() -> Scene {
     b.build()
 }
 
+/// The image-based-lighting sample's scene: a 5 × 5 grid of spheres, metalness 0 to 1 upward
+/// and perceptual roughness 0 to 1 rightward, base colour (1, 0.77, 0.34) (gold's F0 when
+/// metal), and no punctual light: the environment is the only light.
+pub fn ibl_demo() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.camera(look(Vec3::new(0.0, 2.0, 6.0), Vec3::new(0.0, 2.0, 0.0)));
+    let ball = b.mesh(uv_sphere(0.42, 64, 32));
+    for row in 0..5 {
+        for col in 0..5 {
+            let m = b.material(Material {
+                name: format!("metal {row} rough {col}"),
+                base_color: Vec4::new(1.0, 0.77, 0.34, 1.0),
+                metallic: row as f32 / 4.0,
+                roughness: col as f32 / 4.0,
+                ..Default::default()
+            });
+            let p = Vec3::new((col as f32 - 2.0) * 1.0, row as f32 * 1.0, 0.0);
+            b.object(
+                &format!("sphere m{row} r{col}"),
+                ball,
+                m,
+                Mat4::from_translation(p),
+            );
+        }
+    }
+    b.build()
+}
+
 /// Sphere (row, col) of the metal-rough grid: metalness row / 4, roughness col / 4 (clamped to
 /// 0.05 so the sharpest highlight stays wider than a pixel), base colour (1, 0.8, 0.5).
 pub fn metal_rough_sphere(row: u32, col: u32) -> Material {

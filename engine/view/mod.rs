@@ -35,6 +35,17 @@ pub fn linear_format(view: ViewMode) -> vk::Format {
     }
 }
 
+/// The sampler environment cubes and their filtered images are read with: trilinear, clamped
+/// to the edge (the sky, image-based lighting's filters and the lighting's lookups).
+pub fn environment_sampler() -> crate::vk::SamplerDesc {
+    crate::vk::SamplerDesc {
+        filter: vk::Filter::LINEAR,
+        mipmap: vk::SamplerMipmapMode::LINEAR,
+        address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        ..Default::default()
+    }
+}
+
 /// Depth format.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 

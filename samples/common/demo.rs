@@ -19,6 +19,8 @@ pub trait Demo {
     const NAME: &'static str;
     /// Whether shadows are on without `--shadows`.
     const SHADOWS: bool = false;
+    /// Whether image-based lighting is on without `--ibl`.
+    const IBL: bool = false;
     /// The scene: the technique's embedded one, or `--scene` (through [`SampleArgs::scene_or`],
     /// which applies the surface-map options).
     fn scene(args: &SampleArgs) -> Result<Scene>;
@@ -38,10 +40,17 @@ impl<D: Demo> Sample for DemoSample<D> {
 
     const NAME: &'static str = D::NAME;
 
+    const IBL: bool = D::IBL;
+
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = D::scene(args)?;
         Ok(Self {
-            lit: args.lit_renderer(ctx, scene, frames_in_flight, args.lit_options(D::SHADOWS))?,
+            lit: args.lit_renderer(
+                ctx,
+                scene,
+                frames_in_flight,
+                args.lit_options_ibl(D::SHADOWS, D::IBL),
+            )?,
             frame: FrameOptions::new(ctx, args, frames_in_flight)?,
             _demo: std::marker::PhantomData,
         })

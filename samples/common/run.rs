@@ -769,9 +769,11 @@ fn parse_view(s: &str) -> std::result::Result<texmap::passes::forward::ViewMode,
         "uv" => ViewMode::Uv,
         "ibl-specular" => ViewMode::IblSpecular,
         "ibl-diffuse" => ViewMode::IblDiffuse,
-        _ => return Err(format!(
+        _ => {
+            return Err(format!(
             "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth, uv, ibl-specular or ibl-diffuse"
-        )),
+        ))
+        }
     })
 }
 

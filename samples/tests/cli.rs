@@ -954,3 +954,146 @@ fn height_maps_give_tangent_less_meshes_their_frame() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An equirectangular Radiance `.hdr` file of `width` x `width / 2` pixels from `f(u, v)`.
+fn write_hdr(path: &Path, width: u32, f: impl Fn(f32, f32) -> [f32; 3]) {
+    let height = width / 2;
+    let pixels: Vec<image::Rgb<f32>> = (0..height)
+        .flat_map(|y| (0..width).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            image::Rgb(f(
+                (x as f32 + 0.5) / width as f32,
+                (y as f32 + 0.5) / height as f32,
+            ))
+        })
+        .collect();
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    image::codecs::hdr::HdrEncoder::new(file)
+        .encode(&pixels, width as usize, height as usize)
+        .unwrap();
+}
+
+/// `gltf_viewer --scene m.gltf --env e.hdr --float-out f.npy` is the model lit by that
+/// environment alone, radiance at exposure 1: a rough metal sphere with F0 = 1 in a uniform
+/// environment of radiance 0.5 × `--env-intensity 2` (a white furnace read from a file) is 1
+/// everywhere, and the background is the environment (1); with the single-scattering BRDF the
+/// sphere loses energy, so the same pixels are darker.
+#[test]
+fn gltf_viewer_lit_by_an_hdr_file_alone() {
+    let Some(ctx) = context("gltf_viewer_lit_by_an_hdr_file_alone") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-ibl-hdr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let hdr = dir.join("white.hdr");
+    write_hdr(&hdr, 64, |_, _| [0.5, 0.5, 0.5]);
+    let mut b = texmap::scene::procedural::SceneBuilder::new();
+    b.camera(texmap::scene::Camera {
+        eye: glam::Vec3::new(0.0, 0.0, 3.0),
+        target: glam::Vec3::ZERO,
+        up: glam::Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: 0.1,
+        far: 10.0,
+    });
+    let m = b.material(texmap::scene::Material {
+        name: "rough metal".into(),
+        base_color: glam::Vec4::ONE,
+        metallic: 1.0,
+        roughness: 1.0,
+        ..Default::default()
+    });
+    let s = b.mesh(texmap::scene::procedural::uv_sphere(1.0, 64, 32));
+    b.object("sphere", s, m, glam::Mat4::IDENTITY);
+    let gltf = dir.join("sphere.gltf");
+    texmap::scene::export::write_gltf(&b.build(), &gltf).unwrap();
+    let mut means = Vec::new();
+    for compensation in ["on", "off"] {
+        let npy = dir.join(format!("f-{compensation}.npy"));
+        let out = run_sample(
+            env!("CARGO_BIN_EXE_gltf_viewer"),
+            &[
+                "--headless",
+                "--validation",
+                "--size",
+                "48x48",
+                "--frames",
+                "2",
+                "--scene",
+                gltf.to_str().unwrap(),
+                "--env",
+                hdr.to_str().unwrap(),
+                "--env-intensity",
+                "2",
+                "--energy-compensation",
+                compensation,
+                "--out",
+                dir.join("f.png").to_str().unwrap(),
+                "--float-out",
+                npy.to_str().unwrap(),
+            ],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        let (w, h, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
+        assert_eq!((w, h), (48, 48));
+        let w = w as usize;
+        // The centre pixel is the sphere, the corner the background.
+        let at = |x: usize, y: usize| &px[(y * w + x) * 4..(y * w + x) * 4 + 3];
+        for c in at(0, 0) {
+            assert!((c - 1.0).abs() < 0.01, "background {:?}", at(0, 0));
+        }
+        let sphere: Vec<f32> = (16..32)
+            .flat_map(|y| (16..32).map(move |x| (x, y)))
+            .map(|(x, y)| at(x, y)[0])
+            .collect();
+        let mean = sphere.iter().sum::<f32>() / sphere.len() as f32;
+        if compensation == "on" {
+            for v in &sphere {
+                assert!((v - 1.0).abs() <= 0.02, "compensated furnace pixel {v}");
+            }
+        }
+        means.push(mean);
+    }
+    assert!(
+        means[1] < means[0] - 0.2,
+        "single scattering loses energy: {means:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Bad image-based-lighting arguments are clear errors, never panics.
+#[test]
+fn image_based_lighting_rejects_bad_arguments() {
+    let dir = std::env::temp_dir().join(format!("texmap-ibl-args-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let square = dir.join("square.hdr");
+    let pixels = vec![image::Rgb([1.0f32, 1.0, 1.0]); 64];
+    image::codecs::hdr::HdrEncoder::new(std::fs::File::create(&square).unwrap())
+        .encode(&pixels, 8, 8)
+        .unwrap();
+    let sq = square.to_str().unwrap().to_string();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--env", "probe"], "--env probe"),
+        (vec!["--env", sq.as_str()], "twice as wide"),
+        (vec!["--env", "no-such-file.hdr"], "cannot read image"),
+        (
+            vec!["--ibl", "off", "--view", "ibl-specular"],
+            "turn image-based lighting on",
+        ),
+        (vec!["--ibl-size", "100"], "power of two"),
+        (vec!["--ibl-samples", "0"], "--ibl-samples"),
+        (vec!["--env-intensity=-1"], "--env-intensity"),
+    ];
+    for (args, needle) in cases {
+        let mut a = vec!["--headless", "--size", "16x16", "--frames", "1"];
+        a.extend(args.iter());
+        let out = run_sample(env!("CARGO_BIN_EXE_image_based_lighting"), &a);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -79,6 +79,11 @@ fn sample_plans_match_their_snapshots() {
             env!("CARGO_BIN_EXE_sphere_mapping"),
             vec!["--face-size", "64"],
         ),
+        (
+            "image_based_lighting",
+            env!("CARGO_BIN_EXE_image_based_lighting"),
+            vec!["--ibl-size", "32"],
+        ),
     ];
     let update = std::env::var("ENGINE_UPDATE_GOLDEN").as_deref() == Ok("1");
     let mut failures = Vec::new();
