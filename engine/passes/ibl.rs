@@ -4,7 +4,7 @@
 //! HDR file, six faces) into what the lighting shader reads (`shaders/include/environment.glsl`),
 //! by three compute passes in the render graph, each writing a cached graph image that is filled
 //! once and then only read (a static environment is filtered on the first frame that lights with
-//! it, never again):
+//! it, never again; [`IblUpdate::EveryFrame`] filters it each frame):
 //! - **prefiltered specular** (`ibl_prefilter.comp`): a cube of `face_size`² faces whose mip m
 //!   holds the environment convolved with the GGX lobe of perceptual roughness
 //!   m / (mips − 1) (mips down to 8² faces); mip 0 is the environment itself. A mip whose lobe a
@@ -57,6 +57,20 @@ pub struct IblSettings {
     /// Multiple-scattering energy compensation of the specular lobes (default on; off: the
     /// glTF specification's single-scattering BRDF exactly).
     pub energy_compensation: bool,
+    /// When the environment is filtered again.
+    pub update: IblUpdate,
+}
+
+/// When an environment's filtered images are computed again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IblUpdate {
+    /// Once, on the first frame that lights with it (a static environment); the images are
+    /// cached graph images from then on.
+    #[default]
+    Once,
+    /// Every frame: the prefiltered and irradiance cubes are filtered anew (what an environment
+    /// that changes every frame costs; the DFG table, which no environment changes, stays).
+    EveryFrame,
 }
 
 impl Default for IblSettings {
@@ -65,6 +79,7 @@ impl Default for IblSettings {
             samples: 256,
             face_size: 128,
             energy_compensation: true,
+            update: IblUpdate::Once,
         }
     }
 }
@@ -307,14 +322,19 @@ impl EnvironmentLighting {
             GraphImageDesc::d2(IBL_FORMAT, DFG_SIZE, DFG_SIZE),
             usage,
         );
-        let source = (spec_fresh == Fresh::Yes || irr_fresh == Fresh::Yes)
+        let every = self.settings.update == IblUpdate::EveryFrame;
+        let (spec_due, irr_due) = (
+            every || spec_fresh == Fresh::Yes,
+            every || irr_fresh == Fresh::Yes,
+        );
+        let source = (spec_due || irr_due)
             .then(|| g.import_image("environment", self.source.image(), Some(Access::FragmentSampled)));
         let specular = match source {
-            Some(src) if spec_fresh == Fresh::Yes => self.add_prefilter(g, src, specular),
+            Some(src) if spec_due => self.add_prefilter(g, src, specular),
             _ => specular,
         };
         let irradiance = match source {
-            Some(src) if irr_fresh == Fresh::Yes => self.add_irradiance(g, src, irradiance),
+            Some(src) if irr_due => self.add_irradiance(g, src, irradiance),
             _ => irradiance,
         };
         let dfg = if dfg_fresh == Fresh::Yes {

@@ -457,7 +457,10 @@ mod tests {
             let p = prefiltered(&env, DVec3::new(0.3, -0.4, 0.8), r);
             assert!((p - DVec3::ONE).abs().max_element() < 1e-12, "r = {r}: {p}");
         }
-        assert!((irradiance(&env, DVec3::Z).x - PI).abs() < 1e-9);
+        // The cosine at each texel's centre: a midpoint rule, exact to the texel size.
+        let fine = CubeEnv::from_fn(32, |_| DVec3::ONE);
+        let e = irradiance(&fine, DVec3::Z).x;
+        assert!((e - PI).abs() < 1e-3 * PI, "{e}");
         // The diffuse weight integral C at normal incidence: ∫ (1 - cos(θ/2))^5 (n·l)/π dl.
         let [a, b, c] = dfg(1.0, 1.0, 64);
         assert!(a > 0.0 && b > 0.0 && c > 0.0 && c < 0.1, "{a} {b} {c}");

@@ -244,6 +244,19 @@ pub struct IblArgs {
     /// (default) or off (the glTF specification's single-scattering BRDF exactly).
     #[arg(long, value_enum, default_value = "on")]
     pub energy_compensation: Toggle,
+    /// When the environment is filtered: once (default: a static environment, filtered on the
+    /// first frame) or every (frame: what a changing environment costs, for timing).
+    #[arg(long, value_enum, default_value = "once")]
+    pub ibl_update: IblUpdateChoice,
+}
+
+/// `--ibl-update`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum IblUpdateChoice {
+    /// Filtered once.
+    Once,
+    /// Filtered every frame.
+    Every,
 }
 
 impl IblArgs {
@@ -255,6 +268,10 @@ impl IblArgs {
                 samples: self.ibl_samples,
                 face_size: self.ibl_size,
                 energy_compensation: self.energy_compensation == Toggle::On,
+                update: match self.ibl_update {
+                    IblUpdateChoice::Once => texmap::passes::ibl::IblUpdate::Once,
+                    IblUpdateChoice::Every => texmap::passes::ibl::IblUpdate::EveryFrame,
+                },
             })
     }
 }
@@ -1639,6 +1656,7 @@ pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<
             ("ibl_samples", "ibl-samples"),
             ("ibl_size", "ibl-size"),
             ("energy_compensation", "energy-compensation"),
+            ("ibl_update", "ibl-update"),
         ] {
             if given(id) {
                 out.push(format!(
