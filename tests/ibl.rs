@@ -433,3 +433,27 @@ fn spheres_match_monte_carlo() {
     }
     assert_clean(&ctx);
 }
+
+/// Which mips are convolved exactly at the default size: from a 256² source (a 1024 × 512 HDR
+/// file), mip 1 (roughness 0.25) would need 2.4 · 10⁹ texel pairs and is importance-sampled; the
+/// rougher mips fit the budget.
+#[test]
+fn rough_mips_are_convolved_exactly() {
+    let (face, source) = (128, 256);
+    let mips = prefiltered_mips(face);
+    assert_eq!(mips, 5);
+    let levels = mip_count(source, source);
+    let exact: Vec<bool> = (1..mips)
+        .map(|m| convolution_source(m, mips, face, source, levels).is_some())
+        .collect();
+    assert_eq!(exact, [false, true, true, true]);
+    // The source mip a convolved mip reads resolves its lobe: texels at most an eighth of it.
+    for m in 2..mips {
+        let (_, size) = convolution_source(m, mips, face, source, levels).unwrap();
+        let lobe = 2.0 * mip_roughness(m, mips).powi(2).atan();
+        assert!(
+            std::f32::consts::FRAC_PI_2 / size as f32 <= lobe / 8.0,
+            "mip {m}: {size}"
+        );
+    }
+}

@@ -169,7 +169,7 @@ impl Rng {
     }
 
     /// The next number in [0, 1).
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -184,7 +184,7 @@ fn stratified(strata: u32, rng: &mut Rng) -> impl Iterator<Item = (f64, f64)> + 
     let n = strata.max(1);
     (0..n * n).map(move |i| {
         let (x, y) = ((i % n) as f64, (i / n) as f64);
-        ((x + rng.next()) / n as f64, (y + rng.next()) / n as f64)
+        ((x + rng.uniform()) / n as f64, (y + rng.uniform()) / n as f64)
     })
 }
 
@@ -263,7 +263,7 @@ pub fn sh9_basis(d: DVec3) -> [f64; 9] {
         0.488_602_511_902_919_9 * x,
         1.092_548_430_592_079_2 * x * y,
         1.092_548_430_592_079_2 * y * z,
-        0.315_391_565_252_520_0 * (3.0 * z * z - 1.0),
+        0.315_391_565_252_52 * (3.0 * z * z - 1.0),
         1.092_548_430_592_079_2 * x * z,
         0.546_274_215_296_039_6 * (x * x - y * y),
     ]
