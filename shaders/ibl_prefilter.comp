@@ -9,7 +9,7 @@
 // (engine/passes/ibl.rs picks per mip), the convolution is exact instead: every texel of that
 // source mip weighted by D(h) (n.l) domega, so a small very bright region (a sun) is integrated,
 // not hit or missed by a few samples. The CPU truth is engine/reference/ibl.rs `prefiltered`.
-#include "ibl.glsl"
+#include "ibl_convolve.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform samplerCube source;
 layout(set = 0, binding = 1, rgba16f) uniform writeonly image2DArray target;
@@ -26,30 +26,23 @@ layout(push_constant) uniform Push {
 
 void main() {
     uvec3 id = gl_GlobalInvocationID;
-    if (id.x >= pc.size || id.y >= pc.size) {
-        return;
-    }
-    vec3 n = ibl_texel_direction(int(id.z), id.xy, pc.size);
-    if (pc.samples == 0u) {
-        imageStore(target, ivec3(id), vec4(textureLod(source, n, pc.source_lod).rgb, 1.0));
-        return;
-    }
+    // The exact convolution loads shared tiles with every invocation of the workgroup; those
+    // outside the face store nothing.
+    bool inside = id.x < pc.size && id.y < pc.size;
+    vec3 n = ibl_texel_direction(int(id.z), min(id.xy, uvec2(pc.size - 1u)), pc.size);
     float a2 = ibl_alpha2(pc.roughness);
     vec3 sum = vec3(0.0);
     float weight = 0.0;
-    for (int face = 0; face < 6 && pc.convolve_size > 0u; ++face) {
-        for (uint y = 0u; y < pc.convolve_size; ++y) {
-            for (uint x = 0u; x < pc.convolve_size; ++x) {
-                vec3 l = ibl_texel_direction(face, uvec2(x, y), pc.convolve_size);
-                float ndl = dot(n, l);
-                if (ndl > 0.0) {
-                    float w = ibl_ggx_d(dot(n, normalize(l + n)), a2) * ndl
-                            * ibl_texel_solid_angle(uvec2(x, y), pc.convolve_size);
-                    sum += textureLod(source, l, pc.convolve_lod).rgb * w;
-                    weight += w;
-                }
-            }
-        }
+    if (pc.convolve_size > 0u) {
+        IBL_CONVOLVE(source, n, pc.convolve_size, pc.convolve_lod,
+                     (dot(n, l) > 0.0 ? ibl_ggx_d(dot(n, normalize(l + n)), a2) * dot(n, l) : 0.0), sum, weight)
+    }
+    if (!inside) {
+        return;
+    }
+    if (pc.samples == 0u) {
+        imageStore(target, ivec3(id), vec4(textureLod(source, n, pc.source_lod).rgb, 1.0));
+        return;
     }
     for (uint i = 0u; i < pc.samples && pc.convolve_size == 0u; ++i) {
         vec3 h = ibl_ggx_half_vector(ibl_hammersley(i, pc.samples), n, a2);
