@@ -216,6 +216,7 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
         "lightmap",
         "alpha-mips",
         "parallax",
+        "ibl",
     ] {
         let rs = by(tech);
         if rs.is_empty() {
