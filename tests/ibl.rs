@@ -135,6 +135,13 @@ fn luminance(c: DVec3) -> f64 {
     c.dot(DVec3::new(0.2126, 0.7152, 0.0722))
 }
 
+/// The largest channel difference from 1 over the pixels (the white furnace's truth).
+fn off_one(px: &[Pixel]) -> f64 {
+    px.iter()
+        .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
+        .fold(0.0, f64::max)
+}
+
 /// A uniform environment of radiance 1.
 fn white(ctx: &Context) -> Environment {
     Environment::from_fn(ctx, "white", 16, |_| Vec3::ONE).unwrap()
@@ -157,10 +164,7 @@ fn white_furnace() {
             ibl(true),
             0.0,
         );
-        let worst = px
-            .iter()
-            .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
-            .fold(0.0, f64::max);
+        let worst = off_one(&px);
         assert!(
             worst <= 0.005,
             "roughness {r}: prefiltered furnace off by {worst}"
@@ -175,19 +179,13 @@ fn white_furnace() {
         ibl(true),
         0.0,
     );
-    let worst = px
-        .iter()
-        .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
-        .fold(0.0, f64::max);
+    let worst = off_one(&px);
     assert!(worst <= 0.005, "irradiance furnace off by {worst}");
     // A rough metal with F0 = 1 keeps all the energy with the compensation, and loses what
     // single scattering loses without it: each pixel then matches the Monte Carlo albedo.
     let metal = material(1.0, 1.0, 1.0, 1.0);
     let px = render(&ctx, metal.clone(), &env, ViewMode::Lit, ibl(true), 0.0);
-    let worst = px
-        .iter()
-        .map(|p| (p.rgb - DVec3::ONE).abs().max_element())
-        .fold(0.0, f64::max);
+    let worst = off_one(&px);
     assert!(worst <= 0.02, "compensated furnace off by {worst}");
     let px = render(&ctx, metal, &env, ViewMode::Lit, ibl(false), 0.0);
     let mut worst: f64 = 0.0;
@@ -456,4 +454,41 @@ fn rough_mips_are_convolved_exactly() {
             "mip {m}: {size}"
         );
     }
+}
+
+/// Radiance beyond half floats (a real sun in an HDR file) is clamped with a warning instead of
+/// becoming infinity (and NaN in the filters); a NaN or negative radiance is refused.
+#[test]
+fn out_of_range_radiance_is_clamped_or_refused() {
+    let Some(ctx) = context("out_of_range_radiance_is_clamped_or_refused") else {
+        return;
+    };
+    let sun = Vec3::new(0.3, 0.8, 0.5).normalize();
+    let env = Environment::from_fn(&ctx, "blinding", 32, |d| {
+        if d.normalize().dot(sun) > 0.995 {
+            Vec3::splat(1e7)
+        } else {
+            sky_color(d)
+        }
+    })
+    .unwrap();
+    // `render` fails on any NaN or infinity in the image.
+    let px = render(
+        &ctx,
+        material(0.8, 1.0, 0.5, 1.0),
+        &env,
+        ViewMode::Lit,
+        ibl(true),
+        0.0,
+    );
+    assert!(
+        px.iter().any(|p| p.rgb.max_element() > 1.0),
+        "the clamped sun still lights"
+    );
+    for bad in [f32::NAN, -1.0] {
+        let e = Environment::from_fn(&ctx, "bad", 8, |_| Vec3::splat(bad));
+        let msg = e.err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(msg.contains("finite and non-negative"), "{bad}: {msg}");
+    }
+    assert_clean(&ctx);
 }

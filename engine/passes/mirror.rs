@@ -78,11 +78,23 @@ impl Environment {
                 "environment `{name}`: face size {size} not in 1..=4096"
             )));
         }
+        // Half floats hold radiance up to 65504: brighter texels (an HDR file's sun) are clamped
+        // there, with a warning; a NaN, infinite or negative radiance is an error.
+        const HALF_MAX: f32 = 65504.0;
+        let mut clamped = 0usize;
+        let mut bad = None;
         let faces: [Vec<u8>; 6] = std::array::from_fn(|face| {
             let mut bytes = Vec::with_capacity((size * size * 8) as usize);
             for y in 0..size {
                 for x in 0..size {
                     let c = f(texel_direction(face, x, y, size));
+                    if !c.is_finite() || c.min_element() < 0.0 {
+                        bad.get_or_insert((face, x, y, c));
+                    }
+                    if c.max_element() > HALF_MAX {
+                        clamped += 1;
+                    }
+                    let c = c.clamp(Vec3::ZERO, Vec3::splat(HALF_MAX));
                     for v in [c.x, c.y, c.z, 1.0] {
                         bytes.extend_from_slice(&f32_to_f16(v).to_le_bytes());
                     }
@@ -90,6 +102,16 @@ impl Environment {
             }
             bytes
         });
+        if let Some((face, x, y, c)) = bad {
+            return Err(Error::Invalid(format!(
+                "environment `{name}`: radiance {c} at texel ({x}, {y}) of face {face}; it must be finite and non-negative"
+            )));
+        }
+        if clamped > 0 {
+            log::warn!(
+                "environment `{name}`: {clamped} texel(s) brighter than {HALF_MAX} (the half-float cube's largest value) clamped to it; their light is lower than the file's"
+            );
+        }
         Ok(Self {
             image: Arc::new(ctx.upload_cube(name, size, vk::Format::R16G16B16A16_SFLOAT, &faces, true)?),
         })
