@@ -107,8 +107,18 @@ layout(constant_id = 16) const int BAKED_LIGHTS = 0;
 layout(constant_id = 17) const int DISPLAY = 0;
 // 0: the glTF BRDF; 1: Lambert diffuse only (a peer-matched setting, engine/view/mod.rs Shading).
 layout(constant_id = 18) const int SHADING = 0;
+#ifdef IBL
+// The specular lobes' energy compensation at this fragment's view (include/environment.glsl).
+vec3 spec_scale_d = vec3(1.0);
+vec3 spec_scale_m = vec3(1.0);
+#endif
 vec3 reflectance(Brdf b, vec3 n, vec3 l, vec3 v) {
+#ifdef IBL
+    return SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0))
+                        : brdf_gltf_scaled(b, n, l, v, spec_scale_d, spec_scale_m);
+#else
     return SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0)) : brdf_gltf(b, n, l, v);
+#endif
 }
 vec4 display(vec4 c) {
     return DISPLAY != 0 ? display_encode(c, draw_exposure()) : c;
@@ -347,6 +357,8 @@ void main() {
 #ifdef IBL
     // The environment's light, occluded by the occlusion texture (punctual lights are not).
     EnvironmentLight env = environment_light(brdf, s.roughness, n, v);
+    spec_scale_d = env.scale_d;
+    spec_scale_m = env.scale_m;
     if (SHADING == 1) {
         env.specular = vec3(0.0);
         env.diffuse = environment_irradiance(n) * base.rgb * 0.318309886;

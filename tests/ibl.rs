@@ -492,3 +492,69 @@ fn out_of_range_radiance_is_clamped_or_refused() {
     }
     assert_clean(&ctx);
 }
+
+/// With energy compensation the punctual lights' specular lobes take the same factor as the
+/// environment's, 1 + F0 (1 / E(n·v) − 1): under a black environment and one sun, the
+/// compensated image of a rough gold sphere over the uncompensated one is that factor per
+/// pixel (green channel, F0 = 0.77), against E from the Monte Carlo DFG terms.
+#[test]
+fn punctual_lights_take_the_energy_compensation() {
+    let Some(ctx) = context("punctual_lights_take_the_energy_compensation") else {
+        return;
+    };
+    let black = Environment::from_fn(&ctx, "black", 8, |_| Vec3::ZERO).unwrap();
+    let lit = |compensation: bool| {
+        let mut scene = sphere_scene(Material {
+            base_color: Vec4::new(1.0, 0.77, 0.34, 1.0),
+            ..material(1.0, 1.0, 0.8, 1.0)
+        });
+        scene.lights = vec![texmap::scene::Light::sun(
+            Vec3::new(0.2, 0.5, 1.0),
+            Vec3::splat(3.0),
+        )];
+        let options = LitOptions {
+            ibl: ibl(compensation),
+            ..Default::default()
+        };
+        let img = render_linear_lit_by(
+            &ctx,
+            scene.clone(),
+            vk::Extent2D { width: W, height: H },
+            2,
+            options,
+            Some(black.clone()),
+        )
+        .unwrap();
+        (scene, img)
+    };
+    let (scene, on) = lit(true);
+    let (_, off) = lit(false);
+    let bvh = Bvh::new(&scene);
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for y in (0..H).step_by(4) {
+        for x in (0..W).step_by(4) {
+            let (o, d) = camera_ray(&scene.camera, W, H, x, y);
+            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+                continue;
+            };
+            let i = ((y * W + x) * 4 + 1) as usize;
+            if off[i] < 0.05 {
+                continue;
+            }
+            let ndv = hit
+                .shading_normal
+                .as_dvec3()
+                .normalize()
+                .dot(-d.as_dvec3().normalize());
+            let [a, b, _] = truth::dfg(ndv, 0.8, 256);
+            let want = 1.0 + 0.77 * (1.0 / (a + b) - 1.0);
+            worst = worst.max((on[i] as f64 / off[i] as f64 - want).abs() / want);
+            checked += 1;
+        }
+    }
+    assert!(checked > 50, "{checked} lit pixels");
+    eprintln!("punctual compensation: largest relative error of the factor {worst:.4} over {checked} pixels");
+    assert!(worst <= 0.01, "compensation factor off by {worst}");
+    assert_clean(&ctx);
+}

@@ -54,8 +54,9 @@ pub struct IblSettings {
     /// Face size of the prefiltered specular cube, a power of two in 8..=1024 (default 128;
     /// at most the environment's own face size).
     pub face_size: u32,
-    /// Multiple-scattering energy compensation of the specular lobes (default on; off: the
-    /// glTF specification's single-scattering BRDF exactly).
+    /// Multiple-scattering energy compensation of the specular lobes, the environment's and
+    /// the punctual lights' (default on; off: the glTF specification's single-scattering BRDF
+    /// exactly).
     pub energy_compensation: bool,
     /// When the environment is filtered again.
     pub update: IblUpdate,

@@ -4,7 +4,8 @@
 //   the perceptual roughness (lod = roughness x (mips - 1)), times the lobe's directional albedo
 //   F0 A + F90 B from the DFG table (ibl_dfg.comp), per lobe (the dielectric's F0 and F90, the
 //   metal's base colour and 1); with ENERGY_COMPENSATION times 1 + F0 (1 / (A + B) - 1) for the
-//   energy that single scattering loses (Fdez-Aguera 2019; Filament's form).
+//   energy that single scattering loses (Fdez-Aguera 2019; Filament's form), a factor of the view
+//   alone that the punctual lights' specular lobes take too.
 // - Diffuse: the irradiance cube (ibl_irradiance.comp) along n times base / pi and the glTF diffuse weight 1 - max F integrated over the view's lobe,
 //   (1 - F0) - (F90 - F0) C (the table's third term).
 // The CPU truth of the whole term is engine/reference/ibl.rs `shade_environment`.
@@ -23,6 +24,10 @@ layout(constant_id = 23) const int ENERGY_COMPENSATION = 1;
 struct EnvironmentLight {
     vec3 specular;
     vec3 diffuse;
+    // The energy compensation of the dielectric's and the metal's specular lobes at this view
+    // (1 without it), for the punctual lights' BRDF too.
+    vec3 scale_d;
+    vec3 scale_m;
 };
 
 // Irradiance at unit normal n.
@@ -40,14 +45,18 @@ EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v) {
     vec3 radiance = textureLod(ibl_specular, reflect(-v, n), lod).rgb;
     vec3 spec_d = b.f0_dielectric * dfg.x + b.specular * dfg.y;
     vec3 spec_m = b.base * dfg.x + dfg.y;
+    EnvironmentLight o;
+    o.scale_d = vec3(1.0);
+    o.scale_m = vec3(1.0);
     if (ENERGY_COMPENSATION != 0) {
         float inv_e = 1.0 / max(dfg.x + dfg.y, 1e-4) - 1.0;
-        spec_d *= 1.0 + b.f0_dielectric * inv_e;
-        spec_m *= 1.0 + b.base * inv_e;
+        o.scale_d = 1.0 + b.f0_dielectric * inv_e;
+        o.scale_m = 1.0 + b.base * inv_e;
+        spec_d *= o.scale_d;
+        spec_m *= o.scale_m;
     }
     float f0 = max(b.f0_dielectric.r, max(b.f0_dielectric.g, b.f0_dielectric.b));
     float weight = (1.0 - f0) - (b.specular - f0) * dfg.z;
-    EnvironmentLight o;
     o.specular = radiance * mix(spec_d, spec_m, b.metallic);
     o.diffuse = environment_irradiance(n) * b.base * (0.318309886 * weight * (1.0 - b.metallic));
     return o;
