@@ -1150,7 +1150,7 @@ pub fn specular_demo() -> Scene {
 /// metal), and no punctual light: the environment is the only light.
 pub fn ibl_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.camera(look(Vec3::new(0.0, 2.0, 6.0), Vec3::new(0.0, 2.0, 0.0)));
+    b.camera(look(Vec3::new(0.0, 2.0, 7.0), Vec3::new(0.0, 2.0, 0.0)));
     let ball = b.mesh(uv_sphere(0.42, 64, 32));
     for row in 0..5 {
         for col in 0..5 {
