@@ -40,9 +40,7 @@ use super::mirror::Environment;
 use crate::error::{Error, Result};
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, PassKind, RenderGraph};
 use crate::shaders;
-use crate::vk::{
-    reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, Pipeline, Sampler, SamplerDesc,
-};
+use crate::vk::{reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, Pipeline, Sampler};
 
 /// The quality knobs of image-based lighting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -256,19 +254,13 @@ impl EnvironmentLighting {
                 std::mem::size_of::<IrradiancePush>(),
             )?,
             dfg: compute("ibl dfg", &shaders::IBL_DFG_COMP, std::mem::size_of::<DfgPush>())?,
-            sampler: ctx.sampler("ibl", &Self::sampler_desc())?,
+            sampler: ctx.sampler("ibl", &crate::view::environment_sampler())?,
             key: NEXT_KEY.fetch_add(1, Ordering::Relaxed),
             face,
             mips: prefiltered_mips(face),
             source,
             settings,
         })
-    }
-
-    /// The sampler the filters read the environment with, and the lighting reads the filtered
-    /// images with ([`crate::view::environment_sampler`]).
-    pub fn sampler_desc() -> SamplerDesc {
-        crate::view::environment_sampler()
     }
 
     /// The settings.

@@ -95,34 +95,10 @@ Brdf brdf_inputs(vec3 base, float metallic, float roughness, vec3 specular_color
     return b;
 }
 
-// The same with the dielectric's and the metal's specular lobes scaled by `scale_d` and
-// `scale_m` (multiple-scattering energy compensation, include/environment.glsl).
+// The BRDF with the dielectric's and the metal's specular lobes scaled by `scale_d` and
+// `scale_m` (multiple-scattering energy compensation, include/environment.glsl); brdf_gltf below
+// is the specification's, unscaled.
 vec3 brdf_gltf_scaled(Brdf b, vec3 n, vec3 l, vec3 v, vec3 scale_d, vec3 scale_m) {
-    float ndl = dot(n, l);
-    if (ndl <= 0.0) {
-        return vec3(0.0);
-    }
-    float ndv = abs(dot(n, v));
-    vec3 h = normalize(l + v);
-    float ndh = max(dot(n, h), 0.0);
-    float vdh = abs(dot(v, h));
-    float a2 = max(b.alpha * b.alpha, 1e-7);
-    float dd = ndh * ndh * (a2 - 1.0) + 1.0;
-    float d = a2 * 0.318309886 / (dd * dd);
-    float vis = 1.0 / ((ndl + sqrt(a2 + (1.0 - a2) * ndl * ndl)) * (ndv + sqrt(a2 + (1.0 - a2) * ndv * ndv)));
-    float w1 = 1.0 - vdh;
-    float w2 = w1 * w1;
-    float w = w2 * w2 * w1;
-    vec3 f_dielectric = b.f0_dielectric + (vec3(b.specular) - b.f0_dielectric) * w;
-    vec3 f_metal = b.base + (vec3(1.0) - b.base) * w;
-    float dv = d * vis;
-    vec3 dielectric = (1.0 - max(f_dielectric.r, max(f_dielectric.g, f_dielectric.b))) * b.base * 0.318309886
-                    + f_dielectric * dv * scale_d;
-    vec3 metal = f_metal * dv * scale_m;
-    return mix(dielectric, metal, b.metallic) * ndl;
-}
-
-vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
     float ndl = dot(n, l);
     if (ndl <= 0.0) {
         return vec3(0.0);
@@ -144,9 +120,13 @@ vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
     vec3 f_metal = b.base + (vec3(1.0) - b.base) * w;
     float dv = d * vis;
     vec3 dielectric = (1.0 - max(f_dielectric.r, max(f_dielectric.g, f_dielectric.b))) * b.base * 0.318309886
-                    + f_dielectric * dv;
-    vec3 metal = f_metal * dv;
+                    + f_dielectric * dv * scale_d;
+    vec3 metal = f_metal * dv * scale_m;
     return mix(dielectric, metal, b.metallic) * ndl;
+}
+
+vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
+    return brdf_gltf_scaled(b, n, l, v, vec3(1.0), vec3(1.0));
 }
 
 // The diffuse reflectance a light map's irradiance is multiplied with: the dielectric lobe's
