@@ -1015,3 +1015,213 @@ fn tiny_png() -> Vec<u8> {
         .unwrap();
     out
 }
+
+/// A document of one triangle whose buffer holds, after the positions and indices, the f32
+/// data blocks given (one buffer view and accessor each, `accessor 2 + k`, of `ty`); `@TOKENS@`
+/// as in [`doc`] for the rest.
+fn doc_with(blocks: &[(&str, &[f32])]) -> String {
+    let mut data = buffer(&TRI, &[0, 1, 2]);
+    let mut views = String::new();
+    let mut accessors = String::new();
+    for (k, (ty, values)) in blocks.iter().enumerate() {
+        let width = match *ty {
+            "VEC3" => 3,
+            "VEC4" => 4,
+            _ => 1,
+        };
+        let offset = data.len();
+        data.extend(values.iter().flat_map(|f| f.to_le_bytes()));
+        views += &format!(
+            ",{{\"buffer\":0,\"byteOffset\":{offset},\"byteLength\":{}}}",
+            values.len() * 4
+        );
+        accessors += &format!(
+            ",{{\"bufferView\":{},\"componentType\":5126,\"count\":{},\"type\":\"{ty}\"}}",
+            k + 2,
+            values.len() / width
+        );
+    }
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},@EXT@"scene":0,"scenes":[{{"nodes":@ROOTS@}}],
+"nodes":@NODES@,
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1@TARGETS@}}]@WEIGHTS@}}],
+@MATERIALS@
+"buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{}"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}{views}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+{{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}{accessors}]}}"#,
+        data.len(),
+        b64(&data)
+    )
+}
+
+#[test]
+fn morph_targets_instancing_and_unimplemented_features() {
+    let fill = |s: String, roots: &str, nodes: &str, rest: &[(&str, &str)]| {
+        let s = s.replace("@ROOTS@", roots).replace("@NODES@", nodes);
+        let s = rest.iter().fold(s, |s, (k, v)| s.replace(k, v));
+        ["@EXT@", "@TARGETS@", "@WEIGHTS@", "@MATERIALS@"]
+            .iter()
+            .fold(s, |s, t| s.replace(t, ""))
+    };
+    // Morph targets: vertex i moves by (0, 0, i + 1) at weight 1; the mesh's default weight is
+    // 0.5, the second node's own weight 1 (the specification: the node's weights win).
+    let deltas = [0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 3.0];
+    let morph = fill(
+        doc_with(&[("VEC3", &deltas)]),
+        "[0,1]",
+        r#"[{"mesh":0},{"mesh":0,"weights":[1.0],"translation":[5,0,0]}]"#,
+        &[
+            ("@TARGETS@", r#","targets":[{"POSITION":2}]"#),
+            ("@WEIGHTS@", r#","weights":[0.5]"#),
+        ],
+    );
+    let s = import("morph.gltf", morph.as_bytes(), None).unwrap();
+    assert_eq!(s.objects.len(), 2);
+    for (o, w) in s.objects.iter().zip([0.5, 1.0]) {
+        let mesh = &s.meshes[o.mesh];
+        for (i, p) in TRI.iter().enumerate() {
+            let want = Vec3::new(p[0], p[1], w * (i as f32 + 1.0));
+            let v = mesh
+                .vertices
+                .iter()
+                .map(|v| Vec3::from(v.position))
+                .find(|v| (v.truncate() - want.truncate()).length() < 1e-6)
+                .unwrap();
+            assert!(
+                (v - want).length() < 1e-6,
+                "weight {w}: vertex {i} at {v}, want {want}"
+            );
+        }
+    }
+    let bad_weights = fill(
+        doc_with(&[("VEC3", &deltas)]),
+        "[0]",
+        r#"[{"mesh":0}]"#,
+        &[
+            ("@TARGETS@", r#","targets":[{"POSITION":2}]"#),
+            ("@WEIGHTS@", r#","weights":[0.5,0.5]"#),
+        ],
+    );
+    expect_err(
+        "weights.gltf",
+        bad_weights.as_bytes(),
+        None,
+        &["2 morph weights for 1 morph targets"],
+    );
+
+    // EXT_mesh_gpu_instancing: three instances along x, after the node's own translation.
+    let instanced = |attributes: &str, data: &[(&str, &[f32])]| {
+        fill(
+            doc_with(data),
+            "[0]",
+            &format!(
+                r#"[{{"mesh":0,"translation":[0,1,0],"extensions":{{"EXT_mesh_gpu_instancing":{{"attributes":{attributes}}}}}}}]"#
+            ),
+            &[("@EXT@", r#""extensionsUsed":["EXT_mesh_gpu_instancing"],"#)],
+        )
+    };
+    let t = [0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 4.0, 0.0, 0.0];
+    let s = import(
+        "instancing.gltf",
+        instanced(r#"{"TRANSLATION":2}"#, &[("VEC3", &t)]).as_bytes(),
+        None,
+    )
+    .unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let at: Vec<Vec3> = s
+        .objects
+        .iter()
+        .map(|o| o.transform.transform_point3(Vec3::ZERO))
+        .collect();
+    assert_eq!(
+        at,
+        vec![
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(2.0, 1.0, 0.0),
+            Vec3::new(4.0, 1.0, 0.0)
+        ]
+    );
+    // Scales and rotations per instance: a quarter turn about z and a scale of 2 take (1, 0, 0)
+    // to (0, 2, 0).
+    let (r, sc) = (
+        [
+            0.0,
+            0.0,
+            std::f32::consts::FRAC_1_SQRT_2,
+            std::f32::consts::FRAC_1_SQRT_2,
+        ],
+        [2.0, 2.0, 2.0],
+    );
+    let s = import(
+        "instancing-trs.gltf",
+        instanced(r#"{"ROTATION":2,"SCALE":3}"#, &[("VEC4", &r), ("VEC3", &sc)]).as_bytes(),
+        None,
+    )
+    .unwrap();
+    let p = s.objects[0].transform.transform_point3(Vec3::X);
+    assert!((p - Vec3::new(0.0, 3.0, 0.0)).length() < 1e-5, "{p}");
+    expect_err(
+        "instancing-counts.gltf",
+        instanced(r#"{"TRANSLATION":2,"SCALE":3}"#, &[("VEC3", &t), ("VEC3", &sc)]).as_bytes(),
+        None,
+        &["attributes of different counts"],
+    );
+    expect_err(
+        "instancing-type.gltf",
+        instanced(r#"{"TRANSLATION":2}"#, &[("VEC4", &r)]).as_bytes(),
+        None,
+        &["TRANSLATION accessor 2", "float VEC3"],
+    );
+    // The expansion limit counts instances before anything is read.
+    let bomb = instanced(r#"{"TRANSLATION":2}"#, &[("VEC3", &t)]).replace(
+        r#""bufferView":2,"componentType":5126,"count":3"#,
+        r#""bufferView":2,"componentType":5126,"count":70000"#,
+    );
+    expect_err(
+        "instancing-bomb.gltf",
+        bomb.as_bytes(),
+        None,
+        &["70000 node instances"],
+    );
+    expect_err(
+        "instancing-none.gltf",
+        instanced("{}", &[]).as_bytes(),
+        None,
+        &["no TRANSLATION, ROTATION or SCALE"],
+    );
+
+    // Animations, skins and extensions the engine does not implement are named, not dropped in
+    // silence; an extension it does not know is named too.
+    let motion = fill(
+        doc_with(&[("SCALAR", &[0.0, 1.0]), ("VEC3", &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0])]),
+        "[0]",
+        r#"[{"mesh":0,"material":0}]"#,
+        &[
+            (
+                "@EXT@",
+                r#""extensionsUsed":["KHR_materials_clearcoat","EXT_made_up"],"#,
+            ),
+            (
+                "@MATERIALS@",
+                r#""materials":[{"name":"Coated","extensions":{"KHR_materials_clearcoat":{"clearcoatFactor":1}}}],
+"animations":[{"name":"Slide","channels":[{"sampler":0,"target":{"node":0,"path":"translation"}}],"samplers":[{"input":2,"output":3}]}],
+"skins":[{"joints":[0]}],"#,
+            ),
+        ],
+    );
+    let s = import("motion.gltf", motion.as_bytes(), None).unwrap();
+    for needle in [
+        "`Slide`",
+        "not played",
+        "1 skin(s) are not applied",
+        "`KHR_materials_clearcoat` is not implemented (materials `Coated`)",
+        "`EXT_made_up` is not implemented",
+    ] {
+        assert!(
+            s.warnings.iter().any(|w| w.contains(needle)),
+            "no warning with `{needle}`: {:?}",
+            s.warnings
+        );
+    }
+}

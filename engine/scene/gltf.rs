@@ -11,6 +11,11 @@
 //! - missing tangents where a normal map is used are generated (MikkTSpace by default);
 //! - texture coordinate sets past TEXCOORD_1 fall back to set 0;
 //! - an orthographic camera is replaced by a perspective camera framing the scene;
+//! - morph targets are applied with the node's (else the mesh's) default weights;
+//!   `EXT_mesh_gpu_instancing` makes one object per instance;
+//! - animations are not played and skins not applied (nodes at their rest pose, meshes in their
+//!   bind pose), and every extension of `extensionsUsed` the importer does not implement is named
+//!   with what is drawn instead ([`KNOWN_UNIMPLEMENTED`]);
 //! - no camera: a camera framing the scene's bounds; no light: one directional light of
 //!   illuminance π (a white surface facing it reflects radiance 1).
 //!
@@ -34,12 +39,16 @@ use super::{
 };
 use crate::error::{Error, Result};
 
+mod features;
+pub use features::{EXT_MESH_GPU_INSTANCING, KNOWN_UNIMPLEMENTED};
+
 /// Extensions the importer understands (and accepts in `extensionsRequired`).
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
     "KHR_materials_specular",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
+    EXT_MESH_GPU_INSTANCING,
     TEXMAP_SURFACE_MAPS,
 ];
 
@@ -399,6 +408,8 @@ impl<'a> Importer<'a> {
                 return Err(self.err(format!("requires extension `{ext}`, which is not supported")));
             }
         }
+        self.warn_unimplemented_extensions(doc, SUPPORTED_EXTENSIONS);
+        self.warn_motion(doc);
         // Buffers.
         let mut blob = gltf.blob.clone();
         let mut buffers: Vec<Vec<u8>> = Vec::new();
@@ -495,19 +506,17 @@ impl<'a> Importer<'a> {
             roughness: 1.0,
             ..Default::default()
         });
-        // Meshes: one engine mesh per primitive.
+        // Meshes: one engine mesh per primitive, morphed by the mesh's default weights (a node
+        // with weights of its own gets its own copy, made where the node is reached).
         let mut prims: Vec<Vec<(usize, usize)>> = Vec::new();
         for mesh in doc.meshes() {
-            let mut list = Vec::new();
-            for p in mesh.primitives() {
-                let material = p.material().index().unwrap_or(default_material);
-                let normal_mapped = scene.materials[material].normal_texture.is_some();
-                if let Some(m) = self.primitive(&mesh, &p, &buffers, normal_mapped)? {
-                    list.push((scene.add_mesh(m), material));
-                }
-            }
+            let weights = self.morph_weights(None, &mesh)?;
+            let list = self.mesh_primitives(&mesh, &buffers, &weights, default_material, &mut scene)?;
             prims.push(list);
         }
+        // Keyed by mesh and weights' bits.
+        type Morphed = std::collections::HashMap<(usize, Vec<u32>), Vec<(usize, usize)>>;
+        let mut morphed = Morphed::new();
         // Nodes.
         let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
             Some(s) => s.nodes().collect(),
@@ -558,11 +567,48 @@ impl<'a> Importer<'a> {
                 ));
             }
             if let Some(mesh) = node.mesh().filter(|_| !singular) {
-                for &(m, material) in &prims[mesh.index()] {
-                    let name = node.name().or(mesh.name()).unwrap_or("node").to_string();
-                    scene.add_object(&name, m, material, world);
-                    if let Some(o) = scene.objects.last_mut() {
-                        o.node = Some(node.index());
+                // A node's own morph weights (other than the mesh's) morph a copy of the mesh.
+                let list = match node.weights() {
+                    Some(w) if Some(w) != mesh.weights() => {
+                        let weights = self.morph_weights(Some(&node), &mesh)?;
+                        let key = (mesh.index(), weights.iter().map(|w| w.to_bits()).collect());
+                        match morphed.get(&key) {
+                            Some(list) => list.clone(),
+                            None => {
+                                let list = self.mesh_primitives(
+                                    &mesh,
+                                    &buffers,
+                                    &weights,
+                                    default_material,
+                                    &mut scene,
+                                )?;
+                                morphed.insert(key, list.clone());
+                                list
+                            }
+                        }
+                    }
+                    _ => prims[mesh.index()].clone(),
+                };
+                let instances = self.gpu_instances(doc, &node, &buffers)?;
+                let transforms = match instances {
+                    Some(t) => t.into_iter().map(|t| world * t).collect(),
+                    None => vec![world],
+                };
+                let name = node.name().or(mesh.name()).unwrap_or("node").to_string();
+                for (k, transform) in transforms.into_iter().enumerate() {
+                    if transform.determinant().abs() < 1e-18 {
+                        continue;
+                    }
+                    for &(m, material) in &list {
+                        let label = if k == 0 {
+                            name.clone()
+                        } else {
+                            format!("{name} #{k}")
+                        };
+                        scene.add_object(&label, m, material, transform);
+                        if let Some(o) = scene.objects.last_mut() {
+                            o.node = Some(node.index());
+                        }
                     }
                 }
             }
@@ -670,7 +716,9 @@ impl<'a> Importer<'a> {
                             .map(|&(mesh, _)| scene.meshes[mesh].triangles() as u64)
                             .sum()
                     });
-                    let (mut inst, mut tris) = (1u64, own_tris);
+                    // EXT_mesh_gpu_instancing repeats the node's own mesh, not its children.
+                    let copies = features::instance_count(doc, &node);
+                    let (mut inst, mut tris) = (copies, own_tris.saturating_mul(copies));
                     for c in node.children() {
                         let (ci, ct) = count[c.index()].unwrap_or((0, 0));
                         inst = inst.saturating_add(ci);
@@ -995,11 +1043,33 @@ impl<'a> Importer<'a> {
         Ok(())
     }
 
+    /// A glTF mesh's primitives as engine meshes added to `scene`, morphed by `weights`, each with
+    /// its material.
+    fn mesh_primitives(
+        &mut self,
+        mesh: &gltf::Mesh,
+        buffers: &[Vec<u8>],
+        weights: &[f32],
+        default_material: usize,
+        scene: &mut Scene,
+    ) -> Result<Vec<(usize, usize)>> {
+        let mut list = Vec::new();
+        for p in mesh.primitives() {
+            let material = p.material().index().unwrap_or(default_material);
+            let normal_mapped = scene.materials[material].normal_texture.is_some();
+            if let Some(m) = self.primitive(mesh, &p, buffers, weights, normal_mapped)? {
+                list.push((scene.add_mesh(m), material));
+            }
+        }
+        Ok(list)
+    }
+
     fn primitive(
         &mut self,
         mesh: &gltf::Mesh,
         p: &gltf::Primitive,
         buffers: &[Vec<u8>],
+        weights: &[f32],
         normal_mapped: bool,
     ) -> Result<Option<Mesh>> {
         let what = format!("mesh {} primitive {}", mesh.index(), p.index());
@@ -1084,7 +1154,7 @@ impl<'a> Importer<'a> {
             }
         }
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
-        let positions: Vec<[f32; 3]> = reader
+        let mut positions: Vec<[f32; 3]> = reader
             .read_positions()
             .ok_or_else(|| self.err(format!("{what}: no POSITION attribute")))?
             .collect();
@@ -1098,7 +1168,7 @@ impl<'a> Importer<'a> {
             }
             Ok(())
         };
-        let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|i| i.collect());
+        let mut normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|i| i.collect());
         if let Some(v) = &normals {
             count_check("NORMAL", v.len())?;
         }
@@ -1110,9 +1180,21 @@ impl<'a> Importer<'a> {
         if let Some(v) = &uv1 {
             count_check("TEXCOORD_1", v.len())?;
         }
-        let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|i| i.collect());
+        let mut tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|i| i.collect());
         if let Some(v) = &tangents {
             count_check("TANGENT", v.len())?;
+        }
+        if weights.iter().any(|&w| w != 0.0) {
+            self.apply_morph_targets(
+                &what,
+                p,
+                buffers,
+                weights,
+                (&mut positions, normals.as_deref_mut(), tangents.as_deref_mut()),
+            )?;
+            if let Some(i) = positions.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+                return Err(self.err(format!("{what}: morphed position {i} is not finite")));
+            }
         }
         let colors: Option<Vec<[f32; 4]>> = reader.read_colors(0).map(|i| i.into_rgba_f32().collect());
         if let Some(v) = &colors {

@@ -1,0 +1,382 @@
+//! The parts of a glTF file beyond static meshes and materials: what the importer does with
+//! morph targets (their default weights applied), `EXT_mesh_gpu_instancing` (one object per
+//! instance), and the warnings that name every feature of a file the engine does not implement
+//! (animations, skins, extensions it does not know), so that nothing is dropped in silence.
+
+use std::collections::BTreeMap;
+
+use glam::{Mat4, Quat, Vec3};
+
+use super::Importer;
+use crate::error::Result;
+
+/// `EXT_mesh_gpu_instancing`: a node's mesh drawn once per instance.
+pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
+
+/// Extensions the importer knows but does not implement, with what a file that uses them gets
+/// instead (named in a warning when a file lists one in `extensionsUsed`; refused when it lists
+/// one in `extensionsRequired`).
+pub const KNOWN_UNIMPLEMENTED: &[(&str, &str)] = &[
+    (
+        "KHR_materials_clearcoat",
+        "the clear coat is not drawn; those surfaces show their base layer",
+    ),
+    (
+        "KHR_materials_sheen",
+        "the sheen lobe is not drawn; those surfaces show their base layer",
+    ),
+    (
+        "KHR_materials_transmission",
+        "transmissive surfaces are drawn opaque",
+    ),
+    (
+        "KHR_materials_volume",
+        "volumes are not attenuated (thickness and attenuation ignored)",
+    ),
+    ("KHR_materials_ior", "every dielectric keeps IOR 1.5 (F0 = 0.04)"),
+    (
+        "KHR_materials_iridescence",
+        "no thin-film interference; the base layer is drawn",
+    ),
+    ("KHR_materials_anisotropy", "specular highlights are isotropic"),
+    ("KHR_materials_dispersion", "no dispersion"),
+    (
+        "KHR_materials_diffuse_transmission",
+        "no diffuse transmission; surfaces are opaque",
+    ),
+    (
+        "KHR_materials_unlit",
+        "those materials are lit as metal-rough materials",
+    ),
+    (
+        "KHR_materials_variants",
+        "each primitive keeps its default material",
+    ),
+    (
+        "KHR_materials_pbrSpecularGlossiness",
+        "the metal-rough fallback of those materials is drawn",
+    ),
+    (
+        "KHR_texture_basisu",
+        "KTX2 textures are not decoded; the fallback images are used",
+    ),
+    (
+        "EXT_texture_webp",
+        "WebP textures are not decoded; the fallback images are used",
+    ),
+    (
+        "MSFT_texture_dds",
+        "DDS textures are not decoded; the fallback images are used",
+    ),
+    (
+        "KHR_draco_mesh_compression",
+        "compressed geometry is not decoded; the uncompressed fallback is drawn",
+    ),
+    (
+        "EXT_meshopt_compression",
+        "compressed buffers are not decoded; the fallback buffers are read",
+    ),
+    (
+        "KHR_mesh_quantization",
+        "quantized attributes are refused where a primitive uses them",
+    ),
+    ("KHR_animation_pointer", "animations are not played"),
+    (
+        "EXT_lights_image_based",
+        "its environment is not read (give one with --env)",
+    ),
+    ("KHR_lights_area", "area lights are not imported"),
+    ("KHR_xmp", "XMP metadata is not read"),
+    ("KHR_xmp_json_ld", "XMP metadata is not read"),
+];
+
+/// The attributes a morph target moves: positions, normals and tangents (xyz of xyzw).
+pub(super) type MorphedAttributes<'a> = (
+    &'a mut [[f32; 3]],
+    Option<&'a mut [[f32; 3]]>,
+    Option<&'a mut [[f32; 4]]>,
+);
+
+impl Importer<'_> {
+    /// Warns once per extension in `extensionsUsed` that the importer does not implement, with
+    /// the materials that use it where it is a material extension.
+    pub(super) fn warn_unimplemented_extensions(&mut self, doc: &gltf::Document, supported: &[&str]) {
+        let mut users: BTreeMap<String, Vec<String>> = BTreeMap::new();
+        for m in doc.materials() {
+            if let Some(ext) = m.extensions() {
+                for name in ext.keys() {
+                    let label = match m.name() {
+                        Some(n) => format!("`{n}`"),
+                        None => format!("#{}", m.index().unwrap_or(0)),
+                    };
+                    users.entry(name.clone()).or_default().push(label);
+                }
+            }
+        }
+        for ext in doc.extensions_used() {
+            if supported.contains(&ext) {
+                continue;
+            }
+            let what = KNOWN_UNIMPLEMENTED
+                .iter()
+                .find(|(n, _)| *n == ext)
+                .map_or("not known to this importer; ignored", |(_, w)| w);
+            let used_by = match users.get(ext) {
+                Some(list) => {
+                    let shown: Vec<&str> = list.iter().take(6).map(String::as_str).collect();
+                    let more = list.len().saturating_sub(shown.len());
+                    format!(
+                        " (materials {}{})",
+                        shown.join(", "),
+                        if more > 0 {
+                            format!(" and {more} more")
+                        } else {
+                            String::new()
+                        }
+                    )
+                }
+                None => String::new(),
+            };
+            self.warn(format!("extension `{ext}` is not implemented{used_by}: {what}"));
+        }
+    }
+
+    /// Warns about the animations and skins of a file (not played, not applied).
+    pub(super) fn warn_motion(&mut self, doc: &gltf::Document) {
+        let animations: Vec<String> = doc
+            .animations()
+            .map(|a| match a.name() {
+                Some(n) => format!("`{n}`"),
+                None => format!("#{}", a.index()),
+            })
+            .collect();
+        if !animations.is_empty() {
+            let morph = doc.animations().any(|a| {
+                a.channels()
+                    .any(|c| c.target().property() == gltf::animation::Property::MorphTargetWeights)
+            });
+            self.warn(format!(
+                "{} animation(s) ({}) are not played: animation playback is not implemented; nodes stay at their rest pose{}",
+                animations.len(),
+                animations.join(", "),
+                if morph { ", morph weights at their defaults" } else { "" }
+            ));
+        }
+        let skins = doc.skins().len();
+        if skins > 0 {
+            self.warn(format!(
+                "{skins} skin(s) are not applied: skinning is not implemented; skinned meshes are drawn in their bind pose"
+            ));
+        }
+    }
+
+    /// The morph-target weights a node's mesh is drawn with: the node's, else the mesh's, else
+    /// zeros (the specification's order). A list longer or shorter than the targets is an error.
+    pub(super) fn morph_weights(&self, node: Option<&gltf::Node>, mesh: &gltf::Mesh) -> Result<Vec<f32>> {
+        let targets = mesh
+            .primitives()
+            .map(|p| p.morph_targets().len())
+            .max()
+            .unwrap_or(0);
+        let weights = node.and_then(|n| n.weights()).or(mesh.weights()).unwrap_or(&[]);
+        if targets == 0 {
+            return Ok(Vec::new());
+        }
+        if !weights.is_empty() && weights.len() != targets {
+            return Err(self.err(format!(
+                "mesh {}: {} morph weights for {targets} morph targets",
+                mesh.index(),
+                weights.len()
+            )));
+        }
+        if let Some(w) = weights.iter().find(|w| !w.is_finite()) {
+            return Err(self.err(format!("mesh {}: morph weight {w} is not finite", mesh.index())));
+        }
+        let mut out = weights.to_vec();
+        out.resize(targets, 0.0);
+        Ok(out)
+    }
+
+    /// Adds the morph targets' displacements, scaled by `weights`, to a primitive's positions,
+    /// normals and tangents (a weight of zero reads nothing).
+    pub(super) fn apply_morph_targets(
+        &self,
+        what: &str,
+        p: &gltf::Primitive,
+        buffers: &[Vec<u8>],
+        weights: &[f32],
+        attributes: MorphedAttributes<'_>,
+    ) -> Result<()> {
+        use gltf::accessor::{DataType, Dimensions};
+        let (positions, mut normals, mut tangents) = attributes;
+        let n = positions.len();
+        for (t, target) in p.morph_targets().enumerate() {
+            let w = weights.get(t).copied().unwrap_or(0.0);
+            if w == 0.0 {
+                continue;
+            }
+            let read = |a: Option<gltf::Accessor>, name: &str| -> Result<Option<Vec<[f32; 3]>>> {
+                let Some(a) = a else { return Ok(None) };
+                self.check_accessor(what, &a)?;
+                if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 {
+                    return Err(self.err(format!(
+                        "{what}: morph target {t} {name} accessor {} is {:?} {:?}; float VEC3 is read (KHR_mesh_quantization is not supported)",
+                        a.index(),
+                        a.data_type(),
+                        a.dimensions()
+                    )));
+                }
+                let v: Vec<[f32; 3]> =
+                    gltf::accessor::Iter::new(a, |b| buffers.get(b.index()).map(|d| d.as_slice()))
+                        .map(|i| i.collect())
+                        .unwrap_or_default();
+                if v.len() != n {
+                    return Err(self.err(format!(
+                        "{what}: morph target {t} {name} has {} elements, POSITION has {n}",
+                        v.len()
+                    )));
+                }
+                if v.iter().flatten().any(|x| !x.is_finite()) {
+                    return Err(self.err(format!("{what}: morph target {t} {name} is not finite")));
+                }
+                Ok(Some(v))
+            };
+            let add = |dst: &mut [f32], d: &[f32; 3]| {
+                for k in 0..3 {
+                    dst[k] += w * d[k];
+                }
+            };
+            if let Some(d) = read(target.positions(), "POSITION")? {
+                positions.iter_mut().zip(&d).for_each(|(p, d)| add(p, d));
+            }
+            if let (Some(d), Some(dst)) = (read(target.normals(), "NORMAL")?, normals.as_deref_mut()) {
+                dst.iter_mut().zip(&d).for_each(|(p, d)| add(p, d));
+            }
+            if let (Some(d), Some(dst)) = (read(target.tangents(), "TANGENT")?, tangents.as_deref_mut()) {
+                dst.iter_mut().zip(&d).for_each(|(p, d)| add(&mut p[..3], d));
+            }
+        }
+        Ok(())
+    }
+
+    /// The instance transforms of a node's `EXT_mesh_gpu_instancing` (None without it): each
+    /// instance's TRS in the node's space (the node's world transform applies after it), from
+    /// float translations and scales and float or normalized-integer rotations.
+    pub(super) fn gpu_instances(
+        &self,
+        doc: &gltf::Document,
+        node: &gltf::Node,
+        buffers: &[Vec<u8>],
+    ) -> Result<Option<Vec<Mat4>>> {
+        use gltf::accessor::{DataType, Dimensions};
+        let Some(ext) = node.extension_value(EXT_MESH_GPU_INSTANCING) else {
+            return Ok(None);
+        };
+        let what = format!("node {} {EXT_MESH_GPU_INSTANCING}", node.index());
+        let attributes = ext.get("attributes").and_then(|a| a.as_object());
+        let accessor = |name: &str| -> Result<Option<gltf::Accessor>> {
+            let Some(v) = attributes.and_then(|a| a.get(name)) else {
+                return Ok(None);
+            };
+            let index = v
+                .as_u64()
+                .ok_or_else(|| self.err(format!("{what}: {name} is not an accessor index")))?;
+            let a = doc
+                .accessors()
+                .nth(index as usize)
+                .ok_or_else(|| self.err(format!("{what}: {name} accessor {index} out of range")))?;
+            self.check_accessor(&what, &a)?;
+            Ok(Some(a))
+        };
+        let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| d.as_slice());
+        let (t, r, s) = (
+            accessor("TRANSLATION")?,
+            accessor("ROTATION")?,
+            accessor("SCALE")?,
+        );
+        let counts: Vec<usize> = [&t, &r, &s]
+            .iter()
+            .filter_map(|a| a.as_ref().map(|a| a.count()))
+            .collect();
+        let Some(&count) = counts.first() else {
+            return Err(self.err(format!("{what}: no TRANSLATION, ROTATION or SCALE attribute")));
+        };
+        if counts.iter().any(|&c| c != count) {
+            return Err(self.err(format!("{what}: attributes of different counts {counts:?}")));
+        }
+        let vec3 = |a: &gltf::Accessor, name: &str| -> Result<Vec<Vec3>> {
+            if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 {
+                return Err(self.err(format!(
+                    "{what}: {name} accessor {} is {:?} {:?}; the extension requires float VEC3",
+                    a.index(),
+                    a.data_type(),
+                    a.dimensions()
+                )));
+            }
+            let v: Vec<[f32; 3]> = gltf::accessor::Iter::new(a.clone(), get)
+                .map(|i| i.collect())
+                .unwrap_or_default();
+            Ok(v.into_iter().map(Vec3::from).collect())
+        };
+        let translations = match &t {
+            Some(a) => vec3(a, "TRANSLATION")?,
+            None => vec![Vec3::ZERO; count],
+        };
+        let scales = match &s {
+            Some(a) => vec3(a, "SCALE")?,
+            None => vec![Vec3::ONE; count],
+        };
+        let rotations: Vec<Quat> = match &r {
+            None => vec![Quat::IDENTITY; count],
+            Some(a) => {
+                // Normalized integers as the specification's Animations section decodes them.
+                let q: Vec<[f32; 4]> = match (a.data_type(), a.dimensions(), a.normalized()) {
+                    (DataType::F32, Dimensions::Vec4, _) => gltf::accessor::Iter::<[f32; 4]>::new(a.clone(), get)
+                        .map(|i| i.collect())
+                        .unwrap_or_default(),
+                    (DataType::I16, Dimensions::Vec4, true) => gltf::accessor::Iter::<[i16; 4]>::new(a.clone(), get)
+                        .map(|i| i.map(|c| c.map(|x| (x as f32 / 32767.0).max(-1.0))).collect())
+                        .unwrap_or_default(),
+                    (DataType::I8, Dimensions::Vec4, true) => gltf::accessor::Iter::<[i8; 4]>::new(a.clone(), get)
+                        .map(|i| i.map(|c| c.map(|x| (x as f32 / 127.0).max(-1.0))).collect())
+                        .unwrap_or_default(),
+                    (ty, dim, _) => {
+                        return Err(self.err(format!(
+                            "{what}: ROTATION accessor {} is {ty:?} {dim:?}; the extension requires float or normalized byte or short VEC4",
+                            a.index()
+                        )))
+                    }
+                };
+                q.into_iter().map(|c| Quat::from_array(c).normalize()).collect()
+            }
+        };
+        let mut out = Vec::with_capacity(count);
+        for i in 0..count {
+            let m = Mat4::from_scale_rotation_translation(scales[i], rotations[i], translations[i]);
+            if !m.is_finite() {
+                return Err(self.err(format!("{what}: instance {i} transform is not finite")));
+            }
+            out.push(m);
+        }
+        Ok(Some(out))
+    }
+}
+
+/// The number of instances a node's `EXT_mesh_gpu_instancing` declares (1 without it), read from
+/// the accessors' counts alone (the expansion limits are checked before anything is read).
+pub(super) fn instance_count(doc: &gltf::Document, node: &gltf::Node) -> u64 {
+    let Some(attributes) = node
+        .extension_value(EXT_MESH_GPU_INSTANCING)
+        .and_then(|e| e.get("attributes"))
+        .and_then(|a| a.as_object())
+    else {
+        return 1;
+    };
+    attributes
+        .values()
+        .filter_map(|v| v.as_u64())
+        .filter_map(|i| doc.accessors().nth(i as usize))
+        .map(|a| a.count() as u64)
+        .max()
+        .unwrap_or(1)
+}
