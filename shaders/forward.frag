@@ -356,7 +356,7 @@ void main() {
     }
 #ifdef IBL
     // The environment's light, occluded by the occlusion texture (punctual lights are not).
-    EnvironmentLight env = environment_light(brdf, s.roughness, n, v);
+    EnvironmentLight env = environment_light(brdf, s.roughness, n, v, v_world, u.probe);
     spec_scale_d = env.scale_d;
     spec_scale_m = env.scale_m;
     if (SHADING == 1) {

@@ -6,6 +6,7 @@
 // map with the classic m = 2 sqrt(rx² + ry² + (rz + 1)²), (s, t) = (rx/m + ½, ½ − ry/m) on the
 // eye-space r (2; t grows downward in the image).
 #include "scene.glsl"
+#include "box_projection.glsl"
 #include "display.glsl"
 
 layout(location = 0) in vec3 v_world;
@@ -52,13 +53,7 @@ void main() {
     } else {
         vec3 d = r;
         if (LOOKUP == 1) {
-            // The far side of the box along the ray p + t r (p inside the box).
-            vec3 safe = mix(r, vec3(1e-8), lessThan(abs(r), vec3(1e-8)));
-            vec3 t1 = (pc.box_max.xyz - v_world) / safe;
-            vec3 t2 = (pc.box_min.xyz - v_world) / safe;
-            vec3 tf = max(t1, t2);
-            float t = max(min(min(tf.x, tf.y), tf.z), 0.0);
-            d = v_world + r * t - pc.probe_pos.xyz;
+            d = box_project(v_world, r, pc.box_min.xyz, pc.box_max.xyz, pc.probe_pos.xyz);
         }
         c = textureLod(probe, d, pc.probe_pos.w).rgb;
     }

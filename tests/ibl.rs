@@ -558,3 +558,222 @@ fn punctual_lights_take_the_energy_compensation() {
     assert!(worst <= 0.01, "compensation factor off by {worst}");
     assert_clean(&ctx);
 }
+
+/// A closed 10 m room centred at the origin whose walls emit `walls` (order −X, +X, −Y, +Y, −Z,
+/// +Z) and reflect nothing, no light, no ambient, a sphere of `m` (radius `r` at `at`) and a
+/// camera from `eye` toward the sphere.
+fn emissive_room(walls: [Vec3; 6], m: Material, at: Vec3, r: f32, eye: Vec3) -> Scene {
+    let mut b = SceneBuilder::new();
+    b.ambient(Vec3::ZERO);
+    b.camera(Camera {
+        eye,
+        target: at,
+        up: Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: 0.05,
+        far: 30.0,
+    });
+    let mats = walls.map(|e| {
+        b.material(Material {
+            name: "wall".into(),
+            base_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            emissive: e,
+            specular_factor: 0.0,
+            ..Default::default()
+        })
+    });
+    texmap::scene::procedural::inward_box(&mut b, Vec3::ZERO, Vec3::splat(10.0), mats);
+    let mat = b.material(m);
+    let s = b.mesh(uv_sphere(r, 128, 64));
+    b.object("sphere", s, mat, Mat4::from_translation(at));
+    b.build()
+}
+
+/// Renders `scene` lit by its environment probe (at the centre of its bounds); returns, per pixel
+/// of the sphere (the last object), its radiance, the hit point, normal and direction to the eye.
+fn render_probe_lit(
+    ctx: &Context,
+    scene: &Scene,
+    box_projected: bool,
+    compensation: bool,
+) -> Vec<(DVec3, Pixel)> {
+    use texmap::passes::ibl::IblSource;
+    use texmap::view::EnvironmentProbe;
+    let options = LitOptions {
+        ibl: Some(IblSettings {
+            energy_compensation: compensation,
+            source: IblSource::Probe(EnvironmentProbe {
+                at: None,
+                box_projected,
+            }),
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    let img = render_linear_lit_by(
+        ctx,
+        scene.clone(),
+        vk::Extent2D { width: W, height: H },
+        2,
+        options,
+        None,
+    )
+    .unwrap();
+    assert!(
+        img.iter().all(|v| v.is_finite()),
+        "a NaN or infinity in the probe-lit image"
+    );
+    let bvh = Bvh::new(scene);
+    let sphere = (scene.objects.len() - 1) as u32;
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let (o, d) = camera_ray(&scene.camera, W, H, x, y);
+            let Some(hit) = bvh.closest(o, d, f32::MAX).filter(|h| h.object == sphere) else {
+                continue;
+            };
+            let i = ((y * W + x) * 4) as usize;
+            let p = (o + d * hit.t).as_dvec3();
+            out.push((
+                p,
+                Pixel {
+                    rgb: DVec3::new(img[i] as f64, img[i + 1] as f64, img[i + 2] as f64),
+                    n: hit.shading_normal.as_dvec3().normalize(),
+                    v: -d.as_dvec3().normalize(),
+                },
+            ));
+        }
+    }
+    assert!(out.len() > 1000, "{} sphere pixels", out.len());
+    out
+}
+
+/// The white furnace through an environment probe: a room of walls emitting 1 captured from its
+/// centre and filtered into the environment's light. A rough white metal (F0 = 1) then renders
+/// 1 up to what the probe's capture adds: the sphere itself, black in its own capture (an
+/// environment probe leaves nothing out), seen from the probe. A sphere of radius 0.3 at 2 m
+/// (8.6 degrees) made grazing pixels, whose lobes reach that black disc, 6% dark at roughness
+/// 0.5; at 1.9 degrees it stays within the furnace's bar. Without the compensation the same
+/// sphere loses what single scattering loses (the test can fail).
+#[test]
+fn environment_probe_furnace() {
+    let Some(ctx) = context("environment_probe_furnace") else {
+        return;
+    };
+    // A small sphere (radius 0.1, 3 m from the probe: 1.9 degrees) blocks little of its own
+    // light in the probe's view; the camera 0.4 m from it sees it 60 pixels wide.
+    let at = Vec3::new(0.0, 0.0, -3.0);
+    for r in [0.5, 1.0] {
+        let scene = emissive_room(
+            [Vec3::ONE; 6],
+            material(1.0, 1.0, r, 1.0),
+            at,
+            0.1,
+            Vec3::new(0.0, 0.05, -2.6),
+        );
+        let px: Vec<Pixel> = render_probe_lit(&ctx, &scene, false, true)
+            .into_iter()
+            .map(|(_, p)| p)
+            .filter(|p| p.n.dot(p.v) >= 0.1)
+            .collect();
+        let worst = off_one(&px);
+        let mean = px.iter().map(|p| luminance(p.rgb)).sum::<f64>() / px.len() as f64;
+        eprintln!("probe furnace, roughness {r}: mean {mean:.4}, worst {worst:.4}");
+        assert!(worst <= 0.02, "roughness {r}: probe furnace off by {worst}");
+        if r == 1.0 {
+            let px = render_probe_lit(&ctx, &scene, false, false);
+            let mean = px.iter().map(|(_, p)| luminance(p.rgb)).sum::<f64>() / px.len() as f64;
+            eprintln!("probe furnace without compensation: mean {mean:.4}");
+            assert!(mean < 0.9, "without compensation the rough metal keeps {mean}");
+        }
+    }
+    assert_clean(&ctx);
+}
+
+/// The exit point of the ray p + t d from inside the box [−h, h]³.
+fn box_exit(p: DVec3, d: DVec3, h: f64) -> DVec3 {
+    let t = (0..3)
+        .map(|k| {
+            if d[k].abs() < 1e-12 {
+                f64::INFINITY
+            } else {
+                ((h * d[k].signum()) - p[k]) / d[k]
+            }
+        })
+        .fold(f64::INFINITY, f64::min);
+    p + d * t.max(0.0)
+}
+
+/// Parallax: a nearly mirror sphere (F0 = 1, roughness 0.02: about mip 0 of the prefiltered
+/// cube, the capture itself) near the red +X wall of a blue room, 2.5 m from the probe. Each pixel's truth is the
+/// wall where its reflected ray leaves the room, seen from the pixel (ray casting on the CPU).
+/// The box-projected lookup finds it; the plain lookup, which sees from the probe, gets the
+/// pixels whose ray meets the red wall from the sphere but not from the centre wrong. Pixels
+/// within 0.3 m of a wall edge (texel blur decides them) and those whose box-projected lookup
+/// the probe sees blocked by the sphere itself (an environment probe leaves nothing out) have
+/// no clear truth and are left out.
+#[test]
+fn environment_probe_box_projection_corrects_parallax() {
+    let Some(ctx) = context("environment_probe_box_projection") else {
+        return;
+    };
+    let (red, blue) = (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0));
+    let at = Vec3::new(2.5, 0.0, 0.0);
+    let radius = 0.6;
+    let scene = emissive_room(
+        [blue, red, blue, blue, blue, blue],
+        // Roughness 0 would make it a perfect mirror, drawn by the mirror pass from its own
+        // probe at its centre; 0.02 reads mip 0.1 of the prefiltered cube.
+        material(1.0, 1.0, 0.02, 1.0),
+        at,
+        radius,
+        Vec3::new(0.0, 0.5, 2.5),
+    );
+    let h = 5.0;
+    let on_red = |q: DVec3| q.x > h - 1e-6;
+    let near_edge = |q: DVec3| (0..3).filter(|&k| q[k].abs() > h - 0.3).count() > 1;
+    let blocked = |dir: DVec3| {
+        // From the probe (the origin) along dir: does it meet the sphere?
+        let c = at.as_dvec3();
+        let t = c.dot(dir);
+        t > 0.0 && (c - dir * t).length() < radius as f64 + 0.05
+    };
+    let mut wrong = [0usize; 2];
+    let mut judged = [0usize; 2];
+    for (k, box_projected) in [true, false].into_iter().enumerate() {
+        for (p, px) in render_probe_lit(&ctx, &scene, box_projected, true) {
+            let r = 2.0 * px.n.dot(px.v) * px.n - px.v;
+            let q = box_exit(p, r, h);
+            if near_edge(q) || blocked(q.normalize()) {
+                continue;
+            }
+            judged[k] += 1;
+            let gpu_red = px.rgb.x > px.rgb.z;
+            if gpu_red != on_red(q) {
+                wrong[k] += 1;
+            }
+        }
+    }
+    let frac = |k: usize| wrong[k] as f64 / judged[k].max(1) as f64;
+    eprintln!(
+        "parallax: box-projected {} of {} pixels wrong ({:.2}%), plain {} of {} ({:.2}%)",
+        wrong[0],
+        judged[0],
+        100.0 * frac(0),
+        wrong[1],
+        judged[1],
+        100.0 * frac(1)
+    );
+    assert!(judged[0] > 1000, "{} judged pixels", judged[0]);
+    assert!(
+        frac(0) <= 0.01,
+        "box-projected: {:.2}% of the pixels see the wrong wall",
+        100.0 * frac(0)
+    );
+    assert!(
+        frac(1) >= 0.05,
+        "the plain lookup should miss the parallax: {:.2}%",
+        100.0 * frac(1)
+    );
+    assert_clean(&ctx);
+}

@@ -15,8 +15,8 @@ use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGra
 use crate::scene::cube::face_view_proj;
 use crate::scene::{GpuScene, Light, Scene};
 use crate::view::{
-    mirrors, object_bounds, probes, CubeMode, FrameUniforms, Probe, ReflectionSettings, ShadowProjection,
-    ShadowSettings, UpdatePolicy, ViewMode, HDR_FORMAT,
+    mirrors, object_bounds, probes, CubeMode, EnvironmentProbe, FrameUniforms, Probe, ReflectionSettings,
+    ShadowProjection, ShadowSettings, UpdatePolicy, ViewMode, HDR_FORMAT,
 };
 use crate::vk::{Access, Buffer, BufferDesc, Context, MemoryLocation};
 
@@ -36,6 +36,7 @@ pub struct CubeCapture {
     uniforms: Vec<Vec<Buffer>>,
     probes: Vec<Probe>,
     state: Vec<ProbeState>,
+    environment: Option<EnvironmentProbe>,
 }
 
 fn far_of(scene: &Scene) -> (f32, f32) {
@@ -45,15 +46,18 @@ fn far_of(scene: &Scene) -> (f32, f32) {
 }
 
 impl CubeCapture {
-    /// Capture pipelines and per-probe uniforms for `scene` (None without mirrors).
+    /// Capture pipelines and per-probe uniforms for `scene`'s mirrors and, last, the
+    /// environment probe (None without either).
     pub fn new(
         ctx: &Context,
         scene: &Scene,
         forward: ForwardOptions,
         settings: &ReflectionSettings,
         frames_in_flight: usize,
+        environment: Option<EnvironmentProbe>,
     ) -> Result<Option<Self>> {
-        let probes = probes(scene);
+        let mut probes = probes(scene);
+        probes.extend(environment.map(|e| e.probe(scene)));
         if probes.is_empty() {
             return Ok(None);
         }
@@ -110,6 +114,7 @@ impl CubeCapture {
             uniforms,
             state: vec![ProbeState::default(); probes.len()],
             probes,
+            environment,
         }))
     }
 
@@ -136,9 +141,24 @@ impl CubeCapture {
         self.forward.options().capture == Some(CubeMode::Layered)
     }
 
-    /// The probes.
+    /// The probes: the mirrors', then the environment probe.
     pub fn probes(&self) -> &[Probe] {
         &self.probes
+    }
+
+    /// The environment probe's index among [`Self::probes`].
+    pub fn environment_probe(&self) -> Option<usize> {
+        self.environment.map(|_| self.probes.len() - 1)
+    }
+
+    /// The environment probe's placement (the default where there is none).
+    pub fn environment_settings(&self) -> EnvironmentProbe {
+        self.environment.unwrap_or_default()
+    }
+
+    /// Whether probe `k` is captured this frame (some face is due under its update policy).
+    pub fn captured(&self, k: usize) -> bool {
+        self.state.get(k).is_some_and(|s| !s.pending.is_empty())
     }
 
     fn mips(&self) -> u32 {
@@ -160,9 +180,18 @@ impl CubeCapture {
         let (near, far) = far_of(scene);
         let bounds = scene.bounds();
         for k in 0..self.probes.len() {
-            let (lo, hi) = object_bounds(scene, self.probes[k].object);
-            self.probes[k].center = (lo + hi) * 0.5;
-            self.probes[k].bounds = bounds;
+            self.probes[k] = match (self.probes[k].object, self.environment) {
+                (Some(object), _) => {
+                    let (lo, hi) = object_bounds(scene, object);
+                    Probe {
+                        object: Some(object),
+                        center: (lo + hi) * 0.5,
+                        bounds,
+                    }
+                }
+                (None, Some(e)) => e.probe(scene),
+                (None, None) => self.probes[k].clone(),
+            };
             let center = self.probes[k].center;
             let st = &mut self.state[k];
             st.pending = match self.settings.policy {
@@ -283,7 +312,11 @@ impl CubeCapture {
                 );
                 cube = out.hdr;
                 depth = out.depth;
-                let inner: Vec<usize> = others.iter().copied().filter(|&m| m != probe.object).collect();
+                let inner: Vec<usize> = others
+                    .iter()
+                    .copied()
+                    .filter(|&m| Some(m) != probe.object)
+                    .collect();
                 if !inner.is_empty() {
                     let env = g.import_image(
                         "environment",

@@ -40,10 +40,23 @@ use super::mirror::Environment;
 use crate::error::{Error, Result};
 use crate::graph::{Fresh, GraphImageDesc, ImageHandle, PassKind, RenderGraph};
 use crate::shaders;
+use crate::view::EnvironmentProbe;
 use crate::vk::{reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, Pipeline, Sampler};
 
+/// What the environment's light is filtered from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum IblSource {
+    /// The renderer's static environment: the procedural sky or an HDR file.
+    #[default]
+    Environment,
+    /// A cube captured from a point of the scene ([`EnvironmentProbe`]), filtered again whenever
+    /// the capture runs (the reflection settings' update policy: on change, every frame, or k
+    /// faces per frame round-robin, which refilters every frame).
+    Probe(EnvironmentProbe),
+}
+
 /// The quality knobs of image-based lighting.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IblSettings {
     /// GGX importance samples per texel of the importance-sampled mips (default 256: the fewest
     /// that keep every mip of roughness ≥ 0.25 within 2% of the brute-force prefiltered texel on
@@ -58,6 +71,8 @@ pub struct IblSettings {
     pub energy_compensation: bool,
     /// When the environment is filtered again.
     pub update: IblUpdate,
+    /// What the light is filtered from (default: the static environment).
+    pub source: IblSource,
 }
 
 /// When an environment's filtered images are computed again.
@@ -79,6 +94,7 @@ impl Default for IblSettings {
             face_size: 128,
             energy_compensation: true,
             update: IblUpdate::Once,
+            source: IblSource::Environment,
         }
     }
 }
@@ -207,10 +223,19 @@ pub fn mip_roughness(mip: u32, mips: u32) -> f32 {
 
 static NEXT_KEY: AtomicU64 = AtomicU64::new(0);
 
+/// The cube a frame filters: an imported static one or a graph image.
+enum Source<'a> {
+    Import((&'a crate::vk::Image, Access)),
+    Graph(ImageHandle),
+}
+
 /// One environment made into light: its source cube, the three filters' pipelines and the
 /// cached images they fill (keyed per instance, so two environments never share them).
 pub struct EnvironmentLighting {
-    source: Environment,
+    /// The static environment (None: a probe's cube, given each frame).
+    source: Option<Environment>,
+    /// The source cube's face size and mips.
+    source_shape: (u32, u32),
     settings: IblSettings,
     prefilter: Arc<Pipeline>,
     irradiance: Arc<Pipeline>,
@@ -224,6 +249,23 @@ pub struct EnvironmentLighting {
 impl EnvironmentLighting {
     /// The pipelines for lighting with `source` under `settings`.
     pub fn new(ctx: &Context, source: Environment, settings: IblSettings) -> Result<Self> {
+        let d = source.image().desc();
+        let shape = (d.extent.width, d.mips);
+        Self::with_source(ctx, Some(source), shape, settings)
+    }
+
+    /// The pipelines for lighting with a probe's cube of `face`² faces and `mips` mips, given to
+    /// [`Self::add_probe`] each frame.
+    pub fn for_probe(ctx: &Context, face: u32, mips: u32, settings: IblSettings) -> Result<Self> {
+        Self::with_source(ctx, None, (face, mips.max(1)), settings)
+    }
+
+    fn with_source(
+        ctx: &Context,
+        source: Option<Environment>,
+        source_shape: (u32, u32),
+        settings: IblSettings,
+    ) -> Result<Self> {
         settings.validate()?;
         let usage = vk::FormatFeatureFlags::STORAGE_IMAGE | vk::FormatFeatureFlags::SAMPLED_IMAGE;
         if !ctx.format_supports(IBL_FORMAT, usage) {
@@ -240,7 +282,7 @@ impl EnvironmentLighting {
                 bindings: &bindings,
             })
         };
-        let source_face = source.image().extent().width;
+        let source_face = source_shape.0;
         let face = settings.face_size.min(source_face.next_power_of_two()).max(8);
         Ok(Self {
             prefilter: compute(
@@ -259,6 +301,7 @@ impl EnvironmentLighting {
             face,
             mips: prefiltered_mips(face),
             source,
+            source_shape,
             settings,
         })
     }
@@ -268,9 +311,9 @@ impl EnvironmentLighting {
         self.settings
     }
 
-    /// The environment it lights with.
-    pub fn environment(&self) -> &Environment {
-        &self.source
+    /// The static environment it lights with (None: a probe's cube).
+    pub fn environment(&self) -> Option<&Environment> {
+        self.source.as_ref()
     }
 
     /// Face size and mip count of the prefiltered cube.
@@ -278,8 +321,34 @@ impl EnvironmentLighting {
         (self.face, self.mips)
     }
 
-    /// Declares the filtered images, and the passes that fill the ones not filled yet.
+    /// Declares the filtered images, and the passes that fill the ones not filled yet, from the
+    /// static environment (a renderer built with [`Self::for_probe`] reads black until
+    /// [`Self::add_probe`] fills them).
     pub fn add<'a>(&'a self, g: &mut RenderGraph<'_, 'a>) -> IblImages {
+        let source = self
+            .source
+            .as_ref()
+            .map(|env| (env.image(), Access::FragmentSampled));
+        self.add_from(g, source.map(Source::Import), false)
+    }
+
+    /// Declares the filtered images from a probe's `cube` (this frame's version), filtered when
+    /// `captured` (the capture ran this frame) or when they are not filled yet.
+    pub fn add_probe<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        cube: ImageHandle,
+        captured: bool,
+    ) -> IblImages {
+        self.add_from(g, Some(Source::Graph(cube)), captured)
+    }
+
+    fn add_from<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        source: Option<Source<'a>>,
+        changed: bool,
+    ) -> IblImages {
         let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE;
         let k = self.key;
         let (specular, spec_fresh) = g.cached_image(
@@ -315,13 +384,15 @@ impl EnvironmentLighting {
             GraphImageDesc::d2(IBL_FORMAT, DFG_SIZE, DFG_SIZE),
             usage,
         );
-        let every = self.settings.update == IblUpdate::EveryFrame;
+        let every = self.settings.update == IblUpdate::EveryFrame || changed;
         let (spec_due, irr_due) = (
             every || spec_fresh == Fresh::Yes,
             every || irr_fresh == Fresh::Yes,
         );
-        let source = (spec_due || irr_due)
-            .then(|| g.import_image("environment", self.source.image(), Some(Access::FragmentSampled)));
+        let source = source.filter(|_| spec_due || irr_due).map(|s| match s {
+            Source::Import((image, access)) => g.import_image("environment", image, Some(access)),
+            Source::Graph(h) => h,
+        });
         let specular = match source {
             Some(src) if spec_due => self.add_prefilter(g, src, specular),
             _ => specular,
@@ -343,8 +414,7 @@ impl EnvironmentLighting {
     }
 
     fn source_shape(&self) -> (u32, u32) {
-        let d = self.source.image().desc();
-        (d.extent.width, d.mips)
+        self.source_shape
     }
 
     fn add_prefilter<'a>(

@@ -97,6 +97,23 @@ pub struct LitOptions {
 }
 
 impl LitOptions {
+    /// The environment probe image-based lighting reads, if it reads one.
+    pub fn environment_probe(&self) -> Option<crate::view::EnvironmentProbe> {
+        match self.ibl.filter(|_| self.view.lit_by_environment())?.source {
+            super::ibl::IblSource::Probe(p) => Some(p),
+            super::ibl::IblSource::Environment => None,
+        }
+    }
+
+    /// The reflection passes' settings: the ones given, else the defaults where an environment
+    /// probe needs a capture; none in the texture-coordinate view (data about the material, not
+    /// a picture: no mirror passes).
+    pub fn reflection_settings(&self) -> Option<super::reflect::ReflectionSettings> {
+        self.reflections
+            .or_else(|| self.environment_probe().map(|_| Default::default()))
+            .filter(|_| self.view != ViewMode::Uv)
+    }
+
     /// The lighting pass's options for `scene` under these options.
     fn forward(&self, scene: &Scene) -> ForwardOptions {
         ForwardOptions::for_scene(scene, self.shadows, self.view)
@@ -202,20 +219,32 @@ impl LitRenderer {
         let forward = ForwardPass::new(ctx, forward_options)?;
         // The environment lights the scene (and is the mirrors' sky): the one given, else the
         // default sky.
+        // An environment probe's light comes from its capture, made by the reflection passes
+        // (with the default reflection settings where none are given).
+        let probe = options.environment_probe();
+        let reflections = options.reflection_settings();
         let (environment, ibl) = match options.ibl.filter(|_| options.view.lit_by_environment()) {
             Some(settings) => {
                 let env = match environment {
                     Some(e) => e,
                     None => super::reflect::Environment::sky(ctx)?,
                 };
-                let ibl = super::ibl::EnvironmentLighting::new(ctx, env.clone(), settings)?;
+                let ibl = match (probe, reflections) {
+                    (Some(_), Some(r)) => {
+                        let mips = if r.mips {
+                            crate::vk::mip_count(r.face_size, r.face_size)
+                        } else {
+                            1
+                        };
+                        super::ibl::EnvironmentLighting::for_probe(ctx, r.face_size, mips, settings)?
+                    }
+                    _ => super::ibl::EnvironmentLighting::new(ctx, env.clone(), settings)?,
+                };
                 (Some(env), Some(ibl))
             }
             None => (environment, None),
         };
         forward.prepare(&scene)?;
-        // The texture-coordinate view is data about the material, not a picture: no mirror passes.
-        let reflections = options.reflections.filter(|_| options.view != ViewMode::Uv);
         let reflect = match reflections {
             Some(r) => super::reflect::ReflectionPass::new(
                 ctx,
@@ -224,6 +253,7 @@ impl LitRenderer {
                 r,
                 frames_in_flight,
                 environment,
+                probe,
             )?,
             None => None,
         };
@@ -259,10 +289,8 @@ impl LitRenderer {
             exposure: 1.0,
             shape: scene_shape_source,
             views: Vec::new(),
-            sky: match (&ibl, options.view) {
-                (Some(e), ViewMode::Lit) => {
-                    Some(super::mirror::SkyBackground::new(ctx, e.environment().clone())?)
-                }
+            sky: match (ibl.as_ref().and_then(|e| e.environment()), options.view) {
+                (Some(env), ViewMode::Lit) => Some(super::mirror::SkyBackground::new(ctx, env.clone())?),
                 _ => None,
             },
             ibl,
@@ -310,14 +338,34 @@ impl LitRenderer {
             .camera
             .shifted_view_proj((extent.width, extent.height), shift);
         let shadows = self.shadow_projections();
-        let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &shadows);
         let n = self.uniforms.len();
         self.view_proj[slot % n] = view_proj;
         self.shadow.update(slot, &shadows)?;
         if let Some(r) = &mut self.reflect {
             r.update(&self.scene, slot, &shadows)?;
         }
+        let u = self.frame_uniforms(view_proj, eye, &shadows);
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
+    }
+
+    /// A view's uniforms: the camera, the lights, the shadow slots, and the environment probe
+    /// where the environment's light comes from one.
+    fn frame_uniforms(
+        &self,
+        view_proj: glam::Mat4,
+        eye: glam::Vec3,
+        shadows: &[(ShadowProjection, ShadowSettings)],
+    ) -> FrameUniforms {
+        let mut u = FrameUniforms::with_camera(&self.scene, view_proj, eye, shadows);
+        let probe = self
+            .reflect
+            .as_ref()
+            .and_then(|r| Some(&r.probes()[r.environment_probe()?.0]))
+            .filter(|_| self.options.environment_probe().is_some_and(|e| e.box_projected));
+        if let Some(p) = probe {
+            u.probe = crate::view::EnvironmentProbeGpu::box_projected(p);
+        }
+        u
     }
 
     /// Uploads the scene's meshes, materials and images again (after editing them in place;
@@ -335,11 +383,7 @@ impl LitRenderer {
     /// reflection passes dropped when none is left, and made (with the default sky) when the
     /// first mirror appears in a renderer built with reflections on.
     fn sync_probes(&mut self) -> Result<()> {
-        let Some(settings) = self
-            .options
-            .reflections
-            .filter(|_| self.options.view != ViewMode::Uv)
-        else {
+        let Some(settings) = self.options.reflection_settings() else {
             return Ok(());
         };
         let fif = self.uniforms.len();
@@ -349,8 +393,15 @@ impl LitRenderer {
                 self.reflect = None;
             }
         } else if !super::reflect::mirrors(&self.scene).is_empty() {
-            self.reflect =
-                super::reflect::ReflectionPass::new(&self.ctx, &self.scene, forward, settings, fif, None)?;
+            self.reflect = super::reflect::ReflectionPass::new(
+                &self.ctx,
+                &self.scene,
+                forward,
+                settings,
+                fif,
+                None,
+                self.options.environment_probe(),
+            )?;
         }
         Ok(())
     }
@@ -390,12 +441,17 @@ impl LitRenderer {
         }
         self.views.truncate(views.len());
         let shadows = self.shadow_projections();
-        for (v, view) in self.views.iter_mut().zip(views) {
-            let e = view.extent;
-            let (view_proj, eye) = view
-                .camera
-                .shifted_view_proj((e.width, e.height), &CameraShift::default());
-            let u = FrameUniforms::with_camera(&self.scene, view_proj, eye, &shadows);
+        let frames: Vec<(glam::Mat4, FrameUniforms)> = views
+            .iter()
+            .map(|view| {
+                let e = view.extent;
+                let (view_proj, eye) = view
+                    .camera
+                    .shifted_view_proj((e.width, e.height), &CameraShift::default());
+                (view_proj, self.frame_uniforms(view_proj, eye, &shadows))
+            })
+            .collect();
+        for ((v, view), (view_proj, u)) in self.views.iter_mut().zip(views).zip(frames) {
             v.view = *view;
             v.view_proj[slot % n] = view_proj;
             v.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))?;
@@ -613,7 +669,12 @@ impl LitRenderer {
         display: Option<f32>,
     ) -> ImageHandle {
         let maps = maps.images();
-        let ibl = self.ibl.as_ref().map(|e| e.add(g));
+        // From the environment probe's cube of this frame where the light comes from one.
+        let probe = self.reflect.as_ref().and_then(|r| r.environment_probe());
+        let ibl = self.ibl.as_ref().map(|e| match probe {
+            Some((k, captured)) if k < cubes.len() => e.add_probe(g, cubes[k], captured),
+            _ => e.add(g),
+        });
         let Some(reflect) = &self.reflect else {
             let mut target = super::forward::ForwardTarget {
                 sort_view,
@@ -660,7 +721,7 @@ impl LitRenderer {
         };
         let mut skip = vec![false; self.scene.objects.len()];
         for p in reflect.probes() {
-            if let Some(s) = skip.get_mut(p.object) {
+            if let Some(s) = p.object.and_then(|o| skip.get_mut(o)) {
                 *s = true;
             }
         }

@@ -660,10 +660,11 @@ impl MirrorPasses {
         maps: &[ImageHandle],
         display: Option<f32>,
     ) -> (ImageHandle, ImageHandle) {
+        // The mirrors' probes (the environment probe serves no mirror).
         let draws: Vec<(usize, ImageHandle, Option<&Probe>)> = probes
             .iter()
             .enumerate()
-            .map(|(k, p)| (p.object, maps.get(k).copied().unwrap_or(cubes[k]), Some(p)))
+            .filter_map(|(k, p)| Some((p.object?, maps.get(k).copied().unwrap_or(cubes[k]), Some(p))))
             .collect();
         self.mirror_pass(
             g,

@@ -49,8 +49,17 @@ impl ReflectionPass {
         settings: ReflectionSettings,
         frames_in_flight: usize,
         environment: Option<Environment>,
+        environment_probe: Option<crate::view::EnvironmentProbe>,
     ) -> Result<Option<Self>> {
-        let Some(capture) = CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)? else {
+        let Some(capture) = CubeCapture::new(
+            ctx,
+            scene,
+            forward,
+            &settings,
+            frames_in_flight,
+            environment_probe,
+        )?
+        else {
             return Ok(None);
         };
         let passes = MirrorPasses::new(
@@ -76,11 +85,22 @@ impl ReflectionPass {
         frames_in_flight: usize,
     ) -> Result<bool> {
         let now = mirrors(scene);
-        let had: Vec<usize> = self.probes().iter().map(|p| p.object).collect();
+        let had: Vec<usize> = self.probes().iter().filter_map(|p| p.object).collect();
         if now == had {
             return Ok(true);
         }
-        match CubeCapture::new(ctx, scene, forward, &settings, frames_in_flight)? {
+        let environment_probe = self
+            .capture
+            .environment_probe()
+            .map(|_| self.capture.environment_settings());
+        match CubeCapture::new(
+            ctx,
+            scene,
+            forward,
+            &settings,
+            frames_in_flight,
+            environment_probe,
+        )? {
             Some(c) if c.layered() == self.capture.layered() => {
                 self.capture = c;
                 Ok(true)
@@ -104,9 +124,17 @@ impl ReflectionPass {
         self.capture.set_forward_options(ctx, scene, forward)
     }
 
-    /// The probes.
+    /// The probes: the mirrors', then the environment probe.
     pub fn probes(&self) -> &[Probe] {
         self.capture.probes()
+    }
+
+    /// The environment probe's index among [`Self::probes`] and its cube's, and whether it is
+    /// captured this frame (its light is then filtered again).
+    pub fn environment_probe(&self) -> Option<(usize, bool)> {
+        self.capture
+            .environment_probe()
+            .map(|k| (k, self.capture.captured(k)))
     }
 
     /// Moves the probes with their mirrors, decides this frame's captures and writes the capture

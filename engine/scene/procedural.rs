@@ -1173,6 +1173,103 @@ pub fn ibl_demo() -> Scene {
     b.build()
 }
 
+/// The six walls of a closed box facing in (a room), centred at `center` with full extents
+/// `size`, with materials in the order −X, +X, −Y (floor), +Y (ceiling), −Z, +Z; objects named
+/// after their wall.
+pub fn inward_box(b: &mut SceneBuilder, center: Vec3, size: Vec3, materials: [usize; 6]) {
+    use std::f32::consts::{FRAC_PI_2, PI};
+    let quad = b.mesh(plane(1.0, 4));
+    let (w, h, d) = (size.x, size.y, size.z);
+    let t = |p: Vec3| Mat4::from_translation(center + p);
+    let walls = [
+        (
+            "left wall",
+            t(Vec3::new(-w / 2.0, 0.0, 0.0)) * Mat4::from_rotation_z(-FRAC_PI_2),
+            Vec3::new(h, 1.0, d),
+        ),
+        (
+            "right wall",
+            t(Vec3::new(w / 2.0, 0.0, 0.0)) * Mat4::from_rotation_z(FRAC_PI_2),
+            Vec3::new(h, 1.0, d),
+        ),
+        ("floor", t(Vec3::new(0.0, -h / 2.0, 0.0)), Vec3::new(w, 1.0, d)),
+        (
+            "ceiling",
+            t(Vec3::new(0.0, h / 2.0, 0.0)) * Mat4::from_rotation_x(PI),
+            Vec3::new(w, 1.0, d),
+        ),
+        (
+            "back wall",
+            t(Vec3::new(0.0, 0.0, -d / 2.0)) * Mat4::from_rotation_x(FRAC_PI_2),
+            Vec3::new(w, 1.0, h),
+        ),
+        (
+            "front wall",
+            t(Vec3::new(0.0, 0.0, d / 2.0)) * Mat4::from_rotation_x(-FRAC_PI_2),
+            Vec3::new(w, 1.0, h),
+        ),
+    ];
+    for ((name, place, scale), m) in walls.into_iter().zip(materials) {
+        b.object(name, quad, m, place * Mat4::from_scale(scale));
+    }
+}
+
+/// The metal-rough sphere grid of [`ibl_demo`] inside a closed room (12 × 6 × 10 m, walls facing
+/// in: the left one red, the right one green, the others white) lit by one point light under
+/// the ceiling: the "captured room" of image-based lighting from an environment probe. The
+/// centre of the bounds, (0, 3, 0), is free (two metres in front of the grid), so a probe
+/// placed there sees the room and the spheres; the room's walls are its bounds, so a
+/// box-projected lookup is exact there.
+pub fn ibl_room() -> Scene {
+    let (w, h, d) = (12.0f32, 6.0f32, 10.0f32);
+    let mut b = SceneBuilder::new();
+    b.camera(look(Vec3::new(0.0, 2.5, 4.6), Vec3::new(0.0, 2.3, -2.0)));
+    let wall = |b: &mut SceneBuilder, name: &str, color: Vec3| {
+        b.material(Material {
+            name: name.into(),
+            base_color: color.extend(1.0),
+            roughness: 0.9,
+            ..Default::default()
+        })
+    };
+    let white = wall(&mut b, "room white", Vec3::splat(0.8));
+    let red = wall(&mut b, "room red", Vec3::new(0.8, 0.08, 0.06));
+    let green = wall(&mut b, "room green", Vec3::new(0.08, 0.7, 0.12));
+    inward_box(
+        &mut b,
+        Vec3::new(0.0, h / 2.0, 0.0),
+        Vec3::new(w, h, d),
+        [red, green, white, white, white, white],
+    );
+    let ball = b.mesh(uv_sphere(0.42, 64, 32));
+    for row in 0..5 {
+        for col in 0..5 {
+            let m = b.material(Material {
+                name: format!("metal {row} rough {col}"),
+                base_color: Vec4::new(1.0, 0.77, 0.34, 1.0),
+                metallic: row as f32 / 4.0,
+                roughness: col as f32 / 4.0,
+                ..Default::default()
+            });
+            let p = Vec3::new((col as f32 - 2.0) * 1.0, 0.6 + row as f32 * 1.0, -2.0);
+            b.object(
+                &format!("sphere m{row} r{col}"),
+                ball,
+                m,
+                Mat4::from_translation(p),
+            );
+        }
+    }
+    b.light(Light::Point {
+        position: Vec3::new(0.0, h - 1.8, 1.0),
+        color: Vec3::splat(12.0),
+        range: None,
+        casts_shadows: false,
+    });
+    b.ambient(Vec3::splat(0.02));
+    b.build()
+}
+
 /// Sphere (row, col) of the metal-rough grid: metalness row / 4, roughness col / 4 (clamped to
 /// 0.05 so the sharpest highlight stays wider than a pixel), base colour (1, 0.8, 0.5).
 pub fn metal_rough_sphere(row: u32, col: u32) -> Material {

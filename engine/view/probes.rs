@@ -76,9 +76,10 @@ pub enum UpdatePolicy {
 /// A reflection probe.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Probe {
-    /// The mirror object it serves (left out of its own capture).
-    pub object: usize,
-    /// Capture point: the centre of the mirror's world bounds.
+    /// The mirror object it serves (left out of its own capture); None for the environment
+    /// probe of image-based lighting ([`EnvironmentProbe`]), which serves every lit material.
+    pub object: Option<usize>,
+    /// Capture point: the centre of the mirror's world bounds, or the environment probe's point.
     pub center: Vec3,
     /// Box of the box-projected lookup: the scene's bounds.
     pub bounds: (Vec3, Vec3),
@@ -112,12 +113,39 @@ pub fn probes(scene: &Scene) -> Vec<Probe> {
         .map(|object| {
             let (lo, hi) = object_bounds(scene, object);
             Probe {
-                object,
+                object: Some(object),
                 center: (lo + hi) * 0.5,
                 bounds,
             }
         })
         .collect()
+}
+
+/// The environment probe of image-based lighting (`--env probe`): a cube captured from one
+/// point of the scene (the mirrors' capture passes, their face size, mips and update policy),
+/// filtered into the environment's light for every lit material, and looked up along the
+/// reflected ray (as if what it saw were infinitely far) or box-projected against the scene's
+/// bounds (the far side of the box along the reflected ray, seen from the probe: exact for a
+/// room whose walls are the bounds, wrong for an open scene, whose bounds are not its walls).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnvironmentProbe {
+    /// Capture point (None: the centre of the scene's bounds, following the scene).
+    pub at: Option<Vec3>,
+    /// Box-projected lookups against the scene's bounds (default off, as in most engines: it is
+    /// right only where the bounds are the walls).
+    pub box_projected: bool,
+}
+
+impl EnvironmentProbe {
+    /// The probe for `scene` now.
+    pub fn probe(&self, scene: &Scene) -> Probe {
+        let bounds = scene.bounds();
+        Probe {
+            object: None,
+            center: self.at.unwrap_or((bounds.0 + bounds.1) * 0.5),
+            bounds,
+        }
+    }
 }
 
 /// The direction through texel (x, y) of face `face` of an `n`² cube (texel centres).

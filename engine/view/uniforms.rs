@@ -86,7 +86,36 @@ pub struct FrameUniforms {
     pub view: [[f32; 4]; 4],
     /// A reflection probe's six face view-projections (read by the capture passes).
     pub capture_faces: [[[f32; 4]; 4]; 6],
+    /// The environment probe the environment's light was captured by (zero: a static
+    /// environment, looked up along the reflected ray alone).
+    pub probe: EnvironmentProbeGpu,
 }
+
+/// The environment probe block of [`FrameUniforms`]; mirrors `EnvironmentProbe` in
+/// `shaders/include/scene.glsl`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct EnvironmentProbeGpu {
+    /// Capture point (xyz); w: 1 when the lookups are box-projected.
+    pub center: [f32; 4],
+    /// The box's low corner (xyz).
+    pub box_min: [f32; 4],
+    /// The box's high corner (xyz).
+    pub box_max: [f32; 4],
+}
+
+impl EnvironmentProbeGpu {
+    /// Lookups box-projected against `probe`'s bounds, from its centre.
+    pub fn box_projected(probe: &super::Probe) -> Self {
+        Self {
+            center: probe.center.extend(1.0).to_array(),
+            box_min: probe.bounds.0.extend(0.0).to_array(),
+            box_max: probe.bounds.1.extend(0.0).to_array(),
+        }
+    }
+}
+
+assert_glsl_layout!(shaders::STRUCTS, "EnvironmentProbe" => EnvironmentProbeGpu { center, box_min, box_max });
 
 assert_glsl_layout!(shaders::STRUCTS, "Light" => LightGpu { position, color, direction, params });
 assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
@@ -99,6 +128,7 @@ assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
     shadows,
     view,
     capture_faces,
+    probe,
 });
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
@@ -243,6 +273,7 @@ impl FrameUniforms {
             }),
             view: cam.view().to_cols_array_2d(),
             capture_faces: [[[0.0; 4]; 4]; 6],
+            probe: EnvironmentProbeGpu::default(),
         }
     }
 }

@@ -182,7 +182,9 @@ pub struct ReflectArgs {
     /// Mip level of the reflection lookup (0: sharp; higher: blurrier).
     #[arg(long, default_value_t = 0.0)]
     pub lod: f32,
-    /// Reflection lookup: cube, box (box-projected, parallax-corrected) or sphere (sphere map).
+    /// Reflection lookup: cube, box (box-projected, parallax-corrected) or sphere (sphere map);
+    /// box also box-projects an environment probe's light (`--env probe`) against the scene's
+    /// bounds.
     #[arg(long, value_parser = parse_lookup)]
     pub lookup: Option<texmap::passes::reflect::Lookup>,
     /// Sphere-map size in texels.
@@ -199,8 +201,9 @@ pub struct ReflectArgs {
 pub enum EnvSource {
     /// The procedural sky.
     Sky,
-    /// The reflection probes' captures.
-    Probe,
+    /// An environment probe: the scene captured from a point (default: the centre of its
+    /// bounds; `probe:x,y,z` places it), filtered into the light of image-based lighting.
+    Probe(Option<[f32; 3]>),
     /// An equirectangular file: .hdr or .exr (linear radiance), .png or .jpg (sRGB).
     File(PathBuf),
 }
@@ -208,8 +211,23 @@ pub enum EnvSource {
 fn parse_env(s: &str) -> std::result::Result<EnvSource, String> {
     Ok(match s {
         "sky" => EnvSource::Sky,
-        "probe" => EnvSource::Probe,
-        "" => return Err("expected sky, probe or an equirectangular .hdr, .exr, .png or .jpg file".into()),
+        "probe" => EnvSource::Probe(None),
+        "" => {
+            return Err(
+                "expected sky, probe, probe:x,y,z or an equirectangular .hdr, .exr, .png or .jpg file".into(),
+            )
+        }
+        s if s.starts_with("probe:") => {
+            let v: Vec<f32> = s["probe:".len()..]
+                .split(',')
+                .map(|c| c.trim().parse::<f32>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| format!("`{s}`: expected probe:x,y,z (three numbers)"))?;
+            match v[..] {
+                [x, y, z] if v.iter().all(|c| c.is_finite()) => EnvSource::Probe(Some([x, y, z])),
+                _ => return Err(format!("`{s}`: expected probe:x,y,z (three finite numbers)")),
+            }
+        }
         path => EnvSource::File(PathBuf::from(path)),
     })
 }
@@ -224,7 +242,10 @@ pub struct IblArgs {
     pub ibl: Option<Toggle>,
     /// The environment (the sky behind the reflection samples' mirrors, and the light of --ibl):
     /// sky (the procedural sky, the default), an equirectangular file twice as wide as high
-    /// (.hdr or .exr: linear radiance; .png or .jpg: sRGB), or probe (not available yet).
+    /// (.hdr or .exr: linear radiance; .png or .jpg: sRGB), or probe[:x,y,z] (the scene
+    /// captured from the centre of its bounds, or from x,y,z, with the reflection flags' face
+    /// size, mips and --policy, in front of the sky; looked up box-projected against the
+    /// scene's bounds).
     /// Direction d (+Y up) reads u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi, row 0 at
     /// the top; the image's centre looks toward -Z.
     #[arg(long, value_parser = parse_env)]
@@ -271,6 +292,15 @@ impl IblArgs {
                 update: match self.ibl_update {
                     IblUpdateChoice::Once => texmap::passes::ibl::IblUpdate::Once,
                     IblUpdateChoice::Every => texmap::passes::ibl::IblUpdate::EveryFrame,
+                },
+                source: match self.env {
+                    Some(EnvSource::Probe(at)) => {
+                        texmap::passes::ibl::IblSource::Probe(texmap::view::EnvironmentProbe {
+                            at: at.map(glam::Vec3::from),
+                            box_projected: false,
+                        })
+                    }
+                    _ => texmap::passes::ibl::IblSource::Environment,
                 },
             })
     }
@@ -920,8 +950,8 @@ impl SampleArgs {
     }
 
     /// The environment of `--env` (or `--env-faces`) times `--env-intensity`; None for the
-    /// default sky at intensity 1. `--env probe` is refused: the probes' captures are not an
-    /// environment source yet.
+    /// default sky at intensity 1. With `--env probe` the sky (what the probe sees beyond the
+    /// scene).
     pub fn environment(&self, ctx: &Context) -> Result<Option<texmap::passes::reflect::Environment>> {
         use texmap::passes::reflect::{Environment, LinearImage};
         let k = self.env.env_intensity;
@@ -934,11 +964,10 @@ impl SampleArgs {
             return Ok(Some(e));
         }
         match &self.env.env {
-            None | Some(EnvSource::Sky) if k == 1.0 => Ok(None),
-            None | Some(EnvSource::Sky) => Ok(Some(Environment::sky_scaled(ctx, k)?)),
-            Some(EnvSource::Probe) => Err(Error::Unsupported(
-                "--env probe: the reflection probes' captures are not an image-based-lighting source yet; use sky or an .hdr/.exr file".into(),
-            )),
+            None | Some(EnvSource::Sky) | Some(EnvSource::Probe(_)) if k == 1.0 => Ok(None),
+            None | Some(EnvSource::Sky) | Some(EnvSource::Probe(_)) => {
+                Ok(Some(Environment::sky_scaled(ctx, k)?))
+            }
             Some(EnvSource::File(path)) => {
                 let ext = path
                     .extension()
@@ -982,14 +1011,22 @@ impl SampleArgs {
         shadows_by_default: bool,
         ibl_by_default: bool,
     ) -> texmap::passes::lit::LitOptions {
+        let mut ibl = self.env.settings(ibl_by_default);
+        // `--lookup box` box-projects the environment probe's lookups too.
+        if let Some(texmap::passes::ibl::IblSource::Probe(p)) = ibl.as_mut().map(|s| &mut s.source) {
+            p.box_projected = self.reflect.lookup == Some(texmap::passes::reflect::Lookup::BoxProjected);
+        }
         texmap::passes::lit::LitOptions {
-            ibl: self.env.settings(ibl_by_default),
+            ibl,
             shadows: self.shadow_settings(shadows_by_default),
             view: self.view,
-            // Off unless `--reflections on`; the reflection samples turn it on by default.
-            reflections: self
-                .reflect
-                .settings(false, texmap::passes::reflect::Lookup::Cube),
+            // Off unless `--reflections on` or an environment probe's capture needs them; the
+            // reflection samples turn it on by default.
+            reflections: self.reflect.settings(
+                matches!(self.env.env, Some(EnvSource::Probe(_)))
+                    && self.env.settings(ibl_by_default).is_some(),
+                texmap::passes::reflect::Lookup::Cube,
+            ),
             shading: self.shading.into(),
             draw_values: self.draw_values.into(),
         }
@@ -1636,8 +1673,13 @@ pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<
             }
         }
     }
-    let reflections = args.reflect.reflections.map_or(S::REFLECTS, |t| t == Toggle::On);
     let ibl = args.env.ibl.map_or(S::IBL, |t| t == Toggle::On);
+    // An environment probe is captured by the reflection passes, which read their flags.
+    let probe = ibl && matches!(args.env.env, Some(EnvSource::Probe(_)));
+    let reflections = args
+        .reflect
+        .reflections
+        .map_or(S::REFLECTS || probe, |t| t == Toggle::On);
     if given("env") || given("env_intensity") {
         let long = if given("env") { "env" } else { "env-intensity" };
         if S::ACCUMULATES && !S::REFLECTS {

@@ -1063,6 +1063,52 @@ fn gltf_viewer_lit_by_an_hdr_file_alone() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--env probe`: the sample's room captured by an environment probe lights the grid, clean
+/// under validation, with no warning; box projection (`--lookup box`) changes the metals'
+/// reflections and nothing else of the command line, and `--env probe:x,y,z` moves the probe.
+#[test]
+fn image_based_lighting_from_an_environment_probe() {
+    let Some(ctx) = context("image_based_lighting_from_an_environment_probe") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-ibl-probe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut images = Vec::new();
+    for (k, extra) in [
+        vec!["--env", "probe"],
+        vec!["--env", "probe", "--lookup", "box"],
+        vec!["--env", "probe:0,1,2"],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let npy = dir.join(format!("p{k}.npy"));
+        let mut args = vec!["--headless", "--validation", "--size", "64x48", "--frames", "2"];
+        args.extend(extra.iter());
+        let npy_arg = npy.to_str().unwrap().to_string();
+        let png = dir.join("p.png").to_str().unwrap().to_string();
+        args.extend(["--out", png.as_str(), "--float-out", npy_arg.as_str()]);
+        let out = run_sample(env!("CARGO_BIN_EXE_image_based_lighting"), &args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{extra:?}: {stderr}");
+        assert!(!stderr.contains("warning"), "{extra:?}: {stderr}");
+        let (_, _, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
+        assert!(px.iter().all(|v| v.is_finite()), "{extra:?}: a NaN or infinity");
+        images.push(px);
+    }
+    let differ = |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(x, y)| (*x - *y).abs() > 1e-3).count();
+    assert!(
+        differ(&images[0], &images[1]) > 20,
+        "box projection changed nothing"
+    );
+    assert!(
+        differ(&images[0], &images[2]) > 20,
+        "moving the probe changed nothing"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Bad image-based-lighting arguments are clear errors, never panics.
 #[test]
 fn image_based_lighting_rejects_bad_arguments() {
@@ -1075,7 +1121,8 @@ fn image_based_lighting_rejects_bad_arguments() {
         .unwrap();
     let sq = square.to_str().unwrap().to_string();
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["--env", "probe"], "--env probe"),
+        (vec!["--env", "probe:1,2"], "probe:x,y,z"),
+        (vec!["--env", "probe:1,nan,2"], "probe:x,y,z"),
         (vec!["--env", sq.as_str()], "twice as wide"),
         (vec!["--env", "no-such-file.hdr"], "cannot read image"),
         (

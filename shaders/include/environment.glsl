@@ -13,6 +13,7 @@
 #define TEXMAP_ENVIRONMENT_GLSL
 
 #include "ibl.glsl"
+#include "box_projection.glsl"
 
 layout(set = 0, binding = 23) uniform samplerCube ibl_specular;
 layout(set = 0, binding = 24) uniform sampler2D ibl_dfg;
@@ -35,14 +36,25 @@ vec3 environment_irradiance(vec3 n) {
     return textureLod(ibl_irradiance, n, 0.0).rgb;
 }
 
-EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v) {
+// The specular lookup direction of the reflected ray r at p: r itself for a static environment
+// (infinitely far), box-projected for an environment probe. The irradiance stays along n: it
+// integrates a whole hemisphere, which no single corrected direction stands for.
+vec3 environment_direction(EnvironmentProbe probe, vec3 p, vec3 r) {
+    if (probe.center.w > 0.5) {
+        return box_project(p, r, probe.box_min.xyz, probe.box_max.xyz, probe.center.xyz);
+    }
+    return r;
+}
+
+// The environment's light at p (world), unit normal n, unit direction toward the eye v.
+EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v, vec3 p, EnvironmentProbe probe) {
     float ndv = clamp(dot(n, v), 1e-4, 1.0);
     float r = clamp(roughness, 0.0, 1.0);
     float size = float(textureSize(ibl_dfg, 0).x);
     // Columns at n.v = u^2 (ibl_dfg.comp).
     vec3 dfg = textureLod(ibl_dfg, (vec2(sqrt(ndv), r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
     float lod = r * float(textureQueryLevels(ibl_specular) - 1);
-    vec3 radiance = textureLod(ibl_specular, reflect(-v, n), lod).rgb;
+    vec3 radiance = textureLod(ibl_specular, environment_direction(probe, p, reflect(-v, n)), lod).rgb;
     vec3 spec_d = b.f0_dielectric * dfg.x + b.specular * dfg.y;
     vec3 spec_m = b.base * dfg.x + dfg.y;
     EnvironmentLight o;

@@ -14,6 +14,13 @@ struct Light {
 
 #include "shadow.glsl"
 
+// The environment probe of image-based lighting (engine/view/uniforms.rs EnvironmentProbeGpu).
+struct EnvironmentProbe {
+    vec4 center;   // xyz: capture point; w: 1 when lookups are box-projected, 0 for a static environment
+    vec4 box_min;
+    vec4 box_max;
+};
+
 // std140
 struct FrameUniforms {
     mat4 view_proj;
@@ -25,6 +32,7 @@ struct FrameUniforms {
     ShadowInfo shadows[MAX_SHADOWED];
     mat4 view;                          // world to eye (sphere mapping)
     mat4 capture_faces[6];              // a reflection probe's six face matrices (capture passes)
+    EnvironmentProbe probe;             // the environment probe (image-based lighting)
 };
 
 // std430
