@@ -777,3 +777,103 @@ fn environment_probe_box_projection_corrects_parallax() {
     );
     assert_clean(&ctx);
 }
+
+/// The GPU conversion of an equirectangular image to a cube (`passes::equirect`) against the
+/// CPU one (`Environment::from_equirect_linear`): the same bilinear lookups at the same texel
+/// centres, so the sky drawn from either cube agrees to the half float's precision (the GPU
+/// rounds the pixels to half floats before filtering, the CPU after) save where the GPU's
+/// trigonometry moves a lookup across a sharp edge, seam and pole included;
+/// and the clamp of radiance beyond half floats applies after the intensity.
+#[test]
+fn equirect_to_cube_on_the_gpu_matches_the_cpu() {
+    use texmap::passes::equirect::environment_from_equirect;
+    use texmap::passes::reflect::LinearImage;
+    let Some(ctx) = context("equirect_to_cube_on_the_gpu") else {
+        return;
+    };
+    let (w, h) = (64u32, 32u32);
+    let mut rgb = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let checker = ((x / 4 + y / 4) % 2) as f32;
+            rgb.extend([x as f32 / w as f32 * 3.0, y as f32 / h as f32, 0.2 + checker]);
+        }
+    }
+    let image = LinearImage {
+        name: "pattern".into(),
+        width: w,
+        height: h,
+        rgb,
+    };
+    let gpu = environment_from_equirect(&ctx, &image, 32, 2.0).unwrap();
+    let cpu = Environment::from_equirect_linear(&ctx, &image, 32, 2.0).unwrap();
+    // A wide view toward +Z (the seam, where u wraps) and up (the pole); a small sphere far off
+    // to one side is the scene's one object.
+    let mut scene = sphere_scene(material(1.0, 0.0, 0.5, 1.0));
+    scene.objects[0].transform = Mat4::from_translation(Vec3::new(0.0, -50.0, 0.0));
+    scene.camera = Camera {
+        eye: Vec3::ZERO,
+        target: Vec3::new(0.0, 0.8, 1.0),
+        up: Vec3::Y,
+        fov_y: 100f32.to_radians(),
+        near: 0.1,
+        far: 100.0,
+    };
+    let sky = |env: &Environment| {
+        let options = LitOptions {
+            ibl: ibl(true),
+            ..Default::default()
+        };
+        render_linear_lit_by(
+            &ctx,
+            scene.clone(),
+            vk::Extent2D { width: W, height: H },
+            1,
+            options,
+            Some(env.clone()),
+        )
+        .unwrap()
+    };
+    let (a, b) = (sky(&gpu), sky(&cpu));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(0.05))
+        .fold(0.0f32, f32::max);
+    let mean = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(0.05))
+        .sum::<f32>()
+        / a.len() as f32;
+    eprintln!("equirect to cube: GPU against CPU, relative difference mean {mean:.5}, worst {worst:.5}");
+    // Half floats round at 2^-11 relative; the worst pixels sit on the checker's edges, where
+    // the GPU's atan and acos (Vulkan allows them 4096 ulp) move the lookup by a hair across a
+    // jump of 1.
+    assert!(mean <= 1e-3, "GPU and CPU cubes differ by {mean} on average");
+    assert!(worst <= 0.02, "GPU and CPU cubes differ by {worst}");
+    assert!(
+        a.iter().step_by(4).any(|&r| r > 4.0),
+        "the intensity was not applied"
+    );
+    // Radiance 40000 times 2 is beyond half floats: clamped to 65504, not to 40000 x 2 rounded.
+    let bright = LinearImage {
+        name: "bright".into(),
+        width: 8,
+        height: 4,
+        rgb: vec![40000.0; 8 * 4 * 3],
+    };
+    let env = environment_from_equirect(&ctx, &bright, 8, 2.0).unwrap();
+    let px = render(
+        &ctx,
+        material(1.0, 1.0, 0.0, 1.0),
+        &env,
+        ViewMode::IblSpecular,
+        ibl(true),
+        0.5,
+    );
+    for p in &px {
+        assert!((p.rgb.x - 65504.0).abs() <= 64.0, "clamped radiance {}", p.rgb.x);
+    }
+    assert_clean(&ctx);
+}

@@ -177,6 +177,14 @@ impl Environment {
         Self::from_fn(ctx, "sky", 64, |d| sky_color(d) * intensity)
     }
 
+    /// An environment of a cube made elsewhere (an RGBA16F cube-compatible image with mips,
+    /// left in the fragment-sampled state).
+    pub(crate) fn from_image(image: Image) -> Self {
+        Self {
+            image: Arc::new(image),
+        }
+    }
+
     /// The cube.
     pub fn image(&self) -> &Image {
         &self.image

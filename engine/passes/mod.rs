@@ -3,6 +3,7 @@
 
 pub mod accumulate;
 pub mod cube_capture;
+pub mod equirect;
 pub mod forward;
 pub mod ibl;
 pub mod lit;

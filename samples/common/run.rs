@@ -982,7 +982,9 @@ impl SampleArgs {
                 };
                 image.check()?;
                 let size = (image.height / 2).clamp(16, 1024).next_power_of_two();
-                Ok(Some(Environment::from_equirect_linear(ctx, &image, size, k)?))
+                Ok(Some(texmap::passes::equirect::environment_from_equirect(
+                    ctx, &image, size, k,
+                )?))
             }
         }
     }
