@@ -5,6 +5,10 @@
 //!
 //! `cargo run --release --bin gltf_viewer -- --scene model.glb --out model.png`
 //!
+//! A file's animations play (`--animation NAME|INDEX|all|none`, `--time T`, `--speed K`,
+//! `--dt S`): node translation, rotation and scale; skins and morph-weight tracks are named in a
+//! warning and not played.
+//!
 //! Without `--scene` it shows the embedded texture-mapping demo (textured, normal-mapped
 //! procedural shapes), so the showcase can run it with no files.
 #![forbid(unsafe_code)]
@@ -20,6 +24,9 @@ struct Viewer {
     lit: LitRenderer,
     /// The lit frame's optional steps (`--vignette`).
     frame: samples::FrameOptions,
+    /// Animation playback and the clips that play.
+    anim: samples::AnimArgs,
+    clips: Vec<usize>,
 }
 
 impl Sample for Viewer {
@@ -36,13 +43,17 @@ impl Sample for Viewer {
         // A model given an environment to be lit by is lit by it alone: no default sun.
         let default_light = !(options.ibl.is_some() && args.env.env.is_some());
         let scene = args.scene_or_lit(procedural::material_demo, default_light)?;
+        let clips = args.anim.clips(&scene)?;
         Ok(Self {
+            anim: args.anim.clone(),
+            clips,
             lit: args.lit_renderer(ctx, scene, frames_in_flight, options)?,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
         })
     }
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        self.anim.pose(&mut self.lit.scene, &self.clips, info.number);
         self.lit.update(info.slot, info.extent)
     }
 

@@ -248,7 +248,23 @@ fn broken_files_are_clear_errors() {
         ))
         .as_bytes(),
         None,
-        &["EXT_made_up"],
+        &["requires extension `EXT_made_up`", "does not know"],
+    );
+    // One gltf-json knows but the engine does not implement: the engine's message, not the
+    // parser's "invalid glTF".
+    expect_err(
+        "required-unlit.gltf",
+        finish(base.replace(
+            "@EXT@",
+            "\"extensionsUsed\":[\"KHR_materials_unlit\"],\"extensionsRequired\":[\"KHR_materials_unlit\"],",
+        ))
+        .as_bytes(),
+        None,
+        &[
+            "requires extension `KHR_materials_unlit`",
+            "does not implement",
+            "lit as metal-rough",
+        ],
     );
     let textured = |uri: &str| {
         finish(base.replace("@MATERIAL@", ",\"material\":0").replace(
@@ -1211,9 +1227,14 @@ fn morph_targets_instancing_and_unimplemented_features() {
         ],
     );
     let s = import("motion.gltf", motion.as_bytes(), None).unwrap();
+    // The clip plays: its node at t = 0.5 is halfway along x.
+    let mut s = s;
+    assert_eq!(s.animations.clips.len(), 1);
+    assert_eq!(s.animations.clips[0].name, "Slide");
+    s.animate_all(0.5);
+    let at = s.objects[0].transform.transform_point3(Vec3::ZERO);
+    assert!((at - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-6, "{at}");
     for needle in [
-        "`Slide`",
-        "not played",
         "1 skin(s) are not applied",
         "`KHR_materials_clearcoat` is not implemented (materials `Coated`)",
         "`EXT_made_up` is not implemented",

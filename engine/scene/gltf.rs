@@ -13,9 +13,11 @@
 //! - an orthographic camera is replaced by a perspective camera framing the scene;
 //! - morph targets are applied with the node's (else the mesh's) default weights;
 //!   `EXT_mesh_gpu_instancing` makes one object per instance;
-//! - animations are not played and skins not applied (nodes at their rest pose, meshes in their
-//!   bind pose), and every extension of `extensionsUsed` the importer does not implement is named
-//!   with what is drawn instead ([`KNOWN_UNIMPLEMENTED`]);
+//! - animations are read into [`Scene::animations`] (node translation, rotation and scale play;
+//!   [`Scene::animate`]); morph-weight tracks and skins are named in a warning and not applied
+//!   (morph targets at their default weights, skinned meshes in their bind pose), and every
+//!   extension of `extensionsUsed` the importer does not implement is named with what is drawn
+//!   instead ([`KNOWN_UNIMPLEMENTED`]); a required one is refused with the engine's message;
 //! - no camera: a camera framing the scene's bounds; no light: one directional light of
 //!   illuminance π (a white surface facing it reflects radiance 1).
 //!
@@ -381,6 +383,13 @@ impl<'a> Importer<'a> {
                 )));
             }
         }
+        // Before gltf-json's validation, which reports an unknown required extension as invalid
+        // glTF: the engine names what it does not implement.
+        for ext in &json.extensions_required {
+            if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+                return Err(self.err(unsupported_required(ext)));
+            }
+        }
         for (m, mesh) in json.meshes.iter().enumerate() {
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let bad = prim
@@ -403,11 +412,6 @@ impl<'a> Importer<'a> {
             blob: raw.blob,
         };
         let doc = &gltf.document;
-        for ext in doc.extensions_required() {
-            if !SUPPORTED_EXTENSIONS.contains(&ext) {
-                return Err(self.err(format!("requires extension `{ext}`, which is not supported")));
-            }
-        }
         self.warn_unimplemented_extensions(doc, SUPPORTED_EXTENSIONS);
         self.warn_motion(doc);
         // Buffers.
@@ -532,10 +536,17 @@ impl<'a> Importer<'a> {
         };
         self.check_expansion(doc, &roots, &prims, &scene)?;
         let mut camera: Option<(gltf::Camera, Mat4)> = None;
+        // The node instances in traversal order (parents first) and each glTF node's instances,
+        // for the animations.
+        let mut animations = crate::scene::animation::Animations::default();
+        let mut instances: Vec<Vec<usize>> = vec![Vec::new(); doc.nodes().len()];
         // Depth-first in scene order: push in reverse so the first child pops first.
-        let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-        while let Some((node, parent, depth)) = stack.pop() {
+        let mut stack: Vec<(gltf::Node, Mat4, usize, Option<usize>)> = roots
+            .into_iter()
+            .rev()
+            .map(|n| (n, Mat4::IDENTITY, 0, None))
+            .collect();
+        while let Some((node, parent, depth, parent_instance)) = stack.pop() {
             if depth > 256 {
                 return Err(self.err(format!(
                     "node {}: hierarchy deeper than 256 (a cycle?)",
@@ -557,6 +568,16 @@ impl<'a> Importer<'a> {
             if !world.is_finite() {
                 return Err(self.err(format!("node {}: transform is not finite", node.index())));
             }
+            let instance = animations.nodes.len();
+            let (t, r, s) = node.transform().decomposed();
+            animations.nodes.push(crate::scene::animation::NodeRest {
+                parent: parent_instance,
+                matrix: local,
+                translation: Vec3::from(t),
+                rotation: glam::Quat::from_array(r),
+                scale: Vec3::from(s),
+            });
+            instances[node.index()].push(instance);
             // A zero scale (a common way to hide a node) has no inverse for its normals: the
             // mesh is not drawn, with a warning.
             let singular = world.determinant().abs() < 1e-18;
@@ -609,6 +630,10 @@ impl<'a> Importer<'a> {
                         if let Some(o) = scene.objects.last_mut() {
                             o.node = Some(node.index());
                         }
+                        let offset = world.inverse() * transform;
+                        animations
+                            .objects
+                            .push((scene.objects.len() - 1, instance, offset));
                     }
                 }
             }
@@ -621,8 +646,22 @@ impl<'a> Importer<'a> {
             }
             let children: Vec<_> = node.children().collect();
             for c in children.into_iter().rev() {
-                stack.push((c, world, depth + 1));
+                stack.push((c, world, depth + 1, Some(instance)));
             }
+        }
+        if doc.animations().len() > 0 {
+            // Morph targets per node (the width of a weights track).
+            let targets: Vec<usize> = doc
+                .nodes()
+                .map(|n| {
+                    n.mesh().map_or(0, |m| {
+                        m.primitives().map(|p| p.morph_targets().len()).max().unwrap_or(0)
+                    })
+                })
+                .collect();
+            animations.clips = self.clips(doc, &buffers, &instances, &targets)?;
+            animations.validate().map_err(|e| self.err(e.to_string()))?;
+            scene.animations = animations;
         }
         let bounds = scene.bounds();
         let fov_default = 45f32.to_radians();
@@ -1322,6 +1361,16 @@ impl<'a> Importer<'a> {
             }
         }
         Ok(Some(m))
+    }
+}
+
+/// The message refusing a file that requires extension `ext`, which the engine does not implement.
+fn unsupported_required(ext: &str) -> String {
+    match KNOWN_UNIMPLEMENTED.iter().find(|(n, _)| *n == ext) {
+        Some((_, without)) => format!(
+            "requires extension `{ext}`, which this engine does not implement (without it: {without})"
+        ),
+        None => format!("requires extension `{ext}`, which this engine does not know"),
     }
 }
 

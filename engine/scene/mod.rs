@@ -6,6 +6,7 @@
 //! winding. UV (0, 0) is the top-left of an image (the glTF convention).
 #![forbid(unsafe_code)]
 
+pub mod animation;
 pub mod area_light;
 pub mod cube;
 pub mod export;
@@ -711,6 +712,9 @@ pub struct Scene {
     pub ambient: Vec3,
     /// What the importer had to work around (documented fallbacks), one line each.
     pub warnings: Vec<String>,
+    /// The node hierarchy and animation clips of an animated file (empty otherwise):
+    /// [`Scene::animate`] poses the objects at a time.
+    pub animations: animation::Animations,
 }
 
 impl Default for Scene {
@@ -726,6 +730,7 @@ impl Default for Scene {
             camera: Camera::framing((Vec3::splat(-1.0), Vec3::splat(1.0)), 45f32.to_radians()),
             ambient: Vec3::splat(0.1),
             warnings: Vec::new(),
+            animations: animation::Animations::default(),
         }
     }
 }
@@ -752,6 +757,34 @@ impl Scene {
             transform,
             node: None,
         });
+    }
+
+    /// Poses the objects that follow animated nodes with `playing` (clips at their times and
+    /// weights; nodes no playing clip animates keep their rest transform). A scene without
+    /// animations is left as it is.
+    pub fn animate(&mut self, playing: &[animation::Playing]) {
+        if self.animations.clips.is_empty() {
+            return;
+        }
+        let world = self.animations.world(playing);
+        for &(object, node, offset) in &self.animations.objects {
+            if let (Some(o), Some(w)) = (self.objects.get_mut(object), world.get(node)) {
+                o.transform = *w * offset;
+            }
+        }
+    }
+
+    /// Every clip at time `t`, looping, weight 1 each ([`Scene::animate`]).
+    pub fn animate_all(&mut self, t: f32) {
+        let playing: Vec<animation::Playing> = (0..self.animations.clips.len())
+            .map(|clip| animation::Playing {
+                clip,
+                time: t,
+                weight: 1.0,
+                looping: true,
+            })
+            .collect();
+        self.animate(&playing);
     }
 
     /// Light `i`'s bake mode.

@@ -30,6 +30,9 @@ pub trait Demo {
 pub struct DemoSample<D: Demo> {
     lit: LitRenderer,
     frame: FrameOptions,
+    /// Animation playback (a `--scene` file's clips) and the clips that play.
+    anim: crate::AnimArgs,
+    clips: Vec<usize>,
     _demo: std::marker::PhantomData<D>,
 }
 
@@ -44,7 +47,10 @@ impl<D: Demo> Sample for DemoSample<D> {
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let scene = D::scene(args)?;
+        let clips = args.anim.clips(&scene)?;
         Ok(Self {
+            anim: args.anim.clone(),
+            clips,
             lit: args.lit_renderer(
                 ctx,
                 scene,
@@ -57,6 +63,7 @@ impl<D: Demo> Sample for DemoSample<D> {
     }
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        self.anim.pose(&mut self.lit.scene, &self.clips, info.number);
         self.lit.update(info.slot, info.extent)
     }
 

@@ -157,6 +157,78 @@ pub struct SampleArgs {
     /// Image-based lighting's options.
     #[command(flatten)]
     pub env: IblArgs,
+    /// Animation playback (a file's animations).
+    #[command(flatten)]
+    pub anim: AnimArgs,
+}
+
+/// Animation playback: a scene's clips at a time (node translation, rotation and scale).
+#[derive(Debug, Clone, clap::Args)]
+pub struct AnimArgs {
+    /// The scene's time in seconds at the first frame (the frame shows every playing clip at
+    /// this time; clips loop).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_finite)]
+    pub time: f32,
+    /// Which clips play: all (default: every clip, those that animate the same node blended
+    /// equally), none (the rest pose), or one clip by name or index.
+    #[arg(long, default_value = "all")]
+    pub animation: String,
+    /// Playback speed (time advances by --dt x this per frame).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_finite)]
+    pub speed: f32,
+    /// Seconds per frame of animation time (default 1/60), headless and in a window alike.
+    #[arg(long, default_value_t = 1.0 / 60.0, value_parser = parse_non_negative)]
+    pub dt: f32,
+}
+
+impl AnimArgs {
+    /// The clips `--animation` names in `scene` (an error naming the clips when none matches).
+    pub fn clips(&self, scene: &texmap::scene::Scene) -> Result<Vec<usize>> {
+        let a = &scene.animations;
+        Ok(match self.animation.as_str() {
+            "all" => (0..a.clips.len()).collect(),
+            "none" => Vec::new(),
+            name => match a.find(name) {
+                Some(i) => vec![i],
+                None => {
+                    let names: Vec<&str> = a.clips.iter().map(|c| c.name.as_str()).collect();
+                    return Err(Error::Invalid(format!(
+                        "--animation {name}: the scene has no such clip (its clips: {}; or all, none)",
+                        if names.is_empty() {
+                            "none".to_string()
+                        } else {
+                            names.join(", ")
+                        }
+                    )));
+                }
+            },
+        })
+    }
+
+    /// Poses `scene` at frame `number` (time --time + number x --dt x --speed) with `clips`.
+    pub fn pose(&self, scene: &mut texmap::scene::Scene, clips: &[usize], number: u64) {
+        if clips.is_empty() && self.animation != "none" {
+            return;
+        }
+        let t = self.time + number as f32 * self.dt * self.speed;
+        let playing: Vec<texmap::scene::animation::Playing> = clips
+            .iter()
+            .map(|&clip| texmap::scene::animation::Playing {
+                clip,
+                time: t,
+                weight: 1.0,
+                looping: true,
+            })
+            .collect();
+        scene.animate(&playing);
+    }
+}
+
+fn parse_finite(s: &str) -> std::result::Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}`: expected a finite number")),
+    }
 }
 
 /// Reflection mapping options (cube_reflection, sphere_mapping; any sample with `--reflections on`).
@@ -242,8 +314,8 @@ pub struct IblArgs {
     pub ibl: Option<Toggle>,
     /// The environment (the sky behind the reflection samples' mirrors, and the light of --ibl):
     /// sky (the procedural sky, the default), an equirectangular file twice as wide as high
-    /// (.hdr or .exr: linear radiance; .png or .jpg: sRGB), or probe[:x,y,z] (the scene
-    /// captured from the centre of its bounds, or from x,y,z, with the reflection flags' face
+    /// (.hdr or .exr: linear radiance; .png or .jpg: sRGB), or probe (the scene
+    /// captured from the centre of its bounds, or with probe:x,y,z from that point, with the reflection flags' face
     /// size, mips and --policy, in front of the sky; looked up box-projected against the
     /// scene's bounds).
     /// Direction d (+Y up) reads u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi, row 0 at

@@ -141,25 +141,23 @@ impl Importer<'_> {
         }
     }
 
-    /// Warns about the animations and skins of a file (not played, not applied).
+    /// Warns about what of a file's motion is not played: morph-weight tracks and skins.
     pub(super) fn warn_motion(&mut self, doc: &gltf::Document) {
-        let animations: Vec<String> = doc
+        let morph: Vec<String> = doc
             .animations()
+            .filter(|a| {
+                a.channels()
+                    .any(|c| c.target().property() == gltf::animation::Property::MorphTargetWeights)
+            })
             .map(|a| match a.name() {
                 Some(n) => format!("`{n}`"),
                 None => format!("#{}", a.index()),
             })
             .collect();
-        if !animations.is_empty() {
-            let morph = doc.animations().any(|a| {
-                a.channels()
-                    .any(|c| c.target().property() == gltf::animation::Property::MorphTargetWeights)
-            });
+        if !morph.is_empty() {
             self.warn(format!(
-                "{} animation(s) ({}) are not played: animation playback is not implemented; nodes stay at their rest pose{}",
-                animations.len(),
-                animations.join(", "),
-                if morph { ", morph weights at their defaults" } else { "" }
+                "the morph-weight tracks of animation(s) {} are not played (animated morph weights are not implemented); morph targets keep their default weights",
+                morph.join(", ")
             ));
         }
         let skins = doc.skins().len();
@@ -379,4 +377,114 @@ pub(super) fn instance_count(doc: &gltf::Document, node: &gltf::Node) -> u64 {
         .map(|a| a.count() as u64)
         .max()
         .unwrap_or(1)
+}
+
+impl Importer<'_> {
+    /// The file's animations as clips over the node instances (`instances[n]`: the instances of
+    /// glTF node n in the traversal, usually one). Accessor types the specification does not
+    /// allow, keys that do not increase, and non-finite values are errors naming the channel.
+    pub(super) fn clips(
+        &self,
+        doc: &gltf::Document,
+        buffers: &[Vec<u8>],
+        instances: &[Vec<usize>],
+        targets: &[usize],
+    ) -> Result<Vec<crate::scene::animation::Clip>> {
+        use crate::scene::animation::{Clip, Interpolation, Property, Track};
+        use gltf::accessor::{DataType, Dimensions};
+        use gltf::animation::util::ReadOutputs;
+        let mut clips = Vec::new();
+        for anim in doc.animations() {
+            let name = anim
+                .name()
+                .map_or_else(|| format!("{}", anim.index()), str::to_string);
+            let mut tracks = Vec::new();
+            for (c, channel) in anim.channels().enumerate() {
+                let what = format!("animation `{name}` channel {c}");
+                let sampler = channel.sampler();
+                let (input, output) = (sampler.input(), sampler.output());
+                self.check_accessor(&what, &input)?;
+                self.check_accessor(&what, &output)?;
+                if input.data_type() != DataType::F32 || input.dimensions() != Dimensions::Scalar {
+                    return Err(self.err(format!(
+                        "{what}: input accessor {} is {:?} {:?}; the specification requires float SCALAR times",
+                        input.index(),
+                        input.data_type(),
+                        input.dimensions()
+                    )));
+                }
+                let node = channel.target().node().index();
+                let property = match channel.target().property() {
+                    gltf::animation::Property::Translation => Property::Translation,
+                    gltf::animation::Property::Rotation => Property::Rotation,
+                    gltf::animation::Property::Scale => Property::Scale,
+                    gltf::animation::Property::MorphTargetWeights => Property::Weights,
+                };
+                let (dims, ints) = match property {
+                    Property::Translation | Property::Scale => (Dimensions::Vec3, false),
+                    Property::Rotation => (Dimensions::Vec4, true),
+                    Property::Weights => (Dimensions::Scalar, true),
+                };
+                let int_ok = ints
+                    && output.normalized()
+                    && matches!(
+                        output.data_type(),
+                        DataType::I8 | DataType::U8 | DataType::I16 | DataType::U16
+                    );
+                if output.dimensions() != dims || !(output.data_type() == DataType::F32 || int_ok) {
+                    return Err(self.err(format!(
+                        "{what}: output accessor {} is {:?} {:?} for {property:?}; the specification requires float{} {dims:?}",
+                        output.index(),
+                        output.data_type(),
+                        output.dimensions(),
+                        if ints { " or normalized integer" } else { "" }
+                    )));
+                }
+                let reader = channel.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
+                let times: Vec<f32> = reader.read_inputs().map(|i| i.collect()).unwrap_or_default();
+                let values: Vec<f32> = match reader.read_outputs() {
+                    Some(ReadOutputs::Translations(i)) | Some(ReadOutputs::Scales(i)) => {
+                        i.flatten().collect()
+                    }
+                    Some(ReadOutputs::Rotations(r)) => r.into_f32().flatten().collect(),
+                    Some(ReadOutputs::MorphTargetWeights(w)) => w.into_f32().collect(),
+                    None => Vec::new(),
+                };
+                let interpolation = match sampler.interpolation() {
+                    gltf::animation::Interpolation::Step => Interpolation::Step,
+                    gltf::animation::Interpolation::Linear => Interpolation::Linear,
+                    gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+                };
+                let per_key = if interpolation == Interpolation::CubicSpline {
+                    3
+                } else {
+                    1
+                };
+                let width = match property {
+                    Property::Weights => targets.get(node).copied().unwrap_or(0).max(1),
+                    p => p.width(0),
+                };
+                if values.len() != times.len() * per_key * width {
+                    return Err(self.err(format!(
+                        "{what}: {} output values for {} keys (expected {} per key)",
+                        values.len(),
+                        times.len(),
+                        per_key * width
+                    )));
+                }
+                for &instance in instances.get(node).map(Vec::as_slice).unwrap_or(&[]) {
+                    tracks.push(Track {
+                        node: instance,
+                        property,
+                        interpolation,
+                        times: times.clone(),
+                        values: values.clone(),
+                        width,
+                    });
+                }
+            }
+            clips.push(Clip { name, tracks });
+        }
+        Ok(clips)
+    }
 }
