@@ -1,6 +1,6 @@
 //! Equirectangular radiance (an HDR file's longitude–latitude image) to an environment cube on
 //! the GPU: one compute pass writes mip 0 of the RGBA16F cube (`shaders/equirect_to_cube.comp`,
-//! bilinear, the mapping of [`equirect_radiance`]), then the mip chain is blitted, in a graph of
+//! bilinear, the mapping of [`super::mirror::equirect_radiance`]), then the mip chain is blitted, in a graph of
 //! its own run once. [`Environment::from_equirect_linear`] is the same conversion on the CPU
 //! (the truth `tests/ibl.rs` compares this one with).
 #![forbid(unsafe_code)]
