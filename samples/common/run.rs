@@ -316,7 +316,7 @@ pub struct IblArgs {
     /// sky (the procedural sky, the default), an equirectangular file twice as wide as high
     /// (.hdr or .exr: linear radiance; .png or .jpg: sRGB), or probe (the scene
     /// captured from the centre of its bounds, or with probe:x,y,z from that point, with the reflection flags' face
-    /// size, mips and --policy, in front of the sky; looked up box-projected against the
+    /// size, mips and --update, in front of the sky; looked up box-projected against the
     /// scene's bounds).
     /// Direction d (+Y up) reads u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi, row 0 at
     /// the top; the image's centre looks toward -Z.
