@@ -107,7 +107,7 @@ fn two_nodes(clip: Clip) -> Animations {
     Animations {
         nodes: vec![rest(None), rest(Some(0))],
         clips: vec![clip],
-        objects: Vec::new(),
+        ..Default::default()
     }
 }
 

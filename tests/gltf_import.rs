@@ -1212,7 +1212,7 @@ fn morph_targets_instancing_and_unimplemented_features() {
     let motion = fill(
         doc_with(&[("SCALAR", &[0.0, 1.0]), ("VEC3", &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0])]),
         "[0]",
-        r#"[{"mesh":0,"material":0}]"#,
+        r#"[{"mesh":0,"material":0,"skin":0}]"#,
         &[
             (
                 "@EXT@",
@@ -1235,7 +1235,7 @@ fn morph_targets_instancing_and_unimplemented_features() {
     let at = s.objects[0].transform.transform_point3(Vec3::ZERO);
     assert!((at - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-6, "{at}");
     for needle in [
-        "1 skin(s) are not applied",
+        "skin 0 but its mesh has no JOINTS_0",
         "`KHR_materials_clearcoat` is not implemented (materials `Coated`)",
         "`EXT_made_up` is not implemented",
     ] {
@@ -1245,4 +1245,61 @@ fn morph_targets_instancing_and_unimplemented_features() {
             s.warnings
         );
     }
+}
+
+/// A skinned triangle: JOINTS_0 (unsigned bytes) and WEIGHTS_0 read, weights that do not sum to
+/// 1 renormalised with a warning, the node's own transform ignored (the specification), the
+/// joint's motion applied by the CPU truth; a vertex naming a joint the skin lacks is an error.
+#[test]
+fn skins_are_read_and_checked() {
+    let skinned = |joint: u32| {
+        // Joints: four unsigned bytes per vertex, written as the bits of one f32 each.
+        let joints = [f32::from_bits(joint); 3];
+        let weights = [0.5, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0];
+        doc_with(&[("SCALAR", &joints), ("VEC4", &weights)])
+            .replace(
+                r#"{"bufferView":2,"componentType":5126,"count":3,"type":"SCALAR"}"#,
+                r#"{"bufferView":2,"componentType":5121,"count":3,"type":"VEC4"}"#,
+            )
+            .replace("@ROOTS@", "[0,1]")
+            .replace(
+                "@NODES@",
+                r#"[{"mesh":0,"skin":0,"translation":[0,0,9]},{"translation":[1,0,0]}]"#,
+            )
+            .replace("\"indices\":1@TARGETS@", "\"indices\":1")
+            .replace(
+                "\"attributes\":{\"POSITION\":0}",
+                "\"attributes\":{\"POSITION\":0,\"JOINTS_0\":2,\"WEIGHTS_0\":3}",
+            )
+            .replace("@MATERIALS@", r#""skins":[{"joints":[1]}],"#)
+            .replace("@EXT@", "")
+            .replace("@WEIGHTS@", "")
+    };
+    let s = import("skinned.gltf", skinned(0).as_bytes(), None).unwrap();
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("do not sum to 1; renormalised")),
+        "{:?}",
+        s.warnings
+    );
+    assert_eq!(s.animations.skinned.len(), 1);
+    let sk = &s.animations.skinned[0];
+    assert_eq!(sk.influences[0].1[0], 1.0);
+    assert_eq!(s.objects[0].transform, glam::Mat4::IDENTITY);
+    let v = texmap::reference::skinning::skinned_vertices(&s, sk);
+    for (got, p) in v.iter().zip(TRI) {
+        let want = Vec3::from(p) + Vec3::X;
+        assert!(
+            (Vec3::from(got.position) - want).length() < 1e-6,
+            "{:?}",
+            got.position
+        );
+    }
+    expect_err(
+        "skinned-bad-joint.gltf",
+        skinned(5).as_bytes(),
+        None,
+        &["names joint 5 of 1"],
+    );
 }

@@ -151,6 +151,8 @@ pub struct LitRenderer {
     /// The environment behind the geometry (image-based lighting in the lit view, where no
     /// mirror passes draw it).
     sky: Option<super::mirror::SkyBackground>,
+    /// The skinned meshes' skinning pass (None without any).
+    skinning: Option<super::skinning::SkinningPass>,
 }
 
 /// One view of a scene in a frame: a camera and the size of the image it renders.
@@ -214,6 +216,7 @@ impl LitRenderer {
         environment: Option<super::reflect::Environment>,
     ) -> Result<Self> {
         let gpu = GpuScene::upload(ctx, &scene)?;
+        let skinning = super::skinning::SkinningPass::new(ctx, &scene, &gpu, frames_in_flight)?;
         let scene_shape_source = SceneShape::of(&scene);
         let forward_options = options.forward(&scene);
         let forward = ForwardPass::new(ctx, forward_options)?;
@@ -294,6 +297,7 @@ impl LitRenderer {
                 _ => None,
             },
             ibl,
+            skinning,
         })
     }
 
@@ -344,6 +348,9 @@ impl LitRenderer {
         if let Some(r) = &mut self.reflect {
             r.update(&self.scene, slot, &shadows)?;
         }
+        if let Some(s) = &mut self.skinning {
+            s.update(&self.scene, slot)?;
+        }
         let u = self.frame_uniforms(view_proj, eye, &shadows);
         self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
     }
@@ -373,6 +380,8 @@ impl LitRenderer {
     /// is freed once the frames in flight that read it complete.
     pub fn upload_scene(&mut self) -> Result<()> {
         self.gpu = GpuScene::upload(&self.ctx, &self.scene)?;
+        self.skinning =
+            super::skinning::SkinningPass::new(&self.ctx, &self.scene, &self.gpu, self.uniforms.len())?;
         self.shape = SceneShape::of(&self.scene);
         self.shadow.invalidate();
         let wanted = self.options.forward(&self.scene);
@@ -563,6 +572,10 @@ impl LitRenderer {
     /// with shadows off the lighting reads no map, so the passes are culled and no map is
     /// allocated.
     pub fn shadow_maps<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, slot: usize) -> Result<ShadowMaps> {
+        // Step 0: the skinned meshes, before anything draws them.
+        if let Some(s) = &self.skinning {
+            s.add(g, &self.gpu, slot);
+        }
         // With shadows off nothing reads the maps: transient ones (not cached), culled with
         // their passes.
         let st = self.options.shadows.unwrap_or(ShadowSettings {

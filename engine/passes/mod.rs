@@ -13,6 +13,7 @@ pub mod present;
 pub mod readback;
 pub mod reflect;
 pub mod shadow;
+pub mod skinning;
 pub mod tonemap;
 pub mod vignette;
 

@@ -13,6 +13,7 @@ use crate::scene::{Camera, Light, Scene};
 
 pub mod ibl;
 pub mod parallax;
+pub mod skinning;
 
 #[derive(Debug, Clone, Copy)]
 struct Node {

@@ -3,9 +3,10 @@
 //! specification's Appendix C gives them), several clips blended by weight, and the node
 //! hierarchy that turns the animated local transforms into every object's world transform.
 //!
-//! What plays: translation, rotation and scale of nodes (rigid motion, and the rigid parts of
-//! hierarchies). Morph-weight tracks and skins are read but not applied (the importer names them
-//! in a warning). [`Scene::animate`](super::Scene::animate) poses a scene at t.
+//! What plays: translation, rotation and scale of nodes, and through them skins (the joints'
+//! world transforms, [`Skin::joint_matrices`], read by the GPU skinning pass
+//! `crate::passes::skinning`). Morph-weight tracks are read but not applied (the importer names
+//! them in a warning). [`Scene::animate`](super::Scene::animate) poses a scene at t.
 #![forbid(unsafe_code)]
 
 use glam::{Mat4, Quat, Vec3};
@@ -111,6 +112,65 @@ pub struct Playing {
     pub looping: bool,
 }
 
+/// A skin: its joints (node indices into [`Animations::nodes`]) and their inverse bind
+/// matrices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skin {
+    /// The joints' nodes.
+    pub joints: Vec<usize>,
+    /// Per joint, the inverse bind matrix (mesh space to the joint's space at bind time).
+    pub inverse_bind: Vec<Mat4>,
+}
+
+impl Skin {
+    /// The joint matrices for the nodes' world transforms `world`: world(joint) × inverse bind,
+    /// mesh space to world space (the skinned mesh's own node transform is ignored, as the
+    /// specification says).
+    pub fn joint_matrices(&self, world: &[Mat4]) -> Vec<Mat4> {
+        self.joints
+            .iter()
+            .zip(&self.inverse_bind)
+            .map(|(&j, ib)| world.get(j).copied().unwrap_or(Mat4::IDENTITY) * *ib)
+            .collect()
+    }
+}
+
+/// A skinned object: its mesh (its own: the skinning pass writes it in place on the GPU), its
+/// skin, and per vertex of the mesh up to eight joint influences (indices into the skin's
+/// joints, weights summing to 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkinnedMesh {
+    /// Index into the scene's objects.
+    pub object: usize,
+    /// Index into the scene's meshes.
+    pub mesh: usize,
+    /// Index into [`Animations::skins`].
+    pub skin: usize,
+    /// Per vertex: joint indices and weights.
+    pub influences: Vec<([u32; 8], [f32; 8])>,
+    /// Per joint of the skin: the farthest any vertex it moves lies from it in its bind space
+    /// (|inverse bind × position|), −1 for a joint that moves none: the skinned mesh's bounds
+    /// at any pose ([`crate::scene::Scene::bounds`]).
+    pub joint_reach: Vec<f32>,
+}
+
+impl SkinnedMesh {
+    /// [`SkinnedMesh::joint_reach`] for `positions` under `skin`.
+    pub fn reach(skin: &Skin, influences: &[([u32; 8], [f32; 8])], positions: &[Vec3]) -> Vec<f32> {
+        let mut reach = vec![-1.0f32; skin.joints.len()];
+        for ((j, w), p) in influences.iter().zip(positions) {
+            for k in 0..8 {
+                let Some(r) = reach.get_mut(j[k] as usize).filter(|_| w[k] > 0.0) else {
+                    continue;
+                };
+                let d = skin.inverse_bind[j[k] as usize].transform_point3(*p).length();
+                *r = r.max(d);
+            }
+        }
+        reach
+    }
+}
+
 /// A scene's node hierarchy, its clips, and which objects follow which node.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Animations {
@@ -121,6 +181,13 @@ pub struct Animations {
     /// Per object of the scene that follows a node: (object index, node, the object's transform
     /// in the node's space: identity, or an `EXT_mesh_gpu_instancing` instance's).
     pub objects: Vec<(usize, usize, Mat4)>,
+    /// The skins.
+    pub skins: Vec<Skin>,
+    /// The skinned objects.
+    pub skinned: Vec<SkinnedMesh>,
+    /// Every node's world transform at the last pose ([`crate::scene::Scene::animate`]); empty:
+    /// the rest pose.
+    pub pose: Vec<Mat4>,
 }
 
 impl Animations {
@@ -130,6 +197,15 @@ impl Animations {
             .iter()
             .position(|c| c.name == name)
             .or_else(|| name.parse::<usize>().ok().filter(|&i| i < self.clips.len()))
+    }
+
+    /// The nodes' world transforms at the last pose (the rest pose before any).
+    pub fn posed(&self) -> Vec<Mat4> {
+        if self.pose.len() == self.nodes.len() {
+            self.pose.clone()
+        } else {
+            self.world(&[])
+        }
     }
 
     /// Every node's world transform with `playing` applied (nodes no playing clip animates keep

@@ -13,9 +13,10 @@
 //! - an orthographic camera is replaced by a perspective camera framing the scene;
 //! - morph targets are applied with the node's (else the mesh's) default weights;
 //!   `EXT_mesh_gpu_instancing` makes one object per instance;
-//! - animations are read into [`Scene::animations`] (node translation, rotation and scale play;
-//!   [`Scene::animate`]); morph-weight tracks and skins are named in a warning and not applied
-//!   (morph targets at their default weights, skinned meshes in their bind pose), and every
+//! - animations and skins are read into [`Scene::animations`] (node translation, rotation and
+//!   scale play, [`Scene::animate`]; skinned meshes are skinned on the GPU, their node transform
+//!   ignored as the specification says); morph-weight tracks are named in a warning and not
+//!   applied (morph targets at their default weights), and every
 //!   extension of `extensionsUsed` the importer does not implement is named with what is drawn
 //!   instead ([`KNOWN_UNIMPLEMENTED`]); a required one is refused with the engine's message;
 //! - no camera: a camera framing the scene's bounds; no light: one directional light of
@@ -142,6 +143,8 @@ struct Importer<'a> {
     base: Option<&'a Path>,
     options: ImportOptions,
     warnings: Vec<String>,
+    /// Per engine mesh made from a primitive with JOINTS_0: its vertices' joint influences.
+    influences: std::collections::HashMap<usize, Vec<features::Influence>>,
 }
 
 fn base64_decode(s: &str) -> Option<Vec<u8>> {
@@ -225,6 +228,7 @@ impl<'a> Importer<'a> {
             base,
             options,
             warnings: Vec::new(),
+            influences: std::collections::HashMap::new(),
         }
     }
 
@@ -540,6 +544,9 @@ impl<'a> Importer<'a> {
         // for the animations.
         let mut animations = crate::scene::animation::Animations::default();
         let mut instances: Vec<Vec<usize>> = vec![Vec::new(); doc.nodes().len()];
+        // Skinned objects: (object, mesh, glTF skin).
+        let mut pending_skins: Vec<(usize, usize, usize)> = Vec::new();
+        let mut skinned_meshes = std::collections::HashSet::new();
         // Depth-first in scene order: push in reverse so the first child pops first.
         let mut stack: Vec<(gltf::Node, Mat4, usize, Option<usize>)> = roots
             .into_iter()
@@ -610,6 +617,27 @@ impl<'a> Importer<'a> {
                     }
                     _ => prims[mesh.index()].clone(),
                 };
+                // A skinned node's meshes are its own (the skinning pass writes them in place),
+                // made only for those whose primitives carry joints.
+                let skin = node
+                    .skin()
+                    .filter(|_| list.iter().any(|(m, _)| self.influences.contains_key(m)));
+                if let (Some(s), None) = (node.skin(), &skin) {
+                    self.warn(format!(
+                        "node {}: skin {} but its mesh has no JOINTS_0 and WEIGHTS_0; drawn unskinned",
+                        node.index(),
+                        s.index()
+                    ));
+                }
+                let list = match &skin {
+                    // The first skinned use of a mesh takes it; later ones take copies.
+                    Some(_) if list.iter().all(|(m, _)| skinned_meshes.insert(*m)) => list,
+                    Some(_) => {
+                        let weights = self.morph_weights(Some(&node), &mesh)?;
+                        self.mesh_primitives(&mesh, &buffers, &weights, default_material, &mut scene)?
+                    }
+                    None => list,
+                };
                 let instances = self.gpu_instances(doc, &node, &buffers)?;
                 let transforms = match instances {
                     Some(t) => t.into_iter().map(|t| world * t).collect(),
@@ -626,6 +654,16 @@ impl<'a> Importer<'a> {
                         } else {
                             format!("{name} #{k}")
                         };
+                        if let (Some(s), Some(_)) = (&skin, self.influences.get(&m)) {
+                            // The specification: a skinned mesh's node transform is ignored; the
+                            // joints place its vertices in the world.
+                            scene.add_object(&label, m, material, Mat4::IDENTITY);
+                            if let Some(o) = scene.objects.last_mut() {
+                                o.node = Some(node.index());
+                            }
+                            pending_skins.push((scene.objects.len() - 1, m, s.index()));
+                            continue;
+                        }
                         scene.add_object(&label, m, material, transform);
                         if let Some(o) = scene.objects.last_mut() {
                             o.node = Some(node.index());
@@ -649,7 +687,17 @@ impl<'a> Importer<'a> {
                 stack.push((c, world, depth + 1, Some(instance)));
             }
         }
-        if doc.animations().len() > 0 {
+        if !pending_skins.is_empty() {
+            self.skins(
+                doc,
+                &buffers,
+                &instances,
+                &pending_skins,
+                &scene.meshes,
+                &mut animations,
+            )?;
+        }
+        if doc.animations().len() > 0 || !pending_skins.is_empty() {
             // Morph targets per node (the width of a weights track).
             let targets: Vec<usize> = doc
                 .nodes()
@@ -659,7 +707,9 @@ impl<'a> Importer<'a> {
                     })
                 })
                 .collect();
-            animations.clips = self.clips(doc, &buffers, &instances, &targets)?;
+            if doc.animations().len() > 0 {
+                animations.clips = self.clips(doc, &buffers, &instances, &targets)?;
+            }
             animations.validate().map_err(|e| self.err(e.to_string()))?;
             scene.animations = animations;
         }
@@ -1096,8 +1146,12 @@ impl<'a> Importer<'a> {
         for p in mesh.primitives() {
             let material = p.material().index().unwrap_or(default_material);
             let normal_mapped = scene.materials[material].normal_texture.is_some();
-            if let Some(m) = self.primitive(mesh, &p, buffers, weights, normal_mapped)? {
-                list.push((scene.add_mesh(m), material));
+            if let Some((m, influences)) = self.primitive(mesh, &p, buffers, weights, normal_mapped)? {
+                let index = scene.add_mesh(m);
+                if let Some(i) = influences {
+                    self.influences.insert(index, i);
+                }
+                list.push((index, material));
             }
         }
         Ok(list)
@@ -1110,7 +1164,7 @@ impl<'a> Importer<'a> {
         buffers: &[Vec<u8>],
         weights: &[f32],
         normal_mapped: bool,
-    ) -> Result<Option<Mesh>> {
+    ) -> Result<Option<(Mesh, Option<Vec<features::Influence>>)>> {
         let what = format!("mesh {} primitive {}", mesh.index(), p.index());
         use gltf::mesh::Mode;
         let mode = p.mode();
@@ -1239,6 +1293,7 @@ impl<'a> Importer<'a> {
         if let Some(v) = &colors {
             count_check("COLOR_0", v.len())?;
         }
+        let mut influences = self.influences(&what, p, buffers, n)?;
         let raw: Vec<u32> = match reader.read_indices() {
             Some(i) => i.into_u32().collect(),
             None => (0..n as u32).collect(),
@@ -1326,6 +1381,10 @@ impl<'a> Importer<'a> {
                     flat.push(x);
                 }
             }
+            // Each new vertex follows the old one it copies.
+            if let Some(inf) = &mut influences {
+                *inf = indices.iter().map(|&i| inf[i as usize]).collect();
+            }
             indices = (0..flat.len() as u32).collect();
             vertices = flat;
         }
@@ -1335,7 +1394,28 @@ impl<'a> Importer<'a> {
             indices,
         };
         if tangents.is_none() && normal_mapped {
-            tangent::generate(&mut m, self.options.tangents);
+            match &mut influences {
+                None => {
+                    tangent::generate(&mut m, self.options.tangents);
+                }
+                Some(inf) => {
+                    // Generation may split and reorder vertices: each carries its source index in
+                    // its colour through it (colours are copied as they are), then gets its
+                    // colour and influences back.
+                    let colors: Vec<[f32; 4]> = m.vertices.iter().map(|v| v.color).collect();
+                    for (i, v) in m.vertices.iter_mut().enumerate() {
+                        v.color = [i as f32, 0.0, 0.0, 0.0];
+                    }
+                    tangent::generate(&mut m, self.options.tangents);
+                    let mut moved = Vec::with_capacity(m.vertices.len());
+                    for v in &mut m.vertices {
+                        let src = (v.color[0] as usize).min(colors.len() - 1);
+                        v.color = colors[src];
+                        moved.push(inf[src]);
+                    }
+                    *inf = moved;
+                }
+            }
         } else if tangents.is_some() {
             for v in &mut m.vertices {
                 let t = Vec3::from_slice(&v.tangent[..3]);
@@ -1360,7 +1440,7 @@ impl<'a> Importer<'a> {
                 v.color = [1.0; 4];
             }
         }
-        Ok(Some(m))
+        Ok(Some((m, influences)))
     }
 }
 

@@ -387,9 +387,14 @@ impl GpuScene {
                 .copy_from_slice(bytemuck::bytes_of(m));
         }
         Ok(GpuScene {
+            // Skinned meshes are written in place by the skinning pass (a storage buffer too).
             vertices: ctx.upload_buffer(
                 "scene vertices",
-                vk::BufferUsageFlags::VERTEX_BUFFER,
+                if scene.animations.skinned.is_empty() {
+                    vk::BufferUsageFlags::VERTEX_BUFFER
+                } else {
+                    vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
+                },
                 bytemuck::cast_slice(&vertices),
             )?,
             indices: ctx.upload_buffer(

@@ -772,6 +772,8 @@ impl Scene {
                 o.transform = *w * offset;
             }
         }
+        // The skinned meshes follow their joints (the skinning pass reads the pose).
+        self.animations.pose = world;
     }
 
     /// Every clip at time `t`, looping, weight 1 each ([`Scene::animate`]).
@@ -801,7 +803,39 @@ impl Scene {
     pub fn bounds(&self) -> (Vec3, Vec3) {
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for o in &self.objects {
+        let a = &self.animations;
+        let mut skinned = vec![false; self.objects.len()];
+        if !a.skinned.is_empty() {
+            // A skinned vertex is a weighted mean of its joints' images of it, each within the
+            // joint's sphere (its position, the joint's reach over its vertices times its
+            // scale): the box of those spheres holds the skinned mesh at any pose.
+            let world = a.posed();
+            for s in &a.skinned {
+                if let Some(flag) = skinned.get_mut(s.object) {
+                    *flag = true;
+                }
+                let Some(skin) = a.skins.get(s.skin) else { continue };
+                for (&j, &r) in skin.joints.iter().zip(&s.joint_reach) {
+                    if r < 0.0 {
+                        continue;
+                    }
+                    let w = world.get(j).copied().unwrap_or(Mat4::IDENTITY);
+                    let scale = w
+                        .x_axis
+                        .truncate()
+                        .length()
+                        .max(w.y_axis.truncate().length())
+                        .max(w.z_axis.truncate().length());
+                    let c = w.w_axis.truncate();
+                    lo = lo.min(c - Vec3::splat(r * scale));
+                    hi = hi.max(c + Vec3::splat(r * scale));
+                }
+            }
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            if skinned[i] {
+                continue;
+            }
             for v in &self.meshes[o.mesh].vertices {
                 let p = o.transform.transform_point3(Vec3::from(v.position));
                 lo = lo.min(p);

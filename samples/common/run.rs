@@ -169,9 +169,11 @@ pub struct AnimArgs {
     /// this time; clips loop).
     #[arg(long, default_value_t = 0.0, value_parser = parse_finite)]
     pub time: f32,
-    /// Which clips play: all (default: every clip, those that animate the same node blended
+    /// Which clips play: auto (default: each clip that animates no node an earlier clip
+    /// animates: every clip of a file whose clips move different nodes, the first of a
+    /// character's walk, run and idle), all (every clip, those on the same node blended
     /// equally), none (the rest pose), or one clip by name or index.
-    #[arg(long, default_value = "all")]
+    #[arg(long, default_value = "auto")]
     pub animation: String,
     /// Playback speed (time advances by --dt x this per frame).
     #[arg(long, default_value_t = 1.0, value_parser = parse_finite)]
@@ -187,13 +189,26 @@ impl AnimArgs {
         let a = &scene.animations;
         Ok(match self.animation.as_str() {
             "all" => (0..a.clips.len()).collect(),
+            "auto" => {
+                let mut taken = std::collections::HashSet::new();
+                (0..a.clips.len())
+                    .filter(|&c| {
+                        let nodes: Vec<usize> = a.clips[c].tracks.iter().map(|t| t.node).collect();
+                        let free = nodes.iter().all(|n| !taken.contains(n));
+                        if free {
+                            taken.extend(nodes);
+                        }
+                        free
+                    })
+                    .collect()
+            }
             "none" => Vec::new(),
             name => match a.find(name) {
                 Some(i) => vec![i],
                 None => {
                     let names: Vec<&str> = a.clips.iter().map(|c| c.name.as_str()).collect();
                     return Err(Error::Invalid(format!(
-                        "--animation {name}: the scene has no such clip (its clips: {}; or all, none)",
+                        "--animation {name}: the scene has no such clip (its clips: {}; or auto, all, none)",
                         if names.is_empty() {
                             "none".to_string()
                         } else {

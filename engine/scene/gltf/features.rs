@@ -141,7 +141,7 @@ impl Importer<'_> {
         }
     }
 
-    /// Warns about what of a file's motion is not played: morph-weight tracks and skins.
+    /// Warns about what of a file's motion is not played: morph-weight tracks.
     pub(super) fn warn_motion(&mut self, doc: &gltf::Document) {
         let morph: Vec<String> = doc
             .animations()
@@ -158,12 +158,6 @@ impl Importer<'_> {
             self.warn(format!(
                 "the morph-weight tracks of animation(s) {} are not played (animated morph weights are not implemented); morph targets keep their default weights",
                 morph.join(", ")
-            ));
-        }
-        let skins = doc.skins().len();
-        if skins > 0 {
-            self.warn(format!(
-                "{skins} skin(s) are not applied: skinning is not implemented; skinned meshes are drawn in their bind pose"
             ));
         }
     }
@@ -486,5 +480,196 @@ impl Importer<'_> {
             clips.push(Clip { name, tracks });
         }
         Ok(clips)
+    }
+}
+
+/// One vertex's joint influences: up to eight (JOINTS_0/WEIGHTS_0 then JOINTS_1/WEIGHTS_1)
+/// joint indices into the skin's joint list and their weights, renormalised to sum 1.
+pub type Influence = ([u32; 8], [f32; 8]);
+
+impl Importer<'_> {
+    /// A primitive's joint influences per vertex (None without JOINTS_0): accessor types the
+    /// specification allows (unsigned byte or short joints; float or normalized unsigned byte or
+    /// short weights), counts equal to POSITION's. Weights that do not sum to 1 are renormalised
+    /// (with a warning); a vertex whose weights are all zero follows its first joint alone.
+    pub(super) fn influences(
+        &mut self,
+        what: &str,
+        p: &gltf::Primitive,
+        buffers: &[Vec<u8>],
+        n: usize,
+    ) -> Result<Option<Vec<Influence>>> {
+        use gltf::accessor::{DataType, Dimensions};
+        use gltf::Semantic;
+        if p.get(&Semantic::Joints(0)).is_none() {
+            return Ok(None);
+        }
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
+        let mut out: Vec<Influence> = vec![([0; 8], [0.0; 8]); n];
+        for set in 0..2u32 {
+            let (Some(j), w) = (p.get(&Semantic::Joints(set)), p.get(&Semantic::Weights(set))) else {
+                continue;
+            };
+            let Some(w) = w else {
+                return Err(self.err(format!("{what}: JOINTS_{set} without WEIGHTS_{set}")));
+            };
+            let joints_ok = matches!(j.data_type(), DataType::U8 | DataType::U16)
+                && !j.normalized()
+                && j.dimensions() == Dimensions::Vec4;
+            let weights_ok = w.dimensions() == Dimensions::Vec4
+                && (w.data_type() == DataType::F32
+                    || (matches!(w.data_type(), DataType::U8 | DataType::U16) && w.normalized()));
+            if !joints_ok || !weights_ok {
+                return Err(self.err(format!(
+                    "{what}: JOINTS_{set} is {:?} {:?} and WEIGHTS_{set} {:?} {:?}{}; the specification requires unsigned byte or short VEC4 joints and float or normalized unsigned byte or short VEC4 weights",
+                    j.data_type(),
+                    j.dimensions(),
+                    w.data_type(),
+                    w.dimensions(),
+                    if w.normalized() { " normalized" } else { "" }
+                )));
+            }
+            let joints: Vec<[u16; 4]> = reader
+                .read_joints(set)
+                .map(|i| i.into_u16().collect())
+                .unwrap_or_default();
+            let weights: Vec<[f32; 4]> = reader
+                .read_weights(set)
+                .map(|i| i.into_f32().collect())
+                .unwrap_or_default();
+            if joints.len() != n || weights.len() != n {
+                return Err(self.err(format!(
+                    "{what}: JOINTS_{set} has {} and WEIGHTS_{set} {} elements, POSITION has {n}",
+                    joints.len(),
+                    weights.len()
+                )));
+            }
+            let base = 4 * set as usize;
+            for (v, (j, w)) in out.iter_mut().zip(joints.iter().zip(&weights)) {
+                for k in 0..4 {
+                    v.0[base + k] = u32::from(j[k]);
+                    v.1[base + k] = if w[k].is_finite() { w[k].max(0.0) } else { 0.0 };
+                }
+            }
+        }
+        let mut off = 0usize;
+        for v in &mut out {
+            let sum: f32 = v.1.iter().sum();
+            if (sum - 1.0).abs() > 2e-3 {
+                off += 1;
+            }
+            if sum > 0.0 {
+                v.1.iter_mut().for_each(|w| *w /= sum);
+            } else {
+                v.1 = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+            }
+        }
+        if off > 0 {
+            self.warn(format!(
+                "{what}: {off} vertex weight set(s) do not sum to 1; renormalised"
+            ));
+        }
+        Ok(Some(out))
+    }
+}
+
+impl Importer<'_> {
+    /// The skins of the skinned objects `pending` ((object, mesh, glTF skin)): each used skin's
+    /// joints as node instances and its inverse bind matrices (identity without them), and every
+    /// skinned object with its influences. A joint outside the scene, an inverse-bind accessor
+    /// that is not float MAT4 or holds fewer matrices than joints, or an influence naming a joint
+    /// the skin does not have is an error.
+    pub(super) fn skins(
+        &mut self,
+        doc: &gltf::Document,
+        buffers: &[Vec<u8>],
+        instances: &[Vec<usize>],
+        pending: &[(usize, usize, usize)],
+        meshes: &[crate::scene::Mesh],
+        animations: &mut crate::scene::animation::Animations,
+    ) -> Result<()> {
+        use crate::scene::animation::{Skin, SkinnedMesh};
+        use gltf::accessor::{DataType, Dimensions};
+        let mut made: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+        for &(object, mesh, skin_index) in pending {
+            let skin = match made.get(&skin_index) {
+                Some(&s) => s,
+                None => {
+                    let gs = doc
+                        .skins()
+                        .nth(skin_index)
+                        .ok_or_else(|| self.err(format!("skin {skin_index} out of range")))?;
+                    let what = format!("skin {skin_index}");
+                    let mut joints = Vec::new();
+                    for j in gs.joints() {
+                        let instance = instances
+                            .get(j.index())
+                            .and_then(|i| i.first().copied())
+                            .ok_or_else(|| {
+                                self.err(format!("{what}: joint node {} is not in the scene", j.index()))
+                            })?;
+                        joints.push(instance);
+                    }
+                    let inverse_bind = match gs.inverse_bind_matrices() {
+                        None => vec![Mat4::IDENTITY; joints.len()],
+                        Some(a) => {
+                            self.check_accessor(&what, &a)?;
+                            if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Mat4 {
+                                return Err(self.err(format!(
+                                    "{what}: inverseBindMatrices accessor {} is {:?} {:?}; the specification requires float MAT4",
+                                    a.index(),
+                                    a.data_type(),
+                                    a.dimensions()
+                                )));
+                            }
+                            let m: Vec<Mat4> = gs
+                                .reader(|b| buffers.get(b.index()).map(|d| d.as_slice()))
+                                .read_inverse_bind_matrices()
+                                .map(|i| i.map(|m| Mat4::from_cols_array_2d(&m)).collect())
+                                .unwrap_or_default();
+                            if m.len() < joints.len() {
+                                return Err(self.err(format!(
+                                    "{what}: {} inverse bind matrices for {} joints",
+                                    m.len(),
+                                    joints.len()
+                                )));
+                            }
+                            if !m.iter().all(|m| m.is_finite()) {
+                                return Err(self.err(format!("{what}: an inverse bind matrix is not finite")));
+                            }
+                            m[..joints.len()].to_vec()
+                        }
+                    };
+                    animations.skins.push(Skin { joints, inverse_bind });
+                    made.insert(skin_index, animations.skins.len() - 1);
+                    animations.skins.len() - 1
+                }
+            };
+            let influences = self.influences.get(&mesh).cloned().unwrap_or_default();
+            let count = animations.skins[skin].joints.len() as u32;
+            if let Some(bad) = influences
+                .iter()
+                .flat_map(|(j, w)| j.iter().zip(w))
+                .find(|(&j, &w)| w > 0.0 && j >= count)
+            {
+                return Err(self.err(format!(
+                    "skin {skin_index}: a vertex names joint {} of {count}",
+                    bad.0
+                )));
+            }
+            let positions: Vec<glam::Vec3> = meshes
+                .get(mesh)
+                .map(|m| m.vertices.iter().map(|v| glam::Vec3::from(v.position)).collect())
+                .unwrap_or_default();
+            let joint_reach = SkinnedMesh::reach(&animations.skins[skin], &influences, &positions);
+            animations.skinned.push(SkinnedMesh {
+                object,
+                mesh,
+                skin,
+                influences,
+                joint_reach,
+            });
+        }
+        Ok(())
     }
 }
