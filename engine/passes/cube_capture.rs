@@ -405,6 +405,7 @@ fn signature(scene: &Scene, center: Vec3) -> u64 {
     for o in &scene.objects {
         (o.mesh, o.material).hash(&mut h);
     }
+    scene.animations.hash_skinned_pose(&mut h);
     h.finish()
 }
 

@@ -152,11 +152,13 @@ impl ShadowPass {
         self.written.borrow_mut().clear();
     }
 
-    /// What every map depends on alike: each object's transform, mesh and material (the
-    /// casters, and the scene bounds the projections are fitted to). Hashed once per frame.
+    /// What every map depends on alike: each object's transform, mesh and material, and the
+    /// skinned meshes' poses (the casters, and the scene bounds the projections are fitted to).
+    /// Hashed once per frame.
     fn casters_signature(scene: &Scene) -> u64 {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
+        scene.animations.hash_skinned_pose(&mut h);
         for o in &scene.objects {
             (o.mesh, o.material).hash(&mut h);
             o.transform

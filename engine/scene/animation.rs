@@ -199,6 +199,24 @@ impl Animations {
             .or_else(|| name.parse::<usize>().ok().filter(|&i| i < self.clips.len()))
     }
 
+    /// Feeds what the skinned meshes' shapes depend on (their joints' world transforms at the
+    /// last pose) to `h`: the caches of what they are drawn into (shadow maps, probe captures)
+    /// take it into their signatures, since a skinned object's own transform never changes.
+    pub fn hash_skinned_pose<H: std::hash::Hasher>(&self, h: &mut H) {
+        use std::hash::Hash;
+        if self.skinned.is_empty() {
+            return;
+        }
+        let world = self.posed();
+        for s in &self.skinned {
+            for &j in self.skins.get(s.skin).map_or(&[][..], |k| &k.joints[..]) {
+                if let Some(m) = world.get(j) {
+                    m.to_cols_array().iter().for_each(|c| c.to_bits().hash(h));
+                }
+            }
+        }
+    }
+
     /// The nodes' world transforms at the last pose (the rest pose before any).
     pub fn posed(&self) -> Vec<Mat4> {
         if self.pose.len() == self.nodes.len() {

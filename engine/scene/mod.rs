@@ -497,6 +497,15 @@ pub struct Object {
     pub node: Option<usize>,
 }
 
+/// Where [`Scene::merge`] put a scene's objects and clips.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Merged {
+    /// The merged scene's objects.
+    pub objects: std::ops::Range<usize>,
+    /// Its clips.
+    pub clips: std::ops::Range<usize>,
+}
+
 /// A perspective camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
@@ -774,6 +783,120 @@ impl Scene {
         }
         // The skinned meshes follow their joints (the skinning pass reads the pose).
         self.animations.pose = world;
+    }
+
+    /// Adds every mesh, material, image, sampler, object, light and animation of `other`,
+    /// placed by `transform` (its animated nodes and skins under a new root node holding
+    /// `transform`), so one file can be placed several times. Returns the indices its objects
+    /// and its clips got (play an instance's clips by these). Its camera, ambient light and
+    /// warnings are not taken.
+    pub fn merge(&mut self, other: Scene, transform: Mat4) -> Merged {
+        let (meshes, materials) = (self.meshes.len(), self.materials.len());
+        let (images, samplers) = (self.images.len(), self.samplers.len());
+        let objects = self.objects.len();
+        self.meshes.extend(other.meshes);
+        self.images.extend(other.images);
+        self.samplers.extend(other.samplers);
+        for mut m in other.materials {
+            for t in m.textures_mut().into_iter().flatten() {
+                t.image += images;
+                t.sampler += samplers;
+            }
+            self.materials.push(m);
+        }
+        let a = other.animations;
+        for (i, mut o) in other.objects.into_iter().enumerate() {
+            o.mesh += meshes;
+            o.material += materials;
+            // Skinned objects stay at the identity (their joints, under the new root, place
+            // them); objects that follow nodes are placed again by the next pose, from the root.
+            if !a.skinned.iter().any(|s| s.object == i) {
+                o.transform = transform * o.transform;
+            }
+            self.objects.push(o);
+        }
+        let normal = Mat4::from_mat3(glam::Mat3::from_mat4(transform).inverse().transpose());
+        for l in other.lights {
+            self.lights.push(match l {
+                Light::Directional {
+                    direction,
+                    color,
+                    casts_shadows,
+                } => Light::Directional {
+                    direction: normal.transform_vector3(direction).normalize_or(direction),
+                    color,
+                    casts_shadows,
+                },
+                Light::Point {
+                    position,
+                    color,
+                    range,
+                    casts_shadows,
+                } => Light::Point {
+                    position: transform.transform_point3(position),
+                    color,
+                    range,
+                    casts_shadows,
+                },
+                Light::Spot {
+                    position,
+                    direction,
+                    color,
+                    range,
+                    inner_cone,
+                    outer_cone,
+                    casts_shadows,
+                } => Light::Spot {
+                    position: transform.transform_point3(position),
+                    direction: transform.transform_vector3(direction).normalize_or(direction),
+                    color,
+                    range,
+                    inner_cone,
+                    outer_cone,
+                    casts_shadows,
+                },
+            });
+        }
+        let clips = self.animations.clips.len();
+        if !a.nodes.is_empty() {
+            let root = self.animations.nodes.len();
+            let (scale, rotation, translation) = transform.to_scale_rotation_translation();
+            self.animations.nodes.push(animation::NodeRest {
+                parent: None,
+                matrix: transform,
+                translation,
+                rotation,
+                scale,
+            });
+            let base = root + 1;
+            for mut n in a.nodes {
+                n.parent = Some(n.parent.map_or(root, |p| p + base));
+                self.animations.nodes.push(n);
+            }
+            for (o, n, offset) in a.objects {
+                self.animations.objects.push((o + objects, n + base, offset));
+            }
+            let skins = self.animations.skins.len();
+            for mut s in a.skins {
+                s.joints.iter_mut().for_each(|j| *j += base);
+                self.animations.skins.push(s);
+            }
+            for mut s in a.skinned {
+                s.object += objects;
+                s.mesh += meshes;
+                s.skin += skins;
+                self.animations.skinned.push(s);
+            }
+            for mut c in a.clips {
+                c.tracks.iter_mut().for_each(|t| t.node += base);
+                self.animations.clips.push(c);
+            }
+            self.animations.pose.clear();
+        }
+        Merged {
+            objects: objects..self.objects.len(),
+            clips: clips..self.animations.clips.len(),
+        }
     }
 
     /// Every clip at time `t`, looping, weight 1 each ([`Scene::animate`]).

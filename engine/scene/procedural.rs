@@ -5,7 +5,7 @@
 
 use std::f32::consts::{PI, TAU};
 
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
 
 use super::tangent::{self, TangentMethod};
 use super::{
@@ -1567,4 +1567,166 @@ fn height_color_texture(height: &ImageData) -> ImageData {
         px.extend_from_slice(&[c(60.0, 215.0), c(50.0, 200.0), c(45.0, 170.0), 255]);
     }
     ImageData::rgba8("height colour", height.width, height.height, px)
+}
+
+/// A skinned tube: `rings` rings of `segments` vertices along +Y from 0 to `height`, bound to a
+/// chain of `joints` joints spaced evenly up it (each vertex weighted between the two joints
+/// around its height), with a clip that sways the chain (LINEAR rotations about z, 2 s long,
+/// looping): the engine's own skinned model for the skinning sample without files.
+pub fn skinned_tube(radius: f32, height: f32, joints: usize) -> Scene {
+    use super::animation::{Animations, Clip, Interpolation, NodeRest, Property, Skin, SkinnedMesh, Track};
+    let joints = joints.max(2);
+    let (segments, rings) = (24u32, 24u32);
+    let mut b = Builder::new("tube");
+    b.patch(
+        (segments, rings),
+        |s, t| {
+            let a = s * std::f32::consts::TAU;
+            let n = Vec3::new(a.cos(), 0.0, -a.sin());
+            (n * radius + Vec3::Y * (t * height), n)
+        },
+        Vec2::new,
+        Vec2::new,
+    );
+    let mesh = b.finish();
+    let step = height / (joints - 1) as f32;
+    let influences: Vec<([u32; 8], [f32; 8])> = mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            let x = (v.position[1] / step).clamp(0.0, (joints - 1) as f32);
+            let j = (x.floor() as usize).min(joints - 2);
+            let f = x - j as f32;
+            let mut ji = [0u32; 8];
+            let mut w = [0.0f32; 8];
+            ji[0] = j as u32;
+            ji[1] = j as u32 + 1;
+            w[0] = 1.0 - f;
+            w[1] = f;
+            (ji, w)
+        })
+        .collect();
+    let mut sb = SceneBuilder::new();
+    let m = sb.mesh(mesh);
+    let mat = sb.material(Material {
+        name: "tube".into(),
+        base_color: Vec4::new(0.85, 0.45, 0.2, 1.0),
+        roughness: 0.45,
+        ..Default::default()
+    });
+    sb.object("tube", m, mat, Mat4::IDENTITY);
+    let mut scene = sb.build();
+    // The chain: joint 0 at the base, each next one `step` above its parent.
+    let nodes: Vec<NodeRest> = (0..joints)
+        .map(|k| {
+            let t = if k == 0 { Vec3::ZERO } else { Vec3::Y * step };
+            NodeRest {
+                parent: k.checked_sub(1),
+                matrix: Mat4::from_translation(t),
+                translation: t,
+                rotation: Quat::IDENTITY,
+                scale: Vec3::ONE,
+            }
+        })
+        .collect();
+    let inverse_bind = (0..joints)
+        .map(|k| Mat4::from_translation(-Vec3::Y * (k as f32 * step)))
+        .collect();
+    let skin = Skin {
+        joints: (0..joints).collect(),
+        inverse_bind,
+    };
+    let times: Vec<f32> = (0..=8).map(|k| k as f32 * 0.25).collect();
+    let tracks = (1..joints)
+        .map(|k| {
+            let values = times
+                .iter()
+                .flat_map(|t| {
+                    let angle = 0.35 * (t * std::f32::consts::PI + k as f32 * 0.6).sin();
+                    Quat::from_rotation_z(angle).to_array()
+                })
+                .collect();
+            Track {
+                node: k,
+                property: Property::Rotation,
+                interpolation: Interpolation::Linear,
+                times: times.clone(),
+                values,
+                width: 4,
+            }
+        })
+        .collect();
+    let positions: Vec<Vec3> = scene.meshes[0]
+        .vertices
+        .iter()
+        .map(|v| Vec3::from(v.position))
+        .collect();
+    let joint_reach = SkinnedMesh::reach(&skin, &influences, &positions);
+    scene.animations = Animations {
+        nodes,
+        clips: vec![Clip {
+            name: "sway".into(),
+            tracks,
+        }],
+        skins: vec![skin],
+        skinned: vec![SkinnedMesh {
+            object: 0,
+            mesh: 0,
+            skin: 0,
+            influences,
+            joint_reach,
+        }],
+        ..Default::default()
+    };
+    scene
+}
+
+/// `model` (a skinned or animated scene) placed `copies` times in a row on a floor under a
+/// shadow-casting point light, each copy's clips `1 / copies` of the first clip's length apart:
+/// the skinning sample's scene. Returns the scene and, per copy, its clips.
+pub fn skinned_demo(model: Scene, copies: usize) -> (Scene, Vec<std::ops::Range<usize>>) {
+    let copies = copies.max(1);
+    let (lo, hi) = model.bounds();
+    let size = (hi - lo).max(Vec3::splat(1e-3));
+    let spacing = size.x.max(size.z) * 1.6;
+    let mut scene = Scene {
+        ambient: Vec3::splat(0.08),
+        ..Default::default()
+    };
+    let mut clips = Vec::new();
+    let centre = (lo + hi) * 0.5;
+    for k in 0..copies {
+        let x = (k as f32 - (copies - 1) as f32 * 0.5) * spacing;
+        let place = Mat4::from_translation(Vec3::new(x - centre.x, -lo.y, -centre.z));
+        clips.push(scene.merge(model.clone(), place).clips);
+    }
+    // The camera frames the copies; the floor reaches a little past them.
+    let (blo, bhi) = scene.bounds();
+    let extent = spacing * copies as f32 + size.x.max(size.z) * 2.0;
+    let floor_mesh = scene.add_mesh(plane(extent, 8));
+    let floor = scene.add_material(Material {
+        name: "floor".into(),
+        base_color: Vec4::new(0.7, 0.7, 0.72, 1.0),
+        roughness: 0.8,
+        ..Default::default()
+    });
+    scene.add_object("floor", floor_mesh, floor, Mat4::IDENTITY);
+    let h = size.y;
+    scene.lights.push(Light::Point {
+        position: Vec3::new(h * 0.8, h * 2.2, h * 1.4),
+        color: Vec3::splat(6.0 * h * h),
+        range: None,
+        casts_shadows: true,
+    });
+    let target = (blo + bhi) * 0.5;
+    let dist = (bhi - blo).length() * 1.25;
+    scene.camera = Camera {
+        eye: target + Vec3::new(0.0, 0.35, 1.0).normalize() * dist,
+        target,
+        up: Vec3::Y,
+        fov_y: 45f32.to_radians(),
+        near: dist * 0.01,
+        far: dist * 4.0,
+    };
+    (scene, clips)
 }

@@ -84,6 +84,11 @@ fn sample_plans_match_their_snapshots() {
             env!("CARGO_BIN_EXE_image_based_lighting"),
             vec!["--ibl-size", "32"],
         ),
+        (
+            "skinned_animation",
+            env!("CARGO_BIN_EXE_skinned_animation"),
+            vec!["--shadow-size", "256"],
+        ),
     ];
     let update = std::env::var("ENGINE_UPDATE_GOLDEN").as_deref() == Ok("1");
     let mut failures = Vec::new();
