@@ -45,7 +45,7 @@ impl Sample for Viewer {
         let scene = args.scene_or_lit(procedural::material_demo, default_light)?;
         let clips = args.anim.clips(&scene)?;
         Ok(Self {
-            anim: args.anim.clone(),
+            anim: args.animation(),
             clips,
             lit: args.lit_renderer(ctx, scene, frames_in_flight, options)?,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,

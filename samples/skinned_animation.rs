@@ -65,13 +65,13 @@ impl Sample for Skinned {
         Ok(Self {
             lit: args.lit_renderer(ctx, scene, frames_in_flight, options)?,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
-            anim: args.anim.clone(),
+            anim: args.animation(),
             copies,
         })
     }
 
     fn update(&mut self, info: &FrameInfo) -> Result<()> {
-        let t = self.anim.time + info.number as f32 * self.anim.dt * self.anim.speed;
+        let t = self.anim.time_at(info.number);
         let playing: Vec<Playing> = self
             .copies
             .iter()

@@ -49,7 +49,7 @@ impl<D: Demo> Sample for DemoSample<D> {
         let scene = D::scene(args)?;
         let clips = args.anim.clips(&scene)?;
         Ok(Self {
-            anim: args.anim.clone(),
+            anim: args.animation(),
             clips,
             lit: args.lit_renderer(
                 ctx,

@@ -165,8 +165,9 @@ pub struct SampleArgs {
 /// Animation playback: a scene's clips at a time (node translation, rotation and scale).
 #[derive(Debug, Clone, clap::Args)]
 pub struct AnimArgs {
-    /// The scene's time in seconds at the first frame (the frame shows every playing clip at
-    /// this time; clips loop).
+    /// The scene's time in seconds (clips loop): a headless run without --frames shows it in
+    /// every frame it renders, the written one included; with --frames N (and in a window) it is
+    /// the first frame's time, and each next frame advances by --dt x --speed.
     #[arg(long, default_value_t = 0.0, value_parser = parse_finite)]
     pub time: f32,
     /// Which clips play: auto (default: each clip that animates no node an earlier clip
@@ -181,6 +182,10 @@ pub struct AnimArgs {
     /// Seconds per frame of animation time (default 1/60), headless and in a window alike.
     #[arg(long, default_value_t = 1.0 / 60.0, value_parser = parse_non_negative)]
     pub dt: f32,
+    /// Hold the time at --time (a headless run without --frames); set by
+    /// [`SampleArgs::animation`].
+    #[arg(skip)]
+    pub hold: bool,
 }
 
 impl AnimArgs {
@@ -220,12 +225,21 @@ impl AnimArgs {
         })
     }
 
-    /// Poses `scene` at frame `number` (time --time + number x --dt x --speed) with `clips`.
+    /// The time of frame `number`: --time, plus number x --dt x --speed unless held.
+    pub fn time_at(&self, number: u64) -> f32 {
+        if self.hold {
+            self.time
+        } else {
+            self.time + number as f32 * self.dt * self.speed
+        }
+    }
+
+    /// Poses `scene` at frame `number` ([`AnimArgs::time_at`]) with `clips`.
     pub fn pose(&self, scene: &mut texmap::scene::Scene, clips: &[usize], number: u64) {
         if clips.is_empty() && self.animation != "none" {
             return;
         }
-        let t = self.time + number as f32 * self.dt * self.speed;
+        let t = self.time_at(number);
         let playing: Vec<texmap::scene::animation::Playing> = clips
             .iter()
             .map(|&clip| texmap::scene::animation::Playing {
@@ -1152,6 +1166,14 @@ impl SampleArgs {
     /// The scene of `--scene`, or `embedded()` without it, with the surface-map options applied.
     pub fn scene_or(&self, embedded: impl FnOnce() -> texmap::scene::Scene) -> Result<texmap::scene::Scene> {
         self.scene_or_lit(embedded, true)
+    }
+
+    /// The animation options, the time held at --time for a headless run without --frames (its
+    /// frames warm the caches up; the written one shows --time).
+    pub fn animation(&self) -> AnimArgs {
+        let mut a = self.anim.clone();
+        a.hold = self.frames.is_none() && !self.windowed().unwrap_or(false);
+        a
     }
 
     /// [`SampleArgs::scene_or`]; a file with no light gets the importer's default sun only when

@@ -1144,3 +1144,62 @@ fn image_based_lighting_rejects_bad_arguments() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--time`: a headless run without `--frames` shows the scene at that time (its warm-up frames
+/// included); with `--frames N` frame k shows time + k x dt. On the Khronos InterpolationTest
+/// model (skipped where `../shared/assets` is absent).
+#[test]
+fn gltf_viewer_time_is_the_written_frames_time() {
+    let Some(ctx) = context("gltf_viewer_time_is_the_written_frames_time") else {
+        return;
+    };
+    drop(ctx);
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/assets/gltf/InterpolationTest/glTF/InterpolationTest.gltf");
+    if !file.exists() {
+        eprintln!("skipped: {} is absent", file.display());
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("texmap-time-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let render = |k: usize, extra: &[&str]| {
+        let npy = dir.join(format!("t{k}.npy"));
+        let mut args = vec![
+            "--headless",
+            "--validation",
+            "--size",
+            "64x36",
+            "--scene",
+            file.to_str().unwrap(),
+            "--view",
+            "unlit",
+        ];
+        args.extend(extra);
+        let npy_arg = npy.to_str().unwrap().to_string();
+        let png = dir.join("t.png").to_str().unwrap().to_string();
+        args.extend(["--out", png.as_str(), "--float-out", npy_arg.as_str()]);
+        let out = run_sample(env!("CARGO_BIN_EXE_gltf_viewer"), &args);
+        assert!(
+            out.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        texmap::effects::renderer::read_npy(&npy).unwrap().2
+    };
+    let diff = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    let held = render(0, &["--time", "0.6"]);
+    let first = render(1, &["--time", "0.6", "--frames", "1"]);
+    let advanced = render(2, &["--time", "0.2", "--frames", "3", "--dt", "0.2"]);
+    let rest = render(3, &["--time", "0"]);
+    assert_eq!(
+        diff(&held, &first),
+        0.0,
+        "the held time differs from the first frame's"
+    );
+    assert!(diff(&held, &advanced) < 1e-3, "0.2 + 2 x 0.2 is not 0.6");
+    assert!(
+        diff(&held, &rest) > 0.1,
+        "nothing moved between t = 0 and t = 0.6"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
