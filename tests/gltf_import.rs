@@ -308,15 +308,28 @@ fn broken_files_are_clear_errors() {
         None,
         &["NORMAL has 2 elements, POSITION has 3"],
     );
-    expect_err(
-        "sparse.gltf",
+    // Sparse accessors: read (index 0 of the index buffer replaces position 0 with position 0);
+    // more sparse values than elements, or indices that do not increase strictly (the
+    // positions' bytes read as u16 indices: 0, 0), are errors.
+    let sparse = |count: u32, indices_view: u32| {
         finish(base.replace(
             "@SPARSE@",
-            ",\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":1,\"componentType\":5123},\"values\":{\"bufferView\":0}}",
+            &format!(",\"sparse\":{{\"count\":{count},\"indices\":{{\"bufferView\":{indices_view},\"componentType\":5123}},\"values\":{{\"bufferView\":0}}}}"),
         ))
-        .as_bytes(),
+    };
+    let s = import("sparse.gltf", sparse(1, 1).as_bytes(), None).unwrap();
+    assert_eq!(s.triangles(), 1);
+    expect_err(
+        "sparse-count.gltf",
+        sparse(4, 1).as_bytes(),
         None,
-        &["sparse"],
+        &["4 sparse values for 3 elements"],
+    );
+    expect_err(
+        "sparse-order.gltf",
+        sparse(2, 0).as_bytes(),
+        None,
+        &["must increase strictly"],
     );
     expect_err(
         "bad-base64.gltf",
@@ -1110,6 +1123,29 @@ fn morph_targets_instancing_and_unimplemented_features() {
             );
         }
     }
+    // The same displacement of vertex 2 as a sparse accessor without a buffer view (zeros but
+    // for the sparse values): only vertex 2 moves.
+    let sparse_target = fill(
+        doc_with(&[("SCALAR", &[f32::from_bits(2)]), ("VEC3", &[0.0, 0.0, 3.0])]),
+        "[0]",
+        r#"[{"mesh":0}]"#,
+        &[
+            ("@TARGETS@", r#","targets":[{"POSITION":4}]"#),
+            ("@WEIGHTS@", r#","weights":[0.5]"#),
+        ],
+    );
+    let at = sparse_target.rfind("]}").unwrap();
+    let sparse_target = format!(
+        "{},{{\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"sparse\":{{\"count\":1,\"indices\":{{\"bufferView\":2,\"componentType\":5123}},\"values\":{{\"bufferView\":3}}}}}}{}",
+        &sparse_target[..at],
+        &sparse_target[at..]
+    );
+    let s = import("sparse-morph.gltf", sparse_target.as_bytes(), None).unwrap();
+    let z: Vec<f32> = s.meshes[0].vertices.iter().map(|v| v.position[2]).collect();
+    assert!(
+        z.iter().filter(|&&z| z == 1.5).count() >= 1 && z.iter().all(|&z| z == 0.0 || z == 1.5),
+        "{z:?}"
+    );
     let bad_weights = fill(
         doc_with(&[("VEC3", &deltas)]),
         "[0]",

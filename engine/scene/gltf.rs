@@ -22,7 +22,9 @@
 //! - no camera: a camera framing the scene's bounds; no light: one directional light of
 //!   illuminance π (a white surface facing it reflects radiance 1).
 //!
-//! Not supported (clear errors): sparse accessors, images other than PNG and JPEG, URIs other
+//! Sparse accessors are read (their indices must increase strictly and stay below the count).
+//!
+//! Not supported (clear errors): images other than PNG and JPEG, URIs other
 //! than relative file paths and base64 data URIs, required extensions not listed in
 //! [`SUPPORTED_EXTENSIONS`].
 //!
@@ -1099,35 +1101,80 @@ impl<'a> Importer<'a> {
         Ok(mat)
     }
 
-    /// Checks that an accessor can be read without leaving its buffer view.
-    fn check_accessor(&self, what: &str, a: &gltf::Accessor) -> Result<()> {
-        if a.sparse().is_some() {
-            return Err(self.err(format!(
-                "{what}: accessor {} is sparse, which is not supported",
-                a.index()
-            )));
-        }
-        let view = a
-            .view()
-            .ok_or_else(|| self.err(format!("{what}: accessor {} has no buffer view", a.index())))?;
+    /// Checks that an accessor can be read without leaving its buffer views: its own elements
+    /// and, for a sparse accessor, its indices (which must increase strictly and stay below its
+    /// count, or the reader would drop values) and values.
+    fn check_accessor(&self, what: &str, a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<()> {
         let size = a.size();
-        let stride = view.stride().unwrap_or(size);
-        if a.count() == 0 {
-            return Ok(());
+        let fits = |view: &gltf::buffer::View,
+                    offset: usize,
+                    count: usize,
+                    elem: usize,
+                    label: &str|
+         -> Result<()> {
+            if count == 0 {
+                return Ok(());
+            }
+            let stride = view.stride().unwrap_or(elem);
+            let end = (count - 1)
+                .checked_mul(stride)
+                .and_then(|x| x.checked_add(offset))
+                .and_then(|x| x.checked_add(elem));
+            if end.is_none_or(|e| e > view.length()) {
+                return Err(self.err(format!(
+                    "{what}: accessor {}{label} ({count} elements of {elem} bytes, stride {stride}, offset {offset}) overruns buffer view {} ({} bytes)",
+                    a.index(),
+                    view.index(),
+                    view.length()
+                )));
+            }
+            Ok(())
+        };
+        match (a.view(), a.sparse()) {
+            (Some(view), _) => fits(&view, a.offset(), a.count(), size, "")?,
+            (None, None) => {
+                return Err(self.err(format!("{what}: accessor {} has no buffer view", a.index())));
+            }
+            // Sparse without a view: zeros, then the sparse values.
+            (None, Some(_)) => {}
         }
-        let end = (a.count() - 1)
-            .checked_mul(stride)
-            .and_then(|x| x.checked_add(a.offset()))
-            .and_then(|x| x.checked_add(size));
-        if end.is_none_or(|e| e > view.length()) {
+        let Some(sparse) = a.sparse() else {
+            return Ok(());
+        };
+        let n = sparse.count();
+        if n == 0 || n > a.count() {
             return Err(self.err(format!(
-                "{what}: accessor {} ({} elements of {size} bytes, stride {stride}, offset {}) overruns buffer view {} ({} bytes)",
+                "{what}: accessor {} has {n} sparse values for {} elements (1 to its count)",
                 a.index(),
-                a.count(),
-                a.offset(),
-                view.index(),
-                view.length()
+                a.count()
             )));
+        }
+        let (indices, values) = (sparse.indices(), sparse.values());
+        let isz = indices.index_type().size();
+        fits(&indices.view(), indices.offset(), n, isz, " sparse indices")?;
+        fits(&values.view(), values.offset(), n, size, " sparse values")?;
+        let view = indices.view();
+        let data = buffers
+            .get(view.buffer().index())
+            .map(|b| &b[view.offset() + indices.offset()..])
+            .unwrap_or(&[]);
+        let stride = view.stride().unwrap_or(isz);
+        let mut previous: Option<u64> = None;
+        for k in 0..n {
+            let b = data.get(k * stride..k * stride + isz).unwrap_or(&[0; 4][..isz]);
+            let index = match isz {
+                1 => u64::from(b[0]),
+                2 => u64::from(u16::from_le_bytes([b[0], b[1]])),
+                _ => u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            };
+            if index >= a.count() as u64 || previous.is_some_and(|p| index <= p) {
+                return Err(self.err(format!(
+                    "{what}: accessor {} sparse index {k} is {index}: sparse indices must increase strictly and stay below the count ({})",
+                    a.index(),
+                    a.count()
+                )));
+            }
+            previous = Some(index);
         }
         Ok(())
     }
@@ -1178,7 +1225,7 @@ impl<'a> Importer<'a> {
             return Ok(None);
         }
         for (_, a) in p.attributes() {
-            self.check_accessor(&what, &a)?;
+            self.check_accessor(&what, &a, buffers)?;
         }
         if let Some(a) = p.indices() {
             use gltf::accessor::{DataType, Dimensions};
@@ -1191,7 +1238,7 @@ impl<'a> Importer<'a> {
                     a.dimensions()
                 )));
             }
-            self.check_accessor(&what, &a)?;
+            self.check_accessor(&what, &a, buffers)?;
         }
         {
             // The accessor types glTF 2.0 allows for each attribute the importer reads (the

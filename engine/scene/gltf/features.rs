@@ -209,7 +209,7 @@ impl Importer<'_> {
             }
             let read = |a: Option<gltf::Accessor>, name: &str| -> Result<Option<Vec<[f32; 3]>>> {
                 let Some(a) = a else { return Ok(None) };
-                self.check_accessor(what, &a)?;
+                self.check_accessor(what, &a, buffers)?;
                 if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 {
                     return Err(self.err(format!(
                         "{what}: morph target {t} {name} accessor {} is {:?} {:?}; float VEC3 is read (KHR_mesh_quantization is not supported)",
@@ -277,7 +277,7 @@ impl Importer<'_> {
                 .accessors()
                 .nth(index as usize)
                 .ok_or_else(|| self.err(format!("{what}: {name} accessor {index} out of range")))?;
-            self.check_accessor(&what, &a)?;
+            self.check_accessor(&what, &a, buffers)?;
             Ok(Some(a))
         };
         let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| d.as_slice());
@@ -397,8 +397,8 @@ impl Importer<'_> {
                 let what = format!("animation `{name}` channel {c}");
                 let sampler = channel.sampler();
                 let (input, output) = (sampler.input(), sampler.output());
-                self.check_accessor(&what, &input)?;
-                self.check_accessor(&what, &output)?;
+                self.check_accessor(&what, &input, buffers)?;
+                self.check_accessor(&what, &output, buffers)?;
                 if input.data_type() != DataType::F32 || input.dimensions() != Dimensions::Scalar {
                     return Err(self.err(format!(
                         "{what}: input accessor {} is {:?} {:?}; the specification requires float SCALAR times",
@@ -613,7 +613,7 @@ impl Importer<'_> {
                     let inverse_bind = match gs.inverse_bind_matrices() {
                         None => vec![Mat4::IDENTITY; joints.len()],
                         Some(a) => {
-                            self.check_accessor(&what, &a)?;
+                            self.check_accessor(&what, &a, buffers)?;
                             if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Mat4 {
                                 return Err(self.err(format!(
                                     "{what}: inverseBindMatrices accessor {} is {:?} {:?}; the specification requires float MAT4",
