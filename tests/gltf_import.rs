@@ -287,6 +287,32 @@ fn broken_files_are_clear_errors() {
         None,
         &["image 0"],
     );
+    // With placeholders on, both load: a checker in each image's place, named in a warning.
+    let placeholder = ImportOptions {
+        placeholder_textures: true,
+        ..ImportOptions::default()
+    };
+    for (name, doc, base_dir) in [
+        ("missing-image.gltf", textured("nope.png"), Some(tmp.as_path())),
+        (
+            "corrupt-image.gltf",
+            textured("data:image/png;base64,AAAAAAAAAAAAAAAA"),
+            None,
+        ),
+    ] {
+        let s = load_slice(doc.as_bytes(), base_dir, name, placeholder).unwrap();
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("image 0") && w.contains("checker placeholder")),
+            "{name}: {:?}",
+            s.warnings
+        );
+        let img = &s.images[0];
+        assert_eq!((img.width, img.height), (64, 64));
+        assert_eq!(&img.rgba8[..4], &[255, 0, 255, 255]);
+        assert_eq!(&img.rgba8[8 * 4..8 * 4 + 4], &[0, 0, 0, 255]);
+    }
     expect_err(
         "no-position.gltf",
         finish(base.replace("\"POSITION\":0", "\"NORMAL\":0")).as_bytes(),

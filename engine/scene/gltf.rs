@@ -87,6 +87,9 @@ pub struct ImportOptions {
     /// Add a default sun (direction (0.3, 0.8, 0.5), irradiance π) to a file with no light
     /// (default on; off for a model lit only by an environment).
     pub default_light: bool,
+    /// An image that cannot be read or decoded is an error (default off) or, on, a visible
+    /// magenta-and-black checker in its place, named in a warning.
+    pub placeholder_textures: bool,
 }
 
 /// The most node instances a scene may expand to (nodes reached through the hierarchy, counted
@@ -106,6 +109,7 @@ impl Default for ImportOptions {
             allow_outside: false,
             max_file_bytes: MAX_FILE_BYTES,
             default_light: true,
+            placeholder_textures: false,
         }
     }
 }
@@ -469,10 +473,26 @@ impl<'a> Importer<'a> {
                     } else {
                         format!("{what} (`{uri}`)")
                     };
-                    (self.read_uri(&what, uri, None)?, label)
+                    match self.read_uri(&what, uri, None) {
+                        Ok(data) => (data, label),
+                        Err(e) if self.options.placeholder_textures => {
+                            self.warn(format!("{e}; drawn with a checker placeholder"));
+                            scene.images.push(placeholder_image(&label));
+                            continue;
+                        }
+                        Err(e) => return Err(e),
+                    }
                 }
             };
-            let decoded = image::load_from_memory(&data).map_err(|e| self.err(format!("{label}: {e}")))?;
+            let decoded = match image::load_from_memory(&data) {
+                Ok(d) => d,
+                Err(e) if self.options.placeholder_textures => {
+                    self.warn(format!("{label}: {e}; drawn with a checker placeholder"));
+                    scene.images.push(placeholder_image(&label));
+                    continue;
+                }
+                Err(e) => return Err(self.err(format!("{label}: {e}"))),
+            };
             let name = img.name().map(str::to_string).unwrap_or(label);
             scene.images.push(ImageData::from_dynamic(&name, decoded));
         }
@@ -1489,6 +1509,20 @@ impl<'a> Importer<'a> {
         }
         Ok(Some((m, influences)))
     }
+}
+
+/// The stand-in for an image that could not be read: an 8 × 8 magenta-and-black checker of 64²
+/// texels, unmistakable on any model.
+fn placeholder_image(label: &str) -> ImageData {
+    let n = 64u32;
+    let mut px = Vec::with_capacity((n * n * 4) as usize);
+    for y in 0..n {
+        for x in 0..n {
+            let on = ((x / 8) + (y / 8)) % 2 == 0;
+            px.extend_from_slice(if on { &[255, 0, 255, 255] } else { &[0, 0, 0, 255] });
+        }
+    }
+    ImageData::rgba8(&format!("{label} (placeholder)"), n, n, px)
 }
 
 /// The message refusing a file that requires extension `ext`, which the engine does not implement.

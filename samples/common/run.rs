@@ -77,6 +77,10 @@ pub struct SampleArgs {
     /// Let the glTF file's external URIs resolve outside its folder (trusted files only).
     #[arg(long)]
     pub allow_outside_assets: bool,
+    /// A glTF texture that cannot be read: error (default: the run fails naming it) or
+    /// placeholder (a magenta-and-black checker in its place, with a warning per image).
+    #[arg(long, value_enum, default_value = "error")]
+    pub missing_textures: MissingTextures,
     /// Tangent generation for glTF meshes without tangents: mikktspace (default) or seed.
     #[arg(long, default_value = "mikktspace", value_parser = parse_tangents)]
     pub tangents: texmap::scene::tangent::TangentMethod,
@@ -370,6 +374,15 @@ pub struct IblArgs {
     /// first frame) or every (frame: what a changing environment costs, for timing).
     #[arg(long, value_enum, default_value = "once")]
     pub ibl_update: IblUpdateChoice,
+}
+
+/// `--missing-textures`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MissingTextures {
+    /// The run fails naming the image.
+    Error,
+    /// A checker stands in, with a warning.
+    Placeholder,
 }
 
 /// `--ibl-update`.
@@ -1201,6 +1214,7 @@ impl SampleArgs {
                         tangents: self.tangents,
                         allow_outside: self.allow_outside_assets,
                         default_light,
+                        placeholder_textures: self.missing_textures == MissingTextures::Placeholder,
                         ..Default::default()
                     },
                 )?;
