@@ -4,7 +4,7 @@
 //! STEP, LINEAR and CUBICSPLINE tracks at key times and between keys. CPU only.
 #![forbid(unsafe_code)]
 
-use std::path::PathBuf;
+mod common;
 
 use glam::{Mat4, Quat, Vec3};
 use texmap::scene::animation::{sample, Animations, Clip, Interpolation, NodeRest, Playing, Property, Track};
@@ -188,18 +188,6 @@ fn hierarchy_blending_looping_and_bad_keys() {
     bad(&[], &[], "no keys");
 }
 
-fn asset(name: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/assets/gltf")
-        .join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is absent", p.display());
-        None
-    }
-}
-
 /// The Khronos InterpolationTest: nine clips, one node each (STEP, LINEAR and CUBICSPLINE on
 /// translation, rotation and scale). At every key time the track is that key's value; between
 /// keys STEP holds the earlier key, LINEAR translation and scale are the average at the
@@ -208,7 +196,7 @@ fn asset(name: &str) -> Option<PathBuf> {
 /// each clip's node to the same values.
 #[test]
 fn interpolation_test_tracks() {
-    let Some(dir) = asset("InterpolationTest") else {
+    let Some(dir) = common::asset_dir("InterpolationTest") else {
         return;
     };
     let mut scene = texmap::scene::gltf::load(

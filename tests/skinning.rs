@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::path::PathBuf;
-
 use ash::vk;
 use common::{assert_clean, context};
 use glam::Vec3;
@@ -15,18 +13,6 @@ use texmap::passes::lit::{render_linear, LitOptions};
 use texmap::reference::skinning::{baked, skinned_vertices};
 use texmap::scene::animation::Playing;
 use texmap::view::ViewMode;
-
-fn asset(name: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/assets/gltf")
-        .join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is absent", p.display());
-        None
-    }
-}
 
 #[test]
 fn gpu_skinning_matches_the_cpu() {
@@ -43,7 +29,9 @@ fn gpu_skinning_matches_the_cpu() {
     };
     let mut models = 0;
     for name in ["RiggedSimple", "CesiumMan", "Fox"] {
-        let Some(dir) = asset(name) else { continue };
+        let Some(dir) = common::asset_dir(name) else {
+            continue;
+        };
         let file = std::fs::read_dir(dir.join("glTF"))
             .unwrap()
             .filter_map(|e| e.ok().map(|e| e.path()))

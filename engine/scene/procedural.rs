@@ -1151,6 +1151,13 @@ pub fn specular_demo() -> Scene {
 pub fn ibl_demo() -> Scene {
     let mut b = SceneBuilder::new();
     b.camera(look(Vec3::new(0.0, 2.0, 7.0), Vec3::new(0.0, 2.0, 0.0)));
+    gold_sphere_grid(&mut b, Vec3::ZERO);
+    b.build()
+}
+
+/// The 5 × 5 grid of gold spheres of radius 0.42, 1 m apart, metalness up the rows and
+/// roughness along the columns (0, 0.25, …, 1 each), the bottom-middle sphere at `origin`.
+fn gold_sphere_grid(b: &mut SceneBuilder, origin: Vec3) {
     let ball = b.mesh(uv_sphere(0.42, 64, 32));
     for row in 0..5 {
         for col in 0..5 {
@@ -1161,7 +1168,7 @@ pub fn ibl_demo() -> Scene {
                 roughness: col as f32 / 4.0,
                 ..Default::default()
             });
-            let p = Vec3::new((col as f32 - 2.0) * 1.0, row as f32 * 1.0, 0.0);
+            let p = origin + Vec3::new(col as f32 - 2.0, row as f32, 0.0);
             b.object(
                 &format!("sphere m{row} r{col}"),
                 ball,
@@ -1170,7 +1177,6 @@ pub fn ibl_demo() -> Scene {
             );
         }
     }
-    b.build()
 }
 
 /// The six walls of a closed box facing in (a room), centred at `center` with full extents
@@ -1241,25 +1247,7 @@ pub fn ibl_room() -> Scene {
         Vec3::new(w, h, d),
         [red, green, white, white, white, white],
     );
-    let ball = b.mesh(uv_sphere(0.42, 64, 32));
-    for row in 0..5 {
-        for col in 0..5 {
-            let m = b.material(Material {
-                name: format!("metal {row} rough {col}"),
-                base_color: Vec4::new(1.0, 0.77, 0.34, 1.0),
-                metallic: row as f32 / 4.0,
-                roughness: col as f32 / 4.0,
-                ..Default::default()
-            });
-            let p = Vec3::new((col as f32 - 2.0) * 1.0, 0.6 + row as f32 * 1.0, -2.0);
-            b.object(
-                &format!("sphere m{row} r{col}"),
-                ball,
-                m,
-                Mat4::from_translation(p),
-            );
-        }
-    }
+    gold_sphere_grid(&mut b, Vec3::new(0.0, 0.6, -2.0));
     b.light(Light::Point {
         position: Vec3::new(0.0, h - 1.8, 1.0),
         color: Vec3::splat(12.0),

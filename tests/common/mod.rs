@@ -35,3 +35,20 @@ pub fn assert_clean(ctx: &Context) {
         m.texts()
     );
 }
+
+/// The folder of the shared glTF test model `name` (`../shared/assets/gltf/NAME`), or None with
+/// a printed skip when the shared assets are absent.
+pub fn asset_dir(name: &str) -> Option<std::path::PathBuf> {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/assets/gltf")
+        .join(name);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!(
+            "SKIPPED: {} not found (the shared glTF test assets are absent)",
+            p.display()
+        );
+        None
+    }
+}
