@@ -44,10 +44,7 @@ impl Sample for Skinned {
             ));
         }
         // The clips of the model that play (by the model's own indices), and its length.
-        let own = match args.anim.animation.as_str() {
-            "auto" | "all" => vec![0],
-            _ => args.anim.clips(&model)?,
-        };
+        let own = args.anim.clips(&model)?;
         let length = own
             .iter()
             .map(|&c| model.animations.clips[c].duration())

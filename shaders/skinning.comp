@@ -48,7 +48,11 @@ void main() {
     vec4 t = vec4(rest[s + 10u], rest[s + 11u], rest[s + 12u], rest[s + 13u]);
     mat3 m3 = mat3(m);
     vec3 sp = (m * vec4(p, 1.0)).xyz;
-    vec3 sn = transpose(inverse(m3)) * n;
+    // The cofactor matrix, det(M) times the inverse transpose, is defined for a singular M too
+    // (a joint scaled to zero on one axis); its sign follows det(M) so mirrored joints keep
+    // the normal's side.
+    mat3 cof = mat3(cross(m3[1], m3[2]), cross(m3[2], m3[0]), cross(m3[0], m3[1]));
+    vec3 sn = (determinant(m3) < 0.0 ? -1.0 : 1.0) * (cof * n);
     vec3 st = m3 * t.xyz;
     sn = dot(sn, sn) > 1e-20 ? normalize(sn) : n;
     st = dot(st, st) > 1e-20 ? normalize(st) : t.xyz;

@@ -167,6 +167,12 @@ fn hierarchy_blending_looping_and_bad_keys() {
         let w = a.world(&[play(0.5, weight, false)]);
         assert_eq!(w[0], Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
     }
+    // A time that is not finite plays nothing (never an index computed from NaN).
+    for time in [f32::INFINITY, f32::NAN] {
+        let w = a.world(&[play(time, 1.0, true)]);
+        assert_eq!(w[0], Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
+        assert!(close(&sample(&slide.tracks[0], time), &[0.0; 3], 0.0));
+    }
     // Bad keys are errors naming the problem.
     let bad = |times: &[f32], values: &[f32], needle: &str| {
         let mut c = slide.clone();

@@ -1364,4 +1364,10 @@ fn skins_are_read_and_checked() {
         None,
         &["names joint 5 of 1"],
     );
+    // A joint past the skin's at weight 0 is no error, and is not left for the shader to read.
+    let s = import("skinned-zero-weight.gltf", skinned(200 << 8).as_bytes(), None).unwrap();
+    assert!(s.animations.skinned[0]
+        .influences
+        .iter()
+        .all(|(j, _)| j.iter().all(|&j| j == 0)));
 }

@@ -56,6 +56,19 @@ struct Draw {
     skinned: usize,
 }
 
+/// One vertex's influences with every joint index inside a skin of `count` joints: an index past
+/// them becomes joint 0 at weight 0.
+fn sanitize(j: &[u32; 8], w: &[f32; 8], count: u32) -> ([u32; 8], [f32; 8]) {
+    let (mut j, mut w) = (*j, *w);
+    for k in 0..8 {
+        if j[k] >= count || !w[k].is_finite() {
+            j[k] = 0;
+            w[k] = 0.0;
+        }
+    }
+    (j, w)
+}
+
 /// The skinning pass of a scene's skinned meshes.
 pub struct SkinningPass {
     pipeline: Arc<Pipeline>,
@@ -99,11 +112,17 @@ impl SkinningPass {
             let range = gpu.ranges[s.mesh];
             let first = rest.len() as u32;
             rest.extend_from_slice(&mesh.vertices);
-            influences.extend(s.influences.iter().map(|(j, w)| InfluenceGpu {
-                joints0: [j[0], j[1], j[2], j[3]],
-                joints1: [j[4], j[5], j[6], j[7]],
-                weights0: [w[0], w[1], w[2], w[3]],
-                weights1: [w[4], w[5], w[6], w[7]],
+            // Every slot is read: a joint past the skin's (weight 0, or a scene built by hand)
+            // reads joint 0 at weight 0 instead of past the palette.
+            let count = a.skins[s.skin].joints.len() as u32;
+            influences.extend(s.influences.iter().map(|(j, w)| {
+                let (j, w) = sanitize(j, w, count);
+                InfluenceGpu {
+                    joints0: [j[0], j[1], j[2], j[3]],
+                    joints1: [j[4], j[5], j[6], j[7]],
+                    weights0: [w[0], w[1], w[2], w[3]],
+                    weights1: [w[4], w[5], w[6], w[7]],
+                }
             }));
             let base = *skin_palette[s.skin].get_or_insert_with(|| {
                 let b = palette;

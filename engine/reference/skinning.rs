@@ -8,7 +8,8 @@ use crate::scene::animation::SkinnedMesh;
 use crate::scene::{Scene, Vertex};
 
 /// The vertices of skinned mesh `s` of `scene` at its current pose: positions through the
-/// weighted sum of world(joint) × inverse bind, normals through its inverse transpose, tangents
+/// weighted sum of world(joint) × inverse bind, normals through its inverse transpose (as the
+/// signed cofactor matrix, defined for a singular blend), tangents
 /// through it (unit length, handedness kept), the rest copied.
 pub fn skinned_vertices(scene: &Scene, s: &SkinnedMesh) -> Vec<Vertex> {
     let a = &scene.animations;
@@ -28,7 +29,15 @@ pub fn skinned_vertices(scene: &Scene, s: &SkinnedMesh) -> Vec<Vertex> {
             }
             let m3 = DMat3::from_mat4(m);
             let p = m * DVec4::from((DVec3::from(v.position.map(f64::from)), 1.0));
-            let n = m3.inverse().transpose() * DVec3::from(v.normal.map(f64::from));
+            // The cofactor matrix (det × inverse transpose, defined when M is singular), signed
+            // by det(M), as the GPU pass.
+            let cof = DMat3::from_cols(
+                m3.y_axis.cross(m3.z_axis),
+                m3.z_axis.cross(m3.x_axis),
+                m3.x_axis.cross(m3.y_axis),
+            );
+            let sign = if m3.determinant() < 0.0 { -1.0 } else { 1.0 };
+            let n = cof * DVec3::from(v.normal.map(f64::from)) * sign;
             let t = m3 * DVec3::new(v.tangent[0] as f64, v.tangent[1] as f64, v.tangent[2] as f64);
             let unit = |x: DVec3, fallback: DVec3| {
                 if x.length_squared() > 1e-20 {

@@ -241,8 +241,8 @@ impl Animations {
             let Some(clip) = self.clips.get(p.clip) else {
                 continue;
             };
-            // Zero, negative and NaN weights play nothing.
-            if p.weight.is_nan() || p.weight <= 0.0 {
+            // Zero, negative and NaN weights play nothing; nor does a time that is not finite.
+            if p.weight.is_nan() || p.weight <= 0.0 || !p.time.is_finite() {
                 continue;
             }
             let duration = clip.duration();
@@ -407,7 +407,8 @@ pub fn sample(track: &Track, t: f32) -> Vec<f32> {
         }
         v
     };
-    if n == 1 || t <= times[0] {
+    // A time that is not finite reads the first key (never an index computed from NaN).
+    if n == 1 || !t.is_finite() || t <= times[0] {
         return finish(value(0).to_vec());
     }
     if t >= times[n - 1] {

@@ -569,6 +569,13 @@ impl<'a> Importer<'a> {
         // Skinned objects: (object, mesh, glTF skin).
         let mut pending_skins: Vec<(usize, usize, usize)> = Vec::new();
         let mut skinned_meshes = std::collections::HashSet::new();
+        // How many nodes draw each glTF mesh.
+        let mut mesh_users = vec![0usize; doc.meshes().len()];
+        for n in doc.nodes() {
+            if let Some(m) = n.mesh() {
+                mesh_users[m.index()] += 1;
+            }
+        }
         // Depth-first in scene order: push in reverse so the first child pops first.
         let mut stack: Vec<(gltf::Node, Mat4, usize, Option<usize>)> = roots
             .into_iter()
@@ -652,8 +659,14 @@ impl<'a> Importer<'a> {
                     ));
                 }
                 let list = match &skin {
-                    // The first skinned use of a mesh takes it; later ones take copies.
-                    Some(_) if list.iter().all(|(m, _)| skinned_meshes.insert(*m)) => list,
+                    // The skinning pass writes a skinned mesh in place: a skinned node takes the
+                    // mesh itself only when no other node draws it, else its own copy.
+                    Some(_)
+                        if mesh_users[mesh.index()] == 1
+                            && list.iter().all(|(m, _)| skinned_meshes.insert(*m)) =>
+                    {
+                        list
+                    }
                     Some(_) => {
                         let weights = self.morph_weights(Some(&node), &mesh)?;
                         self.mesh_primitives(&mesh, &buffers, &weights, default_material, &mut scene)?

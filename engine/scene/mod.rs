@@ -813,9 +813,17 @@ impl Scene {
             if !a.skinned.iter().any(|s| s.object == i) {
                 o.transform = transform * o.transform;
             }
+            // Its glTF node index names a node of the other file, not of this scene.
+            o.node = None;
             self.objects.push(o);
         }
-        let normal = Mat4::from_mat3(glam::Mat3::from_mat4(transform).inverse().transpose());
+        // The merged lights keep their bake modes (lights past the list are live).
+        let lights = self.lights.len();
+        if !other.light_bake.is_empty() {
+            self.light_bake.resize(lights, LightBake::default());
+            self.light_bake
+                .extend(other.light_bake.iter().take(other.lights.len()));
+        }
         for l in other.lights {
             self.lights.push(match l {
                 Light::Directional {
@@ -823,7 +831,7 @@ impl Scene {
                     color,
                     casts_shadows,
                 } => Light::Directional {
-                    direction: normal.transform_vector3(direction).normalize_or(direction),
+                    direction: transform.transform_vector3(direction).normalize_or(direction),
                     color,
                     casts_shadows,
                 },
@@ -943,12 +951,12 @@ impl Scene {
                         continue;
                     }
                     let w = world.get(j).copied().unwrap_or(Mat4::IDENTITY);
-                    let scale = w
-                        .x_axis
-                        .truncate()
-                        .length()
-                        .max(w.y_axis.truncate().length())
-                        .max(w.z_axis.truncate().length());
+                    // The Frobenius norm of the 3 × 3 part bounds its largest stretch (shear and
+                    // non-uniform scale under rotation included).
+                    let scale = (w.x_axis.truncate().length_squared()
+                        + w.y_axis.truncate().length_squared()
+                        + w.z_axis.truncate().length_squared())
+                    .sqrt();
                     let c = w.w_axis.truncate();
                     lo = lo.min(c - Vec3::splat(r * scale));
                     hi = hi.max(c + Vec3::splat(r * scale));

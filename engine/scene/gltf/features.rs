@@ -563,6 +563,13 @@ impl Importer<'_> {
             } else {
                 v.1 = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
             }
+            // A joint of weight 0 is never read: the skinning shader reads all eight slots, so
+            // an index past the skin's joints must not be left there.
+            for k in 0..8 {
+                if v.1[k] == 0.0 {
+                    v.0[k] = 0;
+                }
+            }
         }
         if off > 0 {
             self.warn(format!(
