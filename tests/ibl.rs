@@ -97,28 +97,41 @@ fn render(
         img.iter().all(|v| v.is_finite()),
         "a NaN or infinity in the {view:?} image"
     );
-    let bvh = Bvh::new(&scene);
+    let out: Vec<Pixel> = pixels(&scene, &img, None)
+        .into_iter()
+        .map(|(_, p)| p)
+        .filter(|p| p.n.dot(p.v) >= min_ndv)
+        .collect();
+    assert!(out.len() > 1000, "{} sphere pixels", out.len());
+    out
+}
+
+/// The pixels of `img` (a W × H render of `scene`) whose camera ray hits geometry (object
+/// `object` only, when given): the hit point, and the pixel's radiance, normal and direction
+/// toward the eye.
+fn pixels(scene: &Scene, img: &[f32], object: Option<u32>) -> Vec<(DVec3, Pixel)> {
+    let bvh = Bvh::new(scene);
     let mut out = Vec::new();
     for y in 0..H {
         for x in 0..W {
             let (o, d) = camera_ray(&scene.camera, W, H, x, y);
-            let Some(hit) = bvh.closest(o, d, f32::MAX) else {
+            let Some(hit) = bvh
+                .closest(o, d, f32::MAX)
+                .filter(|h| object.is_none_or(|k| h.object == k))
+            else {
                 continue;
             };
-            let n = hit.shading_normal.as_dvec3().normalize();
-            let v = -d.as_dvec3().normalize();
-            if n.dot(v) < min_ndv {
-                continue;
-            }
             let i = ((y * W + x) * 4) as usize;
-            out.push(Pixel {
-                rgb: DVec3::new(img[i] as f64, img[i + 1] as f64, img[i + 2] as f64),
-                n,
-                v,
-            });
+            out.push((
+                (o + d * hit.t).as_dvec3(),
+                Pixel {
+                    rgb: DVec3::new(img[i] as f64, img[i + 1] as f64, img[i + 2] as f64),
+                    n: hit.shading_normal.as_dvec3().normalize(),
+                    v: -d.as_dvec3().normalize(),
+                },
+            ));
         }
     }
-    assert!(out.len() > 1000, "{} sphere pixels", out.len());
     out
 }
 
@@ -623,27 +636,7 @@ fn render_probe_lit(
         img.iter().all(|v| v.is_finite()),
         "a NaN or infinity in the probe-lit image"
     );
-    let bvh = Bvh::new(scene);
-    let sphere = (scene.objects.len() - 1) as u32;
-    let mut out = Vec::new();
-    for y in 0..H {
-        for x in 0..W {
-            let (o, d) = camera_ray(&scene.camera, W, H, x, y);
-            let Some(hit) = bvh.closest(o, d, f32::MAX).filter(|h| h.object == sphere) else {
-                continue;
-            };
-            let i = ((y * W + x) * 4) as usize;
-            let p = (o + d * hit.t).as_dvec3();
-            out.push((
-                p,
-                Pixel {
-                    rgb: DVec3::new(img[i] as f64, img[i + 1] as f64, img[i + 2] as f64),
-                    n: hit.shading_normal.as_dvec3().normalize(),
-                    v: -d.as_dvec3().normalize(),
-                },
-            ));
-        }
-    }
+    let out = pixels(scene, &img, Some((scene.objects.len() - 1) as u32));
     assert!(out.len() > 1000, "{} sphere pixels", out.len());
     out
 }

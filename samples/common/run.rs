@@ -240,7 +240,8 @@ impl AnimArgs {
 
     /// Poses `scene` at frame `number` ([`AnimArgs::time_at`]) with `clips`.
     pub fn pose(&self, scene: &mut texmap::scene::Scene, clips: &[usize], number: u64) {
-        if clips.is_empty() && self.animation != "none" {
+        // No clip plays (none given, or a scene without any): the scene stays at rest.
+        if clips.is_empty() {
             return;
         }
         let t = self.time_at(number);
