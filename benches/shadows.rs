@@ -137,6 +137,7 @@ fn main() {
                     cube: CubeMode::Layered,
                     // The pass is what is timed: rendered every frame.
                     update: ShadowUpdate::EveryFrame,
+                    cascades: None,
                 };
                 let [s, f, t] = time(&ctx, &scene, st);
                 let m = mismatch(&ctx, &scene, st);
@@ -165,6 +166,7 @@ fn main() {
                 filter: Filter::Hardware2x2,
                 cube,
                 update: ShadowUpdate::EveryFrame,
+                cascades: None,
             };
             row.push(time(&ctx, &scene, st)[0]);
         }

@@ -406,8 +406,11 @@ mod tests {
         assert_eq!((view_proj.ty, view_proj.offset, view_proj.size), ("mat4", 0, 64));
         assert_eq!(frame.member("counts").unwrap().ty, "uvec4");
         let faces = SHADOW_LAYERED_VERT.struct_layout("ShadowFaces").unwrap();
-        let faces = faces.member("point_faces").unwrap();
-        assert_eq!(faces.array.unwrap().count as usize, 6 * config::MAX_SHADOWED);
+        let faces = faces.member("layers").unwrap();
+        assert_eq!(
+            faces.array.unwrap().count as usize,
+            config::MAX_CASCADES * config::MAX_SHADOWED
+        );
         assert!(
             frame.member("point_faces").is_none(),
             "the shadow pass owns its faces"

@@ -99,6 +99,11 @@ layout(constant_id = 11) const int SHADOW_CUBE0 = 0;
 layout(constant_id = 12) const int SHADOW_CUBE1 = 0;
 layout(constant_id = 13) const int SHADOW_CUBE2 = 0;
 layout(constant_id = 14) const int SHADOW_CUBE3 = 0;
+// Per shadow slot: its cascades (0: not cascaded; engine/view/cascades.rs).
+layout(constant_id = 24) const int SHADOW_CASCADES0 = 0;
+layout(constant_id = 25) const int SHADOW_CASCADES1 = 0;
+layout(constant_id = 26) const int SHADOW_CASCADES2 = 0;
+layout(constant_id = 27) const int SHADOW_CASCADES3 = 0;
 // Bit i: sorted light i is baked into the light maps, so light-mapped materials skip it (folded
 // at pipeline creation like the light counts).
 layout(constant_id = 16) const int BAKED_LIGHTS = 0;
@@ -127,18 +132,19 @@ vec4 display(vec4 c) {
 
 #ifdef SHADOWS
 // Slot k: comparison sampler, raw depth (PCSS) and cube at bindings 6 + 3k, 7 + 3k, 8 + 3k; the
-// kind a slot does not use holds a 1x1 placeholder.
-layout(set = 0, binding = 6) uniform sampler2DShadow shadow_cmp0;
-layout(set = 0, binding = 7) uniform sampler2D shadow_depth0;
+// kind a slot does not use holds a 1x1 placeholder. 2D maps are arrays: one layer, or one per
+// cascade of a cascaded slot.
+layout(set = 0, binding = 6) uniform sampler2DArrayShadow shadow_cmp0;
+layout(set = 0, binding = 7) uniform sampler2DArray shadow_depth0;
 layout(set = 0, binding = 8) uniform samplerCubeShadow shadow_cube0;
-layout(set = 0, binding = 9) uniform sampler2DShadow shadow_cmp1;
-layout(set = 0, binding = 10) uniform sampler2D shadow_depth1;
+layout(set = 0, binding = 9) uniform sampler2DArrayShadow shadow_cmp1;
+layout(set = 0, binding = 10) uniform sampler2DArray shadow_depth1;
 layout(set = 0, binding = 11) uniform samplerCubeShadow shadow_cube1;
-layout(set = 0, binding = 12) uniform sampler2DShadow shadow_cmp2;
-layout(set = 0, binding = 13) uniform sampler2D shadow_depth2;
+layout(set = 0, binding = 12) uniform sampler2DArrayShadow shadow_cmp2;
+layout(set = 0, binding = 13) uniform sampler2DArray shadow_depth2;
 layout(set = 0, binding = 14) uniform samplerCubeShadow shadow_cube2;
-layout(set = 0, binding = 15) uniform sampler2DShadow shadow_cmp3;
-layout(set = 0, binding = 16) uniform sampler2D shadow_depth3;
+layout(set = 0, binding = 15) uniform sampler2DArrayShadow shadow_cmp3;
+layout(set = 0, binding = 16) uniform sampler2DArray shadow_depth3;
 layout(set = 0, binding = 17) uniform samplerCubeShadow shadow_cube3;
 
 // A point light's cube (engine/scene/cube.rs): the face the direction selects stores
@@ -184,11 +190,14 @@ float linear_depth(int k, float z, bool spot) {
 // pipeline (the slot's light index against the light counts), so only one kind's code is kept.
 // The first VERTEX_SHADOW_SLOTS_READ slots take their coordinates from the vertex stage (`k` is a
 // constant, so the choice folds); ng is then normalize(v_normal), flipped on back faces.
-float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, vec3 p, vec3 ng, bool spot) {
-    bool vertex = k < VERTEX_SHADOW_SLOTS_READ;
+// A cascaded slot reads layer `layer` through `view_proj` with texel size `texel` (never from the
+// vertex stage); other slots pass layer 0 and their own block's matrix and texel.
+float map_visibility(int k, sampler2DArrayShadow shadow_cmp, sampler2DArray shadow_depth, vec3 p, vec3 ng, bool spot,
+                     float layer, mat4 view_proj, float texel_size, bool cascaded) {
+    bool vertex = k < VERTEX_SHADOW_SLOTS_READ && !cascaded;
     int kv = min(k, VERTEX_SHADOW_SLOT_DECL - 1);  // in range on the side not taken
     float ng_scale = (gl_FrontFacing ? 1.0 : -1.0) / length(v_normal);
-    float texel = u.shadows[k].params.x;
+    float texel = texel_size;
     if (spot) {
         float along = vertex ? v_shadow_axis[2 * kv] : dot(p - u.shadows[k].light.xyz, u.shadows[k].axis.xyz);
         texel *= max(along, 1e-4);
@@ -206,7 +215,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         offset = 1.41421356 * texel * (u.shadows[k].params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
     vec4 clip = vertex ? v_shadow_clip[2 * kv] + (offset * ng_scale) * v_shadow_clip[2 * kv + 1]
-                       : u.shadows[k].view_proj * vec4(p + ng * offset, 1.0);
+                       : view_proj * vec4(p + ng * offset, 1.0);
     if (spot && clip.w <= 0.0) {
         return 1.0;
     }
@@ -223,7 +232,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
     }
     float size = u.shadows[k].params.w;
     if (FILTER == FILTER_NEAREST || FILTER == FILTER_HARDWARE) {
-        return texture(shadow_cmp, vec3(uv, z));
+        return texture(shadow_cmp, vec4(uv, layer, z));
     }
     if (FILTER == FILTER_PCF) {
         // N x N nearest comparisons at uv + (i - h, j - h) / size, h = (N - 1) / 2: the texels
@@ -236,7 +245,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         float sum = 0.0;
         for (int bj = 0; bj < (KERNEL + 1) / 2; ++bj) {
             for (int bi = 0; bi < (KERNEL + 1) / 2; ++bi) {
-                vec4 g = textureGather(shadow_cmp, (t0 + vec2(2 * bi + 1, 2 * bj + 1)) / size, z);
+                vec4 g = textureGather(shadow_cmp, vec3((t0 + vec2(2 * bi + 1, 2 * bj + 1)) / size, layer), z);
                 bool col = 2 * bi + 1 < KERNEL;
                 bool row = 2 * bj + 1 < KERNEL;
                 sum += g.w + (col ? g.z : 0.0) + (row ? g.x : 0.0) + (col && row ? g.y : 0.0);
@@ -255,7 +264,7 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
         float sum = 0.0;
         float count = 0.0;
         for (int i = 0; i < KERNEL; ++i) {
-            float d = textureLod(shadow_depth, uv + rot * POISSON[i] * light_size, 0.0).r;
+            float d = textureLod(shadow_depth, vec3(uv + rot * POISSON[i] * light_size, layer), 0.0).r;
             if (d < z) {
                 sum += linear_depth(k, d, spot);
                 count += 1.0;
@@ -269,13 +278,51 @@ float map_visibility(int k, sampler2DShadow shadow_cmp, sampler2D shadow_depth, 
     }
     float lit = 0.0;
     for (int i = 0; i < KERNEL; ++i) {
-        lit += texture(shadow_cmp, vec3(uv + rot * POISSON[i] * radius, z));
+        lit += texture(shadow_cmp, vec4(uv + rot * POISSON[i] * radius, layer, z));
     }
     return lit / float(KERNEL);
 }
 
+// The cascade (view depth along the fitted camera's axis) of world point p in slot k, -1 past the
+// last; `t` is where p sits in the cascade's blend band (1 outside it, 0 at the cascade's end).
+int cascade_of(int k, int count, vec3 p, out float t) {
+    float d = dot(p - u.cascades[k].eye.xyz, u.cascades[k].forward.xyz);
+    t = 1.0;
+    for (int i = 0; i < count; ++i) {
+        float end = u.cascades[k].ends[i / 4][i % 4];
+        if (d <= end) {
+            float start = i == 0 ? u.cascades[k].forward.w : u.cascades[k].ends[(i - 1) / 4][(i - 1) % 4];
+            float band = u.cascades[k].eye.w * (end - start);
+            t = band > 0.0 ? clamp((end - d) / band, 0.0, 1.0) : 1.0;
+            return i;
+        }
+    }
+    return -1;
+}
+
+#define CASCADE_VISIBILITY(k, i, p, ng) map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, false, float(i), \
+    u.cascades[k].view_proj[i], u.cascades[k].texel[(i) / 4][(i) % 4], true)
+
+// A cascaded slot's visibility: its cascade's, blended into the next one's (the last one's into
+// lit) across the band at the cascade's far end; lit past the last cascade.
+#define CASCADED_VISIBILITY(k, p, ng) { \
+    float t; \
+    int i = cascade_of(k, SHADOW_CASCADES##k, p, t); \
+    if (i < 0) { \
+        slot_vis[k] = 1.0; \
+    } else { \
+        float vis = CASCADE_VISIBILITY(k, i, p, ng); \
+        if (t < 1.0) { \
+            float next = i + 1 < SHADOW_CASCADES##k ? CASCADE_VISIBILITY(k, i + 1, p, ng) : 1.0; \
+            vis = mix(next, vis, t); \
+        } \
+        slot_vis[k] = vis; \
+    } \
+}
+
 #define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, p, ng) \
-    : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT))
+    : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT, \
+                     0.0, u.shadows[k].view_proj, u.shadows[k].params.x, false))
 #endif
 
 // Each slot's visibility, computed once per fragment before the light loops: the guards are
@@ -285,19 +332,48 @@ float slot_vis[4] = float[4](1.0, 1.0, 1.0, 1.0);
 
 void compute_shadow_slots(vec3 p, vec3 ng) {
 #ifdef SHADOWS
-    if (SHADOW_LIGHT0 >= 0) {
+    if (SHADOW_LIGHT0 >= 0 && SHADOW_CASCADES0 > 0) CASCADED_VISIBILITY(0, p, ng)
+    else if (SHADOW_LIGHT0 >= 0) {
         slot_vis[0] = SLOT_VISIBILITY(0, p, ng);
     }
-    if (SHADOW_LIGHT1 >= 0) {
+    if (SHADOW_LIGHT1 >= 0 && SHADOW_CASCADES1 > 0) CASCADED_VISIBILITY(1, p, ng)
+    else if (SHADOW_LIGHT1 >= 0) {
         slot_vis[1] = SLOT_VISIBILITY(1, p, ng);
     }
-    if (SHADOW_LIGHT2 >= 0) {
+    if (SHADOW_LIGHT2 >= 0 && SHADOW_CASCADES2 > 0) CASCADED_VISIBILITY(2, p, ng)
+    else if (SHADOW_LIGHT2 >= 0) {
         slot_vis[2] = SLOT_VISIBILITY(2, p, ng);
     }
-    if (SHADOW_LIGHT3 >= 0) {
+    if (SHADOW_LIGHT3 >= 0 && SHADOW_CASCADES3 > 0) CASCADED_VISIBILITY(3, p, ng)
+    else if (SHADOW_LIGHT3 >= 0) {
         slot_vis[3] = SLOT_VISIBILITY(3, p, ng);
     }
 #endif
+}
+
+// The cascade view (VIEW 8): R the first slot's cascade (-1 past the last, or not cascaded), G
+// its shadow-map texels per screen pixel (the geometric mean of the map coordinates' screen
+// derivatives, in texels), B the slot's visibility.
+vec3 cascade_view(vec3 p) {
+    // The world position's screen derivatives, taken in uniform control flow; the orthographic
+    // map is affine in p, so the map coordinates' derivatives are its linear part times these.
+    vec3 px = dFdx(p);
+    vec3 py = dFdy(p);
+#ifdef SHADOWS
+    if (SHADOW_CASCADES0 > 0) {
+        float t;
+        int i = cascade_of(0, SHADOW_CASCADES0, p, t);
+        if (i >= 0) {
+            float half_size = 0.5 * u.shadows[0].params.w;
+            vec2 dx = (u.cascades[0].view_proj[i] * vec4(px, 0.0)).xy * half_size;
+            vec2 dy = (u.cascades[0].view_proj[i] * vec4(py, 0.0)).xy * half_size;
+            float area = abs(dx.x * dy.y - dx.y * dy.x);
+            return vec3(float(i), sqrt(area), slot_vis[0]);
+        }
+        return vec3(-1.0, 0.0, slot_vis[0]);
+    }
+#endif
+    return vec3(-1.0, 0.0, slot_vis[0]);
 }
 
 // Visibility of sorted light `light_index` (1 where it has no shadow map).
@@ -379,6 +455,9 @@ void main() {
     } else if (VIEW == 2) {
         // The shaded normal (world space), as the unit vector's xyz (the display encodes it).
         out_color = vec4(n, 1.0);
+        return;
+    } else if (VIEW == 8) {
+        out_color = vec4(cascade_view(v_world), 1.0);
         return;
     } else if (VIEW == 3) {
         out_color = vec4(vec3(clamp(length(draw_camera_pos() - v_world) / u.view_params.x, 0.0, 1.0)), 1.0);

@@ -23,6 +23,7 @@ fn settings(bias: BiasMode, filter: Filter) -> ShadowSettings {
         filter,
         cube: Default::default(),
         update: Default::default(),
+        cascades: None,
     }
 }
 

@@ -75,6 +75,8 @@ pub struct ForwardOptions {
     /// Per shadow slot: the index in the kind-sorted light array of its light, and whether that
     /// is a point light (a cube map).
     pub shadowed: [Option<(u32, bool)>; MAX_SHADOWED],
+    /// Per shadow slot: its cascades (0: not cascaded).
+    pub cascades: [u32; MAX_SHADOWED],
     /// Debug view.
     pub view: ViewMode,
     /// Pipelines for a reflection probe's capture (faces from `capture_faces`): six passes
@@ -182,10 +184,14 @@ impl ForwardOptions {
     /// has a shadow-casting directional or spot light among the first [`crate::scene::MAX_LIGHTS`]).
     pub fn for_scene(scene: &Scene, settings: Option<ShadowSettings>, view: ViewMode) -> Self {
         let mut shadowed = [None; MAX_SHADOWED];
-        if settings.is_some() {
+        let mut cascades = [0; MAX_SHADOWED];
+        if let Some(st) = settings {
             for (k, li) in shadowed_lights(scene).into_iter().enumerate() {
                 let cube = matches!(scene.lights[li], Light::Point { .. });
                 shadowed[k] = sorted_index(&scene.lights, li).map(|s| (s as u32, cube));
+                if let (Light::Directional { .. }, Some(c)) = (scene.lights[li], st.cascades) {
+                    cascades[k] = c.count.clamp(1, crate::view::MAX_CASCADES as u32);
+                }
             }
         }
         let baked = (0..scene.lights.len())
@@ -196,6 +202,7 @@ impl ForwardOptions {
             light_counts: light_counts(&scene.lights),
             shadow: settings.filter(|_| shadowed[0].is_some()),
             shadowed,
+            cascades,
             view,
             capture: None,
             baked,
@@ -430,6 +437,7 @@ impl ForwardPass {
             ViewMode::Uv => 5,
             ViewMode::IblSpecular => 6,
             ViewMode::IblDiffuse => 7,
+            ViewMode::Cascades => 8,
         };
         // The environment terms' views exist only with image-based lighting.
         if options.ibl.is_none() && matches!(options.view, ViewMode::IblSpecular | ViewMode::IblDiffuse) {
@@ -460,6 +468,7 @@ impl ForwardPass {
         .map(|(n, v)| (n.to_string(), v))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_LIGHT{k}"), slot(k))))
         .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CUBE{k}"), cube(k))))
+        .chain((0..MAX_SHADOWED).map(|k| (format!("SHADOW_CASCADES{k}"), options.cascades[k])))
         // Declared by the image-based-lighting variants only.
         .chain(ibl.map(|i| {
             (
@@ -473,7 +482,10 @@ impl ForwardPass {
         // stages size those arrays by the same numbers.
         let lights = (nd + np + ns) as usize;
         let slots = if shadows {
-            options.shadowed.iter().take_while(|s| s.is_some()).count()
+            // Cascaded slots compute their coordinates per fragment (the cascade is chosen there).
+            (0..MAX_SHADOWED)
+                .take_while(|&k| options.shadowed[k].is_some() && options.cascades[k] == 0)
+                .count()
         } else {
             0
         };
@@ -700,10 +712,11 @@ impl ForwardPass {
                 p.read(h, Access::FragmentSampled);
             }
         }
-        let mut sky = if self.options.view == ViewMode::Lit {
-            [0.45, 0.55, 0.7, 1.0]
-        } else {
-            [0.0, 0.0, 0.0, 1.0]
+        let mut sky = match self.options.view {
+            ViewMode::Lit => [0.45, 0.55, 0.7, 1.0],
+            // No cascade, and alpha 0: the background (the display shows it black).
+            ViewMode::Cascades => [-1.0, 0.0, 0.0, 0.0],
+            _ => [0.0, 0.0, 0.0, 1.0],
         };
         if let Some(e) = display {
             // The background through the same transform as the shaded pixels.
@@ -742,7 +755,7 @@ impl ForwardPass {
         p.record(move |ctx| {
             let shadow_views = shadows
                 .iter()
-                .map(|&h| Ok(ctx.image(h)?.view()))
+                .map(|&h| Ok(ctx.image(h)?.sampled_array_view()))
                 .collect::<Result<Vec<_>>>()?;
             let ibl_views = match ibl {
                 Some((sampler, i)) => Some((
@@ -813,9 +826,9 @@ impl ForwardPass {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
                     for (k, &[cmp_b, depth_b, cube_b]) in SHADOW_SLOTS.iter().enumerate() {
                         let (map, cube_view) = match (shadow_views.get(k), self.options.shadowed[k]) {
-                            (Some(&v), Some((_, true))) => (flat.view(), v),
+                            (Some(&v), Some((_, true))) => (flat.sampled_array_view(), v),
                             (Some(&v), _) => (v, cube.view()),
-                            (None, _) => (flat.view(), cube.view()),
+                            (None, _) => (flat.sampled_array_view(), cube.view()),
                         };
                         descriptors.push((cmp_b, Descriptor::Texture(map, cmp, layout)));
                         descriptors.push((depth_b, Descriptor::Texture(map, raw, layout)));

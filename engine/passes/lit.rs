@@ -140,6 +140,8 @@ pub struct LitRenderer {
     reflect: Option<super::reflect::ReflectionPass>,
     /// The view-projection each slot's uniforms were written with.
     view_proj: Vec<glam::Mat4>,
+    /// The last frame's width / height (cascades are fitted to the camera at it).
+    aspect: f32,
     /// Exposure applied before the display transform.
     pub exposure: f32,
     /// The counts of what `gpu` holds (a change re-uploads).
@@ -215,6 +217,9 @@ impl LitRenderer {
         options: LitOptions,
         environment: Option<super::reflect::Environment>,
     ) -> Result<Self> {
+        if let Some(c) = options.shadows.and_then(|s| s.cascades) {
+            c.validate()?;
+        }
         let gpu = GpuScene::upload(ctx, &scene)?;
         let skinning = super::skinning::SkinningPass::new(ctx, &scene, &gpu, frames_in_flight)?;
         let scene_shape_source = SceneShape::of(&scene);
@@ -290,6 +295,7 @@ impl LitRenderer {
             reflect,
             view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
+            aspect: 16.0 / 9.0,
             shape: scene_shape_source,
             views: Vec::new(),
             sky: match (ibl.as_ref().and_then(|e| e.environment()), options.view) {
@@ -302,15 +308,20 @@ impl LitRenderer {
     }
 
     /// The shadow slots' projections this frame, in slot order (they follow the lights and the
-    /// scene bounds).
+    /// scene bounds; cascades follow the scene's camera at the last [`LitRenderer::update`]'s
+    /// aspect, extra views included).
     pub fn shadow_projections(&self) -> Vec<(ShadowProjection, ShadowSettings)> {
         let Some(st) = self.options.shadows else {
             return Vec::new();
         };
         let bounds = self.scene.bounds();
+        let cam = &self.scene.camera;
         shadowed_lights(&self.scene)
             .into_iter()
-            .filter_map(|li| ShadowProjection::of(&self.scene.lights[li], bounds, st.size).map(|p| (p, st)))
+            .filter_map(|li| {
+                ShadowProjection::for_view(&self.scene.lights[li], bounds, &st, cam, self.aspect)
+                    .map(|p| (p, st))
+            })
             .collect()
     }
 
@@ -341,6 +352,7 @@ impl LitRenderer {
             .scene
             .camera
             .shifted_view_proj((extent.width, extent.height), shift);
+        self.aspect = extent.width.max(1) as f32 / extent.height.max(1) as f32;
         let shadows = self.shadow_projections();
         let n = self.uniforms.len();
         self.view_proj[slot % n] = view_proj;
@@ -538,6 +550,7 @@ impl LitRenderer {
             // exposure). The data views below store their values themselves.
             ViewMode::Unlit => 1.0,
             ViewMode::Normal => TonemapPass::RAW_SIGNED,
+            ViewMode::Cascades => TonemapPass::RAW_CASCADES,
             // The environment's terms are radiance: shown at exposure 1, like the lit view.
             ViewMode::IblSpecular | ViewMode::IblDiffuse => 1.0,
             _ => TonemapPass::RAW,

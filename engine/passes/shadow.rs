@@ -4,6 +4,10 @@
 //!
 //! - Directional lights: orthographic, fitted to the scene's bounds (tight near and far).
 //! - Spot lights: perspective from the outer cone angle, near and far fitted to the bounds.
+//! - Directional lights with cascades ([`crate::view::CascadeSettings`]): one orthographic map
+//!   per slice of the camera's view depth, the layers of one depth image, drawn by one layered
+//!   pass (`gl_Layer`, each caster instanced over the cascades its bounds reach) or one pass per
+//!   layer; fitting and stabilisation in [`crate::view::cascade_views`].
 //! - Point lights: a cube of six 90° shadow maps, rendered as six passes, one layered pass
 //!   (`gl_Layer`) or one multiview pass (a six-view mask, where the driver is trusted with it); the face matrices come from [`crate::scene::cube`], so rendering and the
 //!   lighting's cube lookup agree by construction.
@@ -36,7 +40,7 @@ use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGra
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
-use crate::view::MAX_SHADOWED;
+use crate::view::{CascadeSet, MAX_CASCADES, MAX_SHADOWED};
 // The shared vocabulary, re-exported where it used to live.
 pub use crate::view::{
     light_view, point_view, BiasMode, CubeMode, DepthFormat, Filter, LightView, PointView, ShadowProjection,
@@ -78,23 +82,31 @@ assert_glsl_layout!(
 );
 assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "Push" => Push { mvp: "model", material, face_base });
 
-/// The layered point-shadow pass's own uniform block: each shadow slot's point-light cube faces
-/// (world to face clip space), six a slot; mirrors `ShadowFaces` in `shaders/shadow_layered.vert`.
+/// The layered shadow passes' own uniform block: each shadow slot's layer matrices (world to
+/// layer clip space), [`MAX_CASCADES`] a slot: a point light's six cube faces or a directional
+/// light's cascades; mirrors `ShadowFaces` in `shaders/shadow_layered.vert`.
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct ShadowFacesGpu {
-    /// Six matrices per shadow slot (zero where the slot is not a point light).
-    pub point_faces: [[[f32; 4]; 4]; 6 * MAX_SHADOWED],
+    /// [`MAX_CASCADES`] matrices per shadow slot (zero where unused).
+    pub layers: [[[f32; 4]; 4]; MAX_CASCADES * MAX_SHADOWED],
 }
 
-assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "ShadowFaces" => ShadowFacesGpu { point_faces });
+assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "ShadowFaces" => ShadowFacesGpu { layers });
 
 impl ShadowFacesGpu {
-    /// The faces of the slots' projections (`projections` in slot order).
+    /// The layers of the slots' projections (`projections` in slot order).
     pub fn new(projections: &[(ShadowProjection, ShadowSettings)]) -> Self {
         Self {
-            point_faces: std::array::from_fn(|i| match projections.get(i / 6) {
-                Some((ShadowProjection::Cube(p), _)) => p.faces[i % 6].to_cols_array_2d(),
+            layers: std::array::from_fn(|i| match projections.get(i / MAX_CASCADES) {
+                Some((ShadowProjection::Cube(p), _)) => p
+                    .faces
+                    .get(i % MAX_CASCADES)
+                    .map_or([[0.0; 4]; 4], |f| f.to_cols_array_2d()),
+                Some((ShadowProjection::Cascades(c), _)) => c
+                    .views
+                    .get(i % MAX_CASCADES)
+                    .map_or([[0.0; 4]; 4], |v| v.view_proj.to_cols_array_2d()),
                 _ => [[0.0; 4]; 4],
             }),
         }
@@ -119,6 +131,11 @@ pub struct ShadowPass {
     /// Per light index: the signature ([`ShadowPass::signature`]) of what its cached map holds,
     /// set when the map's pass is recorded (a declared pass the graph culls writes nothing).
     written: std::cell::RefCell<std::collections::HashMap<usize, u64>>,
+    /// Per frame slot: the shadow slots' projections [`ShadowPass::update`] was given (the
+    /// cascaded maps are drawn with them).
+    projections: Vec<Vec<(ShadowProjection, ShadowSettings)>>,
+    /// The casters drawn into each cascade of the last cascaded map recorded.
+    cascade_draws: std::cell::RefCell<Vec<u32>>,
 }
 
 impl ShadowPass {
@@ -143,7 +160,15 @@ impl ShadowPass {
             fallback_warned: Default::default(),
             format,
             written: Default::default(),
+            projections: vec![Vec::new(); frames_in_flight.max(1)],
+            cascade_draws: Default::default(),
         })
+    }
+
+    /// The casters drawn into each cascade of the last cascaded map recorded (a caster is drawn
+    /// into the cascades whose light-space box its bounds overlap).
+    pub fn cascade_draws(&self) -> Vec<u32> {
+        self.cascade_draws.borrow().clone()
     }
 
     /// Forgets every cached map (after the scene's meshes or materials were edited in place and
@@ -218,6 +243,7 @@ impl ShadowPass {
     /// of the shadowed point lights among `projections` (slot order).
     pub fn update(&mut self, slot: usize, projections: &[(ShadowProjection, ShadowSettings)]) -> Result<()> {
         let n = self.faces.len();
+        self.projections[slot % n] = projections.to_vec();
         self.faces[slot % n].write(0, bytemuck::bytes_of(&ShadowFacesGpu::new(projections)))
     }
 
@@ -328,6 +354,22 @@ impl ShadowPass {
                 });
                 continue;
             }
+            let slot_index = crate::view::shadowed_lights(scene).iter().position(|&l| l == li);
+            let cascades =
+                slot_index.and_then(|k| match self.projections[slot % self.projections.len()].get(k) {
+                    Some((ShadowProjection::Cascades(c), _)) => Some(&**c),
+                    _ => None,
+                });
+            if let (Some(c), Some(k)) = (cascades, slot_index) {
+                let image = self.add_cascades(g, scene, gpu, settings, li, k, c, uniforms, casters)?;
+                maps.push(ShadowMap {
+                    image,
+                    cube: false,
+                    light: li,
+                    settings,
+                });
+                continue;
+            }
             let sig = Self::signature(scene, li, &settings, casters);
             let desc = GraphImageDesc::d2(self.format.vk(), settings.size, settings.size);
             let (img, render) = self.map_image(g, scene, li, desc, &settings, sig);
@@ -348,7 +390,9 @@ impl ShadowPass {
                 let bounds = *bounds.get_or_init(|| scene.bounds());
                 let view = light_view(light, bounds, settings.size).expect("directional or spot light");
                 self.mark_written(li, sig);
-                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0)
+                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0, &|_| {
+                    Some((0, 1))
+                })
             });
             maps.push(ShadowMap {
                 image: img,
@@ -360,9 +404,113 @@ impl ShadowPass {
         Ok(maps)
     }
 
+    /// Declares light `li`'s cascaded map (shadow slot `k`): one layered pass over the cascades,
+    /// or one pass per cascade where the device cannot pick a layer in the vertex stage.
+    #[allow(clippy::too_many_arguments)]
+    fn add_cascades<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        scene: &'a Scene,
+        gpu: &'a GpuScene,
+        settings: ShadowSettings,
+        li: usize,
+        k: usize,
+        cascades: &'a CascadeSet,
+        uniforms: &'a crate::vk::Buffer,
+        casters: u64,
+    ) -> Result<ImageHandle> {
+        use std::hash::{Hash, Hasher};
+        let n = cascades.views.len() as u32;
+        // The cached map holds these cascades' matrices: a camera that stays within a snapped
+        // texel keeps them (stabilised), so the map is kept.
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        Self::signature(scene, li, &settings, casters).hash(&mut h);
+        for v in &cascades.views {
+            v.view_proj
+                .to_cols_array()
+                .iter()
+                .for_each(|c| c.to_bits().hash(&mut h));
+        }
+        let sig = h.finish();
+        let desc = GraphImageDesc {
+            format: self.format.vk(),
+            extent: vk::Extent2D {
+                width: settings.size,
+                height: settings.size,
+            },
+            layers: n,
+            mips: 1,
+            cube: false,
+        };
+        let (mut img, render) = self.map_image(g, scene, li, desc, &settings, sig);
+        if !render {
+            return Ok(img);
+        }
+        let bias = settings.bias;
+        // Each caster's cascades: those whose light-space box its bounds overlap (every box spans
+        // the scene's depth along the light, so a caster between a slice and the light is kept).
+        let reach: Rc<OnceCell<Vec<Option<(u32, u32)>>>> = Rc::default();
+        let ranges = move |reach: &OnceCell<Vec<Option<(u32, u32)>>>| -> Vec<Option<(u32, u32)>> {
+            reach.get_or_init(|| caster_cascades(scene, cascades)).clone()
+        };
+        let face_base = (MAX_CASCADES * k) as u32;
+        if self.layered {
+            let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
+            let mut p = g.add_pass(format!("shadow {li} cascades"), PassKind::Raster);
+            p.read_buffer(ubo, crate::vk::Access::UniformRead);
+            p.layers(n);
+            img = p.depth(img, Load::Clear(1.0));
+            p.record(move |ctx| {
+                let r = ranges(&reach);
+                self.count_cascade_draws(&r, n);
+                self.mark_written(li, sig);
+                self.draw_casters(
+                    ctx.cmd,
+                    scene,
+                    gpu,
+                    bias,
+                    Mat4::IDENTITY,
+                    Some((uniforms, CubeMode::Layered)),
+                    face_base,
+                    &|o| r[o],
+                )
+            });
+        } else {
+            for c in 0..n {
+                let mut p = g.add_pass(format!("shadow {li} cascade {c}"), PassKind::Raster);
+                img = p.depth_layer(img, c, Load::Clear(1.0));
+                let reach = reach.clone();
+                p.record(move |ctx| {
+                    let r = ranges(&reach);
+                    if c == 0 {
+                        self.count_cascade_draws(&r, n);
+                    }
+                    if c == n - 1 {
+                        self.mark_written(li, sig);
+                    }
+                    let inside = |o: usize| r[o].filter(|&(a, m)| (a..a + m).contains(&c)).map(|_| (0, 1));
+                    let vp = cascades.views[c as usize].view_proj;
+                    self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0, &inside)
+                });
+            }
+        }
+        Ok(img)
+    }
+
+    fn count_cascade_draws(&self, ranges: &[Option<(u32, u32)>], n: u32) {
+        let mut d = vec![0u32; n as usize];
+        for &(a, m) in ranges.iter().flatten() {
+            for c in a..(a + m).min(n) {
+                d[c as usize] += 1;
+            }
+        }
+        *self.cascade_draws.borrow_mut() = d;
+    }
+
     /// Records the casters of one depth pass: `mvp` per object, or, when `faces` (the pass's
-    /// [`ShadowFacesGpu`] buffer) is given, the pipelines of `mode`'s one-pass cube (six
-    /// instances for the layered pass, one for multiview).
+    /// [`ShadowFacesGpu`] buffer) is given, the pipelines of `mode`'s one-pass layers (instanced
+    /// over the layers for the layered pass, one instance for multiview). `instances` gives each
+    /// object's (first instance, instance count), None: not drawn.
     #[allow(clippy::too_many_arguments)] // one call site per pass kind; a struct would only rename them
     fn draw_casters(
         &self,
@@ -373,6 +521,7 @@ impl ShadowPass {
         view_proj: Mat4,
         faces: Option<(&crate::vk::Buffer, CubeMode)>,
         face_base: u32,
+        instances: &dyn Fn(usize) -> Option<(u32, u32)>,
     ) -> Result<()> {
         let (constant, slope, clamp) = match bias {
             BiasMode::Hardware {
@@ -384,7 +533,10 @@ impl ShadowPass {
         };
         let mut bound: Option<(bool, Arc<Pipeline>)> = None;
         let mode = faces.map_or(CubeMode::SixPasses, |f| f.1);
-        for o in &scene.objects {
+        for (oi, o) in scene.objects.iter().enumerate() {
+            let Some((first_instance, instance_count)) = instances(oi) else {
+                continue;
+            };
             let mat = &scene.materials[o.material];
             let masked = mat.alpha_mode != AlphaMode::Opaque;
             if bound.as_ref().map(|b| b.0) != Some(masked) {
@@ -428,10 +580,10 @@ impl ShadowPass {
             let r = gpu.ranges[o.mesh];
             cmd.draw_indexed(
                 r.index_count,
-                if mode == CubeMode::Layered { 6 } else { 1 },
+                instance_count,
                 r.first_index,
                 r.base_vertex,
-                0,
+                first_instance,
             );
         }
         Ok(())
@@ -467,10 +619,11 @@ impl ShadowPass {
         let bias = settings.bias;
         // The light's shadow slot gives its faces' place in [`ShadowFacesGpu`]; lights past the
         // slots are culled (the lighting does not read them), so their faces are never needed.
-        let face_base = 6 * crate::view::shadowed_lights(scene)
-            .iter()
-            .position(|&l| l == li)
-            .unwrap_or(0) as u32;
+        let face_base = MAX_CASCADES as u32
+            * crate::view::shadowed_lights(scene)
+                .iter()
+                .position(|&l| l == li)
+                .unwrap_or(0) as u32;
         let mode = self.cube_mode(settings.cube);
         let fell_back = mode != settings.cube && settings.cube == CubeMode::Multiview;
         if fell_back && !self.fallback_warned.replace(true) {
@@ -500,6 +653,7 @@ impl ShadowPass {
                     Mat4::IDENTITY,
                     Some((uniforms, mode)),
                     face_base,
+                    &|_| Some((0, if mode == CubeMode::Layered { 6 } else { 1 })),
                 )
             });
         } else {
@@ -514,10 +668,67 @@ impl ShadowPass {
                     if face == 5 {
                         self.mark_written(li, sig);
                     }
-                    self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0)
+                    self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0, &|_| {
+                        Some((0, 1))
+                    })
                 });
             }
         }
         Ok(img)
     }
+}
+
+/// Each object's cascades as (first, count): the range of cascades whose light-space box (x and
+/// y; every box spans the scene's depth along the light) its world bounds overlap, None when it
+/// reaches none. Skinned objects, whose vertices move on the GPU, reach every cascade.
+pub fn caster_cascades(scene: &Scene, cascades: &CascadeSet) -> Vec<Option<(u32, u32)>> {
+    let n = cascades.views.len() as u32;
+    let skinned: std::collections::HashSet<usize> =
+        scene.animations.skinned.iter().map(|s| s.object).collect();
+    let mut local: Vec<Option<(Vec3, Vec3)>> = vec![None; scene.meshes.len()];
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(oi, o)| {
+            if skinned.contains(&oi) {
+                return Some((0, n));
+            }
+            let (lo, hi) = *local[o.mesh].get_or_insert_with(|| {
+                scene.meshes[o.mesh].vertices.iter().fold(
+                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                    |(a, b), v| {
+                        let p = Vec3::from(v.position);
+                        (a.min(p), b.max(p))
+                    },
+                )
+            });
+            if lo.x > hi.x {
+                return None;
+            }
+            let corners: [Vec3; 8] = std::array::from_fn(|i| {
+                o.transform.transform_point3(Vec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                ))
+            });
+            let hits: Vec<u32> = (0..n)
+                .filter(|&c| {
+                    let vp = cascades.views[c as usize].view_proj;
+                    let (mut a, mut b) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
+                    for p in &corners {
+                        let q = vp.project_point3(*p).truncate();
+                        a = a.min(q);
+                        b = b.max(q);
+                    }
+                    a.x <= 1.0 && b.x >= -1.0 && a.y <= 1.0 && b.y >= -1.0
+                })
+                .collect();
+            match (hits.first(), hits.last()) {
+                (Some(&a), Some(&b)) => Some((a, b - a + 1)),
+                _ => None,
+            }
+        })
+        .collect()
 }

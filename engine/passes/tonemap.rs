@@ -40,6 +40,8 @@ impl TonemapPass {
     pub const RAW: f32 = -1.0;
     /// Exposure value that selects the pass-through of a signed unit vector, encoded 0.5 + 0.5·v.
     pub const RAW_SIGNED: f32 = -2.0;
+    /// Exposure value that selects the cascade view's palette (R: cascade index, B: visibility).
+    pub const RAW_CASCADES: f32 = -3.0;
 
     /// Declares the pass: reads `hdr`, writes a new transient display image of the same size
     /// (`exposure` ≥ 0, or [`TonemapPass::RAW`] / [`TonemapPass::RAW_SIGNED`]).
@@ -68,7 +70,13 @@ impl TonemapPass {
                 sampler,
                 Some([
                     exposure,
-                    if exposure == Self::RAW_SIGNED { 1.0 } else { 0.0 },
+                    if exposure == Self::RAW_SIGNED {
+                        1.0
+                    } else if exposure == Self::RAW_CASCADES {
+                        2.0
+                    } else {
+                        0.0
+                    },
                     0.0,
                     0.0,
                 ]),
@@ -118,7 +126,12 @@ impl DepthView {
         let sampler = &self.sampler;
         p.record(move |ctx| {
             let img = ctx.image(map)?;
-            let view = if cube { img.attachment_view() } else { img.view() };
+            // A cascaded map shows its first cascade.
+            let view = if cube {
+                img.attachment_view()
+            } else {
+                img.layer_view(0)
+            };
             super::draw_fullscreen(ctx.cmd, pipeline, Some(view), sampler, None);
             Ok(())
         });

@@ -1396,6 +1396,154 @@ pub fn opacity_demo() -> Scene {
     b.build()
 }
 
+/// The cascaded-shadow level: a 200 m square of ground, 44 boxes of 1 to 12 m, 24 poles 6 m
+/// tall and 20 trees (a trunk and two crossed alpha-tested leaf cards), placed by a fixed seed,
+/// under a low sun; the camera is [`level_flight`] at time 0.
+pub fn cascade_level() -> Scene {
+    let mut b = SceneBuilder::new();
+    b.light(Light::sun(Vec3::new(-0.55, 0.45, 0.35), Vec3::splat(1.0)))
+        .camera(level_flight(0.0))
+        .ambient(Vec3::splat(0.12));
+    let mut rng = 0x2545_F491u32;
+    let mut next = move || {
+        // xorshift32
+        rng ^= rng << 13;
+        rng ^= rng >> 17;
+        rng ^= rng << 5;
+        rng as f32 / u32::MAX as f32
+    };
+    let ground_mat = b.material(Material {
+        name: "ground".into(),
+        base_color: Vec4::new(0.7, 0.7, 0.66, 1.0),
+        checker: 100.0,
+        roughness: 0.95,
+        specular_factor: 0.2,
+        ..Default::default()
+    });
+    let ground = b.mesh(plane(200.0, 40));
+    b.object("ground", ground, ground_mat, Mat4::IDENTITY);
+    let colours = [
+        Vec4::new(0.8, 0.35, 0.3, 1.0),
+        Vec4::new(0.35, 0.6, 0.8, 1.0),
+        Vec4::new(0.85, 0.75, 0.4, 1.0),
+        Vec4::new(0.5, 0.75, 0.45, 1.0),
+    ];
+    let box_mats: Vec<usize> = colours
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            b.material(Material {
+                name: format!("box {i}"),
+                base_color: c,
+                roughness: 0.6,
+                ..Default::default()
+            })
+        })
+        .collect();
+    let cube = b.mesh(cuboid(Vec3::ONE));
+    // Placed on a jittered 8 m grid so that nothing overlaps; the lane |x| < 5 along the flight
+    // stays clear of boxes.
+    let mut placed = 0;
+    'boxes: for gz in -11..11 {
+        for gx in -11..11 {
+            if placed >= 44 {
+                break 'boxes;
+            }
+            let keep = next();
+            if keep > 0.1 {
+                continue;
+            }
+            let (x, z) = (gx as f32 * 9.0 + next() * 3.0, gz as f32 * 9.0 + next() * 3.0);
+            if x.abs() < 6.0 {
+                continue;
+            }
+            let size = Vec3::new(1.0 + next() * 5.0, 1.0 + next() * 11.0, 1.0 + next() * 5.0);
+            let t = Mat4::from_translation(Vec3::new(x, size.y * 0.5, z))
+                * Mat4::from_rotation_y(next() * std::f32::consts::TAU)
+                * Mat4::from_scale(size);
+            b.object(
+                &format!("box {placed}"),
+                cube,
+                box_mats[placed % box_mats.len()],
+                t,
+            );
+            placed += 1;
+        }
+    }
+    let pole_mat = b.material(Material {
+        name: "pole".into(),
+        base_color: Vec4::new(0.55, 0.55, 0.6, 1.0),
+        metallic: 0.0,
+        roughness: 0.5,
+        ..Default::default()
+    });
+    let pole = b.mesh(cylinder(0.15, 6.0, 12));
+    for i in 0..24 {
+        // Two rows of poles along the flight, every 16 m.
+        let side = if i % 2 == 0 { -4.0 } else { 4.0 };
+        let z = 90.0 - (i / 2) as f32 * 16.0;
+        b.object(
+            &format!("pole {i}"),
+            pole,
+            pole_mat,
+            Mat4::from_translation(Vec3::new(side, 3.0, z)),
+        );
+    }
+    let leaves = b.texture(leaf_texture(256, 16.0), SamplerInfo::default());
+    let foliage = b.material(Material {
+        name: "foliage".into(),
+        base_color: Vec4::new(0.6, 0.85, 0.5, 1.0),
+        base_color_texture: Some(leaves),
+        alpha_mode: super::AlphaMode::Mask,
+        alpha_cutoff: 0.5,
+        double_sided: true,
+        roughness: 0.8,
+        ..Default::default()
+    });
+    let bark = b.material(Material {
+        name: "bark".into(),
+        base_color: Vec4::new(0.35, 0.25, 0.15, 1.0),
+        roughness: 0.9,
+        ..Default::default()
+    });
+    let trunk = b.mesh(cylinder(0.25, 3.0, 10));
+    let card = b.mesh(plane(4.0, 1));
+    let upright = Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    for i in 0..20 {
+        let x = (if i % 2 == 0 { -1.0 } else { 1.0 }) * (12.0 + next() * 60.0);
+        let z = 95.0 - i as f32 * 10.0 + next() * 4.0;
+        b.object(
+            &format!("trunk {i}"),
+            trunk,
+            bark,
+            Mat4::from_translation(Vec3::new(x, 1.5, z)),
+        );
+        for k in 0..2 {
+            let t = Mat4::from_translation(Vec3::new(x, 4.5, z))
+                * Mat4::from_rotation_y(k as f32 * std::f32::consts::FRAC_PI_2 + 0.3)
+                * upright;
+            b.object(&format!("leaves {i} {k}"), card, foliage, t);
+        }
+    }
+    b.build()
+}
+
+/// The camera of [`cascade_level`] at time `t` seconds: 2 m above the ground, flying down the
+/// level's lane (−Z) at 8 m/s from z = 90, weaving ±3 m, looking 20 m ahead and slightly down;
+/// it loops every 22.5 s.
+pub fn level_flight(t: f32) -> Camera {
+    let s = (t * 8.0).rem_euclid(180.0);
+    let at = |s: f32| Vec3::new(3.0 * (s * 0.05).sin(), 2.0, 90.0 - s);
+    Camera {
+        eye: at(s),
+        target: at(s + 20.0) - Vec3::Y * 1.5,
+        up: Vec3::Y,
+        fov_y: 60f32.to_radians(),
+        near: 0.1,
+        far: 400.0,
+    }
+}
+
 /// The parallax tests' height field (16-bit, `size`² texels): smooth bumps
 /// (h = 0.6 + 0.25 sin(2π·3u) sin(2π·3v)), thin walls of 2 texels at h = 1 every quarter of the
 /// map, and round pits down to h = 0.05.

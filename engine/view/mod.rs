@@ -7,10 +7,12 @@
 //! module imports no technique.
 #![forbid(unsafe_code)]
 
+mod cascades;
 mod probes;
 mod shadow;
 mod uniforms;
 
+pub use cascades::*;
 pub use probes::*;
 pub use shadow::*;
 pub use uniforms::*;
@@ -87,6 +89,11 @@ pub enum ViewMode {
     /// The environment's diffuse term alone (image-based lighting on), linear radiance,
     /// background black.
     IblDiffuse,
+    /// The first shadow slot's cascades: a colour per cascade, shaded by its visibility. The
+    /// linear image holds R = the cascade index (−1 past the last, or when the slot is not
+    /// cascaded), G = shadow-map texels per screen pixel, B = the visibility; the background
+    /// holds R = −1 and alpha 0 (shown black).
+    Cascades,
 }
 
 impl ViewMode {

@@ -108,6 +108,9 @@ pub struct ShadowSettings {
     pub cube: CubeMode,
     /// When a map is re-rendered.
     pub update: ShadowUpdate,
+    /// Directional lights: cascades fitted to the camera (None: one map fitted to the scene's
+    /// bounds).
+    pub cascades: Option<super::CascadeSettings>,
 }
 
 /// When a shadow map is re-rendered.
@@ -132,6 +135,7 @@ impl Default for ShadowSettings {
             filter: Filter::Hardware2x2,
             cube: CubeMode::Layered,
             update: ShadowUpdate::OnChange,
+            cascades: None,
         }
     }
 }
@@ -295,6 +299,8 @@ pub enum ShadowProjection {
     Map(LightView),
     /// A point light's cube (boxed: six matrices).
     Cube(Box<PointView>),
+    /// A directional light's cascades (layers of one map).
+    Cascades(Box<super::CascadeSet>),
 }
 
 impl ShadowProjection {
@@ -304,6 +310,33 @@ impl ShadowProjection {
             (Some(v), _) => Some(Self::Map(v)),
             (None, Some(c)) => Some(Self::Cube(Box::new(c))),
             _ => None,
+        }
+    }
+
+    /// The projection `settings` give `light` over `bounds` seen by `camera` at `aspect`
+    /// (width / height): a directional light's cascades when `settings.cascades` asks for them,
+    /// else [`ShadowProjection::of`].
+    pub fn for_view(
+        light: &Light,
+        bounds: (Vec3, Vec3),
+        settings: &ShadowSettings,
+        camera: &crate::scene::Camera,
+        aspect: f32,
+    ) -> Option<Self> {
+        match (light, settings.cascades) {
+            (Light::Directional { direction, .. }, Some(c)) => Some(Self::Cascades(Box::new(
+                super::cascade_views(*direction, camera, aspect, &c, settings.size, bounds),
+            ))),
+            _ => Self::of(light, bounds, settings.size),
+        }
+    }
+
+    /// The map layers the projection renders: six for a cube, one per cascade, else one.
+    pub fn layers(&self) -> u32 {
+        match self {
+            Self::Map(_) => 1,
+            Self::Cube(_) => 6,
+            Self::Cascades(c) => c.views.len() as u32,
         }
     }
 }

@@ -89,6 +89,42 @@ pub struct FrameUniforms {
     /// The environment probe the environment's light was captured by (zero: a static
     /// environment, looked up along the reflected ray alone).
     pub probe: EnvironmentProbeGpu,
+    /// Each cascaded shadow slot's cascades (zero for other slots).
+    pub cascades: [CascadeGpu; MAX_SHADOWED],
+}
+
+/// A cascaded shadow slot's block of [`FrameUniforms`]; mirrors `CascadeInfo` in
+/// `shaders/include/shadow.glsl`.
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct CascadeGpu {
+    /// World to light clip space, per cascade (layer).
+    pub view_proj: [[[f32; 4]; 4]; super::MAX_CASCADES],
+    /// Each cascade's far end along the view axis.
+    pub ends: [[f32; 4]; super::MAX_CASCADES / 4],
+    /// Each cascade's texel size (world units).
+    pub texel: [[f32; 4]; super::MAX_CASCADES / 4],
+    /// The fitted camera's eye (xyz), the blend fraction (w).
+    pub eye: [f32; 4],
+    /// The fitted camera's unit view axis (xyz), the first cascade's start (w).
+    pub forward: [f32; 4],
+}
+
+assert_glsl_layout!(shaders::STRUCTS, "CascadeInfo" => CascadeGpu { view_proj, ends, texel, eye, forward });
+
+impl CascadeGpu {
+    /// The block of `c`.
+    pub fn new(c: &super::CascadeSet) -> Self {
+        let mut g: Self = bytemuck::Zeroable::zeroed();
+        for (i, v) in c.views.iter().enumerate().take(super::MAX_CASCADES) {
+            g.view_proj[i] = v.view_proj.to_cols_array_2d();
+            g.ends[i / 4][i % 4] = c.ends[i];
+            g.texel[i / 4][i % 4] = v.texel;
+        }
+        g.eye = c.eye.extend(c.blend).to_array();
+        g.forward = c.forward.extend(c.start).to_array();
+        g
+    }
 }
 
 /// The environment probe block of [`FrameUniforms`]; mirrors `EnvironmentProbe` in
@@ -129,6 +165,7 @@ assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
     view,
     capture_faces,
     probe,
+    cascades,
 });
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
@@ -269,11 +306,16 @@ impl FrameUniforms {
             shadows: std::array::from_fn(|k| match shadows.get(k) {
                 Some((ShadowProjection::Map(v), st)) => ShadowGpu::new(v, st),
                 Some((ShadowProjection::Cube(p), st)) => ShadowGpu::cube(p, st),
+                Some((ShadowProjection::Cascades(c), st)) => ShadowGpu::new(&c.views[0], st),
                 None => bytemuck::Zeroable::zeroed(),
             }),
             view: cam.view().to_cols_array_2d(),
             capture_faces: [[[0.0; 4]; 4]; 6],
             probe: EnvironmentProbeGpu::default(),
+            cascades: std::array::from_fn(|k| match shadows.get(k) {
+                Some((ShadowProjection::Cascades(c), _)) => CascadeGpu::new(c),
+                _ => bytemuck::Zeroable::zeroed(),
+            }),
         }
     }
 }

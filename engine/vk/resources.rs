@@ -172,6 +172,9 @@ pub struct Image {
     view: vk::ImageView,
     /// 2D-array view over all layers of a cube (attachments cannot use a cube view).
     array_view: vk::ImageView,
+    /// A one-layer sampled depth image's 2D-array view (shaders read every 2D shadow map as an
+    /// array, cascaded or not).
+    sampled_array: vk::ImageView,
     layer_views: Vec<vk::ImageView>,
     /// Storage images with several mips: per mip, a view of that mip over all layers (2D array
     /// for layered images), for compute passes that write one mip at a time.
@@ -278,6 +281,7 @@ impl super::Context {
             raw,
             view: vk::ImageView::null(),
             array_view: vk::ImageView::null(),
+            sampled_array: vk::ImageView::null(),
             layer_views: Vec::new(),
             mip_views: Vec::new(),
             mem: Some(mem),
@@ -307,6 +311,18 @@ impl super::Context {
                 0,
                 desc.layers,
                 1,
+                &format!("{} array", desc.name),
+            )?;
+        }
+        if view_type == vk::ImageViewType::TYPE_2D
+            && desc.usage.contains(vk::ImageUsageFlags::SAMPLED)
+            && super::sync::is_depth_format(desc.format)
+        {
+            image.sampled_array = image.make_view(
+                vk::ImageViewType::TYPE_2D_ARRAY,
+                0,
+                1,
+                desc.mips,
                 &format!("{} array", desc.name),
             )?;
         }
@@ -354,6 +370,7 @@ impl super::Context {
             raw,
             view: vk::ImageView::null(),
             array_view: vk::ImageView::null(),
+            sampled_array: vk::ImageView::null(),
             layer_views: Vec::new(),
             mip_views: Vec::new(),
             mem: None,
@@ -468,6 +485,16 @@ impl Image {
         }
     }
 
+    /// The 2D-array view over all layers and mips of a 2D depth image (one layer or several):
+    /// how the lighting samples shadow maps. Other images: [`Image::view`].
+    pub fn sampled_array_view(&self) -> vk::ImageView {
+        if self.sampled_array != vk::ImageView::null() {
+            self.sampled_array
+        } else {
+            self.view
+        }
+    }
+
     /// The 2D view of mip 0 of one layer (the default view for single-layer images).
     pub fn layer_view(&self, layer: u32) -> vk::ImageView {
         self.layer_views.get(layer as usize).copied().unwrap_or(self.view)
@@ -498,7 +525,7 @@ impl Drop for Image {
     fn drop(&mut self) {
         let mut views = std::mem::take(&mut self.layer_views);
         views.append(&mut self.mip_views);
-        for v in [self.view, self.array_view] {
+        for v in [self.view, self.array_view, self.sampled_array] {
             if v != vk::ImageView::null() {
                 views.push(v);
             }

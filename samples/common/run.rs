@@ -87,7 +87,9 @@ pub struct SampleArgs {
     /// What to write: lit (default), unlit (base colours without lighting, background black),
     /// shadow (raw visibility of the first shadow-casting light, linear grayscale, background
     /// black), shadowmap (its depth map), normal, depth, uv (the final texture coordinates: R = u,
-    /// G = v, B = 1 where kept).
+    /// G = v, B = 1 where kept), cascades (a colour per cascade of the first shadow slot; the
+    /// float output holds R = cascade index, −1 past the last, G = shadow-map texels per screen
+    /// pixel, B = visibility).
     #[arg(long, default_value = "lit", value_parser = parse_view)]
     pub view: texmap::passes::forward::ViewMode,
     /// The light of the embedded shadow scenes: directional (default), spot or point.
@@ -131,6 +133,9 @@ pub struct SampleArgs {
     /// poisson32 (optionally :RADIUS in texels), pcss (optionally :LIGHT_SIZE in map UV).
     #[arg(long, default_value = "hw", value_parser = parse_filter)]
     pub filter: texmap::passes::shadow::Filter,
+    /// Cascaded shadow maps for directional lights.
+    #[command(flatten)]
+    pub cascade: CascadeArgs,
     /// On SIGINT/SIGTERM, write the last completed frame as `<out>.partial.png` (and the float
     /// output likewise) instead of nothing. Either way the run stops after the current frame and
     /// exits 130 (SIGINT) or 143 (SIGTERM), and `--out` keeps its previous contents.
@@ -164,6 +169,84 @@ pub struct SampleArgs {
     /// Animation playback (a file's animations).
     #[command(flatten)]
     pub anim: AnimArgs,
+}
+
+/// Cascaded shadow maps for directional lights (engine/view/cascades.rs).
+#[derive(Debug, Clone, clap::Args)]
+pub struct CascadeArgs {
+    /// Cascades of a directional light's shadow map, 1 to 8 (one map per slice of the camera's
+    /// view depth, fitted to the camera), or 0: one map fitted to the whole scene. Default: the
+    /// sample's (0 except in cascaded_shadows, 4).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=8))]
+    pub cascades: Option<u32>,
+    /// How the view depth is split: practical[:LAMBDA] (λ·log + (1−λ)·uniform, default λ 0.75),
+    /// log, uniform, or manual:D1,D2,... (the first N−1 cascades' far distances).
+    #[arg(long, default_value = "practical", value_parser = parse_cascade_split)]
+    pub cascade_split: texmap::view::CascadeSplit,
+    /// Where the last cascade ends along the view axis (default: the camera's far plane; never
+    /// past the scene).
+    #[arg(long, value_parser = parse_positive)]
+    pub shadow_distance: Option<f32>,
+    /// Stable cascades (bounding-sphere fit, whole-texel snapping: no shimmer) or off (tight
+    /// boxes: more texels, shimmer).
+    #[arg(long, value_enum, default_value = "on")]
+    pub cascade_stabilize: Toggle,
+    /// Fraction of each cascade blended into the next at its far end (0: a hard switch).
+    #[arg(long, default_value_t = 0.1, value_parser = parse_strength)]
+    pub cascade_blend: f32,
+}
+
+impl CascadeArgs {
+    /// The cascade settings, None for one scene-fitted map (`default_count`: the sample's count
+    /// when `--cascades` is not given).
+    pub fn settings(&self, default_count: u32) -> Option<texmap::view::CascadeSettings> {
+        let count = self.cascades.unwrap_or(default_count);
+        (count > 0).then_some(texmap::view::CascadeSettings {
+            count,
+            split: self.cascade_split,
+            distance: self.shadow_distance,
+            stabilize: self.cascade_stabilize == Toggle::On,
+            blend: self.cascade_blend,
+        })
+    }
+}
+
+fn parse_positive(s: &str) -> std::result::Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}`: expected a positive number")),
+    }
+}
+
+fn parse_cascade_split(s: &str) -> std::result::Result<texmap::view::CascadeSplit, String> {
+    use texmap::view::{CascadeSplit, MAX_CASCADES};
+    let (kind, rest) = s.split_once(':').unwrap_or((s, ""));
+    match (kind, rest) {
+        ("practical", "") => Ok(CascadeSplit::default()),
+        ("practical", l) => match l.parse::<f32>() {
+            Ok(l) if (0.0..=1.0).contains(&l) => Ok(CascadeSplit::Practical(l)),
+            _ => Err(format!("`{s}`: λ must be in [0, 1]")),
+        },
+        ("log", "") => Ok(CascadeSplit::Log),
+        ("uniform", "") => Ok(CascadeSplit::Uniform),
+        ("manual", list) => {
+            let v = parse_floats(list)?;
+            if v.is_empty() || v.len() > MAX_CASCADES - 1 {
+                return Err(format!("`{s}`: give 1 to {} distances", MAX_CASCADES - 1));
+            }
+            if v.iter().any(|d| *d <= 0.0) || v.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(format!("`{s}`: distances must be positive and increasing"));
+            }
+            let mut ends = [0.0; MAX_CASCADES - 1];
+            ends[..v.len()].copy_from_slice(&v);
+            // Ends past the given ones repeat the last: `validate` then names a count that
+            // does not match the list.
+            Ok(CascadeSplit::Manual(ends))
+        }
+        _ => Err(format!(
+            "`{s}`: expected practical[:LAMBDA], log, uniform or manual:D1,D2,..."
+        )),
+    }
 }
 
 /// Animation playback: a scene's clips at a time (node translation, rotation and scale).
@@ -931,9 +1014,10 @@ fn parse_view(s: &str) -> std::result::Result<texmap::passes::forward::ViewMode,
         "uv" => ViewMode::Uv,
         "ibl-specular" => ViewMode::IblSpecular,
         "ibl-diffuse" => ViewMode::IblDiffuse,
+        "cascades" => ViewMode::Cascades,
         _ => {
             return Err(format!(
-            "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth, uv, ibl-specular or ibl-diffuse"
+            "`{s}`: expected lit, unlit, shadow, shadowmap, normal, depth, uv, ibl-specular, ibl-diffuse or cascades"
         ))
         }
     })
@@ -1038,6 +1122,16 @@ impl SampleArgs {
     /// Shadow settings from the command line, when shadows are on (`default_on`: the sample's
     /// default when `--shadows` is not given).
     pub fn shadow_settings(&self, default_on: bool) -> Option<texmap::passes::shadow::ShadowSettings> {
+        self.shadow_settings_cascaded(default_on, 0)
+    }
+
+    /// [`SampleArgs::shadow_settings`] with `default_cascades` for directional lights when
+    /// `--cascades` is not given (0: one scene-fitted map).
+    pub fn shadow_settings_cascaded(
+        &self,
+        default_on: bool,
+        default_cascades: u32,
+    ) -> Option<texmap::passes::shadow::ShadowSettings> {
         let on = match self.shadows {
             Some(t) => t == Toggle::On,
             None => {
@@ -1056,6 +1150,7 @@ impl SampleArgs {
             filter: self.filter,
             cube: self.cube.into(),
             update: self.shadow_update,
+            cascades: self.cascade.settings(default_cascades),
         })
     }
 
@@ -1153,7 +1248,7 @@ impl SampleArgs {
 fn parse_light(s: &str) -> std::result::Result<texmap::scene::procedural::ShadowLight, String> {
     use texmap::scene::procedural::ShadowLight;
     match s {
-        "directional" => Ok(ShadowLight::Directional),
+        "directional" | "sun" => Ok(ShadowLight::Directional),
         "spot" => Ok(ShadowLight::Spot),
         "point" => Ok(ShadowLight::Point),
         _ => Err(format!("`{s}`: expected directional, spot or point")),

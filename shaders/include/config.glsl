@@ -9,6 +9,8 @@
 #define MAX_LIGHTS 8
 // Shadowed lights the lighting pass reads (the first shadow-casting lights in scene order).
 #define MAX_SHADOWED 4
+// Cascades of one directional light's shadow map (its layers; engine/view/cascades.rs).
+#define MAX_CASCADES 8
 
 // Lights whose values the vertex stage passes to the fragment stage as flat varyings
 // (include/draw_values.glsl); the others are read from the uniform block.

@@ -33,6 +33,7 @@ struct FrameUniforms {
     mat4 view;                          // world to eye (sphere mapping)
     mat4 capture_faces[6];              // a reflection probe's six face matrices (capture passes)
     EnvironmentProbe probe;             // the environment probe (image-based lighting)
+    CascadeInfo cascades[MAX_SHADOWED]; // cascaded slots' cascades (zero elsewhere)
 };
 
 // std430

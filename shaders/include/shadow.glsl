@@ -14,6 +14,16 @@ struct ShadowInfo {
     vec4 params2;  // x: filter radius (texels), y: Poisson radius (texels), z: PCSS light size (UV), w: far
 };
 
+// A cascaded slot's cascades (engine/view/cascades.rs): layer i of the slot's map is cascade i,
+// for view depths (along `forward` from `eye`) up to ends[i / 4][i % 4].
+struct CascadeInfo {
+    mat4 view_proj[MAX_CASCADES];
+    vec4 ends[MAX_CASCADES / 4];
+    vec4 texel[MAX_CASCADES / 4];  // each cascade's texel size (world units)
+    vec4 eye;      // xyz: the camera the cascades were fitted to; w: blend fraction
+    vec4 forward;  // xyz: its unit view axis; w: where the first cascade starts
+};
+
 // The first VERTEX_SHADOW_SLOTS slots' map coordinates come from the vertex stage (forward.vert),
 // where they are exact: the light's clip position VP (p, 1) and the clip offset of the normal
 // VP (n, 0) are linear in the world position p and the unnormalised normal n, so interpolating
