@@ -295,7 +295,9 @@ mod tests {
         assert_eq!(m.spec_id("DRAW_VALUE_LIGHTS_READ"), Some(20));
         assert_eq!(m.spec_id("VERTEX_SHADOW_SLOTS_READ"), Some(21));
         assert_eq!(m.spec_id("DRAW_MATERIAL_VALUES_READ"), Some(22));
-        assert_eq!(m.spec_constants.len(), 23);
+        assert_eq!(m.spec_id("SHADOW_CASCADES0"), Some(24));
+        assert_eq!(m.spec_id("SHADOW_CASCADES3"), Some(27));
+        assert_eq!(m.spec_constants.len(), 27);
         let s = m
             .spec_constants
             .iter()

@@ -11,6 +11,7 @@ use glam::{Mat4, Vec3};
 
 use crate::scene::{Camera, Light, Scene};
 
+pub mod cascades;
 pub mod ibl;
 pub mod parallax;
 pub mod skinning;
@@ -182,6 +183,12 @@ impl Bvh {
     /// Number of triangles.
     pub fn triangles(&self) -> usize {
         self.tris.len()
+    }
+
+    /// Triangle `i`'s world-space corners and its object's index (build order, as
+    /// [`Hit::triangle`]).
+    pub fn triangle(&self, i: usize) -> ([Vec3; 3], u32) {
+        (self.tris[i], self.objects[i])
     }
 
     fn traverse(&self, o: Vec3, d: Vec3, t_max: f32, any: bool) -> Option<Hit> {

@@ -1441,9 +1441,26 @@ pub fn cascade_level() -> Scene {
         })
         .collect();
     let cube = b.mesh(cuboid(Vec3::ONE));
-    // Placed on a jittered 8 m grid so that nothing overlaps; the lane |x| < 5 along the flight
-    // stays clear of boxes.
+    // A street: 24 boxes lining the flight's lane (|x| < 6 stays clear), the sun casting the
+    // left row's shadows across it; then 20 more on a jittered 9 m grid.
     let mut placed = 0;
+    for i in 0..12 {
+        for side in [-1.0f32, 1.0] {
+            let size = Vec3::new(2.0 + next() * 3.0, 2.0 + next() * 8.0, 3.0 + next() * 6.0);
+            let x = side * (7.0 + size.x * 0.5 + next() * 2.0);
+            let z = 85.0 - i as f32 * 15.0 + next() * 4.0;
+            let t = Mat4::from_translation(Vec3::new(x, size.y * 0.5, z))
+                * Mat4::from_rotation_y((next() - 0.5) * 0.3)
+                * Mat4::from_scale(size);
+            b.object(
+                &format!("box {placed}"),
+                cube,
+                box_mats[placed % box_mats.len()],
+                t,
+            );
+            placed += 1;
+        }
+    }
     'boxes: for gz in -11..11 {
         for gx in -11..11 {
             if placed >= 44 {
@@ -1454,7 +1471,7 @@ pub fn cascade_level() -> Scene {
                 continue;
             }
             let (x, z) = (gx as f32 * 9.0 + next() * 3.0, gz as f32 * 9.0 + next() * 3.0);
-            if x.abs() < 6.0 {
+            if x.abs() < 20.0 {
                 continue;
             }
             let size = Vec3::new(1.0 + next() * 5.0, 1.0 + next() * 11.0, 1.0 + next() * 5.0);

@@ -13,7 +13,9 @@
 //! view and the aspect, so the map's world size does not change as the camera turns. The light's
 //! view is a pure rotation (no camera-dependent translation) and the map's centre, in that
 //! rotated frame, is snapped to whole texels: a camera translation moves the map by whole
-//! texels, so every texel centre, and with it every stored depth, stays where it was. Without
+//! texels, so every texel centre, and with it every stored depth, stays where it was (bit for
+//! bit in f32 for power-of-two map sizes: the translation is written as a whole number of
+//! texels, module code). Without
 //! stabilisation each cascade is the tight light-space box of its slice's corners: more texels
 //! on screen, but the texel grid slides and turns with the camera (shimmer).
 //!
@@ -62,7 +64,7 @@ pub struct CascadeSettings {
     /// How the depth range is split.
     pub split: CascadeSplit,
     /// Distance along the view axis where the last cascade ends (None: the camera's far plane);
-    /// either way no farther than the scene's farthest point.
+    /// either way no farther than the scene's bounding-box diagonal.
     pub distance: Option<f32>,
     /// Bounding-sphere fit and whole-texel snapping (module docs); off: tight boxes that shimmer.
     pub stabilize: bool,
@@ -248,11 +250,9 @@ pub fn cascade_views(
             if i & 4 == 0 { lo.z } else { hi.z },
         )
     });
-    // Nothing to shadow beyond the scene's farthest point.
-    let reach = corners
-        .iter()
-        .map(|c| (*c - cam.eye).dot(fwd))
-        .fold(0.0f32, f32::max);
+    // Nothing to shadow farther than the scene's diameter (a bound independent of the camera's
+    // pose: a distance that followed the camera would resize the cascades as it moves).
+    let reach = (hi - lo).length();
     let near = cam.near.max(1e-4);
     let far = settings
         .distance
@@ -285,7 +285,7 @@ pub fn cascade_views(
             let c = rot.transform_point3(cam.eye + fwd * z);
             let (sx, sy) = ((c.x / texel).round(), (c.y / texel).round());
             origin_texels.push(Vec2::new(sx, sy));
-            (sx * texel, sy * texel, half, half, texel)
+            (sx, sy, half, half, texel)
         } else {
             let (mut a, mut b) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
             for c in slice_corners(cam, aspect, n, f) {
@@ -298,8 +298,19 @@ pub fn cascade_views(
             origin_texels.push(c / Vec2::new(2.0 * h.x / size_f, 2.0 * h.y / size_f));
             (c.x, c.y, h.x, h.y, texel)
         };
-        let proj =
-            glam::camera::rh::proj::vulkan::orthographic(cx - hx, cx + hx, cy - hy, cy + hy, znear, zfar);
+        let proj = if settings.stabilize {
+            // Centred, then moved by the whole texels (cx, cy) of the snapped centre. Written as
+            // −2·cx / size (exact in f32 for a power-of-two size) rather than through the
+            // translated box's edges, whose rounding would differ from frame to frame: so the
+            // matrices of two frames share their linear part bit for bit and differ by whole
+            // texels in translation, and a fixed point's fractional texel position is the same.
+            let mut p = glam::camera::rh::proj::vulkan::orthographic(-hx, hx, -hy, hy, znear, zfar);
+            p.w_axis.x = p.x_axis.x.signum() * (-2.0 * cx / size_f);
+            p.w_axis.y = p.y_axis.y.signum() * (-2.0 * cy / size_f);
+            p
+        } else {
+            glam::camera::rh::proj::vulkan::orthographic(cx - hx, cx + hx, cy - hy, cy + hy, znear, zfar)
+        };
         views.push(LightView {
             view_proj: proj * rot,
             view: rot,

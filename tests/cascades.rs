@@ -1,0 +1,241 @@
+//! Cascaded shadow maps: their stability under a moving camera (the temporal flip rate, on the
+//! CPU with `texmap::reference::cascades`), their correctness on the GPU against the CPU ray
+//! caster (validation on), and the cascade view's data.
+#![forbid(unsafe_code)]
+
+mod common;
+use common::{assert_clean, context};
+
+use ash::vk;
+use texmap::passes::forward::ViewMode;
+use texmap::passes::lit::{render_linear, render_rgba8_with, LitOptions};
+use texmap::reference::cascades::{cascades_along, flip_rate, jitter_path, receivers, receivers_seen};
+use texmap::reference::{shadow_reference, Bvh};
+use texmap::scene::{procedural, Light, Scene};
+use texmap::view::{cascade_views, CascadeSettings, ShadowSettings};
+
+fn sun(scene: &Scene) -> glam::Vec3 {
+    match scene.lights[0] {
+        Light::Directional { direction, .. } => direction,
+        _ => panic!("the level is lit by a sun"),
+    }
+}
+
+/// The flip rate on the level: 100k fixed receivers, the camera translated sideways by a seventh
+/// of the first cascade's texel a frame for 64 frames, then turned by 5° a frame for 72. Stabilised cascades move their
+/// maps by whole texels and keep their size, so no receiver that stays in one cascade changes
+/// its result (exactly), and a fixed point's fractional texel position does not move; tight
+/// boxes slide their texel grid and flip shadow edges. Receivers: the surfaces the start camera
+/// sees (a 400 x 250 grid of pixels), topped up to 100k with points over the whole level.
+#[test]
+fn stabilised_cascades_do_not_flip_and_tight_ones_do() {
+    let level = procedural::cascade_level();
+    let bvh = Bvh::new(&level);
+    let l = sun(&level);
+    let start = procedural::level_flight(2.0);
+    // What the camera sees (on the ground and the boxes), then points over the whole level.
+    let mut pts = receivers_seen(&level, &bvh, &start, 400, 250, l);
+    let seen = pts.len();
+    pts.extend(receivers(&bvh, 100_000 - seen.min(100_000), l, 7));
+    assert!(
+        pts.len() >= 100_000 && seen > 50_000,
+        "{} receivers, {seen} seen",
+        pts.len()
+    );
+    let bounds = level.bounds();
+    let (size, aspect) = (1024, 16.0 / 9.0);
+    let rate = |stabilize: bool| {
+        let st = CascadeSettings {
+            stabilize,
+            ..Default::default()
+        };
+        let first = cascades_along(l, &[start], aspect, &st, size, bounds);
+        let step = first[0].views[0].texel / 7.0;
+        let path = jitter_path(&start, step, 64, 5f32.to_radians(), 72);
+        let frames = cascades_along(l, &path, aspect, &st, size, bounds);
+        flip_rate(&bvh, &level, &frames, size, &pts)
+    };
+    let on = rate(true);
+    let off = rate(false);
+    println!("flip rate: stabilised {on:?}; tight {off:?}");
+    assert!(on.compared > 1_000_000, "too few comparisons: {on:?}");
+    assert_eq!(on.flips, 0, "stabilised cascades flipped: {on:?}");
+    assert!(on.fraction_drift <= 1e-4, "the snapped origin drifted: {on:?}");
+    // Tight boxes flip the receivers within a texel's slide of a shadow edge: a share set by the
+    // scene's edge density (0.27% on this level, docs/shadows.md), far from 0.
+    assert!(off.rate > 0.001, "tight cascades should shimmer: {off:?}");
+}
+
+/// The level at 1280x720 with four 1024² cascades: the shadow view against the ray caster's exact
+/// hard shadows, misclassified pixels at most 1% outside a 2-pixel band around shadow and
+/// silhouette edges; one 2048² map fitted to the whole level misclassifies more (its texels are
+/// ten times larger near the camera).
+#[test]
+fn cascades_match_the_ray_caster_on_the_level() {
+    let Some(ctx) = context("cascades_match_the_ray_caster_on_the_level") else {
+        return;
+    };
+    let mut level = procedural::cascade_level();
+    level.camera = procedural::level_flight(3.0);
+    let (w, h) = (1280, 720);
+    let bvh = Bvh::new(&level);
+    let truth = shadow_reference(&level, &bvh, &level.lights[0], w, h);
+    let shadow_view = |st: ShadowSettings| -> Vec<f32> {
+        let img = render_rgba8_with(
+            &ctx,
+            level.clone(),
+            vk::Extent2D { width: w, height: h },
+            1,
+            LitOptions {
+                shadows: Some(st),
+                view: ViewMode::Shadow,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect()
+    };
+    let cascaded = shadow_view(ShadowSettings {
+        size: 1024,
+        cascades: Some(CascadeSettings::default()),
+        ..Default::default()
+    });
+    let single = shadow_view(ShadowSettings {
+        size: 2048,
+        ..Default::default()
+    });
+    let (bad_c, n) = truth.mismatch(&cascaded, 2);
+    let (bad_s, _) = truth.mismatch(&single, 2);
+    println!(
+        "misclassified outside a 2 px band over {n} pixels: 4 x 1024² cascades {:.3}%, one 2048² map {:.3}%",
+        bad_c * 100.0,
+        bad_s * 100.0
+    );
+    assert!(n > 200_000, "too few pixels compared: {n}");
+    assert!(bad_c <= 0.01, "cascades misclassify {:.3}%", bad_c * 100.0);
+    assert!(
+        bad_s > bad_c,
+        "one map ({bad_s}) should be worse than cascades ({bad_c})"
+    );
+    assert_clean(&ctx);
+}
+
+/// The cascade view's linear image: R the cascade index (the CPU's choice for the surface the
+/// pixel sees) and −1 on the background; G the shadow-map texels per screen pixel, as the CPU
+/// finds it by projecting a pixel's footprint on its surface's plane into the cascade's map.
+#[test]
+fn cascade_view_reports_index_and_texel_density() {
+    let Some(ctx) = context("cascade_view_reports_index_and_texel_density") else {
+        return;
+    };
+    let mut level = procedural::cascade_level();
+    level.camera = procedural::level_flight(3.0);
+    let (w, h) = (1280u32, 720u32);
+    let img = render_linear(
+        &ctx,
+        level.clone(),
+        vk::Extent2D { width: w, height: h },
+        1,
+        LitOptions {
+            shadows: Some(ShadowSettings {
+                size: 1024,
+                cascades: Some(CascadeSettings::default()),
+                ..Default::default()
+            }),
+            view: ViewMode::Cascades,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let bvh = Bvh::new(&level);
+    let cam = level.camera;
+    let cpu = cascade_views(
+        sun(&level),
+        &cam,
+        w as f32 / h as f32,
+        &CascadeSettings::default(),
+        1024,
+        level.bounds(),
+    );
+    let mut per_cascade: Vec<Vec<f32>> = vec![Vec::new(); 4];
+    let mut ratios = Vec::new();
+    let (mut surfaces, mut agree) = (0, 0);
+    let (mut background, mut background_agrees) = (0, 0);
+    for y in (0..h).step_by(7) {
+        for x in (0..w).step_by(7) {
+            let px = &img[((y * w + x) * 4) as usize..][..4];
+            let (o, d) = texmap::reference::camera_ray(&cam, w, h, x, y);
+            match bvh.closest_alpha(&level, o, d, f32::MAX) {
+                None => {
+                    // Rasterised coverage and the pixel centre's ray may disagree at the level's
+                    // far edge.
+                    background += 1;
+                    background_agrees += usize::from((px[0], px[3]) == (-1.0, 0.0));
+                }
+                Some(hit) => {
+                    // The GPU's cascade against the CPU's choice for the ray's hit (the two may
+                    // see different surfaces at silhouettes).
+                    let want = cpu.cascade_of(o + d * hit.t).map_or(-1.0, |c| c as f32);
+                    surfaces += 1;
+                    agree += usize::from(px[0] == want);
+                    if px[0] >= 0.0 {
+                        let i = px[0].round() as usize;
+                        assert!(
+                            i < 4 && (px[0] - i as f32).abs() < 1e-3,
+                            "index {} at {x},{y}",
+                            px[0]
+                        );
+                        per_cascade[i].push(px[1]);
+                        // The pixel's footprint: its neighbours' rays met on the hit's plane,
+                        // in texels of cascade i.
+                        let p0 = o + d * hit.t;
+                        let on_plane = |x: u32, y: u32| {
+                            let (o, d) = texmap::reference::camera_ray(&cam, w, h, x, y);
+                            o + d * ((p0 - o).dot(hit.normal) / d.dot(hit.normal))
+                        };
+                        let tex = |p: glam::Vec3| {
+                            (cpu.views[i].view_proj.project_point3(p).truncate() * 0.5 + 0.5) * 1024.0
+                        };
+                        let (a, bx, by) = (tex(p0), tex(on_plane(x + 1, y)), tex(on_plane(x, y + 1)));
+                        let t = (bx - a).perp_dot(by - a).abs().sqrt();
+                        if px[0] == want && t.is_finite() && t > 0.0 {
+                            ratios.push(px[1] / t);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(background > 1000, "{background} background samples");
+    assert!(
+        background_agrees as f64 >= 0.99 * background as f64,
+        "background: R = -1, alpha 0 on {background_agrees} of {background}"
+    );
+    assert!(
+        agree as f64 >= 0.99 * surfaces as f64,
+        "the GPU's cascade is the CPU's on {agree} of {surfaces} samples"
+    );
+    assert!(
+        per_cascade.iter().all(|c| !c.is_empty()),
+        "every cascade is on screen"
+    );
+    let median = |v: &mut Vec<f32>| {
+        v.sort_by(f32::total_cmp);
+        v[v.len() / 2]
+    };
+    let medians: Vec<f32> = per_cascade.iter_mut().map(median).collect();
+    let under = per_cascade.iter().flatten().filter(|&&t| t < 1.0).count() as f64
+        / per_cascade.iter().map(Vec::len).sum::<usize>() as f64;
+    println!(
+        "texels per screen pixel, median per cascade {medians:.2?}, undersampled (t < 1) {:.1}%",
+        under * 100.0
+    );
+    assert!(per_cascade.iter().flatten().all(|t| t.is_finite() && *t >= 0.0));
+    assert!(ratios.len() > 1000, "{} footprints compared", ratios.len());
+    let r = median(&mut ratios);
+    assert!(
+        (0.9..=1.1).contains(&r),
+        "the view's texel density is {r} x the CPU's (median)"
+    );
+    assert_clean(&ctx);
+}
