@@ -449,8 +449,8 @@ impl ShadowPass {
         let bias = settings.bias;
         // Each caster's cascades: those whose light-space box its bounds overlap (every box spans
         // the scene's depth along the light, so a caster between a slice and the light is kept).
-        let reach: Rc<OnceCell<Vec<Option<(u32, u32)>>>> = Rc::default();
-        let ranges = move |reach: &OnceCell<Vec<Option<(u32, u32)>>>| -> Vec<Option<(u32, u32)>> {
+        let reach: Rc<OnceCell<Vec<InstanceRange>>> = Rc::default();
+        let ranges = move |reach: &OnceCell<Vec<InstanceRange>>| -> Vec<InstanceRange> {
             reach.get_or_init(|| caster_cascades(scene, cascades)).clone()
         };
         let face_base = (MAX_CASCADES * k) as u32;
@@ -497,7 +497,7 @@ impl ShadowPass {
         Ok(img)
     }
 
-    fn count_cascade_draws(&self, ranges: &[Option<(u32, u32)>], n: u32) {
+    fn count_cascade_draws(&self, ranges: &[InstanceRange], n: u32) {
         let mut d = vec![0u32; n as usize];
         for &(a, m) in ranges.iter().flatten() {
             for c in a..(a + m).min(n) {
@@ -521,7 +521,7 @@ impl ShadowPass {
         view_proj: Mat4,
         faces: Option<(&crate::vk::Buffer, CubeMode)>,
         face_base: u32,
-        instances: &dyn Fn(usize) -> Option<(u32, u32)>,
+        instances: &dyn Fn(usize) -> InstanceRange,
     ) -> Result<()> {
         let (constant, slope, clamp) = match bias {
             BiasMode::Hardware {
@@ -678,10 +678,13 @@ impl ShadowPass {
     }
 }
 
+/// A caster's (first instance, instance count) in a layered pass, None: not drawn.
+type InstanceRange = Option<(u32, u32)>;
+
 /// Each object's cascades as (first, count): the range of cascades whose light-space box (x and
 /// y; every box spans the scene's depth along the light) its world bounds overlap, None when it
 /// reaches none. Skinned objects, whose vertices move on the GPU, reach every cascade.
-pub fn caster_cascades(scene: &Scene, cascades: &CascadeSet) -> Vec<Option<(u32, u32)>> {
+pub fn caster_cascades(scene: &Scene, cascades: &CascadeSet) -> Vec<InstanceRange> {
     let n = cascades.views.len() as u32;
     let skinned: std::collections::HashSet<usize> =
         scene.animations.skinned.iter().map(|s| s.object).collect();

@@ -82,7 +82,27 @@ const KNOBS: &[Knob] = &[
     Knob {
         key: 'v',
         flag: "--view",
-        values: &["lit", "unlit", "normal", "shadow", "depth", "uv"],
+        values: &["lit", "unlit", "normal", "shadow", "depth", "uv", "cascades"],
+    },
+    Knob {
+        key: 'k',
+        flag: "--cascades",
+        values: &["4", "2", "8", "1", "0"],
+    },
+    Knob {
+        key: 'j',
+        flag: "--cascade-split",
+        values: &["practical", "practical:0.5", "log", "uniform"],
+    },
+    Knob {
+        key: 'z',
+        flag: "--cascade-stabilize",
+        values: &["on", "off"],
+    },
+    Knob {
+        key: 'x',
+        flag: "--cascade-blend",
+        values: &["0.1", "0", "0.3"],
     },
 ];
 

@@ -60,6 +60,11 @@ fn sample_plans_match_their_snapshots() {
         ("shadow_mapping", env!("CARGO_BIN_EXE_shadow_mapping"), vec![]),
         ("point_shadows", env!("CARGO_BIN_EXE_point_shadows"), vec![]),
         (
+            "cascaded_shadows",
+            env!("CARGO_BIN_EXE_cascaded_shadows"),
+            vec!["--shadow-size", "256"],
+        ),
+        (
             "accumulation_aa",
             env!("CARGO_BIN_EXE_accumulation_aa"),
             vec!["--samples", "1"],
