@@ -190,10 +190,11 @@ float linear_depth(int k, float z, bool spot) {
 // pipeline (the slot's light index against the light counts), so only one kind's code is kept.
 // The first VERTEX_SHADOW_SLOTS_READ slots take their coordinates from the vertex stage (`k` is a
 // constant, so the choice folds); ng is then normalize(v_normal), flipped on back faces.
-// A cascaded slot reads layer `layer` through `view_proj` with texel size `texel` (never from the
-// vertex stage); other slots pass layer 0 and their own block's matrix and texel.
+// A cascaded slot reads layer `layer` with texel size `texel_size`, its map coordinates cascade
+// 0's (the slot's matrix) through `xform` (never from the vertex stage); other slots pass layer
+// 0, the identity xform and their own texel.
 float map_visibility(int k, sampler2DArrayShadow shadow_cmp, sampler2DArray shadow_depth, vec3 p, vec3 ng, bool spot,
-                     float layer, mat4 view_proj, float texel_size, bool cascaded) {
+                     float layer, vec4 xform, float texel_size, bool cascaded) {
     bool vertex = k < VERTEX_SHADOW_SLOTS_READ && !cascaded;
     int kv = min(k, VERTEX_SHADOW_SLOT_DECL - 1);  // in range on the side not taken
     float ng_scale = (gl_FrontFacing ? 1.0 : -1.0) / length(v_normal);
@@ -215,7 +216,10 @@ float map_visibility(int k, sampler2DArrayShadow shadow_cmp, sampler2DArray shad
         offset = 1.41421356 * texel * (u.shadows[k].params2.x + 1.0) * sqrt(max(1.0 - c * c, 0.0));
     }
     vec4 clip = vertex ? v_shadow_clip[2 * kv] + (offset * ng_scale) * v_shadow_clip[2 * kv + 1]
-                       : view_proj * vec4(p + ng * offset, 1.0);
+                       : u.shadows[k].view_proj * vec4(p + ng * offset, 1.0);
+    if (cascaded) {
+        clip.xy = xform.xy * clip.xy + xform.zw;  // orthographic: w = 1
+    }
     if (spot && clip.w <= 0.0) {
         return 1.0;
     }
@@ -300,8 +304,16 @@ int cascade_of(int k, int count, vec3 p, out float t) {
     return -1;
 }
 
-#define CASCADE_VISIBILITY(k, i, p, ng) map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, false, float(i), \
-    u.cascades[k].view_proj[i], u.cascades[k].texel[(i) / 4][(i) % 4], true)
+// Cascade i of slot k: its xform and texel, one vec4 and one float read at the fragment's
+// cascade (a mat4 per cascade read the same way cost lavapipe more; a chain of constant-index
+// selects, more still).
+float cascade_lookup(int k, sampler2DArrayShadow cmp, sampler2DArray depth, int i, vec3 p, vec3 ng) {
+    vec4 xf = u.cascades[k].xform[i];
+    float texel = u.cascades[k].texel[i / 4][i % 4];
+    return map_visibility(k, cmp, depth, p, ng, false, float(i), xf, texel, true);
+}
+
+#define CASCADE_VISIBILITY(k, i, p, ng) cascade_lookup(k, shadow_cmp##k, shadow_depth##k, i, p, ng)
 
 // A cascaded slot's visibility: its cascade's, blended into the next one's (the last one's into
 // lit) across the band at the cascade's far end; lit past the last cascade.
@@ -322,7 +334,7 @@ int cascade_of(int k, int count, vec3 p, out float t) {
 
 #define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, p, ng) \
     : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT, \
-                     0.0, u.shadows[k].view_proj, u.shadows[k].params.x, false))
+                     0.0, vec4(1.0, 1.0, 0.0, 0.0), u.shadows[k].params.x, false))
 #endif
 
 // Each slot's visibility, computed once per fragment before the light loops: the guards are

@@ -100,6 +100,8 @@ pub struct FrameUniforms {
 pub struct CascadeGpu {
     /// World to light clip space, per cascade (layer).
     pub view_proj: [[[f32; 4]; 4]; super::MAX_CASCADES],
+    /// Cascade i's map coordinates from cascade 0's: xy scale, zw offset.
+    pub xform: [[f32; 4]; super::MAX_CASCADES],
     /// Each cascade's far end along the view axis.
     pub ends: [[f32; 4]; super::MAX_CASCADES / 4],
     /// Each cascade's texel size (world units).
@@ -110,14 +112,26 @@ pub struct CascadeGpu {
     pub forward: [f32; 4],
 }
 
-assert_glsl_layout!(shaders::STRUCTS, "CascadeInfo" => CascadeGpu { view_proj, ends, texel, eye, forward });
+assert_glsl_layout!(shaders::STRUCTS, "CascadeInfo" => CascadeGpu { view_proj, xform, ends, texel, eye, forward });
 
 impl CascadeGpu {
     /// The block of `c`.
     pub fn new(c: &super::CascadeSet) -> Self {
         let mut g: Self = bytemuck::Zeroable::zeroed();
+        let m0 = c.views.first().map_or(glam::Mat4::IDENTITY, |v| v.view_proj);
+        let row = |m: &glam::Mat4, r: usize| Vec3::new(m.x_axis[r], m.y_axis[r], m.z_axis[r]);
         for (i, v) in c.views.iter().enumerate().take(super::MAX_CASCADES) {
             g.view_proj[i] = v.view_proj.to_cols_array_2d();
+            // The rows are parallel (one rotation): their lengths' ratio is the scale.
+            let m = &v.view_proj;
+            let ax = row(m, 0).dot(row(&m0, 0)) / row(&m0, 0).length_squared().max(1e-30);
+            let ay = row(m, 1).dot(row(&m0, 1)) / row(&m0, 1).length_squared().max(1e-30);
+            g.xform[i] = [
+                ax,
+                ay,
+                m.w_axis.x - ax * m0.w_axis.x,
+                m.w_axis.y - ay * m0.w_axis.y,
+            ];
             g.ends[i / 4][i % 4] = c.ends[i];
             g.texel[i / 4][i % 4] = v.texel;
         }

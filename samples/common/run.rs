@@ -179,7 +179,7 @@ pub struct CascadeArgs {
     /// sample's (0 except in cascaded_shadows, 4).
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=8))]
     pub cascades: Option<u32>,
-    /// How the view depth is split: practical[:LAMBDA] (λ·log + (1−λ)·uniform, default λ 0.75),
+    /// How the view depth is split: `practical[:LAMBDA]` (λ·log + (1−λ)·uniform, default λ 0.75),
     /// log, uniform, or manual:D1,D2,... (the first N−1 cascades' far distances).
     #[arg(long, default_value = "practical", value_parser = parse_cascade_split)]
     pub cascade_split: texmap::view::CascadeSplit,

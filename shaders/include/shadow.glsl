@@ -18,6 +18,9 @@ struct ShadowInfo {
 // for view depths (along `forward` from `eye`) up to ends[i / 4][i % 4].
 struct CascadeInfo {
     mat4 view_proj[MAX_CASCADES];
+    // Cascade i's map coordinates from cascade 0's (the cascades share the light's rotation and
+    // depth range): ndc_i.xy = xform[i].xy * ndc_0.xy + xform[i].zw.
+    vec4 xform[MAX_CASCADES];
     vec4 ends[MAX_CASCADES / 4];
     vec4 texel[MAX_CASCADES / 4];  // each cascade's texel size (world units)
     vec4 eye;      // xyz: the camera the cascades were fitted to; w: blend fraction
