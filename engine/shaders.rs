@@ -318,7 +318,8 @@ mod tests {
         );
         assert_eq!(m.binding("shadow_cube3").unwrap().binding, 17);
         assert_eq!(m.binding("light_map_tex").unwrap().binding, 22);
-        assert_eq!(m.bindings.len(), 23);
+        assert_eq!(m.binding("shadow_cube_depth3").unwrap().binding, 29);
+        assert_eq!(m.bindings.len(), 27);
         // The variant without SHADOWS declares no shadow maps.
         assert!(FORWARD_FRAG.binding("shadow_cmp0").is_none());
         assert_eq!(m.push_constant_block, Some("Push"));

@@ -146,10 +146,42 @@ layout(set = 0, binding = 14) uniform samplerCubeShadow shadow_cube2;
 layout(set = 0, binding = 15) uniform sampler2DArrayShadow shadow_cmp3;
 layout(set = 0, binding = 16) uniform sampler2DArray shadow_depth3;
 layout(set = 0, binding = 17) uniform samplerCubeShadow shadow_cube3;
+// A cube slot's raw depth, for the PCSS blocker search (bindings 26 + k; image-based lighting
+// holds 23 to 25).
+layout(set = 0, binding = 26) uniform samplerCube shadow_cube_depth0;
+layout(set = 0, binding = 27) uniform samplerCube shadow_cube_depth1;
+layout(set = 0, binding = 28) uniform samplerCube shadow_cube_depth2;
+layout(set = 0, binding = 29) uniform samplerCube shadow_cube_depth3;
+
+// A cube's stored depth for distance `ma` along the face's axis, and back.
+float cube_depth(int k, float ma) {
+    float n = u.shadows[k].axis.w;
+    float f = u.shadows[k].params2.w;
+    return f / (f - n) * (1.0 - n / max(ma, n));
+}
+float cube_distance(int k, float z) {
+    float n = u.shadows[k].axis.w;
+    float f = u.shadows[k].params2.w;
+    return n / max(1.0 - z * (f - n) / f, 1e-6);
+}
+float max3(vec3 a) {
+    return max(a.x, max(a.y, a.z));
+}
+
+// One comparison of the receiver point q (relative to the light) moved by `d` across the light's
+// direction: the moved point's own face and depth (a tap may cross into another face).
+float cube_tap(int k, samplerCubeShadow cube, vec3 q, vec3 d, float bias) {
+    vec3 t = q + d;
+    return texture(cube, vec4(t, cube_depth(k, max3(abs(t))) - bias));
+}
 
 // A point light's cube (engine/scene/cube.rs): the face the direction selects stores
-// far / (far - near) * (1 - near / ma), ma the distance along the face's axis.
-float cube_visibility(int k, samplerCubeShadow cube, vec3 p, vec3 ng) {
+// far / (far - near) * (1 - near / ma), ma the distance along the face's axis. Filters: the
+// hardware 2x2 comparison (and nearest); PCF, Poisson and PCSS take their taps on a disc in the
+// receiver's plane, each with the hardware comparison, spaced in texels of the receiver's face
+// (the spot's kernels, on the sphere of directions). PCSS's light size is the light's width
+// in world units.
+float cube_visibility(int k, samplerCubeShadow cube, samplerCube cube_depth_map, vec3 p, vec3 ng) {
     vec3 r = p - u.shadows[k].light.xyz;
     vec3 a = abs(r);
     float ma = max(a.x, max(a.y, a.z));
@@ -172,10 +204,62 @@ float cube_visibility(int k, samplerCubeShadow cube, vec3 p, vec3 ng) {
         return 1.0;
     }
     float z = f / (f - n) * (1.0 - n / max(mq, n));
-    if (BIAS == BIAS_AUTO) {
-        z -= 8.0 * u.shadows[k].params.z;
+    float bias = BIAS == BIAS_AUTO ? 8.0 * u.shadows[k].params.z : 0.0;
+    if (FILTER == FILTER_NEAREST || FILTER == FILTER_HARDWARE) {
+        return texture(cube, vec4(q, z - bias));
     }
-    return texture(cube, vec4(q, z));
+    // The disc in the receiver's own plane (so that a tap's reference depth is that of the
+    // surface it lands on: a disc across the light's direction would put half the taps of a
+    // plane seen at an angle behind it), one receiver-face texel (texel · mq world units at the
+    // receiver) a unit.
+    vec3 tx = normalize(cross(abs(ng.y) < 0.99 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), ng));
+    vec3 ty = cross(ng, tx);
+    float unit = u.shadows[k].params.x * mq;
+    if (FILTER == FILTER_PCF) {
+        float h = float(KERNEL - 1) * 0.5;
+        float sum = 0.0;
+        for (int j = 0; j < KERNEL; ++j) {
+            for (int i = 0; i < KERNEL; ++i) {
+                sum += cube_tap(k, cube, q, (tx * (float(i) - h) + ty * (float(j) - h)) * unit, bias);
+            }
+        }
+        return sum / float(KERNEL * KERNEL);
+    }
+    float spin = 6.2831853 * ign(gl_FragCoord.xy);
+    mat2 rot = mat2(cos(spin), sin(spin), -sin(spin), cos(spin));
+    float radius = u.shadows[k].params2.y * unit;
+    if (FILTER == FILTER_PCSS) {
+        // Blocker search over the cone from the receiver to the light's disc (width L): at the
+        // receiver it spans L / 2 (a blocker anywhere between shadows within that), then the
+        // penumbra w = L (d_r - d_b) / d_b at the receiver (Fernando 2005), distances along the
+        // receiver's face axis.
+        float light_size = u.shadows[k].params2.z;
+        float search = 0.5 * light_size;
+        float sum = 0.0;
+        float count = 0.0;
+        for (int i = 0; i < KERNEL; ++i) {
+            vec2 o = rot * POISSON[i] * search;
+            vec3 t = q + tx * o.x + ty * o.y;
+            float d = textureLod(cube_depth_map, t, 0.0).r;
+            float zt = cube_depth(k, max3(abs(t)));
+            if (d < zt - bias) {
+                // The blocker's distance along this tap's axis, scaled to the receiver's.
+                sum += cube_distance(k, d) * mq / max3(abs(t));
+                count += 1.0;
+            }
+        }
+        if (count == 0.0) {
+            return 1.0;
+        }
+        float db = sum / count;
+        radius = clamp(0.5 * light_size * (mq - db) / max(db, 1e-6), unit, 16.0 * unit);
+    }
+    float lit = 0.0;
+    for (int i = 0; i < KERNEL; ++i) {
+        vec2 o = rot * POISSON[i] * radius;
+        lit += cube_tap(k, cube, q, tx * o.x + ty * o.y, bias);
+    }
+    return lit / float(KERNEL);
 }
 
 float linear_depth(int k, float z, bool spot) {
@@ -332,7 +416,7 @@ float cascade_lookup(int k, sampler2DArrayShadow cmp, sampler2DArray depth, int 
     } \
 }
 
-#define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, p, ng) \
+#define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, shadow_cube_depth##k, p, ng) \
     : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT, \
                      0.0, vec4(1.0, 1.0, 0.0, 0.0), u.shadows[k].params.x, false))
 #endif

@@ -903,3 +903,120 @@ fn multiview_cube_is_exact_where_trusted_and_the_quirk_list_is_current() {
         );
     }
 }
+
+/// A floor, a thin plate at height 1 over x < 0 (its edge along z at x = 0) and a point light
+/// at (−2, 4, 0) over it; the camera looks straight down at the edge's shadow on the floor.
+fn point_penumbra_scene() -> Scene {
+    let mut s = Scene {
+        camera: Camera {
+            eye: Vec3::new(0.7, 6.0, 0.0),
+            target: Vec3::new(0.7, 0.0, 0.0),
+            up: Vec3::NEG_Z,
+            fov_y: 25f32.to_radians(),
+            near: 0.05,
+            far: 100.0,
+        },
+        ..Default::default()
+    };
+    let grey = s.add_material(Material::color("floor", Vec3::splat(0.8), 0.9));
+    let floor = s.add_mesh(procedural::plane(20.0, 1));
+    s.add_object("floor", floor, grey, Mat4::IDENTITY);
+    let plate = s.add_mesh(procedural::cuboid(Vec3::new(4.0, 0.05, 8.0)));
+    s.add_object(
+        "plate",
+        plate,
+        grey,
+        Mat4::from_translation(Vec3::new(-2.0, 1.0, 0.0)),
+    );
+    s.lights.push(Light::Point {
+        position: Vec3::new(-2.0, 4.0, 0.0),
+        color: Vec3::splat(20.0),
+        range: None,
+        casts_shadows: true,
+    });
+    s
+}
+
+/// Point-light cubes take the spots' filters. With PCSS and a light 1 wide, the plate edge's
+/// penumbra on the floor is w = L (d_r − d_b) / d_b = 1 · (4 − 3) / 3 (Fernando 2005); the
+/// measured 10–90% width is within 30% of it; PCF widens the hard comparison's edge by its
+/// kernel, in texels of the cube face.
+#[test]
+fn point_light_pcf_and_pcss_widen_the_penumbra_as_theory_says() {
+    let Some(ctx) = context("point_light_pcf_and_pcss") else {
+        return;
+    };
+    const S: u32 = 128;
+    let scene = point_penumbra_scene();
+    let ext = vk::Extent2D { width: S, height: S };
+    let shadow = |filter: Filter| -> Vec<f32> {
+        let px = texmap::passes::lit::render_linear(
+            &ctx,
+            scene.clone(),
+            ext,
+            1,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 512,
+                    filter,
+                    ..Default::default()
+                }),
+                view: ViewMode::Shadow,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(px.iter().all(|v| v.is_finite()));
+        px.chunks_exact(4).map(|p| p[0]).collect()
+    };
+    // The profile along x (averaged over the middle rows) against the floor's x.
+    let width = |img: &[f32]| -> f32 {
+        let prof: Vec<(f32, f32)> = (0..S)
+            .map(|x| {
+                let rows = S / 4..3 * S / 4;
+                let v = rows.clone().map(|y| img[(y * S + x) as usize]).sum::<f32>() / rows.len() as f32;
+                let (o, d) = texmap::reference::camera_ray(&scene.camera, S, S, x, S / 2);
+                ((o + d * (-o.y / d.y)).x, v)
+            })
+            .collect();
+        let crossing = |level: f32| -> f32 {
+            let w = prof
+                .windows(2)
+                .find(|w| w[0].1 < level && w[1].1 >= level)
+                .expect("no crossing");
+            let t = (level - w[0].1) / (w[1].1 - w[0].1);
+            w[0].0 + t * (w[1].0 - w[0].0)
+        };
+        (crossing(0.9) - crossing(0.1)) / 0.8
+    };
+    let hard = width(&shadow(Filter::Hardware2x2));
+    let pcf3 = width(&shadow(Filter::Pcf(3)));
+    let pcf9 = width(&shadow(Filter::Pcf(9)));
+    let pcss = width(&shadow(Filter::Pcss { light_size: 1.0 }));
+    let formula = 1.0f32 / 3.0;
+    // One texel of the −Y face at the floor (4 below the light): 2 · 4 / 512.
+    let texel = 8.0 / 512.0;
+    eprintln!(
+        "point-light penumbra widths: hw {hard:.4}, pcf3 {pcf3:.4}, pcf9 {pcf9:.4}, pcss {pcss:.4} \
+         (formula {formula:.4}, texel {texel:.4})"
+    );
+    // A floor pixel is 2 · 6 · tan 12.5° / 128 = 0.021 wide: the hard edge and PCF 3 measure
+    // about two pixels, the resolution of the profile.
+    let pixel = 12.0 * 12.5f32.to_radians().tan() / S as f32;
+    assert!(hard < 2.5 * pixel, "the hardware comparison's edge: {hard}");
+    assert!(pcf3 < 3.0 * pixel, "PCF 3: {pcf3}");
+    assert!(
+        pcf9 > 3.0 * hard,
+        "PCF widens with its kernel: {hard} {pcf3} {pcf9}"
+    );
+    assert!(
+        (pcf9 - 9.0 * texel).abs() < 3.0 * texel,
+        "PCF 9 spans about nine texels: {pcf9} against {}",
+        9.0 * texel
+    );
+    assert!(
+        (pcss - formula).abs() <= 0.3 * formula,
+        "PCSS width {pcss} against {formula}"
+    );
+    assert_clean(&ctx);
+}

@@ -335,27 +335,31 @@ const MATERIAL_TEXTURES: [u32; crate::scene::TEX_SLOTS] = [
     binding("height_tex"),
     binding("light_map_tex"),
 ];
-/// Per shadow slot: the comparison sampler, the raw depth and the cube.
-const SHADOW_SLOTS: [[u32; 3]; MAX_SHADOWED] = [
+/// Per shadow slot: the comparison sampler, the raw depth, the cube and the cube's raw depth.
+const SHADOW_SLOTS: [[u32; 4]; MAX_SHADOWED] = [
     [
         binding("shadow_cmp0"),
         binding("shadow_depth0"),
         binding("shadow_cube0"),
+        binding("shadow_cube_depth0"),
     ],
     [
         binding("shadow_cmp1"),
         binding("shadow_depth1"),
         binding("shadow_cube1"),
+        binding("shadow_cube_depth1"),
     ],
     [
         binding("shadow_cmp2"),
         binding("shadow_depth2"),
         binding("shadow_cube2"),
+        binding("shadow_cube_depth2"),
     ],
     [
         binding("shadow_cmp3"),
         binding("shadow_depth3"),
         binding("shadow_cube3"),
+        binding("shadow_cube_depth3"),
     ],
 ];
 const _: () = assert!(
@@ -793,7 +797,7 @@ impl ForwardPass {
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.
-            let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 3 * MAX_SHADOWED + 3);
+            let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 4 * MAX_SHADOWED + 3);
             for (blend, features, _, i) in order {
                 let o = &scene.objects[i];
                 if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
@@ -824,7 +828,7 @@ impl ForwardPass {
                 descriptors.extend(MATERIAL_TEXTURES.iter().enumerate().map(|(k, &b)| (b, tex(k))));
                 if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-                    for (k, &[cmp_b, depth_b, cube_b]) in SHADOW_SLOTS.iter().enumerate() {
+                    for (k, &[cmp_b, depth_b, cube_b, cube_depth_b]) in SHADOW_SLOTS.iter().enumerate() {
                         let (map, cube_view) = match (shadow_views.get(k), self.options.shadowed[k]) {
                             (Some(&v), Some((_, true))) => (flat.sampled_array_view(), v),
                             (Some(&v), _) => (v, cube.view()),
@@ -833,6 +837,7 @@ impl ForwardPass {
                         descriptors.push((cmp_b, Descriptor::Texture(map, cmp, layout)));
                         descriptors.push((depth_b, Descriptor::Texture(map, raw, layout)));
                         descriptors.push((cube_b, Descriptor::Texture(cube_view, cmp, layout)));
+                        descriptors.push((cube_depth_b, Descriptor::Texture(cube_view, raw, layout)));
                     }
                 }
                 if let Some((sampler, specular, dfg, irradiance)) = ibl_views {

@@ -73,7 +73,8 @@ pub enum Filter {
         radius: f32,
     },
     /// Percentage-closer soft shadows (Fernando 2005): blocker search, penumbra estimate,
-    /// variable-size Poisson PCF. `light_size` is the light's width in shadow-map UV units.
+    /// variable-size Poisson PCF. `light_size` is the light's width in shadow-map UV units (a
+    /// point light's cube: in world units).
     Pcss {
         /// Light width, in UV units of the shadow map.
         light_size: f32,
@@ -102,7 +103,8 @@ pub struct ShadowSettings {
     pub format: DepthFormat,
     /// Bias.
     pub bias: BiasMode,
-    /// Filter (point lights use the nearest or the hardware 2x2 comparison).
+    /// Filter (point lights' cubes take every filter too: taps on a disc across the lookup
+    /// direction).
     pub filter: Filter,
     /// How point lights' cube faces are rendered.
     pub cube: CubeMode,

@@ -242,17 +242,23 @@ pub fn poisson_disk() -> [[f32; 2]; 32] {
 impl ShadowGpu {
     /// The block for a point light's cube rendered with `st`.
     pub fn cube(p: &super::PointView, st: &super::ShadowSettings) -> Self {
-        use super::BiasMode;
+        use super::{BiasMode, Filter};
         let normal_offset = match st.bias {
             BiasMode::NormalOffset { texels } => texels,
             _ => 0.0,
+        };
+        // PCSS's light size is the light's width in world units for a cube.
+        let (poisson_radius, light_size) = match st.filter {
+            Filter::Poisson { radius, .. } => (radius, 0.0),
+            Filter::Pcss { light_size } => (0.0, light_size),
+            _ => (0.0, 0.0),
         };
         Self {
             view_proj: Mat4::IDENTITY.to_cols_array_2d(),
             light: p.position.extend(2.0).to_array(),
             axis: Vec3::ZERO.extend(p.near).to_array(),
             params: [p.texel, normal_offset, st.format.quantum(), st.size as f32],
-            params2: [st.filter.radius_texels(), 0.0, 0.0, p.far],
+            params2: [st.filter.radius_texels(), poisson_radius, light_size, p.far],
         }
     }
 
