@@ -239,3 +239,72 @@ fn cascade_view_reports_index_and_texel_density() {
     );
     assert_clean(&ctx);
 }
+
+/// Depth-fitted cascades (SDSM): after a few frames the cascades divide the depth range the
+/// camera saw (its depth buffer reduced on the GPU, read a frame in flight later) instead of the
+/// near plane to the shadow distance, so the first cascade starts where the ground comes into
+/// view: the median shadow-map texels per screen pixel over the shadowed screen at least doubles
+/// against the practical split λ = 0.5 of the whole range. (The share of pixels under one texel
+/// cannot halve here: 1024² maps on a 1280-pixel-wide image stay under S / W = 0.8 on surfaces
+/// facing the camera, docs/shadows.md.)
+#[test]
+fn depth_fitted_cascades_put_more_texels_on_screen() {
+    let Some(ctx) = context("depth_fitted_cascades_put_more_texels_on_screen") else {
+        return;
+    };
+    let mut level = procedural::cascade_level();
+    level.camera = procedural::level_flight(3.0);
+    let (w, h) = (1280u32, 720u32);
+    let density = |cascades: CascadeSettings| -> (f32, f64) {
+        let img = render_linear(
+            &ctx,
+            level.clone(),
+            vk::Extent2D { width: w, height: h },
+            4,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 1024,
+                    cascades: Some(cascades),
+                    ..Default::default()
+                }),
+                view: ViewMode::Cascades,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut t: Vec<f32> = img
+            .chunks_exact(4)
+            .filter(|p| p[3] > 0.5 && p[0] >= 0.0)
+            .map(|p| p[1])
+            .collect();
+        assert!(t.len() > 100_000 && t.iter().all(|v| v.is_finite()));
+        t.sort_by(f32::total_cmp);
+        let under = t.iter().filter(|&&v| v < 1.0).count() as f64 / t.len() as f64;
+        (t[t.len() / 2], under)
+    };
+    let practical = density(CascadeSettings {
+        split: texmap::view::CascadeSplit::Practical(0.5),
+        ..Default::default()
+    });
+    let sdsm = density(CascadeSettings {
+        split: texmap::view::CascadeSplit::Log,
+        fit: texmap::view::CascadeFit::Sdsm,
+        ..Default::default()
+    });
+    println!(
+        "texels per screen pixel, median / share under 1: practical 0.5 {:.3} / {:.1}%, SDSM log {:.3} / {:.1}%",
+        practical.0,
+        practical.1 * 100.0,
+        sdsm.0,
+        sdsm.1 * 100.0
+    );
+    assert!(
+        sdsm.0 >= 2.0 * practical.0,
+        "SDSM {sdsm:?} against practical {practical:?}"
+    );
+    assert!(
+        sdsm.1 <= practical.1,
+        "SDSM undersamples more: {sdsm:?} {practical:?}"
+    );
+    assert_clean(&ctx);
+}

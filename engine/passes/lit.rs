@@ -142,6 +142,10 @@ pub struct LitRenderer {
     view_proj: Vec<glam::Mat4>,
     /// The last frame's width / height (cascades are fitted to the camera at it).
     aspect: f32,
+    /// Depth-fitted cascades: the reduction of the main view's depth, and the latest visible
+    /// view-depth range it returned.
+    depth_range: Option<super::depth_range::DepthRange>,
+    visible: Option<(f32, f32)>,
     /// Exposure applied before the display transform.
     pub exposure: f32,
     /// The counts of what `gpu` holds (a change re-uploads).
@@ -296,6 +300,13 @@ impl LitRenderer {
             view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
             aspect: 16.0 / 9.0,
+            depth_range: match options.shadows.and_then(|s| s.cascades) {
+                Some(c) if c.fit == crate::view::CascadeFit::Sdsm => {
+                    Some(super::depth_range::DepthRange::new(ctx, frames_in_flight)?)
+                }
+                _ => None,
+            },
+            visible: None,
             shape: scene_shape_source,
             views: Vec::new(),
             sky: match (ibl.as_ref().and_then(|e| e.environment()), options.view) {
@@ -319,8 +330,15 @@ impl LitRenderer {
         shadowed_lights(&self.scene)
             .into_iter()
             .filter_map(|li| {
-                ShadowProjection::for_view(&self.scene.lights[li], bounds, &st, cam, self.aspect)
-                    .map(|p| (p, st))
+                ShadowProjection::for_view(
+                    &self.scene.lights[li],
+                    bounds,
+                    &st,
+                    cam,
+                    self.aspect,
+                    self.visible,
+                )
+                .map(|p| (p, st))
             })
             .collect()
     }
@@ -353,6 +371,12 @@ impl LitRenderer {
             .camera
             .shifted_view_proj((extent.width, extent.height), shift);
         self.aspect = extent.width.max(1) as f32 / extent.height.max(1) as f32;
+        if let Some(r) = &mut self.depth_range {
+            // The slot's previous frame has completed: its reduction is the freshest result.
+            if let Some(v) = r.take(slot)? {
+                self.visible = Some(v);
+            }
+        }
         let shadows = self.shadow_projections();
         let n = self.uniforms.len();
         self.view_proj[slot % n] = view_proj;
@@ -497,7 +521,18 @@ impl LitRenderer {
             let cubes = self.captures(g, slot, &maps);
             let ubo = &self.uniforms[slot % self.uniforms.len()];
             let view_proj = self.view_proj[slot % self.view_proj.len()];
-            let display = self.lighting_with(g, ubo, view_proj, None, extent, &maps, &cubes, Some(exposure));
+            let reduce = self.depth_range.as_ref().map(|r| (r, slot));
+            let display = self.lighting_with(
+                g,
+                ubo,
+                view_proj,
+                None,
+                extent,
+                &maps,
+                &cubes,
+                Some(exposure),
+                reduce,
+            );
             return hooks.after_tonemap(g, display, extent);
         }
         match self.shaded(g, slot, extent)? {
@@ -652,7 +687,24 @@ impl LitRenderer {
     ) -> ImageHandle {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
         let view_proj = self.view_proj[slot % self.view_proj.len()];
-        self.lighting_with(g, ubo, view_proj, None, extent, maps, cubes, None)
+        let reduce = self.depth_range.as_ref().map(|r| (r, slot));
+        self.lighting_with(g, ubo, view_proj, None, extent, maps, cubes, None, reduce)
+    }
+
+    /// Forgets the visible depth range of depth-fitted cascades (after a camera cut): the next
+    /// frames divide the full range until the new view's reduction arrives.
+    pub fn camera_cut(&mut self) -> Result<()> {
+        self.visible = None;
+        match &mut self.depth_range {
+            Some(r) => r.forget(),
+            None => Ok(()),
+        }
+    }
+
+    /// The visible view-depth range depth-fitted cascades divide this frame (None: the full
+    /// range, or not depth-fitted).
+    pub fn visible_depth_range(&self) -> Option<(f32, f32)> {
+        self.visible
     }
 
     /// Step 3 for extra view `index` of the frame ([`LitRenderer::update_views`]): its own camera
@@ -679,6 +731,7 @@ impl LitRenderer {
             maps,
             cubes,
             None,
+            None,
         ))
     }
 
@@ -693,8 +746,15 @@ impl LitRenderer {
         maps: &ShadowMaps,
         cubes: &[ImageHandle],
         display: Option<f32>,
+        reduce: Option<(&'a super::depth_range::DepthRange, usize)>,
     ) -> ImageHandle {
         let maps = maps.images();
+        let cam = &self.scene.camera;
+        let reduce_depth = |g: &mut RenderGraph<'_, 'a>, depth: ImageHandle| {
+            if let Some((r, slot)) = reduce {
+                r.add(g, depth, slot, (cam.near, cam.far), extent);
+            }
+        };
         // From the environment probe's cube of this frame where the light comes from one.
         let probe = self.reflect.as_ref().and_then(|r| r.environment_probe());
         let ibl = self.ibl.as_ref().map(|e| match probe {
@@ -709,10 +769,11 @@ impl LitRenderer {
                 ..Default::default()
             };
             let Some(sky) = &self.sky else {
-                return self
+                let out = self
                     .forward
-                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
-                    .hdr;
+                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
+                reduce_depth(g, out.depth);
+                return out.hdr;
             };
             // The environment behind the geometry: drawn first under blended objects, else
             // after the geometry where the depth is still at the far plane (which then need
@@ -726,15 +787,17 @@ impl LitRenderer {
                 target.images = Some((hdr, depth));
                 target.color_load = Some(crate::graph::Load::Load);
                 target.display = None;
-                return self
+                let out = self
                     .forward
-                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target)
-                    .hdr;
+                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
+                reduce_depth(g, out.depth);
+                return out.hdr;
             }
             target.color_load = Some(crate::graph::Load::DontCare);
             let out = self
                 .forward
                 .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
+            reduce_depth(g, out.depth);
             return sky.add_behind(g, view_proj, out.hdr, out.depth, display);
         };
         // The sky goes behind the geometry once that is drawn (only background pixels shade
@@ -795,6 +858,7 @@ impl LitRenderer {
             &spheres,
             display.filter(|_| !sky_first),
         );
+        reduce_depth(g, depth);
         if sky_first {
             return hdr;
         }

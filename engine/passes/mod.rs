@@ -3,6 +3,7 @@
 
 pub mod accumulate;
 pub mod cube_capture;
+pub mod depth_range;
 pub mod equirect;
 pub mod forward;
 pub mod ibl;

@@ -56,6 +56,18 @@ impl Default for CascadeSplit {
     }
 }
 
+/// Which depth range the cascades divide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CascadeFit {
+    /// The camera's near plane to the shadow distance.
+    #[default]
+    Sphere,
+    /// Depth-fitted (SDSM, Lauritzen et al. 2011): the nearest to the farthest view depth the
+    /// camera saw (a reduction of its depth buffer, `crate::passes::depth_range`, read one
+    /// frame-in-flight later), within that range; the full range until a reduction arrives.
+    Sdsm,
+}
+
 /// Cascades of a directional light's shadow (every knob of [`cascade_views`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeSettings {
@@ -71,6 +83,8 @@ pub struct CascadeSettings {
     /// Fraction of each cascade's depth range, at its far end, over which its visibility is
     /// blended into the next cascade's (the last one's fades to lit); 0: a hard switch.
     pub blend: f32,
+    /// The depth range divided.
+    pub fit: CascadeFit,
 }
 
 impl Default for CascadeSettings {
@@ -81,6 +95,7 @@ impl Default for CascadeSettings {
             distance: None,
             stabilize: true,
             blend: 0.1,
+            fit: CascadeFit::Sphere,
         }
     }
 }
@@ -239,6 +254,31 @@ pub fn cascade_views(
     size: u32,
     bounds: (Vec3, Vec3),
 ) -> CascadeSet {
+    cascade_views_fitted(toward_light, cam, aspect, settings, size, bounds, None)
+}
+
+/// Where a depth-fitted range ends are snapped: a geometric grid of 2^(1/8) steps, so that a
+/// range that wavers by a few percent keeps the same cascades (their sizes, and so their texel
+/// grids, change only when an end crosses a step).
+pub fn snap_depth_range(range: (f32, f32)) -> (f32, f32) {
+    let down = |z: f32| (z.max(1e-4).log2() * 8.0).floor() / 8.0;
+    let up = |z: f32| (z.max(1e-4).log2() * 8.0).ceil() / 8.0;
+    (down(range.0).exp2(), up(range.1).exp2())
+}
+
+/// [`cascade_views`] with the camera's visible view-depth range (nearest, farthest) for
+/// [`CascadeFit::Sdsm`]: the cascades divide that range (snapped outward by
+/// [`snap_depth_range`], within the camera's near plane and the shadow distance); None, or the
+/// sphere fit, divides the whole range.
+pub fn cascade_views_fitted(
+    toward_light: Vec3,
+    cam: &Camera,
+    aspect: f32,
+    settings: &CascadeSettings,
+    size: u32,
+    bounds: (Vec3, Vec3),
+    visible: Option<(f32, f32)>,
+) -> CascadeSet {
     let d = toward_light.normalize_or(Vec3::Y);
     let rot = light_rotation(d);
     let fwd = (cam.target - cam.eye).normalize_or(-Vec3::Z);
@@ -260,6 +300,14 @@ pub fn cascade_views(
         .min(cam.far)
         .min(reach)
         .max(near * 1.01);
+    let (near, far) = match (settings.fit, visible) {
+        (CascadeFit::Sdsm, Some(v)) => {
+            let (lo, hi) = snap_depth_range(v);
+            let lo = lo.clamp(near, far * 0.999);
+            (lo, hi.clamp(lo * 1.01, far))
+        }
+        _ => (near, far),
+    };
     let ends = settings.ends(near, far);
     // The scene's depth range along the light (casters between a slice and the light cast).
     let (mut zlo, mut zhi) = (f32::MAX, f32::MIN);
@@ -387,6 +435,18 @@ mod tests {
         }
         .validate()
         .is_err());
+    }
+
+    #[test]
+    fn depth_fitted_ranges_snap_outward_to_a_geometric_grid() {
+        for (lo, hi) in [(2.3f32, 187.0f32), (0.5, 0.6), (10.0, 10.0)] {
+            let (a, b) = snap_depth_range((lo, hi));
+            assert!(a <= lo && b >= hi, "{lo}..{hi} snapped to {a}..{b}");
+            let step = 2f32.powf(1.0 / 8.0) * 1.0001;
+            assert!(lo / a <= step && b / hi <= step, "{lo}..{hi} snapped to {a}..{b}");
+            // A range that wavers within a step keeps its ends.
+            assert_eq!(snap_depth_range((a * 1.001, b * 0.999)), (a, b));
+        }
     }
 
     #[test]

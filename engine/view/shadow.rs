@@ -316,18 +316,20 @@ impl ShadowProjection {
     }
 
     /// The projection `settings` give `light` over `bounds` seen by `camera` at `aspect`
-    /// (width / height): a directional light's cascades when `settings.cascades` asks for them,
-    /// else [`ShadowProjection::of`].
+    /// (width / height): a directional light's cascades when `settings.cascades` asks for them
+    /// (depth-fitted to `visible`, the camera's visible view-depth range, when they are
+    /// [`super::CascadeFit::Sdsm`]), else [`ShadowProjection::of`].
     pub fn for_view(
         light: &Light,
         bounds: (Vec3, Vec3),
         settings: &ShadowSettings,
         camera: &crate::scene::Camera,
         aspect: f32,
+        visible: Option<(f32, f32)>,
     ) -> Option<Self> {
         match (light, settings.cascades) {
             (Light::Directional { direction, .. }, Some(c)) => Some(Self::Cascades(Box::new(
-                super::cascade_views(*direction, camera, aspect, &c, settings.size, bounds),
+                super::cascade_views_fitted(*direction, camera, aspect, &c, settings.size, bounds, visible),
             ))),
             _ => Self::of(light, bounds, settings.size),
         }

@@ -194,6 +194,19 @@ pub struct CascadeArgs {
     /// Fraction of each cascade blended into the next at its far end (0: a hard switch).
     #[arg(long, default_value_t = 0.1, value_parser = parse_strength)]
     pub cascade_blend: f32,
+    /// The depth range the cascades divide: sphere (near plane to the shadow distance) or sdsm
+    /// (what the camera saw, from a reduction of its depth buffer, one frame in flight later).
+    #[arg(long, value_enum, default_value = "sphere")]
+    pub cascade_fit: CascadeFitChoice,
+}
+
+/// `--cascade-fit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CascadeFitChoice {
+    /// The camera's near plane to the shadow distance.
+    Sphere,
+    /// Depth-fitted to what the camera saw (SDSM).
+    Sdsm,
 }
 
 impl CascadeArgs {
@@ -207,6 +220,10 @@ impl CascadeArgs {
             distance: self.shadow_distance,
             stabilize: self.cascade_stabilize == Toggle::On,
             blend: self.cascade_blend,
+            fit: match self.cascade_fit {
+                CascadeFitChoice::Sphere => texmap::view::CascadeFit::Sphere,
+                CascadeFitChoice::Sdsm => texmap::view::CascadeFit::Sdsm,
+            },
         })
     }
 }

@@ -100,6 +100,11 @@ const KNOBS: &[Knob] = &[
         values: &["on", "off"],
     },
     Knob {
+        key: 'g',
+        flag: "--cascade-fit",
+        values: &["sphere", "sdsm"],
+    },
+    Knob {
         key: 'x',
         flag: "--cascade-blend",
         values: &["0.1", "0", "0.3"],
