@@ -308,3 +308,89 @@ fn depth_fitted_cascades_put_more_texels_on_screen() {
     );
     assert_clean(&ctx);
 }
+
+/// Seams: across a cascade boundary the two sides sample maps of different texel sizes, so a
+/// penumbra changes width there. With a blend band both sides of the boundary read the next
+/// cascade (the blend weight is 0 at the cascade's end) and the change is spread over the band;
+/// with a hard switch it is a step. Measured on the visibility of neighbouring pixels in
+/// different cascades where the exact shadow agrees (one object, both lit or both in shadow):
+/// the largest step shrinks (the band's mix of two penumbrae adds small steps inside it).
+#[test]
+fn blending_removes_the_step_at_cascade_boundaries() {
+    let Some(ctx) = context("blending_removes_the_step_at_cascade_boundaries") else {
+        return;
+    };
+    let mut level = procedural::cascade_level();
+    level.camera = procedural::level_flight(3.0);
+    let (w, h) = (960u32, 540u32);
+    let ext = vk::Extent2D { width: w, height: h };
+    let render = |view: ViewMode, blend: f32| -> Vec<f32> {
+        render_linear(
+            &ctx,
+            level.clone(),
+            ext,
+            1,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 512,
+                    filter: texmap::view::Filter::Pcf(3),
+                    cascades: Some(CascadeSettings {
+                        blend,
+                        ..Default::default()
+                    }),
+                    ..Default::default()
+                }),
+                view,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let index = render(ViewMode::Cascades, 0.0);
+    let bvh = Bvh::new(&level);
+    let truth = shadow_reference(&level, &bvh, &level.lights[0], w, h);
+    // The steps at the boundary pairs, largest first.
+    let steps = |blend: f32| -> Vec<f32> {
+        let vis = render(ViewMode::Shadow, blend);
+        // Each pixel with its right and lower neighbours.
+        let pairs = (0..h - 1)
+            .flat_map(|y| (0..w - 1).flat_map(move |x| [(x + 1, y), (x, y + 1)].map(|n| ((x, y), n))));
+        let mut d: Vec<f32> = pairs
+            .filter_map(|((x, y), (nx, ny))| {
+                let (a, b) = ((y * w + x) as usize, (ny * w + nx) as usize);
+                let (ca, cb) = (index[a * 4], index[b * 4]);
+                let same = truth.object[a] == truth.object[b]
+                    && truth.visibility[a] == truth.visibility[b]
+                    && truth.light_facing[a]
+                    && truth.light_facing[b];
+                (ca >= 0.0 && cb >= 0.0 && ca != cb && same).then(|| (vis[a * 4] - vis[b * 4]).abs())
+            })
+            .collect();
+        d.sort_by(|a, b| b.total_cmp(a));
+        d
+    };
+    let hard = steps(0.0);
+    let blended = steps(0.2);
+    let q = |d: &[f32], p: f64| d[((d.len() - 1) as f64 * p) as usize];
+    let mean = |d: &[f32]| d.iter().map(|&v| v as f64).sum::<f64>() / d.len() as f64;
+    println!(
+        "visibility step across cascade boundaries over {} pairs (largest, 99th, 95th percentile, mean): hard {:.3} {:.3} {:.3} {:.4}, blend 0.2 {:.3} {:.3} {:.3} {:.4}",
+        hard.len(),
+        hard[0],
+        q(&hard, 0.01),
+        q(&hard, 0.05),
+        mean(&hard),
+        blended[0],
+        q(&blended, 0.01),
+        q(&blended, 0.05),
+        mean(&blended)
+    );
+    assert!(hard.len() > 200, "too few boundary pairs: {}", hard.len());
+    assert!(
+        blended[0] < hard[0],
+        "blending kept the largest step: {} against {}",
+        blended[0],
+        hard[0]
+    );
+    assert_clean(&ctx);
+}

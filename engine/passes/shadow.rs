@@ -448,21 +448,20 @@ impl ShadowPass {
         }
         let bias = settings.bias;
         // Each caster's cascades: those whose light-space box its bounds overlap (every box spans
-        // the scene's depth along the light, so a caster between a slice and the light is kept).
-        let reach: Rc<OnceCell<Vec<InstanceRange>>> = Rc::default();
-        let ranges = move |reach: &OnceCell<Vec<InstanceRange>>| -> Vec<InstanceRange> {
-            reach.get_or_init(|| caster_cascades(scene, cascades)).clone()
-        };
+        // the scene's depth along the light, so a caster between a slice and the light is kept),
+        // found when the pass is declared so that the plan names each cascade's draw count.
+        let ranges: Rc<Vec<InstanceRange>> = Rc::new(caster_cascades(scene, cascades));
+        let draws = cascade_draw_counts(&ranges, n);
+        let counts = draws.iter().map(u32::to_string).collect::<Vec<_>>().join("/");
         let face_base = (MAX_CASCADES * k) as u32;
         if self.layered {
             let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
-            let mut p = g.add_pass(format!("shadow {li} cascades"), PassKind::Raster);
+            let mut p = g.add_pass(format!("shadow {li} cascades (draws {counts})"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
             p.layers(n);
             img = p.depth(img, Load::Clear(1.0));
             p.record(move |ctx| {
-                let r = ranges(&reach);
-                self.count_cascade_draws(&r, n);
+                *self.cascade_draws.borrow_mut() = draws;
                 self.mark_written(li, sig);
                 self.draw_casters(
                     ctx.cmd,
@@ -472,39 +471,36 @@ impl ShadowPass {
                     Mat4::IDENTITY,
                     Some((uniforms, CubeMode::Layered)),
                     face_base,
-                    &|o| r[o],
+                    &|o| ranges[o],
                 )
             });
         } else {
             for c in 0..n {
-                let mut p = g.add_pass(format!("shadow {li} cascade {c}"), PassKind::Raster);
+                let mut p = g.add_pass(
+                    format!("shadow {li} cascade {c} (draws {})", draws[c as usize]),
+                    PassKind::Raster,
+                );
                 img = p.depth_layer(img, c, Load::Clear(1.0));
-                let reach = reach.clone();
+                let ranges = ranges.clone();
+                let draws = draws.clone();
                 p.record(move |ctx| {
-                    let r = ranges(&reach);
                     if c == 0 {
-                        self.count_cascade_draws(&r, n);
+                        *self.cascade_draws.borrow_mut() = draws;
                     }
                     if c == n - 1 {
                         self.mark_written(li, sig);
                     }
-                    let inside = |o: usize| r[o].filter(|&(a, m)| (a..a + m).contains(&c)).map(|_| (0, 1));
+                    let inside = |o: usize| {
+                        ranges[o]
+                            .filter(|&(a, m)| (a..a + m).contains(&c))
+                            .map(|_| (0, 1))
+                    };
                     let vp = cascades.views[c as usize].view_proj;
                     self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0, &inside)
                 });
             }
         }
         Ok(img)
-    }
-
-    fn count_cascade_draws(&self, ranges: &[InstanceRange], n: u32) {
-        let mut d = vec![0u32; n as usize];
-        for &(a, m) in ranges.iter().flatten() {
-            for c in a..(a + m).min(n) {
-                d[c as usize] += 1;
-            }
-        }
-        *self.cascade_draws.borrow_mut() = d;
     }
 
     /// Records the casters of one depth pass: `mvp` per object, or, when `faces` (the pass's
@@ -680,6 +676,17 @@ impl ShadowPass {
 
 /// A caster's (first instance, instance count) in a layered pass, None: not drawn.
 type InstanceRange = Option<(u32, u32)>;
+
+/// How many casters each of `n` cascades draws, from their ranges.
+fn cascade_draw_counts(ranges: &[InstanceRange], n: u32) -> Vec<u32> {
+    let mut d = vec![0u32; n as usize];
+    for &(a, m) in ranges.iter().flatten() {
+        for c in a..(a + m).min(n) {
+            d[c as usize] += 1;
+        }
+    }
+    d
+}
 
 /// Each object's cascades as (first, count): the range of cascades whose light-space box (x and
 /// y; every box spans the scene's depth along the light) its world bounds overlap, None when it
