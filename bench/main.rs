@@ -1588,6 +1588,122 @@ fn ibl_cases(quick: bool) -> Vec<Case> {
         .collect()
 }
 
+/// The cascaded-shadow level flown low: frame n's camera is `level_flight(3 + n / 60)`, so the
+/// cascades move (and are re-rendered) every frame.
+struct Flight(LitRenderer);
+
+impl Workload for Flight {
+    fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()> {
+        self.0.scene.camera = procedural::level_flight(3.0 + n as f32 / 60.0);
+        self.0.update(slot, extent)
+    }
+    fn declare<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
+        extent: vk::Extent2D,
+        _: u64,
+    ) -> Result<()> {
+        let d = self.0.frame(g, slot, extent)?;
+        g.export(d, Access::FragmentSampled);
+        Ok(())
+    }
+}
+
+/// Cascaded shadows on `procedural::cascade_level` at 1280x720, the camera flying (speed
+/// against accuracy): cascades x map size x split x fit, and one map fitted to the level.
+/// Error: light-facing pixels whose hard shadow differs from the ray caster's outside a 2-pixel
+/// band around shadow and silhouette edges, at the flight's 3 s (after 4 frames, so that
+/// depth-fitted cascades have their range).
+fn cascade_cases(quick: bool) -> Vec<Case> {
+    use texmap::view::{CascadeFit, CascadeSettings, CascadeSplit};
+    let mut configs: Vec<(String, u32, Option<CascadeSettings>)> = Vec::new();
+    let single: &[u32] = if quick { &[2048] } else { &[2048, 4096] };
+    for &size in single {
+        configs.push((format!("one-map-{size}"), size, None));
+    }
+    let counts: &[u32] = if quick { &[4] } else { &[2, 4] };
+    let sizes: &[u32] = if quick { &[1024] } else { &[1024, 2048] };
+    let splits: Vec<(&str, CascadeSplit)> = if quick {
+        vec![("practical0.75", CascadeSplit::Practical(0.75))]
+    } else {
+        vec![
+            ("practical0.5", CascadeSplit::Practical(0.5)),
+            ("practical0.75", CascadeSplit::Practical(0.75)),
+            ("log", CascadeSplit::Log),
+        ]
+    };
+    let fits: &[(&str, CascadeFit)] = if quick {
+        &[("sphere", CascadeFit::Sphere)]
+    } else {
+        &[("sphere", CascadeFit::Sphere), ("sdsm", CascadeFit::Sdsm)]
+    };
+    for &n in counts {
+        for &size in sizes {
+            for (sname, split) in &splits {
+                for &(fname, fit) in fits {
+                    configs.push((
+                        format!("{n}x{size}-{sname}-{fname}"),
+                        size,
+                        Some(CascadeSettings {
+                            count: n,
+                            split: *split,
+                            fit,
+                            ..Default::default()
+                        }),
+                    ));
+                }
+            }
+        }
+    }
+    configs
+        .into_iter()
+        .map(|(config, size, cascades)| Case {
+            technique: "cascades",
+            config: config.clone(),
+            run: Box::new(move |ctx, sz| {
+                let st = ShadowSettings {
+                    size,
+                    cascades,
+                    update: texmap::passes::shadow::ShadowUpdate::EveryFrame,
+                    ..Default::default()
+                };
+                let mut level = procedural::cascade_level();
+                level.camera = procedural::level_flight(3.0);
+                let options = LitOptions {
+                    shadows: Some(st),
+                    ..Default::default()
+                };
+                let mut w = Flight(LitRenderer::with_options(ctx, level.clone(), 2, options)?);
+                let t = time(ctx, &mut w, HD, sz.warmup.min(3), sz.frames.min(10))?;
+                let img = render_rgba8_with(
+                    ctx,
+                    level.clone(),
+                    HD,
+                    4,
+                    LitOptions {
+                        shadows: Some(st),
+                        view: ViewMode::Shadow,
+                        ..Default::default()
+                    },
+                )?;
+                let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+                let bvh = Bvh::new(&level);
+                let truth = shadow_reference(&level, &bvh, &level.lights[0], HD.width, HD.height);
+                let (bad, _) = truth.mismatch(&vis, 2);
+                Ok(row(
+                    "cascades",
+                    &config,
+                    HD,
+                    &t,
+                    bad,
+                    "fraction of light-facing pixels misclassified outside a 2 px band",
+                ))
+            }),
+        })
+        .collect()
+}
+
 /// GPU skinning: `copies` of the engine's skinned tube (625 vertices each, five joints) on the
 /// shadowed floor of `procedural::skinned_demo`, posed once; the skinning pass runs every frame
 /// (its GPU time is the row's `skinning` pass). Error: the fraction of pixels of the normal view
@@ -1669,6 +1785,7 @@ fn all_cases(quick: bool, peers: &Path) -> Vec<Case> {
     v.extend(parallax_cases(quick));
     v.extend(ibl_cases(quick));
     v.extend(skinning_cases(quick));
+    v.extend(cascade_cases(quick));
     v.extend(peer_cases(peers.to_path_buf()));
     v
 }
