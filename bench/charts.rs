@@ -217,6 +217,8 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
         "alpha-mips",
         "parallax",
         "ibl",
+        "skinning",
+        "cascades",
     ] {
         let rs = by(tech);
         if rs.is_empty() {

@@ -1612,8 +1612,8 @@ impl Workload for Flight {
 
 /// Cascaded shadows on `procedural::cascade_level` at 1280x720, the camera flying (speed
 /// against accuracy): cascades x map size x split x fit, and one map fitted to the level.
-/// Error: light-facing pixels whose hard shadow differs from the ray caster's outside a 2-pixel
-/// band around shadow and silhouette edges, at the flight's 3 s (after 4 frames, so that
+/// Error: the mean |visibility − the ray caster's exact hard shadow| over light-facing pixels,
+/// edges included (aliasing and blur count), at the flight's 3 s (after 4 frames, so that
 /// depth-fitted cascades have their range).
 fn cascade_cases(quick: bool) -> Vec<Case> {
     use texmap::view::{CascadeFit, CascadeSettings, CascadeSplit};
@@ -1690,14 +1690,13 @@ fn cascade_cases(quick: bool) -> Vec<Case> {
                 let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
                 let bvh = Bvh::new(&level);
                 let truth = shadow_reference(&level, &bvh, &level.lights[0], HD.width, HD.height);
-                let (bad, _) = truth.mismatch(&vis, 2);
                 Ok(row(
                     "cascades",
                     &config,
                     HD,
                     &t,
-                    bad,
-                    "fraction of light-facing pixels misclassified outside a 2 px band",
+                    truth.mean_error(&vis),
+                    "mean visibility error (edges included)",
                 ))
             }),
         })

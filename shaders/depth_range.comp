@@ -1,10 +1,9 @@
 #version 460
 // Depth-fitted cascades (SDSM, Lauritzen et al. 2011, "Sample Distribution Shadow Maps"): the
 // camera's depth buffer reduced to the nearest and farthest view depth of what it sees
-// (engine/passes/depth_range.rs). Each workgroup reduces 16 x 16 pixels in shared memory, then
-// one atomic per workgroup merges into the result; positive floats order as their bits, so the
-// atomics compare the bits.
-layout(local_size_x = 16, local_size_y = 16) in;
+// (engine/passes/depth_range.rs); positive floats order as their bits, so the global atomics
+// compare the bits.
+layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(set = 0, binding = 0) uniform sampler2D depth_map;
 layout(std430, set = 0, binding = 1) buffer Range {
@@ -18,34 +17,37 @@ layout(push_constant) uniform Push {
     vec4 params;  // x: camera near, y: camera far, z: width, w: height
 } pc;
 
-shared uint s_min;
-shared uint s_max;
-shared uint s_pixels;
+// Each invocation reduces an 8 x 8 block of pixels in registers and merges it with three global
+// atomics: no shared memory and no barrier (on lavapipe a workgroup barrier, or a halving
+// reduction in shared memory, cost more than the whole reduction).
+const uint BLOCK = 8u;
 
 void main() {
-    if (gl_LocalInvocationIndex == 0u) {
-        s_min = 0x7f7fffffu;
-        s_max = 0u;
-        s_pixels = 0u;
-    }
-    barrier();
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (p.x < int(pc.params.z) && p.y < int(pc.params.w)) {
-        float d = texelFetch(depth_map, p, 0).r;
-        if (d < 1.0) {
-            // Vulkan perspective depth (0 at near, 1 at far) to the distance along the view axis.
-            float n = pc.params.x;
-            float f = pc.params.y;
-            float z = n * f / (f - d * (f - n));
-            atomicMin(s_min, floatBitsToUint(z));
-            atomicMax(s_max, floatBitsToUint(z));
-            atomicAdd(s_pixels, 1u);
+    float n = pc.params.x;
+    float f = pc.params.y;
+    ivec2 size = ivec2(pc.params.zw);
+    ivec2 base = ivec2(gl_GlobalInvocationID.xy) * int(BLOCK);
+    float lo = 3.4e38;
+    float hi = 0.0;
+    uint count = 0u;
+    for (uint j = 0u; j < BLOCK; ++j) {
+        for (uint i = 0u; i < BLOCK; ++i) {
+            ivec2 p = base + ivec2(i, j);
+            if (p.x < size.x && p.y < size.y) {
+                float d = texelFetch(depth_map, p, 0).r;
+                if (d < 1.0) {
+                    lo = min(lo, d);
+                    hi = max(hi, d);
+                    count += 1u;
+                }
+            }
         }
     }
-    barrier();
-    if (gl_LocalInvocationIndex == 0u && s_pixels > 0u) {
-        atomicMin(range.z_min, s_min);
-        atomicMax(range.z_max, s_max);
-        atomicAdd(range.pixels, s_pixels);
+    if (count > 0u) {
+        // Vulkan perspective depth (0 at near, 1 at far) to the distance along the view axis:
+        // monotonic, so the block's extremes convert once.
+        atomicMin(range.z_min, floatBitsToUint(n * f / (f - lo * (f - n))));
+        atomicMax(range.z_max, floatBitsToUint(n * f / (f - hi * (f - n))));
+        atomicAdd(range.pixels, count);
     }
 }

@@ -146,8 +146,9 @@ impl DepthRange {
                 params: [near_far.0, near_far.1, extent.width as f32, extent.height as f32],
             };
             ctx.cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
+            // 8 x 8 invocations a group, 8 x 8 pixels each (shaders/depth_range.comp).
             ctx.cmd
-                .dispatch(extent.width.div_ceil(16), extent.height.div_ceil(16), 1);
+                .dispatch(extent.width.div_ceil(64), extent.height.div_ceil(64), 1);
             Ok(())
         });
         g.export_buffer(out, Access::HostRead);

@@ -449,14 +449,14 @@ impl ShadowPass {
         let bias = settings.bias;
         // Each caster's cascades: those whose light-space box its bounds overlap (every box spans
         // the scene's depth along the light, so a caster between a slice and the light is kept),
-        // found when the pass is declared so that the plan names each cascade's draw count.
+        // found when the pass is declared (`ShadowPass::cascade_draws` reports each cascade's
+        // draws; a pass name that held them would split the timings frame by frame).
         let ranges: Rc<Vec<InstanceRange>> = Rc::new(caster_cascades(scene, cascades));
         let draws = cascade_draw_counts(&ranges, n);
-        let counts = draws.iter().map(u32::to_string).collect::<Vec<_>>().join("/");
         let face_base = (MAX_CASCADES * k) as u32;
         if self.layered {
             let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
-            let mut p = g.add_pass(format!("shadow {li} cascades (draws {counts})"), PassKind::Raster);
+            let mut p = g.add_pass(format!("shadow {li} cascades"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
             p.layers(n);
             img = p.depth(img, Load::Clear(1.0));
@@ -476,10 +476,7 @@ impl ShadowPass {
             });
         } else {
             for c in 0..n {
-                let mut p = g.add_pass(
-                    format!("shadow {li} cascade {c} (draws {})", draws[c as usize]),
-                    PassKind::Raster,
-                );
+                let mut p = g.add_pass(format!("shadow {li} cascade {c}"), PassKind::Raster);
                 img = p.depth_layer(img, c, Load::Clear(1.0));
                 let ranges = ranges.clone();
                 let draws = draws.clone();

@@ -47,7 +47,9 @@ pub enum CascadeSplit {
     Manual([f32; MAX_CASCADES - 1]),
 }
 
-/// The default λ of the practical split.
+/// The default λ of the practical split: on the time-against-error Pareto front of the
+/// cascaded level for the sphere fit at 2 and 4 cascades of 1024² and 2048² (docs/shadows.md),
+/// where λ = 0.5 and the log split are not.
 pub const DEFAULT_LAMBDA: f32 = 0.75;
 
 impl Default for CascadeSplit {
