@@ -394,3 +394,61 @@ fn blending_removes_the_step_at_cascade_boundaries() {
     );
     assert_clean(&ctx);
 }
+
+/// Acne with cascades: the level under a sun from 10° to 80° of elevation, four 1024² cascades,
+/// the automatic bias (scaled by each cascade's texel): light-facing pixels the ray caster finds
+/// lit, away from shadow and silhouette edges (2 pixels), that the shadow view darkens, at most
+/// 0.05% of them at every elevation.
+#[test]
+fn cascades_have_no_acne_from_10_to_80_degrees() {
+    let Some(ctx) = context("cascades_have_no_acne_from_10_to_80_degrees") else {
+        return;
+    };
+    let (w, h) = (640u32, 360u32);
+    let mut table = Vec::new();
+    for elevation in [10.0f32, 20.0, 35.0, 50.0, 65.0, 80.0] {
+        let mut level = procedural::cascade_level();
+        level.camera = procedural::level_flight(3.0);
+        let e = elevation.to_radians();
+        level.lights[0] = Light::sun(
+            glam::Vec3::new(-0.8 * e.cos(), e.sin(), 0.6 * e.cos()),
+            glam::Vec3::ONE,
+        );
+        let img = render_rgba8_with(
+            &ctx,
+            level.clone(),
+            vk::Extent2D { width: w, height: h },
+            1,
+            LitOptions {
+                shadows: Some(ShadowSettings {
+                    size: 1024,
+                    cascades: Some(CascadeSettings::default()),
+                    ..Default::default()
+                }),
+                view: ViewMode::Shadow,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+        let bvh = Bvh::new(&level);
+        let truth = shadow_reference(&level, &bvh, &level.lights[0], w, h);
+        let band = truth.edge_band(2);
+        let (mut lit, mut acne) = (0usize, 0usize);
+        for (i, v) in vis.iter().enumerate() {
+            if truth.background[i] || !truth.light_facing[i] || band[i] || truth.visibility[i] < 0.5 {
+                continue;
+            }
+            lit += 1;
+            acne += usize::from(*v < 0.5);
+        }
+        table.push((elevation, acne, lit));
+        assert!(lit > 30_000, "elevation {elevation}: {lit} lit pixels");
+        assert!(
+            acne as f64 <= 0.0005 * lit as f64,
+            "elevation {elevation}: {acne} of {lit} lit pixels darkened"
+        );
+    }
+    println!("cascades, darkened lit pixels (elevation, darkened, lit): {table:?}");
+    assert_clean(&ctx);
+}
