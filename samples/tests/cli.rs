@@ -1203,3 +1203,81 @@ fn gltf_viewer_time_is_the_written_frames_time() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Cascaded shadows on the command line: one layered pass for the four cascades, or four passes
+/// where the device cannot pick a layer in the vertex stage, rendering the same image under
+/// validation; bad cascade arguments are refused with a message naming them.
+#[test]
+fn cascaded_shadows_fall_back_to_a_pass_per_cascade_and_refuse_bad_arguments() {
+    let Some(ctx) = context("cascaded_shadows_cli") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-cascades-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = env!("CARGO_BIN_EXE_cascaded_shadows");
+    let run = |env: &[(&str, &str)], args: &[&str]| {
+        let mut c = Command::new(exe);
+        c.args(args).env("ENGINE_PIPELINE_CACHE_DIR", "");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.output().expect("run")
+    };
+    let mut images = Vec::new();
+    let mut passes = Vec::new();
+    for masked in [false, true] {
+        let png = dir.join(format!("c{masked}.png"));
+        let env: Vec<(&str, &str)> = if masked {
+            vec![("ENGINE_DISABLE_FEATURES", "shaderOutputLayer")]
+        } else {
+            vec![]
+        };
+        let out = run(
+            &env,
+            &[
+                "--headless",
+                "--validation",
+                "--size",
+                "160x90",
+                "--shadow-size",
+                "256",
+                "--plan",
+                "--out",
+                png.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        // The first frame's plan (a later one is printed when it differs).
+        let plan = stdout.split("\nplan:").next().unwrap_or_default();
+        passes.push(
+            plan.lines()
+                .filter(|l| l.starts_with("pass ") && l.contains("\"shadow 0 cascade"))
+                .count(),
+        );
+        images.push(std::fs::read(&png).unwrap());
+    }
+    assert_eq!(
+        passes,
+        [1, 4],
+        "one layered pass, or one pass per cascade without gl_Layer"
+    );
+    assert_eq!(images[0], images[1], "the fallback renders the same shadows");
+    for (args, needle) in [
+        (vec!["--cascades", "9"], "--cascades"),
+        (vec!["--cascade-split", "manual:5,2"], "increasing"),
+        (vec!["--cascade-split", "practical:1.5"], "[0, 1]"),
+        (vec!["--cascade-split", "manual:5,20"], "manual cascade splits"),
+        (vec!["--shadow-distance", "0"], "positive"),
+    ] {
+        let png = dir.join("bad.png");
+        let mut a = vec!["--headless", "--size", "32x32", "--out", png.to_str().unwrap()];
+        a.extend(&args);
+        let out = run(&[], &a);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} was accepted");
+        assert!(stderr.contains(needle), "{args:?}: `{stderr}` lacks `{needle}`");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
