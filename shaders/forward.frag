@@ -275,11 +275,13 @@ float linear_depth(int k, float z, bool spot) {
 // The first VERTEX_SHADOW_SLOTS_READ slots take their coordinates from the vertex stage (`k` is a
 // constant, so the choice folds); ng is then normalize(v_normal), flipped on back faces.
 // A cascaded slot reads layer `layer` with texel size `texel_size`, its map coordinates cascade
-// 0's (the slot's matrix) through `xform` (never from the vertex stage); other slots pass layer
-// 0, the identity xform and their own texel.
+// 0's (the slot's matrix, from the vertex stage for the leading slots) through `xform`; other
+// slots pass layer 0, the identity xform and their own texel.
 float map_visibility(int k, sampler2DArrayShadow shadow_cmp, sampler2DArray shadow_depth, vec3 p, vec3 ng, bool spot,
                      float layer, vec4 xform, float texel_size, bool cascaded) {
-    bool vertex = k < VERTEX_SHADOW_SLOTS_READ && !cascaded;
+    // A cascaded slot's vertex-stage coordinates are cascade 0's (the slot's matrix); `xform`
+    // takes them to the fragment's cascade below, after the normal offset (all of it affine).
+    bool vertex = k < VERTEX_SHADOW_SLOTS_READ;
     int kv = min(k, VERTEX_SHADOW_SLOT_DECL - 1);  // in range on the side not taken
     float ng_scale = (gl_FrontFacing ? 1.0 : -1.0) / length(v_normal);
     float texel = texel_size;

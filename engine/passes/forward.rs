@@ -486,10 +486,9 @@ impl ForwardPass {
         // stages size those arrays by the same numbers.
         let lights = (nd + np + ns) as usize;
         let slots = if shadows {
-            // Cascaded slots compute their coordinates per fragment (the cascade is chosen there).
-            (0..MAX_SHADOWED)
-                .take_while(|&k| options.shadowed[k].is_some() && options.cascades[k] == 0)
-                .count()
+            // Cascaded slots too: the vertex stage passes cascade 0's coordinates, the fragment
+            // moves them to its cascade.
+            options.shadowed.iter().take_while(|s| s.is_some()).count()
         } else {
             0
         };

@@ -42,13 +42,7 @@ pub fn receivers(bvh: &Bvh, count: usize, toward_light: Vec3, seed: u32) -> Vec<
         acc += *a as f64;
         cdf.push((acc / total.max(1e-20) as f64) as f32);
     }
-    let mut rng = seed.max(1);
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 17;
-        rng ^= rng << 5;
-        rng as f32 / u32::MAX as f32
-    };
+    let mut next = crate::scene::procedural::xorshift32(seed);
     let mut out = Vec::with_capacity(count);
     let mut tries = 0;
     while out.len() < count && tries < count * 8 && !cdf.is_empty() {

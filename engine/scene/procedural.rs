@@ -1396,6 +1396,19 @@ pub fn opacity_demo() -> Scene {
     b.build()
 }
 
+/// A xorshift32 generator (Marsaglia 2003, "Xorshift RNGs", shifts 13, 17, 5) of floats in
+/// [0, 1] from `seed` (0 is taken as 1): the fixed-seed randomness of the procedural scenes, the
+/// shadow filters' Poisson disk and the reference's sample points.
+pub fn xorshift32(seed: u32) -> impl FnMut() -> f32 {
+    let mut s = seed.max(1);
+    move || {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        s as f32 / u32::MAX as f32
+    }
+}
+
 /// The cascaded-shadow level: a 200 m square of ground, 44 boxes of 1 to 12 m, 24 poles 6 m
 /// tall and 20 trees (a trunk and two crossed alpha-tested leaf cards), placed by a fixed seed,
 /// under a low sun; the camera is [`level_flight`] at time 0.
@@ -1404,14 +1417,7 @@ pub fn cascade_level() -> Scene {
     b.light(Light::sun(Vec3::new(-0.55, 0.45, 0.35), Vec3::splat(1.0)))
         .camera(level_flight(0.0))
         .ambient(Vec3::splat(0.12));
-    let mut rng = 0x2545_F491u32;
-    let mut next = move || {
-        // xorshift32
-        rng ^= rng << 13;
-        rng ^= rng >> 17;
-        rng ^= rng << 5;
-        rng as f32 / u32::MAX as f32
-    };
+    let mut next = xorshift32(0x2545_F491);
     let ground_mat = b.material(Material {
         name: "ground".into(),
         base_color: Vec4::new(0.7, 0.7, 0.66, 1.0),

@@ -207,14 +207,7 @@ pub use crate::shaders::config::MAX_SHADOWED;
 /// in Computer Graphics") with a fixed seed and the largest minimum distance that still places 32
 /// points, ordered so that the first 16 are a Poisson disk by themselves.
 pub fn poisson_disk() -> [[f32; 2]; 32] {
-    let mut rng = 0x9E37_79B9u32;
-    let mut next = move || {
-        // xorshift32
-        rng ^= rng << 13;
-        rng ^= rng >> 17;
-        rng ^= rng << 5;
-        rng as f32 / u32::MAX as f32
-    };
+    let mut next = crate::scene::procedural::xorshift32(0x9E37_79B9);
     let mut pts: Vec<[f32; 2]> = Vec::new();
     for (count, min_dist) in [(16usize, 0.38f32), (32, 0.24)] {
         let mut tries = 0;
