@@ -310,18 +310,44 @@ fn depth_fitted_cascades_put_more_texels_on_screen() {
 }
 
 /// Seams: across a cascade boundary the two sides sample maps of different texel sizes, so a
-/// penumbra changes width there. With a blend band both sides of the boundary read the next
+/// penumbra changes width there (a straight shadow edge running away from the camera). With a blend band both sides of the boundary read the next
 /// cascade (the blend weight is 0 at the cascade's end) and the change is spread over the band;
 /// with a hard switch it is a step. Measured on the visibility of neighbouring pixels in
 /// different cascades where the exact shadow agrees (one object, both lit or both in shadow):
-/// the largest step shrinks (the band's mix of two penumbrae adds small steps inside it).
+/// the largest step shrinks and the mean step at least halves.
 #[test]
 fn blending_removes_the_step_at_cascade_boundaries() {
     let Some(ctx) = context("blending_removes_the_step_at_cascade_boundaries") else {
         return;
     };
-    let mut level = procedural::cascade_level();
-    level.camera = procedural::level_flight(3.0);
+    // A straight shadow edge running away from the camera across every cascade boundary: a long
+    // wall beside the view axis, the sun low on its far side (no thin casters, whose aliasing in
+    // the coarser cascades would drown the seam).
+    let mut level = Scene::default();
+    let grey = level.add_material(texmap::scene::Material::color(
+        "ground",
+        glam::Vec3::splat(0.8),
+        0.9,
+    ));
+    let ground = level.add_mesh(procedural::plane(200.0, 4));
+    level.add_object("ground", ground, grey, glam::Mat4::IDENTITY);
+    let wall = level.add_mesh(procedural::cuboid(glam::Vec3::ONE));
+    level.add_object(
+        "wall",
+        wall,
+        grey,
+        glam::Mat4::from_translation(glam::Vec3::new(-2.0, 1.5, -20.0))
+            * glam::Mat4::from_scale(glam::Vec3::new(0.5, 3.0, 160.0)),
+    );
+    level.lights = vec![Light::sun(glam::Vec3::new(-1.0, 0.8, 0.0), glam::Vec3::ONE)];
+    level.camera = texmap::scene::Camera {
+        eye: glam::Vec3::new(1.0, 2.0, 55.0),
+        target: glam::Vec3::new(1.0, 0.0, 0.0),
+        up: glam::Vec3::Y,
+        fov_y: 60f32.to_radians(),
+        near: 0.1,
+        far: 150.0,
+    };
     let (w, h) = (960u32, 540u32);
     let ext = vk::Extent2D { width: w, height: h };
     let render = |view: ViewMode, blend: f32| -> Vec<f32> {
@@ -391,6 +417,12 @@ fn blending_removes_the_step_at_cascade_boundaries() {
         "blending kept the largest step: {} against {}",
         blended[0],
         hard[0]
+    );
+    assert!(
+        mean(&blended) <= 0.5 * mean(&hard),
+        "blending should at least halve the mean step: {} against {}",
+        mean(&blended),
+        mean(&hard)
     );
     assert_clean(&ctx);
 }

@@ -582,6 +582,63 @@ fn peter_panning_contact_gap_is_at_most_one_texel() {
     assert_clean(&ctx);
 }
 
+/// The same contact with cascades: the floor seen from above lies in one cascade, whose texel
+/// the automatic bias scales with; the gap stays within two of its texels.
+#[test]
+fn peter_panning_with_cascades_is_at_most_two_cascade_texels() {
+    let Some(ctx) = context("peter_panning_cascades") else {
+        return;
+    };
+    let mut s = Scene::default();
+    let floor = s.add_mesh(procedural::plane(6.0, 2));
+    let cube = s.add_mesh(procedural::cuboid(Vec3::ONE));
+    let m = s.add_material(Material::color("grey", Vec3::splat(0.8), 0.9));
+    s.add_object("floor", floor, m, Mat4::IDENTITY);
+    s.add_object("box", cube, m, Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)));
+    s.lights = vec![Light::sun(Vec3::new(1.0, 1.0, 0.0), Vec3::ONE)];
+    s.camera = Camera {
+        eye: Vec3::new(-1.0, 12.0, 0.001),
+        target: Vec3::new(-1.0, 0.0, 0.0),
+        up: Vec3::NEG_Z,
+        fov_y: 20f32.to_radians(),
+        near: 1.0,
+        far: 30.0,
+    };
+    let (w, h) = (400, 400);
+    let cascades = texmap::view::CascadeSettings::default();
+    let st = ShadowSettings {
+        size: 512,
+        cascades: Some(cascades),
+        ..settings(BiasMode::Auto, Filter::Hardware2x2)
+    };
+    let set = texmap::view::cascade_views(
+        Vec3::new(1.0, 1.0, 0.0),
+        &s.camera,
+        1.0,
+        &cascades,
+        st.size,
+        s.bounds(),
+    );
+    let c = set
+        .cascade_of(Vec3::new(-1.0, 0.0, 0.0))
+        .expect("the contact is in a cascade");
+    let texel = set.views[c].texel;
+    let (gap, false_lit, umbra) = contact(&ctx, &s, st, w, h);
+    eprintln!(
+        "peter-panning with cascades: gap {gap:.4} m = {:.2} texels of cascade {c} ({texel:.4} m); false-lit {false_lit} of {umbra}",
+        gap / texel
+    );
+    assert!(
+        gap <= 2.0 * texel,
+        "contact gap {gap} m is more than two texels ({texel} m)"
+    );
+    assert!(
+        umbra > 1000 && false_lit * 1000 <= umbra,
+        "false-lit {false_lit} of {umbra}"
+    );
+    assert_clean(&ctx);
+}
+
 /// (contact gap in metres, false-lit pixels in the eroded umbra, umbra pixels).
 fn contact(ctx: &Context, s: &Scene, st: ShadowSettings, w: u32, h: u32) -> (f32, usize, usize) {
     let gpu = visibility(ctx, s.clone(), w, h, st);

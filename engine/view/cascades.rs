@@ -78,7 +78,8 @@ pub struct CascadeSettings {
     /// How the depth range is split.
     pub split: CascadeSplit,
     /// Distance along the view axis where the last cascade ends (None: the camera's far plane);
-    /// either way no farther than the scene's bounding-box diagonal.
+    /// either way no farther than the scene's farthest corner from the eye (snapped up to a
+    /// 2^(1/8) grid, so that it changes in steps as the camera moves).
     pub distance: Option<f32>,
     /// Bounding-sphere fit and whole-texel snapping (module docs); off: tight boxes that shimmer.
     pub stabilize: bool,
@@ -292,9 +293,18 @@ pub fn cascade_views_fitted(
             if i & 4 == 0 { lo.z } else { hi.z },
         )
     });
-    // Nothing to shadow farther than the scene's diameter (a bound independent of the camera's
-    // pose: a distance that followed the camera would resize the cascades as it moves).
-    let reach = (hi - lo).length();
+    // Nothing to shadow farther than the scene's farthest corner from the eye: measured as a
+    // distance (independent of where the camera looks) and snapped up to the 2^(1/8) grid, so
+    // that it does not change as the camera turns and only in steps as it moves (a bound that
+    // followed the camera smoothly would resize every cascade every frame).
+    let reach = snap_depth_range((
+        1.0,
+        corners
+            .iter()
+            .map(|c| (*c - cam.eye).length())
+            .fold(0.0f32, f32::max),
+    ))
+    .1;
     let near = cam.near.max(1e-4);
     let far = settings
         .distance
