@@ -1590,23 +1590,21 @@ fn ibl_cases(quick: bool) -> Vec<Case> {
 
 /// The cascaded-shadow level flown low: frame n's camera is `level_flight(3 + n / 60)`, so the
 /// cascades move (and are re-rendered) every frame.
-struct Flight(LitRenderer);
+struct Flight(Lit);
 
 impl Workload for Flight {
     fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()> {
-        self.0.scene.camera = procedural::level_flight(3.0 + n as f32 / 60.0);
-        self.0.update(slot, extent)
+        self.0 .0.scene.camera = procedural::level_flight(3.0 + n as f32 / 60.0);
+        self.0.update(slot, extent, n)
     }
     fn declare<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         slot: usize,
         extent: vk::Extent2D,
-        _: u64,
+        n: u64,
     ) -> Result<()> {
-        let d = self.0.frame(g, slot, extent)?;
-        g.export(d, Access::FragmentSampled);
-        Ok(())
+        self.0.declare(g, slot, extent, n)
     }
 }
 
@@ -1674,7 +1672,7 @@ fn cascade_cases(quick: bool) -> Vec<Case> {
                     shadows: Some(st),
                     ..Default::default()
                 };
-                let mut w = Flight(LitRenderer::with_options(ctx, level.clone(), 2, options)?);
+                let mut w = Flight(Lit(LitRenderer::with_options(ctx, level.clone(), 2, options)?));
                 let t = time(ctx, &mut w, HD, sz.warmup.min(3), sz.frames.min(10))?;
                 let img = render_rgba8_with(
                     ctx,

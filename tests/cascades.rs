@@ -14,6 +14,26 @@ use texmap::reference::{shadow_reference, Bvh};
 use texmap::scene::{procedural, Light, Scene};
 use texmap::view::{cascade_views, CascadeSettings, ShadowSettings};
 
+/// The cascaded level seen from its flight 3 s in.
+fn level_at_3s() -> Scene {
+    let mut level = procedural::cascade_level();
+    level.camera = procedural::level_flight(3.0);
+    level
+}
+
+/// Four 1024² cascades with `cascades`' other knobs, for `view`.
+fn cascaded(cascades: CascadeSettings, view: ViewMode) -> LitOptions {
+    LitOptions {
+        shadows: Some(ShadowSettings {
+            size: 1024,
+            cascades: Some(cascades),
+            ..Default::default()
+        }),
+        view,
+        ..Default::default()
+    }
+}
+
 fn sun(scene: &Scene) -> glam::Vec3 {
     match scene.lights[0] {
         Light::Directional { direction, .. } => direction,
@@ -75,8 +95,7 @@ fn cascades_match_the_ray_caster_on_the_level() {
     let Some(ctx) = context("cascades_match_the_ray_caster_on_the_level") else {
         return;
     };
-    let mut level = procedural::cascade_level();
-    level.camera = procedural::level_flight(3.0);
+    let level = level_at_3s();
     let (w, h) = (1280, 720);
     let bvh = Bvh::new(&level);
     let truth = shadow_reference(&level, &bvh, &level.lights[0], w, h);
@@ -128,23 +147,14 @@ fn cascade_view_reports_index_and_texel_density() {
     let Some(ctx) = context("cascade_view_reports_index_and_texel_density") else {
         return;
     };
-    let mut level = procedural::cascade_level();
-    level.camera = procedural::level_flight(3.0);
+    let level = level_at_3s();
     let (w, h) = (1280u32, 720u32);
     let img = render_linear(
         &ctx,
         level.clone(),
         vk::Extent2D { width: w, height: h },
         1,
-        LitOptions {
-            shadows: Some(ShadowSettings {
-                size: 1024,
-                cascades: Some(CascadeSettings::default()),
-                ..Default::default()
-            }),
-            view: ViewMode::Cascades,
-            ..Default::default()
-        },
+        cascaded(CascadeSettings::default(), ViewMode::Cascades),
     )
     .unwrap();
     let bvh = Bvh::new(&level);
@@ -252,8 +262,7 @@ fn depth_fitted_cascades_put_more_texels_on_screen() {
     let Some(ctx) = context("depth_fitted_cascades_put_more_texels_on_screen") else {
         return;
     };
-    let mut level = procedural::cascade_level();
-    level.camera = procedural::level_flight(3.0);
+    let level = level_at_3s();
     let (w, h) = (1280u32, 720u32);
     let density = |cascades: CascadeSettings| -> (f32, f64) {
         let img = render_linear(
@@ -261,15 +270,7 @@ fn depth_fitted_cascades_put_more_texels_on_screen() {
             level.clone(),
             vk::Extent2D { width: w, height: h },
             4,
-            LitOptions {
-                shadows: Some(ShadowSettings {
-                    size: 1024,
-                    cascades: Some(cascades),
-                    ..Default::default()
-                }),
-                view: ViewMode::Cascades,
-                ..Default::default()
-            },
+            cascaded(cascades, ViewMode::Cascades),
         )
         .unwrap();
         let mut t: Vec<f32> = img
@@ -439,8 +440,7 @@ fn cascades_have_no_acne_from_10_to_80_degrees() {
     let (w, h) = (640u32, 360u32);
     let mut table = Vec::new();
     for elevation in [10.0f32, 20.0, 35.0, 50.0, 65.0, 80.0] {
-        let mut level = procedural::cascade_level();
-        level.camera = procedural::level_flight(3.0);
+        let mut level = level_at_3s();
         let e = elevation.to_radians();
         level.lights[0] = Light::sun(
             glam::Vec3::new(-0.8 * e.cos(), e.sin(), 0.6 * e.cos()),
@@ -451,15 +451,7 @@ fn cascades_have_no_acne_from_10_to_80_degrees() {
             level.clone(),
             vk::Extent2D { width: w, height: h },
             1,
-            LitOptions {
-                shadows: Some(ShadowSettings {
-                    size: 1024,
-                    cascades: Some(CascadeSettings::default()),
-                    ..Default::default()
-                }),
-                view: ViewMode::Shadow,
-                ..Default::default()
-            },
+            cascaded(CascadeSettings::default(), ViewMode::Shadow),
         )
         .unwrap();
         let vis: Vec<f32> = img.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();

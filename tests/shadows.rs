@@ -525,18 +525,15 @@ fn hardware_comparison_gives_half_at_the_boundary_and_nearest_does_not() {
     assert_clean(&ctx);
 }
 
-#[test]
-fn peter_panning_contact_gap_is_at_most_one_texel() {
-    let Some(ctx) = context("peter_panning") else {
-        return;
-    };
+/// A unit box on a floor under a sun at 45° from +X (the shadow runs from the box's −X face
+/// along −X), seen from straight above the contact.
+fn contact_scene() -> Scene {
     let mut s = Scene::default();
     let floor = s.add_mesh(procedural::plane(6.0, 2));
     let cube = s.add_mesh(procedural::cuboid(Vec3::ONE));
     let m = s.add_material(Material::color("grey", Vec3::splat(0.8), 0.9));
     s.add_object("floor", floor, m, Mat4::IDENTITY);
     s.add_object("box", cube, m, Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)));
-    // Sun at 45° from +X: the shadow runs from the box's −X face along −X.
     s.lights = vec![Light::sun(Vec3::new(1.0, 1.0, 0.0), Vec3::ONE)];
     s.camera = Camera {
         eye: Vec3::new(-1.0, 12.0, 0.001),
@@ -546,6 +543,15 @@ fn peter_panning_contact_gap_is_at_most_one_texel() {
         near: 1.0,
         far: 30.0,
     };
+    s
+}
+
+#[test]
+fn peter_panning_contact_gap_is_at_most_one_texel() {
+    let Some(ctx) = context("peter_panning") else {
+        return;
+    };
+    let s = contact_scene();
     let (w, h) = (400, 400);
     let st = settings(BiasMode::Auto, Filter::Hardware2x2);
     let texel = texmap::passes::shadow::light_view(&s.lights[0], s.bounds(), st.size)
@@ -589,21 +595,7 @@ fn peter_panning_with_cascades_is_at_most_two_cascade_texels() {
     let Some(ctx) = context("peter_panning_cascades") else {
         return;
     };
-    let mut s = Scene::default();
-    let floor = s.add_mesh(procedural::plane(6.0, 2));
-    let cube = s.add_mesh(procedural::cuboid(Vec3::ONE));
-    let m = s.add_material(Material::color("grey", Vec3::splat(0.8), 0.9));
-    s.add_object("floor", floor, m, Mat4::IDENTITY);
-    s.add_object("box", cube, m, Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)));
-    s.lights = vec![Light::sun(Vec3::new(1.0, 1.0, 0.0), Vec3::ONE)];
-    s.camera = Camera {
-        eye: Vec3::new(-1.0, 12.0, 0.001),
-        target: Vec3::new(-1.0, 0.0, 0.0),
-        up: Vec3::NEG_Z,
-        fov_y: 20f32.to_radians(),
-        near: 1.0,
-        far: 30.0,
-    };
+    let s = contact_scene();
     let (w, h) = (400, 400);
     let cascades = texmap::view::CascadeSettings::default();
     let st = ShadowSettings {
