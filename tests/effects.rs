@@ -376,15 +376,7 @@ fn soft_shadows_match_the_area_light_reference_and_penumbra_width() {
             })
             .collect()
     };
-    let crossing = |prof: &[(f32, f32)], level: f32| -> f32 {
-        let w = prof
-            .windows(2)
-            .find(|w| w[0].1 < level && w[1].1 >= level)
-            .expect("no crossing");
-        let t = (level - w[0].1) / (w[1].1 - w[0].1);
-        w[0].0 + t * (w[1].0 - w[0].0)
-    };
-    let width = |prof: &[(f32, f32)]| (crossing(prof, 0.9) - crossing(prof, 0.1)) / 0.8;
+    let width = common::ramp_width;
     let gpu = profile(&|x, y| soft[(y * S + x) as usize]);
     let cpu = profile(&|x, y| reference[(y * S + x) as usize].unwrap_or(0.0));
     let (w_gpu, w_cpu, w_formula) = (width(&gpu), width(&cpu), 1.0f32 / 3.0);

@@ -1028,15 +1028,7 @@ fn point_light_pcf_and_pcss_widen_the_penumbra_as_theory_says() {
                 ((o + d * (-o.y / d.y)).x, v)
             })
             .collect();
-        let crossing = |level: f32| -> f32 {
-            let w = prof
-                .windows(2)
-                .find(|w| w[0].1 < level && w[1].1 >= level)
-                .expect("no crossing");
-            let t = (level - w[0].1) / (w[1].1 - w[0].1);
-            w[0].0 + t * (w[1].0 - w[0].0)
-        };
-        (crossing(0.9) - crossing(0.1)) / 0.8
+        common::ramp_width(&prof)
     };
     let hard = width(&shadow(Filter::Hardware2x2));
     let pcf3 = width(&shadow(Filter::Pcf(3)));

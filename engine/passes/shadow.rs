@@ -234,6 +234,20 @@ impl ShadowPass {
         (img, !current)
     }
 
+    /// A square depth map of `layers` layers (a cube's six when `cube`), one mip.
+    fn layered_desc(&self, size: u32, layers: u32, cube: bool) -> GraphImageDesc {
+        GraphImageDesc {
+            format: self.format.vk(),
+            extent: vk::Extent2D {
+                width: size,
+                height: size,
+            },
+            layers,
+            mips: 1,
+            cube,
+        }
+    }
+
     /// Notes that light `li`'s map now holds `sig` (from the recording of its pass).
     fn mark_written(&self, li: usize, sig: u64) {
         self.written.borrow_mut().insert(li, sig);
@@ -432,16 +446,7 @@ impl ShadowPass {
                 .for_each(|c| c.to_bits().hash(&mut h));
         }
         let sig = h.finish();
-        let desc = GraphImageDesc {
-            format: self.format.vk(),
-            extent: vk::Extent2D {
-                width: settings.size,
-                height: settings.size,
-            },
-            layers: n,
-            mips: 1,
-            cube: false,
-        };
+        let desc = self.layered_desc(settings.size, n, false);
         let (mut img, render) = self.map_image(g, scene, li, desc, &settings, sig);
         if !render {
             return Ok(img);
@@ -595,16 +600,7 @@ impl ShadowPass {
         sig: u64,
     ) -> Result<ImageHandle> {
         let light = &scene.lights[li];
-        let desc = GraphImageDesc {
-            format: self.format.vk(),
-            extent: vk::Extent2D {
-                width: settings.size,
-                height: settings.size,
-            },
-            layers: 6,
-            mips: 1,
-            cube: true,
-        };
+        let desc = self.layered_desc(settings.size, 6, true);
         let (mut img, render) = self.map_image(g, scene, li, desc, &settings, sig);
         if !render {
             return Ok(img);

@@ -1344,16 +1344,7 @@ pub fn opacity_demo() -> Scene {
         .camera(look(Vec3::new(0.0, 1.2, 4.0), Vec3::new(0.0, 1.0, -10.0)))
         .ambient(Vec3::splat(0.15));
     let leaves = b.texture(leaf_texture(512, 24.0), SamplerInfo::default());
-    let card = b.material(Material {
-        name: "foliage".into(),
-        base_color: Vec4::ONE,
-        base_color_texture: Some(leaves),
-        alpha_mode: super::AlphaMode::Mask,
-        alpha_cutoff: 0.5,
-        double_sided: true,
-        roughness: 0.8,
-        ..Default::default()
-    });
+    let card = b.material(foliage_material(leaves, Vec4::ONE));
     let ground_mat = b.material(Material {
         name: "ground".into(),
         base_color: Vec4::new(0.45, 0.4, 0.3, 1.0),
@@ -1394,6 +1385,20 @@ pub fn opacity_demo() -> Scene {
         b.object(&format!("glass {i}"), quad, m, t);
     }
     b.build()
+}
+
+/// Double-sided alpha-tested leaves (cutoff 0.5) from the texture `leaves`, tinted by `tint`.
+fn foliage_material(leaves: TextureRef, tint: Vec4) -> Material {
+    Material {
+        name: "foliage".into(),
+        base_color: tint,
+        base_color_texture: Some(leaves),
+        alpha_mode: super::AlphaMode::Mask,
+        alpha_cutoff: 0.5,
+        double_sided: true,
+        roughness: 0.8,
+        ..Default::default()
+    }
 }
 
 /// A xorshift32 generator (Marsaglia 2003, "Xorshift RNGs", shifts 13, 17, 5) of floats in
@@ -1513,16 +1518,7 @@ pub fn cascade_level() -> Scene {
         );
     }
     let leaves = b.texture(leaf_texture(256, 16.0), SamplerInfo::default());
-    let foliage = b.material(Material {
-        name: "foliage".into(),
-        base_color: Vec4::new(0.6, 0.85, 0.5, 1.0),
-        base_color_texture: Some(leaves),
-        alpha_mode: super::AlphaMode::Mask,
-        alpha_cutoff: 0.5,
-        double_sided: true,
-        roughness: 0.8,
-        ..Default::default()
-    });
+    let foliage = b.material(foliage_material(leaves, Vec4::new(0.6, 0.85, 0.5, 1.0)));
     let bark = b.material(Material {
         name: "bark".into(),
         base_color: Vec4::new(0.35, 0.25, 0.15, 1.0),

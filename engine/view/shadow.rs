@@ -334,15 +334,6 @@ impl ShadowProjection {
             _ => Self::of(light, bounds, settings.size),
         }
     }
-
-    /// The map layers the projection renders: six for a cube, one per cascade, else one.
-    pub fn layers(&self) -> u32 {
-        match self {
-            Self::Map(_) => 1,
-            Self::Cube(_) => 6,
-            Self::Cascades(c) => c.views.len() as u32,
-        }
-    }
 }
 
 /// How a point light's six faces are rendered.

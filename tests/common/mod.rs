@@ -52,3 +52,17 @@ pub fn asset_dir(name: &str) -> Option<std::path::PathBuf> {
         None
     }
 }
+
+/// The width of a visibility profile rising along x (`(x, visibility)` samples in x order) from
+/// its 10% to its 90% crossing, divided by 0.8: the full width of a linear ramp (a penumbra).
+pub fn ramp_width(prof: &[(f32, f32)]) -> f32 {
+    let crossing = |level: f32| -> f32 {
+        let w = prof
+            .windows(2)
+            .find(|w| w[0].1 < level && w[1].1 >= level)
+            .expect("no crossing");
+        let t = (level - w[0].1) / (w[1].1 - w[0].1);
+        w[0].0 + t * (w[1].0 - w[0].0)
+    };
+    (crossing(0.9) - crossing(0.1)) / 0.8
+}
