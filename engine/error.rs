@@ -201,6 +201,15 @@ pub enum GraphError {
         /// What disagrees.
         why: String,
     },
+    /// A multisampled colour image is drawn into, but no pass resolves it (a resolve attachment,
+    /// [`crate::graph::PassBuilder::resolve`], or a shader that samples it) and it is not exported.
+    #[error("`{resource}` has {samples} samples per pixel and is drawn into, but nothing resolves it: add a resolve attachment (PassBuilder::resolve) in its last pass")]
+    Unresolved {
+        /// The multisampled image.
+        resource: String,
+        /// Its sample count.
+        samples: u32,
+    },
     /// A persistent key was declared twice with different descriptions in one frame.
     #[error("persistent image `{0}` declared twice in one frame")]
     DuplicatePersistent(String),

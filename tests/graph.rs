@@ -537,6 +537,7 @@ fn clearing_one_layer_keeps_the_others() {
     let desc = GraphImageDesc {
         layers: 6,
         cube: true,
+        samples: 1,
         ..d2(DEPTH)
     };
     let mut cube = g.create_image("cube", desc);

@@ -64,6 +64,14 @@ fn continues_rendering(
     let Some(prev) = chain.last() else {
         return false;
     };
+    // A resolve happens when the rendering ends: nothing may draw into a rendering after a pass
+    // that resolves it (the resolved version would include those draws).
+    if chain
+        .iter()
+        .any(|q| q.colors.iter().chain(&q.depth).any(|a| a.resolve.is_some()))
+    {
+        return false;
+    }
     let same = |a: &Attachment, b: &Attachment| {
         a.resource == b.resource
             && a.layer == b.layer
@@ -150,6 +158,35 @@ fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut
             }
         }
     }
+    // A multisampled colour image drawn into must be resolved (by a resolve attachment, or by a
+    // shader that samples it): otherwise its samples are drawn for nothing.
+    for (r, res) in resources.iter().enumerate() {
+        let Some(d) = res
+            .image
+            .filter(|d| d.samples > 1 && !crate::vk::sync::is_depth_format(d.format))
+        else {
+            continue;
+        };
+        let r = r as u32;
+        let drawn = passes.iter().any(|p| p.colors.iter().any(|a| a.res == r));
+        let resolved = passes.iter().any(|p| {
+            p.colors.iter().any(|a| a.res == r && a.resolve.is_some())
+                || p.uses.iter().any(|u| {
+                    u.res == r
+                        && u.reads.is_some()
+                        && matches!(
+                            u.access,
+                            Access::FragmentSampled | Access::ComputeSampled | Access::TransferSrc
+                        )
+                })
+        });
+        if drawn && !resolved && res.exports.is_empty() {
+            errors.push(GraphError::Unresolved {
+                resource: res.name.to_string(),
+                samples: d.samples,
+            });
+        }
+    }
 }
 
 /// One raster pass's attachments: at least one, one extent, layers that exist.
@@ -162,6 +199,51 @@ fn check_attachments(resources: &[Resource<'_>], p: &super::Pass<'_>) -> Result<
         });
     };
     let extent = resources[first.res as usize].image.map(|d| d.extent);
+    let samples = resources[first.res as usize].image.map_or(1, |d| d.samples);
+    for a in atts() {
+        let d = resources[a.res as usize].image.expect("attachments are images");
+        let name = &resources[a.res as usize].name;
+        if d.samples != samples {
+            return Err(GraphError::AttachmentMismatch {
+                pass: p.name.to_string(),
+                why: format!(
+                    "attachment `{name}` has {} sample(s) per pixel, `{}` {samples}: one rendering has one sample count",
+                    d.samples, resources[first.res as usize].name
+                ),
+            });
+        }
+        if let Some(t) = a.resolve {
+            let td = resources[t as usize].image.expect("resolve targets are images");
+            let tname = &resources[t as usize].name;
+            let why = if d.samples < 2 {
+                Some(format!(
+                    "`{name}` is single-sampled: nothing to resolve into `{tname}`"
+                ))
+            } else if td.samples != 1 {
+                Some(format!(
+                    "resolve target `{tname}` has {} samples; it must have one",
+                    td.samples
+                ))
+            } else if td.format != d.format || td.extent != d.extent {
+                Some(format!(
+                    "resolve target `{tname}` ({:?} {}x{}) differs from `{name}` ({:?} {}x{})",
+                    td.format, td.extent.width, td.extent.height, d.format, d.extent.width, d.extent.height
+                ))
+            } else if td.layers != 1 || d.layers != 1 || a.layer.is_some() {
+                Some(format!(
+                    "resolving `{name}` into `{tname}`: resolves are of single-layer images"
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(GraphError::AttachmentMismatch {
+                    pass: p.name.to_string(),
+                    why,
+                });
+            }
+        }
+    }
     for a in atts() {
         let d = resources[a.res as usize].image.expect("attachments are images");
         if Some(d.extent) != extent {
@@ -543,6 +625,7 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
                 store,
                 clear: a.clear.unwrap_or([0.0; 4]),
                 read_only: a.read_only,
+                resolve: a.resolve,
             }
         };
         let colors: Vec<Attachment> = p.colors.iter().map(attachment).collect();
@@ -581,9 +664,11 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
             barriers.retain(|b| !is_attachment(b.resource));
             for (h, c) in head.colors.iter_mut().zip(&colors) {
                 h.store = c.store;
+                h.resolve = c.resolve;
             }
             if let (Some(h), Some(d)) = (head.depth.as_mut(), depth.as_ref()) {
                 h.store = d.store;
+                h.resolve = d.resolve;
             }
             stats.merged_passes += 1;
             stats.merged_barriers += barriers.len();

@@ -134,6 +134,7 @@ impl GraphResources {
                         mips: d.mips,
                         usage: r.image_usage,
                         cube: d.cube,
+                        samples: d.samples,
                     })?;
                     self.images.insert(slot, img);
                 }
@@ -206,7 +207,12 @@ fn lower<'x>(
     (buffers, images)
 }
 
-fn rendering_attachment(a: &Attachment, img: &Image, depth: bool) -> vk::RenderingAttachmentInfo<'static> {
+fn rendering_attachment(
+    a: &Attachment,
+    img: &Image,
+    resolve: Option<&Image>,
+    depth: bool,
+) -> vk::RenderingAttachmentInfo<'static> {
     let view = match a.layer {
         Some(l) => img.layer_view(l),
         None => img.attachment_view(),
@@ -230,12 +236,29 @@ fn rendering_attachment(a: &Attachment, img: &Image, depth: bool) -> vk::Renderi
             color: vk::ClearColorValue { float32: a.clear },
         }
     };
-    vk::RenderingAttachmentInfo::default()
+    let info = vk::RenderingAttachmentInfo::default()
         .image_view(view)
         .image_layout(layout)
         .load_op(a.load)
         .store_op(a.store)
-        .clear_value(clear)
+        .clear_value(clear);
+    match resolve {
+        // Colour: the average of the samples (float formats); depth: sample 0, the mode every
+        // device with depth resolves supports.
+        Some(target) => info
+            .resolve_mode(if depth {
+                vk::ResolveModeFlags::SAMPLE_ZERO
+            } else {
+                vk::ResolveModeFlags::AVERAGE
+            })
+            .resolve_image_view(target.attachment_view())
+            .resolve_image_layout(if depth {
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL
+            } else {
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            }),
+        None => info,
+    }
 }
 
 impl<'a> CompiledGraph<'_, 'a> {
@@ -328,14 +351,16 @@ impl<'a> CompiledGraph<'_, 'a> {
             // A merged pass records inside the rendering its chain's first pass began.
             let continued = plan.passes.get(i + 1).is_some_and(|n| n.merged);
             if raster && !pass.merged {
+                let image = |r: u32| match resolved.get(r as usize) {
+                    Some(Resolved::Image(img)) => Ok(*img),
+                    _ => Err(Error::Invalid(format!(
+                        "pass `{}`: attachment without an image",
+                        pass.name
+                    ))),
+                };
                 let att = |a: &Attachment, depth: bool| -> Result<vk::RenderingAttachmentInfo<'static>> {
-                    match resolved.get(a.resource as usize) {
-                        Some(Resolved::Image(img)) => Ok(rendering_attachment(a, img, depth)),
-                        _ => Err(Error::Invalid(format!(
-                            "pass `{}`: attachment not resolved",
-                            pass.name
-                        ))),
-                    }
+                    let target = a.resolve.map(image).transpose()?;
+                    Ok(rendering_attachment(a, image(a.resource)?, target, depth))
                 };
                 let colors = pass
                     .colors

@@ -45,6 +45,9 @@ pub struct GraphImageDesc {
     pub mips: u32,
     /// Cube-compatible.
     pub cube: bool,
+    /// Samples per pixel (1: single-sampled). A multisampled image has one mip, and a
+    /// multisampled colour attachment must be resolved ([`PassBuilder::resolve`]).
+    pub samples: u32,
 }
 
 impl GraphImageDesc {
@@ -56,7 +59,13 @@ impl GraphImageDesc {
             layers: 1,
             mips: 1,
             cube: false,
+            samples: 1,
         }
+    }
+
+    /// The same description with `samples` samples per pixel.
+    pub fn with_samples(self, samples: u32) -> Self {
+        Self { samples, ..self }
     }
 }
 
@@ -163,6 +172,9 @@ pub(crate) struct AttachmentDecl {
     pub clear: Option<[f32; 4]>,
     pub load: bool,
     pub read_only: bool,
+    /// The single-sampled image this multisampled attachment resolves into when the rendering
+    /// ends.
+    pub resolve: Option<u32>,
 }
 
 type RecordFn<'a> = Box<dyn FnOnce(&mut PassContext<'_, '_>) -> crate::Result<()> + 'a>;
@@ -249,6 +261,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
                 layers: d.layers,
                 mips: d.mips,
                 cube: d.cube,
+                samples: d.samples,
             }),
             buffer_size: 0,
             origin: Origin::ImportedImage(image, current.map(|a| SyncState::after(a, true))),
@@ -689,6 +702,7 @@ impl<'a> PassBuilder<'_, '_, 'a> {
             },
             load: keep,
             read_only: false,
+            resolve: None,
         };
         if depth {
             self.pass().depth = Some(decl);
@@ -743,9 +757,68 @@ impl<'a> PassBuilder<'_, '_, 'a> {
                 clear: None,
                 load: true,
                 read_only: true,
+                resolve: None,
             });
         }
         self
+    }
+
+    /// Resolves the pass's last colour attachment (multisampled) into `target` when the
+    /// rendering ends: each pixel the average of its samples, in the attachment's format (linear
+    /// HDR for the lighting). `target` is single-sampled, of the same format and size, and is
+    /// written whole (its previous contents are not needed). A resolve is declared like any
+    /// write: the graph derives its barrier (colour-output stage, colour-attachment write), the
+    /// plan lists it, and a pass that only resolves continues the rendering before it (no extra
+    /// load). Returns `target`'s new version.
+    pub fn resolve(&mut self, target: ImageHandle) -> ImageHandle {
+        let Some(src) = self.g.passes[self.index].colors.last().map(|a| a.res) else {
+            self.err_access(
+                target.id,
+                Access::ColorAttachmentWrite,
+                "resolve() needs a colour attachment first",
+            );
+            return target;
+        };
+        let version = self.write_res(target.id, target.version, Access::ColorAttachmentWrite, false);
+        if let Some(a) = self.pass().colors.last_mut() {
+            debug_assert_eq!(a.res, src);
+            a.resolve = Some(target.id);
+        }
+        ImageHandle {
+            id: target.id,
+            version,
+        }
+    }
+
+    /// Resolves the pass's depth attachment (multisampled, declared with [`PassBuilder::depth`])
+    /// into `target` when the rendering ends, taking each pixel's sample 0 (the resolve every
+    /// Vulkan 1.2 device supports for depth). For a later pass that reads the depth; a frame whose
+    /// depth only serves the depth test resolves none. Returns `target`'s new version.
+    pub fn resolve_depth(&mut self, target: ImageHandle) -> ImageHandle {
+        let Some(src) = self.g.passes[self.index]
+            .depth
+            .filter(|d| !d.read_only)
+            .map(|d| d.res)
+        else {
+            self.err_access(
+                target.id,
+                Access::DepthResolveWrite,
+                "resolve_depth() needs a written depth attachment first (depth())",
+            );
+            return target;
+        };
+        // The resolve reads the multisampled depth in the colour-output stage.
+        if let Some(u) = self.pass().uses.iter_mut().find(|u| u.res == src) {
+            u.access = Access::DepthAttachmentResolved;
+        }
+        let version = self.write_res(target.id, target.version, Access::DepthResolveWrite, false);
+        if let Some(d) = self.pass().depth.as_mut() {
+            d.resolve = Some(target.id);
+        }
+        ImageHandle {
+            id: target.id,
+            version,
+        }
     }
 
     /// Multiview mask for the rendering (0: off).

@@ -77,6 +77,9 @@ pub struct Attachment {
     pub clear: [f32; 4],
     /// Read-only depth.
     pub read_only: bool,
+    /// The single-sampled image this (multisampled) attachment resolves into when the
+    /// rendering ends, as an index into [`Plan::resources`].
+    pub resolve: Option<u32>,
 }
 
 /// A pass that survived culling.
@@ -190,13 +193,17 @@ fn fmt_attachment(out: &mut String, plan: &Plan, what: &str, a: &Attachment) {
     if let Some(l) = a.layer {
         let _ = write!(out, " layer {l}");
     }
-    let _ = writeln!(
+    let _ = write!(
         out,
         " load {:?} store {:?}{}",
         a.load,
         a.store,
         if a.read_only { " read-only" } else { "" }
     );
+    if let Some(t) = a.resolve {
+        let _ = write!(out, " resolve into \"{}\"", plan.resources[t as usize].name);
+    }
+    out.push('\n');
 }
 
 impl Plan {
@@ -254,6 +261,9 @@ impl Plan {
                     }
                     if d.cube {
                         out.push_str(" cube");
+                    }
+                    if d.samples > 1 {
+                        let _ = write!(out, " {}x samples", d.samples);
                     }
                     let _ = write!(out, " usage {}", flags(r.image_usage));
                 }

@@ -243,6 +243,7 @@ impl CubeCapture {
             layers: 6,
             mips,
             cube: true,
+            samples: 1,
         };
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::SAMPLED
@@ -270,6 +271,7 @@ impl CubeCapture {
                     layers: 6,
                     mips: 1,
                     cube: false,
+                    samples: 1,
                 },
             );
             let mut skip = vec![false; scene.objects.len()];
@@ -422,6 +424,8 @@ fn capture_options(forward: ForwardOptions, capture: Option<CubeMode>) -> Forwar
         capture,
         view,
         ibl: None,
+        // Probes stay single-sampled.
+        aa: forward.aa.single_sampled(),
         ..forward
     }
 }

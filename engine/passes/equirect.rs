@@ -96,6 +96,7 @@ pub fn environment_from_equirect(
             | vk::ImageUsageFlags::TRANSFER_SRC
             | vk::ImageUsageFlags::TRANSFER_DST,
         cube: true,
+        samples: 1,
     })?;
     let shader = &shaders::EQUIRECT_TO_CUBE_COMP;
     let bindings = reflected_bindings(&[(shader, vk::ShaderStageFlags::COMPUTE)])?;

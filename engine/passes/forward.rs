@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use super::material::{features_of, textured};
+use super::material::{features_with, textured};
 use crate::error::Result;
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene};
@@ -92,6 +92,10 @@ pub struct ForwardOptions {
     /// Image-based lighting (the environment lights every material in place of the constant
     /// ambient; the images come in [`ForwardTarget::ibl`]); None: the ambient.
     pub ibl: Option<IblShading>,
+    /// Anti-aliasing: the sample count of the images the pass draws into (its own transients
+    /// are made with it; given ones must have it), alpha to coverage, specular
+    /// anti-aliasing, per-sample shading.
+    pub aa: crate::view::Antialiasing,
 }
 
 /// How the lighting pass shades with the environment's light.
@@ -209,7 +213,13 @@ impl ForwardOptions {
             shading: crate::view::Shading::Gltf,
             draw_values: DrawValues::Auto,
             ibl: None,
+            aa: Default::default(),
         }
+    }
+
+    /// The same options with anti-aliasing `aa`.
+    pub fn with_aa(self, aa: crate::view::Antialiasing) -> Self {
+        Self { aa, ..self }
     }
 
     /// The same options with image-based lighting `ibl` (kept only for the views the
@@ -617,6 +627,10 @@ impl ForwardPass {
         };
         let color = [self.color_format(display)];
         let mut d = scene_pipeline_desc(name, st.vs, st.fs, &blends, &color);
+        d.multisample = self
+            .options
+            .aa
+            .pipeline_state(features & (1 << config::FEATURE_ALPHA_TO_COVERAGE) != 0);
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
         d.bindings = &self.bindings;
         d.fragment_specialization = &spec[..n + 2];
@@ -636,7 +650,11 @@ impl ForwardPass {
     /// (and so that a pipeline that cannot be created fails here, not while recording).
     pub fn prepare(&self, scene: &Scene) -> Result<()> {
         for m in &scene.materials {
-            self.pipeline(m.alpha_mode == AlphaMode::Blend, features_of(m), false)?;
+            self.pipeline(
+                m.alpha_mode == AlphaMode::Blend,
+                features_with(m, &self.options.aa),
+                false,
+            )?;
         }
         Ok(())
     }
@@ -675,15 +693,25 @@ impl ForwardPass {
         target: ForwardTarget,
     ) -> ForwardOutput {
         let display = target.display;
+        let samples = self.options.aa.msaa.max(1);
         let (hdr, depth) = target.images.unwrap_or_else(|| {
             (
                 g.create_image(
-                    if display.is_some() { "display" } else { "hdr" },
-                    GraphImageDesc::d2(self.color_format(display.is_some()), extent.width, extent.height),
+                    match (display.is_some(), samples > 1) {
+                        (true, _) => "display",
+                        (false, false) => "hdr",
+                        (false, true) => "hdr (multisampled)",
+                    },
+                    GraphImageDesc::d2(self.color_format(display.is_some()), extent.width, extent.height)
+                        .with_samples(samples),
                 ),
                 g.create_image(
-                    "depth",
-                    GraphImageDesc::d2(DEPTH_FORMAT, extent.width, extent.height),
+                    if samples > 1 {
+                        "depth (multisampled)"
+                    } else {
+                        "depth"
+                    },
+                    GraphImageDesc::d2(DEPTH_FORMAT, extent.width, extent.height).with_samples(samples),
                 ),
             )
         });
@@ -742,6 +770,7 @@ impl ForwardPass {
             1
         };
         let skip = target.skip.clone();
+        let aa = self.options.aa;
         let flip = target.flip_winding;
         let sort_view = target.sort_view;
         let counts = light_counts(&scene.lights);
@@ -783,7 +812,7 @@ impl ForwardPass {
                     let blend = m.alpha_mode == AlphaMode::Blend;
                     let center = o.transform.transform_point3(Vec3::ZERO);
                     let z = view.transform_point3(center).z;
-                    (blend, features_of(m), z, i)
+                    (blend, features_with(m, &aa), z, i)
                 })
                 .collect();
             order.sort_by(|a, b| {

@@ -362,6 +362,7 @@ impl EnvironmentLighting {
                 layers: 6,
                 mips: self.mips,
                 cube: true,
+                samples: 1,
             },
             usage,
         );
@@ -376,6 +377,7 @@ impl EnvironmentLighting {
                 layers: 6,
                 mips: 1,
                 cube: true,
+                samples: 1,
             },
             usage,
         );

@@ -94,6 +94,10 @@ pub struct LitOptions {
     /// of the scene's constant ambient, in the lit view and the environment terms' views. None:
     /// the constant ambient.
     pub ibl: Option<super::ibl::IblSettings>,
+    /// Anti-aliasing of the lighting: multisampling (resolved in linear HDR before the display
+    /// transform), alpha to coverage, specular anti-aliasing. Shadow maps and probe captures stay
+    /// single-sampled.
+    pub aa: crate::view::Antialiasing,
 }
 
 impl LitOptions {
@@ -122,6 +126,7 @@ impl LitOptions {
             .with_ibl(self.ibl.map(|i| super::forward::IblShading {
                 energy_compensation: i.energy_compensation,
             }))
+            .with_aa(self.aa)
     }
 }
 
@@ -159,6 +164,8 @@ pub struct LitRenderer {
     sky: Option<super::mirror::SkyBackground>,
     /// The skinned meshes' skinning pass (None without any).
     skinning: Option<super::skinning::SkinningPass>,
+    /// The multisample resolve (None when single-sampled).
+    resolve: Option<super::resolve::ResolvePass>,
 }
 
 /// One view of a scene in a frame: a camera and the size of the image it renders.
@@ -224,6 +231,7 @@ impl LitRenderer {
         if let Some(c) = options.shadows.and_then(|s| s.cascades) {
             c.validate()?;
         }
+        options.aa.validate(ctx.info())?;
         let gpu = GpuScene::upload(ctx, &scene)?;
         let skinning = super::skinning::SkinningPass::new(ctx, &scene, &gpu, frames_in_flight)?;
         let scene_shape_source = SceneShape::of(&scene);
@@ -310,11 +318,23 @@ impl LitRenderer {
             shape: scene_shape_source,
             views: Vec::new(),
             sky: match (ibl.as_ref().and_then(|e| e.environment()), options.view) {
-                (Some(env), ViewMode::Lit) => Some(super::mirror::SkyBackground::new(ctx, env.clone())?),
+                (Some(env), ViewMode::Lit) => Some(super::mirror::SkyBackground::new(
+                    ctx,
+                    env.clone(),
+                    options.aa.msaa,
+                )?),
                 _ => None,
             },
             ibl,
             skinning,
+            resolve: match options.aa.multisampled() {
+                true => Some(super::resolve::ResolvePass::new(
+                    ctx,
+                    options.aa.resolve,
+                    crate::view::linear_format(options.view),
+                )?),
+                false => None,
+            },
         })
     }
 
@@ -567,7 +587,9 @@ impl LitRenderer {
             _ => return None,
         };
         let mirrors_ok = self.reflect.is_none() || self.options.view == ViewMode::Lit;
-        (mirrors_ok && self.depth_view.is_none() && !self.scene_blends()).then_some(exposure)
+        // Multisampled frames resolve in linear HDR, before the display transform.
+        (mirrors_ok && self.depth_view.is_none() && !self.scene_blends() && self.resolve.is_none())
+            .then_some(exposure)
     }
 
     /// The display transform of a linear image (`hdr`) for this renderer's view: exposure, clamp
@@ -749,11 +771,49 @@ impl LitRenderer {
         reduce: Option<(&'a super::depth_range::DepthRange, usize)>,
     ) -> ImageHandle {
         let maps = maps.images();
-        let cam = &self.scene.camera;
-        let reduce_depth = |g: &mut RenderGraph<'_, 'a>, depth: ImageHandle| {
-            if let Some((r, slot)) = reduce {
-                r.add(g, depth, slot, (cam.near, cam.far), extent);
+        let (hdr, depth) = self.draw_lit(g, ubo, view_proj, sort_view, extent, &maps, cubes, display);
+        // The multisampled images resolve in linear HDR; the depth only when a reduction reads
+        // it.
+        let (hdr, depth) = match &self.resolve {
+            Some(r) => {
+                let format = crate::view::linear_format(self.options.view);
+                let out = r.add(g, hdr, depth, format, extent, reduce.is_some());
+                (out.hdr, out.depth)
             }
+            None => (hdr, Some(depth)),
+        };
+        if let (Some((r, slot)), Some(depth)) = (reduce, depth) {
+            let cam = &self.scene.camera;
+            r.add(g, depth, slot, (cam.near, cam.far), extent);
+        }
+        hdr
+    }
+
+    /// The lighting's drawing passes (forward shading, the mirrors, the sky) into the lit
+    /// images; returns their newest versions (multisampled when the frame is).
+    #[allow(clippy::too_many_arguments)]
+    fn draw_lit<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        ubo: &'a Buffer,
+        view_proj: glam::Mat4,
+        sort_view: Option<glam::Mat4>,
+        extent: vk::Extent2D,
+        maps: &[ImageHandle],
+        cubes: &[ImageHandle],
+        display: Option<f32>,
+    ) -> (ImageHandle, ImageHandle) {
+        let samples = self.options.aa.msaa.max(1);
+        let depth_image = |g: &mut RenderGraph<'_, 'a>| {
+            g.create_image(
+                if samples > 1 {
+                    "depth (multisampled)"
+                } else {
+                    "depth"
+                },
+                crate::graph::GraphImageDesc::d2(crate::view::DEPTH_FORMAT, extent.width, extent.height)
+                    .with_samples(samples),
+            )
         };
         // From the environment probe's cube of this frame where the light comes from one.
         let probe = self.reflect.as_ref().and_then(|r| r.environment_probe());
@@ -771,33 +831,27 @@ impl LitRenderer {
             let Some(sky) = &self.sky else {
                 let out = self
                     .forward
-                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
-                reduce_depth(g, out.depth);
-                return out.hdr;
+                    .add_with(g, &self.scene, &self.gpu, ubo, extent, maps, target);
+                return (out.hdr, out.depth);
             };
             // The environment behind the geometry: drawn first under blended objects, else
             // after the geometry where the depth is still at the far plane (which then need
             // not clear the colour).
             if self.scene_blends() {
                 let hdr = sky.add_first(g, view_proj, extent);
-                let depth = g.create_image(
-                    "depth",
-                    crate::graph::GraphImageDesc::d2(crate::view::DEPTH_FORMAT, extent.width, extent.height),
-                );
+                let depth = depth_image(g);
                 target.images = Some((hdr, depth));
                 target.color_load = Some(crate::graph::Load::Load);
                 target.display = None;
                 let out = self
                     .forward
-                    .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
-                reduce_depth(g, out.depth);
-                return out.hdr;
+                    .add_with(g, &self.scene, &self.gpu, ubo, extent, maps, target);
+                return (out.hdr, out.depth);
             }
             target.color_load = Some(crate::graph::Load::DontCare);
             let out = self
                 .forward
-                .add_with(g, &self.scene, &self.gpu, ubo, extent, &maps, target);
-            reduce_depth(g, out.depth);
+                .add_with(g, &self.scene, &self.gpu, ubo, extent, maps, target);
             return sky.add_behind(g, view_proj, out.hdr, out.depth, display);
         };
         // The sky goes behind the geometry once that is drawn (only background pixels shade
@@ -814,20 +868,14 @@ impl LitRenderer {
                 *s = true;
             }
         }
-        let images = sky.map(|hdr| {
-            let depth = g.create_image(
-                "depth",
-                crate::graph::GraphImageDesc::d2(crate::view::DEPTH_FORMAT, extent.width, extent.height),
-            );
-            (hdr, depth)
-        });
+        let images = sky.map(|hdr| (hdr, depth_image(g)));
         let out = self.forward.add_with(
             g,
             &self.scene,
             &self.gpu,
             ubo,
             extent,
-            &maps,
+            maps,
             super::forward::ForwardTarget {
                 // Over the sky drawn first; or not cleared at all when the sky drawn behind the
                 // geometry writes every pixel the geometry leaves (nothing shows the clear).
@@ -858,13 +906,12 @@ impl LitRenderer {
             &spheres,
             display.filter(|_| !sky_first),
         );
-        reduce_depth(g, depth);
         if sky_first {
-            return hdr;
+            return (hdr, depth);
         }
         reflect
             .add_sky_behind(g, view_proj, hdr, depth, display)
-            .unwrap_or(hdr)
+            .unwrap_or((hdr, depth))
     }
 
     /// Whether any object of the scene has a blended material.

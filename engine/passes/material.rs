@@ -138,6 +138,42 @@ pub const FEATURES: &[Feature] = &[
     },
 ];
 
+/// A feature the lighting pass sets from its anti-aliasing settings and the material (one
+/// include and one bit, as a [`Feature`]).
+#[derive(Debug, Clone, Copy)]
+pub struct PassFeature {
+    /// Name (the include's file stem).
+    pub name: &'static str,
+    /// Bit index in `MATERIAL_FEATURES`.
+    pub bit: u32,
+    /// Whether a draw of `material` under `aa` uses it.
+    pub used_by: fn(&Material, &crate::view::Antialiasing) -> bool,
+}
+
+/// The features of the anti-aliasing settings, in shader order. Neither reads texture
+/// coordinates.
+pub const PASS_FEATURES: &[PassFeature] = &[
+    PassFeature {
+        name: "alpha_to_coverage",
+        bit: config::FEATURE_ALPHA_TO_COVERAGE,
+        used_by: |m, aa| m.alpha_mode == AlphaMode::Mask && aa.coverage(),
+    },
+    PassFeature {
+        name: "specular_aa",
+        bit: config::FEATURE_SPECULAR_AA,
+        used_by: |_, aa| aa.specular_aa,
+    },
+];
+
+/// The feature set of `material` drawn by a lighting pass with anti-aliasing `aa`:
+/// [`features_of`] and the [`PASS_FEATURES`] it uses.
+pub fn features_with(material: &Material, aa: &crate::view::Antialiasing) -> u32 {
+    PASS_FEATURES
+        .iter()
+        .filter(|f| (f.used_by)(material, aa))
+        .fold(features_of(material), |mask, f| mask | 1 << f.bit)
+}
+
 /// The parallax family's mode field (`PARALLAX_*`, bits `FEATURE_PARALLAX_SHIFT`.. of
 /// `MATERIAL_FEATURES`): 0 unless the material has a height field, a depth and a mode.
 pub fn parallax_mode(m: &Material) -> u32 {
@@ -187,8 +223,10 @@ pub fn feature_names(mask: u32) -> Vec<&'static str> {
         .chain(
             FEATURES
                 .iter()
-                .filter(|f| mask & (1 << f.bit) != 0)
-                .map(|f| f.name),
+                .map(|f| (f.bit, f.name))
+                .chain(PASS_FEATURES.iter().map(|f| (f.bit, f.name)))
+                .filter(|(bit, _)| mask & (1 << bit) != 0)
+                .map(|(_, name)| name),
         )
         .collect()
 }
@@ -201,7 +239,17 @@ mod tests {
     #[test]
     fn bits_are_distinct_and_fit_the_constant() {
         let mut seen = 0u32;
-        for f in FEATURES {
+        let all = FEATURES
+            .iter()
+            .map(|f| (f.name, f.bit))
+            .chain(PASS_FEATURES.iter().map(|f| (f.name, f.bit)));
+        for (name, bit) in all {
+            let f = Feature {
+                name,
+                bit,
+                used_by: |_| false,
+                textured: false,
+            };
             assert!(
                 f.bit < 31,
                 "{}: bit {} does not fit a positive int",
@@ -254,5 +302,38 @@ mod tests {
         };
         assert!(!textured(features_of(&masked)));
         assert!(textured(config::PARALLAX_POM << config::FEATURE_PARALLAX_SHIFT));
+    }
+
+    #[test]
+    fn anti_aliasing_features_follow_the_settings() {
+        use crate::view::Antialiasing;
+        let masked = Material {
+            alpha_mode: AlphaMode::Mask,
+            ..Default::default()
+        };
+        let plain = Material::default();
+        let one = Antialiasing::default();
+        let four = Antialiasing {
+            msaa: 4,
+            ..Default::default()
+        };
+        // Alpha to coverage needs samples and an alpha-tested material.
+        assert_eq!(feature_names(features_with(&masked, &one)), ["alpha_test"]);
+        assert_eq!(
+            feature_names(features_with(&masked, &four)),
+            ["alpha_test", "alpha_to_coverage"]
+        );
+        assert_eq!(features_with(&plain, &four), 0);
+        let off = Antialiasing {
+            alpha_to_coverage: false,
+            ..four
+        };
+        assert_eq!(feature_names(features_with(&masked, &off)), ["alpha_test"]);
+        let specular = Antialiasing {
+            specular_aa: true,
+            ..one
+        };
+        assert_eq!(feature_names(features_with(&plain, &specular)), ["specular_aa"]);
+        assert!(!textured(features_with(&plain, &specular)));
     }
 }

@@ -395,11 +395,14 @@ pub struct MirrorPasses {
     pub(super) environment: Environment,
     placeholder: Image,
     pub(super) sampler: Sampler,
+    /// Samples per pixel of the lighting's images (the mirrors and the sky draw into them).
+    samples: u32,
 }
 
 impl MirrorPasses {
     /// Pipelines for the lighting's `view`, `draw_values` and `settings`, the capture variants
-    /// layered or not, and `environment` (None: the default sky).
+    /// layered or not, `environment` (None: the default sky), and the lighting's `samples` per
+    /// pixel (the captures are single-sampled).
     pub fn new(
         ctx: &Context,
         view: ViewMode,
@@ -407,9 +410,17 @@ impl MirrorPasses {
         settings: ReflectionSettings,
         layered: bool,
         environment: Option<Environment>,
+        samples: u32,
     ) -> Result<Self> {
+        let samples = samples.max(1);
         let in_varyings = draw_values.in_varyings(ctx.info());
         let mirror = |name: &str, vs: &'static ShaderModule, lookup: Lookup, display: bool| {
+            // The capture variant draws into a probe's single-sampled faces.
+            let samples = if std::ptr::eq(vs, &shaders::FORWARD_VERT) {
+                samples
+            } else {
+                1
+            };
             let lookup = match lookup {
                 Lookup::Cube => 0u32,
                 Lookup::BoxProjected => 1,
@@ -437,6 +448,7 @@ impl MirrorPasses {
             let mut d =
                 crate::view::scene_pipeline_desc(name, vs, &shaders::MIRROR_FRAG, &[Blend::Off], &formats);
             d.push_constant_size = std::mem::size_of::<MirrorPush>() as u32;
+            d.multisample.samples = samples;
             d.bindings = &bindings;
             d.fragment_specialization = &spec;
             let vs_spec = interface.vertex(vs)?;
@@ -448,7 +460,7 @@ impl MirrorPasses {
         } else {
             &shaders::FORWARD_VERT_CAPTURE
         };
-        let sky = |name: &str, vs, display: bool| sky_pipeline(ctx, name, vs, display);
+        let sky = |name: &str, vs, display: bool, samples: u32| sky_pipeline(ctx, name, vs, display, samples);
         let sky_vs = if layered {
             &shaders::SKY_VERT_LAYERED
         } else {
@@ -487,13 +499,18 @@ impl MirrorPasses {
             },
             // Inside a capture other mirrors reflect the environment along r (one bounce).
             mirror_capture: mirror("mirror (capture)", capture_vs, Lookup::Cube, false)?,
-            sky: sky("sky", &shaders::SKY_VERT, false)?,
-            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, false)?,
+            sky: sky("sky", &shaders::SKY_VERT, false, samples)?,
+            sky_far: sky("sky (far plane)", &shaders::SKY_VERT_FAR, false, samples)?,
             sky_far_display: match view {
-                ViewMode::Lit => Some(sky("sky (far plane) display", &shaders::SKY_VERT_FAR, true)?),
+                ViewMode::Lit => Some(sky(
+                    "sky (far plane) display",
+                    &shaders::SKY_VERT_FAR,
+                    true,
+                    samples,
+                )?),
                 _ => None,
             },
-            sky_capture: sky("sky (capture)", sky_vs, false)?,
+            sky_capture: sky("sky (capture)", sky_vs, false, 1)?,
             spheremap,
             environment,
             placeholder: ctx.upload_texture("mirror placeholder", 1, 1, &[0, 0, 0, 255], false, false)?,
@@ -506,6 +523,7 @@ impl MirrorPasses {
                     ..Default::default()
                 },
             )?,
+            samples,
         })
     }
 
@@ -525,8 +543,11 @@ impl MirrorPasses {
         if self.view != ViewMode::Lit {
             return None;
         }
-        let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
-        Some(self.camera_sky(g, &self.sky, view_proj, hdr, None, 1.0))
+        let hdr = g.create_image(
+            lighting_name(self.samples),
+            GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height).with_samples(self.samples),
+        );
+        Some(self.camera_sky(g, &self.sky, view_proj, hdr, None, 1.0).0)
     }
 
     /// Whether [`Self::add_sky_behind`] draws a sky for `display`: it then writes every pixel the
@@ -537,7 +558,7 @@ impl MirrorPasses {
 
     /// The sky behind what `hdr` and `depth` hold: drawn at the far plane where the depth test
     /// finds nothing nearer, so only the background pixels run the sky shader (None outside the
-    /// lit view: the background stays as cleared).
+    /// lit view: the background stays as cleared). Returns the new versions of both.
     pub fn add_sky_behind<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -545,7 +566,7 @@ impl MirrorPasses {
         hdr: ImageHandle,
         depth: ImageHandle,
         display: Option<f32>,
-    ) -> Option<ImageHandle> {
+    ) -> Option<(ImageHandle, ImageHandle)> {
         if !self.sky_behind_covers(display) {
             return None;
         }
@@ -553,7 +574,8 @@ impl MirrorPasses {
             Some(_) => self.sky_far_display.as_ref()?,
             None => &self.sky_far,
         };
-        Some(self.camera_sky(g, pipeline, view_proj, hdr, Some(depth), display.unwrap_or(1.0)))
+        let (hdr, d) = self.camera_sky(g, pipeline, view_proj, hdr, Some(depth), display.unwrap_or(1.0));
+        Some((hdr, d.unwrap_or(depth)))
     }
 
     /// The "sky" pass through the camera: over all of `hdr` (written whole), or, with `depth`,
@@ -566,7 +588,7 @@ impl MirrorPasses {
         hdr: ImageHandle,
         depth: Option<ImageHandle>,
         exposure: f32,
-    ) -> ImageHandle {
+    ) -> (ImageHandle, Option<ImageHandle>) {
         camera_sky(
             g,
             pipeline,
@@ -834,17 +856,36 @@ pub struct SkyBackground {
     far: Arc<Pipeline>,
     far_display: Arc<Pipeline>,
     sampler: Arc<Sampler>,
+    samples: u32,
+}
+
+/// The name of the lighting's linear image with `samples` per pixel.
+pub(crate) fn lighting_name(samples: u32) -> &'static str {
+    if samples > 1 {
+        "hdr (multisampled)"
+    } else {
+        "hdr"
+    }
 }
 
 impl SkyBackground {
-    /// The pipelines that draw `environment` through the camera.
-    pub fn new(ctx: &Context, environment: Environment) -> Result<Self> {
+    /// The pipelines that draw `environment` through the camera into images of `samples` per
+    /// pixel.
+    pub fn new(ctx: &Context, environment: Environment, samples: u32) -> Result<Self> {
+        let samples = samples.max(1);
         Ok(Self {
-            sky: sky_pipeline(ctx, "sky", &shaders::SKY_VERT, false)?,
-            far: sky_pipeline(ctx, "sky (far plane)", &shaders::SKY_VERT_FAR, false)?,
-            far_display: sky_pipeline(ctx, "sky (far plane) display", &shaders::SKY_VERT_FAR, true)?,
+            sky: sky_pipeline(ctx, "sky", &shaders::SKY_VERT, false, samples)?,
+            far: sky_pipeline(ctx, "sky (far plane)", &shaders::SKY_VERT_FAR, false, samples)?,
+            far_display: sky_pipeline(
+                ctx,
+                "sky (far plane) display",
+                &shaders::SKY_VERT_FAR,
+                true,
+                samples,
+            )?,
             sampler: ctx.sampler("environment", &crate::view::environment_sampler())?,
             environment,
+            samples,
         })
     }
 
@@ -856,7 +897,10 @@ impl SkyBackground {
         view_proj: Mat4,
         extent: vk::Extent2D,
     ) -> ImageHandle {
-        let hdr = g.create_image("hdr", GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height));
+        let hdr = g.create_image(
+            lighting_name(self.samples),
+            GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height).with_samples(self.samples),
+        );
         camera_sky(
             g,
             &self.sky,
@@ -867,10 +911,12 @@ impl SkyBackground {
             None,
             1.0,
         )
+        .0
     }
 
     /// The environment behind what `hdr` and `depth` hold (where the depth is still at the far
-    /// plane); `display`: `hdr` is the display image, with this exposure.
+    /// plane); `display`: `hdr` is the display image, with this exposure. Returns the new
+    /// versions of both.
     pub fn add_behind<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -878,13 +924,13 @@ impl SkyBackground {
         hdr: ImageHandle,
         depth: ImageHandle,
         display: Option<f32>,
-    ) -> ImageHandle {
+    ) -> (ImageHandle, ImageHandle) {
         let pipeline = if display.is_some() {
             &self.far_display
         } else {
             &self.far
         };
-        camera_sky(
+        let (hdr, d) = camera_sky(
             g,
             pipeline,
             &self.environment,
@@ -893,7 +939,8 @@ impl SkyBackground {
             hdr,
             Some(depth),
             display.unwrap_or(1.0),
-        )
+        );
+        (hdr, d.unwrap_or(depth))
     }
 }
 
@@ -904,6 +951,7 @@ fn sky_pipeline(
     name: &str,
     vs: &'static ShaderModule,
     display: bool,
+    samples: u32,
 ) -> Result<Arc<Pipeline>> {
     let sky_bindings = [Binding {
         binding: 0,
@@ -923,6 +971,7 @@ fn sky_pipeline(
     d.depth_write = false;
     d.cull = vk::CullModeFlags::NONE;
     d.push_constant_size = std::mem::size_of::<SkyPush>() as u32;
+    d.multisample.samples = samples;
     d.bindings = &sky_bindings;
     d.fragment_specialization = &spec;
     ctx.graphics_pipeline(&d)
@@ -940,19 +989,19 @@ fn camera_sky<'a>(
     hdr: ImageHandle,
     depth: Option<ImageHandle>,
     exposure: f32,
-) -> ImageHandle {
+) -> (ImageHandle, Option<ImageHandle>) {
     let env = g.import_image("environment", environment.image(), Some(Access::FragmentSampled));
     let mut p = g.add_pass("sky", PassKind::Raster);
     p.read(env, Access::FragmentSampled);
-    let hdr = match depth {
+    let (hdr, depth) = match depth {
         Some(d) => {
             // Declared writable although the pipeline only tests it: the attachment keeps
             // the layout the geometry left it in, so the graph can record the sky inside
-            // the geometry's rendering; nothing reads the depth after the sky.
-            p.depth(d, Load::Load);
-            p.color(hdr, Load::Load)
+            // the geometry's rendering (and a resolve can follow in it).
+            let d = p.depth(d, Load::Load);
+            (p.color(hdr, Load::Load), Some(d))
         }
-        None => p.color(hdr, Load::DontCare),
+        None => (p.color(hdr, Load::DontCare), None),
     };
     let push = SkyPush {
         inv_view_proj: view_proj.inverse().to_cols_array_2d(),
@@ -963,7 +1012,7 @@ fn camera_sky<'a>(
         draw_sky(ctx.cmd, pipeline, image.view(), sampler, push, 1);
         Ok(())
     });
-    hdr
+    (hdr, depth)
 }
 
 fn draw_sky(

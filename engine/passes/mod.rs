@@ -13,6 +13,7 @@ pub mod mirror;
 pub mod present;
 pub mod readback;
 pub mod reflect;
+pub mod resolve;
 pub mod shadow;
 pub mod skinning;
 pub mod tonemap;

@@ -69,6 +69,7 @@ impl ReflectionPass {
             settings,
             capture.layered(),
             environment,
+            forward.aa.msaa,
         )?;
         Ok(Some(Self { capture, passes }))
     }
@@ -190,7 +191,7 @@ impl ReflectionPass {
         hdr: ImageHandle,
         depth: ImageHandle,
         display: Option<f32>,
-    ) -> Option<ImageHandle> {
+    ) -> Option<(ImageHandle, ImageHandle)> {
         self.passes.add_sky_behind(g, view_proj, hdr, depth, display)
     }
 

@@ -245,6 +245,7 @@ impl ShadowPass {
             layers,
             mips: 1,
             cube,
+            samples: 1,
         }
     }
 

@@ -7,11 +7,13 @@
 //! module imports no technique.
 #![forbid(unsafe_code)]
 
+mod antialiasing;
 mod cascades;
 mod probes;
 mod shadow;
 mod uniforms;
 
+pub use antialiasing::*;
 pub use cascades::*;
 pub use probes::*;
 pub use shadow::*;

@@ -34,6 +34,8 @@ pub struct OptionalFeatures {
     pub shader_output_viewport_index: bool,
     /// `fillModeNonSolid` (wireframe debug views).
     pub fill_mode_non_solid: bool,
+    /// `sampleRateShading` (per-sample shading, the multisampling reference).
+    pub sample_rate_shading: bool,
 }
 
 /// What was chosen, for logs and reports.
@@ -64,6 +66,17 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// The sample counts per pixel the device supports for both colour and depth attachments
+    /// (`framebufferColorSampleCounts` and `framebufferDepthSampleCounts`), ascending; always
+    /// holds 1.
+    pub fn msaa_sample_counts(&self) -> Vec<u32> {
+        let both = self.limits.framebuffer_color_sample_counts & self.limits.framebuffer_depth_sample_counts;
+        (0..7)
+            .map(|b| 1u32 << b)
+            .filter(|&c| c == 1 || both.contains(vk::SampleCountFlags::from_raw(c)))
+            .collect()
+    }
+
     /// Whether this is Mesa's CPU driver.
     pub fn is_lavapipe(&self) -> bool {
         self.device_type == vk::PhysicalDeviceType::CPU || self.name.contains("llvmpipe")
@@ -218,6 +231,7 @@ fn check(
         shader_output_layer: f12.shader_output_layer != 0,
         shader_output_viewport_index: f12.shader_output_viewport_index != 0,
         fill_mode_non_solid: base.fill_mode_non_solid != 0,
+        sample_rate_shading: base.sample_rate_shading != 0,
     };
     features.mask(&disabled_features()?)?;
     Ok(Selected {
@@ -262,6 +276,7 @@ impl OptionalFeatures {
         "shaderOutputLayer",
         "shaderOutputViewportIndex",
         "fillModeNonSolid",
+        "sampleRateShading",
     ];
 
     /// Turns off the features named in `names` (Vulkan names); an unknown name is an error.
@@ -277,6 +292,7 @@ impl OptionalFeatures {
                 "shaderOutputLayer" => &mut self.shader_output_layer,
                 "shaderOutputViewportIndex" => &mut self.shader_output_viewport_index,
                 "fillModeNonSolid" => &mut self.fill_mode_non_solid,
+                "sampleRateShading" => &mut self.sample_rate_shading,
                 _ => {
                     return Err(format!(
                         "ENGINE_DISABLE_FEATURES: unknown feature `{n}` (known: {})",
@@ -487,7 +503,8 @@ pub(crate) fn create_device(
         .depth_bias_clamp(f.depth_bias_clamp)
         .image_cube_array(f.image_cube_array)
         .geometry_shader(f.geometry_shader)
-        .fill_mode_non_solid(f.fill_mode_non_solid);
+        .fill_mode_non_solid(f.fill_mode_non_solid)
+        .sample_rate_shading(f.sample_rate_shading);
     // The caller's features (checked against the device in `check`).
     for &name in features {
         if let Ok(field) = core_feature(name) {

@@ -47,7 +47,7 @@ pub use host_heap::HostHeap;
 pub use instance::{Messages, ALLOWED_MESSAGE_IDS};
 pub use pipeline::{
     cache_header_matches, reflected_bindings, Binding, BindingKind, Blend, ComputePipelineDesc,
-    GraphicsPipelineDesc, Pipeline, VertexAttribute,
+    GraphicsPipelineDesc, Multisample, Pipeline, VertexAttribute,
 };
 pub use query::{PassTiming, TimestampPool};
 #[cfg(feature = "window")]

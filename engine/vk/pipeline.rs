@@ -149,6 +149,30 @@ pub struct GraphicsPipelineDesc<'a> {
     pub fragment_specialization: &'a [(u32, u32)],
     /// Vertex-shader specialization constants as `(constant_id, value)` pairs.
     pub vertex_specialization: &'a [(u32, u32)],
+    /// Samples per pixel of the attachments, alpha to coverage and per-sample shading.
+    pub multisample: Multisample,
+}
+
+/// A pipeline's multisample state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Multisample {
+    /// Samples per pixel of the attachments it draws into (1: single-sampled).
+    pub samples: u32,
+    /// The fragment's alpha sets its coverage (more of the pixel's samples as alpha grows).
+    pub alpha_to_coverage: bool,
+    /// The fragment shader runs once per covered sample instead of once per pixel (needs the
+    /// `sampleRateShading` feature; ignored without it).
+    pub sample_shading: bool,
+}
+
+impl Default for Multisample {
+    fn default() -> Self {
+        Self {
+            samples: 1,
+            alpha_to_coverage: false,
+            sample_shading: false,
+        }
+    }
 }
 
 impl<'a> GraphicsPipelineDesc<'a> {
@@ -177,6 +201,7 @@ impl<'a> GraphicsPipelineDesc<'a> {
             fragment_constants: &[],
             fragment_specialization: &[],
             vertex_specialization: &[],
+            multisample: Multisample::default(),
         }
     }
 }
@@ -412,8 +437,13 @@ impl super::Context {
             .depth_clamp_enable(d.depth_clamp && s.info.features.depth_clamp)
             .depth_bias_enable(d.dynamic_depth_bias)
             .line_width(1.0);
+        let m = d.multisample;
+        let per_sample = m.sample_shading && m.samples > 1 && s.info.features.sample_rate_shading;
         let ms = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            .rasterization_samples(vk::SampleCountFlags::from_raw(m.samples.max(1)))
+            .alpha_to_coverage_enable(m.alpha_to_coverage && m.samples > 1)
+            .sample_shading_enable(per_sample)
+            .min_sample_shading(if per_sample { 1.0 } else { 0.0 });
         let ds = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(d.depth_test && d.depth_format.is_some())
             .depth_write_enable(d.depth_write && d.depth_format.is_some())

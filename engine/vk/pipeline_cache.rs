@@ -55,6 +55,7 @@ struct GraphicsKeyRef<'d> {
     fragment_constants: &'d [u32],
     fragment_specialization: &'d [(u32, u32)],
     vertex_specialization: &'d [(u32, u32)],
+    multisample: super::Multisample,
 }
 
 impl<'d> GraphicsKeyRef<'d> {
@@ -83,6 +84,7 @@ impl<'d> GraphicsKeyRef<'d> {
             fragment_constants,
             fragment_specialization,
             vertex_specialization,
+            multisample,
         } = *d;
         Self {
             vertex: ModuleId::of(vertex),
@@ -106,6 +108,7 @@ impl<'d> GraphicsKeyRef<'d> {
             fragment_constants,
             fragment_specialization,
             vertex_specialization,
+            multisample,
         }
     }
 
@@ -134,6 +137,7 @@ struct GraphicsKey {
     fragment_constants: Vec<u32>,
     fragment_specialization: Vec<(u32, u32)>,
     vertex_specialization: Vec<(u32, u32)>,
+    multisample: super::Multisample,
 }
 
 impl GraphicsKey {
@@ -154,6 +158,7 @@ impl GraphicsKey {
             fragment_constants: k.fragment_constants.to_vec(),
             fragment_specialization: k.fragment_specialization.to_vec(),
             vertex_specialization: k.vertex_specialization.to_vec(),
+            multisample: k.multisample,
         }
     }
 
@@ -174,6 +179,7 @@ impl GraphicsKey {
             fragment_constants: &self.fragment_constants,
             fragment_specialization: &self.fragment_specialization,
             vertex_specialization: &self.vertex_specialization,
+            multisample: self.multisample,
         }
     }
 }

@@ -148,6 +148,9 @@ pub struct ImageDesc {
     pub usage: vk::ImageUsageFlags,
     /// Cube-compatible (needs `layers` a multiple of 6).
     pub cube: bool,
+    /// Samples per pixel (1, or a count of the device's `framebuffer*SampleCounts`; more than 1
+    /// needs one mip and no cube).
+    pub samples: u32,
 }
 
 impl ImageDesc {
@@ -161,6 +164,7 @@ impl ImageDesc {
             mips: 1,
             usage,
             cube: false,
+            samples: 1,
         }
     }
 }
@@ -214,6 +218,25 @@ impl super::Context {
                 desc.name, e.width, e.height
             )));
         }
+        if desc.samples != 1 {
+            let counts = sample_counts_for(limits, desc.format, desc.usage);
+            if desc.mips != 1
+                || desc.cube
+                || !desc.samples.is_power_of_two()
+                || !counts.contains(&desc.samples)
+            {
+                return Err(Error::Unsupported(format!(
+                    "image `{}`: {} samples per pixel with {} mip(s){}: the device supports {:?} for {:?} with usage {:?} (one mip, no cube)",
+                    desc.name,
+                    desc.samples,
+                    desc.mips,
+                    if desc.cube { ", cube" } else { "" },
+                    counts,
+                    desc.format,
+                    desc.usage
+                )));
+            }
+        }
         if desc.cube && desc.layers % 6 != 0 {
             return Err(Error::Invalid(format!(
                 "image `{}`: a cube needs a multiple of 6 layers, not {}",
@@ -246,7 +269,7 @@ impl super::Context {
             })
             .mip_levels(desc.mips)
             .array_layers(desc.layers)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(vk::SampleCountFlags::from_raw(desc.samples))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
@@ -391,6 +414,38 @@ impl super::Context {
         }
         Ok(image)
     }
+}
+
+/// The sample counts an image of `format` with `usage` may have on a device with `limits`
+/// (framebuffer counts for attachments, sampled-image counts for sampling, storage counts for
+/// storage), as numbers.
+pub fn sample_counts_for(
+    limits: &vk::PhysicalDeviceLimits,
+    format: vk::Format,
+    usage: vk::ImageUsageFlags,
+) -> Vec<u32> {
+    let depth = super::sync::is_depth_format(format);
+    let mut flags = vk::SampleCountFlags::from_raw(0x7f);
+    if usage.contains(vk::ImageUsageFlags::COLOR_ATTACHMENT) {
+        flags &= limits.framebuffer_color_sample_counts;
+    }
+    if usage.contains(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT) {
+        flags &= limits.framebuffer_depth_sample_counts;
+    }
+    if usage.contains(vk::ImageUsageFlags::SAMPLED) {
+        flags &= if depth {
+            limits.sampled_image_depth_sample_counts
+        } else {
+            limits.sampled_image_color_sample_counts
+        };
+    }
+    if usage.contains(vk::ImageUsageFlags::STORAGE) {
+        flags &= limits.storage_image_sample_counts;
+    }
+    (0..7)
+        .map(|b| 1u32 << b)
+        .filter(|&c| flags.contains(vk::SampleCountFlags::from_raw(c)))
+        .collect()
 }
 
 /// Format features an image with `usage` needs.

@@ -20,6 +20,13 @@ pub enum Access {
     DepthAttachmentWrite,
     /// Depth tested only (read-only depth attachment).
     DepthAttachmentRead,
+    /// Depth tested and written by a pass that also resolves it: the resolve reads the
+    /// multisampled depth in the colour-output stage with colour-attachment reads (the
+    /// specification's stage and access for every resolve, colour or depth).
+    DepthAttachmentResolved,
+    /// The single-sampled target of a depth resolve (colour-output stage, colour-attachment
+    /// write, depth layout).
+    DepthResolveWrite,
     /// Sampled in a fragment shader.
     FragmentSampled,
     /// Sampled in a vertex shader.
@@ -92,12 +99,14 @@ const ALL_SHADERS: S =
 
 impl Access {
     /// Every access kind, for table tests and documentation.
-    pub const ALL: [Access; 20] = [
+    pub const ALL: [Access; 22] = [
         Access::None,
         Access::ColorAttachmentWrite,
         Access::ColorAttachmentReadWrite,
         Access::DepthAttachmentWrite,
         Access::DepthAttachmentRead,
+        Access::DepthAttachmentResolved,
+        Access::DepthResolveWrite,
         Access::FragmentSampled,
         Access::VertexSampled,
         Access::ComputeSampled,
@@ -150,6 +159,22 @@ impl Access {
                 A::DEPTH_STENCIL_ATTACHMENT_READ,
                 A::NONE,
                 L::DEPTH_READ_ONLY_OPTIMAL,
+                IU::DEPTH_STENCIL_ATTACHMENT,
+                none_u,
+            ),
+            Access::DepthAttachmentResolved => row(
+                S::from_raw(FRAG_TESTS.as_raw() | S::COLOR_ATTACHMENT_OUTPUT.as_raw()),
+                A::from_raw(A::DEPTH_STENCIL_ATTACHMENT_READ.as_raw() | A::COLOR_ATTACHMENT_READ.as_raw()),
+                A::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                L::DEPTH_ATTACHMENT_OPTIMAL,
+                IU::DEPTH_STENCIL_ATTACHMENT,
+                none_u,
+            ),
+            Access::DepthResolveWrite => row(
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::NONE,
+                A::COLOR_ATTACHMENT_WRITE,
+                L::DEPTH_ATTACHMENT_OPTIMAL,
                 IU::DEPTH_STENCIL_ATTACHMENT,
                 none_u,
             ),
@@ -286,6 +311,8 @@ impl Access {
                 | Access::ColorAttachmentReadWrite
                 | Access::DepthAttachmentWrite
                 | Access::DepthAttachmentRead
+                | Access::DepthAttachmentResolved
+                | Access::DepthResolveWrite
                 | Access::Present
         )
     }

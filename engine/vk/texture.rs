@@ -52,6 +52,7 @@ impl Context {
             mips: 1,
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             cube,
+            samples: 1,
         })?;
         let raw = image.raw();
         let barrier = |src, dst| level_barrier(raw, vk::ImageAspectFlags::DEPTH, (0, 1), src, dst);
@@ -161,6 +162,7 @@ impl Context {
                 | vk::ImageUsageFlags::TRANSFER_DST
                 | vk::ImageUsageFlags::TRANSFER_SRC,
             cube: false,
+            samples: 1,
         })?;
         let mut staging = self.create_buffer(&BufferDesc {
             name: format!("{name} (staging)"),
@@ -270,6 +272,7 @@ impl Context {
                 | vk::ImageUsageFlags::TRANSFER_DST
                 | vk::ImageUsageFlags::TRANSFER_SRC,
             cube: true,
+            samples: 1,
         })?;
         let staging = faces
             .iter()

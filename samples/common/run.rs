@@ -136,6 +136,9 @@ pub struct SampleArgs {
     /// Cascaded shadow maps for directional lights.
     #[command(flatten)]
     pub cascade: CascadeArgs,
+    /// Anti-aliasing of the real-time frame.
+    #[command(flatten)]
+    pub aa: AaArgs,
     /// On SIGINT/SIGTERM, write the last completed frame as `<out>.partial.png` (and the float
     /// output likewise) instead of nothing. Either way the run stops after the current frame and
     /// exits 130 (SIGINT) or 143 (SIGTERM), and `--out` keeps its previous contents.
@@ -169,6 +172,65 @@ pub struct SampleArgs {
     /// Animation playback (a file's animations).
     #[command(flatten)]
     pub anim: AnimArgs,
+}
+
+/// Anti-aliasing of the lit frame (engine/view/antialiasing.rs).
+#[derive(Debug, Clone, clap::Args)]
+pub struct AaArgs {
+    /// Samples per pixel of the lit frame's colour and depth: 1 (off), 2, 4 or 8, as the device
+    /// supports (the error lists its counts). Resolved in linear HDR before the display
+    /// transform; shadow maps and probes stay single-sampled. In the accumulation samples each
+    /// sub-frame is multisampled.
+    #[arg(long, default_value_t = 1, value_parser = parse_msaa)]
+    pub msaa: u32,
+    /// How the samples are resolved: box (the mean) or tonemapped (each sample weighted by
+    /// 1/(1 + luminance), so a highlight edge does not alias through the display transform).
+    #[arg(long, value_enum, default_value = "box")]
+    pub resolve: ResolveChoice,
+    /// Alpha to coverage for alpha-tested materials when --msaa is above 1 (the alpha sharpened
+    /// to the pixel's footprint sets the covered samples).
+    #[arg(long, value_enum, default_value = "on")]
+    pub alpha_to_coverage: Toggle,
+    /// Specular anti-aliasing: roughness widened by the shading normal's screen-space variance
+    /// (against sparkling normal maps and thin highlights), at any sample count.
+    #[arg(long, value_enum, default_value = "off")]
+    pub specular_aa: Toggle,
+    /// Per-sample shading with --msaa (the shader runs for every sample: the expensive
+    /// reference). `--sample-shading` alone means on.
+    #[arg(long, value_enum, default_value = "off", num_args = 0..=1, default_missing_value = "on")]
+    pub sample_shading: Toggle,
+}
+
+/// `--resolve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ResolveChoice {
+    /// The mean of the samples.
+    Box,
+    /// Tonemap-aware: weighted by 1/(1 + luminance).
+    Tonemapped,
+}
+
+impl AaArgs {
+    /// The engine's settings.
+    pub fn settings(&self) -> texmap::view::Antialiasing {
+        texmap::view::Antialiasing {
+            msaa: self.msaa,
+            resolve: match self.resolve {
+                ResolveChoice::Box => texmap::view::Resolve::Box,
+                ResolveChoice::Tonemapped => texmap::view::Resolve::Tonemapped,
+            },
+            alpha_to_coverage: self.alpha_to_coverage == Toggle::On,
+            specular_aa: self.specular_aa == Toggle::On,
+            sample_shading: self.sample_shading == Toggle::On,
+        }
+    }
+}
+
+fn parse_msaa(s: &str) -> std::result::Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(n @ (1 | 2 | 4 | 8 | 16 | 32 | 64)) => Ok(n),
+        _ => Err(format!("`{s}`: expected a sample count per pixel, 1, 2, 4 or 8")),
+    }
 }
 
 /// Cascaded shadow maps for directional lights (engine/view/cascades.rs).
@@ -1258,6 +1320,7 @@ impl SampleArgs {
             ),
             shading: self.shading.into(),
             draw_values: self.draw_values.into(),
+            aa: self.aa.settings(),
         }
     }
 }

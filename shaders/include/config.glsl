@@ -120,6 +120,13 @@
 #define FEATURE_PARALLAX_SHADOWS 17
 // Feature bit: with FEATURE_PARALLAX_SHADOWS, soft instead of hard self-shadows.
 #define FEATURE_PARALLAX_SOFT 18
+// Feature bit (set by the lighting pass, not the material: multisampled frames with alpha to
+// coverage on): an alpha-tested material's alpha, sharpened to the pixel's footprint, becomes
+// its sample coverage instead of a discard.
+#define FEATURE_ALPHA_TO_COVERAGE 19
+// Feature bit (set by the lighting pass: specular anti-aliasing on): the roughness is widened
+// by the shading normal's screen-space variance.
+#define FEATURE_SPECULAR_AA 20
 
 // Bump-mapping difference scheme (Material.params3.y): forward texel differences.
 #define BUMP_FORWARD 0

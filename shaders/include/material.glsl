@@ -38,6 +38,7 @@ struct Surface {
 #include "material/base_color_map.glsl"
 #include "material/checker.glsl"
 #include "material/alpha_test.glsl"
+#include "material/alpha_to_coverage.glsl"
 #include "material/normal_map.glsl"
 #include "material/occlusion_map.glsl"
 #include "material/emissive_map.glsl"
@@ -46,6 +47,7 @@ struct Surface {
 #include "material/specular_color_map.glsl"
 #include "material/bump_map.glsl"
 #include "material/light_map.glsl"
+#include "material/specular_aa.glsl"
 
 // The base colour and coverage: may discard (alpha test).
 Surface material_color(vec4 factor) {
@@ -57,7 +59,9 @@ Surface material_color(vec4 factor) {
     if (HAS_FEATURE(FEATURE_CHECKER)) {
         feature_checker(s);
     }
-    if (HAS_FEATURE(FEATURE_ALPHA_TEST)) {
+    if (HAS_FEATURE(FEATURE_ALPHA_TO_COVERAGE)) {
+        feature_alpha_to_coverage(s);
+    } else if (HAS_FEATURE(FEATURE_ALPHA_TEST)) {
         feature_alpha_test(s);
     }
     s.occlusion = 1.0;
@@ -90,6 +94,9 @@ void material_shading(inout Surface s, vec3 n, vec3 emissive_factor) {
     if (HAS_FEATURE(FEATURE_SPECULAR_COLOR_MAP)) {
         feature_specular_color_map(s);
     }
+    if (HAS_FEATURE(FEATURE_SPECULAR_AA)) {
+        feature_specular_aa(s);
+    }
     s.irradiance = vec3(0.0);
     if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {
         feature_light_map(s);
@@ -103,9 +110,10 @@ void material_shading(inout Surface s, vec3 n, vec3 emissive_factor) {
     }
 }
 
-// The fragment's output alpha: the base alpha when blended, else opaque.
+// The fragment's output alpha: the base alpha when blended, the sample coverage with alpha to
+// coverage, else opaque.
 float material_alpha(Surface s) {
-    return HAS_FEATURE(FEATURE_ALPHA_BLEND) ? s.base.a : 1.0;
+    return HAS_FEATURE(FEATURE_ALPHA_BLEND) || HAS_FEATURE(FEATURE_ALPHA_TO_COVERAGE) ? s.base.a : 1.0;
 }
 
 #endif
