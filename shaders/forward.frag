@@ -6,6 +6,14 @@
 // @variant shadow_ibl SHADOWS=1 IBL=1
 // @variant textured_ibl TEXTURED=1 IBL=1
 // @variant shadow_textured_ibl SHADOWS=1 TEXTURED=1 IBL=1
+// @variant coverage COVERAGE=1
+// @variant shadow_coverage SHADOWS=1 COVERAGE=1
+// @variant textured_coverage TEXTURED=1 COVERAGE=1
+// @variant shadow_textured_coverage SHADOWS=1 TEXTURED=1 COVERAGE=1
+// @variant ibl_coverage IBL=1 COVERAGE=1
+// @variant shadow_ibl_coverage SHADOWS=1 IBL=1 COVERAGE=1
+// @variant textured_ibl_coverage TEXTURED=1 IBL=1 COVERAGE=1
+// @variant shadow_textured_ibl_coverage SHADOWS=1 TEXTURED=1 IBL=1 COVERAGE=1
 // The lighting pass. What the surface is comes from the material stage (include/material.glsl:
 // one specialised pipeline per feature set, so untaken features cost nothing, not even on
 // lavapipe, which runs both sides of a runtime branch); how it is lit is below.
@@ -15,6 +23,12 @@
 // constant ambient.
 #ifdef IBL
 #include "environment.glsl"
+#endif
+// COVERAGE: the variant of alpha-tested materials in a multisampled frame, which writes the
+// fragment's sample mask (include/material/alpha_to_coverage.glsl); the others never write it,
+// so their depth tests may run early.
+#ifdef COVERAGE
+layout(constant_id = 28) const int MSAA_SAMPLES = 4;
 #endif
 
 layout(location = 0) in vec3 v_world;

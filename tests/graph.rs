@@ -732,3 +732,193 @@ fn cached_images_nothing_declares_are_evicted_and_come_back_fresh() {
     assert_eq!(cache_frame(&mut state, true).0, Some(Fresh::Yes));
     assert_eq!(state.persistent_images(), 1);
 }
+
+/// A multisampled frame: `draw` into 4x colour and depth, a `resolve` pass into a single-sampled
+/// image, exported; `resolve_depth` also resolves the depth.
+fn resolved_frame(state: &mut GraphState, resolve_depth: bool) -> Result<texmap::graph::Plan, GraphError> {
+    let mut g = RenderGraph::new(state);
+    let ms = g.create_image("colour 4x", d2(COLOR).with_samples(4));
+    let ms_depth = g.create_image("depth 4x", d2(DEPTH).with_samples(4));
+    let target = g.create_image("colour", d2(COLOR));
+    let depth_target = g.create_image("depth", d2(DEPTH));
+    let (ms, ms_depth) = {
+        let mut p = g.add_pass("draw", PassKind::Raster);
+        let c = p.color(ms, Load::Clear([0.0; 4]));
+        let d = p.depth(ms_depth, Load::Clear(1.0));
+        p.record(|_| Ok(()));
+        (c, d)
+    };
+    let (out, depth_out) = {
+        let mut p = g.add_pass("resolve", PassKind::Raster);
+        p.color(ms, Load::Load);
+        let out = p.resolve(target);
+        p.depth(ms_depth, Load::Load);
+        let d = resolve_depth.then(|| p.resolve_depth(depth_target));
+        (out, d)
+    };
+    g.export(out, Access::FragmentSampled);
+    if let Some(d) = depth_out {
+        g.export(d, Access::ComputeSampled);
+    }
+    Ok(g.compile()?.commit())
+}
+
+#[test]
+fn a_resolve_continues_the_rendering_it_resolves() {
+    let mut state = GraphState::new();
+    let plan = resolved_frame(&mut state, false).expect("compiles");
+    assert_eq!(plan.passes.len(), 2);
+    assert!(plan.passes[1].merged, "{}", plan.to_text());
+    let index = |name: &str| plan.resources.iter().position(|r| r.name == name).unwrap() as u32;
+    let (ms, target) = (index("colour 4x"), index("colour"));
+    // The chain's first pass carries the resolve and the last pass's store ops: the samples are
+    // not stored (nothing reads them), the resolved image is.
+    let head = &plan.passes[0];
+    assert_eq!(head.colors[0].resource, ms);
+    assert_eq!(head.colors[0].resolve, Some(target));
+    assert_eq!(head.colors[0].store, vk::AttachmentStoreOp::DONT_CARE);
+    assert_eq!(head.depth.unwrap().resolve, None);
+    // The resolve target's transition (colour-output stage, colour-attachment write) goes before
+    // the rendering.
+    let b = head
+        .barriers
+        .iter()
+        .find(|b| b.resource == target)
+        .expect("resolve target barrier");
+    assert_eq!(
+        b.barrier.dst_stage,
+        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
+    );
+    assert_eq!(b.barrier.dst_access, vk::AccessFlags2::COLOR_ATTACHMENT_WRITE);
+    assert_eq!(b.barrier.new_layout, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+    let text = plan.to_text();
+    assert!(text.contains("resolve into \"colour\""), "{text}");
+    assert!(text.contains("4x samples"), "{text}");
+    // Resolving the depth too: the resolve reads it in the colour-output stage.
+    let plan = resolved_frame(&mut GraphState::new(), true).expect("compiles");
+    let head = &plan.passes[0];
+    assert!(plan.passes[1].merged);
+    let depth_target = plan.resources.iter().position(|r| r.name == "depth").unwrap() as u32;
+    assert_eq!(head.depth.unwrap().resolve, Some(depth_target));
+    let b = head
+        .barriers
+        .iter()
+        .find(|b| b.resource == depth_target)
+        .expect("depth resolve target barrier");
+    assert_eq!(b.barrier.dst_access, vk::AccessFlags2::COLOR_ATTACHMENT_WRITE);
+    assert_eq!(b.barrier.new_layout, vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL);
+}
+
+#[test]
+fn nothing_draws_into_a_rendering_after_its_resolve() {
+    let mut state = GraphState::new();
+    let mut g = RenderGraph::new(&mut state);
+    let ms = g.create_image("colour 4x", d2(COLOR).with_samples(4));
+    let target = g.create_image("colour", d2(COLOR));
+    let ms = g
+        .add_pass("draw", PassKind::Raster)
+        .color(ms, Load::Clear([0.0; 4]));
+    let (ms, out) = {
+        let mut p = g.add_pass("resolve", PassKind::Raster);
+        let ms = p.color(ms, Load::Load);
+        (ms, p.resolve(target))
+    };
+    // A later pass over the same samples must not join the resolving rendering: the resolved
+    // version would hold its draws.
+    let ms = g.add_pass("more", PassKind::Raster).color(ms, Load::Load);
+    let target2 = g.create_image("colour again", d2(COLOR));
+    let out2 = {
+        let mut p = g.add_pass("resolve again", PassKind::Raster);
+        p.color(ms, Load::Load);
+        p.resolve(target2)
+    };
+    g.export(out, Access::FragmentSampled);
+    g.export(out2, Access::FragmentSampled);
+    let plan = g.compile().expect("compiles").commit();
+    let merged: Vec<bool> = plan.passes.iter().map(|p| p.merged).collect();
+    assert_eq!(merged, [false, true, false, true], "{}", plan.to_text());
+}
+
+#[test]
+fn multisampling_errors_name_the_problem() {
+    let err = |f: &dyn Fn(&mut RenderGraph<'_, '_>)| {
+        let mut state = GraphState::new();
+        let mut g = RenderGraph::new(&mut state);
+        f(&mut g);
+        g.compile().err().map(|e| e.to_string()).unwrap_or_default()
+    };
+    // Drawn into and never resolved.
+    let e = err(&|g| {
+        let ms = g.create_image("colour 4x", d2(COLOR).with_samples(4));
+        let ms = g
+            .add_pass("draw", PassKind::Raster)
+            .color(ms, Load::Clear([0.0; 4]));
+        let out = g.create_image("out", d2(COLOR));
+        let out = {
+            let mut p = g.add_pass("copy", PassKind::Transfer);
+            p.read(ms, Access::TransferSrc);
+            p.write(out, Access::TransferDst)
+        };
+        let _ = out;
+        g.add_pass("side", PassKind::Transfer).side_effect();
+    });
+    // A transfer read is how a copy resolves (vkCmdResolveImage): not an error.
+    assert!(!e.contains("nothing resolves"), "{e}");
+    let e = err(&|g| {
+        let ms = g.create_image("colour 4x", d2(COLOR).with_samples(4));
+        let ms = g
+            .add_pass("draw", PassKind::Raster)
+            .color(ms, Load::Clear([0.0; 4]));
+        let _ = ms;
+        g.add_pass("side", PassKind::Transfer).side_effect();
+    });
+    assert!(
+        e.contains("`colour 4x` has 4 samples per pixel") && e.contains("nothing resolves"),
+        "{e}"
+    );
+    // Colour and depth of different sample counts in one rendering.
+    let e = err(&|g| {
+        let ms = g.create_image("colour 4x", d2(COLOR).with_samples(4));
+        let depth = g.create_image("depth 1x", d2(DEPTH));
+        let target = g.create_image("colour", d2(COLOR));
+        let out = {
+            let mut p = g.add_pass("draw", PassKind::Raster);
+            p.color(ms, Load::Clear([0.0; 4]));
+            let out = p.resolve(target);
+            p.depth(depth, Load::Clear(1.0));
+            out
+        };
+        g.export(out, Access::FragmentSampled);
+    });
+    assert!(e.contains("one rendering has one sample count"), "{e}");
+    // A resolve target of another format, and a resolve of a single-sampled image.
+    let e = err(&|g| {
+        let ms = g.create_image("colour 4x", d2(COLOR).with_samples(4));
+        let target = g.create_image("hdr", d2(vk::Format::R16G16B16A16_SFLOAT));
+        let out = {
+            let mut p = g.add_pass("draw", PassKind::Raster);
+            p.color(ms, Load::Clear([0.0; 4]));
+            p.resolve(target)
+        };
+        g.export(out, Access::FragmentSampled);
+    });
+    assert!(e.contains("resolve target `hdr`") && e.contains("differs"), "{e}");
+    let e = err(&|g| {
+        let one = g.create_image("colour 1x", d2(COLOR));
+        let target = g.create_image("colour", d2(COLOR));
+        let out = {
+            let mut p = g.add_pass("draw", PassKind::Raster);
+            p.color(one, Load::Clear([0.0; 4]));
+            p.resolve(target)
+        };
+        g.export(out, Access::FragmentSampled);
+    });
+    assert!(e.contains("single-sampled: nothing to resolve"), "{e}");
+    // resolve() before any colour attachment.
+    let e = err(&|g| {
+        let target = g.create_image("colour", d2(COLOR));
+        let out = g.add_pass("draw", PassKind::Raster).resolve(target);
+        g.export(out, Access::FragmentSampled);
+    });
+    assert!(e.contains("resolve() needs a colour attachment first"), "{e}");
+}

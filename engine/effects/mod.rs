@@ -172,7 +172,7 @@ pub fn subframes(settings: &AccumSettings) -> Result<Vec<SubFrame>> {
     // Halton: every dimension from its own prime bases (jitter 2, 3; lens 5, 7; light 11, 13;
     // shutter 17), jointly a 7-D Halton sequence, so the pairs are as uniform as each set.
     // Other patterns: the same point set in an independent shuffle per dimension.
-    let h = |i: usize, base: u64| pattern::radical_inverse(i as u64, base) as f32;
+    let h = |i: usize, base: u64| pattern::centred_radical_inverse(i as u64, base, n as u64) as f32;
     let lens_point = |i: usize| {
         if halton {
             Vec2::new(h(i, 5), h(i, 7))

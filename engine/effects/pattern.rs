@@ -12,7 +12,8 @@ pub enum Pattern {
     /// An a × b grid of cell centres, a · b = N with a the largest divisor of N not above √N
     /// (a prime N degenerates to one row: stratified in x only).
     Grid,
-    /// The first N points of the Halton sequence in bases 2 and 3 (the default).
+    /// The first N points of the Halton sequence in bases 2 and 3, each coordinate centred in
+    /// its stratum ([`centred_radical_inverse`]) (the default).
     #[default]
     Halton,
     /// The jitter tables of the OpenGL accumulation-buffer examples (2, 3, 4, 8, 15, 24 or 66
@@ -47,6 +48,20 @@ pub fn radical_inverse(mut i: u64, base: u64) -> f64 {
         f *= inv;
     }
     r
+}
+
+/// Point `i` of the first `n` of the van der Corput sequence in `base`, centred: shifted by half
+/// of the finest stratum those points fill (1 / (2 base^k), base^k the smallest power not below
+/// `n`). The raw sequence starts at 0, a corner of the pixel: its first `n` points sit half a
+/// stratum low on average, which for `n` a power of `base` is exactly the shift this undoes (the
+/// points become the strata's centres, as a grid's are). For an edge through a pixel that bias
+/// showed as a coverage error 2x a grid's at 16 sub-frames.
+pub fn centred_radical_inverse(i: u64, base: u64, n: u64) -> f64 {
+    let mut strata = 1u64;
+    while strata < n.max(1) {
+        strata = strata.saturating_mul(base);
+    }
+    (radical_inverse(i, base) + 0.5 / strata as f64).fract()
 }
 
 /// A small deterministic generator (SplitMix64, Steele et al. 2014), enough for sample
@@ -245,7 +260,12 @@ pub fn points(pattern: Pattern, n: u32, seed: u64) -> Result<Vec<Vec2>> {
                 .collect()
         }
         Pattern::Halton => (0..n as u64)
-            .map(|i| Vec2::new(radical_inverse(i, 2) as f32, radical_inverse(i, 3) as f32))
+            .map(|i| {
+                Vec2::new(
+                    centred_radical_inverse(i, 2, n as u64) as f32,
+                    centred_radical_inverse(i, 3, n as u64) as f32,
+                )
+            })
             .collect(),
         Pattern::Random => {
             let mut rng = Rng::new(seed);
@@ -349,9 +369,15 @@ mod tests {
     }
 
     #[test]
-    fn halton_matches_radical_inverse() {
+    fn halton_matches_the_centred_radical_inverse() {
+        // Four points: base 2 fills 4 strata (shift 1/8), base 3 fills 9 (shift 1/18).
         let p = points(Pattern::Halton, 4, 0).unwrap();
-        let want = [(0.0, 0.0), (0.5, 1.0 / 3.0), (0.25, 2.0 / 3.0), (0.75, 1.0 / 9.0)];
+        let want = [
+            (0.125, 1.0 / 18.0),
+            (0.625, 7.0 / 18.0),
+            (0.375, 13.0 / 18.0),
+            (0.875, 3.0 / 18.0),
+        ];
         for (q, w) in p.iter().zip(want) {
             assert!(
                 (q.x - w.0).abs() < 1e-6 && (q.y - w.1).abs() < 1e-6,

@@ -61,6 +61,8 @@ assert_glsl_layout!(
         shaders::FORWARD_FRAG_SHADOW_IBL.structs,
         shaders::FORWARD_FRAG_TEXTURED_IBL.structs,
         shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL.structs,
+        shaders::FORWARD_FRAG_COVERAGE.structs,
+        shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL_COVERAGE.structs,
     ],
     "Push" => Push { model, material, handedness, face, exposure }
 );
@@ -403,7 +405,9 @@ pub struct ForwardPass {
     /// Without and with texture coordinates and tangents (the shaders' `textured` variants):
     /// a material pays for the interpolants only when one of its features reads them
     /// ([`super::material::textured`]).
-    stages: [Stages; 2],
+    /// Each also with the sample-mask output of alpha to coverage (`COVERAGE`), made only when
+    /// the frame is multisampled with alpha to coverage on (else the plain ones again).
+    stages: [[Stages; 2]; 2],
     bindings: Vec<Binding>,
     options: ForwardOptions,
     shadow_samplers: Option<(Sampler, Sampler)>,
@@ -502,16 +506,24 @@ impl ForwardPass {
         } else {
             0
         };
-        let stages = |textured: bool| -> Result<Stages> {
-            let fs = match (shadows, textured, ibl.is_some()) {
-                (false, false, false) => &shaders::FORWARD_FRAG,
-                (true, false, false) => &shaders::FORWARD_FRAG_SHADOW,
-                (false, true, false) => &shaders::FORWARD_FRAG_TEXTURED,
-                (true, true, false) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED,
-                (false, false, true) => &shaders::FORWARD_FRAG_IBL,
-                (true, false, true) => &shaders::FORWARD_FRAG_SHADOW_IBL,
-                (false, true, true) => &shaders::FORWARD_FRAG_TEXTURED_IBL,
-                (true, true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL,
+        let stages = |textured: bool, coverage: bool| -> Result<Stages> {
+            let fs = match (shadows, textured, ibl.is_some(), coverage) {
+                (false, false, false, false) => &shaders::FORWARD_FRAG,
+                (true, false, false, false) => &shaders::FORWARD_FRAG_SHADOW,
+                (false, true, false, false) => &shaders::FORWARD_FRAG_TEXTURED,
+                (true, true, false, false) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED,
+                (false, false, true, false) => &shaders::FORWARD_FRAG_IBL,
+                (true, false, true, false) => &shaders::FORWARD_FRAG_SHADOW_IBL,
+                (false, true, true, false) => &shaders::FORWARD_FRAG_TEXTURED_IBL,
+                (true, true, true, false) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL,
+                (false, false, false, true) => &shaders::FORWARD_FRAG_COVERAGE,
+                (true, false, false, true) => &shaders::FORWARD_FRAG_SHADOW_COVERAGE,
+                (false, true, false, true) => &shaders::FORWARD_FRAG_TEXTURED_COVERAGE,
+                (true, true, false, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_COVERAGE,
+                (false, false, true, true) => &shaders::FORWARD_FRAG_IBL_COVERAGE,
+                (true, false, true, true) => &shaders::FORWARD_FRAG_SHADOW_IBL_COVERAGE,
+                (false, true, true, true) => &shaders::FORWARD_FRAG_TEXTURED_IBL_COVERAGE,
+                (true, true, true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL_COVERAGE,
             };
             let vs = match (options.capture, textured) {
                 (None, false) => &shaders::FORWARD_VERT,
@@ -536,7 +548,10 @@ impl ForwardPass {
                 lights,
                 shadow_slots: shadows.then_some(slots),
             };
-            let constants = named.iter().map(|(n, v)| (n.as_str(), *v));
+            let constants = named
+                .iter()
+                .map(|(n, v)| (n.as_str(), *v))
+                .chain(coverage.then_some(("MSAA_SAMPLES", options.aa.msaa)));
             Ok(Stages {
                 vs,
                 fs,
@@ -546,14 +561,18 @@ impl ForwardPass {
                 display_id: fs.specialization([("DISPLAY", 0)])?[0].0,
             })
         };
-        let stages = [stages(false)?, stages(true)?];
+        let coverage = options.aa.coverage();
+        let stages = [
+            [stages(false, false)?, stages(false, coverage)?],
+            [stages(true, false)?, stages(true, coverage)?],
+        ];
         // The layout is what the stages of both interfaces declare (reflected, merged), not a
         // list kept by hand.
         let bindings = reflected_bindings(&[
-            (stages[0].vs, vk::ShaderStageFlags::VERTEX),
-            (stages[0].fs, vk::ShaderStageFlags::FRAGMENT),
-            (stages[1].vs, vk::ShaderStageFlags::VERTEX),
-            (stages[1].fs, vk::ShaderStageFlags::FRAGMENT),
+            (stages[0][0].vs, vk::ShaderStageFlags::VERTEX),
+            (stages[0][0].fs, vk::ShaderStageFlags::FRAGMENT),
+            (stages[1][0].vs, vk::ShaderStageFlags::VERTEX),
+            (stages[1][0].fs, vk::ShaderStageFlags::FRAGMENT),
         ])?;
         let ibl_sampler = match ibl {
             Some(_) => Some(ctx.sampler("ibl", &crate::view::environment_sampler())?),
@@ -610,7 +629,9 @@ impl ForwardPass {
     /// ([`super::material::features_of`]), from the context's cache.
     fn pipeline(&self, blend: bool, features: u32, display: bool) -> Result<Arc<Pipeline>> {
         // The texture-coordinate view shows the interpolants whatever the material reads.
-        let st = &self.stages[usize::from(textured(features) || self.options.view == ViewMode::Uv)];
+        let coverage = features & (1 << config::FEATURE_ALPHA_TO_COVERAGE) != 0;
+        let st = &self.stages[usize::from(textured(features) || self.options.view == ViewMode::Uv)]
+            [usize::from(coverage)];
         // The pass's constants plus MATERIAL_FEATURES and DISPLAY, on the stack: a cache hit
         // allocates nothing.
         let mut spec = [(0u32, 0u32); 32];
@@ -627,10 +648,7 @@ impl ForwardPass {
         };
         let color = [self.color_format(display)];
         let mut d = scene_pipeline_desc(name, st.vs, st.fs, &blends, &color);
-        d.multisample = self
-            .options
-            .aa
-            .pipeline_state(features & (1 << config::FEATURE_ALPHA_TO_COVERAGE) != 0);
+        d.multisample = self.options.aa.pipeline_state();
         d.push_constant_size = std::mem::size_of::<Push>() as u32;
         d.bindings = &self.bindings;
         d.fragment_specialization = &spec[..n + 2];

@@ -12,6 +12,7 @@ use glam::{Mat4, Vec3};
 use crate::scene::{Camera, Light, Scene};
 
 pub mod cascades;
+pub mod coverage;
 pub mod ibl;
 pub mod parallax;
 pub mod skinning;

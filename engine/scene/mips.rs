@@ -3,8 +3,13 @@
 //!
 //! Coverage-preserving alpha (Castaño 2010, "Computing Alpha Mipmaps", the NVIDIA Texture Tools
 //! method): after box filtering, each level's alpha is scaled by the factor that makes the
-//! fraction of texels passing the alpha test (alpha ≥ cutoff) equal to level 0's, found by
-//! bisection. Colour is averaged in linear light (sRGB decoded, averaged, encoded again).
+//! fraction of the level passing the alpha test (alpha ≥ cutoff) equal to level 0's texels',
+//! found by bisection. The fraction is measured as the sampler reads the level (bilinearly, at
+//! four points per texel; [`sampled_coverage`]), not texel by texel: at a distance each texel is
+//! about one pixel and an isolated texel above the cutoff passes over less than its own area once
+//! interpolated with its neighbours, so a texel count overstates what the alpha test keeps (the
+//! leaf cards at 16x minification kept 24% against level 0's 31% with texel counting). Colour is
+//! averaged in linear light (sRGB decoded, averaged, encoded again).
 #![forbid(unsafe_code)]
 
 use super::ImageData;
@@ -40,6 +45,45 @@ pub fn coverage(rgba8: &[u8], cutoff: f32, scale: f32) -> f32 {
         .filter(|p| (p[3] as f32 / 255.0 * scale).min(1.0) >= cutoff)
         .count();
     kept as f32 / n as f32
+}
+
+/// Fraction of an RGBA8 level of `width` x `height` passing `alpha ≥ cutoff` after its alpha is
+/// scaled by `scale` (stored clamped to 1, as the texture holds it), sampled bilinearly with
+/// repeat addressing on a 4 x 4 grid of points in each texel (offsets ±⅛, ±⅜ from its centre):
+/// the alpha test's coverage as the shader's sampler reads the level, averaged over where the
+/// pixels fall.
+pub fn sampled_coverage(rgba8: &[u8], width: usize, height: usize, cutoff: f32, scale: f32) -> f32 {
+    let n = width * height;
+    if n == 0 || rgba8.len() < 4 * n {
+        return 0.0;
+    }
+    let a: Vec<f32> = rgba8
+        .chunks_exact(4)
+        .take(n)
+        .map(|p| (p[3] as f32 / 255.0 * scale).min(1.0))
+        .collect();
+    let at = |x: usize, y: usize| a[(y % height) * width + x % width];
+    let mut kept = 0usize;
+    // A point t texels from a centre interpolates that texel (1 − |t|) with its neighbour (|t|)
+    // on each axis: the neighbour before it for t < 0, after it for t > 0.
+    const OFFSETS: [f32; 4] = [-0.375, -0.125, 0.125, 0.375];
+    for y in 0..height {
+        for x in 0..width {
+            for ty in OFFSETS {
+                let ny = if ty < 0.0 { y + height - 1 } else { y + 1 };
+                for tx in OFFSETS {
+                    let nx = if tx < 0.0 { x + width - 1 } else { x + 1 };
+                    let (wx, wy) = (tx.abs(), ty.abs());
+                    let v = (1.0 - wx) * (1.0 - wy) * at(x, y)
+                        + wx * (1.0 - wy) * at(nx, y)
+                        + (1.0 - wx) * wy * at(x, ny)
+                        + wx * wy * at(nx, ny);
+                    kept += usize::from(v >= cutoff);
+                }
+            }
+        }
+    }
+    kept as f32 / (16 * n) as f32
 }
 
 /// The box-filtered RGBA8 chain of `img` from level 0 down to 1x1 (sRGB colour averaged in
@@ -82,20 +126,22 @@ pub fn box_mip_chain(img: &ImageData) -> Vec<Vec<u8>> {
     levels
 }
 
-/// The alpha scale that brings `level`'s coverage at `cutoff` closest to `target`: bisection
-/// over [0, 1/cutoff·…] (coverage grows monotonically with the scale).
-pub fn coverage_scale(level: &[u8], cutoff: f32, target: f32) -> f32 {
+/// The alpha scale that brings the sampled coverage ([`sampled_coverage`]) at `cutoff` of a
+/// `width` x `height` level closest to `target`: bisection over [0, 4] (coverage grows
+/// monotonically with the scale).
+pub fn coverage_scale(level: &[u8], width: usize, height: usize, cutoff: f32, target: f32) -> f32 {
+    let measure = |s: f32| sampled_coverage(level, width, height, cutoff, s);
     let (mut lo, mut hi) = (0.0f32, 4.0f32);
-    for _ in 0..24 {
+    for _ in 0..16 {
         let mid = 0.5 * (lo + hi);
-        if coverage(level, cutoff, mid) < target {
+        if measure(mid) < target {
             lo = mid;
         } else {
             hi = mid;
         }
     }
     // `hi` reaches the target from above; take whichever side is closer.
-    let (c_lo, c_hi) = (coverage(level, cutoff, lo), coverage(level, cutoff, hi));
+    let (c_lo, c_hi) = (measure(lo), measure(hi));
     if (c_lo - target).abs() < (c_hi - target).abs() {
         lo
     } else {
@@ -108,8 +154,10 @@ pub fn coverage_mip_chain(img: &ImageData, cutoff: f32) -> Vec<Vec<u8>> {
     let cutoff = cutoff.clamp(1.0 / 255.0, 1.0);
     let mut levels = box_mip_chain(img);
     let target = coverage(&levels[0], cutoff, 1.0);
+    let (mut w, mut h) = (img.width.max(1) as usize, img.height.max(1) as usize);
     for level in levels.iter_mut().skip(1) {
-        let scale = coverage_scale(level, cutoff, target);
+        (w, h) = ((w / 2).max(1), (h / 2).max(1));
+        let scale = coverage_scale(level, w, h, cutoff, target);
         for p in level.chunks_exact_mut(4) {
             p[3] = (p[3] as f32 * scale).round().min(255.0) as u8;
         }
@@ -157,9 +205,10 @@ mod tests {
         let kept = coverage_mip_chain(&img, cutoff);
         let c0 = coverage(&plain[0], cutoff, 1.0);
         assert!((0.2..0.5).contains(&c0), "level 0 coverage {c0}");
-        for level in 1..=4 {
-            let texels = plain[level].len() as f32 / 4.0;
-            let c = coverage(&kept[level], cutoff, 1.0);
+        for (level, kept) in kept.iter().enumerate().take(5).skip(1) {
+            let side = 256 >> level;
+            let texels = (side * side) as f32;
+            let c = sampled_coverage(kept, side, side, cutoff, 1.0);
             assert!(
                 (c - c0).abs() <= 0.05 * c0 + 0.5 / texels,
                 "coverage mips, level {level}: {c} vs level 0 {c0}"

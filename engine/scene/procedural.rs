@@ -1387,6 +1387,61 @@ pub fn opacity_demo() -> Scene {
     b.build()
 }
 
+/// The anti-aliasing edge scene: `cells` x `cells` white triangles on the z = 0 plane, one per
+/// square cell of a 2 m grid, each at a random size (0.5 to 0.9 of the cell) and rotation from
+/// `seed`, seen head-on by a camera on +Z whose view the grid fills (no light: its unlit view is
+/// each pixel's covered fraction, 1 on the triangles, 0 on the black background). A plane
+/// parallel to the image plane projects affinely, so the edges stay straight at every angle and
+/// [`crate::reference::coverage`] gives each pixel's exact covered area.
+pub fn edge_field(cells: u32, seed: u32) -> Scene {
+    let cells = cells.max(1);
+    let mut rand = xorshift32(seed);
+    let mut b = SceneBuilder::new();
+    let white = b.material(Material {
+        name: "white".into(),
+        base_color: Vec4::ONE,
+        double_sided: true,
+        ..Default::default()
+    });
+    let cell = 2.0 / cells as f32;
+    for j in 0..cells {
+        for i in 0..cells {
+            let centre = Vec3::new(
+                -1.0 + (i as f32 + 0.5) * cell,
+                -1.0 + (j as f32 + 0.5) * cell,
+                0.0,
+            );
+            let radius = cell * 0.5 * (0.5 + 0.4 * rand());
+            let turn = rand() * std::f32::consts::TAU;
+            // A scalene triangle: corners at uneven angles around the centre.
+            let angles = [0.0, 2.1 + 0.5 * rand(), 4.0 + 0.6 * rand()];
+            let mut m = Builder::new("edge triangle");
+            let v: Vec<u32> = angles
+                .iter()
+                .map(|a| {
+                    let p = centre + radius * Vec3::new((a + turn).cos(), (a + turn).sin(), 0.0);
+                    m.vertex(p, Vec3::Z, Vec2::ZERO, Vec2::ZERO)
+                })
+                .collect();
+            m.tri(v[0], v[1], v[2]);
+            let mesh = b.mesh(m.finish());
+            b.object(&format!("triangle {i} {j}"), mesh, white, Mat4::IDENTITY);
+        }
+    }
+    let fov = 40f32.to_radians();
+    let dist = 1.0 / (fov * 0.5).tan();
+    b.camera(Camera {
+        eye: Vec3::new(0.0, 0.0, dist),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: fov,
+        near: dist * 0.5,
+        far: dist * 2.0,
+    })
+    .ambient(Vec3::ZERO);
+    b.build()
+}
+
 /// Double-sided alpha-tested leaves (cutoff 0.5) from the texture `leaves`, tinted by `tint`.
 fn foliage_material(leaves: TextureRef, tint: Vec4) -> Material {
     Material {

@@ -32,7 +32,8 @@ pub struct Antialiasing {
     pub resolve: Resolve,
     /// Alpha to coverage for alpha-tested (glTF MASK) materials when `msaa` > 1: the alpha,
     /// sharpened to the pixel's footprint, sets how many of the pixel's samples the fragment
-    /// covers, instead of the all-or-nothing alpha test.
+    /// covers (rounded to the nearest count, through the shader's sample mask), instead of the
+    /// all-or-nothing alpha test.
     pub alpha_to_coverage: bool,
     /// Specular anti-aliasing: the roughness widened by the shading normal's screen-space
     /// variance (Tokuyoshi and Kaplanyan 2019), against normal-map and geometric specular
@@ -104,12 +105,13 @@ impl Antialiasing {
         Ok(())
     }
 
-    /// The pipeline multisample state of the lighting's draws (`coverage`: an alpha-tested
-    /// material's pipeline).
-    pub fn pipeline_state(&self, coverage: bool) -> crate::vk::Multisample {
+    /// The pipeline multisample state of the lighting's draws. Alpha to coverage is the
+    /// shader's (it writes the sample mask), not the pipeline's, whose alpha-to-mask mapping
+    /// differs between implementations.
+    pub fn pipeline_state(&self) -> crate::vk::Multisample {
         crate::vk::Multisample {
             samples: self.msaa.max(1),
-            alpha_to_coverage: coverage && self.coverage(),
+            alpha_to_coverage: false,
             sample_shading: self.sample_shading && self.multisampled(),
         }
     }

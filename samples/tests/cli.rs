@@ -1281,3 +1281,97 @@ fn cascaded_shadows_fall_back_to_a_pass_per_cascade_and_refuse_bad_arguments() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--msaa` on the command line: the float output of a multisampled unlit frame is each pixel's
+/// resolved base colour (the covered fraction of white triangles on black, near the exact
+/// coverage), a sample count the device lacks is refused naming the counts it has, and
+/// per-sample shading without samples is refused.
+#[test]
+fn msaa_float_output_is_the_resolved_image_and_bad_counts_are_refused() {
+    let Some(ctx) = context("msaa_cli") else {
+        return;
+    };
+    let counts = ctx.info().msaa_sample_counts();
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-msaa-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = texmap::scene::procedural::edge_field(4, 3);
+    let gltf = dir.join("edges.gltf");
+    texmap::scene::export::write_gltf(&scene, &gltf).unwrap();
+    let exact = texmap::reference::coverage::coverage(&scene, (128, 128));
+    let exe = env!("CARGO_BIN_EXE_forward");
+    let mut errors = Vec::new();
+    for n in [1, 4].into_iter().filter(|n| counts.contains(n)) {
+        let (png, npy) = (dir.join(format!("e{n}.png")), dir.join(format!("e{n}.npy")));
+        let msaa = n.to_string();
+        let out = run_sample(
+            exe,
+            &[
+                "--headless",
+                "--validation",
+                "--scene",
+                gltf.to_str().unwrap(),
+                "--size",
+                "128x128",
+                "--frames",
+                "1",
+                "--msaa",
+                &msaa,
+                "--view",
+                "unlit",
+                "--float-out",
+                npy.to_str().unwrap(),
+                "--out",
+                png.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let (w, h, px) = texmap::effects::renderer::read_npy(&npy).unwrap();
+        assert_eq!((w, h), (128, 128));
+        let edge: Vec<(f32, f32)> = exact
+            .iter()
+            .zip(px.chunks_exact(4))
+            .filter(|(c, _)| **c > 1e-3 && **c < 1.0 - 1e-3)
+            .map(|(c, p)| (*c, p[0]))
+            .collect();
+        let e = edge.iter().map(|(c, v)| (c - v).abs()).sum::<f32>() / edge.len() as f32;
+        // Resolved values are multiples of 1/n.
+        assert!(
+            px.chunks_exact(4)
+                .all(|p| ((p[0] * n as f32) - (p[0] * n as f32).round()).abs() < 1e-2),
+            "{n}x: a value that is not k/{n}"
+        );
+        errors.push((n, e));
+    }
+    assert!(errors.windows(2).all(|w| w[1].1 < 0.5 * w[0].1), "{errors:?}");
+    let png = dir.join("bad.png");
+    let unsupported = [2u32, 8, 16].into_iter().find(|n| !counts.contains(n));
+    let mut cases: Vec<(Vec<String>, String)> = vec![
+        (
+            vec!["--msaa".into(), "3".into()],
+            "expected a sample count".into(),
+        ),
+        (
+            vec!["--sample-shading".into()],
+            "--sample-shading shades every sample".into(),
+        ),
+    ];
+    if let Some(n) = unsupported {
+        cases.push((
+            vec!["--msaa".into(), n.to_string()],
+            format!(
+                "supports {}",
+                counts.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+            ),
+        ));
+    }
+    for (args, needle) in cases {
+        let mut a = vec!["--headless", "--size", "32x32", "--out", png.to_str().unwrap()];
+        a.extend(args.iter().map(String::as_str));
+        let out = run_sample(exe, &a);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} was accepted");
+        assert!(stderr.contains(&needle), "{args:?}: `{stderr}` lacks `{needle}`");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -57,6 +57,17 @@ fn sample_plans_match_their_snapshots() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/plans");
     let cases: Vec<(&str, &str, Vec<&str>)> = vec![
         ("forward", env!("CARGO_BIN_EXE_forward"), vec![]),
+        // Multisampled: the resolve continues the lighting's rendering.
+        (
+            "forward_msaa4",
+            env!("CARGO_BIN_EXE_forward"),
+            vec!["--msaa", "4"],
+        ),
+        (
+            "opacity_maps_msaa4",
+            env!("CARGO_BIN_EXE_opacity_maps"),
+            vec!["--msaa", "4", "--resolve", "tonemapped"],
+        ),
         ("shadow_mapping", env!("CARGO_BIN_EXE_shadow_mapping"), vec![]),
         ("point_shadows", env!("CARGO_BIN_EXE_point_shadows"), vec![]),
         (
