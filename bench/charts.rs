@@ -219,6 +219,8 @@ pub fn write_all(out: &Path, rows: &[Row], machine: &str) -> Result<()> {
         "ibl",
         "skinning",
         "cascades",
+        "aa-edges",
+        "aa-foliage",
     ] {
         let rs = by(tech);
         if rs.is_empty() {

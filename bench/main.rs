@@ -1769,7 +1769,208 @@ fn skinning_cases(quick: bool) -> Vec<Case> {
         .collect()
 }
 
-fn all_cases(quick: bool, peers: &Path) -> Vec<Case> {
+/// sRGB 8-bit RGB of a linear RGBA image, clamped (the lit view's display transform at
+/// exposure 1).
+fn srgb8(linear: &[f32]) -> Vec<u8> {
+    let enc = |c: f32| {
+        let c = c.clamp(0.0, 1.0);
+        let s = if c <= 0.003_130_8 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    linear
+        .chunks_exact(4)
+        .flat_map(|p| [enc(p[0]), enc(p[1]), enc(p[2])])
+        .collect()
+}
+
+/// Mean FLIP (LDR, the default 67 pixels per degree) of the display of `test` against that of
+/// `reference` (linear RGBA of `extent`).
+fn mean_flip(reference: &[f32], test: &[f32], extent: vk::Extent2D) -> f64 {
+    let r = nv_flip::FlipImageRgb8::with_data(extent.width, extent.height, &srgb8(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(extent.width, extent.height, &srgb8(test));
+    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&err).mean() as f64
+}
+
+/// One anti-aliasing method of the lit frame.
+#[derive(Debug, Clone, Copy)]
+enum AaMethod {
+    /// The real-time frame with these settings.
+    Frame(texmap::view::Antialiasing),
+    /// The accumulation buffer: N jittered sub-frames (grid points), each with these settings.
+    Accumulated(u32, texmap::view::Antialiasing),
+}
+
+/// Anti-aliasing's time against error, on two scenes: `edges` (the forward sample's boxes,
+/// sphere and checkered floor) and `foliage` (the opacity sample's alpha-tested card field). Time:
+/// the frame at 1280x720 (the accumulation: N sub-frames and one return). Error: mean FLIP of the
+/// display image against an accumulation of 256 sub-frames on a grid (64 in the quick grid) of
+/// the same view at 640x360 (the reference's cost on lavapipe), computed once per scene. Sample
+/// counts the device lacks are left out.
+fn aa_cases(quick: bool, counts: &[u32]) -> Vec<Case> {
+    use texmap::view::{Antialiasing, Resolve};
+    let msaa = |n: u32| Antialiasing {
+        msaa: n,
+        ..Default::default()
+    };
+    let mut methods: Vec<(String, AaMethod)> = vec![("1x".into(), AaMethod::Frame(msaa(1)))];
+    for &n in counts.iter().filter(|&&n| n > 1 && n <= 8) {
+        methods.push((format!("msaa{n}"), AaMethod::Frame(msaa(n))));
+    }
+    if counts.contains(&4) {
+        let four = msaa(4);
+        methods.extend([
+            (
+                "msaa4-no-a2c".to_string(),
+                AaMethod::Frame(Antialiasing {
+                    alpha_to_coverage: false,
+                    ..four
+                }),
+            ),
+            (
+                "msaa4-tonemapped".into(),
+                AaMethod::Frame(Antialiasing {
+                    resolve: Resolve::Tonemapped,
+                    ..four
+                }),
+            ),
+            (
+                "msaa4-specular-aa".into(),
+                AaMethod::Frame(Antialiasing {
+                    specular_aa: true,
+                    ..four
+                }),
+            ),
+            (
+                "msaa4-sample-shading".into(),
+                AaMethod::Frame(Antialiasing {
+                    sample_shading: true,
+                    ..four
+                }),
+            ),
+            ("accum4-msaa4".into(), AaMethod::Accumulated(4, four)),
+        ]);
+    }
+    let subframes: &[u32] = if quick { &[4] } else { &[4, 16, 64] };
+    for &n in subframes {
+        methods.push((format!("accum{n}"), AaMethod::Accumulated(n, msaa(1))));
+    }
+    let small = vk::Extent2D {
+        width: 640,
+        height: 360,
+    };
+    let reference_subframes = if quick { 64 } else { 256 };
+    let mut out = Vec::new();
+    for (scene_name, make) in [
+        ("edges", (|| procedural::forward_demo(0.0)) as fn() -> Scene),
+        ("foliage", procedural::opacity_demo),
+    ] {
+        let reference: std::rc::Rc<std::cell::RefCell<Option<Vec<f32>>>> = Default::default();
+        for (name, method) in &methods {
+            if scene_name == "edges" && name == "msaa4-no-a2c" {
+                continue;
+            }
+            let technique = if scene_name == "edges" {
+                "aa-edges"
+            } else {
+                "aa-foliage"
+            };
+            let config = name.clone();
+            let method = *method;
+            let reference = reference.clone();
+            out.push(Case {
+                technique,
+                config: config.clone(),
+                run: Box::new(move |ctx, sz| {
+                    let scene = make();
+                    let lit = |aa| LitOptions {
+                        aa,
+                        ..Default::default()
+                    };
+                    let truth = {
+                        let mut r = reference.borrow_mut();
+                        if r.is_none() {
+                            let settings = AccumSettings {
+                                samples: reference_subframes,
+                                pattern: Pattern::Grid,
+                                ..Default::default()
+                            };
+                            *r = Some(render_accumulated(
+                                ctx,
+                                scene.clone(),
+                                small,
+                                lit(Default::default()),
+                                settings,
+                            )?);
+                        }
+                        r.clone().unwrap_or_default()
+                    };
+                    let (image, t) = match method {
+                        AaMethod::Frame(aa) => {
+                            let img =
+                                texmap::passes::lit::render_linear(ctx, scene.clone(), small, 1, lit(aa))?;
+                            let mut w = Lit(LitRenderer::with_options(ctx, scene, 2, lit(aa))?);
+                            (img, time(ctx, &mut w, HD, sz.warmup.min(3), sz.frames.min(10))?)
+                        }
+                        AaMethod::Accumulated(n, aa) => {
+                            let settings = AccumSettings {
+                                samples: n,
+                                pattern: Pattern::Grid,
+                                ..Default::default()
+                            };
+                            let img =
+                                render_accumulated(ctx, scene.clone(), small, lit(aa), settings.clone())?;
+                            // Time: sub-frames as the accumulation sample records them, scaled to
+                            // the image (as the accumulation rows).
+                            let timing_settings = AccumSettings {
+                                samples: sz.warmup.max(2),
+                                ..settings
+                            };
+                            let mut w = Accum(
+                                AccumRenderer::new(ctx, scene, 2, lit(aa), timing_settings, HD, false)?,
+                                None,
+                            );
+                            let t = time(ctx, &mut w, HD, sz.warmup.min(3), sz.frames.min(10))?;
+                            let image_passes = ["accumulate return", "tonemap"];
+                            let once: f64 = t
+                                .passes
+                                .iter()
+                                .filter(|p| image_passes.contains(&p.0.as_str()))
+                                .map(|p| p.1)
+                                .sum();
+                            let sub: f64 = t
+                                .passes
+                                .iter()
+                                .filter(|p| !image_passes.contains(&p.0.as_str()))
+                                .map(|p| p.1)
+                                .sum();
+                            let sub_min = sub * t.gpu.0 / t.gpu.1.max(1e-9);
+                            let scaled = Timing {
+                                gpu: (sub_min * n as f64 + once, sub * n as f64 + once),
+                                wall: (t.wall.0 * n as f64, t.wall.1 * n as f64),
+                                cpu_ms: t.cpu_ms * n as f64,
+                                passes: t.passes.clone(),
+                            };
+                            (img, scaled)
+                        }
+                    };
+                    let e = mean_flip(&truth, &image, small);
+                    let metric = format!(
+                        "mean FLIP against {reference_subframes} accumulated grid sub-frames (640x360)"
+                    );
+                    Ok(row(technique, &config, HD, &t, e, &metric))
+                }),
+            });
+        }
+    }
+    out
+}
+
+fn all_cases(quick: bool, peers: &Path, msaa_counts: &[u32]) -> Vec<Case> {
     let mut v = floor_cases();
     v.extend(shadow_cases(quick));
     v.extend(bias_stability_cases(quick));
@@ -1783,6 +1984,7 @@ fn all_cases(quick: bool, peers: &Path) -> Vec<Case> {
     v.extend(ibl_cases(quick));
     v.extend(skinning_cases(quick));
     v.extend(cascade_cases(quick));
+    v.extend(aa_cases(quick, msaa_counts));
     v.extend(peer_cases(peers.to_path_buf()));
     v
 }
@@ -1986,7 +2188,7 @@ fn run(args: &Args) -> Result<()> {
             frames: 12,
         }
     };
-    let cases: Vec<Case> = all_cases(args.quick, &args.peers)
+    let cases: Vec<Case> = all_cases(args.quick, &args.peers, &ctx.info().msaa_sample_counts())
         .into_iter()
         .filter(|c| {
             args.only

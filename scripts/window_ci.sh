@@ -96,8 +96,21 @@ for s in $samples; do
 done
 echo "window_ci: $count sample(s) presented exactly their headless image, and rendered it identically twice headless ($(( $(date +%s) - start )) s)"
 
-# Resize storm and minimise/restore on a running window, then Esc.
-RUST_LOG=texmap::vk::swapchain=info "$BIN/forward" --window --validation --size "$SIZE" --out "$OUT/storm.png" >"$OUT/storm.log" 2>&1 &
+# Multisampled (4x; the resolve continues the lighting's rendering, alpha to coverage on the
+# cards): the window presents exactly the headless frame.
+for s in forward opacity_maps cube_reflection; do
+    if run_sample "$BIN/$s" --window --validation --msaa 4 --size "$SIZE" --frames "$FRAMES" --orbit 7 --out "$OUT/$s-msaa4-window.png" &&
+        run_sample "$BIN/$s" --headless --validation --msaa 4 --size "$SIZE" --frames "$FRAMES" --orbit 7 --out "$OUT/$s-msaa4-headless.png" &&
+        cmp -s "$OUT/$s-msaa4-window.png" "$OUT/$s-msaa4-headless.png"; then
+        echo "window_ci: $s --msaa 4 presented exactly its headless image"
+    else
+        echo "window_ci: $s --msaa 4 failed, or its window differs from headless" >&2; status=1
+    fi
+done
+
+# Resize storm and minimise/restore on a running window, then Esc (multisampled: the 4x images
+# follow the window's size too).
+RUST_LOG=texmap::vk::swapchain=info "$BIN/forward" --window --validation --msaa 4 --size "$SIZE" --out "$OUT/storm.png" >"$OUT/storm.log" 2>&1 &
 app=$!
 win=""
 for _ in $(seq 100); do

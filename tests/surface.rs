@@ -605,16 +605,30 @@ fn alpha_tested_edges_and_coverage_across_mips() {
 
     // Coverage of a foliage cut-out drawn 16x minified (mip 4): kept pixels over the card. With
     // nearest texels and mips every pixel is one texel of level 4, so the image is that level's
-    // alpha test; with the default trilinear sampler too.
+    // alpha test; with the default trilinear sampler the pixels read the level bilinearly
+    // wherever they fall, so the card is drawn at four sub-pixel offsets (0, ¼, ½, ¾ of a pixel)
+    // and the kept fraction averaged.
     let leaves = procedural::leaf_texture(512, 24.0);
     let c0 = texmap::scene::mips::coverage(&leaves.rgba8, 0.5, 1.0);
     let (w, h) = (32, 32);
-    let kept = |mips, nearest| {
-        let s = cut_out_scene(leaves.clone(), mips, 40.0, nearest);
-        let px = render_linear(&ctx, s, extent(w, h), 1, options(ViewMode::Unlit)).unwrap();
-        // Kept fragments show the leaves' green; discarded ones the black background.
-        let inside = (0..w * h).filter(|&i| px[i as usize * 4 + 1] > 0.02).count();
-        inside as f32 / (w * h) as f32
+    let kept = |mips, nearest: bool| {
+        let offsets = if nearest { 1 } else { 4 };
+        let mut sum = 0.0;
+        for k in 0..offsets {
+            let mut s = cut_out_scene(leaves.clone(), mips, 40.0, nearest);
+            // A pixel is 1/32 of the card.
+            let d = k as f32 * 0.25 / w as f32;
+            s.objects[0].transform = Mat4::from_translation(Vec3::new(d, 0.0, d)) * s.objects[0].transform;
+            let px = render_linear(&ctx, s, extent(w, h), 1, options(ViewMode::Unlit)).unwrap();
+            // Kept fragments show the leaves' green; discarded ones the black background. The
+            // card's outermost pixel ring is left out (partly covered once the card moves).
+            let inner: Vec<u32> = (1..h - 1)
+                .flat_map(|y| (1..w - 1).map(move |x| y * w + x))
+                .collect();
+            let inside = inner.iter().filter(|&&i| px[i as usize * 4 + 1] > 0.02).count();
+            sum += inside as f32 / inner.len() as f32;
+        }
+        sum / offsets as f32
     };
     use texmap::scene::AlphaMips::{Coverage, Plain};
     let (coverage, plain) = (kept(Coverage, true), kept(Plain, true));
@@ -631,9 +645,8 @@ fn alpha_tested_edges_and_coverage_across_mips() {
         plain < 0.75 * c0,
         "plain mips should lose coverage: {plain} vs {c0}"
     );
-    // Pixels land on level-4 texel centres, so trilinear filtering is close to the nearest
-    // texel: Mesa 25's lavapipe keeps 0.158 with plain mips, 22.3 blends more and keeps 0.019.
-    // Either way plain mips lose coverage and coverage mips keep it.
+    // Plain mips lose coverage and coverage mips keep it (Mesa 25's lavapipe keeps more with
+    // plain mips than 22.3, which blends levels more).
     assert!(
         (coverage_tri - c0).abs() <= 0.05 * c0,
         "trilinear: coverage mips {coverage_tri} vs {c0}"

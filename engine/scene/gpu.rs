@@ -77,8 +77,9 @@ enum Upload {
     Linear,
     /// Linear data without mips (light maps: charts must not bleed into each other).
     LinearNoMips,
-    /// sRGB colour with coverage-preserving alpha mips for this cutoff (bits of the f32).
-    Coverage(u32),
+    /// sRGB colour with coverage-preserving alpha mips for this cutoff (bits of the f32), its
+    /// coverage measured as a linear (true) or a nearest sampler reads it.
+    Coverage(u32, bool),
 }
 
 /// A texture slot of a material: the image and the sampler to bind.
@@ -159,8 +160,8 @@ fn upload_image(ctx: &Context, img: &ImageData, upload: Upload) -> Result<Image>
     let (w, h) = (img.width, img.height);
     match upload {
         Upload::Srgb => ctx.upload_texture(&format!("{} (sRGB)", img.name), w, h, &img.rgba8, true, true),
-        Upload::Coverage(bits) => {
-            let levels = super::mips::coverage_mip_chain(img, f32::from_bits(bits));
+        Upload::Coverage(bits, bilinear) => {
+            let levels = super::mips::coverage_mip_chain(img, f32::from_bits(bits), bilinear);
             let refs: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
             ctx.upload_texture_levels(
                 &format!("{} (sRGB, coverage mips)", img.name),
@@ -286,7 +287,11 @@ impl GpuScene {
                     config::TEX_BASE
                         if m.alpha_mode == AlphaMode::Mask && m.alpha_mips == AlphaMips::Coverage =>
                     {
-                        Upload::Coverage(m.alpha_cutoff.to_bits())
+                        Upload::Coverage(
+                            m.alpha_cutoff.to_bits(),
+                            r.and_then(|r| scene.samplers.get(r.sampler))
+                                .is_none_or(|s| s.min_linear),
+                        )
                     }
                     config::TEX_LIGHT_MAP => Upload::LinearNoMips,
                     _ if SLOT_SRGB[k] => Upload::Srgb,
@@ -295,7 +300,7 @@ impl GpuScene {
                 // Height fields are read at an explicit LOD; a coverage-preserving cut-out's
                 // alpha must be tested as its level holds it, and anisotropic taps average it
                 // (at 16x minification the kept fraction fell 44% short with them, 0.3% without).
-                let no_aniso = k as u32 == config::TEX_HEIGHT || matches!(upload, Upload::Coverage(_));
+                let no_aniso = k as u32 == config::TEX_HEIGHT || matches!(upload, Upload::Coverage(..));
                 b[k] = resolve(*r, upload, no_aniso, &mut textures)?;
             }
             let mut flags = 0u32;

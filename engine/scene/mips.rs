@@ -4,12 +4,15 @@
 //! Coverage-preserving alpha (Castaño 2010, "Computing Alpha Mipmaps", the NVIDIA Texture Tools
 //! method): after box filtering, each level's alpha is scaled by the factor that makes the
 //! fraction of the level passing the alpha test (alpha ≥ cutoff) equal to level 0's texels',
-//! found by bisection. The fraction is measured as the sampler reads the level (bilinearly, at
-//! four points per texel; [`sampled_coverage`]), not texel by texel: at a distance each texel is
-//! about one pixel and an isolated texel above the cutoff passes over less than its own area once
-//! interpolated with its neighbours, so a texel count overstates what the alpha test keeps (the
-//! leaf cards at 16x minification kept 24% against level 0's 31% with texel counting). Colour is
-//! averaged in linear light (sRGB decoded, averaged, encoded again).
+//! found by bisection. The fraction is measured as the sampler reads the level: texel by texel
+//! for a nearest-filtered texture, and for a linearly filtered one over a 4 x 4 grid of points
+//! per texel interpolated bilinearly ([`sampled_coverage`]), the average over wherever the pixels
+//! fall. At a distance each texel is about one pixel and an isolated texel above the cutoff
+//! passes over less than its own area once interpolated with its neighbours, so a texel count
+//! overstates what a linear alpha test keeps (the leaf cards at 16x minification, averaged over
+//! sub-pixel offsets, kept 24% against level 0's 31% with texel counting, 31% with the sampled
+//! measure; texel-aligned pixels, which read texel centres only, see the level's texel count
+//! either way). Colour is averaged in linear light (sRGB decoded, averaged, encoded again).
 #![forbid(unsafe_code)]
 
 use super::ImageData;
@@ -126,11 +129,24 @@ pub fn box_mip_chain(img: &ImageData) -> Vec<Vec<u8>> {
     levels
 }
 
-/// The alpha scale that brings the sampled coverage ([`sampled_coverage`]) at `cutoff` of a
-/// `width` x `height` level closest to `target`: bisection over [0, 4] (coverage grows
-/// monotonically with the scale).
-pub fn coverage_scale(level: &[u8], width: usize, height: usize, cutoff: f32, target: f32) -> f32 {
-    let measure = |s: f32| sampled_coverage(level, width, height, cutoff, s);
+/// The alpha scale that brings the coverage at `cutoff` of a `width` x `height` level closest to
+/// `target`, measured texel by texel ([`coverage`]) or, when `bilinear`, as a linear sampler reads
+/// it ([`sampled_coverage`]): bisection over [0, 4] (coverage grows monotonically with the scale).
+pub fn coverage_scale(
+    level: &[u8],
+    width: usize,
+    height: usize,
+    cutoff: f32,
+    target: f32,
+    bilinear: bool,
+) -> f32 {
+    let measure = |s: f32| {
+        if bilinear {
+            sampled_coverage(level, width, height, cutoff, s)
+        } else {
+            coverage(level, cutoff, s)
+        }
+    };
     let (mut lo, mut hi) = (0.0f32, 4.0f32);
     for _ in 0..16 {
         let mid = 0.5 * (lo + hi);
@@ -149,15 +165,16 @@ pub fn coverage_scale(level: &[u8], width: usize, height: usize, cutoff: f32, ta
     }
 }
 
-/// [`box_mip_chain`] with each level's alpha rescaled to keep level 0's coverage at `cutoff`.
-pub fn coverage_mip_chain(img: &ImageData, cutoff: f32) -> Vec<Vec<u8>> {
+/// [`box_mip_chain`] with each level's alpha rescaled to keep level 0's coverage at `cutoff`, as
+/// a linear (`bilinear`) or a nearest sampler reads the level.
+pub fn coverage_mip_chain(img: &ImageData, cutoff: f32, bilinear: bool) -> Vec<Vec<u8>> {
     let cutoff = cutoff.clamp(1.0 / 255.0, 1.0);
     let mut levels = box_mip_chain(img);
     let target = coverage(&levels[0], cutoff, 1.0);
     let (mut w, mut h) = (img.width.max(1) as usize, img.height.max(1) as usize);
     for level in levels.iter_mut().skip(1) {
         (w, h) = ((w / 2).max(1), (h / 2).max(1));
-        let scale = coverage_scale(level, w, h, cutoff, target);
+        let scale = coverage_scale(level, w, h, cutoff, target, bilinear);
         for p in level.chunks_exact_mut(4) {
             p[3] = (p[3] as f32 * scale).round().min(255.0) as u8;
         }
@@ -202,7 +219,8 @@ mod tests {
         let img = leaves(256);
         let cutoff = 0.5;
         let plain = box_mip_chain(&img);
-        let kept = coverage_mip_chain(&img, cutoff);
+        let kept = coverage_mip_chain(&img, cutoff, true);
+        let nearest = coverage_mip_chain(&img, cutoff, false);
         let c0 = coverage(&plain[0], cutoff, 1.0);
         assert!((0.2..0.5).contains(&c0), "level 0 coverage {c0}");
         for (level, kept) in kept.iter().enumerate().take(5).skip(1) {
@@ -212,6 +230,11 @@ mod tests {
             assert!(
                 (c - c0).abs() <= 0.05 * c0 + 0.5 / texels,
                 "coverage mips, level {level}: {c} vs level 0 {c0}"
+            );
+            let c = coverage(&nearest[level], cutoff, 1.0);
+            assert!(
+                (c - c0).abs() <= 0.05 * c0 + 0.5 / texels,
+                "coverage mips for nearest texels, level {level}: {c} vs level 0 {c0}"
             );
         }
         let plain4 = coverage(&plain[4], cutoff, 1.0);
