@@ -1970,6 +1970,64 @@ fn aa_cases(quick: bool, counts: &[u32]) -> Vec<Case> {
     out
 }
 
+/// A crop of the same edges and foliage at 1x, MSAA 4x and 64 accumulated sub-frames, side by
+/// side (each crop 96 × 64 pixels of a 640x360 frame, magnified 4x with nearest texels): the
+/// forward scene's sphere against the floor, and the opacity scene's near cards.
+fn aa_crops(ctx: &Context, path: &Path) -> Result<()> {
+    use texmap::view::Antialiasing;
+    let size = vk::Extent2D {
+        width: 640,
+        height: 360,
+    };
+    let (cw, ch, zoom) = (96usize, 64usize, 4usize);
+    let methods: [(Option<u32>, u32); 3] = [(None, 1), (None, 4), (Some(64), 1)];
+    let scenes: [(fn() -> Scene, (usize, usize)); 2] = [
+        (|| procedural::forward_demo(0.0), (250, 150)),
+        (procedural::opacity_demo, (40, 100)),
+    ];
+    let (w, h) = (cw * zoom * methods.len(), ch * zoom * scenes.len());
+    let mut out = vec![255u8; w * h * 4];
+    for (row, (make, (x0, y0))) in scenes.iter().enumerate() {
+        for (col, &(accumulated, msaa)) in methods.iter().enumerate() {
+            let lit = LitOptions {
+                aa: Antialiasing {
+                    msaa,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            let img = match accumulated {
+                Some(n) => render_accumulated(
+                    ctx,
+                    make(),
+                    size,
+                    lit,
+                    AccumSettings {
+                        samples: n,
+                        pattern: Pattern::Grid,
+                        ..Default::default()
+                    },
+                )?,
+                None => texmap::passes::lit::render_linear(ctx, make(), size, 1, lit)?,
+            };
+            let rgb = srgb8(&img);
+            for y in 0..ch * zoom {
+                for x in 0..cw * zoom {
+                    let (sx, sy) = (x0 + x / zoom, y0 + y / zoom);
+                    let s = &rgb[3 * (sy * size.width as usize + sx)..][..3];
+                    let (dx, dy) = (col * cw * zoom + x, row * ch * zoom + y);
+                    // A one-pixel white gutter between crops.
+                    if x == 0 || y == 0 {
+                        continue;
+                    }
+                    out[4 * (dy * w + dx)..][..3].copy_from_slice(s);
+                }
+            }
+        }
+    }
+    texmap::passes::readback::save_png(path, w as u32, h as u32, out)
+}
+
 fn all_cases(quick: bool, peers: &Path, msaa_counts: &[u32]) -> Vec<Case> {
     let mut v = floor_cases();
     v.extend(shadow_cases(quick));
@@ -2249,6 +2307,9 @@ fn run(args: &Args) -> Result<()> {
     let jpath = args.out.join("results.json");
     texmap::error::write_atomic(&jpath, json.as_bytes())?;
     charts::write_all(&args.out, &rows, &machine)?;
+    if args.only.as_ref().is_none_or(|o| "aa-edges".contains(o.as_str())) && !args.quick {
+        aa_crops(&ctx, &args.out.join("charts/aa-crops.png"))?;
+    }
     print_summary(&rows, &overhead);
     println!(
         "bench: wrote {} rows, charts and JSON into {}",

@@ -1344,6 +1344,44 @@ fn msaa_float_output_is_the_resolved_image_and_bad_counts_are_refused() {
         errors.push((n, e));
     }
     assert!(errors.windows(2).all(|w| w[1].1 < 0.5 * w[0].1), "{errors:?}");
+    // Every kind of lit frame at 4x under validation: a post effect's hook (the vignette reads
+    // the resolved image), the sky behind image-based lighting, mirrors, blended and
+    // alpha-tested cards, accumulated sub-frames, and depth-fitted cascades (the depth resolved
+    // for the reduction).
+    if counts.contains(&4) {
+        let png = dir.join("kinds.png");
+        for (exe, extra) in [
+            (env!("CARGO_BIN_EXE_forward"), vec!["--vignette", "0.5", "--resolve", "tonemapped"]),
+            (env!("CARGO_BIN_EXE_image_based_lighting"), vec!["--ibl-size", "32"]),
+            (env!("CARGO_BIN_EXE_cube_reflection"), vec!["--face-size", "32"]),
+            (env!("CARGO_BIN_EXE_opacity_maps"), vec![]),
+            (env!("CARGO_BIN_EXE_accumulation_aa"), vec!["--samples", "2"]),
+            (
+                env!("CARGO_BIN_EXE_cascaded_shadows"),
+                vec!["--cascade-fit", "sdsm", "--shadow-size", "256"],
+            ),
+        ] {
+            let mut a = vec![
+                "--headless",
+                "--validation",
+                "--msaa",
+                "4",
+                "--size",
+                "64x36",
+                "--frames",
+                "2",
+                "--out",
+                png.to_str().unwrap(),
+            ];
+            a.extend(extra);
+            let out = run_sample(exe, &a);
+            assert!(
+                out.status.success(),
+                "{exe} {a:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
     let png = dir.join("bad.png");
     let unsupported = [2u32, 8, 16].into_iter().find(|n| !counts.contains(n));
     let mut cases: Vec<(Vec<String>, String)> = vec![
