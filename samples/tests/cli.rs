@@ -1351,8 +1351,14 @@ fn msaa_float_output_is_the_resolved_image_and_bad_counts_are_refused() {
     if counts.contains(&4) {
         let png = dir.join("kinds.png");
         for (exe, extra) in [
-            (env!("CARGO_BIN_EXE_forward"), vec!["--vignette", "0.5", "--resolve", "tonemapped"]),
-            (env!("CARGO_BIN_EXE_image_based_lighting"), vec!["--ibl-size", "32"]),
+            (
+                env!("CARGO_BIN_EXE_forward"),
+                vec!["--vignette", "0.5", "--resolve", "tonemapped"],
+            ),
+            (
+                env!("CARGO_BIN_EXE_image_based_lighting"),
+                vec!["--ibl-size", "32"],
+            ),
             (env!("CARGO_BIN_EXE_cube_reflection"), vec!["--face-size", "32"]),
             (env!("CARGO_BIN_EXE_opacity_maps"), vec![]),
             (env!("CARGO_BIN_EXE_accumulation_aa"), vec!["--samples", "2"]),
