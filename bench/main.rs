@@ -1981,7 +1981,8 @@ fn aa_crops(ctx: &Context, path: &Path) -> Result<()> {
     };
     let (cw, ch, zoom) = (96usize, 64usize, 4usize);
     let methods: [(Option<u32>, u32); 3] = [(None, 1), (None, 4), (Some(64), 1)];
-    let scenes: [(fn() -> Scene, (usize, usize)); 2] = [
+    type MakeScene = fn() -> Scene;
+    let scenes: [(MakeScene, (usize, usize)); 2] = [
         (|| procedural::forward_demo(0.0), (250, 150)),
         (procedural::opacity_demo, (40, 100)),
     ];
