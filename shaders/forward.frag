@@ -521,8 +521,9 @@ void main() {
     }
     Surface s = material_color(M.base_color * v_color);
     vec4 base = s.base;
-    if (VIEW == 4) {
-        // Unlit: the base colour alone (blended materials keep their alpha).
+    if (VIEW == 4 || (HAS_FEATURE(FEATURE_UNLIT) && VIEW == 0)) {
+        // The unlit view, and KHR_materials_unlit in the lit view: the base colour alone
+        // (blended materials keep their alpha).
         out_color = display(vec4(base.rgb, material_alpha(s)));
         return;
     }
@@ -533,7 +534,7 @@ void main() {
     float occlusion = s.occlusion;
     vec3 emissive = s.emissive;
 
-    Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular);
+    Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular, M.emissive.w);
     vec3 v = normalize(draw_camera_pos() - v_world);
     // The height field's own shadow for the first light (sorted order), 1 without the feature.
     float first_light_vis = 1.0;

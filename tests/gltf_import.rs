@@ -253,17 +253,17 @@ fn broken_files_are_clear_errors() {
     // One gltf-json knows but the engine does not implement: the engine's message, not the
     // parser's "invalid glTF".
     expect_err(
-        "required-unlit.gltf",
+        "required-transmission.gltf",
         finish(base.replace(
             "@EXT@",
-            "\"extensionsUsed\":[\"KHR_materials_unlit\"],\"extensionsRequired\":[\"KHR_materials_unlit\"],",
+            "\"extensionsUsed\":[\"KHR_materials_transmission\"],\"extensionsRequired\":[\"KHR_materials_transmission\"],",
         ))
         .as_bytes(),
         None,
         &[
-            "requires extension `KHR_materials_unlit`",
+            "requires extension `KHR_materials_transmission`",
             "does not implement",
-            "lit as metal-rough",
+            "drawn opaque",
         ],
     );
     let textured = |uri: &str| {

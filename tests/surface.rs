@@ -10,7 +10,7 @@ use ash::vk;
 use common::{assert_clean, context};
 use glam::{Mat4, Vec3, Vec4};
 use texmap::passes::lit::{render_linear, LitOptions};
-use texmap::reference::{camera_ray, gltf_brdf_cos, Bvh};
+use texmap::reference::{camera_ray, gltf_brdf_cos_ior, Bvh};
 use texmap::scene::procedural::{self, plane, uv_sphere, SceneBuilder};
 use texmap::scene::tangent::{self, TangentMethod};
 use texmap::scene::{
@@ -70,6 +70,49 @@ fn metal_rough_spheres_match_the_spec_brdf() {
     let Some(ctx) = context("metal_rough_spheres_match_the_spec_brdf") else {
         return;
     };
+    let worst = spheres_against_the_spec_brdf(&ctx, procedural::metal_rough_sphere, |m| m.ior);
+    eprintln!("metal-rough grid: worst error {worst:.2} codes (8-bit sRGB)");
+    assert!(worst <= 2.0);
+}
+
+/// `KHR_materials_ior` alone and with `KHR_materials_specular`: dielectric spheres of IOR 1.0,
+/// 1.2, 1.5, 1.8 and 2.5 (columns) at three roughnesses, then with a tinted specular colour and
+/// a halved specular factor (rows), against the specification's BRDF with F₀ from the IOR.
+#[test]
+fn ior_spheres_match_the_spec_brdf() {
+    let Some(ctx) = context("ior_spheres_match_the_spec_brdf") else {
+        return;
+    };
+    let grid = |row: u32, col: u32| Material {
+        name: format!("ior {row} {col}"),
+        base_color: Vec4::new(0.12, 0.1, 0.08, 1.0),
+        ior: [1.0, 1.2, 1.5, 1.8, 2.5][col as usize],
+        roughness: [0.2, 0.5, 0.8, 0.35, 0.35][row as usize],
+        specular_color: if row >= 3 {
+            Vec3::new(1.0, 0.6, 0.3)
+        } else {
+            Vec3::ONE
+        },
+        specular_factor: if row == 4 { 0.5 } else { 1.0 },
+        ..Default::default()
+    };
+    let worst = spheres_against_the_spec_brdf(&ctx, grid, |m| m.ior);
+    eprintln!("IOR grid: worst error {worst:.2} codes (8-bit sRGB)");
+    assert!(worst <= 2.0);
+    // The negative control: the same render judged as if every IOR were 1.5 is far off.
+    let ignored = spheres_against_the_spec_brdf(&ctx, grid, |_| 1.5);
+    eprintln!("IOR grid judged at IOR 1.5: worst error {ignored:.2} codes");
+    assert!(ignored > 4.0, "the grid barely depends on the IOR: {ignored}");
+}
+
+/// Renders a 5 x 5 grid of spheres with `material(row, col)` under a directional light (no
+/// ambient) and judges five pixels of each against `gltf_brdf_cos_ior` on the pixel's own ray
+/// with the IOR `judged_ior` gives; returns the worst error in codes of 8-bit sRGB.
+fn spheres_against_the_spec_brdf(
+    ctx: &texmap::vk::Context,
+    material: impl Fn(u32, u32) -> Material,
+    judged_ior: impl Fn(&Material) -> f32,
+) -> f32 {
     let light_dir = Vec3::new(-0.4, 0.6, 0.7).normalize();
     let light = Vec3::splat(2.0);
     let mut b = SceneBuilder::new();
@@ -77,7 +120,7 @@ fn metal_rough_spheres_match_the_spec_brdf() {
     let mut centres = Vec::new();
     for row in 0..5 {
         for col in 0..5 {
-            let m = b.material(procedural::metal_rough_sphere(row, col));
+            let m = b.material(material(row, col));
             let p = Vec3::new(col as f32 - 2.0, row as f32 - 2.0, 0.0);
             b.object("sphere", ball, m, Mat4::from_translation(p));
             centres.push((row, col, p));
@@ -99,11 +142,10 @@ fn metal_rough_spheres_match_the_spec_brdf() {
         far: 40.0,
     };
     let (w, h) = (480, 480);
-    let px = render_linear(&ctx, scene.clone(), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
+    let px = render_linear(ctx, scene.clone(), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
     let bvh = Bvh::new(&scene);
     let vp = scene.camera.projection(1.0) * scene.camera.view();
     let mut worst = 0.0f32;
-    let mut report = String::new();
     for (k, &(row, col, c)) in centres.iter().enumerate() {
         // A 3x3 block of pixels around the sphere's centre, each judged on its own ray.
         let ndc = vp.project_point3(c);
@@ -118,12 +160,13 @@ fn metal_rough_spheres_match_the_spec_brdf() {
             assert_eq!(hit.object as usize, k);
             let m = &scene.materials[scene.objects[k].material];
             let truth = light
-                * gltf_brdf_cos(
+                * gltf_brdf_cos_ior(
                     m.base_color.truncate(),
                     m.metallic,
                     m.roughness,
                     m.specular_color,
                     m.specular_factor,
+                    judged_ior(m),
                     hit.shading_normal,
                     light_dir,
                     -d,
@@ -131,18 +174,105 @@ fn metal_rough_spheres_match_the_spec_brdf() {
             let got = pixel(&px, w, x, y).truncate();
             for ch in 0..3 {
                 let err = (srgb_code(got[ch]) - srgb_code(truth[ch])).abs();
-                worst = worst.max(err);
-                if err > 2.0 {
-                    report += &format!(
-                        "sphere m{row} r{col} ({x},{y}) ch{ch}: gpu {} truth {} ({err:.2} codes)\n",
-                        got[ch], truth[ch]
-                    );
+                if err > worst {
+                    worst = err;
+                    if err > 2.0 {
+                        eprintln!(
+                            "sphere m{row} r{col} ({x},{y}) ch{ch}: gpu {} truth {} ({err:.2} codes)",
+                            got[ch], truth[ch]
+                        );
+                    }
                 }
             }
         }
     }
-    eprintln!("metal-rough grid: worst error {worst:.2} codes (8-bit sRGB)");
-    assert!(report.is_empty(), "{report}");
+    assert_clean(ctx);
+    worst
+}
+
+/// `KHR_materials_unlit`: an unlit sphere under a light, beside a lit one, shows its base colour
+/// at every pixel in the lit view (no light, no shadow, no ambient); the flags survive an export
+/// and import as the extensions.
+#[test]
+fn unlit_materials_show_their_base_colour_and_round_trip() {
+    let Some(ctx) = context("unlit_materials_show_their_base_colour_and_round_trip") else {
+        return;
+    };
+    let base = Vec4::new(0.7, 0.3, 0.2, 1.0);
+    let mut b = SceneBuilder::new();
+    let ball = b.mesh(uv_sphere(0.4, 64, 32));
+    let unlit = b.material(Material {
+        name: "unlit".into(),
+        base_color: base,
+        unlit: true,
+        ..Default::default()
+    });
+    let lit = b.material(Material {
+        name: "lit".into(),
+        base_color: base,
+        ior: 1.33,
+        ..Default::default()
+    });
+    b.object(
+        "unlit",
+        ball,
+        unlit,
+        Mat4::from_translation(Vec3::new(-0.5, 0.0, 0.0)),
+    );
+    b.object("lit", ball, lit, Mat4::from_translation(Vec3::new(0.5, 0.0, 0.0)));
+    b.light(Light::sun(Vec3::new(0.3, 0.8, 0.5), Vec3::splat(2.0)))
+        .ambient(Vec3::splat(0.2))
+        .camera(Camera {
+            eye: Vec3::new(0.0, 0.0, 4.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 0.6,
+            near: 0.5,
+            far: 10.0,
+        });
+    let scene = b.build();
+    let (w, h) = (128, 64);
+    let with_shadows = texmap::passes::lit::LitOptions {
+        shadows: Some(texmap::passes::shadow::ShadowSettings::default()),
+        ..options(ViewMode::Lit)
+    };
+    let px = render_linear(&ctx, scene.clone(), extent(w, h), 2, with_shadows).unwrap();
+    // The spheres' centres project to x = w/2 ∓ ..., sampled over a small block each.
+    let probe = |cx: u32| {
+        let mut v = Vec::new();
+        for y in h / 2 - 4..h / 2 + 4 {
+            for x in cx - 4..cx + 4 {
+                v.push(pixel(&px, w, x, y).truncate());
+            }
+        }
+        v
+    };
+    let vp = scene.camera.projection(w as f32 / h as f32) * scene.camera.view();
+    let at = |x: f32| ((vp.project_point3(Vec3::new(x, 0.0, 0.0)).x * 0.5 + 0.5) * w as f32) as u32;
+    let unlit_px = probe(at(-0.5));
+    let lit_px = probe(at(0.5));
+    for p in &unlit_px {
+        assert!(
+            (*p - base.truncate()).abs().max_element() < 2e-3,
+            "unlit pixel {p} vs base colour {base}"
+        );
+    }
+    assert!(
+        lit_px
+            .iter()
+            .any(|p| (*p - base.truncate()).abs().max_element() > 0.05),
+        "the lit sphere should not show its bare base colour"
+    );
+    // Export and import: the unlit flag and the IOR come back.
+    let dir = std::env::temp_dir().join(format!("texmap-unlit-{}", std::process::id()));
+    let path = dir.join("unlit.gltf");
+    texmap::scene::export::write_gltf(&scene, &path).unwrap();
+    let back = texmap::scene::gltf::load(&path, Default::default()).unwrap();
+    let find = |name: &str| back.materials.iter().find(|m| m.name == name).unwrap();
+    assert!(find("unlit").unlit && !find("lit").unlit);
+    assert_eq!(find("lit").ior, 1.33);
+    assert_eq!(find("unlit").ior, 1.5);
+    let _ = std::fs::remove_dir_all(&dir);
     assert_clean(&ctx);
 }
 

@@ -119,6 +119,12 @@ pub const FEATURES: &[Feature] = &[
         textured: true,
     },
     Feature {
+        name: "unlit",
+        bit: config::FEATURE_UNLIT,
+        used_by: |m| m.unlit,
+        textured: false,
+    },
+    Feature {
         name: "parallax_clip",
         bit: config::FEATURE_PARALLAX_CLIP,
         used_by: |m| parallax_mode(m) != 0 && m.parallax.clip,

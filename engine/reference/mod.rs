@@ -671,6 +671,24 @@ pub fn gltf_brdf_cos(
     l: Vec3,
     v: Vec3,
 ) -> Vec3 {
+    gltf_brdf_cos_ior(base, metallic, roughness, specular_color, specular, 1.5, n, l, v)
+}
+
+/// [`gltf_brdf_cos`] with `KHR_materials_ior`: the dielectric's F₀ is
+/// min(((ior − 1) / (ior + 1))² · specular colour, 1) · specular (the extension's combination
+/// with `KHR_materials_specular`).
+#[allow(clippy::too_many_arguments)]
+pub fn gltf_brdf_cos_ior(
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+    specular_color: Vec3,
+    specular: f32,
+    ior: f32,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+) -> Vec3 {
     let (n, l, v) = (n.normalize(), l.normalize(), v.normalize());
     let nl = n.dot(l);
     if nl <= 0.0 {
@@ -690,7 +708,8 @@ pub fn gltf_brdf_cos(
     let g1 = |x: f32| 2.0 * x / (x + (a2 + (1.0 - a2) * x * x).sqrt());
     let vis = g1(nl) * g1(nv) / (4.0 * nl * nv).max(1e-12);
     let schlick = |f0: Vec3, f90: Vec3| f0 + (f90 - f0) * (1.0 - vh).powi(5);
-    let f0_d = (0.04 * specular_color).min(Vec3::ONE) * specular;
+    let f0_ior = ((ior - 1.0) / (ior + 1.0)).powi(2);
+    let f0_d = (f0_ior * specular_color).min(Vec3::ONE) * specular;
     let f_d = schlick(f0_d, Vec3::splat(specular));
     let dielectric = (1.0 - f_d.max_element()) * base / std::f32::consts::PI + f_d * d * vis;
     let metal = schlick(base, Vec3::ONE) * d * vis;

@@ -143,8 +143,21 @@ pub fn write_gltf(scene: &Scene, path: &Path) -> Result<()> {
                 AlphaMode::Mask => format!("\"MASK\",\"alphaCutoff\":{}", num(m.alpha_cutoff)),
                 AlphaMode::Blend => "\"BLEND\"".to_string(),
             };
+            // The material extensions the engine reads, where they differ from the defaults.
+            let mut ext = Vec::new();
+            if m.ior != 1.5 {
+                ext.push(format!("\"KHR_materials_ior\":{{\"ior\":{}}}", num(m.ior)));
+            }
+            if m.unlit {
+                ext.push("\"KHR_materials_unlit\":{}".to_string());
+            }
+            let ext = if ext.is_empty() {
+                String::new()
+            } else {
+                format!(",\"extensions\":{{{}}}", ext.join(","))
+            };
             format!(
-                "{{\"name\":{:?},\"pbrMetallicRoughness\":{{\"baseColorFactor\":[{}],\"metallicFactor\":{},\"roughnessFactor\":{}}},\"emissiveFactor\":[{}],\"alphaMode\":{alpha},\"doubleSided\":{}}}",
+                "{{\"name\":{:?},\"pbrMetallicRoughness\":{{\"baseColorFactor\":[{}],\"metallicFactor\":{},\"roughnessFactor\":{}}},\"emissiveFactor\":[{}],\"alphaMode\":{alpha},\"doubleSided\":{}{ext}}}",
                 m.name,
                 list(&m.base_color.to_array()),
                 num(m.metallic.clamp(0.0, 1.0)),
@@ -240,10 +253,23 @@ pub fn write_gltf(scene: &Scene, path: &Path) -> Result<()> {
         num(cam.near),
         num(cam.far)
     );
+    let mut used: Vec<&str> = Vec::new();
+    if !lights.is_empty() {
+        used.push("\"KHR_lights_punctual\"");
+    }
+    if scene.materials.iter().any(|m| m.ior != 1.5) {
+        used.push("\"KHR_materials_ior\"");
+    }
+    if scene.materials.iter().any(|m| m.unlit) {
+        used.push("\"KHR_materials_unlit\"");
+    }
+    if !used.is_empty() {
+        let _ = write!(json, ",\"extensionsUsed\":[{}]", used.join(","));
+    }
     if !lights.is_empty() {
         let _ = write!(
             json,
-            ",\"extensionsUsed\":[\"KHR_lights_punctual\"],\"extensions\":{{\"KHR_lights_punctual\":{{\"lights\":[{}]}}}}",
+            ",\"extensions\":{{\"KHR_lights_punctual\":{{\"lights\":[{}]}}}}",
             lights.join(",")
         );
     }

@@ -53,6 +53,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_specular",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_unlit",
     EXT_MESH_GPU_INSTANCING,
     TEXMAP_SURFACE_MAPS,
 ];
@@ -1094,6 +1096,23 @@ impl<'a> Importer<'a> {
                 .specular_color_texture()
                 .map(|i| tex(i.texture(), i.tex_coord(), info_transform(&i)))
                 .transpose()?;
+        }
+        // KHR_materials_ior: a number ≥ 1, or 0 (F₀ = 1); default 1.5.
+        if let Some(ior) = m.ior() {
+            if !(ior == 0.0 || (ior >= 1.0 && ior.is_finite())) {
+                return Err(self.err(format!(
+                    "{what}: KHR_materials_ior ior {ior} is outside the range the specification allows (≥ 1, or 0)"
+                )));
+            }
+            mat.ior = ior;
+        }
+        mat.unlit = m.unlit();
+        if let Some(ext) = m.extensions() {
+            mat.ignored_extensions = ext
+                .keys()
+                .filter(|k| !SUPPORTED_EXTENSIONS.contains(&k.as_str()))
+                .cloned()
+                .collect();
         }
         if let Some(ext) = m.extension_value(TEXMAP_SURFACE_MAPS) {
             self.surface_maps(&what, ext, &mut mat, samplers, images)?;

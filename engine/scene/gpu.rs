@@ -35,7 +35,7 @@ pub struct DrawRange {
 pub struct MaterialGpu {
     /// Linear base colour and alpha.
     pub base_color: [f32; 4],
-    /// Emissive colour (rgb).
+    /// Emissive colour (rgb), the dielectric F₀ from the index of refraction (a).
     pub emissive: [f32; 4],
     /// `KHR_materials_specular` colour factor (rgb), metallic (a).
     pub specular: [f32; 4],
@@ -318,7 +318,7 @@ impl GpuScene {
             }
             table.push(MaterialGpu {
                 base_color: m.base_color.to_array(),
-                emissive: m.emissive.extend(0.0).to_array(),
+                emissive: m.emissive.extend(m.ior_f0()).to_array(),
                 specular: m.specular_color.extend(m.metallic).to_array(),
                 params: [
                     m.normal_scale,

@@ -269,6 +269,12 @@ pub struct Material {
     pub specular_texture: Option<TextureRef>,
     /// `KHR_materials_specular` `specularColorTexture` (sRGB): RGB scales the specular colour.
     pub specular_color_texture: Option<TextureRef>,
+    /// `KHR_materials_ior`: the dielectric's index of refraction (1.5: F₀ = 0.04); its F₀ is
+    /// ((ior − 1) / (ior + 1))², scaled by the specular colour as `KHR_materials_specular` says.
+    pub ior: f32,
+    /// `KHR_materials_unlit`: the lit view shows the base colour alone (no lights, no shadows
+    /// received, no environment).
+    pub unlit: bool,
     /// The space of `normal_texture`'s vectors.
     pub normal_space: NormalSpace,
     /// Height field (linear, red channel, 8 or 16 bits): h in [0, 1], h = 1 on the polygon, high
@@ -297,6 +303,18 @@ pub struct Material {
     pub double_sided: bool,
     /// Procedural checker frequency over UV0 (0: none); for embedded scenes.
     pub checker: f32,
+    /// The material extensions of the file's material that the engine does not implement (named
+    /// in the scene's warnings too; drawn without them).
+    pub ignored_extensions: Vec<String>,
+}
+
+impl Material {
+    /// The dielectric F₀ of [`Material::ior`] before the specular colour: ((ior − 1) / (ior + 1))²
+    /// (`KHR_materials_ior`; 0.04 at the default 1.5, 1 at the extension's special value 0).
+    pub fn ior_f0(&self) -> f32 {
+        let r = (self.ior - 1.0) / (self.ior + 1.0);
+        r * r
+    }
 }
 
 impl Default for Material {
@@ -318,6 +336,8 @@ impl Default for Material {
             specular_color: Vec3::ONE,
             specular_texture: None,
             specular_color_texture: None,
+            ior: 1.5,
+            unlit: false,
             normal_space: NormalSpace::Tangent,
             height_texture: None,
             bump_scale: 0.0,
@@ -331,6 +351,7 @@ impl Default for Material {
             alpha_cutoff: 0.5,
             double_sided: false,
             checker: 0.0,
+            ignored_extensions: Vec::new(),
         }
     }
 }

@@ -67,6 +67,11 @@ pub struct SampleArgs {
     /// Print the compiled plan of the first frame.
     #[arg(long)]
     pub plan: bool,
+    /// List the scene's materials (`--scene`, or the embedded one): each one's alpha mode, the
+    /// material features it is drawn with, and the extensions of the file it uses that the
+    /// engine ignores.
+    #[arg(long)]
+    pub materials: bool,
     /// Write the first frame's plan as Graphviz to this file.
     #[arg(long)]
     pub dot: Option<PathBuf>,
@@ -1397,9 +1402,37 @@ impl SampleArgs {
                 for w in &scene.warnings {
                     let _ = writeln!(std::io::stderr(), "{}: {w}", path.display());
                 }
+                self.list_materials(&scene);
                 Ok(scene)
             }
-            None => Ok(embedded()),
+            None => {
+                let scene = embedded();
+                self.list_materials(&scene);
+                Ok(scene)
+            }
+        }
+    }
+
+    /// `--materials`: one line per material of `scene` on stdout.
+    fn list_materials(&self, scene: &texmap::scene::Scene) {
+        if !self.materials {
+            return;
+        }
+        for (i, m) in scene.materials.iter().enumerate() {
+            let features = texmap::passes::material::feature_names(texmap::passes::material::features_of(m));
+            let ignored = if m.ignored_extensions.is_empty() {
+                String::new()
+            } else {
+                format!("; ignored: {}", m.ignored_extensions.join(", "))
+            };
+            println!(
+                "material {i} {:?}: {:?}, features [{}], ior {}{}",
+                m.name,
+                m.alpha_mode,
+                features.join(", "),
+                m.ior,
+                ignored
+            );
         }
     }
 }

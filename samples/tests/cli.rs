@@ -1419,3 +1419,69 @@ fn msaa_float_output_is_the_resolved_image_and_bad_counts_are_refused() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--materials` lists each material with the features it is drawn with and the extensions the
+/// engine ignores: an exported scene with an unlit and an IOR material, and (when the shared
+/// assets are there) ClearCoatTest, whose coated materials name the clear coat.
+#[test]
+fn materials_lists_features_and_ignored_extensions() {
+    let Some(ctx) = context("materials_cli") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-materials-{}", std::process::id()));
+    let mut b = texmap::scene::procedural::SceneBuilder::new();
+    let ball = b.mesh(texmap::scene::procedural::uv_sphere(0.5, 16, 8));
+    let unlit = b.material(texmap::scene::Material {
+        name: "flat".into(),
+        unlit: true,
+        ..Default::default()
+    });
+    let water = b.material(texmap::scene::Material {
+        name: "water".into(),
+        ior: 1.33,
+        ..Default::default()
+    });
+    b.object("a", ball, unlit, glam::Mat4::IDENTITY);
+    b.object("b", ball, water, glam::Mat4::from_translation(glam::Vec3::X));
+    let gltf = dir.join("materials.gltf");
+    texmap::scene::export::write_gltf(&b.build(), &gltf).unwrap();
+    let png = dir.join("m.png");
+    let exe = env!("CARGO_BIN_EXE_gltf_viewer");
+    let list = |scene: &Path| {
+        let out = run_sample(
+            exe,
+            &[
+                "--headless",
+                "--materials",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--size",
+                "32x18",
+                "--frames",
+                "1",
+                "--out",
+                png.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let text = list(&gltf);
+    assert!(
+        text.contains("\"flat\": Opaque, features [unlit], ior 1.5"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\"water\": Opaque, features [], ior 1.33"),
+        "{text}"
+    );
+    if let Some(d) = common::asset_dir("ClearCoatTest") {
+        let text = list(&d.join("glTF/ClearCoatTest.gltf"));
+        assert!(
+            text.contains("\"Simple_Coated\"") && text.contains("ignored: KHR_materials_clearcoat"),
+            "{text}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -127,6 +127,8 @@
 // Feature bit (set by the lighting pass: specular anti-aliasing on): the roughness is widened
 // by the shading normal's screen-space variance.
 #define FEATURE_SPECULAR_AA 20
+// Feature bit: KHR_materials_unlit, the lit view shows the base colour alone.
+#define FEATURE_UNLIT 21
 
 // Bump-mapping difference scheme (Material.params3.y): forward texel differences.
 #define BUMP_FORWARD 0

@@ -81,8 +81,9 @@ vec3 local_light_incident(Light l, vec3 p, bool spot, out vec3 dir) {
 }
 
 // The glTF metallic-roughness BRDF (glTF 2.0 specification, Appendix B) with
-// KHR_materials_specular: GGX distribution (Walter et al. 2007), the separable Smith-GGX
-// visibility, Schlick's Fresnel. Dielectric: F0 = min(0.04 * specular colour, 1) * specular,
+// KHR_materials_specular and KHR_materials_ior: GGX distribution (Walter et al. 2007), the
+// separable Smith-GGX visibility, Schlick's Fresnel. Dielectric: F0 = min(f0_ior * specular
+// colour, 1) * specular with f0_ior = ((ior - 1) / (ior + 1))^2 (0.04 at IOR 1.5),
 // F90 = specular, diffuse weighted by 1 - max(F); metal: F0 = base colour, F90 = 1; the two mixed by
 // metalness. Returns f * (n.l) for unit n, l, v (0 below the horizon).
 struct Brdf {
@@ -93,13 +94,13 @@ struct Brdf {
     float specular;   // dielectric F90 and weight
 };
 
-Brdf brdf_inputs(vec3 base, float metallic, float roughness, vec3 specular_color, float specular) {
+Brdf brdf_inputs(vec3 base, float metallic, float roughness, vec3 specular_color, float specular, float f0_ior) {
     Brdf b;
     b.base = base;
     b.metallic = clamp(metallic, 0.0, 1.0);
     float r = clamp(roughness, 0.0, 1.0);
     b.alpha = r * r;
-    b.f0_dielectric = min(vec3(0.04) * specular_color, vec3(1.0)) * specular;
+    b.f0_dielectric = min(vec3(f0_ior) * specular_color, vec3(1.0)) * specular;
     b.specular = specular;
     return b;
 }

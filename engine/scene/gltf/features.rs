@@ -33,7 +33,6 @@ pub const KNOWN_UNIMPLEMENTED: &[(&str, &str)] = &[
         "KHR_materials_volume",
         "volumes are not attenuated (thickness and attenuation ignored)",
     ),
-    ("KHR_materials_ior", "every dielectric keeps IOR 1.5 (F0 = 0.04)"),
     (
         "KHR_materials_iridescence",
         "no thin-film interference; the base layer is drawn",
@@ -43,10 +42,6 @@ pub const KNOWN_UNIMPLEMENTED: &[(&str, &str)] = &[
     (
         "KHR_materials_diffuse_transmission",
         "no diffuse transmission; surfaces are opaque",
-    ),
-    (
-        "KHR_materials_unlit",
-        "those materials are lit as metal-rough materials",
     ),
     (
         "KHR_materials_variants",
