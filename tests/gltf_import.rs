@@ -4,6 +4,8 @@
 //! internal-error safety net. CPU only.
 #![forbid(unsafe_code)]
 
+mod common;
+
 use std::path::Path;
 
 use glam::Vec3;
@@ -1370,4 +1372,41 @@ fn skins_are_read_and_checked() {
         .influences
         .iter()
         .all(|(j, _)| j.iter().all(|&j| j == 0)));
+}
+
+/// Repeated warnings of one kind are counted into one line (their one number summed); fewer
+/// than four, or of different kinds, stay as they are. On MetalRoughSpheresNoTextures (98
+/// primitives with degenerate triangles) the import warns once.
+#[test]
+fn repeated_warnings_are_counted_into_one_line() {
+    use texmap::scene::gltf::coalesce_warnings;
+    let many: Vec<String> = (0..5)
+        .map(|i| format!("mesh {i} primitive 0: {} zero-area triangle(s) dropped", i + 1))
+        .chain(["mesh 9 primitive 1: no drawable triangles; skipped".to_string()])
+        .collect();
+    assert_eq!(
+        coalesce_warnings(many),
+        [
+            "15 zero-area triangle(s) dropped in 5 places (first mesh 0 primitive 0, last mesh 4 primitive 0)",
+            "mesh 9 primitive 1: no drawable triangles; skipped",
+        ]
+    );
+    let few: Vec<String> = (0..3)
+        .map(|i| format!("mesh {i}: 1 zero-area triangle(s) dropped"))
+        .collect();
+    assert_eq!(coalesce_warnings(few.clone()), few);
+    if let Some(d) = common::asset_dir("MetalRoughSpheresNoTextures") {
+        let scene = texmap::scene::gltf::load(
+            &d.join("glTF/MetalRoughSpheresNoTextures.gltf"),
+            Default::default(),
+        )
+        .unwrap();
+        let degenerate: Vec<&String> = scene
+            .warnings
+            .iter()
+            .filter(|w| w.contains("zero-area"))
+            .collect();
+        assert_eq!(degenerate.len(), 1, "{:?}", scene.warnings);
+        assert!(degenerate[0].contains("in 98 places"), "{}", degenerate[0]);
+    }
 }

@@ -229,6 +229,63 @@ fn uv_transform(ext: Option<&gltf::json::Value>) -> (UvTransform, Option<u32>) {
     )
 }
 
+/// Warnings of one kind repeated over a file's meshes, counted into one line: messages
+/// `where: what` whose `what` is the same once its numbers are set aside, more than three of
+/// them, become `what` (its one number summed, if it has one) with the places counted and the
+/// first and last named. "mesh 4 primitive 0: 2 zero-area triangle(s) dropped" a hundred times
+/// is one line.
+pub fn coalesce_warnings(warnings: Vec<String>) -> Vec<String> {
+    let shape = |what: &str| -> String {
+        what.chars()
+            .map(|c| if c.is_ascii_digit() { '#' } else { c })
+            .collect::<String>()
+            .split('#')
+            .filter(|p| !p.is_empty())
+            .collect::<Vec<_>>()
+            .join("#")
+    };
+    // Groups by kind, in the order each kind first appears.
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, w) in warnings.iter().enumerate() {
+        let key = match w.split_once(": ") {
+            Some((_, what)) => shape(what),
+            None => format!("\u{0}{i}"),
+        };
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.1.push(i),
+            None => groups.push((key, vec![i])),
+        }
+    }
+    let mut out = Vec::with_capacity(groups.len());
+    for (_, members) in groups {
+        if members.len() <= 3 {
+            out.extend(members.iter().map(|&i| warnings[i].clone()));
+            continue;
+        }
+        let split = |i: usize| warnings[i].split_once(": ").unwrap_or(("", &warnings[i]));
+        let (first, what) = split(members[0]);
+        let (last, _) = split(members[members.len() - 1]);
+        let numbers = |s: &str| -> Vec<u64> {
+            s.split(|c: char| !c.is_ascii_digit())
+                .filter(|t| !t.is_empty())
+                .filter_map(|t| t.parse().ok())
+                .collect()
+        };
+        let summed = if numbers(what).len() == 1 {
+            let total: u64 = members.iter().map(|&i| numbers(split(i).1)[0]).sum();
+            let n = numbers(what)[0].to_string();
+            what.replacen(&n, &total.to_string(), 1)
+        } else {
+            what.to_string()
+        };
+        out.push(format!(
+            "{summed} in {} places (first {first}, last {last})",
+            members.len()
+        ));
+    }
+    out
+}
+
 impl<'a> Importer<'a> {
     fn new(file: &'a str, base: Option<&'a Path>, options: ImportOptions) -> Self {
         Self {
@@ -808,7 +865,7 @@ impl<'a> Importer<'a> {
         if scene.objects.is_empty() {
             return Err(self.err("the scene has no triangles to draw"));
         }
-        scene.warnings = self.warnings;
+        scene.warnings = coalesce_warnings(std::mem::take(&mut self.warnings));
         Ok(scene)
     }
 
