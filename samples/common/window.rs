@@ -109,6 +109,17 @@ const KNOBS: &[Knob] = &[
         flag: "--cascade-blend",
         values: &["0.1", "0", "0.3"],
     },
+    // 1 and 4 samples: the counts every Vulkan device supports for colour and depth.
+    Knob {
+        key: 'y',
+        flag: "--msaa",
+        values: &["4", "1"],
+    },
+    Knob {
+        key: 't',
+        flag: "--specular-aa",
+        values: &["on", "off"],
+    },
 ];
 
 /// Runs `S` in a window until Esc, the window closes, or `--frames` frames were presented.
