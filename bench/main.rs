@@ -822,6 +822,29 @@ fn edge_rmse(ctx: &Context, pattern: Pattern, n: u32) -> Result<f64> {
     Ok((sum / count.max(1) as f64).sqrt())
 }
 
+/// The time of one accumulated image of `n` sub-frames from the timing of an accumulation's
+/// frames: the per-pass medians of a sub-frame's passes times `n`, plus the once-per-image passes
+/// (the return and the display).
+fn per_accumulated_image(t: &Timing, n: u32) -> Timing {
+    let image_passes = ["accumulate return", "tonemap"];
+    let sum = |once: bool| -> f64 {
+        t.passes
+            .iter()
+            .filter(|p| image_passes.contains(&p.0.as_str()) == once)
+            .map(|p| p.1)
+            .sum()
+    };
+    let (once, sub) = (sum(true), sum(false));
+    let sub_min = sub * t.gpu.0 / t.gpu.1.max(1e-9);
+    let n = n as f64;
+    Timing {
+        gpu: (sub_min * n + once, sub * n + once),
+        wall: (t.wall.0 * n, t.wall.1 * n),
+        cpu_ms: t.cpu_ms * n,
+        passes: t.passes.clone(),
+    }
+}
+
 fn accumulation_cases(quick: bool) -> Vec<Case> {
     let counts: &[u32] = if quick { &[1, 16] } else { &[1, 4, 16, 64, 256] };
     let patterns = [
@@ -856,28 +879,8 @@ fn accumulation_cases(quick: bool) -> Vec<Case> {
                         None,
                     );
                     let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
-                    // Per-pass medians: the sub-frame's passes, and the once-per-image ones.
-                    let image_passes = ["accumulate return", "tonemap"];
-                    let once: f64 = t
-                        .passes
-                        .iter()
-                        .filter(|p| image_passes.contains(&p.0.as_str()))
-                        .map(|p| p.1)
-                        .sum();
-                    let sub: f64 = t
-                        .passes
-                        .iter()
-                        .filter(|p| !image_passes.contains(&p.0.as_str()))
-                        .map(|p| p.1)
-                        .sum();
-                    let sub_min = sub * t.gpu.0 / t.gpu.1.max(1e-9);
                     let e = edge_rmse(ctx, pattern, n)?;
-                    let scaled = Timing {
-                        gpu: (sub_min * n as f64 + once, sub * n as f64 + once),
-                        wall: (t.wall.0 * n as f64, t.wall.1 * n as f64),
-                        cpu_ms: t.cpu_ms * n as f64,
-                        passes: t.passes.clone(),
-                    };
+                    let scaled = per_accumulated_image(&t, n);
                     Ok(row("accumulation", &config, HD, &scaled, e, "edge RMSE"))
                 }),
             });
@@ -1769,32 +1772,10 @@ fn skinning_cases(quick: bool) -> Vec<Case> {
         .collect()
 }
 
-/// sRGB 8-bit RGB of a linear RGBA image, clamped (the lit view's display transform at
-/// exposure 1).
-fn srgb8(linear: &[f32]) -> Vec<u8> {
-    let enc = |c: f32| {
-        let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.003_130_8 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    };
-    linear
-        .chunks_exact(4)
-        .flat_map(|p| [enc(p[0]), enc(p[1]), enc(p[2])])
-        .collect()
-}
-
-/// Mean FLIP (LDR, the default 67 pixels per degree) of the display of `test` against that of
-/// `reference` (linear RGBA of `extent`).
-fn mean_flip(reference: &[f32], test: &[f32], extent: vk::Extent2D) -> f64 {
-    let r = nv_flip::FlipImageRgb8::with_data(extent.width, extent.height, &srgb8(reference));
-    let t = nv_flip::FlipImageRgb8::with_data(extent.width, extent.height, &srgb8(test));
-    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    nv_flip::FlipPool::from_image(&err).mean() as f64
-}
+// The display of a linear image and its mean FLIP, shared with the tests.
+#[path = "../tests/common/flip.rs"]
+mod flip;
+use flip::{mean_flip, srgb8};
 
 /// One anti-aliasing method of the lit frame.
 #[derive(Debug, Clone, Copy)]
@@ -1935,30 +1916,10 @@ fn aa_cases(quick: bool, counts: &[u32]) -> Vec<Case> {
                                 None,
                             );
                             let t = time(ctx, &mut w, HD, sz.warmup.min(3), sz.frames.min(10))?;
-                            let image_passes = ["accumulate return", "tonemap"];
-                            let once: f64 = t
-                                .passes
-                                .iter()
-                                .filter(|p| image_passes.contains(&p.0.as_str()))
-                                .map(|p| p.1)
-                                .sum();
-                            let sub: f64 = t
-                                .passes
-                                .iter()
-                                .filter(|p| !image_passes.contains(&p.0.as_str()))
-                                .map(|p| p.1)
-                                .sum();
-                            let sub_min = sub * t.gpu.0 / t.gpu.1.max(1e-9);
-                            let scaled = Timing {
-                                gpu: (sub_min * n as f64 + once, sub * n as f64 + once),
-                                wall: (t.wall.0 * n as f64, t.wall.1 * n as f64),
-                                cpu_ms: t.cpu_ms * n as f64,
-                                passes: t.passes.clone(),
-                            };
-                            (img, scaled)
+                            (img, per_accumulated_image(&t, n))
                         }
                     };
-                    let e = mean_flip(&truth, &image, small);
+                    let e = mean_flip(&truth, &image, small) as f64;
                     let metric = format!(
                         "mean FLIP against {reference_subframes} accumulated grid sub-frames (640x360)"
                     );

@@ -7,6 +7,9 @@
 
 mod common;
 use common::{assert_clean, context};
+#[path = "common/flip.rs"]
+mod flip;
+use flip::mean_flip;
 
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
@@ -254,31 +257,6 @@ fn the_resolve_happens_in_linear_hdr_before_the_display_transform() {
         half.len()
     );
     assert_clean(&ctx);
-}
-
-/// sRGB 8-bit of a linear RGBA image (clamped: the display transform at exposure 1).
-fn srgb8(linear: &[f32]) -> Vec<u8> {
-    let enc = |c: f32| {
-        let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.003_130_8 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    };
-    linear
-        .chunks_exact(4)
-        .flat_map(|p| [enc(p[0]), enc(p[1]), enc(p[2])])
-        .collect()
-}
-
-/// Mean FLIP (LDR, default viewing distance) of `test` against `reference`.
-fn mean_flip(reference: &[f32], test: &[f32], extent: vk::Extent2D) -> f32 {
-    let r = nv_flip::FlipImageRgb8::with_data(extent.width, extent.height, &srgb8(reference));
-    let t = nv_flip::FlipImageRgb8::with_data(extent.width, extent.height, &srgb8(test));
-    let err = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    nv_flip::FlipPool::from_image(&err).mean()
 }
 
 /// The opacity sample's card field, lit (the foliage of the alpha-test scenes).
