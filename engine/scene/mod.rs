@@ -588,13 +588,16 @@ impl Camera {
         (self.target - self.eye).length()
     }
 
-    /// A camera that frames `bounds` (min, max) from the front-right, above.
+    /// A camera that frames the bounding sphere of `bounds` (min, max) from the front, a little
+    /// above (looking along −Z, 10° down, as glTF viewers show a file without a camera: a model's
+    /// front faces +Z).
     pub fn framing(bounds: (Vec3, Vec3), fov_y: f32) -> Camera {
         let (lo, hi) = bounds;
         let center = (lo + hi) * 0.5;
         let radius = ((hi - lo).length() * 0.5).max(1e-3);
         let dist = radius / (fov_y * 0.5).sin() * 1.1;
-        let dir = Vec3::new(0.45, 0.35, 1.0).normalize();
+        let down = 10f32.to_radians();
+        let dir = Vec3::new(0.0, down.sin(), down.cos());
         Camera {
             eye: center + dir * dist,
             target: center,
