@@ -159,7 +159,9 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         state: None,
         error: None,
         report: RunReport::default(),
-        progress: args.frames.map(|n| crate::run::Progress::new(n, args.progress)),
+        progress: args
+            .frames
+            .map(|n| crate::sample::Progress::new(n, args.progress)),
     };
     event_loop
         .run_app(&mut app)
@@ -168,7 +170,7 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         return Err(e);
     }
     if app.args.timings {
-        crate::run::print_timings(&app.report);
+        crate::sample::print_timings(&app.report);
     }
     Ok(app.report)
 }
@@ -195,7 +197,7 @@ struct App<S: Sample> {
     error: Option<Error>,
     report: RunReport,
     /// `--progress` over the presented frames (with `--frames`).
-    progress: Option<crate::run::Progress>,
+    progress: Option<crate::sample::Progress>,
 }
 
 /// Everything that exists while the window does. Field order is drop order: the swapchain (and
@@ -460,10 +462,12 @@ impl<S: Sample> App<S> {
         if let Some(prev) = live.last_frame {
             live.cpu_ms = now.duration_since(prev).as_secs_f64() * 1e3;
             if self.args.timings {
-                crate::run::push_bounded(&mut self.report.wall_ms, live.cpu_ms);
+                crate::sample::push_bounded(&mut self.report.wall_ms, live.cpu_ms);
             }
         }
-        if self.args.timings && !timings.is_empty() && crate::run::push_bounded(&mut self.report.gpu, timings)
+        if self.args.timings
+            && !timings.is_empty()
+            && crate::sample::push_bounded(&mut self.report.gpu, timings)
         {
             self.report.timings_dropped += 1;
         }
