@@ -184,3 +184,66 @@ fn a_mutual_import_is_a_cycle() {
     edges.entry(b).or_default().insert(a);
     assert!(find_cycle(&edges).is_some());
 }
+
+/// The `path`s of a manifest's `[[test]]` targets (the packages set `autotests = false`, so a
+/// test file is compiled only when it is listed).
+fn listed_tests(manifest: &Path) -> BTreeSet<String> {
+    let text = std::fs::read_to_string(manifest).unwrap();
+    let mut out = BTreeSet::new();
+    let mut in_test = false;
+    for line in text.lines().map(str::trim) {
+        if line.starts_with('[') {
+            in_test = line == "[[test]]";
+        } else if in_test {
+            if let Some(path) = line
+                .strip_prefix("path")
+                .map(str::trim)
+                .and_then(|r| r.strip_prefix('='))
+            {
+                out.insert(path.trim().trim_matches('"').to_string());
+            }
+        }
+    }
+    out
+}
+
+/// Every `tests/*.rs` of the engine and the samples packages is a test target of its manifest:
+/// a new test file that nobody listed would never be compiled or run. (The bench has no test
+/// files.)
+#[test]
+fn every_test_file_is_a_test_target() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for package in [root.to_path_buf(), root.join("samples"), root.join("bench")] {
+        let listed = listed_tests(&package.join("Cargo.toml"));
+        let dir = package.join("tests");
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            assert!(
+                listed.is_empty(),
+                "{}: tests listed without a tests/ folder",
+                package.display()
+            );
+            continue;
+        };
+        let mut files: Vec<String> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "rs"))
+            .map(|p| format!("tests/{}", p.file_name().unwrap().to_string_lossy()))
+            .collect();
+        files.sort();
+        assert!(!files.is_empty() || listed.is_empty());
+        let missing: Vec<&String> = files.iter().filter(|f| !listed.contains(*f)).collect();
+        assert!(
+            missing.is_empty(),
+            "{}: {missing:?} are not [[test]] targets in its Cargo.toml (autotests is off): add them",
+            package.display()
+        );
+        for l in &listed {
+            assert!(
+                package.join(l).exists(),
+                "{}: [[test]] path {l} does not exist",
+                package.display()
+            );
+        }
+    }
+}
