@@ -16,8 +16,7 @@ use crate::vk::{Access, Blend, Context, Pipeline, Sampler};
 
 /// The resolve of a multisampled frame.
 pub struct ResolvePass {
-    resolve: Resolve,
-    /// The tonemap-aware resolve's pipeline and sampler (unused by the box resolve).
+    /// The tonemap-aware resolve's pipeline and sampler (None: the box resolve).
     tonemapped: Option<(Arc<Pipeline>, Sampler)>,
 }
 
@@ -48,12 +47,7 @@ impl ResolvePass {
                 super::nearest_sampler(ctx, "resolve")?,
             )),
         };
-        Ok(Self { resolve, tonemapped })
-    }
-
-    /// The resolve method.
-    pub fn method(&self) -> Resolve {
-        self.resolve
+        Ok(Self { tonemapped })
     }
 
     /// Declares the resolve of `hdr` (multisampled colour, the newest version) with `depth`
