@@ -56,6 +56,65 @@ fn culled_pass_closure_is_dropped_without_running() {
     assert_eq!(plan.stats.unused_resources, 1);
 }
 
+/// A frame whose output nothing in the frame reads: a shadow pass feeds the lighting, the
+/// lighting writes the view, a HUD pass draws over it.
+fn view_frame(state: &mut GraphState, keep: bool, watch: bool) -> Result<texmap::graph::Plan, GraphError> {
+    let mut g = RenderGraph::new(state);
+    let map = g.create_image("map", d2(DEPTH));
+    let view = g.create_image("view", d2(COLOR));
+    let map = g.add_pass("shadow", PassKind::Raster).depth(map, Load::Clear(1.0));
+    let view = {
+        let mut p = g.add_pass("lighting", PassKind::Raster);
+        p.read(map, Access::FragmentSampled);
+        p.color(view, Load::Clear([0.0; 4]))
+    };
+    if keep {
+        g.keep(view);
+    }
+    if watch {
+        g.watch(view);
+    }
+    // A later write of the kept image is allowed; nothing reads or keeps this version.
+    g.add_pass("hud", PassKind::Raster).color(view, Load::Load);
+    g.compile().map(|c| c.commit())
+}
+
+#[test]
+fn kept_views_are_roots_and_watched_views_are_reported() {
+    let mut state = GraphState::new();
+    // Nothing reads the view: without a root the frame has nothing to do.
+    assert_eq!(view_frame(&mut state, false, false).unwrap_err(), GraphError::NoRoots);
+    // Kept: the lighting and the shadow pass feeding it run; the HUD after it is culled; the
+    // view is stored, alive to the end of the frame, and gets no final barrier.
+    let plan = view_frame(&mut state, true, false).unwrap();
+    let kept: Vec<_> = plan.passes.iter().map(|p| p.name.as_ref()).collect();
+    assert_eq!(kept, ["shadow", "lighting"]);
+    assert_eq!(plan.culled, ["hud"]);
+    assert!(plan.final_barriers.is_empty());
+    assert!(plan.unread_views.is_empty());
+    assert_eq!(plan.passes[1].colors[0].store, vk::AttachmentStoreOp::STORE);
+    // Watched, not kept, with another root in the frame: the view's passes are culled and the
+    // plan names it (the graph logs one warning for it).
+    let mut g = RenderGraph::new(&mut state);
+    let other = g.create_image("other", d2(COLOR));
+    let other = g.add_pass("other", PassKind::Raster).color(other, Load::Clear([0.0; 4]));
+    g.export(other, Access::TransferSrc);
+    let view = g.create_image("view", d2(COLOR));
+    let view = g.add_pass("lighting", PassKind::Raster).color(view, Load::Clear([0.0; 4]));
+    g.watch(view);
+    let plan = g.compile().unwrap().commit();
+    assert_eq!(plan.culled, ["lighting"]);
+    assert_eq!(plan.unread_views, ["view"]);
+    // Kept and watched: nothing to report.
+    let plan = view_frame(&mut state, true, true).unwrap();
+    assert!(plan.unread_views.is_empty());
+    // Keeping a version nothing wrote is an error.
+    let mut g = RenderGraph::new(&mut state);
+    let never = g.create_image("never", d2(COLOR));
+    g.keep(never);
+    assert!(matches!(g.compile(), Err(GraphError::ReadOfUnwritten { .. })));
+}
+
 #[test]
 fn culling_follows_reads_transitively() {
     let mut state = GraphState::new();

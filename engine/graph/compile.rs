@@ -111,6 +111,14 @@ fn continues_rendering(
 /// resources used twice in a pass, attachments that disagree), each reported once.
 fn validate(resources: &[Resource<'_>], passes: &[super::Pass<'_>], errors: &mut Vec<GraphError>) {
     for r in resources {
+        for &v in r.roots.iter().chain(&r.watched) {
+            if v == 0 {
+                errors.push(GraphError::ReadOfUnwritten {
+                    pass: "<keep>".into(),
+                    resource: r.name.to_string(),
+                });
+            }
+        }
         for &(v, access) in &r.exports {
             if v < r.version {
                 errors.push(GraphError::StaleVersion {
@@ -300,6 +308,9 @@ fn cull(
         for &(v, _) in &r.exports {
             needed.insert((i as u32, v));
         }
+        for &v in &r.roots {
+            needed.insert((i as u32, v));
+        }
         if let Origin::Persistent { key, usage, retain } = &r.origin {
             let fresh = state.persistent_fresh(
                 key,
@@ -370,6 +381,9 @@ fn lifetimes(resources: &[Resource<'_>], passes: &[super::Pass<'_>], kept: &[usi
             }
             buffer_usage[r] |= info.buffer_usage;
             first[r] = first[r].min(kept.len());
+            last[r] = kept.len();
+        }
+        if !res.roots.is_empty() && first[r] != usize::MAX {
             last[r] = kept.len();
         }
     }
@@ -579,6 +593,19 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
         unused_resources: used.iter().filter(|u| !**u).count(),
         ..Default::default()
     };
+    // Watched views nothing keeps: listed, and warned about once per name.
+    let mut unread_views = Vec::new();
+    for (i, r) in resources.iter().enumerate() {
+        if r.watched.iter().any(|&v| !needed.contains(&(i as u32, v))) {
+            unread_views.push(r.name.clone());
+            if next.warned_views.insert(r.name.to_string()) {
+                log::warn!(
+                    "render graph: the view `{}` is declared but nothing reads or keeps it; its passes are culled (keep it with RenderGraph::keep, or stop declaring it)",
+                    r.name
+                );
+            }
+        }
+    }
     let mut culled = Vec::new();
     for (pi, p) in passes.iter_mut().enumerate() {
         if !keep[pi] {
@@ -776,6 +803,7 @@ pub(crate) fn compile<'s, 'a>(g: RenderGraph<'s, 'a>) -> Result<CompiledGraph<'s
             final_barriers,
             resources: planned_resources,
             culled,
+            unread_views,
             stats,
             evicted,
         },

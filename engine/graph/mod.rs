@@ -7,7 +7,7 @@
 //! returned by [`RenderGraph::compile`].
 //!
 //! `compile` is pure (no Vulkan calls): it culls passes nothing reachable from the roots reads
-//! (exports, presents, persistent-image writes and side-effect passes), plans one barrier batch per
+//! (exports, presents, kept images, persistent-image writes and side-effect passes), plans one barrier batch per
 //! kept pass from the [`Access`] table, and assigns transient images to physical slots from a
 //! cache keyed by description (aliasing slots whose lifetimes do not overlap). Culled passes'
 //! closures are dropped without running.
@@ -150,6 +150,10 @@ pub(crate) struct Resource<'a> {
     /// Newest version declared so far.
     pub version: u32,
     pub exports: Vec<(u32, Access)>,
+    /// Versions kept without a final access ([`RenderGraph::keep`]).
+    pub roots: Vec<u32>,
+    /// Versions whose writer, when culled, is reported once ([`RenderGraph::watch`]).
+    pub watched: Vec<u32>,
     /// Another resource was forwarded onto this one ([`RenderGraph::forward_to`]): using it is
     /// an error.
     pub replaced: bool,
@@ -224,6 +228,8 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::Transient,
             version: 0,
             exports: Vec::new(),
+            roots: Vec::new(),
+            watched: Vec::new(),
             replaced: false,
         });
         ImageHandle { id, version: 0 }
@@ -238,6 +244,8 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::Transient,
             version: 0,
             exports: Vec::new(),
+            roots: Vec::new(),
+            watched: Vec::new(),
             replaced: false,
         });
         BufferHandle { id, version: 0 }
@@ -267,6 +275,8 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::ImportedImage(image, current.map(|a| SyncState::after(a, true))),
             version: 1,
             exports: Vec::new(),
+            roots: Vec::new(),
+            watched: Vec::new(),
             replaced: false,
         });
         ImageHandle { id, version: 1 }
@@ -315,6 +325,7 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             && !dst.replaced
             && target.version == dst.version
             && dst.exports.is_empty()
+            && dst.roots.is_empty()
             && unused(target.id);
         if !fits {
             return false;
@@ -353,6 +364,8 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             origin: Origin::ImportedBuffer(buffer, current.map(|a| SyncState::after(a, false))),
             version: 1,
             exports: Vec::new(),
+            roots: Vec::new(),
+            watched: Vec::new(),
             replaced: false,
         });
         BufferHandle { id, version: 1 }
@@ -399,6 +412,8 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
             },
             version,
             exports: Vec::new(),
+            roots: Vec::new(),
+            watched: Vec::new(),
             replaced: false,
         });
         (ImageHandle { id, version }, fresh)
@@ -430,6 +445,31 @@ impl<'s, 'a> RenderGraph<'s, 'a> {
     /// Marks `h` for presentation (a root).
     pub fn present(&mut self, h: ImageHandle) {
         self.export(h, Access::Present);
+    }
+
+    /// Keeps the pass that wrote this version of `h` (a root) with no final access: a frame's
+    /// own output, such as the image the caller presents or reads in a later frame's pass, is
+    /// never culled because nothing in this frame reads it. Unlike [`RenderGraph::export`], a
+    /// later write to `h` is allowed (the kept version is still produced), and no barrier is
+    /// added after the last pass. The image stays alive (not aliased) to the end of the frame
+    /// and its attachments are stored.
+    pub fn keep(&mut self, h: ImageHandle) {
+        match self.resources.get_mut(h.id as usize) {
+            Some(r) => r.roots.push(h.version),
+            None => self.errors.push(GraphError::UnknownHandle(format!("#{}", h.id))),
+        }
+    }
+
+    /// Reports the culling of the pass that wrote this version of `h`: when nothing keeps it,
+    /// compile logs one warning naming the image (once per image name for the life of the
+    /// [`GraphState`]) and lists it in [`Plan::unread_views`]. For a declared view the caller
+    /// chose not to keep ([`RenderGraph::keep`]): dropping it is then a visible decision, not a
+    /// silent one.
+    pub fn watch(&mut self, h: ImageHandle) {
+        match self.resources.get_mut(h.id as usize) {
+            Some(r) => r.watched.push(h.version),
+            None => self.errors.push(GraphError::UnknownHandle(format!("#{}", h.id))),
+        }
     }
 
     fn export_res(&mut self, id: u32, version: u32, access: Access) {

@@ -153,6 +153,9 @@ pub struct Plan {
     pub resources: Vec<PlannedResource>,
     /// Names of culled passes, in declaration order.
     pub culled: Vec<Cow<'static, str>>,
+    /// Watched images ([`super::RenderGraph::watch`]) whose writers were culled: declared views
+    /// nothing reads or keeps.
+    pub unread_views: Vec<Cow<'static, str>>,
     /// Counts.
     pub stats: GraphStats,
     /// Physical ids the cache let go of (freed by execute).

@@ -60,6 +60,8 @@ pub struct GraphState {
     pub(crate) evicted: Vec<u64>,
     /// Raster passes are not merged into the rendering before them.
     pub(crate) no_merge: bool,
+    /// Watched views already reported as culled (one warning each).
+    pub(crate) warned_views: std::collections::HashSet<String>,
 }
 
 impl GraphState {

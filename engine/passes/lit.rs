@@ -153,6 +153,12 @@ pub struct LitRenderer {
     visible: Option<(f32, f32)>,
     /// Exposure applied before the display transform.
     pub exposure: f32,
+    /// Whether [`LitRenderer::display`] keeps its image as a root of the frame (default `true`):
+    /// the frame's view is rendered every frame even when nothing in the graph reads it (a
+    /// headless frame that does not read back, or an image the caller uses in a later frame).
+    /// With `false`, an unread display image is culled with the passes that feed it, and the
+    /// graph warns once, naming it ([`crate::graph::RenderGraph::watch`]).
+    pub keep_display: bool,
     /// The counts of what `gpu` holds (a change re-uploads).
     shape: SceneShape,
     /// The frame's extra views ([`LitRenderer::update_views`]).
@@ -307,6 +313,7 @@ impl LitRenderer {
             reflect,
             view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
+            keep_display: true,
             aspect: 16.0 / 9.0,
             depth_range: match options.shadows.and_then(|s| s.cascades) {
                 Some(c) if c.fit == crate::view::CascadeFit::Sdsm => {
@@ -595,6 +602,7 @@ impl LitRenderer {
     /// The display transform of a linear image (`hdr`) for this renderer's view: exposure, clamp
     /// and sRGB encoding for the lit view; clamp and sRGB encoding for the unlit view (colours);
     /// the stored value itself for the data views (shadow, depth, normal as 0.5 + 0.5·n, uv).
+    /// The result is kept as a root of the frame unless [`LitRenderer::keep_display`] is off.
     pub fn display<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -612,7 +620,18 @@ impl LitRenderer {
             ViewMode::IblSpecular | ViewMode::IblDiffuse => 1.0,
             _ => TonemapPass::RAW,
         };
-        self.tonemap.add(g, hdr, extent, exposure)
+        let out = self.tonemap.add(g, hdr, extent, exposure);
+        self.root(g, out);
+        out
+    }
+
+    /// Keeps `out` (a display image) as the frame's root, or watches it when keeping is off.
+    fn root(&self, g: &mut RenderGraph<'_, '_>, out: ImageHandle) {
+        if self.keep_display {
+            g.keep(out);
+        } else {
+            g.watch(out);
+        }
     }
 
     /// The options the renderer was built with.
@@ -678,7 +697,9 @@ impl LitRenderer {
         let &(map, cube) = self.options.shadows.and(maps.0.first()).ok_or_else(|| {
             crate::error::Error::Invalid("--view shadowmap needs shadows and a shadow-casting light".into())
         })?;
-        Ok(dv.add(g, map, cube, extent))
+        let out = dv.add(g, map, cube, extent);
+        self.root(g, out);
+        Ok(out)
     }
 
     /// Step 2, reflection probes: each mirror's cube, captured as the update policy says, in

@@ -3,7 +3,11 @@
 //! the engine's shadow, reflection and lighting passes, and a custom full-screen pass of its own
 //! (`shaders/grade.frag`, compiled at start-up) between lighting and the display transform.
 //!
-//! `cargo run --release -- --frames 60 --out game.png [--validation] [--check]`
+//! `cargo run --release -- --frames 60 --out game.png [--validation] [--check] [--plans]`
+//!
+//! `--plans` prints each frame's passes (kept and culled); `--check` also fails when a frame did
+//! not render its lit view (the graph keeps the display image of every frame as a root, read
+//! back or not).
 #![forbid(unsafe_code)]
 
 use std::path::{Path, PathBuf};
@@ -11,7 +15,7 @@ use std::process::ExitCode;
 
 use texmap::ash::vk;
 use texmap::glam::{Mat4, Vec3, Vec4};
-use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::graph::{GraphResources, GraphState, Plan, RenderGraph};
 use texmap::passes::lit::{LitOptions, LitRenderer};
 use texmap::passes::readback::Readback;
 use texmap::passes::reflect::ReflectionSettings;
@@ -31,6 +35,7 @@ struct Options {
     validation: bool,
     extent: vk::Extent2D,
     check: bool,
+    plans: bool,
 }
 
 fn parse() -> Result<Options, String> {
@@ -39,6 +44,7 @@ fn parse() -> Result<Options, String> {
         out: PathBuf::from("game.png"),
         validation: false,
         check: false,
+        plans: false,
         extent: vk::Extent2D {
             width: 640,
             height: 360,
@@ -57,9 +63,10 @@ fn parse() -> Result<Options, String> {
             "--out" => o.out = args.next().ok_or("--out needs a path")?.into(),
             "--validation" => o.validation = true,
             "--check" => o.check = true,
+            "--plans" => o.plans = true,
             _ => {
                 return Err(format!(
-                    "unknown argument `{a}` (expected --frames N, --out PATH, --validation, --check)"
+                    "unknown argument `{a}` (expected --frames N, --out PATH, --validation, --check, --plans)"
                 ))
             }
         }
@@ -143,6 +150,10 @@ fn run(o: &Options) -> texmap::Result<()> {
     let mut resources = GraphResources::new(&ctx);
     let readback = Readback::new(&ctx, "game output", DISPLAY_FORMAT, o.extent)?;
     let start = lit.scene.camera;
+    let mut plans = PlanLog {
+        print: o.plans,
+        unlit_frames: Vec::new(),
+    };
     for n in 0..o.frames {
         // The game's camera: a slow fly-around that also rises and falls.
         let t = n as f32 / 60.0;
@@ -188,18 +199,47 @@ fn run(o: &Options) -> texmap::Result<()> {
             if last {
                 readback.add(&mut g, display);
             }
-            g.compile()?.execute(frame, &mut resources)
+            let compiled = g.compile()?;
+            plans.observe(n, compiled.plan());
+            compiled.execute(frame, &mut resources)
         })?;
         // readme: the game frame (end)
     }
     ring.finish()?;
     readback.save_png(&o.out)?;
     if o.check {
+        if !plans.unlit_frames.is_empty() {
+            return Err(texmap::Error::Invalid(format!(
+                "--check: {} of {} frames did not render the lit view (frames {:?})",
+                plans.unlit_frames.len(),
+                o.frames,
+                plans.unlit_frames
+            )));
+        }
         check_image(&readback.rgba8()?)?;
     }
     ctx.wait_idle()?;
     ctx.messages().check()?;
     Ok(())
+}
+
+/// Each frame's plan: printed with `--plans`; frames that culled a pass of the lit view noted.
+struct PlanLog {
+    print: bool,
+    unlit_frames: Vec<u32>,
+}
+
+impl PlanLog {
+    fn observe(&mut self, n: u32, plan: &Plan) {
+        let kept: Vec<&str> = plan.passes.iter().map(|p| p.name.as_ref()).collect();
+        if self.print {
+            println!("frame {n}: kept {kept:?}, culled {:?}", plan.culled);
+        }
+        // The game's own pass and the display transform: the end of the lit view.
+        if !["grade", "tonemap"].iter().all(|p| kept.contains(p)) {
+            self.unlit_frames.push(n);
+        }
+    }
 }
 
 /// `--check`: the frame is a picture, not a clear colour: its luminance spreads over a range and
