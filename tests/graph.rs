@@ -62,7 +62,9 @@ fn view_frame(state: &mut GraphState, keep: bool, watch: bool) -> Result<texmap:
     let mut g = RenderGraph::new(state);
     let map = g.create_image("map", d2(DEPTH));
     let view = g.create_image("view", d2(COLOR));
-    let map = g.add_pass("shadow", PassKind::Raster).depth(map, Load::Clear(1.0));
+    let map = g
+        .add_pass("shadow", PassKind::Raster)
+        .depth(map, Load::Clear(1.0));
     let view = {
         let mut p = g.add_pass("lighting", PassKind::Raster);
         p.read(map, Access::FragmentSampled);
@@ -83,7 +85,10 @@ fn view_frame(state: &mut GraphState, keep: bool, watch: bool) -> Result<texmap:
 fn kept_views_are_roots_and_watched_views_are_reported() {
     let mut state = GraphState::new();
     // Nothing reads the view: without a root the frame has nothing to do.
-    assert_eq!(view_frame(&mut state, false, false).unwrap_err(), GraphError::NoRoots);
+    assert_eq!(
+        view_frame(&mut state, false, false).unwrap_err(),
+        GraphError::NoRoots
+    );
     // Kept: the lighting and the shadow pass feeding it run; the HUD after it is culled; the
     // view is stored, alive to the end of the frame, and gets no final barrier.
     let plan = view_frame(&mut state, true, false).unwrap();
@@ -97,10 +102,14 @@ fn kept_views_are_roots_and_watched_views_are_reported() {
     // plan names it (the graph logs one warning for it).
     let mut g = RenderGraph::new(&mut state);
     let other = g.create_image("other", d2(COLOR));
-    let other = g.add_pass("other", PassKind::Raster).color(other, Load::Clear([0.0; 4]));
+    let other = g
+        .add_pass("other", PassKind::Raster)
+        .color(other, Load::Clear([0.0; 4]));
     g.export(other, Access::TransferSrc);
     let view = g.create_image("view", d2(COLOR));
-    let view = g.add_pass("lighting", PassKind::Raster).color(view, Load::Clear([0.0; 4]));
+    let view = g
+        .add_pass("lighting", PassKind::Raster)
+        .color(view, Load::Clear([0.0; 4]));
     g.watch(view);
     let plan = g.compile().unwrap().commit();
     assert_eq!(plan.culled, ["lighting"]);
