@@ -15,6 +15,7 @@
 //! The command line, the frame loop and the charts live with the samples and the bench (workspace
 //! members `samples/` and `bench/`), not here.
 #![deny(unsafe_op_in_unsafe_fn)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
 
 pub mod bake;

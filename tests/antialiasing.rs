@@ -419,7 +419,7 @@ fn alpha_to_coverage_keeps_the_density_of_mip_0_at_distance() {
 fn ripples() -> Scene {
     let height = texmap::scene::procedural::sine_height_texture(512, 64.0, 0.5, true);
     let mut b = SceneBuilder::new();
-    b.light(texmap::scene::Light::sun(
+    b.lambertian_light(texmap::scene::Light::sun(
         Vec3::new(0.0, 0.45, -0.9),
         Vec3::splat(3.0),
     ))

@@ -532,7 +532,7 @@ fn lambert_shading_is_base_times_cosine() {
     };
     let mut b = SceneBuilder::new();
     let (cos, sin) = (0.8f32, 0.6f32);
-    b.light(Light::sun(Vec3::new(sin, cos, 0.0), Vec3::ONE))
+    b.lambertian_light(Light::sun(Vec3::new(sin, cos, 0.0), Vec3::ONE))
         .ambient(Vec3::ZERO)
         .camera(Camera {
             eye: Vec3::new(0.0, 3.0, 0.01),

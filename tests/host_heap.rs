@@ -114,7 +114,7 @@ fn host_heap_child() {
         let p = Vec3::new((i % 3) as f32 * 2.4 - 2.4, 0.8, (i / 3) as f32 * 2.4 - 2.4);
         b.object("ball", ball, grey, Mat4::from_translation(p));
     }
-    b.light(Light::Spot {
+    b.lambertian_light(Light::Spot {
         position: Vec3::new(0.0, 8.0, 4.0),
         direction: Vec3::new(0.0, -8.0, -4.0).normalize(),
         color: Vec3::splat(60.0),

@@ -754,7 +754,7 @@ fn alpha_tested_casters_cast_their_cutout() {
             cut,
             Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)),
         );
-        b.light(Light::sun(Vec3::Y, Vec3::ONE));
+        b.lambertian_light(Light::sun(Vec3::Y, Vec3::ONE));
         // Between the card and the floor, looking down: only the floor is in view.
         b.camera(Camera {
             eye: Vec3::new(0.0, 0.5, 0.0001),

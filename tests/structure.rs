@@ -247,3 +247,167 @@ fn every_test_file_is_a_test_target() {
         }
     }
 }
+
+/// Splits `s` at the commas outside brackets.
+fn split_top(s: &str) -> Vec<String> {
+    let (mut out, mut cur, mut depth) = (Vec::new(), String::new(), 0i32);
+    for c in s.chars() {
+        match c {
+            '(' | '[' | '{' | '<' => depth += 1,
+            ')' | ']' | '}' | '>' => depth -= 1,
+            _ => {}
+        }
+        if c == ',' && depth == 0 {
+            out.push(std::mem::take(&mut cur));
+        } else {
+            cur.push(c);
+        }
+    }
+    out.push(cur);
+    out.into_iter()
+        .map(|x| x.split_whitespace().collect::<Vec<_>>().join(" "))
+        .filter(|x| !x.is_empty())
+        .collect()
+}
+
+/// The text from `open` (an opening brace in `text`) to its matching closing brace, exclusive.
+fn braced(text: &str, open: usize) -> &str {
+    let mut depth = 0;
+    for (i, c) in text[open..].char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' => {
+                depth -= 1;
+                if depth == 0 {
+                    return &text[open + 1..open + i];
+                }
+            }
+            _ => {}
+        }
+    }
+    panic!("unbalanced braces");
+}
+
+/// Code without `//` comments (string literals in the bodies checked here hold no `//`).
+fn strip_comments(s: &str) -> String {
+    s.lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A public struct's fields: (name, type, the field's doc text).
+fn struct_fields(text: &str, name: &str) -> Option<Vec<(String, String, String)>> {
+    let start = [format!("pub struct {name} {{"), format!("pub struct {name}<")]
+        .iter()
+        .find_map(|p| text.find(p.as_str()))?;
+    let open = start + text[start..].find('{')?;
+    let body = braced(text, open);
+    let mut fields = Vec::new();
+    let mut doc = String::new();
+    let mut pending: Option<(String, String)> = None;
+    for line in body.lines().map(str::trim) {
+        if let Some(d) = line.strip_prefix("///") {
+            doc.push_str(d.trim());
+            doc.push(' ');
+        } else if let Some(rest) = line.strip_prefix("pub ") {
+            let (n, ty) = rest.split_once(':').expect("a field");
+            pending = Some((n.trim().to_string(), ty.trim().to_string()));
+        } else if let Some((_, ty)) = pending.as_mut() {
+            ty.push_str(line);
+        }
+        if pending.as_ref().is_some_and(|(_, ty)| ty.ends_with(',')) {
+            let (n, ty) = pending.take().unwrap();
+            fields.push((n, ty.trim_end_matches(',').to_string(), std::mem::take(&mut doc)));
+        }
+    }
+    Some(fields)
+}
+
+/// The field expressions of `impl Default for NAME` when it returns a struct literal.
+fn default_literal(text: &str, name: &str) -> Option<BTreeMap<String, String>> {
+    let at = text.find(&format!("impl Default for {name} {{"))?;
+    let body = braced(text, at + text[at..].find('{')?);
+    // The literal, not the signature's `-> Self {`.
+    let lit = [String::from("Self {"), format!("{name} {{")]
+        .iter()
+        .flat_map(|p| body.match_indices(p.as_str()).map(|(i, _)| i).collect::<Vec<_>>())
+        .filter(|&i| !body[..i].trim_end().ends_with("->"))
+        .min()?;
+    let fields = strip_comments(braced(body, lit + body[lit..].find('{')?));
+    Some(
+        split_top(&fields)
+            .into_iter()
+            .filter(|f| !f.starts_with(".."))
+            .map(|f| {
+                let (n, e) = f.split_once(':').unwrap_or((&f, &f));
+                (n.trim().to_string(), e.trim().to_string())
+            })
+            .collect(),
+    )
+}
+
+/// Every public settings type (`*Settings`, `*Options`, `ContextDesc`, `SamplerDesc`,
+/// `Antialiasing`, `Multisample`) documents each field's default where rustdoc shows the field:
+/// "Default: `EXPR`" with EXPR the expression its `impl Default` gives (whitespace aside), or,
+/// for a derived `Default`, `None` / `false` for options and flags. Doc and code cannot drift.
+#[test]
+fn settings_types_document_their_defaults() {
+    let sources: String = modules().into_values().collect::<Vec<_>>().join("\n");
+    let mut names = BTreeSet::new();
+    for line in sources.lines().map(str::trim) {
+        if let Some(rest) = line.strip_prefix("pub struct ") {
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            if name.ends_with("Settings")
+                || name.ends_with("Options")
+                || ["ContextDesc", "SamplerDesc", "Antialiasing", "Multisample"].contains(&name.as_str())
+            {
+                names.insert(name);
+            }
+        }
+    }
+    assert!(names.len() >= 10, "found only {names:?}");
+    let mut problems = Vec::new();
+    for name in &names {
+        let Some(fields) = struct_fields(&sources, name) else {
+            problems.push(format!("{name}: no braced struct found"));
+            continue;
+        };
+        let literal = default_literal(&sources, name);
+        for (field, ty, doc) in &fields {
+            let expected = match &literal {
+                Some(l) => match l.get(field) {
+                    Some(e) => Some(e.clone()),
+                    None => {
+                        problems.push(format!("{name}::{field}: not in the Default literal"));
+                        continue;
+                    }
+                },
+                None if ty.starts_with("Option<") => Some("None".into()),
+                None if ty == "bool" => Some("false".into()),
+                None => None,
+            };
+            let documented = doc
+                .split("Default: `")
+                .nth(1)
+                .and_then(|r| r.split('`').next())
+                .map(|d| d.split_whitespace().collect::<Vec<_>>().join(" "));
+            match (documented, expected) {
+                (None, _) => problems.push(format!("{name}::{field}: no \"Default: `...`\" in its doc")),
+                (Some(d), Some(e)) if d != e => {
+                    problems.push(format!("{name}::{field}: documented `{d}`, the default is `{e}`"))
+                }
+                _ => {}
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "{} problems:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}

@@ -220,7 +220,7 @@ fn unlit_materials_show_their_base_colour_and_round_trip() {
         Mat4::from_translation(Vec3::new(-0.5, 0.0, 0.0)),
     );
     b.object("lit", ball, lit, Mat4::from_translation(Vec3::new(0.5, 0.0, 0.0)));
-    b.light(Light::sun(Vec3::new(0.3, 0.8, 0.5), Vec3::splat(2.0)))
+    b.lambertian_light(Light::sun(Vec3::new(0.3, 0.8, 0.5), Vec3::splat(2.0)))
         .ambient(Vec3::splat(0.2))
         .camera(Camera {
             eye: Vec3::new(0.0, 0.0, 4.0),

@@ -62,17 +62,27 @@ const UV_TOLERANCE: f32 = 1e-5;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BakeSettings {
     /// Texels per side of the square map (1 to [`MAX_RESOLUTION`]).
+    ///
+    /// Default: `128`.
     pub resolution: u32,
     /// Sample positions per texel: a regular √n × √n grid of cell centres (n rounded up to a
     /// square), deterministic. Must be at least 1.
+    ///
+    /// Default: `4`.
     pub samples: u32,
     /// Rings of texels each chart grows by (see [`dilate`]).
+    ///
+    /// Default: `4`.
     pub dilate: u32,
     /// Points per area light per sample position: a √n × √n grid of cell centres (n rounded up
     /// to a square). Must be at least 1.
+    ///
+    /// Default: `16`.
     pub area_samples: u32,
     /// Shadow-ray origin offset along the geometric normal, world units; 0 (or any value not
     /// greater than 0) picks 10⁻⁴ times the scene's bounding-box diagonal.
+    ///
+    /// Default: `0.0`.
     pub offset: f32,
 }
 

@@ -88,29 +88,53 @@ pub fn autofocus(scene: &Scene) -> f32 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct AccumSettings {
     /// Sub-frames per accumulated image.
+    ///
+    /// Default: `16`.
     pub samples: u32,
     /// Where the sub-frames' positions come from.
+    ///
+    /// Default: `Pattern::Halton`.
     pub pattern: Pattern,
     /// Seed of the random pattern and of the per-dimension shuffles.
+    ///
+    /// Default: `1`.
     pub seed: u64,
     /// Jitter the projection within the pixel (anti-aliasing).
+    ///
+    /// Default: `true`.
     pub antialias: bool,
     /// Thin-lens radius in world units (0: a pinhole, no depth of field).
+    ///
+    /// Default: `0.0`.
     pub aperture: f32,
     /// Distance of the plane of focus (None: [`autofocus`]).
+    ///
+    /// Default: `None`.
     pub focus: Option<f32>,
     /// Motion blur on: objects and the camera move as `motions` and `camera_motion` say over
     /// the shutter interval.
+    ///
+    /// Default: `false`.
     pub motion_blur: bool,
     /// Object motions over the shutter.
+    ///
+    /// Default: `Vec::new()`.
     pub motions: Vec<ObjectMotion>,
     /// Translation of the eye and target over the shutter.
+    ///
+    /// Default: `Vec3::ZERO`.
     pub camera_motion: Vec3,
     /// The area light that replaces the scene's first light (soft shadows).
+    ///
+    /// Default: `None`.
     pub area_light: Option<AreaLight>,
     /// Precision of the buffer.
+    ///
+    /// Default: `AccumFormat::Rgba32F`.
     pub format: AccumFormat,
     /// How adds run (blend or compute).
+    ///
+    /// Default: `crate::passes::accumulate::AccumMethod::Blend`.
     pub method: crate::passes::accumulate::AccumMethod,
 }
 

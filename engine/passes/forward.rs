@@ -71,32 +71,54 @@ assert_glsl_layout!(
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ForwardOptions {
     /// Directional, point and spot lights (see [`light_counts`]).
+    ///
+    /// Default: `[0, 0, 0]`.
     pub light_counts: [u32; 3],
     /// Shadow settings, when shadows are on.
+    ///
+    /// Default: `None`.
     pub shadow: Option<ShadowSettings>,
     /// Per shadow slot: the index in the kind-sorted light array of its light, and whether that
     /// is a point light (a cube map).
+    ///
+    /// Default: `[None; MAX_SHADOWED]`.
     pub shadowed: [Option<(u32, bool)>; MAX_SHADOWED],
     /// Per shadow slot: its cascades (0: not cascaded).
+    ///
+    /// Default: `[0; MAX_SHADOWED]`.
     pub cascades: [u32; MAX_SHADOWED],
     /// Debug view.
+    ///
+    /// Default: `ViewMode::Lit`.
     pub view: ViewMode,
     /// Pipelines for a reflection probe's capture (faces from `capture_faces`): six passes
     /// (face from the push constant) or one layered pass. None: the camera's view.
+    ///
+    /// Default: `None`.
     pub capture: Option<CubeMode>,
     /// Bit i: light i of the kind-sorted array is [`crate::scene::LightBake::Baked`], so
     /// light-mapped materials do not evaluate it.
+    ///
+    /// Default: `0`.
     pub baked: u32,
     /// The reflectance model.
+    ///
+    /// Default: `Shading::Gltf`.
     pub shading: crate::view::Shading,
     /// Where the fragment stage reads the draw's material, camera, exposure and first lights.
+    ///
+    /// Default: `DrawValues::Auto`.
     pub draw_values: DrawValues,
     /// Image-based lighting (the environment lights every material in place of the constant
     /// ambient; the images come in [`ForwardTarget::ibl`]); None: the ambient.
+    ///
+    /// Default: `None`.
     pub ibl: Option<IblShading>,
     /// Anti-aliasing: the sample count of the images the pass draws into (its own transients
     /// are made with it; given ones must have it), alpha to coverage, specular
     /// anti-aliasing, per-sample shading.
+    ///
+    /// Default: `Antialiasing::default()` (single-sampled).
     pub aa: crate::view::Antialiasing,
 }
 

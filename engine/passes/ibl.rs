@@ -61,17 +61,27 @@ pub struct IblSettings {
     /// GGX importance samples per texel of the importance-sampled mips (default 256: the fewest
     /// that keep every mip of roughness ≥ 0.25 within 2% of the brute-force prefiltered texel on
     /// a smooth sky, `tests/ibl.rs`; docs/ibl.md charts the rest).
+    ///
+    /// Default: `256`.
     pub samples: u32,
     /// Face size of the prefiltered specular cube, a power of two in 8..=1024 (default 128;
     /// at most the environment's own face size).
+    ///
+    /// Default: `128`.
     pub face_size: u32,
     /// Multiple-scattering energy compensation of the specular lobes, the environment's and
     /// the punctual lights' (default on; off: the glTF specification's single-scattering BRDF
     /// exactly).
+    ///
+    /// Default: `true`.
     pub energy_compensation: bool,
     /// When the environment is filtered again.
+    ///
+    /// Default: `IblUpdate::Once`.
     pub update: IblUpdate,
     /// What the light is filtered from (default: the static environment).
+    ///
+    /// Default: `IblSource::Environment`.
     pub source: IblSource,
 }
 

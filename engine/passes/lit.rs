@@ -80,23 +80,37 @@ impl ShadowMaps {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LitOptions {
     /// Shadow mapping for the shadow-casting lights (None: no shadows).
+    ///
+    /// Default: `None`.
     pub shadows: Option<ShadowSettings>,
     /// Debug view.
+    ///
+    /// Default: `ViewMode::Lit`.
     pub view: ViewMode,
     /// Reflection mapping for the scene's perfect mirrors (None: mirrors shade as metal).
+    ///
+    /// Default: `None`.
     pub reflections: Option<super::reflect::ReflectionSettings>,
     /// The reflectance model of the lighting.
+    ///
+    /// Default: `Shading::Gltf`.
     pub shading: crate::view::Shading,
     /// Where the scene's fragment shaders read each draw's values (same image either way).
+    ///
+    /// Default: `DrawValues::Auto`.
     pub draw_values: super::forward::DrawValues,
     /// Image-based lighting: the environment (the one given to
     /// [`LitRenderer::with_environment`], else the default sky) lights every material in place
     /// of the scene's constant ambient, in the lit view and the environment terms' views. None:
     /// the constant ambient.
+    ///
+    /// Default: `None`.
     pub ibl: Option<super::ibl::IblSettings>,
     /// Anti-aliasing of the lighting: multisampling (resolved in linear HDR before the display
     /// transform), alpha to coverage, specular anti-aliasing. Shadow maps and probe captures stay
     /// single-sampled.
+    ///
+    /// Default: `Antialiasing::default()` (single-sampled).
     pub aa: crate::view::Antialiasing,
 }
 

@@ -80,17 +80,27 @@ pub const TEXMAP_SURFACE_MAPS: &str = "TEXMAP_surface_maps";
 #[derive(Debug, Clone, Copy)]
 pub struct ImportOptions {
     /// How missing tangents are generated.
+    ///
+    /// Default: `TangentMethod::MikkTSpace`.
     pub tangents: TangentMethod,
     /// Let external URIs resolve outside the glTF file's folder (absolute paths, `..`, symlinks
     /// that leave it): for trusted asset pipelines only. Off by default.
+    ///
+    /// Default: `false`.
     pub allow_outside: bool,
     /// The largest external file (buffer or image) the importer reads, in bytes.
+    ///
+    /// Default: `MAX_FILE_BYTES` (2 GiB).
     pub max_file_bytes: u64,
     /// Add a default sun (direction (0.3, 0.8, 0.5), irradiance π) to a file with no light
     /// (default on; off for a model lit only by an environment).
+    ///
+    /// Default: `true`.
     pub default_light: bool,
     /// An image that cannot be read or decoded is an error (default off) or, on, a visible
     /// magenta-and-black checker in its place, named in a warning.
+    ///
+    /// Default: `false`.
     pub placeholder_textures: bool,
 }
 
@@ -107,7 +117,7 @@ pub const MAX_FILE_BYTES: u64 = 2 << 30;
 impl Default for ImportOptions {
     fn default() -> Self {
         Self {
-            tangents: TangentMethod::default(),
+            tangents: TangentMethod::MikkTSpace,
             allow_outside: false,
             max_file_bytes: MAX_FILE_BYTES,
             default_light: true,

@@ -621,6 +621,22 @@ pub struct CameraShift {
 }
 
 /// A light (`KHR_lights_punctual` semantics: directional in lux, point and spot in candela).
+///
+/// `color` is the linear colour times the intensity, in these units:
+///
+/// | light | unit of `color` | constructors | what 1 unit does |
+/// |---|---|---|---|
+/// | [`Light::Directional`] | lux (lm/m², illuminance on a surface facing it) | [`Light::directional_lux`], [`Light::sun`] | a white Lambertian surface facing it reflects radiance 1/π |
+/// | [`Light::Point`] | candela (lm/sr, intensity) | [`Light::point_candela`], [`Light::point_lumens`] (cd = lm / 4π) | 1 lux on a surface facing it at 1 m (inverse-square falloff, ended smoothly at `range`) |
+/// | [`Light::Spot`] | candela | [`Light::spot_candela`], [`Light::spot_lumens`] (cd = lm / 4π) | as a point light, inside the inner cone |
+///
+/// A spot light given in lumens is converted as a point light of that power masked by its cone
+/// (`KHR_lights_punctual`'s convention), so narrowing the cone does not brighten it. The
+/// display transform shows radiance × exposure (exposure 1 by default): a white floor under a
+/// π-lux sun is displayed at 1.0. The embedded scenes give colours in those "Lambertian
+/// units" ([`crate::scene::procedural::lambertian_units`], ×π); [`Scene::lights`] and
+/// [`crate::scene::procedural::SceneBuilder::light`] take the photometric units above, and
+/// glTF files' lights are read in them unchanged. [`Scene::ambient`] is radiance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Light {
     /// Parallel light from `direction` (unit vector from the scene toward the light).
@@ -691,7 +707,65 @@ impl Light {
         self
     }
 
-    /// A shadow-casting directional light from `direction` (toward the light).
+    /// A shadow-casting directional light from `direction` (toward the light): linear `color`
+    /// times `lux` (illuminance on a surface facing it).
+    pub fn directional_lux(direction: Vec3, color: Vec3, lux: f32) -> Light {
+        Light::sun(direction, color * lux)
+    }
+
+    /// A shadow-casting point light at `position`: linear `color` times `candela` (luminous
+    /// intensity), no range.
+    pub fn point_candela(position: Vec3, color: Vec3, candela: f32) -> Light {
+        Light::Point {
+            position,
+            color: color * candela,
+            range: None,
+            casts_shadows: true,
+        }
+    }
+
+    /// A point light of luminous power `lumens` (candela = lumens / 4π).
+    pub fn point_lumens(position: Vec3, color: Vec3, lumens: f32) -> Light {
+        Light::point_candela(position, color, lumens / (4.0 * std::f32::consts::PI))
+    }
+
+    /// A shadow-casting spot light at `position` pointing along `direction`: linear `color`
+    /// times `candela` on its axis, full inside `inner_cone` and ending at `outer_cone`
+    /// (radians from the axis; `inner_cone` is clamped to `outer_cone`), no range.
+    pub fn spot_candela(
+        position: Vec3,
+        direction: Vec3,
+        color: Vec3,
+        candela: f32,
+        inner_cone: f32,
+        outer_cone: f32,
+    ) -> Light {
+        Light::Spot {
+            position,
+            direction: direction.normalize_or(Vec3::NEG_Y),
+            color: color * candela,
+            range: None,
+            inner_cone: inner_cone.min(outer_cone),
+            outer_cone,
+            casts_shadows: true,
+        }
+    }
+
+    /// A spot light of luminous power `lumens`, converted as a point light of that power masked
+    /// by its cone (candela = lumens / 4π, `KHR_lights_punctual`'s convention).
+    pub fn spot_lumens(
+        position: Vec3,
+        direction: Vec3,
+        color: Vec3,
+        lumens: f32,
+        inner_cone: f32,
+        outer_cone: f32,
+    ) -> Light {
+        let cd = lumens / (4.0 * std::f32::consts::PI);
+        Light::spot_candela(position, direction, color, cd, inner_cone, outer_cone)
+    }
+
+    /// A shadow-casting directional light from `direction` (toward the light); `color` in lux.
     pub fn sun(direction: Vec3, color: Vec3) -> Light {
         Light::Directional {
             direction: direction.normalize_or(Vec3::Y),
@@ -741,7 +815,8 @@ pub struct Scene {
     pub light_bake: Vec<LightBake>,
     /// Camera.
     pub camera: Camera,
-    /// Constant ambient light.
+    /// Constant ambient light: the radiance of a uniform environment (a white Lambertian surface
+    /// reflects it unchanged), used where image-based lighting is off.
     pub ambient: Vec3,
     /// What the importer had to work around (documented fallbacks), one line each.
     pub warnings: Vec<String>,
@@ -1002,5 +1077,43 @@ impl Scene {
         } else {
             (lo, hi)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::procedural::SceneBuilder;
+    use std::f32::consts::PI;
+
+    #[test]
+    fn unit_named_light_constructors_convert_as_documented() {
+        let d = Vec3::new(0.3, 0.8, 0.5);
+        let c = Vec3::new(1.0, 0.5, 0.25);
+        // π lux is one Lambertian unit: the embedded scenes' lights are the photometric ones ×π.
+        let mut a = SceneBuilder::new();
+        a.lambertian_light(Light::sun(d, c));
+        let mut b = SceneBuilder::new();
+        b.light(Light::directional_lux(d, c, PI));
+        assert_eq!(a.build().lights, b.build().lights);
+        // 4π lumens of a point light are 1 candela.
+        let p = Vec3::new(1.0, 2.0, 3.0);
+        let lm = Light::point_lumens(p, c, 4.0 * PI);
+        let cd = Light::point_candela(p, c, 1.0);
+        assert!((lm.color() - cd.color()).abs().max_element() < 1e-6);
+        assert_eq!(cd.color(), c);
+        // A spot in lumens is the point light of that power, masked by its cone.
+        let s = Light::spot_lumens(p, -Vec3::Y, c, 400.0, 0.3, 0.5);
+        assert!((s.color() - c * (400.0 / (4.0 * PI))).abs().max_element() < 1e-4);
+        // The inner cone never exceeds the outer one.
+        let Light::Spot {
+            inner_cone,
+            outer_cone,
+            ..
+        } = Light::spot_candela(p, Vec3::new(0.0, -2.0, 0.0), c, 1.0, 0.9, 0.5)
+        else {
+            unreachable!()
+        };
+        assert_eq!((inner_cone, outer_cone), (0.5, 0.5));
     }
 }

@@ -412,9 +412,17 @@ impl SceneBuilder {
         self
     }
 
-    /// Adds a light.
-    /// Adds a light whose colour is given in [`lambertian_units`].
+    /// Adds a light in the scene's photometric units, as [`Scene::lights`] holds it
+    /// (directional in lux, point and spot in candela: see [`Light`] and its unit-named
+    /// constructors).
     pub fn light(&mut self, light: Light) -> &mut Self {
+        self.scene.lights.push(light);
+        self
+    }
+
+    /// Adds a light whose colour is given in [`lambertian_units`] (the embedded scenes' way:
+    /// 1 is the radiance a white Lambertian surface facing the light reflects); stored ×π.
+    pub fn lambertian_light(&mut self, light: Light) -> &mut Self {
         self.scene.lights.push(lambertian_units(light));
         self
     }
@@ -441,7 +449,7 @@ impl SceneBuilder {
 /// sphere under one directional light. `time` (seconds) turns the tall box.
 pub fn forward_demo(time: f32) -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::splat(1.0)))
         .camera(Camera {
             eye: Vec3::new(5.5, 4.0, 7.0),
             target: Vec3::new(0.0, 0.6, 0.0),
@@ -510,8 +518,8 @@ pub fn forward_demo(time: f32) -> Scene {
 /// directional and a point light.
 pub fn material_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.4, 0.75, 0.55), Vec3::splat(0.9)))
-        .light(Light::Point {
+    b.lambertian_light(Light::sun(Vec3::new(-0.4, 0.75, 0.55), Vec3::splat(0.9)))
+        .lambertian_light(Light::Point {
             position: Vec3::new(1.5, 2.0, 2.5),
             color: Vec3::new(4.0, 3.6, 3.0),
             range: Some(12.0),
@@ -658,7 +666,7 @@ pub fn shadow_demo(kind: ShadowLight) -> Scene {
 /// receding from the camera, focused on the middle sphere (the camera's target).
 pub fn depth_of_field_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.4, 0.8, 0.45), Vec3::ONE))
+    b.lambertian_light(Light::sun(Vec3::new(-0.4, 0.8, 0.45), Vec3::ONE))
         .camera(Camera {
             eye: Vec3::new(1.6, 1.1, 7.5),
             target: Vec3::new(0.0, 0.5, -4.0),
@@ -721,7 +729,7 @@ pub fn mirror_material(name: &str, tint: Vec3) -> Material {
 /// checkered ground among coloured boxes circling them (`with_torus` false: the sphere alone).
 pub fn reflection_demo(time: f32, with_torus: bool) -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::ONE))
+    b.lambertian_light(Light::sun(Vec3::new(-0.45, 0.8, 0.4), Vec3::ONE))
         .camera(Camera {
             eye: Vec3::new(4.5, 3.0, 6.5),
             target: Vec3::new(0.0, 1.0, 0.0),
@@ -800,7 +808,7 @@ pub fn peer_plane_and_cubes() -> Scene {
         (Vec3::new(5.0, 7.0, -2.0), 45f32),
     ] {
         let half = (full_cone * 0.5).to_radians();
-        b.light(Light::Spot {
+        b.lambertian_light(Light::Spot {
             position: pos,
             direction: (Vec3::new(0.0, 0.0, 0.0) - pos).normalize(),
             color: Vec3::splat(60.0),
@@ -888,7 +896,7 @@ pub fn peer_54k_screen() -> Scene {
 fn peer_54k_ground_and_light(b: &mut SceneBuilder) {
     b.ambient(Vec3::splat(0.08));
     let pos = Vec3::new(-3.0, 10.0, 4.0);
-    b.light(Light::Spot {
+    b.lambertian_light(Light::Spot {
         position: pos,
         direction: (Vec3::ZERO - pos).normalize(),
         color: Vec3::splat(120.0),
@@ -959,7 +967,7 @@ fn look(eye: Vec3, target: Vec3) -> Camera {
 /// with bump scale `scale`, under a low sun that shows the relief.
 pub fn bump_demo(height: Option<ImageData>, scale: f32) -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.8, 0.45, 0.35), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.8, 0.45, 0.35), Vec3::splat(1.0)))
         .camera(look(Vec3::new(0.0, 4.2, 4.2), Vec3::new(0.0, 0.0, 0.3)))
         .ambient(Vec3::splat(0.05));
     let tex = height.map(|h| {
@@ -996,7 +1004,7 @@ pub fn bump_demo(height: Option<ImageData>, scale: f32) -> Scene {
 pub fn normal_mapping_demo(height: &ImageData, scale: f32) -> Scene {
     let size = 1.6;
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.7, 0.5, 0.5), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.7, 0.5, 0.5), Vec3::splat(1.0)))
         .camera(look(Vec3::new(0.0, 3.0, 2.6), Vec3::new(0.0, 0.0, 0.1)))
         .ambient(Vec3::splat(0.05));
     let clamp = SamplerInfo {
@@ -1086,7 +1094,7 @@ pub fn displaced_plane(size: f32, height: &ImageData, scale: f32, cells: u32) ->
 /// texture: R specular intensity, G gloss) is converted to glTF's specular and roughness maps.
 pub fn specular_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.4, 0.6, 0.7), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.4, 0.6, 0.7), Vec3::splat(1.0)))
         .camera(look(Vec3::new(0.0, 1.6, 9.5), Vec3::new(0.0, 1.3, 0.0)))
         .ambient(Vec3::splat(0.08));
     let ball = b.mesh(uv_sphere(0.4, 48, 24));
@@ -1248,7 +1256,7 @@ pub fn ibl_room() -> Scene {
         [red, green, white, white, white, white],
     );
     gold_sphere_grid(&mut b, Vec3::new(0.0, 0.6, -2.0));
-    b.light(Light::Point {
+    b.lambertian_light(Light::Point {
         position: Vec3::new(0.0, h - 1.8, 1.0),
         color: Vec3::splat(12.0),
         range: None,
@@ -1305,13 +1313,13 @@ pub fn specular_gloss_maps(map: &ImageData) -> (ImageData, ImageData) {
 /// light-mapped object (the baker writes its map, see `texmap::bake`).
 pub fn lightmap_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::Point {
+    b.lambertian_light(Light::Point {
         position: Vec3::new(-0.8, 2.2, 0.6),
         color: Vec3::new(2.0, 1.8, 1.5),
         range: None,
         casts_shadows: true,
     })
-    .light(Light::sun(Vec3::new(0.3, 0.9, 0.2), Vec3::splat(0.15)))
+    .lambertian_light(Light::sun(Vec3::new(0.3, 0.9, 0.2), Vec3::splat(0.15)))
     .camera(look(Vec3::new(3.5, 4.5, 6.5), Vec3::new(0.0, 0.2, 0.0)))
     .ambient(Vec3::splat(0.03));
     let floor = b.material(Material {
@@ -1340,7 +1348,7 @@ pub fn lightmap_demo() -> Scene {
 /// blended glass panes in front (sorted back to front every frame).
 pub fn opacity_demo() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.3, 0.8, 0.5), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.3, 0.8, 0.5), Vec3::splat(1.0)))
         .camera(look(Vec3::new(0.0, 1.2, 4.0), Vec3::new(0.0, 1.0, -10.0)))
         .ambient(Vec3::splat(0.15));
     let leaves = b.texture(leaf_texture(512, 24.0), SamplerInfo::default());
@@ -1474,7 +1482,7 @@ pub fn xorshift32(seed: u32) -> impl FnMut() -> f32 {
 /// under a low sun; the camera is [`level_flight`] at time 0.
 pub fn cascade_level() -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.55, 0.45, 0.35), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.55, 0.45, 0.35), Vec3::splat(1.0)))
         .camera(level_flight(0.0))
         .ambient(Vec3::splat(0.12));
     let mut next = xorshift32(0x2545_F491);
@@ -1676,7 +1684,7 @@ pub fn parallax_plane(height: ImageData, depth: f32, parallax: super::Parallax, 
     b.object("plane", p, m, Mat4::IDENTITY);
     let a = angle.to_radians();
     let dist = 3.2;
-    b.light(Light::sun(Vec3::new(0.3, 1.0, 0.2), Vec3::ONE))
+    b.lambertian_light(Light::sun(Vec3::new(0.3, 1.0, 0.2), Vec3::ONE))
         .camera(Camera {
             eye: Vec3::new(0.0, a.cos(), a.sin()) * dist,
             target: Vec3::ZERO,
@@ -1706,7 +1714,7 @@ fn brick_color_texture(height: &ImageData) -> ImageData {
 /// field (for one given on the command line).
 pub fn parallax_demo(parallax: super::Parallax, own_height: bool) -> Scene {
     let mut b = SceneBuilder::new();
-    b.light(Light::sun(Vec3::new(-0.5, 0.6, 0.6), Vec3::splat(1.0)))
+    b.lambertian_light(Light::sun(Vec3::new(-0.5, 0.6, 0.6), Vec3::splat(1.0)))
         .camera(look(Vec3::new(2.2, 1.4, 3.0), Vec3::new(-0.2, 0.8, -0.6)))
         .ambient(Vec3::splat(0.1));
     let height = brick_height_texture(256, 8);

@@ -27,21 +27,31 @@ pub enum Resolve {
 pub struct Antialiasing {
     /// Samples per pixel of the lighting's colour and depth (1: no multisampling). Must be one of
     /// [`DeviceInfo::msaa_sample_counts`].
+    ///
+    /// Default: `1`.
     pub msaa: u32,
     /// How the samples are resolved (with `msaa` > 1).
+    ///
+    /// Default: `Resolve::Box`.
     pub resolve: Resolve,
     /// Alpha to coverage for alpha-tested (glTF MASK) materials when `msaa` > 1: the alpha,
     /// sharpened to the pixel's footprint, sets how many of the pixel's samples the fragment
     /// covers (rounded to the nearest count, through the shader's sample mask), instead of the
     /// all-or-nothing alpha test.
+    ///
+    /// Default: `true`.
     pub alpha_to_coverage: bool,
     /// Specular anti-aliasing: the roughness widened by the shading normal's screen-space
     /// variance (Tokuyoshi and Kaplanyan 2019), against normal-map and geometric specular
     /// aliasing, at any sample count.
+    ///
+    /// Default: `false`.
     pub specular_aa: bool,
     /// Per-sample shading (the fragment shader runs for every covered sample): the expensive
     /// reference multisampling approximates. Needs `msaa` > 1 and the device's
     /// `sampleRateShading`.
+    ///
+    /// Default: `false`.
     pub sample_shading: bool,
 }
 

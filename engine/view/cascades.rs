@@ -74,19 +74,31 @@ pub enum CascadeFit {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeSettings {
     /// Cascades, 1 ..= [`MAX_CASCADES`].
+    ///
+    /// Default: `4`.
     pub count: u32,
     /// How the depth range is split.
+    ///
+    /// Default: `CascadeSplit::Practical(DEFAULT_LAMBDA)` (λ = 0.75).
     pub split: CascadeSplit,
     /// Distance along the view axis where the last cascade ends (None: the camera's far plane);
     /// either way no farther than the scene's farthest corner from the eye (snapped up to a
     /// 2^(1/8) grid, so that it changes in steps as the camera moves).
+    ///
+    /// Default: `None`.
     pub distance: Option<f32>,
     /// Bounding-sphere fit and whole-texel snapping (module docs); off: tight boxes that shimmer.
+    ///
+    /// Default: `true`.
     pub stabilize: bool,
     /// Fraction of each cascade's depth range, at its far end, over which its visibility is
     /// blended into the next cascade's (the last one's fades to lit); 0: a hard switch.
+    ///
+    /// Default: `0.1`.
     pub blend: f32,
     /// The depth range divided.
+    ///
+    /// Default: `CascadeFit::Sphere`.
     pub fit: CascadeFit,
 }
 
@@ -94,7 +106,7 @@ impl Default for CascadeSettings {
     fn default() -> Self {
         Self {
             count: 4,
-            split: CascadeSplit::default(),
+            split: CascadeSplit::Practical(DEFAULT_LAMBDA),
             distance: None,
             stabilize: true,
             blend: 0.1,

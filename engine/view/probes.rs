@@ -25,22 +25,38 @@ pub enum Lookup {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReflectionSettings {
     /// Cube face size in texels.
+    ///
+    /// Default: `256`.
     pub face_size: u32,
     /// Six passes or one layered pass.
+    ///
+    /// Default: `CubeMode::Layered`.
     pub mode: CubeMode,
     /// When captures run.
+    ///
+    /// Default: `UpdatePolicy::OnChange`.
     pub policy: UpdatePolicy,
     /// Generate the cube's mip chain (blurrier lookups with `lod` > 0).
+    ///
+    /// Default: `true`.
     pub mips: bool,
     /// Mip level of the lookup.
+    ///
+    /// Default: `0.0`.
     pub lod: f32,
     /// Lookup method.
+    ///
+    /// Default: `Lookup::Cube`.
     pub lookup: Lookup,
     /// Sphere-map size in texels (for [`Lookup::SphereMap`]).
+    ///
+    /// Default: `512`.
     pub sphere_size: u32,
     /// The face whose view each cube layer receives: the identity, except to check that a test
     /// catches a swapped or rotated face (fault injection). A test hook, not public API.
     #[doc(hidden)]
+    ///
+    /// Default: `[0, 1, 2, 3, 4, 5]`.
     pub face_order: [u8; 6],
 }
 

@@ -98,20 +98,34 @@ impl Filter {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShadowSettings {
     /// Map width and height in texels.
+    ///
+    /// Default: `2048`.
     pub size: u32,
     /// Depth format.
+    ///
+    /// Default: `DepthFormat::D32`.
     pub format: DepthFormat,
     /// Bias.
+    ///
+    /// Default: `BiasMode::Auto`.
     pub bias: BiasMode,
     /// Filter (point lights' cubes take every filter too: taps on a disc across the lookup
     /// direction).
+    ///
+    /// Default: `Filter::Hardware2x2`.
     pub filter: Filter,
     /// How point lights' cube faces are rendered.
+    ///
+    /// Default: `CubeMode::Layered`.
     pub cube: CubeMode,
     /// When a map is re-rendered.
+    ///
+    /// Default: `ShadowUpdate::OnChange`.
     pub update: ShadowUpdate,
     /// Directional lights: cascades fitted to the camera (None: one map fitted to the scene's
     /// bounds).
+    ///
+    /// Default: `None`.
     pub cascades: Option<super::CascadeSettings>,
 }
 

@@ -53,6 +53,7 @@ pub use query::{PassTiming, TimestampPool};
 #[cfg(feature = "window")]
 mod swapchain;
 #[cfg(feature = "window")]
+#[cfg_attr(docsrs, doc(cfg(feature = "window")))]
 pub use swapchain::{Acquired, PresentMode, Surface, Swapchain, ACQUIRE_WAIT_STAGE};
 
 pub use resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
@@ -66,25 +67,42 @@ const GPU_TIMEOUT_NS: u64 = 30_000_000_000;
 #[derive(Debug, Clone)]
 pub struct ContextDesc {
     /// Application name reported to the driver.
+    ///
+    /// Default: `"texmap".into()`.
     pub app_name: String,
     /// Enable `VK_LAYER_KHRONOS_validation` with synchronization validation.
+    ///
+    /// Default: `validation_requested_by_env()` (on when `ENGINE_VALIDATION=1`).
     pub validation: bool,
     /// Device request: an index or a name fragment (else `ENGINE_DEVICE`, else automatic).
+    ///
+    /// Default: `None`.
     pub device: Option<String>,
     /// Where to keep the pipeline cache; `None` disables the on-disk cache.
+    ///
+    /// Default: `default_cache_dir()` (`ENGINE_PIPELINE_CACHE_DIR`, else the user's cache
+    /// folder's `texmap`).
     pub pipeline_cache_dir: Option<PathBuf>,
     /// Instance extensions to enable besides the engine's own (e.g. `VK_KHR_surface` and the
     /// platform's surface extension); one the loader lacks is an [`Error::Unsupported`] naming it.
+    ///
+    /// Default: `Vec::new()`.
     pub instance_extensions: Vec<&'static std::ffi::CStr>,
     /// Device extensions to enable besides the engine's own (e.g. `VK_KHR_swapchain`); devices
     /// without them are not selected, and the error lists what each device lacks.
+    ///
+    /// Default: `Vec::new()`.
     pub device_extensions: Vec<&'static std::ffi::CStr>,
     /// Vulkan 1.0 core device features to enable besides the engine's own, by their Vulkan names
     /// (`"wideLines"`, `"shaderInt64"`, ...); devices without them are not selected, and an
     /// unknown name is an error listing the known ones.
+    ///
+    /// Default: `Vec::new()`.
     pub device_features: Vec<&'static str>,
     /// Whether to tune the process's `malloc` for a CPU driver (see [`HostHeap`]); the default
     /// is `ENGINE_HOST_HEAP`, else [`HostHeap::Auto`].
+    ///
+    /// Default: `HostHeap::Auto`.
     pub host_heap: HostHeap,
 }
 
@@ -224,6 +242,7 @@ impl Shared {
     /// Waits for every submission, then destroys everything retired, whatever its tag (objects
     /// retired after the last submission are not referenced by any either).
     #[cfg(feature = "window")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "window")))]
     pub fn collect_idle(&self) -> Result<()> {
         self.wait_value(self.submitted.load(Ordering::SeqCst))?;
         let all: Vec<Retired> = lock(&self.retired).drain(..).map(|(_, r)| r).collect();
@@ -235,6 +254,7 @@ impl Shared {
 
     /// The queue, locked (presentation submits to it too).
     #[cfg(feature = "window")]
+    #[cfg_attr(docsrs, doc(cfg(feature = "window")))]
     pub fn queue_guard(&self) -> MutexGuard<'_, vk::Queue> {
         lock(&self.queue)
     }

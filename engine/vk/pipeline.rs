@@ -157,11 +157,17 @@ pub struct GraphicsPipelineDesc<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Multisample {
     /// Samples per pixel of the attachments it draws into (1: single-sampled).
+    ///
+    /// Default: `1`.
     pub samples: u32,
     /// The fragment's alpha sets its coverage (more of the pixel's samples as alpha grows).
+    ///
+    /// Default: `false`.
     pub alpha_to_coverage: bool,
     /// The fragment shader runs once per covered sample instead of once per pixel (needs the
     /// `sampleRateShading` feature; ignored without it).
+    ///
+    /// Default: `false`.
     pub sample_shading: bool,
 }
 

@@ -598,20 +598,36 @@ impl Drop for Image {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SamplerDesc {
     /// Magnification and minification filter.
+    ///
+    /// Default: `vk::Filter::LINEAR`.
     pub filter: vk::Filter,
     /// Mip filter.
+    ///
+    /// Default: `vk::SamplerMipmapMode::LINEAR`.
     pub mipmap: vk::SamplerMipmapMode,
     /// Address mode for u (and v and w unless `address_v` is set).
+    ///
+    /// Default: `vk::SamplerAddressMode::REPEAT`.
     pub address: vk::SamplerAddressMode,
     /// Address mode for v, when it differs from u.
+    ///
+    /// Default: `None`.
     pub address_v: Option<vk::SamplerAddressMode>,
     /// Highest mip level used (None: all).
+    ///
+    /// Default: `None`.
     pub max_lod: Option<f32>,
     /// Depth comparison (shadow samplers).
+    ///
+    /// Default: `None`.
     pub compare: Option<vk::CompareOp>,
     /// Anisotropy (1 disables; clamped to the device limit, ignored without the feature).
+    ///
+    /// Default: `1.0`.
     pub anisotropy: f32,
     /// Border colour for CLAMP_TO_BORDER.
+    ///
+    /// Default: `vk::BorderColor::FLOAT_OPAQUE_WHITE`.
     pub border: vk::BorderColor,
 }
 

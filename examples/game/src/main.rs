@@ -77,18 +77,22 @@ fn parse() -> Result<Options, String> {
 /// The game's level: built from the engine's mesh generators, nothing loaded from disk.
 fn level() -> Scene {
     let mut b = SceneBuilder::new();
-    // The builder takes light colours in Lambertian units (1: a white floor facing the sun is
-    // 1.0 bright) and converts them to the engine's photometric units.
-    b.light(Light::sun(Vec3::new(-0.5, 0.8, 0.3), Vec3::ONE))
-        .camera(Camera {
-            eye: Vec3::new(6.0, 3.0, 6.0),
-            target: Vec3::new(0.0, 0.8, 0.0),
-            up: Vec3::Y,
-            fov_y: 50f32.to_radians(),
-            near: 0.1,
-            far: 60.0,
-        })
-        .ambient(Vec3::splat(0.15));
+    // Photometric units: a π-lux sun makes a white floor facing it reflect radiance 1 (shown at
+    // 1.0 with exposure 1); the ambient is the radiance of a uniform sky.
+    b.light(Light::directional_lux(
+        Vec3::new(-0.5, 0.8, 0.3),
+        Vec3::ONE,
+        std::f32::consts::PI,
+    ))
+    .camera(Camera {
+        eye: Vec3::new(6.0, 3.0, 6.0),
+        target: Vec3::new(0.0, 0.8, 0.0),
+        up: Vec3::Y,
+        fov_y: 50f32.to_radians(),
+        near: 0.1,
+        far: 60.0,
+    })
+    .ambient(Vec3::splat(0.15));
     let floor = b.mesh(plane(16.0, 8));
     let cube = b.mesh(cuboid(Vec3::ONE));
     let ball = b.mesh(uv_sphere(1.0, 48, 24));
