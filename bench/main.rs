@@ -2180,6 +2180,8 @@ fn run(args: &Args) -> Result<()> {
         app_name: "bench".into(),
         validation: false,
         device: args.device.clone(),
+        // The process is the engine's: keep a CPU driver's per-frame memory mapped.
+        host_heap: texmap::vk::HostHeap::Auto,
         ..Default::default()
     })?;
     let machine = format!(

@@ -1,6 +1,6 @@
 //! The host heap under a CPU device ([`texmap::vk::HostHeap`]): a CPU driver does each frame's
-//! work in memory it takes from `malloc` and frees after the frame. With the engine's default the
-//! freed memory stays mapped, so a dense frame in steady state faults in (almost) no pages; with
+//! work in memory it takes from `malloc` and frees after the frame. With `HostHeap::Auto` (the
+//! samples' and the bench's setting) the freed memory stays mapped, so a dense frame in steady state faults in (almost) no pages; with
 //! the allocator left alone the same frame faults megabytes back in every frame.
 //!
 //! Each setting runs in a child process (the setting is process-wide), under validation, and
@@ -67,11 +67,14 @@ fn a_cpu_device_keeps_the_drivers_frame_memory_mapped() {
     let Some(ctx) = context("a_cpu_device_keeps_the_drivers_frame_memory_mapped") else {
         return;
     };
-    let cpu = ctx.info().device_type == vk::PhysicalDeviceType::CPU;
+    let listed = ctx
+        .info()
+        .workarounds
+        .has(texmap::vk::Workaround::CpuDriverHeapChurn);
     let name = ctx.info().name.clone();
     drop(ctx);
-    if !cpu {
-        eprintln!("SKIPPED host heap check: {name} is not a CPU device");
+    if !listed {
+        eprintln!("SKIPPED host heap check: {name}'s driver is not on the workaround table for it");
         return;
     }
     if minor_faults().is_none() {

@@ -55,6 +55,11 @@ pub struct DeviceInfo {
     pub api_version: u32,
     /// Driver version string (`driverInfo`).
     pub driver: String,
+    /// `driverID` (`VkPhysicalDeviceDriverProperties`): which driver this is.
+    pub driver_id: vk::DriverId,
+    /// The driver defects the engine plans around on this device ([`super::workarounds`]),
+    /// computed once from `driver_id` and the release.
+    pub workarounds: super::Workarounds,
     /// Device limits.
     pub limits: vk::PhysicalDeviceLimits,
     /// Optional features that are enabled.
@@ -77,38 +82,34 @@ impl DeviceInfo {
             .collect()
     }
 
-    /// Whether this is Mesa's CPU driver.
+    /// Whether this is Mesa's CPU driver (lavapipe), by `driverID`.
     pub fn is_lavapipe(&self) -> bool {
-        self.device_type == vk::PhysicalDeviceType::CPU || self.name.contains("llvmpipe")
+        self.driver_id == vk::DriverId::MESA_LLVMPIPE
     }
 
-    /// The Mesa release of a Mesa driver (`driverInfo` "Mesa 25.0.7-2 ..."): (major, minor).
+    /// The Mesa release of a Mesa driver: (major, minor), read from `driverInfo`
+    /// ("Mesa 25.0.7-2 ..."), since lavapipe's `driverVersion` does not carry it (22.3 reports
+    /// 0.0.1). None for other drivers.
     pub fn mesa_version(&self) -> Option<(u32, u32)> {
-        let rest = self.driver.split("Mesa ").nth(1)?;
-        let mut it = rest.split(|c: char| !c.is_ascii_digit());
-        let major = it.next()?.parse().ok()?;
-        let minor = it.next()?.parse().ok()?;
-        Some((major, minor))
+        mesa_release(self.driver_id, &self.driver)
     }
 
     /// Whether the driver's fragment shaders load each uniform-block and push-constant scalar
-    /// lane by lane: lavapipe before Mesa 24.1. Mesa 22.3's llvmpipe takes its one-load path
-    /// only where invocation 0 must be active, never in a fragment shader (eight loads per
-    /// eight-pixel step); 24.1 loads once from the first active invocation (the releases between
-    /// were not read). The scene passes then pass per-draw values as flat varyings
-    /// ([`crate::passes::forward::DrawValues`]).
+    /// lane by lane ([`super::Workaround::FragmentUniformsPerLane`]): the scene passes then pass
+    /// per-draw values as flat varyings ([`crate::passes::forward::DrawValues`]).
     pub fn fragment_uniforms_per_lane(&self) -> bool {
-        self.is_lavapipe() && self.mesa_version().is_none_or(|v| v < (24, 1))
+        self.workarounds.has(super::Workaround::FragmentUniformsPerLane)
     }
 
     /// Why this device's driver is on the list of those found to render a six-view multiview
-    /// cube wrong, or None. Lavapipe before Mesa 25 is on it: 22.3 puts primitives in the
-    /// wrong layers (25.0 renders the cube exactly as the layered pass; the releases between
-    /// were not tried). `tests/shadows.rs` checks both sides of the list: a listed driver that
-    /// gets it right, or a trusted one that gets it wrong, fails.
+    /// cube wrong ([`super::Workaround::MultiviewCubeLayers`]), or None. `tests/shadows.rs`
+    /// checks both sides of the list: a listed driver that gets it right, or a trusted one that
+    /// gets it wrong, fails.
     pub fn multiview_quirk(&self) -> Option<&'static str> {
-        let old_lavapipe = self.is_lavapipe() && self.mesa_version().is_none_or(|v| v < (25, 0));
-        old_lavapipe.then_some("lavapipe before Mesa 25 renders six-view masks into the wrong layers")
+        self.workarounds
+            .entries()
+            .find(|e| e.workaround == super::Workaround::MultiviewCubeLayers)
+            .map(|e| e.defect)
     }
 
     /// Whether a six-view multiview pass can be trusted to render a cube: the device has
@@ -124,6 +125,30 @@ impl DeviceInfo {
             _ => self.multiview_quirk().is_none(),
         }
     }
+}
+
+/// The (major, minor) release in a Mesa driver's `driverInfo`; None for other drivers.
+fn mesa_release(id: vk::DriverId, info: &str) -> Option<(u32, u32)> {
+    let mesa = [
+        vk::DriverId::MESA_LLVMPIPE,
+        vk::DriverId::MESA_RADV,
+        vk::DriverId::INTEL_OPEN_SOURCE_MESA,
+        vk::DriverId::MESA_TURNIP,
+        vk::DriverId::MESA_V3DV,
+        vk::DriverId::MESA_PANVK,
+        vk::DriverId::MESA_VENUS,
+        vk::DriverId::MESA_DOZEN,
+        vk::DriverId::MESA_NVK,
+        vk::DriverId::IMAGINATION_OPEN_SOURCE_MESA,
+    ];
+    if !mesa.contains(&id) {
+        return None;
+    }
+    let rest = info.split("Mesa ").nth(1)?;
+    let mut it = rest.split(|c: char| !c.is_ascii_digit());
+    let major = it.next()?.parse().ok()?;
+    let minor = it.next()?.parse().ok()?;
+    Some((major, minor))
 }
 
 pub(crate) struct Selected {
@@ -221,6 +246,8 @@ fn check(
         .driver_info_as_c_str()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
+    let driver_id = driver_props.driver_id;
+    let workarounds = super::Workarounds::for_driver(driver_id, mesa_release(driver_id, &driver));
     let mut features = OptionalFeatures {
         sampler_anisotropy: base.sampler_anisotropy != 0,
         depth_clamp: base.depth_clamp != 0,
@@ -244,6 +271,8 @@ fn check(
             pipeline_cache_uuid: props.pipeline_cache_uuid,
             api_version: props.api_version,
             driver,
+            driver_id,
+            workarounds,
             limits: props.limits,
             features,
             queue_family: family as u32,

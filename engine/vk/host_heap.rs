@@ -7,32 +7,37 @@
 //! (128 KiB until freed mmapped chunks raise it), so every frame the driver faults the same
 //! megabytes back in, zero-filled, page by page, on the thread that records the draws.
 //!
-//! With a CPU device the engine raises glibc's trim threshold to [`TRIM_THRESHOLD`] and its mmap
-//! threshold to [`MMAP_THRESHOLD`] (glibc's own ceiling for the dynamic one), once per process,
+//! A program that opts in ([`HostHeap::Auto`], as the samples and the bench do) has the engine
+//! raise glibc's trim threshold to [`TRIM_THRESHOLD`] and its mmap threshold to
+//! [`MMAP_THRESHOLD`] (glibc's own ceiling for the dynamic one) when the device's driver is on
+//! the workaround table for it ([`super::Workaround::CpuDriverHeapChurn`]), once per process,
 //! so that the freed memory stays mapped for the next frame. What is kept is what the next frame
 //! takes again, so the peak resident set barely grows (about 3% on a 53,600-triangle shadowed
-//! frame at 1280x720). This is a process-wide setting;
-//! [`HostHeap::System`] (or `ENGINE_HOST_HEAP=system`) leaves the allocator as it is.
+//! frame at 1280x720). This is a process-wide setting, so the library's default,
+//! [`HostHeap::System`], leaves the allocator as it is; `ENGINE_HOST_HEAP` overrides the
+//! program's choice.
 
 /// Whether the engine tunes the process's `malloc` for a CPU driver ([`super::ContextDesc`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum HostHeap {
-    /// Retain freed memory when the selected device is a CPU device (`VK_PHYSICAL_DEVICE_TYPE_CPU`).
-    #[default]
+    /// Retain freed memory when the selected device's driver needs it
+    /// ([`super::Workaround::CpuDriverHeapChurn`]: lavapipe).
     Auto,
     /// Retain freed memory whatever the device.
     Retain,
-    /// Leave `malloc`'s settings as they are.
+    /// Leave `malloc`'s settings as they are (the library's default).
+    #[default]
     System,
 }
 
 impl HostHeap {
-    /// `ENGINE_HOST_HEAP`: `auto` (or unset), `retain` or `system`.
-    pub fn from_env() -> Result<HostHeap, String> {
+    /// `ENGINE_HOST_HEAP`: `auto`, `retain` or `system`; None when unset or empty.
+    pub fn from_env() -> Result<Option<HostHeap>, String> {
         match std::env::var("ENGINE_HOST_HEAP").ok().as_deref() {
-            None | Some("") | Some("auto") => Ok(HostHeap::Auto),
-            Some("retain") => Ok(HostHeap::Retain),
-            Some("system") => Ok(HostHeap::System),
+            None | Some("") => Ok(None),
+            Some("auto") => Ok(Some(HostHeap::Auto)),
+            Some("retain") => Ok(Some(HostHeap::Retain)),
+            Some("system") => Ok(Some(HostHeap::System)),
             Some(other) => Err(format!(
                 "ENGINE_HOST_HEAP must be auto, retain or system, not `{other}`"
             )),

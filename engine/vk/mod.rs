@@ -25,6 +25,7 @@ mod query;
 mod resources;
 pub mod sync;
 mod texture;
+pub mod workarounds;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -50,6 +51,7 @@ pub use pipeline::{
     GraphicsPipelineDesc, Multisample, Pipeline, VertexAttribute,
 };
 pub use query::{PassTiming, TimestampPool};
+pub use workarounds::{Workaround, Workarounds};
 #[cfg(feature = "window")]
 mod swapchain;
 #[cfg(feature = "window")]
@@ -99,10 +101,12 @@ pub struct ContextDesc {
     ///
     /// Default: `Vec::new()`.
     pub device_features: Vec<&'static str>,
-    /// Whether to tune the process's `malloc` for a CPU driver (see [`HostHeap`]); the default
-    /// is `ENGINE_HOST_HEAP`, else [`HostHeap::Auto`].
+    /// Whether to tune the process's `malloc` for a CPU driver (see [`HostHeap`]): a
+    /// process-wide setting, so the library leaves it alone unless the program opts in
+    /// (`HostHeap::Auto`, as the samples and the bench do). `ENGINE_HOST_HEAP`, when set,
+    /// overrides it.
     ///
-    /// Default: `HostHeap::Auto`.
+    /// Default: `HostHeap::System`.
     pub host_heap: HostHeap,
 }
 
@@ -116,7 +120,7 @@ impl Default for ContextDesc {
             instance_extensions: Vec::new(),
             device_extensions: Vec::new(),
             device_features: Vec::new(),
-            host_heap: HostHeap::Auto,
+            host_heap: HostHeap::System,
         }
     }
 }
@@ -456,10 +460,9 @@ impl Context {
     /// Creates the instance (validation as asked), picks and creates the device.
     pub fn new(desc: &ContextDesc) -> Result<Context> {
         // A misspelt switch is an error before anything is created.
-        let host_heap = match (desc.host_heap, HostHeap::from_env().map_err(Error::Invalid)?) {
-            (HostHeap::Auto, from_env) => from_env,
-            (asked, _) => asked,
-        };
+        let host_heap = HostHeap::from_env()
+            .map_err(Error::Invalid)?
+            .unwrap_or(desc.host_heap);
         let mut inst = instance::create_instance(&desc.app_name, desc.validation, &desc.instance_extensions)?;
         let sel = match device::select(
             &inst.instance,
@@ -491,8 +494,9 @@ impl Context {
             sel.info.device_type,
             sel.info.driver
         );
+        log::info!("driver workarounds: {}", sel.info.workarounds.summary());
         let retain = match host_heap {
-            HostHeap::Auto => sel.info.device_type == vk::PhysicalDeviceType::CPU,
+            HostHeap::Auto => sel.info.workarounds.has(Workaround::CpuDriverHeapChurn),
             HostHeap::Retain => true,
             HostHeap::System => false,
         };

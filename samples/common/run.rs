@@ -29,6 +29,8 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         app_name: S::NAME.to_string(),
         validation: args.validation || texmap::vk::validation_requested_by_env(),
         device: args.device.clone(),
+        // The process is the engine's: keep a CPU driver's per-frame memory mapped.
+        host_heap: texmap::vk::HostHeap::Auto,
         ..Default::default()
     })?;
     let report = render::<S>(&ctx, args);

@@ -257,6 +257,7 @@ impl<S: Sample> App<S> {
             device: self.args.device.clone(),
             instance_extensions: Surface::required_extensions(display)?,
             device_extensions: Surface::required_device_extensions(),
+            host_heap: texmap::vk::HostHeap::Auto,
             ..Default::default()
         })?;
         let surface = Surface::new(&ctx, display, handle)?;

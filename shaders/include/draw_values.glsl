@@ -4,11 +4,8 @@
 // fragment stage's DRAW_VALUES_IN_VARYINGS = 1, read once per vertex by forward.vert and passed
 // as flat varyings (engine/passes/forward.rs `DrawValues`).
 //
-// Why: lavapipe 22.3 loads a fragment shader's uniform-block and push-constant scalars lane by
-// lane (eight loads per eight-pixel step; its one-load path requires invocation 0 to be active,
-// which a fragment shader does not guarantee), while its vertex shaders load them once, and a
-// flat input costs one load per block of pixels. The values are bit-identical either way: flat
-// interpolation passes the provoking vertex's value through.
+// Why: the workaround table's FragmentUniformsPerLane (docs/drivers.md). The values are
+// bit-identical either way: flat interpolation passes the provoking vertex's value through.
 //
 // Locations (at most; the arrays are sized per pipeline by specialisation constants, below, to
 // what it passes, but never below four material vectors, one light and one shadow slot; engine/
