@@ -1773,6 +1773,8 @@ fn skinning_cases(quick: bool) -> Vec<Case> {
 }
 
 // The display of a linear image and its mean FLIP, shared with the tests.
+mod culling;
+
 #[path = "../tests/common/flip.rs"]
 mod flip;
 use flip::{mean_flip, srgb8};
@@ -2005,6 +2007,7 @@ fn all_cases(quick: bool, peers: &Path, msaa_counts: &[u32]) -> Vec<Case> {
     v.extend(skinning_cases(quick));
     v.extend(cascade_cases(quick));
     v.extend(aa_cases(quick, msaa_counts));
+    v.extend(culling::cases(quick));
     v.extend(peer_cases(peers.to_path_buf()));
     v
 }

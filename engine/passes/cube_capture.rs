@@ -308,6 +308,8 @@ impl CubeCapture {
                         skip: skip.clone(),
                         flip_winding: true,
                         sort_view: None,
+                        // A layered capture draws each object into six faces at once.
+                        cull: None,
                         display: None,
                         ibl: None,
                     },

@@ -174,6 +174,9 @@ pub struct ForwardTarget {
     /// The view blended objects are sorted back to front in (None: the scene camera's); a
     /// second view of the frame passes its own.
     pub sort_view: Option<glam::Mat4>,
+    /// The view-projection the uniforms draw with, to cull objects outside it
+    /// ([`crate::view::culling`]); None: every object is drawn.
+    pub cull: Option<glam::Mat4>,
     /// Write the display image ([`super::tonemap::DISPLAY_FORMAT`]) with this exposure instead
     /// of the linear one: the display transform fused into the lighting, for a frame where
     /// nothing else reads the linear image (exposure, clamp, sRGB encoding on store, opaque;
@@ -439,9 +442,18 @@ pub struct ForwardPass {
     warned: std::sync::atomic::AtomicBool,
     /// The sampler of the environment's images (image-based lighting only).
     ibl_sampler: Option<Arc<Sampler>>,
+    /// The last recorded pass's drawn (high half) and culled (low half) objects.
+    draws: std::sync::atomic::AtomicU64,
 }
 
 impl ForwardPass {
+    /// The objects the last recorded pass drew, and those it culled as outside its view
+    /// ([`ForwardTarget::cull`]).
+    pub fn last_draws(&self) -> (usize, usize) {
+        let v = self.draws.load(std::sync::atomic::Ordering::Relaxed);
+        ((v >> 32) as usize, (v & 0xffff_ffff) as usize)
+    }
+
     /// Creates the pipelines for `options`.
     pub fn new(ctx: &Context, options: ForwardOptions) -> Result<Self> {
         use crate::view::{BiasMode, Filter};
@@ -603,6 +615,7 @@ impl ForwardPass {
         Ok(Self {
             ibl_sampler,
             warned: std::sync::atomic::AtomicBool::new(false),
+            draws: std::sync::atomic::AtomicU64::new(0),
             ctx: ctx.clone(),
             stages,
             bindings,
@@ -813,6 +826,7 @@ impl ForwardPass {
         let aa = self.options.aa;
         let flip = target.flip_winding;
         let sort_view = target.sort_view;
+        let cull = target.cull.map(crate::view::Frustum::from_view_proj);
         let counts = light_counts(&scene.lights);
         // LitRenderer re-specialises when the lights change; a caller driving the pass directly
         // is told once.
@@ -839,6 +853,8 @@ impl ForwardPass {
                 None => None,
             };
             let view = sort_view.unwrap_or_else(|| scene.camera.view());
+            let seen = cull
+                .map(|f| crate::view::culling::visible(&f, &crate::view::culling::object_boxes(scene, gpu)));
             // Opaque and masked first (grouped by feature set: one pipeline each, front to back
             // within a group so that the depth test rejects hidden fragments before they are
             // shaded), then blended back to front.
@@ -847,6 +863,7 @@ impl ForwardPass {
                 .iter()
                 .enumerate()
                 .filter(|(i, _)| !skip.get(*i).copied().unwrap_or(false))
+                .filter(|(i, _)| seen.as_ref().is_none_or(|s| s[*i]))
                 .map(|(i, o)| {
                     let m = &scene.materials[o.material];
                     let blend = m.alpha_mode == AlphaMode::Blend;
@@ -862,6 +879,11 @@ impl ForwardPass {
                     a.1.cmp(&b.1).then(b.2.total_cmp(&a.2))
                 })
             });
+            let culled = seen.as_ref().map_or(0, |s| s.iter().filter(|v| !**v).count());
+            self.draws.store(
+                ((order.len() as u64) << 32) | culled as u64,
+                std::sync::atomic::Ordering::Relaxed,
+            );
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.

@@ -112,6 +112,10 @@ pub struct LitOptions {
     ///
     /// Default: `Antialiasing::default()` (single-sampled).
     pub aa: crate::view::Antialiasing,
+    /// View-frustum culling of the objects in the camera's view and in every shadow view.
+    ///
+    /// Default: `Culling::Frustum`.
+    pub culling: crate::view::Culling,
 }
 
 impl LitOptions {
@@ -299,7 +303,8 @@ impl LitRenderer {
         };
         // Always there: it owns no pipeline until a shadow pass is recorded, and the graph culls
         // the passes when the lighting does not read their maps (shadows off).
-        let shadow = ShadowPass::new(ctx, options.shadows.unwrap_or_default().format, frames_in_flight)?;
+        let mut shadow = ShadowPass::new(ctx, options.shadows.unwrap_or_default().format, frames_in_flight)?;
+        shadow.set_culling(options.culling);
         let uniforms = (0..frames_in_flight.max(1))
             .map(|i| {
                 ctx.create_buffer(&BufferDesc {
@@ -574,16 +579,21 @@ impl LitRenderer {
                 Some(exposure),
                 reduce,
             );
-            return hooks.after_tonemap(g, display, extent);
+            let out = hooks.after_tonemap(g, display, extent)?;
+            self.root(g, out);
+            return Ok(out);
         }
-        match self.shaded(g, slot, extent)? {
-            Shaded::Display(d) => Ok(d),
+        let out = match self.shaded(g, slot, extent)? {
+            Shaded::Display(d) => d,
             Shaded::Hdr(hdr) => {
                 let hdr = hooks.after_lighting(g, hdr, extent)?;
-                let display = self.display(g, hdr, extent);
-                hooks.after_tonemap(g, display, extent)
+                let display = self.display_transform(g, hdr, extent);
+                hooks.after_tonemap(g, display, extent)?
             }
-        }
+        };
+        // The frame's result is its root (not the display image a hook replaced).
+        self.root(g, out);
+        Ok(out)
     }
 
     /// Declares the shadow passes (one per shadow-casting light; those the lighting does not read
@@ -623,6 +633,18 @@ impl LitRenderer {
         hdr: ImageHandle,
         extent: vk::Extent2D,
     ) -> ImageHandle {
+        let out = self.display_transform(g, hdr, extent);
+        self.root(g, out);
+        out
+    }
+
+    /// [`LitRenderer::display`] without keeping the result.
+    fn display_transform<'a>(
+        &'a self,
+        g: &mut RenderGraph<'_, 'a>,
+        hdr: ImageHandle,
+        extent: vk::Extent2D,
+    ) -> ImageHandle {
         let exposure = match self.options.view {
             ViewMode::Lit => self.exposure,
             // A colour view: base colours are colours, sRGB-encoded like the lit image (no
@@ -634,9 +656,7 @@ impl LitRenderer {
             ViewMode::IblSpecular | ViewMode::IblDiffuse => 1.0,
             _ => TonemapPass::RAW,
         };
-        let out = self.tonemap.add(g, hdr, extent, exposure);
-        self.root(g, out);
-        out
+        self.tonemap.add(g, hdr, extent, exposure)
     }
 
     /// Keeps `out` (a display image) as the frame's root, or watches it when keeping is off.
@@ -646,6 +666,17 @@ impl LitRenderer {
         } else {
             g.watch(out);
         }
+    }
+
+    /// The shadow passes (their caster counts: [`ShadowPass::last_caster_draws`]).
+    pub fn shadow_pass(&self) -> &ShadowPass {
+        &self.shadow
+    }
+
+    /// The objects the last recorded lighting pass drew, and those it culled as outside the
+    /// view ([`LitOptions::culling`]).
+    pub fn last_draws(&self) -> (usize, usize) {
+        self.forward.last_draws()
     }
 
     /// The options the renderer was built with.
@@ -839,6 +870,7 @@ impl LitRenderer {
         display: Option<f32>,
     ) -> (ImageHandle, ImageHandle) {
         let samples = self.options.aa.msaa.max(1);
+        let cull = (self.options.culling == crate::view::Culling::Frustum).then_some(view_proj);
         let depth_image = |g: &mut RenderGraph<'_, 'a>| {
             g.create_image(
                 if samples > 1 {
@@ -859,6 +891,7 @@ impl LitRenderer {
         let Some(reflect) = &self.reflect else {
             let mut target = super::forward::ForwardTarget {
                 sort_view,
+                cull,
                 display,
                 ibl,
                 ..Default::default()
@@ -922,6 +955,7 @@ impl LitRenderer {
                 images,
                 skip,
                 sort_view,
+                cull,
                 // Sky first (blended objects) never fuses: see `fused_exposure`.
                 display: display.filter(|_| !sky_first),
                 ibl,

@@ -136,6 +136,10 @@ pub struct ShadowPass {
     projections: Vec<Vec<(ShadowProjection, ShadowSettings)>>,
     /// The casters drawn into each cascade of the last cascaded map recorded.
     cascade_draws: std::cell::RefCell<Vec<u32>>,
+    /// Whether casters outside a shadow view are left out of it.
+    culling: crate::view::Culling,
+    /// The last recorded single-view pass's (drawn, culled) casters.
+    caster_draws: std::cell::Cell<(usize, usize)>,
 }
 
 impl ShadowPass {
@@ -158,6 +162,8 @@ impl ShadowPass {
             layered: f.shader_output_layer && f.shader_output_viewport_index,
             multiview: ctx.info().multiview_cube_trusted(),
             fallback_warned: Default::default(),
+            culling: crate::view::Culling::default(),
+            caster_draws: Default::default(),
             format,
             written: Default::default(),
             projections: vec![Vec::new(); frames_in_flight.max(1)],
@@ -405,9 +411,8 @@ impl ShadowPass {
                 let bounds = *bounds.get_or_init(|| scene.bounds());
                 let view = light_view(light, bounds, settings.size).expect("directional or spot light");
                 self.mark_written(li, sig);
-                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0, &|_| {
-                    Some((0, 1))
-                })
+                let ranges = self.caster_views(scene, gpu, &[view.view_proj]);
+                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0, &|o| ranges[o])
             });
             maps.push(ShadowMap {
                 image: img,
@@ -504,6 +509,44 @@ impl ShadowPass {
             }
         }
         Ok(img)
+    }
+
+    /// Whether casters outside a shadow view are left out of it (on by default).
+    pub fn set_culling(&mut self, culling: crate::view::Culling) {
+        self.culling = culling;
+    }
+
+    /// The casters the last recorded single-view shadow pass (a spot or directional map, or a
+    /// cube face) drew, and those it left out as outside the view.
+    pub fn last_caster_draws(&self) -> (usize, usize) {
+        self.caster_draws.get()
+    }
+
+    /// Each caster's (first, count) range of `views` (view-projections) it may reach, None:
+    /// none. The views' near planes are ignored (the pipelines clamp depth, so a caster between
+    /// the light and the near plane still writes the map); with culling off, every view.
+    fn caster_views(&self, scene: &Scene, gpu: &GpuScene, views: &[Mat4]) -> Vec<InstanceRange> {
+        let n = views.len() as u32;
+        if self.culling == crate::view::Culling::Off {
+            return vec![Some((0, n)); scene.objects.len()];
+        }
+        let boxes = crate::view::culling::object_boxes(scene, gpu);
+        let frusta: Vec<crate::view::Frustum> = views
+            .iter()
+            .map(|&v| crate::view::Frustum::from_view_proj(v).without_near())
+            .collect();
+        let ranges: Vec<InstanceRange> = boxes
+            .iter()
+            .map(|b| {
+                let hits = |f: &crate::view::Frustum| b.is_none_or(|(lo, hi)| f.overlaps_box(lo, hi));
+                let first = frusta.iter().position(hits)? as u32;
+                let last = frusta.iter().rposition(hits)? as u32;
+                Some((first, last - first + 1))
+            })
+            .collect();
+        let drawn = ranges.iter().filter(|r| r.is_some()).count();
+        self.caster_draws.set((drawn, ranges.len() - drawn));
+        ranges
     }
 
     /// Records the casters of one depth pass: `mvp` per object, or, when `faces` (the pass's
@@ -633,8 +676,17 @@ impl ShadowPass {
                 p.layers(6);
             }
             img = p.depth(img, Load::Clear(1.0));
+            let bounds = bounds.clone();
             p.record(move |ctx| {
                 self.mark_written(li, sig);
+                let bounds = *bounds.get_or_init(|| scene.bounds());
+                let point = point_view(light, bounds, settings.size).expect("a point light");
+                // Layered: each caster's range of faces (the layer is the instance); multiview
+                // draws all six views at once, so a caster is left out only when it reaches none.
+                let mut ranges = self.caster_views(scene, gpu, &point.faces);
+                if mode == CubeMode::Multiview {
+                    ranges.iter_mut().for_each(|r| *r = r.map(|_| (0, 1)));
+                }
                 self.draw_casters(
                     ctx.cmd,
                     scene,
@@ -643,7 +695,7 @@ impl ShadowPass {
                     Mat4::IDENTITY,
                     Some((uniforms, mode)),
                     face_base,
-                    &|_| Some((0, if mode == CubeMode::Layered { 6 } else { 1 })),
+                    &|o| ranges[o],
                 )
             });
         } else {
@@ -658,8 +710,9 @@ impl ShadowPass {
                     if face == 5 {
                         self.mark_written(li, sig);
                     }
-                    self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0, &|_| {
-                        Some((0, 1))
+                    let ranges = self.caster_views(scene, gpu, &point.faces[face..face + 1]);
+                    self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0, &|o| {
+                        ranges[o]
                     })
                 });
             }

@@ -99,6 +99,9 @@ pub struct GpuScene {
     pub indices: Buffer,
     /// Per mesh, in [`Scene::meshes`] order.
     pub ranges: Vec<DrawRange>,
+    /// Per mesh, the box of its vertices' positions (lo > hi for a mesh without vertices), for
+    /// culling (`crate::view::culling`).
+    pub mesh_bounds: Vec<(glam::Vec3, glam::Vec3)>,
     /// Textures: the scene's images, each uploaded in the colour space(s) its uses need, and
     /// three 1x1 defaults at the end (white, flat normal, black).
     pub textures: Vec<Image>,
@@ -195,6 +198,7 @@ impl GpuScene {
         let mut vertices: Vec<Vertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut ranges = Vec::new();
+        let mut mesh_bounds = Vec::with_capacity(scene.meshes.len());
         for m in &scene.meshes {
             if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= m.vertices.len()) {
                 return Err(Error::Invalid(format!(
@@ -208,6 +212,16 @@ impl GpuScene {
                 index_count: m.indices.len() as u32,
                 base_vertex: vertices.len() as i32,
             });
+            mesh_bounds.push(m.vertices.iter().fold(
+                (
+                    glam::Vec3::splat(f32::INFINITY),
+                    glam::Vec3::splat(f32::NEG_INFINITY),
+                ),
+                |(lo, hi), v| {
+                    let p = glam::Vec3::from(v.position);
+                    (lo.min(p), hi.max(p))
+                },
+            ));
             vertices.extend_from_slice(&m.vertices);
             indices.extend_from_slice(&m.indices);
         }
@@ -414,6 +428,7 @@ impl GpuScene {
             )?,
             material_stride,
             ranges,
+            mesh_bounds,
             textures,
             samplers,
             bindings,

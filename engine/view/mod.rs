@@ -9,12 +9,14 @@
 
 mod antialiasing;
 mod cascades;
+pub mod culling;
 mod probes;
 mod shadow;
 mod uniforms;
 
 pub use antialiasing::*;
 pub use cascades::*;
+pub use culling::{Culling, Frustum};
 pub use probes::*;
 pub use shadow::*;
 pub use uniforms::*;

@@ -102,6 +102,10 @@ pub struct SampleArgs {
     /// lavapipe before Mesa 24.1), uniforms or varyings. The image is the same; the cost is not.
     #[arg(long, value_enum, default_value = "auto")]
     pub draw_values: DrawValuesChoice,
+    /// View-frustum culling of the objects in the camera's view and every shadow view: frustum
+    /// (default) or off. The image is the same; the cost is not.
+    #[arg(long, value_enum, default_value = "frustum")]
+    pub culling: CullingChoice,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,
@@ -1070,6 +1074,24 @@ impl From<DrawValuesChoice> for texmap::passes::forward::DrawValues {
     }
 }
 
+/// `--culling`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CullingChoice {
+    /// Every object in every view.
+    Off,
+    /// Objects outside a view are not drawn in it.
+    Frustum,
+}
+
+impl From<CullingChoice> for texmap::view::Culling {
+    fn from(c: CullingChoice) -> Self {
+        match c {
+            CullingChoice::Off => texmap::view::Culling::Off,
+            CullingChoice::Frustum => texmap::view::Culling::Frustum,
+        }
+    }
+}
+
 /// `on` or `off`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Toggle {
@@ -1319,6 +1341,7 @@ impl SampleArgs {
             shading: self.shading.into(),
             draw_values: self.draw_values.into(),
             aa: self.aa.settings(),
+            culling: self.culling.into(),
         }
     }
 }

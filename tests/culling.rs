@@ -1,0 +1,166 @@
+//! View-frustum culling on the GPU, under validation: the image with culling on equals the image
+//! with it off, byte for byte, for a camera among boxes that straddle every edge of its view, a
+//! spot light and a point light whose casters lie partly outside the camera's view (their
+//! shadows land on screen), and each light's own views; and what is culled is what lies outside.
+#![forbid(unsafe_code)]
+
+mod common;
+use common::{assert_clean, context};
+
+use ash::vk;
+use glam::{Mat4, Vec3};
+use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::passes::lit::{LitOptions, LitRenderer};
+use texmap::passes::readback::Readback;
+use texmap::passes::shadow::ShadowSettings;
+use texmap::passes::tonemap::DISPLAY_FORMAT;
+use texmap::scene::procedural::{cuboid, plane, SceneBuilder};
+use texmap::scene::{Camera, Light, Material, Scene};
+use texmap::view::{CubeMode, Culling};
+use texmap::vk::{Context, FrameRing};
+
+const EXTENT: vk::Extent2D = vk::Extent2D {
+    width: 320,
+    height: 180,
+};
+
+/// A floor, a ring of boxes all around the camera (most behind it or off to the sides, some
+/// across each edge of the view), a tall box behind the camera between it and the light, and
+/// `light`.
+fn scene(light: Light) -> Scene {
+    let mut b = SceneBuilder::new();
+    let floor = b.mesh(plane(60.0, 4));
+    let cube = b.mesh(cuboid(Vec3::ONE));
+    let grey = b.material(Material::color("grey", Vec3::splat(0.7), 0.6));
+    let red = b.material(Material::color("red", Vec3::new(0.8, 0.2, 0.1), 0.4));
+    b.object("floor", floor, grey, Mat4::IDENTITY);
+    for i in 0..48 {
+        let a = i as f32 / 48.0 * std::f32::consts::TAU;
+        let r = 4.0 + (i % 4) as f32 * 2.5;
+        let p = Vec3::new(r * a.cos(), 0.5, r * a.sin());
+        b.object(
+            &format!("box {i}"),
+            cube,
+            red,
+            Mat4::from_translation(p) * Mat4::from_rotation_y(a),
+        );
+    }
+    // Out of the camera's view (behind it), in the light's: its shadow falls in view.
+    b.object(
+        "pillar",
+        cube,
+        grey,
+        Mat4::from_translation(Vec3::new(0.0, 2.0, 3.0)) * Mat4::from_scale(Vec3::new(0.6, 4.0, 0.6)),
+    );
+    b.light(light);
+    b.camera(Camera {
+        eye: Vec3::new(0.0, 2.5, 2.0),
+        target: Vec3::new(0.0, 0.5, -6.0),
+        up: Vec3::Y,
+        fov_y: 55f32.to_radians(),
+        near: 0.1,
+        far: 40.0,
+    });
+    b.ambient(Vec3::splat(0.1));
+    b.build()
+}
+
+fn spot() -> Light {
+    Light::spot_candela(
+        Vec3::new(0.0, 7.0, 7.0),
+        Vec3::new(0.0, -1.0, -1.4),
+        Vec3::ONE,
+        60.0,
+        0.5,
+        0.7,
+    )
+}
+
+fn point() -> Light {
+    Light::point_candela(Vec3::new(1.0, 5.0, 4.0), Vec3::ONE, 40.0)
+}
+
+/// Renders three frames; returns the last image, the lighting pass's (drawn, culled) objects and
+/// the shadow pass's (drawn, culled) casters.
+fn render(ctx: &Context, scene: Scene, options: LitOptions) -> (Vec<u8>, (usize, usize), (usize, usize)) {
+    let fif = 2;
+    let mut lit = LitRenderer::with_options(ctx, scene, fif, options).unwrap();
+    let readback = Readback::new(ctx, "readback", DISPLAY_FORMAT, EXTENT).unwrap();
+    let mut ring = FrameRing::new(ctx, fif, 64).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    for n in 0..3 {
+        ring.record(|frame| {
+            lit.update(frame.slot, EXTENT)?;
+            let mut g = RenderGraph::new(&mut state);
+            let display = lit.frame(&mut g, frame.slot, EXTENT)?;
+            if n == 2 {
+                readback.add(&mut g, display);
+            }
+            g.compile()?.execute(frame, &mut resources)
+        })
+        .unwrap();
+    }
+    ring.finish().unwrap();
+    (
+        readback.rgba8().unwrap(),
+        lit.last_draws(),
+        lit.shadow_pass().last_caster_draws(),
+    )
+}
+
+fn options(culling: Culling, cube: CubeMode) -> LitOptions {
+    LitOptions {
+        shadows: Some(ShadowSettings {
+            size: 512,
+            cube,
+            update: texmap::view::ShadowUpdate::EveryFrame,
+            ..Default::default()
+        }),
+        culling,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn culling_leaves_the_image_unchanged_and_drops_what_is_outside() {
+    let Some(ctx) = context("culling_leaves_the_image_unchanged_and_drops_what_is_outside") else {
+        return;
+    };
+    let objects = scene(spot()).objects.len();
+    for (name, light, cube) in [
+        ("spot", spot(), CubeMode::Layered),
+        ("point, layered", point(), CubeMode::Layered),
+        ("point, six passes", point(), CubeMode::SixPasses),
+    ] {
+        let (off, off_draws, off_casters) = render(&ctx, scene(light), options(Culling::Off, cube));
+        let (on, on_draws, on_casters) = render(&ctx, scene(light), options(Culling::Frustum, cube));
+        assert_eq!(off_draws, (objects, 0), "{name}: culling off draws everything");
+        assert_eq!(off_casters.1, 0, "{name}: culling off leaves no caster out");
+        // Most of the ring is behind the camera or beside the view.
+        let (drawn, culled) = on_draws;
+        assert_eq!(drawn + culled, objects, "{name}");
+        assert!(culled >= objects / 3, "{name}: only {culled} of {objects} culled");
+        let diff = off.iter().zip(&on).filter(|(a, b)| a != b).count();
+        assert_eq!(diff, 0, "{name}: {diff} bytes differ with culling on");
+        eprintln!("{name}: camera view drew {drawn} of {objects}; last shadow view drew {on_casters:?} (drawn, culled)");
+        if name == "spot" {
+            assert!(on_casters.1 > 0, "the spot's view leaves casters out");
+        }
+    }
+    // The pillar is out of the camera's view and in the spot's: its shadow is in the image.
+    let (with, _, _) = render(&ctx, scene(spot()), options(Culling::Frustum, CubeMode::Layered));
+    let mut no_pillar = scene(spot());
+    no_pillar.objects.retain(|o| o.name != "pillar");
+    let (without, _, _) = render(&ctx, no_pillar, options(Culling::Frustum, CubeMode::Layered));
+    let changed = with
+        .chunks(4)
+        .zip(without.chunks(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        changed > 200,
+        "the off-screen pillar's shadow changed only {changed} pixels"
+    );
+    assert_clean(&ctx);
+}
