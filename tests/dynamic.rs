@@ -475,3 +475,139 @@ fn a_mirror_added_mid_run_gets_its_probe() {
     drop((from_start, without, lit));
     assert_clean(&ctx);
 }
+
+/// A second view placed into the first (`passes::compose`): a minimap at its own size in the
+/// top-right corner holds exactly the second view's pixels, a half-size inset in the top-left
+/// keeps its mean colour, and every other pixel is the first view's.
+#[test]
+fn a_second_view_is_placed_into_the_first() {
+    use texmap::passes::compose::{place, Rect};
+    let Some(ctx) = context("a_second_view_is_placed_into_the_first") else {
+        return;
+    };
+    let scene: Scene = procedural::shadow_demo(procedural::ShadowLight::Spot);
+    let inset = View {
+        camera: Camera {
+            eye: Vec3::new(-6.0, 5.0, 4.0),
+            ..scene.camera
+        },
+        extent: vk::Extent2D {
+            width: 64,
+            height: 48,
+        },
+    };
+    let single = |camera: Camera, extent: vk::Extent2D| {
+        let mut s = scene.clone();
+        s.camera = camera;
+        texmap::passes::lit::render_rgba8_with(&ctx, s, extent, 3, options()).unwrap()
+    };
+    let want_main = single(scene.camera, EXTENT);
+    let want_inset = single(inset.camera, inset.extent);
+    let corner = Rect::top_right(EXTENT, inset.extent, 4);
+    let small = Rect {
+        x: 0,
+        y: 0,
+        width: 32,
+        height: 24,
+    };
+    let mut lit = LitRenderer::with_options(&ctx, scene.clone(), FIF, options()).unwrap();
+    let rb: Vec<Readback> = (0..FIF)
+        .map(|i| Readback::new(&ctx, &format!("composed {i}"), DISPLAY_FORMAT, EXTENT).unwrap())
+        .collect();
+    let mut ring = FrameRing::new(&ctx, FIF, 64).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(&ctx);
+    let mut last = 0;
+    for _ in 0..3 {
+        ring.record(|frame| {
+            lit.update(frame.slot, EXTENT)?;
+            lit.update_views(frame.slot, &[inset])?;
+            let mut g = RenderGraph::new(&mut state);
+            let maps = lit.shadow_maps(&mut g, frame.slot)?;
+            let cubes = lit.captures(&mut g, frame.slot, &maps);
+            let a = lit.lighting(&mut g, frame.slot, EXTENT, &maps, &cubes);
+            let b = lit.lighting_view(&mut g, frame.slot, 0, &maps, &cubes).unwrap();
+            let a = lit.display(&mut g, a, EXTENT);
+            let b = lit.display(&mut g, b, inset.extent);
+            let c = place(&mut g, b, inset.extent, a, EXTENT, corner)?;
+            let d = place(&mut g, b, inset.extent, c, EXTENT, small)?;
+            // Errors name the problem.
+            let outside = Rect { x: 150, ..corner };
+            assert!(place(&mut g, b, inset.extent, d, EXTENT, outside)
+                .unwrap_err()
+                .to_string()
+                .contains("outside the 160x90 target"));
+            assert!(place(&mut g, d, EXTENT, d, EXTENT, small).is_err());
+            rb[frame.slot].add(&mut g, d);
+            last = frame.slot;
+            g.compile()?.execute(frame, &mut resources)
+        })
+        .unwrap();
+    }
+    ring.finish().unwrap();
+    let got = rb[last].rgba8().unwrap();
+    let inside = |r: Rect, x: u32, y: u32| x >= r.x && x < r.x + r.width && y >= r.y && y < r.y + r.height;
+    let px = |img: &[u8], w: u32, x: u32, y: u32| {
+        let i = 4 * (y * w + x) as usize;
+        [img[i], img[i + 1], img[i + 2]]
+    };
+    let (mut outside_diff, mut corner_diff) = (0, 0);
+    for y in 0..EXTENT.height {
+        for x in 0..EXTENT.width {
+            let g = px(&got, EXTENT.width, x, y);
+            if inside(corner, x, y) {
+                let w = px(&want_inset, inset.extent.width, x - corner.x, y - corner.y);
+                corner_diff += (g != w) as u32;
+            } else if !inside(small, x, y) {
+                outside_diff += (g != px(&want_main, EXTENT.width, x, y)) as u32;
+            }
+        }
+    }
+    assert_eq!(
+        corner_diff, 0,
+        "the minimap at its own size is the second view's pixels"
+    );
+    assert_eq!(outside_diff, 0, "the rest is the first view's pixels");
+    // The half-size inset: its mean linear colour is the second view's (a linear blit of an
+    // sRGB image filters in linear light).
+    let decode = |c: u8| {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let mean = |img: &[u8], w: u32, r: Rect| {
+        let mut m = [0.0f64; 3];
+        for y in r.y..r.y + r.height {
+            for x in r.x..r.x + r.width {
+                let p = px(img, w, x, y);
+                for k in 0..3 {
+                    m[k] += decode(p[k]) / (r.width * r.height) as f64;
+                }
+            }
+        }
+        m
+    };
+    let all = Rect {
+        x: 0,
+        y: 0,
+        width: inset.extent.width,
+        height: inset.extent.height,
+    };
+    let (m_small, m_inset) = (
+        mean(&got, EXTENT.width, small),
+        mean(&want_inset, inset.extent.width, all),
+    );
+    for k in 0..3 {
+        assert!(
+            (m_small[k] - m_inset[k]).abs() <= 0.02 * m_inset[k].max(0.05),
+            "channel {k}: inset mean {:.4}, the view's {:.4}",
+            m_small[k],
+            m_inset[k]
+        );
+    }
+    drop(lit);
+    assert_clean(&ctx);
+}

@@ -84,6 +84,11 @@ pub struct BufferHandle {
 }
 
 impl ImageHandle {
+    /// Whether `other` names the same image (any version).
+    pub fn same_resource(self, other: ImageHandle) -> bool {
+        self.id == other.id
+    }
+
     /// The version this handle names (0: not written yet).
     pub fn version(self) -> u32 {
         self.version

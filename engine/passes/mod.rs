@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 
 pub mod accumulate;
+pub mod compose;
 pub mod cube_capture;
 pub mod depth_range;
 pub mod equirect;
