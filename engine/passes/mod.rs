@@ -7,6 +7,7 @@ pub mod cube_capture;
 pub mod depth_range;
 pub mod equirect;
 pub mod forward;
+pub mod grain;
 pub mod ibl;
 pub mod lit;
 pub mod material;

@@ -88,10 +88,12 @@ impl<E: Effect> Sample for AccumSample<E> {
 
     fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
         let a = &args.accum;
-        if args.vignette > 0.0 {
-            return Err(texmap::Error::Invalid(
-                "--vignette applies to the lit samples, not to the accumulation samples".into(),
-            ));
+        for (flag, v) in [("--vignette", args.vignette), ("--grain", args.grain)] {
+            if v > 0.0 {
+                return Err(texmap::Error::Invalid(format!(
+                    "{flag} applies to the lit samples, not to the accumulation samples"
+                )));
+            }
         }
         let embedded = match &args.scene {
             Some(_) => Embedded::still(args.scene_or(Scene::default)?),

@@ -153,6 +153,10 @@ pub struct SampleArgs {
     /// linear image, blended by this strength in [0, 1] (0: off).
     #[arg(long, default_value_t = 0.0, value_parser = parse_strength)]
     pub vignette: f32,
+    /// Film grain of the lit samples' linear image: each pixel scaled by 1 ± up to this strength
+    /// in [0, 1], a new pattern every frame (0: off).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_strength)]
+    pub grain: f32,
     /// Also write the linear image the view shows as float32 RGBA .npy (height × width × 4, rows
     /// top first), or OpenEXR when the file ends in .exr: HDR radiance for lit (the accumulated
     /// image in the accumulation samples), base colour for unlit, the unit normal's xyz for

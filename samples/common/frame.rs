@@ -1,5 +1,5 @@
 //! The lit samples' frame, declared over the engine's graph functions in the order the
-//! techniques run: shadow maps → probe captures → lighting → vignette → display. Every pass is
+//! techniques run: shadow maps → probe captures → lighting → vignette → grain → display. Every pass is
 //! declared only when the scene and the command line ask for it, and anything the display does
 //! not read is culled by the graph.
 
@@ -9,7 +9,7 @@ use ash::vk;
 use texmap::graph::{ImageHandle, RenderGraph};
 use texmap::passes::lit::{FrameHooks, LitRenderer};
 use texmap::passes::readback::Readback;
-use texmap::passes::vignette;
+use texmap::passes::{grain, vignette};
 use texmap::view::{linear_format, ViewMode};
 use texmap::vk::Context;
 use texmap::Result;
@@ -22,6 +22,10 @@ use crate::SampleArgs;
 pub struct FrameOptions {
     /// `--vignette`: strength of the cos⁴ vignette (0: none, no pass).
     pub vignette: f32,
+    /// `--grain`: strength of the film grain (0: none, no pass).
+    pub grain: f32,
+    /// Frames the grain has been drawn in (its seed: a new pattern each frame).
+    grain_frames: Cell<u32>,
     /// `--float-out`: a readback per frame slot of the linear image the view shows.
     float: Vec<Readback>,
     /// The slot of the last frame that read the linear image back.
@@ -46,6 +50,8 @@ impl FrameOptions {
         };
         Ok(Self {
             vignette: args.vignette,
+            grain: args.grain,
+            grain_frames: Cell::new(0),
             float,
             float_slot: Cell::new(0),
         })
@@ -81,7 +87,8 @@ struct SampleHooks<'a> {
 
 impl<'a> FrameHooks<'a> for SampleHooks<'a> {
     fn uses_linear(&self) -> bool {
-        (self.options.vignette > 0.0 && self.lit.options().view == ViewMode::Lit)
+        let lit = self.lit.options().view == ViewMode::Lit;
+        (lit && (self.options.vignette > 0.0 || self.options.grain > 0.0))
             || self.options.float.get(self.slot).is_some()
     }
 
@@ -101,6 +108,17 @@ impl<'a> FrameHooks<'a> for SampleHooks<'a> {
                 strength: options.vignette,
             };
             hdr = vignette::add(g, lit.context(), inputs)?;
+        }
+        if options.grain > 0.0 && lit.options().view == ViewMode::Lit {
+            let seed = options.grain_frames.get() % (grain::MAX_SEED + 1);
+            options.grain_frames.set(seed + 1);
+            let inputs = grain::Inputs {
+                hdr,
+                extent,
+                strength: options.grain,
+                seed,
+            };
+            hdr = grain::add(g, lit.context(), inputs)?;
         }
         if let Some(r) = options.float.get(self.slot) {
             r.add(g, hdr);
