@@ -168,5 +168,43 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
             }),
         });
     }
+    if !quick {
+        v.push(Case {
+            technique: "culling",
+            config: "memory-per-object".into(),
+            run: Box::new(|ctx, _| {
+                // Resident memory with the field at 2,000 and then 10,000 objects, each after
+                // five frames in view with culling off (every object drawn, its commands
+                // recorded): the slope is what one more object costs the process (the
+                // engine's scene and its per-draw state, the driver's recorded commands).
+                let mut rss = Vec::new();
+                for n in [2_000usize, 10_000] {
+                    let mut scene = field(n);
+                    scene.camera = view(n, "all");
+                    let mut w = Lit(LitRenderer::with_options(ctx, scene, 2, options(Culling::Off))?);
+                    let t = time(ctx, &mut w, SMALL, 1, 4)?;
+                    ctx.wait_idle()?;
+                    rss.push((resident_kb(), t));
+                }
+                let per_object = (rss[1].0 - rss[0].0) / 8_000.0;
+                Ok(row(
+                    "culling",
+                    "memory-per-object",
+                    SMALL,
+                    &rss[1].1,
+                    per_object,
+                    "KiB resident per object (2,000 to 10,000 objects, all drawn)",
+                ))
+            }),
+        });
+    }
     v
+}
+
+/// This process's resident memory in KiB (`/proc/self/statm`), NaN where it cannot be read.
+fn resident_kb() -> f64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<f64>().ok())
+        .map_or(f64::NAN, |pages| pages * 4.0)
 }
