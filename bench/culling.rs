@@ -1,14 +1,15 @@
 //! View-frustum culling: N copies of one box (one mesh, one material, N objects) on a floor
 //! under a sun whose shadow map is cached, at 320x180, seen three ways: from above (all in
 //! view), from the middle of the field with a 36° horizontal field of view (about a tenth in
-//! view), and looking up at the sky (none in view); culling off and on. The error column is the
-//! number of bytes of the image that differ from culling off (0 expected). For each N, the
+//! view), and looking up at the sky (none in view); culling off and on (one draw per object),
+//! and culling with automatic instancing. The error column is the number of bytes of the image
+//! that differ from culling and instancing off (0 expected). For each N, the
 //! "tenth alone" row times a scene holding only the objects the tenth view may see: the bar
 //! is that culling makes the tenth view cost no more than 1.3× that.
 
 use super::*;
 use texmap::view::culling::{visible, world_box};
-use texmap::view::{Culling, Frustum};
+use texmap::view::{Culling, Frustum, Instancing};
 
 const SMALL: vk::Extent2D = vk::Extent2D {
     width: 320,
@@ -100,13 +101,14 @@ fn only_visible(scene: &Scene, camera: Camera) -> Scene {
     s
 }
 
-fn options(culling: Culling) -> LitOptions {
+fn options(culling: Culling, instancing: Instancing) -> LitOptions {
     LitOptions {
         shadows: Some(ShadowSettings {
             size: 1024,
             ..Default::default()
         }),
         culling,
+        instancing,
         ..Default::default()
     }
 }
@@ -116,7 +118,11 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
     let mut v = Vec::new();
     for &n in counts {
         for which in ["all", "tenth", "away"] {
-            for (cname, culling) in [("off", Culling::Off), ("frustum", Culling::Frustum)] {
+            for (cname, culling, instancing) in [
+                ("off", Culling::Off, Instancing::Off),
+                ("frustum", Culling::Frustum, Instancing::Off),
+                ("frustum-instanced", Culling::Frustum, Instancing::On),
+            ] {
                 v.push(Case {
                     technique: "culling",
                     config: format!("{n}-{which}-{cname}"),
@@ -128,12 +134,14 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
                                 ctx,
                                 scene.clone(),
                                 2,
-                                options(culling),
+                                options(culling, instancing),
                             )?);
                             time(ctx, &mut w, SMALL, sz.warmup.min(3), sz.frames.min(10))?
                         };
-                        let on = render_rgba8_with(ctx, scene.clone(), SMALL, 2, options(culling))?;
-                        let off = render_rgba8_with(ctx, scene, SMALL, 2, options(Culling::Off))?;
+                        let o = options(culling, instancing);
+                        let on = render_rgba8_with(ctx, scene.clone(), SMALL, 2, o)?;
+                        let base = options(Culling::Off, Instancing::Off);
+                        let off = render_rgba8_with(ctx, scene, SMALL, 2, base)?;
                         let differ = on.iter().zip(&off).filter(|(a, b)| a != b).count();
                         Ok(row(
                             "culling",
@@ -141,7 +149,7 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
                             SMALL,
                             &t,
                             differ as f64,
-                            "bytes differing from culling off",
+                            "bytes differing from culling and instancing off",
                         ))
                     }),
                 });
@@ -155,7 +163,12 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
                 let mut scene = only_visible(&field(n), camera);
                 scene.camera = camera;
                 let kept = scene.objects.len() - 1;
-                let mut w = Lit(LitRenderer::with_options(ctx, scene, 2, options(Culling::Off))?);
+                let mut w = Lit(LitRenderer::with_options(
+                    ctx,
+                    scene,
+                    2,
+                    options(Culling::Off, Instancing::Off),
+                )?);
                 let t = time(ctx, &mut w, SMALL, sz.warmup.min(3), sz.frames.min(10))?;
                 Ok(row(
                     "culling",
@@ -181,7 +194,12 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
                 for n in [2_000usize, 10_000] {
                     let mut scene = field(n);
                     scene.camera = view(n, "all");
-                    let mut w = Lit(LitRenderer::with_options(ctx, scene, 2, options(Culling::Off))?);
+                    let mut w = Lit(LitRenderer::with_options(
+                        ctx,
+                        scene,
+                        2,
+                        options(Culling::Off, Instancing::Off),
+                    )?);
                     let t = time(ctx, &mut w, SMALL, 1, 4)?;
                     ctx.wait_idle()?;
                     rss.push((resident_kb(), t));

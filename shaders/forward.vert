@@ -6,7 +6,12 @@
 // Lavapipe 22.3 copies every vertex output and sets up every declared fragment input for each
 // triangle, read or not, so on a dense mesh the unused interpolants cost more than the shading
 // (engine/passes/material.rs `Feature::textured` picks the variant).
+// INSTANCED: the camera views' automatic instancing (engine/passes/forward.rs `Instances`):
+// the object-to-world transform of instance i is entry i of the Instances buffer (the first
+// instance of a draw is its batch's place there), not the push constant.
 // @variant textured TEXTURED=1
+// @variant instanced INSTANCED=1
+// @variant instanced_textured INSTANCED=1 TEXTURED=1
 // @variant capture CAPTURE=1
 // @variant capture_textured CAPTURE=1 TEXTURED=1
 // @variant capture_layered CAPTURE=1 LAYERED=1
@@ -27,6 +32,12 @@ layout(location = 5) in vec4 in_color;
 
 layout(set = 0, binding = 0) uniform Frame { FrameUniforms u; };
 layout(set = 0, binding = 1) uniform Materials { Material draw_material; };  // this draw's (scene/gpu.rs)
+#ifdef INSTANCED
+layout(set = 0, binding = 30, std430) readonly buffer Instances { mat4 instance_model[]; };
+#define MODEL instance_model[gl_InstanceIndex]
+#else
+#define MODEL pc.model
+#endif
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
@@ -73,13 +84,14 @@ vec2 tex_uv(int slot) {
 #endif
 
 void main() {
-    vec4 world = pc.model * vec4(in_position, 1.0);
+    mat4 model = MODEL;
+    vec4 world = model * vec4(in_position, 1.0);
     v_world = world.xyz;
     // Inverse transpose keeps normals perpendicular under non-uniform scale.
-    v_normal = transpose(inverse(mat3(pc.model))) * in_normal;
+    v_normal = transpose(inverse(mat3(model))) * in_normal;
     v_color = in_color;
 #ifdef TEXTURED
-    v_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w * pc.handedness);
+    v_tangent = vec4(mat3(model) * in_tangent.xyz, in_tangent.w * pc.handedness);
     v_uv = vec4(in_uv0, in_uv1);
     v_tex01 = vec4(tex_uv(TEX_BASE), tex_uv(TEX_NORMAL));
     v_tex23 = vec4(tex_uv(TEX_OCCLUSION), tex_uv(TEX_EMISSIVE));

@@ -2,6 +2,7 @@
 //! with it off, byte for byte, for a camera among boxes that straddle every edge of its view, a
 //! spot light and a point light whose casters lie partly outside the camera's view (their
 //! shadows land on screen), and each light's own views; and what is culled is what lies outside.
+//! The same for automatic instancing: on and off give the same bytes, with fewer draw calls.
 #![forbid(unsafe_code)]
 
 mod common;
@@ -83,6 +84,16 @@ fn point() -> Light {
 /// Renders three frames; returns the last image, the lighting pass's (drawn, culled) objects and
 /// the shadow pass's (drawn, culled) casters.
 fn render(ctx: &Context, scene: Scene, options: LitOptions) -> (Vec<u8>, (usize, usize), (usize, usize)) {
+    let (image, draws, casters, _) = render_counted(ctx, scene, options);
+    (image, draws, casters)
+}
+
+/// [`render`] and the lighting pass's draw calls.
+fn render_counted(
+    ctx: &Context,
+    scene: Scene,
+    options: LitOptions,
+) -> (Vec<u8>, (usize, usize), (usize, usize), usize) {
     let fif = 2;
     let mut lit = LitRenderer::with_options(ctx, scene, fif, options).unwrap();
     let readback = Readback::new(ctx, "readback", DISPLAY_FORMAT, EXTENT).unwrap();
@@ -106,6 +117,7 @@ fn render(ctx: &Context, scene: Scene, options: LitOptions) -> (Vec<u8>, (usize,
         readback.rgba8().unwrap(),
         lit.last_draws(),
         lit.shadow_pass().last_caster_draws(),
+        lit.last_draw_calls(),
     )
 }
 
@@ -162,5 +174,39 @@ fn culling_leaves_the_image_unchanged_and_drops_what_is_outside() {
         changed > 200,
         "the off-screen pillar's shadow changed only {changed} pixels"
     );
+    assert_clean(&ctx);
+}
+
+#[test]
+fn instancing_leaves_the_image_unchanged_with_fewer_draws() {
+    let Some(ctx) = context("instancing_leaves_the_image_unchanged_with_fewer_draws") else {
+        return;
+    };
+    use texmap::view::Instancing;
+    for culling in [Culling::Off, Culling::Frustum] {
+        let with = |instancing| LitOptions {
+            instancing,
+            ..options(culling, CubeMode::Layered)
+        };
+        let (one, draws_one, _, calls_one) = render_counted(&ctx, scene(spot()), with(Instancing::Off));
+        let (inst, draws_inst, _, calls_inst) = render_counted(&ctx, scene(spot()), with(Instancing::On));
+        assert_eq!(draws_one, draws_inst, "{culling:?}: the same objects drawn");
+        assert_eq!(
+            calls_one, draws_one.0,
+            "{culling:?}: one draw per object without instancing"
+        );
+        // The ring's 48 boxes share a mesh and a material: a few runs of visible ones, plus the
+        // floor and the pillar (the same box mesh, another material).
+        assert!(
+            calls_inst * 4 <= calls_one,
+            "{culling:?}: {calls_inst} instanced draws for {calls_one} objects"
+        );
+        let diff = one.iter().zip(&inst).filter(|(a, b)| a != b).count();
+        assert_eq!(diff, 0, "{culling:?}: {diff} bytes differ with instancing on");
+        eprintln!(
+            "{culling:?}: {} objects in {calls_inst} instanced draws",
+            draws_inst.0
+        );
+    }
     assert_clean(&ctx);
 }

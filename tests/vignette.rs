@@ -8,12 +8,9 @@ mod common;
 use common::{assert_clean, context};
 
 use ash::vk;
-use texmap::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
-use texmap::passes::readback::Readback;
 use texmap::passes::vignette::{self, Inputs};
 use texmap::scene::Camera;
-use texmap::view::HDR_FORMAT;
-use texmap::vk::{Context, FrameRing};
+use texmap::vk::Context;
 
 const EXTENT: vk::Extent2D = vk::Extent2D {
     width: 64,
@@ -34,39 +31,16 @@ fn camera() -> Camera {
 
 /// The vignetted constant image (RGBA, f32), or with `read = false` the plan's culled passes.
 fn run(ctx: &Context, strength: f32, read: bool) -> (Vec<f32>, Vec<String>) {
-    let readback = Readback::new(ctx, "vignette readback", HDR_FORMAT, EXTENT).unwrap();
-    let mut ring = FrameRing::new(ctx, 1, 8).unwrap();
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
     let cam = camera();
-    let mut culled = Vec::new();
-    ring.record(|frame| {
-        let mut g = RenderGraph::new(&mut state);
-        let img = g.create_image(
-            "gray",
-            GraphImageDesc::d2(HDR_FORMAT, EXTENT.width, EXTENT.height),
-        );
-        let img = g
-            .add_pass("gray", PassKind::Raster)
-            .color(img, Load::Clear([GRAY, GRAY, GRAY, 1.0]));
-        let out = vignette::add(
-            &mut g,
-            ctx,
-            Inputs {
-                hdr: img,
-                extent: EXTENT,
-                camera: &cam,
-                strength,
-            },
-        )?;
-        readback.add(&mut g, if read { out } else { img });
-        let compiled = g.compile()?;
-        culled = compiled.plan().culled.iter().map(|c| c.to_string()).collect();
-        compiled.execute(frame, &mut resources)
+    common::constant_through(ctx, EXTENT, GRAY, read, |g, hdr| {
+        let inputs = Inputs {
+            hdr,
+            extent: EXTENT,
+            camera: &cam,
+            strength,
+        };
+        vignette::add(g, ctx, inputs)
     })
-    .unwrap();
-    ring.finish().unwrap();
-    (readback.rgba_f32().unwrap(), culled)
 }
 
 /// Largest relative error of `px` against GRAY × `law(ndc)` over every pixel centre.

@@ -312,6 +312,7 @@ impl CubeCapture {
                         cull: None,
                         display: None,
                         ibl: None,
+                        instances: None,
                     },
                 );
                 cube = out.hdr;

@@ -48,6 +48,8 @@ assert_glsl_layout!(
         shaders::FORWARD_VERT_CAPTURE_TEXTURED.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
         shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED.structs,
+        shaders::FORWARD_VERT_INSTANCED.structs,
+        shaders::FORWARD_VERT_INSTANCED_TEXTURED.structs,
     ],
     "Push" => Push { model, material, handedness, face, exposure }
 );
@@ -120,6 +122,74 @@ pub struct ForwardOptions {
     ///
     /// Default: `Antialiasing::default()` (single-sampled).
     pub aa: crate::view::Antialiasing,
+    /// Automatic instancing (camera views only, not captures): the transforms come from the
+    /// [`ForwardTarget::instances`] buffer, and objects that share a mesh, a material and a
+    /// handedness draw as one instanced draw.
+    ///
+    /// Default: `false`.
+    pub instanced: bool,
+}
+
+/// A scene's objects in the order an instanced pass reads their transforms: batches of objects
+/// that share a mesh, a material and a handedness (a blended object is a batch of its own, as
+/// it is sorted on its own), each a contiguous range of [`InstanceLayout::order`].
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct InstanceLayout {
+    /// Object indices in buffer order: entry i of the buffer holds the transform of object
+    /// `order[i]`.
+    pub order: Vec<u32>,
+    /// The batches, as ranges of `order`.
+    pub batches: Vec<std::ops::Range<u32>>,
+}
+
+impl InstanceLayout {
+    /// The layout of `scene`'s objects (batches in order of their first object).
+    pub fn of(scene: &Scene) -> InstanceLayout {
+        let mut first: std::collections::HashMap<(usize, usize, bool), usize> = Default::default();
+        let mut members: Vec<Vec<u32>> = Vec::new();
+        for (i, o) in scene.objects.iter().enumerate() {
+            let blend = scene
+                .materials
+                .get(o.material)
+                .is_some_and(|m| m.alpha_mode == AlphaMode::Blend);
+            let key = (o.mesh, o.material, o.transform.determinant() < 0.0);
+            let b = match (blend, first.get(&key)) {
+                (false, Some(&b)) => b,
+                _ => {
+                    members.push(Vec::new());
+                    if !blend {
+                        first.insert(key, members.len() - 1);
+                    }
+                    members.len() - 1
+                }
+            };
+            members[b].push(i as u32);
+        }
+        let mut layout = InstanceLayout::default();
+        for m in members {
+            let start = layout.order.len() as u32;
+            layout.order.extend(m);
+            layout.batches.push(start..layout.order.len() as u32);
+        }
+        layout
+    }
+
+    /// The transforms in buffer order, as the shader reads them (column-major `mat4`).
+    pub fn transforms<'s>(&'s self, scene: &'s Scene) -> impl Iterator<Item = [f32; 16]> + 's {
+        self.order
+            .iter()
+            .map(|&i| scene.objects[i as usize].transform.to_cols_array())
+    }
+}
+
+/// What an instanced pass reads: this frame slot's buffer of transforms (written from
+/// [`InstanceLayout::transforms`]) and its layout.
+#[derive(Debug, Clone, Copy)]
+pub struct Instances<'a> {
+    /// A storage buffer of `mat4`, at least one per object.
+    pub buffer: &'a Buffer,
+    /// The order it was written in.
+    pub layout: &'a InstanceLayout,
 }
 
 /// How the lighting pass shades with the environment's light.
@@ -158,7 +228,7 @@ impl DrawValues {
 
 /// Where the forward pass draws, and what it leaves out.
 #[derive(Debug, Clone, Default)]
-pub struct ForwardTarget {
+pub struct ForwardTarget<'a> {
     /// Colour and depth images to draw into (None: new transients of the pass's extent).
     pub images: Option<(ImageHandle, ImageHandle)>,
     /// The layer of both images to draw into (a six-pass capture's face), None for all layers.
@@ -188,6 +258,9 @@ pub struct ForwardTarget {
     /// The environment's filtered images, read when the pass was made with
     /// [`ForwardOptions::ibl`] (required then; ignored otherwise).
     pub ibl: Option<IblImages>,
+    /// The transforms of a pass made with [`ForwardOptions::instanced`] (required then;
+    /// ignored otherwise).
+    pub instances: Option<Instances<'a>>,
 }
 
 /// The images the lighting reads, in this frame's graph.
@@ -241,7 +314,13 @@ impl ForwardOptions {
             draw_values: DrawValues::Auto,
             ibl: None,
             aa: Default::default(),
+            instanced: false,
         }
+    }
+
+    /// The same options with automatic instancing on or off.
+    pub fn with_instancing(self, instanced: bool) -> Self {
+        Self { instanced, ..self }
     }
 
     /// The same options with anti-aliasing `aa`.
@@ -359,6 +438,11 @@ const IBL_DFG: u32 = ibl_binding("ibl_dfg");
 const IBL_IRRADIANCE: u32 = ibl_binding("ibl_irradiance");
 
 const FRAME: u32 = binding("Frame");
+/// The instanced vertex stage's transforms.
+const INSTANCES: u32 = match shaders::FORWARD_VERT_INSTANCED.binding("Instances") {
+    Some(b) => b.binding,
+    None => panic!("forward.vert (instanced variant) declares no Instances buffer"),
+};
 const MATERIALS: u32 = binding("Materials");
 /// The material textures in slot order (`TEX_BASE` ..).
 const MATERIAL_TEXTURES: [u32; crate::scene::TEX_SLOTS] = [
@@ -444,6 +528,8 @@ pub struct ForwardPass {
     ibl_sampler: Option<Arc<Sampler>>,
     /// The last recorded pass's drawn (high half) and culled (low half) objects.
     draws: std::sync::atomic::AtomicU64,
+    /// The last recorded pass's draw calls.
+    draw_calls: std::sync::atomic::AtomicU64,
 }
 
 impl ForwardPass {
@@ -454,8 +540,18 @@ impl ForwardPass {
         ((v >> 32) as usize, (v & 0xffff_ffff) as usize)
     }
 
-    /// Creates the pipelines for `options`.
+    /// The draw calls the last recorded pass made (fewer than its objects when instanced).
+    pub fn last_draw_calls(&self) -> usize {
+        self.draw_calls.load(std::sync::atomic::Ordering::Relaxed) as usize
+    }
+
+    /// Creates the pipelines for `options` (instancing applies to camera views only: a capture
+    /// pass is made without it).
     pub fn new(ctx: &Context, options: ForwardOptions) -> Result<Self> {
+        let options = ForwardOptions {
+            instanced: options.instanced && options.capture.is_none(),
+            ..options
+        };
         use crate::view::{BiasMode, Filter};
         let shadows = options.shadow.is_some();
         let (filter, kernel, bias) = match options.shadow {
@@ -560,6 +656,8 @@ impl ForwardPass {
                 (true, true, true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL_COVERAGE,
             };
             let vs = match (options.capture, textured) {
+                (None, false) if options.instanced => &shaders::FORWARD_VERT_INSTANCED,
+                (None, true) if options.instanced => &shaders::FORWARD_VERT_INSTANCED_TEXTURED,
                 (None, false) => &shaders::FORWARD_VERT,
                 (None, true) => &shaders::FORWARD_VERT_TEXTURED,
                 (Some(CubeMode::SixPasses), false) => &shaders::FORWARD_VERT_CAPTURE,
@@ -616,6 +714,7 @@ impl ForwardPass {
             ibl_sampler,
             warned: std::sync::atomic::AtomicBool::new(false),
             draws: std::sync::atomic::AtomicU64::new(0),
+            draw_calls: std::sync::atomic::AtomicU64::new(0),
             ctx: ctx.clone(),
             stages,
             bindings,
@@ -743,7 +842,7 @@ impl ForwardPass {
         uniforms: &'a Buffer,
         extent: vk::Extent2D,
         shadows: &[ImageHandle],
-        target: ForwardTarget,
+        target: ForwardTarget<'a>,
     ) -> ForwardOutput {
         let display = target.display;
         let samples = self.options.aa.msaa.max(1);
@@ -769,6 +868,13 @@ impl ForwardPass {
             )
         });
         let ubo = g.import_buffer("frame uniforms", uniforms, Some(Access::HostWrite));
+        let instances = target.instances.filter(|_| self.options.instanced);
+        if self.options.instanced && instances.is_none() {
+            log::error!("forward: made for instancing but given no instance buffer; the pass is skipped");
+            return ForwardOutput { hdr, depth };
+        }
+        let instance_buffer =
+            instances.map(|i| g.import_buffer("instances", i.buffer, Some(Access::HostWrite)));
         let name = match (self.options.capture, target.layer) {
             (None, _) => "forward",
             (Some(_), Some(_)) => "capture face",
@@ -816,12 +922,15 @@ impl ForwardPass {
             ),
             None => (p.color(hdr, load), p.depth(depth, Load::Clear(1.0))),
         };
-        let instances = if self.options.capture == Some(CubeMode::Layered) {
+        let layers = if self.options.capture == Some(CubeMode::Layered) {
             p.layers(6);
             6
         } else {
             1
         };
+        if let Some(h) = instance_buffer {
+            p.read_buffer(h, Access::VertexStorageRead);
+        }
         let skip = target.skip.clone();
         let aa = self.options.aa;
         let flip = target.flip_winding;
@@ -858,20 +967,54 @@ impl ForwardPass {
             // Opaque and masked first (grouped by feature set: one pipeline each, front to back
             // within a group so that the depth test rejects hidden fragments before they are
             // shaded), then blended back to front.
-            let mut order: Vec<(bool, u32, f32, usize)> = scene
-                .objects
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| !skip.get(*i).copied().unwrap_or(false))
-                .filter(|(i, _)| seen.as_ref().is_none_or(|s| s[*i]))
-                .map(|(i, o)| {
-                    let m = &scene.materials[o.material];
-                    let blend = m.alpha_mode == AlphaMode::Blend;
-                    let center = o.transform.transform_point3(Vec3::ZERO);
-                    let z = view.transform_point3(center).z;
-                    (blend, features_with(m, &aa), z, i)
-                })
-                .collect();
+            // Each draw: (blended, feature set, view depth, the object whose material and
+            // handedness it draws with, first instance, instances). Instanced: the runs of
+            // visible objects of each batch (its nearest member's depth), else one per object.
+            let visible =
+                |i: usize| !skip.get(i).copied().unwrap_or(false) && seen.as_ref().is_none_or(|s| s[i]);
+            let depth = |i: usize| {
+                let center = scene.objects[i].transform.transform_point3(Vec3::ZERO);
+                view.transform_point3(center).z
+            };
+            let entry = |i: usize, z: f32, first: u32, count: u32| {
+                let m = &scene.materials[scene.objects[i].material];
+                (
+                    m.alpha_mode == AlphaMode::Blend,
+                    features_with(m, &aa),
+                    z,
+                    i,
+                    first,
+                    count,
+                )
+            };
+            let mut order: Vec<(bool, u32, f32, usize, u32, u32)> = Vec::new();
+            match instances {
+                Some(inst) => {
+                    for b in &inst.layout.batches {
+                        let mut run: Option<(u32, u32, f32)> = None;
+                        for k in b.clone() {
+                            let i = inst.layout.order[k as usize] as usize;
+                            if visible(i) {
+                                let z = depth(i);
+                                run = Some(match run {
+                                    Some((s, c, near)) => (s, c + 1, near.max(z)),
+                                    None => (k, 1, z),
+                                });
+                            } else if let Some((s, c, z)) = run.take() {
+                                order.push(entry(inst.layout.order[s as usize] as usize, z, s, c));
+                            }
+                        }
+                        if let Some((s, c, z)) = run {
+                            order.push(entry(inst.layout.order[s as usize] as usize, z, s, c));
+                        }
+                    }
+                }
+                None => order.extend(
+                    (0..scene.objects.len())
+                        .filter(|&i| visible(i))
+                        .map(|i| entry(i, depth(i), 0, 1)),
+                ),
+            }
             order.sort_by(|a, b| {
                 a.0.cmp(&b.0).then(if a.0 {
                     a.2.total_cmp(&b.2)
@@ -880,15 +1023,18 @@ impl ForwardPass {
                 })
             });
             let culled = seen.as_ref().map_or(0, |s| s.iter().filter(|v| !**v).count());
+            let drawn: u64 = order.iter().map(|d| d.5 as u64).sum();
             self.draws.store(
-                ((order.len() as u64) << 32) | culled as u64,
+                (drawn << 32) | culled as u64,
                 std::sync::atomic::Ordering::Relaxed,
             );
+            self.draw_calls
+                .store(order.len() as u64, std::sync::atomic::Ordering::Relaxed);
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.
             let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 4 * MAX_SHADOWED + 3);
-            for (blend, features, _, i) in order {
+            for (blend, features, _, i, first_instance, count) in order {
                 let o = &scene.objects[i];
                 if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
                     let pipeline = self.pipeline(blend, features, display.is_some())?;
@@ -915,6 +1061,9 @@ impl ForwardPass {
                     ),
                     (MATERIALS, gpu.material(o.material)),
                 ]);
+                if let Some(inst) = instances {
+                    descriptors.push((INSTANCES, Descriptor::Storage(inst.buffer, 0, inst.buffer.size())));
+                }
                 descriptors.extend(MATERIAL_TEXTURES.iter().enumerate().map(|(k, &b)| (b, tex(k))));
                 if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
@@ -960,7 +1109,13 @@ impl ForwardPass {
                 };
                 cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
                 let r = gpu.ranges[o.mesh];
-                cmd.draw_indexed(r.index_count, instances, r.first_index, r.base_vertex, 0);
+                cmd.draw_indexed(
+                    r.index_count,
+                    count * layers,
+                    r.first_index,
+                    r.base_vertex,
+                    first_instance,
+                );
             }
             Ok(())
         });

@@ -116,6 +116,10 @@ pub struct LitOptions {
     ///
     /// Default: `Culling::Frustum`.
     pub culling: crate::view::Culling,
+    /// Automatic instancing of the camera views' draws.
+    ///
+    /// Default: `Instancing::On`.
+    pub instancing: crate::view::Instancing,
 }
 
 impl LitOptions {
@@ -145,6 +149,7 @@ impl LitOptions {
                 energy_compensation: i.energy_compensation,
             }))
             .with_aa(self.aa)
+            .with_instancing(self.instancing == crate::view::Instancing::On)
     }
 }
 
@@ -177,6 +182,10 @@ pub struct LitRenderer {
     /// With `false`, an unread display image is culled with the passes that feed it, and the
     /// graph warns once, naming it ([`crate::graph::RenderGraph::watch`]).
     pub keep_display: bool,
+    /// Per frame slot, the objects' transforms in instancing order, and that order
+    /// (instanced camera views only).
+    instance_buffers: Vec<Buffer>,
+    instance_layouts: Vec<super::forward::InstanceLayout>,
     /// The counts of what `gpu` holds (a change re-uploads).
     shape: SceneShape,
     /// The frame's extra views ([`LitRenderer::update_views`]).
@@ -315,7 +324,7 @@ impl LitRenderer {
                 })
             })
             .collect::<Result<_>>()?;
-        Ok(Self {
+        let mut renderer = Self {
             ctx: ctx.clone(),
             scene,
             gpu,
@@ -333,6 +342,8 @@ impl LitRenderer {
             view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
             keep_display: true,
+            instance_buffers: Vec::new(),
+            instance_layouts: Vec::new(),
             aspect: 16.0 / 9.0,
             depth_range: match options.shadows.and_then(|s| s.cascades) {
                 Some(c) if c.fit == crate::view::CascadeFit::Sdsm => {
@@ -361,7 +372,12 @@ impl LitRenderer {
                 )?),
                 false => None,
             },
-        })
+        };
+        // Every slot's instances, so that a frame declared before the first update draws.
+        for k in 0..renderer.uniforms.len() {
+            renderer.update_instances(k)?;
+        }
+        Ok(renderer)
     }
 
     /// The shadow slots' projections this frame, in slot order (they follow the lights and the
@@ -434,7 +450,53 @@ impl LitRenderer {
             s.update(&self.scene, slot)?;
         }
         let u = self.frame_uniforms(view_proj, eye, &shadows);
-        self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))
+        self.uniforms[slot % n].write(0, bytemuck::bytes_of(&u))?;
+        self.update_instances(slot)
+    }
+
+    /// Writes slot `slot`'s instance buffer (instanced camera views): the objects' transforms
+    /// in the layout's order, the buffer grown to the object count when it is short.
+    fn update_instances(&mut self, slot: usize) -> Result<()> {
+        if !self.forward.options().instanced {
+            return Ok(());
+        }
+        let n = self.uniforms.len();
+        while self.instance_buffers.len() < n {
+            self.instance_buffers
+                .push(self.instance_buffer(self.instance_buffers.len(), 1)?);
+            self.instance_layouts.push(Default::default());
+        }
+        let k = slot % n;
+        let layout = super::forward::InstanceLayout::of(&self.scene);
+        let need = self.scene.objects.len().max(1);
+        if (self.instance_buffers[k].size() as usize) < need * 64 {
+            // Room for growth: a scene that adds objects one by one reallocates rarely.
+            self.instance_buffers[k] = self.instance_buffer(k, need + need / 2)?;
+        }
+        let data: Vec<[f32; 16]> = layout.transforms(&self.scene).collect();
+        self.instance_buffers[k].write(0, bytemuck::cast_slice(&data))?;
+        self.instance_layouts[k] = layout;
+        Ok(())
+    }
+
+    fn instance_buffer(&self, slot: usize, objects: usize) -> Result<Buffer> {
+        self.ctx.create_buffer(&BufferDesc {
+            name: format!("instances {slot}"),
+            size: 64 * objects.max(1) as u64,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            location: MemoryLocation::CpuToGpu,
+        })
+    }
+
+    /// Slot `slot`'s instances, when the camera views are instanced.
+    fn instances(&self, slot: usize) -> Option<super::forward::Instances<'_>> {
+        let k = slot % self.uniforms.len().max(1);
+        match (self.instance_buffers.get(k), self.instance_layouts.get(k)) {
+            (Some(buffer), Some(layout)) if self.forward.options().instanced => {
+                Some(super::forward::Instances { buffer, layout })
+            }
+            _ => None,
+        }
     }
 
     /// A view's uniforms: the camera, the lights, the shadow slots, and the environment probe
@@ -570,6 +632,7 @@ impl LitRenderer {
             let reduce = self.depth_range.as_ref().map(|r| (r, slot));
             let display = self.lighting_with(
                 g,
+                slot,
                 ubo,
                 view_proj,
                 None,
@@ -679,6 +742,12 @@ impl LitRenderer {
         self.forward.last_draws()
     }
 
+    /// The draw calls of the last recorded lighting pass (fewer than the objects it drew when
+    /// repeats are instanced, [`LitOptions::instancing`]).
+    pub fn last_draw_calls(&self) -> usize {
+        self.forward.last_draw_calls()
+    }
+
     /// The options the renderer was built with.
     pub fn options(&self) -> LitOptions {
         self.options
@@ -776,7 +845,7 @@ impl LitRenderer {
         let ubo = &self.uniforms[slot % self.uniforms.len()];
         let view_proj = self.view_proj[slot % self.view_proj.len()];
         let reduce = self.depth_range.as_ref().map(|r| (r, slot));
-        self.lighting_with(g, ubo, view_proj, None, extent, maps, cubes, None, reduce)
+        self.lighting_with(g, slot, ubo, view_proj, None, extent, maps, cubes, None, reduce)
     }
 
     /// Forgets the visible depth range of depth-fitted cascades (after a camera cut): the next
@@ -812,6 +881,7 @@ impl LitRenderer {
         let sort = Some(v.view.camera.view());
         Some(self.lighting_with(
             g,
+            slot,
             &v.uniforms[k],
             v.view_proj[k],
             sort,
@@ -827,6 +897,7 @@ impl LitRenderer {
     fn lighting_with<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
         ubo: &'a Buffer,
         view_proj: glam::Mat4,
         sort_view: Option<glam::Mat4>,
@@ -837,7 +908,7 @@ impl LitRenderer {
         reduce: Option<(&'a super::depth_range::DepthRange, usize)>,
     ) -> ImageHandle {
         let maps = maps.images();
-        let (hdr, depth) = self.draw_lit(g, ubo, view_proj, sort_view, extent, &maps, cubes, display);
+        let (hdr, depth) = self.draw_lit(g, slot, ubo, view_proj, sort_view, extent, &maps, cubes, display);
         // The multisampled images resolve in linear HDR; the depth only when a reduction reads
         // it.
         let (hdr, depth) = match &self.resolve {
@@ -861,6 +932,7 @@ impl LitRenderer {
     fn draw_lit<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
+        slot: usize,
         ubo: &'a Buffer,
         view_proj: glam::Mat4,
         sort_view: Option<glam::Mat4>,
@@ -871,6 +943,7 @@ impl LitRenderer {
     ) -> (ImageHandle, ImageHandle) {
         let samples = self.options.aa.msaa.max(1);
         let cull = (self.options.culling == crate::view::Culling::Frustum).then_some(view_proj);
+        let instances = self.instances(slot);
         let depth_image = |g: &mut RenderGraph<'_, 'a>| {
             g.create_image(
                 if samples > 1 {
@@ -892,6 +965,7 @@ impl LitRenderer {
             let mut target = super::forward::ForwardTarget {
                 sort_view,
                 cull,
+                instances,
                 display,
                 ibl,
                 ..Default::default()
@@ -956,6 +1030,7 @@ impl LitRenderer {
                 skip,
                 sort_view,
                 cull,
+                instances,
                 // Sky first (blended objects) never fuses: see `fused_exposure`.
                 display: display.filter(|_| !sky_first),
                 ibl,

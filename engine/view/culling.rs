@@ -24,6 +24,17 @@ pub enum Culling {
     Frustum,
 }
 
+/// Whether the camera views draw repeated objects as instanced draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Instancing {
+    /// One draw per object.
+    Off,
+    /// Objects that share a mesh, a material and a handedness draw as one instanced draw per
+    /// run of visible ones (`crate::passes::forward::InstanceLayout`).
+    #[default]
+    On,
+}
+
 /// A view's clip planes, each as (n, d) with n · p + d ≥ 0 inside.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frustum {

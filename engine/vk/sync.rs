@@ -33,6 +33,8 @@ pub enum Access {
     VertexSampled,
     /// Sampled in a compute shader.
     ComputeSampled,
+    /// Storage buffer read in a vertex shader (per-instance data).
+    VertexStorageRead,
     /// Storage read in a compute shader.
     ComputeStorageRead,
     /// Storage write in a compute shader.
@@ -99,7 +101,7 @@ const ALL_SHADERS: S =
 
 impl Access {
     /// Every access kind, for table tests and documentation.
-    pub const ALL: [Access; 22] = [
+    pub const ALL: [Access; 23] = [
         Access::None,
         Access::ColorAttachmentWrite,
         Access::ColorAttachmentReadWrite,
@@ -110,6 +112,7 @@ impl Access {
         Access::FragmentSampled,
         Access::VertexSampled,
         Access::ComputeSampled,
+        Access::VertexStorageRead,
         Access::ComputeStorageRead,
         Access::ComputeStorageWrite,
         Access::ComputeStorageReadWrite,
@@ -201,6 +204,14 @@ impl Access {
                 L::SHADER_READ_ONLY_OPTIMAL,
                 IU::SAMPLED,
                 BU::UNIFORM_TEXEL_BUFFER,
+            ),
+            Access::VertexStorageRead => row(
+                S::VERTEX_SHADER,
+                A::SHADER_STORAGE_READ,
+                A::NONE,
+                L::UNDEFINED,
+                none_i,
+                BU::STORAGE_BUFFER,
             ),
             Access::ComputeStorageRead => row(
                 S::COMPUTE_SHADER,
@@ -299,7 +310,11 @@ impl Access {
     pub const fn for_image(self) -> bool {
         !matches!(
             self,
-            Access::UniformRead | Access::VertexBuffer | Access::IndexBuffer | Access::IndirectBuffer
+            Access::UniformRead
+                | Access::VertexBuffer
+                | Access::IndexBuffer
+                | Access::IndirectBuffer
+                | Access::VertexStorageRead
         )
     }
 

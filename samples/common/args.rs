@@ -106,6 +106,11 @@ pub struct SampleArgs {
     /// (default) or off. The image is the same; the cost is not.
     #[arg(long, value_enum, default_value = "frustum")]
     pub culling: CullingChoice,
+    /// Automatic instancing of the camera views: objects sharing a mesh, a material and a
+    /// handedness draw as one instanced draw (on, default) or one draw each (off). The image is
+    /// the same; the cost is not.
+    #[arg(long, value_enum, default_value = "on")]
+    pub instancing: Toggle,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,
@@ -1346,6 +1351,10 @@ impl SampleArgs {
             draw_values: self.draw_values.into(),
             aa: self.aa.settings(),
             culling: self.culling.into(),
+            instancing: match self.instancing {
+                Toggle::On => texmap::view::Instancing::On,
+                Toggle::Off => texmap::view::Instancing::Off,
+            },
         }
     }
 }

@@ -66,3 +66,44 @@ pub fn ramp_width(prof: &[(f32, f32)]) -> f32 {
     };
     (crossing(0.9) - crossing(0.1)) / 0.8
 }
+
+/// A constant `value` RGBA16F image of `extent`, passed through `effect` (a full-screen
+/// technique's `add`), read back as RGBA f32 (`read`), or, with `read = false`, the original
+/// read back so that nothing reads the effect; returns the pixels and the plan's culled passes.
+pub fn constant_through(
+    ctx: &Context,
+    extent: ash::vk::Extent2D,
+    value: f32,
+    read: bool,
+    effect: impl for<'a> Fn(
+        &mut texmap::graph::RenderGraph<'_, 'a>,
+        texmap::graph::ImageHandle,
+    ) -> texmap::Result<texmap::graph::ImageHandle>,
+) -> (Vec<f32>, Vec<String>) {
+    use texmap::graph::{GraphImageDesc, GraphResources, GraphState, Load, PassKind, RenderGraph};
+    use texmap::view::HDR_FORMAT;
+    let readback =
+        texmap::passes::readback::Readback::new(ctx, "effect readback", HDR_FORMAT, extent).unwrap();
+    let mut ring = texmap::vk::FrameRing::new(ctx, 1, 8).unwrap();
+    let mut state = GraphState::new();
+    let mut resources = GraphResources::new(ctx);
+    let mut culled = Vec::new();
+    ring.record(|frame| {
+        let mut g = RenderGraph::new(&mut state);
+        let img = g.create_image(
+            "constant",
+            GraphImageDesc::d2(HDR_FORMAT, extent.width, extent.height),
+        );
+        let img = g
+            .add_pass("constant", PassKind::Raster)
+            .color(img, Load::Clear([value, value, value, 1.0]));
+        let out = effect(&mut g, img)?;
+        readback.add(&mut g, if read { out } else { img });
+        let compiled = g.compile()?;
+        culled = compiled.plan().culled.iter().map(|c| c.to_string()).collect();
+        compiled.execute(frame, &mut resources)
+    })
+    .unwrap();
+    ring.finish().unwrap();
+    (readback.rgba_f32().unwrap(), culled)
+}
