@@ -111,6 +111,9 @@ pub struct SampleArgs {
     /// the same; the cost is not.
     #[arg(long, value_enum, default_value = "on")]
     pub instancing: Toggle,
+    /// The props of the `many_objects` level (1 to 200,000).
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=200_000))]
+    pub objects: u32,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,

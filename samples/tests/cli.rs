@@ -1485,3 +1485,50 @@ fn materials_lists_features_and_ignored_extensions() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `many_objects`: the level renders under validation, and its image is the same with culling
+/// and instancing off as with them on (the default); `--objects` is checked.
+#[test]
+fn many_objects_renders_the_same_with_culling_and_instancing_off() {
+    let Some(ctx) = context("many_objects_cli") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-many-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = env!("CARGO_BIN_EXE_many_objects");
+    let mut images = Vec::new();
+    for extra in [&[][..], &["--culling", "off", "--instancing", "off"][..]] {
+        let png = dir.join(format!("many{}.png", images.len()));
+        let mut args = vec![
+            "--validation",
+            "--size",
+            "160x90",
+            "--objects",
+            "600",
+            "--frames",
+            "3",
+        ];
+        args.extend(["--out", png.to_str().unwrap()]);
+        args.extend(extra);
+        let out = run_sample(exe, &args);
+        assert!(
+            out.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        images.push(image::open(&png).unwrap().to_rgba8().into_raw());
+    }
+    let differ = images[0].iter().zip(&images[1]).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} bytes differ with culling and instancing off");
+    // Not an empty frame: the props stand out from the ground and the sky.
+    let colours: std::collections::HashSet<&[u8]> = images[0].chunks(4).collect();
+    assert!(colours.len() > 200, "{} colours", colours.len());
+    let out = run_sample(
+        exe,
+        &["--objects", "0", "--out", dir.join("x.png").to_str().unwrap()],
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--objects"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
