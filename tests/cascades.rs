@@ -476,3 +476,61 @@ fn cascades_have_no_acne_from_10_to_80_degrees() {
     println!("cascades, darkened lit pixels (elevation, darkened, lit): {table:?}");
     assert_clean(&ctx);
 }
+
+/// Each caster is drawn into exactly a range of cascades that holds every cascade one of its
+/// vertices falls in (x and y inside the cascade's map; every map spans the level's depth along
+/// the light), checked vertex by vertex against `passes::shadow::caster_cascades`; and the
+/// ranges leave casters out of cascades they do not reach. CPU only.
+#[test]
+fn every_caster_is_drawn_into_every_cascade_it_reaches() {
+    let level = level_at_3s();
+    let settings = CascadeSettings::default();
+    let set = cascade_views(
+        sun(&level),
+        &level.camera,
+        16.0 / 9.0,
+        &settings,
+        1024,
+        level.bounds(),
+    );
+    let n = set.views.len() as u32;
+    let ranges = texmap::passes::shadow::caster_cascades(&level, &set);
+    assert_eq!(ranges.len(), level.objects.len());
+    let mut draws = 0u32;
+    for (o, range) in level.objects.iter().zip(&ranges) {
+        let reached: Vec<u32> = (0..n)
+            .filter(|&c| {
+                let vp = set.views[c as usize].view_proj;
+                level.meshes[o.mesh].vertices.iter().any(|v| {
+                    let q = vp.project_point3(o.transform.transform_point3(glam::Vec3::from(v.position)));
+                    q.x.abs() <= 1.0 && q.y.abs() <= 1.0
+                })
+            })
+            .collect();
+        match range {
+            Some((first, count)) => {
+                draws += count;
+                for c in &reached {
+                    assert!(
+                        (*first..first + count).contains(c),
+                        "{}: reaches cascade {c}, drawn into {first}..{}",
+                        o.name,
+                        first + count
+                    );
+                }
+            }
+            None => assert!(
+                reached.is_empty(),
+                "{}: reaches {reached:?} but is drawn into none",
+                o.name
+            ),
+        }
+    }
+    let all = n * level.objects.len() as u32;
+    // At 3 s into the flight: 285 of 516 (the level's 129 objects × 4 cascades).
+    assert!(
+        draws < all,
+        "{draws} cascade draws of {all}: the ranges leave out nothing"
+    );
+    eprintln!("{draws} cascade draws of {all}");
+}
