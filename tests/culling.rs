@@ -148,7 +148,11 @@ fn culling_leaves_the_image_unchanged_and_drops_what_is_outside() {
         let (off, off_draws, off_casters) = render(&ctx, scene(light), options(Culling::Off, cube));
         let (on, on_draws, on_casters) = render(&ctx, scene(light), options(Culling::Frustum, cube));
         assert_eq!(off_draws, (objects, 0), "{name}: culling off draws everything");
-        assert_eq!(off_casters.1, 0, "{name}: culling off leaves no caster out");
+        assert_eq!(
+            off_casters,
+            (objects, 0),
+            "{name}: culling off leaves no caster out"
+        );
         // Most of the ring is behind the camera or beside the view.
         let (drawn, culled) = on_draws;
         assert_eq!(drawn + culled, objects, "{name}");

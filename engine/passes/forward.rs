@@ -526,23 +526,21 @@ pub struct ForwardPass {
     warned: std::sync::atomic::AtomicBool,
     /// The sampler of the environment's images (image-based lighting only).
     ibl_sampler: Option<Arc<Sampler>>,
-    /// The last recorded pass's drawn (high half) and culled (low half) objects.
-    draws: std::sync::atomic::AtomicU64,
-    /// The last recorded pass's draw calls.
-    draw_calls: std::sync::atomic::AtomicU64,
+    /// The last recorded pass's drawn objects, culled objects and draw calls.
+    draws: [std::sync::atomic::AtomicUsize; 3],
 }
 
 impl ForwardPass {
     /// The objects the last recorded pass drew, and those it culled as outside its view
     /// ([`ForwardTarget::cull`]).
     pub fn last_draws(&self) -> (usize, usize) {
-        let v = self.draws.load(std::sync::atomic::Ordering::Relaxed);
-        ((v >> 32) as usize, (v & 0xffff_ffff) as usize)
+        let get = |k: usize| self.draws[k].load(std::sync::atomic::Ordering::Relaxed);
+        (get(0), get(1))
     }
 
     /// The draw calls the last recorded pass made (fewer than its objects when instanced).
     pub fn last_draw_calls(&self) -> usize {
-        self.draw_calls.load(std::sync::atomic::Ordering::Relaxed) as usize
+        self.draws[2].load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Creates the pipelines for `options` (instancing applies to camera views only: a capture
@@ -713,8 +711,7 @@ impl ForwardPass {
         Ok(Self {
             ibl_sampler,
             warned: std::sync::atomic::AtomicBool::new(false),
-            draws: std::sync::atomic::AtomicU64::new(0),
-            draw_calls: std::sync::atomic::AtomicU64::new(0),
+            draws: Default::default(),
             ctx: ctx.clone(),
             stages,
             bindings,
@@ -1023,13 +1020,10 @@ impl ForwardPass {
                 })
             });
             let culled = seen.as_ref().map_or(0, |s| s.iter().filter(|v| !**v).count());
-            let drawn: u64 = order.iter().map(|d| d.5 as u64).sum();
-            self.draws.store(
-                (drawn << 32) | culled as u64,
-                std::sync::atomic::Ordering::Relaxed,
-            );
-            self.draw_calls
-                .store(order.len() as u64, std::sync::atomic::Ordering::Relaxed);
+            let drawn = order.iter().map(|d| d.5 as usize).sum();
+            for (k, v) in [drawn, culled, order.len()].into_iter().enumerate() {
+                self.draws[k].store(v, std::sync::atomic::Ordering::Relaxed);
+            }
             let cmd = &mut *ctx.cmd;
             let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.

@@ -138,7 +138,8 @@ pub struct ShadowPass {
     cascade_draws: std::cell::RefCell<Vec<u32>>,
     /// Whether casters outside a shadow view are left out of it.
     culling: crate::view::Culling,
-    /// The last recorded single-view pass's (drawn, culled) casters.
+    /// The last recorded pass's (drawn, culled) casters (a single map, a cube face or a
+    /// layered cube; not cascades).
     caster_draws: std::cell::Cell<(usize, usize)>,
 }
 
@@ -516,8 +517,9 @@ impl ShadowPass {
         self.culling = culling;
     }
 
-    /// The casters the last recorded single-view shadow pass (a spot or directional map, or a
-    /// cube face) drew, and those it left out as outside the view.
+    /// The casters the last recorded shadow pass (a spot or directional map, a cube face or a
+    /// layered cube; cascades report [`ShadowPass::cascade_draws`]) drew, and those it left
+    /// out as outside its views.
     pub fn last_caster_draws(&self) -> (usize, usize) {
         self.caster_draws.get()
     }
@@ -528,6 +530,7 @@ impl ShadowPass {
     fn caster_views(&self, scene: &Scene, gpu: &GpuScene, views: &[Mat4]) -> Vec<InstanceRange> {
         let n = views.len() as u32;
         if self.culling == crate::view::Culling::Off {
+            self.caster_draws.set((scene.objects.len(), 0));
             return vec![Some((0, n)); scene.objects.len()];
         }
         let boxes = crate::view::culling::object_boxes(scene, gpu);
