@@ -9,6 +9,8 @@
 //! - [`scene`]: meshes, materials, camera, lights, procedural scenes, GPU upload.
 //! - [`bake`]: the CPU light-map baker: direct irradiance with shadows into the uv1 charts,
 //!   dilation, 16-bit PNG files.
+//! - [`knobs`] and [`quality`]: every technique's quality knobs as data, Pareto fronts of time against error,
+//!   the choosers and the run-time budget controller.
 //! - [`effects`]: the accumulation-buffer effects (anti-aliasing, motion blur, depth of field,
 //!   soft shadows).
 //!
@@ -22,7 +24,9 @@ pub mod bake;
 pub mod effects;
 pub mod error;
 pub mod graph;
+pub mod knobs;
 pub mod passes;
+pub mod quality;
 pub mod reference;
 pub mod scene;
 mod shader_layout;

@@ -258,6 +258,18 @@ pub fn with_area_light(mut scene: Scene, area: &AreaLight) -> Scene {
     scene
 }
 
+/// The accumulation buffer's quality knob (`texmap::quality`): sub-frames per accumulated image.
+/// The reference is 256.
+pub const QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "accumulation",
+    knobs: &[crate::knobs::Knob {
+        flag: "samples",
+        values: &["4", "16", "64"],
+        reference: "256",
+        passes: &["accumulate"],
+    }],
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;

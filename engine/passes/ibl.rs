@@ -97,6 +97,26 @@ pub enum IblUpdate {
     EveryFrame,
 }
 
+/// Image-based lighting's quality knobs (`texmap::quality`): the prefiltered cube's face size and
+/// its importance samples. The reference is 256 texels and 1024 samples.
+pub const QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "ibl",
+    knobs: &[
+        crate::knobs::Knob {
+            flag: "ibl-size",
+            values: &["32", "64", "128"],
+            reference: "256",
+            passes: &["ibl"],
+        },
+        crate::knobs::Knob {
+            flag: "ibl-samples",
+            values: &["16", "64", "256"],
+            reference: "1024",
+            passes: &["ibl"],
+        },
+    ],
+};
+
 impl Default for IblSettings {
     fn default() -> Self {
         Self {

@@ -207,6 +207,19 @@ pub struct Parallax {
     pub shadows: ParallaxShadows,
 }
 
+/// The parallax family's quality knob (`texmap::quality`): linear-search layers (a scene without
+/// parallax-mapped materials renders the same image at every value, and the calibrator leaves it
+/// alone). The reference is 128 layers.
+pub const PARALLAX_QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "parallax",
+    knobs: &[crate::knobs::Knob {
+        flag: "steps",
+        values: &["4", "8", "16", "32"],
+        reference: "128",
+        passes: &[],
+    }],
+};
+
 impl Default for Parallax {
     fn default() -> Self {
         Self {

@@ -55,6 +55,18 @@ pub struct Antialiasing {
     pub sample_shading: bool,
 }
 
+/// Multisampling's quality knob (`texmap::quality`): samples per pixel (a count the device lacks
+/// is skipped by the calibrator). The reference is 4, the count every device supports.
+pub const MSAA_QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "msaa",
+    knobs: &[crate::knobs::Knob {
+        flag: "msaa",
+        values: &["1", "2"],
+        reference: "4",
+        passes: &[],
+    }],
+};
+
 impl Default for Antialiasing {
     fn default() -> Self {
         Self {

@@ -102,6 +102,18 @@ pub struct CascadeSettings {
     pub fit: CascadeFit,
 }
 
+/// Cascaded shadows' quality knob (`texmap::quality`): the number of cascades of a directional
+/// light (0: one map fitted to the scene). The reference is four.
+pub const CASCADE_QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "cascades",
+    knobs: &[crate::knobs::Knob {
+        flag: "cascades",
+        values: &["0", "1", "2", "3"],
+        reference: "4",
+        passes: &["shadow"],
+    }],
+};
+
 impl Default for CascadeSettings {
     fn default() -> Self {
         Self {

@@ -60,6 +60,18 @@ pub struct ReflectionSettings {
     pub face_order: [u8; 6],
 }
 
+/// Reflection probes' quality knob (`texmap::quality`): the capture's face size. The reference
+/// is 512 texels.
+pub const PROBE_QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "probes",
+    knobs: &[crate::knobs::Knob {
+        flag: "face-size",
+        values: &["32", "64", "128", "256"],
+        reference: "512",
+        passes: &["probe"],
+    }],
+};
+
 impl Default for ReflectionSettings {
     fn default() -> Self {
         Self {

@@ -142,6 +142,27 @@ pub enum ShadowUpdate {
     OnChange,
 }
 
+/// Shadow mapping's quality knobs (`texmap::quality`): the map's size and its filter. The
+/// reference is the 2x2 hardware comparison at 4096 texels: the hard shadow of a point or
+/// directional light, resolved finer than the others.
+pub const SHADOW_QUALITY: crate::knobs::Technique = crate::knobs::Technique {
+    name: "shadows",
+    knobs: &[
+        crate::knobs::Knob {
+            flag: "shadow-size",
+            values: &["256", "512", "1024", "2048"],
+            reference: "4096",
+            passes: &["shadow"],
+        },
+        crate::knobs::Knob {
+            flag: "filter",
+            values: &["nearest", "hw", "pcf3", "pcf5"],
+            reference: "hw",
+            passes: &["shadow"],
+        },
+    ],
+};
+
 impl Default for ShadowSettings {
     fn default() -> Self {
         Self {

@@ -186,6 +186,9 @@ pub struct SampleArgs {
     /// Animation playback (a file's animations).
     #[command(flatten)]
     pub anim: AnimArgs,
+    /// Quality settings chosen from the scene's measured front (`--quality`).
+    #[command(flatten)]
+    pub quality: crate::quality::QualityArgs,
 }
 
 /// Anti-aliasing of the lit frame (engine/view/antialiasing.rs).

@@ -23,6 +23,7 @@ pub mod accum;
 mod args;
 pub mod demo;
 mod frame;
+pub mod quality;
 mod run;
 mod sample;
 #[cfg(feature = "window")]

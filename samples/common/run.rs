@@ -33,7 +33,14 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         host_heap: texmap::vk::HostHeap::Auto,
         ..Default::default()
     })?;
-    let report = render::<S>(&ctx, args);
+    let report = match crate::quality::settle::<S>(&ctx, args) {
+        Ok(settled) if settled.report_only => Ok(RunReport {
+            quality_report: true,
+            ..Default::default()
+        }),
+        Ok(settled) => render::<S>(&ctx, &settled.args, settled.follow),
+        Err(e) => Err(e),
+    };
     // Drop everything GPU-side before reading the final counts.
     ctx.wait_idle()?;
     let mut report = report?;
@@ -83,7 +90,11 @@ impl SampleArgs {
 pub const NO_DISPLAY: &str =
     "--window: no display (DISPLAY and WAYLAND_DISPLAY are unset); run with --headless to render offscreen";
 
-fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
+fn render<S: Sample>(
+    ctx: &Context,
+    args: &SampleArgs,
+    follow: Option<(Vec<texmap::quality::Point>, usize, f64)>,
+) -> Result<RunReport> {
     let extent = args.size;
     let out = args
         .out
@@ -114,6 +125,11 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
     let total = sample.frame_count(args);
     let mut progress = Progress::new(total, args.progress);
     let interrupt = Interrupt::install()?;
+    // --budget-ms: the front the run steps along when the frame leaves the budget.
+    let mut controller = follow.as_ref().map(|(front, at, budget)| {
+        texmap::quality::Controller::new(front.iter().map(|p| p.ms).collect(), *at, *budget)
+    });
+    let run_start = Instant::now();
     for n in 0..total {
         if let Some(sig) = interrupt.signal() {
             report.interrupted = Some(sig);
@@ -126,6 +142,24 @@ fn render<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<RunReport> {
                 &mut report.wall_ms,
                 start.duration_since(prev).as_secs_f64() * 1e3,
             );
+        }
+        if let (Some(prev), Some(c), Some((front, _, budget))) = (last_start, &mut controller, &follow) {
+            let ms = start.duration_since(prev).as_secs_f64() * 1e3;
+            if let Some(i) = c.observe(ms, start.duration_since(run_start).as_secs_f64()) {
+                let chosen = &front[i];
+                sayln!(
+                    "quality: frame {n}: {ms:.2} ms against the {budget} ms budget: {}",
+                    chosen.config.flags()
+                );
+                let next = crate::quality::with_config(args, &chosen.config)?;
+                ctx.wait_idle()?;
+                let camera = sample.camera().map(|c| *c);
+                sample = S::new(ctx, &next, fif)?;
+                if let (Some(c), Some(new)) = (camera, sample.camera()) {
+                    *new = c;
+                }
+                report.quality_switches.push((n, chosen.config.flags()));
+            }
         }
         last_start = Some(start);
         let first = n == 0;
@@ -329,10 +363,20 @@ pub fn main<S: Sample>() -> ExitCode {
         Ok(m) => m,
         Err(e) => return usage_error(e),
     };
-    let args = match SampleArgs::from_arg_matches(&matches) {
+    let mut args = match SampleArgs::from_arg_matches(&matches) {
         Ok(a) => a,
         Err(e) => return usage_error(e),
     };
+    // The quality knobs given on the command line are kept as given.
+    args.quality.explicit = texmap::quality::TECHNIQUES
+        .iter()
+        .flat_map(|t| t.knobs.iter())
+        .filter(|k| {
+            let id = k.flag.replace('-', "_");
+            matches.value_source(&id) == Some(clap::parser::ValueSource::CommandLine)
+        })
+        .map(|k| k.flag.to_string())
+        .collect();
     for w in ignored_flags::<S>(&matches, &args) {
         let _ = writeln!(std::io::stderr(), "{}: warning: {w}", S::NAME);
     }
@@ -353,6 +397,7 @@ pub fn main<S: Sample>() -> ExitCode {
             );
             ExitCode::from((128 + sig) as u8)
         }
+        Ok(r) if r.quality_report => ExitCode::SUCCESS,
         Ok(r) => {
             if r.output.as_os_str().is_empty() {
                 sayln!("{}: window closed", S::NAME);

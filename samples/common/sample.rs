@@ -96,6 +96,10 @@ pub struct RunReport {
     pub interrupted: Option<i32>,
     /// Frames rendered.
     pub frames: u32,
+    /// `--quality report`: the front was printed and nothing rendered.
+    pub quality_report: bool,
+    /// `--budget-ms`: the frames at which the run switched settings, and the settings.
+    pub quality_switches: Vec<(u32, String)>,
 }
 
 /// SIGINT and SIGTERM as flags checked between frames: the run stops cleanly after the current
