@@ -52,13 +52,21 @@ pub struct QualityArgs {
     #[arg(long)]
     pub quality_out: Option<PathBuf>,
     /// Calibration views: the camera and this many minus one turned about its target, spread
-    /// over ±20 degrees (1: the camera alone; a fixed camera always gives one).
+    /// over ±30 degrees (1: the camera alone; a fixed camera always gives one).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub quality_views: u32,
     /// Fraction of timing noise within which two configurations count as equally fast (the
     /// lower nominal cost wins): what keeps the choice stable from run to run.
-    #[arg(long, default_value_t = 0.1, value_parser = parse_noise)]
+    #[arg(long, default_value_t = 0.2, value_parser = parse_noise)]
     pub quality_noise: f64,
+    /// `--max-error`'s safety margin: the choice meets E × (1 − margin) on the calibration
+    /// views, so that views between them (where the error differs a little) meet E too.
+    #[arg(long, default_value_t = 0.1, value_parser = parse_noise)]
+    pub quality_margin: f64,
+    /// `--quality check`: the targets to check, comma-separated `error:E` and `ms:T` (default:
+    /// the one of --max-error or --budget-ms).
+    #[arg(long, default_value = "")]
+    pub check_targets: String,
     /// The knobs' flags given on the command line (never calibrated), filled by `main`.
     #[arg(skip)]
     pub explicit: Vec<String>,
@@ -79,6 +87,9 @@ pub enum QualityMode {
     Auto,
     /// Print and write the scene's front; render nothing.
     Report,
+    /// Calibrate afresh, choose (--max-error or --budget-ms), then check the choice: against an
+    /// exhaustive search of the calibrated knobs' grid, and on held-out views; render nothing.
+    Check,
 }
 
 fn parse_error_budget(s: &str) -> std::result::Result<f64, String> {
@@ -112,8 +123,9 @@ impl QualityArgs {
         };
         let targets = self.max_error.is_some() || self.budget_ms.is_some();
         match mode {
-            QualityMode::Auto if !targets => Err(Error::Invalid(
-                "--quality auto: give --max-error E (the cheapest settings within error E) or --budget-ms T (the least error within T ms)".into(),
+            QualityMode::Check if !targets && !self.check_targets.is_empty() => Ok(mode),
+            QualityMode::Auto | QualityMode::Check if !targets => Err(Error::Invalid(
+                "--quality auto and check: give --max-error E (the cheapest settings within error E) or --budget-ms T (the least error within T ms)".into(),
             )),
             QualityMode::Off | QualityMode::Low | QualityMode::Medium | QualityMode::High if targets => {
                 Err(Error::Invalid(
@@ -186,12 +198,13 @@ const WARMUP_FIRST: u32 = 3;
 const WARMUP_VIEW: u32 = 1;
 /// Measured frames per view.
 const MEASURED: u32 = 4;
-/// At most this many combinations of the per-technique fronts are measured all; past it the
+/// At most this many combinations of the per-technique fronts are measured all (a number, not a
+/// time: the candidates must not depend on how fast the machine happens to be); past it the
 /// fronts are walked by marginal error per millisecond.
-const COMBINATIONS: usize = 128;
+const COMBINATIONS: usize = 64;
 /// Configurations a choice is refined among (re-measured), and how many more times each.
-const FINALISTS: usize = 8;
-const ROUNDS: usize = 2;
+const FINALISTS: usize = 6;
+const ROUNDS: usize = 4;
 
 /// The calibration views' angles about the camera's target, in degrees.
 pub fn view_angles(n: u32) -> Vec<f32> {
@@ -339,6 +352,8 @@ pub struct Calibration {
     pub seconds: f64,
     /// The cache file read or written, if any.
     pub cache: Option<PathBuf>,
+    /// The calibrated knobs and the values tried (empty when read from the cache).
+    pub grid: Vec<(&'static str, Vec<&'static str>)>,
 }
 
 /// The progress line of a calibration on stderr.
@@ -407,7 +422,8 @@ fn cache_key<S: Sample>(ctx: &Context, args: &SampleArgs) -> u64 {
 
 /// Calibrates `S` on `args`' scene (or reads the cache).
 pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibration> {
-    let cache = (args.quality.quality_cache.as_os_str() != "none").then(|| {
+    let fresh = args.quality.quality == QualityMode::Check;
+    let cache = (args.quality.quality_cache.as_os_str() != "none" && !fresh).then(|| {
         args.quality
             .quality_cache
             .join(format!("{}-{:016x}.csv", S::NAME, cache_key::<S>(ctx, args)))
@@ -424,6 +440,7 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
                         refused: Vec::new(),
                         seconds: 0.0,
                         cache: Some(path.clone()),
+                        grid: Vec::new(),
                     });
                 }
             }
@@ -611,6 +628,17 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
         }
         texmap::error::write_atomic(path, texmap::quality::front_csv(&points).as_bytes())?;
     }
+    let grid = active
+        .iter()
+        .filter(|(_, k)| !drop.iter().any(|f| f == k.flag))
+        .map(|(_, k)| {
+            let mut v = k.values.to_vec();
+            if !v.contains(&k.reference) {
+                v.push(k.reference);
+            }
+            (k.flag, v)
+        })
+        .collect();
     Ok(Calibration {
         points,
         front,
@@ -618,6 +646,7 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
         refused,
         seconds,
         cache,
+        grid,
     })
 }
 
@@ -693,6 +722,176 @@ fn refine<S: Sample>(
     Ok(())
 }
 
+/// Held-out views of `--quality check`: angles about the camera's target between the
+/// calibration views (±30 degrees), none of them one.
+pub const HELD_OUT: [f32; 8] = [-25.0, -15.0, -10.0, -5.0, 5.0, 10.0, 15.0, 25.0];
+
+/// The exhaustive search of `--quality check` covers at most this many configurations: past it
+/// each knob keeps three of its values (the cheapest, the middle one, the reference).
+const SMALL_GRID: usize = 240;
+
+/// `--quality check`: each choice (its target and point) against the configuration the
+/// exhaustive search of a small grid of the calibrated knobs finds for the same target (both
+/// then timed again side by side, interleaved, 3 rounds, medians), and its error on [`HELD_OUT`]
+/// views.
+fn check<S: Sample>(
+    ctx: &Context,
+    args: &SampleArgs,
+    cal: &Calibration,
+    choices: &[(Option<f64>, Option<f64>, Point)],
+) -> Result<()> {
+    let base = with_config(args, &Config::default())?;
+    let angles = view_angles(args.quality.quality_views);
+    let extent = args.size;
+    let started = Instant::now();
+    let product: usize = cal.grid.iter().map(|(_, v)| v.len()).product();
+    let grid: Vec<(&str, Vec<&str>)> = cal
+        .grid
+        .iter()
+        .map(|(f, v)| {
+            if product <= SMALL_GRID || v.len() <= 3 {
+                (*f, v.clone())
+            } else {
+                (*f, vec![v[0], v[v.len() / 2], v[v.len() - 1]])
+            }
+        })
+        .collect();
+    let mut all = vec![Config::default()];
+    for (flag, values) in &grid {
+        all = all
+            .iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.set(flag, v);
+                    c
+                })
+            })
+            .collect();
+    }
+    let mut reference = Config::default();
+    for (flag, _) in &grid {
+        if let Some((_, k)) = texmap::quality::knob(flag) {
+            reference.set(flag, k.reference);
+        }
+    }
+    let bar = Bar {
+        start: started,
+        on: args.progress || std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    };
+    let reference_run = measure::<S>(ctx, &with_config(&base, &reference)?, &angles)?
+        .map_err(|why| Error::Invalid(format!("--quality check: the reference fails: {why}")))?;
+    let mut points = Vec::new();
+    for (i, c) in all.iter().enumerate() {
+        bar.tick(i, all.len(), &format!("exhaustive {}", c.flags()));
+        if let Ok(m) = measure::<S>(ctx, &with_config(&base, c)?, &angles)? {
+            let error = m
+                .images
+                .iter()
+                .zip(&reference_run.images)
+                .map(|(t, r)| mean_flip(r, t, extent))
+                .fold(0.0, f64::max);
+            points.push(Point {
+                config: c.clone(),
+                ms: m.ms,
+                error,
+            });
+        }
+    }
+    bar.tick(all.len(), all.len(), "");
+    let grid_text: Vec<String> = grid
+        .iter()
+        .map(|(f, v)| format!("--{f} {}", v.join("|")))
+        .collect();
+    sayln!(
+        "check: exhaustive search of {} configurations ({}) in {:.1} s; calibration {:.1} s",
+        points.len(),
+        grid_text.join(" "),
+        started.elapsed().as_secs_f64(),
+        cal.seconds
+    );
+    let reference_held = measure::<S>(ctx, &with_config(&base, &reference)?, &HELD_OUT)?
+        .map_err(|why| Error::Invalid(format!("--quality check: the reference fails: {why}")))?;
+    let med = |v: &[f64]| min_median(v).map_or(f64::NAN, |m| m.1);
+    for (e, t, chosen) in choices {
+        let target = match (e, t) {
+            (Some(e), _) => format!("--max-error {e}"),
+            (None, Some(t)) => format!("--budget-ms {t}"),
+            (None, None) => continue,
+        };
+        sayln!(
+            "check: {target}: chosen {} ({:.3} ms, error {:.5})",
+            chosen.config.flags(),
+            chosen.ms,
+            chosen.error
+        );
+        let best = match (e, t) {
+            (Some(e), _) => points
+                .iter()
+                .filter(|p| p.error <= *e)
+                .min_by(|a, b| a.ms.total_cmp(&b.ms)),
+            (None, Some(t)) => points
+                .iter()
+                .filter(|p| p.ms <= *t)
+                .min_by(|a, b| a.error.total_cmp(&b.error)),
+            (None, None) => None,
+        };
+        match best {
+            None => sayln!("check: {target}: no configuration of the grid meets it"),
+            Some(b) if b.config == chosen.config => sayln!(
+                "check: {target}: exhaustive: the same configuration ({:.3} ms, error {:.5})",
+                b.ms,
+                b.error
+            ),
+            Some(b) => {
+                let (mut tc, mut tb) = (Vec::new(), Vec::new());
+                for _ in 0..3 {
+                    for (c, v) in [(&chosen.config, &mut tc), (&b.config, &mut tb)] {
+                        if let Ok(m) = measure::<S>(ctx, &with_config(&base, c)?, &angles)? {
+                            v.push(m.ms);
+                        }
+                    }
+                }
+                sayln!(
+                    "check: {target}: exhaustive: {} ({:.3} ms, error {:.5}); side by side: chosen {:.3} ms, exhaustive {:.3} ms: {:.0}%",
+                    b.config.flags(),
+                    b.ms,
+                    b.error,
+                    med(&tc),
+                    med(&tb),
+                    100.0 * med(&tc) / med(&tb)
+                );
+            }
+        }
+        let held_run = measure::<S>(ctx, &with_config(&base, &chosen.config)?, &HELD_OUT)?
+            .map_err(|why| Error::Invalid(format!("--quality check: the choice fails: {why}")))?;
+        let held: Vec<f64> = held_run
+            .images
+            .iter()
+            .zip(&reference_held.images)
+            .map(|(t, r)| mean_flip(r, t, extent))
+            .collect();
+        let list = held
+            .iter()
+            .map(|x| format!("{x:.5}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        match e {
+            Some(e) => sayln!(
+                "check: {target}: held-out views meeting it: {}/{} (errors {list})",
+                held.iter().filter(|x| **x <= *e).count(),
+                held.len()
+            ),
+            None => sayln!(
+                "check: {target}: held-out views: {:.3} ms, errors {list} (calibrated {:.5})",
+                held_run.ms,
+                chosen.error
+            ),
+        }
+    }
+    Ok(())
+}
+
 /// Writes the front as CSV, JSON and an SVG chart (with every measured point) into `dir`.
 pub fn write_front(dir: &Path, cal: &Calibration, chosen: Option<&Point>) -> Result<()> {
     std::fs::create_dir_all(dir)
@@ -758,11 +957,59 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
     root.present().map_err(e)
 }
 
+/// The choice of `args`' target (`--max-error` or `--budget-ms`) on `cal`, its finalists refined
+/// first when the calibration was just measured.
+fn choose<S: Sample>(ctx: &Context, args: &SampleArgs, cal: &mut Calibration) -> Result<Option<Point>> {
+    let noise = args.quality.quality_noise;
+    let target = args
+        .quality
+        .max_error
+        .map(|e| e * (1.0 - args.quality.quality_margin));
+    if cal.seconds > 0.0 {
+        let f = finalists(cal, target, args.quality.budget_ms);
+        let started = Instant::now();
+        refine::<S>(ctx, args, cal, &f)?;
+        cal.seconds += started.elapsed().as_secs_f64();
+    }
+    Ok(match (target, args.quality.budget_ms) {
+        // Among every measured point, not only the front: a point the noise pushed just off it
+        // (slower by less than the noise) competes on nominal cost.
+        (Some(e), _) => texmap::quality::cheapest_within(&cal.points, e, noise).or_else(|| cal.front.last()),
+        // Errors are deterministic: no tolerance on them.
+        (None, Some(t)) => texmap::quality::best_within(&cal.front, t, 0.0).or_else(|| cal.front.first()),
+        (None, None) => None,
+    }
+    .cloned())
+}
+
+/// `--check-targets` (or the one of `--max-error` / `--budget-ms`): (error, budget) pairs.
+fn check_targets(args: &SampleArgs) -> Result<Vec<(Option<f64>, Option<f64>)>> {
+    if args.quality.check_targets.is_empty() {
+        return Ok(vec![(args.quality.max_error, args.quality.budget_ms)]);
+    }
+    args.quality
+        .check_targets
+        .split(',')
+        .map(|t| {
+            let bad = || Error::Invalid(format!("--check-targets `{t}`: expected error:E or ms:T"));
+            let (kind, v) = t.trim().split_once(':').ok_or_else(bad)?;
+            let v: f64 = v.parse().map_err(|_| bad())?;
+            match kind {
+                "error" if (0.0..=1.0).contains(&v) => Ok((Some(v), None)),
+                "ms" if v > 0.0 && v.is_finite() => Ok((None, Some(v))),
+                _ => Err(bad()),
+            }
+        })
+        .collect()
+}
+
 /// What `--quality` settled before the run: the arguments to render with and, with
 /// `--budget-ms`, the front and the point the run-time controller starts at.
 pub struct Settled {
     /// The arguments with the chosen settings applied.
     pub args: SampleArgs,
+    /// The chosen settings (empty with `--quality off`).
+    pub config: Config,
     /// The front and the chosen point's index on it, for the run-time controller.
     pub follow: Option<(Vec<Point>, usize, f64)>,
     /// `--quality report`: nothing is rendered.
@@ -777,6 +1024,7 @@ pub fn settle<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Settled> {
         QualityMode::Off => {
             return Ok(Settled {
                 args: args.clone(),
+                config: Config::default(),
                 follow: None,
                 report_only: false,
             })
@@ -784,31 +1032,38 @@ pub fn settle<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Settled> {
         QualityMode::Low => Some(Preset::Low),
         QualityMode::Medium => Some(Preset::Medium),
         QualityMode::High => Some(Preset::High),
-        QualityMode::Auto | QualityMode::Report => None,
+        QualityMode::Auto | QualityMode::Report | QualityMode::Check => None,
     };
     if let Some(p) = preset {
         let c = preset_config(args, p);
         sayln!("quality: {}", c.flags());
         return Ok(Settled {
             args: with_config(args, &c)?,
+            config: c,
             follow: None,
             report_only: false,
         });
     }
     let mut cal = calibrate::<S>(ctx, args)?;
-    let noise = args.quality.quality_noise;
-    if cal.seconds > 0.0 {
-        let f = finalists(&cal, args.quality.max_error, args.quality.budget_ms);
-        let started = Instant::now();
-        refine::<S>(ctx, args, &mut cal, &f)?;
-        cal.seconds += started.elapsed().as_secs_f64();
+    if mode == QualityMode::Check {
+        let mut chosen = Vec::new();
+        for (e, t) in check_targets(args)? {
+            let mut a = args.clone();
+            a.quality.max_error = e;
+            a.quality.budget_ms = t;
+            if let Some(p) = choose::<S>(ctx, &a, &mut cal)? {
+                chosen.push((e, t, p));
+            }
+        }
+        check::<S>(ctx, args, &cal, &chosen)?;
+        return Ok(Settled {
+            args: args.clone(),
+            config: Config::default(),
+            follow: None,
+            report_only: true,
+        });
     }
-    let chosen = match (args.quality.max_error, args.quality.budget_ms) {
-        (Some(e), _) => texmap::quality::cheapest_within(&cal.front, e, noise).or_else(|| cal.front.last()),
-        (None, Some(t)) => texmap::quality::best_within(&cal.front, t, noise).or_else(|| cal.front.first()),
-        (None, None) => None,
-    }
-    .cloned();
+    let chosen = choose::<S>(ctx, args, &mut cal)?;
     let out = args
         .quality
         .quality_out
@@ -862,6 +1117,7 @@ pub fn settle<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Settled> {
     let Some(p) = chosen else {
         return Ok(Settled {
             args: args.clone(),
+            config: Config::default(),
             follow: None,
             report_only: true,
         });
@@ -874,11 +1130,17 @@ pub fn settle<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Settled> {
     );
     let report_only = mode == QualityMode::Report;
     let follow = args.quality.budget_ms.filter(|_| !report_only).map(|t| {
-        let at = cal.front.iter().position(|q| q.config == p.config).unwrap_or(0);
+        // The front point the choice is (or, chosen within the noise, the dearest not slower).
+        let at = cal
+            .front
+            .iter()
+            .rposition(|q| q.config == p.config || q.ms <= p.ms)
+            .unwrap_or(0);
         (cal.front.clone(), at, t)
     });
     Ok(Settled {
         args: with_config(args, &p.config)?,
+        config: p.config,
         follow,
         report_only,
     })

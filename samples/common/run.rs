@@ -143,24 +143,6 @@ fn render<S: Sample>(
                 start.duration_since(prev).as_secs_f64() * 1e3,
             );
         }
-        if let (Some(prev), Some(c), Some((front, _, budget))) = (last_start, &mut controller, &follow) {
-            let ms = start.duration_since(prev).as_secs_f64() * 1e3;
-            if let Some(i) = c.observe(ms, start.duration_since(run_start).as_secs_f64()) {
-                let chosen = &front[i];
-                sayln!(
-                    "quality: frame {n}: {ms:.2} ms against the {budget} ms budget: {}",
-                    chosen.config.flags()
-                );
-                let next = crate::quality::with_config(args, &chosen.config)?;
-                ctx.wait_idle()?;
-                let camera = sample.camera().map(|c| *c);
-                sample = S::new(ctx, &next, fif)?;
-                if let (Some(c), Some(new)) = (camera, sample.camera()) {
-                    *new = c;
-                }
-                report.quality_switches.push((n, chosen.config.flags()));
-            }
-        }
         last_start = Some(start);
         let first = n == 0;
         let ((), _, timings) = ring.record(|frame| {
@@ -205,6 +187,29 @@ fn render<S: Sample>(
             }
             compiled.execute(frame, &mut resources)
         })?;
+        // --budget-ms: the frame's GPU time (the wall time where the device has no timestamps).
+        if let (Some(c), Some((front, _, budget))) = (&mut controller, &follow) {
+            let ms = if timings.is_empty() {
+                start.elapsed().as_secs_f64() * 1e3
+            } else {
+                timings.iter().map(|t| t.ms).sum()
+            };
+            if let Some(i) = c.observe(ms, start.duration_since(run_start).as_secs_f64()) {
+                let chosen = &front[i];
+                sayln!(
+                    "quality: frame {n}: {ms:.2} ms against the {budget} ms budget: {}",
+                    chosen.config.flags()
+                );
+                let next = crate::quality::with_config(args, &chosen.config)?;
+                ctx.wait_idle()?;
+                let camera = sample.camera().map(|c| *c);
+                sample = S::new(ctx, &next, fif)?;
+                if let (Some(c), Some(new)) = (camera, sample.camera()) {
+                    *new = c;
+                }
+                report.quality_switches.push((n, chosen.config.flags()));
+            }
+        }
         // Per-frame timings only when asked for: a long run's memory stays flat.
         if args.timings && !timings.is_empty() && push_bounded(&mut report.gpu, timings) {
             report.timings_dropped += 1;
@@ -377,6 +382,10 @@ pub fn main<S: Sample>() -> ExitCode {
         })
         .map(|k| k.flag.to_string())
         .collect();
+    if let Err(e) = args.quality.mode() {
+        let _ = writeln!(std::io::stderr(), "{}: error: {e}", S::NAME);
+        return ExitCode::from(EXIT_USAGE);
+    }
     for w in ignored_flags::<S>(&matches, &args) {
         let _ = writeln!(std::io::stderr(), "{}: warning: {w}", S::NAME);
     }

@@ -155,6 +155,9 @@ pub fn run<S: Sample>(args: &SampleArgs) -> Result<RunReport> {
         args: args.clone(),
         base: std::env::args().collect(),
         overrides: Vec::new(),
+        quality: Vec::new(),
+        follow: None,
+        started: Instant::now(),
         out,
         state: None,
         error: None,
@@ -189,6 +192,11 @@ struct App<S: Sample> {
     /// The process's own argument list (knobs re-parse it with their values appended).
     base: Vec<String>,
     overrides: Vec<(&'static str, &'static str)>,
+    /// `--quality`: the chosen settings' arguments (before the keys' overrides).
+    quality: Vec<String>,
+    /// `--budget-ms`: the front and the controller stepping along it on the GPU frame time.
+    follow: Option<(Vec<texmap::quality::Point>, texmap::quality::Controller)>,
+    started: Instant,
     out: PathBuf,
     reloader: Option<texmap::shaders::runtime::ShaderReloader>,
     last_poll: Instant,
@@ -260,6 +268,18 @@ impl<S: Sample> App<S> {
             host_heap: texmap::vk::HostHeap::Auto,
             ..Default::default()
         })?;
+        let settled = crate::quality::settle::<S>(&ctx, &self.args)?;
+        if settled.report_only {
+            return Err(Error::Invalid(
+                "--quality report and check render nothing: run them with --headless".into(),
+            ));
+        }
+        self.quality = settled.config.args();
+        self.args = settled.args;
+        self.follow = settled.follow.map(|(front, at, budget)| {
+            let c = texmap::quality::Controller::new(front.iter().map(|p| p.ms).collect(), at, budget);
+            (front, c)
+        });
         let surface = Surface::new(&ctx, display, handle)?;
         let mode = match self.args.present.as_str() {
             "mailbox" => PresentMode::Mailbox,
@@ -300,6 +320,7 @@ impl<S: Sample> App<S> {
     /// Rebuilds the sample from the arguments with the knobs' values appended.
     fn rebuild(&mut self) -> Result<()> {
         let mut argv = self.base.clone();
+        argv.extend(self.quality.iter().cloned());
         for (flag, value) in &self.overrides {
             argv.push(flag.to_string());
             argv.push(value.to_string());
@@ -456,8 +477,14 @@ impl<S: Sample> App<S> {
         if let Some(acq) = &acquired {
             live.recreate |= live.swapchain.present(acq)?;
         }
+        let mut switch = None;
         if !timings.is_empty() {
             live.gpu_ms = timings.iter().map(|t| t.ms).sum();
+            if let Some((front, c)) = &mut self.follow {
+                if let Some(i) = c.observe(live.gpu_ms, self.started.elapsed().as_secs_f64()) {
+                    switch = Some(front[i].config.clone());
+                }
+            }
         }
         let now = Instant::now();
         if let Some(prev) = live.last_frame {
@@ -510,6 +537,16 @@ impl<S: Sample> App<S> {
                 live.gpu_ms,
                 live.cpu_ms
             ));
+        }
+        if let Some(c) = switch {
+            println!(
+                "{}: quality: GPU {:.2} ms against the budget: {}",
+                S::NAME,
+                live.gpu_ms,
+                c.flags()
+            );
+            self.quality = c.args();
+            self.rebuild()?;
         }
         Ok(!(last && presented))
     }
