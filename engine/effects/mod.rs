@@ -259,13 +259,13 @@ pub fn with_area_light(mut scene: Scene, area: &AreaLight) -> Scene {
 }
 
 /// The accumulation buffer's quality knob (`texmap::quality`): sub-frames per accumulated image.
-/// The reference is 256.
+/// The reference is 64 (a calibration renders every configuration some twenty times).
 pub const QUALITY: crate::knobs::Technique = crate::knobs::Technique {
     name: "accumulation",
     knobs: &[crate::knobs::Knob {
         flag: "samples",
-        values: &["4", "16", "64"],
-        reference: "256",
+        values: &["4", "8", "16"],
+        reference: "64",
         passes: &["accumulate"],
     }],
 };

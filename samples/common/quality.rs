@@ -198,6 +198,8 @@ const WARMUP_FIRST: u32 = 3;
 const WARMUP_VIEW: u32 = 1;
 /// Measured frames per view.
 const MEASURED: u32 = 4;
+/// Frames (records) a displayed image may take (an accumulation's sub-frames).
+const MAX_RECORDS: usize = 1 << 20;
 /// At most this many combinations of the per-technique fronts are measured all (a number, not a
 /// time: the candidates must not depend on how fast the machine happens to be); past it the
 /// fronts are walked by marginal error per millisecond.
@@ -240,55 +242,69 @@ fn measure<S: Sample>(
     let mut state = GraphState::new();
     let mut resources = GraphResources::new(ctx);
     let mut passes = BTreeSet::new();
-    // (frame number, GPU ms) and the frames measured per view.
+    // (frame number, GPU ms), and per view the records of each measured displayed frame.
     let mut gpu: BTreeMap<u64, f64> = BTreeMap::new();
     let mut wall: BTreeMap<u64, f64> = BTreeMap::new();
-    let mut measured: Vec<Vec<u64>> = vec![Vec::new(); angles.len()];
+    let mut measured: Vec<Vec<Vec<u64>>> = vec![Vec::new(); angles.len()];
     let mut number = 0u64;
     let mut last = Instant::now();
     for (v, angle) in angles.iter().enumerate() {
         let path = start.map(|c| CameraPath::new(c, *angle));
         let warm = if v == 0 { WARMUP_FIRST } else { WARMUP_VIEW };
+        // A displayed frame is the records up to the one that shows an image (an accumulation
+        // sample's sub-frames show nothing until the last).
         for f in 0..warm + MEASURED {
             let is_last = f + 1 == warm + MEASURED;
-            if f >= warm {
-                measured[v].push(number);
-            }
-            let ((), _, timings) = ring.record(|frame| {
-                let info = FrameInfo {
-                    number: frame.number,
-                    slot: frame.slot,
-                    time: frame.number as f32 / 60.0,
-                    extent,
-                };
-                if let (Some(p), Some(c)) = (&path, sample.camera()) {
-                    *c = p.at(1);
+            let mut records = Vec::new();
+            let mut shown = false;
+            while !shown {
+                if records.len() >= MAX_RECORDS {
+                    return Err(Error::Invalid(format!(
+                        "--quality: {} showed no image in {MAX_RECORDS} frames",
+                        S::NAME
+                    )));
                 }
-                sample.update(&info)?;
-                let mut g = RenderGraph::new(&mut state);
-                let display = sample.frame(&mut g, &info)?;
-                if let Some(d) = display {
-                    if is_last {
-                        readbacks[v].add(&mut g, d);
-                    } else {
-                        g.export(d, texmap::vk::Access::TransferSrc);
+                records.push(number);
+                let ((), _, timings) = ring.record(|frame| {
+                    let info = FrameInfo {
+                        number: frame.number,
+                        slot: frame.slot,
+                        time: frame.number as f32 / 60.0,
+                        extent,
+                    };
+                    if let (Some(p), Some(c)) = (&path, sample.camera()) {
+                        *c = p.at(1);
+                    }
+                    sample.update(&info)?;
+                    let mut g = RenderGraph::new(&mut state);
+                    let display = sample.frame(&mut g, &info)?;
+                    if let Some(d) = display {
+                        shown = true;
+                        if is_last {
+                            readbacks[v].add(&mut g, d);
+                        } else {
+                            g.export(d, texmap::vk::Access::TransferSrc);
+                        }
+                    }
+                    let compiled = g.compile()?;
+                    for p in &compiled.plan().passes {
+                        passes.insert(p.name.to_string());
+                    }
+                    compiled.execute(frame, &mut resources)
+                })?;
+                let now = Instant::now();
+                if number > 0 {
+                    wall.insert(number - 1, now.duration_since(last).as_secs_f64() * 1e3);
+                    if !timings.is_empty() {
+                        gpu.insert(number - 1, timings.iter().map(|t| t.ms).sum());
                     }
                 }
-                let compiled = g.compile()?;
-                for p in &compiled.plan().passes {
-                    passes.insert(p.name.to_string());
-                }
-                compiled.execute(frame, &mut resources)
-            })?;
-            let now = Instant::now();
-            if number > 0 {
-                wall.insert(number - 1, now.duration_since(last).as_secs_f64() * 1e3);
-                if !timings.is_empty() {
-                    gpu.insert(number - 1, timings.iter().map(|t| t.ms).sum());
-                }
+                last = now;
+                number += 1;
             }
-            last = now;
-            number += 1;
+            if f >= warm {
+                measured[v].push(records);
+            }
         }
     }
     let t = ring.finish()?;
@@ -299,7 +315,10 @@ fn measure<S: Sample>(
     let times = if gpu.is_empty() { &wall } else { &gpu };
     let mut per_view = Vec::new();
     for frames in &measured {
-        let v: Vec<f64> = frames.iter().filter_map(|n| times.get(n).copied()).collect();
+        let v: Vec<f64> = frames
+            .iter()
+            .filter_map(|records| records.iter().map(|n| times.get(n).copied()).sum::<Option<f64>>())
+            .collect();
         if let Some((_, med)) = min_median(&v) {
             per_view.push(med);
         }
