@@ -356,6 +356,15 @@ pub fn mean_flip(reference: &[u8], test: &[u8], extent: ash::vk::Extent2D) -> f6
     f64::from(nv_flip::FlipPool::from_image(&err).mean())
 }
 
+/// The worst view's mean FLIP of `test` against `reference`.
+fn worst_flip(reference: &Measured, test: &Measured, extent: ash::vk::Extent2D) -> f64 {
+    test.images
+        .iter()
+        .zip(&reference.images)
+        .map(|(t, r)| mean_flip(r, t, extent))
+        .fold(0.0, f64::max)
+}
+
 /// What a calibration found.
 #[derive(Debug, Clone)]
 pub struct Calibration {
@@ -546,12 +555,7 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
         *done += 1;
         let p = match m {
             Ok(m) => {
-                let error = m
-                    .images
-                    .iter()
-                    .zip(&reference_run.images)
-                    .map(|(t, r)| mean_flip(r, t, extent))
-                    .fold(0.0, f64::max);
+                let error = worst_flip(&reference_run, &m, extent);
                 Some(Point {
                     config: c.clone(),
                     ms: m.ms,
@@ -804,12 +808,7 @@ fn check<S: Sample>(
     for (i, c) in all.iter().enumerate() {
         bar.tick(i, all.len(), &format!("exhaustive {}", c.flags()));
         if let Ok(m) = measure::<S>(ctx, &with_config(&base, c)?, &angles)? {
-            let error = m
-                .images
-                .iter()
-                .zip(&reference_run.images)
-                .map(|(t, r)| mean_flip(r, t, extent))
-                .fold(0.0, f64::max);
+            let error = worst_flip(&reference_run, &m, extent);
             points.push(Point {
                 config: c.clone(),
                 ms: m.ms,
