@@ -775,7 +775,11 @@ fn check<S: Sample>(
             if product <= SMALL_GRID || v.len() <= 3 {
                 (*f, v.clone())
             } else {
-                (*f, vec![v[0], v[v.len() / 2], v[v.len() - 1]])
+                // The cheapest, the middle one and the reference.
+                let reference = texmap::quality::knob(f).map_or(v[v.len() - 1], |(_, k)| k.reference);
+                let mut small = vec![v[0], v[v.len() / 2], reference];
+                small.dedup();
+                (*f, small)
             }
         })
         .collect();
