@@ -174,12 +174,32 @@ pub fn with_config(args: &SampleArgs, config: &Config) -> Result<SampleArgs> {
 }
 
 /// A preset's configuration of the free knobs.
-pub fn preset_config(args: &SampleArgs, preset: Preset) -> Config {
+/// A preset's configuration of the free knobs on `ctx`'s device: a value the device lacks
+/// (`--msaa 2` on a device with 1 and 4) gives way to the nearest cheaper one it has.
+pub fn preset_config(ctx: &Context, args: &SampleArgs, preset: Preset) -> Config {
     let mut c = Config::default();
     for (_, k) in free_knobs(args) {
-        c.set(k.flag, preset.value(k));
+        let wanted = preset.value(k);
+        let mut candidates: Vec<&str> = k.values.to_vec();
+        candidates.push(k.reference);
+        let at = candidates.iter().rposition(|v| *v == wanted).unwrap_or(0);
+        let value = candidates[..=at]
+            .iter()
+            .rev()
+            .find(|v| supported(ctx, k.flag, v))
+            .unwrap_or(&wanted);
+        c.set(k.flag, value);
     }
     c
+}
+
+/// Whether `ctx`'s device can take `value` for the knob `flag` (the sample counts of `--msaa`;
+/// every other knob's values are device-independent).
+fn supported(ctx: &Context, flag: &str, value: &str) -> bool {
+    match (flag, value.parse::<u32>()) {
+        ("msaa", Ok(n)) => ctx.info().msaa_sample_counts().contains(&n),
+        _ => true,
+    }
 }
 
 /// One configuration rendered from every view.
@@ -517,7 +537,13 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
         }
         let mut grid = vec![reference.clone()];
         for k in &ks {
-            let mut values: Vec<&str> = k.values.to_vec();
+            // Values the device lacks are not tried.
+            let mut values: Vec<&str> = k
+                .values
+                .iter()
+                .copied()
+                .filter(|v| supported(ctx, k.flag, v))
+                .collect();
             if !values.contains(&k.reference) {
                 values.push(k.reference);
             }
@@ -655,7 +681,12 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
         .iter()
         .filter(|(_, k)| !drop.iter().any(|f| f == k.flag))
         .map(|(_, k)| {
-            let mut v = k.values.to_vec();
+            let mut v: Vec<&'static str> = k
+                .values
+                .iter()
+                .copied()
+                .filter(|v| supported(ctx, k.flag, v))
+                .collect();
             if !v.contains(&k.reference) {
                 v.push(k.reference);
             }
@@ -1057,7 +1088,7 @@ pub fn settle<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Settled> {
         QualityMode::Auto | QualityMode::Report | QualityMode::Check => None,
     };
     if let Some(p) = preset {
-        let c = preset_config(args, p);
+        let c = preset_config(ctx, args, p);
         sayln!("quality: {}", c.flags());
         return Ok(Settled {
             args: with_config(args, &c)?,
