@@ -202,6 +202,21 @@ fn supported(ctx: &Context, flag: &str, value: &str) -> bool {
     }
 }
 
+/// Every configuration of `configs` with `flag` set to each of `values` in turn (one step of a
+/// grid's cartesian product).
+fn with_each(configs: &[Config], flag: &str, values: &[&str]) -> Vec<Config> {
+    configs
+        .iter()
+        .flat_map(|c| {
+            values.iter().map(move |v| {
+                let mut c = c.clone();
+                c.set(flag, v);
+                c
+            })
+        })
+        .collect()
+}
+
 /// One configuration rendered from every view.
 struct Measured {
     /// GPU time of a frame (median of the measured frames, mean over views), ms.
@@ -411,6 +426,14 @@ struct Bar {
 }
 
 impl Bar {
+    /// A bar from `start`, shown with `--progress` or when stderr is a terminal.
+    fn new(args: &SampleArgs, start: Instant) -> Self {
+        Self {
+            start,
+            on: args.progress || std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        }
+    }
+
     fn tick(&self, done: usize, total: usize, what: &str) {
         if !self.on {
             return;
@@ -503,10 +526,7 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
     for (_, k) in &knobs {
         reference.set(k.flag, k.reference);
     }
-    let bar = Bar {
-        start: started,
-        on: args.progress || std::io::IsTerminal::is_terminal(&std::io::stderr()),
-    };
+    let bar = Bar::new(args, started);
     bar.tick(0, 1, "reference");
     let reference_run = measure::<S>(ctx, &with_config(&base, &reference)?, &angles)?.map_err(|why| {
         Error::Invalid(format!(
@@ -547,16 +567,7 @@ pub fn calibrate<S: Sample>(ctx: &Context, args: &SampleArgs) -> Result<Calibrat
             if !values.contains(&k.reference) {
                 values.push(k.reference);
             }
-            grid = grid
-                .iter()
-                .flat_map(|c| {
-                    values.iter().map(move |v| {
-                        let mut c = c.clone();
-                        c.set(k.flag, v);
-                        c
-                    })
-                })
-                .collect();
+            grid = with_each(&grid, k.flag, &values);
         }
         grids.push((ks, grid));
     }
@@ -746,10 +757,7 @@ fn refine<S: Sample>(
             times.entry(&p.config).or_default().push(p.ms);
         }
     }
-    let bar = Bar {
-        start: Instant::now(),
-        on: args.progress || std::io::IsTerminal::is_terminal(&std::io::stderr()),
-    };
+    let bar = Bar::new(args, Instant::now());
     let total = ROUNDS * finalists.len();
     for r in 0..ROUNDS {
         for (i, c) in finalists.iter().enumerate() {
@@ -816,16 +824,7 @@ fn check<S: Sample>(
         .collect();
     let mut all = vec![Config::default()];
     for (flag, values) in &grid {
-        all = all
-            .iter()
-            .flat_map(|c| {
-                values.iter().map(move |v| {
-                    let mut c = c.clone();
-                    c.set(flag, v);
-                    c
-                })
-            })
-            .collect();
+        all = with_each(&all, flag, values);
     }
     let mut reference = Config::default();
     for (flag, _) in &grid {
@@ -833,10 +832,7 @@ fn check<S: Sample>(
             reference.set(flag, k.reference);
         }
     }
-    let bar = Bar {
-        start: started,
-        on: args.progress || std::io::IsTerminal::is_terminal(&std::io::stderr()),
-    };
+    let bar = Bar::new(args, started);
     let reference_run = measure::<S>(ctx, &with_config(&base, &reference)?, &angles)?
         .map_err(|why| Error::Invalid(format!("--quality check: the reference fails: {why}")))?;
     let mut points = Vec::new();
