@@ -182,39 +182,44 @@ pub(super) fn cases(quick: bool) -> Vec<Case> {
         });
     }
     if !quick {
-        v.push(Case {
-            technique: "culling",
-            config: "memory-per-object".into(),
-            run: Box::new(|ctx, _| {
-                // Resident memory with the field at 2,000 and then 10,000 objects, each after
-                // five frames in view with culling off (every object drawn, its commands
-                // recorded): the slope is what one more object costs the process (the
-                // engine's scene and its per-draw state, the driver's recorded commands).
-                let mut rss = Vec::new();
-                for n in [2_000usize, 10_000] {
-                    let mut scene = field(n);
-                    scene.camera = view(n, "all");
-                    let mut w = Lit(LitRenderer::with_options(
-                        ctx,
-                        scene,
-                        2,
-                        options(Culling::Off, Instancing::Off),
-                    )?);
-                    let t = time(ctx, &mut w, SMALL, 1, 4)?;
-                    ctx.wait_idle()?;
-                    rss.push((resident_kb(), t));
-                }
-                let per_object = (rss[1].0 - rss[0].0) / 8_000.0;
-                Ok(row(
-                    "culling",
-                    "memory-per-object",
-                    SMALL,
-                    &rss[1].1,
-                    per_object,
-                    "KiB resident per object (2,000 to 10,000 objects, all drawn)",
-                ))
-            }),
-        });
+        for (config, instancing) in [
+            ("memory-per-object", Instancing::Off),
+            ("memory-per-object-instanced", Instancing::On),
+        ] {
+            v.push(Case {
+                technique: "culling",
+                config: config.into(),
+                run: Box::new(move |ctx, _| {
+                    // Resident memory with the field at 2,000 and then 10,000 objects, each after
+                    // five frames in view with culling off (every object drawn, its commands
+                    // recorded): the slope is what one more object costs the process (the
+                    // engine's scene and its per-draw state, the driver's recorded commands).
+                    let mut rss = Vec::new();
+                    for n in [2_000usize, 10_000] {
+                        let mut scene = field(n);
+                        scene.camera = view(n, "all");
+                        let mut w = Lit(LitRenderer::with_options(
+                            ctx,
+                            scene,
+                            2,
+                            options(Culling::Off, instancing),
+                        )?);
+                        let t = time(ctx, &mut w, SMALL, 1, 4)?;
+                        ctx.wait_idle()?;
+                        rss.push((resident_kb(), t));
+                    }
+                    let per_object = (rss[1].0 - rss[0].0) / 8_000.0;
+                    Ok(row(
+                        "culling",
+                        config,
+                        SMALL,
+                        &rss[1].1,
+                        per_object,
+                        "KiB resident per object (2,000 to 10,000 objects, all drawn)",
+                    ))
+                }),
+            });
+        }
     }
     v
 }

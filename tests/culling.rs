@@ -2,7 +2,8 @@
 //! with it off, byte for byte, for a camera among boxes that straddle every edge of its view, a
 //! spot light and a point light whose casters lie partly outside the camera's view (their
 //! shadows land on screen), and each light's own views; and what is culled is what lies outside.
-//! The same for automatic instancing: on and off give the same bytes, with fewer draw calls.
+//! The same for automatic instancing: on and off give the same bytes, with fewer draw calls in
+//! the camera's view and in the spot's, the layered and the six-pass cube's shadow passes.
 #![forbid(unsafe_code)]
 
 mod common;
@@ -88,12 +89,11 @@ fn render(ctx: &Context, scene: Scene, options: LitOptions) -> (Vec<u8>, (usize,
     (image, draws, casters)
 }
 
-/// [`render`] and the lighting pass's draw calls.
-fn render_counted(
-    ctx: &Context,
-    scene: Scene,
-    options: LitOptions,
-) -> (Vec<u8>, (usize, usize), (usize, usize), usize) {
+/// (drawn, culled) objects, or (camera view, last shadow view) draw calls.
+type Counts = (usize, usize);
+
+/// [`render`] and the lighting pass's and the last shadow pass's draw calls.
+fn render_counted(ctx: &Context, scene: Scene, options: LitOptions) -> (Vec<u8>, Counts, Counts, Counts) {
     let fif = 2;
     let mut lit = LitRenderer::with_options(ctx, scene, fif, options).unwrap();
     let readback = Readback::new(ctx, "readback", DISPLAY_FORMAT, EXTENT).unwrap();
@@ -117,7 +117,7 @@ fn render_counted(
         readback.rgba8().unwrap(),
         lit.last_draws(),
         lit.shadow_pass().last_caster_draws(),
-        lit.last_draw_calls(),
+        (lit.last_draw_calls(), lit.shadow_pass().last_draw_calls()),
     )
 }
 
@@ -187,30 +187,63 @@ fn instancing_leaves_the_image_unchanged_with_fewer_draws() {
         return;
     };
     use texmap::view::Instancing;
-    for culling in [Culling::Off, Culling::Frustum] {
-        let with = |instancing| LitOptions {
-            instancing,
-            ..options(culling, CubeMode::Layered)
-        };
-        let (one, draws_one, _, calls_one) = render_counted(&ctx, scene(spot()), with(Instancing::Off));
-        let (inst, draws_inst, _, calls_inst) = render_counted(&ctx, scene(spot()), with(Instancing::On));
-        assert_eq!(draws_one, draws_inst, "{culling:?}: the same objects drawn");
-        assert_eq!(
-            calls_one, draws_one.0,
-            "{culling:?}: one draw per object without instancing"
-        );
-        // The ring's 48 boxes share a mesh and a material: a few runs of visible ones, plus the
-        // floor and the pillar (the same box mesh, another material).
-        assert!(
-            calls_inst * 4 <= calls_one,
-            "{culling:?}: {calls_inst} instanced draws for {calls_one} objects"
-        );
-        let diff = one.iter().zip(&inst).filter(|(a, b)| a != b).count();
-        assert_eq!(diff, 0, "{culling:?}: {diff} bytes differ with instancing on");
-        eprintln!(
-            "{culling:?}: {} objects in {calls_inst} instanced draws",
-            draws_inst.0
-        );
+    for (name, light, cube) in [
+        ("spot", spot(), CubeMode::Layered),
+        ("point, layered", point(), CubeMode::Layered),
+        ("point, six passes", point(), CubeMode::SixPasses),
+    ] {
+        for culling in [Culling::Off, Culling::Frustum] {
+            let with = |instancing| LitOptions {
+                instancing,
+                ..options(culling, cube)
+            };
+            let (one, draws_one, casters_one, calls_one) =
+                render_counted(&ctx, scene(light), with(Instancing::Off));
+            let (inst, draws_inst, casters_inst, calls_inst) =
+                render_counted(&ctx, scene(light), with(Instancing::On));
+            assert_eq!(
+                draws_one, draws_inst,
+                "{name}, {culling:?}: the same objects drawn"
+            );
+            assert_eq!(
+                casters_one, casters_inst,
+                "{name}, {culling:?}: the same casters drawn"
+            );
+            assert_eq!(
+                calls_one,
+                (draws_one.0, casters_one.0),
+                "{name}, {culling:?}: one draw per object without instancing"
+            );
+            // The ring's 48 boxes share a mesh and a material: a few runs of visible ones, plus
+            // the floor and the pillar (the same box mesh, another material).
+            assert!(
+                calls_inst.0 * 4 <= calls_one.0,
+                "{name}, {culling:?}: {} instanced draws for {} objects",
+                calls_inst.0,
+                calls_one.0
+            );
+            // The last shadow view: without culling every caster reaches every layer, so one
+            // draw per batch (floor, ring, pillar); with it, one per run of a batch's casters
+            // that reach the same layers (a cube's neighbours around the light often differ).
+            match culling {
+                Culling::Off => assert_eq!(calls_inst.1, 3, "{name}: one shadow draw per batch"),
+                Culling::Frustum => assert!(
+                    calls_inst.1 < calls_one.1,
+                    "{name}: {} instanced shadow draws for {} casters",
+                    calls_inst.1,
+                    calls_one.1
+                ),
+            }
+            let diff = one.iter().zip(&inst).filter(|(a, b)| a != b).count();
+            eprintln!(
+                "{name}, {culling:?}: {} objects in {} instanced draws, the last shadow view's {} casters in {}; {diff} bytes differ",
+                draws_inst.0, calls_inst.0, casters_inst.0, calls_inst.1
+            );
+            assert_eq!(
+                diff, 0,
+                "{name}, {culling:?}: {diff} bytes differ with instancing on"
+            );
+        }
     }
     assert_clean(&ctx);
 }

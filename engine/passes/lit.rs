@@ -116,7 +116,7 @@ pub struct LitOptions {
     ///
     /// Default: `Culling::Frustum`.
     pub culling: crate::view::Culling,
-    /// Automatic instancing of the camera views' draws.
+    /// Automatic instancing of the camera views' and the shadow passes' draws.
     ///
     /// Default: `Instancing::On`.
     pub instancing: crate::view::Instancing,
@@ -785,7 +785,9 @@ impl LitRenderer {
             update: crate::view::ShadowUpdate::EveryFrame,
             ..Default::default()
         });
-        let maps = self.shadow.add(g, &self.scene, &self.gpu, st, slot)?;
+        let maps = self
+            .shadow
+            .add(g, &self.scene, &self.gpu, st, slot, self.instances(slot))?;
         // Slot order: the slots' lights, each found among the passes' maps.
         Ok(ShadowMaps(
             shadowed_lights(&self.scene)

@@ -35,8 +35,9 @@ use std::sync::Arc;
 use ash::vk;
 use glam::{Mat4, Vec3};
 
+use super::forward::Instances;
 use crate::error::{Error, Result};
-use crate::graph::{Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
+use crate::graph::{BufferHandle, Fresh, GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene, Vertex};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders;
@@ -72,15 +73,42 @@ struct Push {
     material: u32,
     /// Layered cube pass: the first of the light's six faces in [`ShadowFacesGpu`].
     face_base: u32,
+    /// Instanced variants: the draw's first caster in the instance buffer.
+    instance_base: u32,
+    /// Instanced layered variants: the first layer and the layers per caster.
+    layer_first: u32,
+    layer_count: u32,
 }
 
-// The single-face pass reads `mvp` and `material` only; the layered one calls the matrix `model`
-// (the light's faces multiply it in the shader).
+// The single-face pass reads `mvp` and `material` only (its instanced variant the instance
+// base too); the layered one calls the matrix `model` (the light's faces multiply it in the
+// shader).
 assert_glsl_layout!(
     [shaders::SHADOW_VERT.structs, shaders::SHADOW_FRAG.structs],
-    "Push" => Push { mvp, material } beyond { face_base }
+    "Push" => Push { mvp, material } beyond { face_base, instance_base, layer_first, layer_count }
 );
-assert_glsl_layout!(shaders::SHADOW_LAYERED_VERT.structs, "Push" => Push { mvp: "model", material, face_base });
+assert_glsl_layout!(
+    shaders::SHADOW_VERT_INSTANCED.structs,
+    "Push" => Push { mvp, material, face_base, instance_base } beyond { layer_first, layer_count }
+);
+assert_glsl_layout!(
+    [shaders::SHADOW_LAYERED_VERT.structs, shaders::SHADOW_LAYERED_VERT_MULTIVIEW.structs],
+    "Push" => Push { mvp: "model", material, face_base } beyond { instance_base, layer_first, layer_count }
+);
+assert_glsl_layout!(
+    [shaders::SHADOW_LAYERED_VERT_INSTANCED.structs, shaders::SHADOW_LAYERED_VERT_MULTIVIEW_INSTANCED.structs],
+    "Push" => Push { mvp: "model", material, face_base, instance_base, layer_first, layer_count }
+);
+
+/// The instanced variants' transforms (the camera views' instance buffer).
+const INSTANCES: u32 = match shaders::SHADOW_VERT_INSTANCED.binding("Instances") {
+    Some(b) => b.binding,
+    None => panic!("shadow.vert (instanced variant) declares no Instances buffer"),
+};
+const _: () = assert!(
+    matches!(shaders::SHADOW_LAYERED_VERT_INSTANCED.binding("Instances"), Some(b) if b.binding == INSTANCES),
+    "the shadow vertex stages read their instances at one binding"
+);
 
 /// The layered shadow passes' own uniform block: each shadow slot's layer matrices (world to
 /// layer clip space), [`MAX_CASCADES`] a slot: a point light's six cube faces or a directional
@@ -141,6 +169,8 @@ pub struct ShadowPass {
     /// The last recorded pass's (drawn, culled) casters (a single map, a cube face or a
     /// layered cube; not cascades).
     caster_draws: std::cell::Cell<(usize, usize)>,
+    /// The draw calls of the last recorded pass (any kind).
+    draw_calls: std::cell::Cell<usize>,
 }
 
 impl ShadowPass {
@@ -165,6 +195,7 @@ impl ShadowPass {
             fallback_warned: Default::default(),
             culling: crate::view::Culling::default(),
             caster_draws: Default::default(),
+            draw_calls: Default::default(),
             format,
             written: Default::default(),
             projections: vec![Vec::new(); frames_in_flight.max(1)],
@@ -279,8 +310,8 @@ impl ShadowPass {
     }
 
     /// The depth pipeline for opaque or alpha-tested casters: one face (`SixPasses`, also the
-    /// 2D maps), six layers or six views.
-    fn pipeline(&self, masked: bool, mode: CubeMode) -> Result<Arc<Pipeline>> {
+    /// 2D maps), six layers or six views; `instanced`: transforms from the instance buffer.
+    fn pipeline(&self, masked: bool, mode: CubeMode, instanced: bool) -> Result<Arc<Pipeline>> {
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let frame = Binding {
             binding: 0,
@@ -297,23 +328,41 @@ impl ShadowPass {
             kind: BindingKind::Texture,
             stages: vk::ShaderStageFlags::FRAGMENT,
         };
-        let bindings = [frame, materials, base];
+        let instances = Binding {
+            binding: INSTANCES,
+            kind: BindingKind::StorageBuffer,
+            stages: vk::ShaderStageFlags::VERTEX,
+        };
         let layered = mode != CubeMode::SixPasses;
-        let name = match (mode, masked) {
-            (CubeMode::SixPasses, false) => "shadow opaque",
-            (CubeMode::SixPasses, true) => "shadow masked",
-            (CubeMode::Layered, false) => "shadow layered",
-            (CubeMode::Layered, true) => "shadow layered masked",
-            (CubeMode::Multiview, false) => "shadow multiview",
-            (CubeMode::Multiview, true) => "shadow multiview masked",
-        };
+        let name = format!(
+            "shadow {}{}{}",
+            match mode {
+                CubeMode::SixPasses => "opaque",
+                CubeMode::Layered => "layered",
+                CubeMode::Multiview => "multiview",
+            },
+            if masked { " masked" } else { "" },
+            if instanced { " instanced" } else { "" }
+        );
         let fs = if masked { Some(&shaders::SHADOW_FRAG) } else { None };
-        let vs = match mode {
-            CubeMode::SixPasses => &shaders::SHADOW_VERT,
-            CubeMode::Layered => &shaders::SHADOW_LAYERED_VERT,
-            CubeMode::Multiview => &shaders::SHADOW_LAYERED_VERT_MULTIVIEW,
+        let vs = match (mode, instanced) {
+            (CubeMode::SixPasses, false) => &shaders::SHADOW_VERT,
+            (CubeMode::SixPasses, true) => &shaders::SHADOW_VERT_INSTANCED,
+            (CubeMode::Layered, false) => &shaders::SHADOW_LAYERED_VERT,
+            (CubeMode::Layered, true) => &shaders::SHADOW_LAYERED_VERT_INSTANCED,
+            (CubeMode::Multiview, false) => &shaders::SHADOW_LAYERED_VERT_MULTIVIEW,
+            (CubeMode::Multiview, true) => &shaders::SHADOW_LAYERED_VERT_MULTIVIEW_INSTANCED,
         };
-        let mut d = GraphicsPipelineDesc::new(name, vs, fs);
+        let bindings: Vec<Binding> = [
+            (layered, frame),
+            (true, materials),
+            (masked, base),
+            (instanced, instances),
+        ]
+        .into_iter()
+        .filter_map(|(used, b)| used.then_some(b))
+        .collect();
+        let mut d = GraphicsPipelineDesc::new(&name, vs, fs);
         d.vertex_stride = std::mem::size_of::<Vertex>() as u32;
         d.attributes = &crate::view::VERTEX_ATTRIBUTES;
         d.depth_format = Some(self.format.vk());
@@ -324,12 +373,7 @@ impl ShadowPass {
         if mode == CubeMode::Multiview {
             d.view_mask = 0b11_1111;
         }
-        d.bindings = match (layered, masked) {
-            (false, true) => &bindings[1..],
-            (false, false) => &bindings[1..2],
-            (true, true) => &bindings[..],
-            (true, false) => &bindings[..2],
-        };
+        d.bindings = &bindings;
         self.ctx.graphics_pipeline(&d)
     }
 
@@ -337,7 +381,11 @@ impl ShadowPass {
     /// one layered pass or six for a point light's cube); returns their maps. A scene without
     /// such lights declares nothing.
     /// `slot` is the frame-in-flight slot whose [`ShadowPass::update`] wrote the faces the
-    /// layered cube pass reads.
+    /// layered cube pass reads. With `instances` (the camera views' transforms, in their
+    /// [`InstanceLayout`](super::forward::InstanceLayout) order), the casters of one batch that
+    /// reach the same layers are one instanced draw; without, each caster is its own draw (the
+    /// maps agree up to the rounding of the transform's product, which the instanced single-face
+    /// pass forms on the GPU).
     pub fn add<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
@@ -345,6 +393,7 @@ impl ShadowPass {
         gpu: &'a GpuScene,
         settings: ShadowSettings,
         slot: usize,
+        instances: Option<Instances<'a>>,
     ) -> Result<Vec<ShadowMap>> {
         let uniforms = &self.faces[slot % self.faces.len()];
         if settings.format != self.format {
@@ -360,6 +409,14 @@ impl ShadowPass {
         // pass that is recorded, so passes the graph culls cost no more than their declaration.
         let bounds: Rc<OnceCell<(Vec3, Vec3)>> = Rc::default();
         let casters = Self::casters_signature(scene);
+        let inst = instances
+            .filter(|_| scene.lights.iter().any(Light::casts_shadows))
+            .map(|i| {
+                (
+                    i,
+                    g.import_buffer("instances", i.buffer, Some(crate::vk::Access::HostWrite)),
+                )
+            });
         let mut maps = Vec::new();
         for (li, light) in scene.lights.iter().enumerate() {
             if !light.casts_shadows() {
@@ -367,7 +424,8 @@ impl ShadowPass {
             }
             if matches!(light, Light::Point { .. }) {
                 let sig = Self::signature(scene, li, &settings, casters);
-                let image = self.add_cube(g, scene, gpu, settings, li, bounds.clone(), uniforms, sig)?;
+                let image =
+                    self.add_cube(g, scene, gpu, inst, settings, li, bounds.clone(), uniforms, sig)?;
                 maps.push(ShadowMap {
                     image,
                     cube: true,
@@ -383,7 +441,7 @@ impl ShadowPass {
                     _ => None,
                 });
             if let (Some(c), Some(k)) = (cascades, slot_index) {
-                let image = self.add_cascades(g, scene, gpu, settings, li, k, c, uniforms, casters)?;
+                let image = self.add_cascades(g, scene, gpu, inst, settings, li, k, c, uniforms, casters)?;
                 maps.push(ShadowMap {
                     image,
                     cube: false,
@@ -405,6 +463,7 @@ impl ShadowPass {
                 continue;
             }
             let mut p = g.add_pass(format!("shadow {li}"), PassKind::Raster);
+            read_instances(&mut p, inst);
             let img = p.depth(img, Load::Clear(1.0));
             let bias = settings.bias;
             let bounds = bounds.clone();
@@ -413,7 +472,9 @@ impl ShadowPass {
                 let view = light_view(light, bounds, settings.size).expect("directional or spot light");
                 self.mark_written(li, sig);
                 let ranges = self.caster_views(scene, gpu, &[view.view_proj]);
-                self.draw_casters(ctx.cmd, scene, gpu, bias, view.view_proj, None, 0, &|o| ranges[o])
+                self.draw_casters(ctx.cmd, scene, gpu, inst, bias, view.view_proj, None, 0, &|o| {
+                    ranges[o]
+                })
             });
             maps.push(ShadowMap {
                 image: img,
@@ -433,6 +494,7 @@ impl ShadowPass {
         g: &mut RenderGraph<'_, 'a>,
         scene: &'a Scene,
         gpu: &'a GpuScene,
+        inst: Option<(Instances<'a>, BufferHandle)>,
         settings: ShadowSettings,
         li: usize,
         k: usize,
@@ -470,6 +532,7 @@ impl ShadowPass {
             let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
             let mut p = g.add_pass(format!("shadow {li} cascades"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
+            read_instances(&mut p, inst);
             p.layers(n);
             img = p.depth(img, Load::Clear(1.0));
             p.record(move |ctx| {
@@ -479,6 +542,7 @@ impl ShadowPass {
                     ctx.cmd,
                     scene,
                     gpu,
+                    inst,
                     bias,
                     Mat4::IDENTITY,
                     Some((uniforms, CubeMode::Layered)),
@@ -489,6 +553,7 @@ impl ShadowPass {
         } else {
             for c in 0..n {
                 let mut p = g.add_pass(format!("shadow {li} cascade {c}"), PassKind::Raster);
+                read_instances(&mut p, inst);
                 img = p.depth_layer(img, c, Load::Clear(1.0));
                 let ranges = ranges.clone();
                 let draws = draws.clone();
@@ -505,7 +570,7 @@ impl ShadowPass {
                             .map(|_| (0, 1))
                     };
                     let vp = cascades.views[c as usize].view_proj;
-                    self.draw_casters(ctx.cmd, scene, gpu, bias, vp, None, 0, &inside)
+                    self.draw_casters(ctx.cmd, scene, gpu, inst, bias, vp, None, 0, &inside)
                 });
             }
         }
@@ -522,6 +587,12 @@ impl ShadowPass {
     /// out as outside its views.
     pub fn last_caster_draws(&self) -> (usize, usize) {
         self.caster_draws.get()
+    }
+
+    /// The draw calls the last recorded shadow pass (of any kind) made: one per caster drawn,
+    /// fewer when instanced.
+    pub fn last_draw_calls(&self) -> usize {
+        self.draw_calls.get()
     }
 
     /// Each caster's (first, count) range of `views` (view-projections) it may reach, None:
@@ -554,19 +625,21 @@ impl ShadowPass {
 
     /// Records the casters of one depth pass: `mvp` per object, or, when `faces` (the pass's
     /// [`ShadowFacesGpu`] buffer) is given, the pipelines of `mode`'s one-pass layers (instanced
-    /// over the layers for the layered pass, one instance for multiview). `instances` gives each
-    /// object's (first instance, instance count), None: not drawn.
+    /// over the layers for the layered pass, one instance for multiview). `ranges` gives each
+    /// object's (first layer, layer count), None: not drawn. With `inst`, the runs of a batch's
+    /// members with the same range are one draw ([`caster_draws`]).
     #[allow(clippy::too_many_arguments)] // one call site per pass kind; a struct would only rename them
     fn draw_casters(
         &self,
         cmd: &mut crate::vk::Cmd<'_>,
         scene: &Scene,
         gpu: &GpuScene,
+        inst: Option<(Instances<'_>, BufferHandle)>,
         bias: BiasMode,
         view_proj: Mat4,
         faces: Option<(&crate::vk::Buffer, CubeMode)>,
         face_base: u32,
-        instances: &dyn Fn(usize) -> InstanceRange,
+        ranges: &dyn Fn(usize) -> InstanceRange,
     ) -> Result<()> {
         let (constant, slope, clamp) = match bias {
             BiasMode::Hardware {
@@ -576,25 +649,30 @@ impl ShadowPass {
             } => (constant, slope, clamp),
             _ => (0.0, 0.0, 0.0),
         };
+        let instances = inst.map(|i| i.0);
         let mut bound: Option<(bool, Arc<Pipeline>)> = None;
         let mode = faces.map_or(CubeMode::SixPasses, |f| f.1);
-        for (oi, o) in scene.objects.iter().enumerate() {
-            let Some((first_instance, instance_count)) = instances(oi) else {
-                continue;
-            };
+        let mut descriptors = Vec::with_capacity(4);
+        let draws = caster_draws(scene, instances.map(|i| i.layout), ranges);
+        self.draw_calls.set(draws.len());
+        for d in draws {
+            let o = &scene.objects[d.object];
             let mat = &scene.materials[o.material];
             let masked = mat.alpha_mode != AlphaMode::Opaque;
             if bound.as_ref().map(|b| b.0) != Some(masked) {
-                let pipeline = self.pipeline(masked, mode)?;
+                let pipeline = self.pipeline(masked, mode, instances.is_some())?;
                 cmd.bind_pipeline(&pipeline);
                 cmd.bind_vertex_buffer(&gpu.vertices, 0);
                 cmd.bind_index_buffer_u32(&gpu.indices, 0);
                 cmd.set_depth_bias(constant, clamp, slope);
+                cmd.set_cull_mode(vk::CullModeFlags::NONE);
+                cmd.set_front_face(vk::FrontFace::COUNTER_CLOCKWISE);
                 bound = Some((masked, pipeline));
             }
             let pipeline = &bound.as_ref().expect("bound above").1;
             let b = gpu.bindings[o.material][0];
-            let mut descriptors = vec![(1, gpu.material(o.material))];
+            descriptors.clear();
+            descriptors.push((1, gpu.material(o.material)));
             if masked {
                 descriptors.push((
                     2,
@@ -608,18 +686,27 @@ impl ShadowPass {
             if let Some((u, _)) = faces {
                 descriptors.push((0, Descriptor::Uniform(u, 0, vk::WHOLE_SIZE)));
             }
+            if let Some(i) = instances {
+                descriptors.push((INSTANCES, Descriptor::Storage(i.buffer, 0, i.buffer.size())));
+            }
             cmd.push_descriptors(pipeline, &descriptors);
-            cmd.set_cull_mode(vk::CullModeFlags::NONE);
-            cmd.set_front_face(vk::FrontFace::COUNTER_CLOCKWISE);
-            let m = if faces.is_some() {
-                o.transform
-            } else {
-                view_proj * o.transform
+            let m = match (faces.is_some(), instances.is_some()) {
+                (true, _) => o.transform,
+                (false, true) => view_proj,
+                (false, false) => view_proj * o.transform,
             };
+            let (first_instance, instance_count, members) = match d.members {
+                Some((_, n)) => (0, n * d.layers.1, n),
+                None => (d.layers.0, d.layers.1, 1),
+            };
+            debug_assert!(members > 0);
             let push = Push {
                 mvp: m.to_cols_array_2d(),
                 material: o.material as u32,
                 face_base,
+                instance_base: d.members.map_or(0, |m| m.0),
+                layer_first: d.layers.0,
+                layer_count: d.layers.1,
             };
             cmd.push_constants(pipeline, bytemuck::bytes_of(&push));
             let r = gpu.ranges[o.mesh];
@@ -640,6 +727,7 @@ impl ShadowPass {
         g: &mut RenderGraph<'_, 'a>,
         scene: &'a Scene,
         gpu: &'a GpuScene,
+        inst: Option<(Instances<'a>, BufferHandle)>,
         settings: ShadowSettings,
         li: usize,
         bounds: Rc<OnceCell<(Vec3, Vec3)>>,
@@ -673,6 +761,7 @@ impl ShadowPass {
             let ubo = g.import_buffer("shadow faces", uniforms, Some(crate::vk::Access::HostWrite));
             let mut p = g.add_pass(format!("shadow {li} cube"), PassKind::Raster);
             p.read_buffer(ubo, crate::vk::Access::UniformRead);
+            read_instances(&mut p, inst);
             if mode == CubeMode::Multiview {
                 p.view_mask(0b11_1111);
             } else {
@@ -694,6 +783,7 @@ impl ShadowPass {
                     ctx.cmd,
                     scene,
                     gpu,
+                    inst,
                     bias,
                     Mat4::IDENTITY,
                     Some((uniforms, mode)),
@@ -704,6 +794,7 @@ impl ShadowPass {
         } else {
             for face in 0..6 {
                 let mut p = g.add_pass(format!("shadow {li} face {face}"), PassKind::Raster);
+                read_instances(&mut p, inst);
                 img = p.depth_layer(img, face as u32, Load::Clear(1.0));
                 let bounds = bounds.clone();
                 p.record(move |ctx| {
@@ -714,9 +805,17 @@ impl ShadowPass {
                         self.mark_written(li, sig);
                     }
                     let ranges = self.caster_views(scene, gpu, &point.faces[face..face + 1]);
-                    self.draw_casters(ctx.cmd, scene, gpu, bias, point.faces[face], None, 0, &|o| {
-                        ranges[o]
-                    })
+                    self.draw_casters(
+                        ctx.cmd,
+                        scene,
+                        gpu,
+                        inst,
+                        bias,
+                        point.faces[face],
+                        None,
+                        0,
+                        &|o| ranges[o],
+                    )
                 });
             }
         }
@@ -726,6 +825,73 @@ impl ShadowPass {
 
 /// A caster's (first instance, instance count) in a layered pass, None: not drawn.
 type InstanceRange = Option<(u32, u32)>;
+
+/// One draw of a depth pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct CasterDraw {
+    /// The object whose mesh and material it draws (a batch's first member drawn).
+    object: usize,
+    /// Instanced: (first entry in the instance buffer, casters); None: `object` alone.
+    members: Option<(u32, u32)>,
+    /// (first layer, layers) each caster is drawn into.
+    layers: (u32, u32),
+}
+
+/// The draws of one depth pass, from each object's range of layers: one per caster drawn, or,
+/// with `layout`, one per run of consecutive members of a batch (one mesh and material) that
+/// reach the same layers.
+fn caster_draws(
+    scene: &Scene,
+    layout: Option<&super::forward::InstanceLayout>,
+    ranges: &dyn Fn(usize) -> InstanceRange,
+) -> Vec<CasterDraw> {
+    let Some(layout) = layout else {
+        return (0..scene.objects.len())
+            .filter_map(|o| {
+                ranges(o).map(|layers| CasterDraw {
+                    object: o,
+                    members: None,
+                    layers,
+                })
+            })
+            .collect();
+    };
+    let mut draws = Vec::new();
+    for b in &layout.batches {
+        let mut run: Option<CasterDraw> = None;
+        for k in b.clone() {
+            let o = layout.order[k as usize] as usize;
+            let r = ranges(o);
+            match (&mut run, r) {
+                (Some(d), Some(layers)) if d.layers == layers => {
+                    if let Some(m) = &mut d.members {
+                        m.1 += 1;
+                    }
+                }
+                _ => {
+                    draws.extend(run.take());
+                    run = r.map(|layers| CasterDraw {
+                        object: o,
+                        members: Some((k, 1)),
+                        layers,
+                    });
+                }
+            }
+        }
+        draws.extend(run);
+    }
+    draws
+}
+
+/// Declares a depth pass's read of the instance buffer, when it draws instanced.
+fn read_instances(
+    p: &mut crate::graph::PassBuilder<'_, '_, '_>,
+    inst: Option<(Instances<'_>, BufferHandle)>,
+) {
+    if let Some((_, h)) = inst {
+        p.read_buffer(h, crate::vk::Access::VertexStorageRead);
+    }
+}
 
 /// How many casters each of `n` cascades draws, from their ranges.
 fn cascade_draw_counts(ranges: &[InstanceRange], n: u32) -> Vec<u32> {

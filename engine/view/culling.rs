@@ -24,13 +24,14 @@ pub enum Culling {
     Frustum,
 }
 
-/// Whether the camera views draw repeated objects as instanced draws.
+/// Whether the camera views and the shadow passes draw repeated objects as instanced draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Instancing {
     /// One draw per object.
     Off,
     /// Objects that share a mesh, a material and a handedness draw as one instanced draw per
-    /// run of visible ones (`crate::passes::forward::InstanceLayout`).
+    /// run of visible ones (`crate::passes::forward::InstanceLayout`); in a shadow pass, per run
+    /// that reaches the same layers (faces, cascades).
     #[default]
     On,
 }
