@@ -25,6 +25,7 @@ use glam::{Mat4, Vec3, Vec4};
 
 use texmap::effects::renderer::{render_accumulated, AccumRenderer};
 use texmap::effects::{AccumSettings, Pattern};
+use texmap::frame::FrameDriver;
 use texmap::graph::{GraphImageDesc, GraphResources, GraphState, ImageHandle, Load, PassKind, RenderGraph};
 use texmap::passes::accumulate::{AccumFormat, AccumOp, Accumulator};
 use texmap::passes::forward::{ViewMode, HDR_FORMAT};
@@ -56,7 +57,8 @@ struct Args {
     /// Start over instead of keeping the rows already in the output's results.csv.
     #[arg(long)]
     fresh: bool,
-    /// Only techniques whose name contains this.
+    /// Only techniques whose name contains this; with a slash, only the row whose
+    /// `technique/config` it is (`culling/memory-per-object`: a row of its own process).
     #[arg(long)]
     only: Option<String>,
     /// Device: index or name fragment.
@@ -299,9 +301,7 @@ fn time(
     warmup: u32,
     frames: u32,
 ) -> Result<Timing> {
-    let mut ring = FrameRing::new(ctx, 2, 64)?;
-    let mut state = GraphState::new();
-    let mut res = GraphResources::new(ctx);
+    let mut driver = FrameDriver::new(ctx, 2)?;
     let mut gpu = Vec::new();
     let mut per_pass: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut wall = Vec::new();
@@ -311,7 +311,7 @@ fn time(
         if n == warmup as u64 {
             // Drain the warm-up frames still in flight first, so that the CPU window holds the
             // counted frames' work and nothing else (lavapipe executes on the CPU).
-            ring.finish()?;
+            driver.finish()?;
             cpu0 = process_cpu_ms();
         }
         let start = Instant::now();
@@ -324,17 +324,17 @@ fn time(
             }
         }
         last = Some(start);
-        let (_, _, t) = ring.record(|frame| {
-            w.update(frame.slot, extent, frame.number)?;
-            let mut g = RenderGraph::new(&mut state);
-            w.declare(&mut g, frame.slot, extent, frame.number)?;
-            g.compile()?.execute(frame, &mut res)
-        })?;
+        let t = driver
+            .frame(|frame, g| {
+                w.update(frame.slot, extent, frame.number)?;
+                w.declare(g, frame.slot, extent, frame.number)
+            })?
+            .timings;
         if n > warmup as u64 + 1 {
             collect(&t, &mut gpu, &mut per_pass);
         }
     }
-    let t = ring.finish()?;
+    let t = driver.finish()?;
     collect(&t, &mut gpu, &mut per_pass);
     let cpu_ms = (process_cpu_ms() - cpu0) / frames as f64;
     Ok(Timing {
@@ -637,29 +637,27 @@ fn reflection_error(ctx: &Context, st: ReflectionSettings) -> Result<f64> {
         ..Default::default()
     };
     let mut lit = LitRenderer::with_options(ctx, scene.clone(), 2, options)?;
-    let mut ring = FrameRing::new(ctx, 2, 16)?;
+    let mut driver = FrameDriver::new(ctx, 2)?;
     let rb = [
         Readback::new(ctx, "r0", HDR_FORMAT, extent)?,
         Readback::new(ctx, "r1", HDR_FORMAT, extent)?,
     ];
-    let mut state = GraphState::new();
-    let mut res = GraphResources::new(ctx);
     let frames = 6;
     let mut last = 0;
     for f in 0..frames {
         lit.scene.objects[1].transform = pose(f);
-        ring.record(|frame| {
-            lit.update(frame.slot, extent)?;
-            let mut g = RenderGraph::new(&mut state);
-            let Shaded::Hdr(h) = lit.shaded(&mut g, frame.slot, extent)? else {
-                return Err(Error::Invalid("unexpected display".into()));
-            };
-            rb[frame.slot].add(&mut g, h);
-            last = frame.slot;
-            g.compile()?.execute(frame, &mut res)
-        })?;
+        last = driver
+            .frame(|frame, g| {
+                lit.update(frame.slot, extent)?;
+                let Shaded::Hdr(h) = lit.shaded(g, frame.slot, extent)? else {
+                    return Err(Error::Invalid("unexpected display".into()));
+                };
+                rb[frame.slot].add(g, h);
+                Ok(frame.slot)
+            })?
+            .value;
     }
-    ring.finish()?;
+    driver.finish()?;
     let px = rb[last].rgba_f32()?;
     scene.objects[1].transform = pose(frames - 1);
     let bvh = Bvh::new(&scene);
@@ -895,12 +893,9 @@ fn precision_error(ctx: &Context, format: AccumFormat, n: u32) -> Result<f64> {
     let target = vk::Format::R32G32B32A32_SFLOAT;
     let acc = Accumulator::new(ctx, format, target)?;
     let rb = Readback::new(ctx, "precision", target, size)?;
-    let mut ring = FrameRing::new(ctx, 1, 4)?;
-    let mut state = GraphState::new();
-    let mut res = GraphResources::new(ctx);
+    let mut driver = FrameDriver::with_timed_passes(ctx, 1, 4)?;
     let v = 254.0f32 / 255.0;
-    ring.record(|frame| {
-        let mut g = RenderGraph::new(&mut state);
+    driver.frame(|_, g| {
         let src = g.create_image("constant", GraphImageDesc::d2(target, 4, 4));
         let src: ImageHandle = {
             let mut p = g.add_pass("constant", PassKind::Raster);
@@ -914,12 +909,12 @@ fn precision_error(ctx: &Context, format: AccumFormat, n: u32) -> Result<f64> {
                 weight: 1.0 / n as f32,
             })
             .collect();
-        let (buf, _) = acc.apply(&mut g, "accum", size, &ops);
-        let out = acc.return_scaled(&mut g, buf, GraphImageDesc::d2(target, 4, 4), 1.0);
-        rb.add(&mut g, out);
-        g.compile()?.execute(frame, &mut res)
+        let (buf, _) = acc.apply(g, "accum", size, &ops);
+        let out = acc.return_scaled(g, buf, GraphImageDesc::d2(target, 4, 4), 1.0);
+        rb.add(g, out);
+        Ok(())
     })?;
-    ring.finish()?;
+    driver.finish()?;
     let px = rb.rgba_f32()?;
     Ok(px
         .chunks_exact(4)
@@ -2036,6 +2031,8 @@ fn barrier_count(plan: &str) -> usize {
 
 fn overhead(ctx: &Context, frame: &'static str, w: &mut dyn Workload, iterations: u32) -> Result<Overhead> {
     let extent = HD;
+    // The graph's own phases, each counted apart: this loop opens the frame driver's step
+    // (texmap::frame) to put marks between declare, compile and execute.
     let mut ring = FrameRing::new(ctx, 2, 64)?;
     let mut state = GraphState::new();
     let mut res = GraphResources::new(ctx);
@@ -2216,9 +2213,10 @@ fn run(args: &Args) -> Result<()> {
     let cases: Vec<Case> = all_cases(args.quick, &args.peers, &ctx.info().msaa_sample_counts())
         .into_iter()
         .filter(|c| {
-            args.only
-                .as_ref()
-                .is_none_or(|o| c.technique.contains(o.as_str()))
+            args.only.as_ref().is_none_or(|o| match o.contains('/') {
+                true => format!("{}/{}", c.technique, c.config) == *o,
+                false => c.technique.contains(o.as_str()),
+            })
         })
         .collect();
     let total = cases.len();

@@ -5,6 +5,8 @@
 //!   resources with deferred destruction, frames in flight, pipelines, push descriptors.
 //! - [`graph`]: the render graph: versioned handles, a pure `compile()` that culls, orders and
 //!   plans synchronization2 barriers, and `execute()`.
+//! - [`frame`]: the frame driver: frames in flight and the graph's declare → compile → execute
+//!   step, with pass timings, for every caller.
 //! - [`passes`]: one module per technique.
 //! - [`scene`]: meshes, materials, camera, lights, procedural scenes, GPU upload.
 //! - [`bake`]: the CPU light-map baker: direct irradiance with shadows into the uv1 charts,
@@ -14,7 +16,7 @@
 //! - [`effects`]: the accumulation-buffer effects (anti-aliasing, motion blur, depth of field,
 //!   soft shadows).
 //!
-//! The command line, the frame loop and the charts live with the samples and the bench (workspace
+//! The command line, the windowed loop and the charts live with the samples and the bench (workspace
 //! members `samples/` and `bench/`), not here.
 #![deny(unsafe_op_in_unsafe_fn)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
@@ -23,6 +25,7 @@
 pub mod bake;
 pub mod effects;
 pub mod error;
+pub mod frame;
 pub mod graph;
 pub mod knobs;
 pub mod passes;

@@ -809,3 +809,97 @@ fn forwarding_is_refused_unless_it_fits_and_misuse_is_an_error() {
     drop((renderable, copy_only));
     assert_clean(&ctx);
 }
+
+/// The frame driver: frames get consecutive numbers and ring slots, the plan is inspectable
+/// before execution, a slot's timings arrive when the slot comes round again (and `finish` gives
+/// the last frame's), and a frame whose declaration fails leaves the driver usable.
+#[test]
+fn frame_driver_numbers_slots_timings_and_failures() {
+    let Some(ctx) = context("frame_driver_numbers_slots_timings_and_failures") else {
+        return;
+    };
+    let format = vk::Format::R8G8B8A8_UNORM;
+    let readbacks: Vec<Readback> = (0..2)
+        .map(|i| Readback::new(&ctx, &format!("readback {i}"), format, SIZE).unwrap())
+        .collect();
+    let mut driver = texmap::frame::FrameDriver::new(&ctx, 2).unwrap();
+    assert_eq!(driver.frames_in_flight(), 2);
+    let timed = ctx.info().timestamp_valid_bits > 0;
+    // Frame k clears to k·51/255 in red (exact in UNORM8).
+    let frame = |driver: &mut texmap::frame::FrameDriver, k: u32, fail: bool| {
+        driver.frame_inspect(
+            |frame, g| {
+                let img = g.create_image("target", GraphImageDesc::d2(format, SIZE.width, SIZE.height));
+                let img = {
+                    let mut p = g.add_pass("clear", PassKind::Transfer);
+                    let out = p.write_discard(img, Access::TransferDst);
+                    let value = [k as f32 * 51.0 / 255.0, 0.0, 0.0, 1.0];
+                    p.record(move |ctx| {
+                        let raw = ctx.image(img)?.raw();
+                        ctx.cmd.clear_color_image(raw, value);
+                        Ok(())
+                    });
+                    out
+                };
+                readbacks[frame.slot].add(g, img);
+                if fail {
+                    return Err(texmap::Error::Invalid("declaration failed".into()));
+                }
+                Ok((frame.number, frame.slot, 0usize))
+            },
+            |compiled, value| {
+                value.2 = compiled.plan().passes.len();
+                assert!(compiled.plan().passes.iter().any(|p| p.name == "clear"));
+                Ok(())
+            },
+        )
+    };
+    for k in 0..4u32 {
+        let done = frame(&mut driver, k, false).unwrap();
+        assert_eq!(done.number, k as u64);
+        assert_eq!(done.slot, k as usize % 2);
+        assert_eq!(
+            done.value.0, done.number,
+            "the declaration saw the frame's number"
+        );
+        assert_eq!(done.value.1, done.slot, "the declaration saw the frame's slot");
+        assert!(done.value.2 >= 1, "inspect saw the compiled plan");
+        if k < 2 || !timed {
+            assert!(
+                done.timings.is_empty(),
+                "frame {k}: timings before the slot's first frame ended"
+            );
+        } else {
+            assert!(
+                done.timings.iter().any(|t| t.name == "clear" && t.ms >= 0.0),
+                "{:?}",
+                done.timings
+            );
+        }
+        // The slot that comes next holds the frame before this one: once waited, its
+        // read-back holds that frame's colour.
+        if k >= 1 {
+            driver.wait(done.timeline).unwrap();
+            let previous = &readbacks[(k as usize - 1) % 2];
+            let red = (k - 1) as u8 * 51;
+            assert!(previous
+                .bytes()
+                .unwrap()
+                .chunks_exact(4)
+                .all(|p| p == [red, 0, 0, 255]));
+        }
+    }
+    let err = frame(&mut driver, 9, true).unwrap_err();
+    assert!(err.to_string().contains("declaration failed"), "{err}");
+    let done = frame(&mut driver, 4, false).unwrap();
+    let last = driver.finish().unwrap();
+    assert_eq!(timed, last.iter().any(|t| t.name == "clear"), "{last:?}");
+    let red = 4 * 51;
+    assert!(readbacks[done.slot]
+        .bytes()
+        .unwrap()
+        .chunks_exact(4)
+        .all(|p| p == [red, 0, 0, 255]));
+    drop(driver);
+    assert_clean(&ctx);
+}

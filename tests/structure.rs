@@ -1,14 +1,15 @@
-//! The engine's module structure, checked from its source: no two sibling modules (the top-level
-//! `texmap::*` modules, or the techniques under `texmap::passes`) depend on each other, directly
-//! or through others. A module and its own children may refer to each other (re-exports,
+//! The crates' module structure, checked from their source: no two sibling modules (the
+//! top-level `texmap::*` modules, or the techniques under `texmap::passes`; likewise the
+//! samples' library and the bench) depend on each other, directly or through others. A module and its own children may refer to each other (re-exports,
 //! `super::`); siblings form a layered graph. CPU only.
 #![forbid(unsafe_code)]
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Every module of `engine/` by path (`["passes", "forward"]`) with its source text.
-fn modules() -> BTreeMap<Vec<String>, String> {
+/// Every module of the crate rooted in `root` (`engine`, `samples/common`, `bench`) by path
+/// (`["passes", "forward"]`) with its source text.
+fn modules(root: &str) -> BTreeMap<Vec<String>, String> {
     fn walk(dir: &Path, prefix: &[String], out: &mut BTreeMap<Vec<String>, String>) {
         let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
             .unwrap()
@@ -24,7 +25,7 @@ fn modules() -> BTreeMap<Vec<String>, String> {
                 walk(&p, &next, out);
             } else if p.extension().is_some_and(|e| e == "rs") {
                 let mut path = prefix.to_vec();
-                if stem != "mod" && stem != "lib" {
+                if stem != "mod" && !(prefix.is_empty() && (stem == "lib" || stem == "main")) {
                     path.push(stem);
                 }
                 let text = std::fs::read_to_string(&p).unwrap();
@@ -33,11 +34,8 @@ fn modules() -> BTreeMap<Vec<String>, String> {
         }
     }
     let mut out = BTreeMap::new();
-    walk(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("engine"),
-        &[],
-        &mut out,
-    );
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join(root), &[], &mut out);
+    assert!(!out.is_empty(), "no modules under {root}");
     out
 }
 
@@ -140,8 +138,8 @@ fn find_cycle(edges: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>) -> Option<Ve
     None
 }
 
-fn sibling_graph() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
-    let mods = modules();
+fn sibling_graph(root: &str) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
+    let mods = modules(root);
     let known: BTreeSet<Vec<String>> = mods.keys().cloned().collect();
     let dirs: BTreeSet<Vec<String>> = known
         .iter()
@@ -161,7 +159,7 @@ fn sibling_graph() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
 
 #[test]
 fn engine_modules_have_no_cycles() {
-    let edges = sibling_graph();
+    let edges = sibling_graph("engine");
     // The check sees the edges it must: the lighting pass reads the shared vocabulary.
     assert!(
         edges
@@ -174,10 +172,30 @@ fn engine_modules_have_no_cycles() {
     }
 }
 
+/// The samples' library (`samples/common`) and the bench: no cycle either, and an edge the
+/// check must see is there (the headless loop calls the quality calibrator).
+#[test]
+fn samples_and_bench_modules_have_no_cycles() {
+    for (root, edge) in [("samples/common", Some(("run", "quality"))), ("bench", None)] {
+        let edges = sibling_graph(root);
+        if let Some((from, to)) = edge {
+            assert!(
+                edges
+                    .get(&vec![from.to_string()])
+                    .is_some_and(|e| e.contains(&vec![to.to_string()])),
+                "{root}: {from} -> {to} not found: {edges:?}"
+            );
+        }
+        if let Some(cycle) = find_cycle(&edges) {
+            panic!("{root}: module cycle: {}", cycle.join(" -> "));
+        }
+    }
+}
+
 /// The negative control: a graph with a mutual import is reported.
 #[test]
 fn a_mutual_import_is_a_cycle() {
-    let mut edges = sibling_graph();
+    let mut edges = sibling_graph("engine");
     let a = vec!["passes".to_string(), "forward".to_string()];
     let b = vec!["passes".to_string(), "shadow".to_string()];
     edges.entry(a.clone()).or_default().insert(b.clone());
@@ -353,7 +371,7 @@ fn default_literal(text: &str, name: &str) -> Option<BTreeMap<String, String>> {
 /// for a derived `Default`, `None` / `false` for options and flags. Doc and code cannot drift.
 #[test]
 fn settings_types_document_their_defaults() {
-    let sources: String = modules().into_values().collect::<Vec<_>>().join("\n");
+    let sources: String = modules("engine").into_values().collect::<Vec<_>>().join("\n");
     let mut names = BTreeSet::new();
     for line in sources.lines().map(str::trim) {
         if let Some(rest) = line.strip_prefix("pub struct ") {

@@ -458,23 +458,17 @@ pub fn render_accumulated(
     options: LitOptions,
     settings: AccumSettings,
 ) -> Result<Vec<f32>> {
-    use crate::graph::{GraphResources, GraphState};
-    use crate::vk::FrameRing;
     let fif = 2;
     let mut r = AccumRenderer::new(ctx, scene, fif, options, settings, extent, true)?;
-    let mut ring = FrameRing::new(ctx, fif, 8)?;
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
+    let mut driver = crate::frame::FrameDriver::with_timed_passes(ctx, fif, 8)?;
     for _ in 0..r.samples() {
         let sub = r.next_subframe();
-        ring.record(|frame| {
+        driver.frame(|frame, g| {
             r.update(frame.slot, extent, sub)?;
-            let mut g = RenderGraph::new(&mut state);
-            r.frame(&mut g, frame.slot, extent, sub)?;
-            g.compile()?.execute(frame, &mut resources)
+            r.frame(g, frame.slot, extent, sub).map(|_| ())
         })?;
     }
-    ring.finish()?;
+    driver.finish()?;
     r.float_image()?
         .ok_or_else(|| Error::Invalid("no accumulated image".into()))
 }

@@ -9,11 +9,10 @@ use ash::vk;
 
 use super::mirror::{f32_to_f16, Environment, LinearImage};
 use crate::error::{Error, Result};
-use crate::graph::{GraphResources, GraphState, PassKind, RenderGraph};
+use crate::frame::FrameDriver;
+use crate::graph::PassKind;
 use crate::shaders;
-use crate::vk::{
-    mip_count, reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, FrameRing, ImageDesc,
-};
+use crate::vk::{mip_count, reflected_bindings, Access, ComputePipelineDesc, Context, Descriptor, ImageDesc};
 
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
@@ -107,11 +106,8 @@ pub fn environment_from_equirect(
         bindings: &bindings,
     })?;
     let sampler = ctx.sampler("equirect", &crate::view::environment_sampler())?;
-    let mut ring = FrameRing::new(ctx, 1, 4)?;
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
-    ring.record(|frame| {
-        let mut g = RenderGraph::new(&mut state);
+    let mut driver = FrameDriver::with_timed_passes(ctx, 1, 4)?;
+    driver.frame(|_, g| {
         let src = g.import_image("equirect", &source, Some(Access::FragmentSampled));
         let dst = g.import_image("environment", &cube, None);
         let mut p = g.add_pass("equirect to cube", PassKind::Compute);
@@ -145,8 +141,8 @@ pub fn environment_from_equirect(
         });
         // Where every later import of an environment expects it.
         g.export(out, Access::FragmentSampled);
-        g.compile()?.execute(frame, &mut resources)
+        Ok(())
     })?;
-    ring.finish()?;
+    driver.finish()?;
     Ok(Environment::from_image(cube))
 }

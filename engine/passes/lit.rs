@@ -1168,27 +1168,23 @@ fn render_frames(
     image: impl for<'a> Fn(&'a LitRenderer, &mut RenderGraph<'_, 'a>, usize) -> Result<ImageHandle>,
 ) -> Result<super::readback::Readback> {
     use super::readback::Readback;
-    use crate::graph::{GraphResources, GraphState};
-    use crate::vk::FrameRing;
     let mut lit = LitRenderer::with_environment(ctx, scene, 2, options, environment)?;
-    let mut ring = FrameRing::new(ctx, 2, 8)?;
+    let mut driver = crate::frame::FrameDriver::with_timed_passes(ctx, 2, 8)?;
     let mut readbacks = vec![
         Readback::new(ctx, "readback 0", format, extent)?,
         Readback::new(ctx, "readback 1", format, extent)?,
     ];
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
     let mut last = 0;
     for _ in 0..frames.max(1) {
-        ring.record(|frame| {
-            lit.update(frame.slot, extent)?;
-            let mut g = RenderGraph::new(&mut state);
-            let out = image(&lit, &mut g, frame.slot)?;
-            readbacks[frame.slot].add(&mut g, out);
-            last = frame.slot;
-            g.compile()?.execute(frame, &mut resources)
-        })?;
+        last = driver
+            .frame(|frame, g| {
+                lit.update(frame.slot, extent)?;
+                let out = image(&lit, g, frame.slot)?;
+                readbacks[frame.slot].add(g, out);
+                Ok(frame.slot)
+            })?
+            .value;
     }
-    ring.finish()?;
+    driver.finish()?;
     Ok(readbacks.swap_remove(last))
 }

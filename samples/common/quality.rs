@@ -15,11 +15,10 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use texmap::graph::{GraphResources, GraphState, RenderGraph};
 use texmap::passes::readback::Readback;
 use texmap::passes::tonemap::DISPLAY_FORMAT;
 use texmap::quality::{Config, Knob, Point, Preset, TECHNIQUES};
-use texmap::vk::{Context, FrameRing};
+use texmap::vk::Context;
 use texmap::{Error, Result};
 
 use crate::*;
@@ -270,12 +269,10 @@ fn measure<S: Sample>(
         vec![0.0]
     };
     let extent = args.size;
-    let mut ring = FrameRing::new(ctx, 1, 128)?;
+    let mut driver = texmap::frame::FrameDriver::with_timed_passes(ctx, 1, 128)?;
     let readbacks = (0..angles.len())
         .map(|i| Readback::new(ctx, &format!("quality view {i}"), DISPLAY_FORMAT, extent))
         .collect::<Result<Vec<_>>>()?;
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
     let mut passes = BTreeSet::new();
     // (frame number, GPU ms), and per view the records of each measured displayed frame.
     let mut gpu: BTreeMap<u64, f64> = BTreeMap::new();
@@ -300,33 +297,29 @@ fn measure<S: Sample>(
                     )));
                 }
                 records.push(number);
-                let ((), _, timings) = ring.record(|frame| {
-                    let info = FrameInfo {
-                        number: frame.number,
-                        slot: frame.slot,
-                        time: frame.number as f32 / 60.0,
-                        extent,
-                    };
-                    if let (Some(p), Some(c)) = (&path, sample.camera()) {
-                        *c = p.at(1);
-                    }
-                    sample.update(&info)?;
-                    let mut g = RenderGraph::new(&mut state);
-                    let display = sample.frame(&mut g, &info)?;
-                    if let Some(d) = display {
-                        shown = true;
-                        if is_last {
-                            readbacks[v].add(&mut g, d);
-                        } else {
-                            g.export(d, texmap::vk::Access::TransferSrc);
-                        }
-                    }
-                    let compiled = g.compile()?;
-                    for p in &compiled.plan().passes {
-                        passes.insert(p.name.to_string());
-                    }
-                    compiled.execute(frame, &mut resources)
-                })?;
+                let timings = driver
+                    .frame_inspect(
+                        |frame, g| {
+                            let display =
+                                declare_frame(&mut sample, path.as_ref(), Some(1), frame, g, extent)?;
+                            if let Some(d) = display {
+                                shown = true;
+                                if is_last {
+                                    readbacks[v].add(g, d);
+                                } else {
+                                    g.export(d, texmap::vk::Access::TransferSrc);
+                                }
+                            }
+                            Ok(())
+                        },
+                        |compiled, ()| {
+                            for p in &compiled.plan().passes {
+                                passes.insert(p.name.to_string());
+                            }
+                            Ok(())
+                        },
+                    )?
+                    .timings;
                 let now = Instant::now();
                 if number > 0 {
                     wall.insert(number - 1, now.duration_since(last).as_secs_f64() * 1e3);
@@ -342,7 +335,7 @@ fn measure<S: Sample>(
             }
         }
     }
-    let t = ring.finish()?;
+    let t = driver.finish()?;
     if !t.is_empty() {
         gpu.insert(number - 1, t.iter().map(|t| t.ms).sum());
     }

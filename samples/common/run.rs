@@ -8,10 +8,11 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use texmap::graph::{GraphResources, GraphState, ImageHandle, RenderGraph};
+use texmap::frame::FrameDriver;
+use texmap::graph::{ImageHandle, RenderGraph};
 use texmap::passes::readback::Readback;
 use texmap::passes::tonemap::DISPLAY_FORMAT;
-use texmap::vk::{Context, ContextDesc, FrameRing};
+use texmap::vk::{Context, ContextDesc};
 use texmap::{Error, Result};
 
 use crate::*;
@@ -107,12 +108,10 @@ fn render<S: Sample>(
     let fif = args.frames_in_flight;
     let mut sample = S::new(ctx, args, fif)?;
     let path = orbit_path(args, &mut sample)?;
-    let mut ring = FrameRing::new(ctx, fif, 64)?;
+    let mut driver = FrameDriver::new(ctx, fif)?;
     let readbacks = (0..fif)
         .map(|i| Readback::new(ctx, &format!("readback slot {i}"), DISPLAY_FORMAT, extent))
         .collect::<Result<Vec<_>>>()?;
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(ctx);
     let mut report = RunReport {
         output: args
             .out
@@ -145,48 +144,26 @@ fn render<S: Sample>(
         }
         last_start = Some(start);
         let first = n == 0;
-        let ((), _, timings) = ring.record(|frame| {
-            let info = FrameInfo {
-                number: frame.number,
-                slot: frame.slot,
-                time: frame.number as f32 / 60.0,
-                extent,
-            };
-            if let (Some(p), Some(c)) = (&path, sample.camera()) {
-                *c = p.at(info.number);
-            }
-            sample.update(&info)?;
-            let mut g = RenderGraph::new(&mut state);
-            let display = sample.frame(&mut g, &info)?;
-            if let Some(display) = display {
-                // Read back only what may be written out: the last frame, or every frame with
-                // --partial-ok (an interrupted run writes the last completed one). Other frames
-                // export the image, which keeps their passes.
-                if n + 1 == total || args.partial_ok {
-                    readbacks[frame.slot].add(&mut g, display);
-                    last_slot = Some(frame.slot);
-                } else {
-                    g.export(display, texmap::vk::Access::TransferSrc);
-                }
-            }
-            let compiled = g.compile()?;
-            if first {
-                report.plan = compiled.plan().to_text();
-                if args.plan {
-                    say(format_args!("{}", report.plan));
-                }
-                if let Some(path) = &args.dot {
-                    texmap::error::write_atomic(path, compiled.plan().to_dot().as_bytes())?;
-                }
-            } else if args.plan && n + 1 == total {
-                // The steady state: what the caches saved (shadow maps, probes) shows here.
-                let text = compiled.plan().to_text();
-                if text != report.plan {
-                    say(format_args!("plan of the last frame ({}):\n{text}", n + 1));
-                }
-            }
-            compiled.execute(frame, &mut resources)
-        })?;
+        let timings = driver
+            .frame_inspect(
+                |frame, g| {
+                    let display = declare_frame(&mut sample, path.as_ref(), None, frame, g, extent)?;
+                    if let Some(display) = display {
+                        // Read back only what may be written out: the last frame, or every
+                        // frame with --partial-ok (an interrupted run writes the last completed
+                        // one). Other frames export the image, which keeps their passes.
+                        if n + 1 == total || args.partial_ok {
+                            readbacks[frame.slot].add(g, display);
+                            last_slot = Some(frame.slot);
+                        } else {
+                            g.export(display, texmap::vk::Access::TransferSrc);
+                        }
+                    }
+                    Ok(())
+                },
+                |compiled, ()| show_plan(args, compiled.plan(), first, n + 1 == total, n, &mut report.plan),
+            )?
+            .timings;
         // --budget-ms: the frame's GPU time (the wall time where the device has no timestamps).
         if let (Some(c), Some((front, _, budget))) = (&mut controller, &follow) {
             let ms = if timings.is_empty() {
@@ -219,7 +196,7 @@ fn render<S: Sample>(
         }
         progress.tick(n + 1);
     }
-    let last = ring.finish()?;
+    let last = driver.finish()?;
     progress.done();
     if let Some((warm, _)) = report.allocations {
         ctx.collect_garbage()?;
@@ -260,6 +237,34 @@ fn render<S: Sample>(
         print_timings(&report);
     }
     Ok(report)
+}
+
+/// `--plan` and `--dot`: the first frame's plan (kept in `first_plan` for the report) and, when
+/// it differs, the last frame's (`n` counts from 0), the steady state where the caches saved
+/// work (shadow maps, probes).
+fn show_plan(
+    args: &SampleArgs,
+    plan: &texmap::graph::Plan,
+    first: bool,
+    last: bool,
+    n: u32,
+    first_plan: &mut String,
+) -> Result<()> {
+    if first {
+        *first_plan = plan.to_text();
+        if args.plan {
+            say(format_args!("{first_plan}"));
+        }
+        if let Some(path) = &args.dot {
+            texmap::error::write_atomic(path, plan.to_dot().as_bytes())?;
+        }
+    } else if args.plan && last {
+        let text = plan.to_text();
+        if text != *first_plan {
+            say(format_args!("plan of the last frame ({}):\n{text}", n + 1));
+        }
+    }
+    Ok(())
 }
 
 /// The flags given on the command line that `S` does not read, each with why (one warning line

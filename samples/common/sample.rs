@@ -71,6 +71,32 @@ pub trait Sample: Sized {
     }
 }
 
+/// The samples' declaration of one frame, as the headless run, the window and the quality
+/// measurement all make it: the frame's [`FrameInfo`] (time at 60 frames a second), the camera
+/// on `path` (at `path_frame`, or the frame's number), the sample's update and its passes.
+/// Returns the image the frame shows, if any.
+pub fn declare_frame<'a, S: Sample>(
+    sample: &'a mut S,
+    path: Option<&CameraPath>,
+    path_frame: Option<u64>,
+    frame: &texmap::frame::Frame<'_>,
+    g: &mut RenderGraph<'_, 'a>,
+    extent: vk::Extent2D,
+) -> Result<Option<ImageHandle>> {
+    let info = FrameInfo {
+        number: frame.number,
+        slot: frame.slot,
+        time: frame.number as f32 / 60.0,
+        extent,
+    };
+    if let (Some(p), Some(c)) = (path, sample.camera()) {
+        *c = p.at(path_frame.unwrap_or(info.number));
+    }
+    sample.update(&info)?;
+    let sample: &'a S = sample;
+    sample.frame(g, &info)
+}
+
 /// What a run produced.
 #[derive(Debug, Clone, Default)]
 pub struct RunReport {

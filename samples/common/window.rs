@@ -27,14 +27,14 @@ use winit::keyboard::{Key, NamedKey};
 use winit::raw_window_handle::{HasDisplayHandle as _, HasWindowHandle as _};
 use winit::window::{Window, WindowId};
 
-use texmap::graph::{GraphResources, GraphState, RenderGraph};
+use texmap::frame::FrameDriver;
 use texmap::passes::present;
 use texmap::passes::readback::Readback;
 use texmap::scene::Camera;
-use texmap::vk::{Context, ContextDesc, FrameRing, PresentMode, Surface, Swapchain, SyncState};
+use texmap::vk::{Context, ContextDesc, PresentMode, Surface, Swapchain, SyncState};
 use texmap::{Error, Result};
 
-use crate::{orbit_path, CameraPath, FrameInfo, RunReport, Sample, SampleArgs};
+use crate::{orbit_path, CameraPath, RunReport, Sample, SampleArgs};
 
 /// A live knob: a key that cycles a flag through values.
 struct Knob {
@@ -212,9 +212,7 @@ struct App<S: Sample> {
 /// its surface) before the window, the context last.
 struct Live<S: Sample> {
     sample: S,
-    ring: FrameRing,
-    graph: GraphState,
-    resources: GraphResources,
+    driver: FrameDriver,
     swapchain: Swapchain,
     window: Window,
     ctx: Context,
@@ -294,9 +292,7 @@ impl<S: Sample> App<S> {
         let home = sample.camera().map(|c| *c);
         Ok(Live {
             sample,
-            ring: FrameRing::new(&ctx, fif, 64)?,
-            graph: GraphState::new(),
-            resources: GraphResources::new(&ctx),
+            driver: FrameDriver::new(&ctx, fif)?,
             swapchain,
             window,
             ctx,
@@ -421,57 +417,46 @@ impl<S: Sample> App<S> {
 
         let Live {
             sample,
-            ring,
-            graph,
-            resources,
+            driver,
             swapchain,
             path,
             ..
         } = live;
         let mut acquired = None;
         let mut out_of_date = false;
-        let ((), _, timings) = ring.record(|frame| {
-            let info = FrameInfo {
-                number: frame.number,
-                slot: frame.slot,
-                time: frame.number as f32 / 60.0,
-                extent,
-            };
-            // The scripted path follows the frame number, as in the headless run.
-            if let (Some(p), Some(c)) = (path.as_ref(), sample.camera()) {
-                *c = p.at(info.number);
-            }
-            sample.update(&info)?;
-            let mut g = RenderGraph::new(graph);
-            let display = sample.frame(&mut g, &info)?;
-            if let Some(display) = display {
-                match swapchain.acquire(frame.slot)? {
-                    Some(acq) => {
-                        let sc: &Swapchain = swapchain;
-                        let target = g.import_external_image(
-                            "swapchain image",
-                            sc.image(acq.index),
-                            SyncState::after_semaphore(texmap::vk::ACQUIRE_WAIT_STAGE),
-                        );
-                        let inputs = present::Inputs {
-                            display,
-                            display_extent: extent,
-                            target,
-                            target_extent: sc.extent(),
-                        };
-                        let shown = present::add(&mut g, inputs);
-                        if let Some(r) = shot {
-                            r.add(&mut g, shown);
+        let timings = driver
+            .frame(|frame, g| {
+                // The scripted path follows the frame number, as in the headless run.
+                let display = crate::sample::declare_frame(sample, path.as_ref(), None, frame, g, extent)?;
+                if let Some(display) = display {
+                    match swapchain.acquire(frame.slot)? {
+                        Some(acq) => {
+                            let sc: &Swapchain = swapchain;
+                            let target = g.import_external_image(
+                                "swapchain image",
+                                sc.image(acq.index),
+                                SyncState::after_semaphore(texmap::vk::ACQUIRE_WAIT_STAGE),
+                            );
+                            let inputs = present::Inputs {
+                                display,
+                                display_extent: extent,
+                                target,
+                                target_extent: sc.extent(),
+                            };
+                            let shown = present::add(g, inputs);
+                            if let Some(r) = shot {
+                                r.add(g, shown);
+                            }
+                            g.present(shown);
+                            frame.sync = acq.sync.clone();
+                            acquired = Some(acq);
                         }
-                        g.present(shown);
-                        frame.sync = acq.sync.clone();
-                        acquired = Some(acq);
+                        None => out_of_date = true,
                     }
-                    None => out_of_date = true,
                 }
-            }
-            g.compile()?.execute(frame, resources)
-        })?;
+                Ok(())
+            })?
+            .timings;
         live.recreate |= out_of_date;
         let presented = acquired.is_some();
         if let Some(acq) = &acquired {
@@ -501,7 +486,7 @@ impl<S: Sample> App<S> {
         }
         live.last_frame = Some(now);
         if let Some(r) = live.screenshot.as_ref().filter(|_| want_shot && presented) {
-            live.ring.finish()?;
+            live.driver.finish()?;
             let path = if last {
                 self.out.clone()
             } else {

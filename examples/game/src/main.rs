@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use texmap::ash::vk;
+use texmap::frame::FrameDriver;
 use texmap::glam::{Mat4, Vec3, Vec4};
-use texmap::graph::{GraphResources, GraphState, Plan, RenderGraph};
+use texmap::graph::Plan;
 use texmap::passes::lit::{LitOptions, LitRenderer};
 use texmap::passes::readback::Readback;
 use texmap::passes::reflect::ReflectionSettings;
@@ -25,7 +26,7 @@ use texmap::scene::procedural::{cuboid, mirror_material, plane, uv_sphere, Scene
 use texmap::scene::{Camera, Light, Material, Scene};
 use texmap::shaders::ShaderModule;
 use texmap::view::HDR_FORMAT;
-use texmap::vk::{Context, ContextDesc, FrameRing};
+use texmap::vk::{Context, ContextDesc};
 
 const FRAMES_IN_FLIGHT: usize = 2;
 
@@ -149,9 +150,7 @@ fn run(o: &Options) -> texmap::Result<()> {
         "grade.frag",
         texmap::shaders::runtime::compile_glsl(&grade_path, &[], &[])?,
     )?;
-    let mut ring = FrameRing::new(&ctx, FRAMES_IN_FLIGHT, 64)?;
-    let mut state = GraphState::new();
-    let mut resources = GraphResources::new(&ctx);
+    let mut driver = FrameDriver::new(&ctx, FRAMES_IN_FLIGHT)?;
     let readback = Readback::new(&ctx, "game output", DISPLAY_FORMAT, o.extent)?;
     let start = lit.scene.camera;
     let mut plans = PlanLog {
@@ -183,33 +182,36 @@ fn run(o: &Options) -> texmap::Result<()> {
         }
         let last = n + 1 == o.frames;
         // readme: the game frame (begin)
-        ring.record(|frame| {
-            lit.update(frame.slot, o.extent)?;
-            let mut g = RenderGraph::new(&mut state);
-            let maps = lit.shadow_maps(&mut g, frame.slot)?;
-            let cubes = lit.captures(&mut g, frame.slot, &maps);
-            let hdr = lit.lighting(&mut g, frame.slot, o.extent, &maps, &cubes);
-            let graded = texmap::passes::fullscreen_pass(
-                &mut g,
-                &ctx,
-                "grade",
-                grade,
-                hdr,
-                HDR_FORMAT,
-                o.extent,
-                [0.35, 0.2, 0.05, 1.15],
-            )?;
-            let display = lit.display(&mut g, graded, o.extent);
-            if last {
-                readback.add(&mut g, display);
-            }
-            let compiled = g.compile()?;
-            plans.observe(n, compiled.plan());
-            compiled.execute(frame, &mut resources)
-        })?;
+        driver.frame_inspect(
+            |frame, g| {
+                lit.update(frame.slot, o.extent)?;
+                let maps = lit.shadow_maps(g, frame.slot)?;
+                let cubes = lit.captures(g, frame.slot, &maps);
+                let hdr = lit.lighting(g, frame.slot, o.extent, &maps, &cubes);
+                let graded = texmap::passes::fullscreen_pass(
+                    g,
+                    &ctx,
+                    "grade",
+                    grade,
+                    hdr,
+                    HDR_FORMAT,
+                    o.extent,
+                    [0.35, 0.2, 0.05, 1.15],
+                )?;
+                let display = lit.display(g, graded, o.extent);
+                if last {
+                    readback.add(g, display);
+                }
+                Ok(())
+            },
+            |compiled, ()| {
+                plans.observe(n, compiled.plan());
+                Ok(())
+            },
+        )?;
         // readme: the game frame (end)
     }
-    ring.finish()?;
+    driver.finish()?;
     readback.save_png(&o.out)?;
     if o.check {
         if !plans.unlit_frames.is_empty() {
