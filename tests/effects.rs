@@ -8,13 +8,14 @@ mod common;
 use common::{assert_clean, context};
 
 use ash::vk;
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 use texmap::effects::renderer::render_accumulated;
 use texmap::effects::{AccumSettings, AreaLight, ObjectMotion, Pattern};
 use texmap::passes::forward::ViewMode;
 use texmap::passes::lit::LitOptions;
 use texmap::passes::shadow::ShadowSettings;
+use texmap::reference::coverage::HalfPlaneEdge;
 use texmap::reference::{area_light_visibility, camera_ray, Bvh};
 use texmap::scene::procedural::{cuboid, plane, uv_sphere};
 use texmap::scene::{Camera, Light, Material, Mesh, Scene};
@@ -71,14 +72,6 @@ fn assert_finite(px: &[f32]) {
 // ---------------------------------------------------------------------------------------------
 // Anti-aliasing
 
-fn to_pixel(vp: Mat4, p: Vec3, size: u32) -> Vec2 {
-    let ndc = vp.project_point3(p);
-    Vec2::new(
-        (ndc.x + 1.0) * 0.5 * size as f32,
-        (ndc.y + 1.0) * 0.5 * size as f32,
-    )
-}
-
 /// RMSE against the exact coverage over the pixels within 1.5 px of a half-plane edge at
 /// `angle` degrees.
 fn edge_rmse(ctx: &Context, pattern: Pattern, n: u32) -> f64 {
@@ -96,51 +89,22 @@ fn edge_rmse(ctx: &Context, pattern: Pattern, n: u32) -> f64 {
 }
 
 fn edge_rmse_seed(ctx: &Context, pattern: Pattern, n: u32, seed: u64) -> f64 {
-    const S: u32 = 64;
-    let angle = 17.0f32.to_radians();
-    let rot = Mat4::from_rotation_y(angle);
-    let cam = top_camera(0.0, 0.0, 4.0, 45.0);
-    let scene = white_scene(
-        vec![(
-            plane(40.0, 1),
-            rot * Mat4::from_translation(Vec3::new(20.0, 0.0, 0.0)),
-        )],
-        cam,
-    );
-    let vp = cam.projection(1.0) * cam.view();
-    let a = to_pixel(vp, rot.transform_point3(Vec3::new(0.0, 0.0, -1.0)), S);
-    let b = to_pixel(vp, rot.transform_point3(Vec3::new(0.0, 0.0, 1.0)), S);
-    let inside = to_pixel(vp, rot.transform_point3(Vec3::new(1.0, 0.0, 0.0)), S);
-    let dir = (b - a).normalize();
-    let mut nrm = Vec2::new(-dir.y, dir.x);
-    if nrm.dot(inside - a) < 0.0 {
-        nrm = -nrm;
-    }
+    let edge = HalfPlaneEdge::new(17.0, 64);
     let settings = AccumSettings {
         samples: n,
         pattern,
         seed,
         ..Default::default()
     };
-    let ext = vk::Extent2D { width: S, height: S };
-    let px = render_accumulated(ctx, scene, ext, unlit(), settings).unwrap();
+    let ext = vk::Extent2D {
+        width: edge.size(),
+        height: edge.size(),
+    };
+    let px = render_accumulated(ctx, edge.scene.clone(), ext, unlit(), settings).unwrap();
     assert_finite(&px);
-    let img = red(&px);
-    let (mut sum, mut count) = (0.0f64, 0usize);
-    for y in 0..S {
-        for x in 0..S {
-            let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-            if nrm.dot(c - a).abs() > 1.5 {
-                continue;
-            }
-            let e = img[(y * S + x) as usize]
-                - texmap::reference::half_plane_coverage(x as f32, y as f32, a, nrm);
-            sum += (e as f64).powi(2);
-            count += 1;
-        }
-    }
+    let (rmse, count) = edge.rmse(&red(&px)).unwrap();
     assert!(count > 100, "edge band too small: {count}");
-    (sum / count as f64).sqrt()
+    rmse
 }
 
 /// Least-squares slope of log(rmse) against log(n).

@@ -5,9 +5,10 @@
 //! [`crate::scene::procedural::edge_field`].
 #![forbid(unsafe_code)]
 
-use glam::{Vec2, Vec4Swizzles};
+use glam::{Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
-use crate::scene::Scene;
+use crate::error::{Error, Result};
+use crate::scene::{procedural, Camera, Material, Scene};
 
 /// The scene's triangles in pixel coordinates (x right, y down, pixel (i, j) the square
 /// [i, i + 1] x [j, j + 1]) through its camera at `extent`; triangles with a corner behind the
@@ -92,6 +93,100 @@ pub fn coverage(scene: &Scene, extent: (u32, u32)) -> Vec<f32> {
         *c = c.min(1.0);
     }
     out
+}
+
+/// The anti-aliasing edge test, shared by the tests and the bench: a white plane 40 units wide
+/// whose straight edge runs through the origin, turned `angle_deg` about +Y, seen straight down
+/// from 4 units above (45° vertical field of view) at `size`² pixels; and the error of a
+/// rendered coverage image against the exact coverage of that edge
+/// ([`crate::reference::half_plane_coverage`]).
+#[derive(Debug, Clone)]
+pub struct HalfPlaneEdge {
+    /// The scene: no lights, one white material (render it unlit and read one channel).
+    pub scene: Scene,
+    size: u32,
+    /// A point of the edge and the normal toward the covered side, in pixels.
+    point: Vec2,
+    normal: Vec2,
+}
+
+impl HalfPlaneEdge {
+    /// The scene at `size`² pixels with its edge turned `angle_deg` about +Y.
+    pub fn new(angle_deg: f32, size: u32) -> HalfPlaneEdge {
+        let rot = Mat4::from_rotation_y(angle_deg.to_radians());
+        let camera = Camera {
+            eye: Vec3::new(0.0, 4.0, 0.0),
+            target: Vec3::ZERO,
+            up: Vec3::NEG_Z,
+            fov_y: 45f32.to_radians(),
+            near: 0.05,
+            far: 100.0,
+        };
+        let mut scene = Scene {
+            camera,
+            ..Default::default()
+        };
+        let m = scene.add_material(Material {
+            base_color: Vec4::ONE,
+            ..Material::color("white", Vec3::ONE, 0.5)
+        });
+        let k = scene.add_mesh(procedural::plane(40.0, 1));
+        scene.add_object(
+            "half plane",
+            k,
+            m,
+            rot * Mat4::from_translation(Vec3::new(20.0, 0.0, 0.0)),
+        );
+        let vp = camera.projection(1.0) * camera.view();
+        let px = |p: Vec3| {
+            let q = vp.project_point3(rot.transform_point3(p));
+            Vec2::new((q.x + 1.0) * 0.5 * size as f32, (q.y + 1.0) * 0.5 * size as f32)
+        };
+        let a = px(Vec3::new(0.0, 0.0, -1.0));
+        let b = px(Vec3::new(0.0, 0.0, 1.0));
+        let inside = px(Vec3::X);
+        let dir = (b - a).normalize();
+        let mut normal = Vec2::new(-dir.y, dir.x);
+        if normal.dot(inside - a) < 0.0 {
+            normal = -normal;
+        }
+        HalfPlaneEdge {
+            scene,
+            size,
+            point: a,
+            normal,
+        }
+    }
+
+    /// The image size (square).
+    pub fn size(&self) -> u32 {
+        self.size
+    }
+
+    /// The RMSE of `coverage` (one value per pixel, rows top first) against the exact coverage,
+    /// over the pixels whose centre lies within 1.5 pixels of the edge, and how many those are.
+    pub fn rmse(&self, coverage: &[f32]) -> Result<(f64, usize)> {
+        let s = self.size;
+        if coverage.len() != (s * s) as usize {
+            return Err(Error::Invalid(format!(
+                "half-plane edge: {} values for a {s}x{s} image",
+                coverage.len()
+            )));
+        }
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for y in 0..s {
+            for x in 0..s {
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                if self.normal.dot(c - self.point).abs() > 1.5 {
+                    continue;
+                }
+                let exact = super::half_plane_coverage(x as f32, y as f32, self.point, self.normal);
+                sum += ((coverage[(y * s + x) as usize] - exact) as f64).powi(2);
+                count += 1;
+            }
+        }
+        Ok(((sum / count.max(1) as f64).sqrt(), count))
+    }
 }
 
 #[cfg(test)]
