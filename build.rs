@@ -43,6 +43,10 @@ struct Compiled {
     module: String,
     rel: String,
     variant: String,
+    /// The variant's macro names (`SHADOWS`, `TEXTURED`), as its `@variant` line lists them.
+    defines: Vec<String>,
+    /// `<FILE>_<STAGE>`: the constant of the file's plain module, which its variants share.
+    group: String,
     file: String,
     reflection: reflect::Module,
 }
@@ -110,6 +114,28 @@ fn main() {
                     name: name.to_string(),
                     defines,
                 });
+            }
+        }
+        // A key finds a variant by its set of defines: two variants with one set are an error.
+        for (i, a) in variants.iter().enumerate() {
+            fn set(v: &Variant) -> Vec<&str> {
+                let mut k: Vec<&str> = v.defines.iter().map(|(k, _)| k.as_str()).collect();
+                k.sort_unstable();
+                k
+            }
+            if let Some(b) = variants[..i].iter().find(|b| set(b) == set(a)) {
+                let name = |v: &Variant| {
+                    if v.name.is_empty() {
+                        "the plain module".to_string()
+                    } else {
+                        format!("`{}`", v.name)
+                    }
+                };
+                errors.push(format!(
+                    "{rel}: @variant {} has the same defines as {}",
+                    name(a),
+                    name(b)
+                ));
             }
         }
         let stem = path
@@ -245,6 +271,8 @@ fn build_module(glslc: &glslc::Glslc, job: &ModuleJob, out_dir: &Path, release: 
         module,
         rel: rel.clone(),
         variant: variant.name.clone(),
+        defines: variant.defines.iter().map(|(k, _)| k.clone()).collect(),
+        group: format!("{stem}_{ext}").to_uppercase().replace(['-', '.'], "_"),
         file,
         reflection,
     })
@@ -331,7 +359,7 @@ fn generate(compiled: &[Compiled]) -> String {
         let _ = writeln!(out, "/// `{}`{variant}", c.rel);
         let _ = writeln!(
             out,
-            "pub const {}: ShaderModule = ShaderModule {{\n    name: {:?},\n    source: {:?},\n    spirv: include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{}\")),\n    bindings: &[{}\n    ],\n    push_constant_block: {push_block},\n    push_constant_size: {push_size},\n    spec_constants: &[{}\n    ],\n    structs: &[{}],\n    input_locations: &{:?},\n}};",
+            "pub const {}: ShaderModule = ShaderModule {{\n    name: {:?},\n    source: {:?},\n    spirv: include_bytes!(concat!(env!(\"OUT_DIR\"), \"/{}\")),\n    bindings: &[{}\n    ],\n    push_constant_block: {push_block},\n    push_constant_size: {push_size},\n    spec_constants: &[{}\n    ],\n    structs: &[{}],\n    input_locations: &{:?},\n    variant: {:?},\n    defines: &{:?},\n}};",
             c.konst,
             c.module,
             c.rel,
@@ -340,6 +368,8 @@ fn generate(compiled: &[Compiled]) -> String {
             spec.concat(),
             structs.join(", "),
             r.input_locations,
+            c.variant,
+            c.defines,
         );
     }
     // A name is global when every module that has it has the same layout.
@@ -372,6 +402,27 @@ fn generate(compiled: &[Compiled]) -> String {
     );
     let all: Vec<&str> = compiled.iter().map(|c| c.konst.as_str()).collect();
     let _ = writeln!(out, "pub const ALL: &[ShaderModule] = &[{}];", all.join(", "));
+    // Each file with variants: its modules, plain first, for `variant` lookups by key and for
+    // checks that must cover every variant.
+    let mut groups: Vec<&str> = compiled.iter().map(|c| c.group.as_str()).collect();
+    groups.dedup();
+    for g in groups {
+        let members: Vec<&Compiled> = compiled.iter().filter(|c| c.group == g).collect();
+        if members.len() < 2 {
+            continue;
+        }
+        let _ = writeln!(
+            out,
+            "/// `{}` and its variants (plain first): look one up by its defines with [`variant`].",
+            members[0].rel
+        );
+        let list: Vec<String> = members.iter().map(|c| format!("&{}", c.konst)).collect();
+        let _ = writeln!(
+            out,
+            "pub const {g}_VARIANTS: &[&ShaderModule] = &[{}];",
+            list.join(", ")
+        );
+    }
     out
 }
 

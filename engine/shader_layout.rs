@@ -35,7 +35,8 @@ pub(crate) use glsl_member;
 ///
 /// - The first argument is the table to look the GLSL struct up in: [`crate::shaders::STRUCTS`]
 ///   for structs every module lays out alike, a module's `structs` for its own blocks (`Push`),
-///   or a list `[a, b, ...]` of tables to check each of.
+///   a list `[a, b, ...]` of tables to check each of, or `variants <FILE>_<STAGE>_VARIANTS` for
+///   every variant of a shader file.
 /// - Each Rust field is listed once, with the GLSL member name after a colon where the two differ.
 ///   Every GLSL member must be listed, and (by an exhaustive pattern) every Rust field too.
 /// - For each: the offset and the size must match (sizes of arrays are count × stride, so an
@@ -49,10 +50,32 @@ macro_rules! assert_glsl_layout {
         $crate::shader_layout::assert_glsl_layout!([$($more),*], $($rest)*);
     };
     ([], $($rest:tt)*) => {};
+    // Every module of a file's variant table (`shaders::FORWARD_FRAG_VARIANTS`): a variant
+    // added to the shader is checked without being listed here.
+    (variants $variants:expr, $($rest:tt)*) => {
+        const _: () = {
+            let variants: &[&$crate::shaders::ShaderModule] = $variants;
+            assert!(variants.len() > 1, concat!(stringify!($variants), ": not a variant table"));
+            let mut i = 0;
+            while i < variants.len() {
+                $crate::shader_layout::assert_glsl_layout!(@check variants[i].structs, $($rest)*);
+                i += 1;
+            }
+        };
+    };
     ($table:expr, $glsl:literal => $rust:ident {
         $($field:ident $(: $member:literal)?),+ $(,)?
     } $(beyond { $($extra:ident),+ $(,)? })?) => {
         const _: () = {
+            $crate::shader_layout::assert_glsl_layout!(@check $table, $glsl => $rust {
+                $($field $(: $member)?),+
+            } $(beyond { $($extra),+ })?);
+        };
+    };
+    (@check $table:expr, $glsl:literal => $rust:ident {
+        $($field:ident $(: $member:literal)?),+ $(,)?
+    } $(beyond { $($extra:ident),+ $(,)? })?) => {
+        {
             let s = match $crate::shaders::find_struct($table, $glsl) {
                 Some(s) => s,
                 None => panic!(concat!(
@@ -112,7 +135,7 @@ macro_rules! assert_glsl_layout {
             fn exhaustive(v: &$rust) {
                 let $rust { $($field: _,)+ $($($extra: _,)+)? } = v;
             }
-        };
+        }
     };
 }
 pub(crate) use assert_glsl_layout;

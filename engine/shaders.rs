@@ -177,6 +177,10 @@ pub struct ShaderModule {
     /// Locations of the stage's user-defined inputs, ascending (a vertex stage: the attributes
     /// it consumes; pipelines bind only those, `vk::GraphicsPipelineDesc::attributes`).
     pub input_locations: &'static [u32],
+    /// The variant's name (`shadow_textured`; empty for a file's plain module).
+    pub variant: &'static str,
+    /// The macros the variant defines (`SHADOWS`, `TEXTURED`; none for the plain module).
+    pub defines: &'static [&'static str],
 }
 
 impl ShaderModule {
@@ -252,6 +256,39 @@ pub const fn find_struct(
 }
 
 /// `a == b` in a `const fn` (`PartialEq` is not const yet).
+/// The module of `variants` (a file's `<FILE>_<STAGE>_VARIANTS`) that defines exactly the
+/// macros `defines`, in any order (`&[]`: the plain module). A pass's variant key maps its
+/// fields to macro names and looks its module up here, in a constant so that a key with no
+/// module fails the build.
+pub const fn variant(
+    variants: &'static [&'static ShaderModule],
+    defines: &[&str],
+) -> Option<&'static ShaderModule> {
+    let mut i = 0;
+    while i < variants.len() {
+        let m = variants[i];
+        if m.defines.len() == defines.len() {
+            let mut all = true;
+            let mut d = 0;
+            while d < defines.len() {
+                let mut found = false;
+                let mut k = 0;
+                while k < m.defines.len() {
+                    found |= str_eq(m.defines[k], defines[d]);
+                    k += 1;
+                }
+                all &= found;
+                d += 1;
+            }
+            if all {
+                return Some(m);
+            }
+        }
+        i += 1;
+    }
+    None
+}
+
 const fn str_eq(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
     if a.len() != b.len() {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::material::{features_with, textured};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::graph::{GraphImageDesc, ImageHandle, Load, PassKind, RenderGraph};
 use crate::scene::{AlphaMode, GpuScene, Light, Scene};
 use crate::shader_layout::assert_glsl_layout;
@@ -41,33 +41,134 @@ struct Push {
 // Every vertex and fragment variant of the forward pass reads this block (the vertex stage reads
 // the exposure for the fragment stage: include/draw_values.glsl).
 assert_glsl_layout!(
-    [
-        shaders::FORWARD_VERT.structs,
-        shaders::FORWARD_VERT_TEXTURED.structs,
-        shaders::FORWARD_VERT_CAPTURE.structs,
-        shaders::FORWARD_VERT_CAPTURE_TEXTURED.structs,
-        shaders::FORWARD_VERT_CAPTURE_LAYERED.structs,
-        shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED.structs,
-        shaders::FORWARD_VERT_INSTANCED.structs,
-        shaders::FORWARD_VERT_INSTANCED_TEXTURED.structs,
-    ],
+    variants shaders::FORWARD_VERT_VARIANTS,
     "Push" => Push { model, material, handedness, face, exposure }
 );
 assert_glsl_layout!(
-    [
-        shaders::FORWARD_FRAG.structs,
-        shaders::FORWARD_FRAG_SHADOW.structs,
-        shaders::FORWARD_FRAG_TEXTURED.structs,
-        shaders::FORWARD_FRAG_SHADOW_TEXTURED.structs,
-        shaders::FORWARD_FRAG_IBL.structs,
-        shaders::FORWARD_FRAG_SHADOW_IBL.structs,
-        shaders::FORWARD_FRAG_TEXTURED_IBL.structs,
-        shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL.structs,
-        shaders::FORWARD_FRAG_COVERAGE.structs,
-        shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL_COVERAGE.structs,
-    ],
+    variants shaders::FORWARD_FRAG_VARIANTS,
     "Push" => Push { model, material, handedness, face, exposure }
 );
+
+/// The lighting shaders' variant key: one field per axis of the `@variant`s of `forward.vert`
+/// and `forward.frag`. [`ForwardKey::vertex`] and [`ForwardKey::fragment`] map a key to its
+/// modules by the macros each field defines ([`shaders::variant`]); every key has both (a
+/// constant check over all keys fails the build otherwise). A new axis is a field here, its arm
+/// in one of the two functions, and the shader's `@variant` lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct ForwardKey {
+    /// A cube capture's view: six passes (`CAPTURE`), or one layered or multiview pass
+    /// (`CAPTURE LAYERED`); `None` for a camera view.
+    pub capture: Option<CubeMode>,
+    /// Per-instance transforms from the instance buffer (`INSTANCED`); camera views only (a
+    /// capture draws object by object and ignores it).
+    pub instanced: bool,
+    /// Texture coordinates and tangents in the interface (`TEXTURED`).
+    pub textured: bool,
+    /// Shadow-map lookups (`SHADOWS`).
+    pub shadows: bool,
+    /// Image-based lighting (`IBL`).
+    pub ibl: bool,
+    /// The sample-mask output of alpha to coverage (`COVERAGE`).
+    pub coverage: bool,
+}
+
+impl ForwardKey {
+    /// The key's vertex module.
+    pub const fn vertex(self) -> Option<&'static ShaderModule> {
+        let mut d = [""; 3];
+        let mut n = 0;
+        match self.capture {
+            Some(CubeMode::SixPasses) => {
+                d[0] = "CAPTURE";
+                n = 1;
+            }
+            Some(CubeMode::Layered | CubeMode::Multiview) => {
+                d[0] = "CAPTURE";
+                d[1] = "LAYERED";
+                n = 2;
+            }
+            None if self.instanced => {
+                d[0] = "INSTANCED";
+                n = 1;
+            }
+            None => {}
+        }
+        if self.textured {
+            d[n] = "TEXTURED";
+            n += 1;
+        }
+        shaders::variant(shaders::FORWARD_VERT_VARIANTS, d.split_at(n).0)
+    }
+
+    /// The key's fragment module.
+    pub const fn fragment(self) -> Option<&'static ShaderModule> {
+        let mut d = [""; 4];
+        let mut n = 0;
+        let axes = [
+            (self.shadows, "SHADOWS"),
+            (self.textured, "TEXTURED"),
+            (self.ibl, "IBL"),
+            (self.coverage, "COVERAGE"),
+        ];
+        let mut i = 0;
+        while i < axes.len() {
+            if axes[i].0 {
+                d[n] = axes[i].1;
+                n += 1;
+            }
+            i += 1;
+        }
+        shaders::variant(shaders::FORWARD_FRAG_VARIANTS, d.split_at(n).0)
+    }
+
+    /// Every key (the captures × instanced × the four flags).
+    pub const ALL: [ForwardKey; 160] = {
+        let captures = [
+            None,
+            Some(CubeMode::SixPasses),
+            Some(CubeMode::Layered),
+            Some(CubeMode::Multiview),
+        ];
+        let mut all = [ForwardKey {
+            capture: None,
+            instanced: false,
+            textured: false,
+            shadows: false,
+            ibl: false,
+            coverage: false,
+        }; 160];
+        let mut i = 0;
+        while i < 160 {
+            let bits = i % 32;
+            all[i] = ForwardKey {
+                capture: captures[i / 32 % 4],
+                instanced: bits & 1 != 0,
+                textured: bits & 2 != 0,
+                shadows: bits & 4 != 0,
+                ibl: bits & 8 != 0,
+                coverage: bits & 16 != 0,
+            };
+            i += 1;
+        }
+        all
+    };
+}
+
+// Every key has its two modules.
+const _: () = {
+    let mut i = 0;
+    while i < ForwardKey::ALL.len() {
+        assert!(
+            ForwardKey::ALL[i].vertex().is_some(),
+            "a forward key has no forward.vert variant"
+        );
+        assert!(
+            ForwardKey::ALL[i].fragment().is_some(),
+            "a forward key has no forward.frag variant"
+        );
+        i += 1;
+    }
+};
 
 /// How the forward pipelines are specialised.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -635,38 +736,17 @@ impl ForwardPass {
             0
         };
         let stages = |textured: bool, coverage: bool| -> Result<Stages> {
-            let fs = match (shadows, textured, ibl.is_some(), coverage) {
-                (false, false, false, false) => &shaders::FORWARD_FRAG,
-                (true, false, false, false) => &shaders::FORWARD_FRAG_SHADOW,
-                (false, true, false, false) => &shaders::FORWARD_FRAG_TEXTURED,
-                (true, true, false, false) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED,
-                (false, false, true, false) => &shaders::FORWARD_FRAG_IBL,
-                (true, false, true, false) => &shaders::FORWARD_FRAG_SHADOW_IBL,
-                (false, true, true, false) => &shaders::FORWARD_FRAG_TEXTURED_IBL,
-                (true, true, true, false) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL,
-                (false, false, false, true) => &shaders::FORWARD_FRAG_COVERAGE,
-                (true, false, false, true) => &shaders::FORWARD_FRAG_SHADOW_COVERAGE,
-                (false, true, false, true) => &shaders::FORWARD_FRAG_TEXTURED_COVERAGE,
-                (true, true, false, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_COVERAGE,
-                (false, false, true, true) => &shaders::FORWARD_FRAG_IBL_COVERAGE,
-                (true, false, true, true) => &shaders::FORWARD_FRAG_SHADOW_IBL_COVERAGE,
-                (false, true, true, true) => &shaders::FORWARD_FRAG_TEXTURED_IBL_COVERAGE,
-                (true, true, true, true) => &shaders::FORWARD_FRAG_SHADOW_TEXTURED_IBL_COVERAGE,
+            let key = ForwardKey {
+                capture: options.capture,
+                instanced: options.instanced,
+                textured,
+                shadows,
+                ibl: ibl.is_some(),
+                coverage,
             };
-            let vs = match (options.capture, textured) {
-                (None, false) if options.instanced => &shaders::FORWARD_VERT_INSTANCED,
-                (None, true) if options.instanced => &shaders::FORWARD_VERT_INSTANCED_TEXTURED,
-                (None, false) => &shaders::FORWARD_VERT,
-                (None, true) => &shaders::FORWARD_VERT_TEXTURED,
-                (Some(CubeMode::SixPasses), false) => &shaders::FORWARD_VERT_CAPTURE,
-                (Some(CubeMode::SixPasses), true) => &shaders::FORWARD_VERT_CAPTURE_TEXTURED,
-                (Some(CubeMode::Layered | CubeMode::Multiview), false) => {
-                    &shaders::FORWARD_VERT_CAPTURE_LAYERED
-                }
-                (Some(CubeMode::Layered | CubeMode::Multiview), true) => {
-                    &shaders::FORWARD_VERT_CAPTURE_LAYERED_TEXTURED
-                }
-            };
+            let missing = || Error::Invalid(format!("no lighting shader variant for {key:?}"));
+            let vs = key.vertex().ok_or_else(missing)?;
+            let fs = key.fragment().ok_or_else(missing)?;
             let material_values = if textured {
                 config::MATERIAL_VALUES
             } else {
@@ -1120,6 +1200,70 @@ impl ForwardPass {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each key's modules define exactly the macros its fields name, and the lookup is by set
+    /// (order-free, exact: a subset or an unknown macro finds nothing).
+    #[test]
+    fn forward_keys_pick_the_modules_their_fields_name() {
+        for k in ForwardKey::ALL {
+            let fs = k.fragment().unwrap();
+            for (on, m) in [
+                (k.shadows, "SHADOWS"),
+                (k.textured, "TEXTURED"),
+                (k.ibl, "IBL"),
+                (k.coverage, "COVERAGE"),
+            ] {
+                assert_eq!(fs.defines.contains(&m), on, "{k:?}: {}", fs.name);
+            }
+            assert_eq!(
+                fs.defines.len(),
+                [k.shadows, k.textured, k.ibl, k.coverage]
+                    .iter()
+                    .filter(|b| **b)
+                    .count()
+            );
+            let vs = k.vertex().unwrap();
+            assert_eq!(vs.defines.contains(&"TEXTURED"), k.textured, "{k:?}: {}", vs.name);
+            assert_eq!(
+                vs.defines.contains(&"CAPTURE"),
+                k.capture.is_some(),
+                "{k:?}: {}",
+                vs.name
+            );
+            assert_eq!(
+                vs.defines.contains(&"LAYERED"),
+                matches!(k.capture, Some(CubeMode::Layered | CubeMode::Multiview)),
+                "{k:?}: {}",
+                vs.name
+            );
+            assert_eq!(
+                vs.defines.contains(&"INSTANCED"),
+                k.instanced && k.capture.is_none()
+            );
+        }
+        let key = ForwardKey {
+            shadows: true,
+            textured: true,
+            ..Default::default()
+        };
+        assert_eq!(
+            key.fragment().unwrap().name,
+            shaders::FORWARD_FRAG_SHADOW_TEXTURED.name
+        );
+        assert_eq!(key.vertex().unwrap().name, shaders::FORWARD_VERT_TEXTURED.name);
+        let frag = shaders::FORWARD_FRAG_VARIANTS;
+        assert_eq!(
+            shaders::variant(frag, &["TEXTURED", "SHADOWS"]).unwrap().name,
+            shaders::FORWARD_FRAG_SHADOW_TEXTURED.name
+        );
+        assert_eq!(
+            shaders::variant(frag, &[]).unwrap().name,
+            shaders::FORWARD_FRAG.name
+        );
+        assert!(shaders::variant(frag, &["SHADOWS", "NO_SUCH_MACRO"]).is_none());
+        assert!(shaders::variant(shaders::FORWARD_VERT_VARIANTS, &["LAYERED"]).is_none());
+        assert_eq!(frag.len(), 16);
+    }
 
     /// The vertex stage's constants by name, with their values.
     fn vertex_named(i: &StageInterface, vs: &ShaderModule) -> Vec<(&'static str, u32)> {

@@ -134,6 +134,8 @@ impl ShaderModule {
             spec_constants: leak(spec_constants),
             structs: leak(structs),
             input_locations: leak(r.input_locations.clone()),
+            variant: "",
+            defines: &[],
         }));
         map.insert(key, module);
         Ok(module)

@@ -372,7 +372,7 @@ impl ShadowProjection {
 }
 
 /// How a point light's six faces are rendered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum CubeMode {
     /// Six passes, one per face (a 2D view of each layer).
     SixPasses,
