@@ -114,6 +114,10 @@ pub struct SampleArgs {
     /// The props of the `many_objects` level (1 to 200,000).
     #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=200_000))]
     pub objects: u32,
+    /// The `dynamic_scene` sample's edits: every N frames it adds, then removes, a textured
+    /// sphere and a shadow-casting spot light (0: never; default 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=1_000_000))]
+    pub edit_every: u32,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,

@@ -269,7 +269,8 @@ fn show_plan(
 
 /// The flags given on the command line that `S` does not read, each with why (one warning line
 /// each; the run goes on): accumulation flags on a sample that does not accumulate, `--env` and
-/// `--env-faces` outside the reflection samples, reflection settings with reflections off.
+/// `--env-faces` outside the reflection samples, reflection settings with reflections off, one
+/// sample's own flags (`--objects`, `--edit-every`) on another.
 pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<String> {
     use clap::parser::ValueSource;
     let ids = |cmd: clap::Command| -> Vec<(String, String)> {
@@ -343,6 +344,15 @@ pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<
                 "--{long} ignored: reflections are off in {} (add --reflections on)",
                 S::NAME
             ));
+        }
+    }
+    // One sample's own flags.
+    for (id, long, sample) in [
+        ("objects", "objects", "many_objects"),
+        ("edit_every", "edit-every", "dynamic_scene"),
+    ] {
+        if given(id) && S::NAME != sample {
+            out.push(format!("--{long} ignored: it applies to {sample}"));
         }
     }
     out

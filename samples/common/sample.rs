@@ -352,8 +352,9 @@ pub(crate) fn print_timings(r: &RunReport) {
     }
     let wall = &r.wall_ms[r.wall_ms.len().min(TIMING_WARMUP)..];
     if let Some((min, med)) = min_median(wall) {
+        let max = wall.iter().copied().fold(f64::MIN, f64::max);
         sayln!(
-            "wall per frame (ms, min / median over {}): {min:.3} / {med:.3}",
+            "wall per frame (ms, min / median / max over {}): {min:.3} / {med:.3} / {max:.3}",
             wall.len()
         );
     }

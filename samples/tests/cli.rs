@@ -62,6 +62,8 @@ fn flags_a_sample_does_not_read_are_warned_about() {
             "8",
             "--face-size",
             "64",
+            "--edit-every",
+            "5",
             "--out",
             png.to_str().unwrap(),
         ],
@@ -72,7 +74,13 @@ fn flags_a_sample_does_not_read_are_warned_about() {
         .lines()
         .filter(|l| l.starts_with("forward: warning: "))
         .collect();
-    assert_eq!(warnings.len(), 3, "{stderr}");
+    assert_eq!(warnings.len(), 4, "{stderr}");
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("--edit-every ignored") && w.contains("dynamic_scene")),
+        "{stderr}"
+    );
     assert!(warnings.iter().any(|w| w.contains("--env ignored")), "{stderr}");
     assert!(
         warnings.iter().any(|w| w.contains("--samples ignored")),
@@ -1530,5 +1538,59 @@ fn many_objects_renders_the_same_with_culling_and_instancing_off() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--objects"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `dynamic_scene`: edits under validation with two frames in flight. A run whose edits have
+/// added and then removed the sphere and the light ends on the same image, to the byte, as a
+/// run without edits; a run that ends while they are in the scene differs (the control).
+#[test]
+fn dynamic_scene_after_add_then_remove_equals_the_unedited_scene() {
+    let Some(ctx) = context("dynamic_scene_cli") else {
+        return;
+    };
+    drop(ctx);
+    let dir = std::env::temp_dir().join(format!("texmap-dynamic-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = env!("CARGO_BIN_EXE_dynamic_scene");
+    let mut images = Vec::new();
+    // Edits at frames 4 (added) and 8 (removed); the run of 10 ends after the removal, the run
+    // of 7 while the sphere is in.
+    for (frames, every) in [("10", "0"), ("10", "4"), ("7", "4")] {
+        let png = dir.join(format!("dynamic{}.png", images.len()));
+        let out = run_sample(
+            exe,
+            &[
+                "--headless",
+                "--validation",
+                "--size",
+                "160x90",
+                "--frames-in-flight",
+                "2",
+                "--frames",
+                frames,
+                "--edit-every",
+                every,
+                "--out",
+                png.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "--frames {frames} --edit-every {every}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        images.push(image::open(&png).unwrap().to_rgba8().into_raw());
+    }
+    let differ = |a: &[u8], b: &[u8]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    assert_eq!(
+        differ(&images[0], &images[1]),
+        0,
+        "the image after adding and removing differs from the unedited one"
+    );
+    assert!(
+        differ(&images[0], &images[2]) > 100,
+        "the sphere and its light do not show while they are in the scene"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,0 +1,228 @@
+//! A scene edited while it renders: every `--edit-every N` frames (default 10; 0: never) the
+//! sample adds a textured sphere (a new mesh, a new material with a new texture) and a
+//! shadow-casting spot light over the scene, and N frames later removes them again. Frames in
+//! flight keep what they read until they complete; the frame after a removal equals the scene
+//! that never had them. `--timings` shows what an edit costs (the wall time's maximum against
+//! its median).
+//!
+//! ```text
+//! dynamic_scene --headless --frames 120 --edit-every 10 --timings
+//! dynamic_scene --scene DamagedHelmet.glb --edit-every 5 --timings   # a model on a floor
+//! ```
+#![forbid(unsafe_code)]
+
+use glam::{Mat4, Vec3, Vec4};
+use samples::{FrameInfo, Sample, SampleArgs};
+use texmap::graph::{ImageHandle, RenderGraph};
+use texmap::passes::lit::LitRenderer;
+use texmap::scene::procedural::{self, checker_texture, uv_sphere};
+use texmap::scene::{Light, Material, SamplerInfo, Scene, TextureRef, UvTransform};
+use texmap::vk::Context;
+use texmap::Result;
+
+/// What one edit adds, by index (each the last of its list while it is in the scene).
+#[derive(Debug, Clone, Copy)]
+struct Added {
+    mesh: usize,
+    material: usize,
+    image: usize,
+    sampler: usize,
+    object: usize,
+    light: usize,
+}
+
+struct DynamicScene {
+    lit: LitRenderer,
+    frame: samples::FrameOptions,
+    /// Frames between edits (0: none).
+    every: u64,
+    /// What the last edit added, while it is in the scene.
+    added: Option<Added>,
+    /// Where the sphere goes and the spot light shines: above the middle of the scene.
+    top: Vec3,
+    /// The scene's size (the bounds' diagonal).
+    size: f32,
+    /// `--timings`: when the last frame's update began, and each frame's wall time (start to
+    /// start) with the edit it made.
+    timings: bool,
+    last_start: Option<std::time::Instant>,
+    walls: Vec<(u64, Option<&'static str>, f64)>,
+    /// The edit the frame now running made.
+    edit: Option<&'static str>,
+}
+
+/// A file's scene on a floor under its bounds (the embedded scene has a ground of its own).
+fn on_a_floor(mut scene: Scene) -> Scene {
+    let (lo, hi) = scene.bounds();
+    let size = (hi - lo).length().max(1e-3);
+    let floor = scene.add_mesh(procedural::plane(size * 3.0, 4));
+    let grey = scene.add_material(Material::color("floor", Vec3::splat(0.6), 0.8));
+    let centre = (lo + hi) * 0.5;
+    scene.add_object(
+        "floor",
+        floor,
+        grey,
+        Mat4::from_translation(Vec3::new(centre.x, lo.y - size * 0.01, centre.z)),
+    );
+    scene
+}
+
+impl DynamicScene {
+    /// Adds the sphere, its material and texture, and the spot light.
+    fn add(&mut self) {
+        let s = &mut self.lit.scene;
+        let radius = self.size * 0.05;
+        let mesh = s.add_mesh(uv_sphere(radius, 32, 16));
+        s.images
+            .push(checker_texture(256, 8, [230, 200, 40, 255], [40, 60, 200, 255]));
+        s.samplers.push(SamplerInfo::default());
+        let (image, sampler) = (s.images.len() - 1, s.samplers.len() - 1);
+        let material = s.add_material(Material {
+            name: "edit".into(),
+            base_color: Vec4::ONE,
+            base_color_texture: Some(TextureRef {
+                image,
+                sampler,
+                tex_coord: 0,
+                transform: UvTransform::default(),
+            }),
+            ..Material::color("edit", Vec3::ONE, 0.4)
+        });
+        s.add_object(
+            "edit sphere",
+            mesh,
+            material,
+            Mat4::from_translation(self.top + Vec3::Y * radius),
+        );
+        let object = s.objects.len() - 1;
+        let eye = self.top + Vec3::new(0.3, 1.0, 0.2) * self.size * 0.6;
+        s.lights.push(Light::spot_candela(
+            eye,
+            self.top - eye,
+            Vec3::new(1.0, 0.9, 0.8),
+            self.size * self.size * 0.8,
+            0.35,
+            0.6,
+        ));
+        let light = s.lights.len() - 1;
+        self.added = Some(Added {
+            mesh,
+            material,
+            image,
+            sampler,
+            object,
+            light,
+        });
+    }
+
+    /// Removes what [`DynamicScene::add`] added (each is the last of its list).
+    fn remove(&mut self, a: Added) {
+        let s = &mut self.lit.scene;
+        for (len, index, what) in [
+            (s.lights.len(), a.light, "light"),
+            (s.objects.len(), a.object, "object"),
+            (s.materials.len(), a.material, "material"),
+            (s.images.len(), a.image, "image"),
+            (s.samplers.len(), a.sampler, "sampler"),
+            (s.meshes.len(), a.mesh, "mesh"),
+        ] {
+            debug_assert_eq!(len, index + 1, "the added {what} is the last");
+        }
+        s.lights.truncate(a.light);
+        s.objects.truncate(a.object);
+        s.materials.truncate(a.material);
+        s.images.truncate(a.image);
+        s.samplers.truncate(a.sampler);
+        s.meshes.truncate(a.mesh);
+        self.added = None;
+    }
+}
+
+impl Sample for DynamicScene {
+    const NAME: &'static str = "dynamic_scene";
+
+    fn camera(&mut self) -> Option<&mut texmap::scene::Camera> {
+        Some(&mut self.lit.scene.camera)
+    }
+
+    fn new(ctx: &Context, args: &SampleArgs, frames_in_flight: usize) -> Result<Self> {
+        let scene = match args.scene {
+            Some(_) => on_a_floor(args.scene_or(Scene::default)?),
+            None => procedural::forward_demo(0.0),
+        };
+        let (lo, hi) = scene.bounds();
+        let centre = (lo + hi) * 0.5;
+        let options = args.lit_options(true);
+        Ok(Self {
+            top: Vec3::new(centre.x, hi.y, centre.z),
+            size: (hi - lo).length().max(1e-3),
+            lit: args.lit_renderer(ctx, scene, frames_in_flight, options)?,
+            frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
+            every: u64::from(args.edit_every),
+            added: None,
+            timings: args.timings,
+            last_start: None,
+            walls: Vec::new(),
+            edit: None,
+        })
+    }
+
+    fn update(&mut self, info: &FrameInfo) -> Result<()> {
+        if self.timings {
+            let now = std::time::Instant::now();
+            if let Some(prev) = self.last_start {
+                let ms = now.duration_since(prev).as_secs_f64() * 1e3;
+                self.walls.push((info.number - 1, self.edit, ms));
+            }
+            self.last_start = Some(now);
+        }
+        self.edit = None;
+        if self.every > 0 && info.number > 0 && info.number % self.every == 0 {
+            self.edit = Some(match self.added {
+                Some(a) => {
+                    self.remove(a);
+                    "remove"
+                }
+                None => {
+                    self.add();
+                    "add"
+                }
+            });
+        }
+        self.lit.update(info.slot, info.extent)
+    }
+
+    fn finish(&mut self, _args: &SampleArgs) -> Result<()> {
+        // Each edit's frame against the frames without one (the run's own lines give the
+        // whole distribution).
+        let mut plain: Vec<f64> = self.walls.iter().filter(|w| w.1.is_none()).map(|w| w.2).collect();
+        if plain.is_empty() || self.walls.iter().all(|w| w.1.is_none()) {
+            return Ok(());
+        }
+        plain.sort_by(f64::total_cmp);
+        let median = plain[plain.len() / 2];
+        println!(
+            "frames without an edit: median wall {median:.3} ms over {}",
+            plain.len()
+        );
+        for (number, edit, ms) in self.walls.iter().filter_map(|w| w.1.map(|e| (w.0, e, w.2))) {
+            println!(
+                "  frame {number:>4} ({edit:<6}) wall {ms:9.3} ms = {:6.1} x the median",
+                ms / median
+            );
+        }
+        Ok(())
+    }
+
+    fn frame<'a>(&'a self, g: &mut RenderGraph<'_, 'a>, info: &FrameInfo) -> Result<Option<ImageHandle>> {
+        samples::lit_frame(&self.lit, g, info.slot, info.extent, &self.frame).map(Some)
+    }
+
+    fn float_image(&self) -> Result<Option<Vec<f32>>> {
+        self.frame.float_image()
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    samples::main::<DynamicScene>()
+}
