@@ -109,12 +109,12 @@ pub(super) fn reflection_cases(quick: bool) -> Vec<Case> {
                         reflections: Some(st),
                         ..Default::default()
                     };
-                    let mut w = Animated(LitRenderer::with_options(
+                    let mut w = Animated(Lit(LitRenderer::with_options(
                         ctx,
                         procedural::reflection_demo(0.0, true),
                         2,
                         options,
-                    )?);
+                    )?));
                     let t = time(ctx, &mut w, HD, sz.warmup, sz.frames)?;
                     let e = reflection_error(ctx, st)?;
                     Ok(row("reflections", &config, HD, &t, e, "wrong mirror pixels"))
@@ -126,25 +126,23 @@ pub(super) fn reflection_cases(quick: bool) -> Vec<Case> {
 }
 
 /// The embedded reflection scene with its boxes circling (so every policy has work to do).
-struct Animated(LitRenderer);
+struct Animated(Lit);
 
 impl Workload for Animated {
     fn update(&mut self, slot: usize, extent: vk::Extent2D, n: u64) -> Result<()> {
         let posed = procedural::reflection_demo(n as f32 / 60.0, true);
-        for (o, p) in self.0.scene.objects.iter_mut().zip(posed.objects) {
+        for (o, p) in self.0 .0.scene.objects.iter_mut().zip(posed.objects) {
             o.transform = p.transform;
         }
-        self.0.update(slot, extent)
+        self.0.update(slot, extent, n)
     }
     fn declare<'a>(
         &'a self,
         g: &mut RenderGraph<'_, 'a>,
         slot: usize,
         extent: vk::Extent2D,
-        _: u64,
+        n: u64,
     ) -> Result<()> {
-        let d = self.0.frame(g, slot, extent)?;
-        g.export(d, Access::FragmentSampled);
-        Ok(())
+        self.0.declare(g, slot, extent, n)
     }
 }
