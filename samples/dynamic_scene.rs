@@ -16,19 +16,21 @@ use samples::{FrameInfo, Sample, SampleArgs};
 use texmap::graph::{ImageHandle, RenderGraph};
 use texmap::passes::lit::LitRenderer;
 use texmap::scene::procedural::{self, checker_texture, uv_sphere};
-use texmap::scene::{Light, Material, SamplerInfo, Scene, TextureRef, UvTransform};
+use texmap::scene::{
+    ImageId, Light, LightId, Material, MaterialId, MeshId, ObjectId, SamplerId, SamplerInfo, Scene,
+};
 use texmap::vk::Context;
 use texmap::Result;
 
-/// What one edit adds, by index (each the last of its list while it is in the scene).
+/// What one edit adds, by id.
 #[derive(Debug, Clone, Copy)]
 struct Added {
-    mesh: usize,
-    material: usize,
-    image: usize,
-    sampler: usize,
-    object: usize,
-    light: usize,
+    mesh: MeshId,
+    material: MaterialId,
+    image: ImageId,
+    sampler: SamplerId,
+    object: ObjectId,
+    light: LightId,
 }
 
 struct DynamicScene {
@@ -49,6 +51,10 @@ struct DynamicScene {
     walls: Vec<(u64, Option<&'static str>, f64)>,
     /// The edit the frame now running made.
     edit: Option<&'static str>,
+    /// Per edit frame, what its update uploaded.
+    uploads: std::collections::HashMap<u64, texmap::scene::Uploaded>,
+    /// After each removal's update: GPU memory (allocated bytes, block bytes, allocations).
+    memory: Vec<(u64, u64, usize)>,
 }
 
 /// A file's scene on a floor under its bounds (the embedded scene has a ground of its own).
@@ -73,30 +79,21 @@ impl DynamicScene {
         let s = &mut self.lit.scene;
         let radius = self.size * 0.05;
         let mesh = s.add_mesh(uv_sphere(radius, 32, 16));
-        s.images
-            .push(checker_texture(256, 8, [230, 200, 40, 255], [40, 60, 200, 255]));
-        s.samplers.push(SamplerInfo::default());
-        let (image, sampler) = (s.images.len() - 1, s.samplers.len() - 1);
+        let image = s.add_image(checker_texture(256, 8, [230, 200, 40, 255], [40, 60, 200, 255]));
+        let sampler = s.add_sampler(SamplerInfo::default());
         let material = s.add_material(Material {
-            name: "edit".into(),
             base_color: Vec4::ONE,
-            base_color_texture: Some(TextureRef {
-                image,
-                sampler,
-                tex_coord: 0,
-                transform: UvTransform::default(),
-            }),
+            base_color_texture: s.texture(image, sampler),
             ..Material::color("edit", Vec3::ONE, 0.4)
         });
-        s.add_object(
+        let object = s.add_object(
             "edit sphere",
             mesh,
             material,
             Mat4::from_translation(self.top + Vec3::Y * radius),
         );
-        let object = s.objects.len() - 1;
         let eye = self.top + Vec3::new(0.3, 1.0, 0.2) * self.size * 0.6;
-        s.lights.push(Light::spot_candela(
+        let light = s.add_light(Light::spot_candela(
             eye,
             self.top - eye,
             Vec3::new(1.0, 0.9, 0.8),
@@ -104,7 +101,6 @@ impl DynamicScene {
             0.35,
             0.6,
         ));
-        let light = s.lights.len() - 1;
         self.added = Some(Added {
             mesh,
             material,
@@ -115,26 +111,18 @@ impl DynamicScene {
         });
     }
 
-    /// Removes what [`DynamicScene::add`] added (each is the last of its list).
-    fn remove(&mut self, a: Added) {
+    /// Removes what [`DynamicScene::add`] added, by id: the light first, then each element once
+    /// nothing uses it.
+    fn remove(&mut self, a: Added) -> Result<()> {
         let s = &mut self.lit.scene;
-        for (len, index, what) in [
-            (s.lights.len(), a.light, "light"),
-            (s.objects.len(), a.object, "object"),
-            (s.materials.len(), a.material, "material"),
-            (s.images.len(), a.image, "image"),
-            (s.samplers.len(), a.sampler, "sampler"),
-            (s.meshes.len(), a.mesh, "mesh"),
-        ] {
-            debug_assert_eq!(len, index + 1, "the added {what} is the last");
-        }
-        s.lights.truncate(a.light);
-        s.objects.truncate(a.object);
-        s.materials.truncate(a.material);
-        s.images.truncate(a.image);
-        s.samplers.truncate(a.sampler);
-        s.meshes.truncate(a.mesh);
+        s.remove_light(a.light)?;
+        s.remove_object(a.object)?;
+        s.remove_material(a.material)?;
+        s.remove_image(a.image)?;
+        s.remove_sampler(a.sampler)?;
+        s.remove_mesh(a.mesh)?;
         self.added = None;
+        Ok(())
     }
 }
 
@@ -164,6 +152,8 @@ impl Sample for DynamicScene {
             last_start: None,
             walls: Vec::new(),
             edit: None,
+            uploads: Default::default(),
+            memory: Vec::new(),
         })
     }
 
@@ -180,7 +170,7 @@ impl Sample for DynamicScene {
         if self.every > 0 && info.number > 0 && info.number % self.every == 0 {
             self.edit = Some(match self.added {
                 Some(a) => {
-                    self.remove(a);
+                    self.remove(a)?;
                     "remove"
                 }
                 None => {
@@ -189,10 +179,31 @@ impl Sample for DynamicScene {
                 }
             });
         }
-        self.lit.update(info.slot, info.extent)
+        self.lit.update(info.slot, info.extent)?;
+        if self.edit.is_some() {
+            self.uploads.insert(info.number, self.lit.last_upload());
+        }
+        if self.edit == Some("remove") {
+            self.memory.push(self.lit.context().memory_in_use());
+        }
+        Ok(())
     }
 
     fn finish(&mut self, _args: &SampleArgs) -> Result<()> {
+        // Memory after each add-remove cycle: the first cycle's level against the last's.
+        if let (Some(first), Some(last)) = (self.memory.first(), self.memory.last()) {
+            let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+            println!(
+                "gpu memory after add-remove cycle 1: {:.3} MiB allocated in {} allocations ({:.3} MiB of blocks); after cycle {}: {:.3} MiB in {} ({:.3} MiB of blocks)",
+                mib(first.0),
+                first.2,
+                mib(first.1),
+                self.memory.len(),
+                mib(last.0),
+                last.2,
+                mib(last.1)
+            );
+        }
         // Each edit's frame against the frames without one (the run's own lines give the
         // whole distribution).
         let mut plain: Vec<f64> = self.walls.iter().filter(|w| w.1.is_none()).map(|w| w.2).collect();
@@ -207,8 +218,9 @@ impl Sample for DynamicScene {
         );
         for (number, edit, ms) in self.walls.iter().filter_map(|w| w.1.map(|e| (w.0, e, w.2))) {
             println!(
-                "  frame {number:>4} ({edit:<6}) wall {ms:9.3} ms = {:6.1} x the median",
-                ms / median
+                "  frame {number:>4} ({edit:<6}) wall {ms:9.3} ms = {:6.1} x the median; {}",
+                ms / median,
+                self.uploads.get(&number).copied().unwrap_or_default()
             );
         }
         Ok(())

@@ -99,7 +99,13 @@ fn point_light_over_plane_matches_inverse_square_and_converges() {
 fn occluder_shadow_matches_own_shadow_rays() {
     let mut scene = plane_scene();
     let mesh = scene.add_mesh(procedural::cuboid(Vec3::new(1.0, 0.2, 0.8)));
-    scene.add_object("box", mesh, 0, Mat4::from_translation(Vec3::new(-0.3, 1.0, 0.2)));
+    let first = scene.material_id(0).unwrap();
+    scene.add_object(
+        "box",
+        mesh,
+        first,
+        Mat4::from_translation(Vec3::new(-0.3, 1.0, 0.2)),
+    );
     let (pos, intensity) = (Vec3::new(0.4, 3.0, 0.3), 20.0);
     scene.lights.push(point(pos, intensity));
     let bvh = Bvh::new(&scene);
@@ -320,7 +326,13 @@ fn dilation_fills_the_gutters_and_hides_the_seams() {
 fn busy_scene() -> (Scene, Vec<BakeAreaLight>) {
     let mut scene = plane_scene();
     let mesh = scene.add_mesh(procedural::cuboid(Vec3::new(0.8, 0.5, 0.6)));
-    scene.add_object("box", mesh, 0, Mat4::from_translation(Vec3::new(0.2, 0.6, -0.3)));
+    let first = scene.material_id(0).unwrap();
+    scene.add_object(
+        "box",
+        mesh,
+        first,
+        Mat4::from_translation(Vec3::new(0.2, 0.6, -0.3)),
+    );
     scene.lights.push(point(Vec3::new(-0.7, 2.0, 0.4), 8.0));
     scene
         .lights
@@ -435,10 +447,11 @@ fn bad_input_is_a_clear_error() {
         v.uv1 = [0.0; 2];
     }
     let mesh = scene.add_mesh(flat);
+    let first = scene.material_id(0).unwrap();
     scene.add_object(
         "no-charts",
         mesh,
-        0,
+        first,
         Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0)),
     );
     let bvh = Bvh::new(&scene);

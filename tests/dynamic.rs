@@ -5,6 +5,11 @@
 //! - a mesh removed mid-run is gone from the next frame (equal to a scene that never had it), and
 //!   the GPU memory of the previous upload is freed once the frames in flight that read it
 //!   complete (not before: validation would report it; not never: the allocation list);
+//! - edits are synchronised incrementally: a frame uploads exactly the mesh, the image and the
+//!   material table an edit made new (nothing in a frame without an edit), a mesh replaced in its
+//!   slot or a material edited in place is seen, and the frame equals a fresh upload of the
+//!   edited scene;
+//! - a thousand add-remove cycles leave the GPU memory where the first cycle left it;
 //! - two views of one frame share its shadow maps (each map rendered once, in the plan) and each
 //!   equals its single-view render.
 #![forbid(unsafe_code)]
@@ -223,20 +228,259 @@ fn a_mesh_removed_mid_run_is_gone_and_its_memory_freed() {
             lit.scene.meshes.pop();
         }
         if n == 3 {
-            // Frame 2 re-uploaded the scene. The old upload was retired then and destroyed once
-            // the frames that read it completed (here already: the new upload's own submission
-            // waited for them); destroying it while in use would be a validation error.
+            // Frame 2 freed the mesh's range of the shared buffers (reused once the frames that
+            // read it complete); the buffers themselves stay, one of each.
             during = vertex_buffers(&ctx);
         }
     });
     ctx.wait_idle().unwrap();
     assert_eq!(shown, want, "the removed mesh is gone from the next frame");
-    assert_eq!(
-        during, 1,
-        "the old upload is freed, not leaked, once its frames completed"
-    );
+    assert_eq!(during, 1, "one vertex buffer: nothing is re-uploaded or leaked");
     assert_eq!(vertex_buffers(&ctx), 1);
     drop(lit);
+    assert_clean(&ctx);
+}
+
+/// What [`add_textured_sphere`] adds: a sphere mesh of this many vertices and indices, and a
+/// 64x64 RGBA8 texture.
+const SPHERE: (u32, u32) = (24, 12);
+
+/// What [`add_textured_sphere`] added, by id.
+struct Sphere {
+    mesh: texmap::scene::MeshId,
+    image: texmap::scene::ImageId,
+    sampler: texmap::scene::SamplerId,
+    material: texmap::scene::MaterialId,
+    object: texmap::scene::ObjectId,
+}
+
+/// Adds a sphere at `x` with a new mesh, a new image, a new sampler and a new material
+/// (textured), at the end of each list.
+fn add_textured_sphere_at(s: &mut Scene, x: f32) -> Sphere {
+    use texmap::scene::{Material, SamplerInfo};
+    let mesh = s.add_mesh(procedural::uv_sphere(0.4, SPHERE.0, SPHERE.1));
+    let image = s.add_image(procedural::checker_texture(
+        64,
+        4,
+        [230, 200, 40, 255],
+        [40, 60, 200, 255],
+    ));
+    let sampler = s.add_sampler(SamplerInfo::default());
+    let material = s.add_material(Material {
+        base_color_texture: s.texture(image, sampler),
+        ..Material::color("edit", Vec3::ONE, 0.4)
+    });
+    let object = s.add_object(
+        "edit sphere",
+        mesh,
+        material,
+        Mat4::from_translation(Vec3::new(x, 1.6, 0.5)),
+    );
+    Sphere {
+        mesh,
+        image,
+        sampler,
+        material,
+        object,
+    }
+}
+
+fn add_textured_sphere(s: &mut Scene) -> Sphere {
+    add_textured_sphere_at(s, 0.5)
+}
+
+#[test]
+fn edits_upload_only_what_they_made_new_and_equal_a_fresh_upload() {
+    let Some(ctx) = context("edits_upload_only_what_they_made_new_and_equal_a_fresh_upload") else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut lit = LitRenderer::with_options(&ctx, base.clone(), FIF, options()).unwrap();
+    let mut uploads = Vec::new();
+    let vertex_size = std::mem::size_of::<texmap::scene::Vertex>() as u64;
+    let replaced = base.objects[0].mesh;
+    let (got, _) = run(&ctx, &mut lit, 6, |n, lit| {
+        // Each frame's update synchronised the previous frame's edit.
+        if n > 0 {
+            uploads.push(lit.last_upload());
+        }
+        match n {
+            1 => drop(add_textured_sphere(&mut lit.scene)),
+            // A mesh replaced in its slot (same index, new data).
+            2 => lit.scene.meshes[replaced] = procedural::torus(0.5, 0.2, 24, 12),
+            // A material edited in place.
+            3 => lit.scene.materials[0].base_color = glam::Vec4::new(0.9, 0.2, 0.1, 1.0),
+            _ => {}
+        }
+    });
+    uploads.push(lit.last_upload());
+    let sphere = procedural::uv_sphere(0.4, SPHERE.0, SPHERE.1);
+    let sphere_bytes = sphere.vertices.len() as u64 * vertex_size + sphere.indices.len() as u64 * 4;
+    let torus = procedural::torus(0.5, 0.2, 24, 12);
+    let torus_bytes = torus.vertices.len() as u64 * vertex_size + torus.indices.len() as u64 * 4;
+    // uploads[k]: what frame k + 1 synchronised (the edit made before it).
+    assert_eq!(
+        uploads[0],
+        Default::default(),
+        "no edit, no upload: {:?}",
+        uploads[0]
+    );
+    let add = uploads[1];
+    assert_eq!((add.meshes, add.mesh_bytes), (1, sphere_bytes), "{add:?}");
+    assert_eq!((add.textures, add.texture_bytes), (1, 64 * 64 * 4), "{add:?}");
+    assert!(add.material_bytes > 0, "a material was added: {add:?}");
+    let swap = uploads[2];
+    assert_eq!(
+        (swap.meshes, swap.mesh_bytes, swap.meshes_freed),
+        (1, torus_bytes, 1),
+        "{swap:?}"
+    );
+    assert_eq!((swap.textures, swap.material_bytes), (0, 0), "{swap:?}");
+    let tint = uploads[3];
+    assert_eq!((tint.meshes, tint.textures), (0, 0), "{tint:?}");
+    assert!(tint.material_bytes > 0, "the edited material is seen: {tint:?}");
+    assert_eq!(uploads[4], Default::default(), "{:?}", uploads[4]);
+
+    // The same scene uploaded at once.
+    let edited = lit.scene.clone();
+    let mut fresh = LitRenderer::with_options(&ctx, edited, FIF, options()).unwrap();
+    let (want, _) = run(&ctx, &mut fresh, 2, |_, _| {});
+    let mut unedited = LitRenderer::with_options(&ctx, base, FIF, options()).unwrap();
+    let (before, _) = run(&ctx, &mut unedited, 2, |_, _| {});
+    assert_ne!(before, want, "the edits change the image");
+    assert_eq!(
+        got, want,
+        "the incrementally edited scene renders as a fresh upload of it"
+    );
+    drop((lit, fresh, unedited));
+    assert_clean(&ctx);
+}
+
+/// Elements removed by id, not the last of their lists: the ids of those after them still name
+/// them, the references are renumbered, the image equals a scene that never had the removed
+/// ones, and a removal that would leave a reference dangling is refused with the users named.
+#[test]
+fn removal_by_id_in_any_order_renumbers_references_and_equals_a_scene_without_them() {
+    let Some(ctx) =
+        context("removal_by_id_in_any_order_renumbers_references_and_equals_a_scene_without_them")
+    else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut only_b = base.clone();
+    add_textured_sphere_at(&mut only_b, -0.8);
+    let mut never = LitRenderer::with_options(&ctx, only_b, FIF, options()).unwrap();
+    let (want, _) = run(&ctx, &mut never, 2, |_, _| {});
+
+    let mut both = base;
+    let a = add_textured_sphere_at(&mut both, 0.8);
+    let b = add_textured_sphere_at(&mut both, -0.8);
+    let b_mesh = both.mesh_index(b.mesh).unwrap();
+    // A mesh, a material, an image and a sampler still in use are not removed.
+    for err in [
+        both.remove_mesh(a.mesh).err(),
+        both.remove_material(a.material).err(),
+        both.remove_image(a.image).err(),
+        both.remove_sampler(a.sampler).err(),
+    ] {
+        let text = err.expect("refused while in use").to_string();
+        assert!(text.contains("still used by") && text.contains("edit"), "{text}");
+    }
+    let mut lit = LitRenderer::with_options(&ctx, both, FIF, options()).unwrap();
+    let (got, _) = run(&ctx, &mut lit, 4, |n, lit| {
+        if n == 2 {
+            let s = &mut lit.scene;
+            s.remove_object(a.object).unwrap();
+            s.remove_material(a.material).unwrap();
+            s.remove_image(a.image).unwrap();
+            s.remove_sampler(a.sampler).unwrap();
+            s.remove_mesh(a.mesh).unwrap();
+        }
+    });
+    let twice = lit
+        .scene
+        .remove_object(a.object)
+        .expect_err("a removed id cannot be removed again");
+    assert!(twice.to_string().contains("not in the scene"), "{twice}");
+    let s = &lit.scene;
+    assert_eq!(s.mesh_index(a.mesh), None, "a removed id names nothing");
+    assert_eq!(s.mesh_index(b.mesh), Some(b_mesh - 1), "b's mesh moved down one");
+    let o = s.object(b.object).expect("b's object is still there");
+    assert_eq!(o.mesh, b_mesh - 1, "and its object follows it");
+    assert_eq!(Some(o.material), s.material_index(b.material));
+    let tex = s.material(b.material).unwrap().base_color_texture.unwrap();
+    assert_eq!(
+        (Some(tex.image), Some(tex.sampler)),
+        (s.image_index(b.image), s.sampler_index(b.sampler))
+    );
+    assert_eq!(
+        got, want,
+        "the scene without the first sphere renders as one that never had it"
+    );
+    drop((never, lit));
+    assert_clean(&ctx);
+}
+
+#[test]
+fn a_thousand_add_remove_cycles_leave_gpu_memory_where_the_first_left_it() {
+    let Some(ctx) = context("a_thousand_add_remove_cycles_leave_gpu_memory_where_the_first_left_it") else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut gpu = texmap::scene::GpuScene::upload(&ctx, &base).unwrap();
+    // (The edits truncate the lists: a clone of the scene would be new data throughout.)
+    let mut scene = base;
+    let lens = |s: &Scene| {
+        [
+            s.meshes.len(),
+            s.images.len(),
+            s.samplers.len(),
+            s.materials.len(),
+            s.objects.len(),
+        ]
+    };
+    let before = lens(&scene);
+    let mut after_first = None;
+    for cycle in 0..1000 {
+        add_textured_sphere(&mut scene);
+        let up = gpu.sync(&ctx, &scene).unwrap();
+        assert_eq!((up.meshes, up.textures), (1, 1), "cycle {cycle}: {up:?}");
+        scene.meshes.truncate(before[0]);
+        scene.images.truncate(before[1]);
+        scene.samplers.truncate(before[2]);
+        scene.materials.truncate(before[3]);
+        scene.objects.truncate(before[4]);
+        let down = gpu.sync(&ctx, &scene).unwrap();
+        assert_eq!(
+            (down.meshes_freed, down.textures_freed),
+            (1, 1),
+            "cycle {cycle}: {down:?}"
+        );
+        // As a frame loop does, the host waits for the GPU before it runs further ahead (without
+        // it the freed ranges are not yet reusable when the next sphere comes, and the buffers
+        // grow, by half each time, until frees complete: measured 2.2x in 1000 cycles).
+        ctx.wait_idle().unwrap();
+        if cycle == 0 {
+            after_first = Some(ctx.memory_in_use());
+        }
+    }
+    ctx.wait_idle().unwrap();
+    let (first, last) = (after_first.unwrap(), ctx.memory_in_use());
+    assert_eq!(
+        last.2, first.2,
+        "live allocations after 1000 cycles against after the first"
+    );
+    // Bytes within 1% (the allocator's alignment padding depends on where an allocation lands).
+    for (what, a, b) in [
+        ("allocated bytes", last.0, first.0),
+        ("memory blocks", last.1, first.1),
+    ] {
+        assert!(
+            (a as f64 - b as f64).abs() <= b as f64 * 0.01,
+            "{what}: {a} after 1000 cycles, {b} after the first"
+        );
+    }
+    drop(gpu);
     assert_clean(&ctx);
 }
 

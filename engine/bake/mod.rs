@@ -875,8 +875,8 @@ pub fn apply_light_maps(scene: &mut Scene, maps: &[(usize, LightMap)]) -> Result
             transform: Default::default(),
         });
         material.light_map_scale = scale;
-        let index = scene.add_material(material);
-        scene.objects[*object].material = index;
+        scene.materials.push(material);
+        scene.objects[*object].material = scene.materials.len() - 1;
     }
     Ok(())
 }

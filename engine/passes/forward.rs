@@ -629,6 +629,9 @@ pub struct ForwardPass {
     ibl_sampler: Option<Arc<Sampler>>,
     /// The last recorded pass's drawn objects, culled objects and draw calls.
     draws: [std::sync::atomic::AtomicUsize; 3],
+    /// Whether a recorded pass wrote the linear image (0) or the display image (1): the
+    /// pipelines [`ForwardPass::prepare_like`] makes.
+    outputs: [std::sync::atomic::AtomicBool; 2],
 }
 
 impl ForwardPass {
@@ -792,6 +795,7 @@ impl ForwardPass {
             ibl_sampler,
             warned: std::sync::atomic::AtomicBool::new(false),
             draws: Default::default(),
+            outputs: Default::default(),
             ctx: ctx.clone(),
             stages,
             bindings,
@@ -875,17 +879,72 @@ impl ForwardPass {
         }
     }
 
-    /// Creates the pipelines `scene`'s materials need now, so that the first frame does not
-    /// (and so that a pipeline that cannot be created fails here, not while recording).
+    /// Creates the pipelines `scene`'s materials need now for the linear image, so that the
+    /// first frame does not (and so that a pipeline that cannot be created fails here, not while
+    /// recording).
     pub fn prepare(&self, scene: &Scene) -> Result<()> {
+        self.prepare_outputs(scene, [true, false])
+    }
+
+    /// [`ForwardPass::prepare`] for the images `previous` has drawn (the linear one, the
+    /// display one or both; the linear one when it has drawn nothing yet): a pass that replaces
+    /// another makes the pipelines its frames will use, and only those.
+    pub fn prepare_like(&self, scene: &Scene, previous: &ForwardPass) -> Result<()> {
+        let used = previous
+            .outputs
+            .each_ref()
+            .map(|o| o.load(std::sync::atomic::Ordering::Relaxed));
+        self.prepare_outputs(scene, if used.contains(&true) { used } else { [true, false] })
+    }
+
+    /// Creates the pipelines `scene`'s materials need for the images in `outputs` (linear,
+    /// display), on as many threads as there are cores (pipeline creation is the slow part of a
+    /// change of lights, and pipelines are independent).
+    pub fn prepare_outputs(&self, scene: &Scene, outputs: [bool; 2]) -> Result<()> {
+        let mut wanted: Vec<(bool, u32, bool)> = Vec::new();
         for m in &scene.materials {
-            self.pipeline(
-                m.alpha_mode == AlphaMode::Blend,
-                features_with(m, &self.options.aa),
-                false,
-            )?;
+            for (display, _) in outputs.iter().enumerate().filter(|o| *o.1) {
+                let key = (
+                    m.alpha_mode == AlphaMode::Blend,
+                    features_with(m, &self.options.aa),
+                    display == 1,
+                );
+                if !wanted.contains(&key) {
+                    wanted.push(key);
+                }
+            }
         }
-        Ok(())
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(wanted.len());
+        if threads <= 1 {
+            return wanted
+                .iter()
+                .try_for_each(|&(b, f, d)| self.pipeline(b, f, d).map(drop));
+        }
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    s.spawn(|| -> Result<()> {
+                        loop {
+                            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(&(b, f, d)) = wanted.get(i) else {
+                                return Ok(());
+                            };
+                            self.pipeline(b, f, d)?;
+                        }
+                    })
+                })
+                .collect();
+            workers.into_iter().try_for_each(|w| {
+                w.join().unwrap_or_else(|_| {
+                    Err(crate::Error::Invalid(
+                        "a pipeline-creation thread panicked".into(),
+                    ))
+                })
+            })
+        })
     }
 
     /// The options the pipelines were specialised for.
@@ -1112,6 +1171,8 @@ impl ForwardPass {
                 let o = &scene.objects[i];
                 if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
                     let pipeline = self.pipeline(blend, features, display.is_some())?;
+                    self.outputs[usize::from(display.is_some())]
+                        .store(true, std::sync::atomic::Ordering::Relaxed);
                     cmd.bind_pipeline(&pipeline);
                     cmd.bind_vertex_buffer(&gpu.vertices, 0);
                     cmd.bind_index_buffer_u32(&gpu.indices, 0);

@@ -186,8 +186,8 @@ pub struct LitRenderer {
     /// (instanced camera views only).
     instance_buffers: Vec<Buffer>,
     instance_layouts: Vec<super::forward::InstanceLayout>,
-    /// The counts of what `gpu` holds (a change re-uploads).
-    shape: SceneShape,
+    /// What the latest scene synchronisation uploaded.
+    uploaded: crate::scene::Uploaded,
     /// The frame's extra views ([`LitRenderer::update_views`]).
     views: Vec<ExtraView>,
     /// The environment's light (image-based lighting on, in a view it lights).
@@ -214,26 +214,6 @@ struct ExtraView {
     view: View,
     uniforms: Vec<Buffer>,
     view_proj: Vec<glam::Mat4>,
-}
-
-/// What a GPU upload of a scene depends on, by count.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct SceneShape {
-    meshes: usize,
-    materials: usize,
-    images: usize,
-    samplers: usize,
-}
-
-impl SceneShape {
-    fn of(s: &Scene) -> Self {
-        Self {
-            meshes: s.meshes.len(),
-            materials: s.materials.len(),
-            images: s.images.len(),
-            samplers: s.samplers.len(),
-        }
-    }
 }
 
 impl LitRenderer {
@@ -267,7 +247,6 @@ impl LitRenderer {
         options.aa.validate(ctx.info())?;
         let gpu = GpuScene::upload(ctx, &scene)?;
         let skinning = super::skinning::SkinningPass::new(ctx, &scene, &gpu, frames_in_flight)?;
-        let scene_shape_source = SceneShape::of(&scene);
         let forward_options = options.forward(&scene);
         let forward = ForwardPass::new(ctx, forward_options)?;
         // The environment lights the scene (and is the mirrors' sky): the one given, else the
@@ -297,7 +276,6 @@ impl LitRenderer {
             }
             None => (environment, None),
         };
-        forward.prepare(&scene)?;
         let reflect = match reflections {
             Some(r) => super::reflect::ReflectionPass::new(
                 ctx,
@@ -352,7 +330,7 @@ impl LitRenderer {
                 _ => None,
             },
             visible: None,
-            shape: scene_shape_source,
+            uploaded: Default::default(),
             views: Vec::new(),
             sky: match (ibl.as_ref().and_then(|e| e.environment()), options.view) {
                 (Some(env), ViewMode::Lit) => Some(super::mirror::SkyBackground::new(
@@ -377,6 +355,13 @@ impl LitRenderer {
         for k in 0..renderer.uniforms.len() {
             renderer.update_instances(k)?;
         }
+        // The pipelines of the image the frames will draw: the display image where the display
+        // transform is fused into the lighting ([`LitRenderer::display`]), else the linear one
+        // (the other is made on first use).
+        let fused = renderer.fused_exposure().is_some();
+        renderer
+            .forward
+            .prepare_outputs(&renderer.scene, [!fused, fused])?;
         Ok(renderer)
     }
 
@@ -409,9 +394,11 @@ impl LitRenderer {
     ///
     /// The scene may change between frames: moved objects and lights need nothing; a light added
     /// or removed re-specialises the lighting pipelines (from the pipeline cache) before this
-    /// frame; meshes, materials, images or samplers added or removed re-upload the scene (the old
-    /// buffers and images are freed once the frames in flight that used them complete). After
-    /// editing a mesh, material or image in place (same counts), call
+    /// frame; meshes, images, samplers and materials added, removed or replaced are synchronised
+    /// incrementally ([`GpuScene::sync`]: only new meshes and images are uploaded, without
+    /// waiting; what the scene no longer holds is freed once the frames in flight that used it
+    /// complete; [`LitRenderer::last_upload`] says what was sent). A material edited in place is
+    /// seen; a mesh's or image's data edited in place (the same allocation) is not: call
     /// [`LitRenderer::upload_scene`]. Mirrors added or removed get or lose their probes (a first
     /// mirror in a renderer built without one reflects the default sky).
     pub fn update(&mut self, slot: usize, extent: vk::Extent2D) -> Result<()> {
@@ -420,8 +407,11 @@ impl LitRenderer {
 
     /// [`LitRenderer::update`] through a jittered or lens-shifted camera.
     pub fn update_shifted(&mut self, slot: usize, extent: vk::Extent2D, shift: &CameraShift) -> Result<()> {
-        if SceneShape::of(&self.scene) != self.shape {
-            self.upload_scene()?;
+        if !self.gpu.is_current(&self.scene) {
+            self.uploaded = self.gpu.sync(&self.ctx, &self.scene)?;
+            self.scene_changed()?;
+        } else {
+            self.uploaded = Default::default();
         }
         let wanted = self.options.forward(&self.scene);
         if wanted != self.forward.options() {
@@ -519,14 +509,25 @@ impl LitRenderer {
         u
     }
 
-    /// Uploads the scene's meshes, materials and images again (after editing them in place;
-    /// [`LitRenderer::update`] does it by itself when their counts change). The previous upload
-    /// is freed once the frames in flight that read it complete.
+    /// Uploads the scene's meshes, materials and images again, all of them (after editing a
+    /// mesh's or an image's data in place; [`LitRenderer::update`] follows every other edit by
+    /// itself). The previous upload is freed once the frames in flight that read it complete.
     pub fn upload_scene(&mut self) -> Result<()> {
         self.gpu = GpuScene::upload(&self.ctx, &self.scene)?;
+        self.scene_changed()
+    }
+
+    /// What the latest [`LitRenderer::update`] uploaded to follow the scene's edits (nothing in
+    /// a frame without one).
+    pub fn last_upload(&self) -> crate::scene::Uploaded {
+        self.uploaded
+    }
+
+    /// After the scene's data on the GPU changed: the skinning pass follows the meshes' places,
+    /// cached shadow maps are drawn again, the pipelines follow the materials and lights.
+    fn scene_changed(&mut self) -> Result<()> {
         self.skinning =
             super::skinning::SkinningPass::new(&self.ctx, &self.scene, &self.gpu, self.uniforms.len())?;
-        self.shape = SceneShape::of(&self.scene);
         self.shadow.invalidate();
         let wanted = self.options.forward(&self.scene);
         self.respecialise(wanted)
@@ -561,7 +562,7 @@ impl LitRenderer {
 
     fn respecialise(&mut self, wanted: ForwardOptions) -> Result<()> {
         let forward = ForwardPass::new(&self.ctx, wanted)?;
-        forward.prepare(&self.scene)?;
+        forward.prepare_like(&self.scene, &self.forward)?;
         self.forward = forward;
         if let Some(r) = &mut self.reflect {
             r.set_forward_options(&self.ctx, &self.scene, wanted)?;

@@ -1,14 +1,20 @@
 //! Scene data on the GPU: one vertex and one index buffer for all meshes, textures (sRGB or
 //! linear by their role, with GPU-generated mips), samplers, and the material table.
-//! Immutable after upload, so frames need no barriers for any of it.
+//!
+//! An edited scene is synchronised incrementally ([`GpuScene::sync`]): a mesh keeps its place in
+//! the shared buffers and a texture stays resident while the scene holds the same data (the same
+//! allocation: a mesh's vertices and indices, an image's texels); only new meshes and images are
+//! uploaded, and the material table is rewritten when a material changed. Uploads are submitted
+//! without waiting and ordered before every later frame; the ranges a removed mesh held are
+//! reused only once the frames in flight that read them complete. What frames read is never
+//! written while they may read it, so frames need no barriers for any of it.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use ash::vk;
 
-use super::{
-    AlphaMips, AlphaMode, BumpDiff, ImageData, SamplerInfo, Scene, TextureRef, Vertex, Wrap, TEX_SLOTS,
-};
+use super::{AlphaMips, AlphaMode, BumpDiff, ImageData, SamplerInfo, Scene, Vertex, Wrap, TEX_SLOTS};
+use super::{Material, Mesh};
 use crate::error::{Error, Result};
 use crate::shader_layout::assert_glsl_layout;
 use crate::shaders::{self, config};
@@ -115,6 +121,8 @@ pub struct GpuScene {
     pub material_stride: u64,
     /// Per material, per texture slot (`TEX_BASE` ..): the binding (defaults where absent).
     pub bindings: Vec<[Bound; TEX_SLOTS]>,
+    /// What is resident, by the scene data it came from.
+    resident: Resident,
 }
 
 impl GpuScene {
@@ -192,194 +200,650 @@ fn upload_image(ctx: &Context, img: &ImageData, upload: Upload) -> Result<Image>
     }
 }
 
+/// A mesh's data by identity: its vertex and index allocations, and its revision (bumped by an
+/// edit through [`Scene::mesh_mut`]; a mesh edited in place otherwise keeps its key:
+/// [`GpuScene::upload`] then uploads it again).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct MeshKey([u64; 5]);
+
+impl MeshKey {
+    fn of(scene: &Scene, index: usize) -> Self {
+        let m = &scene.meshes[index];
+        Self([
+            m.vertices.as_ptr() as u64,
+            m.vertices.len() as u64,
+            m.indices.as_ptr() as u64,
+            m.indices.len() as u64,
+            scene.ids.meshes.revision(index),
+        ])
+    }
+}
+
+/// An image's texels by identity (as [`MeshKey`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct ImageKey([u64; 6]);
+
+impl ImageKey {
+    fn of(scene: &Scene, index: usize) -> Self {
+        let i = &scene.images[index];
+        let wide = i
+            .rgba16
+            .as_ref()
+            .map_or([0, 0], |w| [w.as_ptr() as u64, w.len() as u64]);
+        Self([
+            i.rgba8.as_ptr() as u64,
+            i.rgba8.len() as u64,
+            wide[0],
+            wide[1],
+            i.width as u64,
+            scene.ids.images.revision(index),
+        ])
+    }
+}
+
+/// Free ranges of a buffer, in elements; a freed range is reused once the timeline value it was
+/// freed at has completed.
+#[derive(Debug, Default)]
+struct Space {
+    capacity: u64,
+    /// (start, length, reusable once this value completed), sorted by start.
+    free: Vec<(u64, u64, u64)>,
+}
+
+impl Space {
+    fn alloc(&mut self, n: u64, completed: u64) -> Option<u64> {
+        if n == 0 {
+            return Some(0);
+        }
+        // Ranges whose frames completed are free alike, and merge with their free neighbours.
+        for f in &mut self.free {
+            if f.2 <= completed {
+                f.2 = 0;
+            }
+        }
+        self.merge();
+        let k = self.free.iter().position(|&(_, len, tag)| len >= n && tag == 0)?;
+        let (start, len, tag) = self.free[k];
+        if len == n {
+            self.free.remove(k);
+        } else {
+            self.free[k] = (start + n, len - n, tag);
+        }
+        Some(start)
+    }
+
+    fn release(&mut self, start: u64, n: u64, tag: u64) {
+        if n == 0 {
+            return;
+        }
+        let k = self.free.partition_point(|f| f.0 < start);
+        self.free.insert(k, (start, n, tag));
+        self.merge();
+    }
+
+    /// Merges neighbouring ranges that become reusable at the same value.
+    fn merge(&mut self) {
+        let mut merged: Vec<(u64, u64, u64)> = Vec::with_capacity(self.free.len());
+        for f in self.free.drain(..) {
+            match merged.last_mut() {
+                Some(last) if last.0 + last.1 == f.0 && last.2 == f.2 => last.1 += f.1,
+                _ => merged.push(f),
+            }
+        }
+        self.free = merged;
+    }
+
+    /// Grows to `capacity`: the new tail is free at once.
+    fn grow(&mut self, capacity: u64) {
+        let old = self.capacity;
+        self.capacity = capacity;
+        self.release(old, capacity - old, 0);
+    }
+
+    /// Elements free now (their frames completed).
+    fn free_elements(&self, completed: u64) -> u64 {
+        self.free.iter().filter(|f| f.2 <= completed).map(|f| f.1).sum()
+    }
+}
+
+/// A resident mesh: where it lives and its box.
+#[derive(Debug, Clone, Copy)]
+struct Placed {
+    range: DrawRange,
+    vertices: u64,
+    bounds: (glam::Vec3, glam::Vec3),
+}
+
+/// What a [`GpuScene`] holds, by the scene data it came from.
+#[derive(Default)]
+struct Resident {
+    meshes: HashMap<MeshKey, Placed>,
+    vertex_space: Space,
+    index_space: Space,
+    /// Per texture (before the defaults), its image and upload.
+    texture_keys: Vec<(ImageKey, Upload)>,
+    /// Per sampler (before the default), its description.
+    sampler_keys: Vec<(SamplerInfo, bool)>,
+    /// The materials the table was written from, and its bytes.
+    materials: Vec<Material>,
+    material_bytes: Vec<u8>,
+    /// Whether the vertex buffer is a storage buffer too (skinning writes it).
+    storage: bool,
+}
+
+/// What one [`GpuScene::sync`] (or upload) sent to the GPU.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Uploaded {
+    /// Meshes uploaded (new or changed) and their bytes (vertices and indices).
+    pub meshes: usize,
+    /// Bytes of mesh data uploaded.
+    pub mesh_bytes: u64,
+    /// Meshes whose ranges were freed.
+    pub meshes_freed: usize,
+    /// Textures uploaded and their level-0 bytes.
+    pub textures: usize,
+    /// Bytes of texels uploaded (the given levels; generated mips are made on the GPU).
+    pub texture_bytes: u64,
+    /// Textures freed.
+    pub textures_freed: usize,
+    /// Bytes of the material table when it was rewritten (0: unchanged).
+    pub material_bytes: u64,
+    /// Whether a shared buffer grew (its contents copied on the GPU) and by how many bytes.
+    pub grown_bytes: u64,
+}
+
+impl Uploaded {
+    /// Every byte sent from the host.
+    pub fn bytes(&self) -> u64 {
+        self.mesh_bytes + self.texture_bytes + self.material_bytes
+    }
+}
+
+impl std::fmt::Display for Uploaded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} KiB uploaded ({} meshes {} KiB, {} textures {} KiB, materials {} KiB), {} meshes and {} textures freed",
+            self.bytes().div_ceil(1024),
+            self.meshes,
+            self.mesh_bytes.div_ceil(1024),
+            self.textures,
+            self.texture_bytes.div_ceil(1024),
+            self.material_bytes.div_ceil(1024),
+            self.meshes_freed,
+            self.textures_freed
+        )?;
+        if self.grown_bytes > 0 {
+            write!(f, ", buffers grown by {} KiB", self.grown_bytes.div_ceil(1024))?;
+        }
+        Ok(())
+    }
+}
+
+const VERTEX_SIZE: u64 = std::mem::size_of::<Vertex>() as u64;
+
+/// The box of a mesh's vertex positions (lo > hi without vertices).
+fn bounds_of(m: &Mesh) -> (glam::Vec3, glam::Vec3) {
+    m.vertices.iter().fold(
+        (
+            glam::Vec3::splat(f32::INFINITY),
+            glam::Vec3::splat(f32::NEG_INFINITY),
+        ),
+        |(lo, hi), v| {
+            let p = glam::Vec3::from(v.position);
+            (lo.min(p), hi.max(p))
+        },
+    )
+}
+
+/// How each texture slot of `m` is uploaded (by its role), and whether it is sampled without
+/// anisotropy.
+fn slot_uploads(scene: &Scene, m: &Material) -> [(Upload, bool); TEX_SLOTS] {
+    let refs = m.textures();
+    std::array::from_fn(|k| {
+        let upload = match k as u32 {
+            config::TEX_BASE if m.alpha_mode == AlphaMode::Mask && m.alpha_mips == AlphaMips::Coverage => {
+                Upload::Coverage(
+                    m.alpha_cutoff.to_bits(),
+                    refs[k]
+                        .and_then(|r| scene.samplers.get(r.sampler))
+                        .is_none_or(|s| s.min_linear),
+                )
+            }
+            config::TEX_LIGHT_MAP => Upload::LinearNoMips,
+            _ if SLOT_SRGB[k] => Upload::Srgb,
+            _ => Upload::Linear,
+        };
+        // Height fields are read at an explicit LOD; a coverage-preserving cut-out's alpha must
+        // be tested as its level holds it, and anisotropic taps average it (at 16x minification
+        // the kept fraction fell 44% short with them, 0.3% without).
+        let no_aniso = k as u32 == config::TEX_HEIGHT || matches!(upload, Upload::Coverage(..));
+        (upload, no_aniso)
+    })
+}
+
+/// Material `m` as the shaders read it.
+fn material_gpu(m: &Material) -> MaterialGpu {
+    let refs = m.textures();
+    let mut flags = 0u32;
+    let mut tex_coords = [[0.0f32; 4]; 3];
+    let mut uv_transforms = [[0.0f32; 4]; 2 * TEX_SLOTS];
+    for (i, r) in refs.iter().enumerate() {
+        let t = r.map(|r| r.transform).unwrap_or_default();
+        let rows = t.rows();
+        uv_transforms[i * 2] = rows[0];
+        uv_transforms[i * 2 + 1] = rows[1];
+        if let Some(r) = r {
+            flags |= 1 << i;
+            tex_coords[i / 4][i % 4] = r.tex_coord.min(1) as f32;
+        }
+    }
+    MaterialGpu {
+        base_color: m.base_color.to_array(),
+        emissive: m.emissive.extend(m.ior_f0()).to_array(),
+        specular: m.specular_color.extend(m.metallic).to_array(),
+        params: [
+            m.normal_scale,
+            m.occlusion_strength,
+            m.alpha_cutoff,
+            match m.alpha_mode {
+                AlphaMode::Opaque => 0.0,
+                AlphaMode::Mask => 1.0,
+                AlphaMode::Blend => 2.0,
+            },
+        ],
+        params2: [m.roughness, m.checker, m.specular_factor, m.light_map_scale],
+        params3: [
+            m.bump_scale,
+            match m.bump_diff {
+                BumpDiff::Forward => config::BUMP_FORWARD,
+                BumpDiff::Central => config::BUMP_CENTRAL,
+                BumpDiff::Screen => config::BUMP_SCREEN,
+            } as f32,
+            m.height_scale,
+            flags as f32,
+        ],
+        params4: [
+            m.parallax.steps as f32,
+            m.parallax.min_steps.max(1) as f32,
+            m.parallax.max_steps.max(1) as f32,
+            m.parallax.binary_steps as f32,
+        ],
+        tex_coords,
+        uv_transforms,
+    }
+}
+
+/// Checks what an upload of `scene` depends on, before anything is changed: object references,
+/// texture references and image sizes, and the indices of the meshes `fresh` says are new.
+fn validate(ctx: &Context, scene: &Scene, fresh: impl Fn(usize) -> bool) -> Result<()> {
+    for (_, m) in scene.meshes.iter().enumerate().filter(|(i, _)| fresh(*i)) {
+        if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= m.vertices.len()) {
+            return Err(Error::Invalid(format!(
+                "mesh `{}`: index {bad} out of range (vertex count {})",
+                m.name,
+                m.vertices.len()
+            )));
+        }
+    }
+    if scene
+        .meshes
+        .iter()
+        .all(|m| m.vertices.is_empty() || m.indices.is_empty())
+    {
+        return Err(Error::Invalid("scene has no geometry".into()));
+    }
+    for o in &scene.objects {
+        if o.mesh >= scene.meshes.len() || o.material >= scene.materials.len() {
+            return Err(Error::Invalid(format!(
+                "object `{}` refers to a missing mesh or material",
+                o.name
+            )));
+        }
+    }
+    let max_dim = ctx.info().limits.max_image_dimension2_d;
+    for r in scene.materials.iter().flat_map(|m| m.textures()).flatten() {
+        let img = scene
+            .images
+            .get(r.image)
+            .ok_or_else(|| Error::Invalid(format!("texture refers to missing image {}", r.image)))?;
+        if img.width > max_dim || img.height > max_dim {
+            return Err(Error::Unsupported(format!(
+                "image {} (`{}`): {}x{} exceeds the device limit of {max_dim}",
+                r.image, img.name, img.width, img.height
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl GpuScene {
     /// Uploads every mesh, image and material of `scene`.
     pub fn upload(ctx: &Context, scene: &Scene) -> Result<GpuScene> {
-        let mut vertices: Vec<Vertex> = Vec::new();
-        let mut indices: Vec<u32> = Vec::new();
-        let mut ranges = Vec::new();
-        let mut mesh_bounds = Vec::with_capacity(scene.meshes.len());
-        for m in &scene.meshes {
-            if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= m.vertices.len()) {
-                return Err(Error::Invalid(format!(
-                    "mesh `{}`: index {bad} out of range (vertex count {})",
-                    m.name,
-                    m.vertices.len()
-                )));
+        validate(ctx, scene, |_| true)?;
+        let storage = !scene.animations.skinned.is_empty();
+        let usage = |storage: bool| {
+            if storage {
+                vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
+            } else {
+                vk::BufferUsageFlags::VERTEX_BUFFER
             }
-            ranges.push(DrawRange {
-                first_index: indices.len() as u32,
-                index_count: m.indices.len() as u32,
-                base_vertex: vertices.len() as i32,
-            });
-            mesh_bounds.push(m.vertices.iter().fold(
-                (
-                    glam::Vec3::splat(f32::INFINITY),
-                    glam::Vec3::splat(f32::NEG_INFINITY),
-                ),
-                |(lo, hi), v| {
-                    let p = glam::Vec3::from(v.position);
-                    (lo.min(p), hi.max(p))
+        };
+        // Room for the scene as it is; the first mesh added grows the buffers.
+        let vertex_count: u64 = scene.meshes.iter().map(|m| m.vertices.len() as u64).sum();
+        let index_count: u64 = scene.meshes.iter().map(|m| m.indices.len() as u64).sum();
+        let placeholder = |name: &str, usage, size: u64| {
+            ctx.create_buffer(&crate::vk::BufferDesc {
+                name: name.into(),
+                size: size.max(4),
+                usage: usage | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+                location: crate::vk::MemoryLocation::GpuOnly,
+            })
+        };
+        let mut gpu = GpuScene {
+            vertices: placeholder("scene vertices", usage(storage), vertex_count * VERTEX_SIZE)?,
+            indices: placeholder(
+                "scene indices",
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                index_count * 4,
+            )?,
+            ranges: Vec::new(),
+            mesh_bounds: Vec::new(),
+            textures: Vec::new(),
+            samplers: Vec::new(),
+            materials: placeholder("materials", vk::BufferUsageFlags::UNIFORM_BUFFER, 4)?,
+            material_stride: 0,
+            bindings: Vec::new(),
+            resident: Resident {
+                storage,
+                ..Default::default()
+            },
+        };
+        gpu.resident.vertex_space.grow(vertex_count);
+        gpu.resident.index_space.grow(index_count);
+        gpu.sync(ctx, scene)?;
+        Ok(gpu)
+    }
+
+    /// Whether the GPU holds `scene` as it is (the same mesh and image data, samplers and
+    /// materials): when not, [`GpuScene::sync`] brings it up to date.
+    pub fn is_current(&self, scene: &Scene) -> bool {
+        let r = &self.resident;
+        scene.meshes.len() == self.ranges.len()
+            && (0..scene.meshes.len()).all(|i| r.meshes.contains_key(&MeshKey::of(scene, i)))
+            && scene.materials == r.materials
+            && (r.storage || scene.animations.skinned.is_empty())
+            && self.textures_current(scene)
+    }
+
+    /// Whether every texture the materials use is resident as they use it, and the samplers are
+    /// the same.
+    fn textures_current(&self, scene: &Scene) -> bool {
+        let keys: HashSet<(ImageKey, Upload)> = self.resident.texture_keys.iter().copied().collect();
+        let samplers: HashSet<(SamplerInfo, bool)> = self.resident.sampler_keys.iter().copied().collect();
+        scene.materials.iter().all(|m| {
+            let uploads = slot_uploads(scene, m);
+            m.textures().iter().zip(uploads).all(|(r, (upload, no_aniso))| {
+                r.is_none_or(|r| {
+                    r.image < scene.images.len()
+                        && keys.contains(&(ImageKey::of(scene, r.image), upload))
+                        && samplers.contains(&(
+                            scene.samplers.get(r.sampler).copied().unwrap_or_default(),
+                            no_aniso,
+                        ))
+                })
+            })
+        })
+    }
+
+    /// Brings the GPU up to date with `scene`, uploading only what is new: meshes and images not
+    /// resident are uploaded (into free ranges of the shared buffers, which grow when they are
+    /// full), those the scene no longer holds are freed (their ranges reused once the frames in
+    /// flight complete), and the material table is rewritten when it changed. Nothing waits for
+    /// the GPU. On an error (a bad index, a missing image, an image over the device limit) nothing
+    /// is changed.
+    pub fn sync(&mut self, ctx: &Context, scene: &Scene) -> Result<Uploaded> {
+        let resident_meshes = &self.resident.meshes;
+        validate(ctx, scene, |i| {
+            !resident_meshes.contains_key(&MeshKey::of(scene, i))
+        })?;
+        let mut up = Uploaded::default();
+        let completed = ctx.completed_value()?;
+        // Frames submitted so far may read what is freed now.
+        let freed_at = ctx.submitted_value() + 1;
+
+        // Meshes: free the ranges of those gone, place the new ones.
+        let wanted: HashSet<MeshKey> = (0..scene.meshes.len()).map(|i| MeshKey::of(scene, i)).collect();
+        let r = &mut self.resident;
+        let gone: Vec<MeshKey> = r.meshes.keys().filter(|k| !wanted.contains(k)).copied().collect();
+        for k in gone {
+            let p = r.meshes.remove(&k).expect("listed above");
+            r.vertex_space
+                .release(p.range.base_vertex as u64, p.vertices, freed_at);
+            r.index_space
+                .release(p.range.first_index as u64, p.range.index_count as u64, freed_at);
+            up.meshes_freed += 1;
+        }
+        let mut fresh: Vec<(MeshKey, &Mesh)> = Vec::new();
+        let mut seen = HashSet::new();
+        for (i, m) in scene.meshes.iter().enumerate() {
+            let k = MeshKey::of(scene, i);
+            if !r.meshes.contains_key(&k) && seen.insert(k) {
+                fresh.push((k, m));
+            }
+        }
+        let need_v: u64 = fresh.iter().map(|m| m.1.vertices.len() as u64).sum();
+        let need_i: u64 = fresh.iter().map(|m| m.1.indices.len() as u64).sum();
+        // Grow a buffer whose free space cannot hold the new meshes (by half again, so meshes
+        // added one by one grow it rarely), or the vertex buffer when skinning must write it.
+        let skinned = !scene.animations.skinned.is_empty();
+        let grow_v = r.vertex_space.free_elements(completed) < need_v || (skinned && !r.storage);
+        if grow_v {
+            let cap = r.vertex_space.capacity;
+            let new_cap = (cap + cap / 2).max(cap + need_v);
+            r.storage |= skinned;
+            let usage = if r.storage {
+                vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
+            } else {
+                vk::BufferUsageFlags::VERTEX_BUFFER
+            };
+            self.vertices = ctx.grow_buffer(&self.vertices, new_cap * VERTEX_SIZE, usage)?;
+            r.vertex_space.grow(new_cap);
+            up.grown_bytes += (new_cap - cap) * VERTEX_SIZE;
+        }
+        if r.index_space.free_elements(completed) < need_i {
+            let cap = r.index_space.capacity;
+            let new_cap = (cap + cap / 2).max(cap + need_i);
+            self.indices = ctx.grow_buffer(&self.indices, new_cap * 4, vk::BufferUsageFlags::INDEX_BUFFER)?;
+            r.index_space.grow(new_cap);
+            up.grown_bytes += (new_cap - cap) * 4;
+        }
+        let mut vertex_writes: Vec<(u64, &[u8])> = Vec::new();
+        let mut index_writes: Vec<(u64, &[u8])> = Vec::new();
+        for (key, m) in fresh {
+            let (nv, ni) = (m.vertices.len() as u64, m.indices.len() as u64);
+            // Free space may be split, or not yet reusable: grow until a range fits.
+            let v = match r.vertex_space.alloc(nv, completed) {
+                Some(v) => v,
+                None => {
+                    let cap = r.vertex_space.capacity;
+                    let new_cap = (cap + cap / 2).max(cap + nv);
+                    let usage = if r.storage {
+                        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
+                    } else {
+                        vk::BufferUsageFlags::VERTEX_BUFFER
+                    };
+                    // The writes so far go to the buffer they were planned for.
+                    ctx.write_buffer_async(&self.vertices, &vertex_writes)?;
+                    vertex_writes.clear();
+                    self.vertices = ctx.grow_buffer(&self.vertices, new_cap * VERTEX_SIZE, usage)?;
+                    r.vertex_space.grow(new_cap);
+                    up.grown_bytes += (new_cap - cap) * VERTEX_SIZE;
+                    r.vertex_space
+                        .alloc(nv, completed)
+                        .expect("the new tail holds it")
+                }
+            };
+            let i = match r.index_space.alloc(ni, completed) {
+                Some(i) => i,
+                None => {
+                    let cap = r.index_space.capacity;
+                    let new_cap = (cap + cap / 2).max(cap + ni);
+                    ctx.write_buffer_async(&self.indices, &index_writes)?;
+                    index_writes.clear();
+                    self.indices =
+                        ctx.grow_buffer(&self.indices, new_cap * 4, vk::BufferUsageFlags::INDEX_BUFFER)?;
+                    r.index_space.grow(new_cap);
+                    up.grown_bytes += (new_cap - cap) * 4;
+                    r.index_space.alloc(ni, completed).expect("the new tail holds it")
+                }
+            };
+            vertex_writes.push((v * VERTEX_SIZE, bytemuck::cast_slice(&m.vertices)));
+            index_writes.push((i * 4, bytemuck::cast_slice(&m.indices)));
+            up.meshes += 1;
+            up.mesh_bytes += nv * VERTEX_SIZE + ni * 4;
+            r.meshes.insert(
+                key,
+                Placed {
+                    range: DrawRange {
+                        first_index: i as u32,
+                        index_count: ni as u32,
+                        base_vertex: v as i32,
+                    },
+                    vertices: nv,
+                    bounds: bounds_of(m),
                 },
-            ));
-            vertices.extend_from_slice(&m.vertices);
-            indices.extend_from_slice(&m.indices);
+            );
         }
-        if vertices.is_empty() || indices.is_empty() {
-            return Err(Error::Invalid("scene has no geometry".into()));
-        }
-        for o in &scene.objects {
-            if o.mesh >= scene.meshes.len() || o.material >= scene.materials.len() {
-                return Err(Error::Invalid(format!(
-                    "object `{}` refers to a missing mesh or material",
-                    o.name
-                )));
-            }
+        ctx.write_buffer_async(&self.vertices, &vertex_writes)?;
+        ctx.write_buffer_async(&self.indices, &index_writes)?;
+        self.ranges.clear();
+        self.mesh_bounds.clear();
+        for i in 0..scene.meshes.len() {
+            let p = r.meshes[&MeshKey::of(scene, i)];
+            self.ranges.push(p.range);
+            self.mesh_bounds.push(p.bounds);
         }
 
-        // Textures by (image, upload): colours sRGB, data linear (at 16 bits when the source had
-        // them), light maps without mips, alpha-tested base colours with coverage mips.
-        let max_dim = ctx.info().limits.max_image_dimension2_d;
-        let mut textures = Vec::new();
-        let mut texture_of: HashMap<(usize, Upload), usize> = HashMap::new();
-        let mut samplers = Vec::new();
+        self.sync_textures(ctx, scene, &mut up)?;
+
+        // The material table, when a material changed.
+        if scene.materials != self.resident.materials || self.material_stride == 0 {
+            let mut table: Vec<MaterialGpu> = scene.materials.iter().map(material_gpu).collect();
+            if table.is_empty() {
+                table.push(bytemuck::Zeroable::zeroed());
+            }
+            // Each draw binds its material as a uniform block at the material's offset. The
+            // shaders then read it at constant offsets, which every driver serves from its
+            // constant path (llvmpipe before Mesa 23 loads a storage buffer lane by lane even at a
+            // uniform index: about half the lighting pass's time went there).
+            let align = ctx.info().limits.min_uniform_buffer_offset_alignment.max(1);
+            let stride = (std::mem::size_of::<MaterialGpu>() as u64).div_ceil(align) * align;
+            let mut bytes = vec![0u8; table.len() * stride as usize];
+            for (i, m) in table.iter().enumerate() {
+                let at = i * stride as usize;
+                bytes[at..at + std::mem::size_of::<MaterialGpu>()].copy_from_slice(bytemuck::bytes_of(m));
+            }
+            if bytes != self.resident.material_bytes {
+                // A new buffer: frames in flight keep reading the old one until they complete.
+                self.materials =
+                    ctx.upload_buffer("materials", vk::BufferUsageFlags::UNIFORM_BUFFER, &bytes)?;
+                up.material_bytes = bytes.len() as u64;
+                self.resident.material_bytes = bytes;
+            }
+            self.material_stride = stride;
+            self.resident.materials = scene.materials.clone();
+        }
+        Ok(up)
+    }
+
+    /// The textures and samplers the materials use (resident ones kept, new ones uploaded, the
+    /// rest freed), three 1x1 defaults after them, and every material's bindings.
+    fn sync_textures(&mut self, ctx: &Context, scene: &Scene, up: &mut Uploaded) -> Result<()> {
+        let r = &mut self.resident;
+        // The old textures and samplers by key (the defaults, last, are made again: 1x1 each).
+        let mut old_textures: HashMap<(ImageKey, Upload), Image> =
+            r.texture_keys.drain(..).zip(self.textures.drain(..)).collect();
+        let mut old_samplers: HashMap<(SamplerInfo, bool), Sampler> =
+            r.sampler_keys.drain(..).zip(self.samplers.drain(..)).collect();
+        let mut texture_of: HashMap<(ImageKey, Upload), usize> = HashMap::new();
         let mut sampler_of: HashMap<(SamplerInfo, bool), usize> = HashMap::new();
         let aniso = if ctx.info().features.sampler_anisotropy {
             8.0
         } else {
             1.0
         };
-        // `no_aniso`: no anisotropic filtering: for slots the shader samples with textureLod
-        // only (height fields), where it has no footprint to work with (and lavapipe 22.3 never
-        // returns from anisotropic taps at an explicit LOD in some quads), and for cut-outs.
-        let mut resolve = |r: Option<&TextureRef>,
-                           upload: Upload,
-                           no_aniso: bool,
-                           textures: &mut Vec<Image>|
-         -> Result<Option<Bound>> {
-            let Some(r) = r else { return Ok(None) };
-            let img = scene
-                .images
-                .get(r.image)
-                .ok_or_else(|| Error::Invalid(format!("texture refers to missing image {}", r.image)))?;
-            if img.width > max_dim || img.height > max_dim {
-                return Err(Error::Unsupported(format!(
-                    "image {} (`{}`): {}x{} exceeds the device limit of {max_dim}",
-                    r.image, img.name, img.width, img.height
-                )));
-            }
-            let texture = match texture_of.get(&(r.image, upload)) {
-                Some(&t) => t,
-                None => {
-                    textures.push(upload_image(ctx, img, upload)?);
-                    texture_of.insert((r.image, upload), textures.len() - 1);
-                    textures.len() - 1
-                }
-            };
-            let info = scene.samplers.get(r.sampler).copied().unwrap_or_default();
-            let sampler = match sampler_of.get(&(info, no_aniso)) {
-                Some(&s) => s,
-                None => {
-                    samplers.push(ctx.create_sampler(
-                        &format!("sampler {}", samplers.len()),
-                        &sampler_desc(&info, if no_aniso { 1.0 } else { aniso }),
-                    )?);
-                    sampler_of.insert((info, no_aniso), samplers.len() - 1);
-                    samplers.len() - 1
-                }
-            };
-            Ok(Some(Bound { texture, sampler }))
-        };
-
-        let mut table = Vec::with_capacity(scene.materials.len());
         let mut slots = Vec::with_capacity(scene.materials.len());
         for m in &scene.materials {
-            let refs = m.textures();
+            let uploads = slot_uploads(scene, m);
             let mut b = [None; TEX_SLOTS];
-            for (k, r) in refs.iter().enumerate() {
-                let upload = match k as u32 {
-                    config::TEX_BASE
-                        if m.alpha_mode == AlphaMode::Mask && m.alpha_mips == AlphaMips::Coverage =>
-                    {
-                        Upload::Coverage(
-                            m.alpha_cutoff.to_bits(),
-                            r.and_then(|r| scene.samplers.get(r.sampler))
-                                .is_none_or(|s| s.min_linear),
-                        )
+            for (k, (tex, (upload, no_aniso))) in m.textures().iter().zip(uploads).enumerate() {
+                let Some(t) = tex else { continue };
+                let img = &scene.images[t.image];
+                let key = (ImageKey::of(scene, t.image), upload);
+                let texture = match texture_of.get(&key) {
+                    Some(&i) => i,
+                    None => {
+                        let image = match old_textures.remove(&key) {
+                            Some(image) => image,
+                            None => {
+                                up.textures += 1;
+                                up.texture_bytes += match (&img.rgba16, upload) {
+                                    (Some(w), Upload::Linear | Upload::LinearNoMips) => w.len() as u64 * 2,
+                                    _ => img.rgba8.len() as u64,
+                                };
+                                upload_image(ctx, img, upload)?
+                            }
+                        };
+                        self.textures.push(image);
+                        r.texture_keys.push(key);
+                        texture_of.insert(key, self.textures.len() - 1);
+                        self.textures.len() - 1
                     }
-                    config::TEX_LIGHT_MAP => Upload::LinearNoMips,
-                    _ if SLOT_SRGB[k] => Upload::Srgb,
-                    _ => Upload::Linear,
                 };
-                // Height fields are read at an explicit LOD; a coverage-preserving cut-out's
-                // alpha must be tested as its level holds it, and anisotropic taps average it
-                // (at 16x minification the kept fraction fell 44% short with them, 0.3% without).
-                let no_aniso = k as u32 == config::TEX_HEIGHT || matches!(upload, Upload::Coverage(..));
-                b[k] = resolve(*r, upload, no_aniso, &mut textures)?;
+                let info = scene.samplers.get(t.sampler).copied().unwrap_or_default();
+                let skey = (info, no_aniso);
+                let sampler = match sampler_of.get(&skey) {
+                    Some(&s) => s,
+                    None => {
+                        let s = match old_samplers.remove(&skey) {
+                            Some(s) => s,
+                            None => ctx.create_sampler(
+                                &format!("sampler {}", self.samplers.len()),
+                                &sampler_desc(&info, if no_aniso { 1.0 } else { aniso }),
+                            )?,
+                        };
+                        self.samplers.push(s);
+                        r.sampler_keys.push(skey);
+                        sampler_of.insert(skey, self.samplers.len() - 1);
+                        self.samplers.len() - 1
+                    }
+                };
+                b[k] = Some(Bound { texture, sampler });
             }
-            let mut flags = 0u32;
-            let mut tex_coords = [[0.0f32; 4]; 3];
-            let mut uv_transforms = [[0.0f32; 4]; 2 * TEX_SLOTS];
-            for (i, r) in refs.iter().enumerate() {
-                let t = r.map(|r| r.transform).unwrap_or_default();
-                let rows = t.rows();
-                uv_transforms[i * 2] = rows[0];
-                uv_transforms[i * 2 + 1] = rows[1];
-                if let Some(r) = r {
-                    flags |= 1 << i;
-                    tex_coords[i / 4][i % 4] = r.tex_coord.min(1) as f32;
-                }
-            }
-            table.push(MaterialGpu {
-                base_color: m.base_color.to_array(),
-                emissive: m.emissive.extend(m.ior_f0()).to_array(),
-                specular: m.specular_color.extend(m.metallic).to_array(),
-                params: [
-                    m.normal_scale,
-                    m.occlusion_strength,
-                    m.alpha_cutoff,
-                    match m.alpha_mode {
-                        AlphaMode::Opaque => 0.0,
-                        AlphaMode::Mask => 1.0,
-                        AlphaMode::Blend => 2.0,
-                    },
-                ],
-                params2: [m.roughness, m.checker, m.specular_factor, m.light_map_scale],
-                params3: [
-                    m.bump_scale,
-                    match m.bump_diff {
-                        BumpDiff::Forward => config::BUMP_FORWARD,
-                        BumpDiff::Central => config::BUMP_CENTRAL,
-                        BumpDiff::Screen => config::BUMP_SCREEN,
-                    } as f32,
-                    m.height_scale,
-                    flags as f32,
-                ],
-                params4: [
-                    m.parallax.steps as f32,
-                    m.parallax.min_steps.max(1) as f32,
-                    m.parallax.max_steps.max(1) as f32,
-                    m.parallax.binary_steps as f32,
-                ],
-                tex_coords,
-                uv_transforms,
-            });
             slots.push(b);
         }
+        // What is left of the old ones is no longer used (freed once frames in flight complete;
+        // the old defaults were never keyed and go too).
+        up.textures_freed += old_textures.len();
+        drop(old_textures);
+        drop(old_samplers);
         // Defaults for absent textures: every binding is written (lavapipe dereferences unwritten
         // ones). Each is the neutral input of its slot: white multiplies by one, the flat normal
         // bends nothing, h = 1 lies on the polygon, black emits and lights nothing.
         let defaults = [[255u8, 255, 255, 255], [128, 128, 255, 255], [0, 0, 0, 255]];
-        let first_default = textures.len();
+        let first_default = self.textures.len();
         for (i, px) in defaults.iter().enumerate() {
             let srgb = i != 1;
-            textures.push(ctx.upload_texture(&format!("default texture {i}"), 1, 1, px, srgb, false)?);
+            self.textures
+                .push(ctx.upload_texture(&format!("default texture {i}"), 1, 1, px, srgb, false)?);
         }
-        samplers.push(ctx.create_sampler("default sampler", &SamplerDesc::default())?);
-        let default_sampler = samplers.len() - 1;
+        self.samplers
+            .push(ctx.create_sampler("default sampler", &SamplerDesc::default())?);
+        let default_sampler = self.samplers.len() - 1;
         let (white, flat, black) = (first_default, first_default + 1, first_default + 2);
         let fallback: [usize; TEX_SLOTS] = [white, flat, white, black, white, white, white, white, black];
-        let bindings = slots
+        self.bindings = slots
             .into_iter()
             .map(|b| {
                 std::array::from_fn(|i| {
@@ -390,48 +854,36 @@ impl GpuScene {
                 })
             })
             .collect();
-        if table.is_empty() {
-            table.push(bytemuck::Zeroable::zeroed());
-        }
-        // Each draw binds its material as a uniform block at the material's offset. The shaders
-        // then read it at constant offsets, which every driver serves from its constant path
-        // (llvmpipe before Mesa 23 loads a storage buffer lane by lane even at a uniform index:
-        // about half the lighting pass's time went there).
-        let align = ctx.info().limits.min_uniform_buffer_offset_alignment.max(1);
-        let material_stride = (std::mem::size_of::<MaterialGpu>() as u64).div_ceil(align) * align;
-        let mut material_bytes = vec![0u8; table.len() * material_stride as usize];
-        for (i, m) in table.iter().enumerate() {
-            let at = i * material_stride as usize;
-            material_bytes[at..at + std::mem::size_of::<MaterialGpu>()]
-                .copy_from_slice(bytemuck::bytes_of(m));
-        }
-        Ok(GpuScene {
-            // Skinned meshes are written in place by the skinning pass (a storage buffer too).
-            vertices: ctx.upload_buffer(
-                "scene vertices",
-                if scene.animations.skinned.is_empty() {
-                    vk::BufferUsageFlags::VERTEX_BUFFER
-                } else {
-                    vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
-                },
-                bytemuck::cast_slice(&vertices),
-            )?,
-            indices: ctx.upload_buffer(
-                "scene indices",
-                vk::BufferUsageFlags::INDEX_BUFFER,
-                bytemuck::cast_slice(&indices),
-            )?,
-            materials: ctx.upload_buffer(
-                "materials",
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-                &material_bytes,
-            )?,
-            material_stride,
-            ranges,
-            mesh_bounds,
-            textures,
-            samplers,
-            bindings,
-        })
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Space;
+
+    #[test]
+    fn freed_ranges_wait_for_their_frames_then_merge_and_are_reused() {
+        let mut s = Space::default();
+        s.grow(100);
+        let a = s.alloc(40, 0).unwrap();
+        let b = s.alloc(40, 0).unwrap();
+        assert_eq!((a, b), (0, 40));
+        assert_eq!(s.alloc(30, 0), None, "20 left");
+        // Freed at value 5: not reusable before it completes.
+        s.release(a, 40, 5);
+        assert_eq!(s.alloc(30, 4), None);
+        assert_eq!(s.free_elements(4), 20);
+        assert_eq!(s.alloc(30, 5), Some(0));
+        // Neighbours freed at different values merge once both completed.
+        s.release(0, 30, 7);
+        s.release(b, 40, 8);
+        assert_eq!(s.alloc(100, 7), None, "the second range is still in flight");
+        assert_eq!(s.alloc(100, 8), Some(0), "all of it, merged: {:?}", s.free);
+        assert_eq!(s.free_elements(8), 0);
+        // Growing adds a free tail at once.
+        s.grow(150);
+        assert_eq!(s.alloc(50, 0), Some(100));
+        assert_eq!(s.alloc(0, 0), Some(0), "an empty mesh takes no room");
     }
 }

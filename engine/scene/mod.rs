@@ -12,13 +12,15 @@ pub mod cube;
 pub mod export;
 pub mod gltf;
 mod gpu;
+pub mod ids;
 pub mod mips;
 pub mod procedural;
 pub mod tangent;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
-pub use gpu::{DrawRange, GpuScene, MaterialGpu, MAX_LIGHTS};
+pub use gpu::{DrawRange, GpuScene, MaterialGpu, Uploaded, MAX_LIGHTS};
+pub use ids::{Id, ImageId, LightId, MaterialId, MeshId, ObjectId, SamplerId};
 
 /// Texture slots of a material (`TEX_BASE` .. `TEX_LIGHT_MAP` in `config.glsl`).
 pub const TEX_SLOTS: usize = crate::shaders::config::TEX_SLOTS;
@@ -836,6 +838,9 @@ pub struct Scene {
     /// The node hierarchy and animation clips of an animated file (empty otherwise):
     /// [`Scene::animate`] poses the objects at a time.
     pub animations: animation::Animations,
+    /// The stable ids of the lists' elements ([`ids`]; kept by the scene's own methods, opaque
+    /// to everything else: a scene literal takes the default, `..Default::default()`).
+    pub ids: ids::Registry,
 }
 
 impl Default for Scene {
@@ -852,25 +857,55 @@ impl Default for Scene {
             ambient: Vec3::splat(0.1),
             warnings: Vec::new(),
             animations: animation::Animations::default(),
+            ids: ids::Registry::default(),
         }
     }
 }
 
 impl Scene {
-    /// Index of a new mesh.
-    pub fn add_mesh(&mut self, mesh: Mesh) -> usize {
+    /// Adds a mesh; returns its id.
+    pub fn add_mesh(&mut self, mesh: Mesh) -> MeshId {
         self.meshes.push(mesh);
-        self.meshes.len() - 1
+        self.mesh_id(self.meshes.len() - 1).expect("just added")
     }
 
-    /// Index of a new material.
-    pub fn add_material(&mut self, material: Material) -> usize {
+    /// Adds a material; returns its id.
+    pub fn add_material(&mut self, material: Material) -> MaterialId {
         self.materials.push(material);
-        self.materials.len() - 1
+        self.material_id(self.materials.len() - 1).expect("just added")
     }
 
-    /// Adds an object.
-    pub fn add_object(&mut self, name: &str, mesh: usize, material: usize, transform: Mat4) {
+    /// Adds an image; returns its id (a material refers to it through [`Scene::texture`]).
+    pub fn add_image(&mut self, image: ImageData) -> ImageId {
+        self.images.push(image);
+        self.image_id(self.images.len() - 1).expect("just added")
+    }
+
+    /// Adds a sampler; returns its id.
+    pub fn add_sampler(&mut self, sampler: SamplerInfo) -> SamplerId {
+        self.samplers.push(sampler);
+        self.sampler_id(self.samplers.len() - 1).expect("just added")
+    }
+
+    /// Adds a light (live, not baked); returns its id.
+    pub fn add_light(&mut self, light: Light) -> LightId {
+        self.lights.push(light);
+        self.light_id(self.lights.len() - 1).expect("just added")
+    }
+
+    /// Places `mesh` with `material`; returns the object's id. An id no longer in the scene
+    /// leaves the object referring to nothing: the next upload fails, naming the object.
+    pub fn add_object(
+        &mut self,
+        name: &str,
+        mesh: MeshId,
+        material: MaterialId,
+        transform: Mat4,
+    ) -> ObjectId {
+        let (mesh, material) = (
+            self.mesh_index(mesh).unwrap_or(usize::MAX),
+            self.material_index(material).unwrap_or(usize::MAX),
+        );
         self.objects.push(Object {
             name: name.to_string(),
             mesh,
@@ -878,6 +913,131 @@ impl Scene {
             transform,
             node: None,
         });
+        self.object_id(self.objects.len() - 1).expect("just added")
+    }
+
+    /// A texture slot's reference to `image` sampled by `sampler` (None when either is no longer
+    /// in the scene), with the first texture-coordinate set and no transform.
+    pub fn texture(&self, image: ImageId, sampler: SamplerId) -> Option<TextureRef> {
+        Some(TextureRef {
+            image: self.image_index(image)?,
+            sampler: self.sampler_index(sampler)?,
+            tex_coord: 0,
+            transform: UvTransform::default(),
+        })
+    }
+
+    /// Removes a mesh by id (the objects' mesh indices past it are renumbered); refused, naming
+    /// them, while objects use it.
+    pub fn remove_mesh(&mut self, id: MeshId) -> crate::Result<Mesh> {
+        let p = self.mesh_index(id).ok_or_else(|| gone("mesh", id))?;
+        let users = self
+            .objects
+            .iter()
+            .filter(|o| o.mesh == p)
+            .map(|o| o.name.as_str());
+        in_use("mesh", &self.meshes[p].name, "objects", users)?;
+        self.ids.meshes.sync(self.meshes.len());
+        self.ids.meshes.remove(p);
+        let mesh = self.meshes.remove(p);
+        for o in &mut self.objects {
+            o.mesh -= usize::from(o.mesh > p && o.mesh != usize::MAX);
+        }
+        for s in &mut self.animations.skinned {
+            s.mesh -= usize::from(s.mesh > p);
+        }
+        Ok(mesh)
+    }
+
+    /// Removes a material by id (the objects' material indices past it are renumbered);
+    /// refused, naming them, while objects use it.
+    pub fn remove_material(&mut self, id: MaterialId) -> crate::Result<Material> {
+        let p = self.material_index(id).ok_or_else(|| gone("material", id))?;
+        let users = self
+            .objects
+            .iter()
+            .filter(|o| o.material == p)
+            .map(|o| o.name.as_str());
+        in_use("material", &self.materials[p].name, "objects", users)?;
+        self.ids.materials.sync(self.materials.len());
+        self.ids.materials.remove(p);
+        let material = self.materials.remove(p);
+        for o in &mut self.objects {
+            o.material -= usize::from(o.material > p && o.material != usize::MAX);
+        }
+        Ok(material)
+    }
+
+    /// Removes an image by id (the materials' image indices past it are renumbered); refused,
+    /// naming them, while materials use it.
+    pub fn remove_image(&mut self, id: ImageId) -> crate::Result<ImageData> {
+        let p = self.image_index(id).ok_or_else(|| gone("image", id))?;
+        let users = self
+            .materials
+            .iter()
+            .filter(|m| m.textures().iter().flatten().any(|t| t.image == p))
+            .map(|m| m.name.as_str());
+        in_use("image", &self.images[p].name, "materials", users)?;
+        self.ids.images.sync(self.images.len());
+        self.ids.images.remove(p);
+        let image = self.images.remove(p);
+        for m in &mut self.materials {
+            for t in m.textures_mut().into_iter().flatten() {
+                t.image -= usize::from(t.image > p);
+            }
+        }
+        Ok(image)
+    }
+
+    /// Removes a sampler by id (the materials' sampler indices past it are renumbered); refused,
+    /// naming them, while materials use it.
+    pub fn remove_sampler(&mut self, id: SamplerId) -> crate::Result<SamplerInfo> {
+        let p = self.sampler_index(id).ok_or_else(|| gone("sampler", id))?;
+        let users = self
+            .materials
+            .iter()
+            .filter(|m| m.textures().iter().flatten().any(|t| t.sampler == p))
+            .map(|m| m.name.as_str());
+        in_use("sampler", &format!("{p}"), "materials", users)?;
+        self.ids.samplers.sync(self.samplers.len());
+        self.ids.samplers.remove(p);
+        let sampler = self.samplers.remove(p);
+        for m in &mut self.materials {
+            for t in m.textures_mut().into_iter().flatten() {
+                t.sampler -= usize::from(t.sampler > p);
+            }
+        }
+        Ok(sampler)
+    }
+
+    /// Removes a placed object by id (its mesh and material stay; an animated object stops
+    /// following its node, a skinned one's skinning entry goes with it).
+    pub fn remove_object(&mut self, id: ObjectId) -> crate::Result<Object> {
+        let p = self.object_index(id).ok_or_else(|| gone("object", id))?;
+        self.ids.objects.sync(self.objects.len());
+        self.ids.objects.remove(p);
+        let object = self.objects.remove(p);
+        let a = &mut self.animations;
+        a.objects.retain(|o| o.0 != p);
+        for o in &mut a.objects {
+            o.0 -= usize::from(o.0 > p);
+        }
+        a.skinned.retain(|s| s.object != p);
+        for s in &mut a.skinned {
+            s.object -= usize::from(s.object > p);
+        }
+        Ok(object)
+    }
+
+    /// Removes a light by id (with its bake flag).
+    pub fn remove_light(&mut self, id: LightId) -> crate::Result<Light> {
+        let p = self.light_index(id).ok_or_else(|| gone("light", id))?;
+        self.ids.lights.sync(self.lights.len());
+        self.ids.lights.remove(p);
+        if p < self.light_bake.len() {
+            self.light_bake.remove(p);
+        }
+        Ok(self.lights.remove(p))
     }
 
     /// Poses the objects that follow animated nodes with `playing` (clips at their times and
@@ -1129,4 +1289,75 @@ mod tests {
         };
         assert_eq!((inner_cone, outer_cone), (0.5, 0.5));
     }
+}
+
+/// The error for an id whose element is no longer in the scene.
+fn gone<T>(what: &str, id: Id<T>) -> crate::Error {
+    crate::Error::Invalid(format!(
+        "{what} {id:?} is not in the scene (removed, or never in this one)"
+    ))
+}
+
+/// Refuses a removal while `users` (of kind `whose`) use the element.
+fn in_use<'a>(
+    what: &str,
+    name: &str,
+    whose: &str,
+    users: impl Iterator<Item = &'a str>,
+) -> crate::Result<()> {
+    let users: Vec<String> = users.map(|u| format!("`{u}`")).collect();
+    if users.is_empty() {
+        return Ok(());
+    }
+    let shown = users.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+    let more = if users.len() > 5 {
+        format!(" and {} more", users.len() - 5)
+    } else {
+        String::new()
+    };
+    Err(crate::Error::Invalid(format!(
+        "{what} `{name}` is still used by {whose} {shown}{more}: remove or change them first"
+    )))
+}
+
+/// Per list: the id of an index, the index of an id, and the element by id (a mutable borrow
+/// marks it edited: the GPU's copy is replaced at the next upload).
+macro_rules! id_accessors {
+    ($($list:ident, $Elem:ty, $Id:ty, $what:literal: $id:ident, $index:ident, $get:ident, $get_mut:ident;)*) => {
+        impl Scene {
+            $(
+                #[doc = concat!("The id of the ", $what, " at `index` in [`Scene::", stringify!($list), "`] (None past its end).")]
+                pub fn $id(&mut self, index: usize) -> Option<$Id> {
+                    let len = self.$list.len();
+                    self.ids.$list.id(index, len)
+                }
+
+                #[doc = concat!("The index in [`Scene::", stringify!($list), "`] of the ", $what, " `id` (None once it is removed).")]
+                pub fn $index(&self, id: $Id) -> Option<usize> {
+                    self.ids.$list.position(id, self.$list.len())
+                }
+
+                #[doc = concat!("The ", $what, " `id`.")]
+                pub fn $get(&self, id: $Id) -> Option<&$Elem> {
+                    self.$list.get(self.$index(id)?)
+                }
+
+                #[doc = concat!("The ", $what, " `id`, to edit in place (the GPU's copy follows at the next upload).")]
+                pub fn $get_mut(&mut self, id: $Id) -> Option<&mut $Elem> {
+                    let p = self.$index(id)?;
+                    self.ids.$list.touch(p);
+                    self.$list.get_mut(p)
+                }
+            )*
+        }
+    };
+}
+
+id_accessors! {
+    meshes, Mesh, MeshId, "mesh": mesh_id, mesh_index, mesh, mesh_mut;
+    materials, Material, MaterialId, "material": material_id, material_index, material, material_mut;
+    images, ImageData, ImageId, "image": image_id, image_index, image, image_mut;
+    samplers, SamplerInfo, SamplerId, "sampler": sampler_id, sampler_index, sampler, sampler_mut;
+    objects, Object, ObjectId, "object": object_id, object_index, object, object_mut;
+    lights, Light, LightId, "light": light_id, light_index, light, light_mut;
 }

@@ -290,6 +290,23 @@ impl<'a> Cmd<'a> {
         unsafe { self.d().cmd_copy_buffer(self.raw, src.raw(), dst.raw(), &region) };
     }
 
+    /// Copies `size` bytes at `src_offset` of `src` to `dst_offset` of `dst`.
+    pub fn copy_buffer_region(
+        &mut self,
+        src: &Buffer,
+        src_offset: u64,
+        dst: &Buffer,
+        dst_offset: u64,
+        size: u64,
+    ) {
+        let region = [vk::BufferCopy::default()
+            .src_offset(src_offset)
+            .dst_offset(dst_offset)
+            .size(size)];
+        // SAFETY: recording; both buffers are alive and hold the ranges (the caller checks).
+        unsafe { self.d().cmd_copy_buffer(self.raw, src.raw(), dst.raw(), &region) };
+    }
+
     /// Copies mip 0, layer `layer` of an image in TRANSFER_SRC_OPTIMAL into a tightly packed buffer.
     pub fn copy_image_to_buffer(
         &mut self,

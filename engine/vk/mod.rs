@@ -611,6 +611,22 @@ impl Context {
         v
     }
 
+    /// GPU memory now: (bytes of live allocations, bytes of the memory blocks they are
+    /// sub-allocated from, live allocations).
+    pub fn memory_in_use(&self) -> (u64, u64, usize) {
+        match lock(&self.shared.allocator).as_ref() {
+            Some(a) => {
+                let r = a.generate_report();
+                (
+                    r.total_allocated_bytes,
+                    r.total_capacity_bytes,
+                    r.allocations.len(),
+                )
+            }
+            None => (0, 0, 0),
+        }
+    }
+
     /// Number of retired objects still waiting for the GPU.
     pub fn pending_destructions(&self) -> usize {
         lock(&self.shared.retired).len()
@@ -630,6 +646,23 @@ impl Context {
 
     /// Records `f` into a one-off command buffer, submits it and waits for it.
     pub fn submit_and_wait<T>(&self, name: &str, f: impl FnOnce(&mut Cmd) -> Result<T>) -> Result<T> {
+        let (out, value) = self.submit_one_off(name, f)?;
+        self.shared.wait_value(value)?;
+        self.shared.collect()?;
+        Ok(out)
+    }
+
+    /// Records `f` into a one-off command buffer and submits it without waiting: returns what `f`
+    /// returned and the submission's timeline value. Later submissions on the queue come after it
+    /// in submission order, so the barriers `f` records at its end order it before them; the
+    /// command buffer is freed once the value completes.
+    pub fn submit_async<T>(&self, name: &str, f: impl FnOnce(&mut Cmd) -> Result<T>) -> Result<(T, u64)> {
+        let r = self.submit_one_off(name, f);
+        self.shared.collect()?;
+        r
+    }
+
+    fn submit_one_off<T>(&self, name: &str, f: impl FnOnce(&mut Cmd) -> Result<T>) -> Result<(T, u64)> {
         let s = &self.shared;
         let info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(s.info.queue_family)
@@ -658,15 +691,85 @@ impl Context {
             finished?;
             let value = s.submit(raw)?;
             submitted = Some(value);
-            s.wait_value(value)?;
-            Ok(out)
+            Ok((out, value))
         })();
         match submitted {
             Some(v) => s.retire_at(v, Retired::CommandPool(pool)),
             None => s.retire(Retired::CommandPool(pool)),
         }
-        s.collect()?;
         result
+    }
+
+    /// The timeline value of the latest submission.
+    pub fn submitted_value(&self) -> u64 {
+        self.shared.submitted.load(Ordering::SeqCst)
+    }
+
+    /// The timeline value the GPU has completed.
+    pub fn completed_value(&self) -> Result<u64> {
+        self.shared.completed()
+    }
+
+    /// Copies `writes` (byte offset, bytes) into the device-local buffer `dst` through one
+    /// staging buffer, without waiting: the copy waits on the GPU for every earlier submission
+    /// (work in flight may still read `dst` where it writes) and is made visible to every later
+    /// one. The caller keeps frames in flight away from the ranges it writes until they complete.
+    /// Returns the submission's timeline value (None when there was nothing to write).
+    pub fn write_buffer_async(&self, dst: &Buffer, writes: &[(u64, &[u8])]) -> Result<Option<u64>> {
+        let total: u64 = writes.iter().map(|w| w.1.len() as u64).sum();
+        if total == 0 {
+            return Ok(None);
+        }
+        if let Some(&(at, bytes)) = writes.iter().find(|w| w.0 + w.1.len() as u64 > dst.size()) {
+            return Err(Error::Invalid(format!(
+                "buffer `{}`: a write of {} bytes at {at} ends past its {} bytes",
+                dst.name(),
+                bytes.len(),
+                dst.size()
+            )));
+        }
+        let mut staging = self.create_buffer(&BufferDesc {
+            name: format!("{} (staging)", dst.name()),
+            size: total,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        })?;
+        let mut regions = Vec::with_capacity(writes.len());
+        let mut at = 0u64;
+        for &(offset, bytes) in writes.iter().filter(|w| !w.1.is_empty()) {
+            staging.write(at, bytes)?;
+            regions.push((at, offset, bytes.len() as u64));
+            at += bytes.len() as u64;
+        }
+        let ((), value) = self.submit_async(&format!("write {}", dst.name()), |cmd| {
+            after_everything(cmd);
+            for &(src, dst_offset, size) in &regions {
+                cmd.copy_buffer_region(&staging, src, dst, dst_offset, size);
+            }
+            before_everything(cmd);
+            Ok(())
+        })?;
+        Ok(Some(value))
+    }
+
+    /// A device-local buffer of `size` bytes (at least `old`'s) holding `old`'s contents at the
+    /// start, copied on the GPU without waiting (`old` may be dropped right after: it is freed
+    /// once the copy and the frames in flight that read it complete).
+    pub fn grow_buffer(&self, old: &Buffer, size: u64, usage: vk::BufferUsageFlags) -> Result<Buffer> {
+        let size = size.max(old.size());
+        let new = self.create_buffer(&BufferDesc {
+            name: old.name().to_string(),
+            size,
+            usage: usage | vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::GpuOnly,
+        })?;
+        self.submit_async(&format!("grow {}", old.name()), |cmd| {
+            after_everything(cmd);
+            cmd.copy_buffer(old, &new, old.size());
+            before_everything(cmd);
+            Ok(())
+        })?;
+        Ok(new)
     }
 
     /// Creates a device-local buffer holding `data`, through a staging copy.
@@ -688,16 +791,33 @@ impl Context {
             location: MemoryLocation::CpuToGpu,
         })?;
         staging.write(0, data)?;
-        self.submit_and_wait(&format!("upload {name}"), |cmd| {
+        // Not waited for: later submissions come after the copy's closing barrier.
+        self.submit_async(&format!("upload {name}"), |cmd| {
             cmd.copy_buffer(&staging, &dst, size);
-            cmd.memory_barrier(
-                vk::PipelineStageFlags2::ALL_TRANSFER,
-                vk::AccessFlags2::TRANSFER_WRITE,
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                vk::AccessFlags2::MEMORY_READ,
-            );
+            before_everything(cmd);
             Ok(())
         })?;
         Ok(dst)
     }
+}
+
+/// A dependency on everything submitted before: a copy that follows may write what earlier work
+/// read, or read what it wrote.
+fn after_everything(cmd: &mut Cmd) {
+    cmd.memory_barrier(
+        vk::PipelineStageFlags2::ALL_COMMANDS,
+        vk::AccessFlags2::MEMORY_WRITE,
+        vk::PipelineStageFlags2::ALL_TRANSFER,
+        vk::AccessFlags2::TRANSFER_WRITE | vk::AccessFlags2::TRANSFER_READ,
+    );
+}
+
+/// Makes a copy's writes visible to everything submitted after it (reads and writes).
+fn before_everything(cmd: &mut Cmd) {
+    cmd.memory_barrier(
+        vk::PipelineStageFlags2::ALL_TRANSFER,
+        vk::AccessFlags2::TRANSFER_WRITE,
+        vk::PipelineStageFlags2::ALL_COMMANDS,
+        vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE,
+    );
 }

@@ -1,7 +1,8 @@
 //! Texture upload: a staging copy into mip 0, then the mip chain generated on the GPU by a chain
 //! of linear blits, leaving every level in SHADER_READ_ONLY_OPTIMAL. Barriers here are per mip
-//! level, which the graph's whole-image tracking does not express; uploads run outside frames
-//! (`submit_and_wait`), so frames see finished, immutable textures.
+//! level, which the graph's whole-image tracking does not express; uploads run outside frames,
+//! submitted without waiting (their closing barrier orders them before every later submission),
+//! so frames see finished, immutable textures and an upload never stalls the host.
 
 use ash::vk;
 
@@ -182,7 +183,7 @@ impl Context {
         let read_stages = S::VERTEX_SHADER | S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
         let dst = (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL);
         let src = (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL);
-        self.submit_and_wait(&format!("upload {name}"), |cmd| {
+        self.submit_async(&format!("upload {name}"), |cmd| {
             cmd.pipeline_barrier(
                 &[],
                 &[],

@@ -120,7 +120,8 @@ impl Importer<'_> {
             let material = p.material().index().unwrap_or(default_material);
             let normal_mapped = scene.materials[material].normal_texture.is_some();
             if let Some((m, influences)) = self.primitive(mesh, &p, buffers, weights, normal_mapped)? {
-                let index = scene.add_mesh(m);
+                scene.meshes.push(m);
+                let index = scene.meshes.len() - 1;
                 if let Some(i) = influences {
                     self.influences.insert(index, i);
                 }

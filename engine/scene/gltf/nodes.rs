@@ -10,7 +10,7 @@ use super::lights::{check_light, light};
 use super::{Importer, MAX_INSTANCES, MAX_TRIANGLES};
 use crate::error::Result;
 use crate::scene::animation::{Animations, NodeRest};
-use crate::scene::Scene;
+use crate::scene::{Object, Scene};
 
 /// A glTF mesh as made: (engine mesh, material) per primitive.
 pub(super) type Prims = Vec<(usize, usize)>;
@@ -227,17 +227,23 @@ impl Importer<'_> {
                 if let (Some(s), Some(_)) = (&skin, self.influences.get(&m)) {
                     // The specification: a skinned mesh's node transform is ignored; the
                     // joints place its vertices in the world.
-                    scene.add_object(&label, m, material, Mat4::IDENTITY);
-                    if let Some(o) = scene.objects.last_mut() {
-                        o.node = Some(node.index());
-                    }
+                    scene.objects.push(Object {
+                        name: label,
+                        mesh: m,
+                        material,
+                        transform: Mat4::IDENTITY,
+                        node: Some(node.index()),
+                    });
                     walk.pending_skins.push((scene.objects.len() - 1, m, s.index()));
                     continue;
                 }
-                scene.add_object(&label, m, material, transform);
-                if let Some(o) = scene.objects.last_mut() {
-                    o.node = Some(node.index());
-                }
+                scene.objects.push(Object {
+                    name: label,
+                    mesh: m,
+                    material,
+                    transform,
+                    node: Some(node.index()),
+                });
                 let offset = world.inverse() * transform;
                 walk.animations
                     .objects

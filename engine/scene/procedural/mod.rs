@@ -393,12 +393,14 @@ impl SceneBuilder {
 
     /// Adds a mesh, returns its index.
     pub fn mesh(&mut self, mesh: Mesh) -> usize {
-        self.scene.add_mesh(mesh)
+        self.scene.meshes.push(mesh);
+        self.scene.meshes.len() - 1
     }
 
     /// Adds a material, returns its index.
     pub fn material(&mut self, material: Material) -> usize {
-        self.scene.add_material(material)
+        self.scene.materials.push(material);
+        self.scene.materials.len() - 1
     }
 
     /// Adds an image with a default (linear, repeating) sampler; returns a texture reference.
@@ -415,7 +417,13 @@ impl SceneBuilder {
 
     /// Places a mesh with a material.
     pub fn object(&mut self, name: &str, mesh: usize, material: usize, transform: Mat4) -> &mut Self {
-        self.scene.add_object(name, mesh, material, transform);
+        self.scene.objects.push(super::Object {
+            name: name.to_string(),
+            mesh,
+            material,
+            transform,
+            node: None,
+        });
         self
     }
 

@@ -137,8 +137,8 @@ pub fn peer_point_light() -> Scene {
 pub fn peer_mirror_sphere() -> Scene {
     let mut s = reflection_demo(0.0, false);
     if let Some(i) = s.objects.iter().position(|o| o.name == "mirror sphere") {
-        let m = s.add_mesh(uv_sphere(1.0, 48, 48));
-        s.objects[i].mesh = m;
+        s.meshes.push(uv_sphere(1.0, 48, 48));
+        s.objects[i].mesh = s.meshes.len() - 1;
     }
     s
 }
