@@ -3,7 +3,8 @@
 //! shadow-casting spot light over the scene, and N frames later removes them again. Frames in
 //! flight keep what they read until they complete; the frame after a removal equals the scene
 //! that never had them. `--timings` shows what an edit costs (the wall time's maximum against
-//! its median).
+//! its median). As a level would, it makes the lighting pipelines for the light set the edits
+//! reach at load time (`LitRenderer::pipeline_warmup`), so that no edit waits for them.
 //!
 //! ```text
 //! dynamic_scene --headless --frames 120 --edit-every 10 --timings
@@ -73,6 +74,33 @@ fn on_a_floor(mut scene: Scene) -> Scene {
     scene
 }
 
+/// The material an edit adds, its texture the scene's image `image`.
+fn edit_material(image: usize) -> Material {
+    Material {
+        base_color: Vec4::ONE,
+        base_color_texture: Some(texmap::scene::TextureRef {
+            image,
+            sampler: 0,
+            tex_coord: 0,
+            transform: Default::default(),
+        }),
+        ..Material::color("edit", Vec3::ONE, 0.4)
+    }
+}
+
+/// The shadow-casting spot light an edit adds, shining on `top` from above.
+fn edit_light(top: Vec3, size: f32) -> Light {
+    let eye = top + Vec3::new(0.3, 1.0, 0.2) * size * 0.6;
+    Light::spot_candela(
+        eye,
+        top - eye,
+        Vec3::new(1.0, 0.9, 0.8),
+        size * size * 0.8,
+        0.35,
+        0.6,
+    )
+}
+
 impl DynamicScene {
     /// Adds the sphere, its material and texture, and the spot light.
     fn add(&mut self) {
@@ -82,9 +110,8 @@ impl DynamicScene {
         let image = s.add_image(checker_texture(256, 8, [230, 200, 40, 255], [40, 60, 200, 255]));
         let sampler = s.add_sampler(SamplerInfo::default());
         let material = s.add_material(Material {
-            base_color: Vec4::ONE,
             base_color_texture: s.texture(image, sampler),
-            ..Material::color("edit", Vec3::ONE, 0.4)
+            ..edit_material(0)
         });
         let object = s.add_object(
             "edit sphere",
@@ -92,15 +119,7 @@ impl DynamicScene {
             material,
             Mat4::from_translation(self.top + Vec3::Y * radius),
         );
-        let eye = self.top + Vec3::new(0.3, 1.0, 0.2) * self.size * 0.6;
-        let light = s.add_light(Light::spot_candela(
-            eye,
-            self.top - eye,
-            Vec3::new(1.0, 0.9, 0.8),
-            self.size * self.size * 0.8,
-            0.35,
-            0.6,
-        ));
+        let light = s.add_light(edit_light(self.top, self.size));
         self.added = Some(Added {
             mesh,
             material,
@@ -141,10 +160,28 @@ impl Sample for DynamicScene {
         let (lo, hi) = scene.bounds();
         let centre = (lo + hi) * 0.5;
         let options = args.lit_options(true);
+        let (top, size) = (Vec3::new(centre.x, hi.y, centre.z), (hi - lo).length().max(1e-3));
+        let lit = args.lit_renderer(ctx, scene, frames_in_flight, options)?;
+        // As a level loads: the lighting pipelines for the light set the edits reach, so that
+        // the first edit does not wait for their creation.
+        let mut lights = lit.scene.lights.clone();
+        lights.push(edit_light(top, size));
+        let mut materials = lit.scene.materials.clone();
+        materials.push(edit_material(0));
+        let t0 = std::time::Instant::now();
+        if u64::from(args.edit_every) > 0 {
+            lit.pipeline_warmup(&lights, &materials)()?;
+            if args.timings {
+                println!(
+                    "pipelines for the edited light set made at load: {:.1} ms",
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+            }
+        }
         Ok(Self {
-            top: Vec3::new(centre.x, hi.y, centre.z),
-            size: (hi - lo).length().max(1e-3),
-            lit: args.lit_renderer(ctx, scene, frames_in_flight, options)?,
+            top,
+            size,
+            lit,
             frame: samples::FrameOptions::new(ctx, args, frames_in_flight)?,
             every: u64::from(args.edit_every),
             added: None,

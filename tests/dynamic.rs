@@ -152,6 +152,43 @@ fn a_light_added_mid_run_lights_and_shadows_the_next_frame() {
     assert_clean(&ctx);
 }
 
+/// Pipelines made ahead for a light set: the frame that reaches it creates no pipeline (it took
+/// them from the cache), and renders as the renderer that had the light from the start.
+#[test]
+fn a_warmed_light_set_is_reached_without_creating_a_pipeline() {
+    let Some(ctx) = context("a_warmed_light_set_is_reached_without_creating_a_pipeline") else {
+        return;
+    };
+    let base = procedural::forward_demo(0.0);
+    let mut with = base.clone();
+    with.lights.push(spot());
+    let mut lit = LitRenderer::with_options(&ctx, base, FIF, options()).unwrap();
+    let mut made = Vec::new();
+    let (got, _) = run(&ctx, &mut lit, 4, |n, lit| {
+        if n == 1 {
+            // Off the render thread, as a game would at load time.
+            let job = lit.pipeline_warmup(&with.lights, &lit.scene.materials);
+            std::thread::spawn(job).join().unwrap().unwrap();
+            made.push(ctx.cached_pipelines());
+        }
+        if n == 2 {
+            lit.scene.lights.push(spot());
+        }
+        if n == 3 {
+            made.push(ctx.cached_pipelines());
+        }
+    });
+    assert_eq!(
+        made[0], made[1],
+        "the frame that added the light made no pipeline"
+    );
+    let mut from_start = LitRenderer::with_options(&ctx, with, FIF, options()).unwrap();
+    let (want, _) = run(&ctx, &mut from_start, 4, |_, _| {});
+    assert_eq!(got, want);
+    drop((lit, from_start));
+    assert_clean(&ctx);
+}
+
 /// A shadow-casting light removed mid-run: its cached shadow map outlives it by
 /// `PERSISTENT_KEEP_FRAMES` frames, then the graph frees it (nothing keeps a map for a light
 /// that is gone), and the frame equals that of the scene without the light.

@@ -886,6 +886,13 @@ impl ForwardPass {
         self.prepare_outputs(scene, [true, false])
     }
 
+    /// Which images the recorded passes drew: (linear, display).
+    pub fn outputs_drawn(&self) -> [bool; 2] {
+        self.outputs
+            .each_ref()
+            .map(|o| o.load(std::sync::atomic::Ordering::Relaxed))
+    }
+
     /// [`ForwardPass::prepare`] for the images `previous` has drawn (the linear one, the
     /// display one or both; the linear one when it has drawn nothing yet): a pass that replaces
     /// another makes the pipelines its frames will use, and only those.

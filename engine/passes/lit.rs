@@ -530,7 +530,16 @@ impl LitRenderer {
             super::skinning::SkinningPass::new(&self.ctx, &self.scene, &self.gpu, self.uniforms.len())?;
         self.shadow.invalidate();
         let wanted = self.options.forward(&self.scene);
-        self.respecialise(wanted)
+        if wanted != self.forward.options() {
+            return self.respecialise(wanted);
+        }
+        // The same specialisation: only new materials' pipelines are made (the rest are cache
+        // hits), and the lighting pass (its placeholders, samplers) is kept.
+        self.forward.prepare_like(&self.scene, &self.forward)?;
+        if let Some(r) = &mut self.reflect {
+            r.set_forward_options(&self.ctx, &self.scene, wanted)?;
+        }
+        Ok(())
     }
 
     /// Follows the scene's mirrors: new probes when mirrors were added or removed, the
@@ -558,6 +567,38 @@ impl LitRenderer {
             )?;
         }
         Ok(())
+    }
+
+    /// A job that makes, ahead of time, the lighting pipelines this renderer would need were the
+    /// scene's lights `lights` and its materials `materials` (for the images its frames draw;
+    /// pass the scene's own materials with any the game will add): run it on any thread, and a
+    /// later frame that reaches that light set takes them from the context's pipeline cache
+    /// instead of stalling on their creation (the slow part of adding a light or a material of a
+    /// new feature set: on lavapipe about 90 ms per lighting variant, one per material feature
+    /// set). For the light sets and materials a game knows it will reach, as a level loads. The
+    /// reflection captures' variants are not included (they are made at the change).
+    pub fn pipeline_warmup(
+        &self,
+        lights: &[crate::scene::Light],
+        materials: &[crate::scene::Material],
+    ) -> impl FnOnce() -> Result<()> + Send + 'static {
+        let mut scene = Scene {
+            materials: materials.to_vec(),
+            lights: lights.to_vec(),
+            ..Default::default()
+        };
+        scene.light_bake = self.scene.light_bake.clone();
+        scene.light_bake.truncate(lights.len());
+        let wanted = self.options.forward(&scene);
+        let drawn = self.forward.outputs_drawn();
+        let fused = self.fused_exposure().is_some();
+        let outputs = if drawn.contains(&true) {
+            drawn
+        } else {
+            [!fused, fused]
+        };
+        let ctx = self.ctx.clone();
+        move || ForwardPass::new(&ctx, wanted)?.prepare_outputs(&scene, outputs)
     }
 
     fn respecialise(&mut self, wanted: ForwardOptions) -> Result<()> {

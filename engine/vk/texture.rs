@@ -60,7 +60,7 @@ impl Context {
         type S = vk::PipelineStageFlags2;
         type A = vk::AccessFlags2;
         type L = vk::ImageLayout;
-        self.submit_and_wait(&format!("clear {name}"), |cmd| {
+        self.submit_async(&format!("clear {name}"), |cmd| {
             cmd.pipeline_barrier(
                 &[],
                 &[],
@@ -294,7 +294,7 @@ impl Context {
         type L = vk::ImageLayout;
         let raw = image.raw();
         let color = vk::ImageAspectFlags::COLOR;
-        self.submit_and_wait(&format!("upload {name}"), |cmd| {
+        self.submit_async(&format!("upload {name}"), |cmd| {
             cmd.pipeline_barrier(
                 &[],
                 &[],
