@@ -382,6 +382,32 @@ impl std::fmt::Display for Uploaded {
 
 const VERTEX_SIZE: u64 = std::mem::size_of::<Vertex>() as u64;
 
+/// The vertex buffer's usage (a storage buffer too when skinning writes it).
+fn vertex_usage(storage: bool) -> vk::BufferUsageFlags {
+    if storage {
+        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
+    } else {
+        vk::BufferUsageFlags::VERTEX_BUFFER
+    }
+}
+
+/// Grows `buffer` (elements of `element` bytes, their ranges in `space`) by half, or by `need`
+/// elements when that is more, its contents copied on the GPU; returns the bytes added.
+fn grow(
+    ctx: &Context,
+    buffer: &mut Buffer,
+    space: &mut Space,
+    need: u64,
+    element: u64,
+    usage: vk::BufferUsageFlags,
+) -> Result<u64> {
+    let cap = space.capacity;
+    let new_cap = (cap + cap / 2).max(cap + need);
+    *buffer = ctx.grow_buffer(buffer, new_cap * element, usage)?;
+    space.grow(new_cap);
+    Ok((new_cap - cap) * element)
+}
+
 /// The box of a mesh's vertex positions (lo > hi without vertices).
 fn bounds_of(m: &Mesh) -> (glam::Vec3, glam::Vec3) {
     m.vertices.iter().fold(
@@ -522,13 +548,6 @@ impl GpuScene {
     pub fn upload(ctx: &Context, scene: &Scene) -> Result<GpuScene> {
         validate(ctx, scene, |_| true)?;
         let storage = !scene.animations.skinned.is_empty();
-        let usage = |storage: bool| {
-            if storage {
-                vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
-            } else {
-                vk::BufferUsageFlags::VERTEX_BUFFER
-            }
-        };
         // Room for the scene as it is; the first mesh added grows the buffers.
         let vertex_count: u64 = scene.meshes.iter().map(|m| m.vertices.len() as u64).sum();
         let index_count: u64 = scene.meshes.iter().map(|m| m.indices.len() as u64).sum();
@@ -541,7 +560,11 @@ impl GpuScene {
             })
         };
         let mut gpu = GpuScene {
-            vertices: placeholder("scene vertices", usage(storage), vertex_count * VERTEX_SIZE)?,
+            vertices: placeholder(
+                "scene vertices",
+                vertex_usage(storage),
+                vertex_count * VERTEX_SIZE,
+            )?,
             indices: placeholder(
                 "scene indices",
                 vk::BufferUsageFlags::INDEX_BUFFER,
@@ -639,24 +662,25 @@ impl GpuScene {
         let skinned = !scene.animations.skinned.is_empty();
         let grow_v = r.vertex_space.free_elements(completed) < need_v || (skinned && !r.storage);
         if grow_v {
-            let cap = r.vertex_space.capacity;
-            let new_cap = (cap + cap / 2).max(cap + need_v);
             r.storage |= skinned;
-            let usage = if r.storage {
-                vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
-            } else {
-                vk::BufferUsageFlags::VERTEX_BUFFER
-            };
-            self.vertices = ctx.grow_buffer(&self.vertices, new_cap * VERTEX_SIZE, usage)?;
-            r.vertex_space.grow(new_cap);
-            up.grown_bytes += (new_cap - cap) * VERTEX_SIZE;
+            up.grown_bytes += grow(
+                ctx,
+                &mut self.vertices,
+                &mut r.vertex_space,
+                need_v,
+                VERTEX_SIZE,
+                vertex_usage(r.storage),
+            )?;
         }
         if r.index_space.free_elements(completed) < need_i {
-            let cap = r.index_space.capacity;
-            let new_cap = (cap + cap / 2).max(cap + need_i);
-            self.indices = ctx.grow_buffer(&self.indices, new_cap * 4, vk::BufferUsageFlags::INDEX_BUFFER)?;
-            r.index_space.grow(new_cap);
-            up.grown_bytes += (new_cap - cap) * 4;
+            up.grown_bytes += grow(
+                ctx,
+                &mut self.indices,
+                &mut r.index_space,
+                need_i,
+                4,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            )?;
         }
         let mut vertex_writes: Vec<(u64, &[u8])> = Vec::new();
         let mut index_writes: Vec<(u64, &[u8])> = Vec::new();
@@ -666,19 +690,18 @@ impl GpuScene {
             let v = match r.vertex_space.alloc(nv, completed) {
                 Some(v) => v,
                 None => {
-                    let cap = r.vertex_space.capacity;
-                    let new_cap = (cap + cap / 2).max(cap + nv);
-                    let usage = if r.storage {
-                        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER
-                    } else {
-                        vk::BufferUsageFlags::VERTEX_BUFFER
-                    };
-                    // The writes so far go to the buffer they were planned for.
+                    // The writes so far go to the buffer they were planned for (the growth
+                    // copies them).
                     ctx.write_buffer_async(&self.vertices, &vertex_writes)?;
                     vertex_writes.clear();
-                    self.vertices = ctx.grow_buffer(&self.vertices, new_cap * VERTEX_SIZE, usage)?;
-                    r.vertex_space.grow(new_cap);
-                    up.grown_bytes += (new_cap - cap) * VERTEX_SIZE;
+                    up.grown_bytes += grow(
+                        ctx,
+                        &mut self.vertices,
+                        &mut r.vertex_space,
+                        nv,
+                        VERTEX_SIZE,
+                        vertex_usage(r.storage),
+                    )?;
                     r.vertex_space
                         .alloc(nv, completed)
                         .expect("the new tail holds it")
@@ -687,14 +710,16 @@ impl GpuScene {
             let i = match r.index_space.alloc(ni, completed) {
                 Some(i) => i,
                 None => {
-                    let cap = r.index_space.capacity;
-                    let new_cap = (cap + cap / 2).max(cap + ni);
                     ctx.write_buffer_async(&self.indices, &index_writes)?;
                     index_writes.clear();
-                    self.indices =
-                        ctx.grow_buffer(&self.indices, new_cap * 4, vk::BufferUsageFlags::INDEX_BUFFER)?;
-                    r.index_space.grow(new_cap);
-                    up.grown_bytes += (new_cap - cap) * 4;
+                    up.grown_bytes += grow(
+                        ctx,
+                        &mut self.indices,
+                        &mut r.index_space,
+                        ni,
+                        4,
+                        vk::BufferUsageFlags::INDEX_BUFFER,
+                    )?;
                     r.index_space.alloc(ni, completed).expect("the new tail holds it")
                 }
             };
