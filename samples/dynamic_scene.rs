@@ -56,6 +56,11 @@ struct DynamicScene {
     uploads: std::collections::HashMap<u64, texmap::scene::Uploaded>,
     /// After each removal's update: GPU memory (allocated bytes, block bytes, allocations).
     memory: Vec<(u64, u64, usize)>,
+    /// `--stream`: the arguments a background load reads the file with, the load under way, and
+    /// the list lengths before the loaded copy was placed (what a removal truncates to).
+    stream: Option<SampleArgs>,
+    loading: Option<std::thread::JoinHandle<Result<Scene>>>,
+    placed: Option<([usize; 6], texmap::scene::animation::Animations)>,
 }
 
 /// A file's scene on a floor under its bounds (the embedded scene has a ground of its own).
@@ -130,9 +135,51 @@ impl DynamicScene {
         });
     }
 
+    /// `--stream`: places the background load's copy of the file beside the scene once it is
+    /// loaded; returns whether it did.
+    fn place_loaded(&mut self) -> Result<bool> {
+        if !self.loading.as_ref().is_some_and(|l| l.is_finished()) {
+            return Ok(false);
+        }
+        let loaded = match self.loading.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(scene)) => scene?,
+            _ => return Err(texmap::Error::Invalid("the background load panicked".into())),
+        };
+        let s = &mut self.lit.scene;
+        self.placed = Some((
+            [
+                s.meshes.len(),
+                s.materials.len(),
+                s.images.len(),
+                s.samplers.len(),
+                s.objects.len(),
+                s.lights.len(),
+            ],
+            s.animations.clone(),
+        ));
+        // Beside the first copy, without the file's own lights.
+        let mut copy = loaded;
+        copy.lights.clear();
+        s.merge(copy, Mat4::from_translation(Vec3::X * self.size * 0.6));
+        Ok(true)
+    }
+
     /// Removes what [`DynamicScene::add`] added, by id: the light first, then each element once
-    /// nothing uses it.
+    /// nothing uses it; and a placed copy of the file (everything after the lengths it found).
     fn remove(&mut self, a: Added) -> Result<()> {
+        if let Some(([meshes, materials, images, samplers, objects, lights], animations)) = self.placed.take()
+        {
+            let s = &mut self.lit.scene;
+            s.animations = animations;
+            s.objects.truncate(objects);
+            s.lights.truncate(lights);
+            s.materials.truncate(materials);
+            s.images.truncate(images);
+            s.samplers.truncate(samplers);
+            s.meshes.truncate(meshes);
+        }
+        // A load still under way is let go (its copy is never placed).
+        self.loading = None;
         let s = &mut self.lit.scene;
         s.remove_light(a.light)?;
         s.remove_object(a.object)?;
@@ -161,7 +208,8 @@ impl Sample for DynamicScene {
         let centre = (lo + hi) * 0.5;
         let options = args.lit_options(true);
         let (top, size) = (Vec3::new(centre.x, hi.y, centre.z), (hi - lo).length().max(1e-3));
-        let lit = args.lit_renderer(ctx, scene, frames_in_flight, options)?;
+        let mut lit = args.lit_renderer(ctx, scene, frames_in_flight, options)?;
+        lit.upload_budget = args.upload_budget.map(|k| u64::from(k) * 1024);
         // As a level loads: the lighting pipelines for the light set the edits reach, so that
         // the first edit does not wait for their creation.
         let mut lights = lit.scene.lights.clone();
@@ -191,6 +239,16 @@ impl Sample for DynamicScene {
             edit: None,
             uploads: Default::default(),
             memory: Vec::new(),
+            stream: match (args.stream, &args.scene) {
+                (true, Some(_)) => Some(args.clone()),
+                (true, None) => {
+                    eprintln!("dynamic_scene: --stream ignored: it loads the --scene file again");
+                    None
+                }
+                _ => None,
+            },
+            loading: None,
+            placed: None,
         })
     }
 
@@ -212,11 +270,22 @@ impl Sample for DynamicScene {
                 }
                 None => {
                     self.add();
+                    if let Some(args) = self.stream.clone() {
+                        // Off the render thread: the frames go on while the file loads.
+                        self.loading = Some(std::thread::spawn(move || args.scene_or(Scene::default)));
+                    }
                     "add"
                 }
             });
         }
+        if self.edit.is_none() && self.place_loaded()? {
+            self.edit = Some("placed");
+        }
         self.lit.update(info.slot, info.extent)?;
+        if self.edit.is_none() && self.lit.last_upload().bytes() > 0 {
+            // The rest of an earlier edit, spread by --upload-budget.
+            self.edit = Some("upload");
+        }
         if self.edit.is_some() {
             self.uploads.insert(info.number, self.lit.last_upload());
         }

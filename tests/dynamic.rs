@@ -393,6 +393,47 @@ fn edits_upload_only_what_they_made_new_and_equal_a_fresh_upload() {
     assert_clean(&ctx);
 }
 
+/// With an upload budget, textures a scene gains are uploaded a few per frame (drawn with their
+/// slots' defaults meanwhile), and once all are resident the frame equals a fresh upload.
+#[test]
+fn an_upload_budget_spreads_new_textures_over_frames_and_converges_to_a_fresh_upload() {
+    let Some(ctx) =
+        context("an_upload_budget_spreads_new_textures_over_frames_and_converges_to_a_fresh_upload")
+    else {
+        return;
+    };
+    let mut lit = LitRenderer::with_options(&ctx, procedural::forward_demo(0.0), FIF, options()).unwrap();
+    // Room for one of the spheres' 64x64 RGBA8 textures (16 KiB) per frame.
+    lit.upload_budget = Some(20 * 1024);
+    let mut uploads = Vec::new();
+    let (got, _) = run(&ctx, &mut lit, 7, |n, lit| {
+        if n > 0 {
+            uploads.push(lit.last_upload());
+        }
+        if n == 1 {
+            for i in 0..4 {
+                add_textured_sphere_at(&mut lit.scene, -1.5 + i as f32);
+            }
+        }
+    });
+    uploads.push(lit.last_upload());
+    // uploads[k]: what frame k + 1 synchronised.
+    let per_frame: Vec<(usize, usize, usize)> = uploads
+        .iter()
+        .map(|u| (u.meshes, u.textures, u.textures_pending))
+        .collect();
+    assert_eq!(
+        per_frame[..6],
+        [(0, 0, 0), (4, 1, 3), (0, 1, 2), (0, 1, 1), (0, 1, 0), (0, 0, 0)],
+        "(meshes, textures, pending) per frame: {uploads:?}"
+    );
+    let mut fresh = LitRenderer::with_options(&ctx, lit.scene.clone(), FIF, options()).unwrap();
+    let (want, _) = run(&ctx, &mut fresh, 2, |_, _| {});
+    assert_eq!(got, want, "converged to the fresh upload's image");
+    drop((lit, fresh));
+    assert_clean(&ctx);
+}
+
 /// Elements removed by id, not the last of their lists: the ids of those after them still name
 /// them, the references are renumbered, the image equals a scene that never had the removed
 /// ones, and a removal that would leave a reference dangling is refused with the users named.

@@ -182,6 +182,11 @@ pub struct LitRenderer {
     /// With `false`, an unread display image is culled with the passes that feed it, and the
     /// graph warns once, naming it ([`crate::graph::RenderGraph::watch`]).
     pub keep_display: bool,
+    /// Bytes of texels one [`LitRenderer::update`] uploads at most when the scene gained
+    /// textures (at least one texture per frame): the rest follow in the next frames, drawn with
+    /// their slots' neutral defaults meanwhile ([`GpuScene::sync_within`]). None (the default):
+    /// every new texture in the frame that needs it.
+    pub upload_budget: Option<u64>,
     /// Per frame slot, the objects' transforms in instancing order, and that order
     /// (instanced camera views only).
     instance_buffers: Vec<Buffer>,
@@ -320,6 +325,7 @@ impl LitRenderer {
             view_proj: vec![glam::Mat4::IDENTITY; frames_in_flight.max(1)],
             exposure: 1.0,
             keep_display: true,
+            upload_budget: None,
             instance_buffers: Vec::new(),
             instance_layouts: Vec::new(),
             aspect: 16.0 / 9.0,
@@ -408,7 +414,7 @@ impl LitRenderer {
     /// [`LitRenderer::update`] through a jittered or lens-shifted camera.
     pub fn update_shifted(&mut self, slot: usize, extent: vk::Extent2D, shift: &CameraShift) -> Result<()> {
         if !self.gpu.is_current(&self.scene) {
-            self.uploaded = self.gpu.sync(&self.ctx, &self.scene)?;
+            self.uploaded = self.gpu.sync_within(&self.ctx, &self.scene, self.upload_budget)?;
             self.scene_changed()?;
         } else {
             self.uploaded = Default::default();

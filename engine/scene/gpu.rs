@@ -346,6 +346,9 @@ pub struct Uploaded {
     pub texture_bytes: u64,
     /// Textures freed.
     pub textures_freed: usize,
+    /// Texture slots left for a later sync by the upload budget (drawn with their slot's neutral
+    /// default meanwhile).
+    pub textures_pending: usize,
     /// Bytes of the material table when it was rewritten (0: unchanged).
     pub material_bytes: u64,
     /// Whether a shared buffer grew (its contents copied on the GPU) and by how many bytes.
@@ -375,6 +378,9 @@ impl std::fmt::Display for Uploaded {
         )?;
         if self.grown_bytes > 0 {
             write!(f, ", buffers grown by {} KiB", self.grown_bytes.div_ceil(1024))?;
+        }
+        if self.textures_pending > 0 {
+            write!(f, ", {} texture slots pending", self.textures_pending)?;
         }
         Ok(())
     }
@@ -626,6 +632,21 @@ impl GpuScene {
     /// the GPU. On an error (a bad index, a missing image, an image over the device limit) nothing
     /// is changed.
     pub fn sync(&mut self, ctx: &Context, scene: &Scene) -> Result<Uploaded> {
+        self.sync_within(ctx, scene, None)
+    }
+
+    /// [`GpuScene::sync`] uploading at most `texture_budget` bytes of texels (None: no limit; at
+    /// least one new texture either way, so that a sync always makes progress). A texture left
+    /// out is drawn with its slot's neutral default (white, the flat normal, black emission) and
+    /// counted in [`Uploaded::textures_pending`]; the scene is not current until it is resident,
+    /// so the next sync goes on with it. Large uploads (a model's 2048² textures) are spread over
+    /// frames this way instead of delaying one.
+    pub fn sync_within(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        texture_budget: Option<u64>,
+    ) -> Result<Uploaded> {
         let resident_meshes = &self.resident.meshes;
         validate(ctx, scene, |i| {
             !resident_meshes.contains_key(&MeshKey::of(scene, i))
@@ -750,7 +771,7 @@ impl GpuScene {
             self.mesh_bounds.push(p.bounds);
         }
 
-        self.sync_textures(ctx, scene, &mut up)?;
+        self.sync_textures(ctx, scene, texture_budget, &mut up)?;
 
         // The material table, when a material changed.
         if scene.materials != self.resident.materials || self.material_stride == 0 {
@@ -784,7 +805,13 @@ impl GpuScene {
 
     /// The textures and samplers the materials use (resident ones kept, new ones uploaded, the
     /// rest freed), three 1x1 defaults after them, and every material's bindings.
-    fn sync_textures(&mut self, ctx: &Context, scene: &Scene, up: &mut Uploaded) -> Result<()> {
+    fn sync_textures(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        budget: Option<u64>,
+        up: &mut Uploaded,
+    ) -> Result<()> {
         let r = &mut self.resident;
         // The old textures and samplers by key (the defaults, last, are made again: 1x1 each).
         let mut old_textures: HashMap<(ImageKey, Upload), Image> =
@@ -812,11 +839,17 @@ impl GpuScene {
                         let image = match old_textures.remove(&key) {
                             Some(image) => image,
                             None => {
-                                up.textures += 1;
-                                up.texture_bytes += match (&img.rgba16, upload) {
+                                let bytes = match (&img.rgba16, upload) {
                                     (Some(w), Upload::Linear | Upload::LinearNoMips) => w.len() as u64 * 2,
                                     _ => img.rgba8.len() as u64,
                                 };
+                                if budget.is_some_and(|b| up.textures > 0 && up.texture_bytes + bytes > b) {
+                                    // Left for a later sync: the slot binds its default.
+                                    up.textures_pending += 1;
+                                    continue;
+                                }
+                                up.textures += 1;
+                                up.texture_bytes += bytes;
                                 upload_image(ctx, img, upload)?
                             }
                         };

@@ -118,6 +118,16 @@ pub struct SampleArgs {
     /// sphere and a shadow-casting spot light (0: never; default 10).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=1_000_000))]
     pub edit_every: u32,
+    /// The `dynamic_scene` sample with `--scene`: each add also loads the file again on a
+    /// background thread and places the copy beside the first once it is loaded (removed with
+    /// the sphere).
+    #[arg(long)]
+    pub stream: bool,
+    /// The `dynamic_scene` sample: KiB of texels one frame uploads at most when the scene gains
+    /// textures (at least one per frame; the rest follow in the next frames, drawn with neutral
+    /// defaults meanwhile). Without it, all in the frame that needs them.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4_194_304))]
+    pub upload_budget: Option<u32>,
     /// Shadow mapping on or off (each sample has its own default).
     #[arg(long)]
     pub shadows: Option<Toggle>,

@@ -350,6 +350,8 @@ pub fn ignored_flags<S: Sample>(m: &clap::ArgMatches, args: &SampleArgs) -> Vec<
     for (id, long, sample) in [
         ("objects", "objects", "many_objects"),
         ("edit_every", "edit-every", "dynamic_scene"),
+        ("stream", "stream", "dynamic_scene"),
+        ("upload_budget", "upload-budget", "dynamic_scene"),
     ] {
         if given(id) && S::NAME != sample {
             out.push(format!("--{long} ignored: it applies to {sample}"));
