@@ -336,7 +336,7 @@ fn edits_upload_only_what_they_made_new_and_equal_a_fresh_upload() {
     let mut uploads = Vec::new();
     let vertex_size = std::mem::size_of::<texmap::scene::Vertex>() as u64;
     let replaced = base.objects[0].mesh;
-    let (got, _) = run(&ctx, &mut lit, 6, |n, lit| {
+    let (got, _) = run(&ctx, &mut lit, 7, |n, lit| {
         // Each frame's update synchronised the previous frame's edit.
         if n > 0 {
             uploads.push(lit.last_upload());
@@ -347,6 +347,8 @@ fn edits_upload_only_what_they_made_new_and_equal_a_fresh_upload() {
             2 => lit.scene.meshes[replaced] = procedural::torus(0.5, 0.2, 24, 12),
             // A material edited in place.
             3 => lit.scene.materials[0].base_color = glam::Vec4::new(0.9, 0.2, 0.1, 1.0),
+            // Two meshes trade places (the objects keep their indices: they draw the other one).
+            4 => lit.scene.meshes.swap(0, 1),
             _ => {}
         }
     });
@@ -376,7 +378,13 @@ fn edits_upload_only_what_they_made_new_and_equal_a_fresh_upload() {
     let tint = uploads[3];
     assert_eq!((tint.meshes, tint.textures), (0, 0), "{tint:?}");
     assert!(tint.material_bytes > 0, "the edited material is seen: {tint:?}");
-    assert_eq!(uploads[4], Default::default(), "{:?}", uploads[4]);
+    assert_eq!(
+        uploads[4],
+        Default::default(),
+        "a reorder uploads nothing: {:?}",
+        uploads[4]
+    );
+    assert_eq!(uploads[5], Default::default(), "{:?}", uploads[5]);
 
     // The same scene uploaded at once.
     let edited = lit.scene.clone();

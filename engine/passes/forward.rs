@@ -905,8 +905,9 @@ impl ForwardPass {
     }
 
     /// Creates the pipelines `scene`'s materials need for the images in `outputs` (linear,
-    /// display), on as many threads as there are cores (pipeline creation is the slow part of a
-    /// change of lights, and pipelines are independent).
+    /// display), one after the other. (Made on several threads at once they took as long on
+    /// lavapipe's two cores here, and a run of the suite so built crashed once in a way no rerun
+    /// reproduced: serial until that is understood.)
     pub fn prepare_outputs(&self, scene: &Scene, outputs: [bool; 2]) -> Result<()> {
         let mut wanted: Vec<(bool, u32, bool)> = Vec::new();
         for m in &scene.materials {
@@ -921,37 +922,9 @@ impl ForwardPass {
                 }
             }
         }
-        let threads = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .min(wanted.len());
-        if threads <= 1 {
-            return wanted
-                .iter()
-                .try_for_each(|&(b, f, d)| self.pipeline(b, f, d).map(drop));
-        }
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        std::thread::scope(|s| {
-            let workers: Vec<_> = (0..threads)
-                .map(|_| {
-                    s.spawn(|| -> Result<()> {
-                        loop {
-                            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            let Some(&(b, f, d)) = wanted.get(i) else {
-                                return Ok(());
-                            };
-                            self.pipeline(b, f, d)?;
-                        }
-                    })
-                })
-                .collect();
-            workers.into_iter().try_for_each(|w| {
-                w.join().unwrap_or_else(|_| {
-                    Err(crate::Error::Invalid(
-                        "a pipeline-creation thread panicked".into(),
-                    ))
-                })
-            })
-        })
+        wanted
+            .iter()
+            .try_for_each(|&(b, f, d)| self.pipeline(b, f, d).map(drop))
     }
 
     /// The options the pipelines were specialised for.

@@ -241,6 +241,23 @@ impl ImageKey {
     }
 }
 
+/// What a material's texture slot binds: the image's data as uploaded for the slot, and the
+/// sampler (with whether anisotropy is off).
+type SlotKey = (ImageKey, Upload, SamplerInfo, bool);
+
+/// What slot `k` of material `m` should bind in `scene` (None when absent).
+fn slot_key(scene: &Scene, m: &Material, k: usize, (upload, no_aniso): (Upload, bool)) -> Option<SlotKey> {
+    let t = m.textures()[k]?;
+    (t.image < scene.images.len()).then(|| {
+        (
+            ImageKey::of(scene, t.image),
+            upload,
+            scene.samplers.get(t.sampler).copied().unwrap_or_default(),
+            no_aniso,
+        )
+    })
+}
+
 /// Free ranges of a buffer, in elements; a freed range is reused once the timeline value it was
 /// freed at has completed.
 #[derive(Debug, Default)]
@@ -318,6 +335,11 @@ struct Placed {
 #[derive(Default)]
 struct Resident {
     meshes: HashMap<MeshKey, Placed>,
+    /// Per mesh of the scene (its order), its key: `ranges` follow it.
+    mesh_keys: Vec<MeshKey>,
+    /// Per material of the scene, per texture slot: what `bindings` binds there (None: the
+    /// slot's default, for an absent texture or one the upload budget left pending).
+    slot_keys: Vec<[Option<SlotKey>; TEX_SLOTS]>,
     vertex_space: Space,
     index_space: Space,
     /// Per texture (before the defaults), its image and upload.
@@ -598,31 +620,18 @@ impl GpuScene {
     /// materials): when not, [`GpuScene::sync`] brings it up to date.
     pub fn is_current(&self, scene: &Scene) -> bool {
         let r = &self.resident;
-        scene.meshes.len() == self.ranges.len()
-            && (0..scene.meshes.len()).all(|i| r.meshes.contains_key(&MeshKey::of(scene, i)))
+        r.mesh_keys.len() == scene.meshes.len()
+            && r.mesh_keys
+                .iter()
+                .enumerate()
+                .all(|(i, k)| *k == MeshKey::of(scene, i))
             && scene.materials == r.materials
             && (r.storage || scene.animations.skinned.is_empty())
-            && self.textures_current(scene)
-    }
-
-    /// Whether every texture the materials use is resident as they use it, and the samplers are
-    /// the same.
-    fn textures_current(&self, scene: &Scene) -> bool {
-        let keys: HashSet<(ImageKey, Upload)> = self.resident.texture_keys.iter().copied().collect();
-        let samplers: HashSet<(SamplerInfo, bool)> = self.resident.sampler_keys.iter().copied().collect();
-        scene.materials.iter().all(|m| {
-            let uploads = slot_uploads(scene, m);
-            m.textures().iter().zip(uploads).all(|(r, (upload, no_aniso))| {
-                r.is_none_or(|r| {
-                    r.image < scene.images.len()
-                        && keys.contains(&(ImageKey::of(scene, r.image), upload))
-                        && samplers.contains(&(
-                            scene.samplers.get(r.sampler).copied().unwrap_or_default(),
-                            no_aniso,
-                        ))
-                })
+            && r.slot_keys.len() == scene.materials.len()
+            && scene.materials.iter().zip(&r.slot_keys).all(|(m, keys)| {
+                let uploads = slot_uploads(scene, m);
+                (0..TEX_SLOTS).all(|k| keys[k] == slot_key(scene, m, k, uploads[k]))
             })
-        })
     }
 
     /// Brings the GPU up to date with `scene`, uploading only what is new: meshes and images not
@@ -765,10 +774,13 @@ impl GpuScene {
         ctx.write_buffer_async(&self.indices, &index_writes)?;
         self.ranges.clear();
         self.mesh_bounds.clear();
+        r.mesh_keys.clear();
         for i in 0..scene.meshes.len() {
-            let p = r.meshes[&MeshKey::of(scene, i)];
+            let key = MeshKey::of(scene, i);
+            let p = r.meshes[&key];
             self.ranges.push(p.range);
             self.mesh_bounds.push(p.bounds);
+            r.mesh_keys.push(key);
         }
 
         self.sync_textures(ctx, scene, texture_budget, &mut up)?;
@@ -826,9 +838,11 @@ impl GpuScene {
             1.0
         };
         let mut slots = Vec::with_capacity(scene.materials.len());
+        r.slot_keys.clear();
         for m in &scene.materials {
             let uploads = slot_uploads(scene, m);
             let mut b = [None; TEX_SLOTS];
+            r.slot_keys.push([None; TEX_SLOTS]);
             for (k, (tex, (upload, no_aniso))) in m.textures().iter().zip(uploads).enumerate() {
                 let Some(t) = tex else { continue };
                 let img = &scene.images[t.image];
@@ -878,6 +892,7 @@ impl GpuScene {
                     }
                 };
                 b[k] = Some(Bound { texture, sampler });
+                r.slot_keys.last_mut().expect("pushed above")[k] = slot_key(scene, m, k, uploads[k]);
             }
             slots.push(b);
         }

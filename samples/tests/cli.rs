@@ -1594,3 +1594,67 @@ fn dynamic_scene_after_add_then_remove_equals_the_unedited_scene() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `dynamic_scene --stream`: each add loads the `--scene` file again on a background thread and
+/// places the copy once loaded; with `--upload-budget 1` its textures arrive one per frame. The
+/// run shows the placement and the spread uploads, and after the removal its image equals, to the
+/// byte, the unedited run's. On the Khronos NormalTangentTest model (skipped where
+/// `../shared/assets` is absent).
+#[test]
+fn dynamic_scene_streams_a_model_in_and_out() {
+    let Some(ctx) = context("dynamic_scene_streams_a_model_in_and_out") else {
+        return;
+    };
+    drop(ctx);
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/assets/gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb");
+    if !file.exists() {
+        eprintln!("skipped: {} is absent", file.display());
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("texmap-stream-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = env!("CARGO_BIN_EXE_dynamic_scene");
+    let run = |every: &str, name: &str| {
+        let png = dir.join(name);
+        let out = run_sample(
+            exe,
+            &[
+                "--headless",
+                "--validation",
+                "--size",
+                "160x90",
+                "--scene",
+                file.to_str().unwrap(),
+                "--stream",
+                "--upload-budget",
+                "1",
+                "--timings",
+                "--frames",
+                "84",
+                "--edit-every",
+                every,
+                "--out",
+                png.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            image::open(&png).unwrap().to_rgba8().into_raw(),
+        )
+    };
+    let (_, still) = run("0", "still.png");
+    // Added at frame 40 (the load starts), removed at 80.
+    let (text, edited) = run("40", "edited.png");
+    assert!(text.contains("(placed)"), "the loaded copy was placed: {text}");
+    assert!(
+        text.contains("(upload)") && text.contains("texture slots pending"),
+        "its textures arrived over several frames: {text}"
+    );
+    assert!(
+        still == edited,
+        "after the removal the image equals the unedited run's"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
