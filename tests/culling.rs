@@ -3,7 +3,9 @@
 //! spot light and a point light whose casters lie partly outside the camera's view (their
 //! shadows land on screen), and each light's own views; and what is culled is what lies outside.
 //! The same for automatic instancing: on and off give the same bytes, with fewer draw calls in
-//! the camera's view and in the spot's, the layered and the six-pass cube's shadow passes.
+//! the camera's view and in the spot's, the layered and the six-pass cube's shadow passes. And
+//! for the depth pre-pass: on and off give the same bytes, single- and multisampled, with
+//! double-sided, alpha-tested and blended materials among the opaque ones.
 #![forbid(unsafe_code)]
 
 mod common;
@@ -243,6 +245,117 @@ fn instancing_leaves_the_image_unchanged_with_fewer_draws() {
                 diff, 0,
                 "{name}, {culling:?}: {diff} bytes differ with instancing on"
             );
+        }
+    }
+    assert_clean(&ctx);
+}
+
+#[test]
+fn the_depth_prepass_leaves_the_image_unchanged() {
+    let Some(ctx) = context("the_depth_prepass_leaves_the_image_unchanged") else {
+        return;
+    };
+    use texmap::scene::AlphaMode;
+    use texmap::view::{Antialiasing, DepthPrepass, Instancing};
+    // The ring's boxes double-sided; an alpha-tested and a blended box in front of the ring,
+    // overlapping boxes behind them (neither is in the pre-pass, both are tested against it).
+    let mut base = scene(spot());
+    base.materials[1].double_sided = true;
+    let mut masked = Material::color("masked", Vec3::new(0.2, 0.7, 0.3), 0.5);
+    masked.alpha_mode = AlphaMode::Mask;
+    masked.base_color.w = 0.8;
+    let mut blended = Material::color("blended", Vec3::new(0.2, 0.3, 0.9), 0.5);
+    blended.alpha_mode = AlphaMode::Blend;
+    blended.base_color.w = 0.5;
+    let cube = base.objects[1].mesh;
+    for (k, (name, m)) in [("masked", masked), ("blended", blended)].into_iter().enumerate() {
+        base.materials.push(m);
+        let material = base.materials.len() - 1;
+        base.objects.push(texmap::scene::Object {
+            name: name.into(),
+            mesh: cube,
+            material,
+            transform: Mat4::from_translation(Vec3::new(-0.8 + 1.6 * k as f32, 1.0, -2.5))
+                * Mat4::from_scale(Vec3::splat(1.5)),
+            node: None,
+        });
+    }
+    let opaque = base
+        .objects
+        .iter()
+        .filter(|o| base.materials[o.material].alpha_mode == AlphaMode::Opaque)
+        .count();
+    for msaa in ctx
+        .info()
+        .msaa_sample_counts()
+        .into_iter()
+        .filter(|&n| n == 1 || n == 4)
+    {
+        for instancing in [Instancing::Off, Instancing::On] {
+            let run = |depth_prepass| {
+                let fif = 2;
+                let options = LitOptions {
+                    aa: Antialiasing {
+                        msaa,
+                        ..Default::default()
+                    },
+                    instancing,
+                    depth_prepass,
+                    ..options(Culling::Off, CubeMode::Layered)
+                };
+                let mut lit = LitRenderer::with_options(&ctx, base.clone(), fif, options).unwrap();
+                let readback = Readback::new(&ctx, "readback", DISPLAY_FORMAT, EXTENT).unwrap();
+                let mut ring = FrameRing::new(&ctx, fif, 64).unwrap();
+                let mut state = GraphState::new();
+                let mut resources = GraphResources::new(&ctx);
+                for n in 0..2 {
+                    ring.record(|frame| {
+                        lit.update(frame.slot, EXTENT)?;
+                        let mut g = RenderGraph::new(&mut state);
+                        let display = lit.frame(&mut g, frame.slot, EXTENT)?;
+                        if n == 1 {
+                            readback.add(&mut g, display);
+                        }
+                        g.compile()?.execute(frame, &mut resources)
+                    })
+                    .unwrap();
+                }
+                ring.finish().unwrap();
+                (
+                    readback.rgba8().unwrap(),
+                    lit.last_prepass_draw_calls(),
+                    lit.last_draw_calls(),
+                )
+            };
+            let (off, pre_off, calls_off) = run(DepthPrepass::Off);
+            let (on, pre_on, calls_on) = run(DepthPrepass::On);
+            let what = format!("{msaa}x, {instancing:?}");
+            let diff = off.iter().zip(&on).filter(|(a, b)| a != b).count();
+            assert_eq!(diff, 0, "{what}: {diff} bytes differ with the pre-pass");
+            assert_eq!(pre_off, 0, "{what}: no pre-pass draws when off");
+            assert_eq!(calls_off, calls_on, "{what}: the lighting's draws are the same");
+            // Every opaque draw is in the pre-pass, the masked and the blended box are not.
+            match instancing {
+                Instancing::Off => assert_eq!(pre_on, opaque, "{what}: one pre-pass draw per opaque object"),
+                Instancing::On => assert!(
+                    pre_on >= 1 && pre_on <= calls_on - 2,
+                    "{what}: {pre_on} pre-pass draws of {calls_on}"
+                ),
+            }
+            // The boxes in front are drawn: the image is not the scene without them.
+            let ring_only = {
+                let mut s = base.clone();
+                s.objects.truncate(s.objects.len() - 2);
+                s
+            };
+            if msaa == 1 && instancing == Instancing::Off {
+                let (plain, _, _) = render(&ctx, ring_only, options(Culling::Off, CubeMode::Layered));
+                let changed = plain.iter().zip(&on).filter(|(a, b)| a != b).count();
+                assert!(
+                    changed > 1000,
+                    "the masked and blended boxes change {changed} bytes"
+                );
+            }
         }
     }
     assert_clean(&ctx);

@@ -229,6 +229,11 @@ pub struct ForwardOptions {
     ///
     /// Default: `false`.
     pub instanced: bool,
+    /// Opaque objects are drawn into the depth buffer alone first
+    /// ([`crate::view::DepthPrepass`]); camera views only, not captures.
+    ///
+    /// Default: `false`.
+    pub depth_prepass: bool,
 }
 
 /// A scene's objects in the order an instanced pass reads their transforms: batches of objects
@@ -416,12 +421,21 @@ impl ForwardOptions {
             ibl: None,
             aa: Default::default(),
             instanced: false,
+            depth_prepass: false,
         }
     }
 
     /// The same options with automatic instancing on or off.
     pub fn with_instancing(self, instanced: bool) -> Self {
         Self { instanced, ..self }
+    }
+
+    /// The same options with the depth pre-pass on or off (never in a capture).
+    pub fn with_depth_prepass(self, depth_prepass: bool) -> Self {
+        Self {
+            depth_prepass: depth_prepass && self.capture.is_none(),
+            ..self
+        }
     }
 
     /// The same options with anti-aliasing `aa`.
@@ -628,7 +642,7 @@ pub struct ForwardPass {
     /// The sampler of the environment's images (image-based lighting only).
     ibl_sampler: Option<Arc<Sampler>>,
     /// The last recorded pass's drawn objects, culled objects and draw calls.
-    draws: [std::sync::atomic::AtomicUsize; 3],
+    draws: [std::sync::atomic::AtomicUsize; 4],
     /// Whether a recorded pass wrote the linear image (0) or the display image (1): the
     /// pipelines [`ForwardPass::prepare_like`] makes.
     outputs: [std::sync::atomic::AtomicBool; 2],
@@ -645,6 +659,11 @@ impl ForwardPass {
     /// The draw calls the last recorded pass made (fewer than its objects when instanced).
     pub fn last_draw_calls(&self) -> usize {
         self.draws[2].load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// The draw calls of the last recorded pass's depth pre-pass (0 without one).
+    pub fn last_prepass_draw_calls(&self) -> usize {
+        self.draws[3].load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Creates the pipelines for `options` (instancing applies to camera views only: a capture
@@ -871,6 +890,25 @@ impl ForwardPass {
         self.ctx.graphics_pipeline(&d)
     }
 
+    /// The depth-only pipeline of the pre-pass for materials with the feature set `features`:
+    /// the same vertex stage and specialisation as their lighting pipeline (the same positions,
+    /// so the lighting's `LESS_OR_EQUAL` test passes exactly where the pre-pass wrote), no
+    /// fragment stage, no colour written.
+    fn prepass_pipeline(&self, features: u32, display: bool) -> Result<Arc<Pipeline>> {
+        let st = &self.stages[usize::from(textured(features) || self.options.view == ViewMode::Uv)][0];
+        let color = [self.color_format(display)];
+        let mut d = scene_pipeline_desc("forward depth pre-pass", st.vs, st.fs, &[Blend::NoWrite], &color);
+        d.fragment = None;
+        d.depth_write = true;
+        d.multisample = self.options.aa.pipeline_state();
+        d.multisample.alpha_to_coverage = false;
+        d.multisample.sample_shading = false;
+        d.push_constant_size = std::mem::size_of::<Push>() as u32;
+        d.bindings = &self.bindings;
+        d.vertex_specialization = &st.vs_spec;
+        self.ctx.graphics_pipeline(&d)
+    }
+
     fn color_format(&self, display: bool) -> vk::Format {
         if display {
             super::tonemap::DISPLAY_FORMAT
@@ -1052,6 +1090,8 @@ impl ForwardPass {
         let flip = target.flip_winding;
         let sort_view = target.sort_view;
         let cull = target.cull.map(crate::view::Frustum::from_view_proj);
+        let prepass = self.options.depth_prepass && self.options.capture.is_none();
+        let view_mode = self.options.view;
         let counts = light_counts(&scene.lights);
         // LitRenderer re-specialises when the lights change; a caller driving the pass directly
         // is told once.
@@ -1144,21 +1184,15 @@ impl ForwardPass {
                 self.draws[k].store(v, std::sync::atomic::Ordering::Relaxed);
             }
             let cmd = &mut *ctx.cmd;
-            let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
             // One descriptor list reused for every draw.
             let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 4 * MAX_SHADOWED + 3);
-            for (blend, features, _, i, first_instance, count) in order {
+            // One draw of `order`'s entry with `pipeline` bound.
+            let mut draw = |cmd: &mut crate::vk::Cmd,
+                            pipeline: &Pipeline,
+                            i: usize,
+                            first_instance: u32,
+                            count: u32| {
                 let o = &scene.objects[i];
-                if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
-                    let pipeline = self.pipeline(blend, features, display.is_some())?;
-                    self.outputs[usize::from(display.is_some())]
-                        .store(true, std::sync::atomic::Ordering::Relaxed);
-                    cmd.bind_pipeline(&pipeline);
-                    cmd.bind_vertex_buffer(&gpu.vertices, 0);
-                    cmd.bind_index_buffer_u32(&gpu.indices, 0);
-                    bound = Some(((blend, features), pipeline));
-                }
-                let pipeline = &bound.as_ref().expect("bound above").1;
                 let mat = &scene.materials[o.material];
                 let b = &gpu.bindings[o.material];
                 let tex = |k: usize| {
@@ -1231,6 +1265,43 @@ impl ForwardPass {
                     r.base_vertex,
                     first_instance,
                 );
+            };
+            let mut prepass_draws = 0;
+            if prepass {
+                // The opaque draws, in the same order, into the depth buffer alone; the lighting
+                // below then passes its LESS_OR_EQUAL test only at the nearest surface.
+                let mut bound: Option<(bool, Arc<Pipeline>)> = None;
+                for &(blend, features, _, i, first_instance, count) in &order {
+                    if blend || scene.materials[scene.objects[i].material].alpha_mode != AlphaMode::Opaque {
+                        continue;
+                    }
+                    let key = textured(features) || view_mode == ViewMode::Uv;
+                    if bound.as_ref().map(|b| b.0) != Some(key) {
+                        let pipeline = self.prepass_pipeline(features, display.is_some())?;
+                        cmd.bind_pipeline(&pipeline);
+                        cmd.bind_vertex_buffer(&gpu.vertices, 0);
+                        cmd.bind_index_buffer_u32(&gpu.indices, 0);
+                        bound = Some((key, pipeline));
+                    }
+                    let pipeline = &bound.as_ref().expect("bound above").1;
+                    draw(cmd, pipeline, i, first_instance, count);
+                    prepass_draws += 1;
+                }
+            }
+            self.draws[3].store(prepass_draws, std::sync::atomic::Ordering::Relaxed);
+            let mut bound: Option<((bool, u32), Arc<Pipeline>)> = None;
+            for (blend, features, _, i, first_instance, count) in order {
+                if bound.as_ref().map(|b| b.0) != Some((blend, features)) {
+                    let pipeline = self.pipeline(blend, features, display.is_some())?;
+                    self.outputs[usize::from(display.is_some())]
+                        .store(true, std::sync::atomic::Ordering::Relaxed);
+                    cmd.bind_pipeline(&pipeline);
+                    cmd.bind_vertex_buffer(&gpu.vertices, 0);
+                    cmd.bind_index_buffer_u32(&gpu.indices, 0);
+                    bound = Some(((blend, features), pipeline));
+                }
+                let pipeline = &bound.as_ref().expect("bound above").1;
+                draw(cmd, pipeline, i, first_instance, count);
             }
             Ok(())
         });

@@ -120,6 +120,10 @@ pub struct LitOptions {
     ///
     /// Default: `Instancing::On`.
     pub instancing: crate::view::Instancing,
+    /// A depth-only pass over the camera view's opaque objects before the lighting.
+    ///
+    /// Default: `DepthPrepass::Off`.
+    pub depth_prepass: crate::view::DepthPrepass,
 }
 
 impl LitOptions {
@@ -150,6 +154,7 @@ impl LitOptions {
             }))
             .with_aa(self.aa)
             .with_instancing(self.instancing == crate::view::Instancing::On)
+            .with_depth_prepass(self.depth_prepass == crate::view::DepthPrepass::On)
     }
 }
 
@@ -794,6 +799,11 @@ impl LitRenderer {
     /// repeats are instanced, [`LitOptions::instancing`]).
     pub fn last_draw_calls(&self) -> usize {
         self.forward.last_draw_calls()
+    }
+
+    /// The draw calls of the camera view's last depth pre-pass (0 without one).
+    pub fn last_prepass_draw_calls(&self) -> usize {
+        self.forward.last_prepass_draw_calls()
     }
 
     /// The options the renderer was built with.

@@ -36,6 +36,26 @@ pub enum Instancing {
     On,
 }
 
+/// Whether the camera view's opaque objects are drawn into the depth buffer alone first, so that
+/// the lighting shades and writes each visible sample once (the later draws pass the
+/// `LESS_OR_EQUAL` test only where they are the nearest surface). It costs a second vertex and
+/// raster pass over the opaque geometry and saves the shading and the per-sample colour writes
+/// of every fragment that a nearer one later hides: worth it with overdraw, most with
+/// multisampling (every covered sample is written) and with double-sided materials (their back
+/// faces are drawn). Alpha-tested and blended materials are not in the pre-pass. The image is
+/// the same either way (where two opaque surfaces lie at exactly the same depth, the later draw
+/// wins instead of the earlier). On lavapipe it saves nothing measurable (its depth test
+/// already runs before the shading, and the raster work is what its frames spend; see
+/// `docs/antialiasing.md`), so it is off unless asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DepthPrepass {
+    /// No pre-pass.
+    #[default]
+    Off,
+    /// A pre-pass in every camera view.
+    On,
+}
+
 /// A view's clip planes, each as (n, d) with n · p + d ≥ 0 inside.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frustum {

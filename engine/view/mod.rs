@@ -16,7 +16,7 @@ mod uniforms;
 
 pub use antialiasing::*;
 pub use cascades::*;
-pub use culling::{Culling, Frustum, Instancing};
+pub use culling::{Culling, DepthPrepass, Frustum, Instancing};
 pub use probes::*;
 pub use shadow::*;
 pub use uniforms::*;

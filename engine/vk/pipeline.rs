@@ -97,6 +97,9 @@ pub enum Blend {
     AddConstant,
     /// `dst * constant` (the source is ignored).
     MultiplyConstant,
+    /// Nothing written (an empty colour write mask): a depth-only draw into a rendering that
+    /// has this colour attachment.
+    NoWrite,
 }
 
 /// Description of a graphics pipeline.
@@ -460,6 +463,7 @@ impl super::Context {
                     .color_write_mask(vk::ColorComponentFlags::RGBA);
                 match d.blend.get(i).copied().unwrap_or(Blend::Off) {
                     Blend::Off => b,
+                    Blend::NoWrite => b.color_write_mask(vk::ColorComponentFlags::empty()),
                     Blend::Alpha => b
                         .blend_enable(true)
                         .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)

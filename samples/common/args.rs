@@ -111,6 +111,11 @@ pub struct SampleArgs {
     /// the same; the cost is not.
     #[arg(long, value_enum, default_value = "on")]
     pub instancing: Toggle,
+    /// A depth-only pass over the camera view's opaque objects before the lighting, so that
+    /// each visible sample is shaded and written once: on or off (default). The image is the
+    /// same; the cost is not.
+    #[arg(long, value_enum, default_value = "off")]
+    pub depth_prepass: Toggle,
     /// The props of the `many_objects` level (1 to 200,000).
     #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=200_000))]
     pub objects: u32,
@@ -1374,6 +1379,10 @@ impl SampleArgs {
             instancing: match self.instancing {
                 Toggle::On => texmap::view::Instancing::On,
                 Toggle::Off => texmap::view::Instancing::Off,
+            },
+            depth_prepass: match self.depth_prepass {
+                Toggle::On => texmap::view::DepthPrepass::On,
+                Toggle::Off => texmap::view::DepthPrepass::Off,
             },
         }
     }
