@@ -14,7 +14,10 @@
 #           b-every, c-every, d-every, e-every (maps and probes re-rendered every frame, as the
 #           peers do), a-matched, b-matched, c-matched (also --shading lambert), and a floor,
 #           a-unlit, b-unlit, c-unlit (--shadows off --view unlit: no lighting at all), and a
-#           bound, b-screen, b-screen-matched ((b)'s shading over every pixel once, no spheres)
+#           bound, b-screen, b-screen-matched ((b)'s shading over every pixel once, no spheres);
+#           and the peers' own files (scripts/peer_scenes.py): f (Sascha's multisampling at 4x),
+#           f-1x, f-unlit, f-unlit-1x, f-prepass, f-double; g (his shadowmappingcascade),
+#           g-cached; h (his pbribl), h-every
 # Writes $PEERS_WORK/out-<time>/{results.jsonl,table.md,progress.log} and prints the table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,9 +33,22 @@ skip() {
 }
 [ -n "$WORK" ] || skip "PEERS_WORK is not set"
 [ -d "$WORK" ] || skip "PEERS_WORK=$WORK is not a folder"
+# What the chosen pairs need: the runner, and each pair's peer binary.
+needs=(peerbench.py aggregate.py present_shim.so)
+for pair in ${PAIRS//,/ }; do
+    case "${pair%%-*}" in
+    a | d) needs+=(wgpu-bench/target/release/wgpu-bench) ;;
+    b) needs+=(vulkan-sw/build/bin/shadowmapping) ;;
+    c) needs+=(vulkan-sw/build/bin/shadowmappingomni) ;;
+    e) needs+=(vulkan-sw/build/bin/texturecubemap) ;;
+    f) needs+=(vulkan-sw/build/bin/multisampling vulkan-sw/assets/models/voyager.gltf) ;;
+    g) needs+=(vulkan-sw/build/bin/shadowmappingcascade vulkan-sw/assets/models/terrain_gridlines.gltf
+        vulkan-sw/assets/models/oaktree.gltf) ;;
+    h) needs+=(vulkan-sw/build/bin/pbribl vulkan-sw/assets/models/sphere.gltf vulkan-sw/assets/models/cube.gltf) ;;
+    esac
+done
 missing=()
-for f in peerbench.py aggregate.py present_shim.so wgpu-bench/target/release/wgpu-bench \
-    vulkan-sw/build/bin/shadowmapping vulkan-sw/build/bin/shadowmappingomni vulkan-sw/build/bin/texturecubemap; do
+for f in "${needs[@]}"; do
     [ -e "$WORK/$f" ] || missing+=("$f")
 done
 [ ${#missing[@]} -eq 0 ] || skip "missing in $WORK: ${missing[*]}"
@@ -40,7 +56,7 @@ command -v Xvfb >/dev/null || skip "Xvfb is not installed (the Sascha Willems sa
 
 source scripts/env.sh
 texmap_setup
-cargo build --release -p texmap-samples --bin shadow_mapping --bin point_shadows --bin cube_reflection
+cargo build --release -p texmap-samples --bin shadow_mapping --bin point_shadows --bin cube_reflection --bin gltf_viewer --bin cascaded_shadows
 cargo build --release -p texmap-bench
 BIN=$(cd "${CARGO_TARGET_DIR:-target}/release" && pwd)
 WORK=$(cd "$WORK" && pwd)
@@ -50,6 +66,8 @@ chmod 700 "$WORK/xdg"
 # The engine's peer scenes as glTF (the bench writes them; the files are what every engine run
 # loads).
 (cd "$OUT" && "$BIN/bench" --only peers --fresh --out bench-peers --peers "$WORK/peers") >"$OUT/bench-peers.log" 2>&1
+# The peers' own model files with their cameras and lights (f-voyager.gltf).
+python3 scripts/peer_scenes.py "$WORK" 2>>"$OUT/bench-peers.log"
 
 DISPLAY_NUM=:97
 Xvfb "$DISPLAY_NUM" -screen 0 1920x1080x24 -nolisten tcp -noreset >"$OUT/xvfb.log" 2>&1 &
