@@ -1615,8 +1615,9 @@ fn dynamic_scene_streams_a_model_in_and_out() {
     let dir = std::env::temp_dir().join(format!("texmap-stream-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let exe = env!("CARGO_BIN_EXE_dynamic_scene");
-    let run = |every: &str, name: &str| {
+    let run = |frames: u32, every: u32, name: &str| {
         let png = dir.join(name);
+        let (frames, every) = (frames.to_string(), every.to_string());
         let out = run_sample(
             exe,
             &[
@@ -1631,9 +1632,9 @@ fn dynamic_scene_streams_a_model_in_and_out() {
                 "1",
                 "--timings",
                 "--frames",
-                "84",
+                &frames,
                 "--edit-every",
-                every,
+                &every,
                 "--out",
                 png.to_str().unwrap(),
             ],
@@ -1644,17 +1645,29 @@ fn dynamic_scene_streams_a_model_in_and_out() {
             image::open(&png).unwrap().to_rgba8().into_raw(),
         )
     };
-    let (_, still) = run("0", "still.png");
-    // Added at frame 40 (the load starts), removed at 80.
-    let (text, edited) = run("40", "edited.png");
-    assert!(text.contains("(placed)"), "the loaded copy was placed: {text}");
-    assert!(
-        text.contains("(upload)") && text.contains("texture slots pending"),
-        "its textures arrived over several frames: {text}"
-    );
-    assert!(
-        still == edited,
-        "after the removal the image equals the unedited run's"
-    );
-    let _ = std::fs::remove_dir_all(&dir);
+    // Added at frame N (the load starts), removed at 2N. The load runs on its own thread, so
+    // how many frames it takes depends on the machine's load: a run whose copy was placed too
+    // late for its uploads to show before the removal is run again with a longer window.
+    let mut text = String::new();
+    for every in [40, 120, 360] {
+        let frames = 2 * every + 4;
+        let edited;
+        (text, edited) = run(frames, every, "edited.png");
+        if !(text.contains("(placed)") && text.contains("(upload)")) {
+            eprintln!("placed too late for its uploads to show with --edit-every {every}; again");
+            continue;
+        }
+        assert!(
+            text.contains("texture slots pending"),
+            "its textures arrived over several frames: {text}"
+        );
+        let (_, still) = run(frames, 0, "still.png");
+        assert!(
+            still == edited,
+            "after the removal the image equals the unedited run's"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
+    }
+    panic!("the loaded copy was placed, and its textures arrived over several frames: {text}");
 }
