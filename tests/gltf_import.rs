@@ -423,6 +423,36 @@ fn documented_fallbacks_load_with_warnings() {
         "\"cameras\":[{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":1,\"ymag\":1,\"znear\":0.1,\"zfar\":10}}],",
     );
     expect_warning("ortho.gltf", finish(ortho).as_bytes(), "orthographic");
+    // A card modelled as two faces back to back (the second triangle's vertices in the other
+    // order, rotated), under a double-sided material: named, both drawn. The same faces
+    // single-sided, and two triangles of the same winding double-sided, are not.
+    let card = |indices: &[u16], double_sided: bool| {
+        finish(
+            doc(&TRI, indices)
+                .replace("@MATERIAL@", ",\"material\":0")
+                .replace(
+                    "@MATERIALS@",
+                    &format!("\"materials\":[{{\"doubleSided\":{double_sided}}}],"),
+                ),
+        )
+    };
+    let s = expect_warning(
+        "card.gltf",
+        card(&[0, 1, 2, 1, 0, 2], true).as_bytes(),
+        "1 back-to-back",
+    );
+    assert_eq!(s.triangles(), 2);
+    for (name, indices, double_sided) in [
+        ("one-sided-card.gltf", &[0u16, 1, 2, 1, 0, 2], false),
+        ("same-winding.gltf", &[0, 1, 2, 1, 2, 0], true),
+    ] {
+        let s = import(name, card(indices, double_sided).as_bytes(), None).unwrap();
+        assert!(
+            !s.warnings.iter().any(|w| w.contains("back-to-back")),
+            "{name}: {:?}",
+            s.warnings
+        );
+    }
 }
 
 #[test]

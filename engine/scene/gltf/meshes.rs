@@ -248,6 +248,17 @@ impl Importer<'_> {
             self.warn(format!("{what}: no drawable triangles; skipped"));
             return Ok(None);
         }
+        if p.material().double_sided() {
+            let pairs = back_to_back_pairs(&vertices, &indices);
+            if pairs > 0 {
+                self.warn(format!(
+                    "{what}: {pairs} back-to-back triangle pair(s) under a double-sided material: \
+                     both faces of each pair are drawn at one depth and z-fight where their \
+                     normals differ (the material already lights the back face with the \
+                     reversed normal: make it single-sided, or keep one triangle of each pair)"
+                ));
+            }
+        }
         if normals.is_none() {
             // Flat normals: every triangle gets its own three vertices.
             let mut flat = Vec::with_capacity(indices.len());
@@ -446,4 +457,32 @@ impl Importer<'_> {
             }
         }
     }
+}
+
+/// The triangles of `indices` that lie on the same three positions as an earlier one with the
+/// opposite winding (a card modelled as two faces, back to back): drawn double-sided, each
+/// pair is two surfaces at one depth. Positions are compared bit for bit.
+fn back_to_back_pairs(vertices: &[Vertex], indices: &[u32]) -> usize {
+    let mut seen: std::collections::HashMap<[[u32; 3]; 3], [usize; 2]> = std::collections::HashMap::new();
+    let mut pairs = 0;
+    for t in indices.chunks_exact(3) {
+        let mut p = [t[0], t[1], t[2]].map(|i| vertices[i as usize].position.map(f32::to_bits));
+        // The winding's parity against the sorted order: the number of swaps a sort makes.
+        let mut odd = false;
+        for (a, b) in [(0, 1), (1, 2), (0, 1)] {
+            if p[a] > p[b] {
+                p.swap(a, b);
+                odd = !odd;
+            }
+        }
+        let count = seen.entry(p).or_insert([0, 0]);
+        // A face pairs with an unpaired face of the other winding.
+        if count[usize::from(!odd)] > 0 {
+            count[usize::from(!odd)] -= 1;
+            pairs += 1;
+        } else {
+            count[usize::from(odd)] += 1;
+        }
+    }
+    pairs
 }
