@@ -1153,21 +1153,31 @@ fn image_based_lighting_rejects_bad_arguments() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A Khronos sample model under `../shared/assets/gltf/` (`rel`), for a test that also needs a
+/// device: `None`, with the reason printed, where either is absent.
+fn shared_model(test: &str, rel: &str) -> Option<PathBuf> {
+    drop(context(test)?);
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/assets/gltf")
+        .join(rel);
+    if !file.exists() {
+        eprintln!("skipped: {} is absent", file.display());
+        return None;
+    }
+    Some(file)
+}
+
 /// `--time`: a headless run without `--frames` shows the scene at that time (its warm-up frames
 /// included); with `--frames N` frame k shows time + k x dt. On the Khronos InterpolationTest
 /// model (skipped where `../shared/assets` is absent).
 #[test]
 fn gltf_viewer_time_is_the_written_frames_time() {
-    let Some(ctx) = context("gltf_viewer_time_is_the_written_frames_time") else {
+    let Some(file) = shared_model(
+        "gltf_viewer_time_is_the_written_frames_time",
+        "InterpolationTest/glTF/InterpolationTest.gltf",
+    ) else {
         return;
     };
-    drop(ctx);
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets/gltf/InterpolationTest/glTF/InterpolationTest.gltf");
-    if !file.exists() {
-        eprintln!("skipped: {} is absent", file.display());
-        return;
-    }
     let dir = std::env::temp_dir().join(format!("texmap-time-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let render = |k: usize, extra: &[&str]| {
@@ -1602,16 +1612,12 @@ fn dynamic_scene_after_add_then_remove_equals_the_unedited_scene() {
 /// `../shared/assets` is absent).
 #[test]
 fn dynamic_scene_streams_a_model_in_and_out() {
-    let Some(ctx) = context("dynamic_scene_streams_a_model_in_and_out") else {
+    let Some(file) = shared_model(
+        "dynamic_scene_streams_a_model_in_and_out",
+        "NormalTangentTest/glTF-Binary/NormalTangentTest.glb",
+    ) else {
         return;
     };
-    drop(ctx);
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/assets/gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb");
-    if !file.exists() {
-        eprintln!("skipped: {} is absent", file.display());
-        return;
-    }
     let dir = std::env::temp_dir().join(format!("texmap-stream-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let exe = env!("CARGO_BIN_EXE_dynamic_scene");
