@@ -355,8 +355,24 @@ mod tests {
         );
         assert_eq!(m.binding("shadow_cube3").unwrap().binding, 17);
         assert_eq!(m.binding("light_map_tex").unwrap().binding, 22);
-        assert_eq!(m.binding("shadow_cube_depth3").unwrap().binding, 29);
-        assert_eq!(m.bindings.len(), 27);
+        assert_eq!(m.binding("clearcoat_normal_tex").unwrap().binding, 28);
+        assert_eq!(m.bindings.len(), 26);
+        // The largest lighting pipeline (every fragment-stage binding, and the instanced vertex
+        // stage's transforms) fits one push-descriptor set: maxPushDescriptors is 32 on lavapipe
+        // and on common desktop drivers.
+        let mut all: Vec<u32> = FORWARD_FRAG_SHADOW_TEXTURED_IBL_COVERAGE
+            .bindings
+            .iter()
+            .chain(FORWARD_VERT_INSTANCED_TEXTURED.bindings.iter())
+            .map(|b| b.binding)
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        assert!(
+            all.len() <= 32,
+            "{} descriptors in the largest lighting pipeline",
+            all.len()
+        );
         // The variant without SHADOWS declares no shadow maps.
         assert!(FORWARD_FRAG.binding("shadow_cmp0").is_none());
         assert_eq!(m.push_constant_block, Some("Push"));

@@ -76,6 +76,9 @@ layout(set = 0, binding = 19) uniform sampler2D specular_tex;
 layout(set = 0, binding = 20) uniform sampler2D specular_color_tex;
 layout(set = 0, binding = 21) uniform sampler2D height_tex;
 layout(set = 0, binding = 22) uniform sampler2D light_map_tex;
+layout(set = 0, binding = 26) uniform sampler2D clearcoat_tex;
+layout(set = 0, binding = 27) uniform sampler2D clearcoat_roughness_tex;
+layout(set = 0, binding = 28) uniform sampler2D clearcoat_normal_tex;
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
@@ -131,13 +134,28 @@ layout(constant_id = 18) const int SHADING = 0;
 vec3 spec_scale_d = vec3(1.0);
 vec3 spec_scale_m = vec3(1.0);
 #endif
+// The draw's material factors (include/draw_values.glsl), read once at the top of main.
+MaterialValues draw_values;
+#define M draw_values
+#include "material.glsl"
+
+// KHR_materials_clearcoat at this fragment (include/material/clearcoat.glsl): the coat's weight
+// clearcoat * Fc(nc.v) (0 without the feature), its normal and its alpha (roughness squared).
+float coat_w = 0.0;
+vec3 coat_n = vec3(0.0, 0.0, 1.0);
+float coat_alpha = 0.0;
 vec3 reflectance(Brdf b, vec3 n, vec3 l, vec3 v) {
 #ifdef IBL
-    return SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0))
-                        : brdf_gltf_scaled(b, n, l, v, spec_scale_d, spec_scale_m);
+    vec3 f = SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0))
+                          : brdf_gltf_scaled(b, n, l, v, spec_scale_d, spec_scale_m);
 #else
-    return SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0)) : brdf_gltf(b, n, l, v);
+    vec3 f = SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0)) : brdf_gltf(b, n, l, v);
 #endif
+    if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
+        // fresnel_coat: the material under the coat, the coat's lobe over it.
+        f = f * (1.0 - coat_w) + vec3(coat_w * coat_brdf_cos(coat_n, l, v, coat_alpha));
+    }
+    return f;
 }
 vec4 display(vec4 c) {
     return DISPLAY != 0 ? display_encode(c, draw_exposure()) : c;
@@ -146,8 +164,8 @@ vec4 display(vec4 c) {
 
 #ifdef SHADOWS
 // Slot k: comparison sampler, raw depth (PCSS) and cube at bindings 6 + 3k, 7 + 3k, 8 + 3k; the
-// kind a slot does not use holds a 1x1 placeholder. 2D maps are arrays: one layer, or one per
-// cascade of a cascaded slot.
+// kind a slot does not use holds a 1x1 placeholder (but a cube slot's raw depth is its cube's
+// faces, below). 2D maps are arrays: one layer, or one per cascade of a cascaded slot.
 layout(set = 0, binding = 6) uniform sampler2DArrayShadow shadow_cmp0;
 layout(set = 0, binding = 7) uniform sampler2DArray shadow_depth0;
 layout(set = 0, binding = 8) uniform samplerCubeShadow shadow_cube0;
@@ -160,12 +178,34 @@ layout(set = 0, binding = 14) uniform samplerCubeShadow shadow_cube2;
 layout(set = 0, binding = 15) uniform sampler2DArrayShadow shadow_cmp3;
 layout(set = 0, binding = 16) uniform sampler2DArray shadow_depth3;
 layout(set = 0, binding = 17) uniform samplerCubeShadow shadow_cube3;
-// A cube slot's raw depth, for the PCSS blocker search (bindings 26 + k; image-based lighting
-// holds 23 to 25).
-layout(set = 0, binding = 26) uniform samplerCube shadow_cube_depth0;
-layout(set = 0, binding = 27) uniform samplerCube shadow_cube_depth1;
-layout(set = 0, binding = 28) uniform samplerCube shadow_cube_depth2;
-layout(set = 0, binding = 29) uniform samplerCube shadow_cube_depth3;
+// A cube slot's raw depth (the PCSS blocker search) is read through the slot's 2D-array binding
+// (shadow_depthK), which then holds the cube's six faces as layers: a 2D slot and a cube slot
+// never need both, and a binding each would pass the 32 descriptors a push-descriptor set may
+// hold (maxPushDescriptors is 32 on lavapipe and on common desktop drivers).
+
+// The raw depth of a cube, bound as its six layers, along direction t: the face and its
+// coordinates by the Vulkan specification's cube-map face selection table (faces +X -X +Y -Y +Z
+// -Z as layers 0..5).
+float cube_raw_depth(sampler2DArray faces, vec3 t) {
+    vec3 a = abs(t);
+    float layer;
+    vec2 sc;
+    float ma;
+    if (a.x >= a.y && a.x >= a.z) {
+        layer = t.x >= 0.0 ? 0.0 : 1.0;
+        sc = vec2(t.x >= 0.0 ? -t.z : t.z, -t.y);
+        ma = a.x;
+    } else if (a.y >= a.z) {
+        layer = t.y >= 0.0 ? 2.0 : 3.0;
+        sc = vec2(t.x, t.y >= 0.0 ? t.z : -t.z);
+        ma = a.y;
+    } else {
+        layer = t.z >= 0.0 ? 4.0 : 5.0;
+        sc = vec2(t.z >= 0.0 ? t.x : -t.x, -t.y);
+        ma = a.z;
+    }
+    return textureLod(faces, vec3(0.5 * (sc / ma + 1.0), layer), 0.0).r;
+}
 
 // A cube's stored depth for distance `ma` along the face's axis, and back.
 float cube_depth(int k, float ma) {
@@ -195,7 +235,7 @@ float cube_tap(int k, samplerCubeShadow cube, vec3 q, vec3 d, float bias) {
 // receiver's plane, each with the hardware comparison, spaced in texels of the receiver's face
 // (the spot's kernels, on the sphere of directions). PCSS's light size is the light's width
 // in world units.
-float cube_visibility(int k, samplerCubeShadow cube, samplerCube cube_depth_map, vec3 p, vec3 ng) {
+float cube_visibility(int k, samplerCubeShadow cube, sampler2DArray cube_depth_map, vec3 p, vec3 ng) {
     vec3 r = p - u.shadows[k].light.xyz;
     vec3 a = abs(r);
     float ma = max(a.x, max(a.y, a.z));
@@ -254,7 +294,7 @@ float cube_visibility(int k, samplerCubeShadow cube, samplerCube cube_depth_map,
         for (int i = 0; i < KERNEL; ++i) {
             vec2 o = rot * POISSON[i] * search;
             vec3 t = q + tx * o.x + ty * o.y;
-            float d = textureLod(cube_depth_map, t, 0.0).r;
+            float d = cube_raw_depth(cube_depth_map, t);
             float zt = cube_depth(k, max3(abs(t)));
             if (d < zt - bias) {
                 // The blocker's distance along this tap's axis, scaled to the receiver's.
@@ -432,7 +472,7 @@ float cascade_lookup(int k, sampler2DArrayShadow cmp, sampler2DArray depth, int 
     } \
 }
 
-#define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, shadow_cube_depth##k, p, ng) \
+#define SLOT_VISIBILITY(k, p, ng) (SHADOW_CUBE##k != 0 ? cube_visibility(k, shadow_cube##k, shadow_depth##k, p, ng) \
     : map_visibility(k, shadow_cmp##k, shadow_depth##k, p, ng, SHADOW_LIGHT##k >= NUM_DIRECTIONAL + NUM_POINT, \
                      0.0, vec4(1.0, 1.0, 0.0, 0.0), u.shadows[k].params.x, false))
 #endif
@@ -497,10 +537,6 @@ float visibility_of(int light_index) {
          : 1.0;
 }
 
-// The draw's material factors (include/draw_values.glsl), read once at the top of main.
-MaterialValues draw_values;
-#define M draw_values
-#include "material.glsl"
 
 void main() {
     draw_values = draw_material_values();
@@ -536,6 +572,12 @@ void main() {
 
     Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular, M.emissive.w);
     vec3 v = normalize(draw_camera_pos() - v_world);
+    if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
+        coat_n = s.clearcoat_n;
+        coat_w = coat_weight(clamp(s.clearcoat, 0.0, 1.0), s.clearcoat_f0, coat_n, v);
+        float r = clamp(s.clearcoat_roughness, 0.0, 1.0);
+        coat_alpha = r * r;
+    }
     // The height field's own shadow for the first light (sorted order), 1 without the feature.
     float first_light_vis = 1.0;
     if (HAS_FEATURE(FEATURE_PARALLAX_SHADOWS) && NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT > 0) {
@@ -557,8 +599,19 @@ void main() {
         return;
     }
     vec3 color = (env.specular + env.diffuse) * occlusion + emissive;
+    if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
+        // The layers under the coat (emission included: the specification puts the coat above
+        // it), then the coat's own reflection of the environment.
+        color = color * (1.0 - coat_w)
+              + coat_w * environment_coat(s.clearcoat_roughness, coat_n, v, v_world, u.probe) * occlusion;
+    }
 #else
     vec3 color = draw_ambient() * base.rgb * occlusion + emissive;
+    if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
+        // The constant ambient reflected by the coat as if its lobe's albedo were 1 (an ambient
+        // term is no environment; with image-based lighting the coat reflects the real one).
+        color = color * (1.0 - coat_w) + coat_w * draw_ambient() * occlusion;
+    }
 #endif
     if (VIEW == 1) {
         // Raw visibility of the shadowed light (times the height field's own shadow of the first
@@ -577,7 +630,7 @@ void main() {
         return;
     }
     if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {
-        color += s.irradiance * brdf_diffuse(brdf);
+        color += s.irradiance * brdf_diffuse(brdf) * (1.0 - coat_w);
     }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
         if (LIVE(i)) {

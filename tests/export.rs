@@ -141,3 +141,29 @@ fn b_screen_is_the_b_ground_filling_the_frame() {
         );
     }
 }
+
+/// `KHR_materials_clearcoat`'s factors survive an export and import; a material without a coat
+/// gains none.
+#[test]
+fn clear_coats_round_trip_through_gltf() {
+    let mut b = procedural::SceneBuilder::new();
+    let ball = b.mesh(procedural::uv_sphere(0.5, 16, 8));
+    let mut paint = texmap::scene::Material {
+        name: "paint".into(),
+        ..Default::default()
+    };
+    paint.clearcoat.factor = 0.8;
+    paint.clearcoat.roughness = 0.25;
+    let paint = b.material(paint);
+    let bare = b.material(texmap::scene::Material {
+        name: "bare".into(),
+        ..Default::default()
+    });
+    b.object("a", ball, paint, glam::Mat4::IDENTITY);
+    b.object("b", ball, bare, glam::Mat4::from_translation(glam::Vec3::X));
+    let back = round_trip("clearcoat", &b.build());
+    let find = |name: &str| back.materials.iter().find(|m| m.name == name).unwrap();
+    let c = &find("paint").clearcoat;
+    assert_eq!((c.factor, c.roughness), (0.8, 0.25));
+    assert!(!find("bare").clearcoat.is_on());
+}

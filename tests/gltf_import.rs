@@ -641,6 +641,77 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
 /// External URIs are sandboxed to the glTF file's folder: traversal in every form, absolute
 /// paths, schemes, links out of the folder and special files are refused with a clear error that
 /// never shows the bytes of the file it refused; `allow_outside` lets trusted files out.
+/// `KHR_materials_clearcoat`: factors, the three textures (with their UV sets and the coat
+/// normal map's scale) read; a file that requires the extension loads (gltf-json's validation
+/// does not know it); out-of-range factors and a texture out of range are named errors; no
+/// warning calls it unimplemented.
+#[test]
+fn clearcoat_is_read_and_checked() {
+    let mut png = Vec::new();
+    image::RgbaImage::from_raw(1, 1, vec![200, 100, 50, 255])
+        .unwrap()
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let with = |coat: &str| {
+        finish(
+            doc(&TRI, &[0, 1, 2])
+                .replace(
+                    "@EXT@",
+                    "\"extensionsUsed\":[\"KHR_materials_clearcoat\"],\"extensionsRequired\":[\"KHR_materials_clearcoat\"],",
+                )
+                .replace("@MATERIAL@", ",\"material\":0")
+                .replace(
+                    "@MATERIALS@",
+                    &format!(
+                        "\"materials\":[{{\"name\":\"paint\",\"extensions\":{{\"KHR_materials_clearcoat\":{coat}}}}}],\
+                         \"textures\":[{{\"source\":0}}],\
+                         \"images\":[{{\"uri\":\"data:image/png;base64,{}\"}}],",
+                        b64(&png)
+                    ),
+                ),
+        )
+    };
+    let json = with(
+        "{\"clearcoatFactor\":0.75,\"clearcoatRoughnessFactor\":0.2,\"clearcoatTexture\":{\"index\":0},\
+         \"clearcoatRoughnessTexture\":{\"index\":0,\"texCoord\":1},\
+         \"clearcoatNormalTexture\":{\"index\":0,\"scale\":0.5}}",
+    );
+    let s = import("coat.gltf", json.as_bytes(), None).unwrap();
+    let c = &s.materials[0].clearcoat;
+    assert_eq!((c.factor, c.roughness, c.normal_scale), (0.75, 0.2, 0.5));
+    assert_eq!(c.texture.map(|t| (t.image, t.tex_coord)), Some((0, 0)));
+    assert_eq!(c.roughness_texture.map(|t| (t.image, t.tex_coord)), Some((0, 1)));
+    assert_eq!(c.normal_texture.map(|t| t.image), Some(0));
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("clearcoat")),
+        "{:?}",
+        s.warnings
+    );
+    // The defaults: no coat, smooth, unit normal scale.
+    let s = import("coat-defaults.gltf", with("{}").as_bytes(), None).unwrap();
+    let c = &s.materials[0].clearcoat;
+    assert_eq!((c.factor, c.roughness, c.normal_scale), (0.0, 0.0, 1.0));
+    assert!(!c.is_on() && c.texture.is_none());
+    expect_err(
+        "coat-factor.gltf",
+        with("{\"clearcoatFactor\":1.5}").as_bytes(),
+        None,
+        &["KHR_materials_clearcoat.clearcoatFactor must be a number in [0, 1]"],
+    );
+    expect_err(
+        "coat-rough.gltf",
+        with("{\"clearcoatRoughnessFactor\":-0.1}").as_bytes(),
+        None,
+        &["clearcoatRoughnessFactor"],
+    );
+    expect_err(
+        "coat-texture.gltf",
+        with("{\"clearcoatFactor\":1,\"clearcoatTexture\":{\"index\":4}}").as_bytes(),
+        None,
+        &["texture 4 out of range"],
+    );
+}
+
 #[test]
 fn external_uris_stay_inside_the_folder() {
     let root = std::env::temp_dir().join(format!("texmap-sandbox-{}", std::process::id()));
@@ -1310,11 +1381,11 @@ fn morph_targets_instancing_and_unimplemented_features() {
         &[
             (
                 "@EXT@",
-                r#""extensionsUsed":["KHR_materials_clearcoat","EXT_made_up"],"#,
+                r#""extensionsUsed":["KHR_materials_sheen","EXT_made_up"],"#,
             ),
             (
                 "@MATERIALS@",
-                r#""materials":[{"name":"Coated","extensions":{"KHR_materials_clearcoat":{"clearcoatFactor":1}}}],
+                r#""materials":[{"name":"Velvet","extensions":{"KHR_materials_sheen":{"sheenColorFactor":[1,1,1]}}}],
 "animations":[{"name":"Slide","channels":[{"sampler":0,"target":{"node":0,"path":"translation"}}],"samplers":[{"input":2,"output":3}]}],
 "skins":[{"joints":[0]}],"#,
             ),
@@ -1330,7 +1401,7 @@ fn morph_targets_instancing_and_unimplemented_features() {
     assert!((at - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-6, "{at}");
     for needle in [
         "skin 0 but its mesh has no JOINTS_0",
-        "`KHR_materials_clearcoat` is not implemented (materials `Coated`)",
+        "`KHR_materials_sheen` is not implemented (materials `Velvet`)",
         "`EXT_made_up` is not implemented",
     ] {
         assert!(

@@ -219,6 +219,41 @@ fn white_furnace() {
     assert_clean(&ctx);
 }
 
+/// `KHR_materials_clearcoat` under the white furnace: a white diffuse base (specular 0, so the
+/// base reflects exactly 1) under a coat of roughness r shows (1 − w) + w · E(n·v, r), w the
+/// coat's weight 0.04 + 0.96 (1 − n·v)⁵ and E the directional albedo of the coat's Fresnel-free
+/// GGX lobe, by Monte Carlo on the CPU (`reference::ibl::dfg`: A + B). Negative control: the coat's
+/// own reflection of the environment is visible (the image is not just the dimmed base).
+#[test]
+fn clearcoat_in_the_white_furnace() {
+    let Some(ctx) = context("clearcoat_in_the_white_furnace") else {
+        return;
+    };
+    let env = white(&ctx);
+    for r in [0.2, 0.6, 1.0] {
+        let mut m = material(1.0, 0.0, 0.5, 0.0);
+        m.clearcoat.factor = 1.0;
+        m.clearcoat.roughness = r as f32;
+        let px = render(&ctx, m, &env, ViewMode::Lit, ibl(false), 0.0);
+        let (mut worst, mut coat_seen) = (0.0f64, 0.0f64);
+        for p in spread(&px, 24) {
+            let ndv = p.n.dot(p.v).clamp(1e-4, 1.0);
+            let w = 0.04 + 0.96 * (1.0 - ndv).powi(5);
+            let [a, b, _] = truth::dfg(ndv, r, 512);
+            let expected = (1.0 - w) + w * (a + b);
+            worst = worst.max((p.rgb - DVec3::splat(expected)).abs().max_element());
+            coat_seen = coat_seen.max((p.rgb.x - (1.0 - w)).abs());
+        }
+        eprintln!("clearcoat furnace, roughness {r}: worst {worst:.4}, coat reflection up to {coat_seen:.3}");
+        assert!(worst <= 0.01, "roughness {r}: coated furnace off by {worst}");
+        assert!(
+            coat_seen > 0.05,
+            "roughness {r}: the coat reflects nothing: {coat_seen}"
+        );
+    }
+    assert_clean(&ctx);
+}
+
 /// The DFG table's terms against Monte Carlo: under the white furnace a metal's specular view is
 /// F0 A + B (compensation off) and a dielectric's diffuse view (1 − F0) − (1 − F0) C.
 #[test]

@@ -10,7 +10,7 @@ use ash::vk;
 use common::{assert_clean, context};
 use glam::{Mat4, Vec3, Vec4};
 use texmap::passes::lit::{render_linear, LitOptions};
-use texmap::reference::{camera_ray, gltf_brdf_cos_ior, Bvh};
+use texmap::reference::{camera_ray, clearcoat_cos, gltf_brdf_cos_ior, Bvh};
 use texmap::scene::procedural::{self, plane, uv_sphere, SceneBuilder};
 use texmap::scene::tangent::{self, TangentMethod};
 use texmap::scene::{
@@ -70,7 +70,12 @@ fn metal_rough_spheres_match_the_spec_brdf() {
     let Some(ctx) = context("metal_rough_spheres_match_the_spec_brdf") else {
         return;
     };
-    let worst = spheres_against_the_spec_brdf(&ctx, procedural::metal_rough_sphere, |m| m.ior);
+    let worst = spheres_against_the_spec_brdf(
+        &ctx,
+        |_, row, col| procedural::metal_rough_sphere(row, col),
+        false,
+        |m, n, l, v| spec_brdf(m, m.ior, n, l, v),
+    );
     eprintln!("metal-rough grid: worst error {worst:.2} codes (8-bit sRGB)");
     assert!(worst <= 2.0);
 }
@@ -83,7 +88,7 @@ fn ior_spheres_match_the_spec_brdf() {
     let Some(ctx) = context("ior_spheres_match_the_spec_brdf") else {
         return;
     };
-    let grid = |row: u32, col: u32| Material {
+    let grid = |_: &mut SceneBuilder, row: u32, col: u32| Material {
         name: format!("ior {row} {col}"),
         base_color: Vec4::new(0.12, 0.1, 0.08, 1.0),
         ior: [1.0, 1.2, 1.5, 1.8, 2.5][col as usize],
@@ -96,22 +101,39 @@ fn ior_spheres_match_the_spec_brdf() {
         specular_factor: if row == 4 { 0.5 } else { 1.0 },
         ..Default::default()
     };
-    let worst = spheres_against_the_spec_brdf(&ctx, grid, |m| m.ior);
+    let worst = spheres_against_the_spec_brdf(&ctx, grid, false, |m, n, l, v| spec_brdf(m, m.ior, n, l, v));
     eprintln!("IOR grid: worst error {worst:.2} codes (8-bit sRGB)");
     assert!(worst <= 2.0);
     // The negative control: the same render judged as if every IOR were 1.5 is far off.
-    let ignored = spheres_against_the_spec_brdf(&ctx, grid, |_| 1.5);
+    let ignored = spheres_against_the_spec_brdf(&ctx, grid, false, |m, n, l, v| spec_brdf(m, 1.5, n, l, v));
     eprintln!("IOR grid judged at IOR 1.5: worst error {ignored:.2} codes");
     assert!(ignored > 4.0, "the grid barely depends on the IOR: {ignored}");
 }
 
-/// Renders a 5 x 5 grid of spheres with `material(row, col)` under a directional light (no
-/// ambient) and judges five pixels of each against `gltf_brdf_cos_ior` on the pixel's own ray
-/// with the IOR `judged_ior` gives; returns the worst error in codes of 8-bit sRGB.
+/// The specification's BRDF · cos of `m` (its factors, no textures) at IOR `ior`.
+fn spec_brdf(m: &Material, ior: f32, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
+    gltf_brdf_cos_ior(
+        m.base_color.truncate(),
+        m.metallic,
+        m.roughness,
+        m.specular_color,
+        m.specular_factor,
+        ior,
+        n,
+        l,
+        v,
+    )
+}
+
+/// Renders a 5 x 5 grid of spheres with `material(builder, row, col)` under a directional light
+/// (no ambient) and judges five pixels of each (around the centre, and with `highlights` five
+/// more around the light's highlight) against `truth(material, n, l, v)`, the BRDF · cos on the
+/// pixel's own ray; returns the worst error in codes of 8-bit sRGB.
 fn spheres_against_the_spec_brdf(
     ctx: &texmap::vk::Context,
-    material: impl Fn(u32, u32) -> Material,
-    judged_ior: impl Fn(&Material) -> f32,
+    material: impl Fn(&mut SceneBuilder, u32, u32) -> Material,
+    highlights: bool,
+    truth: impl Fn(&Material, Vec3, Vec3, Vec3) -> Vec3,
 ) -> f32 {
     let light_dir = Vec3::new(-0.4, 0.6, 0.7).normalize();
     let light = Vec3::splat(2.0);
@@ -120,7 +142,8 @@ fn spheres_against_the_spec_brdf(
     let mut centres = Vec::new();
     for row in 0..5 {
         for col in 0..5 {
-            let m = b.material(material(row, col));
+            let mat = material(&mut b, row, col);
+            let m = b.material(mat);
             let p = Vec3::new(col as f32 - 2.0, row as f32 - 2.0, 0.0);
             b.object("sphere", ball, m, Mat4::from_translation(p));
             centres.push((row, col, p));
@@ -145,42 +168,40 @@ fn spheres_against_the_spec_brdf(
     let px = render_linear(ctx, scene.clone(), extent(w, h), 2, options(ViewMode::Lit)).unwrap();
     let bvh = Bvh::new(&scene);
     let vp = scene.camera.projection(1.0) * scene.camera.view();
+    let to_pixel = |p: Vec3| {
+        let ndc = vp.project_point3(p);
+        (
+            ((ndc.x * 0.5 + 0.5) * w as f32) as i32,
+            ((ndc.y * 0.5 + 0.5) * h as f32) as i32,
+        )
+    };
     let mut worst = 0.0f32;
     for (k, &(row, col, c)) in centres.iter().enumerate() {
-        // A 3x3 block of pixels around the sphere's centre, each judged on its own ray.
-        let ndc = vp.project_point3(c);
-        let (cx, cy) = (
-            ((ndc.x * 0.5 + 0.5) * w as f32) as u32,
-            ((ndc.y * 0.5 + 0.5) * h as f32) as u32,
-        );
-        for (dx, dy) in [(0i32, 0i32), (-3, 0), (3, 0), (0, -3), (0, 3)] {
-            let (x, y) = ((cx as i32 + dx) as u32, (cy as i32 + dy) as u32);
-            let (o, d) = camera_ray(&scene.camera, w, h, x, y);
-            let hit = bvh.closest(o, d, 100.0).expect("the ray hits the sphere");
-            assert_eq!(hit.object as usize, k);
-            let m = &scene.materials[scene.objects[k].material];
-            let truth = light
-                * gltf_brdf_cos_ior(
-                    m.base_color.truncate(),
-                    m.metallic,
-                    m.roughness,
-                    m.specular_color,
-                    m.specular_factor,
-                    judged_ior(m),
-                    hit.shading_normal,
-                    light_dir,
-                    -d,
-                );
-            let got = pixel(&px, w, x, y).truncate();
-            for ch in 0..3 {
-                let err = (srgb_code(got[ch]) - srgb_code(truth[ch])).abs();
-                if err > worst {
-                    worst = err;
-                    if err > 2.0 {
-                        eprintln!(
-                            "sphere m{row} r{col} ({x},{y}) ch{ch}: gpu {} truth {} ({err:.2} codes)",
-                            got[ch], truth[ch]
-                        );
+        // Pixels around the sphere's centre (and its highlight), each judged on its own ray.
+        let mut spots = vec![to_pixel(c)];
+        if highlights {
+            let half = (light_dir + (scene.camera.eye - c).normalize()).normalize();
+            spots.push(to_pixel(c + 0.4 * half));
+        }
+        for (cx, cy) in spots {
+            for (dx, dy) in [(0i32, 0i32), (-3, 0), (3, 0), (0, -3), (0, 3)] {
+                let (x, y) = ((cx + dx) as u32, (cy + dy) as u32);
+                let (o, d) = camera_ray(&scene.camera, w, h, x, y);
+                let hit = bvh.closest(o, d, 100.0).expect("the ray hits the sphere");
+                assert_eq!(hit.object as usize, k);
+                let m = &scene.materials[scene.objects[k].material];
+                let truth = light * truth(m, hit.shading_normal, light_dir, -d);
+                let got = pixel(&px, w, x, y).truncate();
+                for ch in 0..3 {
+                    let err = (srgb_code(got[ch]) - srgb_code(truth[ch])).abs();
+                    if err > worst {
+                        worst = err;
+                        if err > 2.0 {
+                            eprintln!(
+                                "sphere m{row} r{col} ({x},{y}) ch{ch}: gpu {} truth {} ({err:.2} codes)",
+                                got[ch], truth[ch]
+                            );
+                        }
                     }
                 }
             }
@@ -188,6 +209,69 @@ fn spheres_against_the_spec_brdf(
     }
     assert_clean(ctx);
     worst
+}
+
+/// `KHR_materials_clearcoat`: a grid of coated spheres, coat factor 0, 0.25, 0.5 and 1 (rows 0-3;
+/// row 4 a coated metal, a coat factor and roughness from textures, and the coat over a rough
+/// base) against the extension's layering of the specification's BRDF
+/// (`reference::clearcoat_cos`), judged at the centres and the highlights. Negative control:
+/// judged without the coat, the coated rows are far off.
+#[test]
+fn clearcoat_spheres_match_the_spec_layering() {
+    let Some(ctx) = context("clearcoat_spheres_match_the_spec_layering") else {
+        return;
+    };
+    // A texel of 128 / 255 in the coat's textures (R for the factor, G for the roughness).
+    let texel = 128.0 / 255.0;
+    let grid = |b: &mut SceneBuilder, row: u32, col: u32| {
+        let mut m = Material {
+            name: format!("coat {row} {col}"),
+            base_color: Vec4::new(0.6, 0.1, 0.05, 1.0),
+            roughness: 0.6,
+            ..Default::default()
+        };
+        m.clearcoat.roughness = [0.15, 0.3, 0.5, 0.7, 1.0][col as usize];
+        m.clearcoat.factor = [0.0, 0.25, 0.5, 1.0, 1.0][row as usize];
+        if row == 4 {
+            let constant = |b: &mut SceneBuilder| {
+                let v = 128;
+                b.texture(
+                    procedural::checker_texture(4, 1, [v, v, v, 255], [v, v, v, 255]),
+                    SamplerInfo::default(),
+                )
+            };
+            match col {
+                0 | 1 => {
+                    m.metallic = 1.0;
+                    m.roughness = 0.4;
+                    m.base_color = Vec4::new(0.9, 0.7, 0.3, 1.0);
+                }
+                2 => m.clearcoat.texture = Some(constant(b)),
+                // Transformed: its coordinates from the material block (no fragment_uv0).
+                3 => {
+                    let mut t = constant(b);
+                    t.transform.scale = [2.0, 3.0];
+                    t.transform.offset = [0.25, 0.5];
+                    m.clearcoat.roughness_texture = Some(t);
+                }
+                _ => m.roughness = 1.0,
+            }
+        }
+        m
+    };
+    let coated = |m: &Material, n: Vec3, l: Vec3, v: Vec3| {
+        let c = &m.clearcoat;
+        let factor = c.factor * if c.texture.is_some() { texel } else { 1.0 };
+        let roughness = c.roughness * if c.roughness_texture.is_some() { texel } else { 1.0 };
+        // The coat follows the geometric normal; on the sphere, the interpolated one.
+        clearcoat_cos(spec_brdf(m, m.ior, n, l, v), factor, roughness, n, l, v)
+    };
+    let worst = spheres_against_the_spec_brdf(&ctx, grid, true, coated);
+    eprintln!("clearcoat grid: worst error {worst:.2} codes (8-bit sRGB)");
+    assert!(worst <= 2.0);
+    let bare = spheres_against_the_spec_brdf(&ctx, grid, true, |m, n, l, v| spec_brdf(m, m.ior, n, l, v));
+    eprintln!("clearcoat grid judged without the coat: worst error {bare:.2} codes");
+    assert!(bare > 10.0, "the coat barely shows: {bare}");
 }
 
 /// `KHR_materials_unlit`: an unlit sphere under a light, beside a lit one, shows its base colour

@@ -570,32 +570,32 @@ const MATERIAL_TEXTURES: [u32; crate::scene::TEX_SLOTS] = [
     binding("specular_color_tex"),
     binding("height_tex"),
     binding("light_map_tex"),
+    binding("clearcoat_tex"),
+    binding("clearcoat_roughness_tex"),
+    binding("clearcoat_normal_tex"),
 ];
-/// Per shadow slot: the comparison sampler, the raw depth, the cube and the cube's raw depth.
-const SHADOW_SLOTS: [[u32; 4]; MAX_SHADOWED] = [
+/// Per shadow slot: the comparison sampler, the raw depth (a cube slot's six faces as layers)
+/// and the cube.
+const SHADOW_SLOTS: [[u32; 3]; MAX_SHADOWED] = [
     [
         binding("shadow_cmp0"),
         binding("shadow_depth0"),
         binding("shadow_cube0"),
-        binding("shadow_cube_depth0"),
     ],
     [
         binding("shadow_cmp1"),
         binding("shadow_depth1"),
         binding("shadow_cube1"),
-        binding("shadow_cube_depth1"),
     ],
     [
         binding("shadow_cmp2"),
         binding("shadow_depth2"),
         binding("shadow_cube2"),
-        binding("shadow_cube_depth2"),
     ],
     [
         binding("shadow_cmp3"),
         binding("shadow_depth3"),
         binding("shadow_cube3"),
-        binding("shadow_cube_depth3"),
     ],
 ];
 const _: () = assert!(
@@ -1104,9 +1104,13 @@ impl ForwardPass {
             );
         }
         p.record(move |ctx| {
+            // Per slot: the sampled view, and the layers view (a cube's faces, for its raw depth).
             let shadow_views = shadows
                 .iter()
-                .map(|&h| Ok(ctx.image(h)?.sampled_array_view()))
+                .map(|&h| {
+                    let image = ctx.image(h)?;
+                    Ok((image.sampled_array_view(), image.attachment_view()))
+                })
                 .collect::<Result<Vec<_>>>()?;
             let ibl_views = match ibl {
                 Some((sampler, i)) => Some((
@@ -1185,7 +1189,7 @@ impl ForwardPass {
             }
             let cmd = &mut *ctx.cmd;
             // One descriptor list reused for every draw.
-            let mut descriptors = Vec::with_capacity(2 + MATERIAL_TEXTURES.len() + 4 * MAX_SHADOWED + 3);
+            let mut descriptors = Vec::with_capacity(3 + MATERIAL_TEXTURES.len() + 3 * MAX_SHADOWED + 3);
             // One draw of `order`'s entry with `pipeline` bound.
             let mut draw = |cmd: &mut crate::vk::Cmd,
                             pipeline: &Pipeline,
@@ -1216,16 +1220,17 @@ impl ForwardPass {
                 descriptors.extend(MATERIAL_TEXTURES.iter().enumerate().map(|(k, &b)| (b, tex(k))));
                 if let (Some((cmp, raw)), Some((flat, cube))) = (&self.shadow_samplers, &self.placeholders) {
                     let layout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-                    for (k, &[cmp_b, depth_b, cube_b, cube_depth_b]) in SHADOW_SLOTS.iter().enumerate() {
-                        let (map, cube_view) = match (shadow_views.get(k), self.options.shadowed[k]) {
-                            (Some(&v), Some((_, true))) => (flat.sampled_array_view(), v),
-                            (Some(&v), _) => (v, cube.view()),
-                            (None, _) => (flat.sampled_array_view(), cube.view()),
+                    for (k, &[cmp_b, depth_b, cube_b]) in SHADOW_SLOTS.iter().enumerate() {
+                        let flat = flat.sampled_array_view();
+                        let (map, raw_view, cube_view) = match (shadow_views.get(k), self.options.shadowed[k])
+                        {
+                            (Some(&(v, faces)), Some((_, true))) => (flat, faces, v),
+                            (Some(&(v, _)), _) => (v, v, cube.view()),
+                            (None, _) => (flat, flat, cube.view()),
                         };
                         descriptors.push((cmp_b, Descriptor::Texture(map, cmp, layout)));
-                        descriptors.push((depth_b, Descriptor::Texture(map, raw, layout)));
+                        descriptors.push((depth_b, Descriptor::Texture(raw_view, raw, layout)));
                         descriptors.push((cube_b, Descriptor::Texture(cube_view, cmp, layout)));
-                        descriptors.push((cube_depth_b, Descriptor::Texture(cube_view, raw, layout)));
                     }
                 }
                 if let Some((sampler, specular, dfg, irradiance)) = ibl_views {

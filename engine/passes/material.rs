@@ -125,6 +125,36 @@ pub const FEATURES: &[Feature] = &[
         textured: false,
     },
     Feature {
+        name: "clearcoat",
+        bit: config::FEATURE_CLEARCOAT,
+        used_by: |m| m.clearcoat.is_on(),
+        textured: false,
+    },
+    Feature {
+        name: "clearcoat_map",
+        bit: config::FEATURE_CLEARCOAT_MAP,
+        used_by: |m| m.clearcoat.is_on() && m.clearcoat.texture.is_some(),
+        textured: true,
+    },
+    Feature {
+        name: "clearcoat_roughness_map",
+        bit: config::FEATURE_CLEARCOAT_ROUGHNESS_MAP,
+        used_by: |m| m.clearcoat.is_on() && m.clearcoat.roughness_texture.is_some(),
+        textured: true,
+    },
+    Feature {
+        name: "clearcoat_normal_map",
+        bit: config::FEATURE_CLEARCOAT_NORMAL_MAP,
+        used_by: |m| m.clearcoat.is_on() && m.clearcoat.normal_texture.is_some(),
+        textured: true,
+    },
+    Feature {
+        name: "fragment_uv0",
+        bit: config::FEATURE_FRAGMENT_UV0,
+        used_by: fragment_uv0,
+        textured: true,
+    },
+    Feature {
         name: "parallax_clip",
         bit: config::FEATURE_PARALLAX_CLIP,
         used_by: |m| parallax_mode(m) != 0 && m.parallax.clip,
@@ -143,6 +173,24 @@ pub const FEATURES: &[Feature] = &[
         textured: true,
     },
 ];
+
+/// Whether `m` samples a texture whose coordinates the fragment stage computes (the slots from
+/// `TEX_CLEARCOAT` on: the vertex stage's outputs are full) and every such texture reads
+/// TEXCOORD_0 untransformed ([`config::FEATURE_FRAGMENT_UV0`]).
+fn fragment_uv0(m: &Material) -> bool {
+    let c = &m.clearcoat;
+    let sampled: Vec<&crate::scene::TextureRef> = match c.is_on() {
+        true => [&c.texture, &c.roughness_texture, &c.normal_texture]
+            .into_iter()
+            .flatten()
+            .collect(),
+        false => Vec::new(),
+    };
+    !sampled.is_empty()
+        && sampled
+            .iter()
+            .all(|t| t.tex_coord == 0 && t.transform == crate::scene::UvTransform::default())
+}
 
 /// A feature the lighting pass sets from its anti-aliasing settings and the material (one
 /// include and one bit, as a [`Feature`]).
@@ -308,6 +356,42 @@ mod tests {
         };
         assert!(!textured(features_of(&masked)));
         assert!(textured(config::PARALLAX_POM << config::FEATURE_PARALLAX_SHIFT));
+    }
+
+    #[test]
+    fn clear_coats_pay_for_their_maps_and_coordinates() {
+        let tex = TextureRef {
+            image: 0,
+            sampler: 0,
+            tex_coord: 0,
+            transform: Default::default(),
+        };
+        let mut coated = Material::default();
+        coated.clearcoat.factor = 1.0;
+        assert_eq!(feature_names(features_of(&coated)), ["clearcoat"]);
+        assert!(!textured(features_of(&coated)));
+        // A map on TEXCOORD_0 untransformed: no reads of the UV set or transform per fragment.
+        coated.clearcoat.texture = Some(tex);
+        assert_eq!(
+            feature_names(features_of(&coated)),
+            ["clearcoat", "clearcoat_map", "fragment_uv0"]
+        );
+        assert!(textured(features_of(&coated)));
+        // A transformed (or second-set) coat map takes them from the material block.
+        coated.clearcoat.normal_texture = Some(TextureRef {
+            transform: crate::scene::UvTransform {
+                scale: [2.0, 2.0],
+                ..Default::default()
+            },
+            ..tex
+        });
+        assert_eq!(
+            feature_names(features_of(&coated)),
+            ["clearcoat", "clearcoat_map", "clearcoat_normal_map"]
+        );
+        // Without a coat its maps are not sampled.
+        coated.clearcoat.factor = 0.0;
+        assert_eq!(features_of(&coated), 0);
     }
 
     #[test]

@@ -715,3 +715,33 @@ pub fn gltf_brdf_cos_ior(
     let metal = schlick(base, Vec3::ONE) * d * vis;
     (dielectric * (1.0 - metallic) + metal * metallic) * nl
 }
+
+/// `KHR_materials_clearcoat` over a base material, from the extension's specification:
+/// `coated = mix(base, clearcoat_brdf, clearcoat · Fc)`, the layer `clearcoat_brdf` Appendix B's
+/// `specular_brdf` (D · V, no Fresnel) on the coat's normal `nc` with α = roughness², and the
+/// weight's Fresnel Fc = 0.04 + 0.96 (1 − |v · nc|)⁵ (IOR 1.5, at the view, not the half
+/// vector). `base_cos` is the base material's f · (n · l) at the same directions (for instance
+/// [`gltf_brdf_cos_ior`] on the base's own normal); the result is the coated f · cos, each layer
+/// with its own cosine.
+pub fn clearcoat_cos(base_cos: Vec3, factor: f32, roughness: f32, nc: Vec3, l: Vec3, v: Vec3) -> Vec3 {
+    let (nc, l, v) = (nc.normalize(), l.normalize(), v.normalize());
+    let fc = 0.04 + 0.96 * (1.0 - nc.dot(v).abs()).powi(5);
+    let weight = factor.clamp(0.0, 1.0) * fc;
+    let nl = nc.dot(l);
+    let layer = if nl <= 0.0 {
+        0.0
+    } else {
+        let nv = nc.dot(v).abs();
+        let nh = nc.dot((l + v).normalize());
+        let alpha = roughness.clamp(0.0, 1.0).powi(2);
+        let a2 = (alpha * alpha).max(1e-7);
+        let d = if nh > 0.0 {
+            a2 / (std::f32::consts::PI * (nh * nh * (a2 - 1.0) + 1.0).powi(2))
+        } else {
+            0.0
+        };
+        let g1 = |x: f32| 2.0 * x / (x + (a2 + (1.0 - a2) * x * x).sqrt());
+        d * g1(nl) * g1(nv) / (4.0 * nl * nv).max(1e-12) * nl
+    };
+    base_cos * (1.0 - weight) + Vec3::splat(weight * layer)
+}

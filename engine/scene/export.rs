@@ -151,6 +151,13 @@ pub fn write_gltf(scene: &Scene, path: &Path) -> Result<()> {
             if m.unlit {
                 ext.push("\"KHR_materials_unlit\":{}".to_string());
             }
+            if m.clearcoat.is_on() {
+                ext.push(format!(
+                    "\"KHR_materials_clearcoat\":{{\"clearcoatFactor\":{},\"clearcoatRoughnessFactor\":{}}}",
+                    num(m.clearcoat.factor.clamp(0.0, 1.0)),
+                    num(m.clearcoat.roughness.clamp(0.0, 1.0))
+                ));
+            }
             let ext = if ext.is_empty() {
                 String::new()
             } else {
@@ -259,6 +266,9 @@ pub fn write_gltf(scene: &Scene, path: &Path) -> Result<()> {
     }
     if scene.materials.iter().any(|m| m.ior != 1.5) {
         used.push("\"KHR_materials_ior\"");
+    }
+    if scene.materials.iter().any(|m| m.clearcoat.is_on()) {
+        used.push("\"KHR_materials_clearcoat\"");
     }
     if scene.materials.iter().any(|m| m.unlit) {
         used.push("\"KHR_materials_unlit\"");

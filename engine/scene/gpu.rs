@@ -53,8 +53,10 @@ pub struct MaterialGpu {
     pub params3: [f32; 4],
     /// parallax: fixed layers (0: by the view angle), min layers, max layers, binary steps.
     pub params4: [f32; 4],
+    /// `KHR_materials_clearcoat`: factor, roughness, normal scale, the coat's F₀.
+    pub params5: [f32; 4],
     /// Texture coordinate set of slot k at `[k / 4][k % 4]`.
-    pub tex_coords: [[f32; 4]; 3],
+    pub tex_coords: [[f32; 4]; TEX_SLOTS.div_ceil(4)],
     /// 2x3 UV transforms (two rows each) of the texture slots.
     pub uv_transforms: [[f32; 4]; 2 * TEX_SLOTS],
 }
@@ -67,12 +69,15 @@ assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
     params2,
     params3,
     params4,
+    params5,
     tex_coords,
     uv_transforms: "uv_xform",
 });
 
 /// Per texture slot (`TEX_BASE` ..): whether its texels are sRGB-encoded colours.
-const SLOT_SRGB: [bool; TEX_SLOTS] = [true, false, false, true, false, false, true, false, false];
+const SLOT_SRGB: [bool; TEX_SLOTS] = [
+    true, false, false, true, false, false, true, false, false, false, false, false,
+];
 
 /// How an image is uploaded for a slot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -480,7 +485,7 @@ fn slot_uploads(scene: &Scene, m: &Material) -> [(Upload, bool); TEX_SLOTS] {
 fn material_gpu(m: &Material) -> MaterialGpu {
     let refs = m.textures();
     let mut flags = 0u32;
-    let mut tex_coords = [[0.0f32; 4]; 3];
+    let mut tex_coords = [[0.0f32; 4]; TEX_SLOTS.div_ceil(4)];
     let mut uv_transforms = [[0.0f32; 4]; 2 * TEX_SLOTS];
     for (i, r) in refs.iter().enumerate() {
         let t = r.map(|r| r.transform).unwrap_or_default();
@@ -522,6 +527,12 @@ fn material_gpu(m: &Material) -> MaterialGpu {
             m.parallax.min_steps.max(1) as f32,
             m.parallax.max_steps.max(1) as f32,
             m.parallax.binary_steps as f32,
+        ],
+        params5: [
+            m.clearcoat.factor,
+            m.clearcoat.roughness,
+            m.clearcoat.normal_scale,
+            super::Clearcoat::F0,
         ],
         tex_coords,
         uv_transforms,
@@ -915,7 +926,9 @@ impl GpuScene {
             .push(ctx.create_sampler("default sampler", &SamplerDesc::default())?);
         let default_sampler = self.samplers.len() - 1;
         let (white, flat, black) = (first_default, first_default + 1, first_default + 2);
-        let fallback: [usize; TEX_SLOTS] = [white, flat, white, black, white, white, white, white, black];
+        let fallback: [usize; TEX_SLOTS] = [
+            white, flat, white, black, white, white, white, white, black, white, white, flat,
+        ];
         self.bindings = slots
             .into_iter()
             .map(|b| {

@@ -318,9 +318,55 @@ pub struct Material {
     pub double_sided: bool,
     /// Procedural checker frequency over UV0 (0: none); for embedded scenes.
     pub checker: f32,
+    /// `KHR_materials_clearcoat`: a clear coat over the material (none at factor 0).
+    pub clearcoat: Clearcoat,
     /// The material extensions of the file's material that the engine does not implement (named
     /// in the scene's warnings too; drawn without them).
     pub ignored_extensions: Vec<String>,
+}
+
+/// `KHR_materials_clearcoat`: a clear dielectric coat (IOR 1.5) over the material, lit as a
+/// second GGX specular layer with its own roughness and normal. The layers under it (emission
+/// included) are weighted by 1 − factor · F_c(n_c · v), F_c Schlick's Fresnel of F₀ 0.04; the
+/// coat's lobe by factor · F_c (the specification's `fresnel_coat`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clearcoat {
+    /// `clearcoatFactor` (0: no coat).
+    pub factor: f32,
+    /// `clearcoatRoughness` (perceptual).
+    pub roughness: f32,
+    /// `clearcoatTexture` (linear): R scales the factor.
+    pub texture: Option<TextureRef>,
+    /// `clearcoatRoughnessTexture` (linear): G scales the roughness.
+    pub roughness_texture: Option<TextureRef>,
+    /// `clearcoatNormalTexture` (tangent space, linear): the coat's own normal; without it the
+    /// coat follows the geometric normal, not the base's normal map.
+    pub normal_texture: Option<TextureRef>,
+    /// The coat's normal map xy scale.
+    pub normal_scale: f32,
+}
+
+impl Default for Clearcoat {
+    fn default() -> Self {
+        Self {
+            factor: 0.0,
+            roughness: 0.0,
+            texture: None,
+            roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+        }
+    }
+}
+
+impl Clearcoat {
+    /// The coat's F₀: ((1.5 − 1) / (1.5 + 1))² = 0.04 (the specification's fixed IOR).
+    pub const F0: f32 = 0.04;
+
+    /// Whether the material has a coat at all.
+    pub fn is_on(&self) -> bool {
+        self.factor > 0.0
+    }
 }
 
 impl Material {
@@ -366,6 +412,7 @@ impl Default for Material {
             alpha_cutoff: 0.5,
             double_sided: false,
             checker: 0.0,
+            clearcoat: Clearcoat::default(),
             ignored_extensions: Vec::new(),
         }
     }
@@ -394,6 +441,9 @@ impl Material {
             self.specular_color_texture.as_ref(),
             self.height_texture.as_ref(),
             self.light_map.as_ref(),
+            self.clearcoat.texture.as_ref(),
+            self.clearcoat.roughness_texture.as_ref(),
+            self.clearcoat.normal_texture.as_ref(),
         ]
     }
 
@@ -409,6 +459,9 @@ impl Material {
             &mut self.specular_color_texture,
             &mut self.height_texture,
             &mut self.light_map,
+            &mut self.clearcoat.texture,
+            &mut self.clearcoat.roughness_texture,
+            &mut self.clearcoat.normal_texture,
         ]
     }
 

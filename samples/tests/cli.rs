@@ -1440,7 +1440,7 @@ fn msaa_float_output_is_the_resolved_image_and_bad_counts_are_refused() {
 
 /// `--materials` lists each material with the features it is drawn with and the extensions the
 /// engine ignores: an exported scene with an unlit and an IOR material, and (when the shared
-/// assets are there) ClearCoatTest, whose coated materials name the clear coat.
+/// assets are there) ClearCoatTest, whose coated materials are drawn with the clear coat.
 #[test]
 fn materials_lists_features_and_ignored_extensions() {
     let Some(ctx) = context("materials_cli") else {
@@ -1497,7 +1497,8 @@ fn materials_lists_features_and_ignored_extensions() {
     if let Some(d) = common::asset_dir("ClearCoatTest") {
         let text = list(&d.join("glTF/ClearCoatTest.gltf"));
         assert!(
-            text.contains("\"Simple_Coated\"") && text.contains("ignored: KHR_materials_clearcoat"),
+            text.contains("\"Simple_Coated\": Opaque, features [clearcoat]")
+                && !text.contains("ignored: KHR_materials_clearcoat"),
             "{text}"
         );
     }

@@ -49,8 +49,15 @@
 #define TEX_HEIGHT 7
 // Material texture slot: light map (RGB irradiance, linear, times the material's scale).
 #define TEX_LIGHT_MAP 8
+// Material texture slot: KHR_materials_clearcoat `clearcoatTexture` (R scales the factor).
+#define TEX_CLEARCOAT 9
+// Material texture slot: KHR_materials_clearcoat `clearcoatRoughnessTexture` (G scales the
+// roughness).
+#define TEX_CLEARCOAT_ROUGHNESS 10
+// Material texture slot: KHR_materials_clearcoat `clearcoatNormalTexture` (tangent space).
+#define TEX_CLEARCOAT_NORMAL 11
 // Number of material texture slots.
-#define TEX_SLOTS 9
+#define TEX_SLOTS 12
 
 // Shadow filter (specialisation constant FILTER): one nearest tap.
 #define FILTER_NEAREST 0
@@ -129,6 +136,19 @@
 #define FEATURE_SPECULAR_AA 20
 // Feature bit: KHR_materials_unlit, the lit view shows the base colour alone.
 #define FEATURE_UNLIT 21
+// Feature bit: KHR_materials_clearcoat, a second GGX specular layer over the material.
+#define FEATURE_CLEARCOAT 22
+// Feature bit: the clearcoat texture (R) scales the clearcoat factor.
+#define FEATURE_CLEARCOAT_MAP 23
+// Feature bit: the clearcoat roughness texture (G) scales the clearcoat roughness.
+#define FEATURE_CLEARCOAT_ROUGHNESS_MAP 24
+// Feature bit: the clearcoat layer's own tangent-space normal map.
+#define FEATURE_CLEARCOAT_NORMAL_MAP 25
+// Feature bit (with a texture whose coordinates the fragment stage computes, TEX_CLEARCOAT ..):
+// every such texture reads TEXCOORD_0 untransformed, so the stage reads no UV set or transform
+// from the material block (on lavapipe a per-lane read: a third of a coated, textured surface's
+// cost).
+#define FEATURE_FRAGMENT_UV0 26
 
 // Bump-mapping difference scheme (Material.params3.y): forward texel differences.
 #define BUMP_FORWARD 0

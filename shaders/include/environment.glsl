@@ -74,4 +74,17 @@ EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v, vec3
     return o;
 }
 
+// KHR_materials_clearcoat's layer lit by the environment: the prefiltered radiance along the
+// coat's reflected ray at its roughness's mip, times the coat lobe's directional albedo A + B
+// from the DFG table (the layer has no Fresnel of its own: fresnel_coat weighs it, forward.frag).
+vec3 environment_coat(float roughness, vec3 nc, vec3 v, vec3 p, EnvironmentProbe probe) {
+    float ndv = clamp(dot(nc, v), 1e-4, 1.0);
+    float r = clamp(roughness, 0.0, 1.0);
+    float size = float(textureSize(ibl_dfg, 0).x);
+    vec3 dfg = textureLod(ibl_dfg, (vec2(sqrt(ndv), r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
+    float lod = r * float(textureQueryLevels(ibl_specular) - 1);
+    vec3 radiance = textureLod(ibl_specular, environment_direction(probe, p, reflect(-v, nc)), lod).rgb;
+    return radiance * (dfg.x + dfg.y);
+}
+
 #endif

@@ -6,9 +6,10 @@
 // fetches no normal texture (engine/passes/material.rs picks the bits per material, and the
 // pipeline cache holds one pipeline per feature set in use).
 //
-// The including stage declares the inputs the features read: the material table (M), the push
-// constants (pc.model), the interpolants (v_world, v_uv, v_tangent, v_tex01 .. v_tex8) and the
-// material textures.
+// The including stage declares the inputs the features read: the material values (M), the
+// material block (DRAW_MATERIAL, for what the values do not carry), the push constants
+// (pc.model), the interpolants (v_world, v_uv, v_tangent, v_tex01 .. v_tex8) and the material
+// textures.
 #ifndef TEXMAP_MATERIAL_GLSL
 #define TEXMAP_MATERIAL_GLSL
 
@@ -26,6 +27,10 @@ struct Surface {
     vec3 specular_color;  // KHR_materials_specular colour
     float specular;   // KHR_materials_specular strength
     vec3 irradiance;  // the baked lights' irradiance from the light map (light-mapped only)
+    float clearcoat;  // KHR_materials_clearcoat factor (0: no coat)
+    float clearcoat_roughness;
+    float clearcoat_f0;
+    vec3 clearcoat_n; // the coat's shading normal (world)
 };
 
 #include "material/parallax.glsl"
@@ -48,6 +53,7 @@ struct Surface {
 #include "material/bump_map.glsl"
 #include "material/light_map.glsl"
 #include "material/specular_aa.glsl"
+#include "material/clearcoat.glsl"
 
 // The base colour and coverage: may discard (alpha test).
 Surface material_color(vec4 factor) {
@@ -96,6 +102,22 @@ void material_shading(inout Surface s, vec3 n, vec3 emissive_factor) {
     }
     if (HAS_FEATURE(FEATURE_SPECULAR_AA)) {
         feature_specular_aa(s);
+    }
+    s.clearcoat = 0.0;
+    s.clearcoat_roughness = 0.0;
+    s.clearcoat_f0 = 0.04;
+    s.clearcoat_n = s.ng;
+    if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
+        feature_clearcoat(s);
+        if (HAS_FEATURE(FEATURE_CLEARCOAT_MAP)) {
+            feature_clearcoat_map(s);
+        }
+        if (HAS_FEATURE(FEATURE_CLEARCOAT_ROUGHNESS_MAP)) {
+            feature_clearcoat_roughness_map(s);
+        }
+        if (HAS_FEATURE(FEATURE_CLEARCOAT_NORMAL_MAP)) {
+            feature_clearcoat_normal_map(s);
+        }
     }
     s.irradiance = vec3(0.0);
     if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {

@@ -45,7 +45,8 @@ struct Material {
     vec4 params2;       // x: roughness, y: checker frequency, z: specular factor, w: light-map scale
     vec4 params3;       // x: bump scale (world), y: bump scheme, z: height scale (uv), w: texture flags
     vec4 params4;       // parallax: x fixed layers (0: by angle), y min layers, z max layers, w binary steps
-    vec4 tex_coords[3]; // UV set of texture slot k at [k / 4][k % 4]
+    vec4 params5;       // clearcoat: x factor, y roughness, z normal scale, w the coat's F0
+    vec4 tex_coords[(TEX_SLOTS + 3) / 4]; // UV set of texture slot k at [k / 4][k % 4]
     vec4 uv_xform[2 * TEX_SLOTS];  // two rows of a 2x3 affine transform per texture slot
 };
 
@@ -137,6 +138,31 @@ vec3 brdf_gltf_scaled(Brdf b, vec3 n, vec3 l, vec3 v, vec3 scale_d, vec3 scale_m
 
 vec3 brdf_gltf(Brdf b, vec3 n, vec3 l, vec3 v) {
     return brdf_gltf_scaled(b, n, l, v, vec3(1.0), vec3(1.0));
+}
+
+// KHR_materials_clearcoat's layer: the specification's specular_brdf (D V, no Fresnel) on the
+// coat's normal nc with alpha = clearcoat roughness^2, times (nc.l); 0 below the coat's horizon.
+float coat_brdf_cos(vec3 nc, vec3 l, vec3 v, float alpha) {
+    float ndl = dot(nc, l);
+    if (ndl <= 0.0) {
+        return 0.0;
+    }
+    float ndv = abs(dot(nc, v));
+    float ndh = max(dot(nc, normalize(l + v)), 0.0);
+    float a2 = max(alpha * alpha, 1e-7);
+    float dd = ndh * ndh * (a2 - 1.0) + 1.0;
+    float d = a2 * 0.318309886 / (dd * dd);
+    float vis = 1.0 / ((ndl + sqrt(a2 + (1.0 - a2) * ndl * ndl)) * (ndv + sqrt(a2 + (1.0 - a2) * ndv * ndv)));
+    return d * vis * ndl;
+}
+
+// The coat's weight in fresnel_coat (KHR_materials_clearcoat): clearcoat x Schlick's Fresnel of
+// the coat's F0 at the view, f0 + (1 - f0)(1 - |nc.v|)^5. The layers below are scaled by one
+// minus it.
+float coat_weight(float clearcoat, float f0, vec3 nc, vec3 v) {
+    float w1 = 1.0 - abs(dot(nc, v));
+    float w2 = w1 * w1;
+    return clearcoat * (f0 + (1.0 - f0) * w2 * w2 * w1);
 }
 
 // The diffuse reflectance a light map's irradiance is multiplied with: the dielectric lobe's

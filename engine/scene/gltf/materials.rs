@@ -250,6 +250,51 @@ impl Importer<'_> {
         Ok(())
     }
 
+    /// `KHR_materials_clearcoat` on `mat`: the factors (in [0, 1]) and the three textures.
+    fn clearcoat(
+        &self,
+        what: &str,
+        ext: &gltf::json::Value,
+        mat: &mut Material,
+        samplers: &[usize],
+        images: &[usize],
+    ) -> Result<()> {
+        let unit = |key: &str, default: f32| -> Result<f32> {
+            match ext.get(key) {
+                None => Ok(default),
+                Some(v) => match v.as_f64() {
+                    Some(x) if (0.0..=1.0).contains(&x) => Ok(x as f32),
+                    _ => Err(self.err(format!(
+                        "{what}: KHR_materials_clearcoat.{key} must be a number in [0, 1]"
+                    ))),
+                },
+            }
+        };
+        let texture = |key: &str| -> Result<Option<TextureRef>> {
+            ext.get(key)
+                .map(|info| self.extension_texture(what, info, 0, samplers, images))
+                .transpose()
+        };
+        let c = &mut mat.clearcoat;
+        c.factor = unit("clearcoatFactor", 0.0)?;
+        c.roughness = unit("clearcoatRoughnessFactor", 0.0)?;
+        c.texture = texture("clearcoatTexture")?;
+        c.roughness_texture = texture("clearcoatRoughnessTexture")?;
+        c.normal_texture = texture("clearcoatNormalTexture")?;
+        c.normal_scale = match ext.get("clearcoatNormalTexture").and_then(|i| i.get("scale")) {
+            None => 1.0,
+            Some(v) => match v.as_f64() {
+                Some(x) if x.is_finite() => x as f32,
+                _ => {
+                    return Err(self.err(format!(
+                        "{what}: KHR_materials_clearcoat.clearcoatNormalTexture.scale must be a finite number"
+                    )))
+                }
+            },
+        };
+        Ok(())
+    }
+
     fn material(&mut self, m: &gltf::Material, samplers: &[usize], images: &[usize]) -> Result<Material> {
         let what = format!("material {}", m.index().unwrap_or(0));
         let pbr = m.pbr_metallic_roughness();
@@ -332,6 +377,9 @@ impl Importer<'_> {
                 )));
             }
             mat.ior = ior;
+        }
+        if let Some(ext) = m.extension_value("KHR_materials_clearcoat") {
+            self.clearcoat(&what, ext, &mut mat, samplers, images)?;
         }
         mat.unlit = m.unlit();
         if let Some(ext) = m.extensions() {

@@ -118,7 +118,9 @@ impl Importer<'_> {
         let mut list = Vec::new();
         for p in mesh.primitives() {
             let material = p.material().index().unwrap_or(default_material);
-            let normal_mapped = scene.materials[material].normal_texture.is_some();
+            // A clearcoat normal map needs the tangent frame too (the specification).
+            let m = &scene.materials[material];
+            let normal_mapped = m.normal_texture.is_some() || m.clearcoat.normal_texture.is_some();
             if let Some((m, influences)) = self.primitive(mesh, &p, buffers, weights, normal_mapped)? {
                 scene.meshes.push(m);
                 let index = scene.meshes.len() - 1;

@@ -57,6 +57,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",
     "KHR_materials_unlit",
+    "KHR_materials_clearcoat",
     EXT_MESH_GPU_INSTANCING,
     TEXMAP_SURFACE_MAPS,
 ];

@@ -184,7 +184,7 @@ impl Importer<'_> {
         // Parse, check what gltf-json's validation indexes without bounds checks (it panics on a
         // POSITION accessor index out of range), then validate.
         let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| self.err(format!("{e}")))?;
-        let json = raw.document.into_json();
+        let mut json = raw.document.into_json();
         // asset.version is "<major>.<minor>"; this importer reads major version 2, and a file
         // whose minVersion is above 2.0 needs features it does not know.
         let major = |v: &str| v.split('.').next().and_then(|m| m.parse::<u32>().ok());
@@ -208,6 +208,10 @@ impl Importer<'_> {
                 return Err(self.err(unsupported_required(ext)));
             }
         }
+        // The supported ones the engine reads itself (from the raw extension values) are
+        // unknown to gltf-json, whose validation would refuse them as required: checked here.
+        json.extensions_required
+            .retain(|e| gltf::json::extensions::ENABLED_EXTENSIONS.contains(&e.as_str()));
         for (m, mesh) in json.meshes.iter().enumerate() {
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let bad = prim
