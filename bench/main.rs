@@ -396,6 +396,7 @@ mod cascades;
 mod culling;
 mod ibl;
 mod lightmap;
+mod materials;
 mod overhead;
 mod parallax;
 mod peers;
@@ -417,6 +418,7 @@ fn all_cases(quick: bool, peers: &Path, msaa_counts: &[u32]) -> Vec<Case> {
     v.extend(accumulation::accumulation_cases(quick));
     v.extend(accumulation::precision_cases(quick));
     v.extend(bump::bump_cases(quick));
+    v.extend(materials::material_cases(quick));
     v.extend(lightmap::lightmap_cases(quick));
     v.extend(alpha_mips::alpha_mips_cases(quick));
     v.extend(parallax::parallax_cases(quick));
