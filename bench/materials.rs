@@ -1,7 +1,8 @@
 //! Material features: the cost of each on a surface filling the 1280x720 frame (GPU ms, and the
 //! ratio to the fill floor row of the same run), and its error against the specification's BRDF
-//! on the CPU (`reference::gltf_brdf_cos_ior`, `reference::clearcoat_cos`): the mean of 4,096
-//! pixels' worst channel difference in 8-bit sRGB codes.
+//! on the CPU (`reference::gltf_brdf_cos_ior`, `reference::clearcoat_cos`,
+//! `reference::sheen::sheen_cos`): the mean of 4,096 pixels' worst channel difference in 8-bit
+//! sRGB codes.
 
 use super::*;
 
@@ -96,6 +97,12 @@ fn brdf_error(ctx: &Context, scene: &Scene) -> Result<f64> {
                 l,
                 -d,
             );
+            let sh = &m.sheen;
+            let base = if sh.is_on() {
+                texmap::reference::sheen::sheen_cos(base, sh.color, sh.roughness, n_up, l, -d)
+            } else {
+                base
+            };
             let c = &m.clearcoat;
             let f = if c.is_on() {
                 let factor = c.factor * if c.texture.is_some() { texel } else { 1.0 };
@@ -139,8 +146,12 @@ pub(super) fn material_cases(quick: bool) -> Vec<Case> {
         base_color_texture: coat_maps.clearcoat.texture,
         ..base.clone()
     };
+    let mut sheen = base.clone();
+    sheen.sheen.color = Vec3::new(1.0, 0.9, 0.8);
+    sheen.sheen.roughness = 0.5;
     let mut configs = vec![("base", base), ("clearcoat", coat)];
     if !quick {
+        configs.push(("sheen", sheen));
         configs.push(("base-textured", base_textured));
         configs.push(("clearcoat-maps", coat_maps));
     }

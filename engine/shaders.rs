@@ -356,7 +356,8 @@ mod tests {
         assert_eq!(m.binding("shadow_cube3").unwrap().binding, 17);
         assert_eq!(m.binding("light_map_tex").unwrap().binding, 22);
         assert_eq!(m.binding("clearcoat_normal_tex").unwrap().binding, 28);
-        assert_eq!(m.bindings.len(), 26);
+        assert_eq!(m.binding("sheen_roughness_tex").unwrap().binding, 31);
+        assert_eq!(m.bindings.len(), 28);
         // The largest lighting pipeline (every fragment-stage binding, and the instanced vertex
         // stage's transforms) fits one push-descriptor set: maxPushDescriptors is 32 on lavapipe
         // and on common desktop drivers.

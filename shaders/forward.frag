@@ -79,6 +79,8 @@ layout(set = 0, binding = 22) uniform sampler2D light_map_tex;
 layout(set = 0, binding = 26) uniform sampler2D clearcoat_tex;
 layout(set = 0, binding = 27) uniform sampler2D clearcoat_roughness_tex;
 layout(set = 0, binding = 28) uniform sampler2D clearcoat_normal_tex;
+layout(set = 0, binding = 29) uniform sampler2D sheen_color_tex;
+layout(set = 0, binding = 31) uniform sampler2D sheen_roughness_tex;  // (30: forward.vert's Instances)
 layout(push_constant) uniform Push {
     mat4 model;
     uint material;
@@ -144,6 +146,12 @@ MaterialValues draw_values;
 float coat_w = 0.0;
 vec3 coat_n = vec3(0.0, 0.0, 1.0);
 float coat_alpha = 0.0;
+// KHR_materials_sheen at this fragment (include/material/sheen.glsl): its colour, roughness, the
+// colour's largest component and the layers' albedo scaling at the view, 1 - max E(n.v).
+vec3 sheen_color = vec3(0.0);
+float sheen_rough = 0.0;
+float sheen_max = 0.0;
+float sheen_scale_v = 1.0;
 vec3 reflectance(Brdf b, vec3 n, vec3 l, vec3 v) {
 #ifdef IBL
     vec3 f = SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0))
@@ -151,6 +159,11 @@ vec3 reflectance(Brdf b, vec3 n, vec3 l, vec3 v) {
 #else
     vec3 f = SHADING == 1 ? b.base * (0.318309886 * max(dot(n, l), 0.0)) : brdf_gltf(b, n, l, v);
 #endif
+    if (HAS_FEATURE(FEATURE_SHEEN)) {
+        // The sheen's lobe over the material, which keeps what the lobe's albedo leaves.
+        float scale = max(min(sheen_scale_v, 1.0 - sheen_max * sheen_albedo(max(dot(n, l), 0.0), sheen_rough)), 0.0);
+        f = f * scale + sheen_color * sheen_brdf_cos(n, l, v, sheen_rough);
+    }
     if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
         // fresnel_coat: the material under the coat, the coat's lobe over it.
         f = f * (1.0 - coat_w) + vec3(coat_w * coat_brdf_cos(coat_n, l, v, coat_alpha));
@@ -572,6 +585,15 @@ void main() {
 
     Brdf brdf = brdf_inputs(base.rgb, s.metallic, s.roughness, s.specular_color, s.specular, M.emissive.w);
     vec3 v = normalize(draw_camera_pos() - v_world);
+    float sheen_e = 0.0;  // the sheen lobe's albedo at the view
+    if (HAS_FEATURE(FEATURE_SHEEN)) {
+        sheen_color = clamp(s.sheen_color, 0.0, 1.0);
+        sheen_rough = clamp(s.sheen_roughness, 0.0, 1.0);
+        sheen_max = max(sheen_color.r, max(sheen_color.g, sheen_color.b));
+        sheen_e = sheen_albedo(abs(dot(n, v)), sheen_rough);
+        // At least 0: at grazing views the albedo of a smooth sheen passes 1 (include/material/sheen.glsl).
+        sheen_scale_v = max(1.0 - sheen_max * sheen_e, 0.0);
+    }
     if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
         coat_n = s.clearcoat_n;
         coat_w = coat_weight(clamp(s.clearcoat, 0.0, 1.0), s.clearcoat_f0, coat_n, v);
@@ -598,7 +620,14 @@ void main() {
         out_color = vec4((VIEW == 6 ? env.specular : env.diffuse) * occlusion, 1.0);
         return;
     }
-    vec3 color = (env.specular + env.diffuse) * occlusion + emissive;
+    vec3 color = (env.specular + env.diffuse) * occlusion;
+    if (HAS_FEATURE(FEATURE_SHEEN)) {
+        // The layers below keep 1 - max E(n.v); the sheen lobe reflects the environment's mean
+        // radiance over the hemisphere, irradiance / pi, times its albedo (exact for a uniform
+        // environment; the lobe's own shape is not prefiltered).
+        color = color * sheen_scale_v + sheen_color * sheen_e * environment_irradiance(n) * (0.318309886 * occlusion);
+    }
+    color += emissive;
     if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
         // The layers under the coat (emission included: the specification puts the coat above
         // it), then the coat's own reflection of the environment.
@@ -606,7 +635,11 @@ void main() {
               + coat_w * environment_coat(s.clearcoat_roughness, coat_n, v, v_world, u.probe) * occlusion;
     }
 #else
-    vec3 color = draw_ambient() * base.rgb * occlusion + emissive;
+    vec3 color = draw_ambient() * base.rgb * occlusion;
+    if (HAS_FEATURE(FEATURE_SHEEN)) {
+        color = color * sheen_scale_v + sheen_color * sheen_e * draw_ambient() * occlusion;
+    }
+    color += emissive;
     if (HAS_FEATURE(FEATURE_CLEARCOAT)) {
         // The constant ambient reflected by the coat as if its lobe's albedo were 1 (an ambient
         // term is no environment; with image-based lighting the coat reflects the real one).
@@ -630,7 +663,7 @@ void main() {
         return;
     }
     if (HAS_FEATURE(FEATURE_LIGHT_MAP)) {
-        color += s.irradiance * brdf_diffuse(brdf) * (1.0 - coat_w);
+        color += s.irradiance * brdf_diffuse(brdf) * sheen_scale_v * (1.0 - coat_w);
     }
     for (int i = 0; i < NUM_DIRECTIONAL; ++i) {
         if (LIVE(i)) {

@@ -142,8 +142,8 @@ fn b_screen_is_the_b_ground_filling_the_frame() {
     }
 }
 
-/// `KHR_materials_clearcoat`'s factors survive an export and import; a material without a coat
-/// gains none.
+/// `KHR_materials_clearcoat`'s and `KHR_materials_sheen`'s factors survive an export and
+/// import; a material without them gains none.
 #[test]
 fn clear_coats_round_trip_through_gltf() {
     let mut b = procedural::SceneBuilder::new();
@@ -154,6 +154,8 @@ fn clear_coats_round_trip_through_gltf() {
     };
     paint.clearcoat.factor = 0.8;
     paint.clearcoat.roughness = 0.25;
+    paint.sheen.color = glam::Vec3::new(0.5, 0.25, 1.0);
+    paint.sheen.roughness = 0.75;
     let paint = b.material(paint);
     let bare = b.material(texmap::scene::Material {
         name: "bare".into(),
@@ -165,5 +167,7 @@ fn clear_coats_round_trip_through_gltf() {
     let find = |name: &str| back.materials.iter().find(|m| m.name == name).unwrap();
     let c = &find("paint").clearcoat;
     assert_eq!((c.factor, c.roughness), (0.8, 0.25));
-    assert!(!find("bare").clearcoat.is_on());
+    let sh = &find("paint").sheen;
+    assert_eq!((sh.color, sh.roughness), (glam::Vec3::new(0.5, 0.25, 1.0), 0.75));
+    assert!(!find("bare").clearcoat.is_on() && !find("bare").sheen.is_on());
 }

@@ -641,29 +641,29 @@ fn surface_maps_metallic_roughness_and_specular_textures_are_read() {
 /// External URIs are sandboxed to the glTF file's folder: traversal in every form, absolute
 /// paths, schemes, links out of the folder and special files are refused with a clear error that
 /// never shows the bytes of the file it refused; `allow_outside` lets trusted files out.
-/// `KHR_materials_clearcoat`: factors, the three textures (with their UV sets and the coat
-/// normal map's scale) read; a file that requires the extension loads (gltf-json's validation
-/// does not know it); out-of-range factors and a texture out of range are named errors; no
-/// warning calls it unimplemented.
+/// `KHR_materials_clearcoat` and `KHR_materials_sheen`: factors and textures (with their UV
+/// sets and the coat normal map's scale) read; a file that requires the extension loads
+/// (gltf-json's validation does not know it); out-of-range factors and a texture out of range
+/// are named errors; no warning calls them unimplemented.
 #[test]
-fn clearcoat_is_read_and_checked() {
+fn clearcoat_and_sheen_are_read_and_checked() {
     let mut png = Vec::new();
     image::RgbaImage::from_raw(1, 1, vec![200, 100, 50, 255])
         .unwrap()
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
         .unwrap();
-    let with = |coat: &str| {
+    let with_ext = |name: &str, body: &str| {
         finish(
             doc(&TRI, &[0, 1, 2])
                 .replace(
                     "@EXT@",
-                    "\"extensionsUsed\":[\"KHR_materials_clearcoat\"],\"extensionsRequired\":[\"KHR_materials_clearcoat\"],",
+                    &format!("\"extensionsUsed\":[\"{name}\"],\"extensionsRequired\":[\"{name}\"],"),
                 )
                 .replace("@MATERIAL@", ",\"material\":0")
                 .replace(
                     "@MATERIALS@",
                     &format!(
-                        "\"materials\":[{{\"name\":\"paint\",\"extensions\":{{\"KHR_materials_clearcoat\":{coat}}}}}],\
+                        "\"materials\":[{{\"name\":\"paint\",\"extensions\":{{\"{name}\":{body}}}}}],\
                          \"textures\":[{{\"source\":0}}],\
                          \"images\":[{{\"uri\":\"data:image/png;base64,{}\"}}],",
                         b64(&png)
@@ -671,6 +671,7 @@ fn clearcoat_is_read_and_checked() {
                 ),
         )
     };
+    let with = |coat: &str| with_ext("KHR_materials_clearcoat", coat);
     let json = with(
         "{\"clearcoatFactor\":0.75,\"clearcoatRoughnessFactor\":0.2,\"clearcoatTexture\":{\"index\":0},\
          \"clearcoatRoughnessTexture\":{\"index\":0,\"texCoord\":1},\
@@ -709,6 +710,35 @@ fn clearcoat_is_read_and_checked() {
         with("{\"clearcoatFactor\":1,\"clearcoatTexture\":{\"index\":4}}").as_bytes(),
         None,
         &["texture 4 out of range"],
+    );
+    let sheen = |body: &str| with_ext("KHR_materials_sheen", body);
+    let json = sheen(
+        "{\"sheenColorFactor\":[0.5,0.25,1],\"sheenRoughnessFactor\":0.4,\
+         \"sheenColorTexture\":{\"index\":0},\"sheenRoughnessTexture\":{\"index\":0,\"texCoord\":1}}",
+    );
+    let s = import("sheen.gltf", json.as_bytes(), None).unwrap();
+    let sh = &s.materials[0].sheen;
+    assert_eq!((sh.color, sh.roughness), (Vec3::new(0.5, 0.25, 1.0), 0.4));
+    assert_eq!(sh.color_texture.map(|t| t.image), Some(0));
+    assert_eq!(sh.roughness_texture.map(|t| t.tex_coord), Some(1));
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("sheen")),
+        "{:?}",
+        s.warnings
+    );
+    let s = import("sheen-defaults.gltf", sheen("{}").as_bytes(), None).unwrap();
+    assert!(!s.materials[0].sheen.is_on());
+    expect_err(
+        "sheen-color.gltf",
+        sheen("{\"sheenColorFactor\":[0.5,2,0]}").as_bytes(),
+        None,
+        &["KHR_materials_sheen.sheenColorFactor"],
+    );
+    expect_err(
+        "sheen-rough.gltf",
+        sheen("{\"sheenRoughnessFactor\":1.5}").as_bytes(),
+        None,
+        &["KHR_materials_sheen.sheenRoughnessFactor must be in [0, 1]"],
     );
 }
 
@@ -1381,11 +1411,11 @@ fn morph_targets_instancing_and_unimplemented_features() {
         &[
             (
                 "@EXT@",
-                r#""extensionsUsed":["KHR_materials_sheen","EXT_made_up"],"#,
+                r#""extensionsUsed":["KHR_materials_transmission","EXT_made_up"],"#,
             ),
             (
                 "@MATERIALS@",
-                r#""materials":[{"name":"Velvet","extensions":{"KHR_materials_sheen":{"sheenColorFactor":[1,1,1]}}}],
+                r#""materials":[{"name":"Glass","extensions":{"KHR_materials_transmission":{"transmissionFactor":1}}}],
 "animations":[{"name":"Slide","channels":[{"sampler":0,"target":{"node":0,"path":"translation"}}],"samplers":[{"input":2,"output":3}]}],
 "skins":[{"joints":[0]}],"#,
             ),
@@ -1401,7 +1431,7 @@ fn morph_targets_instancing_and_unimplemented_features() {
     assert!((at - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-6, "{at}");
     for needle in [
         "skin 0 but its mesh has no JOINTS_0",
-        "`KHR_materials_sheen` is not implemented (materials `Velvet`)",
+        "`KHR_materials_transmission` is not implemented (materials `Glass`)",
         "`EXT_made_up` is not implemented",
     ] {
         assert!(

@@ -254,6 +254,60 @@ fn clearcoat_in_the_white_furnace() {
     assert_clean(&ctx);
 }
 
+/// `KHR_materials_sheen` under the white furnace: over a white diffuse base (reflecting 1) the
+/// albedo scaling keeps the sum at 1 (the energy the lobe reflects is what the base loses); over
+/// a black base (nothing but the sheen) each pixel is colour · E(n·v), E by quadrature on the
+/// CPU (`reference::sheen::albedo`).
+#[test]
+fn sheen_in_the_white_furnace() {
+    let Some(ctx) = context("sheen_in_the_white_furnace") else {
+        return;
+    };
+    let env = white(&ctx);
+    for r in [0.3, 1.0] {
+        let mut m = material(1.0, 0.0, 0.5, 0.0);
+        m.sheen.color = Vec3::ONE;
+        m.sheen.roughness = r as f32;
+        let px = render(&ctx, m.clone(), &env, ViewMode::Lit, ibl(false), 0.0);
+        let kept = off_one(&px);
+        m.base_color = Vec4::new(0.0, 0.0, 0.0, 1.0);
+        m.sheen.color = Vec3::splat(0.8);
+        let px = render(&ctx, m, &env, ViewMode::Lit, ibl(false), 0.0);
+        // Judged where n.v >= 0.1: nearer grazing the table's 32 columns under-sample E, which
+        // climbs steeply there (E(0) is 1.96 at roughness 0.3, E(1/31) 1.36).
+        let off = |p: &Pixel| {
+            let e = texmap::reference::sheen::albedo(p.n.dot(p.v), r, 256);
+            (p.rgb - DVec3::splat(0.8 * e)).abs().max_element()
+        };
+        let judged: Vec<Pixel> = px
+            .iter()
+            .filter(|p| p.n.dot(p.v) >= 0.1)
+            .map(|p| Pixel {
+                rgb: p.rgb,
+                n: p.n,
+                v: p.v,
+            })
+            .collect();
+        let worst = spread(&judged, 24).into_iter().map(off).fold(0.0, f64::max);
+        let grazing = spread(&px, 24).into_iter().map(off).fold(0.0, f64::max);
+        let mean = px.iter().map(|p| p.rgb.x).sum::<f64>() / px.len() as f64;
+        eprintln!(
+            "sheen furnace, roughness {r}: white base off 1 by {kept:.4}; black base off 0.8 E by {worst:.4} \
+             at n.v >= 0.1, by {grazing:.4} with the grazing pixels (mean {mean:.3})"
+        );
+        assert!(
+            kept <= 0.01,
+            "roughness {r}: the sheened white furnace is off by {kept}"
+        );
+        assert!(
+            worst <= 0.01,
+            "roughness {r}: the sheen's albedo is off by {worst}"
+        );
+        assert!(mean > 0.02, "roughness {r}: the sheen reflects nothing ({mean})");
+    }
+    assert_clean(&ctx);
+}
+
 /// The DFG table's terms against Monte Carlo: under the white furnace a metal's specular view is
 /// F0 A + B (compensation off) and a dielectric's diffuse view (1 − F0) − (1 − F0) C.
 #[test]

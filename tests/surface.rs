@@ -127,8 +127,9 @@ fn spec_brdf(m: &Material, ior: f32, n: Vec3, l: Vec3, v: Vec3) -> Vec3 {
 
 /// Renders a 5 x 5 grid of spheres with `material(builder, row, col)` under a directional light
 /// (no ambient) and judges five pixels of each (around the centre, and with `highlights` five
-/// more around the light's highlight) against `truth(material, n, l, v)`, the BRDF · cos on the
-/// pixel's own ray; returns the worst error in codes of 8-bit sRGB.
+/// more around the light's highlight and around two points toward the silhouette, n·v about 0.66) against
+/// `truth(material, n, l, v)`, the BRDF · cos on the pixel's own ray; returns the worst error in
+/// codes of 8-bit sRGB.
 fn spheres_against_the_spec_brdf(
     ctx: &texmap::vk::Context,
     material: impl Fn(&mut SceneBuilder, u32, u32) -> Material,
@@ -182,6 +183,14 @@ fn spheres_against_the_spec_brdf(
         if highlights {
             let half = (light_dir + (scene.camera.eye - c).normalize()).normalize();
             spots.push(to_pixel(c + 0.4 * half));
+            // Toward the silhouette on the lit and the dark side (n.v about 0.66).
+            let w = (scene.camera.eye - c).normalize();
+            let across = Vec3::Y.cross(w).normalize();
+            for side in [-0.75f32, 0.75] {
+                spots.push(to_pixel(
+                    c + 0.4 * (across * side + w * (1.0 - side * side).sqrt()),
+                ));
+            }
         }
         for (cx, cy) in spots {
             for (dx, dy) in [(0i32, 0i32), (-3, 0), (3, 0), (0, -3), (0, 3)] {
@@ -272,6 +281,94 @@ fn clearcoat_spheres_match_the_spec_layering() {
     let bare = spheres_against_the_spec_brdf(&ctx, grid, true, |m, n, l, v| spec_brdf(m, m.ior, n, l, v));
     eprintln!("clearcoat grid judged without the coat: worst error {bare:.2} codes");
     assert!(bare > 10.0, "the coat barely shows: {bare}");
+}
+
+/// `KHR_materials_sheen`: a grid of sheen colours (rows 0-3: none, grey, orange, white) and
+/// roughnesses (columns), then a row with the colour and roughness from textures, a sheen over a
+/// metal, and a sheen under a clear coat, against the extension's lobe and albedo scaling on the
+/// CPU (`reference::sheen::sheen_cos`, its albedo by quadrature). Negative control: judged
+/// without the sheen, the sheened rows are far off.
+#[test]
+fn sheen_spheres_match_the_spec_lobe_and_albedo_scaling() {
+    use texmap::reference::sheen::sheen_cos;
+    let Some(ctx) = context("sheen_spheres_match_the_spec_lobe_and_albedo_scaling") else {
+        return;
+    };
+    // The textures' texel: 128 / 255, sRGB-decoded for the colour.
+    let texel = 128.0 / 255.0;
+    let texel_srgb = ((texel + 0.055) / 1.055f32).powf(2.4);
+    let grid = |b: &mut SceneBuilder, row: u32, col: u32| {
+        let mut m = Material {
+            name: format!("sheen {row} {col}"),
+            base_color: Vec4::new(0.1, 0.15, 0.5, 1.0),
+            roughness: 0.7,
+            ..Default::default()
+        };
+        m.sheen.roughness = [0.1, 0.3, 0.5, 0.7, 1.0][col as usize];
+        m.sheen.color = [
+            Vec3::ZERO,
+            Vec3::splat(0.5),
+            Vec3::new(1.0, 0.4, 0.1),
+            Vec3::ONE,
+            Vec3::new(0.9, 0.8, 0.7),
+        ][row as usize];
+        if row == 4 {
+            let constant = |b: &mut SceneBuilder| {
+                let v = 128;
+                b.texture(
+                    procedural::checker_texture(4, 1, [v, v, v, v], [v, v, v, v]),
+                    SamplerInfo::default(),
+                )
+            };
+            match col {
+                0 => m.sheen.color_texture = Some(constant(b)),
+                1 => m.sheen.roughness_texture = Some(constant(b)),
+                2 => {
+                    m.metallic = 1.0;
+                    m.roughness = 0.4;
+                }
+                _ => {
+                    m.clearcoat.factor = 1.0;
+                    m.clearcoat.roughness = 0.3;
+                }
+            }
+        }
+        m
+    };
+    let sheened = |m: &Material, n: Vec3, l: Vec3, v: Vec3| {
+        let sh = &m.sheen;
+        let color = sh.color
+            * if sh.color_texture.is_some() {
+                texel_srgb
+            } else {
+                1.0
+            };
+        let rough = sh.roughness
+            * if sh.roughness_texture.is_some() {
+                texel
+            } else {
+                1.0
+            };
+        let under = sheen_cos(spec_brdf(m, m.ior, n, l, v), color, rough, n, l, v);
+        match m.clearcoat.is_on() {
+            true => clearcoat_cos(under, m.clearcoat.factor, m.clearcoat.roughness, n, l, v),
+            false => under,
+        }
+    };
+    let worst = spheres_against_the_spec_brdf(&ctx, grid, true, sheened);
+    eprintln!("sheen grid: worst error {worst:.2} codes (8-bit sRGB)");
+    assert!(worst <= 2.0);
+    let bare = spheres_against_the_spec_brdf(&ctx, grid, true, |m, n, l, v| {
+        let c = &m.clearcoat;
+        let base = spec_brdf(m, m.ior, n, l, v);
+        if c.is_on() {
+            clearcoat_cos(base, c.factor, c.roughness, n, l, v)
+        } else {
+            base
+        }
+    });
+    eprintln!("sheen grid judged without the sheen: worst error {bare:.2} codes");
+    assert!(bare > 10.0, "the sheen barely shows: {bare}");
 }
 
 /// `KHR_materials_unlit`: an unlit sphere under a light, beside a lit one, shows its base colour

@@ -573,6 +573,8 @@ const MATERIAL_TEXTURES: [u32; crate::scene::TEX_SLOTS] = [
     binding("clearcoat_tex"),
     binding("clearcoat_roughness_tex"),
     binding("clearcoat_normal_tex"),
+    binding("sheen_color_tex"),
+    binding("sheen_roughness_tex"),
 ];
 /// Per shadow slot: the comparison sampler, the raw depth (a cube slot's six faces as layers)
 /// and the cube.

@@ -149,6 +149,24 @@ pub const FEATURES: &[Feature] = &[
         textured: true,
     },
     Feature {
+        name: "sheen",
+        bit: config::FEATURE_SHEEN,
+        used_by: |m| m.sheen.is_on(),
+        textured: false,
+    },
+    Feature {
+        name: "sheen_color_map",
+        bit: config::FEATURE_SHEEN_COLOR_MAP,
+        used_by: |m| m.sheen.is_on() && m.sheen.color_texture.is_some(),
+        textured: true,
+    },
+    Feature {
+        name: "sheen_roughness_map",
+        bit: config::FEATURE_SHEEN_ROUGHNESS_MAP,
+        used_by: |m| m.sheen.is_on() && m.sheen.roughness_texture.is_some(),
+        textured: true,
+    },
+    Feature {
         name: "fragment_uv0",
         bit: config::FEATURE_FRAGMENT_UV0,
         used_by: fragment_uv0,
@@ -178,14 +196,14 @@ pub const FEATURES: &[Feature] = &[
 /// `TEX_CLEARCOAT` on: the vertex stage's outputs are full) and every such texture reads
 /// TEXCOORD_0 untransformed ([`config::FEATURE_FRAGMENT_UV0`]).
 fn fragment_uv0(m: &Material) -> bool {
-    let c = &m.clearcoat;
-    let sampled: Vec<&crate::scene::TextureRef> = match c.is_on() {
-        true => [&c.texture, &c.roughness_texture, &c.normal_texture]
-            .into_iter()
-            .flatten()
-            .collect(),
-        false => Vec::new(),
-    };
+    let (c, sh) = (&m.clearcoat, &m.sheen);
+    let coat = [&c.texture, &c.roughness_texture, &c.normal_texture]
+        .into_iter()
+        .filter(|_| c.is_on());
+    let sheen = [&sh.color_texture, &sh.roughness_texture]
+        .into_iter()
+        .filter(|_| sh.is_on());
+    let sampled: Vec<&crate::scene::TextureRef> = coat.chain(sheen).flatten().collect();
     !sampled.is_empty()
         && sampled
             .iter()
@@ -392,6 +410,15 @@ mod tests {
         // Without a coat its maps are not sampled.
         coated.clearcoat.factor = 0.0;
         assert_eq!(features_of(&coated), 0);
+        // A sheen with its colour map on TEXCOORD_0.
+        let mut velvet = Material::default();
+        velvet.sheen.color = glam::Vec3::splat(0.5);
+        assert_eq!(feature_names(features_of(&velvet)), ["sheen"]);
+        velvet.sheen.color_texture = Some(tex);
+        assert_eq!(
+            feature_names(features_of(&velvet)),
+            ["sheen", "sheen_color_map", "fragment_uv0"]
+        );
     }
 
     #[test]

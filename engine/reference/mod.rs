@@ -15,6 +15,7 @@ pub mod cascades;
 pub mod coverage;
 pub mod ibl;
 pub mod parallax;
+pub mod sheen;
 pub mod skinning;
 
 #[derive(Debug, Clone, Copy)]

@@ -158,6 +158,13 @@ pub fn write_gltf(scene: &Scene, path: &Path) -> Result<()> {
                     num(m.clearcoat.roughness.clamp(0.0, 1.0))
                 ));
             }
+            if m.sheen.is_on() {
+                ext.push(format!(
+                    "\"KHR_materials_sheen\":{{\"sheenColorFactor\":[{}],\"sheenRoughnessFactor\":{}}}",
+                    list(&m.sheen.color.clamp(Vec3::ZERO, Vec3::ONE).to_array()),
+                    num(m.sheen.roughness.clamp(0.0, 1.0))
+                ));
+            }
             let ext = if ext.is_empty() {
                 String::new()
             } else {
@@ -269,6 +276,9 @@ pub fn write_gltf(scene: &Scene, path: &Path) -> Result<()> {
     }
     if scene.materials.iter().any(|m| m.clearcoat.is_on()) {
         used.push("\"KHR_materials_clearcoat\"");
+    }
+    if scene.materials.iter().any(|m| m.sheen.is_on()) {
+        used.push("\"KHR_materials_sheen\"");
     }
     if scene.materials.iter().any(|m| m.unlit) {
         used.push("\"KHR_materials_unlit\"");

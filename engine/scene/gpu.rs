@@ -55,6 +55,8 @@ pub struct MaterialGpu {
     pub params4: [f32; 4],
     /// `KHR_materials_clearcoat`: factor, roughness, normal scale, the coat's F₀.
     pub params5: [f32; 4],
+    /// `KHR_materials_sheen`: colour (rgb), roughness (a).
+    pub params6: [f32; 4],
     /// Texture coordinate set of slot k at `[k / 4][k % 4]`.
     pub tex_coords: [[f32; 4]; TEX_SLOTS.div_ceil(4)],
     /// 2x3 UV transforms (two rows each) of the texture slots.
@@ -70,13 +72,14 @@ assert_glsl_layout!(shaders::STRUCTS, "Material" => MaterialGpu {
     params3,
     params4,
     params5,
+    params6,
     tex_coords,
     uv_transforms: "uv_xform",
 });
 
 /// Per texture slot (`TEX_BASE` ..): whether its texels are sRGB-encoded colours.
 const SLOT_SRGB: [bool; TEX_SLOTS] = [
-    true, false, false, true, false, false, true, false, false, false, false, false,
+    true, false, false, true, false, false, true, false, false, false, false, false, true, false,
 ];
 
 /// How an image is uploaded for a slot.
@@ -534,6 +537,7 @@ fn material_gpu(m: &Material) -> MaterialGpu {
             m.clearcoat.normal_scale,
             super::Clearcoat::F0,
         ],
+        params6: m.sheen.color.extend(m.sheen.roughness).to_array(),
         tex_coords,
         uv_transforms,
     }
@@ -927,7 +931,7 @@ impl GpuScene {
         let default_sampler = self.samplers.len() - 1;
         let (white, flat, black) = (first_default, first_default + 1, first_default + 2);
         let fallback: [usize; TEX_SLOTS] = [
-            white, flat, white, black, white, white, white, white, black, white, white, flat,
+            white, flat, white, black, white, white, white, white, black, white, white, flat, white, white,
         ];
         self.bindings = slots
             .into_iter()

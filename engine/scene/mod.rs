@@ -320,6 +320,8 @@ pub struct Material {
     pub checker: f32,
     /// `KHR_materials_clearcoat`: a clear coat over the material (none at factor 0).
     pub clearcoat: Clearcoat,
+    /// `KHR_materials_sheen`: a sheen over the material (none at colour 0).
+    pub sheen: Sheen,
     /// The material extensions of the file's material that the engine does not implement (named
     /// in the scene's warnings too; drawn without them).
     pub ignored_extensions: Vec<String>,
@@ -356,6 +358,28 @@ impl Default for Clearcoat {
             normal_texture: None,
             normal_scale: 1.0,
         }
+    }
+}
+
+/// `KHR_materials_sheen`: the back-scattering of cloth fibres, the "Charlie" sheen lobe
+/// (Estevez and Kulla 2017) in `color` over the material, whose layers are scaled by what the
+/// lobe's albedo leaves (the extension's albedo scaling); under the clear coat, if any.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Sheen {
+    /// `sheenColorFactor` (linear; black: no sheen).
+    pub color: Vec3,
+    /// `sheenRoughnessFactor` (α = roughness²).
+    pub roughness: f32,
+    /// `sheenColorTexture` (sRGB): RGB scales the colour.
+    pub color_texture: Option<TextureRef>,
+    /// `sheenRoughnessTexture` (linear): A scales the roughness.
+    pub roughness_texture: Option<TextureRef>,
+}
+
+impl Sheen {
+    /// Whether the material has a sheen at all.
+    pub fn is_on(&self) -> bool {
+        self.color.max_element() > 0.0
     }
 }
 
@@ -413,6 +437,7 @@ impl Default for Material {
             double_sided: false,
             checker: 0.0,
             clearcoat: Clearcoat::default(),
+            sheen: Sheen::default(),
             ignored_extensions: Vec::new(),
         }
     }
@@ -444,6 +469,8 @@ impl Material {
             self.clearcoat.texture.as_ref(),
             self.clearcoat.roughness_texture.as_ref(),
             self.clearcoat.normal_texture.as_ref(),
+            self.sheen.color_texture.as_ref(),
+            self.sheen.roughness_texture.as_ref(),
         ]
     }
 
@@ -462,6 +489,8 @@ impl Material {
             &mut self.clearcoat.texture,
             &mut self.clearcoat.roughness_texture,
             &mut self.clearcoat.normal_texture,
+            &mut self.sheen.color_texture,
+            &mut self.sheen.roughness_texture,
         ]
     }
 

@@ -12,6 +12,7 @@ mod cascades;
 pub mod culling;
 mod probes;
 mod shadow;
+pub mod sheen_albedo;
 mod uniforms;
 
 pub use antialiasing::*;

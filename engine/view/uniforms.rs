@@ -91,6 +91,9 @@ pub struct FrameUniforms {
     pub probe: EnvironmentProbeGpu,
     /// Each cascaded shadow slot's cascades (zero for other slots).
     pub cascades: [CascadeGpu; MAX_SHADOWED],
+    /// `KHR_materials_sheen`'s albedo table E(n·v, roughness), 32 × 32 values four to a vector
+    /// ([`super::sheen_albedo::SHEEN_ALBEDO`]).
+    pub sheen_albedo: [[f32; 4]; 256],
 }
 
 /// A cascaded shadow slot's block of [`FrameUniforms`]; mirrors `CascadeInfo` in
@@ -180,6 +183,7 @@ assert_glsl_layout!(shaders::STRUCTS, "FrameUniforms" => FrameUniforms {
     capture_faces,
     probe,
     cascades,
+    sheen_albedo,
 });
 
 /// The shadow block of [`FrameUniforms`]; mirrors `ShadowInfo` in `shaders/include/shadow.glsl`.
@@ -329,6 +333,7 @@ impl FrameUniforms {
                 Some((ShadowProjection::Cascades(c), _)) => CascadeGpu::new(c),
                 _ => bytemuck::Zeroable::zeroed(),
             }),
+            sheen_albedo: super::sheen_albedo::SHEEN_ALBEDO,
         }
     }
 }

@@ -56,8 +56,12 @@
 #define TEX_CLEARCOAT_ROUGHNESS 10
 // Material texture slot: KHR_materials_clearcoat `clearcoatNormalTexture` (tangent space).
 #define TEX_CLEARCOAT_NORMAL 11
+// Material texture slot: KHR_materials_sheen `sheenColorTexture` (RGB, sRGB).
+#define TEX_SHEEN_COLOR 12
+// Material texture slot: KHR_materials_sheen `sheenRoughnessTexture` (A).
+#define TEX_SHEEN_ROUGHNESS 13
 // Number of material texture slots.
-#define TEX_SLOTS 12
+#define TEX_SLOTS 14
 
 // Shadow filter (specialisation constant FILTER): one nearest tap.
 #define FILTER_NEAREST 0
@@ -144,11 +148,18 @@
 #define FEATURE_CLEARCOAT_ROUGHNESS_MAP 24
 // Feature bit: the clearcoat layer's own tangent-space normal map.
 #define FEATURE_CLEARCOAT_NORMAL_MAP 25
-// Feature bit (with a texture whose coordinates the fragment stage computes, TEX_CLEARCOAT ..):
+// Feature bit (with a texture whose coordinates the fragment stage computes, TEX_CLEARCOAT on):
 // every such texture reads TEXCOORD_0 untransformed, so the stage reads no UV set or transform
 // from the material block (on lavapipe a per-lane read: a third of a coated, textured surface's
 // cost).
 #define FEATURE_FRAGMENT_UV0 26
+// Feature bit: KHR_materials_sheen, the Charlie sheen lobe over the material, which is scaled
+// by the lobe's albedo.
+#define FEATURE_SHEEN 27
+// Feature bit: the sheen colour texture (RGB) scales the sheen colour.
+#define FEATURE_SHEEN_COLOR_MAP 28
+// Feature bit: the sheen roughness texture (A) scales the sheen roughness.
+#define FEATURE_SHEEN_ROUGHNESS_MAP 29
 
 // Bump-mapping difference scheme (Material.params3.y): forward texel differences.
 #define BUMP_FORWARD 0

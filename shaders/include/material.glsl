@@ -31,6 +31,8 @@ struct Surface {
     float clearcoat_roughness;
     float clearcoat_f0;
     vec3 clearcoat_n; // the coat's shading normal (world)
+    vec3 sheen_color; // KHR_materials_sheen colour (0: no sheen)
+    float sheen_roughness;
 };
 
 #include "material/parallax.glsl"
@@ -39,6 +41,19 @@ struct Surface {
 // parallax the plain lookup.
 #define TEXCOORD(c) ((c) + parallax_shift)
 #define SAMPLE(tex, c) (PARALLAX_MODE == 0 ? texture(tex, c) : textureGrad(tex, TEXCOORD(c), dFdx(c), dFdy(c)))
+
+// Coordinates of texture slot `slot` computed in the fragment stage: the slots from
+// TEX_CLEARCOAT on, for which the textured vertex stage's outputs are full
+// (include/draw_values.glsl). The UV set and transform are read from the material block, unless
+// FEATURE_FRAGMENT_UV0 says every such texture reads TEXCOORD_0 untransformed.
+vec2 fragment_uv(int slot) {
+    if (HAS_FEATURE(FEATURE_FRAGMENT_UV0)) {
+        return v_uv.xy;
+    }
+    vec2 uv = DRAW_MATERIAL.tex_coords[slot / 4][slot % 4] > 0.5 ? v_uv.zw : v_uv.xy;
+    return vec2(dot(DRAW_MATERIAL.uv_xform[slot * 2].xyz, vec3(uv, 1.0)),
+                dot(DRAW_MATERIAL.uv_xform[slot * 2 + 1].xyz, vec3(uv, 1.0)));
+}
 
 #include "material/base_color_map.glsl"
 #include "material/checker.glsl"
@@ -54,6 +69,7 @@ struct Surface {
 #include "material/light_map.glsl"
 #include "material/specular_aa.glsl"
 #include "material/clearcoat.glsl"
+#include "material/sheen.glsl"
 
 // The base colour and coverage: may discard (alpha test).
 Surface material_color(vec4 factor) {
@@ -117,6 +133,17 @@ void material_shading(inout Surface s, vec3 n, vec3 emissive_factor) {
         }
         if (HAS_FEATURE(FEATURE_CLEARCOAT_NORMAL_MAP)) {
             feature_clearcoat_normal_map(s);
+        }
+    }
+    s.sheen_color = vec3(0.0);
+    s.sheen_roughness = 0.0;
+    if (HAS_FEATURE(FEATURE_SHEEN)) {
+        feature_sheen(s);
+        if (HAS_FEATURE(FEATURE_SHEEN_COLOR_MAP)) {
+            feature_sheen_color_map(s);
+        }
+        if (HAS_FEATURE(FEATURE_SHEEN_ROUGHNESS_MAP)) {
+            feature_sheen_roughness_map(s);
         }
     }
     s.irradiance = vec3(0.0);

@@ -34,6 +34,7 @@ struct FrameUniforms {
     mat4 capture_faces[6];              // a reflection probe's six face matrices (capture passes)
     EnvironmentProbe probe;             // the environment probe (image-based lighting)
     CascadeInfo cascades[MAX_SHADOWED]; // cascaded slots' cascades (zero elsewhere)
+    vec4 sheen_albedo[256];             // KHR_materials_sheen's albedo table (engine/view/sheen_albedo.rs)
 };
 
 // std430
@@ -46,6 +47,7 @@ struct Material {
     vec4 params3;       // x: bump scale (world), y: bump scheme, z: height scale (uv), w: texture flags
     vec4 params4;       // parallax: x fixed layers (0: by angle), y min layers, z max layers, w binary steps
     vec4 params5;       // clearcoat: x factor, y roughness, z normal scale, w the coat's F0
+    vec4 params6;       // sheen: rgb colour, a roughness
     vec4 tex_coords[(TEX_SLOTS + 3) / 4]; // UV set of texture slot k at [k / 4][k % 4]
     vec4 uv_xform[2 * TEX_SLOTS];  // two rows of a 2x3 affine transform per texture slot
 };
@@ -153,6 +155,38 @@ float coat_brdf_cos(vec3 nc, vec3 l, vec3 v, float alpha) {
     float dd = ndh * ndh * (a2 - 1.0) + 1.0;
     float d = a2 * 0.318309886 / (dd * dd);
     float vis = 1.0 / ((ndl + sqrt(a2 + (1.0 - a2) * ndl * ndl)) * (ndv + sqrt(a2 + (1.0 - a2) * ndv * ndv)));
+    return d * vis * ndl;
+}
+
+// KHR_materials_sheen's lobe with a white colour: the "Charlie" distribution (Estevez and Kulla
+// 2017) D = (2 + 1/a) sin(h)^(1/a) / (2 pi) and their visibility
+// V = 1 / ((1 + L(n.v) + L(n.l)) 4 (n.v)(n.l)), with the extension's fits of L, a = roughness^2;
+// times (n.l); 0 below the horizon.
+float sheen_l(float x, float a) {
+    float t = (1.0 - a) * (1.0 - a);
+    float pa = mix(21.5473, 25.3245, t);
+    float pb = mix(3.82987, 3.32435, t);
+    float pc = mix(0.19823, 0.16801, t);
+    float pd = mix(-1.97760, -1.27393, t);
+    float pe = mix(-4.32054, -4.85967, t);
+    return pa / (1.0 + pb * pow(x, pc)) + pd * x + pe;
+}
+
+float sheen_lambda(float c, float a) {
+    return abs(c) < 0.5 ? exp(sheen_l(c, a)) : exp(2.0 * sheen_l(0.5, a) - sheen_l(1.0 - c, a));
+}
+
+float sheen_brdf_cos(vec3 n, vec3 l, vec3 v, float roughness) {
+    float ndl = dot(n, l);
+    if (ndl <= 0.0) {
+        return 0.0;
+    }
+    float ndv = max(abs(dot(n, v)), 1e-4);
+    float a = max(roughness * roughness, 1e-6);
+    float ndh = dot(n, normalize(l + v));
+    float sin2h = max(1.0 - ndh * ndh, 0.0);
+    float d = (2.0 + 1.0 / a) * pow(sin2h, 0.5 / a) * 0.159154943;
+    float vis = 1.0 / ((1.0 + sheen_lambda(ndv, a) + sheen_lambda(ndl, a)) * (4.0 * ndv * ndl));
     return d * vis * ndl;
 }
 

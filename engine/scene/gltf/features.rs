@@ -18,10 +18,6 @@ pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
 /// one in `extensionsRequired`).
 pub const KNOWN_UNIMPLEMENTED: &[(&str, &str)] = &[
     (
-        "KHR_materials_sheen",
-        "the sheen lobe is not drawn; those surfaces show their base layer",
-    ),
-    (
         "KHR_materials_transmission",
         "transmissive surfaces are drawn opaque",
     ),

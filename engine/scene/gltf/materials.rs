@@ -295,6 +295,38 @@ impl Importer<'_> {
         Ok(())
     }
 
+    /// `KHR_materials_sheen` on `mat`: the colour and roughness (in [0, 1]) and their textures.
+    fn sheen(
+        &self,
+        what: &str,
+        ext: &gltf::json::Value,
+        mat: &mut Material,
+        samplers: &[usize],
+        images: &[usize],
+    ) -> Result<()> {
+        let bad = |key: &str| self.err(format!("{what}: KHR_materials_sheen.{key} must be in [0, 1]"));
+        let unit = |v: &gltf::json::Value| v.as_f64().filter(|x| (0.0..=1.0).contains(x)).map(|x| x as f32);
+        let sh = &mut mat.sheen;
+        if let Some(v) = ext.get("sheenColorFactor") {
+            let c: Option<Vec<f32>> = v.as_array().and_then(|a| a.iter().map(unit).collect());
+            match c.as_deref() {
+                Some(&[r, g, b]) => sh.color = Vec3::new(r, g, b),
+                _ => return Err(bad("sheenColorFactor (three numbers)")),
+            }
+        }
+        if let Some(v) = ext.get("sheenRoughnessFactor") {
+            sh.roughness = unit(v).ok_or_else(|| bad("sheenRoughnessFactor"))?;
+        }
+        let texture = |key: &str| -> Result<Option<TextureRef>> {
+            ext.get(key)
+                .map(|info| self.extension_texture(what, info, 0, samplers, images))
+                .transpose()
+        };
+        sh.color_texture = texture("sheenColorTexture")?;
+        sh.roughness_texture = texture("sheenRoughnessTexture")?;
+        Ok(())
+    }
+
     fn material(&mut self, m: &gltf::Material, samplers: &[usize], images: &[usize]) -> Result<Material> {
         let what = format!("material {}", m.index().unwrap_or(0));
         let pbr = m.pbr_metallic_roughness();
@@ -380,6 +412,9 @@ impl Importer<'_> {
         }
         if let Some(ext) = m.extension_value("KHR_materials_clearcoat") {
             self.clearcoat(&what, ext, &mut mat, samplers, images)?;
+        }
+        if let Some(ext) = m.extension_value("KHR_materials_sheen") {
+            self.sheen(&what, ext, &mut mat, samplers, images)?;
         }
         mat.unlit = m.unlit();
         if let Some(ext) = m.extensions() {

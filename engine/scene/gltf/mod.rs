@@ -58,6 +58,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_ior",
     "KHR_materials_unlit",
     "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
     EXT_MESH_GPU_INSTANCING,
     TEXMAP_SURFACE_MAPS,
 ];

@@ -4,18 +4,7 @@
 // specification's fresnel_coat, the layers below (emission included) scaled by
 // 1 - clearcoat * Fc(nc.v) and the coat's GGX lobe added with weight clearcoat * Fc(nc.v).
 // Its textures (FEATURE_CLEARCOAT_MAP, _ROUGHNESS_MAP, _NORMAL_MAP) are sampled at coordinates
-// computed per fragment: the textured vertex stage's outputs are full (include/draw_values.glsl),
-// so these slots' UV set and transform are read from the material block here (unless
-// FEATURE_FRAGMENT_UV0 says they are TEXCOORD_0 untransformed).
-vec2 fragment_uv(int slot) {
-    if (HAS_FEATURE(FEATURE_FRAGMENT_UV0)) {
-        return v_uv.xy;
-    }
-    vec2 uv = DRAW_MATERIAL.tex_coords[slot / 4][slot % 4] > 0.5 ? v_uv.zw : v_uv.xy;
-    return vec2(dot(DRAW_MATERIAL.uv_xform[slot * 2].xyz, vec3(uv, 1.0)),
-                dot(DRAW_MATERIAL.uv_xform[slot * 2 + 1].xyz, vec3(uv, 1.0)));
-}
-
+// computed per fragment (include/material.glsl fragment_uv).
 void feature_clearcoat(inout Surface s) {
     vec4 p = DRAW_MATERIAL.params5;
     s.clearcoat = p.x;
