@@ -695,10 +695,24 @@ pub fn gltf_brdf_cos_ior(
     if nl <= 0.0 {
         return Vec3::ZERO;
     }
-    let nv = n.dot(v).abs();
     let h = (l + v).normalize();
-    let nh = n.dot(h);
     let vh = v.dot(h).abs();
+    let dv = ggx_dv(roughness, n, l, v);
+    let schlick = |f0: Vec3, f90: Vec3| f0 + (f90 - f0) * (1.0 - vh).powi(5);
+    let f0_ior = ((ior - 1.0) / (ior + 1.0)).powi(2);
+    let f0_d = (f0_ior * specular_color).min(Vec3::ONE) * specular;
+    let f_d = schlick(f0_d, Vec3::splat(specular));
+    let dielectric = (1.0 - f_d.max_element()) * base / std::f32::consts::PI + f_d * dv;
+    let metal = schlick(base, Vec3::ONE) * dv;
+    (dielectric * (1.0 - metallic) + metal * metallic) * nl
+}
+
+/// Appendix B's `specular_brdf` without its Fresnel: D · V for unit n, l (n · l > 0) and v, with
+/// D = α² / (π ((n·h)² (α² − 1) + 1)²), α = roughness², χ⁺(n·h), and V = G / (4 |n·l| |n·v|),
+/// G the separable Smith-GGX term.
+fn ggx_dv(roughness: f32, n: Vec3, l: Vec3, v: Vec3) -> f32 {
+    let (nl, nv) = (n.dot(l), n.dot(v).abs());
+    let nh = n.dot((l + v).normalize());
     let alpha = roughness.clamp(0.0, 1.0).powi(2);
     let a2 = (alpha * alpha).max(1e-7);
     let d = if nh > 0.0 {
@@ -707,14 +721,7 @@ pub fn gltf_brdf_cos_ior(
         0.0
     };
     let g1 = |x: f32| 2.0 * x / (x + (a2 + (1.0 - a2) * x * x).sqrt());
-    let vis = g1(nl) * g1(nv) / (4.0 * nl * nv).max(1e-12);
-    let schlick = |f0: Vec3, f90: Vec3| f0 + (f90 - f0) * (1.0 - vh).powi(5);
-    let f0_ior = ((ior - 1.0) / (ior + 1.0)).powi(2);
-    let f0_d = (f0_ior * specular_color).min(Vec3::ONE) * specular;
-    let f_d = schlick(f0_d, Vec3::splat(specular));
-    let dielectric = (1.0 - f_d.max_element()) * base / std::f32::consts::PI + f_d * d * vis;
-    let metal = schlick(base, Vec3::ONE) * d * vis;
-    (dielectric * (1.0 - metallic) + metal * metallic) * nl
+    d * g1(nl) * g1(nv) / (4.0 * nl * nv).max(1e-12)
 }
 
 /// `KHR_materials_clearcoat` over a base material, from the extension's specification:
@@ -732,17 +739,7 @@ pub fn clearcoat_cos(base_cos: Vec3, factor: f32, roughness: f32, nc: Vec3, l: V
     let layer = if nl <= 0.0 {
         0.0
     } else {
-        let nv = nc.dot(v).abs();
-        let nh = nc.dot((l + v).normalize());
-        let alpha = roughness.clamp(0.0, 1.0).powi(2);
-        let a2 = (alpha * alpha).max(1e-7);
-        let d = if nh > 0.0 {
-            a2 / (std::f32::consts::PI * (nh * nh * (a2 - 1.0) + 1.0).powi(2))
-        } else {
-            0.0
-        };
-        let g1 = |x: f32| 2.0 * x / (x + (a2 + (1.0 - a2) * x * x).sqrt());
-        d * g1(nl) * g1(nv) / (4.0 * nl * nv).max(1e-12) * nl
+        ggx_dv(roughness, nc, l, v) * nl
     };
     base_cos * (1.0 - weight) + Vec3::splat(weight * layer)
 }

@@ -47,14 +47,24 @@ vec3 environment_direction(EnvironmentProbe probe, vec3 p, vec3 r) {
 }
 
 // The environment's light at p (world), unit normal n, unit direction toward the eye v.
-EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v, vec3 p, EnvironmentProbe probe) {
+// The DFG table's terms (A, B, C) at unit n, v and perceptual roughness r (columns at n.v = u^2:
+// ibl_dfg.comp).
+vec3 environment_dfg(vec3 n, vec3 v, float r) {
     float ndv = clamp(dot(n, v), 1e-4, 1.0);
-    float r = clamp(roughness, 0.0, 1.0);
     float size = float(textureSize(ibl_dfg, 0).x);
-    // Columns at n.v = u^2 (ibl_dfg.comp).
-    vec3 dfg = textureLod(ibl_dfg, (vec2(sqrt(ndv), r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
+    return textureLod(ibl_dfg, (vec2(sqrt(ndv), r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
+}
+
+// The prefiltered radiance along n's reflection of v at p, at the mip of perceptual roughness r.
+vec3 environment_prefiltered(vec3 n, vec3 v, float r, vec3 p, EnvironmentProbe probe) {
     float lod = r * float(textureQueryLevels(ibl_specular) - 1);
-    vec3 radiance = textureLod(ibl_specular, environment_direction(probe, p, reflect(-v, n)), lod).rgb;
+    return textureLod(ibl_specular, environment_direction(probe, p, reflect(-v, n)), lod).rgb;
+}
+
+EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v, vec3 p, EnvironmentProbe probe) {
+    float r = clamp(roughness, 0.0, 1.0);
+    vec3 dfg = environment_dfg(n, v, r);
+    vec3 radiance = environment_prefiltered(n, v, r, p, probe);
     vec3 spec_d = b.f0_dielectric * dfg.x + b.specular * dfg.y;
     vec3 spec_m = b.base * dfg.x + dfg.y;
     EnvironmentLight o;
@@ -78,13 +88,9 @@ EnvironmentLight environment_light(Brdf b, float roughness, vec3 n, vec3 v, vec3
 // coat's reflected ray at its roughness's mip, times the coat lobe's directional albedo A + B
 // from the DFG table (the layer has no Fresnel of its own: fresnel_coat weighs it, forward.frag).
 vec3 environment_coat(float roughness, vec3 nc, vec3 v, vec3 p, EnvironmentProbe probe) {
-    float ndv = clamp(dot(nc, v), 1e-4, 1.0);
     float r = clamp(roughness, 0.0, 1.0);
-    float size = float(textureSize(ibl_dfg, 0).x);
-    vec3 dfg = textureLod(ibl_dfg, (vec2(sqrt(ndv), r) * (size - 1.0) + 0.5) / size, 0.0).rgb;
-    float lod = r * float(textureQueryLevels(ibl_specular) - 1);
-    vec3 radiance = textureLod(ibl_specular, environment_direction(probe, p, reflect(-v, nc)), lod).rgb;
-    return radiance * (dfg.x + dfg.y);
+    vec3 dfg = environment_dfg(nc, v, r);
+    return environment_prefiltered(nc, v, r, p, probe) * (dfg.x + dfg.y);
 }
 
 #endif
