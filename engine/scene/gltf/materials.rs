@@ -167,6 +167,21 @@ impl Importer<'_> {
         })
     }
 
+    /// The texture info `key` of a material extension's object `ext`, if present (UV set 0 by
+    /// default).
+    fn optional_texture(
+        &self,
+        what: &str,
+        ext: &gltf::json::Value,
+        key: &str,
+        samplers: &[usize],
+        images: &[usize],
+    ) -> Result<Option<TextureRef>> {
+        ext.get(key)
+            .map(|info| self.extension_texture(what, info, 0, samplers, images))
+            .transpose()
+    }
+
     /// The engine extension's maps and factors on `mat` (see [`TEXMAP_SURFACE_MAPS`]).
     fn surface_maps(
         &self,
@@ -270,11 +285,7 @@ impl Importer<'_> {
                 },
             }
         };
-        let texture = |key: &str| -> Result<Option<TextureRef>> {
-            ext.get(key)
-                .map(|info| self.extension_texture(what, info, 0, samplers, images))
-                .transpose()
-        };
+        let texture = |key: &str| self.optional_texture(what, ext, key, samplers, images);
         let c = &mut mat.clearcoat;
         c.factor = unit("clearcoatFactor", 0.0)?;
         c.roughness = unit("clearcoatRoughnessFactor", 0.0)?;
@@ -317,11 +328,7 @@ impl Importer<'_> {
         if let Some(v) = ext.get("sheenRoughnessFactor") {
             sh.roughness = unit(v).ok_or_else(|| bad("sheenRoughnessFactor"))?;
         }
-        let texture = |key: &str| -> Result<Option<TextureRef>> {
-            ext.get(key)
-                .map(|info| self.extension_texture(what, info, 0, samplers, images))
-                .transpose()
-        };
+        let texture = |key: &str| self.optional_texture(what, ext, key, samplers, images);
         sh.color_texture = texture("sheenColorTexture")?;
         sh.roughness_texture = texture("sheenRoughnessTexture")?;
         Ok(())
